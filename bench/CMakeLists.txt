@@ -1,0 +1,3 @@
+# Google Benchmark programs; results go to docs/PERFORMANCE.md.
+add_executable(terraloc_bench_common common_bench.cpp)
+target_link_libraries(terraloc_bench_common PRIVATE terraloc::common benchmark::benchmark)

@@ -1,0 +1,16 @@
+# Command-line tools for people: the `terraloc` front end and its subcommands.
+find_package(Threads REQUIRED)
+
+add_library(terraloc_cli_support STATIC
+  cli/plot.cpp
+  cli/sensor_options.cpp
+)
+target_include_directories(terraloc_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terraloc_cli_support
+  PUBLIC terraloc::common CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+
+add_executable(terraloc
+  cli/main.cpp
+  cli/cmd_imu.cpp
+)
+target_link_libraries(terraloc PRIVATE terraloc_cli_support Threads::Threads)

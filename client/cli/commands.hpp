@@ -1,0 +1,10 @@
+// Registration functions of the `terraloc` subcommands, one file each.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace terraloc::cli {
+
+void register_imu(CLI::App& app);
+
+}  // namespace terraloc::cli

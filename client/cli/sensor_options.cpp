@@ -1,0 +1,56 @@
+// Resolution of the sensor-choice CLI options against the catalog.
+#include "cli/sensor_options.hpp"
+
+#include <stdexcept>
+
+namespace terraloc::cli {
+
+void fail(const std::string& msg) { throw std::runtime_error(msg); }
+
+void SensorChoice::add_to(CLI::App& cmd, bool with_default_sensor) {
+  auto* s = cmd.add_option("--sensor", sensor,
+                           "Sensor profile from the catalog (" + SensorCatalog::builtin().names() + ")");
+  if (with_default_sensor) s->capture_default_str();
+  cmd.add_option("--catalog", catalog_file, "Extra sensor catalog JSON (adds/overrides profiles)")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--N", N, "Angle random walk N [deg/sqrt(s)] (overrides the profile)");
+  cmd.add_option("--B", B, "Bias instability: Gauss-Markov stationary std B [deg/s]");
+  cmd.add_option("--Tc", Tc, "Gauss-Markov correlation time Tc [s]");
+  cmd.add_option("--K", K, "Rate random walk K [deg/s/sqrt(s)] (default 0)");
+  cmd.add_option("--quantum", quantum, "Angle quantization step [deg] (default 0: off)");
+}
+
+SensorCatalog SensorChoice::catalog() const {
+  SensorCatalog cat = SensorCatalog::builtin();
+  if (!catalog_file.empty()) {
+    auto extra = SensorCatalog::load_file(catalog_file);
+    if (!extra) fail(extra.error());
+    cat.merge(*extra);
+  }
+  return cat;
+}
+
+SensorProfile SensorChoice::resolve() const {
+  SensorProfile p;
+  if (!sensor.empty()) {
+    const SensorCatalog cat = catalog();
+    const SensorProfile* found = cat.find(sensor);
+    if (found == nullptr) fail("unknown sensor '" + sensor + "'; known: " + cat.names());
+    p = *found;
+  } else {
+    if (N < 0 || B < 0) fail("give --sensor NAME, or both --N and --B (and optionally --Tc)");
+    p.name = "custom";
+    p.grade = "custom";
+    p.gyro.Tc_s = 200.0;
+  }
+  if (N >= 0) p.gyro.N_deg_per_sqrt_s = N;
+  if (B >= 0) p.gyro.B_deg_per_s = B;
+  if (Tc >= 0) p.gyro.Tc_s = Tc;
+  if (K >= 0) p.gyro.K_deg_per_s_sqrt_s = K;
+  p.gyro.angle_quantum_deg = quantum;
+  std::string why;
+  if (!p.gyro.IsValid(&why)) fail("invalid sensor parameters: " + why);
+  return p;
+}
+
+}  // namespace terraloc::cli

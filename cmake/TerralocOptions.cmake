@@ -1,0 +1,13 @@
+# Interface targets carrying the project's warning and sanitizer flags.
+# Every terraloc target links terraloc::options; nothing is set globally.
+add_library(terraloc_options INTERFACE)
+add_library(terraloc::options ALIAS terraloc_options)
+target_compile_features(terraloc_options INTERFACE cxx_std_20)
+target_compile_options(terraloc_options INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>
+  $<$<BOOL:${TERRALOC_WERROR}>:-Werror>)
+if(TERRALOC_SANITIZE)
+  target_compile_options(terraloc_options INTERFACE
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(terraloc_options INTERFACE -fsanitize=address,undefined)
+endif()

@@ -1,0 +1,14 @@
+# terraloc_common: the science (sensor models, Allan analysis, terrain map,
+# estimators, tracker, study). Plain C++ and Eigen — never DDS.
+add_library(terraloc_common STATIC
+  sensor/gyro_noise.cpp
+  sensor/attitude_sensor.cpp
+  sensor/sensor_catalog.cpp
+)
+add_library(terraloc::common ALIAS terraloc_common)
+terraloc_embed(terraloc_common terraloc_sensors_json ${CMAKE_CURRENT_SOURCE_DIR}/data/sensors.json)
+target_include_directories(terraloc_common PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
+target_link_libraries(terraloc_common
+  PUBLIC terraloc::options Eigen3::Eigen
+  PRIVATE nlohmann_json::nlohmann_json)

@@ -1,0 +1,52 @@
+// Implementation of the Gauss–Markov + white-noise gyro error model.
+#include "sensor/gyro_noise.hpp"
+
+#include <cmath>
+
+namespace terraloc {
+
+bool GyroNoiseParams::IsValid(std::string* why) const {
+  auto fail = [&](const char* msg) {
+    if (why != nullptr) *why = msg;
+    return false;
+  };
+  if (!std::isfinite(N_deg_per_sqrt_s) || N_deg_per_sqrt_s < 0) return fail("N must be finite and >= 0");
+  if (!std::isfinite(B_deg_per_s) || B_deg_per_s < 0) return fail("B must be finite and >= 0");
+  if (!std::isfinite(Tc_s) || Tc_s <= 0) return fail("Tc must be finite and > 0");
+  if (!std::isfinite(K_deg_per_s_sqrt_s) || K_deg_per_s_sqrt_s < 0) return fail("K must be finite and >= 0");
+  if (!std::isfinite(angle_quantum_deg) || angle_quantum_deg < 0) return fail("quantum must be finite and >= 0");
+  return true;
+}
+
+GyroNoise::GyroNoise(const GyroNoiseParams& params, double dt_s, std::uint64_t seed)
+    : p_(params),
+      dt_(dt_s),
+      phi_(std::exp(-dt_s / params.Tc_s)),
+      drive_std_(params.B_deg_per_s * std::sqrt(1.0 - phi_ * phi_)),
+      white_std_(params.N_deg_per_sqrt_s / std::sqrt(dt_s)),
+      rrw_std_(params.K_deg_per_s_sqrt_s * std::sqrt(dt_s)),
+      rng_(seed) {
+  bias_ = p_.B_deg_per_s * rng_.normal();  // stationary initial bias
+}
+
+double GyroNoise::next_error() {
+  const double e = bias_ + rrw_ + white_std_ * rng_.normal();
+  bias_ = phi_ * bias_ + drive_std_ * rng_.normal();
+  if (rrw_std_ > 0) rrw_ += rrw_std_ * rng_.normal();
+  return e;
+}
+
+double GyroNoise::measure(double true_rate_deg_per_s) {
+  const double rate = true_rate_deg_per_s + next_error();
+  if (p_.angle_quantum_deg <= 0) return rate;
+  // IEEE Std 952 quantization: the sensor reports whole angle quanta; the
+  // rate is the quantized angle increment over the interval.
+  angle_true_ += rate * dt_;
+  const double q = p_.angle_quantum_deg;
+  const double angle_q = std::round(angle_true_ / q) * q;
+  const double out = (angle_q - angle_out_) / dt_;
+  angle_out_ = angle_q;
+  return out;
+}
+
+}  // namespace terraloc

@@ -1,0 +1,57 @@
+// Tests of the sensor catalog: the seed's Table 3 values and parse errors.
+#include "sensor/sensor_catalog.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+namespace terraloc {
+namespace {
+
+TEST(SensorCatalog, BuiltinHoldsSeedTable3) {
+  const auto& cat = SensorCatalog::builtin();
+  struct Row { const char* name; double N, B; };
+  for (const Row& r : {Row{"HG1700", 0.0016, 0.0003}, Row{"Landmark 30", 0.01, 0.003},
+                       Row{"landmark10", 0.014, 0.007}, Row{"ADIS16367", 0.033, 0.013},
+                       Row{"tactical", 0.001, 0.0001}, Row{"MEMS", 0.01, 0.01}}) {
+    const SensorProfile* p = cat.find(r.name);
+    ASSERT_NE(p, nullptr) << r.name;
+    EXPECT_DOUBLE_EQ(p->gyro.N_deg_per_sqrt_s, r.N) << r.name;
+    EXPECT_DOUBLE_EQ(p->gyro.B_deg_per_s, r.B) << r.name;
+  }
+  EXPECT_EQ(cat.find("nonexistent"), nullptr);
+}
+
+TEST(SensorCatalog, AssumedFieldsAreMarked) {
+  const SensorProfile* p = SensorCatalog::builtin().find("HG1700");
+  ASSERT_NE(p, nullptr);
+  EXPECT_NE(std::find(p->assumed.begin(), p->assumed.end(), "price_usd"), p->assumed.end());
+}
+
+TEST(SensorCatalog, ParseErrorsNameEntryAndField) {
+  auto r = SensorCatalog::parse(R"({"sensors":[{"name":"x","N":0.1}]})", "f.json");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("sensors[0]"), std::string::npos);
+  EXPECT_NE(r.error().find("\"B\""), std::string::npos);
+  auto bad = SensorCatalog::parse("{not json", "g.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("g.json"), std::string::npos);
+  auto neg = SensorCatalog::parse(R"({"sensors":[{"name":"x","N":-1,"B":0}]})", "h.json");
+  ASSERT_FALSE(neg.ok());
+}
+
+TEST(SensorCatalog, MergeOverridesByName) {
+  SensorCatalog cat = SensorCatalog::builtin();
+  auto extra = SensorCatalog::parse(
+      R"({"sensors":[{"name":"hg-1700","N":0.002,"B":0.0004,"price_usd":18000},
+                     {"name":"MyIMU","N":0.02,"B":0.005,"Tc":50}]})", "extra");
+  ASSERT_TRUE(extra.ok()) << extra.error();
+  const auto before = cat.profiles().size();
+  cat.merge(*extra);
+  EXPECT_EQ(cat.profiles().size(), before + 1);
+  EXPECT_DOUBLE_EQ(cat.find("HG1700")->gyro.N_deg_per_sqrt_s, 0.002);
+  EXPECT_DOUBLE_EQ(cat.find("myimu")->gyro.Tc_s, 50.0);
+}
+
+}  // namespace
+}  // namespace terraloc
