@@ -3,6 +3,13 @@ include(GoogleTest)
 add_executable(terraloc_common_tests
   common/gyro_noise_test.cpp
   common/sensor_catalog_test.cpp
+  common/ukf_test.cpp
 )
 target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtest_main)
 gtest_discover_tests(terraloc_common_tests DISCOVERY_TIMEOUT 60)
+
+# Separate executable: EIGEN_RUNTIME_NO_MALLOC must apply to every Eigen
+# instantiation it links, so it cannot share a binary with other tests.
+add_executable(terraloc_nomalloc_tests common/ukf_nomalloc_test.cpp)
+target_link_libraries(terraloc_nomalloc_tests PRIVATE terraloc::common GTest::gtest_main)
+gtest_discover_tests(terraloc_nomalloc_tests DISCOVERY_TIMEOUT 60)
