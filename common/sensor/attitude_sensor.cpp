@@ -64,4 +64,15 @@ double AttitudeSensor::error_variance(bool include_bias) const {
   return v;
 }
 
+AttitudeErrorModel AttitudeSensor::error_model() const {
+  const auto& g = opts_.gyro;
+  if (opts_.mode == AttitudeMode::kDirect)
+    return {g.N_deg_per_sqrt_s * g.N_deg_per_sqrt_s / dt_, g.B_deg_per_s, g.Tc_s};
+  // Strapdown: the levelled error is a first-order process of time constant τ;
+  // only a small white floor remains (accelerometer noise passed at Δt/τ).
+  const double tau = opts_.leveling_tau_s;
+  const double white = std::pow(opts_.accel_tilt_noise_deg * dt_ / tau, 2);
+  return {white + 1e-8, std::sqrt(error_variance(true)), tau};
+}
+
 }  // namespace terraloc

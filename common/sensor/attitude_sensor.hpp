@@ -14,6 +14,14 @@ namespace terraloc {
 
 enum class AttitudeMode { kDirect, kStrapdown };
 
+/// Second-order description of an attitude error process for estimators:
+/// a white part plus one exponentially correlated part.
+struct AttitudeErrorModel {
+  double white_var_deg2 = 0.0;   ///< per-sample white variance
+  double corr_std_deg = 0.0;     ///< std of the correlated (bias-like) part
+  double corr_time_s = 1.0;      ///< its correlation time
+};
+
 std::string_view to_string(AttitudeMode m);
 std::optional<AttitudeMode> parse_attitude_mode(std::string_view s);
 
@@ -43,6 +51,10 @@ class AttitudeSensor {
   /// white-noise approximation a per-sample filter uses for R.
   /// `include_bias`: add the bias variance (when the filter does not estimate it).
   double error_variance(bool include_bias) const;
+
+  /// White + correlated decomposition of this model's error (for a filter
+  /// that estimates the correlated part as a bias state).
+  AttitudeErrorModel error_model() const;
 
   const AttitudeSensorOptions& options() const { return opts_; }
 

@@ -1,0 +1,85 @@
+// Particle filter over a whole road network (or a region of it) that finds a
+// vehicle whose position is unknown, then hands over to the UKF tracker (the
+// seed's reference [20] initializes the UKF from a particle filter).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/random.hpp"
+#include "map/attitude_map.hpp"
+#include "sensor/attitude_sensor.hpp"
+
+namespace terraloc {
+
+struct ParticleOptions {
+  std::size_t count = 0;            ///< particles; 0 = 2 per metre of road, in [5000, 100000]
+  double v_min_mps = 0.0;           ///< initial speed prior, uniform
+  double v_max_mps = 30.0;
+  double window_s = 0.2;            ///< measurements are averaged over this time per PF update
+  double accel_noise_mps2 = 1.0;    ///< speed random walk between updates
+  double roughen_s_m = 0.25;        ///< jitter after resampling
+  double roughen_v_mps = 0.15;
+  double r_inflation = 2.0;         ///< measurement variance inflation (robustness)
+  double map_error_std_deg = 0.05;  ///< map-vs-road mismatch
+  double odometer_std_mps = 0.2;    ///< used when samples carry a speed
+  /// Convergence test: the heaviest cluster (particles within 3·converge_sigma_m
+  /// of the best one along the same segment chain) holds ≥ converge_weight of
+  /// the weight, its σ_s ≤ converge_sigma_m and σ_v ≤ converge_sigma_v_mps.
+  double converge_sigma_m = 2.0;
+  double converge_sigma_v_mps = 1.0;
+  double converge_weight = 0.9;
+
+  bool IsValid(std::string* why) const;
+};
+
+/// A stretch of one segment where the vehicle may be.
+struct SearchRegion {
+  SegmentId segment;
+  double s_lo, s_hi;
+};
+
+/// Every segment of the map, whole.
+std::vector<SearchRegion> whole_network(const AttitudeMap& map);
+/// Segments within `radius_m` of (seg, s) along the graph, both directions.
+std::vector<SearchRegion> neighbourhood(const AttitudeMap& map, SegmentId seg, double s, double radius_m);
+
+struct ParticleFix {
+  SegmentId segment;
+  double s_m, sigma_s_m, v_mps, sigma_v_mps;
+};
+
+class ParticleLocalizer {
+ public:
+  ParticleLocalizer(const AttitudeMap& map, const std::vector<SearchRegion>& regions,
+                    const ParticleOptions& opts, const AttitudeErrorModel& pitch_error,
+                    std::uint64_t seed);
+
+  /// Feeds one sample (pitch in deg; speed NaN if absent); dt > 0.
+  void step(double dt, double pitch_deg, double speed_mps);
+  /// The fix once the convergence test has passed.
+  const std::optional<ParticleFix>& fix() const { return fix_; }
+  std::size_t particle_count() const { return seg_.size(); }
+  std::size_t updates() const { return updates_; }
+
+ private:
+  void update_window();
+  void resample();
+  void check_convergence();
+  void move(std::size_t i, double ds);
+
+  const AttitudeMap* map_;
+  ParticleOptions o_;
+  AttitudeErrorModel err_;
+  Rng rng_;
+  std::vector<SegmentId> seg_;
+  std::vector<double> s_, v_, logw_;
+  double win_t_ = 0.0, win_sum_ = 0.0, win_speed_ = 0.0;
+  int win_n_ = 0, win_speed_n_ = 0;
+  std::size_t updates_ = 0;
+  std::optional<ParticleFix> fix_;
+};
+
+}  // namespace terraloc

@@ -1,0 +1,375 @@
+// Implementation of the terrain tracker: scale-space UKF updates, intersection
+// hypotheses, divergence detection and particle-filter (re)initialization.
+#include "track/terrain_tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace terraloc {
+
+std::string_view to_string(TrackStatus s) {
+  switch (s) {
+    case TrackStatus::kInitializing: return "initializing";
+    case TrackStatus::kTracking: return "tracking";
+    case TrackStatus::kUncertain: return "uncertain";
+    case TrackStatus::kLost: return "lost";
+  }
+  return "?";
+}
+
+std::string_view to_string(SampleVerdict v) {
+  switch (v) {
+    case SampleVerdict::kAccepted: return "accepted";
+    case SampleVerdict::kGated: return "gated";
+    case SampleVerdict::kRejectedInput: return "rejected_input";
+    case SampleVerdict::kRejectedTime: return "rejected_time";
+  }
+  return "?";
+}
+
+bool TrackerOptions::IsValid(std::string* why) const {
+  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+  if (!(pitch_error.white_var_deg2 > 0) || !std::isfinite(pitch_error.white_var_deg2))
+    return fail("pitch_error.white_var_deg2 must be finite and > 0");
+  if (!(pitch_error.corr_std_deg >= 0) || !(pitch_error.corr_time_s > 0))
+    return fail("pitch_error correlated part must have std >= 0 and time > 0");
+  if (!(accel_noise_mps2 > 0)) return fail("accel_noise_mps2 must be > 0");
+  if (!(odometer_std_mps > 0)) return fail("odometer_std_mps must be > 0");
+  if (!(map_error_std_deg >= 0) || !(map_corr_length_m > 0)) return fail("map error model out of range");
+  if (!(window_per_sigma > 0) || !(fine_window_m > 0) || !(max_window_m >= fine_window_m))
+    return fail("scale-space windows: need window_per_sigma > 0, 0 < fine_window_m <= max_window_m");
+  if (!(nis_gate >= 0)) return fail("nis_gate must be >= 0");
+  if (max_hypotheses < 1) return fail("max_hypotheses must be >= 1");
+  if (!(prune_weight >= 0 && prune_weight < 0.5)) return fail("prune_weight must be in [0, 0.5)");
+  if (!(tracking_sigma_m > 0)) return fail("tracking_sigma_m must be > 0");
+  if (!(nis_average_updates >= 1)) return fail("nis_average_updates must be >= 1");
+  if (!(lost_nis_level > uncertain_nis_level)) return fail("lost_nis_level must exceed uncertain_nis_level");
+  if (!(relocate_radius_m >= 0)) return fail("relocate_radius_m must be >= 0");
+  return particles.IsValid(why) && ukf.IsValid(why);
+}
+
+TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts) : map_(&map), o_(opts) {}
+
+void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
+  Hypothesis h{Ukf<3>(o_.ukf), RoutePath(map_, seg)};
+  const double sb = o_.estimate_bias ? std::max(o_.pitch_error.corr_std_deg, 1e-6) : 1e-9;
+  h.ukf.reset(Eigen::Vector3d(s, v, 0.0), Eigen::Vector3d(sigma_s * sigma_s, sigma_v * sigma_v, sb * sb).asDiagonal());
+  h.route_pos = 0;
+  if (!route_.empty()) {
+    auto it = std::find(route_.begin(), route_.end(), seg);
+    h.route_pos = it == route_.end() ? route_.size() : static_cast<std::size_t>(it - route_.begin());
+  }
+  hyps_.clear();
+  hyps_.push_back(std::move(h));
+  win_n_ = win_nr_ = 0;
+  win_t_ = win_sum_p_ = win_sum_r_ = win_dist_ = win_w_ = 0.0;
+  nis_ema_ = 1.0;
+  updates_since_start_ = recent_updates_ = recent_gated_ = 0;
+}
+
+void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m, double v_mps,
+                                 double sigma_v_mps, double t0_s) {
+  pf_.reset();
+  lost_ = false;
+  t_ = t0_s;
+  init_hypothesis(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
+}
+
+void TerrainTracker::start_unknown(double t0_s, std::uint64_t seed) {
+  hyps_.clear();
+  lost_ = false;
+  t_ = t0_s;
+  seed_ = seed;
+  pf_ = std::make_unique<ParticleLocalizer>(*map_, whole_network(*map_), o_.particles, o_.pitch_error, seed);
+}
+
+void TerrainTracker::relocate(double t, bool global) {
+  const Hypothesis& b = best();
+  const auto regions = global ? whole_network(*map_)
+                              : neighbourhood(*map_, b.path.current(), std::max(0.0, b.ukf.state()(0)),
+                                              o_.relocate_radius_m);
+  ParticleOptions po = o_.particles;
+  po.v_min_mps = std::max(0.0, b.ukf.state()(1) - 5.0);
+  po.v_max_mps = b.ukf.state()(1) + 5.0;
+  pf_ = std::make_unique<ParticleLocalizer>(*map_, regions, po, o_.pitch_error,
+                                            seed_ + 7919 * (counters_.relocations + 1));
+  lost_ = true;
+  (void)t;
+}
+
+const TerrainTracker::Hypothesis& TerrainTracker::best() const {
+  return *std::max_element(hyps_.begin(), hyps_.end(),
+                           [](const Hypothesis& a, const Hypothesis& b) { return a.logw < b.logw; });
+}
+
+double TerrainTracker::sigma_s() const { return std::sqrt(std::max(0.0, best().ukf.covariance()(0, 0))); }
+
+void TerrainTracker::predict(double dt, double speed) {
+  const double q = o_.accel_noise_mps2 * o_.accel_noise_mps2;
+  const double phi = o_.estimate_bias ? std::exp(-dt / o_.pitch_error.corr_time_s) : 1.0;
+  Eigen::Matrix3d Q = Eigen::Matrix3d::Zero();
+  Q(0, 0) = q * dt * dt * dt / 3.0;
+  Q(0, 1) = Q(1, 0) = q * dt * dt / 2.0;
+  Q(1, 1) = q * dt;
+  if (o_.estimate_bias) Q(2, 2) = o_.pitch_error.corr_std_deg * o_.pitch_error.corr_std_deg * (1 - phi * phi);
+  const auto f = [dt, phi](const Eigen::Vector3d& x) -> Eigen::Vector3d {
+    return {x(0) + x(1) * dt, x(1), phi * x(2)};
+  };
+  for (auto& h : hyps_) {
+    (void)h.ukf.predict(f, Q);
+    if (std::isfinite(speed)) {
+      (void)h.ukf.update<1>([](const Eigen::Vector3d& x) { return Eigen::Matrix<double, 1, 1>(x(1)); },
+                            Eigen::Matrix<double, 1, 1>(speed),
+                            Eigen::Matrix<double, 1, 1>(o_.odometer_std_mps * o_.odometer_std_mps));
+    }
+    // Move the origin to the next segment once the estimate has passed the end.
+    while (h.path.current_index() + 1 < h.path.size() && h.ukf.state()(0) >= h.path.current_length()) {
+      h.ukf.mutable_state()(0) -= h.path.advance();
+    }
+  }
+}
+
+void TerrainTracker::extend_and_branch(double t) {
+  const std::size_t n = hyps_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int guard = 0; guard < 4; ++guard) {
+      Hypothesis& h = hyps_[i];
+      const double reach = h.ukf.state()(0) + 3.0 * std::sqrt(h.ukf.covariance()(0, 0)) + 10.0;
+      if (h.path.end_distance() >= reach || h.path.full()) break;
+      const SegmentId last = h.path.last();
+      if (!route_.empty() && h.route_pos + 1 < route_.size()) {
+        h.route_pos++;
+        h.path.append(route_[h.route_pos]);
+        continue;
+      }
+      const Segment& sg = map_->segment(last);
+      std::vector<SegmentId> next;
+      for (SegmentId o : map_->outgoing(sg.end))
+        if (o != sg.reverse) next.push_back(o);
+      if (next.empty() && sg.reverse != kNoSegment) next.push_back(sg.reverse);
+      if (next.empty()) break;  // dead end
+      if (next.size() > 1) {
+        counters_.branch_points++;
+        const double split = std::log(static_cast<double>(next.size()));
+        for (std::size_t k = 1; k < next.size(); ++k) {
+          Hypothesis c = hyps_[i];
+          c.path.append(next[k]);
+          c.logw -= split;
+          c.branched_at = t;
+          c.branch_node = sg.end;
+          c.branch_candidates = next.size();
+          hyps_.push_back(std::move(c));
+        }
+        Hypothesis& h0 = hyps_[i];
+        h0.logw -= split;
+        h0.branched_at = t;
+        h0.branch_node = sg.end;
+        h0.branch_candidates = next.size();
+        h0.path.append(next[0]);
+      } else {
+        h.path.append(next[0]);
+      }
+    }
+  }
+}
+
+template <int NZ, typename H>
+void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& z,
+                                  const Eigen::Matrix<double, NZ, NZ>& R) {
+  const Hypothesis* b = &best();
+  bool best_gated = false;
+  double best_nis = 0.0;
+  for (auto& h : hyps_) {
+    typename Ukf<3>::template Innovation<NZ> inn;
+    const RoutePath& path = h.path;
+    const UkfStatus st = h.ukf.template update<NZ>([&](const Eigen::Vector3d& x) { return hfun(path, x); }, z, R,
+                                                   o_.nis_gate, &inn);
+    if (st == UkfStatus::kOk || st == UkfStatus::kCovarianceRepaired || st == UkfStatus::kGated) {
+      const double logdet = std::log(std::max(inn.S.determinant(), 1e-300));
+      h.logw += -0.5 * (std::min(inn.nis, 400.0) + logdet);
+    }
+    if (&h == b) {
+      best_gated = st == UkfStatus::kGated;
+      best_nis = inn.nis;
+    }
+  }
+  counters_.updates++;
+  updates_since_start_++;
+  last_nis_ = best_nis;
+  const double a = 1.0 / o_.nis_average_updates;
+  nis_ema_ = (1 - a) * nis_ema_ + a * std::min(best_nis / NZ, 100.0);
+  recent_updates_++;
+  if (best_gated) {
+    recent_gated_++;
+    counters_.gated++;
+  }
+}
+
+void TerrainTracker::update_fine(const AttitudeSample& z) {
+  const Hypothesis& b = best();
+  const double v = std::max(b.ukf.state()(1), 0.0);
+  const double sv = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
+  if (v + 2 * sv < 0.3) return;  // standing still: repeated looks at one spot carry no news
+  const double per_corr = std::clamp(o_.map_corr_length_m / std::max(v * dt_, 1e-3), 1.0, 1000.0);
+  const auto& pe = o_.pitch_error;
+  const double Rp = pe.white_var_deg2 + (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg) +
+                    o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
+  const bool roll = o_.use_roll && std::isfinite(z.roll_deg) && b.path.has_roll();
+  if (roll) {
+    const auto& re = o_.roll_error;
+    const double Rr = re.white_var_deg2 + re.corr_std_deg * re.corr_std_deg +
+                      o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
+    apply_update<2>(
+        [](const RoutePath& p, const Eigen::Vector3d& x) {
+          return Eigen::Vector2d(p.pitch(x(0)) + x(2), p.roll(x(0)));
+        },
+        Eigen::Vector2d(z.pitch_deg, z.roll_deg), Eigen::Vector2d(Rp, Rr).asDiagonal().toDenseMatrix());
+  } else {
+    apply_update<1>(
+        [](const RoutePath& p, const Eigen::Vector3d& x) {
+          return Eigen::Matrix<double, 1, 1>(p.pitch(x(0)) + x(2));
+        },
+        Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp));
+  }
+}
+
+void TerrainTracker::update_window() {
+  const double T = win_t_;
+  const double zbar = win_sum_p_ / win_n_;
+  const auto& pe = o_.pitch_error;
+  const double Rp = pe.white_var_deg2 / win_n_ + (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg) +
+                    o_.map_error_std_deg * o_.map_error_std_deg * std::min(1.0, o_.map_corr_length_m / win_w_);
+  apply_update<1>(
+      [T](const RoutePath& p, const Eigen::Vector3d& x) {
+        const double d = std::max(x(1), 0.0) * T;
+        return Eigen::Matrix<double, 1, 1>(p.pitch_mean(x(0) - d, x(0)) + x(2));
+      },
+      Eigen::Matrix<double, 1, 1>(zbar), Eigen::Matrix<double, 1, 1>(Rp));
+  win_n_ = win_nr_ = 0;
+  win_t_ = win_sum_p_ = win_sum_r_ = win_dist_ = win_w_ = 0.0;
+}
+
+void TerrainTracker::normalize_and_prune(double t) {
+  double mx = -1e300;
+  for (const auto& h : hyps_) mx = std::max(mx, h.logw);
+  double sum = 0.0;
+  for (auto& h : hyps_) {
+    h.logw -= mx;
+    sum += std::exp(h.logw);
+  }
+  const double floor = std::log(o_.prune_weight * sum);
+  std::erase_if(hyps_, [&](const Hypothesis& h) { return h.logw < floor; });
+  if (hyps_.size() > o_.max_hypotheses) {
+    std::sort(hyps_.begin(), hyps_.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.logw > b.logw; });
+    hyps_.resize(o_.max_hypotheses);
+  }
+  if (hyps_.size() == 1 && std::isfinite(hyps_[0].branched_at)) {
+    Hypothesis& h = hyps_[0];
+    // The chosen branch is the segment that follows the branch node on its path.
+    SegmentId chosen = kNoSegment;
+    for (std::size_t i = 0; i < h.path.size(); ++i)
+      if (map_->segment(h.path.at(i)).start == h.branch_node) chosen = h.path.at(i);
+    decisions_.push_back({t, h.branch_node, chosen, h.branch_candidates, t - h.branched_at});
+    h.branched_at = NAN;
+  }
+}
+
+void TerrainTracker::check_divergence(double t) {
+  if (recent_updates_ >= 50) {
+    const bool gating_storm = recent_gated_ * 2 > recent_updates_;
+    recent_updates_ = recent_gated_ = 0;
+    if (gating_storm && updates_since_start_ >= o_.min_updates_before_lost) {
+      relocate(t, o_.relocate_radius_m <= 0);
+      return;
+    }
+  }
+  if (updates_since_start_ >= o_.min_updates_before_lost && nis_ema_ > o_.lost_nis_level)
+    relocate(t, o_.relocate_radius_m <= 0);
+}
+
+SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
+  if (!std::isfinite(z.t_s) || !std::isfinite(z.pitch_deg) || std::isinf(z.roll_deg) ||
+      std::isinf(z.speed_mps) || (std::isfinite(z.speed_mps) && z.speed_mps < 0)) {
+    counters_.rejected_input++;
+    return SampleVerdict::kRejectedInput;
+  }
+  if (std::isfinite(t_) && !(z.t_s > t_)) {
+    counters_.rejected_time++;
+    return SampleVerdict::kRejectedTime;
+  }
+  const double dt = std::isfinite(t_) ? z.t_s - t_ : 0.0;
+  t_ = z.t_s;
+  if (dt > 0) dt_ = dt;
+  counters_.accepted++;
+
+  if (pf_) {
+    if (dt > 0) pf_->step(dt, z.pitch_deg, z.speed_mps);
+    if (!hyps_.empty() && dt > 0) predict(dt, z.speed_mps);
+    if (pf_->fix()) {
+      const ParticleFix f = *pf_->fix();
+      if (lost_) counters_.relocations++;
+      if (!std::isfinite(converged_at_)) converged_at_ = z.t_s;
+      init_hypothesis(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
+      pf_.reset();
+      lost_ = false;
+    }
+    return SampleVerdict::kAccepted;
+  }
+  if (hyps_.empty()) return SampleVerdict::kAccepted;
+
+  if (dt > 0) predict(dt, z.speed_mps);
+  extend_and_branch(z.t_s);
+
+  const std::size_t gated_before = counters_.gated;
+  const double w = std::clamp(o_.window_per_sigma * sigma_s(), 0.0, o_.max_window_m);
+  if (win_n_ == 0 && w < o_.fine_window_m) {
+    if (dt > 0) update_fine(z);
+  } else {
+    if (win_n_ == 0) win_w_ = std::max(w, o_.fine_window_m);
+    win_t_ += dt;
+    win_sum_p_ += z.pitch_deg;
+    win_n_++;
+    win_dist_ += std::max(best().ukf.state()(1), 0.0) * dt;
+    if (win_dist_ >= win_w_ && win_n_ >= 2) update_window();
+    else if (win_t_ > 5.0) {  // standing still inside a window: drop it
+      win_n_ = 0;
+      win_t_ = win_sum_p_ = win_dist_ = 0.0;
+    }
+  }
+  normalize_and_prune(z.t_s);
+  check_divergence(z.t_s);
+  return counters_.gated > gated_before ? SampleVerdict::kGated : SampleVerdict::kAccepted;
+}
+
+TrackEstimate TerrainTracker::estimate() const {
+  TrackEstimate e;
+  e.t_s = t_;
+  e.nis = last_nis_;
+  e.nis_average = nis_ema_;
+  e.hypotheses = hyps_.size();
+  if (hyps_.empty()) {
+    e.status = TrackStatus::kInitializing;
+    return e;
+  }
+  const Hypothesis& b = best();
+  const auto& x = b.ukf.state();
+  const auto& P = b.ukf.covariance();
+  e.segment = b.path.current();
+  e.s_m = std::clamp(x(0), 0.0, b.path.current_length());
+  e.sigma_s_m = std::sqrt(std::max(P(0, 0), 0.0));
+  e.v_mps = x(1);
+  e.sigma_v_mps = std::sqrt(std::max(P(1, 1), 0.0));
+  e.bias_deg = x(2);
+  e.cov_sv = P.topLeftCorner<2, 2>();
+  e.scale_m = win_n_ > 0 ? win_w_ : 0.0;
+  double sum = 0.0;
+  for (const auto& h : hyps_) sum += std::exp(h.logw);
+  const double wbest = std::exp(b.logw) / sum;
+  if (pf_) e.status = lost_ ? TrackStatus::kLost : TrackStatus::kInitializing;
+  else if (wbest >= 0.95 && e.sigma_s_m <= o_.tracking_sigma_m && nis_ema_ <= o_.uncertain_nis_level)
+    e.status = TrackStatus::kTracking;
+  else e.status = TrackStatus::kUncertain;
+  return e;
+}
+
+}  // namespace terraloc

@@ -1,0 +1,167 @@
+// The terrain tracker: a bank of UKF hypotheses on [s, v, b] that follows a
+// vehicle along the road network by matching measured attitude against the
+// map, branching at intersections and recovering through the particle filter.
+#pragma once
+
+#include <cmath>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "filter/ukf.hpp"
+#include "map/attitude_map.hpp"
+#include "sensor/attitude_sensor.hpp"
+#include "track/particle_localizer.hpp"
+#include "track/route_path.hpp"
+
+namespace terraloc {
+
+/// initializing: the particle filter is searching an unknown start.
+/// tracking: one hypothesis holds ≥ 95 % of the weight, σ_s ≤ tracking_sigma_m
+///   and the innovation level (NIS average) is normal.
+/// uncertain: a fix exists but one of those conditions fails.
+/// lost: the innovations showed divergence; the particle filter is relocating.
+enum class TrackStatus { kInitializing, kTracking, kUncertain, kLost };
+std::string_view to_string(TrackStatus s);
+
+struct TrackerOptions {
+  AttitudeErrorModel pitch_error;    ///< from AttitudeSensor::error_model()
+  AttitudeErrorModel roll_error;     ///< used when the map has roll and use_roll
+  bool use_roll = true;
+  /// Estimate the correlated attitude error as a bias state b (Gauss–Markov
+  /// with the sensor's correlation time). Off: b is held at 0 and its variance
+  /// goes into R, as the seed did.
+  bool estimate_bias = false;
+  double accel_noise_mps2 = 0.8;     ///< white acceleration noise density of the speed model
+  double odometer_std_mps = 0.1;     ///< speed measurement noise when the vehicle sends speed
+  double map_error_std_deg = 0.05;   ///< map-vs-road mismatch (map-building error, lane offset)
+  double map_corr_length_m = 2.7;    ///< its correlation length (≈ wheelbase)
+  /// Scale space: the map is compared at resolution w = window_per_sigma·σ_s,
+  /// clamped to [fine_window_m, max_window_m]; below fine_window_m every sample
+  /// updates against the full-resolution map.
+  double window_per_sigma = 2.0;
+  double fine_window_m = 1.0;
+  double max_window_m = 25.0;
+  double nis_gate = 25.0;            ///< reject an update with NIS above this (0 = off)
+  std::size_t max_hypotheses = 8;
+  double prune_weight = 1e-4;        ///< drop hypotheses below this normalized weight
+  double tracking_sigma_m = 3.0;
+  double nis_average_updates = 50;   ///< EMA length of the NIS divergence monitor
+  double lost_nis_level = 4.0;       ///< EMA of NIS per measurement dimension above this = lost
+  double uncertain_nis_level = 2.0;
+  std::size_t min_updates_before_lost = 100;
+  double relocate_radius_m = 300.0;  ///< local particle search after a loss (0 = whole network)
+  ParticleOptions particles;
+  UkfOptions ukf;
+
+  bool IsValid(std::string* why) const;
+};
+
+/// One IMU attitude sample as the tracker consumes it.
+struct AttitudeSample {
+  double t_s = 0.0;
+  double pitch_deg = 0.0;
+  double roll_deg = NAN;   ///< NaN when absent
+  double speed_mps = NAN;  ///< odometer speed, NaN when absent
+};
+
+enum class SampleVerdict { kAccepted, kGated, kRejectedInput, kRejectedTime };
+std::string_view to_string(SampleVerdict v);
+
+struct TrackEstimate {
+  double t_s = 0.0;
+  SegmentId segment = kNoSegment;
+  double s_m = 0.0, sigma_s_m = 0.0;
+  double v_mps = 0.0, sigma_v_mps = 0.0;
+  double bias_deg = 0.0;
+  TrackStatus status = TrackStatus::kInitializing;
+  double nis = 0.0;            ///< of the last update
+  double nis_average = 1.0;    ///< divergence monitor (per measurement dimension)
+  std::size_t hypotheses = 0;
+  double scale_m = 0.0;        ///< map resolution in use (0 = full resolution)
+  Eigen::Matrix2d cov_sv = Eigen::Matrix2d::Identity();
+};
+
+/// A resolved intersection: which outgoing segment won and when.
+struct BranchDecision {
+  double t_s;
+  NodeId node;
+  SegmentId chosen;
+  std::size_t candidates;
+  double decided_after_s;  ///< time from branching to decision
+};
+
+struct TrackerCounters {
+  std::size_t accepted = 0, gated = 0, rejected_input = 0, rejected_time = 0;
+  std::size_t updates = 0, relocations = 0, branch_points = 0;
+};
+
+class TerrainTracker {
+ public:
+  TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts);
+
+  /// Known start: (segment, s) with σ_s, speed v with σ_v, at time t0.
+  void start_known(SegmentId segment, double s_m, double sigma_s_m, double v_mps, double sigma_v_mps,
+                   double t0_s);
+  /// Unknown start: the particle filter searches the whole network.
+  void start_unknown(double t0_s, std::uint64_t seed);
+  /// Follow this segment sequence at intersections (first = the start segment).
+  void set_route(std::vector<SegmentId> route) { route_ = std::move(route); }
+
+  /// Processes one sample in time order. Bad input (NaN/Inf pitch, time not
+  /// increasing) is rejected with a verdict and changes nothing.
+  SampleVerdict step(const AttitudeSample& z);
+
+  TrackEstimate estimate() const;
+  const TrackerCounters& counters() const { return counters_; }
+  const std::vector<BranchDecision>& decisions() const { return decisions_; }
+  /// Time at which the particle filter first handed over (NaN if not yet / not used).
+  double converged_at_s() const { return converged_at_; }
+
+ private:
+  struct Hypothesis {
+    Ukf<3> ukf;
+    RoutePath path;
+    double logw = 0.0;
+    std::size_t route_pos = 0;   ///< index into route_ of path.last()
+    double branched_at = NAN;
+    NodeId branch_node = 0;
+    std::size_t branch_candidates = 0;
+  };
+
+  void init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v);
+  void predict(double dt, double speed);
+  void update_fine(const AttitudeSample& z);
+  void update_window();
+  template <int NZ, typename H>
+  void apply_update(H&& h, const Eigen::Matrix<double, NZ, 1>& z, const Eigen::Matrix<double, NZ, NZ>& R);
+  void extend_and_branch(double t);
+  void normalize_and_prune(double t);
+  void check_divergence(double t);
+  void relocate(double t, bool global);
+  const Hypothesis& best() const;
+  double sigma_s() const;
+
+  const AttitudeMap* map_;
+  TrackerOptions o_;
+  std::vector<SegmentId> route_;
+  std::vector<Hypothesis> hyps_;
+  std::unique_ptr<ParticleLocalizer> pf_;
+  bool lost_ = false;
+  double t_ = NAN;
+  double dt_ = 0.01;  // last sample interval
+  double converged_at_ = NAN;
+  std::uint64_t seed_ = 1;
+  // Windowed (coarse-scale) measurement accumulator.
+  double win_w_ = 0.0, win_t_ = 0.0, win_sum_p_ = 0.0, win_sum_r_ = 0.0, win_dist_ = 0.0;
+  int win_n_ = 0, win_nr_ = 0;
+  double last_nis_ = 0.0, nis_ema_ = 1.0;
+  std::size_t updates_since_start_ = 0;
+  std::size_t recent_updates_ = 0, recent_gated_ = 0;
+  TrackerCounters counters_;
+  std::vector<BranchDecision> decisions_;
+};
+
+}  // namespace terraloc

@@ -1,0 +1,71 @@
+// One offline tracking run: simulate a drive on a realisation of the road,
+// corrupt its attitude with a sensor model, track it, and score the tracker
+// against the truth and against the posterior Cramér–Rao bound.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/status.hpp"
+#include "map/attitude_map.hpp"
+#include "map/synth_profile.hpp"
+#include "sensor/attitude_sensor.hpp"
+#include "track/drive_sim.hpp"
+#include "track/terrain_tracker.hpp"
+
+namespace terraloc {
+
+struct RunOptions {
+  AttitudeSensorOptions sensor;     ///< gyro profile and attitude mode
+  DriveOptions drive;
+  PerturbOptions road;              ///< how the driven road differs from the map
+  TrackerOptions tracker;           ///< error models are filled from `sensor` by run_tracking()
+  bool unknown_start = false;       ///< particle-filter initialization over the network
+  bool route_hint = false;          ///< give the tracker the driven route
+  bool odometer = false;            ///< the vehicle sends its speed
+  double odometer_noise_mps = 0.05;
+  double init_sigma_s_m = 2.0;      ///< known start: initial uncertainty
+  double init_sigma_v_mps = 1.0;
+  std::uint64_t seed = 1;
+  bool keep_series = false;         ///< keep the per-sample error series (for plots)
+};
+
+struct RunSeriesPoint {
+  double t_s, error_m, sigma_m, pcrb_m;
+  TrackStatus status;
+};
+
+struct RunResult {
+  std::size_t samples = 0, scored_samples = 0;
+  double distance_m = 0.0;
+  double mean_abs_error_m = 0.0, rms_error_m = 0.0, error_variance_m2 = 0.0, max_abs_error_m = 0.0;
+  double mean_error_m = 0.0;
+  double pcrb_rms_m = 0.0;          ///< √(mean PCRB of s) over the scored samples
+  double converged_after_m = 0.0;   ///< distance driven before the first fix (0: known start)
+  double converged_after_s = 0.0;
+  bool converged = false;
+  double nees_mean = 0.0, nis_mean = 0.0;
+  double nees_lo = 0.0, nees_hi = 0.0;  ///< 95 % band of the mean NEES (2 dof, samples taken as independent)
+  double tracking_fraction = 0.0;       ///< share of scored samples with status tracking
+  double final_abs_error_m = 0.0;
+  std::size_t wrong_branch_samples = 0;
+  std::size_t branch_decisions = 0, branch_decisions_correct = 0;
+  TrackerCounters counters;
+  std::vector<RunSeriesPoint> series;
+};
+
+/// Tracker options for a sensor: measurement error models from its attitude
+/// model, everything else from `base`.
+TrackerOptions tracker_options_for(const AttitudeSensorOptions& sensor, double rate_hz, TrackerOptions base);
+
+/// Runs the whole experiment; deterministic per options.seed.
+Result<RunResult> run_tracking(const AttitudeMap& map, const RunOptions& opts);
+
+/// Along-road error (true − estimated distance) of an estimate against a drive
+/// at sample k; a wrong branch counts the distance via the shared junction.
+/// Sets *wrong_branch when the estimate is not on the driven route.
+double along_road_error(const AttitudeMap& map, const Drive& drive, std::size_t k, SegmentId est_seg,
+                        double est_s, bool* wrong_branch);
+
+}  // namespace terraloc
