@@ -4,6 +4,13 @@ add_library(terraloc_common STATIC
   sensor/gyro_noise.cpp
   sensor/attitude_sensor.cpp
   sensor/sensor_catalog.cpp
+  map/attitude_map.cpp
+  map/map_builder.cpp
+  map/road_roughness.cpp
+  map/synth_profile.cpp
+  map/synth_network.cpp
+  map/survey_import.cpp
+  map/map_store.cpp
 )
 add_library(terraloc::common ALIAS terraloc_common)
 terraloc_embed(terraloc_common terraloc_sensors_json ${CMAKE_CURRENT_SOURCE_DIR}/data/sensors.json)
@@ -11,4 +18,4 @@ target_include_directories(terraloc_common PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 target_link_libraries(terraloc_common
   PUBLIC terraloc::options Eigen3::Eigen
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt SQLite::SQLite3 GeographicLib::GeographicLib)
