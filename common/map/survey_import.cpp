@@ -1,0 +1,261 @@
+// Survey import: CSV parsing, stationary/gap handling, smoothing, resampling.
+#include "map/survey_import.hpp"
+
+#include <GeographicLib/LocalCartesian.hpp>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+#include "map/map_builder.hpp"
+
+namespace terraloc {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct Fix {
+  std::size_t row;
+  double t, lat, lon, elev, pitch, roll;
+};
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : line) {
+    if (c == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else if (c != '\r') {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  for (auto& s : out) {
+    const auto a = s.find_first_not_of(" \t\"");
+    const auto b = s.find_last_not_of(" \t\"");
+    s = a == std::string::npos ? "" : s.substr(a, b - a + 1);
+  }
+  return out;
+}
+
+Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& cols, bool* has_pitch,
+                                  bool* has_roll) {
+  std::ifstream in(path);
+  if (!in) return Error{fmt::format("{}: cannot open", path)};
+  std::string line;
+  std::vector<std::string> header;
+  while (std::getline(in, line))
+    if (!line.empty() && line[0] != '#') {
+      header = split(line);
+      break;
+    }
+  if (header.empty()) return Error{fmt::format("{}: no header line", path)};
+  auto find = [&](const std::string& name) -> int {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+  };
+  std::string names;
+  for (const auto& h : header) names += (names.empty() ? "" : ",") + h;
+  int idx[6];
+  const std::string* req[4] = {&cols.time, &cols.lat, &cols.lon, &cols.elev};
+  for (int i = 0; i < 4; ++i) {
+    idx[i] = find(*req[i]);
+    if (idx[i] < 0) return Error{fmt::format("{}: header has no column '{}' (columns: {})", path, *req[i], names)};
+  }
+  const std::string pitch_name = cols.pitch.empty() ? "pitch_deg" : cols.pitch;
+  const std::string roll_name = cols.roll.empty() ? "roll_deg" : cols.roll;
+  idx[4] = find(pitch_name);
+  idx[5] = find(roll_name);
+  if (!cols.pitch.empty() && idx[4] < 0)
+    return Error{fmt::format("{}: header has no column '{}' (columns: {})", path, cols.pitch, names)};
+  if (!cols.roll.empty() && idx[5] < 0)
+    return Error{fmt::format("{}: header has no column '{}' (columns: {})", path, cols.roll, names)};
+  *has_pitch = idx[4] >= 0;
+  *has_roll = idx[5] >= 0;
+  const std::string col_names[6] = {cols.time, cols.lat, cols.lon, cols.elev, pitch_name, roll_name};
+
+  std::vector<Fix> fixes;
+  std::size_t row = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line == "\r") continue;
+    ++row;
+    const auto f = split(line);
+    if (f.size() != header.size())
+      return Error{fmt::format("{}: row {}: {} fields, header has {}", path, row, f.size(), header.size())};
+    double v[6] = {kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
+    for (int c = 0; c < 6; ++c) {
+      if (idx[c] < 0) continue;
+      const std::string& s = f[static_cast<std::size_t>(idx[c])];
+      if (s.empty() && c >= 4) continue;  // attitude may be missing on some rows
+      char* end = nullptr;
+      v[c] = std::strtod(s.c_str(), &end);
+      if (s.empty() || end == nullptr || *end != '\0' || !std::isfinite(v[c]))
+        return Error{fmt::format("{}: row {}, column '{}': '{}' is not a finite number", path, row, col_names[c], s)};
+    }
+    if (std::fabs(v[1]) > 90.0 || std::fabs(v[2]) > 180.0)
+      return Error{fmt::format("{}: row {}, column '{}': latitude/longitude out of range", path, row,
+                               std::fabs(v[1]) > 90.0 ? cols.lat : cols.lon)};
+    if (!fixes.empty() && v[0] < fixes.back().t)
+      return Error{fmt::format("{}: row {}, column '{}': time goes backwards ({} after {})", path, row, cols.time,
+                               v[0], fixes.back().t)};
+    fixes.push_back({row, v[0], v[1], v[2], v[3], v[4], v[5]});
+  }
+  if (fixes.size() < 2) return Error{fmt::format("{}: fewer than 2 data rows", path)};
+  return fixes;
+}
+
+/// Linear interpolation of y(x) at xq (x increasing); NaN-aware: NaN if a bracket is NaN.
+double interp(const std::vector<double>& x, const std::vector<double>& y, double xq) {
+  const auto it = std::upper_bound(x.begin(), x.end(), xq);
+  std::size_t i = std::clamp<std::size_t>(static_cast<std::size_t>(it - x.begin()), 1, x.size() - 1) - 1;
+  const double d = x[i + 1] - x[i];
+  const double f = d > 0 ? std::clamp((xq - x[i]) / d, 0.0, 1.0) : 0.0;
+  return y[i] + f * (y[i + 1] - y[i]);
+}
+
+/// Gaussian smoothing (σ in samples) with the kernel renormalised at the ends.
+std::vector<double> gaussian_smooth(const std::vector<double>& z, double sigma) {
+  if (sigma <= 0) return z;
+  const int r = static_cast<int>(std::ceil(3.0 * sigma));
+  std::vector<double> w(static_cast<std::size_t>(r) + 1);
+  for (int i = 0; i <= r; ++i) w[static_cast<std::size_t>(i)] = std::exp(-0.5 * i * i / (sigma * sigma));
+  std::vector<double> out(z.size());
+  const auto n = static_cast<int>(z.size());
+  for (int k = 0; k < n; ++k) {
+    double s = 0, ws = 0;
+    for (int j = std::max(0, k - r); j <= std::min(n - 1, k + r); ++j) {
+      const double wj = w[static_cast<std::size_t>(std::abs(j - k))];
+      s += wj * z[static_cast<std::size_t>(j)];
+      ws += wj;
+    }
+    out[static_cast<std::size_t>(k)] = s / ws;
+  }
+  return out;
+}
+
+}  // namespace
+
+bool SurveyOptions::IsValid(std::string* why) const {
+  auto bad = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(spacing_m >= 0.05 && spacing_m <= 50)) return bad("spacing must be in [0.05, 50] m");
+  if (!(min_step_m >= 0 && gap_time_s > 0 && gap_distance_m > 0 && max_gap_m >= 0)) return bad("gap/step thresholds must be ≥ 0");
+  if (!(elevation_sigma_m >= 0 && elevation_sigma_m < 1000)) return bad("elevation sigma must be in [0, 1000) m");
+  if (columns.time.empty() || columns.lat.empty() || columns.lon.empty() || columns.elev.empty())
+    return bad("time/lat/lon/elev column names must not be empty");
+  return true;
+}
+
+Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const SurveyOptions& opt) {
+  std::string why;
+  if (!opt.IsValid(&why)) return Error{"survey options: " + why};
+  if (paths.empty()) return Error{"no survey files given"};
+  SurveyImport out;
+  GeographicLib::LocalCartesian lc;
+  MapBuilder b;
+  for (std::size_t fi = 0; fi < paths.size(); ++fi) {
+    const std::string& path = paths[fi];
+    bool has_pitch = false, has_roll = false;
+    auto fr = read_csv(path, opt.columns, &has_pitch, &has_roll);
+    if (!fr) return Error{fr.error()};
+    const std::vector<Fix>& fixes = *fr;
+    if (fi == 0) {
+      lc.Reset(fixes[0].lat, fixes[0].lon, fixes[0].elev);
+      b = MapBuilder(GeoOrigin{fixes[0].lat, fixes[0].lon, fixes[0].elev}, opt.spacing_m);
+    }
+    SurveyReport rep;
+    rep.source = path;
+    rep.rows = fixes.size();
+    // Keep a fix only once the vehicle has moved min_step_m from the last kept one.
+    std::vector<Eigen::Vector2d> xy;
+    std::vector<double> s, elev, pitch, roll;
+    const Fix* last = nullptr;
+    for (const Fix& f : fixes) {
+      double x = 0, y = 0, z = 0;
+      lc.Forward(f.lat, f.lon, f.elev, x, y, z);
+      const Eigen::Vector2d p(x, y);
+      if (last != nullptr) {
+        const double d = (p - xy.back()).norm();
+        if (d < opt.min_step_m || f.t == last->t) {
+          ++rep.dropped;
+          continue;
+        }
+        const double dt = f.t - last->t;
+        if (d > opt.gap_distance_m || (dt > opt.gap_time_s && d > 2.0 * opt.min_step_m)) {
+          if (d > opt.max_gap_m)
+            return Error{fmt::format("{}: row {}: GPS gap of {:.1f} m over {:.1f} s exceeds the {:.0f} m bridging limit",
+                                     path, f.row, d, dt, opt.max_gap_m)};
+          rep.gaps.push_back({f.row, f.t, dt, d});
+          rep.gap_length_m += d;
+        }
+        s.push_back(s.back() + d);
+      } else {
+        s.push_back(0.0);
+      }
+      xy.push_back(p);
+      elev.push_back(f.elev);
+      pitch.push_back(f.pitch);
+      roll.push_back(f.roll);
+      last = &f;
+    }
+    rep.kept = xy.size();
+    if (xy.size() < 2 || s.back() < 2.0 * opt.spacing_m)
+      return Error{fmt::format("{}: the vehicle never moves ({} fixes kept, {:.2f} m)", path, xy.size(), s.back())};
+    const double L = s.back();
+    rep.length_m = L;
+    const std::size_t n = static_cast<std::size_t>(std::round(L / opt.spacing_m)) + 1;
+    const double h = L / static_cast<double>(n - 1);
+    std::vector<double> zg(n);
+    for (std::size_t k = 0; k < n; ++k) zg[k] = interp(s, elev, static_cast<double>(k) * h);
+    const std::vector<double> zs = gaussian_smooth(zg, opt.elevation_sigma_m / h);
+    double res2 = 0;
+    std::vector<double> sg(n);
+    for (std::size_t k = 0; k < n; ++k) sg[k] = static_cast<double>(k) * h;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double r = elev[i] - interp(sg, zs, s[i]);
+      res2 += r * r;
+    }
+    rep.elevation_residual_std_m = std::sqrt(res2 / static_cast<double>(s.size()));
+
+    SegmentSpec spec;
+    spec.start = b.add_node(xy.front());
+    spec.end = b.add_node(xy.back());
+    spec.polyline = xy;
+    spec.length_m = L;
+    spec.name = std::filesystem::path(path).stem().string();
+    spec.pitch_deg.resize(n);
+    std::size_t measured = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t k0 = k == 0 ? 0 : k - 1, k1 = std::min(n - 1, k + 1);
+      const double derived = std::atan((zs[k1] - zs[k0]) / (static_cast<double>(k1 - k0) * h)) * 180.0 / std::numbers::pi;
+      const double m = has_pitch ? interp(s, pitch, sg[k]) : kNaN;
+      measured += std::isfinite(m) ? 1 : 0;
+      spec.pitch_deg[k] = static_cast<float>(std::isfinite(m) ? m : derived);
+    }
+    rep.pitch_measured = has_pitch && measured == n;
+    if (has_roll) {
+      spec.roll_deg.resize(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        const double r = interp(s, roll, sg[k]);
+        spec.roll_deg[k] = static_cast<float>(std::isfinite(r) ? r : 0.0);
+      }
+      rep.roll_measured = true;
+    }
+    auto added = b.add_segment(spec);
+    if (!added) return Error{fmt::format("{}: {}", path, added.error())};
+    out.reports.push_back(std::move(rep));
+  }
+  auto m = b.build();
+  if (!m) return Error{m.error()};
+  out.map = std::move(m).value();
+  return out;
+}
+
+}  // namespace terraloc
