@@ -4,7 +4,7 @@ add_library(terraloc_options INTERFACE)
 add_library(terraloc::options ALIAS terraloc_options)
 target_compile_features(terraloc_options INTERFACE cxx_std_20)
 target_compile_options(terraloc_options INTERFACE
-  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wshadow -Wfloat-conversion>
   $<$<BOOL:${TERRALOC_WERROR}>:-Werror>)
 if(TERRALOC_SANITIZE)
   target_compile_options(terraloc_options INTERFACE

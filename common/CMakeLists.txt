@@ -11,6 +11,10 @@ add_library(terraloc_common STATIC
   map/synth_network.cpp
   map/survey_import.cpp
   map/map_store.cpp
+  track/particle_localizer.cpp
+  track/terrain_tracker.cpp
+  track/drive_sim.cpp
+  track/tracking_run.cpp
 )
 add_library(terraloc::common ALIAS terraloc_common)
 terraloc_embed(terraloc_common terraloc_sensors_json ${CMAKE_CURRENT_SOURCE_DIR}/data/sensors.json)

@@ -102,8 +102,8 @@ class Ukf {
   /// Innovation statistics of the last update() call.
   template <int NZ>
   struct Innovation {
-    Eigen::Matrix<double, NZ, 1> y;      ///< z − ẑ
-    Eigen::Matrix<double, NZ, NZ> S;     ///< innovation covariance
+    Eigen::Matrix<double, NZ, 1> y = Eigen::Matrix<double, NZ, 1>::Zero();     ///< z − ẑ
+    Eigen::Matrix<double, NZ, NZ> S = Eigen::Matrix<double, NZ, NZ>::Identity();  ///< innovation covariance
     double nis = 0.0;                    ///< yᵀ S⁻¹ y
   };
 

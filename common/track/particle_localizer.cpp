@@ -142,6 +142,13 @@ void ParticleLocalizer::update_window() {
       logw_[i] += -0.5 * yv * yv / Rv;
     }
   }
+  double wsum = 0.0, vsum = 0.0;
+  for (std::size_t i = 0; i < seg_.size(); ++i) {
+    const double w = std::exp(logw_[i]);
+    wsum += w;
+    vsum += w * v_[i];
+  }
+  if (wsum > 0) travelled_m_ += vsum / wsum * T;
   win_t_ = win_sum_ = win_speed_ = 0.0;
   win_n_ = win_speed_n_ = 0;
   ++updates_;
@@ -216,6 +223,7 @@ void ParticleLocalizer::check_convergence() {
       vv += w[i] * (v_[i] - mv) * (v_[i] - mv);
     }
   const double sig_s = std::sqrt(vs / cw), sig_v = std::sqrt(vv / cw);
+  if (travelled_m_ < o_.converge_min_distance_m) return;
   if (cw / sum >= o_.converge_weight && sig_s <= o_.converge_sigma_m && sig_v <= o_.converge_sigma_v_mps)
     fix_ = ParticleFix{cs, ms, std::max(sig_s, 0.1), mv, std::max(sig_v, 0.05)};
 }

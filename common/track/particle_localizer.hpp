@@ -31,6 +31,9 @@ struct ParticleOptions {
   double converge_sigma_m = 2.0;
   double converge_sigma_v_mps = 1.0;
   double converge_weight = 0.9;
+  /// ... and the vehicle has moved at least this far since the search began
+  /// (weighted mean speed × time): standing still carries no position news.
+  double converge_min_distance_m = 40.0;
 
   bool IsValid(std::string* why) const;
 };
@@ -79,6 +82,7 @@ class ParticleLocalizer {
   double win_t_ = 0.0, win_sum_ = 0.0, win_speed_ = 0.0;
   int win_n_ = 0, win_speed_n_ = 0;
   std::size_t updates_ = 0;
+  double travelled_m_ = 0.0;
   std::optional<ParticleFix> fix_;
 };
 

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <utility>
 
@@ -68,6 +69,14 @@ class RoutePath {
     double s = d - start_[i];
     if (s < 0) s = 0;
     return {seg_[i], s};
+  }
+
+  /// Path distance d measured from the first chain segment that starts at
+  /// `node` (how far past that intersection d lies); NaN if none does.
+  double past_node(NodeId node, double d) const {
+    for (std::size_t i = 0; i < n_; ++i)
+      if (map_->segment(seg_[i]).start == node) return d - start_[i];
+    return NAN;
   }
 
   /// Pitch of the map at path distance d (deg).

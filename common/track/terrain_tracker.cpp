@@ -2,6 +2,7 @@
 // hypotheses, divergence detection and particle-filter (re)initialization.
 #include "track/terrain_tracker.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 
@@ -48,7 +49,25 @@ bool TrackerOptions::IsValid(std::string* why) const {
   return particles.IsValid(why) && ukf.IsValid(why);
 }
 
-TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts) : map_(&map), o_(opts) {}
+TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts) : map_(&map), o_(opts) {
+  // Variance of the map detail a box filter of width w removes, per scale,
+  // sampled over the network (deterministic stride): the extra measurement
+  // noise of comparing raw attitude with the coarse map.
+  for (double w = 1.0; w <= 64.0; w *= 2.0) {
+    double acc = 0.0;
+    std::size_t n = 0;
+    for (SegmentId id = 0; id < map.segment_count() && n < 20000; ++id) {
+      const double len = map.segment(id).length_m;
+      for (double s = 0.5 * w; s < len - 0.5 * w && n < 20000; s += 7.3) {
+        const double d = map.pitch(id, s).value_deg - map.pitch_box_mean(id, s, w);
+        acc += d * d;
+        ++n;
+      }
+    }
+    detail_scales_.push_back(w);
+    detail_var_.push_back(n > 0 ? acc / static_cast<double>(n) : 0.0);
+  }
+}
 
 void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
   Hypothesis h{Ukf<3>(o_.ukf), RoutePath(map_, seg)};
@@ -61,8 +80,6 @@ void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, do
   }
   hyps_.clear();
   hyps_.push_back(std::move(h));
-  win_n_ = win_nr_ = 0;
-  win_t_ = win_sum_p_ = win_sum_r_ = win_dist_ = win_w_ = 0.0;
   nis_ema_ = 1.0;
   updates_since_start_ = recent_updates_ = recent_gated_ = 0;
 }
@@ -122,6 +139,8 @@ void TerrainTracker::predict(double dt, double speed) {
                             Eigen::Matrix<double, 1, 1>(speed),
                             Eigen::Matrix<double, 1, 1>(o_.odometer_std_mps * o_.odometer_std_mps));
     }
+    // Vehicles do not reverse: project the speed onto v >= 0.
+    if (h.ukf.state()(1) < 0) h.ukf.mutable_state()(1) = 0.0;
     // Move the origin to the next segment once the estimate has passed the end.
     while (h.path.current_index() + 1 < h.path.size() && h.ukf.state()(0) >= h.path.current_length()) {
       h.ukf.mutable_state()(0) -= h.path.advance();
@@ -188,6 +207,7 @@ void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& 
       const double logdet = std::log(std::max(inn.S.determinant(), 1e-300));
       h.logw += -0.5 * (std::min(inn.nis, 400.0) + logdet);
     }
+    if (h.ukf.state()(1) < 0) h.ukf.mutable_state()(1) = 0.0;
     if (&h == b) {
       best_gated = st == UkfStatus::kGated;
       best_nis = inn.nis;
@@ -205,16 +225,18 @@ void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& 
   }
 }
 
-void TerrainTracker::update_fine(const AttitudeSample& z) {
+void TerrainTracker::update_fine(const AttitudeSample& z, double w) {
   const Hypothesis& b = best();
   const double v = std::max(b.ukf.state()(1), 0.0);
-  const double sv = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
-  if (v + 2 * sv < 0.3) return;  // standing still: repeated looks at one spot carry no news
-  const double per_corr = std::clamp(o_.map_corr_length_m / std::max(v * dt_, 1e-3), 1.0, 1000.0);
+  // Samples per correlation length: the map mismatch (and the map detail a
+  // coarse scale leaves out) repeats over that many samples, so its variance
+  // is inflated by that count to keep the filter honest.
+  const double per_corr = std::clamp(o_.map_corr_length_m / std::max(v * dt_, 1e-3), 1.0, o_.max_inflation);
   const auto& pe = o_.pitch_error;
-  const double Rp = pe.white_var_deg2 + (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg) +
-                    o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
-  const bool roll = o_.use_roll && std::isfinite(z.roll_deg) && b.path.has_roll();
+  double Rp = pe.white_var_deg2 + (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg) +
+              o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
+  if (w > 0) Rp += detail_variance(w) * per_corr;
+  const bool roll = w == 0 && o_.use_roll && std::isfinite(z.roll_deg) && b.path.has_roll();
   if (roll) {
     const auto& re = o_.roll_error;
     const double Rr = re.white_var_deg2 + re.corr_std_deg * re.corr_std_deg +
@@ -224,6 +246,12 @@ void TerrainTracker::update_fine(const AttitudeSample& z) {
           return Eigen::Vector2d(p.pitch(x(0)) + x(2), p.roll(x(0)));
         },
         Eigen::Vector2d(z.pitch_deg, z.roll_deg), Eigen::Vector2d(Rp, Rr).asDiagonal().toDenseMatrix());
+  } else if (w > 0) {
+    apply_update<1>(
+        [w](const RoutePath& p, const Eigen::Vector3d& x) {
+          return Eigen::Matrix<double, 1, 1>(p.pitch_mean(x(0) - 0.5 * w, x(0) + 0.5 * w) + x(2));
+        },
+        Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp));
   } else {
     apply_update<1>(
         [](const RoutePath& p, const Eigen::Vector3d& x) {
@@ -233,20 +261,15 @@ void TerrainTracker::update_fine(const AttitudeSample& z) {
   }
 }
 
-void TerrainTracker::update_window() {
-  const double T = win_t_;
-  const double zbar = win_sum_p_ / win_n_;
-  const auto& pe = o_.pitch_error;
-  const double Rp = pe.white_var_deg2 / win_n_ + (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg) +
-                    o_.map_error_std_deg * o_.map_error_std_deg * std::min(1.0, o_.map_corr_length_m / win_w_);
-  apply_update<1>(
-      [T](const RoutePath& p, const Eigen::Vector3d& x) {
-        const double d = std::max(x(1), 0.0) * T;
-        return Eigen::Matrix<double, 1, 1>(p.pitch_mean(x(0) - d, x(0)) + x(2));
-      },
-      Eigen::Matrix<double, 1, 1>(zbar), Eigen::Matrix<double, 1, 1>(Rp));
-  win_n_ = win_nr_ = 0;
-  win_t_ = win_sum_p_ = win_sum_r_ = win_dist_ = win_w_ = 0.0;
+double TerrainTracker::detail_variance(double w) const {
+  // Interpolate log-linearly in the table of map detail variance per scale.
+  if (w <= detail_scales_.front()) return detail_var_.front() * w / detail_scales_.front();
+  for (std::size_t i = 1; i < detail_scales_.size(); ++i)
+    if (w <= detail_scales_[i]) {
+      const double f = std::log(w / detail_scales_[i - 1]) / std::log(detail_scales_[i] / detail_scales_[i - 1]);
+      return detail_var_[i - 1] + f * (detail_var_[i] - detail_var_[i - 1]);
+    }
+  return detail_var_.back();
 }
 
 void TerrainTracker::normalize_and_prune(double t) {
@@ -256,6 +279,15 @@ void TerrainTracker::normalize_and_prune(double t) {
   for (auto& h : hyps_) {
     h.logw -= mx;
     sum += std::exp(h.logw);
+  }
+  // A branch is only judged once the vehicle is clearly past its junction:
+  // before that the hypotheses differ only in where the sigma points that
+  // overshoot the junction look, which says nothing about the turn.
+  for (const auto& h : hyps_) {
+    if (!std::isfinite(h.branched_at)) continue;
+    const double past = h.path.past_node(h.branch_node, h.ukf.state()(0));
+    const double sig = std::sqrt(std::max(h.ukf.covariance()(0, 0), 0.0));
+    if (!(past > o_.branch_min_distance_m + 3.0 * sig)) return;
   }
   const double floor = std::log(o_.prune_weight * sum);
   std::erase_if(hyps_, [&](const Hypothesis& h) { return h.logw < floor; });
@@ -283,7 +315,8 @@ void TerrainTracker::check_divergence(double t) {
       return;
     }
   }
-  if (updates_since_start_ >= o_.min_updates_before_lost && nis_ema_ > o_.lost_nis_level)
+  if (updates_since_start_ >= o_.min_updates_before_lost &&
+      (nis_ema_ > o_.lost_nis_level || sigma_s() > o_.lost_sigma_m))
     relocate(t, o_.relocate_radius_m <= 0);
 }
 
@@ -321,21 +354,10 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   extend_and_branch(z.t_s);
 
   const std::size_t gated_before = counters_.gated;
-  const double w = std::clamp(o_.window_per_sigma * sigma_s(), 0.0, o_.max_window_m);
-  if (win_n_ == 0 && w < o_.fine_window_m) {
-    if (dt > 0) update_fine(z);
-  } else {
-    if (win_n_ == 0) win_w_ = std::max(w, o_.fine_window_m);
-    win_t_ += dt;
-    win_sum_p_ += z.pitch_deg;
-    win_n_++;
-    win_dist_ += std::max(best().ukf.state()(1), 0.0) * dt;
-    if (win_dist_ >= win_w_ && win_n_ >= 2) update_window();
-    else if (win_t_ > 5.0) {  // standing still inside a window: drop it
-      win_n_ = 0;
-      win_t_ = win_sum_p_ = win_dist_ = 0.0;
-    }
-  }
+  double w = std::min(o_.window_per_sigma * sigma_s(), o_.max_window_m);
+  if (w < o_.fine_window_m) w = 0.0;
+  scale_ = w;
+  if (dt > 0) update_fine(z, w);
   normalize_and_prune(z.t_s);
   check_divergence(z.t_s);
   return counters_.gated > gated_before ? SampleVerdict::kGated : SampleVerdict::kAccepted;
@@ -361,7 +383,7 @@ TrackEstimate TerrainTracker::estimate() const {
   e.sigma_v_mps = std::sqrt(std::max(P(1, 1), 0.0));
   e.bias_deg = x(2);
   e.cov_sv = P.topLeftCorner<2, 2>();
-  e.scale_m = win_n_ > 0 ? win_w_ : 0.0;
+  e.scale_m = scale_;
   double sum = 0.0;
   for (const auto& h : hyps_) sum += std::exp(h.logw);
   const double wbest = std::exp(b.logw) / sum;

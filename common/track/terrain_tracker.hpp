@@ -34,24 +34,27 @@ struct TrackerOptions {
   /// with the sensor's correlation time). Off: b is held at 0 and its variance
   /// goes into R, as the seed did.
   bool estimate_bias = false;
-  double accel_noise_mps2 = 0.8;     ///< white acceleration noise density of the speed model
+  double accel_noise_mps2 = 1.5;     ///< white acceleration noise density of the speed model
   double odometer_std_mps = 0.1;     ///< speed measurement noise when the vehicle sends speed
   double map_error_std_deg = 0.05;   ///< map-vs-road mismatch (map-building error, lane offset)
   double map_corr_length_m = 2.7;    ///< its correlation length (≈ wheelbase)
-  /// Scale space: the map is compared at resolution w = window_per_sigma·σ_s,
-  /// clamped to [fine_window_m, max_window_m]; below fine_window_m every sample
-  /// updates against the full-resolution map.
+  double max_inflation = 30.0;       ///< cap of the samples-per-correlation-length inflation
+  /// Scale space: each sample is compared with the map box-averaged over
+  /// w = window_per_sigma·σ_s (at most max_window_m; below fine_window_m the
+  /// full-resolution map), the removed detail's variance added to R.
   double window_per_sigma = 2.0;
   double fine_window_m = 1.0;
   double max_window_m = 25.0;
   double nis_gate = 25.0;            ///< reject an update with NIS above this (0 = off)
   std::size_t max_hypotheses = 8;
+  double branch_min_distance_m = 10.0; ///< judge a branch only this far (+3σ) past its junction
   double prune_weight = 1e-4;        ///< drop hypotheses below this normalized weight
   double tracking_sigma_m = 3.0;
   double nis_average_updates = 50;   ///< EMA length of the NIS divergence monitor
   double lost_nis_level = 4.0;       ///< EMA of NIS per measurement dimension above this = lost
   double uncertain_nis_level = 2.0;
   std::size_t min_updates_before_lost = 100;
+  double lost_sigma_m = 60.0;        ///< σ_s above this = lost
   double relocate_radius_m = 300.0;  ///< local particle search after a loss (0 = whole network)
   ParticleOptions particles;
   UkfOptions ukf;
@@ -133,8 +136,8 @@ class TerrainTracker {
 
   void init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v);
   void predict(double dt, double speed);
-  void update_fine(const AttitudeSample& z);
-  void update_window();
+  void update_fine(const AttitudeSample& z, double scale_m);
+  double detail_variance(double w) const;
   template <int NZ, typename H>
   void apply_update(H&& h, const Eigen::Matrix<double, NZ, 1>& z, const Eigen::Matrix<double, NZ, NZ>& R);
   void extend_and_branch(double t);
@@ -154,9 +157,9 @@ class TerrainTracker {
   double dt_ = 0.01;  // last sample interval
   double converged_at_ = NAN;
   std::uint64_t seed_ = 1;
-  // Windowed (coarse-scale) measurement accumulator.
-  double win_w_ = 0.0, win_t_ = 0.0, win_sum_p_ = 0.0, win_sum_r_ = 0.0, win_dist_ = 0.0;
-  int win_n_ = 0, win_nr_ = 0;
+  double scale_ = 0.0;                 // map resolution of the last update (0 = full)
+  std::vector<double> detail_scales_;  // box widths [m]
+  std::vector<double> detail_var_;     // map detail variance each removes [deg²]
   double last_nis_ = 0.0, nis_ema_ = 1.0;
   std::size_t updates_since_start_ = 0;
   std::size_t recent_updates_ = 0, recent_gated_ = 0;

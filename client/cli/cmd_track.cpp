@@ -1,0 +1,187 @@
+// `terraloc track`: offline tracking runs on a map — simulated drive, sensor
+// model, tracker — scored against the truth and the PCRB (the seed's Fig. 7).
+#include <fmt/format.h>
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "cli/map_option.hpp"
+#include "cli/plot.hpp"
+#include "cli/sensor_options.hpp"
+#include "track/tracking_run.hpp"
+
+namespace terraloc::cli {
+namespace {
+
+struct TrackArgs {
+  std::string map = kBuiltinMap;
+  std::string sensors = "tactical";
+  std::string catalog;
+  double duration_s = 150.0;
+  std::uint64_t seed = 1;
+  std::string mode = "direct";
+  bool bias_state = false;
+  bool unknown_start = false;
+  bool route_hint = false;
+  bool odometer = false;
+  std::string route;
+  std::string plot;
+  std::string csv;
+  bool json = false;
+};
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
+  return {{"sensor", sensor},
+          {"samples", r.samples},
+          {"distance_m", r.distance_m},
+          {"mean_abs_error_m", r.mean_abs_error_m},
+          {"mean_error_m", r.mean_error_m},
+          {"rms_error_m", r.rms_error_m},
+          {"error_variance_m2", r.error_variance_m2},
+          {"max_abs_error_m", r.max_abs_error_m},
+          {"final_abs_error_m", r.final_abs_error_m},
+          {"pcrb_rms_m", r.pcrb_rms_m},
+          {"converged", r.converged},
+          {"converged_after_m", r.converged_after_m},
+          {"converged_after_s", r.converged_after_s},
+          {"nees_mean", r.nees_mean},
+          {"nees_95_band", {r.nees_lo, r.nees_hi}},
+          {"nis_mean", r.nis_mean},
+          {"tracking_fraction", r.tracking_fraction},
+          {"wrong_branch_samples", r.wrong_branch_samples},
+          {"branch_decisions", r.branch_decisions},
+          {"branch_decisions_correct", r.branch_decisions_correct},
+          {"updates", r.counters.updates},
+          {"gated", r.counters.gated},
+          {"relocations", r.counters.relocations}};
+}
+
+void run_track(const TrackArgs& a) {
+  const AttitudeMap map = load_map_option(a.map);
+  SensorChoice choice;
+  choice.catalog_file = a.catalog;
+  const SensorCatalog cat = choice.catalog();
+  const auto mode = parse_attitude_mode(a.mode);
+  if (!mode) fail("--mode must be direct or strapdown, not '" + a.mode + "'");
+
+  RunOptions base;
+  base.drive.duration_s = a.duration_s;
+  base.seed = a.seed;
+  base.unknown_start = a.unknown_start;
+  base.route_hint = a.route_hint;
+  base.odometer = a.odometer;
+  base.keep_series = !a.plot.empty() || !a.csv.empty();
+  base.tracker.estimate_bias = a.bias_state;
+  base.sensor.mode = *mode;
+  for (const auto& id : split(a.route)) {
+    try {
+      base.drive.route.push_back(static_cast<SegmentId>(std::stoul(id)));
+    } catch (const std::exception&) {
+      fail("--route: '" + id + "' is not a segment id");
+    }
+  }
+
+  std::vector<std::pair<std::string, RunResult>> results;
+  for (const auto& name : split(a.sensors)) {
+    const SensorProfile* p = cat.find(name);
+    if (p == nullptr) fail("unknown sensor '" + name + "'; known: " + cat.names());
+    RunOptions o = base;
+    o.sensor.gyro = p->gyro;
+    auto r = run_tracking(map, o);
+    if (!r) fail(r.error());
+    results.emplace_back(p->name, std::move(r).value());
+  }
+  if (results.empty()) fail("--sensor: give at least one sensor name");
+
+  if (!a.csv.empty()) {
+    std::FILE* f = std::fopen(a.csv.c_str(), "w");
+    if (f == nullptr) fail("cannot write '" + a.csv + "'");
+    std::fputs("sensor,t_s,error_m,sigma_m,pcrb_m,status\n", f);
+    for (const auto& [name, r] : results)
+      for (const auto& p : r.series)
+        std::fprintf(f, "%s,%.2f,%.4f,%.4f,%.4f,%s\n", name.c_str(), p.t_s, p.error_m, p.sigma_m, p.pcrb_m,
+                     std::string(to_string(p.status)).c_str());
+    std::fclose(f);
+  }
+  if (!a.plot.empty()) {
+    std::vector<DataBlock> blocks;
+    std::string cmd =
+        "set title 'Tracking error over time (seed " + std::to_string(a.seed) + ", " + a.mode +
+        " attitude)'\nset xlabel 'time [s]'\nset ylabel 'tracking error: true - estimated distance [m]'\n"
+        "set grid\nset key outside right top\n";
+    std::string plots;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      DataBlock b{"e" + std::to_string(i), {}};
+      for (std::size_t k = 0; k < results[i].second.series.size(); k += 10) {
+        const auto& p = results[i].second.series[k];
+        b.rows.push_back({p.t_s, p.error_m, p.pcrb_m});
+      }
+      blocks.push_back(std::move(b));
+      plots += fmt::format("{}$e{} using 1:2 with lines lw 1.5 lc {} title '{}'", plots.empty() ? "plot " : ", ",
+                           i, i + 1, results[i].first);
+      plots += fmt::format(", $e{} using 1:3 with lines dt 2 lc {} title '{} PCRB σ'", i, i + 1,
+                           results[i].first);
+    }
+    render_plot(a.plot, blocks, cmd + plots + "\n", 1000, 560);
+  }
+
+  if (a.json) {
+    nlohmann::json j = to_json(results[0].first, results[0].second);
+    j["map"] = a.map;
+    j["seed"] = a.seed;
+    j["mode"] = a.mode;
+    j["bias_state"] = a.bias_state;
+    j["unknown_start"] = a.unknown_start;
+    nlohmann::json runs = nlohmann::json::array();
+    for (const auto& [name, r] : results) runs.push_back(to_json(name, r));
+    j["runs"] = runs;
+    std::puts(j.dump(2).c_str());
+    return;
+  }
+  fmt::print("map {} ({:.1f} km of directed road), seed {}, {} attitude{}{}\n", a.map,
+             map.total_length_m() / 1000.0, a.seed, a.mode, a.bias_state ? ", bias state" : "",
+             a.unknown_start ? ", unknown start" : "");
+  fmt::print("{:<11} {:>7} {:>9} {:>8} {:>9} {:>8} {:>8} {:>9} {:>6} {:>6} {:>7} {:>8}\n", "sensor", "dist_m",
+             "mean|e|", "rms", "var_m2", "max|e|", "pcrb", "conv_m", "NEES", "track%", "relocs", "branches");
+  for (const auto& [name, r] : results)
+    fmt::print("{:<11} {:>7.0f} {:>9.3f} {:>8.3f} {:>9.3f} {:>8.2f} {:>8.3f} {:>9.1f} {:>6.2f} {:>6.1f} {:>7} {:>5}/{}\n",
+               name, r.distance_m, r.mean_abs_error_m, r.rms_error_m, r.error_variance_m2, r.max_abs_error_m,
+               r.pcrb_rms_m, r.converged_after_m, r.nees_mean, 100.0 * r.tracking_fraction,
+               r.counters.relocations, r.branch_decisions_correct, r.branch_decisions);
+  if (!a.plot.empty()) fmt::print("plot: {}\n", a.plot);
+}
+
+}  // namespace
+
+void register_track(CLI::App& app) {
+  auto a = std::make_shared<TrackArgs>();
+  auto* c = app.add_subcommand("track", "Offline tracking run: simulated drive + sensor model + terrain tracker");
+  c->add_option("--map", a->map, "Terrain map database, or 'builtin'")->capture_default_str();
+  c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated")->capture_default_str();
+  c->add_option("--catalog", a->catalog, "Extra sensor catalog JSON")->check(CLI::ExistingFile);
+  c->add_option("--duration", a->duration_s, "Drive length [s]")->capture_default_str();
+  c->add_option("--seed", a->seed, "Random seed (drive, road realisation, sensor noise)")->capture_default_str();
+  c->add_option("--mode", a->mode, "Attitude measurement model: direct|strapdown")->capture_default_str();
+  c->add_flag("--bias-state", a->bias_state, "Estimate the attitude-sensor bias as a filter state");
+  c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
+  c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");
+  c->add_flag("--odometer", a->odometer, "The vehicle also sends its odometer speed");
+  c->add_option("--route", a->route, "Drive these segment ids first (comma-separated, connected)");
+  c->add_option("--plot", a->plot, "Write the error-over-time plot (seed Fig. 7), .png or .svg");
+  c->add_option("--csv", a->csv, "Write the per-sample error series as CSV");
+  c->add_flag("--json", a->json, "JSON output on stdout");
+  c->callback([a] { run_track(*a); });
+}
+
+}  // namespace terraloc::cli
