@@ -4,6 +4,11 @@ add_library(terraloc_common STATIC
   sensor/gyro_noise.cpp
   sensor/attitude_sensor.cpp
   sensor/sensor_catalog.cpp
+  allan/confidence.cpp
+  allan/allan_deviation.cpp
+  allan/correlation_time.cpp
+  allan/noise_estimate.cpp
+  io/gyro_log.cpp
 )
 add_library(terraloc::common ALIAS terraloc_common)
 terraloc_embed(terraloc_common terraloc_sensors_json ${CMAKE_CURRENT_SOURCE_DIR}/data/sensors.json)

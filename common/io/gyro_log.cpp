@@ -1,0 +1,142 @@
+// CSV parsing for gyro logs with row/column-specific error messages.
+#include "io/gyro_log.hpp"
+
+#include <charconv>
+#include <cstdio>
+#include <cmath>
+#include <fstream>
+#include <string_view>
+
+namespace terraloc::io {
+
+bool GyroLogOptions::IsValid(std::string* why) const {
+  auto fail = [&](const char* msg) {
+    if (why != nullptr) *why = msg;
+    return false;
+  };
+  if (column.empty()) return fail("column name must not be empty");
+  if (!std::isfinite(rate_hz) || rate_hz < 0) return fail("rate must be finite and >= 0 (0 = from t_s)");
+  if (!(max_dt_deviation > 0 && max_dt_deviation < 1)) return fail("max_dt_deviation must be in (0, 1)");
+  if (min_samples < 2) return fail("min_samples must be >= 2");
+  return true;
+}
+
+namespace {
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  return s;
+}
+
+void split(std::string_view line, std::vector<std::string_view>* out) {
+  out->clear();
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    out->push_back(trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+}
+
+bool to_double(std::string_view s, double* v) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), *v);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size() && !s.empty();
+}
+
+std::string fmtd(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.9g", v);
+  return b;
+}
+
+}  // namespace
+
+Result<GyroLog> parse_gyro_log(std::istream& in, const GyroLogOptions& opt) {
+  std::string why;
+  if (!opt.IsValid(&why)) return Error{"log options: " + why};
+  std::string line;
+  std::size_t row = 0;
+  std::vector<std::string> header;
+  std::vector<std::string_view> f;
+  // Header: the first line that is neither blank nor a comment.
+  while (std::getline(in, line)) {
+    ++row;
+    const std::string_view t = trim(line);
+    if (t.empty() || t.front() == '#') continue;
+    split(t, &f);
+    for (auto v : f) header.emplace_back(v);
+    break;
+  }
+  if (header.empty()) return Error{"no header row (expected e.g. 't_s,rate_dps')"};
+  auto find = [&](const std::string& name) -> int {
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return static_cast<int>(i);
+    return -1;
+  };
+  std::string names;
+  for (const auto& h : header) names += (names.empty() ? "" : ", ") + h;
+  const int col = find(opt.column);
+  if (col < 0) return Error{"missing column '" + opt.column + "' (header at row " + std::to_string(row) + " has: " + names + ")"};
+  const bool use_time = opt.rate_hz <= 0;
+  const int tcol = find("t_s");
+  if (use_time && tcol < 0)
+    return Error{"missing column 't_s' (needed for the sample rate; or pass --rate) (header has: " + names + ")"};
+
+  GyroLog log;
+  log.column = opt.column;
+  std::vector<double> t;
+  std::vector<std::size_t> rows;
+  while (std::getline(in, line)) {
+    ++row;
+    const std::string_view s = trim(line);
+    if (s.empty() || s.front() == '#') continue;
+    split(s, &f);
+    if (f.size() != header.size())
+      return Error{"row " + std::to_string(row) + ": expected " + std::to_string(header.size()) + " fields, got " +
+                   std::to_string(f.size())};
+    double v = 0;
+    if (!to_double(f[col], &v) || !std::isfinite(v))
+      return Error{"row " + std::to_string(row) + ", column " + opt.column + ": not a finite number: '" +
+                   std::string(f[col]) + "'"};
+    log.values.push_back(v);
+    if (use_time) {
+      double tv = 0;
+      if (!to_double(f[tcol], &tv) || !std::isfinite(tv))
+        return Error{"row " + std::to_string(row) + ", column t_s: not a finite number: '" + std::string(f[tcol]) + "'"};
+      if (!t.empty() && !(tv > t.back()))
+        return Error{"row " + std::to_string(row) + ", column t_s: time " + fmtd(tv) +
+                     " s is not after the previous row's " + fmtd(t.back()) + " s (time must increase)"};
+      t.push_back(tv);
+      rows.push_back(row);
+    }
+  }
+  if (log.values.size() < opt.min_samples)
+    return Error{"log too short: " + std::to_string(log.values.size()) + " data rows, need at least " +
+                 std::to_string(opt.min_samples)};
+  if (use_time) {
+    const double dt = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+    for (std::size_t i = 1; i < t.size(); ++i) {
+      const double d = t[i] - t[i - 1];
+      if (std::fabs(d - dt) > opt.max_dt_deviation * dt)
+        return Error{"row " + std::to_string(rows[i]) + ", column t_s: non-uniform sampling: step " + fmtd(d) +
+                     " s vs mean " + fmtd(dt) + " s (tolerance " + fmtd(100 * opt.max_dt_deviation) + " %)"};
+    }
+    log.dt_s = dt;
+  } else {
+    log.dt_s = 1.0 / opt.rate_hz;
+  }
+  return log;
+}
+
+Result<GyroLog> read_gyro_log(const std::string& path, const GyroLogOptions& opt) {
+  std::ifstream in(path);
+  if (!in) return Error{path + ": cannot open"};
+  auto r = parse_gyro_log(in, opt);
+  if (!r) return Error{path + ": " + r.error()};
+  return r;
+}
+
+}  // namespace terraloc::io
