@@ -12,5 +12,6 @@ target_link_libraries(terraloc_cli_support
 add_executable(terraloc
   cli/main.cpp
   cli/cmd_imu.cpp
+  cli/cmd_allan.cpp
 )
 target_link_libraries(terraloc PRIVATE terraloc_cli_support Threads::Threads)
