@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "allan/confidence.hpp"
 
@@ -55,6 +56,12 @@ std::vector<double> cumulative_angle(const std::vector<double>& rate, double dt_
 
 namespace {
 
+std::string fmt_g(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 Result<bool> check_input(const std::vector<double>& rate, double dt_s, const AllanOptions& opt) {
   std::string why;
   if (!opt.IsValid(&why)) return Error{"allan options: " + why};
@@ -65,7 +72,7 @@ Result<bool> check_input(const std::vector<double>& rate, double dt_s, const All
     return Error{"log too short: " + std::to_string(rate.size()) + " samples, need at least " +
                  std::to_string(2 * opt.min_clusters)};
   if (opt.max_tau_s > 0 && opt.max_tau_s > dt_s * static_cast<double>(rate.size() / opt.min_clusters))
-    return Error{"log too short for tau = " + std::to_string(opt.max_tau_s) + " s: needs " +
+    return Error{"log too short for tau = " + fmt_g(opt.max_tau_s) + " s: needs " +
                  std::to_string(opt.min_clusters) + " clusters, i.e. at least " +
                  std::to_string(static_cast<long long>(std::ceil(opt.max_tau_s / dt_s)) *
                                 static_cast<long long>(opt.min_clusters)) +
