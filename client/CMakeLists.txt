@@ -14,5 +14,6 @@ add_executable(terraloc
   cli/main.cpp
   cli/cmd_imu.cpp
   cli/cmd_track.cpp
+  cli/cmd_allan.cpp
 )
 target_link_libraries(terraloc PRIVATE terraloc_cli_support Threads::Threads)

@@ -15,6 +15,11 @@ add_library(terraloc_common STATIC
   track/terrain_tracker.cpp
   track/drive_sim.cpp
   track/tracking_run.cpp
+  allan/confidence.cpp
+  allan/allan_deviation.cpp
+  allan/correlation_time.cpp
+  allan/noise_estimate.cpp
+  io/gyro_log.cpp
 )
 add_library(terraloc::common ALIAS terraloc_common)
 terraloc_embed(terraloc_common terraloc_sensors_json ${CMAKE_CURRENT_SOURCE_DIR}/data/sensors.json)
