@@ -3,6 +3,7 @@ find_package(Threads REQUIRED)
 
 add_library(terraloc_cli_support STATIC
   cli/plot.cpp
+  cli/allan_report.cpp
   cli/sensor_options.cpp
   cli/map_option.cpp
 )

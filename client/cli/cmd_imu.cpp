@@ -9,6 +9,8 @@
 
 #include "cli/commands.hpp"
 #include "cli/sensor_options.hpp"
+#include "allan/noise_estimate.hpp"
+#include "cli/allan_report.hpp"
 #include "sensor/gyro_noise.hpp"
 
 namespace terraloc::cli {
@@ -99,6 +101,74 @@ void run_profiles(const SensorChoice& choice, bool json) {
   }
 }
 
+struct CharacterizeArgs {
+  SensorChoice sensor;
+  double duration_s = 360000.0;
+  double rate_hz = 100.0;
+  std::uint64_t seed = 2024;
+  std::string plot;
+  bool json = false;
+};
+
+/// Simulates a stationary gyro in memory, characterizes it, and compares the
+/// recovered N, B, Tc with the inputs (the seed's Table 1 experiment).
+void run_characterize(const CharacterizeArgs& a) {
+  const SensorProfile p = a.sensor.resolve();
+  if (!(a.rate_hz > 0) || !(a.duration_s > 0)) fail("--rate and --duration must be > 0");
+  const double dt = 1.0 / a.rate_hz;
+  const auto n = static_cast<std::size_t>(std::llround(a.duration_s * a.rate_hz));
+  const bool tty = isatty(fileno(stderr)) != 0 && !a.json;
+  if (tty) std::fprintf(stderr, "simulating %zu samples (%.0f h at %.0f Hz)...\n", n, a.duration_s / 3600, a.rate_hz);
+  std::vector<double> rate(n);
+  GyroNoise gyro(p.gyro, dt, a.seed);
+  for (auto& r : rate) r = gyro.measure(0.0);
+  if (tty) std::fprintf(stderr, "characterizing (overlapping Allan deviation, dense tau grid)...\n");
+  allan::Options opt;
+  opt.allan.grid = allan::TauGrid::kDense;
+  auto est = allan::characterize(rate, dt, opt);
+  if (!est) fail(est.error());
+  const auto& e = *est;
+  if (!a.plot.empty()) write_allan_plot(a.plot, e);
+  // A Gauss–Markov bias of stationary std b has its Allan hump at 0.6175·b,
+  // so IEEE 952 reads B = 0.6175·b / 0.6643 = 0.929·b (seed Table 1: 0.005 → 0.0047).
+  const double b_expected = p.gyro.B_deg_per_s * 0.6175 / allan::kFlickerFloorFactor;
+  struct Row { const char* name; double input, expected; const allan::Estimate* got; const char* unit; };
+  const Row rows[] = {{"N", p.gyro.N_deg_per_sqrt_s, p.gyro.N_deg_per_sqrt_s, &e.N, "°/√s"},
+                      {"B", p.gyro.B_deg_per_s, b_expected, &e.B, "°/s"},
+                      {"Tc", p.gyro.Tc_s, p.gyro.Tc_s, &e.Tc, "s"},
+                      {"Tc(peak)", p.gyro.Tc_s, p.gyro.Tc_s, &e.Tc_allan_peak, "s"}};
+  if (a.json) {
+    nlohmann::json j = allan_json(e);
+    j["sensor"] = p.name;
+    j["seed"] = a.seed;
+    j["duration_s"] = a.duration_s;
+    j["rate_hz"] = a.rate_hz;
+    nlohmann::json cmp = nlohmann::json::array();
+    for (const Row& r : rows)
+      cmp.push_back({{"parameter", r.name}, {"input", r.input}, {"expected_reading", r.expected},
+                     {"recovered", r.got->present ? nlohmann::json(r.got->value) : nlohmann::json()},
+                     {"relative_error", r.got->present ? nlohmann::json(r.got->value / r.expected - 1) : nlohmann::json()}});
+    j["comparison"] = cmp;
+    if (!a.plot.empty()) j["plot"] = a.plot;
+    std::puts(j.dump(2).c_str());
+    return;
+  }
+  fmt::print("sensor {}: {:.0f} h at {:.0f} Hz, seed {}\n", p.name, a.duration_s / 3600, a.rate_hz, a.seed);
+  fmt::print("{:<9} {:>11} {:>14} {:>11} {:>24} {:>8}  {}\n", "parameter", "input", "expected read", "recovered",
+             "95 % interval", "error", "unit");
+  for (const Row& r : rows) {
+    if (!r.got->present) {
+      fmt::print("{:<9} {:>11.4g} {:>14.4g} {:>11}\n", r.name, r.input, r.expected, "absent");
+      continue;
+    }
+    fmt::print("{:<9} {:>11.4g} {:>14.4g} {:>11.4g} {:>24} {:>+7.1f}%  {}\n", r.name, r.input, r.expected,
+               r.got->value, fmt::format("[{:.4g}, {:.4g}]", r.got->lo, r.got->hi),
+               100 * (r.got->value / r.expected - 1), r.unit);
+  }
+  fmt::print("B is read as sigma_flat/0.6643 (IEEE Std 952); a Gauss-Markov bias of std b reads 0.929 b.\n");
+  if (!a.plot.empty()) fmt::print("Allan plot: {}\n", a.plot);
+}
+
 }  // namespace
 
 void register_imu(CLI::App& app) {
@@ -116,6 +186,18 @@ void register_imu(CLI::App& app) {
                 "Add attitude_deg: the integrated rate (stationary attitude drift)");
   sim->add_flag("--json", sim_args->json, "Print a JSON summary on stdout");
   sim->callback([sim_args] { run_simulate(*sim_args); });
+
+  auto ch = std::make_shared<CharacterizeArgs>();
+  auto* chc = imu->add_subcommand(
+      "characterize", "Simulate a stationary gyro in memory and recover N, B, Tc by Allan analysis (seed Table 1)");
+  ch->sensor.sensor = "Table1";
+  ch->sensor.add_to(*chc, true);
+  chc->add_option("--duration", ch->duration_s, "Simulated log length [s] (100 h reads B to ~3 %)")->capture_default_str();
+  chc->add_option("--rate", ch->rate_hz, "Sample rate [Hz]")->capture_default_str();
+  chc->add_option("--seed", ch->seed, "Random seed")->capture_default_str();
+  chc->add_option("--plot", ch->plot, "Write the Allan deviation plot (.png or .svg)");
+  chc->add_flag("--json", ch->json, "JSON output");
+  chc->callback([ch] { run_characterize(*ch); });
 
   auto prof_args = std::make_shared<std::pair<SensorChoice, bool>>();
   auto* prof = imu->add_subcommand("profiles", "List the sensor catalog (seed Table 3 and examples)");
