@@ -1,0 +1,164 @@
+// Tests of the SQLite map file: exact round trip and refusal of bad files.
+#include "map/map_store.hpp"
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "map/synth_network.hpp"
+#include "map/synth_profile.hpp"
+
+namespace terraloc {
+namespace {
+
+namespace fs = std::filesystem;
+
+class MapStore : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("terraloc_map_store_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  void sql(const std::string& file, const std::string& statement) {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
+    char* err = nullptr;
+    EXPECT_EQ(sqlite3_exec(db, statement.c_str(), nullptr, nullptr, &err), SQLITE_OK) << (err ? err : "");
+    sqlite3_free(err);
+    sqlite3_close(db);
+  }
+  std::string saved_default() {
+    const std::string p = path("default.db");
+    auto r = save_map(default_map(), p);
+    EXPECT_TRUE(r.ok()) << r.error();
+    return p;
+  }
+  fs::path dir_;
+};
+
+void expect_identical(const AttitudeMap& a, const AttitudeMap& b) {
+  ASSERT_EQ(a.node_count(), b.node_count());
+  ASSERT_EQ(a.segment_count(), b.segment_count());
+  EXPECT_EQ(std::memcmp(&a.origin(), &b.origin(), sizeof(GeoOrigin)), 0);
+  EXPECT_EQ(a.total_length_m(), b.total_length_m());
+  for (NodeId n = 0; n < a.node_count(); ++n) {
+    EXPECT_EQ(a.node_xy(n), b.node_xy(n));
+    EXPECT_EQ(a.outgoing(n), b.outgoing(n));
+  }
+  for (SegmentId i = 0; i < a.segment_count(); ++i) {
+    const Segment &x = a.segment(i), &y = b.segment(i);
+    EXPECT_EQ(x.start, y.start);
+    EXPECT_EQ(x.end, y.end);
+    EXPECT_EQ(x.reverse, y.reverse);
+    EXPECT_EQ(x.name, y.name);
+    EXPECT_EQ(std::memcmp(&x.length_m, &y.length_m, sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(&x.spacing_m, &y.spacing_m, sizeof(double)), 0);
+    const auto pa = a.pitch_samples(i), pb = b.pitch_samples(i);
+    ASSERT_EQ(pa.size(), pb.size());
+    EXPECT_EQ(std::memcmp(pa.data(), pb.data(), pa.size_bytes()), 0) << "segment " << i;
+    const auto ra = a.roll_samples(i), rb = b.roll_samples(i);
+    ASSERT_EQ(ra.size(), rb.size());
+    EXPECT_EQ(std::memcmp(ra.data(), rb.data(), ra.size_bytes()), 0);
+    const auto la = a.polyline(i), lb = b.polyline(i);
+    ASSERT_EQ(la.size(), lb.size());
+    EXPECT_EQ(std::memcmp(la.data(), lb.data(), la.size_bytes()), 0);
+    EXPECT_EQ(a.pitch_box_mean(i, 17.3, 9.0), b.pitch_box_mean(i, 17.3, 9.0));
+  }
+}
+
+TEST_F(MapStore, SaveThenLoadIsBitIdentical) {
+  const AttitudeMap m = default_map();
+  ASSERT_TRUE(save_map(m, path("a.db")).ok());
+  auto back = load_map(path("a.db"));
+  ASSERT_TRUE(back.ok()) << back.error();
+  expect_identical(m, *back);
+}
+
+TEST_F(MapStore, OneWayLoopWithoutRollRoundTrips) {
+  NetworkOptions o;
+  o.kind = NetworkKind::Loop;
+  o.loop_length_m = 800;
+  auto m = synth_network(o);
+  ASSERT_TRUE(m.ok()) << m.error();
+  ASSERT_TRUE(save_map(*m, path("loop.db")).ok());
+  auto back = load_map(path("loop.db"));
+  ASSERT_TRUE(back.ok()) << back.error();
+  expect_identical(*m, *back);
+  EXPECT_FALSE(back->has_roll(0));
+}
+
+TEST_F(MapStore, MissingFileIsRefused) {
+  auto r = load_map(path("nope.db"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("no such file"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, NonSqliteFileIsRefused) {
+  std::ofstream(path("junk.db")) << std::string(4096, 'x');
+  auto r = load_map(path("junk.db"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("not an SQLite database"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, TruncatedFileIsRefused) {
+  const std::string p = saved_default();
+  fs::resize_file(p, fs::file_size(p) / 2);
+  auto r = load_map(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("truncated"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, SqliteFileOfAnotherApplicationIsRefused) {
+  sql(path("other.db"), "CREATE TABLE customers(id INTEGER, name TEXT)");
+  auto r = load_map(path("other.db"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("not a terraloc map"), std::string::npos) << r.error();
+  sql(path("other2.db"), "CREATE TABLE meta(key TEXT, value TEXT); INSERT INTO meta VALUES('format','gpx')");
+  r = load_map(path("other2.db"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("meta.format = 'gpx'"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, WrongSchemaVersionIsRefused) {
+  const std::string p = saved_default();
+  sql(p, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+  auto r = load_map(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("unsupported schema_version '2'"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, ChecksumMismatchIsRefused) {
+  const std::string p = saved_default();
+  // Overwrite one float of segment 5's pitch blob in place (same size, old CRC).
+  sql(p, "UPDATE profiles SET samples = zeroblob(4) || substr(samples, 5) WHERE segment_id = 5 AND kind = 'pitch'");
+  auto r = load_map(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("segment 5 pitch profile: checksum mismatch"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, MissingRowsAreRefused) {
+  const std::string p = saved_default();
+  sql(p, "DELETE FROM profiles WHERE segment_id = 47; DELETE FROM segments WHERE id = 47");
+  auto r = load_map(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("meta.segment_count"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, PerturbedMapSavesAndLoads) {
+  auto t = perturbed_map(default_map(), PerturbOptions{}, 3);
+  ASSERT_TRUE(t.ok()) << t.error();
+  ASSERT_TRUE(save_map(*t, path("t.db")).ok());
+  auto back = load_map(path("t.db"));
+  ASSERT_TRUE(back.ok()) << back.error();
+  expect_identical(*t, *back);
+}
+
+}  // namespace
+}  // namespace terraloc

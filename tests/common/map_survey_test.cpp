@@ -1,0 +1,97 @@
+// Survey import tests on the two real LTI test-track drives and bad CSVs.
+#include "map/survey_import.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+namespace terraloc {
+namespace {
+
+const std::string kData = std::string(TERRALOC_SOURCE_DIR) + "/common/data/lti-test-track/";
+
+TEST(SurveyImport, BothRealDrivesImportWithPlausibleLengthPitchAndGaps) {
+  auto r = import_surveys({kData + "drive1.csv", kData + "drive2.csv"}, SurveyOptions{});
+  ASSERT_TRUE(r.ok()) << r.error();
+  const AttitudeMap& m = r->map;
+  ASSERT_EQ(m.segment_count(), 2u);
+  EXPECT_NEAR(m.segment(0).length_m, 560.0, 60.0);
+  EXPECT_NEAR(m.segment(1).length_m, 1100.0, 110.0);
+  EXPECT_NEAR(m.origin().lat_deg, 40.8631116, 1e-9);
+  EXPECT_NEAR(m.origin().lon_deg, -77.8350440, 1e-9);
+  for (SegmentId s = 0; s < 2; ++s) {
+    for (float p : m.pitch_samples(s)) {
+      ASSERT_TRUE(std::isfinite(p));
+      EXPECT_LT(std::fabs(p), 4.0f);
+    }
+    EXPECT_FALSE(m.has_roll(s));
+    EXPECT_FALSE(r->reports[s].pitch_measured);
+  }
+  const SurveyReport& d1 = r->reports[0];
+  const SurveyReport& d2 = r->reports[1];
+  EXPECT_GT(d1.dropped, 10u);  // stationary fixes at the start
+  EXPECT_GE(d2.gaps.size(), 2u);
+  double biggest = 0;
+  for (const auto& g : d2.gaps) biggest = std::max(biggest, g.distance_m);
+  EXPECT_NEAR(biggest, 330.0, 20.0);  // the 56 s dropout
+  // The second drive starts on the same road, about 12 m from the first one's start.
+  EXPECT_LT((m.xy(1, 0.0) - m.xy(0, 0.0)).norm(), 30.0);
+}
+
+TEST(SurveyImport, GapBeyondTheLimitIsAnError) {
+  SurveyOptions o;
+  o.max_gap_m = 100.0;
+  auto r = import_surveys({kData + "drive2.csv"}, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("exceeds the 100 m bridging limit"), std::string::npos) << r.error();
+}
+
+class BadCsv : public ::testing::Test {
+ protected:
+  std::string write(const std::string& text) {
+    path_ = (std::filesystem::temp_directory_path() / ("terraloc_bad_" + std::to_string(::getpid()) + ".csv")).string();
+    std::ofstream(path_) << text;
+    return path_;
+  }
+  void TearDown() override { std::filesystem::remove(path_); }
+  std::string path_;
+};
+
+TEST_F(BadCsv, NonNumberNamesRowAndColumn) {
+  auto r = import_surveys({write("t_s,lat_deg,lon_deg,elev_m\n0,40,-77,300\n0.1,40.00001,-77,abc\n")}, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("row 2, column 'elev_m': 'abc'"), std::string::npos) << r.error();
+}
+
+TEST_F(BadCsv, MissingColumnIsNamed) {
+  SurveyOptions o;
+  o.columns.elev = "height";
+  auto r = import_surveys({write("t_s,lat_deg,lon_deg,elev_m\n0,40,-77,300\n")}, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("no column 'height'"), std::string::npos) << r.error();
+}
+
+TEST_F(BadCsv, TimeGoingBackwardsAndShortRowsAreRefused) {
+  auto r = import_surveys({write("t_s,lat_deg,lon_deg,elev_m\n1,40,-77,300\n0.5,40.0001,-77,300\n")}, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("row 2, column 't_s': time goes backwards"), std::string::npos) << r.error();
+  r = import_surveys({write("t_s,lat_deg,lon_deg,elev_m\n1,40,-77\n")}, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("row 1: 3 fields, header has 4"), std::string::npos) << r.error();
+}
+
+TEST_F(BadCsv, MeasuredPitchIsUsedWhenPresent) {
+  std::string text = "t_s,lat_deg,lon_deg,elev_m,pitch_deg\n";
+  for (int i = 0; i < 200; ++i) text += std::to_string(0.1 * i) + "," + std::to_string(40.0 + 1e-5 * i) + ",-77,300,1.5\n";
+  auto r = import_surveys({write(text)}, {});
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_TRUE(r->reports[0].pitch_measured);
+  EXPECT_NEAR(r->map.pitch(0, 50.0).value_deg, 1.5, 1e-6);
+  EXPECT_NEAR(r->map.segment(0).length_m, 199 * 1.11, 1.0);
+}
+
+}  // namespace
+}  // namespace terraloc
