@@ -1,3 +1,5 @@
 # Google Benchmark programs; results go to docs/PERFORMANCE.md.
 add_executable(terraloc_bench_common common_bench.cpp)
 target_link_libraries(terraloc_bench_common PRIVATE terraloc::common benchmark::benchmark)
+add_executable(terraloc_bench_map map_bench.cpp)
+target_link_libraries(terraloc_bench_map PRIVATE terraloc::common benchmark::benchmark)

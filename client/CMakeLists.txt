@@ -4,6 +4,7 @@ find_package(Threads REQUIRED)
 add_library(terraloc_cli_support STATIC
   cli/plot.cpp
   cli/sensor_options.cpp
+  cli/map_source.cpp
 )
 target_include_directories(terraloc_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_cli_support
@@ -12,5 +13,7 @@ target_link_libraries(terraloc_cli_support
 add_executable(terraloc
   cli/main.cpp
   cli/cmd_imu.cpp
+  cli/cmd_map.cpp
+  cli/cmd_map_plot.cpp
 )
 target_link_libraries(terraloc PRIVATE terraloc_cli_support Threads::Threads)

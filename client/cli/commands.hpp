@@ -6,5 +6,6 @@
 namespace terraloc::cli {
 
 void register_imu(CLI::App& app);
+void register_map(CLI::App& app);
 
 }  // namespace terraloc::cli

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "terraloc 0.1.0");
   terraloc::cli::register_imu(app);
+  terraloc::cli::register_map(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
