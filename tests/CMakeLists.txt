@@ -12,3 +12,14 @@ target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtes
   SQLite::SQLite3 GeographicLib::GeographicLib)
 target_compile_definitions(terraloc_common_tests PRIVATE TERRALOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(terraloc_common_tests DISCOVERY_TIMEOUT 60)
+
+# Smoke tests of the `terraloc map` CLI.
+add_test(NAME cli.map_info_builtin COMMAND terraloc map info --json)
+add_test(NAME cli.map_synth_loop COMMAND terraloc map synth --network loop --length 1000 --roughness C
+         --out ${CMAKE_CURRENT_BINARY_DIR}/cli_loop.db --json)
+add_test(NAME cli.map_import_survey COMMAND terraloc map import-survey
+         ${PROJECT_SOURCE_DIR}/common/data/lti-test-track/drive1.csv
+         ${PROJECT_SOURCE_DIR}/common/data/lti-test-track/drive2.csv
+         --out ${CMAKE_CURRENT_BINARY_DIR}/cli_lti.db --json)
+add_test(NAME cli.map_rejects_bad_file COMMAND terraloc map info --map ${PROJECT_SOURCE_DIR}/docs/FORMATS.md)
+set_tests_properties(cli.map_rejects_bad_file PROPERTIES WILL_FAIL TRUE)
