@@ -14,7 +14,7 @@ inline void locate(double s, double inv_h, std::uint32_t n, std::size_t* k, doub
   const double last = static_cast<double>(n - 2);
   double fl = std::floor(u);
   if (fl > last) fl = last;
-  if (fl < 0.0) fl = 0.0;
+  if (!(fl >= 0.0)) fl = 0.0;  // also NaN: no out-of-range index, the value stays NaN
   *k = static_cast<std::size_t>(fl);
   *f = u - fl;
 }

@@ -72,6 +72,7 @@ class AttitudeMap {
   double nominal_spacing_m() const { return nominal_spacing_m_; }
 
   /// Pitch [deg] by linear interpolation of the samples; s clamped to [0, length].
+  /// A NaN s gives a NaN value (never an out-of-range read).
   ProfileSample pitch(SegmentId id, double s_m) const;
   bool has_roll(SegmentId id) const { return seg_data_[id].roll_offset != kNoOffset; }
   /// Roll [deg], as pitch(); {0, 0} if the segment has no roll profile.

@@ -65,6 +65,12 @@ TEST(MapLookup, PositionsOutsideTheSegmentAreClamped) {
   EXPECT_NEAR(m.pitch_box_mean(0, 0.0, 10.0), 1.025, 1e-5);  // window [0, 5]
 }
 
+TEST(MapLookup, NaNPositionGivesNaNNotACrash) {
+  const auto m = analytic_map(100.0, 201, [](double s) { return 1.0 + 0.01 * s; });
+  EXPECT_TRUE(std::isnan(m.pitch(0, NAN).value_deg));
+  EXPECT_TRUE(std::isnan(m.pitch_box_mean(0, NAN, 5.0)));
+}
+
 TEST(MapLookup, BoxMeanEqualsDirectAverageOfTheInterpolant) {
   const AttitudeMap m = default_map();
   Rng rng(11);

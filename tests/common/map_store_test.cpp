@@ -65,7 +65,9 @@ void expect_identical(const AttitudeMap& a, const AttitudeMap& b) {
     EXPECT_EQ(std::memcmp(pa.data(), pb.data(), pa.size_bytes()), 0) << "segment " << i;
     const auto ra = a.roll_samples(i), rb = b.roll_samples(i);
     ASSERT_EQ(ra.size(), rb.size());
-    EXPECT_EQ(std::memcmp(ra.data(), rb.data(), ra.size_bytes()), 0);
+    if (!ra.empty()) {
+      EXPECT_EQ(std::memcmp(ra.data(), rb.data(), ra.size_bytes()), 0);
+    }
     const auto la = a.polyline(i), lb = b.polyline(i);
     ASSERT_EQ(la.size(), lb.size());
     EXPECT_EQ(std::memcmp(la.data(), lb.data(), la.size_bytes()), 0);
