@@ -5,7 +5,7 @@ add_library(terraloc_cli_support STATIC
   cli/plot.cpp
   cli/allan_report.cpp
   cli/sensor_options.cpp
-  cli/map_option.cpp
+  cli/map_source.cpp
 )
 target_include_directories(terraloc_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_cli_support
@@ -16,5 +16,7 @@ add_executable(terraloc
   cli/cmd_imu.cpp
   cli/cmd_track.cpp
   cli/cmd_allan.cpp
+  cli/cmd_map.cpp
+  cli/cmd_map_plot.cpp
 )
 target_link_libraries(terraloc PRIVATE terraloc_cli_support Threads::Threads)

@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
-#include "cli/map_option.hpp"
+#include "cli/map_source.hpp"
 #include "cli/plot.hpp"
 #include "cli/sensor_options.hpp"
 #include "track/tracking_run.hpp"
@@ -16,7 +16,7 @@ namespace terraloc::cli {
 namespace {
 
 struct TrackArgs {
-  std::string map = kBuiltinMap;
+  std::string map = "builtin";
   std::string sensors = "tactical";
   std::string catalog;
   double duration_s = 150.0;
@@ -68,7 +68,7 @@ nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
 }
 
 void run_track(const TrackArgs& a) {
-  const AttitudeMap map = load_map_option(a.map);
+  const AttitudeMap map = resolve_map(a.map);
   SensorChoice choice;
   choice.catalog_file = a.catalog;
   const SensorCatalog cat = choice.catalog();
@@ -167,7 +167,7 @@ void run_track(const TrackArgs& a) {
 void register_track(CLI::App& app) {
   auto a = std::make_shared<TrackArgs>();
   auto* c = app.add_subcommand("track", "Offline tracking run: simulated drive + sensor model + terrain tracker");
-  c->add_option("--map", a->map, "Terrain map database, or 'builtin'")->capture_default_str();
+  add_map_option(*c, &a->map);
   c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated")->capture_default_str();
   c->add_option("--catalog", a->catalog, "Extra sensor catalog JSON")->check(CLI::ExistingFile);
   c->add_option("--duration", a->duration_s, "Drive length [s]")->capture_default_str();

@@ -8,5 +8,6 @@ namespace terraloc::cli {
 void register_imu(CLI::App& app);
 void register_track(CLI::App& app);
 void register_allan(CLI::App& app);
+void register_map(CLI::App& app);
 
 }  // namespace terraloc::cli
