@@ -4,6 +4,8 @@ find_package(Threads REQUIRED)
 add_library(terraloc_cli_support STATIC
   cli/plot.cpp
   cli/allan_report.cpp
+  cli/study_io.cpp
+  cli/study_report.cpp
   cli/sensor_options.cpp
   cli/map_source.cpp
 )
@@ -15,6 +17,7 @@ add_executable(terraloc
   cli/main.cpp
   cli/cmd_imu.cpp
   cli/cmd_track.cpp
+  cli/cmd_study.cpp
   cli/cmd_allan.cpp
   cli/cmd_map.cpp
   cli/cmd_map_plot.cpp

@@ -15,6 +15,8 @@ add_library(terraloc_common STATIC
   track/terrain_tracker.cpp
   track/drive_sim.cpp
   track/tracking_run.cpp
+  study/study_plan.cpp
+  study/study_stats.cpp
   allan/confidence.cpp
   allan/allan_deviation.cpp
   allan/correlation_time.cpp

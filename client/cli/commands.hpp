@@ -7,6 +7,7 @@ namespace terraloc::cli {
 
 void register_imu(CLI::App& app);
 void register_track(CLI::App& app);
+void register_study(CLI::App& app);
 void register_allan(CLI::App& app);
 void register_map(CLI::App& app);
 

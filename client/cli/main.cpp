@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "terraloc 0.1.0");
   terraloc::cli::register_imu(app);
   terraloc::cli::register_track(app);
+  terraloc::cli::register_study(app);
   terraloc::cli::register_allan(app);
   terraloc::cli::register_map(app);
   try {
