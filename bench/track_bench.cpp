@@ -1,0 +1,120 @@
+// Benchmarks of the estimators: UKF predict+update with a map lookup, the
+// whole tracker step, the particle-filter step versus particle count, and a
+// complete offline tracking run.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "filter/ukf.hpp"
+#include "map/synth_network.hpp"
+#include "track/particle_localizer.hpp"
+#include "track/route_path.hpp"
+#include "track/terrain_tracker.hpp"
+#include "track/tracking_run.hpp"
+
+namespace terraloc {
+namespace {
+
+const AttitudeMap& bench_map() {
+  static const AttitudeMap m = default_map();
+  return m;
+}
+
+/// One UKF time + measurement update on [s, v, b] with the full-resolution
+/// map lookup of every sigma point: the per-sample core of the tracker.
+void BM_UkfPredictUpdateWithMapLookup(benchmark::State& state) {
+  const AttitudeMap& map = bench_map();
+  RoutePath path(&map, 0);
+  path.append(map.outgoing(map.segment(0).end)[0]);
+  Ukf<3> ukf;
+  ukf.reset(Eigen::Vector3d(10, 15, 0), Eigen::Vector3d(0.25, 0.25, 1e-8).asDiagonal());
+  const double dt = 0.01;
+  Eigen::Matrix3d Q = Eigen::Matrix3d::Zero();
+  Q(0, 0) = 1e-6;
+  Q(1, 1) = 0.02;
+  auto f = [dt](const Eigen::Vector3d& x) -> Eigen::Vector3d { return {x(0) + x(1) * dt, x(1), x(2)}; };
+  auto h = [&](const Eigen::Vector3d& x) { return Eigen::Matrix<double, 1, 1>(path.pitch(x(0)) + x(2)); };
+  double s_true = 10;
+  for (auto _ : state) {
+    s_true += 15 * dt;
+    if (s_true > 250) {
+      s_true = 10;
+      ukf.reset(Eigen::Vector3d(10, 15, 0), Eigen::Vector3d(0.25, 0.25, 1e-8).asDiagonal());
+    }
+    benchmark::DoNotOptimize(ukf.predict(f, Q));
+    benchmark::DoNotOptimize(ukf.update<1>(h, Eigen::Matrix<double, 1, 1>(path.pitch(s_true)),
+                                           Eigen::Matrix<double, 1, 1>(0.01)));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_UkfPredictUpdateWithMapLookup);
+
+/// TerrainTracker::step on a realistic drive (tactical sensor): everything the
+/// tracker does per sample, hypotheses and scale selection included.
+void BM_TrackerStep(benchmark::State& state) {
+  const AttitudeMap& map = bench_map();
+  RunOptions o;
+  o.sensor.gyro = {0.001, 0.0001, 200, 0, 0};
+  o.drive.duration_s = 120;
+  auto road = perturbed_map(map, o.road, 11);
+  auto drive = simulate_drive(*road, o.drive, 12);
+  AttitudeSensor sensor(o.sensor, 0.01, 13);
+  std::vector<AttitudeSample> z;
+  for (const auto& t : drive->samples)
+    z.push_back({t.t_s, sensor.measure(t.pitch_deg, t.pitch_rate_dps), NAN, NAN});
+  const TrackerOptions topt = tracker_options_for(o.sensor, 100.0, o.tracker);
+  const auto& t0 = drive->samples.front();
+  std::size_t k = 0;
+  std::unique_ptr<TerrainTracker> tr;
+  for (auto _ : state) {
+    if (!tr || k == z.size()) {
+      state.PauseTiming();
+      tr = std::make_unique<TerrainTracker>(map, topt);
+      tr->start_known(t0.segment, t0.s_m, 1.0, t0.v_mps, 0.5, 0.0);
+      k = 0;
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(tr->step(z[k++]));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_TrackerStep);
+
+/// One particle-filter window update (0.2 s of samples) versus particle count.
+void BM_ParticleWindow(benchmark::State& state) {
+  const AttitudeMap& map = bench_map();
+  ParticleOptions po;
+  po.count = static_cast<std::size_t>(state.range(0));
+  po.converge_min_distance_m = 1e12;  // never converge: measure the steady cost
+  AttitudeErrorModel err{0.01, 0.003, 200};
+  ParticleLocalizer pf(map, whole_network(map), po, err, 5);
+  double t = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < 20; ++i) {
+      t += 0.01;
+      pf.step(0.01, 0.5 * std::sin(0.7 * t), NAN);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+  state.SetLabel("items = particle updates");
+}
+BENCHMARK(BM_ParticleWindow)->Arg(1000)->Arg(10000)->Arg(30000)->Arg(100000)->Unit(benchmark::kMicrosecond);
+
+/// A whole offline run (150 s drive, ~2 km) of the study's inner loop.
+void BM_TrackingRun150s(benchmark::State& state) {
+  const AttitudeMap& map = bench_map();
+  RunOptions o;
+  o.sensor.gyro = {0.01, 0.003, 200, 0, 0};
+  o.drive.duration_s = 150;
+  std::uint64_t seed = 1;
+  for (auto _ : state) {
+    o.seed = seed++;
+    benchmark::DoNotOptimize(run_tracking(map, o));
+  }
+}
+BENCHMARK(BM_TrackingRun150s)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace terraloc
+
+BENCHMARK_MAIN();
