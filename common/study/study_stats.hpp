@@ -31,8 +31,6 @@ MeanCI mean_ci(const std::vector<double>& x, double confidence);
 /// Two-sided Student-t quantile t_{(1+confidence)/2, dof} (Cornish–Fisher
 /// expansion about the normal quantile; < 0.5 % error for dof ≥ 5).
 double student_t_quantile(double confidence, int dof);
-/// Standard normal quantile Φ⁻¹(p) (Acklam's rational approximation).
-double normal_quantile(double p);
 
 struct PointSummary {
   std::size_t point = 0;
