@@ -36,7 +36,7 @@ struct TrackerOptions {
   bool estimate_bias = false;
   double accel_noise_mps2 = 1.5;     ///< white acceleration noise density of the speed model
   double odometer_std_mps = 0.1;     ///< speed measurement noise when the vehicle sends speed
-  double map_error_std_deg = 0.05;   ///< map-vs-road mismatch (map-building error, lane offset)
+  double map_error_std_deg = 0.025;  ///< map-vs-road mismatch; perturbed_map() defaults give 0.023° RMS
   double map_corr_length_m = 2.7;    ///< its correlation length (≈ wheelbase)
   double max_inflation = 30.0;       ///< cap of the samples-per-correlation-length inflation
   /// Scale space: each sample is compared with the map box-averaged over
