@@ -4,7 +4,10 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace terraloc {
 
@@ -50,6 +53,8 @@ bool TrackerOptions::IsValid(std::string* why) const {
 }
 
 TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts) : map_(&map), o_(opts) {
+  // Room for every hypothesis times the widest junction: branching never allocates.
+  hyps_.reserve(8 * (o_.max_hypotheses + 1));
   // Variance of the map detail a box filter of width w removes, per scale,
   // sampled over the network (deterministic stride): the extra measurement
   // noise of comparing raw attitude with the coarse map.
@@ -111,7 +116,9 @@ void TerrainTracker::relocate(double t, bool global) {
   pf_ = std::make_unique<ParticleLocalizer>(*map_, regions, po, o_.pitch_error,
                                             seed_ + 7919 * (counters_.relocations + 1));
   lost_ = true;
-  (void)t;
+  if (std::getenv("TL_DEBUG_TRK"))
+    std::fprintf(stderr, "RELOCATE t=%.2f nis_ema=%.2f sig=%.2f gated=%zu/%zu hyps=%zu s=%.1f end=%.1f\n", t, nis_ema_,
+                 sigma_s(), recent_gated_, recent_updates_, hyps_.size(), b.ukf.state()(0), b.path.end_distance());
 }
 
 const TerrainTracker::Hypothesis& TerrainTracker::best() const {
@@ -162,28 +169,29 @@ void TerrainTracker::extend_and_branch(double t) {
         continue;
       }
       const Segment& sg = map_->segment(last);
-      std::vector<SegmentId> next;
+      std::array<SegmentId, 8> next{};
+      std::size_t nn = 0;
       for (SegmentId o : map_->outgoing(sg.end))
-        if (o != sg.reverse) next.push_back(o);
-      if (next.empty() && sg.reverse != kNoSegment) next.push_back(sg.reverse);
-      if (next.empty()) break;  // dead end
-      if (next.size() > 1) {
+        if (o != sg.reverse && nn < next.size()) next[nn++] = o;
+      if (nn == 0 && sg.reverse != kNoSegment) next[nn++] = sg.reverse;
+      if (nn == 0) break;  // dead end
+      if (nn > 1) {
         counters_.branch_points++;
-        const double split = std::log(static_cast<double>(next.size()));
-        for (std::size_t k = 1; k < next.size(); ++k) {
+        const double split = std::log(static_cast<double>(nn));
+        for (std::size_t k = 1; k < nn; ++k) {
           Hypothesis c = hyps_[i];
           c.path.append(next[k]);
           c.logw -= split;
           c.branched_at = t;
           c.branch_node = sg.end;
-          c.branch_candidates = next.size();
+          c.branch_candidates = nn;
           hyps_.push_back(std::move(c));
         }
         Hypothesis& h0 = hyps_[i];
         h0.logw -= split;
         h0.branched_at = t;
         h0.branch_node = sg.end;
-        h0.branch_candidates = next.size();
+        h0.branch_candidates = nn;
         h0.path.append(next[0]);
       } else {
         h.path.append(next[0]);
@@ -195,9 +203,11 @@ void TerrainTracker::extend_and_branch(double t) {
 template <int NZ, typename H>
 void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& z,
                                   const Eigen::Matrix<double, NZ, NZ>& R) {
-  const Hypothesis* b = &best();
-  bool best_gated = false;
-  double best_nis = 0.0;
+  // The divergence monitor follows the best-fitting hypothesis (smallest
+  // NIS): before a branch is decided the heaviest one may be a wrong turn
+  // whose innovations grow, which is not a loss of the vehicle.
+  bool all_gated = true;
+  double min_nis = INFINITY;
   for (auto& h : hyps_) {
     typename Ukf<3>::template Innovation<NZ> inn;
     const RoutePath& path = h.path;
@@ -208,11 +218,11 @@ void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& 
       h.logw += -0.5 * (std::min(inn.nis, 400.0) + logdet);
     }
     if (h.ukf.state()(1) < 0) h.ukf.mutable_state()(1) = 0.0;
-    if (&h == b) {
-      best_gated = st == UkfStatus::kGated;
-      best_nis = inn.nis;
-    }
+    all_gated = all_gated && st == UkfStatus::kGated;
+    min_nis = std::min(min_nis, inn.nis);
   }
+  const bool best_gated = all_gated;
+  const double best_nis = std::isfinite(min_nis) ? min_nis : 0.0;
   counters_.updates++;
   updates_since_start_++;
   last_nis_ = best_nis;
@@ -279,6 +289,34 @@ void TerrainTracker::normalize_and_prune(double t) {
   for (auto& h : hyps_) {
     h.logw -= mx;
     sum += std::exp(h.logw);
+  }
+  // Branch children are created while the 3σ reach crosses the junction, so
+  // until the mean is past it their weights differ only through what the
+  // overshooting sigma points saw. Once every child of a split is past the
+  // junction, the split's weight is shared out equally again: the turn is
+  // judged on samples taken after the junction only.
+  for (std::size_t i = 0; i < hyps_.size(); ++i) {
+    Hypothesis& h = hyps_[i];
+    if (!std::isfinite(h.branched_at) || h.judged_from_junction) continue;
+    double lse_max = -1e300;
+    std::size_t k = 0;
+    bool all_past = true;
+    for (const auto& g : hyps_)
+      if (g.branched_at == h.branched_at && g.branch_node == h.branch_node) {
+        all_past = all_past && g.path.past_node(g.branch_node, g.ukf.state()(0)) >= 0.0;
+        lse_max = std::max(lse_max, g.logw);
+        ++k;
+      }
+    if (!all_past) continue;
+    double acc = 0.0;
+    for (const auto& g : hyps_)
+      if (g.branched_at == h.branched_at && g.branch_node == h.branch_node) acc += std::exp(g.logw - lse_max);
+    const double share = lse_max + std::log(acc / static_cast<double>(k));
+    for (auto& g : hyps_)
+      if (g.branched_at == h.branched_at && g.branch_node == h.branch_node) {
+        g.logw = share;
+        g.judged_from_junction = true;
+      }
   }
   // A branch is only judged once the vehicle is clearly past its junction:
   // before that the hypotheses differ only in where the sigma points that

@@ -132,6 +132,7 @@ class TerrainTracker {
     double branched_at = NAN;
     NodeId branch_node = 0;
     std::size_t branch_candidates = 0;
+    bool judged_from_junction = false;  ///< the split's weight was reset once all children passed
   };
 
   void init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v);
