@@ -45,13 +45,16 @@ struct TrackerOptions {
   double window_per_sigma = 2.0;
   double fine_window_m = 1.0;
   double max_window_m = 25.0;
-  double nis_gate = 25.0;            ///< reject an update with NIS above this (0 = off)
+  /// Reject an update with NIS above this (0 = off). 100, not 25: at a
+  /// pull-away the innovations are large for a second and gating them made
+  /// the filter lose the vehicle (seeds 1–10: fewer losses, see PERFORMANCE).
+  double nis_gate = 100.0;
   std::size_t max_hypotheses = 8;
   double branch_min_distance_m = 10.0; ///< judge a branch only this far (+3σ) past its junction
   double prune_weight = 1e-4;        ///< drop hypotheses below this normalized weight
   double tracking_sigma_m = 3.0;
   double nis_average_updates = 50;   ///< EMA length of the NIS divergence monitor
-  double lost_nis_level = 4.0;       ///< EMA of NIS per measurement dimension above this = lost
+  double lost_nis_level = 10.0;      ///< EMA of NIS per measurement dimension above this = lost (4 fired at pull-aways)
   double uncertain_nis_level = 2.0;
   std::size_t min_updates_before_lost = 100;
   double lost_sigma_m = 60.0;        ///< σ_s above this = lost
