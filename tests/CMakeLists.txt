@@ -7,6 +7,7 @@ add_executable(terraloc_common_tests
   common/allan_deviation_test.cpp
   common/noise_estimate_test.cpp
   common/gyro_log_test.cpp
+  common/terrain_tracker_test.cpp
 )
 target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtest_main)
 gtest_discover_tests(terraloc_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

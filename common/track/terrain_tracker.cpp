@@ -6,8 +6,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 namespace terraloc {
 
@@ -116,9 +114,7 @@ void TerrainTracker::relocate(double t, bool global) {
   pf_ = std::make_unique<ParticleLocalizer>(*map_, regions, po, o_.pitch_error,
                                             seed_ + 7919 * (counters_.relocations + 1));
   lost_ = true;
-  if (std::getenv("TL_DEBUG_TRK"))
-    std::fprintf(stderr, "RELOCATE t=%.2f nis_ema=%.2f sig=%.2f gated=%zu/%zu hyps=%zu s=%.1f end=%.1f\n", t, nis_ema_,
-                 sigma_s(), recent_gated_, recent_updates_, hyps_.size(), b.ukf.state()(0), b.path.end_distance());
+  (void)t;
 }
 
 const TerrainTracker::Hypothesis& TerrainTracker::best() const {

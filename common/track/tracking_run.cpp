@@ -5,8 +5,6 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include "core/random.hpp"
 
@@ -126,10 +124,6 @@ Result<RunResult> run_tracking(const AttitudeMap& map, const RunOptions& o) {
     }
     bool wrong = false;
     const double e = along_road_error(map, dr, k, est.segment, est.s_m, &wrong);
-    if (std::getenv("TL_DEBUG") && k % 50 == 0)
-      std::fprintf(stderr, "t=%.1f truth seg=%u s=%.1f v=%.1f | est seg=%u s=%.1f sig=%.2f v=%.1f hyp=%zu st=%d e=%.2f w=%d\n", ts.t_s,
-                   ts.segment, ts.s_m, ts.v_mps, est.segment, est.s_m, est.sigma_s_m, est.v_mps, est.hypotheses,
-                   int(est.status), e, int(wrong));
     r.scored_samples++;
     sum_abs += std::abs(e);
     sum_e += e;
