@@ -23,7 +23,7 @@ struct ParticleOptions {
   double roughen_s_m = 0.25;        ///< jitter after resampling
   double roughen_v_mps = 0.15;
   double r_inflation = 2.0;         ///< measurement variance inflation (robustness)
-  double map_error_std_deg = 0.05;  ///< map-vs-road mismatch
+  double map_error_std_deg = 0.025; ///< map-vs-road mismatch (perturbed_map() defaults: 0.023° RMS)
   double odometer_std_mps = 0.2;    ///< used when samples carry a speed
   /// Convergence test: the heaviest cluster (particles within 3·converge_sigma_m
   /// of the best one along the same segment chain) holds ≥ converge_weight of
