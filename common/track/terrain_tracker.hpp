@@ -47,7 +47,7 @@ struct TrackerOptions {
   double max_window_m = 25.0;
   /// Reject an update with NIS above this (0 = off). 100, not 25: at a
   /// pull-away the innovations are large for a second and gating them made
-  /// the filter lose the vehicle (seeds 1–10: fewer losses, see PERFORMANCE).
+  /// the filter lose the vehicle (measured on seeds 1–10 of `terraloc track`).
   double nis_gate = 100.0;
   std::size_t max_hypotheses = 8;
   double branch_min_distance_m = 10.0; ///< judge a branch only this far (+3σ) past its junction
