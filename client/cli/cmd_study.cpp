@@ -9,6 +9,7 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -139,6 +140,17 @@ void run_study(const StudyArgs& a) {
   if (!done.empty() && !a.json)
     fmt::print(stderr, "resuming {}: {} of {} runs already done\n", a.out, done.size(), plan.run_count());
 
+  // The road realisation depends only on the repetition's seed: realise each
+  // once and share it across the grid points (identical results, less work).
+  auto base_options = [&](int rep) {
+    RunOptions o;
+    o.drive.duration_s = plan.options.drive_s;
+    o.tracker.estimate_bias = plan.options.bias_state;
+    o.seed = plan.run_seed(rep);
+    return o;
+  };
+  std::vector<std::optional<AttitudeMap>> roads(static_cast<std::size_t>(plan.options.repetitions));
+  std::vector<std::once_flag> road_once(roads.size());
   const unsigned nthreads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   std::atomic<std::size_t> next{0}, finished{0};
   std::mutex mu;
@@ -149,12 +161,15 @@ void run_study(const StudyArgs& a) {
       const std::size_t i = next.fetch_add(1);
       if (i >= todo.size()) return;
       const auto [p, rep] = todo[i];
-      RunOptions o;
+      RunOptions o = base_options(rep);
       o.sensor.mode = plan.options.mode;
       o.sensor.gyro = plan.points[p].gyro;
-      o.drive.duration_s = plan.options.drive_s;
-      o.tracker.estimate_bias = plan.options.bias_state;
-      o.seed = plan.run_seed(rep);
+      const auto ri = static_cast<std::size_t>(rep);
+      std::call_once(road_once[ri], [&] {
+        auto road = realise_road(map, o);
+        if (road) roads[ri] = std::move(road).value();
+      });
+      o.true_road = roads[ri] ? &*roads[ri] : nullptr;
       auto r = run_tracking(map, o);
       std::lock_guard<std::mutex> lock(mu);
       if (!r) {

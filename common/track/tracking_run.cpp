@@ -5,6 +5,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "core/random.hpp"
 
@@ -50,6 +51,12 @@ double along_road_error(const AttitudeMap& map, const Drive& drive, std::size_t 
   return (map.xy(t.segment, t.s_m) - map.xy(est_seg, est_s)).norm();
 }
 
+Result<AttitudeMap> realise_road(const AttitudeMap& map, const RunOptions& o) {
+  auto road = perturbed_map(map, o.road, Rng::stream(o.seed, 1).next_u64());
+  if (!road) return Error{"road realisation: " + road.error()};
+  return road;
+}
+
 Result<RunResult> run_tracking(const AttitudeMap& map, const RunOptions& o) {
   std::string why;
   if (!o.sensor.IsValid(&why)) return Error{"sensor: " + why};
@@ -58,9 +65,14 @@ Result<RunResult> run_tracking(const AttitudeMap& map, const RunOptions& o) {
   TrackerOptions topt = tracker_options_for(o.sensor, o.drive.rate_hz, o.tracker);
   if (!topt.IsValid(&why)) return Error{"tracker: " + why};
 
-  auto road = perturbed_map(map, o.road, Rng::stream(o.seed, 1).next_u64());
-  if (!road) return Error{"road realisation: " + road.error()};
-  auto drive = simulate_drive(*road, o.drive, Rng::stream(o.seed, 2).next_u64());
+  std::optional<AttitudeMap> own_road;
+  if (o.true_road == nullptr) {
+    auto road = realise_road(map, o);
+    if (!road) return Error{road.error()};
+    own_road = std::move(road).value();
+  }
+  const AttitudeMap& road = o.true_road != nullptr ? *o.true_road : *own_road;
+  auto drive = simulate_drive(road, o.drive, Rng::stream(o.seed, 2).next_u64());
   if (!drive) return Error{drive.error()};
   const Drive& dr = *drive;
 

@@ -29,6 +29,9 @@ struct RunOptions {
   double init_sigma_v_mps = 1.0;
   std::uint64_t seed = 1;
   bool keep_series = false;         ///< keep the per-sample error series (for plots)
+  /// The driven road, if already realised with realise_road(map, *this) for
+  /// this seed (a study reuses it across grid points); nullptr: realise it.
+  const AttitudeMap* true_road = nullptr;
 };
 
 struct RunSeriesPoint {
@@ -58,6 +61,9 @@ struct RunResult {
 /// Tracker options for a sensor: measurement error models from its attitude
 /// model, everything else from `base`.
 TrackerOptions tracker_options_for(const AttitudeSensorOptions& sensor, double rate_hz, TrackerOptions base);
+
+/// The "true" road of a run: perturbed_map() of the map with the run's seed.
+Result<AttitudeMap> realise_road(const AttitudeMap& map, const RunOptions& opts);
 
 /// Runs the whole experiment; deterministic per options.seed.
 Result<RunResult> run_tracking(const AttitudeMap& map, const RunOptions& opts);
