@@ -32,6 +32,7 @@ struct StudyArgs {
   bool no_grid = false, no_sensors = false;
   int reps = 20;
   double drive_s = 150.0;
+  double stop_probability = 0.0;
   std::uint64_t seed = 1;
   std::string mode = "direct";
   bool bias_state = false;
@@ -104,6 +105,7 @@ void run_study(const StudyArgs& a) {
   if (a.no_sensors) so.sensors.clear();
   so.repetitions = a.reps;
   so.drive_s = a.drive_s;
+  so.stop_probability = a.stop_probability;
   so.seed = a.seed;
   so.bias_state = a.bias_state;
   const auto mode = parse_attitude_mode(a.mode);
@@ -145,6 +147,7 @@ void run_study(const StudyArgs& a) {
   auto base_options = [&](int rep) {
     RunOptions o;
     o.drive.duration_s = plan.options.drive_s;
+    o.drive.stop_probability = plan.options.stop_probability;
     o.tracker.estimate_bias = plan.options.bias_state;
     o.seed = plan.run_seed(rep);
     return o;
@@ -263,6 +266,10 @@ void register_study(CLI::App& app) {
   run->add_flag("--no-sensors", a->no_sensors, "Run the grid only");
   run->add_option("--reps", a->reps, "Monte Carlo repetitions per point")->capture_default_str();
   run->add_option("--drive", a->drive_s, "Drive length per run [s]")->capture_default_str();
+  run->add_option("--stop-probability", a->stop_probability,
+                  "Chance to stop at each intersection (0: continuous drives, as the seed's)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   run->add_option("--seed", a->seed, "Study seed")->capture_default_str();
   run->add_option("--mode", a->mode, "Attitude model: direct|strapdown")->capture_default_str();
   run->add_flag("--bias-state", a->bias_state, "Tracker variant that estimates the attitude bias");

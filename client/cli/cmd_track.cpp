@@ -20,6 +20,7 @@ struct TrackArgs {
   std::string sensors = "tactical";
   std::string catalog;
   double duration_s = 150.0;
+  double stop_probability = 0.3;
   std::uint64_t seed = 1;
   std::string mode = "direct";
   bool bias_state = false;
@@ -77,6 +78,7 @@ void run_track(const TrackArgs& a) {
 
   RunOptions base;
   base.drive.duration_s = a.duration_s;
+  base.drive.stop_probability = a.stop_probability;
   base.seed = a.seed;
   base.unknown_start = a.unknown_start;
   base.route_hint = a.route_hint;
@@ -171,6 +173,9 @@ void register_track(CLI::App& app) {
   c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated")->capture_default_str();
   c->add_option("--catalog", a->catalog, "Extra sensor catalog JSON")->check(CLI::ExistingFile);
   c->add_option("--duration", a->duration_s, "Drive length [s]")->capture_default_str();
+  c->add_option("--stop-probability", a->stop_probability, "Chance the vehicle stops at each intersection")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   c->add_option("--seed", a->seed, "Random seed (drive, road realisation, sensor noise)")->capture_default_str();
   c->add_option("--mode", a->mode, "Attitude measurement model: direct|strapdown")->capture_default_str();
   c->add_flag("--bias-state", a->bias_state, "Estimate the attitude-sensor bias as a filter state");

@@ -19,7 +19,7 @@ void write_study_json(const std::string& dir, const StudyPlan& plan, const std::
   j["fingerprint"] = plan.fingerprint();
   j["map"] = map_name;
   j["options"] = {{"N_values", o.N_values}, {"B_values", o.B_values}, {"Tc_s", o.Tc_s},
-                  {"sensors", o.sensors},   {"repetitions", o.repetitions}, {"drive_s", o.drive_s},
+                  {"sensors", o.sensors},   {"repetitions", o.repetitions}, {"drive_s", o.drive_s}, {"stop_probability", o.stop_probability},
                   {"seed", o.seed},         {"mode", std::string(to_string(o.mode))}, {"bias_state", o.bias_state}};
   nlohmann::json pts = nlohmann::json::array();
   for (const auto& p : plan.points)
@@ -50,6 +50,7 @@ StudyPlan read_study_json(const std::string& dir, std::string* map_name) {
     plan.options.sensors = o.at("sensors").get<std::vector<std::string>>();
     plan.options.repetitions = o.at("repetitions").get<int>();
     plan.options.drive_s = o.at("drive_s").get<double>();
+    plan.options.stop_probability = o.value("stop_probability", 0.0);
     plan.options.seed = o.at("seed").get<std::uint64_t>();
     plan.options.mode = parse_attitude_mode(o.at("mode").get<std::string>()).value_or(AttitudeMode::kDirect);
     plan.options.bias_state = o.at("bias_state").get<bool>();

@@ -227,12 +227,13 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
   auto verdict = [](bool ok) { return ok ? "**confirmed**" : "**not confirmed**"; };
   std::ofstream md(dir + "/report.md");
   md << "# Sensor-selection study\n\n";
-  md << fmt::format("Map `{}`; {} points × {} repetitions = {} runs of {:.0f} s drives; {} attitude, tracker {} bias "
+  md << fmt::format("Map `{}`; {} points × {} repetitions = {} runs of {:.0f} s drives (stop probability {:g} per "
+                    "intersection); {} attitude, tracker {} bias "
                     "state; seed {}; {:.1f} s wall time. Values are means over repetitions with 95 % confidence "
                     "intervals (Student t); trend tests pair repetitions by seed (common random numbers) and use an "
                     "exact one-sided sign test between the lowest and highest setting, plus Spearman's ρ of the means.\n\n",
                     map_name, plan.points.size(), reps, runs.size(), plan.options.drive_s,
-                    to_string(plan.options.mode), plan.options.bias_state ? "with" : "without", plan.options.seed,
+                    plan.options.stop_probability, to_string(plan.options.mode), plan.options.bias_state ? "with" : "without", plan.options.seed,
                     elapsed_s);
   nlohmann::json findings = nlohmann::json::array();
   if (!along_N.empty()) {

@@ -17,6 +17,7 @@ bool StudyOptions::IsValid(std::string* why) const {
   if (!(Tc_s > 0)) return fail("Tc must be > 0");
   if (repetitions < 2) return fail("repetitions must be >= 2 (confidence intervals need two runs)");
   if (!(drive_s >= 10)) return fail("drive length must be >= 10 s");
+  if (!(stop_probability >= 0 && stop_probability <= 1)) return fail("stop probability must be in [0, 1]");
   if (N_values.empty() && sensors.empty()) return fail("nothing to run: empty grid and no sensors");
   return true;
 }
@@ -26,8 +27,8 @@ std::uint64_t StudyPlan::run_seed(int repetition) const {
 }
 
 std::string StudyPlan::fingerprint() const {
-  std::string s = fmt::format("v1|{}|{}|{}|{}|{}|{}", options.repetitions, options.drive_s, options.seed,
-                              to_string(options.mode), options.bias_state, options.Tc_s);
+  std::string s = fmt::format("v2|{}|{}|{}|{}|{}|{}|{}", options.repetitions, options.drive_s, options.seed,
+                              to_string(options.mode), options.bias_state, options.Tc_s, options.stop_probability);
   for (const auto& p : points)
     s += fmt::format("|{}:{:.6g}:{:.6g}:{:.6g}", p.label, p.gyro.N_deg_per_sqrt_s, p.gyro.B_deg_per_s, p.gyro.Tc_s);
   // FNV-1a, printed in hex: short enough for a file header.

@@ -22,6 +22,10 @@ struct StudyOptions {
   std::vector<std::string> sensors = {"HG1700", "Landmark30", "Landmark10", "ADIS16367"};
   int repetitions = 20;                ///< Monte Carlo runs per point (seed default ≥ 20)
   double drive_s = 150.0;              ///< drive length per run (≈ 2 km at the default speeds)
+  /// Chance to stop at an intersection. 0 by default: the seed's drives were
+  /// continuous test-track runs; stops are the tracker's hardest case and
+  /// are studied separately (`--stop-probability`).
+  double stop_probability = 0.0;
   std::uint64_t seed = 1;
   AttitudeMode mode = AttitudeMode::kDirect;
   bool bias_state = false;             ///< tracker variant: estimate the attitude bias
