@@ -32,6 +32,8 @@ endif()
 find_package(fmt REQUIRED)
 
 add_subdirectory(common)
+add_subdirectory(idl)
+add_subdirectory(server)
 add_subdirectory(client)
 
 if(TERRALOC_BUILD_TESTS)

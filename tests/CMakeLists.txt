@@ -16,3 +16,8 @@ gtest_discover_tests(terraloc_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEO
 add_executable(terraloc_nomalloc_tests common/ukf_nomalloc_test.cpp)
 target_link_libraries(terraloc_nomalloc_tests PRIVATE terraloc::common GTest::gtest_main)
 gtest_discover_tests(terraloc_nomalloc_tests DISCOVERY_TIMEOUT 60)
+
+# Server session manager (no DDS).
+add_executable(terraloc_session_tests server/session_manager_test.cpp)
+target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
+gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -1,0 +1,201 @@
+// Implementation of the sharded session manager.
+#include "session/session_manager.hpp"
+
+#include <cmath>
+#include <functional>
+#include <sstream>
+
+namespace terraloc::service {
+namespace {
+
+void add(SessionCounters& into, const SessionCounters& c) {
+  into.samples += c.samples;
+  into.accepted += c.accepted;
+  into.gated += c.gated;
+  for (std::size_t i = 0; i < into.rejected.size(); ++i) into.rejected[i] += c.rejected[i];
+}
+
+EstimateMsg event(const std::string& id, EstimateKind kind) {
+  EstimateMsg e;
+  e.vehicle_id = id;
+  e.kind = kind;
+  return e;
+}
+
+}  // namespace
+
+bool SessionManagerOptions::IsValid(std::string* why) const {
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (workers < 1 || workers > 256) return fail("workers must be in [1, 256]");
+  if (queue_capacity < 1) return fail("queue_capacity must be >= 1");
+  if (!std::isfinite(inactivity_timeout_s)) return fail("inactivity_timeout_s must be finite");
+  return defaults.IsValid(why);
+}
+
+std::string SessionManagerSummary::BriefReport() const {
+  std::ostringstream os;
+  os << "sessions opened " << sessions_opened << ", closed " << sessions_closed << ", timed out "
+     << sessions_timed_out << ", refused " << opens_refused << ", active " << active_sessions << "; answers "
+     << answers << " (accepted " << samples.accepted << ", gated " << samples.gated << ", rejected "
+     << samples.rejected_total() << "); dropped: bad id " << dropped_bad_id << ", no session "
+     << dropped_no_session << ", queue full " << dropped_queue_full;
+  return os.str();
+}
+
+SessionManager::SessionManager(const AttitudeMap& map, const SensorCatalog& catalog, SessionManagerOptions opts,
+                               EstimateSink sink)
+    : map_(&map), catalog_(&catalog), o_(std::move(opts)), sink_(std::move(sink)) {
+  const std::size_t n = o_.workers < 1 ? 1 : o_.workers;
+  for (std::size_t i = 0; i < n; ++i) shards_.push_back(std::make_unique<Shard>(o_.queue_capacity));
+  for (auto& s : shards_) s->worker = std::thread([this, sh = s.get()] { run_shard(*sh); });
+}
+
+SessionManager::~SessionManager() { drain_and_stop(); }
+
+std::size_t SessionManager::shard_of(const std::string& vehicle_id) const {
+  return std::hash<std::string>{}(vehicle_id) % shards_.size();
+}
+
+bool SessionManager::enqueue(const std::string& id, Item item) {
+  if (id.empty() || id.size() > kMaxVehicleIdLength) {
+    dropped_bad_id_++;
+    return false;
+  }
+  if (stopped_) return false;
+  if (!shards_[shard_of(id)]->queue.push(std::move(item), o_.enqueue_timeout)) {
+    dropped_queue_full_++;
+    return false;
+  }
+  return true;
+}
+
+bool SessionManager::submit(SampleMsg m) {
+  const std::string id = m.vehicle_id;
+  return enqueue(id, Item(std::move(m)));
+}
+
+bool SessionManager::submit(ControlMsg m) {
+  const std::string id = m.vehicle_id;
+  return enqueue(id, Item(std::move(m)));
+}
+
+void SessionManager::drain_and_stop() {
+  if (stopped_.exchange(true)) return;
+  for (auto& s : shards_) s->queue.close();
+  for (auto& s : shards_)
+    if (s->worker.joinable()) s->worker.join();
+}
+
+void SessionManager::run_shard(Shard& s) {
+  std::vector<Item> batch;
+  auto next_expiry = Clock::now();
+  while (s.queue.pop_all(batch, std::chrono::milliseconds(100))) {
+    for (Item& it : batch) std::visit([&](auto& m) { handle(s, m); }, it);
+    const auto now = Clock::now();
+    if (now >= next_expiry) {
+      expire_idle(s, now);
+      next_expiry = now + std::chrono::milliseconds(100);
+    }
+  }
+  std::lock_guard lock(s.stats_mu);
+  for (const auto& [id, sess] : s.sessions) add(s.stats.samples, sess->counters());
+  s.stats.active_sessions = 0;
+  s.sessions.clear();
+}
+
+void SessionManager::handle(Shard& s, SampleMsg& m) {
+  auto it = s.sessions.find(m.vehicle_id);
+  if (it == s.sessions.end()) {
+    if (!o_.open_on_first_sample) {
+      std::lock_guard lock(s.stats_mu);
+      s.stats.dropped_no_session++;
+      return;
+    }
+    ControlMsg open = implicit_open(m, o_.defaults);
+    handle(s, open);
+    it = s.sessions.find(m.vehicle_id);
+    if (it == s.sessions.end()) return;
+  }
+  const EstimateMsg answer = it->second->on_sample(m, Clock::now());
+  sink_(answer);
+  std::lock_guard lock(s.stats_mu);
+  s.stats.answers++;
+}
+
+void SessionManager::handle(Shard& s, ControlMsg& m) {
+  if (m.kind == ControlKind::kClose) {
+    close_session(s, m.vehicle_id, EstimateKind::kClosed);
+    return;
+  }
+  auto sess = VehicleSession::open(*map_, *catalog_, o_.defaults, m);
+  if (!sess) {
+    sink_(event(m.vehicle_id, EstimateKind::kRefused));
+    std::lock_guard lock(s.stats_mu);
+    s.stats.opens_refused++;
+    return;
+  }
+  // Re-opening an open vehicle restarts its session.
+  auto old = s.sessions.find(m.vehicle_id);
+  if (old != s.sessions.end()) {
+    std::lock_guard lock(s.stats_mu);
+    add(s.stats.samples, old->second->counters());
+    s.stats.sessions_closed++;
+  }
+  s.sessions[m.vehicle_id] = std::move(sess).value();
+  sink_(event(m.vehicle_id, EstimateKind::kOpened));
+  std::lock_guard lock(s.stats_mu);
+  s.stats.sessions_opened++;
+  s.stats.active_sessions = s.sessions.size();
+}
+
+void SessionManager::close_session(Shard& s, const std::string& id, EstimateKind why) {
+  auto it = s.sessions.find(id);
+  if (it == s.sessions.end()) return;
+  {
+    std::lock_guard lock(s.stats_mu);
+    add(s.stats.samples, it->second->counters());
+    if (why == EstimateKind::kTimedOut)
+      s.stats.sessions_timed_out++;
+    else
+      s.stats.sessions_closed++;
+  }
+  s.sessions.erase(it);
+  {
+    std::lock_guard lock(s.stats_mu);
+    s.stats.active_sessions = s.sessions.size();
+  }
+  sink_(event(id, why));
+}
+
+void SessionManager::expire_idle(Shard& s, Clock::time_point now) {
+  if (o_.inactivity_timeout_s <= 0) return;
+  const auto limit = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o_.inactivity_timeout_s));
+  std::vector<std::string> idle;
+  for (const auto& [id, sess] : s.sessions)
+    if (now - sess->last_activity() > limit) idle.push_back(id);
+  for (const auto& id : idle) close_session(s, id, EstimateKind::kTimedOut);
+}
+
+SessionManagerSummary SessionManager::summary() const {
+  SessionManagerSummary total;
+  for (const auto& s : shards_) {
+    std::lock_guard lock(s->stats_mu);
+    const SessionManagerSummary& x = s->stats;
+    total.sessions_opened += x.sessions_opened;
+    total.sessions_closed += x.sessions_closed;
+    total.sessions_timed_out += x.sessions_timed_out;
+    total.opens_refused += x.opens_refused;
+    total.active_sessions += x.active_sessions;
+    total.answers += x.answers;
+    total.dropped_no_session += x.dropped_no_session;
+    add(total.samples, x.samples);
+  }
+  total.dropped_bad_id = dropped_bad_id_;
+  total.dropped_queue_full = dropped_queue_full_;
+  return total;
+}
+
+}  // namespace terraloc::service

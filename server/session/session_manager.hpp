@@ -1,0 +1,101 @@
+// The session manager: one VehicleSession per vehicle id, sharded over N
+// worker threads by hash(vehicle id) so each vehicle's messages are handled
+// in arrival order; bounded queues in front of the workers; every sample
+// answered through the estimate sink, called from the worker thread (no
+// global lock on the write path). Knows nothing of DDS.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <variant>
+#include <vector>
+
+#include "map/attitude_map.hpp"
+#include "sensor/sensor_catalog.hpp"
+#include "session/bounded_queue.hpp"
+#include "session/messages.hpp"
+#include "session/vehicle_session.hpp"
+
+namespace terraloc::service {
+
+struct SessionManagerOptions {
+  std::size_t workers = 2;              ///< shard threads
+  std::size_t queue_capacity = 16384;   ///< messages per shard queue
+  std::chrono::milliseconds enqueue_timeout{2000};  ///< producer wait when a queue is full
+  double inactivity_timeout_s = 30.0;   ///< close a session silent this long (<= 0: never)
+  bool open_on_first_sample = true;     ///< unknown vehicles get a session with `defaults`
+  SessionDefaults defaults;
+
+  bool IsValid(std::string* why) const;
+};
+
+/// Totals over all sessions, past and present.
+struct SessionManagerSummary {
+  std::size_t sessions_opened = 0, sessions_closed = 0, sessions_timed_out = 0, opens_refused = 0;
+  std::size_t active_sessions = 0;
+  std::size_t answers = 0;
+  std::size_t dropped_bad_id = 0;      ///< id empty or longer than the IDL bound
+  std::size_t dropped_no_session = 0;  ///< sample for a closed vehicle with open_on_first_sample off
+  std::size_t dropped_queue_full = 0;
+  SessionCounters samples;             ///< summed over sessions
+  std::string BriefReport() const;
+};
+
+class SessionManager {
+ public:
+  using EstimateSink = std::function<void(const EstimateMsg&)>;
+  using Clock = std::chrono::steady_clock;
+
+  /// `map` and `catalog` must outlive the manager. Starts the workers.
+  SessionManager(const AttitudeMap& map, const SensorCatalog& catalog, SessionManagerOptions opts,
+                 EstimateSink sink);
+  ~SessionManager();
+  SessionManager(const SessionManager&) = delete;
+  SessionManager& operator=(const SessionManager&) = delete;
+
+  /// Queue one sample / control message for its vehicle's shard. False if
+  /// dropped (bad id, queue full past the timeout, or stopped).
+  bool submit(SampleMsg m);
+  bool submit(ControlMsg m);
+
+  /// Stops accepting, lets the workers answer everything queued, joins them.
+  void drain_and_stop();
+
+  SessionManagerSummary summary() const;
+  std::size_t shard_of(const std::string& vehicle_id) const;
+
+ private:
+  using Item = std::variant<SampleMsg, ControlMsg>;
+  struct Shard {
+    explicit Shard(std::size_t cap) : queue(cap) {}
+    BoundedQueue<Item> queue;
+    std::map<std::string, std::unique_ptr<VehicleSession>> sessions;  // worker thread only
+    mutable std::mutex stats_mu;
+    SessionManagerSummary stats;  // guarded by stats_mu
+    std::thread worker;
+  };
+
+  bool enqueue(const std::string& id, Item item);
+  void run_shard(Shard& s);
+  void handle(Shard& s, SampleMsg& m);
+  void handle(Shard& s, ControlMsg& m);
+  void close_session(Shard& s, const std::string& id, EstimateKind why);
+  void expire_idle(Shard& s, Clock::time_point now);
+
+  const AttitudeMap* map_;
+  const SensorCatalog* catalog_;
+  SessionManagerOptions o_;
+  EstimateSink sink_;
+  std::vector<std::unique_ptr<Shard>> shards_;
+  std::atomic<bool> stopped_{false};
+  std::atomic<std::size_t> dropped_bad_id_{0}, dropped_queue_full_{0};
+};
+
+}  // namespace terraloc::service

@@ -1,0 +1,164 @@
+// Implementation of one vehicle's session: tracker set-up and per-sample work.
+#include "session/vehicle_session.hpp"
+
+#include <cmath>
+#include <functional>
+#include <numeric>
+
+#include "track/tracking_run.hpp"
+
+namespace terraloc::service {
+
+std::string_view to_string(RejectReason r) {
+  switch (r) {
+    case RejectReason::kNonFinitePitch: return "non_finite_pitch";
+    case RejectReason::kNonFiniteRoll: return "non_finite_roll";
+    case RejectReason::kBadSpeed: return "bad_speed";
+    case RejectReason::kNonFiniteTime: return "non_finite_time";
+    case RejectReason::kTimeNotIncreasing: return "time_not_increasing";
+    case RejectReason::kTrackerInput: return "tracker_input";
+    case RejectReason::kCount: break;
+  }
+  return "?";
+}
+
+std::size_t SessionCounters::rejected_total() const {
+  return std::accumulate(rejected.begin(), rejected.end(), std::size_t{0});
+}
+
+bool SessionDefaults::IsValid(std::string* why) const {
+  if (sensor_profile.empty() || SensorCatalog::builtin().find(sensor_profile) == nullptr) {
+    if (why) *why = "default sensor profile '" + sensor_profile + "' is not in the catalog";
+    return false;
+  }
+  if (!(rate_hz > 0) || !std::isfinite(rate_hz)) {
+    if (why) *why = "default rate_hz must be finite and > 0";
+    return false;
+  }
+  return true;
+}
+
+Result<TrackerOptions> tracker_options_for_open(const ControlMsg& open, const SensorCatalog& catalog,
+                                                const SessionDefaults& defaults) {
+  AttitudeSensorOptions sensor;
+  if (open.attitude_mode > 1) return Error{"attitude_mode must be 0 (direct) or 1 (strapdown)"};
+  sensor.mode = open.attitude_mode == 1 ? AttitudeMode::kStrapdown : AttitudeMode::kDirect;
+  if (!open.sensor_profile.empty()) {
+    const SensorProfile* p = catalog.find(open.sensor_profile);
+    if (p == nullptr) return Error{"unknown sensor profile '" + open.sensor_profile + "'"};
+    sensor.gyro = p->gyro;
+  } else {
+    sensor.gyro.N_deg_per_sqrt_s = open.gyro_n;
+    sensor.gyro.B_deg_per_s = open.gyro_b;
+    sensor.gyro.Tc_s = open.gyro_tc;
+  }
+  std::string why;
+  if (!sensor.IsValid(&why)) return Error{"sensor: " + why};
+  if (!(open.rate_hz > 0) || !std::isfinite(open.rate_hz)) return Error{"rate_hz must be finite and > 0"};
+  TrackerOptions t = tracker_options_for(sensor, open.rate_hz, defaults.tracker);
+  if (!t.IsValid(&why)) return Error{"tracker: " + why};
+  return t;
+}
+
+ControlMsg implicit_open(const SampleMsg& first, const SessionDefaults& defaults) {
+  ControlMsg o;
+  o.vehicle_id = first.vehicle_id;
+  o.kind = ControlKind::kOpen;
+  o.sensor_profile = defaults.sensor_profile;
+  o.attitude_mode = defaults.attitude_mode == AttitudeMode::kStrapdown ? 1 : 0;
+  o.rate_hz = defaults.rate_hz;
+  o.t0_s = first.t_s - 1.0 / defaults.rate_hz;
+  o.seed = std::hash<std::string>{}(first.vehicle_id);
+  return o;
+}
+
+AttitudeSample to_tracker_sample(const SampleMsg& m) {
+  AttitudeSample z;
+  z.t_s = m.t_s;
+  z.pitch_deg = m.pitch_deg;
+  z.roll_deg = m.has_roll ? m.roll_deg : NAN;
+  z.speed_mps = m.has_speed ? m.speed_mps : NAN;
+  return z;
+}
+
+void fill_estimate(const AttitudeMap& map, const TrackEstimate& est, EstimateMsg& out) {
+  out.segment = est.segment;
+  out.s_m = est.s_m;
+  out.sigma_s_m = est.sigma_s_m;
+  out.v_mps = est.v_mps;
+  out.sigma_v_mps = est.sigma_v_mps;
+  out.status = static_cast<std::uint8_t>(est.status);
+  out.nis = est.nis;
+  if (est.segment != kNoSegment && est.segment < map.segment_count()) {
+    const Eigen::Vector2d p = map.xy(est.segment, est.s_m);
+    out.x_m = p.x();
+    out.y_m = p.y();
+    const LatLon ll = map.latlon(est.segment, est.s_m);
+    out.lat_deg = ll.lat_deg;
+    out.lon_deg = ll.lon_deg;
+  }
+}
+
+Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& map, const SensorCatalog& catalog,
+                                                             const SessionDefaults& defaults,
+                                                             const ControlMsg& o) {
+  if (!fits_bounds(o)) return Error{"vehicle id, profile name or route hint exceeds its bound"};
+  if (!std::isfinite(o.t0_s)) return Error{"t0_s must be finite"};
+  auto topt = tracker_options_for_open(o, catalog, defaults);
+  if (!topt) return Error{topt.error()};
+  for (std::uint32_t seg : o.route)
+    if (seg >= map.segment_count()) return Error{"route hint segment " + std::to_string(seg) + " is not in the map"};
+  if (o.hint) {
+    const PositionHint& h = *o.hint;
+    if (h.segment >= map.segment_count()) return Error{"position hint segment is not in the map"};
+    if (!(h.s_m >= 0 && h.s_m <= map.segment(h.segment).length_m)) return Error{"position hint s outside the segment"};
+    if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) || !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) ||
+        !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
+      return Error{"position hint: need finite v >= 0 and sigmas > 0"};
+  }
+  auto tracker = std::make_unique<TerrainTracker>(map, *topt);
+  if (!o.route.empty()) tracker->set_route(std::vector<SegmentId>(o.route.begin(), o.route.end()));
+  if (o.hint)
+    tracker->start_known(o.hint->segment, o.hint->s_m, o.hint->sigma_s_m, o.hint->v_mps, o.hint->sigma_v_mps, o.t0_s);
+  else
+    tracker->start_unknown(o.t0_s, o.seed);
+  return std::unique_ptr<VehicleSession>(new VehicleSession(map, o.vehicle_id, std::move(tracker)));
+}
+
+VehicleSession::VehicleSession(const AttitudeMap& map, std::string id, std::unique_ptr<TerrainTracker> tracker)
+    : map_(&map), id_(std::move(id)), tracker_(std::move(tracker)), last_activity_(Clock::now()) {}
+
+EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now) {
+  last_activity_ = now;
+  counters_.samples++;
+  EstimateMsg out;
+  out.vehicle_id = id_;
+  out.kind = EstimateKind::kAnswer;
+  out.t_s = m.t_s;
+  out.seq = m.seq;
+
+  auto reject = [&](RejectReason r) {
+    counters_.rejected[static_cast<std::size_t>(r)]++;
+    out.verdict = static_cast<std::uint8_t>(r == RejectReason::kTimeNotIncreasing ? SampleVerdict::kRejectedTime
+                                                                                   : SampleVerdict::kRejectedInput);
+    fill_estimate(*map_, tracker_->estimate(), out);
+    return out;
+  };
+  if (!std::isfinite(m.t_s)) return reject(RejectReason::kNonFiniteTime);
+  if (!std::isfinite(m.pitch_deg)) return reject(RejectReason::kNonFinitePitch);
+  if (m.has_roll && !std::isfinite(m.roll_deg)) return reject(RejectReason::kNonFiniteRoll);
+  if (m.has_speed && !(std::isfinite(m.speed_mps) && m.speed_mps >= 0)) return reject(RejectReason::kBadSpeed);
+
+  const SampleVerdict v = tracker_->step(to_tracker_sample(m));
+  switch (v) {
+    case SampleVerdict::kAccepted: counters_.accepted++; break;
+    case SampleVerdict::kGated: counters_.gated++; break;
+    case SampleVerdict::kRejectedInput: return reject(RejectReason::kTrackerInput);
+    case SampleVerdict::kRejectedTime: return reject(RejectReason::kTimeNotIncreasing);
+  }
+  out.verdict = static_cast<std::uint8_t>(v);
+  fill_estimate(*map_, tracker_->estimate(), out);
+  return out;
+}
+
+}  // namespace terraloc::service

@@ -1,0 +1,192 @@
+// SessionManager without DDS: ordering, answers equal to an offline tracker,
+// counted rejections, implicit open, refused open, close and inactivity timeout.
+#include "session/session_manager.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include "core/random.hpp"
+#include "map/synth_network.hpp"
+#include "track/drive_sim.hpp"
+
+namespace terraloc::service {
+namespace {
+
+const AttitudeMap& test_map() {
+  static const AttitudeMap m = default_map();
+  return m;
+}
+
+/// Collects the sink's output (called from worker threads).
+struct Collector {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<EstimateMsg> all;
+  void operator()(const EstimateMsg& e) {
+    std::lock_guard l(mu);
+    all.push_back(e);
+    cv.notify_all();
+  }
+  std::vector<EstimateMsg> of(const std::string& id, EstimateKind k) {
+    std::lock_guard l(mu);
+    std::vector<EstimateMsg> r;
+    for (const auto& e : all)
+      if (e.vehicle_id == id && e.kind == k) r.push_back(e);
+    return r;
+  }
+};
+
+std::vector<SampleMsg> drive_samples(const std::string& id, std::uint64_t seed, std::size_t n, Drive* out = nullptr) {
+  DriveOptions d;
+  d.duration_s = static_cast<double>(n) / d.rate_hz;
+  auto dr = simulate_drive(test_map(), d, seed);
+  EXPECT_TRUE(dr.ok());
+  Rng rng(seed + 100);
+  std::vector<SampleMsg> v;
+  for (std::size_t k = 0; k < dr->samples.size() && k < n; ++k) {
+    const TruthSample& t = dr->samples[k];
+    SampleMsg m;
+    m.vehicle_id = id;
+    m.seq = k;
+    m.t_s = t.t_s;
+    m.pitch_deg = t.pitch_deg + 0.02 * rng.normal();
+    m.has_roll = std::isfinite(t.roll_deg);
+    m.roll_deg = m.has_roll ? t.roll_deg : 0.0;
+    v.push_back(m);
+  }
+  if (out) *out = std::move(dr).value();
+  return v;
+}
+
+ControlMsg known_open(const std::string& id, const Drive& dr) {
+  ControlMsg o;
+  o.vehicle_id = id;
+  o.sensor_profile = "HG1700";
+  o.t0_s = dr.samples.front().t_s - 0.01;
+  o.hint = PositionHint{dr.samples.front().segment, dr.samples.front().s_m, 2.0, dr.samples.front().v_mps, 1.0};
+  return o;
+}
+
+SessionManagerOptions options(std::size_t workers) {
+  SessionManagerOptions o;
+  o.workers = workers;
+  o.inactivity_timeout_s = 0;
+  return o;
+}
+
+TEST(SessionManager, AnswersEverySampleInOrderAndMatchesOfflineTracker) {
+  Collector out;
+  const SensorCatalog& cat = SensorCatalog::builtin();
+  std::vector<std::string> ids = {"veh-a", "veh-b", "veh-c", "veh-d"};
+  std::vector<std::vector<SampleMsg>> samples;
+  std::vector<ControlMsg> opens;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    Drive dr;
+    samples.push_back(drive_samples(ids[i], 10 + i, 300, &dr));
+    opens.push_back(known_open(ids[i], dr));
+  }
+  {
+    SessionManager mgr(test_map(), cat, options(3), [&](const EstimateMsg& e) { out(e); });
+    for (const auto& o : opens) ASSERT_TRUE(mgr.submit(o));
+    for (std::size_t k = 0; k < 300; ++k)
+      for (std::size_t i = 0; i < ids.size(); ++i) ASSERT_TRUE(mgr.submit(samples[i][k]));
+    mgr.drain_and_stop();
+    EXPECT_EQ(mgr.summary().answers, 4u * 300u);
+  }
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const auto got = out.of(ids[i], EstimateKind::kAnswer);
+    ASSERT_EQ(got.size(), 300u);
+    auto topt = tracker_options_for_open(opens[i], cat, SessionDefaults{});
+    ASSERT_TRUE(topt.ok());
+    TerrainTracker offline(test_map(), *topt);
+    const PositionHint& h = *opens[i].hint;
+    offline.start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, opens[i].t0_s);
+    for (std::size_t k = 0; k < 300; ++k) {
+      EXPECT_EQ(got[k].seq, k);
+      offline.step(to_tracker_sample(samples[i][k]));
+      const TrackEstimate e = offline.estimate();
+      EXPECT_EQ(got[k].segment, e.segment);
+      EXPECT_DOUBLE_EQ(got[k].s_m, e.s_m);
+      EXPECT_DOUBLE_EQ(got[k].sigma_s_m, e.sigma_s_m);
+    }
+  }
+}
+
+TEST(SessionManager, CountsRejectionsPerReason) {
+  Collector out;
+  SessionManager mgr(test_map(), SensorCatalog::builtin(), options(1), [&](const EstimateMsg& e) { out(e); });
+  Drive dr;
+  auto s = drive_samples("veh-r", 3, 20, &dr);
+  ASSERT_TRUE(mgr.submit(known_open("veh-r", dr)));
+  s[5].pitch_deg = NAN;
+  s[6].has_roll = true;
+  s[6].roll_deg = INFINITY;
+  s[7].has_speed = true;
+  s[7].speed_mps = -3;
+  s[9].t_s = s[8].t_s;  // not increasing
+  for (const auto& m : s) mgr.submit(m);
+  SampleMsg long_id = s[0];
+  long_id.vehicle_id = std::string(33, 'x');
+  EXPECT_FALSE(mgr.submit(long_id));
+  mgr.drain_and_stop();
+  const auto sum = mgr.summary();
+  EXPECT_EQ(sum.answers, 20u);
+  EXPECT_EQ(sum.dropped_bad_id, 1u);
+  EXPECT_EQ(sum.samples.rejected[static_cast<std::size_t>(RejectReason::kNonFinitePitch)], 1u);
+  EXPECT_EQ(sum.samples.rejected[static_cast<std::size_t>(RejectReason::kNonFiniteRoll)], 1u);
+  EXPECT_EQ(sum.samples.rejected[static_cast<std::size_t>(RejectReason::kBadSpeed)], 1u);
+  EXPECT_EQ(sum.samples.rejected[static_cast<std::size_t>(RejectReason::kTimeNotIncreasing)], 1u);
+  const auto answers = out.of("veh-r", EstimateKind::kAnswer);
+  ASSERT_EQ(answers.size(), 20u);
+  EXPECT_EQ(answers[5].verdict, static_cast<std::uint8_t>(SampleVerdict::kRejectedInput));
+  EXPECT_EQ(answers[9].verdict, static_cast<std::uint8_t>(SampleVerdict::kRejectedTime));
+}
+
+TEST(SessionManager, UnknownVehicleIsOpenedByItsFirstSample) {
+  Collector out;
+  SessionManager mgr(test_map(), SensorCatalog::builtin(), options(2), [&](const EstimateMsg& e) { out(e); });
+  for (const auto& m : drive_samples("stranger", 4, 10)) mgr.submit(m);
+  mgr.drain_and_stop();
+  EXPECT_EQ(out.of("stranger", EstimateKind::kOpened).size(), 1u);
+  EXPECT_EQ(out.of("stranger", EstimateKind::kAnswer).size(), 10u);
+}
+
+TEST(SessionManager, RefusesUnknownSensorProfile) {
+  Collector out;
+  SessionManager mgr(test_map(), SensorCatalog::builtin(), options(1), [&](const EstimateMsg& e) { out(e); });
+  ControlMsg o;
+  o.vehicle_id = "veh-x";
+  o.sensor_profile = "NoSuchGyro";
+  mgr.submit(o);
+  mgr.drain_and_stop();
+  EXPECT_EQ(out.of("veh-x", EstimateKind::kRefused).size(), 1u);
+  EXPECT_EQ(mgr.summary().opens_refused, 1u);
+}
+
+TEST(SessionManager, CloseAndInactivityTimeoutEndSessions) {
+  Collector out;
+  SessionManagerOptions o = options(2);
+  o.inactivity_timeout_s = 0.2;
+  SessionManager mgr(test_map(), SensorCatalog::builtin(), o, [&](const EstimateMsg& e) { out(e); });
+  Drive dr;
+  drive_samples("closer", 5, 1, &dr);
+  mgr.submit(known_open("closer", dr));
+  mgr.submit(known_open("sleeper", dr));
+  ControlMsg c;
+  c.vehicle_id = "closer";
+  c.kind = ControlKind::kClose;
+  mgr.submit(c);
+  for (int i = 0; i < 40 && out.of("sleeper", EstimateKind::kTimedOut).empty(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  mgr.drain_and_stop();
+  EXPECT_EQ(out.of("closer", EstimateKind::kClosed).size(), 1u);
+  EXPECT_EQ(out.of("sleeper", EstimateKind::kTimedOut).size(), 1u);
+  EXPECT_EQ(mgr.summary().active_sessions, 0u);
+}
+
+}  // namespace
+}  // namespace terraloc::service
