@@ -14,7 +14,8 @@ target_link_libraries(terraloc_idl_cyclone PUBLIC terraloc_idl_cyclone_gen Cyclo
 set_target_properties(terraloc_idl_cyclone PROPERTIES POSITION_INDEPENDENT_CODE ON LINKER_LANGUAGE C)
 
 # Fast DDS: fastddsgen has no CMake helper; generate into the build tree.
-set(FAST_OUT ${CMAKE_CURRENT_BINARY_DIR}/fastdds)
+# Its header is also called terraloc.h: include it as terraloc_fastdds/terraloc.h.
+set(FAST_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen/terraloc_fastdds)
 set(FAST_SRCS ${FAST_OUT}/terraloc.cxx ${FAST_OUT}/terralocPubSubTypes.cxx)
 add_custom_command(
   OUTPUT ${FAST_SRCS} ${FAST_OUT}/terraloc.h ${FAST_OUT}/terralocPubSubTypes.h
@@ -24,6 +25,6 @@ add_custom_command(
   COMMENT "fastddsgen terraloc.idl"
   VERBATIM)
 add_library(terraloc_idl_fastdds STATIC ${FAST_SRCS})
-target_include_directories(terraloc_idl_fastdds PUBLIC ${FAST_OUT})
+target_include_directories(terraloc_idl_fastdds PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/gen)
 target_link_libraries(terraloc_idl_fastdds PUBLIC fastrtps fastcdr)
 set_target_properties(terraloc_idl_fastdds PROPERTIES POSITION_INDEPENDENT_CODE ON)

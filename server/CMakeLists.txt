@@ -8,3 +8,24 @@ add_library(terraloc_session STATIC
 )
 target_include_directories(terraloc_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_session PUBLIC terraloc::common Threads::Threads)
+
+# DDS transports (both vendors behind one interface). Position-independent:
+# the shared client library links it too.
+add_library(terraloc_dds STATIC
+  dds/transport.cpp
+  dds/cyclone_convert.cpp
+  dds/cyclone_transport.cpp
+  dds/fastdds_convert.cpp
+  dds/fastdds_transport.cpp
+)
+target_include_directories(terraloc_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terraloc_dds
+  PUBLIC terraloc::options Threads::Threads
+  PRIVATE terraloc_idl_cyclone terraloc_idl_fastdds)
+set_target_properties(terraloc_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+find_package(spdlog REQUIRED)
+add_executable(terraloc-server main.cpp server_config.cpp)
+target_link_libraries(terraloc-server PRIVATE terraloc_session terraloc_dds CLI11::CLI11
+  nlohmann_json::nlohmann_json spdlog::spdlog)
+install(TARGETS terraloc-server RUNTIME DESTINATION bin)

@@ -1,0 +1,19 @@
+// Conversion between the idlc-generated C types and the service messages.
+// Bounds are checked by the caller (fits_bounds) before to_idl().
+#pragma once
+
+#include "session/messages.hpp"
+#include "terraloc.h"
+
+namespace terraloc::service::cyclone {
+
+void to_idl(const SampleMsg& m, terraloc_AttitudeSample& out);
+void to_idl(const EstimateMsg& m, terraloc_PositionEstimate& out);
+/// `out.route_hint` borrows m.route's buffer: keep `m` alive while writing.
+void to_idl(const ControlMsg& m, terraloc_SessionControl& out);
+
+SampleMsg from_idl(const terraloc_AttitudeSample& s);
+EstimateMsg from_idl(const terraloc_PositionEstimate& s);
+ControlMsg from_idl(const terraloc_SessionControl& s);
+
+}  // namespace terraloc::service::cyclone

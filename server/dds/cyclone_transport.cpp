@@ -1,0 +1,176 @@
+// Cyclone DDS C-API transport: participant, three topics, the role's readers
+// and writers with explicit QoS, and one WaitSet thread taking loaned batches.
+#include "dds/cyclone_transport.hpp"
+
+#include <dds/dds.h>
+
+#include <atomic>
+#include <thread>
+
+#include "dds/cyclone_convert.hpp"
+
+namespace terraloc::service {
+namespace {
+
+/// Owns one dds_qos_t.
+struct Qos {
+  dds_qos_t* q = dds_create_qos();
+  ~Qos() { dds_delete_qos(q); }
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  Qos() = default;
+};
+
+void common_qos(dds_qos_t* q, const TransportOptions& o, int32_t depth) {
+  dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(o.max_blocking.count()));
+  dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
+  dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+  dds_qset_data_representation(q, 1, &xcdr1);  // Fast DDS 2.9 reads XCDR1 only
+}
+
+class CycloneTransport final : public Transport {
+ public:
+  explicit CycloneTransport(TransportOptions o) : o_(o) {}
+  ~CycloneTransport() override { stop(); }
+
+  bool start(std::string* why) override {
+    if (!o_.IsValid(why)) return false;
+    pp_ = dds_create_participant(o_.domain, nullptr, nullptr);
+    if (pp_ < 0) return fail(why, "dds_create_participant", pp_);
+    t_att_ = dds_create_topic(pp_, &terraloc_AttitudeSample_desc, kAttitudeTopic, nullptr, nullptr);
+    t_est_ = dds_create_topic(pp_, &terraloc_PositionEstimate_desc, kEstimateTopic, nullptr, nullptr);
+    t_ses_ = dds_create_topic(pp_, &terraloc_SessionControl_desc, kSessionTopic, nullptr, nullptr);
+    if (t_att_ < 0 || t_est_ < 0 || t_ses_ < 0) return fail(why, "dds_create_topic", t_att_ < 0 ? t_att_ : t_est_);
+    const bool server = o_.role == TransportRole::kServer;
+    if (server) {
+      r_att_ = make_reader(t_att_, o_.history_depth);
+      r_ses_ = make_reader(t_ses_, o_.control_depth);
+      w_est_ = make_writer(t_est_, o_.history_depth);
+      if (r_att_ < 0 || r_ses_ < 0 || w_est_ < 0) return fail(why, "create reader/writer", -1);
+    } else {
+      w_att_ = make_writer(t_att_, o_.history_depth);
+      w_ses_ = make_writer(t_ses_, o_.control_depth);
+      r_est_ = make_reader(t_est_, o_.history_depth);
+      if (w_att_ < 0 || w_ses_ < 0 || r_est_ < 0) return fail(why, "create reader/writer", -1);
+    }
+    ws_ = dds_create_waitset(pp_);
+    guard_ = dds_create_guardcondition(pp_);
+    dds_waitset_attach(ws_, guard_, 0);
+    for (dds_entity_t r : {r_att_, r_ses_, r_est_})
+      if (r > 0) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
+    running_ = true;
+    thread_ = std::thread([this] { receive_loop(); });
+    return true;
+  }
+
+  bool publish(const EstimateMsg& m) override {
+    if (w_est_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_PositionEstimate s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_est_, &s) == DDS_RETCODE_OK;
+  }
+  bool publish(const SampleMsg& m) override {
+    if (w_att_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_AttitudeSample s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_att_, &s) == DDS_RETCODE_OK;
+  }
+  bool publish(const ControlMsg& m) override {
+    if (w_ses_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_SessionControl s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_ses_, &s) == DDS_RETCODE_OK;
+  }
+
+  bool all_matched() const override {
+    for (dds_entity_t w : {w_att_, w_ses_, w_est_}) {
+      if (w <= 0) continue;
+      dds_publication_matched_status_t st;
+      if (dds_get_publication_matched_status(w, &st) != DDS_RETCODE_OK || st.current_count == 0) return false;
+    }
+    for (dds_entity_t r : {r_att_, r_ses_, r_est_}) {
+      if (r <= 0) continue;
+      dds_subscription_matched_status_t st;
+      if (dds_get_subscription_matched_status(r, &st) != DDS_RETCODE_OK || st.current_count == 0) return false;
+    }
+    return true;
+  }
+
+  void stop() override {
+    if (running_.exchange(false)) {
+      dds_set_guardcondition(guard_, true);
+      if (thread_.joinable()) thread_.join();
+    }
+    if (pp_ > 0) dds_delete(pp_);  // deletes every contained entity
+    pp_ = 0;
+    w_att_ = w_ses_ = w_est_ = r_att_ = r_ses_ = r_est_ = 0;
+  }
+
+ private:
+  static bool fail(std::string* why, const char* what, dds_return_t rc) {
+    if (why) *why = std::string("Cyclone DDS: ") + what + " failed: " + dds_strretcode(rc);
+    return false;
+  }
+
+  dds_entity_t make_reader(dds_entity_t topic, int32_t depth) {
+    Qos q;
+    common_qos(q.q, o_, depth);
+    dds_qset_resource_limits(q.q, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+    return dds_create_reader(pp_, topic, q.q, nullptr);
+  }
+
+  dds_entity_t make_writer(dds_entity_t topic, int32_t depth) {
+    Qos q;
+    common_qos(q.q, o_, depth);
+    dds_qset_resource_limits(q.q, o_.writer_max_instances * depth, o_.writer_max_instances, depth);
+    return dds_create_writer(pp_, topic, q.q, nullptr);
+  }
+
+  /// Takes everything available from `reader` in loaned batches.
+  template <typename Idl, typename Msg, typename Handler>
+  void drain(dds_entity_t reader, Handler& handler) {
+    std::vector<void*> buf(o_.take_batch, nullptr);
+    std::vector<dds_sample_info_t> info(o_.take_batch);
+    std::vector<Msg> batch;
+    for (;;) {
+      buf[0] = nullptr;  // request a loan
+      const dds_return_t n = dds_take(reader, buf.data(), info.data(), buf.size(), static_cast<uint32_t>(buf.size()));
+      if (n <= 0) break;
+      batch.clear();
+      for (dds_return_t i = 0; i < n; ++i)
+        if (info[i].valid_data) batch.push_back(cyclone::from_idl(*static_cast<const Idl*>(buf[i])));
+      dds_return_loan(reader, buf.data(), n);
+      if (!batch.empty() && handler) handler(batch);
+      if (static_cast<std::size_t>(n) < buf.size()) break;
+    }
+  }
+
+  void receive_loop() {
+    std::vector<dds_attach_t> triggered(8);
+    while (running_) {
+      const dds_return_t n = dds_waitset_wait(ws_, triggered.data(), triggered.size(), DDS_MSECS(500));
+      if (!running_) break;
+      if (n < 0) continue;
+      // Session control first so an open queued with samples is seen before them.
+      if (r_ses_ > 0) drain<terraloc_SessionControl, ControlMsg>(r_ses_, on_controls_);
+      if (r_att_ > 0) drain<terraloc_AttitudeSample, SampleMsg>(r_att_, on_samples_);
+      if (r_est_ > 0) drain<terraloc_PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
+    }
+  }
+
+  TransportOptions o_;
+  dds_entity_t pp_ = 0, t_att_ = 0, t_est_ = 0, t_ses_ = 0;
+  dds_entity_t w_att_ = 0, w_ses_ = 0, w_est_ = 0, r_att_ = 0, r_ses_ = 0, r_est_ = 0;
+  dds_entity_t ws_ = 0, guard_ = 0;
+  std::atomic<bool> running_{false};
+  std::thread thread_;
+};
+
+}  // namespace
+
+std::unique_ptr<Transport> make_cyclone_transport(const TransportOptions& opts) {
+  return std::make_unique<CycloneTransport>(opts);
+}
+
+}  // namespace terraloc::service

@@ -1,0 +1,119 @@
+// IDL (Fast DDS C++) <-> service message conversions, field by field.
+#include "dds/fastdds_convert.hpp"
+
+namespace terraloc::service::fastdds {
+
+void to_idl(const SampleMsg& m, ::terraloc::AttitudeSample& o) {
+  o.vehicle_id(m.vehicle_id);
+  o.t_s(m.t_s);
+  o.seq(m.seq);
+  o.roll_deg(m.roll_deg);
+  o.pitch_deg(m.pitch_deg);
+  o.yaw_deg(m.yaw_deg);
+  o.has_roll(m.has_roll);
+  o.speed_mps(m.speed_mps);
+  o.has_speed(m.has_speed);
+  o.roll_rate_dps(m.roll_rate_dps);
+  o.pitch_rate_dps(m.pitch_rate_dps);
+  o.yaw_rate_dps(m.yaw_rate_dps);
+  o.has_rates(m.has_rates);
+}
+
+void to_idl(const EstimateMsg& m, ::terraloc::PositionEstimate& o) {
+  o.vehicle_id(m.vehicle_id);
+  o.kind(static_cast<uint8_t>(m.kind));
+  o.t_s(m.t_s);
+  o.seq(m.seq);
+  o.verdict(m.verdict);
+  o.segment(m.segment);
+  o.s_m(m.s_m);
+  o.sigma_s_m(m.sigma_s_m);
+  o.v_mps(m.v_mps);
+  o.sigma_v_mps(m.sigma_v_mps);
+  o.x_m(m.x_m);
+  o.y_m(m.y_m);
+  o.lat_deg(m.lat_deg);
+  o.lon_deg(m.lon_deg);
+  o.status(m.status);
+  o.nis(m.nis);
+}
+
+void to_idl(const ControlMsg& m, ::terraloc::SessionControl& o) {
+  o.vehicle_id(m.vehicle_id);
+  o.kind(static_cast<uint8_t>(m.kind));
+  o.sensor_profile(m.sensor_profile);
+  o.gyro_n(m.gyro_n);
+  o.gyro_b(m.gyro_b);
+  o.gyro_tc(m.gyro_tc);
+  o.attitude_mode(m.attitude_mode);
+  o.rate_hz(m.rate_hz);
+  o.t0_s(m.t0_s);
+  o.seed(m.seed);
+  o.has_position_hint(m.hint.has_value());
+  const PositionHint h = m.hint.value_or(PositionHint{0, 0, 0, 0, 0});
+  o.hint_segment(h.segment);
+  o.hint_s_m(h.s_m);
+  o.hint_sigma_s_m(h.sigma_s_m);
+  o.hint_v_mps(h.v_mps);
+  o.hint_sigma_v_mps(h.sigma_v_mps);
+  o.route_hint(m.route);
+}
+
+SampleMsg from_idl(const ::terraloc::AttitudeSample& s) {
+  SampleMsg m;
+  m.vehicle_id = s.vehicle_id().to_string();
+  m.t_s = s.t_s();
+  m.seq = s.seq();
+  m.roll_deg = s.roll_deg();
+  m.pitch_deg = s.pitch_deg();
+  m.yaw_deg = s.yaw_deg();
+  m.has_roll = s.has_roll();
+  m.speed_mps = s.speed_mps();
+  m.has_speed = s.has_speed();
+  m.roll_rate_dps = s.roll_rate_dps();
+  m.pitch_rate_dps = s.pitch_rate_dps();
+  m.yaw_rate_dps = s.yaw_rate_dps();
+  m.has_rates = s.has_rates();
+  return m;
+}
+
+EstimateMsg from_idl(const ::terraloc::PositionEstimate& s) {
+  EstimateMsg m;
+  m.vehicle_id = s.vehicle_id().to_string();
+  m.kind = static_cast<EstimateKind>(s.kind());
+  m.t_s = s.t_s();
+  m.seq = s.seq();
+  m.verdict = s.verdict();
+  m.segment = s.segment();
+  m.s_m = s.s_m();
+  m.sigma_s_m = s.sigma_s_m();
+  m.v_mps = s.v_mps();
+  m.sigma_v_mps = s.sigma_v_mps();
+  m.x_m = s.x_m();
+  m.y_m = s.y_m();
+  m.lat_deg = s.lat_deg();
+  m.lon_deg = s.lon_deg();
+  m.status = s.status();
+  m.nis = s.nis();
+  return m;
+}
+
+ControlMsg from_idl(const ::terraloc::SessionControl& s) {
+  ControlMsg m;
+  m.vehicle_id = s.vehicle_id().to_string();
+  m.kind = s.kind() == 1 ? ControlKind::kClose : ControlKind::kOpen;
+  m.sensor_profile = s.sensor_profile().to_string();
+  m.gyro_n = s.gyro_n();
+  m.gyro_b = s.gyro_b();
+  m.gyro_tc = s.gyro_tc();
+  m.attitude_mode = s.attitude_mode();
+  m.rate_hz = s.rate_hz();
+  m.t0_s = s.t0_s();
+  m.seed = s.seed();
+  if (s.has_position_hint())
+    m.hint = PositionHint{s.hint_segment(), s.hint_s_m(), s.hint_sigma_s_m(), s.hint_v_mps(), s.hint_sigma_v_mps()};
+  m.route = s.route_hint();
+  return m;
+}
+
+}  // namespace terraloc::service::fastdds

@@ -1,0 +1,45 @@
+// Vendor selection, option validation and the matched-wait helper.
+#include "dds/transport.hpp"
+
+#include <thread>
+
+#include "dds/cyclone_transport.hpp"
+#include "dds/fastdds_transport.hpp"
+
+namespace terraloc::service {
+
+std::optional<DdsVendor> parse_vendor(std::string_view s) {
+  if (s == "cyclone" || s == "cyclonedds") return DdsVendor::kCyclone;
+  if (s == "fastdds" || s == "fast" || s == "fastrtps") return DdsVendor::kFastDds;
+  return std::nullopt;
+}
+
+std::string_view to_string(DdsVendor v) { return v == DdsVendor::kCyclone ? "cyclone" : "fastdds"; }
+
+bool TransportOptions::IsValid(std::string* why) const {
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (domain > 232) return fail("DDS domain id must be in [0, 232]");
+  if (history_depth < 1 || control_depth < 1) return fail("history depths must be >= 1");
+  if (writer_max_instances < 1) return fail("writer_max_instances must be >= 1");
+  if (take_batch < 1 || take_batch > 65536) return fail("take_batch must be in [1, 65536]");
+  return true;
+}
+
+bool Transport::wait_matched(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!all_matched()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
+std::unique_ptr<Transport> make_transport(const TransportOptions& opts) {
+  if (opts.vendor == DdsVendor::kCyclone) return make_cyclone_transport(opts);
+  return make_fastdds_transport(opts);
+}
+
+}  // namespace terraloc::service

@@ -1,0 +1,87 @@
+// The one interface the service and the client library see of DDS: start,
+// handlers for what arrives, publish what leaves, stop. One implementation
+// per vendor (cyclone_transport, fastdds_transport) converts IDL types to the
+// plain messages of session/messages.hpp at the edge.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "session/messages.hpp"
+
+namespace terraloc::service {
+
+enum class DdsVendor { kCyclone, kFastDds };
+std::optional<DdsVendor> parse_vendor(std::string_view s);  ///< "cyclone" | "fastdds"
+std::string_view to_string(DdsVendor v);
+
+/// Server: reads samples + session control, writes estimates.
+/// Client: writes samples + session control, reads estimates.
+enum class TransportRole { kServer, kClient };
+
+/// Topic names (identical for both vendors).
+inline constexpr const char* kAttitudeTopic = "terraloc_attitude";
+inline constexpr const char* kEstimateTopic = "terraloc_estimate";
+inline constexpr const char* kSessionTopic = "terraloc_session";
+
+struct TransportOptions {
+  DdsVendor vendor = DdsVendor::kCyclone;
+  TransportRole role = TransportRole::kServer;
+  std::uint32_t domain = 0;
+  /// Keep-last depth per vehicle for samples and estimates: 1 s at 100 Hz.
+  std::int32_t history_depth = 100;
+  std::int32_t control_depth = 16;           ///< keep-last depth per vehicle, session topic
+  std::int32_t writer_max_instances = 500;   ///< finite on writers (Fast DDS fails writes at -1)
+  std::size_t take_batch = 512;              ///< samples per take
+  std::chrono::milliseconds max_blocking{1000};  ///< reliable write blocking limit
+
+  bool IsValid(std::string* why) const;
+};
+
+class Transport {
+ public:
+  using SampleHandler = std::function<void(std::vector<SampleMsg>&)>;
+  using ControlHandler = std::function<void(std::vector<ControlMsg>&)>;
+  using EstimateHandler = std::function<void(std::vector<EstimateMsg>&)>;
+
+  virtual ~Transport() = default;
+
+  /// Handlers run on the transport's receive thread with a batch; set before start().
+  void set_sample_handler(SampleHandler h) { on_samples_ = std::move(h); }
+  void set_control_handler(ControlHandler h) { on_controls_ = std::move(h); }
+  void set_estimate_handler(EstimateHandler h) { on_estimates_ = std::move(h); }
+
+  /// Creates the participant, topics, readers/writers of the role, and the
+  /// receive thread. False with a reason on failure.
+  virtual bool start(std::string* why) = 0;
+
+  /// Thread-safe writes; false if the message exceeds an IDL bound, the role
+  /// has no such writer, or the write failed.
+  virtual bool publish(const EstimateMsg& m) = 0;
+  virtual bool publish(const SampleMsg& m) = 0;
+  virtual bool publish(const ControlMsg& m) = 0;
+
+  /// True once every writer of the role has a matched reader and every
+  /// reader a matched writer (polls until `timeout`).
+  bool wait_matched(std::chrono::milliseconds timeout);
+  virtual bool all_matched() const = 0;
+
+  /// Stops the receive thread and deletes every DDS entity. Idempotent.
+  virtual void stop() = 0;
+
+ protected:
+  SampleHandler on_samples_;
+  ControlHandler on_controls_;
+  EstimateHandler on_estimates_;
+};
+
+/// The vendor's implementation for `opts` (not started).
+std::unique_ptr<Transport> make_transport(const TransportOptions& opts);
+
+}  // namespace terraloc::service

@@ -1,0 +1,157 @@
+// terraloc-server: composes the map, the session manager and one DDS
+// transport; runs until SIGINT/SIGTERM, then drains the queues and exits.
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <cstdio>
+#include <ctime>
+#include <memory>
+
+#include "dds/transport.hpp"
+#include "map/map_store.hpp"
+#include "map/synth_network.hpp"
+#include "server_config.hpp"
+#include "session/session_manager.hpp"
+
+namespace {
+
+using namespace terraloc;
+using namespace terraloc::service;
+
+struct Args {
+  std::string map, dds, config;
+  int domain = -1;
+  int workers = -1;
+  double inactivity_timeout_s = -1;
+  bool print_config = false;
+  std::string log_level = "info";
+};
+
+Result<AttitudeMap> load_map_arg(const std::string& m) {
+  if (m == "builtin") return default_map();
+  return load_map(m);
+}
+
+int run(const Args& a, const sigset_t& signals) {
+  ServerConfig cfg;
+  if (!a.config.empty()) {
+    auto c = load_server_config(a.config, cfg);
+    if (!c) {
+      spdlog::critical("{}", c.error());
+      return 2;
+    }
+    cfg = std::move(c).value();
+  }
+  if (!a.map.empty()) cfg.map = a.map;
+  if (!a.dds.empty()) {
+    const auto v = parse_vendor(a.dds);
+    if (!v) {
+      spdlog::critical("--dds must be cyclone or fastdds, not '{}'", a.dds);
+      return 2;
+    }
+    cfg.transport.vendor = *v;
+  }
+  if (a.domain >= 0) cfg.transport.domain = static_cast<std::uint32_t>(a.domain);
+  if (a.workers >= 0) cfg.sessions.workers = static_cast<std::size_t>(a.workers);
+  if (a.inactivity_timeout_s >= 0) cfg.sessions.inactivity_timeout_s = a.inactivity_timeout_s;
+  cfg.transport.role = TransportRole::kServer;
+  std::string why;
+  if (!cfg.IsValid(&why)) {
+    spdlog::critical("invalid configuration: {}", why);
+    return 2;
+  }
+
+  auto map = load_map_arg(cfg.map);
+  if (!map) {
+    spdlog::critical("cannot load map '{}': {}", cfg.map, map.error());
+    return 2;
+  }
+  spdlog::info("map {}: {} segments, {:.1f} km", cfg.map, map->segment_count(), map->total_length_m() / 1000.0);
+
+  // Owned here, destroyed in reverse order: transport last-created, first-stopped.
+  std::unique_ptr<Transport> transport = make_transport(cfg.transport);
+  std::atomic<std::size_t> publish_failures{0};
+  SessionManager manager(*map, SensorCatalog::builtin(), cfg.sessions, [&](const EstimateMsg& e) {
+    if (!transport->publish(e)) publish_failures++;
+    if (e.kind != EstimateKind::kAnswer)
+      spdlog::info("vehicle {}: session {}", e.vehicle_id,
+                   e.kind == EstimateKind::kOpened     ? "opened"
+                   : e.kind == EstimateKind::kClosed   ? "closed"
+                   : e.kind == EstimateKind::kTimedOut ? "timed out"
+                                                       : "open refused");
+  });
+  std::atomic<bool> accepting{true};
+  transport->set_sample_handler([&](std::vector<SampleMsg>& batch) {
+    if (!accepting) return;
+    for (auto& m : batch) manager.submit(std::move(m));
+  });
+  transport->set_control_handler([&](std::vector<ControlMsg>& batch) {
+    if (!accepting) return;
+    for (auto& m : batch) manager.submit(std::move(m));
+  });
+  if (!transport->start(&why)) {
+    spdlog::critical("cannot start DDS transport: {}", why);
+    return 3;
+  }
+  spdlog::info("terraloc-server up: dds {} domain {}, {} workers, inactivity timeout {} s",
+               to_string(cfg.transport.vendor), cfg.transport.domain, cfg.sessions.workers,
+               cfg.sessions.inactivity_timeout_s);
+
+  const double interval = cfg.status_interval_s > 0 ? cfg.status_interval_s : 3600.0;
+  timespec ts{static_cast<time_t>(interval), static_cast<long>((interval - static_cast<double>(static_cast<time_t>(interval))) * 1e9)};
+  for (;;) {
+    const int sig = sigtimedwait(&signals, nullptr, &ts);
+    if (sig == SIGINT || sig == SIGTERM) {
+      spdlog::info("signal {}: draining", sig);
+      break;
+    }
+    if (cfg.status_interval_s > 0) spdlog::info("status: {}", manager.summary().BriefReport());
+  }
+  accepting = false;
+  manager.drain_and_stop();
+  transport->stop();
+  spdlog::info("final: {}; publish failures {}", manager.summary().BriefReport(), publish_failures.load());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Block the stop signals in every thread (DDS threads inherit this mask);
+  // the main thread takes them synchronously with sigtimedwait.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  Args a;
+  CLI::App app{"terraloc-server — tracks every vehicle that publishes attitude, publishes position estimates"};
+  app.set_version_flag("--version", "terraloc-server 0.1.0");
+  app.add_option("--map", a.map, "Terrain map database, or 'builtin' (default)");
+  app.add_option("--dds", a.dds, "DDS implementation: cyclone|fastdds (default cyclone)");
+  app.add_option("--domain", a.domain, "DDS domain id (default 0)");
+  app.add_option("--config", a.config, "JSON configuration file (keys: see docs/SERVICE.md)");
+  app.add_option("--workers", a.workers, "Tracker worker threads (default 2)");
+  app.add_option("--inactivity-timeout", a.inactivity_timeout_s, "Close sessions silent this long [s] (0: never)");
+  app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error")->capture_default_str();
+  app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (a.print_config) {
+    std::puts(default_config_json().c_str());
+    return 0;
+  }
+  spdlog::set_level(spdlog::level::from_str(a.log_level));
+  try {
+    return run(a, signals);
+  } catch (const std::exception& e) {
+    spdlog::critical("{}", e.what());
+    return 1;
+  }
+}

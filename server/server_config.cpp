@@ -1,0 +1,136 @@
+// Parsing of the JSON server configuration.
+#include "server_config.hpp"
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace terraloc::service {
+namespace {
+
+using nlohmann::json;
+
+template <typename T>
+void get(const json& j, const char* key, T& out) {
+  if (j.contains(key)) out = j.at(key).get<T>();
+}
+
+void check_keys(const json& j, const std::string& where, std::initializer_list<const char*> known) {
+  if (!j.is_object()) throw std::runtime_error(where + " must be an object");
+  for (const auto& [k, v] : j.items()) {
+    bool ok = false;
+    for (const char* n : known) ok = ok || k == n;
+    if (!ok) throw std::runtime_error("unknown key '" + where + "." + k + "'");
+  }
+}
+
+}  // namespace
+
+bool ServerConfig::IsValid(std::string* why) const {
+  if (map.empty()) {
+    if (why) *why = "map must be 'builtin' or a file";
+    return false;
+  }
+  std::string w;
+  if (!transport.IsValid(&w)) {
+    if (why) *why = "dds: " + w;
+    return false;
+  }
+  if (!sessions.IsValid(&w)) {
+    if (why) *why = "sessions: " + w;
+    return false;
+  }
+  return true;
+}
+
+Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c) {
+  std::ifstream in(path);
+  if (!in) return Error{"config '" + path + "': cannot open"};
+  try {
+    const json j = json::parse(in);
+    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s"});
+    get(j, "map", c.map);
+    get(j, "status_interval_s", c.status_interval_s);
+    if (j.contains("dds")) {
+      const json& d = j["dds"];
+      check_keys(d, "dds", {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch"});
+      if (d.contains("vendor")) {
+        const auto v = parse_vendor(d["vendor"].get<std::string>());
+        if (!v) return Error{"config '" + path + "': dds.vendor must be cyclone or fastdds"};
+        c.transport.vendor = *v;
+      }
+      get(d, "domain", c.transport.domain);
+      get(d, "history_depth", c.transport.history_depth);
+      get(d, "control_depth", c.transport.control_depth);
+      get(d, "writer_max_instances", c.transport.writer_max_instances);
+      get(d, "take_batch", c.transport.take_batch);
+    }
+    if (j.contains("sessions")) {
+      const json& s = j["sessions"];
+      check_keys(s, "sessions", {"workers", "queue_capacity", "inactivity_timeout_s", "open_on_first_sample",
+                                 "default_sensor", "default_mode", "default_rate_hz"});
+      get(s, "workers", c.sessions.workers);
+      get(s, "queue_capacity", c.sessions.queue_capacity);
+      get(s, "inactivity_timeout_s", c.sessions.inactivity_timeout_s);
+      get(s, "open_on_first_sample", c.sessions.open_on_first_sample);
+      get(s, "default_sensor", c.sessions.defaults.sensor_profile);
+      get(s, "default_rate_hz", c.sessions.defaults.rate_hz);
+      if (s.contains("default_mode")) {
+        const auto m = parse_attitude_mode(s["default_mode"].get<std::string>());
+        if (!m) return Error{"config '" + path + "': sessions.default_mode must be direct or strapdown"};
+        c.sessions.defaults.attitude_mode = *m;
+      }
+    }
+    if (j.contains("tracker")) {
+      const json& t = j["tracker"];
+      TrackerOptions& o = c.sessions.defaults.tracker;
+      check_keys(t, "tracker", {"estimate_bias", "use_roll", "accel_noise_mps2", "odometer_std_mps", "nis_gate",
+                                "max_hypotheses", "tracking_sigma_m", "relocate_radius_m"});
+      get(t, "estimate_bias", o.estimate_bias);
+      get(t, "use_roll", o.use_roll);
+      get(t, "accel_noise_mps2", o.accel_noise_mps2);
+      get(t, "odometer_std_mps", o.odometer_std_mps);
+      get(t, "nis_gate", o.nis_gate);
+      get(t, "max_hypotheses", o.max_hypotheses);
+      get(t, "tracking_sigma_m", o.tracking_sigma_m);
+      get(t, "relocate_radius_m", o.relocate_radius_m);
+    }
+  } catch (const std::exception& e) {
+    return Error{"config '" + path + "': " + e.what()};
+  }
+  return c;
+}
+
+std::string default_config_json() {
+  const ServerConfig c;
+  const TrackerOptions& t = c.sessions.defaults.tracker;
+  json j = {{"map", c.map},
+            {"status_interval_s", c.status_interval_s},
+            {"dds",
+             {{"vendor", std::string(to_string(c.transport.vendor))},
+              {"domain", c.transport.domain},
+              {"history_depth", c.transport.history_depth},
+              {"control_depth", c.transport.control_depth},
+              {"writer_max_instances", c.transport.writer_max_instances},
+              {"take_batch", c.transport.take_batch}}},
+            {"sessions",
+             {{"workers", c.sessions.workers},
+              {"queue_capacity", c.sessions.queue_capacity},
+              {"inactivity_timeout_s", c.sessions.inactivity_timeout_s},
+              {"open_on_first_sample", c.sessions.open_on_first_sample},
+              {"default_sensor", c.sessions.defaults.sensor_profile},
+              {"default_mode", std::string(to_string(c.sessions.defaults.attitude_mode))},
+              {"default_rate_hz", c.sessions.defaults.rate_hz}}},
+            {"tracker",
+             {{"estimate_bias", t.estimate_bias},
+              {"use_roll", t.use_roll},
+              {"accel_noise_mps2", t.accel_noise_mps2},
+              {"odometer_std_mps", t.odometer_std_mps},
+              {"nis_gate", t.nis_gate},
+              {"max_hypotheses", t.max_hypotheses},
+              {"tracking_sigma_m", t.tracking_sigma_m},
+              {"relocate_radius_m", t.relocate_radius_m}}}};
+  return j.dump(2);
+}
+
+}  // namespace terraloc::service

@@ -1,0 +1,29 @@
+// terraloc-server configuration: a JSON file (nlohmann, already a project
+// dependency) whose keys mirror the command-line options; the command line
+// overrides the file. Every key is optional.
+#pragma once
+
+#include <string>
+
+#include "core/status.hpp"
+#include "dds/transport.hpp"
+#include "session/session_manager.hpp"
+
+namespace terraloc::service {
+
+struct ServerConfig {
+  std::string map = "builtin";   ///< "builtin" or a terrain map database file
+  TransportOptions transport;    ///< vendor, domain, depths, writer limits
+  SessionManagerOptions sessions;
+  double status_interval_s = 10.0;  ///< period of the status log line (0: off)
+
+  bool IsValid(std::string* why) const;
+};
+
+/// Reads `path` over `base`; errors name the file and key.
+Result<ServerConfig> load_server_config(const std::string& path, ServerConfig base);
+
+/// An example document with every key at its default (for docs and --print-config).
+std::string default_config_json();
+
+}  // namespace terraloc::service
