@@ -18,3 +18,28 @@ add_executable(terraloc
   cli/cmd_allan.cpp
 )
 target_link_libraries(terraloc PRIVATE terraloc_cli_support Threads::Threads)
+
+# terraloc::client — the library vehicles link (shared, DDS kept private),
+# installed with a CMake package config: find_package(terraloc).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+add_library(terraloc_client SHARED lib/src/vehicle_client.cpp)
+add_library(terraloc::client ALIAS terraloc_client)
+set_target_properties(terraloc_client PROPERTIES EXPORT_NAME client VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_include_directories(terraloc_client PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/lib/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(terraloc_client PUBLIC cxx_std_17)
+target_link_libraries(terraloc_client PRIVATE terraloc_dds terraloc::options)
+install(TARGETS terraloc_client EXPORT terralocTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY lib/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT terralocTargets NAMESPACE terraloc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/terraloc)
+configure_package_config_file(lib/terralocConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/terralocConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/terraloc)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/terralocConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/terralocConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/terralocConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/terraloc)

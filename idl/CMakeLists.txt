@@ -10,7 +10,9 @@ find_program(FASTDDSGEN fastddsgen REQUIRED)
 # compile it into exactly one static library (else duplicate *_desc symbols).
 idlc_generate(TARGET terraloc_idl_cyclone_gen FILES terraloc.idl DEFAULT_EXTENSIBILITY final)
 add_library(terraloc_idl_cyclone STATIC)
-target_link_libraries(terraloc_idl_cyclone PUBLIC terraloc_idl_cyclone_gen CycloneDDS::ddsc)
+# PRIVATE: the generated sources must not propagate to consumers.
+target_link_libraries(terraloc_idl_cyclone PRIVATE terraloc_idl_cyclone_gen PUBLIC CycloneDDS::ddsc)
+target_include_directories(terraloc_idl_cyclone PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 set_target_properties(terraloc_idl_cyclone PROPERTIES POSITION_INDEPENDENT_CODE ON LINKER_LANGUAGE C)
 
 # Fast DDS: fastddsgen has no CMake helper; generate into the build tree.

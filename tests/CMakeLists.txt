@@ -21,3 +21,5 @@ gtest_discover_tests(terraloc_nomalloc_tests DISCOVERY_TIMEOUT 60)
 add_executable(terraloc_session_tests server/session_manager_test.cpp)
 target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_subdirectory(integration)

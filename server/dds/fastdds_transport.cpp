@@ -163,6 +163,9 @@ class FastDdsTransport final : public Transport {
     q.resource_limits().max_instances = o_.writer_max_instances;
     q.resource_limits().max_samples_per_instance = depth;
     q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
+    // Fast's default heartbeat period is 3 s: at 100 Hz a keep-last writer
+    // would hold 300 unacknowledged samples per vehicle. 100 ms as Cyclone.
+    q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000u);
     return pub_->create_datawriter(topic, q, nullptr);
   }
 

@@ -1,0 +1,124 @@
+// The terraloc client library: a vehicle opens a tracking session on the
+// server, publishes its attitude samples and receives its own position
+// estimates (callback or polling). The DDS vendor is chosen at run time;
+// no DDS type appears in this header.
+#pragma once
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace terraloc::client {
+
+/// One DDS participant in this process, shared by any number of vehicles.
+struct ConnectionOptions {
+  std::string dds = "cyclone";   ///< "cyclone" | "fastdds"
+  std::uint32_t domain = 0;
+  /// create() waits this long for the server's endpoints to match.
+  std::chrono::milliseconds match_timeout{10000};
+
+  bool IsValid(std::string* why) const;
+};
+
+/// One IMU sample; NaN marks an absent optional field.
+struct AttitudeReading {
+  double t_s = 0.0;
+  double pitch_deg = 0.0;
+  double roll_deg = NAN;
+  double yaw_deg = NAN;
+  double speed_mps = NAN;  ///< odometer
+  double roll_rate_dps = NAN, pitch_rate_dps = NAN, yaw_rate_dps = NAN;
+};
+
+/// Known start position: segment, distance from its start intersection, speed.
+struct StartHint {
+  std::uint32_t segment = 0;
+  double s_m = 0.0, sigma_s_m = 5.0;
+  double v_mps = 0.0, sigma_v_mps = 2.0;
+};
+
+/// What the server needs to track this vehicle.
+struct SessionSpec {
+  std::string sensor_profile = "HG1700";  ///< catalog name; empty: gyro_* below
+  double gyro_n = 0.0, gyro_b = 0.0, gyro_tc = 100.0;
+  bool strapdown = false;                 ///< attitude mode (false: direct)
+  double rate_hz = 100.0;
+  double t0_s = 0.0;                      ///< time of the start state (before the first sample)
+  std::uint64_t seed = 1;                 ///< unknown-start particle seed
+  std::optional<StartHint> start;         ///< absent: the server searches the whole map
+  std::vector<std::uint32_t> route;       ///< optional route hint (≤ 64 segments)
+};
+
+/// The server's estimate answering one sample.
+struct PositionFix {
+  double t_s = 0.0;
+  std::uint64_t seq = 0;
+  std::uint8_t verdict = 0;  ///< 0 accepted, 1 gated, 2 rejected input, 3 rejected time
+  std::uint32_t segment = 0xFFFFFFFFu;
+  double s_m = 0, sigma_s_m = 0, v_mps = 0, sigma_v_mps = 0;
+  double x_m = 0, y_m = 0, lat_deg = 0, lon_deg = 0;
+  std::uint8_t status = 0;   ///< 0 initializing, 1 tracking, 2 uncertain, 3 lost
+  double nis = 0;
+};
+
+class VehicleClient;
+
+class Connection {
+ public:
+  /// Starts the participant and waits for the server; nullptr with `why`.
+  static std::unique_ptr<Connection> create(const ConnectionOptions& opts, std::string* why);
+  ~Connection();
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+
+  struct Impl;
+
+ private:
+  explicit Connection(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+  friend class VehicleClient;
+};
+
+class VehicleClient {
+ public:
+  /// `id`: 1..32 characters. The connection must outlive the client.
+  VehicleClient(Connection& conn, std::string id);
+  ~VehicleClient();  ///< closes an open session
+  VehicleClient(const VehicleClient&) = delete;
+  VehicleClient& operator=(const VehicleClient&) = delete;
+
+  /// Opens (or restarts) the session and waits for the server's acknowledgement,
+  /// re-sending the request every 500 ms until `timeout`.
+  bool open(const SessionSpec& spec, std::chrono::milliseconds timeout, std::string* why);
+  /// Publishes one sample (sequence numbers are assigned 0, 1, 2...).
+  bool publish(const AttitudeReading& r);
+  /// Ends the session with an explicit close message.
+  void close();
+
+  /// Callback mode: called on the library's receive thread (keep it short).
+  void on_fix(std::function<void(const PositionFix&)> cb);
+  /// Polling mode (when no callback is set): every fix received since the last poll.
+  std::vector<PositionFix> poll();
+  /// Waits until `n` fixes in total have arrived; false on timeout.
+  bool wait_for_fixes(std::size_t n, std::chrono::milliseconds timeout);
+
+  const std::string& id() const { return id_; }
+  std::uint64_t published() const { return next_seq_; }
+  std::size_t fixes_received() const;
+
+  struct State;
+
+ private:
+  Connection* conn_;
+  std::string id_;
+  std::shared_ptr<State> state_;
+  std::uint64_t next_seq_ = 0;
+  bool open_ = false;
+};
+
+}  // namespace terraloc::client

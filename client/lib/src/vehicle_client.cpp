@@ -1,0 +1,212 @@
+// Implementation of the client library over the vendor-neutral Transport:
+// one client-role transport per Connection, estimates demultiplexed to
+// vehicles by id.
+#include "terraloc/vehicle_client.hpp"
+
+#include <algorithm>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+
+#include "dds/transport.hpp"
+
+namespace terraloc::client {
+
+using service::ControlKind;
+using service::ControlMsg;
+using service::EstimateKind;
+using service::EstimateMsg;
+using service::SampleMsg;
+
+struct VehicleClient::State {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::function<void(const PositionFix&)> callback;
+  std::vector<PositionFix> pending;
+  std::size_t received = 0;
+  int acks = 0, refusals = 0;
+};
+
+struct Connection::Impl {
+  std::unique_ptr<service::Transport> transport;
+  std::mutex mu;
+  std::map<std::string, std::shared_ptr<VehicleClient::State>> vehicles;
+
+  void dispatch(std::vector<EstimateMsg>& batch) {
+    std::lock_guard lock(mu);
+    for (const EstimateMsg& e : batch) {
+      auto it = vehicles.find(e.vehicle_id);
+      if (it == vehicles.end()) continue;  // another process's vehicle
+      VehicleClient::State& s = *it->second;
+      std::function<void(const PositionFix&)> cb;
+      PositionFix f{e.t_s, e.seq,   e.verdict, e.segment, e.s_m,    e.sigma_s_m, e.v_mps, e.sigma_v_mps,
+                    e.x_m, e.y_m,   e.lat_deg, e.lon_deg, e.status, e.nis};
+      {
+        std::lock_guard l(s.mu);
+        if (e.kind == EstimateKind::kOpened) s.acks++;
+        if (e.kind == EstimateKind::kRefused) s.refusals++;
+        if (e.kind == EstimateKind::kAnswer) {
+          if (s.callback)
+            cb = s.callback;
+          else
+            s.pending.push_back(f);
+        }
+      }
+      // Outside the vehicle's lock (the callback may poll); the registry lock
+      // keeps the VehicleClient alive meanwhile.
+      if (cb) cb(f);
+      if (e.kind == EstimateKind::kAnswer) {
+        std::lock_guard l(s.mu);
+        s.received++;
+      }
+      s.cv.notify_all();
+    }
+  }
+};
+
+bool ConnectionOptions::IsValid(std::string* why) const {
+  if (!service::parse_vendor(dds)) {
+    if (why) *why = "dds must be cyclone or fastdds, not '" + dds + "'";
+    return false;
+  }
+  if (domain > 232) {
+    if (why) *why = "domain must be in [0, 232]";
+    return false;
+  }
+  return true;
+}
+
+Connection::Connection(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Connection::~Connection() {
+  if (impl_ && impl_->transport) impl_->transport->stop();
+}
+
+std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::string* why) {
+  if (!o.IsValid(why)) return nullptr;
+  service::TransportOptions t;
+  t.vendor = *service::parse_vendor(o.dds);
+  t.domain = o.domain;
+  t.role = service::TransportRole::kClient;
+  auto impl = std::make_unique<Connection::Impl>();
+  impl->transport = service::make_transport(t);
+  Impl* raw = impl.get();
+  impl->transport->set_estimate_handler([raw](std::vector<EstimateMsg>& b) { raw->dispatch(b); });
+  if (!impl->transport->start(why)) return nullptr;
+  if (!impl->transport->wait_matched(o.match_timeout)) {
+    if (why) *why = "no terraloc-server matched on " + o.dds + " domain " + std::to_string(o.domain);
+    impl->transport->stop();
+    return nullptr;
+  }
+  return std::unique_ptr<Connection>(new Connection(std::move(impl)));
+}
+
+VehicleClient::VehicleClient(Connection& conn, std::string id)
+    : conn_(&conn), id_(std::move(id)), state_(std::make_shared<State>()) {
+  std::lock_guard lock(conn_->impl_->mu);
+  conn_->impl_->vehicles[id_] = state_;
+}
+
+VehicleClient::~VehicleClient() {
+  close();
+  std::lock_guard lock(conn_->impl_->mu);
+  conn_->impl_->vehicles.erase(id_);
+}
+
+bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds timeout, std::string* why) {
+  ControlMsg m;
+  m.vehicle_id = id_;
+  m.kind = ControlKind::kOpen;
+  m.sensor_profile = spec.sensor_profile;
+  m.gyro_n = spec.gyro_n;
+  m.gyro_b = spec.gyro_b;
+  m.gyro_tc = spec.gyro_tc;
+  m.attitude_mode = spec.strapdown ? 1 : 0;
+  m.rate_hz = spec.rate_hz;
+  m.t0_s = spec.t0_s;
+  m.seed = spec.seed;
+  if (spec.start)
+    m.hint = service::PositionHint{spec.start->segment, spec.start->s_m, spec.start->sigma_s_m, spec.start->v_mps,
+                                   spec.start->sigma_v_mps};
+  m.route = spec.route;
+  if (!service::fits_bounds(m)) {
+    if (why) *why = "vehicle id (1..32), profile name (<= 32) or route hint (<= 64) out of bounds";
+    return false;
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  std::unique_lock lock(state_->mu);
+  const int acks0 = state_->acks, refusals0 = state_->refusals;
+  while (std::chrono::steady_clock::now() < deadline) {
+    lock.unlock();
+    const bool sent = conn_->impl_->transport->publish(m);
+    lock.lock();
+    if (!sent) break;
+    const auto step = std::min(deadline, std::chrono::steady_clock::now() + std::chrono::milliseconds(500));
+    state_->cv.wait_until(lock, step, [&] { return state_->acks > acks0 || state_->refusals > refusals0; });
+    if (state_->refusals > refusals0) {
+      if (why) *why = "server refused the session (unknown profile or bad hint)";
+      return false;
+    }
+    if (state_->acks > acks0) {
+      open_ = true;
+      next_seq_ = 0;
+      return true;
+    }
+  }
+  if (why) *why = "no acknowledgement from the server";
+  return false;
+}
+
+bool VehicleClient::publish(const AttitudeReading& r) {
+  SampleMsg m;
+  m.vehicle_id = id_;
+  m.seq = next_seq_;
+  m.t_s = r.t_s;
+  m.pitch_deg = r.pitch_deg;
+  m.has_roll = !std::isnan(r.roll_deg);
+  m.roll_deg = m.has_roll ? r.roll_deg : 0.0;
+  m.yaw_deg = std::isnan(r.yaw_deg) ? 0.0 : r.yaw_deg;
+  m.has_speed = !std::isnan(r.speed_mps);
+  m.speed_mps = m.has_speed ? r.speed_mps : 0.0;
+  m.has_rates = !std::isnan(r.pitch_rate_dps);
+  if (m.has_rates) {
+    m.roll_rate_dps = std::isnan(r.roll_rate_dps) ? 0.0 : r.roll_rate_dps;
+    m.pitch_rate_dps = r.pitch_rate_dps;
+    m.yaw_rate_dps = std::isnan(r.yaw_rate_dps) ? 0.0 : r.yaw_rate_dps;
+  }
+  if (!conn_->impl_->transport->publish(m)) return false;
+  next_seq_++;
+  return true;
+}
+
+void VehicleClient::close() {
+  if (!open_) return;
+  ControlMsg m;
+  m.vehicle_id = id_;
+  m.kind = ControlKind::kClose;
+  conn_->impl_->transport->publish(m);
+  open_ = false;
+}
+
+void VehicleClient::on_fix(std::function<void(const PositionFix&)> cb) {
+  std::lock_guard l(state_->mu);
+  state_->callback = std::move(cb);
+}
+
+std::vector<PositionFix> VehicleClient::poll() {
+  std::lock_guard l(state_->mu);
+  std::vector<PositionFix> out;
+  out.swap(state_->pending);
+  return out;
+}
+
+bool VehicleClient::wait_for_fixes(std::size_t n, std::chrono::milliseconds timeout) {
+  std::unique_lock l(state_->mu);
+  return state_->cv.wait_for(l, timeout, [&] { return state_->received >= n; });
+}
+
+std::size_t VehicleClient::fixes_received() const {
+  std::lock_guard l(state_->mu);
+  return state_->received;
+}
+
+}  // namespace terraloc::client

@@ -1,0 +1,24 @@
+# Multi-process loopback runs: terraloc-server + a fleet through the client
+# library, for every server/client vendor pairing. Each test has its own DDS
+# domain so ctest -j2 can run them side by side; DDS is pinned to 127.0.0.1.
+add_executable(terraloc_loopback_check loopback_check.cpp)
+target_link_libraries(terraloc_loopback_check PRIVATE terraloc::client terraloc::common CLI11::CLI11)
+add_dependencies(terraloc_loopback_check terraloc-server)
+
+set(LOOPBACK_ENV
+  "CYCLONEDDS_URI=file://${CMAKE_CURRENT_SOURCE_DIR}/cyclone-loopback.xml"
+  "FASTRTPS_DEFAULT_PROFILES_FILE=${CMAKE_CURRENT_SOURCE_DIR}/fastdds-loopback.xml")
+set(domain 61)
+foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cyclone")
+  list(GET pair 0 srv)
+  list(GET pair 1 cli)
+  add_test(NAME loopback.${srv}_server.${cli}_clients
+    COMMAND terraloc_loopback_check --server-bin $<TARGET_FILE:terraloc-server>
+            --server-dds ${srv} --client-dds ${cli} --domain ${domain} --vehicles 50 --samples 300
+            --server-log ${CMAKE_CURRENT_BINARY_DIR}/server-${srv}-${cli}.log)
+  set_tests_properties(loopback.${srv}_server.${cli}_clients PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS integration)
+  math(EXPR domain "${domain} + 1")
+endforeach()
+
+add_test(NAME common_has_no_dds COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_common_no_dds.sh ${PROJECT_SOURCE_DIR})

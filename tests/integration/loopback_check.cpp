@@ -1,0 +1,238 @@
+// End-to-end loopback check of one vendor pairing: starts terraloc-server
+// (--dds SERVER) as a child process, opens N vehicles through the client
+// library (--client-dds CLIENT), streams simulated attitude, and requires that
+// every sample is answered and that every answer equals what an offline
+// TerrainTracker computes for the same samples. Every wait is bounded.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <mutex>
+#include <thread>
+
+#include "core/random.hpp"
+#include "map/synth_network.hpp"
+#include "map/synth_profile.hpp"
+#include "sensor/attitude_sensor.hpp"
+#include "sensor/sensor_catalog.hpp"
+#include "terraloc/vehicle_client.hpp"
+#include "track/drive_sim.hpp"
+#include "track/terrain_tracker.hpp"
+#include "track/tracking_run.hpp"
+
+extern char** environ;
+
+namespace {
+
+using namespace terraloc;
+using Clock = std::chrono::steady_clock;
+
+double secs(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+
+struct Vehicle {
+  std::string id;
+  const SensorProfile* profile = nullptr;
+  client::SessionSpec spec;
+  std::vector<client::AttitudeReading> readings;
+  std::mutex mu;
+  std::vector<client::PositionFix> fixes;
+};
+
+bool close_enough(double a, double b) { return a == b || std::abs(a - b) <= 1e-9 * (1.0 + std::abs(b)); }
+
+pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, const std::string& log) {
+  std::vector<std::string> args = {bin, "--dds", dds, "--domain", std::to_string(domain), "--workers", "2",
+                                   "--inactivity-timeout", "60"};
+  if (const char* cfg = std::getenv("TL_SERVER_CONFIG")) {
+    args.push_back("--config");
+    args.push_back(cfg);
+  }
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+/// Waits (bounded) for the child; returns its exit status or -1.
+int reap(pid_t pid, double timeout_s) {
+  const auto t0 = Clock::now();
+  while (secs(t0) < timeout_s) {
+    int st = 0;
+    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  return -1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log = "server.log";
+  int domain = 0, vehicles = 50, samples = 300;
+  double rate = 100.0;
+  CLI::App app{"terraloc loopback check"};
+  app.add_option("--server-bin", server_bin)->required();
+  app.add_option("--server-dds", server_dds);
+  app.add_option("--client-dds", client_dds);
+  app.add_option("--domain", domain);
+  app.add_option("--vehicles", vehicles);
+  app.add_option("--samples", samples, "per vehicle");
+  app.add_option("--rate", rate, "publish rate per vehicle [Hz]");
+  app.add_option("--server-log", log);
+  CLI11_PARSE(app, argc, argv);
+
+  const auto t_start = Clock::now();
+  // Arrange: drives on a realisation of the builtin map, four sensor grades.
+  const AttitudeMap map = default_map();
+  auto road = perturbed_map(map, PerturbOptions{}, 77);
+  if (!road) return std::fprintf(stderr, "road: %s\n", road.error().c_str()), 1;
+  const char* sensors[] = {"HG1700", "Landmark30", "Landmark10", "ADIS16367"};
+  std::vector<std::unique_ptr<Vehicle>> fleet;
+  for (int i = 0; i < vehicles; ++i) {
+    auto v = std::make_unique<Vehicle>();
+    v->id = "loopback-vehicle-" + std::to_string(i);
+    v->profile = SensorCatalog::builtin().find(sensors[i % 4]);
+    if (!v->profile) return std::fprintf(stderr, "no profile %s\n", sensors[i % 4]), 1;
+    DriveOptions d;
+    d.rate_hz = rate;
+    d.duration_s = samples / rate + 0.5;
+    auto dr = simulate_drive(*road, d, 1000 + static_cast<std::uint64_t>(i));
+    if (!dr) return std::fprintf(stderr, "drive: %s\n", dr.error().c_str()), 1;
+    AttitudeSensorOptions so;
+    so.gyro = v->profile->gyro;
+    AttitudeSensor pitch(so, 1.0 / rate, 10 + static_cast<std::uint64_t>(i)), roll(so, 1.0 / rate, 5000 + static_cast<std::uint64_t>(i));
+    for (int k = 0; k < samples; ++k) {
+      const TruthSample& t = dr->samples[static_cast<std::size_t>(k)];
+      client::AttitudeReading r;
+      r.t_s = t.t_s;
+      r.pitch_deg = pitch.measure(t.pitch_deg, t.pitch_rate_dps);
+      if (std::isfinite(t.roll_deg)) r.roll_deg = roll.measure(t.roll_deg, t.roll_rate_dps);
+      v->readings.push_back(r);
+    }
+    const TruthSample& t0 = dr->samples.front();
+    v->spec.sensor_profile = v->profile->name;
+    v->spec.rate_hz = rate;
+    v->spec.t0_s = t0.t_s - 1.0 / rate;
+    v->spec.start = client::StartHint{t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0};
+    fleet.push_back(std::move(v));
+  }
+
+  const pid_t server = spawn_server(server_bin, server_dds, domain, log);
+  if (server <= 0) return std::fprintf(stderr, "cannot start %s\n", server_bin.c_str()), 1;
+  int failures = 0;
+  {
+    std::string why;
+    const auto t_match = Clock::now();
+    auto conn = client::Connection::create({client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
+    if (!conn) {
+      std::fprintf(stderr, "connect: %s\n", why.c_str());
+      kill(server, SIGTERM);
+      reap(server, 10);
+      return 1;
+    }
+    std::printf("matched after %.2f s\n", secs(t_match));
+    std::vector<std::unique_ptr<client::VehicleClient>> clients;
+    const auto t_open = Clock::now();
+    for (auto& v : fleet) {
+      auto c = std::make_unique<client::VehicleClient>(*conn, v->id);
+      Vehicle* raw = v.get();
+      c->on_fix([raw](const client::PositionFix& f) {
+        std::lock_guard l(raw->mu);
+        raw->fixes.push_back(f);
+      });
+      if (!c->open(v->spec, std::chrono::seconds(10), &why)) {
+        std::fprintf(stderr, "open %s: %s\n", v->id.c_str(), why.c_str());
+        failures++;
+      }
+      clients.push_back(std::move(c));
+    }
+    std::printf("%d sessions opened in %.2f s\n", vehicles, secs(t_open));
+
+    if (const char* settle = std::getenv("TL_SETTLE_S")) std::this_thread::sleep_for(std::chrono::duration<double>(std::atof(settle)));
+    // Act: stream at `rate` per vehicle, all vehicles at once.
+    const auto t_pub = Clock::now();
+    for (int k = 0; k < samples; ++k) {
+      for (std::size_t i = 0; i < fleet.size(); ++i)
+        if (!clients[i]->publish(fleet[i]->readings[static_cast<std::size_t>(k)])) failures++;
+      std::this_thread::sleep_until(t_pub + std::chrono::duration<double>((k + 1) / rate));
+    }
+    const double pub_s = secs(t_pub);
+    bool all = true;
+    const auto answer_deadline = Clock::now() + std::chrono::seconds(20);
+    for (auto& c : clients) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(answer_deadline - Clock::now());
+      all = c->wait_for_fixes(static_cast<std::size_t>(samples), std::max(left, std::chrono::milliseconds(0))) && all;
+    }
+    std::printf("published %d x %d samples in %.2f s; all answered %.2f s after the first: %s\n", vehicles, samples,
+                pub_s, secs(t_pub), all ? "yes" : "NO");
+    for (auto& c : clients) c->close();
+    clients.clear();
+  }
+  kill(server, SIGTERM);
+  const int rc = reap(server, 15);
+  if (rc != 0) {
+    std::fprintf(stderr, "server exit status %d (log %s)\n", rc, log.c_str());
+    failures++;
+  }
+
+  // Assert: every sample answered once, in order, equal to the offline tracker.
+  std::size_t compared = 0, mismatched = 0;
+  double max_diff = 0;
+  for (auto& v : fleet) {
+    if (v->fixes.size() != v->readings.size()) {
+      std::size_t first_gap = 0;
+      while (first_gap < v->fixes.size() && v->fixes[first_gap].seq == first_gap) first_gap++;
+      if (failures < 8)
+        std::fprintf(stderr, "%s: %zu answers for %zu samples, first missing seq %zu\n", v->id.c_str(), v->fixes.size(),
+                     v->readings.size(), first_gap);
+      failures++;
+      continue;
+    }
+    AttitudeSensorOptions so;
+    so.gyro = v->profile->gyro;
+    TerrainTracker offline(map, tracker_options_for(so, rate, TrackerOptions{}));
+    const auto& h = *v->spec.start;
+    offline.start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, v->spec.t0_s);
+    for (std::size_t k = 0; k < v->readings.size(); ++k) {
+      const auto& r = v->readings[k];
+      AttitudeSample z;
+      z.t_s = r.t_s;
+      z.pitch_deg = r.pitch_deg;
+      z.roll_deg = r.roll_deg;
+      const SampleVerdict verdict = offline.step(z);
+      const TrackEstimate e = offline.estimate();
+      const client::PositionFix& f = v->fixes[k];
+      compared++;
+      max_diff = std::max({max_diff, std::abs(f.s_m - e.s_m), std::abs(f.v_mps - e.v_mps)});
+      if (f.seq != k || f.verdict != static_cast<std::uint8_t>(verdict) || f.segment != e.segment ||
+          !close_enough(f.s_m, e.s_m) || !close_enough(f.sigma_s_m, e.sigma_s_m) || !close_enough(f.v_mps, e.v_mps) ||
+          !close_enough(f.nis, e.nis)) {
+        if (mismatched++ < 5)
+          std::fprintf(stderr, "%s k=%zu: seq %llu seg %u s %.9f v %.9f | offline seg %u s %.9f v %.9f\n", v->id.c_str(),
+                       k, static_cast<unsigned long long>(f.seq), f.segment, f.s_m, f.v_mps, e.segment, e.s_m, e.v_mps);
+      }
+    }
+  }
+  if (mismatched) failures++;
+  std::printf("%s server <-> %s clients: %d vehicles, %zu answers compared with the offline tracker, %zu mismatched, "
+              "max |diff| %.3g; total %.2f s -> %s\n",
+              server_dds.c_str(), client_dds.c_str(), vehicles, compared, mismatched, max_diff, secs(t_start),
+              failures ? "FAIL" : "PASS");
+  return failures ? 1 : 0;
+}
