@@ -16,8 +16,11 @@ add_executable(terraloc
   cli/cmd_imu.cpp
   cli/cmd_track.cpp
   cli/cmd_allan.cpp
+  cli/cmd_sim.cpp
+  cli/cmd_replay.cpp
+  cli/fleet_sim.cpp
 )
-target_link_libraries(terraloc PRIVATE terraloc_cli_support Threads::Threads)
+target_link_libraries(terraloc PRIVATE terraloc_cli_support terraloc::client Threads::Threads)
 
 # terraloc::client — the library vehicles link (shared, DDS kept private),
 # installed with a CMake package config: find_package(terraloc).

@@ -8,5 +8,7 @@ namespace terraloc::cli {
 void register_imu(CLI::App& app);
 void register_track(CLI::App& app);
 void register_allan(CLI::App& app);
+void register_sim(CLI::App& app);     // needs a running terraloc-server
+void register_replay(CLI::App& app);
 
 }  // namespace terraloc::cli

@@ -13,6 +13,8 @@ int main(int argc, char** argv) {
   terraloc::cli::register_imu(app);
   terraloc::cli::register_track(app);
   terraloc::cli::register_allan(app);
+  terraloc::cli::register_sim(app);
+  terraloc::cli::register_replay(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

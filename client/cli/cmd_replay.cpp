@@ -1,0 +1,130 @@
+// `terraloc replay FILE.csv`: streams a recorded attitude log of one vehicle
+// to a running terraloc-server and prints the estimates it gets back as CSV.
+// Log columns (header row, any order): t_s, pitch_deg required; roll_deg,
+// yaw_deg, speed_mps optional.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "cli/commands.hpp"
+#include "cli/sensor_options.hpp"
+#include "terraloc/vehicle_client.hpp"
+
+namespace terraloc::cli {
+namespace {
+
+struct ReplayArgs {
+  std::string file, vehicle = "replay-vehicle", sensor = "HG1700", dds = "cyclone", start;
+  std::uint32_t domain = 0;
+  double speedup = 1.0;
+  double rate_hz = 100.0;
+  bool strapdown = false;
+};
+
+std::vector<client::AttitudeReading> read_log(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail("cannot open '" + path + "'");
+  std::string line;
+  if (!std::getline(in, line)) fail(path + ": empty file");
+  std::vector<std::string> cols;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cols.push_back(c);
+  }
+  auto col = [&](const char* name) -> int {
+    for (std::size_t i = 0; i < cols.size(); ++i)
+      if (cols[i] == name) return static_cast<int>(i);
+    return -1;
+  };
+  const int it = col("t_s"), ip = col("pitch_deg"), ir = col("roll_deg"), iy = col("yaw_deg"), iv = col("speed_mps");
+  if (it < 0 || ip < 0) fail(path + ": need columns t_s and pitch_deg (have: " + line + ")");
+  std::vector<client::AttitudeReading> out;
+  std::size_t row = 1;
+  while (std::getline(in, line)) {
+    row++;
+    if (line.empty()) continue;
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string f;
+    while (std::getline(ss, f, ',')) {
+      try {
+        v.push_back(f.empty() ? NAN : std::stod(f));
+      } catch (const std::exception&) {
+        fail(fmt::format("{}:{}: '{}' is not a number", path, row, f));
+      }
+    }
+    if (v.size() != cols.size()) fail(fmt::format("{}:{}: {} fields, header has {}", path, row, v.size(), cols.size()));
+    client::AttitudeReading r;
+    r.t_s = v[static_cast<std::size_t>(it)];
+    r.pitch_deg = v[static_cast<std::size_t>(ip)];
+    if (ir >= 0) r.roll_deg = v[static_cast<std::size_t>(ir)];
+    if (iy >= 0) r.yaw_deg = v[static_cast<std::size_t>(iy)];
+    if (iv >= 0) r.speed_mps = v[static_cast<std::size_t>(iv)];
+    if (!out.empty() && !(r.t_s > out.back().t_s)) fail(fmt::format("{}:{}: t_s not increasing", path, row));
+    out.push_back(r);
+  }
+  if (out.empty()) fail(path + ": no samples");
+  return out;
+}
+
+void run_replay(const ReplayArgs& a) {
+  const auto log = read_log(a.file);
+  client::SessionSpec spec;
+  spec.sensor_profile = a.sensor;
+  spec.strapdown = a.strapdown;
+  spec.rate_hz = a.rate_hz;
+  spec.t0_s = log.front().t_s - 1.0 / a.rate_hz;
+  if (!a.start.empty()) {
+    client::StartHint h;
+    if (std::sscanf(a.start.c_str(), "%u,%lf", &h.segment, &h.s_m) != 2) fail("--start must be SEGMENT,S_M");
+    spec.start = h;
+  }
+  std::string why;
+  auto conn = client::Connection::create({a.dds, a.domain, std::chrono::seconds(15)}, &why);
+  if (!conn) fail(why);
+  client::VehicleClient vc(*conn, a.vehicle);
+  if (!vc.open(spec, std::chrono::seconds(10), &why)) fail("open: " + why);
+  std::puts("t_s,seq,verdict,segment,s_m,sigma_s_m,v_mps,x_m,y_m,lat_deg,lon_deg,status,nis");
+  auto print = [](const std::vector<client::PositionFix>& fixes) {
+    for (const auto& f : fixes)
+      std::printf("%.3f,%llu,%u,%u,%.3f,%.3f,%.3f,%.2f,%.2f,%.7f,%.7f,%u,%.3f\n", f.t_s,
+                  static_cast<unsigned long long>(f.seq), f.verdict, f.segment, f.s_m, f.sigma_s_m, f.v_mps, f.x_m,
+                  f.y_m, f.lat_deg, f.lon_deg, f.status, f.nis);
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const auto& r : log) {
+    if (a.speedup > 0)
+      std::this_thread::sleep_until(t0 + std::chrono::duration<double>((r.t_s - log.front().t_s) / a.speedup));
+    if (!vc.publish(r)) fail("publish failed");
+    print(vc.poll());
+  }
+  vc.wait_for_fixes(log.size(), std::chrono::seconds(15));
+  print(vc.poll());
+  vc.close();
+  std::fprintf(stderr, "replay: %zu samples sent, %zu estimates received\n", log.size(), vc.fixes_received());
+}
+
+}  // namespace
+
+void register_replay(CLI::App& app) {
+  auto a = std::make_shared<ReplayArgs>();
+  auto* c = app.add_subcommand("replay", "Stream a recorded attitude log (CSV) of one vehicle to terraloc-server");
+  c->add_option("file", a->file, "CSV log: t_s,pitch_deg[,roll_deg][,yaw_deg][,speed_mps]")->required()->check(CLI::ExistingFile);
+  c->add_option("--vehicle", a->vehicle, "Vehicle id (1..32 characters)")->capture_default_str();
+  c->add_option("--sensor", a->sensor, "Sensor profile name")->capture_default_str();
+  c->add_flag("--strapdown", a->strapdown, "Attitude from the strapdown model (default direct)");
+  c->add_option("--rate", a->rate_hz, "Nominal sample rate [Hz]")->capture_default_str();
+  c->add_option("--start", a->start, "Known start SEGMENT,S_M (default: unknown start)");
+  c->add_option("--speedup", a->speedup, "Replay speed factor (0: as fast as possible)")->capture_default_str();
+  c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
+  c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
+  c->callback([a] { run_replay(*a); });
+}
+
+}  // namespace terraloc::cli
