@@ -25,7 +25,8 @@ target_link_libraries(terraloc_dds
 set_target_properties(terraloc_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 find_package(spdlog REQUIRED)
-add_executable(terraloc-server main.cpp server_config.cpp)
-target_link_libraries(terraloc-server PRIVATE terraloc_session terraloc_dds CLI11::CLI11
-  nlohmann_json::nlohmann_json spdlog::spdlog)
+add_library(terraloc_server_config STATIC server_config.cpp)
+target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds PRIVATE nlohmann_json::nlohmann_json)
+add_executable(terraloc-server main.cpp)
+target_link_libraries(terraloc-server PRIVATE terraloc_server_config CLI11::CLI11 spdlog::spdlog)
 install(TARGETS terraloc-server RUNTIME DESTINATION bin)

@@ -23,3 +23,7 @@ target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gte
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 add_subdirectory(integration)
+
+add_executable(terraloc_server_config_tests server/server_config_test.cpp)
+target_link_libraries(terraloc_server_config_tests PRIVATE terraloc_server_config GTest::gtest_main)
+gtest_discover_tests(terraloc_server_config_tests DISCOVERY_TIMEOUT 60)

@@ -50,7 +50,7 @@ bool close_enough(double a, double b) { return a == b || std::abs(a - b) <= 1e-9
 pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, const std::string& log) {
   std::vector<std::string> args = {bin, "--dds", dds, "--domain", std::to_string(domain), "--workers", "2",
                                    "--inactivity-timeout", "60"};
-  if (const char* cfg = std::getenv("TL_SERVER_CONFIG")) {
+  if (const char* cfg = std::getenv("TL_SERVER_CONFIG")) {  // optional server --config for experiments
     args.push_back("--config");
     args.push_back(cfg);
   }
@@ -164,7 +164,6 @@ int main(int argc, char** argv) {
     }
     std::printf("%d sessions opened in %.2f s\n", vehicles, secs(t_open));
 
-    if (const char* settle = std::getenv("TL_SETTLE_S")) std::this_thread::sleep_for(std::chrono::duration<double>(std::atof(settle)));
     // Act: stream at `rate` per vehicle, all vehicles at once.
     const auto t_pub = Clock::now();
     for (int k = 0; k < samples; ++k) {
