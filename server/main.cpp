@@ -68,7 +68,8 @@ int run(const Args& a, const sigset_t& signals) {
     spdlog::critical("cannot load map '{}': {}", cfg.map, map.error());
     return 2;
   }
-  spdlog::info("map {}: {} segments, {:.1f} km", cfg.map, map->segment_count(), map->total_length_m() / 1000.0);
+  spdlog::info("map {}: {} segments, {:.1f} km", cfg.map, map->segment_count(),
+               map->total_length_m() / 1000.0);
 
   // Owned here, destroyed in reverse order: transport last-created, first-stopped.
   std::unique_ptr<Transport> transport = make_transport(cfg.transport);
@@ -100,7 +101,8 @@ int run(const Args& a, const sigset_t& signals) {
                cfg.sessions.inactivity_timeout_s);
 
   const double interval = cfg.status_interval_s > 0 ? cfg.status_interval_s : 3600.0;
-  timespec ts{static_cast<time_t>(interval), static_cast<long>((interval - static_cast<double>(static_cast<time_t>(interval))) * 1e9)};
+  timespec ts{static_cast<time_t>(interval),
+              static_cast<long>((interval - static_cast<double>(static_cast<time_t>(interval))) * 1e9)};
   for (;;) {
     const int sig = sigtimedwait(&signals, nullptr, &ts);
     if (sig == SIGINT || sig == SIGTERM) {
@@ -128,14 +130,16 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   Args a;
-  CLI::App app{"terraloc-server — tracks every vehicle that publishes attitude, publishes position estimates"};
+  CLI::App app{
+      "terraloc-server — tracks every vehicle that publishes attitude, publishes position estimates"};
   app.set_version_flag("--version", "terraloc-server 0.1.0");
   app.add_option("--map", a.map, "Terrain map database, or 'builtin' (default)");
   app.add_option("--dds", a.dds, "DDS implementation: cyclone|fastdds (default cyclone)");
   app.add_option("--domain", a.domain, "DDS domain id (default 0)");
   app.add_option("--config", a.config, "JSON configuration file (keys: see docs/SERVICE.md)");
   app.add_option("--workers", a.workers, "Tracker worker threads (default 2)");
-  app.add_option("--inactivity-timeout", a.inactivity_timeout_s, "Close sessions silent this long [s] (0: never)");
+  app.add_option("--inactivity-timeout", a.inactivity_timeout_s,
+                 "Close sessions silent this long [s] (0: never)");
   app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error")->capture_default_str();
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
   try {

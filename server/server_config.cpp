@@ -53,7 +53,9 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     get(j, "status_interval_s", c.status_interval_s);
     if (j.contains("dds")) {
       const json& d = j["dds"];
-      check_keys(d, "dds", {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch"});
+      check_keys(
+          d, "dds",
+          {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch"});
       if (d.contains("vendor")) {
         const auto v = parse_vendor(d["vendor"].get<std::string>());
         if (!v) return Error{"config '" + path + "': dds.vendor must be cyclone or fastdds"};
@@ -67,8 +69,9 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     }
     if (j.contains("sessions")) {
       const json& s = j["sessions"];
-      check_keys(s, "sessions", {"workers", "queue_capacity", "inactivity_timeout_s", "open_on_first_sample",
-                                 "default_sensor", "default_mode", "default_rate_hz"});
+      check_keys(s, "sessions",
+                 {"workers", "queue_capacity", "inactivity_timeout_s", "open_on_first_sample",
+                  "default_sensor", "default_mode", "default_rate_hz"});
       get(s, "workers", c.sessions.workers);
       get(s, "queue_capacity", c.sessions.queue_capacity);
       get(s, "inactivity_timeout_s", c.sessions.inactivity_timeout_s);
@@ -84,8 +87,9 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     if (j.contains("tracker")) {
       const json& t = j["tracker"];
       TrackerOptions& o = c.sessions.defaults.tracker;
-      check_keys(t, "tracker", {"estimate_bias", "use_roll", "accel_noise_mps2", "odometer_std_mps", "nis_gate",
-                                "max_hypotheses", "tracking_sigma_m", "relocate_radius_m"});
+      check_keys(t, "tracker",
+                 {"estimate_bias", "use_roll", "accel_noise_mps2", "odometer_std_mps", "nis_gate",
+                  "max_hypotheses", "tracking_sigma_m", "relocate_radius_m"});
       get(t, "estimate_bias", o.estimate_bias);
       get(t, "use_roll", o.use_roll);
       get(t, "accel_noise_mps2", o.accel_noise_mps2);

@@ -12,8 +12,8 @@
 namespace terraloc::service {
 
 struct ServerConfig {
-  std::string map = "builtin";   ///< "builtin" or a terrain map database file
-  TransportOptions transport;    ///< vendor, domain, depths, writer limits
+  std::string map = "builtin";  ///< "builtin" or a terrain map database file
+  TransportOptions transport;   ///< vendor, domain, depths, writer limits
   SessionManagerOptions sessions;
   double status_interval_s = 10.0;  ///< period of the status log line (0: off)
 

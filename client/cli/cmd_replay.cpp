@@ -42,7 +42,8 @@ std::vector<client::AttitudeReading> read_log(const std::string& path) {
       if (cols[i] == name) return static_cast<int>(i);
     return -1;
   };
-  const int it = col("t_s"), ip = col("pitch_deg"), ir = col("roll_deg"), iy = col("yaw_deg"), iv = col("speed_mps");
+  const int it = col("t_s"), ip = col("pitch_deg"), ir = col("roll_deg"), iy = col("yaw_deg"),
+            iv = col("speed_mps");
   if (it < 0 || ip < 0) fail(path + ": need columns t_s and pitch_deg (have: " + line + ")");
   std::vector<client::AttitudeReading> out;
   std::size_t row = 1;
@@ -59,7 +60,8 @@ std::vector<client::AttitudeReading> read_log(const std::string& path) {
         fail(fmt::format("{}:{}: '{}' is not a number", path, row, f));
       }
     }
-    if (v.size() != cols.size()) fail(fmt::format("{}:{}: {} fields, header has {}", path, row, v.size(), cols.size()));
+    if (v.size() != cols.size())
+      fail(fmt::format("{}:{}: {} fields, header has {}", path, row, v.size(), cols.size()));
     client::AttitudeReading r;
     r.t_s = v[static_cast<std::size_t>(it)];
     r.pitch_deg = v[static_cast<std::size_t>(ip)];
@@ -94,13 +96,14 @@ void run_replay(const ReplayArgs& a) {
   auto print = [](const std::vector<client::PositionFix>& fixes) {
     for (const auto& f : fixes)
       std::printf("%.3f,%llu,%u,%u,%.3f,%.3f,%.3f,%.2f,%.2f,%.7f,%.7f,%u,%.3f\n", f.t_s,
-                  static_cast<unsigned long long>(f.seq), f.verdict, f.segment, f.s_m, f.sigma_s_m, f.v_mps, f.x_m,
-                  f.y_m, f.lat_deg, f.lon_deg, f.status, f.nis);
+                  static_cast<unsigned long long>(f.seq), f.verdict, f.segment, f.s_m, f.sigma_s_m, f.v_mps,
+                  f.x_m, f.y_m, f.lat_deg, f.lon_deg, f.status, f.nis);
   };
   const auto t0 = std::chrono::steady_clock::now();
   for (const auto& r : log) {
     if (a.speedup > 0)
-      std::this_thread::sleep_until(t0 + std::chrono::duration<double>((r.t_s - log.front().t_s) / a.speedup));
+      std::this_thread::sleep_until(t0 +
+                                    std::chrono::duration<double>((r.t_s - log.front().t_s) / a.speedup));
     if (!vc.publish(r)) fail("publish failed");
     print(vc.poll());
   }
@@ -114,14 +117,18 @@ void run_replay(const ReplayArgs& a) {
 
 void register_replay(CLI::App& app) {
   auto a = std::make_shared<ReplayArgs>();
-  auto* c = app.add_subcommand("replay", "Stream a recorded attitude log (CSV) of one vehicle to terraloc-server");
-  c->add_option("file", a->file, "CSV log: t_s,pitch_deg[,roll_deg][,yaw_deg][,speed_mps]")->required()->check(CLI::ExistingFile);
+  auto* c =
+      app.add_subcommand("replay", "Stream a recorded attitude log (CSV) of one vehicle to terraloc-server");
+  c->add_option("file", a->file, "CSV log: t_s,pitch_deg[,roll_deg][,yaw_deg][,speed_mps]")
+      ->required()
+      ->check(CLI::ExistingFile);
   c->add_option("--vehicle", a->vehicle, "Vehicle id (1..32 characters)")->capture_default_str();
   c->add_option("--sensor", a->sensor, "Sensor profile name")->capture_default_str();
   c->add_flag("--strapdown", a->strapdown, "Attitude from the strapdown model (default direct)");
   c->add_option("--rate", a->rate_hz, "Nominal sample rate [Hz]")->capture_default_str();
   c->add_option("--start", a->start, "Known start SEGMENT,S_M (default: unknown start)");
-  c->add_option("--speedup", a->speedup, "Replay speed factor (0: as fast as possible)")->capture_default_str();
+  c->add_option("--speedup", a->speedup, "Replay speed factor (0: as fast as possible)")
+      ->capture_default_str();
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
   c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
   c->callback([a] { run_replay(*a); });

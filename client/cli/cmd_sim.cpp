@@ -54,18 +54,24 @@ struct Inbox {
 
 const char* status_name(std::uint8_t s) {
   switch (s) {
-    case 0: return "init";
-    case 1: return "tracking";
-    case 2: return "uncertain";
-    case 3: return "lost";
+    case 0:
+      return "init";
+    case 1:
+      return "tracking";
+    case 2:
+      return "uncertain";
+    case 3:
+      return "lost";
   }
   return "?";
 }
 
-void live_table(const AttitudeMap& map, const std::vector<SimVehicle>& fleet, std::vector<std::unique_ptr<Inbox>>& in,
+void live_table(const AttitudeMap& map, const std::vector<SimVehicle>& fleet,
+                std::vector<std::unique_ptr<Inbox>>& in,
                 const std::vector<std::unique_ptr<client::VehicleClient>>& clients, double t) {
-  std::string out = fmt::format("\033[H\033[Jterraloc sim — t = {:.0f} s\n{:<18} {:<11} {:>7} {:>7} {:>9} {:>8} {:<9}\n",
-                                t, "vehicle", "sensor", "sent", "answers", "|error| m", "sigma m", "status");
+  std::string out =
+      fmt::format("\033[H\033[Jterraloc sim — t = {:.0f} s\n{:<18} {:<11} {:>7} {:>7} {:>9} {:>8} {:<9}\n", t,
+                  "vehicle", "sensor", "sent", "answers", "|error| m", "sigma m", "status");
   const std::size_t shown = std::min<std::size_t>(fleet.size(), 24);
   for (std::size_t i = 0; i < shown; ++i) {
     client::PositionFix last;
@@ -78,7 +84,8 @@ void live_table(const AttitudeMap& map, const std::vector<SimVehicle>& fleet, st
     std::string err = "-";
     if (n && last.segment < map.segment_count() && last.seq < fleet[i].drive.samples.size()) {
       bool wrong = false;
-      err = fmt::format("{:.2f}", std::abs(along_road_error(map, fleet[i].drive, last.seq, last.segment, last.s_m, &wrong)));
+      err = fmt::format("{:.2f}", std::abs(along_road_error(map, fleet[i].drive, last.seq, last.segment,
+                                                            last.s_m, &wrong)));
     }
     out += fmt::format("{:<18} {:<11} {:>7} {:>7} {:>9} {:>8.2f} {:<9}\n", fleet[i].id, fleet[i].sensor,
                        clients[i]->published(), n, err, last.sigma_s_m, n ? status_name(last.status) : "-");
@@ -173,15 +180,20 @@ void run_sim(const SimArgs& a) {
   }
 
   if (a.json) {
-    nlohmann::json j = {{"dds", a.dds}, {"domain", a.domain}, {"duration_s", a.duration_s}, {"rate_hz", a.rate_hz},
-                        {"wall_s", wall_s}, {"publish_failures", publish_failures}};
+    nlohmann::json j = {{"dds", a.dds},         {"domain", a.domain}, {"duration_s", a.duration_s},
+                        {"rate_hz", a.rate_hz}, {"wall_s", wall_s},   {"publish_failures", publish_failures}};
     for (std::size_t i = 0; i < fleet.size(); ++i) {
       const VehicleScore& s = scores[i];
-      j["vehicles"].push_back({{"id", fleet[i].id},           {"sensor", fleet[i].sensor},
-                               {"published", s.published},    {"answered", s.answered},
-                               {"mean_abs_error_m", s.mean_abs_m}, {"rms_error_m", s.rms_m},
-                               {"max_abs_error_m", s.max_abs_m},   {"final_abs_error_m", s.final_abs_m},
-                               {"tracking_fraction", s.scored ? double(s.tracking) / double(s.scored) : 0.0}});
+      j["vehicles"].push_back(
+          {{"id", fleet[i].id},
+           {"sensor", fleet[i].sensor},
+           {"published", s.published},
+           {"answered", s.answered},
+           {"mean_abs_error_m", s.mean_abs_m},
+           {"rms_error_m", s.rms_m},
+           {"max_abs_error_m", s.max_abs_m},
+           {"final_abs_error_m", s.final_abs_m},
+           {"tracking_fraction", s.scored ? double(s.tracking) / double(s.scored) : 0.0}});
     }
     for (const auto& [name, g] : per_sensor)
       j["sensors"].push_back({{"sensor", name},
@@ -195,21 +207,23 @@ void run_sim(const SimArgs& a) {
     return;
   }
   if (tty) std::fputs("\033[H\033[J", stdout);
-  fmt::print("terraloc sim: {} vehicles, {:.0f} s at {:.0f} Hz over {} domain {} (wall {:.1f} s, {} publish failures)\n",
-             fleet.size(), a.duration_s, a.rate_hz, a.dds, a.domain, wall_s, publish_failures);
-  fmt::print("{:<18} {:<11} {:>7} {:>7} {:>9} {:>8} {:>8} {:>9} {:>7}\n", "vehicle", "sensor", "sent", "answers",
-             "mean|e|", "rms", "max|e|", "final|e|", "track%");
+  fmt::print(
+      "terraloc sim: {} vehicles, {:.0f} s at {:.0f} Hz over {} domain {} (wall {:.1f} s, {} publish "
+      "failures)\n",
+      fleet.size(), a.duration_s, a.rate_hz, a.dds, a.domain, wall_s, publish_failures);
+  fmt::print("{:<18} {:<11} {:>7} {:>7} {:>9} {:>8} {:>8} {:>9} {:>7}\n", "vehicle", "sensor", "sent",
+             "answers", "mean|e|", "rms", "max|e|", "final|e|", "track%");
   for (std::size_t i = 0; i < fleet.size(); ++i) {
     const VehicleScore& s = scores[i];
-    fmt::print("{:<18} {:<11} {:>7} {:>7} {:>9.2f} {:>8.2f} {:>8.2f} {:>9.2f} {:>7.1f}\n", fleet[i].id, fleet[i].sensor,
-               s.published, s.answered, s.mean_abs_m, s.rms_m, s.max_abs_m, s.final_abs_m,
+    fmt::print("{:<18} {:<11} {:>7} {:>7} {:>9.2f} {:>8.2f} {:>8.2f} {:>9.2f} {:>7.1f}\n", fleet[i].id,
+               fleet[i].sensor, s.published, s.answered, s.mean_abs_m, s.rms_m, s.max_abs_m, s.final_abs_m,
                s.scored ? 100.0 * double(s.tracking) / double(s.scored) : 0.0);
   }
-  fmt::print("\nper sensor:\n{:<11} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>7}\n", "sensor", "vehicles", "sent",
-             "answers", "mean|e|", "rms", "max|e|", "track%");
+  fmt::print("\nper sensor:\n{:<11} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>7}\n", "sensor", "vehicles",
+             "sent", "answers", "mean|e|", "rms", "max|e|", "track%");
   for (const auto& [name, g] : per_sensor)
-    fmt::print("{:<11} {:>8} {:>9} {:>9} {:>9.2f} {:>8.2f} {:>8.2f} {:>7.1f}\n", name, g.vehicles, g.published,
-               g.answered, g.scored ? g.sum_abs / double(g.scored) : 0.0,
+    fmt::print("{:<11} {:>8} {:>9} {:>9} {:>9.2f} {:>8.2f} {:>8.2f} {:>7.1f}\n", name, g.vehicles,
+               g.published, g.answered, g.scored ? g.sum_abs / double(g.scored) : 0.0,
                g.scored ? std::sqrt(g.sum2 / double(g.scored)) : 0.0, g.max_abs,
                g.scored ? 100.0 * double(g.tracking) / double(g.scored) : 0.0);
 }
@@ -218,16 +232,20 @@ void run_sim(const SimArgs& a) {
 
 void register_sim(CLI::App& app) {
   auto a = std::make_shared<SimArgs>();
-  auto* c = app.add_subcommand("sim", "Simulated fleet against a running terraloc-server (DDS), scored against truth");
-  c->add_option("--map", a->map, "Terrain map database, or 'builtin' (must match the server's)")->capture_default_str();
+  auto* c = app.add_subcommand(
+      "sim", "Simulated fleet against a running terraloc-server (DDS), scored against truth");
+  c->add_option("--map", a->map, "Terrain map database, or 'builtin' (must match the server's)")
+      ->capture_default_str();
   c->add_option("--vehicles", a->vehicles, "Number of vehicles")->capture_default_str();
-  c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated, assigned round-robin")->capture_default_str();
+  c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated, assigned round-robin")
+      ->capture_default_str();
   c->add_option("--duration", a->duration_s, "Drive length [s]")->capture_default_str();
   c->add_option("--rate", a->rate_hz, "IMU sample rate [Hz]")->capture_default_str();
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
   c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
   c->add_option("--seed", a->seed, "Random seed")->capture_default_str();
-  c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")->capture_default_str();
+  c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")
+      ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "No start hint: the server searches the whole map");
   c->add_flag("--json", a->json, "JSON report on stdout (no live table)");
   c->callback([a] { run_sim(*a); });

@@ -12,7 +12,8 @@
 
 namespace terraloc::cli {
 
-std::vector<SimVehicle> make_fleet(const AttitudeMap& map, const SensorCatalog& catalog, const FleetOptions& o) {
+std::vector<SimVehicle> make_fleet(const AttitudeMap& map, const SensorCatalog& catalog,
+                                   const FleetOptions& o) {
   if (o.vehicles < 1 || o.sensors.empty() || !(o.duration_s > 0) || !(o.rate_hz > 0))
     throw std::runtime_error("fleet: need >= 1 vehicle, >= 1 sensor, duration > 0, rate > 0");
   auto road = perturbed_map(map, PerturbOptions{}, Rng::stream(o.seed, 1).next_u64());
@@ -50,7 +51,8 @@ std::vector<SimVehicle> make_fleet(const AttitudeMap& map, const SensorCatalog& 
     v.spec.seed = seed;
     if (!o.unknown_start) {
       Rng init = Rng::stream(seed, 5);
-      const double s0 = std::clamp(t0.s_m + o.start_sigma_m * init.normal(), 0.0, map.segment(t0.segment).length_m);
+      const double s0 =
+          std::clamp(t0.s_m + o.start_sigma_m * init.normal(), 0.0, map.segment(t0.segment).length_m);
       v.spec.start = client::StartHint{t0.segment, s0, o.start_sigma_m, t0.v_mps, 1.0};
     }
     fleet.push_back(std::move(v));
@@ -58,14 +60,15 @@ std::vector<SimVehicle> make_fleet(const AttitudeMap& map, const SensorCatalog& 
   return fleet;
 }
 
-VehicleScore score_vehicle(const AttitudeMap& map, const SimVehicle& v, const std::vector<client::PositionFix>& fixes,
-                           std::size_t published) {
+VehicleScore score_vehicle(const AttitudeMap& map, const SimVehicle& v,
+                           const std::vector<client::PositionFix>& fixes, std::size_t published) {
   VehicleScore s;
   s.published = published;
   s.answered = fixes.size();
   double sum_abs = 0, sum2 = 0;
   for (const client::PositionFix& f : fixes) {
-    if (f.seq >= v.drive.samples.size() || f.segment == 0xFFFFFFFFu || f.segment >= map.segment_count()) continue;
+    if (f.seq >= v.drive.samples.size() || f.segment == 0xFFFFFFFFu || f.segment >= map.segment_count())
+      continue;
     bool wrong = false;
     const double e = along_road_error(map, v.drive, f.seq, f.segment, f.s_m, &wrong);
     if (!std::isfinite(e)) continue;

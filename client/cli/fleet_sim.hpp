@@ -34,7 +34,8 @@ struct SimVehicle {
 };
 
 /// Builds every vehicle's drive and readings; throws std::runtime_error with a reason.
-std::vector<SimVehicle> make_fleet(const AttitudeMap& map, const SensorCatalog& catalog, const FleetOptions& o);
+std::vector<SimVehicle> make_fleet(const AttitudeMap& map, const SensorCatalog& catalog,
+                                   const FleetOptions& o);
 
 struct VehicleScore {
   std::size_t published = 0, answered = 0, scored = 0, tracking = 0;
@@ -42,7 +43,7 @@ struct VehicleScore {
 };
 
 /// Along-road error of each answered fix (indexed by seq) against the drive.
-VehicleScore score_vehicle(const AttitudeMap& map, const SimVehicle& v, const std::vector<client::PositionFix>& fixes,
-                           std::size_t published);
+VehicleScore score_vehicle(const AttitudeMap& map, const SimVehicle& v,
+                           const std::vector<client::PositionFix>& fixes, std::size_t published);
 
 }  // namespace terraloc::cli

@@ -41,7 +41,8 @@ class CycloneTransport final : public Transport {
     t_att_ = dds_create_topic(pp_, &terraloc_AttitudeSample_desc, kAttitudeTopic, nullptr, nullptr);
     t_est_ = dds_create_topic(pp_, &terraloc_PositionEstimate_desc, kEstimateTopic, nullptr, nullptr);
     t_ses_ = dds_create_topic(pp_, &terraloc_SessionControl_desc, kSessionTopic, nullptr, nullptr);
-    if (t_att_ < 0 || t_est_ < 0 || t_ses_ < 0) return fail(why, "dds_create_topic", t_att_ < 0 ? t_att_ : t_est_);
+    if (t_att_ < 0 || t_est_ < 0 || t_ses_ < 0)
+      return fail(why, "dds_create_topic", t_att_ < 0 ? t_att_ : t_est_);
     const bool server = o_.role == TransportRole::kServer;
     if (server) {
       r_att_ = make_reader(t_att_, o_.history_depth);
@@ -92,7 +93,8 @@ class CycloneTransport final : public Transport {
     for (dds_entity_t r : {r_att_, r_ses_, r_est_}) {
       if (r <= 0) continue;
       dds_subscription_matched_status_t st;
-      if (dds_get_subscription_matched_status(r, &st) != DDS_RETCODE_OK || st.current_count == 0) return false;
+      if (dds_get_subscription_matched_status(r, &st) != DDS_RETCODE_OK || st.current_count == 0)
+        return false;
     }
     return true;
   }
@@ -135,7 +137,8 @@ class CycloneTransport final : public Transport {
     std::vector<Msg> batch;
     for (;;) {
       buf[0] = nullptr;  // request a loan
-      const dds_return_t n = dds_take(reader, buf.data(), info.data(), buf.size(), static_cast<uint32_t>(buf.size()));
+      const dds_return_t n =
+          dds_take(reader, buf.data(), info.data(), buf.size(), static_cast<uint32_t>(buf.size()));
       if (n <= 0) break;
       batch.clear();
       for (dds_return_t i = 0; i < n; ++i)

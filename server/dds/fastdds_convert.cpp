@@ -111,7 +111,8 @@ ControlMsg from_idl(const ::terraloc::SessionControl& s) {
   m.t0_s = s.t0_s();
   m.seed = s.seed();
   if (s.has_position_hint())
-    m.hint = PositionHint{s.hint_segment(), s.hint_s_m(), s.hint_sigma_s_m(), s.hint_v_mps(), s.hint_sigma_v_mps()};
+    m.hint = PositionHint{s.hint_segment(), s.hint_s_m(), s.hint_sigma_s_m(), s.hint_v_mps(),
+                          s.hint_sigma_v_mps()};
   m.route = s.route_hint();
   return m;
 }

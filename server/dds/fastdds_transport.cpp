@@ -43,7 +43,8 @@ class WakeListener final : public fdds::DataReaderListener {
 template <typename QosT>
 void common_qos(QosT& q, const TransportOptions& o, int32_t depth) {
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  q.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(static_cast<double>(o.max_blocking.count()) / 1e3);
+  q.reliability().max_blocking_time =
+      eprosima::fastrtps::Duration_t(static_cast<double>(o.max_blocking.count()) / 1e3);
   q.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = depth;

@@ -38,9 +38,9 @@ struct TransportOptions {
   /// 100 (1 s) lost samples/estimates between a Fast DDS server and Cyclone
   /// clients with 50 vehicles at 100 Hz on loopback; 1000 lost none.
   std::int32_t history_depth = 1000;
-  std::int32_t control_depth = 16;           ///< keep-last depth per vehicle, session topic
-  std::int32_t writer_max_instances = 500;   ///< finite on writers (Fast DDS fails writes at -1)
-  std::size_t take_batch = 512;              ///< samples per take
+  std::int32_t control_depth = 16;               ///< keep-last depth per vehicle, session topic
+  std::int32_t writer_max_instances = 500;       ///< finite on writers (Fast DDS fails writes at -1)
+  std::size_t take_batch = 512;                  ///< samples per take
   std::chrono::milliseconds max_blocking{1000};  ///< reliable write blocking limit
 
   bool IsValid(std::string* why) const;

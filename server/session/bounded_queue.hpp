@@ -19,7 +19,8 @@ class BoundedQueue {
   /// Appends `item`; waits up to `timeout` for room. False if full or closed.
   bool push(T item, std::chrono::milliseconds timeout) {
     std::unique_lock lock(mu_);
-    if (!not_full_.wait_for(lock, timeout, [&] { return closed_ || items_.size() < capacity_; })) return false;
+    if (!not_full_.wait_for(lock, timeout, [&] { return closed_ || items_.size() < capacity_; }))
+      return false;
     if (closed_) return false;
     items_.push_back(std::move(item));
     lock.unlock();

@@ -45,8 +45,8 @@ std::string SessionManagerSummary::BriefReport() const {
   return os.str();
 }
 
-SessionManager::SessionManager(const AttitudeMap& map, const SensorCatalog& catalog, SessionManagerOptions opts,
-                               EstimateSink sink)
+SessionManager::SessionManager(const AttitudeMap& map, const SensorCatalog& catalog,
+                               SessionManagerOptions opts, EstimateSink sink)
     : map_(&map), catalog_(&catalog), o_(std::move(opts)), sink_(std::move(sink)) {
   const std::size_t n = o_.workers < 1 ? 1 : o_.workers;
   for (std::size_t i = 0; i < n; ++i) shards_.push_back(std::make_unique<Shard>(o_.queue_capacity));
@@ -172,7 +172,8 @@ void SessionManager::close_session(Shard& s, const std::string& id, EstimateKind
 
 void SessionManager::expire_idle(Shard& s, Clock::time_point now) {
   if (o_.inactivity_timeout_s <= 0) return;
-  const auto limit = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o_.inactivity_timeout_s));
+  const auto limit =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o_.inactivity_timeout_s));
   std::vector<std::string> idle;
   for (const auto& [id, sess] : s.sessions)
     if (now - sess->last_activity() > limit) idle.push_back(id);

@@ -26,11 +26,11 @@
 namespace terraloc::service {
 
 struct SessionManagerOptions {
-  std::size_t workers = 2;              ///< shard threads
-  std::size_t queue_capacity = 16384;   ///< messages per shard queue
+  std::size_t workers = 2;                          ///< shard threads
+  std::size_t queue_capacity = 16384;               ///< messages per shard queue
   std::chrono::milliseconds enqueue_timeout{2000};  ///< producer wait when a queue is full
-  double inactivity_timeout_s = 30.0;   ///< close a session silent this long (<= 0: never)
-  bool open_on_first_sample = true;     ///< unknown vehicles get a session with `defaults`
+  double inactivity_timeout_s = 30.0;               ///< close a session silent this long (<= 0: never)
+  bool open_on_first_sample = true;                 ///< unknown vehicles get a session with `defaults`
   SessionDefaults defaults;
 
   bool IsValid(std::string* why) const;
@@ -44,7 +44,7 @@ struct SessionManagerSummary {
   std::size_t dropped_bad_id = 0;      ///< id empty or longer than the IDL bound
   std::size_t dropped_no_session = 0;  ///< sample for a closed vehicle with open_on_first_sample off
   std::size_t dropped_queue_full = 0;
-  SessionCounters samples;             ///< summed over sessions
+  SessionCounters samples;  ///< summed over sessions
   std::string BriefReport() const;
 };
 

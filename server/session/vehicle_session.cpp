@@ -11,13 +11,20 @@ namespace terraloc::service {
 
 std::string_view to_string(RejectReason r) {
   switch (r) {
-    case RejectReason::kNonFinitePitch: return "non_finite_pitch";
-    case RejectReason::kNonFiniteRoll: return "non_finite_roll";
-    case RejectReason::kBadSpeed: return "bad_speed";
-    case RejectReason::kNonFiniteTime: return "non_finite_time";
-    case RejectReason::kTimeNotIncreasing: return "time_not_increasing";
-    case RejectReason::kTrackerInput: return "tracker_input";
-    case RejectReason::kCount: break;
+    case RejectReason::kNonFinitePitch:
+      return "non_finite_pitch";
+    case RejectReason::kNonFiniteRoll:
+      return "non_finite_roll";
+    case RejectReason::kBadSpeed:
+      return "bad_speed";
+    case RejectReason::kNonFiniteTime:
+      return "non_finite_time";
+    case RejectReason::kTimeNotIncreasing:
+      return "time_not_increasing";
+    case RejectReason::kTrackerInput:
+      return "tracker_input";
+    case RejectReason::kCount:
+      break;
   }
   return "?";
 }
@@ -99,7 +106,8 @@ void fill_estimate(const AttitudeMap& map, const TrackEstimate& est, EstimateMsg
   }
 }
 
-Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& map, const SensorCatalog& catalog,
+Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& map,
+                                                             const SensorCatalog& catalog,
                                                              const SessionDefaults& defaults,
                                                              const ControlMsg& o) {
   if (!fits_bounds(o)) return Error{"vehicle id, profile name or route hint exceeds its bound"};
@@ -107,25 +115,29 @@ Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& 
   auto topt = tracker_options_for_open(o, catalog, defaults);
   if (!topt) return Error{topt.error()};
   for (std::uint32_t seg : o.route)
-    if (seg >= map.segment_count()) return Error{"route hint segment " + std::to_string(seg) + " is not in the map"};
+    if (seg >= map.segment_count())
+      return Error{"route hint segment " + std::to_string(seg) + " is not in the map"};
   if (o.hint) {
     const PositionHint& h = *o.hint;
     if (h.segment >= map.segment_count()) return Error{"position hint segment is not in the map"};
-    if (!(h.s_m >= 0 && h.s_m <= map.segment(h.segment).length_m)) return Error{"position hint s outside the segment"};
-    if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) || !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) ||
-        !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
+    if (!(h.s_m >= 0 && h.s_m <= map.segment(h.segment).length_m))
+      return Error{"position hint s outside the segment"};
+    if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) ||
+        !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) || !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
       return Error{"position hint: need finite v >= 0 and sigmas > 0"};
   }
   auto tracker = std::make_unique<TerrainTracker>(map, *topt);
   if (!o.route.empty()) tracker->set_route(std::vector<SegmentId>(o.route.begin(), o.route.end()));
   if (o.hint)
-    tracker->start_known(o.hint->segment, o.hint->s_m, o.hint->sigma_s_m, o.hint->v_mps, o.hint->sigma_v_mps, o.t0_s);
+    tracker->start_known(o.hint->segment, o.hint->s_m, o.hint->sigma_s_m, o.hint->v_mps, o.hint->sigma_v_mps,
+                         o.t0_s);
   else
     tracker->start_unknown(o.t0_s, o.seed);
   return std::unique_ptr<VehicleSession>(new VehicleSession(map, o.vehicle_id, std::move(tracker)));
 }
 
-VehicleSession::VehicleSession(const AttitudeMap& map, std::string id, std::unique_ptr<TerrainTracker> tracker)
+VehicleSession::VehicleSession(const AttitudeMap& map, std::string id,
+                               std::unique_ptr<TerrainTracker> tracker)
     : map_(&map), id_(std::move(id)), tracker_(std::move(tracker)), last_activity_(Clock::now()) {}
 
 EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now) {
@@ -139,22 +151,29 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
 
   auto reject = [&](RejectReason r) {
     counters_.rejected[static_cast<std::size_t>(r)]++;
-    out.verdict = static_cast<std::uint8_t>(r == RejectReason::kTimeNotIncreasing ? SampleVerdict::kRejectedTime
-                                                                                   : SampleVerdict::kRejectedInput);
+    out.verdict = static_cast<std::uint8_t>(
+        r == RejectReason::kTimeNotIncreasing ? SampleVerdict::kRejectedTime : SampleVerdict::kRejectedInput);
     fill_estimate(*map_, tracker_->estimate(), out);
     return out;
   };
   if (!std::isfinite(m.t_s)) return reject(RejectReason::kNonFiniteTime);
   if (!std::isfinite(m.pitch_deg)) return reject(RejectReason::kNonFinitePitch);
   if (m.has_roll && !std::isfinite(m.roll_deg)) return reject(RejectReason::kNonFiniteRoll);
-  if (m.has_speed && !(std::isfinite(m.speed_mps) && m.speed_mps >= 0)) return reject(RejectReason::kBadSpeed);
+  if (m.has_speed && !(std::isfinite(m.speed_mps) && m.speed_mps >= 0))
+    return reject(RejectReason::kBadSpeed);
 
   const SampleVerdict v = tracker_->step(to_tracker_sample(m));
   switch (v) {
-    case SampleVerdict::kAccepted: counters_.accepted++; break;
-    case SampleVerdict::kGated: counters_.gated++; break;
-    case SampleVerdict::kRejectedInput: return reject(RejectReason::kTrackerInput);
-    case SampleVerdict::kRejectedTime: return reject(RejectReason::kTimeNotIncreasing);
+    case SampleVerdict::kAccepted:
+      counters_.accepted++;
+      break;
+    case SampleVerdict::kGated:
+      counters_.gated++;
+      break;
+    case SampleVerdict::kRejectedInput:
+      return reject(RejectReason::kTrackerInput);
+    case SampleVerdict::kRejectedTime:
+      return reject(RejectReason::kTimeNotIncreasing);
   }
   out.verdict = static_cast<std::uint8_t>(v);
   fill_estimate(*map_, tracker_->estimate(), out);

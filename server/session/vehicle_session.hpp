@@ -68,7 +68,8 @@ class VehicleSession {
 
   /// Builds the tracker for `open`; an error names the offending field.
   static Result<std::unique_ptr<VehicleSession>> open(const AttitudeMap& map, const SensorCatalog& catalog,
-                                                      const SessionDefaults& defaults, const ControlMsg& open);
+                                                      const SessionDefaults& defaults,
+                                                      const ControlMsg& open);
 
   /// Validates and tracks one sample; returns its answer.
   EstimateMsg on_sample(const SampleMsg& m, Clock::time_point now);

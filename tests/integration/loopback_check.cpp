@@ -5,7 +5,7 @@
 // TerrainTracker computes for the same samples. Every wait is bounded.
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -27,7 +27,6 @@
 #include "track/terrain_tracker.hpp"
 #include "track/tracking_run.hpp"
 
-extern char** environ;
 
 namespace {
 
@@ -57,13 +56,21 @@ pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, c
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, bin.c_str(), &fa, nullptr, argv.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    // The server must not outlive a crashed or killed check (it would answer
+    // the next run on the same domain).
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(127);
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+    }
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
   return pid;
 }
 
@@ -116,7 +123,8 @@ int main(int argc, char** argv) {
     if (!dr) return std::fprintf(stderr, "drive: %s\n", dr.error().c_str()), 1;
     AttitudeSensorOptions so;
     so.gyro = v->profile->gyro;
-    AttitudeSensor pitch(so, 1.0 / rate, 10 + static_cast<std::uint64_t>(i)), roll(so, 1.0 / rate, 5000 + static_cast<std::uint64_t>(i));
+    AttitudeSensor pitch(so, 1.0 / rate, 10 + static_cast<std::uint64_t>(i)),
+        roll(so, 1.0 / rate, 5000 + static_cast<std::uint64_t>(i));
     for (int k = 0; k < samples; ++k) {
       const TruthSample& t = dr->samples[static_cast<std::size_t>(k)];
       client::AttitudeReading r;
@@ -139,7 +147,8 @@ int main(int argc, char** argv) {
   {
     std::string why;
     const auto t_match = Clock::now();
-    auto conn = client::Connection::create({client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
+    auto conn = client::Connection::create(
+        {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
     if (!conn) {
       std::fprintf(stderr, "connect: %s\n", why.c_str());
       kill(server, SIGTERM);
@@ -176,10 +185,12 @@ int main(int argc, char** argv) {
     const auto answer_deadline = Clock::now() + std::chrono::seconds(20);
     for (auto& c : clients) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(answer_deadline - Clock::now());
-      all = c->wait_for_fixes(static_cast<std::size_t>(samples), std::max(left, std::chrono::milliseconds(0))) && all;
+      all = c->wait_for_fixes(static_cast<std::size_t>(samples),
+                              std::max(left, std::chrono::milliseconds(0))) &&
+            all;
     }
-    std::printf("published %d x %d samples in %.2f s; all answered %.2f s after the first: %s\n", vehicles, samples,
-                pub_s, secs(t_pub), all ? "yes" : "NO");
+    std::printf("published %d x %d samples in %.2f s; all answered %.2f s after the first: %s\n", vehicles,
+                samples, pub_s, secs(t_pub), all ? "yes" : "NO");
     for (auto& c : clients) c->close();
     clients.clear();
   }
@@ -198,8 +209,8 @@ int main(int argc, char** argv) {
       std::size_t first_gap = 0;
       while (first_gap < v->fixes.size() && v->fixes[first_gap].seq == first_gap) first_gap++;
       if (failures < 8)
-        std::fprintf(stderr, "%s: %zu answers for %zu samples, first missing seq %zu\n", v->id.c_str(), v->fixes.size(),
-                     v->readings.size(), first_gap);
+        std::fprintf(stderr, "%s: %zu answers for %zu samples, first missing seq %zu\n", v->id.c_str(),
+                     v->fixes.size(), v->readings.size(), first_gap);
       failures++;
       continue;
     }
@@ -220,18 +231,20 @@ int main(int argc, char** argv) {
       compared++;
       max_diff = std::max({max_diff, std::abs(f.s_m - e.s_m), std::abs(f.v_mps - e.v_mps)});
       if (f.seq != k || f.verdict != static_cast<std::uint8_t>(verdict) || f.segment != e.segment ||
-          !close_enough(f.s_m, e.s_m) || !close_enough(f.sigma_s_m, e.sigma_s_m) || !close_enough(f.v_mps, e.v_mps) ||
-          !close_enough(f.nis, e.nis)) {
+          !close_enough(f.s_m, e.s_m) || !close_enough(f.sigma_s_m, e.sigma_s_m) ||
+          !close_enough(f.v_mps, e.v_mps) || !close_enough(f.nis, e.nis)) {
         if (mismatched++ < 5)
-          std::fprintf(stderr, "%s k=%zu: seq %llu seg %u s %.9f v %.9f | offline seg %u s %.9f v %.9f\n", v->id.c_str(),
-                       k, static_cast<unsigned long long>(f.seq), f.segment, f.s_m, f.v_mps, e.segment, e.s_m, e.v_mps);
+          std::fprintf(stderr, "%s k=%zu: seq %llu seg %u s %.9f v %.9f | offline seg %u s %.9f v %.9f\n",
+                       v->id.c_str(), k, static_cast<unsigned long long>(f.seq), f.segment, f.s_m, f.v_mps,
+                       e.segment, e.s_m, e.v_mps);
       }
     }
   }
   if (mismatched) failures++;
-  std::printf("%s server <-> %s clients: %d vehicles, %zu answers compared with the offline tracker, %zu mismatched, "
-              "max |diff| %.3g; total %.2f s -> %s\n",
-              server_dds.c_str(), client_dds.c_str(), vehicles, compared, mismatched, max_diff, secs(t_start),
-              failures ? "FAIL" : "PASS");
+  std::printf(
+      "%s server <-> %s clients: %d vehicles, %zu answers compared with the offline tracker, %zu mismatched, "
+      "max |diff| %.3g; total %.2f s -> %s\n",
+      server_dds.c_str(), client_dds.c_str(), vehicles, compared, mismatched, max_diff, secs(t_start),
+      failures ? "FAIL" : "PASS");
   return failures ? 1 : 0;
 }

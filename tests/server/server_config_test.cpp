@@ -4,10 +4,10 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
-#include <fstream>
 #include <stdlib.h>
 #include <unistd.h>
+#include <cstdio>
+#include <fstream>
 
 namespace terraloc::service {
 namespace {

@@ -40,7 +40,8 @@ struct Collector {
   }
 };
 
-std::vector<SampleMsg> drive_samples(const std::string& id, std::uint64_t seed, std::size_t n, Drive* out = nullptr) {
+std::vector<SampleMsg> drive_samples(const std::string& id, std::uint64_t seed, std::size_t n,
+                                     Drive* out = nullptr) {
   DriveOptions d;
   d.duration_s = static_cast<double>(n) / d.rate_hz;
   auto dr = simulate_drive(test_map(), d, seed);
@@ -67,7 +68,8 @@ ControlMsg known_open(const std::string& id, const Drive& dr) {
   o.vehicle_id = id;
   o.sensor_profile = "HG1700";
   o.t0_s = dr.samples.front().t_s - 0.01;
-  o.hint = PositionHint{dr.samples.front().segment, dr.samples.front().s_m, 2.0, dr.samples.front().v_mps, 1.0};
+  o.hint =
+      PositionHint{dr.samples.front().segment, dr.samples.front().s_m, 2.0, dr.samples.front().v_mps, 1.0};
   return o;
 }
 

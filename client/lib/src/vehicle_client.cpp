@@ -39,8 +39,8 @@ struct Connection::Impl {
       if (it == vehicles.end()) continue;  // another process's vehicle
       VehicleClient::State& s = *it->second;
       std::function<void(const PositionFix&)> cb;
-      PositionFix f{e.t_s, e.seq,   e.verdict, e.segment, e.s_m,    e.sigma_s_m, e.v_mps, e.sigma_v_mps,
-                    e.x_m, e.y_m,   e.lat_deg, e.lon_deg, e.status, e.nis};
+      PositionFix f{e.t_s,         e.seq, e.verdict, e.segment, e.s_m,     e.sigma_s_m, e.v_mps,
+                    e.sigma_v_mps, e.x_m, e.y_m,     e.lat_deg, e.lon_deg, e.status,    e.nis};
       {
         std::lock_guard l(s.mu);
         if (e.kind == EstimateKind::kOpened) s.acks++;
@@ -125,8 +125,8 @@ bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds time
   m.t0_s = spec.t0_s;
   m.seed = spec.seed;
   if (spec.start)
-    m.hint = service::PositionHint{spec.start->segment, spec.start->s_m, spec.start->sigma_s_m, spec.start->v_mps,
-                                   spec.start->sigma_v_mps};
+    m.hint = service::PositionHint{spec.start->segment, spec.start->s_m, spec.start->sigma_s_m,
+                                   spec.start->v_mps, spec.start->sigma_v_mps};
   m.route = spec.route;
   if (!service::fits_bounds(m)) {
     if (why) *why = "vehicle id (1..32), profile name (<= 32) or route hint (<= 64) out of bounds";

@@ -17,7 +17,7 @@ namespace terraloc::client {
 
 /// One DDS participant in this process, shared by any number of vehicles.
 struct ConnectionOptions {
-  std::string dds = "cyclone";   ///< "cyclone" | "fastdds"
+  std::string dds = "cyclone";  ///< "cyclone" | "fastdds"
   std::uint32_t domain = 0;
   /// create() waits this long for the server's endpoints to match.
   std::chrono::milliseconds match_timeout{10000};
@@ -46,12 +46,12 @@ struct StartHint {
 struct SessionSpec {
   std::string sensor_profile = "HG1700";  ///< catalog name; empty: gyro_* below
   double gyro_n = 0.0, gyro_b = 0.0, gyro_tc = 100.0;
-  bool strapdown = false;                 ///< attitude mode (false: direct)
+  bool strapdown = false;  ///< attitude mode (false: direct)
   double rate_hz = 100.0;
-  double t0_s = 0.0;                      ///< time of the start state (before the first sample)
-  std::uint64_t seed = 1;                 ///< unknown-start particle seed
-  std::optional<StartHint> start;         ///< absent: the server searches the whole map
-  std::vector<std::uint32_t> route;       ///< optional route hint (≤ 64 segments)
+  double t0_s = 0.0;                 ///< time of the start state (before the first sample)
+  std::uint64_t seed = 1;            ///< unknown-start particle seed
+  std::optional<StartHint> start;    ///< absent: the server searches the whole map
+  std::vector<std::uint32_t> route;  ///< optional route hint (≤ 64 segments)
 };
 
 /// The server's estimate answering one sample.
@@ -62,7 +62,7 @@ struct PositionFix {
   std::uint32_t segment = 0xFFFFFFFFu;
   double s_m = 0, sigma_s_m = 0, v_mps = 0, sigma_v_mps = 0;
   double x_m = 0, y_m = 0, lat_deg = 0, lon_deg = 0;
-  std::uint8_t status = 0;   ///< 0 initializing, 1 tracking, 2 uncertain, 3 lost
+  std::uint8_t status = 0;  ///< 0 initializing, 1 tracking, 2 uncertain, 3 lost
   double nis = 0;
 };
 
