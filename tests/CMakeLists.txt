@@ -35,3 +35,14 @@ add_test(NAME cli.map_import_survey COMMAND terraloc map import-survey
          --out ${CMAKE_CURRENT_BINARY_DIR}/cli_lti.db --json)
 add_test(NAME cli.map_rejects_bad_file COMMAND terraloc map info --map ${PROJECT_SOURCE_DIR}/docs/FORMATS.md)
 set_tests_properties(cli.map_rejects_bad_file PROPERTIES WILL_FAIL TRUE)
+
+# Server session manager (no DDS).
+add_executable(terraloc_session_tests server/session_manager_test.cpp)
+target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
+gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_subdirectory(integration)
+
+add_executable(terraloc_server_config_tests server/server_config_test.cpp)
+target_link_libraries(terraloc_server_config_tests PRIVATE terraloc_server_config GTest::gtest_main)
+gtest_discover_tests(terraloc_server_config_tests DISCOVERY_TIMEOUT 60)

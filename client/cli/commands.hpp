@@ -10,5 +10,7 @@ void register_track(CLI::App& app);
 void register_study(CLI::App& app);
 void register_allan(CLI::App& app);
 void register_map(CLI::App& app);
+void register_sim(CLI::App& app);     // needs a running terraloc-server
+void register_replay(CLI::App& app);
 
 }  // namespace terraloc::cli

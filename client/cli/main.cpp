@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   terraloc::cli::register_study(app);
   terraloc::cli::register_allan(app);
   terraloc::cli::register_map(app);
+  terraloc::cli::register_sim(app);
+  terraloc::cli::register_replay(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -3,7 +3,6 @@
 
 #include "cli/sensor_options.hpp"
 #include "map/map_store.hpp"
-#include "map/synth_network.hpp"
 
 namespace terraloc::cli {
 
@@ -14,8 +13,7 @@ void add_map_option(CLI::App& cmd, std::string* target) {
 }
 
 AttitudeMap resolve_map(const std::string& choice) {
-  if (choice == "builtin") return default_map();
-  auto m = load_map(choice);
+  auto m = open_map(choice);
   if (!m) fail(m.error());
   return std::move(m).value();
 }

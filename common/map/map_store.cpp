@@ -1,6 +1,8 @@
 // SQLite storage of the terrain map (C API), with schema and checksum checks.
 #include "map/map_store.hpp"
 
+#include "map/synth_network.hpp"
+
 #include <sqlite3.h>
 
 #include <bit>
@@ -354,6 +356,11 @@ Result<AttitudeMap> load_map(const std::string& path) {
   auto m = b.build();
   if (!m) return bad(m.error());
   return m;
+}
+
+Result<AttitudeMap> open_map(const std::string& builtin_or_path) {
+  if (builtin_or_path == "builtin") return default_map();
+  return load_map(builtin_or_path);
 }
 
 }  // namespace terraloc

@@ -25,6 +25,10 @@ Result<std::uintmax_t> save_map(const AttitudeMap& map, const std::string& path,
 /// mismatch of any blob, and inconsistent counts or topology.
 Result<AttitudeMap> load_map(const std::string& path);
 
+/// The map a `--map` value names: "builtin" is default_map(), anything else a
+/// file for load_map().
+Result<AttitudeMap> open_map(const std::string& builtin_or_path);
+
 /// Reads only the meta table (key → value), for `terraloc map info`.
 Result<std::vector<std::pair<std::string, std::string>>> read_map_meta(const std::string& path);
 

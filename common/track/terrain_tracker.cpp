@@ -314,6 +314,12 @@ void TerrainTracker::normalize_and_prune(double t) {
         g.judged_from_junction = true;
       }
   }
+  // The bank never exceeds max_hypotheses, whatever else waits: a vehicle
+  // standing before a junction must not let branches multiply at the next.
+  if (hyps_.size() > o_.max_hypotheses) {
+    std::sort(hyps_.begin(), hyps_.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.logw > b.logw; });
+    hyps_.resize(o_.max_hypotheses);
+  }
   // A branch is only judged once the vehicle is clearly past its junction:
   // before that the hypotheses differ only in where the sigma points that
   // overshoot the junction look, which says nothing about the turn.
@@ -325,10 +331,6 @@ void TerrainTracker::normalize_and_prune(double t) {
   }
   const double floor = std::log(o_.prune_weight * sum);
   std::erase_if(hyps_, [&](const Hypothesis& h) { return h.logw < floor; });
-  if (hyps_.size() > o_.max_hypotheses) {
-    std::sort(hyps_.begin(), hyps_.end(), [](const Hypothesis& a, const Hypothesis& b) { return a.logw > b.logw; });
-    hyps_.resize(o_.max_hypotheses);
-  }
   if (hyps_.size() == 1 && std::isfinite(hyps_[0].branched_at)) {
     Hypothesis& h = hyps_[0];
     // The chosen branch is the segment that follows the branch node on its path.
