@@ -38,13 +38,13 @@ Grid grid_of(const StudyPlan& plan, const std::vector<PointSummary>& sums) {
   return g;
 }
 
-/// Per-run values of one grid point in repetition order (for paired tests).
+/// Per-run values of one point indexed by repetition (for paired tests);
+/// NaN for a missing run or one that lost the vehicle.
 std::vector<double> per_run(const std::vector<RunRecord>& runs, std::size_t point, bool variance, int reps) {
   std::vector<double> v(static_cast<std::size_t>(reps), NAN);
   for (const auto& r : runs)
-    if (r.point == point && r.repetition < reps)
+    if (r.point == point && r.repetition < reps && r.final_abs_error_m <= kLostFinalErrorM)
       v[static_cast<std::size_t>(r.repetition)] = variance ? r.error_variance_m2 : r.mean_abs_error_m;
-  std::erase_if(v, [](double x) { return std::isnan(x); });
   return v;
 }
 
@@ -62,7 +62,8 @@ void plot_vs(const std::string& path, const StudyPlan& plan, const Grid& g, cons
       const int k = over_N ? g.idx[l][x] : g.idx[x][l];
       if (k < 0) continue;
       const auto& s = sums[static_cast<std::size_t>(k)];
-      const MeanCI& m = variance ? s.error_variance_m2 : s.mean_abs_error_m;
+      const MeanCI& m = variance ? s.tracked_error_variance_m2 : s.tracked_mean_abs_error_m;
+      if (m.n == 0) continue;
       b.rows.push_back({xs[x], m.mean, m.lo, m.hi});
       avg[x] += m.mean;
       pcrb[x] += variance ? s.pcrb_rms_m * s.pcrb_rms_m : s.pcrb_rms_m * std::sqrt(2.0 / M_PI);
@@ -86,7 +87,7 @@ void plot_vs(const std::string& path, const StudyPlan& plan, const Grid& g, cons
   const std::string what = variance ? "variance of tracking error [m^2]" : "mean tracking error |e| [m]";
   const std::string xl = over_N ? "angle random walk N [deg/sqrt(s)]" : "bias instability B [deg/s]";
   const std::string cmd = fmt::format(
-      "set title '{} vs {} ({} runs per point, 95 % CI)'\nset xlabel '{}'\nset ylabel '{}'\nset grid\n"
+      "set title '{} vs {} ({} runs per point, runs that kept the vehicle, 95 % CI)'\nset xlabel '{}'\nset ylabel '{}'\nset grid\n"
       "set key outside right top\nset logscale y\n",
       variance ? "Error variance" : "Mean tracking error", over_N ? "N" : "B", plan.options.repetitions, xl, what);
   render_plot(path, blocks, cmd + plots + "\n", 1000, 600);
@@ -104,14 +105,18 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
   {
     std::ofstream f(dir + "/aggregates.csv");
     f << "kind,label,N_deg_per_sqrt_s,B_deg_per_s,Tc_s,price_usd,runs,mean_abs_error_m,mean_ci_lo,mean_ci_hi,"
-         "mean_sd,error_variance_m2,var_ci_lo,var_ci_hi,pcrb_rms_m,lost_fraction\n";
+         "mean_sd,error_variance_m2,var_ci_lo,var_ci_hi,pcrb_rms_m,lost_fraction,tracked_runs,tracked_mean_abs_error_m,"
+         "tracked_mean_ci_lo,tracked_mean_ci_hi,tracked_error_variance_m2\n";
     for (const auto& s : sums) {
       const StudyPoint& p = plan.points[s.point];
-      f << fmt::format("{},\"{}\",{:g},{:g},{:g},{:g},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f}\n",
+      f << fmt::format("{},\"{}\",{:g},{:g},{:g},{:g},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.3f},"
+                       "{},{:.6g},{:.6g},{:.6g},{:.6g}\n",
                        p.kind, p.label, p.gyro.N_deg_per_sqrt_s, p.gyro.B_deg_per_s, p.gyro.Tc_s, p.price_usd,
                        s.mean_abs_error_m.n, s.mean_abs_error_m.mean, s.mean_abs_error_m.lo, s.mean_abs_error_m.hi,
                        s.mean_abs_error_m.sd, s.error_variance_m2.mean, s.error_variance_m2.lo,
-                       s.error_variance_m2.hi, s.pcrb_rms_m, s.lost_fraction);
+                       s.error_variance_m2.hi, s.pcrb_rms_m, s.lost_fraction, s.tracked_mean_abs_error_m.n,
+                       s.tracked_mean_abs_error_m.mean, s.tracked_mean_abs_error_m.lo, s.tracked_mean_abs_error_m.hi,
+                       s.tracked_error_variance_m2.mean);
     }
   }
 
@@ -129,6 +134,10 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
                                 {"error_variance_m2", {s.error_variance_m2.lo, s.error_variance_m2.hi}},
                                 {"level", kConfidence}}},
                         {"pcrb_rms_m", s.pcrb_rms_m}, {"lost_fraction", s.lost_fraction},
+                        {"tracked", {{"runs", s.tracked_mean_abs_error_m.n},
+                                     {"mean_error_m", s.tracked_mean_abs_error_m.mean},
+                                     {"error_variance_m2", s.tracked_error_variance_m2.mean},
+                                     {"mean_error_ci", {s.tracked_mean_abs_error_m.lo, s.tracked_mean_abs_error_m.hi}}}},
                         {"runs", s.mean_abs_error_m.n}};
     if (p.kind == "grid") grid.push_back(e);
     else {
@@ -186,10 +195,11 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
   for (const auto& s : sums) {
     const StudyPoint& p = plan.points[s.point];
     if (p.kind != "sensor" || p.price_usd <= 0) continue;
+    if (s.tracked_mean_abs_error_m.n == 0) continue;
     cost.push_back(p.price_usd);
-    var.push_back(s.error_variance_m2.mean);
-    srows.push_back({p.price_usd, s.mean_abs_error_m.mean, s.mean_abs_error_m.sd, s.error_variance_m2.mean,
-                     s.pcrb_rms_m});
+    var.push_back(s.tracked_error_variance_m2.mean);
+    srows.push_back({p.price_usd, s.tracked_mean_abs_error_m.mean, s.tracked_mean_abs_error_m.sd,
+                     s.tracked_error_variance_m2.mean, s.pcrb_rms_m});
   }
   std::sort(srows.begin(), srows.end());
   auto law = fit_power_law(cost, var);
@@ -205,7 +215,7 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
     }
     DataBlock sb{"s", srows};
     render_plot(dir + "/fig12_price_vs_mean_error.png", {sb},
-                "set title 'Sensor price vs mean tracking error (±1σ over runs)'\nset xlabel 'price [USD]'\n"
+                "set title 'Sensor price vs mean tracking error (±1σ over the runs that kept the vehicle)'\nset xlabel 'price [USD]'\n"
                 "set ylabel 'mean tracking error [m]'\nset logscale x\nset grid\n" + labels +
                     "plot $s using 1:2:3 with yerrorbars pt 7 ps 1.2 title 'mean |e| ± 1σ', "
                     "$s using 1:(($5)*sqrt(2/pi)) with linespoints dt 2 lc rgb 'gray40' title 'PCRB'\n",
@@ -231,7 +241,10 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
                     "intersection); {} attitude, tracker {} bias "
                     "state; seed {}; {:.1f} s wall time. Values are means over repetitions with 95 % confidence "
                     "intervals (Student t); trend tests pair repetitions by seed (common random numbers) and use an "
-                    "exact one-sided sign test between the lowest and highest setting, plus Spearman's ρ of the means.\n\n",
+                    "exact one-sided sign test between the lowest and highest setting, plus Spearman's ρ of the means. A run "
+                    "that ends more than 50 m from the truth has lost the vehicle: the findings and figures use the "
+                    "runs that kept it, and every table states the loss rate, so tracking accuracy and robustness are "
+                    "read separately.\n\n",
                     map_name, plan.points.size(), reps, runs.size(), plan.options.drive_s,
                     plan.options.stop_probability, to_string(plan.options.mode), plan.options.bias_state ? "with" : "without", plan.options.seed,
                     elapsed_s);
@@ -250,20 +263,39 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
     vchange /= static_cast<double>(along_N.size());
     const bool f1 = inc == static_cast<int>(along_N.size());
     md << "## 1. Mean error grows with N (the seed: roughly quadratically)\n\n";
-    md << fmt::format("{}: the mean error increases significantly (p < 0.05) with N for {} of {} B values; the "
-                      "average log–log exponent is {:.2f} (2 would be quadratic).\n\n",
-                      verdict(f1), inc, along_N.size(), slope);
+    const bool quad = slope >= 1.5 && slope <= 2.5;
+    md << fmt::format("Growth {}: the mean error increases significantly (p < 0.05) with N for {} of {} B values. "
+                      "Quadratic shape {}: the average log–log exponent is {:.2f} (2 would be quadratic).\n\n",
+                      verdict(f1), inc, along_N.size(), verdict(quad), slope);
     md << "| B [°/s] | exponent | ρ | increases | sign-test p | change N_min→N_max |\n|---|---|---|---|---|---|\n";
     for (const auto& t : along_N)
       md << fmt::format("| {:g} | {:.2f} | {:.2f} | {}/{} | {:.2g} | {:+.0f} % |\n", t.level, t.mean.loglog_slope,
                         t.mean.spearman_rho, t.mean.increases, t.mean.pairs, t.mean.sign_test_p,
                         100 * t.mean.relative_change);
     findings.push_back({{"finding", "mean error grows with N"}, {"confirmed", f1}, {"loglog_exponent", slope}});
+    findings.push_back({{"finding", "mean error grows roughly quadratically with N"}, {"confirmed", quad},
+                        {"loglog_exponent", slope}});
+    md << "\nRuns that lost the vehicle (final error > 50 m), by N over all B:";
+    for (std::size_t n = 0; n < g.N.size(); ++n) {
+      double lost = 0;
+      int cnt = 0;
+      for (std::size_t b = 0; b < g.B.size(); ++b)
+        if (g.idx[b][n] >= 0) {
+          lost += sums[static_cast<std::size_t>(g.idx[b][n])].lost_fraction;
+          ++cnt;
+        }
+      if (cnt > 0) md << fmt::format(" N={:g}: {:.0f} %;", g.N[n], 100 * lost / cnt);
+    }
+    md << "\n";
     const bool f2 = vinc == static_cast<int>(along_N.size());
     md << "\n## 2. Error variance grows roughly linearly with N (the seed: about +150 % from 0.001 to 0.01)\n\n";
-    md << fmt::format("{} for the growth: the variance increases significantly with N for {} of {} B values; the "
-                      "average change from the lowest to the highest N is {:+.0f} % (seed: +150 %).\n\n",
-                      verdict(f2), vinc, along_N.size(), 100 * vchange);
+    double vslope = 0;
+    for (const auto& t : along_N) vslope += t.var.loglog_slope;
+    vslope /= static_cast<double>(along_N.size());
+    md << fmt::format("Growth {}: the variance increases significantly with N for {} of {} B values; the average "
+                      "change from the lowest to the highest N is {:+.0f} % (seed: +150 %), log–log exponent {:.2f} "
+                      "(1 would be linear in N).\n\n",
+                      verdict(f2), vinc, along_N.size(), 100 * vchange, vslope);
     findings.push_back({{"finding", "variance grows with N"}, {"confirmed", f2}, {"relative_change", vchange}});
   }
   if (!along_B.empty()) {
@@ -288,15 +320,17 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
   if (!srows.empty()) {
     bool f4 = true;
     md << "## 4. Sensors under USD 2000 have mean error above 1 m, higher-end ones below\n\n";
-    md << "| sensor | price [USD] (assumed) | mean error [m] | 95 % CI | variance [m²] | lost runs |\n|---|---|---|---|---|---|\n";
+    md << "| sensor | price [USD] (assumed) | mean error [m] (kept) | 95 % CI | variance [m²] (kept) | lost runs | "
+          "mean error, all runs [m] |\n|---|---|---|---|---|---|---|\n";
     for (const auto& s : sums) {
       const StudyPoint& p = plan.points[s.point];
       if (p.kind != "sensor") continue;
       const bool cheap = p.price_usd > 0 && p.price_usd < 2000;
-      if (p.price_usd > 0) f4 = f4 && (cheap ? s.mean_abs_error_m.mean > 1.0 : s.mean_abs_error_m.mean < 1.0);
-      md << fmt::format("| {} | {:.0f} | {:.3f} | [{:.3f}, {:.3f}] | {:.3f} | {:.0f} % |\n", p.label, p.price_usd,
-                        s.mean_abs_error_m.mean, s.mean_abs_error_m.lo, s.mean_abs_error_m.hi,
-                        s.error_variance_m2.mean, 100 * s.lost_fraction);
+      const MeanCI& m = s.tracked_mean_abs_error_m;
+      if (p.price_usd > 0) f4 = f4 && (cheap ? m.mean > 1.0 : m.mean < 1.0);
+      md << fmt::format("| {} | {:.0f} | {:.3f} | [{:.3f}, {:.3f}] | {:.3f} | {:.0f} % | {:.3f} |\n", p.label,
+                        p.price_usd, m.mean, m.lo, m.hi, s.tracked_error_variance_m2.mean, 100 * s.lost_fraction,
+                        s.mean_abs_error_m.mean);
     }
     md << fmt::format("\n{}.\n\n", verdict(f4));
     findings.push_back({{"finding", "under USD 2000 above 1 m, higher-end below"}, {"confirmed", f4}});
@@ -312,6 +346,21 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
     findings.push_back({{"finding", "variance falls with price as a power law"},
                         {"confirmed", law->B > 0 && std::abs(law->r) >= 0.9}});
   }
+  md << "## Where this reproduction differs from the seed, and why\n\n"
+        "- **Road.** The seed drove a real test track; this study drives the map named above (by default a synthetic "
+        "3×3-block street grid with ISO 8608 class B roughness and 2.5 % grades, 14.4 km of directed road), and the "
+        "driven road is a different realisation than the map holds (map mismatch 0.023° RMS), with turns at "
+        "intersections.\n"
+        "- **Attitude model.** The seed applies its Eq. 1 noise to the attitude channel; so does the default `direct` "
+        "mode here (`strapdown` is available). B is used as the Gauss–Markov stationary std with Tc = 200 s (assumed; "
+        "the seed does not give Tc for its sensors).\n"
+        "- **Prices.** The seed does not state its prices; the catalog's are assumed (marked so in "
+        "`common/data/sensors.json`), so the power law's A is not comparable — its exponent and r are.\n"
+        "- **Tracker.** terraloc's tracker adapts its map resolution to its uncertainty, carries branch hypotheses at "
+        "intersections and relocates with a particle filter after a loss; the seed's UKF followed one road. Lost runs "
+        "are counted separately here.\n"
+        "- **Drives.** Continuous drives with turns (stop probability as stated above); stops at intersections are "
+        "the tracker's hardest case (see `docs/ARCHITECTURE.md`).\n\n";
   md << "## Figures\n\n";
   for (const char* f : {"fig8_mean_error_vs_N.png", "fig9_error_variance_vs_N.png", "fig10_mean_error_vs_B.png",
                         "fig11_error_variance_vs_B.png", "fig12_price_vs_mean_error.png",

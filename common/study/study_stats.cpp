@@ -42,19 +42,26 @@ std::vector<PointSummary> summarize(const StudyPlan& plan, const std::vector<Run
   std::vector<PointSummary> out;
   for (std::size_t i = 0; i < by.size(); ++i) {
     if (by[i].empty()) continue;
-    std::vector<double> me, var;
+    std::vector<double> me, var, tme, tvar;
     double pcrb = 0;
     int lost = 0;
     for (const RunRecord* r : by[i]) {
       me.push_back(r->mean_abs_error_m);
       var.push_back(r->error_variance_m2);
       pcrb += r->pcrb_rms_m;
-      lost += r->final_abs_error_m > 50.0 ? 1 : 0;
+      const bool is_lost = r->final_abs_error_m > kLostFinalErrorM;
+      lost += is_lost ? 1 : 0;
+      if (!is_lost) {
+        tme.push_back(r->mean_abs_error_m);
+        tvar.push_back(r->error_variance_m2);
+      }
     }
     PointSummary s;
     s.point = i;
     s.mean_abs_error_m = mean_ci(me, confidence);
     s.error_variance_m2 = mean_ci(var, confidence);
+    s.tracked_mean_abs_error_m = mean_ci(tme, confidence);
+    s.tracked_error_variance_m2 = mean_ci(tvar, confidence);
     s.pcrb_rms_m = pcrb / static_cast<double>(by[i].size());
     s.lost_fraction = static_cast<double>(lost) / static_cast<double>(by[i].size());
     out.push_back(s);
@@ -124,15 +131,23 @@ TrendTest trend_test(const std::vector<double>& x, const std::vector<std::vector
   TrendTest t;
   if (x.size() < 2 || paired.size() != x.size()) return t;
   std::vector<double> means;
-  for (const auto& lv : paired)
-    means.push_back(lv.empty() ? 0.0 : std::accumulate(lv.begin(), lv.end(), 0.0) / static_cast<double>(lv.size()));
-  t.spearman_rho = pearson(ranks(x), ranks(means));
+  for (const auto& lv : paired) {
+    double acc = 0;
+    int n = 0;
+    for (double v : lv)
+      if (!std::isnan(v)) acc += v, ++n;
+    means.push_back(n > 0 ? acc / n : NAN);
+  }
+  std::vector<double> rx, rm;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (!std::isnan(means[i])) rx.push_back(x[i]), rm.push_back(means[i]);
+  t.spearman_rho = rx.size() >= 2 ? pearson(ranks(rx), ranks(rm)) : 0.0;
   const auto& lo = paired.front();
   const auto& hi = paired.back();
   const std::size_t n = std::min(lo.size(), hi.size());
   int k = 0, m = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (hi[i] == lo[i]) continue;
+    if (std::isnan(hi[i]) || std::isnan(lo[i]) || hi[i] == lo[i]) continue;
     ++m;
     if (hi[i] > lo[i]) ++k;
   }
@@ -143,7 +158,7 @@ TrendTest trend_test(const std::vector<double>& x, const std::vector<std::vector
   for (int j = k; j <= m; ++j) p += std::exp(std::lgamma(m + 1.0) - std::lgamma(j + 1.0) - std::lgamma(m - j + 1.0) -
                                              m * std::log(2.0));
   t.sign_test_p = m > 0 ? std::min(1.0, p) : 1.0;
-  if (means.front() > 0) t.relative_change = means.back() / means.front() - 1;
+  if (means.front() > 0 && !std::isnan(means.back())) t.relative_change = means.back() / means.front() - 1;
   std::vector<double> lx, ly;
   for (std::size_t i = 0; i < x.size(); ++i)
     if (x[i] > 0 && means[i] > 0) {

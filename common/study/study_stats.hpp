@@ -32,12 +32,17 @@ MeanCI mean_ci(const std::vector<double>& x, double confidence);
 /// expansion about the normal quantile; < 0.5 % error for dof ≥ 5).
 double student_t_quantile(double confidence, int dof);
 
+/// A run that ends more than this far from the truth lost the vehicle.
+inline constexpr double kLostFinalErrorM = 50.0;
+
 struct PointSummary {
   std::size_t point = 0;
-  MeanCI mean_abs_error_m;   ///< the seed's "mean tracking error" (mean of each run's mean |e|)
-  MeanCI error_variance_m2;  ///< the seed's "variance of tracking error"
+  MeanCI mean_abs_error_m;   ///< the seed's "mean tracking error" (mean of each run's mean |e|), all runs
+  MeanCI error_variance_m2;  ///< the seed's "variance of tracking error", all runs
+  MeanCI tracked_mean_abs_error_m;   ///< the same over the runs that kept the vehicle
+  MeanCI tracked_error_variance_m2;
   double pcrb_rms_m = 0;     ///< mean PCRB over the runs
-  double lost_fraction = 0;  ///< runs whose final |error| exceeded 50 m
+  double lost_fraction = 0;  ///< runs whose final |error| exceeded kLostFinalErrorM
 };
 
 /// Aggregates every point that has runs; points without runs are skipped.
@@ -53,7 +58,8 @@ struct PowerLaw {
 Result<PowerLaw> fit_power_law(const std::vector<double>& cost, const std::vector<double>& variance);
 
 /// Does y grow with x? `paired[level][rep]` holds the per-run values at
-/// increasing x, repetitions paired by seed (common random numbers).
+/// increasing x, repetitions paired by seed (common random numbers); NaN
+/// marks a missing or excluded run (its pairs are skipped).
 struct TrendTest {
   double spearman_rho = 0;     ///< rank correlation of the level means with x
   int pairs = 0;               ///< repetitions compared between the lowest and highest x
@@ -74,7 +80,7 @@ struct Recommendation {
   std::vector<std::pair<double, double>> envelope_B_maxN;
 };
 /// The cheapest priced catalog sensor whose mean error's upper confidence
-/// bound is ≤ target, and the N/B envelope of the grid.
+/// bound (all runs, lost ones included) is ≤ target, and the N/B envelope.
 Recommendation recommend(const StudyPlan& plan, const std::vector<PointSummary>& summaries, double target_m);
 
 }  // namespace terraloc
