@@ -130,7 +130,7 @@ int main(int argc, char** argv) {
   app.add_option("--map", a.map, "Terrain map database, or 'builtin' (default)");
   app.add_option("--dds", a.dds, "DDS implementation: cyclone|fastdds (default cyclone)");
   app.add_option("--domain", a.domain, "DDS domain id (default 0)");
-  app.add_option("--config", a.config, "JSON configuration file (keys: see docs/SERVICE.md)");
+  app.add_option("--config", a.config, "Configuration file, YAML (.yaml/.yml) or JSON (keys: docs/SERVICE.md)");
   app.add_option("--workers", a.workers, "Tracker worker threads (default 2)");
   app.add_option("--inactivity-timeout", a.inactivity_timeout_s,
                  "Close sessions silent this long [s] (0: never)");

@@ -1,9 +1,11 @@
-// Parsing of the JSON server configuration.
+// Parsing of the server configuration: YAML (yaml-cpp) or JSON (nlohmann),
+// both read into one JSON tree and validated by the same code.
 #include "server_config.hpp"
 
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <yaml-cpp/yaml.h>
 
 namespace terraloc::service {
 namespace {
@@ -12,7 +14,47 @@ using nlohmann::json;
 
 template <typename T>
 void get(const json& j, const char* key, T& out) {
-  if (j.contains(key)) out = j.at(key).get<T>();
+  if (!j.contains(key)) return;
+  try {
+    out = j.at(key).get<T>();
+  } catch (const json::type_error&) {
+    throw std::runtime_error("key '" + std::string(key) + "' has the wrong type (" + j.at(key).type_name() + ")");
+  }
+}
+
+/// YAML scalars become booleans, integers, floats or strings, like JSON's.
+json yaml_to_json(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Map: {
+      json o = json::object();
+      for (const auto& kv : n) o[kv.first.as<std::string>()] = yaml_to_json(kv.second);
+      return o;
+    }
+    case YAML::NodeType::Sequence: {
+      json a = json::array();
+      for (const auto& e : n) a.push_back(yaml_to_json(e));
+      return a;
+    }
+    case YAML::NodeType::Scalar: {
+      const std::string v = n.Scalar();
+      if (n.Tag() == "!") return v;  // quoted: always a string
+      if (v == "true" || v == "false") return v == "true";
+      char* end = nullptr;
+      const long long i = std::strtoll(v.c_str(), &end, 10);
+      if (!v.empty() && *end == '\0') return i;
+      const double d = std::strtod(v.c_str(), &end);
+      if (!v.empty() && *end == '\0') return d;
+      return v;
+    }
+    default:
+      return nullptr;
+  }
+}
+
+bool is_yaml(const std::string& path) {
+  const auto dot = path.rfind('.');
+  const std::string ext = dot == std::string::npos ? "" : path.substr(dot);
+  return ext == ".yaml" || ext == ".yml";
 }
 
 void check_keys(const json& j, const std::string& where, std::initializer_list<const char*> known) {
@@ -47,7 +89,16 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
   std::ifstream in(path);
   if (!in) return Error{"config '" + path + "': cannot open"};
   try {
-    const json j = json::parse(in);
+    json j;
+    if (is_yaml(path)) {
+      try {
+        j = yaml_to_json(YAML::LoadFile(path));
+      } catch (const YAML::Exception& e) {
+        return Error{"config '" + path + "': not valid YAML: " + e.what()};
+      }
+    } else {
+      j = json::parse(in);
+    }
     check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s"});
     get(j, "map", c.map);
     get(j, "status_interval_s", c.status_interval_s);

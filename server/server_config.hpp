@@ -1,6 +1,6 @@
-// terraloc-server configuration: a JSON file (nlohmann, already a project
-// dependency) whose keys mirror the command-line options; the command line
-// overrides the file. Every key is optional.
+// terraloc-server configuration: a YAML (.yaml/.yml) or JSON file whose keys
+// mirror the command-line options; the command line overrides the file.
+// Every key is optional; unknown keys and wrong types are errors naming them.
 #pragma once
 
 #include <string>

@@ -35,18 +35,21 @@ double along_road_error(const AttitudeMap& map, const Drive& drive, std::size_t 
   if (std::isfinite(best)) return best;
   *wrong_branch = true;
   // A wrong branch: distance from the vehicle back to the junction where the
-  // estimate left the route, plus the estimate's distance beyond it.
-  for (std::size_t j = hi + 1; j-- > lo;) {
+  // estimate left the route, plus the estimate's distance beyond it. The
+  // nearest such junction among the recent route segments is taken (a grid
+  // route revisits nodes; a future segment never explains the estimate).
+  const std::size_t last = std::min(drive.route.size() - 1, idx + 1);
+  double wrong_best = INFINITY;
+  for (std::size_t j = lo; j <= last; ++j) {
     const Segment& rs = map.segment(drive.route[j]);
-    if (rs.end == map.segment(est_seg).start) {
-      const double junction = drive.route_start[j] + rs.length_m;
-      return std::abs(t.distance_m - junction) + est_s;
-    }
-    if (rs.start == map.segment(est_seg).start) {
-      const double junction = drive.route_start[j];
-      return std::abs(t.distance_m - junction) + est_s;
-    }
+    const NodeId est_start = map.segment(est_seg).start;
+    double junction = NAN;
+    if (rs.end == est_start) junction = drive.route_start[j] + rs.length_m;
+    else if (rs.start == est_start) junction = drive.route_start[j];
+    if (std::isnan(junction)) continue;
+    wrong_best = std::min(wrong_best, std::abs(t.distance_m - junction) + est_s);
   }
+  if (std::isfinite(wrong_best)) return wrong_best;
   // Off the route entirely: straight-line distance.
   return (map.xy(t.segment, t.s_m) - map.xy(est_seg, est_s)).norm();
 }

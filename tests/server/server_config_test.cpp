@@ -12,13 +12,45 @@
 namespace terraloc::service {
 namespace {
 
-std::string write_temp(const std::string& text) {
+std::string write_temp(const std::string& text, const char* suffix = "") {
   char name[] = "/tmp/terraloc-config-XXXXXX";
   const int fd = mkstemp(name);
   EXPECT_GE(fd, 0);
   close(fd);
-  std::ofstream(name) << text;
-  return name;
+  std::remove(name);
+  const std::string path = std::string(name) + suffix;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(ServerConfig, YamlFileIsReadLikeJson) {
+  const auto path = write_temp(
+      "map: builtin\n"
+      "dds:\n  vendor: fastdds\n  domain: 9\n"
+      "sessions:\n  workers: 2\n  inactivity_timeout_s: 12.5\n  default_sensor: Landmark30\n"
+      "tracker:\n  estimate_bias: true\n",
+      ".yaml");
+  auto c = load_server_config(path, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->transport.vendor, DdsVendor::kFastDds);
+  EXPECT_EQ(c->transport.domain, 9u);
+  EXPECT_EQ(c->sessions.workers, 2u);
+  EXPECT_DOUBLE_EQ(c->sessions.inactivity_timeout_s, 12.5);
+  EXPECT_EQ(c->sessions.defaults.sensor_profile, "Landmark30");
+  std::remove(path.c_str());
+}
+
+TEST(ServerConfig, YamlWrongTypeAndSyntaxErrorsNameTheProblem) {
+  const auto bad_type = write_temp("sessions:\n  workers: many\n", ".yml");
+  auto c = load_server_config(bad_type, ServerConfig{});
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.error().find("workers"), std::string::npos) << c.error();
+  const auto bad_syntax = write_temp("dds: [unclosed\n", ".yaml");
+  auto d = load_server_config(bad_syntax, ServerConfig{});
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().find("YAML"), std::string::npos) << d.error();
+  std::remove(bad_type.c_str());
+  std::remove(bad_syntax.c_str());
 }
 
 TEST(ServerConfig, FileOverridesDefaults) {
