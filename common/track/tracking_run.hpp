@@ -34,6 +34,8 @@ struct RunOptions {
 struct RunSeriesPoint {
   double t_s, error_m, sigma_m, pcrb_m;
   TrackStatus status;
+  double v_true_mps = 0.0, v_est_mps = 0.0, nis_average = 0.0;
+  std::size_t hypotheses = 0;
 };
 
 struct RunResult {
