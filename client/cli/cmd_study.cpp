@@ -9,6 +9,7 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -31,6 +32,7 @@ struct StudyArgs {
   bool no_grid = false, no_sensors = false;
   int reps = 20;
   double drive_s = 150.0;
+  double stop_probability = 0.0;
   std::uint64_t seed = 1;
   std::string mode = "direct";
   bool bias_state = false;
@@ -103,6 +105,7 @@ void run_study(const StudyArgs& a) {
   if (a.no_sensors) so.sensors.clear();
   so.repetitions = a.reps;
   so.drive_s = a.drive_s;
+  so.stop_probability = a.stop_probability;
   so.seed = a.seed;
   so.bias_state = a.bias_state;
   const auto mode = parse_attitude_mode(a.mode);
@@ -139,6 +142,18 @@ void run_study(const StudyArgs& a) {
   if (!done.empty() && !a.json)
     fmt::print(stderr, "resuming {}: {} of {} runs already done\n", a.out, done.size(), plan.run_count());
 
+  // The road realisation depends only on the repetition's seed: realise each
+  // once and share it across the grid points (identical results, less work).
+  auto base_options = [&](int rep) {
+    RunOptions o;
+    o.drive.duration_s = plan.options.drive_s;
+    o.drive.stop_probability = plan.options.stop_probability;
+    o.tracker.estimate_bias = plan.options.bias_state;
+    o.seed = plan.run_seed(rep);
+    return o;
+  };
+  std::vector<std::optional<AttitudeMap>> roads(static_cast<std::size_t>(plan.options.repetitions));
+  std::vector<std::once_flag> road_once(roads.size());
   const unsigned nthreads = a.threads > 0 ? a.threads : std::max(1u, std::thread::hardware_concurrency());
   std::atomic<std::size_t> next{0}, finished{0};
   std::mutex mu;
@@ -149,12 +164,15 @@ void run_study(const StudyArgs& a) {
       const std::size_t i = next.fetch_add(1);
       if (i >= todo.size()) return;
       const auto [p, rep] = todo[i];
-      RunOptions o;
+      RunOptions o = base_options(rep);
       o.sensor.mode = plan.options.mode;
       o.sensor.gyro = plan.points[p].gyro;
-      o.drive.duration_s = plan.options.drive_s;
-      o.tracker.estimate_bias = plan.options.bias_state;
-      o.seed = plan.run_seed(rep);
+      const auto ri = static_cast<std::size_t>(rep);
+      std::call_once(road_once[ri], [&] {
+        auto road = realise_road(map, o);
+        if (road) roads[ri] = std::move(road).value();
+      });
+      o.true_road = roads[ri] ? &*roads[ri] : nullptr;
       auto r = run_tracking(map, o);
       std::lock_guard<std::mutex> lock(mu);
       if (!r) {
@@ -248,6 +266,10 @@ void register_study(CLI::App& app) {
   run->add_flag("--no-sensors", a->no_sensors, "Run the grid only");
   run->add_option("--reps", a->reps, "Monte Carlo repetitions per point")->capture_default_str();
   run->add_option("--drive", a->drive_s, "Drive length per run [s]")->capture_default_str();
+  run->add_option("--stop-probability", a->stop_probability,
+                  "Chance to stop at each intersection (0: continuous drives, as the seed's)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   run->add_option("--seed", a->seed, "Study seed")->capture_default_str();
   run->add_option("--mode", a->mode, "Attitude model: direct|strapdown")->capture_default_str();
   run->add_flag("--bias-state", a->bias_state, "Tracker variant that estimates the attitude bias");
