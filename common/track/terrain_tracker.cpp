@@ -47,6 +47,10 @@ bool TrackerOptions::IsValid(std::string* why) const {
   if (!(nis_average_updates >= 1)) return fail("nis_average_updates must be >= 1");
   if (!(lost_nis_level > uncertain_nis_level)) return fail("lost_nis_level must exceed uncertain_nis_level");
   if (!(relocate_radius_m >= 0)) return fail("relocate_radius_m must be >= 0");
+  if (!(standstill_speed_mps >= 0) || !(standstill_window_s > 0) || !(standstill_exit_window_s > 0) ||
+      !(standstill_exit_window_s <= standstill_window_s) || !(standstill_sigmas > 0) ||
+      !(pullaway_accel_mps2 > 0))
+    return fail("standstill model: need speed >= 0, 0 < exit window <= window, sigmas > 0, pull-away accel > 0");
   return particles.IsValid(why) && ukf.IsValid(why);
 }
 
@@ -70,6 +74,16 @@ TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opt
     detail_scales_.push_back(w);
     detail_var_.push_back(n > 0 ? acc / static_cast<double>(n) : 0.0);
   }
+  // How fast the attitude changes along the road: sets how long a pull-away
+  // takes to show in the standstill test.
+  double acc = 0.0;
+  std::size_t n = 0;
+  for (SegmentId id = 0; id < map.segment_count() && n < 20000; ++id)
+    for (double s = 0.0; s + 1.0 < map.segment(id).length_m && n < 20000; s += 7.3, ++n) {
+      const double d = map.pitch(id, s + 1.0).value_deg - map.pitch(id, s).value_deg;
+      acc += d * d;
+    }
+  if (n > 0 && acc > 0) pitch_change_per_m_ = std::sqrt(acc / static_cast<double>(n));
 }
 
 void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
@@ -132,8 +146,11 @@ void TerrainTracker::predict(double dt, double speed) {
   Q(0, 1) = Q(1, 0) = q * dt * dt / 2.0;
   Q(1, 1) = q * dt;
   if (o_.estimate_bias) Q(2, 2) = o_.pitch_error.corr_std_deg * o_.pitch_error.corr_std_deg * (1 - phi * phi);
-  const auto f = [dt, phi](const Eigen::Vector3d& x) -> Eigen::Vector3d {
-    return {x(0) + x(1) * dt, x(1), phi * x(2)};
+  // During a pull-away the known acceleration is a control input
+  // (s += v·dt + a·dt²/2, v += a·dt); the white noise covers its spread.
+  const double a = pulling_away_ ? o_.pullaway_accel_mps2 : 0.0;
+  const auto f = [dt, phi, a](const Eigen::Vector3d& x) -> Eigen::Vector3d {
+    return {x(0) + x(1) * dt + 0.5 * a * dt * dt, x(1) + a * dt, phi * x(2)};
   };
   for (auto& h : hyps_) {
     (void)h.ukf.predict(f, Q);
@@ -354,6 +371,52 @@ void TerrainTracker::check_divergence(double t) {
     relocate(t, o_.relocate_radius_m <= 0);
 }
 
+bool TerrainTracker::standstill_step(const AttitudeSample& z, double dt, bool* left) {
+  *left = false;
+  // With an odometer the speed is measured: the constant-speed model sees the stop.
+  if (!o_.standstill_model || std::isfinite(z.speed_mps)) return false;
+  if (!standstill_ready_) {
+    if (!(dt > 0)) return false;
+    const auto n = [dt](double s) { return static_cast<std::size_t>(std::max(1.0, std::round(s / dt))); };
+    standstill_ = StandstillDetector(n(o_.standstill_window_s), n(o_.standstill_exit_window_s),
+                                     o_.pitch_error.white_var_deg2, o_.standstill_sigmas, 1e-3);
+    standstill_ready_ = true;
+  }
+  // No new standstill while pulling away: the speed estimate lags the ramp.
+  const bool low = !hyps_.empty() && !pulling_away_ && best().ukf.state()(1) < o_.standstill_speed_mps;
+  const bool stopped = standstill_.push(z.pitch_deg, low);
+  *left = standstill_.take_left();
+  return stopped;
+}
+
+void TerrainTracker::apply_pullaway() {
+  // The vehicle started at an unknown τ ∈ [0, T] before the leave test fired,
+  // accelerating at a ± 50 %: v = aτ, s = s_stop + aτ²/2. T is the time the
+  // pull-away needs to move the attitude by the test threshold (twice that
+  // for a flat stretch) plus the exit window, at most the stop's length.
+  const double a = o_.pullaway_accel_mps2, sa2 = 0.25 * a * a;
+  const double d = standstill_.exit_threshold_deg() / pitch_change_per_m_;
+  const double T = std::min(static_cast<double>(standstill_.samples_stopped()) * dt_,
+                            static_cast<double>(standstill_.exit_window()) * dt_ + 2.0 * std::sqrt(2.0 * d / a));
+  // Moments of τ ~ U(0, T): E τ^k = T^k / (k + 1).
+  const double T2 = T * T, T3 = T2 * T, T4 = T3 * T;
+  const double mean_v = 0.5 * a * T, mean_s = a * T2 / 6.0;
+  const double var_v = a * a * T2 / 12.0 + sa2 * T2 / 3.0;
+  const double var_s = a * a * T4 / 45.0 + sa2 * T4 / 20.0;
+  const double cov_sv = a * a * T3 / 24.0 + sa2 * T3 / 8.0;
+  for (auto& h : hyps_) {
+    Eigen::Vector3d x = h.ukf.state();
+    Eigen::Matrix3d P = h.ukf.covariance();
+    x(0) += mean_s;
+    x(1) = mean_v;
+    P(0, 0) += var_s;
+    P(1, 1) = var_v;
+    P(0, 1) = P(1, 0) = cov_sv;
+    P(1, 2) = P(2, 1) = 0.0;
+    h.ukf.reset(x, P);
+  }
+}
+
 SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   if (!std::isfinite(z.t_s) || !std::isfinite(z.pitch_deg) || std::isinf(z.roll_deg) ||
       std::isinf(z.speed_mps) || (std::isfinite(z.speed_mps) && z.speed_mps < 0)) {
@@ -368,6 +431,8 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   t_ = z.t_s;
   if (dt > 0) dt_ = dt;
   counters_.accepted++;
+  bool left_standstill = false;
+  const bool stopped = standstill_step(z, dt, &left_standstill);
 
   if (pf_) {
     if (dt > 0) pf_->step(dt, z.pitch_deg, z.speed_mps);
@@ -383,6 +448,26 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
     return SampleVerdict::kAccepted;
   }
   if (hyps_.empty()) return SampleVerdict::kAccepted;
+  if (stopped) {
+    pulling_away_ = false;
+    // Standstill: s held, v = 0 exactly, no attitude update.
+    for (auto& h : hyps_) {
+      Eigen::Vector3d x = h.ukf.state();
+      Eigen::Matrix3d P = h.ukf.covariance();
+      x(1) = 0.0;
+      P(0, 1) = P(1, 0) = P(1, 2) = P(2, 1) = 0.0;
+      h.ukf.reset(x, P);
+    }
+    return SampleVerdict::kAccepted;
+  }
+  if (left_standstill) {
+    apply_pullaway();
+    pulling_away_ = true;
+    pullaway_since_ = z.t_s;
+  }
+  if (pulling_away_ && (best().ukf.state()(1) >= o_.pullaway_end_speed_mps ||
+                        z.t_s - pullaway_since_ >= o_.pullaway_max_s))
+    pulling_away_ = false;
 
   if (dt > 0) predict(dt, z.speed_mps);
   extend_and_branch(z.t_s);

@@ -15,6 +15,7 @@
 #include "sensor/attitude_sensor.hpp"
 #include "track/particle_localizer.hpp"
 #include "track/route_path.hpp"
+#include "track/standstill_detector.hpp"
 
 namespace terraloc {
 
@@ -59,6 +60,23 @@ struct TrackerOptions {
   std::size_t min_updates_before_lost = 100;
   double lost_sigma_m = 60.0;        ///< σ_s above this = lost
   double relocate_radius_m = 300.0;  ///< local particle search after a loss (0 = whole network)
+  /// Standstill model (without odometer): while the measured pitch is constant
+  /// within its white noise and the speed estimate is low, every hypothesis
+  /// holds s with v = 0 exactly and takes no attitude update: repeated samples
+  /// of one road point carry no new information, and fed to the constant-speed
+  /// model they made it certain of v = 0 so that it lagged the pull-away. On
+  /// leaving, [s, v] get a pull-away prior (pullaway_accel_mps2 ± 50 % since
+  /// an unknown time within the detection delay).
+  bool standstill_model = true;
+  double standstill_speed_mps = 2.0;      ///< enter only while the best speed estimate is below this
+  double standstill_window_s = 0.5;       ///< enter: the means of two such windows agree
+  double standstill_exit_window_s = 0.2;  ///< leave: the mean over this departs from the stop's
+  double standstill_sigmas = 4.0;         ///< threshold of both tests in standard deviations
+  double pullaway_accel_mps2 = 1.5;
+  /// After a standstill the prediction applies pullaway_accel_mps2 until the
+  /// speed estimate reaches this or pullaway_max_s has passed.
+  double pullaway_end_speed_mps = 6.0;
+  double pullaway_max_s = 6.0;
   ParticleOptions particles;
   UkfOptions ukf;
 
@@ -148,6 +166,8 @@ class TerrainTracker {
   void normalize_and_prune(double t);
   void check_divergence(double t);
   void relocate(double t, bool global);
+  bool standstill_step(const AttitudeSample& z, double dt, bool* left);
+  void apply_pullaway();
   const Hypothesis& best() const;
   double sigma_s() const;
 
@@ -169,6 +189,11 @@ class TerrainTracker {
   std::size_t recent_updates_ = 0, recent_gated_ = 0;
   TrackerCounters counters_;
   std::vector<BranchDecision> decisions_;
+  StandstillDetector standstill_;
+  bool standstill_ready_ = false;      // built on the first sample interval
+  bool pulling_away_ = false;          // accelerating out of a standstill
+  double pullaway_since_ = 0.0;
+  double pitch_change_per_m_ = 0.1;    // RMS pitch change over 1 m of the map [deg/m]
 };
 
 }  // namespace terraloc

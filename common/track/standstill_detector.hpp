@@ -1,0 +1,107 @@
+// Standstill detection from the measured attitude alone: a stopped vehicle
+// sees one road attitude, so its pitch is constant within the sensor's white
+// noise; a moving one sees the road's grade change under it.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+namespace terraloc {
+
+/// Two-state (moving / stopped) switch on the measured pitch.
+///  enter: the means of the last two windows of `window` samples agree within
+///         (k/2)·√(2σ²/window) (strict: a false stop freezes a moving vehicle)
+///         and the caller's speed estimate is low;
+///  leave: the mean of the last `exit_window` samples departs from the mean
+///         of the stop's earlier samples by k·√(σ²/n_exit + σ²/n_ref).
+/// σ² is the per-sample white variance; `floor_deg` guards the test against a
+/// perfect sensor. Keeps a fixed ring buffer: no allocation after construction.
+class StandstillDetector {
+ public:
+  StandstillDetector() = default;
+  StandstillDetector(std::size_t window, std::size_t exit_window, double white_var_deg2, double k,
+                     double floor_deg)
+      : window_(std::max<std::size_t>(window, 2)),
+        exit_window_(std::clamp<std::size_t>(exit_window, 1, std::max<std::size_t>(window, 2))),
+        var_(white_var_deg2),
+        k_(k),
+        floor2_(floor_deg * floor_deg),
+        ring_(2 * window_, 0.0) {}
+
+  /// Feeds one pitch sample; `speed_low` says the tracker's speed estimate
+  /// allows a stop. Returns true while the vehicle is judged stopped.
+  bool push(double pitch_deg, bool speed_low) {
+    ring_[head_] = pitch_deg;
+    head_ = (head_ + 1) % ring_.size();
+    count_ = std::min(count_ + 1, ring_.size());
+    if (stopped_) {
+      if (count_ >= exit_window_ && departed()) {
+        stopped_ = false;
+        just_left_ = true;
+      } else {
+        ref_sum_ += at(exit_window_);  // the sample that just left the exit window
+        ref_n_ += 1.0;
+      }
+    } else if (speed_low && count_ == ring_.size() && constant()) {
+      stopped_ = true;
+      samples_stopped_ = 0;
+      ref_sum_ = ref_n_ = 0.0;
+      // The reference: both windows except the newest exit_window samples,
+      // which the leave test compares against it.
+      for (std::size_t i = exit_window_; i < ring_.size(); ++i) {
+        ref_sum_ += at(i);
+        ref_n_ += 1.0;
+      }
+    }
+    if (stopped_) samples_stopped_++;
+    return stopped_;
+  }
+
+  bool stopped() const { return stopped_; }
+  /// True once, on the sample that ended a standstill.
+  bool take_left() {
+    const bool l = just_left_;
+    just_left_ = false;
+    return l;
+  }
+  /// Samples spent in the standstill that is current (or just ended).
+  std::size_t samples_stopped() const { return samples_stopped_; }
+  /// Samples the leave test needs to see a departure: it is decided on them.
+  std::size_t exit_window() const { return exit_window_; }
+  /// The departure threshold [deg] the leave test uses with the current reference.
+  double exit_threshold_deg() const {
+    const double n = std::max(ref_n_, 1.0);
+    return k_ * std::sqrt(var_ / static_cast<double>(exit_window_) + var_ / n + floor2_);
+  }
+  void reset() {
+    count_ = head_ = samples_stopped_ = 0;
+    stopped_ = just_left_ = false;
+  }
+
+ private:
+  /// i-th newest sample (0 = the one just pushed).
+  double at(std::size_t i) const { return ring_[(head_ + ring_.size() - 1 - i) % ring_.size()]; }
+  double mean(std::size_t from, std::size_t n) const {
+    double s = 0.0;
+    for (std::size_t i = from; i < from + n; ++i) s += at(i);
+    return s / static_cast<double>(n);
+  }
+  bool constant() const {
+    const double d = mean(0, window_) - mean(window_, window_);
+    return std::abs(d) <= 0.5 * k_ * std::sqrt(2.0 * var_ / static_cast<double>(window_) + floor2_);
+  }
+  bool departed() const {
+    return std::abs(mean(0, exit_window_) - ref_sum_ / std::max(ref_n_, 1.0)) > exit_threshold_deg();
+  }
+
+  std::size_t window_ = 50, exit_window_ = 20;
+  double var_ = 1e-4, k_ = 4.0, floor2_ = 0.0;
+  std::vector<double> ring_ = std::vector<double>(100, 0.0);
+  std::size_t head_ = 0, count_ = 0, samples_stopped_ = 0;
+  bool stopped_ = false, just_left_ = false;
+  double ref_sum_ = 0.0, ref_n_ = 0.0;
+};
+
+}  // namespace terraloc
