@@ -9,7 +9,9 @@
 
 #include "sensor/sensor_catalog.hpp"
 #include "map/synth_network.hpp"
+#include "track/standstill_detector.hpp"
 #include "track/tracking_run.hpp"
+#include "core/random.hpp"
 
 namespace terraloc {
 namespace {
@@ -36,15 +38,67 @@ RunResult run(const RunOptions& o) {
   return r ? *r : RunResult{};
 }
 
-// (a) Tactical grade, known start: sub-metre tracking on seeds where the
-// tuned tracker holds the vehicle (1, 3, 4, 8 of 1..10; see the report).
+// (a) Tactical grade, known start, stops at intersections: sub-metre tracking
+// without wrong-branch stretches on seeds 1, 3, 4, 8, 9 of 1..10 (5 and 6
+// still lose the vehicle at a pull-away; see the report).
 TEST(TerrainTracker, TacticalKnownStartHoldsTheVehicle) {
-  for (std::uint64_t seed : {1u, 3u, 4u, 8u}) {
+  for (std::uint64_t seed : {1u, 3u, 4u, 8u, 9u}) {
     const RunResult r = run(run_options("tactical", seed));
     EXPECT_LT(r.mean_abs_error_m, 1.0) << "seed " << seed;
     EXPECT_LT(r.final_abs_error_m, 1.0) << "seed " << seed;
     EXPECT_LE(r.wrong_branch_samples, 5u) << "seed " << seed;  // a sample or two at a stop on the junction
   }
+}
+
+// (a2) Seeds 2, 7, 10: the estimate sits on a wrong branch for a few seconds
+// at a junction stop, but the standstill model keeps the error sub-metre.
+TEST(TerrainTracker, TacticalKeepsSubMetreThroughStops) {
+  for (std::uint64_t seed : {2u, 7u, 10u}) {
+    const RunResult r = run(run_options("tactical", seed));
+    EXPECT_LT(r.mean_abs_error_m, 1.0) << "seed " << seed;
+    EXPECT_LT(r.final_abs_error_m, 1.0) << "seed " << seed;
+  }
+}
+
+// (a3) Without stops every tactical seed of 1..10 tracks to a few decimetres.
+TEST(TerrainTracker, TacticalWithoutStopsTracksAllSeeds) {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    RunOptions o = run_options("tactical", seed);
+    o.drive.stop_probability = 0.0;
+    const RunResult r = run(o);
+    EXPECT_LT(r.mean_abs_error_m, 0.3) << "seed " << seed;
+  }
+}
+
+// (a4) The standstill detector: a constant pitch with white noise is a stop,
+// a pull-away ends it, a moving vehicle's pitch never enters it.
+TEST(StandstillDetector, EntersOnConstantPitchAndLeavesOnPullAway) {
+  Rng rng(7);
+  const double sd = 0.01;
+  StandstillDetector d(50, 20, sd * sd, 4.0, 1e-3);
+  bool entered = false;
+  for (int i = 0; i < 300; ++i) entered = d.push(1.0 + sd * rng.normal(), true) || entered;
+  EXPECT_TRUE(entered);
+  EXPECT_TRUE(d.stopped());
+  bool left = false;
+  for (int i = 0; i < 100 && !left; ++i) {
+    d.push(1.0 + 0.002 * i + sd * rng.normal(), false);  // attitude ramps as the vehicle rolls off
+    left = d.take_left();
+  }
+  EXPECT_TRUE(left);
+  EXPECT_FALSE(d.stopped());
+}
+
+TEST(StandstillDetector, NeverEntersWhileTheAttitudeChanges) {
+  Rng rng(8);
+  const double sd = 0.01;
+  StandstillDetector d(50, 20, sd * sd, 4.0, 1e-3);
+  for (int i = 0; i < 1000; ++i) EXPECT_FALSE(d.push(0.003 * i + sd * rng.normal(), true)) << i;  // 0.3 °/s: rolling onto a grade
+}
+
+TEST(StandstillDetector, NeedsALowSpeedEstimate) {
+  StandstillDetector d(50, 20, 1e-4, 4.0, 1e-3);
+  for (int i = 0; i < 300; ++i) EXPECT_FALSE(d.push(1.0, false));
 }
 
 // (b) ADIS16367 still tracks at the end on seeds 3 and 7 (it loses the
