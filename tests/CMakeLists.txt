@@ -13,6 +13,7 @@ add_executable(terraloc_common_tests
   common/map_survey_test.cpp
   common/study_stats_test.cpp
   common/study_trend_test.cpp
+  common/track_survey_test.cpp
   common/terrain_tracker_test.cpp
 )
 target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtest_main
