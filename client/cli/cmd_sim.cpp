@@ -37,15 +37,6 @@ struct SimArgs {
   double connect_timeout_s = 15.0;
 };
 
-std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 /// What the receive callback stores for one vehicle.
 struct Inbox {
   std::mutex mu;

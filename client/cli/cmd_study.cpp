@@ -42,9 +42,7 @@ struct StudyArgs {
 
 std::vector<double> parse_list(const std::string& s, const char* what) {
   std::vector<double> v;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
+  for (const auto& item : split_list(s)) {
     try {
       v.push_back(std::stod(item));
     } catch (const std::exception&) {
@@ -96,12 +94,7 @@ void run_study(const StudyArgs& a) {
   if (!a.grid_N.empty()) so.N_values = parse_list(a.grid_N, "--grid-N");
   if (!a.grid_B.empty()) so.B_values = parse_list(a.grid_B, "--grid-B");
   if (a.no_grid) so.N_values.clear(), so.B_values.clear();
-  if (!a.sensors.empty()) {
-    so.sensors.clear();
-    std::stringstream ss(a.sensors);
-    std::string item;
-    while (std::getline(ss, item, ',')) so.sensors.push_back(item);
-  }
+  if (!a.sensors.empty()) so.sensors = split_list(a.sensors);
   if (a.no_sensors) so.sensors.clear();
   so.repetitions = a.reps;
   so.drive_s = a.drive_s;

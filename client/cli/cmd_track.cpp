@@ -33,15 +33,6 @@ struct TrackArgs {
   bool json = false;
 };
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
   return {{"sensor", sensor},
           {"samples", r.samples},
@@ -86,7 +77,7 @@ void run_track(const TrackArgs& a) {
   base.keep_series = !a.plot.empty() || !a.csv.empty();
   base.tracker.estimate_bias = a.bias_state;
   base.sensor.mode = *mode;
-  for (const auto& id : split(a.route)) {
+  for (const auto& id : split_list(a.route)) {
     try {
       base.drive.route.push_back(static_cast<SegmentId>(std::stoul(id)));
     } catch (const std::exception&) {
@@ -95,7 +86,7 @@ void run_track(const TrackArgs& a) {
   }
 
   std::vector<std::pair<std::string, RunResult>> results;
-  for (const auto& name : split(a.sensors)) {
+  for (const auto& name : split_list(a.sensors)) {
     const SensorProfile* p = cat.find(name);
     if (p == nullptr) fail("unknown sensor '" + name + "'; known: " + cat.names());
     RunOptions o = base;

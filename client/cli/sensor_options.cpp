@@ -1,11 +1,21 @@
 // Resolution of the sensor-choice CLI options against the catalog.
 #include "cli/sensor_options.hpp"
 
+#include <sstream>
 #include <stdexcept>
 
 namespace terraloc::cli {
 
 void fail(const std::string& msg) { throw std::runtime_error(msg); }
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
 
 void SensorChoice::add_to(CLI::App& cmd, bool with_default_sensor) {
   auto* s = cmd.add_option("--sensor", sensor,

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <string>
+#include <vector>
 
 #include "sensor/sensor_catalog.hpp"
 
@@ -21,6 +22,9 @@ struct SensorChoice {
   /// The catalog (builtin merged with --catalog), throws on a bad file.
   SensorCatalog catalog() const;
 };
+
+/// Splits a comma-separated option value, dropping empty items.
+std::vector<std::string> split_list(const std::string& s);
 
 /// Throws std::runtime_error carrying `msg` (CLI front end prints it).
 [[noreturn]] void fail(const std::string& msg);
