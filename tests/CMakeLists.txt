@@ -48,3 +48,6 @@ add_subdirectory(integration)
 add_executable(terraloc_server_config_tests server/server_config_test.cpp)
 target_link_libraries(terraloc_server_config_tests PRIVATE terraloc_server_config GTest::gtest_main)
 gtest_discover_tests(terraloc_server_config_tests DISCOVERY_TIMEOUT 60)
+
+# An interrupted study resumes without redoing runs and matches a fresh one.
+add_test(NAME cli.study_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_resume.sh $<TARGET_FILE:terraloc>)

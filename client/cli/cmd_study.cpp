@@ -128,9 +128,17 @@ void run_study(const StudyArgs& a) {
     for (std::size_t p = 0; p < plan.points.size(); ++p)
       if (!have.count({p, rep})) todo.emplace_back(p, rep);
 
-  const bool fresh_csv = !fs::exists(a.out + "/runs.csv");
-  std::ofstream csv(a.out + "/runs.csv", std::ios::app);
+  const std::string csv_path = a.out + "/runs.csv";
+  const bool fresh_csv = !fs::exists(csv_path) || fs::file_size(csv_path) == 0;
+  bool torn_tail = false;  // an interrupted write left a row without its newline
+  if (!fresh_csv) {
+    std::ifstream in(csv_path, std::ios::binary);
+    in.seekg(-1, std::ios::end);
+    torn_tail = in.get() != '\n';
+  }
+  std::ofstream csv(csv_path, std::ios::app);
   if (fresh_csv) csv << runs_csv_header();
+  if (torn_tail) csv << "\n";
   const bool tty = isatty(fileno(stderr)) != 0;
   if (!done.empty() && !a.json)
     fmt::print(stderr, "resuming {}: {} of {} runs already done\n", a.out, done.size(), plan.run_count());

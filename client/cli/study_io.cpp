@@ -71,11 +71,13 @@ StudyPlan read_study_json(const std::string& dir, std::string* map_name) {
 
 std::string runs_csv_header() {
   return "point,label,repetition,seed,mean_abs_error_m,rms_error_m,error_variance_m2,max_abs_error_m,"
-         "final_abs_error_m,pcrb_rms_m,tracking_fraction,distance_m,relocations\n";
+         "final_abs_error_m,pcrb_rms_m,tracking_fraction,distance_m,relocations,complete\n";
 }
 
 std::string runs_csv_row(const StudyPlan& plan, const RunRecord& r) {
-  return fmt::format("{},\"{}\",{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.1f},{}\n", r.point,
+  // The trailing `complete` column (always 1) marks a row written whole: a
+  // row torn by an interrupted write lacks it and is not trusted on resume.
+  return fmt::format("{},\"{}\",{},{},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4f},{:.1f},{},1\n", r.point,
                      plan.points[r.point].label, r.repetition, plan.run_seed(r.repetition), r.mean_abs_error_m,
                      r.rms_error_m, r.error_variance_m2, r.max_abs_error_m, r.final_abs_error_m, r.pcrb_rms_m,
                      r.tracking_fraction, r.distance_m, r.relocations);
@@ -102,7 +104,7 @@ std::vector<RunRecord> read_runs_csv(const std::string& dir, const StudyPlan& pl
     while (std::getline(head, cell, ',')) a.push_back(cell);
     std::vector<std::string> b;
     while (std::getline(tail, cell, ',')) b.push_back(cell);
-    if (a.size() != 1 || b.size() != 11) continue;  // truncated row
+    if (a.size() != 1 || b.size() != 12 || b[11] != "1") continue;  // torn or truncated row
     try {
       RunRecord r;
       r.point = std::stoul(a[0]);
