@@ -5,3 +5,6 @@ add_executable(terraloc_bench_map map_bench.cpp)
 target_link_libraries(terraloc_bench_map PRIVATE terraloc::common benchmark::benchmark)
 add_executable(terraloc_bench_track track_bench.cpp)
 target_link_libraries(terraloc_bench_track PRIVATE terraloc::common benchmark::benchmark)
+# The server's per-sample path without DDS (links the session library; server/ files unchanged).
+add_executable(terraloc_bench_server_path server_path_bench.cpp)
+target_link_libraries(terraloc_bench_server_path PRIVATE terraloc_session benchmark::benchmark)

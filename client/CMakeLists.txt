@@ -24,6 +24,8 @@ add_executable(terraloc
   cli/cmd_sim.cpp
   cli/cmd_replay.cpp
   cli/fleet_sim.cpp
+  cli/cmd_load.cpp
+  cli/proc_stats.cpp
 )
 target_link_libraries(terraloc PRIVATE terraloc_cli_support terraloc::client Threads::Threads)
 

@@ -69,6 +69,10 @@ bool ConnectionOptions::IsValid(std::string* why) const {
     if (why) *why = "dds must be cyclone or fastdds, not '" + dds + "'";
     return false;
   }
+  if (writer_max_instances < 1) {
+    if (why) *why = "writer_max_instances must be >= 1";
+    return false;
+  }
   if (domain > 232) {
     if (why) *why = "domain must be in [0, 232]";
     return false;
@@ -87,6 +91,7 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   t.vendor = *service::parse_vendor(o.dds);
   t.domain = o.domain;
   t.role = service::TransportRole::kClient;
+  t.writer_max_instances = o.writer_max_instances;
   auto impl = std::make_unique<Connection::Impl>();
   impl->transport = service::make_transport(t);
   Impl* raw = impl.get();

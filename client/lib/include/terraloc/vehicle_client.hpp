@@ -21,6 +21,9 @@ struct ConnectionOptions {
   std::uint32_t domain = 0;
   /// create() waits this long for the server's endpoints to match.
   std::chrono::milliseconds match_timeout{10000};
+  /// Vehicles (DDS instances) this connection's writers hold; a write for one
+  /// more vehicle fails. Raise it for large simulated fleets (`terraloc load`).
+  std::int32_t writer_max_instances = 500;
 
   bool IsValid(std::string* why) const;
 };
