@@ -56,7 +56,7 @@ for v in $VENDORS; do
   d=$((d + 1))
   echo "== $v: idle sessions (up to $IDLE_SESSIONS, ${IDLE_LIMIT_S} s)" >&2
   start_server "$v" "$d" "$OUT/server-$v-idle.log"
-  timeout $((IDLE_LIMIT_S + 120)) "$LOAD" load --dds "$v" --domain "$d" --idle-sessions "$IDLE_SESSIONS" \
+  timeout $((IDLE_LIMIT_S + 60)) "$LOAD" load --dds "$v" --domain "$d" --idle-sessions "$IDLE_SESSIONS" \
     --idle-step 2000 --time-limit "$IDLE_LIMIT_S" --server-pid "$SRV_PID" --writer-max-instances 110000 --json \
     > "$OUT/idle-$v.json" || echo "idle $v failed: $?" >&2
   stop_server
@@ -84,8 +84,10 @@ rates = [float(r) for r in re.findall(r"size 64 total \d+ lost \d+ delta \d+ los
 rates = rates[1:-1] or rates  # drop the ramp-up and the last partial second
 ref = statistics.median(rates) * 1000 if rates else None
 ping = open(f"{out}/ddsperf-ping.txt").read()
-m = re.findall(r"mean\s+([0-9.]+)us.*?%50\s+([0-9.]+)us.*?%90\s+([0-9.]+)us.*?%99\s+([0-9.]+)us", ping)
-rt = {"mean_us": float(m[-1][0]), "p50_us": float(m[-1][1]), "p99_us": float(m[-1][3])} if m else None
+m = re.findall(r"size 64 mean ([0-9.]+)us min [0-9.]+us 50% ([0-9.]+)us 90% [0-9.]+us 99% ([0-9.]+)us", ping)
+m = m[1:] or m  # drop the first second
+rt = ({"mean_us": statistics.median(float(x[0]) for x in m), "p50_us": statistics.median(float(x[1]) for x in m),
+       "p99_us": statistics.median(float(x[2]) for x in m)} if m else None)
 table = {"ddsperf_one_way_samples_per_s": ref, "ddsperf_round_trip": rt, "vendors": {}}
 md = []
 md.append(f"ddsperf reference (Cyclone, 64 B reliable, loopback): one way {ref/1e3 if ref else float('nan'):.0f} k samples/s"

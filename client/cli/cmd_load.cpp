@@ -286,6 +286,7 @@ void run_ramp(const LoadArgs& a) {
                         {"wall_s", std::chrono::duration<double>(Clock::now() - t_start).count()},
                         {"levels", jlevels}};
     std::puts(j.dump(2).c_str());
+    std::fflush(stdout);
     return;
   }
   fmt::print("terraloc load over {} domain {} ({:.0f} Hz per vehicle, {:.1f} s per level)\n", a.dds, a.domain,
@@ -356,8 +357,6 @@ void run_idle(const LoadArgs& a) {
   const double sessions = last["sessions"].get<double>();
   const double kb_per_1000 =
       sessions > 0 ? (last["server_rss_mb"].get<double>() - base->rss_kb / 1024.0) * 1024.0 / sessions * 1000.0 : 0.0;
-  // Closing 10^5 sessions one message each takes a while; the server is stopped by the caller.
-  for (auto& c : clients) c.reset();
   nlohmann::json j = {{"dds", a.dds},
                       {"sessions_held", sessions},
                       {"stop_reason", stop_reason},
@@ -368,6 +367,12 @@ void run_idle(const LoadArgs& a) {
   else
     fmt::print("{} idle sessions held ({}); server RSS growth {:.0f} kB per 1000 sessions\n", sessions, stop_reason,
                kb_per_1000);
+  std::fflush(stdout);  // before the teardown: closing 10^5 sessions one message each takes a while
+  const auto t_close = Clock::now();
+  for (auto& c : clients) c.reset();
+  if (!a.json)
+    fmt::print(stderr, "closed {} sessions in {:.1f} s\n", clients.size(),
+               std::chrono::duration<double>(Clock::now() - t_close).count());
 }
 
 }  // namespace
