@@ -50,7 +50,7 @@ d=$DOMAIN_BASE
 for v in $VENDORS; do
   echo "== $v: load ramp (levels $LEVELS, ${SECONDS_PER_LEVEL} s each)" >&2
   start_server "$v" "$d" "$OUT/server-$v-ramp.log"
-  timeout 300 "$LOAD" load --dds "$v" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
+  timeout 150 "$LOAD" load --dds "$v" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
     --server-pid "$SRV_PID" --writer-max-instances 110000 --json > "$OUT/load-$v.json" || echo "load $v failed: $?" >&2
   stop_server
   d=$((d + 1))

@@ -7,6 +7,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <atomic>
 #include <chrono>
 #include <memory>
@@ -46,7 +48,18 @@ struct LoadArgs {
   std::size_t open_threads = 8;
   double time_limit_s = 120.0;
   bool json = false;
+  bool clean_exit = false;  ///< close every session and delete the participant before exiting
 };
+
+/// Without --clean-exit the report is flushed and the process ends without the
+/// DDS teardown: after a saturated level a Fast DDS writer took minutes to
+/// delete (heartbeat thread in add_gaps_for_holes_in_history_); the server's
+/// sessions then end by its inactivity timeout or its own shutdown.
+[[noreturn]] void quick_exit_after_report() {
+  std::fflush(stdout);
+  std::fflush(stderr);
+  std::_Exit(0);
+}
 
 std::vector<std::size_t> parse_levels(const std::string& s) {
   std::vector<std::size_t> out;
@@ -271,9 +284,11 @@ void run_ramp(const LoadArgs& a) {
     jlevels.push_back(to_json(r));
     if (r.saturated) break;
   }
-  for (auto& v : fleet) v->client->close();
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  fleet.clear();
+  if (a.clean_exit) {
+    for (auto& v : fleet) v->client->close();
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    fleet.clear();
+  }
 
   if (a.json) {
     nlohmann::json j = {{"dds", a.dds},
@@ -286,7 +301,7 @@ void run_ramp(const LoadArgs& a) {
                         {"wall_s", std::chrono::duration<double>(Clock::now() - t_start).count()},
                         {"levels", jlevels}};
     std::puts(j.dump(2).c_str());
-    std::fflush(stdout);
+    if (!a.clean_exit) quick_exit_after_report();
     return;
   }
   fmt::print("terraloc load over {} domain {} ({:.0f} Hz per vehicle, {:.1f} s per level)\n", a.dds, a.domain,
@@ -297,6 +312,7 @@ void run_ramp(const LoadArgs& a) {
     fmt::print("{:>8} {:>10.0f} {:>10.0f} {:>10.0f} {:>7} {:>8.2f} {:>8.2f} {:>8.1f} {:>8.0f} {:>8.1f} {:>8.0f}{}\n",
                r.vehicles, r.offered_hz, r.sent_hz, r.achieved_hz, r.lost, r.p50_ms, r.p99_ms, r.max_ms,
                r.server_cpu_pct, r.server_rss_mb, r.client_cpu_pct, r.saturated ? "  saturated: " + r.why_saturated : "");
+  if (!a.clean_exit) quick_exit_after_report();
 }
 
 /// Opens up to --idle-sessions sessions (no samples) in steps, reading the
@@ -367,6 +383,7 @@ void run_idle(const LoadArgs& a) {
   else
     fmt::print("{} idle sessions held ({}); server RSS growth {:.0f} kB per 1000 sessions\n", sessions, stop_reason,
                kb_per_1000);
+  if (!a.clean_exit) quick_exit_after_report();
   std::fflush(stdout);  // before the teardown: closing 10^5 sessions one message each takes a while
   const auto t_close = Clock::now();
   for (auto& c : clients) c.reset();
@@ -374,6 +391,8 @@ void run_idle(const LoadArgs& a) {
     fmt::print(stderr, "closed {} sessions in {:.1f} s\n", clients.size(),
                std::chrono::duration<double>(Clock::now() - t_close).count());
 }
+
+
 
 }  // namespace
 
@@ -403,6 +422,8 @@ void register_load(CLI::App& app) {
   c->add_option("--open-threads", a->open_threads, "Idle mode: concurrent opens")->capture_default_str();
   c->add_option("--time-limit", a->time_limit_s, "Idle mode: stop opening after this long [s]")->capture_default_str();
   c->add_flag("--json", a->json, "JSON report on stdout");
+  c->add_flag("--clean-exit", a->clean_exit,
+              "Close every session and delete the DDS participant before exiting (slow after saturation)");
   c->callback([a] {
     if (a->idle_sessions > 0)
       run_idle(*a);
