@@ -25,6 +25,6 @@ add_test(NAME common_has_no_dds COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_com
 
 # The installed package: find_package(terraloc) + terraloc::client from outside.
 add_test(NAME client_package_find_package
-  COMMAND sh ${PROJECT_SOURCE_DIR}/tests/package/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND sh ${PROJECT_SOURCE_DIR}/tests/package/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} $<BOOL:${TERRALOC_SANITIZE}>)
 set_tests_properties(client_package_find_package PROPERTIES
   ENVIRONMENT "CYCLONEDDS_URI=file://${CMAKE_CURRENT_SOURCE_DIR}/cyclone-loopback.xml" TIMEOUT 180)
