@@ -5,6 +5,7 @@ find_package(Threads REQUIRED)
 add_library(terraloc_session STATIC
   session/vehicle_session.cpp
   session/session_manager.cpp
+  session/metrics.cpp
 )
 target_include_directories(terraloc_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_session PUBLIC terraloc::common Threads::Threads)
@@ -24,10 +25,21 @@ target_link_libraries(terraloc_dds
   PRIVATE terraloc_idl_cyclone terraloc_idl_fastdds)
 set_target_properties(terraloc_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# Operator endpoint: JSON documents, the cpp-httplib server, the dashboard
+# page compiled in (no files needed at run time).
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/ops/dashboard.html DASHBOARD_HTML)
+configure_file(ops/dashboard.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/dashboard.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ops/dashboard.html)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_library(terraloc_ops STATIC ops/ops_json.cpp ops/ops_http.cpp ${CMAKE_CURRENT_BINARY_DIR}/dashboard.cpp)
+target_include_directories(terraloc_ops PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terraloc_ops PUBLIC terraloc_session PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
+
 find_package(spdlog REQUIRED)
 add_library(terraloc_server_config STATIC server_config.cpp)
 find_package(yaml-cpp REQUIRED)
-target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
+target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds terraloc_ops PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
 add_executable(terraloc-server main.cpp)
 target_link_libraries(terraloc-server PRIVATE terraloc_server_config CLI11::CLI11 spdlog::spdlog)
 install(TARGETS terraloc-server RUNTIME DESTINATION bin)

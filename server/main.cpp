@@ -8,9 +8,12 @@
 #include <cstdio>
 #include <ctime>
 #include <memory>
+#include <unistd.h>
 
 #include "dds/transport.hpp"
 #include "map/map_store.hpp"
+#include "ops/ops_http.hpp"
+#include "ops/ops_json.hpp"
 #include "server_config.hpp"
 #include "session/session_manager.hpp"
 
@@ -24,6 +27,8 @@ struct Args {
   int domain = -1;
   int workers = -1;
   double inactivity_timeout_s = -1;
+  int http_port = -1;
+  bool no_http = false;
   bool print_config = false;
   std::string log_level = "info";
 };
@@ -50,6 +55,13 @@ int run(const Args& a, const sigset_t& signals) {
   if (a.domain >= 0) cfg.transport.domain = static_cast<std::uint32_t>(a.domain);
   if (a.workers >= 0) cfg.sessions.workers = static_cast<std::size_t>(a.workers);
   if (a.inactivity_timeout_s >= 0) cfg.sessions.inactivity_timeout_s = a.inactivity_timeout_s;
+  if (a.http_port >= 0) cfg.http.port = a.http_port;
+  if (a.no_http) cfg.http.enabled = false;
+  if (cfg.server_id.empty()) {
+    char host[128] = {};
+    gethostname(host, sizeof host - 1);
+    cfg.server_id = std::string(host) + "-" + std::to_string(getpid());
+  }
   cfg.transport.role = TransportRole::kServer;
   std::string why;
   if (!cfg.IsValid(&why)) {
@@ -67,16 +79,24 @@ int run(const Args& a, const sigset_t& signals) {
 
   // Owned here, destroyed in reverse order: transport last-created, first-stopped.
   std::unique_ptr<Transport> transport = make_transport(cfg.transport);
+  const auto started = std::chrono::steady_clock::now();
   std::atomic<std::size_t> publish_failures{0};
+  std::atomic<bool> ready{false};
+  ServerMetrics metrics;
   SessionManager manager(*map, SensorCatalog::builtin(), cfg.sessions, [&](const EstimateMsg& e) {
-    if (!transport->publish(e)) publish_failures++;
+    if (transport->publish(e)) {
+      metrics.count_published();
+    } else {
+      publish_failures++;
+      metrics.count_write_failure();
+    }
     if (e.kind != EstimateKind::kAnswer)
       spdlog::info("vehicle {}: session {}", e.vehicle_id,
                    e.kind == EstimateKind::kOpened     ? "opened"
                    : e.kind == EstimateKind::kClosed   ? "closed"
                    : e.kind == EstimateKind::kTimedOut ? "timed out"
                                                        : "open refused");
-  });
+  }, &metrics);
   std::atomic<bool> accepting{true};
   transport->set_sample_handler([&](std::vector<SampleMsg>& batch) {
     if (!accepting) return;
@@ -89,6 +109,52 @@ int run(const Args& a, const sigset_t& signals) {
   if (!transport->start(&why)) {
     spdlog::critical("cannot start DDS transport: {}", why);
     return 3;
+  }
+  ready = true;
+
+  auto uptime = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
+  OpsSources src;
+  src.ready = [&] { return ready.load(); };
+  src.metrics_text = [&] {
+    MetricsSnapshot m = metrics.snapshot();
+    const SessionManagerSummary sum = manager.summary();
+    m.dropped_queue_full = sum.dropped_queue_full;
+    for (const SessionInfo& i : manager.sessions())
+      if (i.status < m.sessions_by_status.size()) m.sessions_by_status[i.status]++;
+    read_process_stats(m.process_cpu_seconds, m.process_resident_bytes);
+    m.uptime_s = uptime();
+    return format_prometheus(m);
+  };
+  src.sessions_json = [&] { return service::sessions_json(manager.sessions(), cfg.server_id); };
+  src.session_json = [&](const std::string& id) -> std::optional<std::string> {
+    auto s = manager.session(id);
+    if (!s) return std::nullopt;
+    return service::session_json(*s, cfg.server_id, true);
+  };
+  const std::string map_doc = service::map_json(*map);
+  src.map_json = [&] { return map_doc; };
+  src.server_json = [&] {
+    ServerInfo i;
+    i.server_id = cfg.server_id;
+    i.version = "0.1.0";
+    i.vendor = std::string(to_string(cfg.transport.vendor));
+    i.domain = cfg.transport.domain;
+    i.map = cfg.map;
+    i.map_segments = map->segment_count();
+    i.map_length_m = map->total_length_m();
+    i.uptime_s = uptime();
+    i.sessions = manager.sessions().size();
+    return server_info_json(i);
+  };
+  std::unique_ptr<OpsHttpServer> http;
+  if (cfg.http.enabled) {
+    http = std::make_unique<OpsHttpServer>(cfg.http, std::move(src));
+    if (!http->start(&why)) {
+      spdlog::critical("cannot start the HTTP endpoint: {}", why);
+      transport->stop();
+      return 3;
+    }
+    spdlog::info("operator endpoint http://{}:{}/", cfg.http.address, http->port());
   }
   spdlog::info("terraloc-server up: dds {} domain {}, {} workers, inactivity timeout {} s",
                to_string(cfg.transport.vendor), cfg.transport.domain, cfg.sessions.workers,
@@ -106,6 +172,8 @@ int run(const Args& a, const sigset_t& signals) {
     if (cfg.status_interval_s > 0) spdlog::info("status: {}", manager.summary().BriefReport());
   }
   accepting = false;
+  ready = false;
+  if (http) http->stop();
   manager.drain_and_stop();
   transport->stop();
   spdlog::info("final: {}; publish failures {}", manager.summary().BriefReport(), publish_failures.load());
@@ -135,6 +203,8 @@ int main(int argc, char** argv) {
   app.add_option("--inactivity-timeout", a.inactivity_timeout_s,
                  "Close sessions silent this long [s] (0: never)");
   app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error")->capture_default_str();
+  app.add_option("--http-port", a.http_port, "Operator HTTP port on loopback (default 8642; 0: any free)");
+  app.add_flag("--no-http", a.no_http, "Disable the operator HTTP endpoint");
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
   try {
     app.parse(argc, argv);

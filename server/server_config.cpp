@@ -82,6 +82,10 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = "sessions: " + w;
     return false;
   }
+  if (!http.IsValid(&w)) {
+    if (why) *why = "http: " + w;
+    return false;
+  }
   return true;
 }
 
@@ -99,8 +103,16 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     } else {
       j = json::parse(in);
     }
-    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s"});
+    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id"});
     get(j, "map", c.map);
+    get(j, "server_id", c.server_id);
+    if (j.contains("http")) {
+      const json& h = j["http"];
+      check_keys(h, "http", {"enabled", "address", "port"});
+      get(h, "enabled", c.http.enabled);
+      get(h, "address", c.http.address);
+      get(h, "port", c.http.port);
+    }
     get(j, "status_interval_s", c.status_interval_s);
     if (j.contains("dds")) {
       const json& d = j["dds"];
@@ -161,6 +173,8 @@ std::string default_config_json() {
   const TrackerOptions& t = c.sessions.defaults.tracker;
   json j = {{"map", c.map},
             {"status_interval_s", c.status_interval_s},
+            {"server_id", c.server_id},
+            {"http", {{"enabled", c.http.enabled}, {"address", c.http.address}, {"port", c.http.port}}},
             {"dds",
              {{"vendor", std::string(to_string(c.transport.vendor))},
               {"domain", c.transport.domain},

@@ -7,6 +7,7 @@
 
 #include "core/status.hpp"
 #include "dds/transport.hpp"
+#include "ops/ops_http.hpp"
 #include "session/session_manager.hpp"
 
 namespace terraloc::service {
@@ -16,6 +17,8 @@ struct ServerConfig {
   TransportOptions transport;   ///< vendor, domain, depths, writer limits
   SessionManagerOptions sessions;
   double status_interval_s = 10.0;  ///< period of the status log line (0: off)
+  OpsHttpOptions http;              ///< operator endpoint (loopback:8642 by default)
+  std::string server_id;            ///< reported by the API; empty: "<hostname>-<pid>"
 
   bool IsValid(std::string* why) const;
 };

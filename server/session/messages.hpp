@@ -68,6 +68,27 @@ struct EstimateMsg {
   double nis = 0.0;
 };
 
+/// An operator command for one session (topic terraloc_command).
+enum class CommandKind : std::uint8_t { kReset = 0, kReinitialize = 1, kClose = 2, kSetEstimateRate = 3 };
+
+struct CommandMsg {
+  std::uint64_t request_id = 0;  ///< echoed in the acknowledgement
+  std::string vehicle_id;
+  CommandKind kind = CommandKind::kReset;
+  PositionHint hint;             ///< kReset
+  std::uint64_t seed = 1;        ///< kReinitialize
+  double rate_hz = 0.0;          ///< kSetEstimateRate (0: every sample)
+};
+
+/// The server's reply to one CommandMsg (topic terraloc_command_ack).
+struct CommandAck {
+  std::uint64_t request_id = 0;
+  std::string vehicle_id;
+  bool ok = false;
+  std::string error;  ///< empty when ok; at most kMaxErrorLength characters
+};
+inline constexpr std::size_t kMaxErrorLength = 128;  ///< string<128> in the IDL
+
 /// True when every string and sequence fits its IDL bound (check before writing).
 inline bool fits_bounds(const SampleMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;

@@ -1,6 +1,7 @@
 // Implementation of the sharded session manager.
 #include "session/session_manager.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <sstream>
@@ -46,8 +47,8 @@ std::string SessionManagerSummary::BriefReport() const {
 }
 
 SessionManager::SessionManager(const AttitudeMap& map, const SensorCatalog& catalog,
-                               SessionManagerOptions opts, EstimateSink sink)
-    : map_(&map), catalog_(&catalog), o_(std::move(opts)), sink_(std::move(sink)) {
+                               SessionManagerOptions opts, EstimateSink sink, ServerMetrics* metrics)
+    : map_(&map), catalog_(&catalog), o_(std::move(opts)), sink_(std::move(sink)), metrics_(metrics) {
   const std::size_t n = o_.workers < 1 ? 1 : o_.workers;
   for (std::size_t i = 0; i < n; ++i) shards_.push_back(std::make_unique<Shard>(o_.queue_capacity));
   for (auto& s : shards_) s->worker = std::thread([this, sh = s.get()] { run_shard(*sh); });
@@ -82,6 +83,79 @@ bool SessionManager::submit(ControlMsg m) {
   return enqueue(id, Item(std::move(m)));
 }
 
+bool SessionManager::submit(CommandMsg m) {
+  const std::string id = m.vehicle_id;
+  if (id.empty() || id.size() > kMaxVehicleIdLength) {
+    if (ack_sink_) ack_sink_(CommandAck{m.request_id, id, false, "vehicle id empty or too long"});
+    return false;
+  }
+  return enqueue(id, Item(std::move(m)));
+}
+
+std::vector<SessionInfo> SessionManager::sessions() const {
+  std::vector<SessionInfo> all;
+  for (const auto& s : shards_) {
+    std::lock_guard lock(s->snap_mu);
+    all.insert(all.end(), s->snap.begin(), s->snap.end());
+  }
+  std::sort(all.begin(), all.end(),
+            [](const SessionInfo& a, const SessionInfo& b) { return a.vehicle_id < b.vehicle_id; });
+  return all;
+}
+
+std::optional<SessionInfo> SessionManager::session(const std::string& vehicle_id) const {
+  if (vehicle_id.empty() || vehicle_id.size() > kMaxVehicleIdLength) return std::nullopt;
+  const Shard& s = *shards_[shard_of(vehicle_id)];
+  std::lock_guard lock(s.snap_mu);
+  for (const SessionInfo& i : s.snap)
+    if (i.vehicle_id == vehicle_id) return i;
+  return std::nullopt;
+}
+
+void SessionManager::refresh_snapshot(Shard& s) {
+  std::vector<SessionInfo> snap;
+  snap.reserve(s.sessions.size());
+  const auto now = Clock::now();
+  for (const auto& [id, sess] : s.sessions) snap.push_back(sess->info(now));
+  std::lock_guard lock(s.snap_mu);
+  s.snap.swap(snap);
+}
+
+void SessionManager::handle(Shard& s, CommandMsg& m) {
+  CommandAck ack{m.request_id, m.vehicle_id, false, {}};
+  auto it = s.sessions.find(m.vehicle_id);
+  if (it == s.sessions.end()) {
+    ack.error = "unknown vehicle '" + m.vehicle_id + "'";
+  } else {
+    switch (m.kind) {
+      case CommandKind::kReset: {
+        auto r = it->second->reset_known(m.hint);
+        ack.ok = r.ok();
+        if (!r) ack.error = r.error();
+        break;
+      }
+      case CommandKind::kReinitialize:
+        it->second->reinitialize(m.seed);
+        ack.ok = true;
+        break;
+      case CommandKind::kClose:
+        close_session(s, m.vehicle_id, EstimateKind::kClosed);
+        ack.ok = true;
+        break;
+      case CommandKind::kSetEstimateRate: {
+        auto r = it->second->set_estimate_rate(m.rate_hz);
+        ack.ok = r.ok();
+        if (!r) ack.error = r.error();
+        break;
+      }
+      default:
+        ack.error = "unknown command kind";
+    }
+  }
+  refresh_snapshot(s);
+  if (ack_sink_) ack_sink_(ack);
+}
+
 void SessionManager::drain_and_stop() {
   if (stopped_.exchange(true)) return;
   for (auto& s : shards_) s->queue.close();
@@ -92,13 +166,26 @@ void SessionManager::drain_and_stop() {
 void SessionManager::run_shard(Shard& s) {
   std::vector<Item> batch;
   auto next_expiry = Clock::now();
+  auto next_snapshot = Clock::now();
   while (s.queue.pop_all(batch, std::chrono::milliseconds(100))) {
-    for (Item& it : batch) std::visit([&](auto& m) { handle(s, m); }, it);
+    bool control = false;
+    for (Item& it : batch) {
+      control = control || !std::holds_alternative<SampleMsg>(it);
+      std::visit([&](auto& m) { handle(s, m); }, it);
+    }
     const auto now = Clock::now();
     if (now >= next_expiry) {
       expire_idle(s, now);
       next_expiry = now + std::chrono::milliseconds(100);
     }
+    if (control || now >= next_snapshot) {
+      refresh_snapshot(s);
+      next_snapshot = now + std::chrono::milliseconds(250);
+    }
+  }
+  {
+    std::lock_guard lock(s.snap_mu);
+    s.snap.clear();
   }
   std::lock_guard lock(s.stats_mu);
   for (const auto& [id, sess] : s.sessions) add(s.stats.samples, sess->counters());
@@ -119,8 +206,25 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
     it = s.sessions.find(m.vehicle_id);
     if (it == s.sessions.end()) return;
   }
-  const EstimateMsg answer = it->second->on_sample(m, Clock::now());
-  sink_(answer);
+  const auto t0 = Clock::now();
+  VehicleSession& sess = *it->second;
+  const auto rejected_before = sess.counters().rejected;
+  const EstimateMsg answer = sess.on_sample(m, t0);
+  if (sess.should_publish(m.t_s)) sink_(answer);
+  const double latency = std::chrono::duration<double>(Clock::now() - t0).count();
+  sess.set_last_latency(latency);
+  if (metrics_ != nullptr) {
+    metrics_->observe_latency(latency);
+    if (answer.verdict == static_cast<std::uint8_t>(SampleVerdict::kAccepted))
+      metrics_->count_sample(MetricVerdict::kAccepted);
+    else if (answer.verdict == static_cast<std::uint8_t>(SampleVerdict::kGated))
+      metrics_->count_sample(MetricVerdict::kGated);
+    else
+      metrics_->count_sample(MetricVerdict::kRejected);
+    const auto& after = sess.counters().rejected;
+    for (std::size_t r = 0; r < after.size(); ++r)
+      if (after[r] != rejected_before[r]) metrics_->count_rejected(static_cast<RejectReason>(r));
+  }
   std::lock_guard lock(s.stats_mu);
   s.stats.answers++;
 }

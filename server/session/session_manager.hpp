@@ -12,6 +12,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <variant>
@@ -21,6 +22,7 @@
 #include "sensor/sensor_catalog.hpp"
 #include "session/bounded_queue.hpp"
 #include "session/messages.hpp"
+#include "session/metrics.hpp"
 #include "session/vehicle_session.hpp"
 
 namespace terraloc::service {
@@ -51,11 +53,13 @@ struct SessionManagerSummary {
 class SessionManager {
  public:
   using EstimateSink = std::function<void(const EstimateMsg&)>;
+  using AckSink = std::function<void(const CommandAck&)>;
   using Clock = std::chrono::steady_clock;
 
   /// `map` and `catalog` must outlive the manager. Starts the workers.
+  /// `metrics` (optional) must outlive the manager; it is bumped per sample.
   SessionManager(const AttitudeMap& map, const SensorCatalog& catalog, SessionManagerOptions opts,
-                 EstimateSink sink);
+                 EstimateSink sink, ServerMetrics* metrics = nullptr);
   ~SessionManager();
   SessionManager(const SessionManager&) = delete;
   SessionManager& operator=(const SessionManager&) = delete;
@@ -64,6 +68,14 @@ class SessionManager {
   /// dropped (bad id, queue full past the timeout, or stopped).
   bool submit(SampleMsg m);
   bool submit(ControlMsg m);
+  /// Queue an operator command; its CommandAck goes to the ack sink (worker thread).
+  bool submit(CommandMsg m);
+  /// Set before the first command is submitted.
+  void set_ack_sink(AckSink sink) { ack_sink_ = std::move(sink); }
+
+  /// Operator view of every open session, at most ~250 ms old, sorted by id.
+  std::vector<SessionInfo> sessions() const;
+  std::optional<SessionInfo> session(const std::string& vehicle_id) const;
 
   /// Stops accepting, lets the workers answer everything queued, joins them.
   void drain_and_stop();
@@ -72,13 +84,15 @@ class SessionManager {
   std::size_t shard_of(const std::string& vehicle_id) const;
 
  private:
-  using Item = std::variant<SampleMsg, ControlMsg>;
+  using Item = std::variant<SampleMsg, ControlMsg, CommandMsg>;
   struct Shard {
     explicit Shard(std::size_t cap) : queue(cap) {}
     BoundedQueue<Item> queue;
     std::map<std::string, std::unique_ptr<VehicleSession>> sessions;  // worker thread only
     mutable std::mutex stats_mu;
     SessionManagerSummary stats;  // guarded by stats_mu
+    mutable std::mutex snap_mu;
+    std::vector<SessionInfo> snap;  // guarded by snap_mu, refreshed by the worker
     std::thread worker;
   };
 
@@ -86,6 +100,8 @@ class SessionManager {
   void run_shard(Shard& s);
   void handle(Shard& s, SampleMsg& m);
   void handle(Shard& s, ControlMsg& m);
+  void handle(Shard& s, CommandMsg& m);
+  void refresh_snapshot(Shard& s);
   void close_session(Shard& s, const std::string& id, EstimateKind why);
   void expire_idle(Shard& s, Clock::time_point now);
 
@@ -93,6 +109,8 @@ class SessionManager {
   const SensorCatalog* catalog_;
   SessionManagerOptions o_;
   EstimateSink sink_;
+  AckSink ack_sink_;
+  ServerMetrics* metrics_;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::atomic<bool> stopped_{false};
   std::atomic<std::size_t> dropped_bad_id_{0}, dropped_queue_full_{0};

@@ -133,12 +133,87 @@ Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& 
                          o.t0_s);
   else
     tracker->start_unknown(o.t0_s, o.seed);
-  return std::unique_ptr<VehicleSession>(new VehicleSession(map, o.vehicle_id, std::move(tracker)));
+  std::string profile = o.sensor_profile.empty() ? std::string("custom") : o.sensor_profile;
+  return std::unique_ptr<VehicleSession>(
+      new VehicleSession(map, o.vehicle_id, std::move(profile), std::move(tracker)));
 }
 
-VehicleSession::VehicleSession(const AttitudeMap& map, std::string id,
+VehicleSession::VehicleSession(const AttitudeMap& map, std::string id, std::string profile,
                                std::unique_ptr<TerrainTracker> tracker)
-    : map_(&map), id_(std::move(id)), tracker_(std::move(tracker)), last_activity_(Clock::now()) {}
+    : map_(&map),
+      id_(std::move(id)),
+      tracker_(std::move(tracker)),
+      profile_(std::move(profile)),
+      last_activity_(Clock::now()),
+      last_t_s_(NAN),
+      last_published_t_s_(-INFINITY) {}
+
+Result<bool> VehicleSession::reset_known(const PositionHint& h) {
+  if (h.segment >= map_->segment_count()) return Error{"segment " + std::to_string(h.segment) + " is not in the map"};
+  if (!(h.s_m >= 0 && h.s_m <= map_->segment(h.segment).length_m)) return Error{"s outside the segment"};
+  if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) || !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) ||
+      !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
+    return Error{"need finite v >= 0 and sigmas > 0"};
+  const double t0 = std::isfinite(last_t_s_) ? last_t_s_ : tracker_->estimate().t_s;
+  tracker_->start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, t0);
+  return true;
+}
+
+void VehicleSession::reinitialize(std::uint64_t seed) {
+  const double t0 = std::isfinite(last_t_s_) ? last_t_s_ : tracker_->estimate().t_s;
+  tracker_->start_unknown(t0, seed);
+}
+
+Result<bool> VehicleSession::set_estimate_rate(double hz) {
+  if (!(hz >= 0) || !std::isfinite(hz)) return Error{"estimate rate must be finite and >= 0"};
+  estimate_rate_hz_ = hz;
+  return true;
+}
+
+bool VehicleSession::should_publish(double t_s) {
+  if (estimate_rate_hz_ <= 0) return true;
+  if (!std::isfinite(t_s) || t_s - last_published_t_s_ >= 1.0 / estimate_rate_hz_ - 1e-9 ||
+      t_s < last_published_t_s_) {
+    last_published_t_s_ = t_s;
+    return true;
+  }
+  return false;
+}
+
+void VehicleSession::trace(const SampleMsg& m, const EstimateMsg& out) {
+  if (!std::isfinite(m.t_s) || !std::isfinite(m.pitch_deg)) return;
+  if (!trace_.empty() && m.t_s - trace_.back().t_s < 0.1 && m.t_s >= trace_.back().t_s) return;
+  PitchTracePoint p;
+  p.t_s = m.t_s;
+  p.measured_deg = m.pitch_deg;
+  p.map_deg = out.segment < map_->segment_count() ? map_->pitch(out.segment, out.s_m).value_deg : NAN;
+  trace_.push_back(p);
+  while (trace_.size() > kTraceLength) trace_.pop_front();
+}
+
+SessionInfo VehicleSession::info(Clock::time_point now) const {
+  SessionInfo i;
+  i.vehicle_id = id_;
+  i.sensor_profile = profile_;
+  const TrackEstimate e = tracker_->estimate();
+  i.status = static_cast<std::uint8_t>(e.status);
+  i.segment = e.segment;
+  i.s_m = e.s_m;
+  i.sigma_s_m = e.sigma_s_m;
+  i.v_mps = e.v_mps;
+  if (e.segment != kNoSegment && e.segment < map_->segment_count()) {
+    const Eigen::Vector2d p = map_->xy(e.segment, e.s_m);
+    i.x_m = p.x();
+    i.y_m = p.y();
+  }
+  i.counters = counters_;
+  i.last_sample_t_s = last_t_s_;
+  i.last_latency_s = last_latency_s_;
+  i.idle_s = std::chrono::duration<double>(now - last_activity_).count();
+  i.estimate_rate_hz = estimate_rate_hz_;
+  i.trace.assign(trace_.begin(), trace_.end());
+  return i;
+}
 
 EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now) {
   last_activity_ = now;
@@ -148,6 +223,7 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   out.kind = EstimateKind::kAnswer;
   out.t_s = m.t_s;
   out.seq = m.seq;
+  if (std::isfinite(m.t_s)) last_t_s_ = m.t_s;
 
   auto reject = [&](RejectReason r) {
     counters_.rejected[static_cast<std::size_t>(r)]++;
@@ -177,6 +253,7 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   }
   out.verdict = static_cast<std::uint8_t>(v);
   fill_estimate(*map_, tracker_->estimate(), out);
+  trace(m, out);
   return out;
 }
 

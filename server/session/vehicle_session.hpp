@@ -7,9 +7,11 @@
 #include <array>
 #include <chrono>
 #include <cstddef>
+#include <deque>
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "core/status.hpp"
 #include "map/attitude_map.hpp"
@@ -62,6 +64,31 @@ AttitudeSample to_tracker_sample(const SampleMsg& m);
 /// Fills the position fields of `out` from a tracker estimate.
 void fill_estimate(const AttitudeMap& map, const TrackEstimate& est, EstimateMsg& out);
 
+/// One point of the pitch-profile strip: measured pitch vs the map's pitch at
+/// the estimated position (NaN while there is no position).
+struct PitchTracePoint {
+  double t_s = 0.0;
+  double measured_deg = 0.0;
+  double map_deg = 0.0;
+};
+
+struct SessionInfo {
+  std::string vehicle_id;
+  std::string sensor_profile;  ///< catalog name, or "custom" for N/B/Tc
+  std::uint8_t status = 0;     ///< TrackStatus
+  std::uint32_t segment = kNoSegmentId;
+  double s_m = 0.0, sigma_s_m = 0.0, v_mps = 0.0;
+  double x_m = 0.0, y_m = 0.0;
+  SessionCounters counters;
+  double last_sample_t_s = 0.0;        ///< sensor time of the last sample (NaN: none yet)
+  double last_latency_s = 0.0;         ///< processing time of the last sample
+  double idle_s = 0.0;                 ///< wall time since the last message
+  double estimate_rate_hz = 0.0;       ///< 0: every sample answered
+  std::vector<PitchTracePoint> trace;  ///< oldest first, ~10 Hz, last kTraceLength points
+};
+
+inline constexpr std::size_t kTraceLength = 200;
+
 class VehicleSession {
  public:
   using Clock = std::chrono::steady_clock;
@@ -79,14 +106,35 @@ class VehicleSession {
   Clock::time_point last_activity() const { return last_activity_; }
   const TerrainTracker& tracker() const { return *tracker_; }
 
+  /// Restarts the tracker at a known position, at the last sample's time.
+  Result<bool> reset_known(const PositionHint& hint);
+  /// Restarts the tracker with the network-wide particle search (unknown start).
+  void reinitialize(std::uint64_t seed);
+  /// Answer at most this often (0: every sample). Session events are always sent.
+  Result<bool> set_estimate_rate(double hz);
+  /// True if the answer to the sample just processed should be published.
+  bool should_publish(double t_s);
+
+  void set_last_latency(double s) { last_latency_s_ = s; }
+  /// Operator view of this session now.
+  SessionInfo info(Clock::time_point now) const;
+
  private:
-  VehicleSession(const AttitudeMap& map, std::string id, std::unique_ptr<TerrainTracker> tracker);
+  VehicleSession(const AttitudeMap& map, std::string id, std::string profile,
+                 std::unique_ptr<TerrainTracker> tracker);
+  void trace(const SampleMsg& m, const EstimateMsg& out);
 
   const AttitudeMap* map_;
   std::string id_;
   std::unique_ptr<TerrainTracker> tracker_;
+  std::string profile_;
   SessionCounters counters_;
   Clock::time_point last_activity_;
+  double last_t_s_;
+  double last_latency_s_ = 0.0;
+  double estimate_rate_hz_ = 0.0;
+  double last_published_t_s_;
+  std::deque<PitchTracePoint> trace_;
 };
 
 }  // namespace terraloc::service

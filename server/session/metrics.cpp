@@ -1,0 +1,130 @@
+// Implementation of the server counters and their Prometheus text format.
+#include "session/metrics.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "track/terrain_tracker.hpp"
+
+namespace terraloc::service {
+namespace {
+
+void header(std::ostringstream& os, const char* name, const char* type, const char* help) {
+  os << "# HELP " << name << ' ' << help << "\n# TYPE " << name << ' ' << type << '\n';
+}
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+}  // namespace
+
+std::string_view to_string(MetricVerdict v) {
+  switch (v) {
+    case MetricVerdict::kAccepted:
+      return "accepted";
+    case MetricVerdict::kGated:
+      return "gated";
+    case MetricVerdict::kRejected:
+      return "rejected";
+    case MetricVerdict::kCount:
+      break;
+  }
+  return "?";
+}
+
+void ServerMetrics::observe_latency(double seconds) {
+  std::size_t i = 0;
+  while (i < kLatencyBucketsS.size() && seconds > kLatencyBucketsS[i]) ++i;
+  buckets_[i].fetch_add(1, kRelaxed);
+  const double ns = seconds > 0 ? seconds * 1e9 : 0.0;
+  latency_sum_ns_.fetch_add(static_cast<std::uint64_t>(ns), kRelaxed);
+}
+
+MetricsSnapshot ServerMetrics::snapshot() const {
+  MetricsSnapshot m;
+  for (std::size_t i = 0; i < samples_.size(); ++i) m.samples[i] = samples_[i].load(kRelaxed);
+  for (std::size_t i = 0; i < rejected_.size(); ++i) m.rejected[i] = rejected_[i].load(kRelaxed);
+  m.estimates_published = published_.load(kRelaxed);
+  m.dds_write_failures = write_failures_.load(kRelaxed);
+  for (std::size_t i = 0; i < buckets_.size(); ++i) m.latency_buckets[i] = buckets_[i].load(kRelaxed);
+  m.latency_sum_s = static_cast<double>(latency_sum_ns_.load(kRelaxed)) * 1e-9;
+  return m;
+}
+
+void read_process_stats(double& cpu_seconds, double& resident_bytes) {
+  cpu_seconds = 0.0;
+  resident_bytes = 0.0;
+  const double tick = static_cast<double>(sysconf(_SC_CLK_TCK));
+  const double page = static_cast<double>(sysconf(_SC_PAGESIZE));
+  std::ifstream stat("/proc/self/stat");
+  std::string line;
+  if (std::getline(stat, line)) {
+    // Fields after the ")" closing the command name: state is field 3, utime 14, stime 15.
+    const auto close = line.rfind(')');
+    if (close != std::string::npos) {
+      std::istringstream is(line.substr(close + 2));
+      std::string f;
+      unsigned long long ut = 0, st = 0;
+      for (int field = 3; field <= 15 && is >> f; ++field) {
+        if (field == 14) ut = std::stoull(f);
+        if (field == 15) st = std::stoull(f);
+      }
+      if (tick > 0) cpu_seconds = static_cast<double>(ut + st) / tick;
+    }
+  }
+  std::ifstream statm("/proc/self/statm");
+  unsigned long long size = 0, rss = 0;
+  if (statm >> size >> rss) resident_bytes = static_cast<double>(rss) * page;
+}
+
+std::string format_prometheus(const MetricsSnapshot& m) {
+  std::ostringstream os;
+  header(os, "terraloc_samples_total", "counter", "Attitude samples processed, by verdict.");
+  for (std::size_t i = 0; i < m.samples.size(); ++i)
+    os << "terraloc_samples_total{verdict=\"" << to_string(static_cast<MetricVerdict>(i)) << "\"} "
+       << m.samples[i] << '\n';
+  header(os, "terraloc_samples_rejected_total", "counter", "Rejected attitude samples, by reason.");
+  for (std::size_t i = 0; i < m.rejected.size(); ++i)
+    os << "terraloc_samples_rejected_total{reason=\"" << to_string(static_cast<RejectReason>(i)) << "\"} "
+       << m.rejected[i] << '\n';
+  header(os, "terraloc_estimates_published_total", "counter", "Position estimates and session events written.");
+  os << "terraloc_estimates_published_total " << m.estimates_published << '\n';
+  header(os, "terraloc_dds_write_failures_total", "counter", "DDS writes that failed.");
+  os << "terraloc_dds_write_failures_total " << m.dds_write_failures << '\n';
+  header(os, "terraloc_samples_dropped_queue_full_total", "counter",
+         "Samples dropped because a worker queue stayed full.");
+  os << "terraloc_samples_dropped_queue_full_total " << m.dropped_queue_full << '\n';
+  header(os, "terraloc_sessions_active", "gauge", "Open vehicle sessions, by track status.");
+  for (std::size_t i = 0; i < m.sessions_by_status.size(); ++i)
+    os << "terraloc_sessions_active{status=\"" << to_string(static_cast<TrackStatus>(i)) << "\"} "
+       << m.sessions_by_status[i] << '\n';
+  header(os, "terraloc_sample_processing_seconds", "histogram",
+         "Time from dequeue to answer written, per sample.");
+  std::uint64_t cum = 0;
+  for (std::size_t i = 0; i < kLatencyBucketsS.size(); ++i) {
+    cum += m.latency_buckets[i];
+    char le[32];
+    std::snprintf(le, sizeof le, "%g", kLatencyBucketsS[i]);
+    os << "terraloc_sample_processing_seconds_bucket{le=\"" << le << "\"} " << cum
+       << '\n';
+  }
+  cum += m.latency_buckets.back();
+  os << "terraloc_sample_processing_seconds_bucket{le=\"+Inf\"} " << cum << '\n';
+  os << "terraloc_sample_processing_seconds_sum " << num(m.latency_sum_s) << '\n';
+  os << "terraloc_sample_processing_seconds_count " << cum << '\n';
+  header(os, "terraloc_uptime_seconds", "gauge", "Seconds since the server started.");
+  os << "terraloc_uptime_seconds " << num(m.uptime_s) << '\n';
+  header(os, "process_cpu_seconds_total", "counter", "Total user and system CPU time spent in seconds.");
+  os << "process_cpu_seconds_total " << num(m.process_cpu_seconds) << '\n';
+  header(os, "process_resident_memory_bytes", "gauge", "Resident memory size in bytes.");
+  os << "process_resident_memory_bytes " << num(m.process_resident_bytes) << '\n';
+  return os.str();
+}
+
+}  // namespace terraloc::service

@@ -1,0 +1,69 @@
+// Server-wide operational counters for /metrics: lock-free atomics bumped on
+// the per-sample path (relaxed ordering, no lock), a fixed-bucket latency
+// histogram, and the Prometheus text exposition formatting of a snapshot.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "session/vehicle_session.hpp"
+
+namespace terraloc::service {
+
+/// Upper bounds [s] of the processing-latency histogram buckets (+Inf implied).
+inline constexpr std::array<double, 12> kLatencyBucketsS = {1e-5,   2.5e-5, 5e-5, 1e-4, 2.5e-4, 5e-4,
+                                                            1e-3,   2.5e-3, 5e-3, 1e-2, 5e-2,   0.25};
+
+/// Sample verdicts as counted by terraloc_samples_total{verdict=...}.
+enum class MetricVerdict : std::size_t { kAccepted, kGated, kRejected, kCount };
+std::string_view to_string(MetricVerdict v);
+
+/// A copy of every counter at one instant (plain numbers, formatting input).
+struct MetricsSnapshot {
+  std::array<std::uint64_t, static_cast<std::size_t>(MetricVerdict::kCount)> samples{};
+  std::array<std::uint64_t, static_cast<std::size_t>(RejectReason::kCount)> rejected{};
+  std::uint64_t estimates_published = 0;
+  std::uint64_t dds_write_failures = 0;
+  std::uint64_t dropped_queue_full = 0;
+  std::array<std::uint64_t, kLatencyBucketsS.size() + 1> latency_buckets{};  ///< non-cumulative; last = +Inf
+  double latency_sum_s = 0.0;
+  std::array<std::uint64_t, 4> sessions_by_status{};  ///< TrackStatus order
+  double process_cpu_seconds = 0.0;
+  double process_resident_bytes = 0.0;
+  double uptime_s = 0.0;
+};
+
+/// The live counters. All updates are relaxed atomic increments.
+class ServerMetrics {
+ public:
+  void count_sample(MetricVerdict v) { samples_[static_cast<std::size_t>(v)].fetch_add(1, kRelaxed); }
+  void count_rejected(RejectReason r) { rejected_[static_cast<std::size_t>(r)].fetch_add(1, kRelaxed); }
+  void count_published() { published_.fetch_add(1, kRelaxed); }
+  void count_write_failure() { write_failures_.fetch_add(1, kRelaxed); }
+  /// Processing time of one sample [s] (validation, tracker step, answer write).
+  void observe_latency(double seconds);
+
+  /// Counter values now; sessions, process and queue figures are left for the caller.
+  MetricsSnapshot snapshot() const;
+
+ private:
+  static constexpr auto kRelaxed = std::memory_order_relaxed;
+  std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(MetricVerdict::kCount)> samples_{};
+  std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(RejectReason::kCount)> rejected_{};
+  std::atomic<std::uint64_t> published_{0}, write_failures_{0};
+  std::array<std::atomic<std::uint64_t>, kLatencyBucketsS.size() + 1> buckets_{};
+  std::atomic<std::uint64_t> latency_sum_ns_{0};
+};
+
+/// Process CPU time (user + system) [s] and resident set size [bytes] from /proc/self.
+void read_process_stats(double& cpu_seconds, double& resident_bytes);
+
+/// The Prometheus text exposition format (version 0.0.4) of `m`.
+std::string format_prometheus(const MetricsSnapshot& m);
+
+}  // namespace terraloc::service

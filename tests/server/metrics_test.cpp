@@ -1,0 +1,69 @@
+// Tests of the server counters and their Prometheus text exposition.
+#include "session/metrics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace terraloc::service {
+namespace {
+
+bool has_line(const std::string& text, const std::string& line) {
+  std::istringstream is(text);
+  for (std::string l; std::getline(is, l);)
+    if (l == line) return true;
+  return false;
+}
+
+TEST(MetricsFormat, CountersCarryTotalSuffixLabelsAndTypes) {
+  MetricsSnapshot m;
+  m.samples = {7, 2, 1};
+  m.rejected[static_cast<std::size_t>(RejectReason::kNonFinitePitch)] = 1;
+  m.estimates_published = 10;
+  m.sessions_by_status = {0, 3, 1, 0};
+  const std::string t = format_prometheus(m);
+  EXPECT_TRUE(has_line(t, "# TYPE terraloc_samples_total counter"));
+  EXPECT_TRUE(has_line(t, "terraloc_samples_total{verdict=\"accepted\"} 7"));
+  EXPECT_TRUE(has_line(t, "terraloc_samples_total{verdict=\"rejected\"} 1"));
+  EXPECT_TRUE(has_line(t, "terraloc_samples_rejected_total{reason=\"non_finite_pitch\"} 1"));
+  EXPECT_TRUE(has_line(t, "terraloc_estimates_published_total 10"));
+  EXPECT_TRUE(has_line(t, "terraloc_sessions_active{status=\"tracking\"} 3"));
+  EXPECT_TRUE(has_line(t, "# TYPE terraloc_sample_processing_seconds histogram"));
+  EXPECT_TRUE(has_line(t, "# TYPE process_resident_memory_bytes gauge"));
+}
+
+TEST(MetricsFormat, HistogramBucketsAreCumulativeAndEndAtCount) {
+  ServerMetrics live;
+  live.observe_latency(5e-6);   // first bucket
+  live.observe_latency(3e-4);   // le=5e-4
+  live.observe_latency(10.0);   // +Inf only
+  const std::string t = format_prometheus(live.snapshot());
+  EXPECT_TRUE(has_line(t, "terraloc_sample_processing_seconds_bucket{le=\"1e-05\"} 1")) << t;
+  EXPECT_TRUE(has_line(t, "terraloc_sample_processing_seconds_bucket{le=\"0.25\"} 2"));
+  EXPECT_TRUE(has_line(t, "terraloc_sample_processing_seconds_bucket{le=\"+Inf\"} 3"));
+  EXPECT_TRUE(has_line(t, "terraloc_sample_processing_seconds_count 3"));
+}
+
+TEST(ServerMetrics, ConcurrentIncrementsAreNotLost) {
+  ServerMetrics live;
+  std::vector<std::thread> ts;
+  for (int k = 0; k < 4; ++k)
+    ts.emplace_back([&] {
+      for (int i = 0; i < 10000; ++i) live.count_sample(MetricVerdict::kAccepted);
+    });
+  for (auto& t : ts) t.join();
+  EXPECT_EQ(live.snapshot().samples[0], 40000u);
+}
+
+TEST(ProcessStats, ReportsPositiveResidentMemory) {
+  double cpu = -1, rss = -1;
+  read_process_stats(cpu, rss);
+  EXPECT_GE(cpu, 0.0);
+  EXPECT_GT(rss, 1e5);
+}
+
+}  // namespace
+}  // namespace terraloc::service
