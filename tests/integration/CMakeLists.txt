@@ -28,3 +28,14 @@ add_test(NAME client_package_find_package
   COMMAND sh ${PROJECT_SOURCE_DIR}/tests/package/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(client_package_find_package PROPERTIES
   ENVIRONMENT "CYCLONEDDS_URI=file://${CMAKE_CURRENT_SOURCE_DIR}/cyclone-loopback.xml" TIMEOUT 180)
+
+# Operator HTTP endpoint with a small fleet, both vendors (ports 18761/18762).
+set(port 18761)
+foreach(v cyclone fastdds)
+  add_test(NAME ops.http_endpoints.${v}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_http_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+            ${v} ${domain} ${port} ${CMAKE_CURRENT_BINARY_DIR}/ops-http-${v})
+  set_tests_properties(ops.http_endpoints.${v} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 90 LABELS integration)
+  math(EXPR domain "${domain} + 1")
+  math(EXPR port "${port} + 1")
+endforeach()
