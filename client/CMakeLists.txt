@@ -24,8 +24,12 @@ add_executable(terraloc
   cli/cmd_sim.cpp
   cli/cmd_replay.cpp
   cli/fleet_sim.cpp
+  cli/cmd_ctl.cpp
 )
-target_link_libraries(terraloc PRIVATE terraloc_cli_support terraloc::client Threads::Threads)
+# ctl speaks the operator topics directly (terraloc_dds; the client library
+# keeps its DDS private) and reads server info over HTTP.
+target_link_libraries(terraloc PRIVATE terraloc_cli_support terraloc::client terraloc_dds PkgConfig::HTTPLIB
+  Threads::Threads)
 
 # terraloc::client — the library vehicles link (shared, DDS kept private),
 # installed with a CMake package config: find_package(terraloc).

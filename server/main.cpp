@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdio>
 #include <ctime>
+#include <map>
 #include <memory>
 #include <unistd.h>
 
@@ -106,6 +107,16 @@ int run(const Args& a, const sigset_t& signals) {
     if (!accepting) return;
     for (auto& m : batch) manager.submit(std::move(m));
   });
+  manager.set_ack_sink([&](const CommandAck& ack) {
+    CommandAck out = ack;
+    if (out.error.size() > kMaxErrorLength) out.error.resize(kMaxErrorLength);
+    if (!transport->publish(out)) metrics.count_write_failure();
+    spdlog::info("command {} for {}: {}", ack.request_id, ack.vehicle_id, ack.ok ? "ok" : ack.error);
+  });
+  transport->set_command_handler([&](std::vector<CommandMsg>& batch) {
+    if (!accepting) return;
+    for (auto& m : batch) manager.submit(std::move(m));
+  });
   if (!transport->start(&why)) {
     spdlog::critical("cannot start DDS transport: {}", why);
     return 3;
@@ -160,16 +171,60 @@ int run(const Args& a, const sigset_t& signals) {
                to_string(cfg.transport.vendor), cfg.transport.domain, cfg.sessions.workers,
                cfg.sessions.inactivity_timeout_s);
 
-  const double interval = cfg.status_interval_s > 0 ? cfg.status_interval_s : 3600.0;
-  timespec ts{static_cast<time_t>(interval),
-              static_cast<long>((interval - static_cast<double>(static_cast<time_t>(interval))) * 1e9)};
+  // Session status topic: every second, write the sessions whose status or
+  // segment changed (and open = false for closed ones); all of them every 5 s.
+  std::map<std::string, SessionStatusMsg> last_status;
+  auto publish_status = [&](bool all) {
+    std::map<std::string, SessionStatusMsg> now;
+    for (const SessionInfo& i : manager.sessions()) {
+      SessionStatusMsg m;
+      m.vehicle_id = i.vehicle_id;
+      m.server_id = cfg.server_id.substr(0, kMaxServerIdLength);
+      m.sensor_profile = i.sensor_profile;
+      m.status = i.status;
+      m.segment = i.segment;
+      m.s_m = i.s_m;
+      m.sigma_s_m = i.sigma_s_m;
+      m.v_mps = i.v_mps;
+      m.x_m = i.x_m;
+      m.y_m = i.y_m;
+      m.samples = i.counters.samples;
+      m.accepted = i.counters.accepted;
+      m.gated = i.counters.gated;
+      m.rejected = i.counters.rejected_total();
+      m.last_sample_t_s = i.last_sample_t_s;
+      m.estimate_latency_s = i.last_latency_s;
+      m.estimate_rate_hz = i.estimate_rate_hz;
+      auto old = last_status.find(m.vehicle_id);
+      const bool changed = old == last_status.end() || old->second.status != m.status ||
+                           old->second.segment != m.segment ||
+                           old->second.estimate_rate_hz != m.estimate_rate_hz;
+      if ((all || changed) && !transport->publish(m)) metrics.count_write_failure();
+      now[m.vehicle_id] = m;
+    }
+    for (auto& [id, m] : last_status)
+      if (!now.count(id)) {
+        m.open = false;
+        if (!transport->publish(m)) metrics.count_write_failure();
+      }
+    last_status = std::move(now);
+  };
+  const timespec tick{1, 0};
+  double next_log = cfg.status_interval_s > 0 ? cfg.status_interval_s : 1e300;
+  double next_full = 5.0;
   for (;;) {
-    const int sig = sigtimedwait(&signals, nullptr, &ts);
+    const int sig = sigtimedwait(&signals, nullptr, &tick);
     if (sig == SIGINT || sig == SIGTERM) {
       spdlog::info("signal {}: draining", sig);
       break;
     }
-    if (cfg.status_interval_s > 0) spdlog::info("status: {}", manager.summary().BriefReport());
+    const double t = uptime();
+    publish_status(t >= next_full);
+    if (t >= next_full) next_full = t + 5.0;
+    if (t >= next_log) {
+      spdlog::info("status: {}", manager.summary().BriefReport());
+      next_log = t + cfg.status_interval_s;
+    }
   }
   accepting = false;
   ready = false;

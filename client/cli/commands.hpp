@@ -12,5 +12,6 @@ void register_allan(CLI::App& app);
 void register_map(CLI::App& app);
 void register_sim(CLI::App& app);     // needs a running terraloc-server
 void register_replay(CLI::App& app);
+void register_ctl(CLI::App& app);      // operator commands (DDS + HTTP)
 
 }  // namespace terraloc::cli

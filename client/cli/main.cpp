@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   terraloc::cli::register_map(app);
   terraloc::cli::register_sim(app);
   terraloc::cli::register_replay(app);
+  terraloc::cli::register_ctl(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

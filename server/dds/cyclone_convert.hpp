@@ -12,7 +12,14 @@ void to_idl(const EstimateMsg& m, terraloc_PositionEstimate& out);
 /// `out.route_hint` borrows m.route's buffer: keep `m` alive while writing.
 void to_idl(const ControlMsg& m, terraloc_SessionControl& out);
 
+void to_idl(const SessionStatusMsg& m, terraloc_SessionStatus& out);
+void to_idl(const CommandMsg& m, terraloc_SessionCommand& out);
+void to_idl(const CommandAck& m, terraloc_CommandAck& out);
+
 SampleMsg from_idl(const terraloc_AttitudeSample& s);
+SessionStatusMsg from_idl(const terraloc_SessionStatus& s);
+CommandMsg from_idl(const terraloc_SessionCommand& s);
+CommandAck from_idl(const terraloc_CommandAck& s);
 EstimateMsg from_idl(const terraloc_PositionEstimate& s);
 ControlMsg from_idl(const terraloc_SessionControl& s);
 

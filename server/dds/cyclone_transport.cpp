@@ -41,14 +41,26 @@ class CycloneTransport final : public Transport {
     t_att_ = dds_create_topic(pp_, &terraloc_AttitudeSample_desc, kAttitudeTopic, nullptr, nullptr);
     t_est_ = dds_create_topic(pp_, &terraloc_PositionEstimate_desc, kEstimateTopic, nullptr, nullptr);
     t_ses_ = dds_create_topic(pp_, &terraloc_SessionControl_desc, kSessionTopic, nullptr, nullptr);
-    if (t_att_ < 0 || t_est_ < 0 || t_ses_ < 0)
+    t_stat_ = dds_create_topic(pp_, &terraloc_SessionStatus_desc, kStatusTopic, nullptr, nullptr);
+    t_cmd_ = dds_create_topic(pp_, &terraloc_SessionCommand_desc, kCommandTopic, nullptr, nullptr);
+    t_ack_ = dds_create_topic(pp_, &terraloc_CommandAck_desc, kAckTopic, nullptr, nullptr);
+    if (t_att_ < 0 || t_est_ < 0 || t_ses_ < 0 || t_stat_ < 0 || t_cmd_ < 0 || t_ack_ < 0)
       return fail(why, "dds_create_topic", t_att_ < 0 ? t_att_ : t_est_);
     const bool server = o_.role == TransportRole::kServer;
     if (server) {
       r_att_ = make_reader(t_att_, o_.history_depth);
       r_ses_ = make_reader(t_ses_, o_.control_depth);
       w_est_ = make_writer(t_est_, o_.history_depth);
-      if (r_att_ < 0 || r_ses_ < 0 || w_est_ < 0) return fail(why, "create reader/writer", -1);
+      r_cmd_ = make_reader(t_cmd_, o_.control_depth);
+      w_ack_ = make_writer(t_ack_, o_.control_depth);
+      w_stat_ = make_status_writer();
+      if (r_att_ < 0 || r_ses_ < 0 || w_est_ < 0 || r_cmd_ < 0 || w_ack_ < 0 || w_stat_ < 0)
+        return fail(why, "create reader/writer", -1);
+    } else if (o_.role == TransportRole::kOperator) {
+      w_cmd_ = make_writer(t_cmd_, o_.control_depth);
+      r_ack_ = make_reader(t_ack_, o_.control_depth);
+      r_stat_ = make_status_reader();
+      if (w_cmd_ < 0 || r_ack_ < 0 || r_stat_ < 0) return fail(why, "create reader/writer", -1);
     } else {
       w_att_ = make_writer(t_att_, o_.history_depth);
       w_ses_ = make_writer(t_ses_, o_.control_depth);
@@ -58,7 +70,7 @@ class CycloneTransport final : public Transport {
     ws_ = dds_create_waitset(pp_);
     guard_ = dds_create_guardcondition(pp_);
     dds_waitset_attach(ws_, guard_, 0);
-    for (dds_entity_t r : {r_att_, r_ses_, r_est_})
+    for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_cmd_, r_ack_, r_stat_})
       if (r > 0) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
     running_ = true;
     thread_ = std::thread([this] { receive_loop(); });
@@ -84,13 +96,34 @@ class CycloneTransport final : public Transport {
     return dds_write(w_ses_, &s) == DDS_RETCODE_OK;
   }
 
+  bool publish(const SessionStatusMsg& m) override {
+    if (w_stat_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_SessionStatus s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_stat_, &s) == DDS_RETCODE_OK;
+  }
+  bool publish(const CommandMsg& m) override {
+    if (w_cmd_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_SessionCommand s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_cmd_, &s) == DDS_RETCODE_OK;
+  }
+  bool publish(const CommandAck& m) override {
+    if (w_ack_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_CommandAck s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_ack_, &s) == DDS_RETCODE_OK;
+  }
+
+  /// Operator entities count only for the operator role (a server runs
+  /// without operators).
   bool all_matched() const override {
-    for (dds_entity_t w : {w_att_, w_ses_, w_est_}) {
+    for (dds_entity_t w : {w_att_, w_ses_, w_est_, w_cmd_}) {
       if (w <= 0) continue;
       dds_publication_matched_status_t st;
       if (dds_get_publication_matched_status(w, &st) != DDS_RETCODE_OK || st.current_count == 0) return false;
     }
-    for (dds_entity_t r : {r_att_, r_ses_, r_est_}) {
+    for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_ack_}) {
       if (r <= 0) continue;
       dds_subscription_matched_status_t st;
       if (dds_get_subscription_matched_status(r, &st) != DDS_RETCODE_OK || st.current_count == 0)
@@ -107,6 +140,7 @@ class CycloneTransport final : public Transport {
     if (pp_ > 0) dds_delete(pp_);  // deletes every contained entity
     pp_ = 0;
     w_att_ = w_ses_ = w_est_ = r_att_ = r_ses_ = r_est_ = 0;
+    w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
   }
 
  private:
@@ -127,6 +161,25 @@ class CycloneTransport final : public Transport {
     common_qos(q.q, o_, depth);
     dds_qset_resource_limits(q.q, o_.writer_max_instances * depth, o_.writer_max_instances, depth);
     return dds_create_writer(pp_, topic, q.q, nullptr);
+  }
+
+  /// Session status: reliable, transient-local, keep-last 1 per vehicle; the
+  /// durability service depth is set explicitly (late joiners get it).
+  dds_entity_t make_status_writer() {
+    Qos q;
+    common_qos(q.q, o_, 1);
+    dds_qset_durability(q.q, DDS_DURABILITY_TRANSIENT_LOCAL);
+    dds_qset_durability_service(q.q, 0, DDS_HISTORY_KEEP_LAST, 1, o_.writer_max_instances,
+                                o_.writer_max_instances, 1);
+    dds_qset_resource_limits(q.q, o_.writer_max_instances, o_.writer_max_instances, 1);
+    return dds_create_writer(pp_, t_stat_, q.q, nullptr);
+  }
+  dds_entity_t make_status_reader() {
+    Qos q;
+    common_qos(q.q, o_, 1);
+    dds_qset_durability(q.q, DDS_DURABILITY_TRANSIENT_LOCAL);
+    dds_qset_resource_limits(q.q, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+    return dds_create_reader(pp_, t_stat_, q.q, nullptr);
   }
 
   /// Takes everything available from `reader` in loaned batches.
@@ -159,12 +212,17 @@ class CycloneTransport final : public Transport {
       if (r_ses_ > 0) drain<terraloc_SessionControl, ControlMsg>(r_ses_, on_controls_);
       if (r_att_ > 0) drain<terraloc_AttitudeSample, SampleMsg>(r_att_, on_samples_);
       if (r_est_ > 0) drain<terraloc_PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
+      if (r_cmd_ > 0) drain<terraloc_SessionCommand, CommandMsg>(r_cmd_, on_commands_);
+      if (r_stat_ > 0) drain<terraloc_SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
+      if (r_ack_ > 0) drain<terraloc_CommandAck, CommandAck>(r_ack_, on_acks_);
     }
   }
 
   TransportOptions o_;
   dds_entity_t pp_ = 0, t_att_ = 0, t_est_ = 0, t_ses_ = 0;
   dds_entity_t w_att_ = 0, w_ses_ = 0, w_est_ = 0, r_att_ = 0, r_ses_ = 0, r_est_ = 0;
+  dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0;
+  dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
   dds_entity_t ws_ = 0, guard_ = 0;
   std::atomic<bool> running_{false};
   std::thread thread_;

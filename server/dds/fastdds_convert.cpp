@@ -117,4 +117,83 @@ ControlMsg from_idl(const ::terraloc::SessionControl& s) {
   return m;
 }
 
+void to_idl(const SessionStatusMsg& m, ::terraloc::SessionStatus& o) {
+  o.vehicle_id(m.vehicle_id);
+  o.server_id(m.server_id);
+  o.sensor_profile(m.sensor_profile);
+  o.open(m.open);
+  o.status(m.status);
+  o.segment(m.segment);
+  o.s_m(m.s_m);
+  o.sigma_s_m(m.sigma_s_m);
+  o.v_mps(m.v_mps);
+  o.x_m(m.x_m);
+  o.y_m(m.y_m);
+  o.samples(m.samples);
+  o.accepted(m.accepted);
+  o.gated(m.gated);
+  o.rejected(m.rejected);
+  o.last_sample_t_s(m.last_sample_t_s);
+  o.estimate_latency_s(m.estimate_latency_s);
+  o.estimate_rate_hz(m.estimate_rate_hz);
+}
+
+void to_idl(const CommandMsg& m, ::terraloc::SessionCommand& o) {
+  o.vehicle_id(m.vehicle_id);
+  o.request_id(m.request_id);
+  o.kind(static_cast<uint8_t>(m.kind));
+  o.hint_segment(m.hint.segment);
+  o.hint_s_m(m.hint.s_m);
+  o.hint_sigma_s_m(m.hint.sigma_s_m);
+  o.hint_v_mps(m.hint.v_mps);
+  o.hint_sigma_v_mps(m.hint.sigma_v_mps);
+  o.seed(m.seed);
+  o.rate_hz(m.rate_hz);
+}
+
+void to_idl(const CommandAck& m, ::terraloc::CommandAck& o) {
+  o.vehicle_id(m.vehicle_id);
+  o.request_id(m.request_id);
+  o.ok(m.ok);
+  o.error(m.error);
+}
+
+SessionStatusMsg from_idl(const ::terraloc::SessionStatus& s) {
+  SessionStatusMsg m;
+  m.vehicle_id = s.vehicle_id().to_string();
+  m.server_id = s.server_id().to_string();
+  m.sensor_profile = s.sensor_profile().to_string();
+  m.open = s.open();
+  m.status = s.status();
+  m.segment = s.segment();
+  m.s_m = s.s_m();
+  m.sigma_s_m = s.sigma_s_m();
+  m.v_mps = s.v_mps();
+  m.x_m = s.x_m();
+  m.y_m = s.y_m();
+  m.samples = s.samples();
+  m.accepted = s.accepted();
+  m.gated = s.gated();
+  m.rejected = s.rejected();
+  m.last_sample_t_s = s.last_sample_t_s();
+  m.estimate_latency_s = s.estimate_latency_s();
+  m.estimate_rate_hz = s.estimate_rate_hz();
+  return m;
+}
+
+CommandMsg from_idl(const ::terraloc::SessionCommand& s) {
+  CommandMsg m;
+  m.vehicle_id = s.vehicle_id().to_string();
+  m.request_id = s.request_id();
+  m.kind = static_cast<CommandKind>(s.kind());
+  m.hint = PositionHint{s.hint_segment(), s.hint_s_m(), s.hint_sigma_s_m(), s.hint_v_mps(), s.hint_sigma_v_mps()};
+  m.seed = s.seed();
+  m.rate_hz = s.rate_hz();
+  return m;
+}
+
+CommandAck from_idl(const ::terraloc::CommandAck& s) {
+  return CommandAck{s.request_id(), s.vehicle_id().to_string(), s.ok(), s.error().to_string()};
+}
+
 }  // namespace terraloc::service::fastdds

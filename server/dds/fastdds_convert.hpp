@@ -11,7 +11,14 @@ void to_idl(const SampleMsg& m, ::terraloc::AttitudeSample& out);
 void to_idl(const EstimateMsg& m, ::terraloc::PositionEstimate& out);
 void to_idl(const ControlMsg& m, ::terraloc::SessionControl& out);
 
+void to_idl(const SessionStatusMsg& m, ::terraloc::SessionStatus& out);
+void to_idl(const CommandMsg& m, ::terraloc::SessionCommand& out);
+void to_idl(const CommandAck& m, ::terraloc::CommandAck& out);
+
 SampleMsg from_idl(const ::terraloc::AttitudeSample& s);
+SessionStatusMsg from_idl(const ::terraloc::SessionStatus& s);
+CommandMsg from_idl(const ::terraloc::SessionCommand& s);
+CommandAck from_idl(const ::terraloc::CommandAck& s);
 EstimateMsg from_idl(const ::terraloc::PositionEstimate& s);
 ControlMsg from_idl(const ::terraloc::SessionControl& s);
 

@@ -64,9 +64,17 @@ class FastDdsTransport final : public Transport {
     fdds::TypeSupport ta(new ::terraloc::AttitudeSamplePubSubType());
     fdds::TypeSupport te(new ::terraloc::PositionEstimatePubSubType());
     fdds::TypeSupport tc(new ::terraloc::SessionControlPubSubType());
+    fdds::TypeSupport tst(new ::terraloc::SessionStatusPubSubType());
+    fdds::TypeSupport tcm(new ::terraloc::SessionCommandPubSubType());
+    fdds::TypeSupport tak(new ::terraloc::CommandAckPubSubType());
     if (ta.register_type(pp_) != ReturnOk() || te.register_type(pp_) != ReturnOk() ||
-        tc.register_type(pp_) != ReturnOk())
+        tc.register_type(pp_) != ReturnOk() || tst.register_type(pp_) != ReturnOk() ||
+        tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk())
       return fail(why, "register_type");
+    t_stat_ = pp_->create_topic(kStatusTopic, tst.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    t_cmd_ = pp_->create_topic(kCommandTopic, tcm.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    t_ack_ = pp_->create_topic(kAckTopic, tak.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (!t_stat_ || !t_cmd_ || !t_ack_) return fail(why, "create_topic");
     t_att_ = pp_->create_topic(kAttitudeTopic, ta.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     t_est_ = pp_->create_topic(kEstimateTopic, te.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     t_ses_ = pp_->create_topic(kSessionTopic, tc.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
@@ -78,7 +86,16 @@ class FastDdsTransport final : public Transport {
       r_att_ = make_reader(t_att_, o_.history_depth);
       r_ses_ = make_reader(t_ses_, o_.control_depth);
       w_est_ = make_writer(t_est_, o_.history_depth);
-      if (!r_att_ || !r_ses_ || !w_est_) return fail(why, "create reader/writer");
+      r_cmd_ = make_reader(t_cmd_, o_.control_depth);
+      w_ack_ = make_writer(t_ack_, o_.control_depth);
+      w_stat_ = make_writer(t_stat_, 1, true);
+      if (!r_att_ || !r_ses_ || !w_est_ || !r_cmd_ || !w_ack_ || !w_stat_)
+        return fail(why, "create reader/writer");
+    } else if (o_.role == TransportRole::kOperator) {
+      w_cmd_ = make_writer(t_cmd_, o_.control_depth);
+      r_ack_ = make_reader(t_ack_, o_.control_depth);
+      r_stat_ = make_reader(t_stat_, 1, true);
+      if (!w_cmd_ || !r_ack_ || !r_stat_) return fail(why, "create reader/writer");
     } else {
       w_att_ = make_writer(t_att_, o_.history_depth);
       w_ses_ = make_writer(t_ses_, o_.control_depth);
@@ -109,13 +126,33 @@ class FastDdsTransport final : public Transport {
     return w_ses_->write(&s);
   }
 
+  bool publish(const SessionStatusMsg& m) override {
+    if (!w_stat_ || !fits_bounds(m)) return false;
+    ::terraloc::SessionStatus s;
+    fastdds::to_idl(m, s);
+    return w_stat_->write(&s);
+  }
+  bool publish(const CommandMsg& m) override {
+    if (!w_cmd_ || !fits_bounds(m)) return false;
+    ::terraloc::SessionCommand s;
+    fastdds::to_idl(m, s);
+    return w_cmd_->write(&s);
+  }
+  bool publish(const CommandAck& m) override {
+    if (!w_ack_ || !fits_bounds(m)) return false;
+    ::terraloc::CommandAck s;
+    fastdds::to_idl(m, s);
+    return w_ack_->write(&s);
+  }
+
+  /// Operator entities count only for the operator role.
   bool all_matched() const override {
-    for (fdds::DataWriter* w : {w_att_, w_ses_, w_est_}) {
+    for (fdds::DataWriter* w : {w_att_, w_ses_, w_est_, w_cmd_}) {
       if (!w) continue;
       fdds::PublicationMatchedStatus st;
       if (w->get_publication_matched_status(st) != ReturnOk() || st.current_count == 0) return false;
     }
-    for (fdds::DataReader* r : {r_att_, r_ses_, r_est_}) {
+    for (fdds::DataReader* r : {r_att_, r_ses_, r_est_, r_ack_}) {
       if (!r) continue;
       fdds::SubscriptionMatchedStatus st;
       if (r->get_subscription_matched_status(st) != ReturnOk() || st.current_count == 0) return false;
@@ -135,6 +172,8 @@ class FastDdsTransport final : public Transport {
     }
     w_att_ = w_ses_ = w_est_ = nullptr;
     r_att_ = r_ses_ = r_est_ = nullptr;
+    w_stat_ = w_cmd_ = w_ack_ = nullptr;
+    r_stat_ = r_cmd_ = r_ack_ = nullptr;
   }
 
  private:
@@ -146,9 +185,10 @@ class FastDdsTransport final : public Transport {
     return false;
   }
 
-  fdds::DataReader* make_reader(fdds::Topic* topic, int32_t depth) {
+  fdds::DataReader* make_reader(fdds::Topic* topic, int32_t depth, bool transient_local = false) {
     fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
     common_qos(q, o_, depth);
+    if (transient_local) q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     // Unlimited on readers: the default max_instances = 10 starves a fleet.
     q.resource_limits().max_samples = -1;
     q.resource_limits().max_instances = -1;
@@ -156,9 +196,10 @@ class FastDdsTransport final : public Transport {
     return sub_->create_datareader(topic, q, &listener_, fdds::StatusMask::data_available());
   }
 
-  fdds::DataWriter* make_writer(fdds::Topic* topic, int32_t depth) {
+  fdds::DataWriter* make_writer(fdds::Topic* topic, int32_t depth, bool transient_local = false) {
     fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
     common_qos(q, o_, depth);
+    if (transient_local) q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
     // Finite and consistent on writers (-1 made every write fail).
     q.resource_limits().max_samples = o_.writer_max_instances * depth;
     q.resource_limits().max_instances = o_.writer_max_instances;
@@ -206,6 +247,9 @@ class FastDdsTransport final : public Transport {
       if (r_ses_) drain<::terraloc::SessionControl, ControlMsg>(r_ses_, on_controls_);
       if (r_att_) drain<::terraloc::AttitudeSample, SampleMsg>(r_att_, on_samples_);
       if (r_est_) drain<::terraloc::PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
+      if (r_cmd_) drain<::terraloc::SessionCommand, CommandMsg>(r_cmd_, on_commands_);
+      if (r_stat_) drain<::terraloc::SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
+      if (r_ack_) drain<::terraloc::CommandAck, CommandAck>(r_ack_, on_acks_);
     }
   }
 
@@ -213,6 +257,9 @@ class FastDdsTransport final : public Transport {
   WakeListener listener_;
   fdds::DomainParticipant* pp_ = nullptr;
   fdds::Topic *t_att_ = nullptr, *t_est_ = nullptr, *t_ses_ = nullptr;
+  fdds::Topic *t_stat_ = nullptr, *t_cmd_ = nullptr, *t_ack_ = nullptr;
+  fdds::DataWriter *w_stat_ = nullptr, *w_cmd_ = nullptr, *w_ack_ = nullptr;
+  fdds::DataReader *r_stat_ = nullptr, *r_cmd_ = nullptr, *r_ack_ = nullptr;
   fdds::Publisher* pub_ = nullptr;
   fdds::Subscriber* sub_ = nullptr;
   fdds::DataWriter *w_att_ = nullptr, *w_ses_ = nullptr, *w_est_ = nullptr;

@@ -23,12 +23,17 @@ std::string_view to_string(DdsVendor v);
 
 /// Server: reads samples + session control, writes estimates.
 /// Client: writes samples + session control, reads estimates.
-enum class TransportRole { kServer, kClient };
+/// Operator: writes commands, reads session status + command acks (the
+/// server additionally reads commands and writes status + acks).
+enum class TransportRole { kServer, kClient, kOperator };
 
 /// Topic names (identical for both vendors).
 inline constexpr const char* kAttitudeTopic = "terraloc_attitude";
 inline constexpr const char* kEstimateTopic = "terraloc_estimate";
 inline constexpr const char* kSessionTopic = "terraloc_session";
+inline constexpr const char* kStatusTopic = "terraloc_session_status";
+inline constexpr const char* kCommandTopic = "terraloc_command";
+inline constexpr const char* kAckTopic = "terraloc_command_ack";
 
 struct TransportOptions {
   DdsVendor vendor = DdsVendor::kCyclone;
@@ -51,6 +56,9 @@ class Transport {
   using SampleHandler = std::function<void(std::vector<SampleMsg>&)>;
   using ControlHandler = std::function<void(std::vector<ControlMsg>&)>;
   using EstimateHandler = std::function<void(std::vector<EstimateMsg>&)>;
+  using CommandHandler = std::function<void(std::vector<CommandMsg>&)>;
+  using StatusHandler = std::function<void(std::vector<SessionStatusMsg>&)>;
+  using AckHandler = std::function<void(std::vector<CommandAck>&)>;
 
   virtual ~Transport() = default;
 
@@ -58,6 +66,9 @@ class Transport {
   void set_sample_handler(SampleHandler h) { on_samples_ = std::move(h); }
   void set_control_handler(ControlHandler h) { on_controls_ = std::move(h); }
   void set_estimate_handler(EstimateHandler h) { on_estimates_ = std::move(h); }
+  void set_command_handler(CommandHandler h) { on_commands_ = std::move(h); }
+  void set_status_handler(StatusHandler h) { on_statuses_ = std::move(h); }
+  void set_ack_handler(AckHandler h) { on_acks_ = std::move(h); }
 
   /// Creates the participant, topics, readers/writers of the role, and the
   /// receive thread. False with a reason on failure.
@@ -68,6 +79,9 @@ class Transport {
   virtual bool publish(const EstimateMsg& m) = 0;
   virtual bool publish(const SampleMsg& m) = 0;
   virtual bool publish(const ControlMsg& m) = 0;
+  virtual bool publish(const SessionStatusMsg& m) = 0;
+  virtual bool publish(const CommandMsg& m) = 0;
+  virtual bool publish(const CommandAck& m) = 0;
 
   /// True once every writer of the role has a matched reader and every
   /// reader a matched writer (polls until `timeout`).
@@ -81,6 +95,9 @@ class Transport {
   SampleHandler on_samples_;
   ControlHandler on_controls_;
   EstimateHandler on_estimates_;
+  CommandHandler on_commands_;
+  StatusHandler on_statuses_;
+  AckHandler on_acks_;
 };
 
 /// The vendor's implementation for `opts` (not started).

@@ -89,6 +89,18 @@ struct CommandAck {
 };
 inline constexpr std::size_t kMaxErrorLength = 128;  ///< string<128> in the IDL
 
+/// The server's view of one session (topic terraloc_session_status).
+struct SessionStatusMsg {
+  std::string vehicle_id, server_id, sensor_profile;
+  bool open = true;
+  std::uint8_t status = 0;
+  std::uint32_t segment = kNoSegmentId;
+  double s_m = 0.0, sigma_s_m = 0.0, v_mps = 0.0, x_m = 0.0, y_m = 0.0;
+  std::uint64_t samples = 0, accepted = 0, gated = 0, rejected = 0;
+  double last_sample_t_s = 0.0, estimate_latency_s = 0.0, estimate_rate_hz = 0.0;
+};
+inline constexpr std::size_t kMaxServerIdLength = 64;  ///< string<64> in the IDL
+
 /// True when every string and sequence fits its IDL bound (check before writing).
 inline bool fits_bounds(const SampleMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
@@ -99,6 +111,17 @@ inline bool fits_bounds(const ControlMsg& m) {
 }
 inline bool fits_bounds(const EstimateMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
+}
+
+inline bool fits_bounds(const SessionStatusMsg& m) {
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength &&
+         m.server_id.size() <= kMaxServerIdLength && m.sensor_profile.size() <= kMaxProfileNameLength;
+}
+inline bool fits_bounds(const CommandMsg& m) {
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
+}
+inline bool fits_bounds(const CommandAck& m) {
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength && m.error.size() <= kMaxErrorLength;
 }
 
 }  // namespace terraloc::service

@@ -39,3 +39,14 @@ foreach(v cyclone fastdds)
   math(EXPR domain "${domain} + 1")
   math(EXPR port "${port} + 1")
 endforeach()
+
+# terraloc ctl over DDS (session status + commands), both vendors (ports 18771/18772).
+set(port 18771)
+foreach(v cyclone fastdds)
+  add_test(NAME ops.ctl.${v}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_ctl_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+            ${v} ${domain} ${port} ${CMAKE_CURRENT_BINARY_DIR}/ops-ctl-${v})
+  set_tests_properties(ops.ctl.${v} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS integration)
+  math(EXPR domain "${domain} + 1")
+  math(EXPR port "${port} + 1")
+endforeach()

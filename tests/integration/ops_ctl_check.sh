@@ -1,0 +1,43 @@
+#!/bin/sh
+# `terraloc ctl` against terraloc-server + a 3-vehicle fleet over DDS:
+# sessions list (table and --json), show, reset (ok and invalid), close,
+# unknown vehicle, server info. Usage: ops_ctl_check.sh SERVER_BIN TERRALOC_BIN DDS DOMAIN PORT OUTDIR
+set -u
+SERVER=$1 CLI=$2 DDS=$3 DOMAIN=$4 PORT=$5 OUT=$6
+mkdir -p "$OUT"
+CTL="$CLI ctl --dds $DDS --domain $DOMAIN --url http://127.0.0.1:$PORT --timeout 8"
+fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; exit 1; }
+"$SERVER" --dds "$DDS" --domain "$DOMAIN" --http-port "$PORT" --inactivity-timeout 60 >"$OUT/server.log" 2>&1 &
+SP=$!
+for i in $(seq 1 50); do curl -sf "http://127.0.0.1:$PORT/readyz" >/dev/null && break; sleep 0.1; done
+"$CLI" sim --vehicles 3 --duration 20 --dds "$DDS" --domain "$DOMAIN" --json >"$OUT/sim.json" 2>"$OUT/sim.err" &
+SIM=$!
+for i in $(seq 1 100); do
+  n=$(curl -sf "http://127.0.0.1:$PORT/api/sessions" | jq '.count'); [ "${n:-0}" -ge 3 ] && break; sleep 0.1
+done
+sleep 1.5  # one status period
+$CTL sessions list --json >"$OUT/list.json" || fail "list --json"
+jq -e '.count == 3 and (.sessions | all(.vehicle_id and .sensor_profile and .status and (.samples > 0)))' \
+  "$OUT/list.json" >/dev/null || fail "list content: $(cat "$OUT/list.json")"
+$CTL sessions list >"$OUT/list.txt" || fail "list"
+head -1 "$OUT/list.txt" | grep -q '^VEHICLE ' || fail "table header"
+[ "$(wc -l <"$OUT/list.txt")" -eq 4 ] || fail "table rows"
+id=$(jq -r '.sessions[0].vehicle_id' "$OUT/list.json")
+$CTL sessions show "$id" --json >"$OUT/show.json" || fail "show"
+jq -e ".vehicle_id == \"$id\"" "$OUT/show.json" >/dev/null || fail "show content"
+$CTL sessions reset "$id" --segment 0 --s 10 --sigma 3 --json >"$OUT/reset.json" || fail "reset"
+jq -e '.ok == true' "$OUT/reset.json" >/dev/null || fail "reset ack"
+$CTL sessions reset "$id" --segment 99999 --s 10 --json >"$OUT/reset_bad.json" && fail "invalid reset accepted"
+jq -e '.ok == false and (.error | length > 0)' "$OUT/reset_bad.json" >/dev/null || fail "invalid reset ack"
+$CTL sessions close no-such-vehicle --json >"$OUT/close_unknown.json" && fail "unknown vehicle accepted"
+jq -e '.ok == false and (.error | test("unknown"))' "$OUT/close_unknown.json" >/dev/null || fail "unknown ack"
+$CTL sessions rate "$id" 10 >/dev/null || fail "rate"
+id2=$(jq -r '.sessions[1].vehicle_id' "$OUT/list.json")
+$CTL sessions close "$id2" >/dev/null || fail "close"
+sleep 0.5
+curl -sf "http://127.0.0.1:$PORT/api/sessions/$id2" >/dev/null && fail "closed session still listed"
+$CTL server info --json >"$OUT/info.json" || fail "server info"
+jq -e ".dds_vendor == \"$DDS\" and .map_segments > 0" "$OUT/info.json" >/dev/null || fail "info content"
+kill $SIM 2>/dev/null; wait $SIM 2>/dev/null
+kill -INT $SP; wait $SP || fail "server exit status"
+echo "ok: $DDS"
