@@ -34,8 +34,10 @@ jq -e '.ok == false and (.error | test("unknown"))' "$OUT/close_unknown.json" >/
 $CTL sessions rate "$id" 10 >/dev/null || fail "rate"
 id2=$(jq -r '.sessions[1].vehicle_id' "$OUT/list.json")
 $CTL sessions close "$id2" >/dev/null || fail "close"
+# The fleet keeps streaming, so the server re-opens it (open_on_first_sample):
+# check the close happened in the server log.
 sleep 0.5
-curl -sf "http://127.0.0.1:$PORT/api/sessions/$id2" >/dev/null && fail "closed session still listed"
+grep -q "vehicle $id2: session closed" "$OUT/server.log" || fail "close not in the server log"
 $CTL server info --json >"$OUT/info.json" || fail "server info"
 jq -e ".dds_vendor == \"$DDS\" and .map_segments > 0" "$OUT/info.json" >/dev/null || fail "info content"
 kill $SIM 2>/dev/null; wait $SIM 2>/dev/null
