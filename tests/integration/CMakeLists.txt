@@ -50,3 +50,11 @@ foreach(v cyclone fastdds)
   math(EXPR domain "${domain} + 1")
   math(EXPR port "${port} + 1")
 endforeach()
+
+# Dashboard in headless Chromium (skipped, exit 77, when chromium is absent).
+add_test(NAME ops.dashboard_chromium
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_dashboard_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          cyclone ${domain} 18781 ${CMAKE_CURRENT_BINARY_DIR}/ops-dashboard)
+set_tests_properties(ops.dashboard_chromium PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
+  SKIP_RETURN_CODE 77 LABELS integration)
+math(EXPR domain "${domain} + 1")

@@ -6,7 +6,8 @@ set -u
 SERVER=$1 CLI=$2 DDS=$3 DOMAIN=$4 PORT=$5 OUT=$6
 mkdir -p "$OUT"
 CTL="$CLI ctl --dds $DDS --domain $DOMAIN --url http://127.0.0.1:$PORT --timeout 8"
-fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; exit 1; }
+SIM=
+fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; [ -n "$SIM" ] && kill "$SIM" 2>/dev/null; exit 1; }
 "$SERVER" --dds "$DDS" --domain "$DOMAIN" --http-port "$PORT" --inactivity-timeout 60 >"$OUT/server.log" 2>&1 &
 SP=$!
 for i in $(seq 1 50); do curl -sf "http://127.0.0.1:$PORT/readyz" >/dev/null && break; sleep 0.1; done
@@ -17,7 +18,7 @@ for i in $(seq 1 100); do
 done
 sleep 1.5  # one status period
 $CTL sessions list --json >"$OUT/list.json" || fail "list --json"
-jq -e '.count == 3 and (.sessions | all(.vehicle_id and .sensor_profile and .status and (.samples > 0)))' \
+jq -e '.count == 3 and (.sessions | all(.vehicle_id and .sensor_profile and .status and (.samples > 0) and (.rejected == 0)))' \
   "$OUT/list.json" >/dev/null || fail "list content: $(cat "$OUT/list.json")"
 $CTL sessions list >"$OUT/list.txt" || fail "list"
 head -1 "$OUT/list.txt" | grep -q '^VEHICLE ' || fail "table header"
