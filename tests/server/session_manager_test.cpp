@@ -7,6 +7,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "core/random.hpp"
@@ -188,6 +189,98 @@ TEST(SessionManager, CloseAndInactivityTimeoutEndSessions) {
   EXPECT_EQ(out.of("closer", EstimateKind::kClosed).size(), 1u);
   EXPECT_EQ(out.of("sleeper", EstimateKind::kTimedOut).size(), 1u);
   EXPECT_EQ(mgr.summary().active_sessions, 0u);
+}
+
+}  // namespace
+}  // namespace terraloc::service
+
+namespace terraloc::service {
+namespace {
+
+/// Waits (bounded) for the ack of `request_id`.
+struct AckCollector {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<CommandAck> all;
+  std::optional<CommandAck> wait(std::uint64_t id) {
+    std::unique_lock l(mu);
+    std::optional<CommandAck> r;
+    cv.wait_for(l, std::chrono::seconds(5), [&] {
+      for (const auto& a : all)
+        if (a.request_id == id) r = a;
+      return r.has_value();
+    });
+    return r;
+  }
+};
+
+TEST(SessionCommands, UnknownVehicleAndInvalidArgumentsGetErrorsValidOnesSucceed) {
+  Collector out;
+  AckCollector acks;
+  ServerMetrics metrics;
+  SessionManager m(test_map(), SensorCatalog::builtin(), SessionManagerOptions{},
+                   [&](const EstimateMsg& e) { out(e); }, &metrics);
+  m.set_ack_sink([&](const CommandAck& a) {
+    std::lock_guard l(acks.mu);
+    acks.all.push_back(a);
+    acks.cv.notify_all();
+  });
+  for (auto& s : drive_samples("cmd-1", 5, 50)) m.submit(s);
+
+  CommandMsg unknown;
+  unknown.request_id = 1;
+  unknown.vehicle_id = "nobody";
+  unknown.kind = CommandKind::kClose;
+  m.submit(unknown);
+  auto a1 = acks.wait(1);
+  ASSERT_TRUE(a1);
+  EXPECT_FALSE(a1->ok);
+  EXPECT_NE(a1->error.find("unknown vehicle"), std::string::npos);
+
+  CommandMsg bad;
+  bad.request_id = 2;
+  bad.vehicle_id = "cmd-1";
+  bad.kind = CommandKind::kReset;
+  bad.hint.segment = 1u << 30;
+  m.submit(bad);
+  auto a2 = acks.wait(2);
+  ASSERT_TRUE(a2);
+  EXPECT_FALSE(a2->ok);
+
+  CommandMsg reset = bad;
+  reset.request_id = 3;
+  reset.hint = PositionHint{0, 10.0, 3.0, 10.0, 2.0};
+  m.submit(reset);
+  auto a3 = acks.wait(3);
+  ASSERT_TRUE(a3);
+  EXPECT_TRUE(a3->ok) << a3->error;
+  auto info = m.session("cmd-1");
+  ASSERT_TRUE(info);
+  EXPECT_EQ(info->segment, 0u);
+  EXPECT_NEAR(info->s_m, 10.0, 1e-9);
+
+  CommandMsg rate = bad;
+  rate.request_id = 4;
+  rate.kind = CommandKind::kSetEstimateRate;
+  rate.rate_hz = -1;
+  m.submit(rate);
+  auto a4 = acks.wait(4);
+  ASSERT_TRUE(a4);
+  EXPECT_FALSE(a4->ok);
+
+  CommandMsg close = bad;
+  close.request_id = 5;
+  close.kind = CommandKind::kClose;
+  m.submit(close);
+  auto a5 = acks.wait(5);
+  ASSERT_TRUE(a5);
+  EXPECT_TRUE(a5->ok);
+  EXPECT_FALSE(m.session("cmd-1"));
+  m.drain_and_stop();
+  EXPECT_EQ(metrics.snapshot().samples[static_cast<std::size_t>(MetricVerdict::kAccepted)] +
+                metrics.snapshot().samples[static_cast<std::size_t>(MetricVerdict::kGated)] +
+                metrics.snapshot().samples[static_cast<std::size_t>(MetricVerdict::kRejected)],
+            50u);
 }
 
 }  // namespace
