@@ -40,6 +40,24 @@ if command -v promtool >/dev/null; then
 else
   echo "promtool not installed: format check skipped"
 fi
+if command -v prometheus >/dev/null; then
+  # A real scrape: Prometheus on PORT+1000 must see the target up with our samples.
+  printf "global: {scrape_interval: 1s}\nscrape_configs: [{job_name: terraloc, static_configs: [{targets: ['127.0.0.1:%s']}]}]\n" \
+    "$PORT" >"$OUT/prometheus.yml"
+  rm -rf "$OUT/tsdb"
+  prometheus --config.file="$OUT/prometheus.yml" --storage.tsdb.path="$OUT/tsdb" \
+    --web.listen-address=127.0.0.1:$((PORT + 1000)) >"$OUT/prometheus.log" 2>&1 &
+  PP=$!
+  scraped=0
+  for i in $(seq 1 80); do
+    r=$(curl -sf "http://127.0.0.1:$((PORT + 1000))/api/v1/query?query=terraloc_samples_total%7Bverdict%3D%22accepted%22%7D" \
+        | jq -r '.data.result[0].value[1] // 0' 2>/dev/null)
+    [ "${r:-0}" -gt 0 ] 2>/dev/null && { scraped=1; break; }; sleep 0.1
+  done
+  kill $PP; wait $PP 2>/dev/null
+  [ $scraped -eq 1 ] || fail "Prometheus did not scrape terraloc_samples_total"
+  echo "prometheus scrape: ok ($r accepted samples)"
+fi
 id=$(jq -r '.sessions[0].vehicle_id' "$OUT/sessions.json")
 curl -sf "$URL/api/sessions/$id" >"$OUT/session.json" || fail "session $id"
 jq -e '.vehicle_id and .sensor_profile and .status and (.samples.accepted > 0) and (.pitch_trace | length > 5)
