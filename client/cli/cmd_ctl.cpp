@@ -69,7 +69,8 @@ std::vector<SessionStatusMsg> read_sessions(const CtlArgs& a) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     std::lock_guard l(mu);
     const auto now = Clock::now();
-    if (now - matched > std::chrono::milliseconds(700) && now - last_rx > std::chrono::milliseconds(500)) break;
+    if (now - matched > std::chrono::milliseconds(700) && now - last_rx > std::chrono::milliseconds(500))
+      break;
     if (now - matched > timeout) break;
   }
   t->stop();
@@ -105,8 +106,8 @@ void print_table(const std::vector<SessionStatusMsg>& rows) {
              "SEGMENT", "S_M", "SIGMA_M", "ACCEPTED", "REJECTED", "LATENCY_US");
   for (const auto& m : rows) {
     const bool placed = m.segment != kNoSegmentId;
-    fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10.0f}\n", m.vehicle_id, m.sensor_profile,
-               status_name(m.status), placed ? std::to_string(m.segment) : "-",
+    fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10.0f}\n", m.vehicle_id,
+               m.sensor_profile, status_name(m.status), placed ? std::to_string(m.segment) : "-",
                placed ? fmt::format("{:.1f}", m.s_m) : "-", placed ? fmt::format("{:.2f}", m.sigma_s_m) : "-",
                m.accepted, m.rejected, m.estimate_latency_s * 1e6);
   }
@@ -133,7 +134,8 @@ int cmd_show(const CtlArgs& a) {
     if (a.json) {
       fmt::print("{}\n", j.dump(2));
     } else {
-      for (const auto& [k, v] : j.items()) fmt::print("{:<20} {}\n", k, v.is_string() ? v.get<std::string>() : v.dump());
+      for (const auto& [k, v] : j.items())
+        fmt::print("{:<20} {}\n", k, v.is_string() ? v.get<std::string>() : v.dump());
     }
     return 0;
   }
@@ -170,7 +172,9 @@ int send_command(const CtlArgs& a, CommandMsg cmd) {
     return 2;
   }
   if (a.json)
-    fmt::print("{}\n", json{{"vehicle_id", ack->vehicle_id}, {"request_id", ack->request_id}, {"ok", ack->ok},
+    fmt::print("{}\n", json{{"vehicle_id", ack->vehicle_id},
+                            {"request_id", ack->request_id},
+                            {"ok", ack->ok},
                             {"error", ack->error}}
                            .dump());
   else if (ack->ok)
@@ -192,11 +196,12 @@ int cmd_server_info(const CtlArgs& a) {
     fmt::print("{}\n", j.dump(2));
     return 0;
   }
-  fmt::print("server     {}\nversion    {}\ndds        {} domain {}\nmap        {} ({} segments, {:.1f} km)\n"
-             "uptime     {:.0f} s\nsessions   {}\n",
-             j.value("server_id", ""), j.value("version", ""), j.value("dds_vendor", ""), j.value("dds_domain", 0),
-             j.value("map", ""), j.value("map_segments", 0), j.value("map_length_m", 0.0) / 1000.0,
-             j.value("uptime_s", 0.0), j.value("sessions", 0));
+  fmt::print(
+      "server     {}\nversion    {}\ndds        {} domain {}\nmap        {} ({} segments, {:.1f} km)\n"
+      "uptime     {:.0f} s\nsessions   {}\n",
+      j.value("server_id", ""), j.value("version", ""), j.value("dds_vendor", ""), j.value("dds_domain", 0),
+      j.value("map", ""), j.value("map_segments", 0), j.value("map_length_m", 0.0) / 1000.0,
+      j.value("uptime_s", 0.0), j.value("sessions", 0));
   return 0;
 }
 
@@ -213,7 +218,8 @@ int guarded(const std::function<int()>& f) {
 
 void register_ctl(CLI::App& app) {
   auto a = std::make_shared<CtlArgs>();
-  auto* ctl = app.add_subcommand("ctl", "Operator commands: list, inspect and steer sessions of a terraloc-server");
+  auto* ctl =
+      app.add_subcommand("ctl", "Operator commands: list, inspect and steer sessions of a terraloc-server");
   ctl->require_subcommand(1);
   ctl->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
   ctl->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();

@@ -27,9 +27,8 @@ OpsHttpServer::OpsHttpServer(OpsHttpOptions opts, OpsSources sources)
   impl_->src = std::move(sources);
   auto& h = impl_->http;
   Impl* im = impl_.get();
-  h.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
-    res.set_content("ok\n", "text/plain");
-  });
+  h.Get("/healthz",
+        [](const httplib::Request&, httplib::Response& res) { res.set_content("ok\n", "text/plain"); });
   h.Get("/readyz", [im](const httplib::Request&, httplib::Response& res) {
     const bool ready = im->src.ready && im->src.ready();
     res.status = ready ? 200 : 503;
@@ -65,7 +64,8 @@ OpsHttpServer::~OpsHttpServer() { stop(); }
 
 bool OpsHttpServer::start(std::string* why) {
   auto& h = impl_->http;
-  port_ = o_.port == 0 ? h.bind_to_any_port(o_.address) : (h.bind_to_port(o_.address, o_.port) ? o_.port : -1);
+  port_ =
+      o_.port == 0 ? h.bind_to_any_port(o_.address) : (h.bind_to_port(o_.address, o_.port) ? o_.port : -1);
   if (port_ <= 0) {
     if (why) *why = "cannot bind " + o_.address + ":" + std::to_string(o_.port);
     return false;

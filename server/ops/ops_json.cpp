@@ -77,8 +77,10 @@ std::string map_json(const AttitudeMap& map) {
       x1 = std::max(x1, p.x());
       y1 = std::max(y1, p.y());
     }
-    segs.push_back({{"id", id}, {"reverse", seg.reverse == kNoSegment ? json(nullptr) : json(seg.reverse)},
-                    {"length_m", seg.length_m}, {"points", std::move(pts)}});
+    segs.push_back({{"id", id},
+                    {"reverse", seg.reverse == kNoSegment ? json(nullptr) : json(seg.reverse)},
+                    {"length_m", seg.length_m},
+                    {"points", std::move(pts)}});
   }
   if (!std::isfinite(x0)) x0 = y0 = x1 = y1 = 0.0;
   return json{{"frame", "ENU"},
@@ -88,11 +90,9 @@ std::string map_json(const AttitudeMap& map) {
 }
 
 std::string server_info_json(const ServerInfo& i) {
-  return json{{"server_id", i.server_id},       {"version", i.version},
-              {"dds_vendor", i.vendor},         {"dds_domain", i.domain},
-              {"map", i.map},                   {"map_segments", i.map_segments},
-              {"map_length_m", i.map_length_m}, {"uptime_s", i.uptime_s},
-              {"sessions", i.sessions}}
+  return json{{"server_id", i.server_id},       {"version", i.version},   {"dds_vendor", i.vendor},
+              {"dds_domain", i.domain},         {"map", i.map},           {"map_segments", i.map_segments},
+              {"map_length_m", i.map_length_m}, {"uptime_s", i.uptime_s}, {"sessions", i.sessions}}
       .dump();
 }
 

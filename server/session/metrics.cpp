@@ -93,7 +93,8 @@ std::string format_prometheus(const MetricsSnapshot& m) {
   for (std::size_t i = 0; i < m.rejected.size(); ++i)
     os << "terraloc_samples_rejected_total{reason=\"" << to_string(static_cast<RejectReason>(i)) << "\"} "
        << m.rejected[i] << '\n';
-  header(os, "terraloc_estimates_published_total", "counter", "Position estimates and session events written.");
+  header(os, "terraloc_estimates_published_total", "counter",
+         "Position estimates and session events written.");
   os << "terraloc_estimates_published_total " << m.estimates_published << '\n';
   header(os, "terraloc_dds_write_failures_total", "counter", "DDS writes that failed.");
   os << "terraloc_dds_write_failures_total " << m.dds_write_failures << '\n';
@@ -111,8 +112,7 @@ std::string format_prometheus(const MetricsSnapshot& m) {
     cum += m.latency_buckets[i];
     char le[32];
     std::snprintf(le, sizeof le, "%g", kLatencyBucketsS[i]);
-    os << "terraloc_sample_processing_seconds_bucket{le=\"" << le << "\"} " << cum
-       << '\n';
+    os << "terraloc_sample_processing_seconds_bucket{le=\"" << le << "\"} " << cum << '\n';
   }
   cum += m.latency_buckets.back();
   os << "terraloc_sample_processing_seconds_bucket{le=\"+Inf\"} " << cum << '\n';

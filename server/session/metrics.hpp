@@ -16,8 +16,8 @@
 namespace terraloc::service {
 
 /// Upper bounds [s] of the processing-latency histogram buckets (+Inf implied).
-inline constexpr std::array<double, 12> kLatencyBucketsS = {1e-5,   2.5e-5, 5e-5, 1e-4, 2.5e-4, 5e-4,
-                                                            1e-3,   2.5e-3, 5e-3, 1e-2, 5e-2,   0.25};
+inline constexpr std::array<double, 12> kLatencyBucketsS = {1e-5, 2.5e-5, 5e-5, 1e-4, 2.5e-4, 5e-4,
+                                                            1e-3, 2.5e-3, 5e-3, 1e-2, 5e-2,   0.25};
 
 /// Sample verdicts as counted by terraloc_samples_total{verdict=...}.
 enum class MetricVerdict : std::size_t { kAccepted, kGated, kRejected, kCount };

@@ -37,9 +37,9 @@ TEST(MetricsFormat, CountersCarryTotalSuffixLabelsAndTypes) {
 
 TEST(MetricsFormat, HistogramBucketsAreCumulativeAndEndAtCount) {
   ServerMetrics live;
-  live.observe_latency(5e-6);   // first bucket
-  live.observe_latency(3e-4);   // le=5e-4
-  live.observe_latency(10.0);   // +Inf only
+  live.observe_latency(5e-6);  // first bucket
+  live.observe_latency(3e-4);  // le=5e-4
+  live.observe_latency(10.0);  // +Inf only
   const std::string t = format_prometheus(live.snapshot());
   EXPECT_TRUE(has_line(t, "terraloc_sample_processing_seconds_bucket{le=\"1e-05\"} 1")) << t;
   EXPECT_TRUE(has_line(t, "terraloc_sample_processing_seconds_bucket{le=\"0.25\"} 2"));
