@@ -48,3 +48,8 @@ add_subdirectory(integration)
 add_executable(terraloc_server_config_tests server/server_config_test.cpp)
 target_link_libraries(terraloc_server_config_tests PRIVATE terraloc_server_config GTest::gtest_main)
 gtest_discover_tests(terraloc_server_config_tests DISCOVERY_TIMEOUT 60)
+
+# Operator API documents and configuration keys (no socket, no DDS).
+add_executable(terraloc_ops_tests server/ops_json_test.cpp)
+target_link_libraries(terraloc_ops_tests PRIVATE terraloc_server_config terraloc_ops nlohmann_json::nlohmann_json GTest::gtest_main)
+gtest_discover_tests(terraloc_ops_tests DISCOVERY_TIMEOUT 60)
