@@ -51,15 +51,15 @@ class CycloneTransport final : public Transport {
       r_att_ = make_reader(t_att_, o_.history_depth);
       r_ses_ = make_reader(t_ses_, o_.control_depth);
       w_est_ = make_writer(t_est_, o_.history_depth);
-      r_cmd_ = make_reader(t_cmd_, o_.control_depth);
-      w_ack_ = make_writer(t_ack_, o_.control_depth);
-      w_stat_ = make_status_writer();
+      r_cmd_ = make_durable_reader(t_cmd_, o_.control_depth);
+      w_ack_ = make_durable_writer(t_ack_, o_.control_depth);
+      w_stat_ = make_durable_writer(t_stat_, 1);
       if (r_att_ < 0 || r_ses_ < 0 || w_est_ < 0 || r_cmd_ < 0 || w_ack_ < 0 || w_stat_ < 0)
         return fail(why, "create reader/writer", -1);
     } else if (o_.role == TransportRole::kOperator) {
-      w_cmd_ = make_writer(t_cmd_, o_.control_depth);
-      r_ack_ = make_reader(t_ack_, o_.control_depth);
-      r_stat_ = make_status_reader();
+      w_cmd_ = make_durable_writer(t_cmd_, o_.control_depth);
+      r_ack_ = make_durable_reader(t_ack_, o_.control_depth);
+      r_stat_ = make_durable_reader(t_stat_, 1);
       if (w_cmd_ < 0 || r_ack_ < 0 || r_stat_ < 0) return fail(why, "create reader/writer", -1);
     } else {
       w_att_ = make_writer(t_att_, o_.history_depth);
@@ -163,23 +163,25 @@ class CycloneTransport final : public Transport {
     return dds_create_writer(pp_, topic, q.q, nullptr);
   }
 
-  /// Session status: reliable, transient-local, keep-last 1 per vehicle; the
-  /// durability service depth is set explicitly (late joiners get it).
-  dds_entity_t make_status_writer() {
+  /// Operator topics (status keep-last 1, commands/acks): reliable,
+  /// transient-local, so what was written before the other side finished
+  /// discovery is still delivered (cross-vendor first matches are
+  /// asymmetric); the durability service depth is set explicitly.
+  dds_entity_t make_durable_writer(dds_entity_t topic, int32_t depth) {
     Qos q;
-    common_qos(q.q, o_, 1);
+    common_qos(q.q, o_, depth);
     dds_qset_durability(q.q, DDS_DURABILITY_TRANSIENT_LOCAL);
-    dds_qset_durability_service(q.q, 0, DDS_HISTORY_KEEP_LAST, 1, o_.writer_max_instances,
-                                o_.writer_max_instances, 1);
-    dds_qset_resource_limits(q.q, o_.writer_max_instances, o_.writer_max_instances, 1);
-    return dds_create_writer(pp_, t_stat_, q.q, nullptr);
+    dds_qset_durability_service(q.q, 0, DDS_HISTORY_KEEP_LAST, depth, o_.writer_max_instances * depth,
+                                o_.writer_max_instances, depth);
+    dds_qset_resource_limits(q.q, o_.writer_max_instances * depth, o_.writer_max_instances, depth);
+    return dds_create_writer(pp_, topic, q.q, nullptr);
   }
-  dds_entity_t make_status_reader() {
+  dds_entity_t make_durable_reader(dds_entity_t topic, int32_t depth) {
     Qos q;
-    common_qos(q.q, o_, 1);
+    common_qos(q.q, o_, depth);
     dds_qset_durability(q.q, DDS_DURABILITY_TRANSIENT_LOCAL);
     dds_qset_resource_limits(q.q, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
-    return dds_create_reader(pp_, t_stat_, q.q, nullptr);
+    return dds_create_reader(pp_, topic, q.q, nullptr);
   }
 
   /// Takes everything available from `reader` in loaned batches.

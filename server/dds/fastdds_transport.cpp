@@ -86,14 +86,15 @@ class FastDdsTransport final : public Transport {
       r_att_ = make_reader(t_att_, o_.history_depth);
       r_ses_ = make_reader(t_ses_, o_.control_depth);
       w_est_ = make_writer(t_est_, o_.history_depth);
-      r_cmd_ = make_reader(t_cmd_, o_.control_depth);
-      w_ack_ = make_writer(t_ack_, o_.control_depth);
+      // Operator topics transient-local: see cyclone_transport.cpp.
+      r_cmd_ = make_reader(t_cmd_, o_.control_depth, true);
+      w_ack_ = make_writer(t_ack_, o_.control_depth, true);
       w_stat_ = make_writer(t_stat_, 1, true);
       if (!r_att_ || !r_ses_ || !w_est_ || !r_cmd_ || !w_ack_ || !w_stat_)
         return fail(why, "create reader/writer");
     } else if (o_.role == TransportRole::kOperator) {
-      w_cmd_ = make_writer(t_cmd_, o_.control_depth);
-      r_ack_ = make_reader(t_ack_, o_.control_depth);
+      w_cmd_ = make_writer(t_cmd_, o_.control_depth, true);
+      r_ack_ = make_reader(t_ack_, o_.control_depth, true);
       r_stat_ = make_reader(t_stat_, 1, true);
       if (!w_cmd_ || !r_ack_ || !r_stat_) return fail(why, "create reader/writer");
     } else {

@@ -51,6 +51,18 @@ foreach(v cyclone fastdds)
   math(EXPR port "${port} + 1")
 endforeach()
 
+# ctl across vendors: Fast DDS server, Cyclone ctl and the reverse (ports 18773/18774).
+add_test(NAME ops.ctl.fastdds_server.cyclone_ctl
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_ctl_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          fastdds ${domain} 18773 ${CMAKE_CURRENT_BINARY_DIR}/ops-ctl-fastdds-cyclone cyclone)
+math(EXPR domain "${domain} + 1")
+add_test(NAME ops.ctl.cyclone_server.fastdds_ctl
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_ctl_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          cyclone ${domain} 18774 ${CMAKE_CURRENT_BINARY_DIR}/ops-ctl-cyclone-fastdds fastdds)
+math(EXPR domain "${domain} + 1")
+set_tests_properties(ops.ctl.fastdds_server.cyclone_ctl ops.ctl.cyclone_server.fastdds_ctl PROPERTIES
+  ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS integration)
+
 # Dashboard in headless Chromium (skipped, exit 77, when chromium is absent).
 add_test(NAME ops.dashboard_chromium
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_dashboard_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>

@@ -1,11 +1,11 @@
 #!/bin/sh
 # `terraloc ctl` against terraloc-server + a 3-vehicle fleet over DDS:
 # sessions list (table and --json), show, reset (ok and invalid), close,
-# unknown vehicle, server info. Usage: ops_ctl_check.sh SERVER_BIN TERRALOC_BIN DDS DOMAIN PORT OUTDIR
+# unknown vehicle, server info. Usage: ops_ctl_check.sh SERVER_BIN TERRALOC_BIN DDS DOMAIN PORT OUTDIR [CTL_DDS]
 set -u
-SERVER=$1 CLI=$2 DDS=$3 DOMAIN=$4 PORT=$5 OUT=$6
+SERVER=$1 CLI=$2 DDS=$3 DOMAIN=$4 PORT=$5 OUT=$6 CTL_DDS=${7:-$3}  # DDS: server + fleet; CTL_DDS: ctl
 mkdir -p "$OUT"
-CTL="$CLI ctl --dds $DDS --domain $DOMAIN --url http://127.0.0.1:$PORT --timeout 8"
+CTL="$CLI ctl --dds $CTL_DDS --domain $DOMAIN --url http://127.0.0.1:$PORT --timeout 8"
 SIM=
 fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; [ -n "$SIM" ] && kill "$SIM" 2>/dev/null; exit 1; }
 "$SERVER" --dds "$DDS" --domain "$DOMAIN" --http-port "$PORT" --inactivity-timeout 60 >"$OUT/server.log" 2>&1 &
@@ -43,4 +43,4 @@ $CTL server info --json >"$OUT/info.json" || fail "server info"
 jq -e ".dds_vendor == \"$DDS\" and .map_segments > 0" "$OUT/info.json" >/dev/null || fail "info content"
 kill $SIM 2>/dev/null; wait $SIM 2>/dev/null
 kill -INT $SP; wait $SP || fail "server exit status"
-echo "ok: $DDS"
+echo "ok: server $DDS, ctl $CTL_DDS"
