@@ -7,10 +7,14 @@
 #include <atomic>
 #include <cstdio>
 #include <ctime>
+#include <map>
 #include <memory>
+#include <unistd.h>
 
 #include "dds/transport.hpp"
 #include "map/map_store.hpp"
+#include "ops/ops_http.hpp"
+#include "ops/ops_json.hpp"
 #include "server_config.hpp"
 #include "session/session_manager.hpp"
 
@@ -24,6 +28,8 @@ struct Args {
   int domain = -1;
   int workers = -1;
   double inactivity_timeout_s = -1;
+  int http_port = -1;
+  bool no_http = false;
   bool print_config = false;
   std::string log_level = "info";
 };
@@ -50,6 +56,13 @@ int run(const Args& a, const sigset_t& signals) {
   if (a.domain >= 0) cfg.transport.domain = static_cast<std::uint32_t>(a.domain);
   if (a.workers >= 0) cfg.sessions.workers = static_cast<std::size_t>(a.workers);
   if (a.inactivity_timeout_s >= 0) cfg.sessions.inactivity_timeout_s = a.inactivity_timeout_s;
+  if (a.http_port >= 0) cfg.http.port = a.http_port;
+  if (a.no_http) cfg.http.enabled = false;
+  if (cfg.server_id.empty()) {
+    char host[128] = {};
+    gethostname(host, sizeof host - 1);
+    cfg.server_id = std::string(host) + "-" + std::to_string(getpid());
+  }
   cfg.transport.role = TransportRole::kServer;
   std::string why;
   if (!cfg.IsValid(&why)) {
@@ -67,16 +80,24 @@ int run(const Args& a, const sigset_t& signals) {
 
   // Owned here, destroyed in reverse order: transport last-created, first-stopped.
   std::unique_ptr<Transport> transport = make_transport(cfg.transport);
+  const auto started = std::chrono::steady_clock::now();
   std::atomic<std::size_t> publish_failures{0};
+  std::atomic<bool> ready{false};
+  ServerMetrics metrics;
   SessionManager manager(*map, SensorCatalog::builtin(), cfg.sessions, [&](const EstimateMsg& e) {
-    if (!transport->publish(e)) publish_failures++;
+    if (transport->publish(e)) {
+      metrics.count_published();
+    } else {
+      publish_failures++;
+      metrics.count_write_failure();
+    }
     if (e.kind != EstimateKind::kAnswer)
       spdlog::info("vehicle {}: session {}", e.vehicle_id,
                    e.kind == EstimateKind::kOpened     ? "opened"
                    : e.kind == EstimateKind::kClosed   ? "closed"
                    : e.kind == EstimateKind::kTimedOut ? "timed out"
                                                        : "open refused");
-  });
+  }, &metrics);
   std::atomic<bool> accepting{true};
   transport->set_sample_handler([&](std::vector<SampleMsg>& batch) {
     if (!accepting) return;
@@ -86,26 +107,128 @@ int run(const Args& a, const sigset_t& signals) {
     if (!accepting) return;
     for (auto& m : batch) manager.submit(std::move(m));
   });
+  manager.set_ack_sink([&](const CommandAck& ack) {
+    CommandAck out = ack;
+    if (out.error.size() > kMaxErrorLength) out.error.resize(kMaxErrorLength);
+    if (!transport->publish(out)) metrics.count_write_failure();
+    spdlog::info("command {} for {}: {}", ack.request_id, ack.vehicle_id, ack.ok ? "ok" : ack.error);
+  });
+  transport->set_command_handler([&](std::vector<CommandMsg>& batch) {
+    if (!accepting) return;
+    for (auto& m : batch) manager.submit(std::move(m));
+  });
   if (!transport->start(&why)) {
     spdlog::critical("cannot start DDS transport: {}", why);
     return 3;
+  }
+  ready = true;
+
+  auto uptime = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
+  OpsSources src;
+  src.ready = [&] { return ready.load(); };
+  src.metrics_text = [&] {
+    MetricsSnapshot m = metrics.snapshot();
+    const SessionManagerSummary sum = manager.summary();
+    m.dropped_queue_full = sum.dropped_queue_full;
+    for (const SessionInfo& i : manager.sessions())
+      if (i.status < m.sessions_by_status.size()) m.sessions_by_status[i.status]++;
+    read_process_stats(m.process_cpu_seconds, m.process_resident_bytes);
+    m.uptime_s = uptime();
+    return format_prometheus(m);
+  };
+  src.sessions_json = [&] { return service::sessions_json(manager.sessions(), cfg.server_id); };
+  src.session_json = [&](const std::string& id) -> std::optional<std::string> {
+    auto s = manager.session(id);
+    if (!s) return std::nullopt;
+    return service::session_json(*s, cfg.server_id, true);
+  };
+  const std::string map_doc = service::map_json(*map);
+  src.map_json = [&] { return map_doc; };
+  src.server_json = [&] {
+    ServerInfo i;
+    i.server_id = cfg.server_id;
+    i.version = "0.1.0";
+    i.vendor = std::string(to_string(cfg.transport.vendor));
+    i.domain = cfg.transport.domain;
+    i.map = cfg.map;
+    i.map_segments = map->segment_count();
+    i.map_length_m = map->total_length_m();
+    i.uptime_s = uptime();
+    i.sessions = manager.sessions().size();
+    return server_info_json(i);
+  };
+  std::unique_ptr<OpsHttpServer> http;
+  if (cfg.http.enabled) {
+    http = std::make_unique<OpsHttpServer>(cfg.http, std::move(src));
+    if (!http->start(&why)) {
+      spdlog::critical("cannot start the HTTP endpoint: {}", why);
+      transport->stop();
+      return 3;
+    }
+    spdlog::info("operator endpoint http://{}:{}/", cfg.http.address, http->port());
   }
   spdlog::info("terraloc-server up: dds {} domain {}, {} workers, inactivity timeout {} s",
                to_string(cfg.transport.vendor), cfg.transport.domain, cfg.sessions.workers,
                cfg.sessions.inactivity_timeout_s);
 
-  const double interval = cfg.status_interval_s > 0 ? cfg.status_interval_s : 3600.0;
-  timespec ts{static_cast<time_t>(interval),
-              static_cast<long>((interval - static_cast<double>(static_cast<time_t>(interval))) * 1e9)};
+  // Session status topic: every second, write the sessions whose status or
+  // segment changed (and open = false for closed ones); all of them every 5 s.
+  std::map<std::string, SessionStatusMsg> last_status;
+  auto publish_status = [&](bool all) {
+    std::map<std::string, SessionStatusMsg> now;
+    for (const SessionInfo& i : manager.sessions()) {
+      SessionStatusMsg m;
+      m.vehicle_id = i.vehicle_id;
+      m.server_id = cfg.server_id.substr(0, kMaxServerIdLength);
+      m.sensor_profile = i.sensor_profile;
+      m.status = i.status;
+      m.segment = i.segment;
+      m.s_m = i.s_m;
+      m.sigma_s_m = i.sigma_s_m;
+      m.v_mps = i.v_mps;
+      m.x_m = i.x_m;
+      m.y_m = i.y_m;
+      m.samples = i.counters.samples;
+      m.accepted = i.counters.accepted;
+      m.gated = i.counters.gated;
+      m.rejected = i.counters.rejected_total();
+      m.last_sample_t_s = i.last_sample_t_s;
+      m.estimate_latency_s = i.last_latency_s;
+      m.estimate_rate_hz = i.estimate_rate_hz;
+      auto old = last_status.find(m.vehicle_id);
+      const bool changed = old == last_status.end() || old->second.status != m.status ||
+                           old->second.segment != m.segment ||
+                           old->second.estimate_rate_hz != m.estimate_rate_hz;
+      if ((all || changed) && !transport->publish(m)) metrics.count_write_failure();
+      now[m.vehicle_id] = m;
+    }
+    for (auto& [id, m] : last_status)
+      if (!now.count(id)) {
+        m.open = false;
+        if (!transport->publish(m)) metrics.count_write_failure();
+      }
+    last_status = std::move(now);
+  };
+  const timespec tick{1, 0};
+  double next_log = cfg.status_interval_s > 0 ? cfg.status_interval_s : 1e300;
+  double next_full = 5.0;
   for (;;) {
-    const int sig = sigtimedwait(&signals, nullptr, &ts);
+    const int sig = sigtimedwait(&signals, nullptr, &tick);
     if (sig == SIGINT || sig == SIGTERM) {
       spdlog::info("signal {}: draining", sig);
       break;
     }
-    if (cfg.status_interval_s > 0) spdlog::info("status: {}", manager.summary().BriefReport());
+    const double t = uptime();
+    publish_status(t >= next_full);
+    if (t >= next_full) next_full = t + 5.0;
+    if (t >= next_log) {
+      spdlog::info("status: {}", manager.summary().BriefReport());
+      next_log = t + cfg.status_interval_s;
+    }
   }
   accepting = false;
+  ready = false;
+  if (http) http->stop();
   manager.drain_and_stop();
   transport->stop();
   spdlog::info("final: {}; publish failures {}", manager.summary().BriefReport(), publish_failures.load());
@@ -135,6 +258,8 @@ int main(int argc, char** argv) {
   app.add_option("--inactivity-timeout", a.inactivity_timeout_s,
                  "Close sessions silent this long [s] (0: never)");
   app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error")->capture_default_str();
+  app.add_option("--http-port", a.http_port, "Operator HTTP port on loopback (default 8642; 0: any free)");
+  app.add_flag("--no-http", a.no_http, "Disable the operator HTTP endpoint");
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
   try {
     app.parse(argc, argv);

@@ -39,7 +39,7 @@ add_test(NAME cli.map_rejects_bad_file COMMAND terraloc map info --map ${PROJECT
 set_tests_properties(cli.map_rejects_bad_file PROPERTIES WILL_FAIL TRUE)
 
 # Server session manager (no DDS).
-add_executable(terraloc_session_tests server/session_manager_test.cpp)
+add_executable(terraloc_session_tests server/session_manager_test.cpp server/metrics_test.cpp)
 target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
@@ -51,3 +51,8 @@ gtest_discover_tests(terraloc_server_config_tests DISCOVERY_TIMEOUT 60)
 
 # An interrupted study resumes without redoing runs and matches a fresh one.
 add_test(NAME cli.study_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_resume.sh $<TARGET_FILE:terraloc>)
+
+# Operator API documents and configuration keys (no socket, no DDS).
+add_executable(terraloc_ops_tests server/ops_json_test.cpp)
+target_link_libraries(terraloc_ops_tests PRIVATE terraloc_server_config terraloc_ops nlohmann_json::nlohmann_json GTest::gtest_main)
+gtest_discover_tests(terraloc_ops_tests DISCOVERY_TIMEOUT 60)

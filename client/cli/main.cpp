@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   terraloc::cli::register_sim(app);
   terraloc::cli::register_replay(app);
   terraloc::cli::register_load(app);
+  terraloc::cli::register_ctl(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -68,6 +68,39 @@ struct EstimateMsg {
   double nis = 0.0;
 };
 
+/// An operator command for one session (topic terraloc_command).
+enum class CommandKind : std::uint8_t { kReset = 0, kReinitialize = 1, kClose = 2, kSetEstimateRate = 3 };
+
+struct CommandMsg {
+  std::uint64_t request_id = 0;  ///< echoed in the acknowledgement
+  std::string vehicle_id;
+  CommandKind kind = CommandKind::kReset;
+  PositionHint hint;             ///< kReset
+  std::uint64_t seed = 1;        ///< kReinitialize
+  double rate_hz = 0.0;          ///< kSetEstimateRate (0: every sample)
+};
+
+/// The server's reply to one CommandMsg (topic terraloc_command_ack).
+struct CommandAck {
+  std::uint64_t request_id = 0;
+  std::string vehicle_id;
+  bool ok = false;
+  std::string error;  ///< empty when ok; at most kMaxErrorLength characters
+};
+inline constexpr std::size_t kMaxErrorLength = 128;  ///< string<128> in the IDL
+
+/// The server's view of one session (topic terraloc_session_status).
+struct SessionStatusMsg {
+  std::string vehicle_id, server_id, sensor_profile;
+  bool open = true;
+  std::uint8_t status = 0;
+  std::uint32_t segment = kNoSegmentId;
+  double s_m = 0.0, sigma_s_m = 0.0, v_mps = 0.0, x_m = 0.0, y_m = 0.0;
+  std::uint64_t samples = 0, accepted = 0, gated = 0, rejected = 0;
+  double last_sample_t_s = 0.0, estimate_latency_s = 0.0, estimate_rate_hz = 0.0;
+};
+inline constexpr std::size_t kMaxServerIdLength = 64;  ///< string<64> in the IDL
+
 /// True when every string and sequence fits its IDL bound (check before writing).
 inline bool fits_bounds(const SampleMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
@@ -78,6 +111,17 @@ inline bool fits_bounds(const ControlMsg& m) {
 }
 inline bool fits_bounds(const EstimateMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
+}
+
+inline bool fits_bounds(const SessionStatusMsg& m) {
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength &&
+         m.server_id.size() <= kMaxServerIdLength && m.sensor_profile.size() <= kMaxProfileNameLength;
+}
+inline bool fits_bounds(const CommandMsg& m) {
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
+}
+inline bool fits_bounds(const CommandAck& m) {
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength && m.error.size() <= kMaxErrorLength;
 }
 
 }  // namespace terraloc::service

@@ -28,3 +28,45 @@ add_test(NAME client_package_find_package
   COMMAND sh ${PROJECT_SOURCE_DIR}/tests/package/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} $<BOOL:${TERRALOC_SANITIZE}>)
 set_tests_properties(client_package_find_package PROPERTIES
   ENVIRONMENT "CYCLONEDDS_URI=file://${CMAKE_CURRENT_SOURCE_DIR}/cyclone-loopback.xml" TIMEOUT 180)
+
+# Operator HTTP endpoint with a small fleet, both vendors (ports 18761/18762).
+set(port 18761)
+foreach(v cyclone fastdds)
+  add_test(NAME ops.http_endpoints.${v}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_http_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+            ${v} ${domain} ${port} ${CMAKE_CURRENT_BINARY_DIR}/ops-http-${v})
+  set_tests_properties(ops.http_endpoints.${v} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 90 LABELS integration)
+  math(EXPR domain "${domain} + 1")
+  math(EXPR port "${port} + 1")
+endforeach()
+
+# terraloc ctl over DDS (session status + commands), both vendors (ports 18771/18772).
+set(port 18771)
+foreach(v cyclone fastdds)
+  add_test(NAME ops.ctl.${v}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_ctl_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+            ${v} ${domain} ${port} ${CMAKE_CURRENT_BINARY_DIR}/ops-ctl-${v})
+  set_tests_properties(ops.ctl.${v} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS integration)
+  math(EXPR domain "${domain} + 1")
+  math(EXPR port "${port} + 1")
+endforeach()
+
+# ctl across vendors: Fast DDS server, Cyclone ctl and the reverse (ports 18773/18774).
+add_test(NAME ops.ctl.fastdds_server.cyclone_ctl
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_ctl_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          fastdds ${domain} 18773 ${CMAKE_CURRENT_BINARY_DIR}/ops-ctl-fastdds-cyclone cyclone)
+math(EXPR domain "${domain} + 1")
+add_test(NAME ops.ctl.cyclone_server.fastdds_ctl
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_ctl_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          cyclone ${domain} 18774 ${CMAKE_CURRENT_BINARY_DIR}/ops-ctl-cyclone-fastdds fastdds)
+math(EXPR domain "${domain} + 1")
+set_tests_properties(ops.ctl.fastdds_server.cyclone_ctl ops.ctl.cyclone_server.fastdds_ctl PROPERTIES
+  ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS integration)
+
+# Dashboard in headless Chromium (skipped, exit 77, when chromium is absent).
+add_test(NAME ops.dashboard_chromium
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/ops_dashboard_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          cyclone ${domain} 18781 ${CMAKE_CURRENT_BINARY_DIR}/ops-dashboard)
+set_tests_properties(ops.dashboard_chromium PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
+  SKIP_RETURN_CODE 77 LABELS integration)
+math(EXPR domain "${domain} + 1")
