@@ -38,9 +38,11 @@ if command -v promtool >/dev/null; then
   promtool check metrics <"$OUT/metrics.txt" || fail "promtool check metrics"
   echo "promtool check metrics: ok"
 else
-  echo "promtool not installed: format check skipped"
+  fail "promtool not installed (scripts/setup installs the prometheus package)"
 fi
-if command -v prometheus >/dev/null; then
+if ! command -v prometheus >/dev/null; then
+  fail "prometheus not installed (scripts/setup installs it)"
+else
   # A real scrape: Prometheus on PORT+1000 must see the target up with our samples.
   printf "global: {scrape_interval: 1s}\nscrape_configs: [{job_name: terraloc, static_configs: [{targets: ['127.0.0.1:%s']}]}]\n" \
     "$PORT" >"$OUT/prometheus.yml"
@@ -50,13 +52,13 @@ if command -v prometheus >/dev/null; then
   PP=$!
   scraped=0
   for i in $(seq 1 80); do
-    r=$(curl -sf "http://127.0.0.1:$((PORT + 1000))/api/v1/query?query=terraloc_samples_total%7Bverdict%3D%22accepted%22%7D" \
+    r=$(curl -sf "http://127.0.0.1:$((PORT + 1000))/api/v1/query?query=sum(terraloc_sessions_active)" \
         | jq -r '.data.result[0].value[1] // 0' 2>/dev/null)
     [ "${r:-0}" -gt 0 ] 2>/dev/null && { scraped=1; break; }; sleep 0.1
   done
   kill $PP; wait $PP 2>/dev/null
-  [ $scraped -eq 1 ] || fail "Prometheus did not scrape terraloc_samples_total"
-  echo "prometheus scrape: ok ($r accepted samples)"
+  [ $scraped -eq 1 ] || fail "Prometheus returned no series for terraloc_sessions_active"
+  echo "prometheus scrape: ok (terraloc_sessions_active = $r)"
 fi
 id=$(jq -r '.sessions[0].vehicle_id' "$OUT/sessions.json")
 curl -sf "$URL/api/sessions/$id" >"$OUT/session.json" || fail "session $id"
