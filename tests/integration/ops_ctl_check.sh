@@ -6,11 +6,8 @@ set -u
 SERVER=$1 CLI=$2 DDS=$3 DOMAIN=$4 PORT=$5 OUT=$6 CTL_DDS=${7:-$3}  # DDS: server + fleet; CTL_DDS: ctl
 mkdir -p "$OUT"
 CTL="$CLI ctl --dds $CTL_DDS --domain $DOMAIN --url http://127.0.0.1:$PORT --timeout 8"
-SIM=
-fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; [ -n "$SIM" ] && kill "$SIM" 2>/dev/null; exit 1; }
-"$SERVER" --dds "$DDS" --domain "$DOMAIN" --http-port "$PORT" --inactivity-timeout 60 >"$OUT/server.log" 2>&1 &
-SP=$!
-for i in $(seq 1 50); do curl -sf "http://127.0.0.1:$PORT/readyz" >/dev/null && break; sleep 0.1; done
+. "$(dirname "$0")/ops_lib.sh"
+start_server
 "$CLI" sim --vehicles 3 --duration 20 --dds "$DDS" --domain "$DOMAIN" --json >"$OUT/sim.json" 2>"$OUT/sim.err" &
 SIM=$!
 for i in $(seq 1 100); do

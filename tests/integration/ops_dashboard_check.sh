@@ -7,13 +7,10 @@ set -u
 SERVER=$1 CLI=$2 DDS=$3 DOMAIN=$4 PORT=$5 OUT=$6
 mkdir -p "$OUT"
 URL=http://127.0.0.1:$PORT
-SIM=
-fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; [ -n "$SIM" ] && kill "$SIM" 2>/dev/null; exit 1; }
+. "$(dirname "$0")/ops_lib.sh"
 CHROME=$(command -v chromium || command -v chromium-browser || true)
 [ -n "$CHROME" ] || { echo "chromium not installed: skipped"; exit 77; }
-"$SERVER" --dds "$DDS" --domain "$DOMAIN" --http-port "$PORT" --inactivity-timeout 60 >"$OUT/server.log" 2>&1 &
-SP=$!
-for i in $(seq 1 50); do curl -sf "$URL/readyz" >/dev/null && break; sleep 0.1; done
+start_server
 "$CLI" sim --vehicles 4 --duration 30 --dds "$DDS" --domain "$DOMAIN" --json >"$OUT/sim.json" 2>"$OUT/sim.err" &
 SIM=$!
 for i in $(seq 1 100); do

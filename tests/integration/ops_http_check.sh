@@ -7,11 +7,8 @@ set -u
 SERVER=$1 CLI=$2 DDS=$3 DOMAIN=$4 PORT=$5 OUT=$6
 mkdir -p "$OUT"
 URL=http://127.0.0.1:$PORT
-SIM=
-fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; [ -n "$SIM" ] && kill "$SIM" 2>/dev/null; exit 1; }
-"$SERVER" --dds "$DDS" --domain "$DOMAIN" --http-port "$PORT" --inactivity-timeout 60 >"$OUT/server.log" 2>&1 &
-SP=$!
-for i in $(seq 1 50); do curl -sf "$URL/readyz" >/dev/null && break; sleep 0.1; done
+. "$(dirname "$0")/ops_lib.sh"
+start_server
 curl -sf "$URL/healthz" | grep -q ok || fail "healthz"
 curl -sf "$URL/readyz" | grep -q ready || fail "readyz"
 "$CLI" sim --vehicles 4 --duration 12 --dds "$DDS" --domain "$DOMAIN" --json >"$OUT/sim.json" 2>"$OUT/sim.err" &
