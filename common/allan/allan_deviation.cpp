@@ -123,21 +123,27 @@ void attach_intervals(AllanCurve& c, std::size_t n_samples) {
 
 }  // namespace
 
-Result<AllanCurve> overlapping_adev(const std::vector<double>& rate, double dt_s, const AllanOptions& opt) {
+namespace {
+
+/// The shared frame of both estimators: validate, cumulate the angle, walk
+/// the τ grid; `fill(theta, m, point)` sets the point's terms and returns the
+/// sum of squared second differences, AVAR = sum / (2 τ² terms).
+template <typename Fill>
+Result<AllanCurve> allan_curve(const std::vector<double>& rate, double dt_s, const AllanOptions& opt,
+                               bool overlapping, Fill&& fill) {
   if (auto ok = check_input(rate, dt_s, opt); !ok) return Error{ok.error()};
   const std::vector<double> theta = cumulative_angle(rate, dt_s);
   const std::size_t L = rate.size();
   AllanCurve c;
   c.dt_s = dt_s;
-  c.overlapping = true;
+  c.overlapping = overlapping;
   c.confidence_level = opt.confidence_level;
   for (std::size_t m : tau_grid(L, dt_s, opt)) {
     AllanPoint p;
     p.m = m;
     p.tau_s = static_cast<double>(m) * dt_s;
-    p.terms = L + 1 - 2 * m;
     p.clusters = L / m;
-    const long double s = sum_second_differences(theta.data(), m, p.terms);
+    const long double s = fill(theta, m, p);
     const long double tau = p.tau_s;
     p.adev = static_cast<double>(std::sqrt(s / (2.0L * tau * tau * static_cast<long double>(p.terms))));
     c.points.push_back(p);
@@ -146,32 +152,27 @@ Result<AllanCurve> overlapping_adev(const std::vector<double>& rate, double dt_s
   return c;
 }
 
+}  // namespace
+
+Result<AllanCurve> overlapping_adev(const std::vector<double>& rate, double dt_s, const AllanOptions& opt) {
+  const std::size_t L = rate.size();
+  return allan_curve(rate, dt_s, opt, true, [L](const std::vector<double>& theta, std::size_t m, AllanPoint& p) {
+    p.terms = L + 1 - 2 * m;
+    return sum_second_differences(theta.data(), m, p.terms);
+  });
+}
+
 Result<AllanCurve> non_overlapping_adev(const std::vector<double>& rate, double dt_s,
                                         const AllanOptions& opt) {
-  if (auto ok = check_input(rate, dt_s, opt); !ok) return Error{ok.error()};
-  const std::vector<double> theta = cumulative_angle(rate, dt_s);
-  const std::size_t L = rate.size();
-  AllanCurve c;
-  c.dt_s = dt_s;
-  c.overlapping = false;
-  c.confidence_level = opt.confidence_level;
-  for (std::size_t m : tau_grid(L, dt_s, opt)) {
-    AllanPoint p;
-    p.m = m;
-    p.tau_s = static_cast<double>(m) * dt_s;
-    p.clusters = L / m;
+  return allan_curve(rate, dt_s, opt, false, [](const std::vector<double>& theta, std::size_t m, AllanPoint& p) {
     p.terms = p.clusters - 1;
     long double s = 0.0L;
     for (std::size_t j = 0; j + 1 < p.clusters; ++j) {
       const double d = theta[(j + 2) * m] - 2.0 * theta[(j + 1) * m] + theta[j * m];
       s += static_cast<long double>(d) * d;
     }
-    const long double tau = p.tau_s;
-    p.adev = static_cast<double>(std::sqrt(s / (2.0L * tau * tau * static_cast<long double>(p.terms))));
-    c.points.push_back(p);
-  }
-  attach_intervals(c, L);
-  return c;
+    return s;
+  });
 }
 
 std::vector<double> local_slopes(const AllanCurve& curve) {
