@@ -17,8 +17,8 @@ IDLE_LIMIT_S=${IDLE_LIMIT_S:-90}
 VENDORS=${VENDORS:-cyclone fastdds}
 DOMAIN_BASE=${DOMAIN_BASE:-71}
 mkdir -p "$OUT"
-export CYCLONEDDS_URI=file://$ROOT/tests/integration/cyclone-loopback.xml
-export FASTRTPS_DEFAULT_PROFILES_FILE=$ROOT/tests/integration/fastdds-loopback.xml
+export CYCLONEDDS_URI=file://$ROOT/deploy/dds/cyclone-loopback.xml
+export FASTRTPS_DEFAULT_PROFILES_FILE=$ROOT/deploy/dds/fastdds-loopback.xml
 SERVER=$BUILD/bin/terraloc-server
 LOAD=$BUILD/bin/terraloc
 SRV_PID=

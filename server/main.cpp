@@ -2,6 +2,7 @@
 // transport; runs until SIGINT/SIGTERM, then drains the queues and exits.
 #include <signal.h>
 #include <spdlog/spdlog.h>
+#include <systemd/sd-daemon.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -24,13 +25,14 @@ using namespace terraloc;
 using namespace terraloc::service;
 
 struct Args {
-  std::string map, dds, config;
+  std::string map, dds, config, http_address, server_id;
   int domain = -1;
   int workers = -1;
   double inactivity_timeout_s = -1;
   int http_port = -1;
   bool no_http = false;
   bool print_config = false;
+  bool check_config = false;
   std::string log_level = "info";
 };
 
@@ -58,6 +60,8 @@ int run(const Args& a, const sigset_t& signals) {
   if (a.inactivity_timeout_s >= 0) cfg.sessions.inactivity_timeout_s = a.inactivity_timeout_s;
   if (a.http_port >= 0) cfg.http.port = a.http_port;
   if (a.no_http) cfg.http.enabled = false;
+  if (!a.http_address.empty()) cfg.http.address = a.http_address;
+  if (!a.server_id.empty()) cfg.server_id = a.server_id;
   if (cfg.server_id.empty()) {
     char host[128] = {};
     gethostname(host, sizeof host - 1);
@@ -77,6 +81,14 @@ int run(const Args& a, const sigset_t& signals) {
   }
   spdlog::info("map {}: {} segments, {:.1f} km", cfg.map, map->segment_count(),
                map->total_length_m() / 1000.0);
+  if (a.check_config) {
+    std::printf("configuration ok: %s; map %s (%zu segments, %.1f km); dds %s domain %u; http %s\n",
+                a.config.empty() ? "defaults" : a.config.c_str(), cfg.map.c_str(), map->segment_count(),
+                map->total_length_m() / 1000.0, std::string(to_string(cfg.transport.vendor)).c_str(),
+                static_cast<unsigned>(cfg.transport.domain),
+                cfg.http.enabled ? (cfg.http.address + ":" + std::to_string(cfg.http.port)).c_str() : "off");
+    return 0;
+  }
 
   // Owned here, destroyed in reverse order: transport last-created, first-stopped.
   std::unique_ptr<Transport> transport = make_transport(cfg.transport);
@@ -170,6 +182,12 @@ int run(const Args& a, const sigset_t& signals) {
   spdlog::info("terraloc-server up: dds {} domain {}, {} workers, inactivity timeout {} s",
                to_string(cfg.transport.vendor), cfg.transport.domain, cfg.sessions.workers,
                cfg.sessions.inactivity_timeout_s);
+  // systemd (Type=notify): ready once the map is loaded, DDS is up and the
+  // operator endpoint listens; a no-op when not started by systemd.
+  sd_notify(0, "READY=1\nSTATUS=tracking, 0 sessions");
+  std::uint64_t watchdog_us = 0;
+  const bool watchdog = sd_watchdog_enabled(0, &watchdog_us) > 0;
+  double next_watchdog = 0.0;
 
   // Session status topic: every second, write the sessions whose status or
   // segment changed (and open = false for closed ones); all of them every 5 s.
@@ -225,7 +243,14 @@ int run(const Args& a, const sigset_t& signals) {
       spdlog::info("status: {}", manager.summary().BriefReport());
       next_log = t + cfg.status_interval_s;
     }
+    if (watchdog && t >= next_watchdog) {
+      // The main loop runs once a second; systemd restarts the service when
+      // it stops ticking for WatchdogSec.
+      sd_notifyf(0, "WATCHDOG=1\nSTATUS=tracking, %zu sessions", manager.sessions().size());
+      next_watchdog = t + static_cast<double>(watchdog_us) * 0.5e-6;
+    }
   }
+  sd_notify(0, "STOPPING=1");
   accepting = false;
   ready = false;
   if (http) http->stop();
@@ -259,8 +284,12 @@ int main(int argc, char** argv) {
                  "Close sessions silent this long [s] (0: never)");
   app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error")->capture_default_str();
   app.add_option("--http-port", a.http_port, "Operator HTTP port on loopback (default 8642; 0: any free)");
+  app.add_option("--http-address", a.http_address, "Operator HTTP bind address (default 127.0.0.1)");
   app.add_flag("--no-http", a.no_http, "Disable the operator HTTP endpoint");
+  app.add_option("--server-id", a.server_id, "Server id reported in status and API (default <hostname>-<pid>)");
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
+  app.add_flag("--check-config", a.check_config,
+               "Validate the configuration and load the map, print a summary and exit (0: ok, 2: error)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

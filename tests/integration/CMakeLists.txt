@@ -6,8 +6,8 @@ target_link_libraries(terraloc_loopback_check PRIVATE terraloc::client terraloc:
 add_dependencies(terraloc_loopback_check terraloc-server)
 
 set(LOOPBACK_ENV
-  "CYCLONEDDS_URI=file://${CMAKE_CURRENT_SOURCE_DIR}/cyclone-loopback.xml"
-  "FASTRTPS_DEFAULT_PROFILES_FILE=${CMAKE_CURRENT_SOURCE_DIR}/fastdds-loopback.xml")
+  "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/dds/cyclone-loopback.xml"
+  "FASTRTPS_DEFAULT_PROFILES_FILE=${PROJECT_SOURCE_DIR}/deploy/dds/fastdds-loopback.xml")
 set(domain 61)
 foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cyclone")
   list(GET pair 0 srv)
@@ -27,7 +27,7 @@ add_test(NAME common_has_no_dds COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_com
 add_test(NAME client_package_find_package
   COMMAND sh ${PROJECT_SOURCE_DIR}/tests/package/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} $<BOOL:${TERRALOC_SANITIZE}>)
 set_tests_properties(client_package_find_package PROPERTIES
-  ENVIRONMENT "CYCLONEDDS_URI=file://${CMAKE_CURRENT_SOURCE_DIR}/cyclone-loopback.xml" TIMEOUT 180)
+  ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/dds/cyclone-loopback.xml" TIMEOUT 180)
 
 # Operator HTTP endpoint with a small fleet, both vendors (ports 18761/18762).
 set(port 18761)
@@ -70,3 +70,27 @@ add_test(NAME ops.dashboard_chromium
 set_tests_properties(ops.dashboard_chromium PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
   SKIP_RETURN_CODE 77 LABELS integration)
 math(EXPR domain "${domain} + 1")
+
+# deploy/: lint, systemd-analyze verify, the deployed config, manifests vs
+# config, Dockerfile runtime packages; sd_notify readiness; and every DDS
+# configuration file of deploy/dds loaded by the real libraries
+# (domains 160-165, ports 18860-18865).
+add_test(NAME deploy.files
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/deploy_check.sh ${PROJECT_SOURCE_DIR}
+          $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc> ${CMAKE_CURRENT_BINARY_DIR}/deploy-files)
+set_tests_properties(deploy.files PROPERTIES TIMEOUT 60 LABELS deploy)
+add_test(NAME deploy.sd_notify
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/sd_notify_check.py $<TARGET_FILE:terraloc-server>
+          ${PROJECT_SOURCE_DIR}/deploy/config/terraloc-server.yaml 160 18860 ${CMAKE_CURRENT_BINARY_DIR}/deploy-notify)
+set_tests_properties(deploy.sd_notify PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 60 LABELS "deploy;integration")
+set(domain 161)
+set(port 18861)
+foreach(mode cyclone-unicast fastdds-unicast mixed-unicast discovery-server)
+  add_test(NAME deploy.dds.${mode}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/deploy_dds_check.sh ${mode} ${PROJECT_SOURCE_DIR}
+            $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc> ${domain} ${port}
+            ${CMAKE_CURRENT_BINARY_DIR}/deploy-dds-${mode})
+  set_tests_properties(deploy.dds.${mode} PROPERTIES TIMEOUT 120 LABELS "deploy;integration")
+  math(EXPR domain "${domain} + 1")
+  math(EXPR port "${port} + 1")
+endforeach()

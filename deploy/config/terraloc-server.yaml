@@ -1,0 +1,41 @@
+# terraloc-server configuration for a deployed server (systemd unit, container
+# image, Kubernetes StatefulSet all read this one file; the tests load it too:
+# tests/integration/deploy_check.sh). Every key is optional; unknown keys and
+# wrong types are refused at start with the key named. Keys: docs/SERVICE.md.
+# Check a changed copy with:  terraloc-server --config FILE --check-config
+
+# The region's terrain attitude database (terraloc map synth|import-survey);
+# "builtin" is the embedded 3x3-block demonstration network.
+map: builtin
+
+# Empty: "<hostname>-<pid>"; in Kubernetes the pod name is passed with
+# --server-id (stable across restarts of a StatefulSet pod).
+server_id: ""
+
+dds:
+  vendor: cyclone          # cyclone | fastdds (clients may use either)
+  domain: 0
+  history_depth: 1000
+  take_batch: 512
+  control_depth: 16
+  # One instance per vehicle on each writer; sized above the vehicles one
+  # server sustains (docs/PERFORMANCE.md: ~600 at 100 Hz on 2 cores).
+  writer_max_instances: 2000
+
+sessions:
+  workers: 2
+  queue_capacity: 16384
+  inactivity_timeout_s: 30
+  open_on_first_sample: true
+  default_sensor: HG1700
+  default_mode: direct
+  default_rate_hz: 100
+
+status_interval_s: 30
+
+http:
+  enabled: true
+  # Probes and Prometheus scrape this port. Bind to the pod / host address in
+  # production; the tests override it with --http-address 127.0.0.1.
+  address: 0.0.0.0
+  port: 8642
