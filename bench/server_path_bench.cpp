@@ -4,6 +4,8 @@
 // included: the generated IDL types are private to terraloc_dds.
 #include <benchmark/benchmark.h>
 
+#include <malloc.h>
+
 #include <atomic>
 #include <cmath>
 #include <thread>
@@ -117,6 +119,46 @@ BENCHMARK(BM_ServerPath)
     ->Args({1000, 2})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
+
+/// Heap held per idle session (known start, no samples yet): malloc'd bytes
+/// in use (mallinfo2) before and after opening range(0) sessions, divided by
+/// the count. Excludes DDS (instances in readers/writers) — see
+/// docs/PERFORMANCE.md for the whole-process RSS per session.
+void BM_IdleSessionHeap(benchmark::State& state) {
+  const auto n = static_cast<std::size_t>(state.range(0));
+  const Replay& rp = bench_replay();
+  const auto& t0 = rp.drive.samples.front();
+  double per_session = 0.0;
+  mallopt(M_ARENA_MAX, 1);  // worker threads allocate in the main arena: mallinfo2 sees it all
+  for (auto _ : state) {
+    std::atomic<std::size_t> events{0};
+    service::SessionManagerOptions o;
+    o.workers = 2;
+    o.inactivity_timeout_s = 0;
+    auto mgr = std::make_unique<service::SessionManager>(bench_map(), SensorCatalog::builtin(), o,
+                                                         [&](const EstimateMsg&) { events.fetch_add(1); });
+    malloc_trim(0);
+    const std::size_t before = mallinfo2().uordblks;
+    for (std::size_t i = 0; i < n; ++i) {
+      ControlMsg m;
+      m.vehicle_id = "idle-vehicle-" + std::to_string(i);
+      m.kind = ControlKind::kOpen;
+      m.sensor_profile = "HG1700";
+      m.t0_s = t0.t_s - 0.01;
+      m.hint = service::PositionHint{t0.segment, t0.s_m, 1.0, t0.v_mps, 0.5};
+      mgr->submit(std::move(m));
+    }
+    wait_for(events, n);
+    const std::size_t after = mallinfo2().uordblks;
+    per_session = (static_cast<double>(after) - static_cast<double>(before)) / static_cast<double>(n);
+    state.PauseTiming();
+    mgr->drain_and_stop();
+    mgr.reset();
+    state.ResumeTiming();
+  }
+  state.counters["heap_bytes_per_session"] = per_session;
+}
+BENCHMARK(BM_IdleSessionHeap)->Arg(10000)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace terraloc

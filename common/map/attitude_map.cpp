@@ -120,4 +120,33 @@ std::size_t AttitudeMap::memory_bytes() const {
   return b;
 }
 
+void AttitudeMap::compute_detail_stats() {
+  // Sampled over the network with a deterministic stride (at most 20,000
+  // points per statistic): the variance of the map detail a box filter of
+  // width w removes, and how fast pitch changes along the road.
+  for (std::size_t k = 0; k < DetailStats::kWidths; ++k) {
+    const double w = static_cast<double>(std::size_t{1} << k);
+    double acc = 0.0;
+    std::size_t n = 0;
+    for (SegmentId id = 0; id < segment_count() && n < 20000; ++id) {
+      const double len = segment(id).length_m;
+      for (double s = 0.5 * w; s < len - 0.5 * w && n < 20000; s += 7.3) {
+        const double d = pitch(id, s).value_deg - pitch_box_mean(id, s, w);
+        acc += d * d;
+        ++n;
+      }
+    }
+    detail_stats_.width_m[k] = w;
+    detail_stats_.variance_deg2[k] = n > 0 ? acc / static_cast<double>(n) : 0.0;
+  }
+  double acc = 0.0;
+  std::size_t n = 0;
+  for (SegmentId id = 0; id < segment_count() && n < 20000; ++id)
+    for (double s = 0.0; s + 1.0 < segment(id).length_m && n < 20000; s += 7.3, ++n) {
+      const double d = pitch(id, s + 1.0).value_deg - pitch(id, s).value_deg;
+      acc += d * d;
+    }
+  detail_stats_.pitch_change_per_m = n > 0 && acc > 0 ? std::sqrt(acc / static_cast<double>(n)) : 0.1;
+}
+
 }  // namespace terraloc

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -98,6 +99,16 @@ class AttitudeMap {
   /// Heap bytes held by the map's arrays (capacity, not just size).
   std::size_t memory_bytes() const;
 
+  /// Roughness statistics of the pitch profiles, computed once when the map
+  /// is built (MapBuilder::build), so every tracker on the map shares them.
+  struct DetailStats {
+    static constexpr std::size_t kWidths = 7;
+    std::array<double, kWidths> width_m{};        ///< box widths 1, 2, 4 … 64 m
+    std::array<double, kWidths> variance_deg2{};  ///< variance of pitch − box mean of that width
+    double pitch_change_per_m = 0.1;              ///< RMS pitch change over 1 m [deg/m]
+  };
+  const DetailStats& detail_stats() const { return detail_stats_; }
+
  private:
   friend class MapBuilder;
   static constexpr std::uint64_t kNoOffset = ~std::uint64_t{0};
@@ -116,6 +127,8 @@ class AttitudeMap {
   /// ∫_0^s pitch du for the interpolant, s already clamped.
   double pitch_integral(const SegData& d, double spacing, double s) const;
   ProfileSample interpolate(const float* v, const SegData& d, double s_m, double length) const;
+  /// Fills detail_stats_ from the finished profiles.
+  void compute_detail_stats();
 
   GeoOrigin origin_;
   double nominal_spacing_m_ = 0.5;
@@ -130,6 +143,7 @@ class AttitudeMap {
   std::vector<float> roll_;
   std::vector<Eigen::Vector2d> poly_;
   std::vector<double> poly_s_;  ///< cumulative polyline arc length per point
+  DetailStats detail_stats_;
 };
 
 }  // namespace terraloc

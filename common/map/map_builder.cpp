@@ -180,6 +180,7 @@ Result<AttitudeMap> MapBuilder::build() {
   AttitudeMap out = std::move(m_);
   m_ = AttitudeMap{};
   deferred_error_.clear();
+  out.compute_detail_stats();
   return out;
 }
 

@@ -55,35 +55,17 @@ bool TrackerOptions::IsValid(std::string* why) const {
 }
 
 TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts) : map_(&map), o_(opts) {
-  // Room for every hypothesis times the widest junction: branching never allocates.
-  hyps_.reserve(8 * (o_.max_hypotheses + 1));
-  // Variance of the map detail a box filter of width w removes, per scale,
-  // sampled over the network (deterministic stride): the extra measurement
-  // noise of comparing raw attitude with the coarse map.
-  for (double w = 1.0; w <= 64.0; w *= 2.0) {
-    double acc = 0.0;
-    std::size_t n = 0;
-    for (SegmentId id = 0; id < map.segment_count() && n < 20000; ++id) {
-      const double len = map.segment(id).length_m;
-      for (double s = 0.5 * w; s < len - 0.5 * w && n < 20000; s += 7.3) {
-        const double d = map.pitch(id, s).value_deg - map.pitch_box_mean(id, s, w);
-        acc += d * d;
-        ++n;
-      }
-    }
-    detail_scales_.push_back(w);
-    detail_var_.push_back(n > 0 ? acc / static_cast<double>(n) : 0.0);
-  }
-  // How fast the attitude changes along the road: sets how long a pull-away
-  // takes to show in the standstill test.
-  double acc = 0.0;
-  std::size_t n = 0;
-  for (SegmentId id = 0; id < map.segment_count() && n < 20000; ++id)
-    for (double s = 0.0; s + 1.0 < map.segment(id).length_m && n < 20000; s += 7.3, ++n) {
-      const double d = map.pitch(id, s + 1.0).value_deg - map.pitch(id, s).value_deg;
-      acc += d * d;
-    }
-  if (n > 0 && acc > 0) pitch_change_per_m_ = std::sqrt(acc / static_cast<double>(n));
+  // Hypotheses grow on the first junction (and stay at their peak): an idle
+  // session holds one. Reserving for every branch up front cost ~31 kB per
+  // session (bench BM_IdleSessionHeap).
+  hyps_.reserve(2);
+  // Map detail variance per box width (the extra measurement noise of
+  // comparing raw attitude with the coarse map) and the pitch change per
+  // metre: properties of the map, computed once when it was built.
+  const AttitudeMap::DetailStats& st = map.detail_stats();
+  detail_scales_.assign(st.width_m.begin(), st.width_m.end());
+  detail_var_.assign(st.variance_deg2.begin(), st.variance_deg2.end());
+  pitch_change_per_m_ = st.pitch_change_per_m;
 }
 
 void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
