@@ -5,7 +5,10 @@
 # Bounded: every step has a count and a time limit (whole script < 10 min).
 #
 #   bench/load_table.sh [BUILD_DIR] [OUT_DIR]
-#   LEVELS=50,100,200,500,1000,2000 SECONDS_PER_LEVEL=5 IDLE_SESSIONS=100000 IDLE_LIMIT_S=90 VENDORS="cyclone fastdds"
+#   LEVELS=50,100,200,500,1000,2000 SECONDS_PER_LEVEL=5 IDLE_SESSIONS=100000 IDLE_LIMIT_S=90
+#   VENDORS="cyclone cyclone-batch fastdds"   (cyclone-batch: Cyclone with
+#   <Internal><WriteBatch>true</WriteBatch></Internal> on server and client,
+#   both flushing after each burst; its idle-session run is skipped: same memory)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${1:-$ROOT/build}
@@ -14,10 +17,11 @@ LEVELS=${LEVELS:-50,100,200,500,1000,2000}
 SECONDS_PER_LEVEL=${SECONDS_PER_LEVEL:-5}
 IDLE_SESSIONS=${IDLE_SESSIONS:-100000}
 IDLE_LIMIT_S=${IDLE_LIMIT_S:-90}
-VENDORS=${VENDORS:-cyclone fastdds}
+VENDORS=${VENDORS:-cyclone cyclone-batch fastdds}
 DOMAIN_BASE=${DOMAIN_BASE:-71}
 mkdir -p "$OUT"
-export CYCLONEDDS_URI=file://$ROOT/deploy/dds/cyclone-loopback.xml
+CYCLONE_BASE=file://$ROOT/deploy/dds/cyclone-loopback.xml
+export CYCLONEDDS_URI=$CYCLONE_BASE
 export FASTRTPS_DEFAULT_PROFILES_FILE=$ROOT/deploy/dds/fastdds-loopback.xml
 SERVER=$BUILD/bin/terraloc-server
 LOAD=$BUILD/bin/terraloc
@@ -48,21 +52,29 @@ stop_server() {
 
 d=$DOMAIN_BASE
 for v in $VENDORS; do
+  dds=${v%%-*}
+  if [[ $v == *-batch ]]; then
+    export CYCLONEDDS_URI="$CYCLONE_BASE,<Internal><WriteBatch>true</WriteBatch></Internal>"
+  else
+    export CYCLONEDDS_URI=$CYCLONE_BASE
+  fi
   echo "== $v: load ramp (levels $LEVELS, ${SECONDS_PER_LEVEL} s each)" >&2
-  start_server "$v" "$d" "$OUT/server-$v-ramp.log"
-  timeout 150 "$LOAD" load --dds "$v" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
+  start_server "$dds" "$d" "$OUT/server-$v-ramp.log"
+  timeout 150 "$LOAD" load --dds "$dds" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
     --server-pid "$SRV_PID" --writer-max-instances 110000 --json > "$OUT/load-$v.json" || echo "load $v failed: $?" >&2
   stop_server
   d=$((d + 1))
+  [[ $v == *-batch ]] && continue
   echo "== $v: idle sessions (up to $IDLE_SESSIONS, ${IDLE_LIMIT_S} s)" >&2
-  start_server "$v" "$d" "$OUT/server-$v-idle.log"
-  timeout $((IDLE_LIMIT_S + 60)) "$LOAD" load --dds "$v" --domain "$d" --idle-sessions "$IDLE_SESSIONS" \
+  start_server "$dds" "$d" "$OUT/server-$v-idle.log"
+  timeout $((IDLE_LIMIT_S + 60)) "$LOAD" load --dds "$dds" --domain "$d" --idle-sessions "$IDLE_SESSIONS" \
     --idle-step 2000 --time-limit "$IDLE_LIMIT_S" --server-pid "$SRV_PID" --writer-max-instances 110000 --json \
     > "$OUT/idle-$v.json" || echo "idle $v failed: $?" >&2
   stop_server
   d=$((d + 1))
 done
 
+export CYCLONEDDS_URI=$CYCLONE_BASE
 echo "== ddsperf reference (Cyclone, loopback)" >&2
 timeout 20 ddsperf -i "$d" -D 12 sub > "$OUT/ddsperf-sub.txt" 2>&1 &
 SUB=$!
@@ -108,6 +120,9 @@ for v in vendors:
                       + (f" saturated: {L['why_saturated']}" if L["saturated"] else ""))
     except Exception as e:
         md.append(f"| {v} | load run failed: {e} |")
+    if v.endswith("-batch"):
+        table["vendors"][v] = entry
+        continue
     try:
         entry["idle"] = json.load(open(f"{out}/idle-{v}.json"))
     except Exception as e:
@@ -117,6 +132,8 @@ md.append("")
 md.append("| server | idle sessions held | stop reason | RSS growth per 1,000 idle sessions |")
 md.append("|---|---|---|---|")
 for v in vendors:
+    if v.endswith("-batch"):
+        continue
     i = table["vendors"][v]["idle"]
     if "error" in i:
         md.append(f"| {v} | failed: {i['error']} | | |")

@@ -119,6 +119,7 @@ int run(const Args& a, const sigset_t& signals) {
     if (!accepting) return;
     for (auto& m : batch) manager.submit(std::move(m));
   });
+  manager.set_batch_done([&] { transport->flush(); });
   manager.set_ack_sink([&](const CommandAck& ack) {
     CommandAck out = ack;
     if (out.error.size() > kMaxErrorLength) out.error.resize(kMaxErrorLength);

@@ -237,6 +237,7 @@ void run_ramp(const LoadArgs& a) {
           }
           r.sent++;
         }
+        conn->flush();  // one burst per slot (Cyclone write batching, when configured)
       }
     }
     const auto t_sent = Clock::now();

@@ -125,6 +125,7 @@ void run_sim(const SimArgs& a) {
   for (std::size_t k = 0; k < n_samples; ++k) {
     for (std::size_t i = 0; i < fleet.size(); ++i)
       if (k < fleet[i].readings.size() && !clients[i]->publish(fleet[i].readings[k])) publish_failures++;
+    conn->flush();
     const auto now = Clock::now();
     if (tty && now >= next_table) {
       live_table(map, fleet, inbox, clients, std::chrono::duration<double>(now - t0).count());

@@ -108,6 +108,12 @@ class CycloneTransport final : public Transport {
     cyclone::to_idl(m, s);
     return dds_write(w_cmd_, &s) == DDS_RETCODE_OK;
   }
+  void flush() override {
+    // The role's high-rate writer: estimates on a server, attitude on a client.
+    if (w_est_ > 0) dds_write_flush(w_est_);
+    if (w_att_ > 0) dds_write_flush(w_att_);
+  }
+
   bool publish(const CommandAck& m) override {
     if (w_ack_ <= 0 || !fits_bounds(m)) return false;
     terraloc_CommandAck s;

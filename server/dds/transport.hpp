@@ -83,6 +83,12 @@ class Transport {
   virtual bool publish(const CommandMsg& m) = 0;
   virtual bool publish(const CommandAck& m) = 0;
 
+  /// Sends what the vendor's write batching holds back (Cyclone
+  /// `<Internal><WriteBatch>true</WriteBatch></Internal>`: many samples per
+  /// datagram until flushed). Thread-safe; cheap when nothing is pending;
+  /// a no-op for Fast DDS.
+  virtual void flush() {}
+
   /// True once every writer of the role has a matched reader and every
   /// reader a matched writer (polls until `timeout`).
   bool wait_matched(std::chrono::milliseconds timeout);

@@ -173,6 +173,7 @@ void SessionManager::run_shard(Shard& s) {
       control = control || !std::holds_alternative<SampleMsg>(it);
       std::visit([&](auto& m) { handle(s, m); }, it);
     }
+    if (batch_done_) batch_done_();
     const auto now = Clock::now();
     if (now >= next_expiry) {
       expire_idle(s, now);

@@ -72,6 +72,10 @@ class SessionManager {
   bool submit(CommandMsg m);
   /// Set before the first command is submitted.
   void set_ack_sink(AckSink sink) { ack_sink_ = std::move(sink); }
+  /// Called on a worker thread after it has answered every message it took
+  /// from its queue at once (the transport flushes batched writes there).
+  /// Set before the first message is submitted.
+  void set_batch_done(std::function<void()> f) { batch_done_ = std::move(f); }
 
   /// Operator view of every open session, at most ~250 ms old, sorted by id.
   std::vector<SessionInfo> sessions() const;
@@ -110,6 +114,7 @@ class SessionManager {
   SessionManagerOptions o_;
   EstimateSink sink_;
   AckSink ack_sink_;
+  std::function<void()> batch_done_;
   ServerMetrics* metrics_;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::atomic<bool> stopped_{false};

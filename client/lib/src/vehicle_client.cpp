@@ -81,6 +81,7 @@ bool ConnectionOptions::IsValid(std::string* why) const {
 }
 
 Connection::Connection(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+void Connection::flush() { impl_->transport->flush(); }
 Connection::~Connection() {
   if (impl_ && impl_->transport) impl_->transport->stop();
 }

@@ -79,6 +79,11 @@ class Connection {
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
 
+  /// Sends samples held back by the DDS vendor's write batching (Cyclone
+  /// `Internal/WriteBatch` in CYCLONEDDS_URI); call after publishing a burst
+  /// of vehicles' samples. Cheap when batching is off.
+  void flush();
+
   struct Impl;
 
  private:
