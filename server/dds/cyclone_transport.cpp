@@ -165,6 +165,12 @@ class CycloneTransport final : public Transport {
   dds_entity_t make_writer(dds_entity_t topic, int32_t depth) {
     Qos q;
     common_qos(q.q, o_, depth);
+    // Volatile writers keep all unacknowledged samples, bounded by the same
+    // resource limits (depth per instance). Cyclone gives a keep-last writer
+    // an index of `depth` slots per instance — 8 kB per vehicle at depth
+    // 1000, most of an idle session's memory (heaptrack); keep-all has none,
+    // and never overwrites an unacknowledged sample either.
+    dds_qset_history(q.q, DDS_HISTORY_KEEP_ALL, 0);
     dds_qset_resource_limits(q.q, o_.writer_max_instances * depth, o_.writer_max_instances, depth);
     return dds_create_writer(pp_, topic, q.q, nullptr);
   }
