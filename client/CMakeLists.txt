@@ -8,10 +8,11 @@ add_library(terraloc_cli_support STATIC
   cli/study_report.cpp
   cli/sensor_options.cpp
   cli/map_source.cpp
+  cli/security_options.cpp
 )
 target_include_directories(terraloc_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_cli_support
-  PUBLIC terraloc::common CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+  PUBLIC terraloc::common terraloc::client CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 
 add_executable(terraloc
   cli/main.cpp

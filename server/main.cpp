@@ -25,6 +25,7 @@ using namespace terraloc::service;
 
 struct Args {
   std::string map, dds, config;
+  std::string security_dir, identity = "server";
   int domain = -1;
   int workers = -1;
   double inactivity_timeout_s = -1;
@@ -54,6 +55,7 @@ int run(const Args& a, const sigset_t& signals) {
     cfg.transport.vendor = *v;
   }
   if (a.domain >= 0) cfg.transport.domain = static_cast<std::uint32_t>(a.domain);
+  if (!a.security_dir.empty()) cfg.transport.security = SecurityFiles::from_directory(a.security_dir, a.identity);
   if (a.workers >= 0) cfg.sessions.workers = static_cast<std::size_t>(a.workers);
   if (a.inactivity_timeout_s >= 0) cfg.sessions.inactivity_timeout_s = a.inactivity_timeout_s;
   if (a.http_port >= 0) cfg.http.port = a.http_port;
@@ -167,9 +169,11 @@ int run(const Args& a, const sigset_t& signals) {
     }
     spdlog::info("operator endpoint http://{}:{}/", cfg.http.address, http->port());
   }
-  spdlog::info("terraloc-server up: dds {} domain {}, {} workers, inactivity timeout {} s",
-               to_string(cfg.transport.vendor), cfg.transport.domain, cfg.sessions.workers,
-               cfg.sessions.inactivity_timeout_s);
+  spdlog::info("terraloc-server up: dds {} domain {}{}, {} workers, inactivity timeout {} s",
+               to_string(cfg.transport.vendor), cfg.transport.domain,
+               cfg.transport.security.enabled() ? " secured (" + cfg.transport.security.identity_certificate + ")"
+                                                : std::string(" unsecured"),
+               cfg.sessions.workers, cfg.sessions.inactivity_timeout_s);
 
   // Session status topic: every second, write the sessions whose status or
   // segment changed (and open = false for closed ones); all of them every 5 s.
@@ -253,6 +257,9 @@ int main(int argc, char** argv) {
   app.add_option("--map", a.map, "Terrain map database, or 'builtin' (default)");
   app.add_option("--dds", a.dds, "DDS implementation: cyclone|fastdds (default cyclone)");
   app.add_option("--domain", a.domain, "DDS domain id (default 0)");
+  app.add_option("--security-dir", a.security_dir,
+                 "DDS Security: directory written by scripts/security-init (default: unsecured)");
+  app.add_option("--identity", a.identity, "DDS Security: identity in --security-dir")->capture_default_str();
   app.add_option("--config", a.config, "Configuration file, YAML (.yaml/.yml) or JSON (keys: docs/SERVICE.md)");
   app.add_option("--workers", a.workers, "Tracker worker threads (default 2)");
   app.add_option("--inactivity-timeout", a.inactivity_timeout_s,

@@ -2,6 +2,7 @@
 // both read into one JSON tree and validated by the same code.
 #include "server_config.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -66,6 +67,32 @@ void check_keys(const json& j, const std::string& where, std::initializer_list<c
   }
 }
 
+/// dds.security: a security-init directory + identity, and/or explicit files
+/// (which override the directory's). Relative paths are taken from the
+/// configuration file's directory.
+void read_security(const json& s, const std::string& config_path, SecurityFiles& out) {
+  check_keys(s, "dds.security",
+             {"dir", "identity", "identity_ca", "identity_certificate", "private_key", "permissions_ca",
+              "governance", "permissions"});
+  const std::filesystem::path base = std::filesystem::path(config_path).parent_path();
+  auto resolve = [&](std::string p) {
+    return p.empty() || std::filesystem::path(p).is_absolute() ? p : (base / p).string();
+  };
+  std::string dir, identity = "server";
+  get(s, "dir", dir);
+  get(s, "identity", identity);
+  if (!dir.empty()) out = SecurityFiles::from_directory(resolve(dir), identity);
+  const std::pair<const char*, std::string*> files[] = {
+      {"identity_ca", &out.identity_ca},       {"identity_certificate", &out.identity_certificate},
+      {"private_key", &out.private_key},       {"permissions_ca", &out.permissions_ca},
+      {"governance", &out.governance},         {"permissions", &out.permissions}};
+  for (const auto& [key, field] : files) {
+    if (!s.contains(key)) continue;
+    get(s, key, *field);
+    *field = resolve(*field);
+  }
+}
+
 }  // namespace
 
 bool ServerConfig::IsValid(std::string* why) const {
@@ -118,7 +145,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       const json& d = j["dds"];
       check_keys(
           d, "dds",
-          {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch"});
+          {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch", "security"});
       if (d.contains("vendor")) {
         const auto v = parse_vendor(d["vendor"].get<std::string>());
         if (!v) return Error{"config '" + path + "': dds.vendor must be cyclone or fastdds"};
@@ -129,6 +156,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(d, "control_depth", c.transport.control_depth);
       get(d, "writer_max_instances", c.transport.writer_max_instances);
       get(d, "take_batch", c.transport.take_batch);
+      if (d.contains("security")) read_security(d["security"], path, c.transport.security);
     }
     if (j.contains("sessions")) {
       const json& s = j["sessions"];
@@ -181,7 +209,8 @@ std::string default_config_json() {
               {"history_depth", c.transport.history_depth},
               {"control_depth", c.transport.control_depth},
               {"writer_max_instances", c.transport.writer_max_instances},
-              {"take_batch", c.transport.take_batch}}},
+              {"take_batch", c.transport.take_batch},
+              {"security", {{"dir", ""}, {"identity", "server"}}}}},
             {"sessions",
              {{"workers", c.sessions.workers},
               {"queue_capacity", c.sessions.queue_capacity},

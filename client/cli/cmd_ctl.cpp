@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/security_options.hpp"
 #include "dds/transport.hpp"
 
 namespace terraloc::cli {
@@ -36,6 +37,7 @@ struct CtlArgs {
   std::uint32_t segment = 0;
   double s_m = 0.0, sigma_m = 5.0, v_mps = 0.0, sigma_v_mps = 2.0, rate_hz = 0.0;
   std::uint64_t seed = 1;
+  SecurityArgs security;
 };
 
 std::unique_ptr<Transport> connect(const CtlArgs& a) {
@@ -45,6 +47,8 @@ std::unique_ptr<Transport> connect(const CtlArgs& a) {
   o.vendor = *v;
   o.domain = static_cast<std::uint32_t>(a.domain);
   o.role = TransportRole::kOperator;
+  const client::SecurityOptions s = security_files(a.security);
+  o.security = {s.identity_ca, s.identity_certificate, s.private_key, s.permissions_ca, s.governance, s.permissions};
   return make_transport(o);
 }
 
@@ -223,6 +227,7 @@ void register_ctl(CLI::App& app) {
   ctl->require_subcommand(1);
   ctl->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
   ctl->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
+  add_security_options(ctl, a->security, "operator");
   ctl->add_option("--url", a->url, "Server HTTP endpoint (server info)")->capture_default_str();
   ctl->add_option("--timeout", a->timeout_s, "Wait this long for the server [s]")->capture_default_str();
   auto exit_with = [](int rc) {

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/security_options.hpp"
 #include "cli/fleet_sim.hpp"
 #include "cli/map_source.hpp"
 #include "cli/proc_stats.hpp"
@@ -49,6 +50,7 @@ struct LoadArgs {
   double time_limit_s = 120.0;
   bool json = false;
   bool clean_exit = false;  ///< close every session and delete the participant before exiting
+  SecurityArgs security;
 };
 
 /// Without --clean-exit the report is flushed and the process ends without the
@@ -126,6 +128,7 @@ std::unique_ptr<client::Connection> connect(const LoadArgs& a) {
   co.domain = a.domain;
   co.match_timeout = std::chrono::milliseconds(static_cast<long>(a.connect_timeout_s * 1000));
   co.writer_max_instances = a.writer_max_instances;
+  co.security = security_files(a.security);
   std::string why;
   auto conn = client::Connection::create(co, &why);
   if (!conn) fail(why);
@@ -411,6 +414,7 @@ void register_load(CLI::App& app) {
   c->add_option("--max-p99-ms", a->max_p99_ms, "Saturation: p99 latency above this [ms]")->capture_default_str();
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
   c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
+  add_security_options(c, a->security, "vehicle");
   c->add_option("--server-pid", a->server_pid, "terraloc-server's pid, for CPU and RSS from /proc");
   c->add_option("--writer-max-instances", a->writer_max_instances,
                 "Vehicles this client's writers may hold (the server's dds.writer_max_instances must be as large)")

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/security_options.hpp"
 #include "cli/sensor_options.hpp"
 #include "terraloc/vehicle_client.hpp"
 
@@ -24,6 +25,7 @@ struct ReplayArgs {
   double speedup = 1.0;
   double rate_hz = 100.0;
   bool strapdown = false;
+  SecurityArgs security;
 };
 
 std::vector<client::AttitudeReading> read_log(const std::string& path) {
@@ -88,7 +90,9 @@ void run_replay(const ReplayArgs& a) {
     spec.start = h;
   }
   std::string why;
-  auto conn = client::Connection::create({a.dds, a.domain, std::chrono::seconds(15)}, &why);
+  client::ConnectionOptions co{a.dds, a.domain, std::chrono::seconds(15)};
+  co.security = security_files(a.security);
+  auto conn = client::Connection::create(co, &why);
   if (!conn) fail(why);
   client::VehicleClient vc(*conn, a.vehicle);
   if (!vc.open(spec, std::chrono::seconds(10), &why)) fail("open: " + why);
@@ -131,6 +135,7 @@ void register_replay(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
   c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
+  add_security_options(c, a->security, "vehicle");
   c->callback([a] { run_replay(*a); });
 }
 

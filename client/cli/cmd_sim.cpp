@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/security_options.hpp"
 #include "cli/fleet_sim.hpp"
 #include "cli/map_source.hpp"
 #include "cli/sensor_options.hpp"
@@ -35,6 +36,7 @@ struct SimArgs {
   bool unknown_start = false;
   bool json = false;
   double connect_timeout_s = 15.0;
+  SecurityArgs security;
 };
 
 /// What the receive callback stores for one vehicle.
@@ -100,6 +102,7 @@ void run_sim(const SimArgs& a) {
   std::string why;
   client::ConnectionOptions co{a.dds, a.domain,
                                std::chrono::milliseconds(static_cast<long>(a.connect_timeout_s * 1000))};
+  co.security = security_files(a.security);
   auto conn = client::Connection::create(co, &why);
   if (!conn) fail(why);
   std::vector<std::unique_ptr<Inbox>> inbox;
@@ -234,6 +237,7 @@ void register_sim(CLI::App& app) {
   c->add_option("--rate", a->rate_hz, "IMU sample rate [Hz]")->capture_default_str();
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
   c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
+  add_security_options(c, a->security, "vehicle");
   c->add_option("--seed", a->seed, "Random seed")->capture_default_str();
   c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")
       ->capture_default_str();

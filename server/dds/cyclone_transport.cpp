@@ -36,17 +36,32 @@ class CycloneTransport final : public Transport {
 
   bool start(std::string* why) override {
     if (!o_.IsValid(why)) return false;
-    pp_ = dds_create_participant(o_.domain, nullptr, nullptr);
-    if (pp_ < 0) return fail(why, "dds_create_participant", pp_);
-    t_att_ = dds_create_topic(pp_, &terraloc_AttitudeSample_desc, kAttitudeTopic, nullptr, nullptr);
-    t_est_ = dds_create_topic(pp_, &terraloc_PositionEstimate_desc, kEstimateTopic, nullptr, nullptr);
-    t_ses_ = dds_create_topic(pp_, &terraloc_SessionControl_desc, kSessionTopic, nullptr, nullptr);
-    t_stat_ = dds_create_topic(pp_, &terraloc_SessionStatus_desc, kStatusTopic, nullptr, nullptr);
-    t_cmd_ = dds_create_topic(pp_, &terraloc_SessionCommand_desc, kCommandTopic, nullptr, nullptr);
-    t_ack_ = dds_create_topic(pp_, &terraloc_CommandAck_desc, kAckTopic, nullptr, nullptr);
-    if (t_att_ < 0 || t_est_ < 0 || t_ses_ < 0 || t_stat_ < 0 || t_cmd_ < 0 || t_ack_ < 0)
-      return fail(why, "dds_create_topic", t_att_ < 0 ? t_att_ : t_est_);
+    Qos pq;
+    for (const auto& [name, value] : security_properties(o_.vendor, o_.security))
+      dds_qset_prop(pq.q, name.c_str(), value.c_str());
+    pp_ = dds_create_participant(o_.domain, pq.q, nullptr);
+    if (pp_ < 0)
+      return fail(why,
+                  o_.security.enabled() ? "dds_create_participant (security documents rejected, see the log above)"
+                                        : "dds_create_participant",
+                  pp_);
+    // Only the role's topics: with DDS Security a participant may create a
+    // topic only if its permissions grant it.
     const bool server = o_.role == TransportRole::kServer;
+    const bool vehicle_topics = o_.role != TransportRole::kOperator;
+    const bool operator_topics = o_.role != TransportRole::kClient;
+    if (vehicle_topics) {
+      t_att_ = dds_create_topic(pp_, &terraloc_AttitudeSample_desc, kAttitudeTopic, nullptr, nullptr);
+      t_est_ = dds_create_topic(pp_, &terraloc_PositionEstimate_desc, kEstimateTopic, nullptr, nullptr);
+      t_ses_ = dds_create_topic(pp_, &terraloc_SessionControl_desc, kSessionTopic, nullptr, nullptr);
+    }
+    if (operator_topics) {
+      t_stat_ = dds_create_topic(pp_, &terraloc_SessionStatus_desc, kStatusTopic, nullptr, nullptr);
+      t_cmd_ = dds_create_topic(pp_, &terraloc_SessionCommand_desc, kCommandTopic, nullptr, nullptr);
+      t_ack_ = dds_create_topic(pp_, &terraloc_CommandAck_desc, kAckTopic, nullptr, nullptr);
+    }
+    for (dds_entity_t t : {t_att_, t_est_, t_ses_, t_stat_, t_cmd_, t_ack_})
+      if (t < 0) return fail(why, "dds_create_topic", t);
     if (server) {
       r_att_ = make_reader(t_att_, o_.history_depth);
       r_ses_ = make_reader(t_ses_, o_.control_depth);
@@ -54,18 +69,20 @@ class CycloneTransport final : public Transport {
       r_cmd_ = make_durable_reader(t_cmd_, o_.control_depth);
       w_ack_ = make_durable_writer(t_ack_, o_.control_depth);
       w_stat_ = make_durable_writer(t_stat_, 1);
-      if (r_att_ < 0 || r_ses_ < 0 || w_est_ < 0 || r_cmd_ < 0 || w_ack_ < 0 || w_stat_ < 0)
-        return fail(why, "create reader/writer", -1);
+      for (dds_entity_t e : {r_att_, r_ses_, w_est_, r_cmd_, w_ack_, w_stat_})
+        if (e < 0) return fail(why, "create reader/writer", e);
     } else if (o_.role == TransportRole::kOperator) {
       w_cmd_ = make_durable_writer(t_cmd_, o_.control_depth);
       r_ack_ = make_durable_reader(t_ack_, o_.control_depth);
       r_stat_ = make_durable_reader(t_stat_, 1);
-      if (w_cmd_ < 0 || r_ack_ < 0 || r_stat_ < 0) return fail(why, "create reader/writer", -1);
+      for (dds_entity_t e : {w_cmd_, r_ack_, r_stat_})
+        if (e < 0) return fail(why, "create reader/writer", e);
     } else {
       w_att_ = make_writer(t_att_, o_.history_depth);
       w_ses_ = make_writer(t_ses_, o_.control_depth);
       r_est_ = make_reader(t_est_, o_.history_depth);
-      if (w_att_ < 0 || w_ses_ < 0 || r_est_ < 0) return fail(why, "create reader/writer", -1);
+      for (dds_entity_t e : {w_att_, w_ses_, r_est_})
+        if (e < 0) return fail(why, "create reader/writer", e);
     }
     ws_ = dds_create_waitset(pp_);
     guard_ = dds_create_guardcondition(pp_);
@@ -145,7 +162,10 @@ class CycloneTransport final : public Transport {
 
  private:
   static bool fail(std::string* why, const char* what, dds_return_t rc) {
-    if (why) *why = std::string("Cyclone DDS: ") + what + " failed: " + dds_strretcode(rc);
+    if (why)
+      *why = std::string("Cyclone DDS: ") + what + " failed: " +
+             (rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY ? "not allowed by the DDS Security permissions"
+                                                        : dds_strretcode(rc));
     return false;
   }
 

@@ -7,6 +7,7 @@
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
@@ -59,8 +60,15 @@ class FastDdsTransport final : public Transport {
   bool start(std::string* why) override {
     if (!o_.IsValid(why)) return false;
     auto* f = fdds::DomainParticipantFactory::get_instance();
-    pp_ = f->create_participant(o_.domain, fdds::PARTICIPANT_QOS_DEFAULT);
-    if (pp_ == nullptr) return fail(why, "create_participant");
+    f->load_profiles();  // the XML default profile (FASTRTPS_DEFAULT_PROFILES_FILE) under the properties
+    fdds::DomainParticipantQos pq;
+    f->get_default_participant_qos(pq);
+    for (const auto& [name, value] : security_properties(o_.vendor, o_.security))
+      pq.properties().properties().emplace_back(name, value);
+    pp_ = f->create_participant(o_.domain, pq);
+    if (pp_ == nullptr)
+      return fail(why, o_.security.enabled() ? "create_participant (security documents rejected, see the log above)"
+                                             : "create_participant");
     fdds::TypeSupport ta(new ::terraloc::AttitudeSamplePubSubType());
     fdds::TypeSupport te(new ::terraloc::PositionEstimatePubSubType());
     fdds::TypeSupport tc(new ::terraloc::SessionControlPubSubType());
@@ -71,17 +79,24 @@ class FastDdsTransport final : public Transport {
         tc.register_type(pp_) != ReturnOk() || tst.register_type(pp_) != ReturnOk() ||
         tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk())
       return fail(why, "register_type");
-    t_stat_ = pp_->create_topic(kStatusTopic, tst.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    t_cmd_ = pp_->create_topic(kCommandTopic, tcm.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    t_ack_ = pp_->create_topic(kAckTopic, tak.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    if (!t_stat_ || !t_cmd_ || !t_ack_) return fail(why, "create_topic");
-    t_att_ = pp_->create_topic(kAttitudeTopic, ta.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    t_est_ = pp_->create_topic(kEstimateTopic, te.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    t_ses_ = pp_->create_topic(kSessionTopic, tc.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    if (!t_att_ || !t_est_ || !t_ses_) return fail(why, "create_topic");
+    // Only the role's topics (DDS Security permissions grant topics per role).
+    if (o_.role != TransportRole::kClient) {
+      t_stat_ = pp_->create_topic(kStatusTopic, tst.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      t_cmd_ = pp_->create_topic(kCommandTopic, tcm.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      t_ack_ = pp_->create_topic(kAckTopic, tak.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      if (!t_stat_ || !t_cmd_ || !t_ack_) return fail(why, "create_topic");
+    }
+    if (o_.role != TransportRole::kOperator) {
+      t_att_ = pp_->create_topic(kAttitudeTopic, ta.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      t_est_ = pp_->create_topic(kEstimateTopic, te.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      t_ses_ = pp_->create_topic(kSessionTopic, tc.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+      if (!t_att_ || !t_est_ || !t_ses_) return fail(why, "create_topic");
+    }
     pub_ = pp_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     sub_ = pp_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
     if (!pub_ || !sub_) return fail(why, "create_publisher/subscriber");
+    const char* rw = o_.security.enabled() ? "create reader/writer (not allowed by the permissions?)"
+                                           : "create reader/writer";
     if (o_.role == TransportRole::kServer) {
       r_att_ = make_reader(t_att_, o_.history_depth);
       r_ses_ = make_reader(t_ses_, o_.control_depth);
@@ -91,17 +106,17 @@ class FastDdsTransport final : public Transport {
       w_ack_ = make_writer(t_ack_, o_.control_depth, true);
       w_stat_ = make_writer(t_stat_, 1, true);
       if (!r_att_ || !r_ses_ || !w_est_ || !r_cmd_ || !w_ack_ || !w_stat_)
-        return fail(why, "create reader/writer");
+        return fail(why, rw);
     } else if (o_.role == TransportRole::kOperator) {
       w_cmd_ = make_writer(t_cmd_, o_.control_depth, true);
       r_ack_ = make_reader(t_ack_, o_.control_depth, true);
       r_stat_ = make_reader(t_stat_, 1, true);
-      if (!w_cmd_ || !r_ack_ || !r_stat_) return fail(why, "create reader/writer");
+      if (!w_cmd_ || !r_ack_ || !r_stat_) return fail(why, rw);
     } else {
       w_att_ = make_writer(t_att_, o_.history_depth);
       w_ses_ = make_writer(t_ses_, o_.control_depth);
       r_est_ = make_reader(t_est_, o_.history_depth);
-      if (!w_att_ || !w_ses_ || !r_est_) return fail(why, "create reader/writer");
+      if (!w_att_ || !w_ses_ || !r_est_) return fail(why, rw);
     }
     running_ = true;
     thread_ = std::thread([this] { receive_loop(); });

@@ -25,6 +25,7 @@ bool TransportOptions::IsValid(std::string* why) const {
   if (history_depth < 1 || control_depth < 1) return fail("history depths must be >= 1");
   if (writer_max_instances < 1) return fail("writer_max_instances must be >= 1");
   if (take_batch < 1 || take_batch > 65536) return fail("take_batch must be in [1, 65536]");
+  if (!security.IsValid(why)) return false;
   return true;
 }
 

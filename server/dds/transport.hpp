@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dds/security.hpp"
 #include "session/messages.hpp"
 
 namespace terraloc::service {
@@ -47,6 +48,7 @@ struct TransportOptions {
   std::int32_t writer_max_instances = 500;       ///< finite on writers (Fast DDS fails writes at -1)
   std::size_t take_batch = 512;                  ///< samples per take
   std::chrono::milliseconds max_blocking{1000};  ///< reliable write blocking limit
+  SecurityFiles security;                        ///< DDS Security documents; all empty: unsecured
 
   bool IsValid(std::string* why) const;
 };

@@ -64,6 +64,17 @@ struct Connection::Impl {
   }
 };
 
+namespace {
+service::SecurityFiles to_files(const SecurityOptions& s) {
+  return {s.identity_ca, s.identity_certificate, s.private_key, s.permissions_ca, s.governance, s.permissions};
+}
+}  // namespace
+
+SecurityOptions SecurityOptions::from_directory(const std::string& dir, const std::string& identity) {
+  const auto f = service::SecurityFiles::from_directory(dir, identity);
+  return {f.identity_ca, f.identity_certificate, f.private_key, f.permissions_ca, f.governance, f.permissions};
+}
+
 bool ConnectionOptions::IsValid(std::string* why) const {
   if (!service::parse_vendor(dds)) {
     if (why) *why = "dds must be cyclone or fastdds, not '" + dds + "'";
@@ -77,7 +88,7 @@ bool ConnectionOptions::IsValid(std::string* why) const {
     if (why) *why = "domain must be in [0, 232]";
     return false;
   }
-  return true;
+  return to_files(security).IsValid(why);
 }
 
 Connection::Connection(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -92,6 +103,7 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   t.domain = o.domain;
   t.role = service::TransportRole::kClient;
   t.writer_max_instances = o.writer_max_instances;
+  t.security = to_files(o.security);
   auto impl = std::make_unique<Connection::Impl>();
   impl->transport = service::make_transport(t);
   Impl* raw = impl.get();

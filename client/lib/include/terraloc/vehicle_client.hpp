@@ -15,6 +15,17 @@
 
 namespace terraloc::client {
 
+/// DDS Security documents of the connection's participant (PKI-DH
+/// authentication, signed governance and permissions, AES-GCM). All empty:
+/// unsecured. `scripts/security-init` writes them; deploy/security/README.md.
+struct SecurityOptions {
+  std::string identity_ca, identity_certificate, private_key;
+  std::string permissions_ca, governance, permissions;
+  /// DIR/{identity_ca.pem, permissions_ca.pem, governance.p7s} and
+  /// DIR/IDENTITY/{identity.pem, identity_key.pem, permissions.p7s}.
+  static SecurityOptions from_directory(const std::string& dir, const std::string& identity);
+};
+
 /// One DDS participant in this process, shared by any number of vehicles.
 struct ConnectionOptions {
   std::string dds = "cyclone";  ///< "cyclone" | "fastdds"
@@ -24,7 +35,9 @@ struct ConnectionOptions {
   /// Vehicles (DDS instances) this connection's writers hold; a write for one
   /// more vehicle fails. Raise it for large simulated fleets (`terraloc load`).
   std::int32_t writer_max_instances = 500;
+  SecurityOptions security{};
 
+  /// Also checks that the security files (if any) are all set and readable.
   bool IsValid(std::string* why) const;
 };
 
