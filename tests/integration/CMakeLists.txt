@@ -70,3 +70,36 @@ add_test(NAME ops.dashboard_chromium
 set_tests_properties(ops.dashboard_chromium PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
   SKIP_RETURN_CODE 77 LABELS integration)
 math(EXPR domain "${domain} + 1")
+
+# DDS Security (domains 140-147, ports 18840-18847): secured tracking and
+# intruders kept out for three vendor pairings; encryption seen on the wire
+# by a raw-socket loopback capture (skipped, exit 77, without CAP_NET_RAW).
+add_executable(terraloc_intruder intruder.cpp)
+target_link_libraries(terraloc_intruder PRIVATE terraloc_dds CLI11::CLI11)
+add_executable(terraloc_udp_capture udp_capture.cpp)
+target_link_libraries(terraloc_udp_capture PRIVATE CLI11::CLI11)
+set(SECURITY_INIT ${PROJECT_SOURCE_DIR}/scripts/security-init)
+set(sec_domain 140)
+set(sec_port 18840)
+foreach(pair "cyclone;cyclone" "fastdds;fastdds" "fastdds;cyclone")
+  list(GET pair 0 srv)
+  list(GET pair 1 cli)
+  add_test(NAME security.${srv}_server.${cli}_clients
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/security_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+            $<TARGET_FILE:terraloc_intruder> ${SECURITY_INIT} ${srv} ${cli} ${sec_domain} ${sec_port}
+            ${CMAKE_CURRENT_BINARY_DIR}/security-${srv}-${cli})
+  set_tests_properties(security.${srv}_server.${cli}_clients PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS "integration;security")
+  math(EXPR sec_domain "${sec_domain} + 1")
+  math(EXPR sec_port "${sec_port} + 1")
+endforeach()
+foreach(v cyclone fastdds)
+  add_test(NAME security.capture_encrypted.${v}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/security_capture_check.sh $<TARGET_FILE:terraloc-server>
+            $<TARGET_FILE:terraloc> $<TARGET_FILE:terraloc_udp_capture> $<TARGET_FILE:terraloc_intruder>
+            ${SECURITY_INIT} ${v} ${sec_domain} ${sec_port} ${CMAKE_CURRENT_BINARY_DIR}/security-capture-${v})
+  set_tests_properties(security.capture_encrypted.${v} PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 SKIP_RETURN_CODE 77 LABELS "integration;security")
+  math(EXPR sec_domain "${sec_domain} + 1")
+  math(EXPR sec_port "${sec_port} + 1")
+endforeach()
