@@ -45,7 +45,7 @@ gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIME
 
 add_subdirectory(integration)
 
-add_executable(terraloc_server_config_tests server/server_config_test.cpp)
+add_executable(terraloc_server_config_tests server/server_config_test.cpp server/security_files_test.cpp)
 target_link_libraries(terraloc_server_config_tests PRIVATE terraloc_server_config GTest::gtest_main)
 gtest_discover_tests(terraloc_server_config_tests DISCOVERY_TIMEOUT 60)
 

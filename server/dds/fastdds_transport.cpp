@@ -67,7 +67,7 @@ class FastDdsTransport final : public Transport {
       pq.properties().properties().emplace_back(name, value);
     pp_ = f->create_participant(o_.domain, pq);
     if (pp_ == nullptr)
-      return fail(why, o_.security.enabled() ? "create_participant (security documents rejected, see the log above)"
+      return fail(why, o_.security.enabled() ? "create_participant (secured: see the DDS log above for the rejected document)"
                                              : "create_participant");
     fdds::TypeSupport ta(new ::terraloc::AttitudeSamplePubSubType());
     fdds::TypeSupport te(new ::terraloc::PositionEstimatePubSubType());

@@ -23,13 +23,13 @@ for i in $(seq 1 50); do curl -sf "$URL/readyz" >/dev/null && break; sleep 0.1; 
 grep -q "secured" "$OUT/server.log" || fail "server not secured: $(tail -2 "$OUT/server.log")"
 
 # Intruders (client vendor), 9 s each, started before the fleet.
-"$INTRUDER" --dds "$CDDS" --domain "$DOMAIN" --id intruder-plain --seconds 9 >"$OUT/intruder-plain.txt" 2>&1 &
+"$INTRUDER" --dds "$CDDS" --domain "$DOMAIN" --id intruder-plain --seconds 9 >"$OUT/intruder-plain.txt" 2>"$OUT/intruder-plain.err" &
 I1=$!
 "$INTRUDER" --dds "$CDDS" --domain "$DOMAIN" --id intruder-foreign --seconds 9 \
-  --security-dir "$OUT/foreign" --identity vehicle >"$OUT/intruder-foreign.txt" 2>&1 &
+  --security-dir "$OUT/foreign" --identity vehicle >"$OUT/intruder-foreign.txt" 2>"$OUT/intruder-foreign.err" &
 I2=$!
 "$INTRUDER" --dds "$CDDS" --domain "$DOMAIN" --id intruder-operator --seconds 9 \
-  --security-dir "$OUT/pki" --identity operator >"$OUT/intruder-operator.txt" 2>&1 &
+  --security-dir "$OUT/pki" --identity operator >"$OUT/intruder-operator.txt" 2>"$OUT/intruder-operator.err" &
 I3=$!
 
 "$CLI" sim --vehicles 3 --duration 6 --dds "$CDDS" --domain "$DOMAIN" --security-dir "$OUT/pki" --identity vehicle \
