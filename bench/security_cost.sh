@@ -60,14 +60,15 @@ ddsperf_rate() {  # outfile [security dir]
   wait $sub || true
 }
 # ddsperf's own topics (DDSPerf*) need a governance and grant of their own: same
-# protection, topic expression "*" (signed with the same permissions CA).
+# protection, topic expression "*", any partition (signed with the same permissions CA).
 sed -e 's/@PROTECTION@/ENCRYPT/g' -e 's|<topic_expression>terraloc_\*</topic_expression>|<topic_expression>*</topic_expression>|' \
   "$ROOT/deploy/security/governance.xml" >"$PKI/ca/ddsperf-governance.xml"
 openssl smime -sign -text -in "$PKI/ca/ddsperf-governance.xml" -out "$PKI/ddsperf-governance.p7s" \
   -signer "$PKI/permissions_ca.pem" -inkey "$PKI/ca/permissions_ca_key.pem"
 mkdir -p "$PKI/ddsperf"
-sed -e 's|<topic>terraloc_attitude</topic><topic>terraloc_session</topic>|<topic>*</topic>|' \
-    -e 's|<topic>terraloc_estimate</topic>|<topic>*</topic>|' "$PKI/vehicle/permissions.xml" >"$PKI/ca/ddsperf-permissions.xml"
+sed -e 's|<topic>terraloc_attitude</topic><topic>terraloc_session</topic></topics>|<topic>*</topic></topics><partitions><partition>*</partition></partitions>|' \
+    -e 's|<topic>terraloc_estimate</topic></topics>|<topic>*</topic></topics><partitions><partition>*</partition></partitions>|' \
+    "$PKI/vehicle/permissions.xml" >"$PKI/ca/ddsperf-permissions.xml"
 openssl smime -sign -text -in "$PKI/ca/ddsperf-permissions.xml" -out "$PKI/ddsperf/permissions.p7s" \
   -signer "$PKI/permissions_ca.pem" -inkey "$PKI/ca/permissions_ca_key.pem"
 ddsperf_rate "$OUT/ddsperf-unsecured"
