@@ -25,7 +25,7 @@ run() {  # mode [security dir]
   SP=$!
   for i in $(seq 1 50); do curl -sf "$URL/readyz" >/dev/null && break; sleep 0.1; done
   rm -f "$OUT/ready"
-  "$CAPTURE" --domain "$DOMAIN" --seconds 12 --needle sim-vehicle --ready-file "$OUT/ready" >"$OUT/capture-$mode.txt" 2>&1 &
+  "$CAPTURE" --domain "$DOMAIN" --seconds 15 --needle sim-vehicle --ready-file "$OUT/ready" >"$OUT/capture-$mode.txt" 2>&1 &
   CP=$!
   for i in $(seq 1 50); do [ -f "$OUT/ready" ] && break; kill -0 $CP 2>/dev/null || break; sleep 0.1; done
   if [ ! -f "$OUT/ready" ]; then

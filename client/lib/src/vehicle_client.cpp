@@ -110,7 +110,12 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   impl->transport->set_estimate_handler([raw](std::vector<EstimateMsg>& b) { raw->dispatch(b); });
   if (!impl->transport->start(why)) return nullptr;
   if (!impl->transport->wait_matched(o.match_timeout)) {
-    if (why) *why = "no terraloc-server matched on " + o.dds + " domain " + std::to_string(o.domain);
+    if (why) {
+      *why = "no terraloc-server matched on " + o.dds + " domain " + std::to_string(o.domain);
+      if (t.security.enabled())
+        *why += " (secured: the server must trust the same CAs; a Cyclone server does not authenticate "
+                "Fast DDS clients, deploy/security/README.md)";
+    }
     impl->transport->stop();
     return nullptr;
   }
