@@ -33,6 +33,7 @@ struct SimArgs {
   std::string dds = "cyclone";
   std::uint32_t domain = 0;
   std::uint64_t seed = 1;
+  std::string id_prefix = "sim-vehicle-";
   bool unknown_start = false;
   bool json = false;
   double connect_timeout_s = 15.0;
@@ -97,6 +98,10 @@ void run_sim(const SimArgs& a) {
   fo.rate_hz = a.rate_hz;
   fo.seed = a.seed;
   fo.unknown_start = a.unknown_start;
+  fo.id_prefix = a.id_prefix;
+  if (a.id_prefix.empty() || a.id_prefix.size() + std::to_string(a.vehicles).size() > 32)
+    fail("--id-prefix must be 1.." + std::to_string(32 - std::to_string(a.vehicles).size()) +
+         " characters (vehicle ids are at most 32)");
   const std::vector<SimVehicle> fleet = make_fleet(map, SensorCatalog::builtin(), fo);
 
   std::string why;
@@ -239,6 +244,7 @@ void register_sim(CLI::App& app) {
   c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
   add_security_options(c, a->security, "vehicle");
   c->add_option("--seed", a->seed, "Random seed")->capture_default_str();
+  c->add_option("--id-prefix", a->id_prefix, "Vehicle ids: PREFIX0, PREFIX1, ...")->capture_default_str();
   c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")
       ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "No start hint: the server searches the whole map");

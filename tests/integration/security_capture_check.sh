@@ -11,6 +11,7 @@
 set -u
 SERVER=$1 CLI=$2 CAPTURE=$3 INTRUDER=$4 INIT=$5 DDS=$6 DOMAIN=$7 PORT=$8 OUT=$9
 rm -rf "$OUT"; mkdir -p "$OUT"
+ID="cap$DOMAIN-$$-"  # vehicle id prefix: unique to this run (other runs on the machine may use sim's default)
 URL=http://127.0.0.1:$PORT
 SP=
 fail() { echo "FAIL: $*"; [ -n "$SP" ] && kill -INT "$SP" 2>/dev/null; exit 1; }
@@ -25,7 +26,7 @@ run() {  # mode [security dir]
   SP=$!
   for i in $(seq 1 50); do curl -sf "$URL/readyz" >/dev/null && break; sleep 0.1; done
   rm -f "$OUT/ready"
-  "$CAPTURE" --domain "$DOMAIN" --seconds 15 --needle sim-vehicle --ready-file "$OUT/ready" >"$OUT/capture-$mode.txt" 2>&1 &
+  "$CAPTURE" --domain "$DOMAIN" --seconds 15 --needle "$ID" --ready-file "$OUT/ready" >"$OUT/capture-$mode.txt" 2>&1 &
   CP=$!
   for i in $(seq 1 50); do [ -f "$OUT/ready" ] && break; kill -0 $CP 2>/dev/null || break; sleep 0.1; done
   if [ ! -f "$OUT/ready" ]; then
@@ -38,7 +39,7 @@ run() {  # mode [security dir]
     "$INTRUDER" --dds "$DDS" --domain "$DOMAIN" --id plain-client --seconds 8 >"$OUT/plain-client.txt" 2>&1 &
     IP=$!
   fi
-  "$CLI" sim --vehicles 2 --duration 4 --dds "$DDS" --domain "$DOMAIN" $sec --identity vehicle --connect-timeout 30 --json \
+  "$CLI" sim --vehicles 2 --duration 4 --id-prefix "$ID" --dds "$DDS" --domain "$DOMAIN" $sec --identity vehicle --connect-timeout 30 --json \
     >"$OUT/sim-$mode.json" 2>"$OUT/sim-$mode.err" || fail "$mode sim: $(tail -1 "$OUT/sim-$mode.err")"
   [ "$mode" = plain ] && wait $IP
   jq -e '.vehicles | all(.answered == .published and .published > 0)' "$OUT/sim-$mode.json" >/dev/null \

@@ -1,5 +1,5 @@
 // Loopback capture for the encryption test: a raw AF_PACKET socket on `lo`
-// reads every IPv4 UDP datagram to or from the port range of one DDS domain
+// reads every IPv4 UDP datagram sent to the port range of one DDS domain
 // (RTPS: 7400 + 250 * domain .. + 250) for a fixed time and counts the
 // datagrams whose payload contains a given string. Needs CAP_NET_RAW: exits
 // 77 (ctest skip) saying so when the socket cannot be opened for lack of
@@ -70,7 +70,10 @@ int main(int argc, char** argv) {
     const std::size_t ihl = ip->ihl * 4u;
     if (static_cast<std::size_t>(n) < ihl + sizeof(udphdr)) continue;
     const auto* udp = reinterpret_cast<const udphdr*>(buf.data() + ihl);
-    if (!in_domain(ntohs(udp->dest)) && !in_domain(ntohs(udp->source))) continue;
+    // Destination only: DDS receives on the domain's well-known ports, but
+    // Fast DDS sends from ephemeral ports, which other domains' traffic may
+    // use inside this range.
+    if (!in_domain(ntohs(udp->dest))) continue;
     const std::string_view payload(reinterpret_cast<const char*>(buf.data() + ihl + sizeof(udphdr)),
                                    static_cast<std::size_t>(n) - ihl - sizeof(udphdr));
     packets++;
