@@ -48,7 +48,8 @@ std::unique_ptr<Transport> connect(const CtlArgs& a) {
   o.domain = static_cast<std::uint32_t>(a.domain);
   o.role = TransportRole::kOperator;
   const client::SecurityOptions s = security_files(a.security);
-  o.security = {s.identity_ca, s.identity_certificate, s.private_key, s.permissions_ca, s.governance, s.permissions};
+  o.security = {s.identity_ca,    s.identity_certificate, s.private_key,
+                s.permissions_ca, s.governance,           s.permissions};
   return make_transport(o);
 }
 

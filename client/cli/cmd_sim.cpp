@@ -13,9 +13,9 @@
 #include <thread>
 
 #include "cli/commands.hpp"
-#include "cli/security_options.hpp"
 #include "cli/fleet_sim.hpp"
 #include "cli/map_source.hpp"
+#include "cli/security_options.hpp"
 #include "cli/sensor_options.hpp"
 #include "track/tracking_run.hpp"
 

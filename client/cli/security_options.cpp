@@ -17,7 +17,8 @@ void add_security_options(CLI::App* app, SecurityArgs& a, const std::string& def
   app->add_option("--security-key", a.files.private_key, "This participant's private key (PEM)")->group(g);
   app->add_option("--security-permissions-ca", a.files.permissions_ca, "Permissions CA certificate (PEM)")
       ->group(g);
-  app->add_option("--security-governance", a.files.governance, "Signed governance document (S/MIME)")->group(g);
+  app->add_option("--security-governance", a.files.governance, "Signed governance document (S/MIME)")
+      ->group(g);
   app->add_option("--security-permissions", a.files.permissions, "Signed permissions document (S/MIME)")
       ->group(g);
 }

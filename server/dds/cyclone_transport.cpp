@@ -42,8 +42,9 @@ class CycloneTransport final : public Transport {
     pp_ = dds_create_participant(o_.domain, pq.q, nullptr);
     if (pp_ < 0)
       return fail(why,
-                  o_.security.enabled() ? "dds_create_participant (secured: see the DDS log above for the rejected document)"
-                                        : "dds_create_participant",
+                  o_.security.enabled()
+                      ? "dds_create_participant (secured: see the DDS log above for the rejected document)"
+                      : "dds_create_participant",
                   pp_);
     // Only the role's topics: with DDS Security a participant may create a
     // topic only if its permissions grant it.

@@ -67,8 +67,9 @@ class FastDdsTransport final : public Transport {
       pq.properties().properties().emplace_back(name, value);
     pp_ = f->create_participant(o_.domain, pq);
     if (pp_ == nullptr)
-      return fail(why, o_.security.enabled() ? "create_participant (secured: see the DDS log above for the rejected document)"
-                                             : "create_participant");
+      return fail(why, o_.security.enabled()
+                           ? "create_participant (secured: see the DDS log above for the rejected document)"
+                           : "create_participant");
     fdds::TypeSupport ta(new ::terraloc::AttitudeSamplePubSubType());
     fdds::TypeSupport te(new ::terraloc::PositionEstimatePubSubType());
     fdds::TypeSupport tc(new ::terraloc::SessionControlPubSubType());
@@ -105,8 +106,7 @@ class FastDdsTransport final : public Transport {
       r_cmd_ = make_reader(t_cmd_, o_.control_depth, true);
       w_ack_ = make_writer(t_ack_, o_.control_depth, true);
       w_stat_ = make_writer(t_stat_, 1, true);
-      if (!r_att_ || !r_ses_ || !w_est_ || !r_cmd_ || !w_ack_ || !w_stat_)
-        return fail(why, rw);
+      if (!r_att_ || !r_ses_ || !w_est_ || !r_cmd_ || !w_ack_ || !w_stat_) return fail(why, rw);
     } else if (o_.role == TransportRole::kOperator) {
       w_cmd_ = make_writer(t_cmd_, o_.control_depth, true);
       r_ack_ = make_reader(t_ack_, o_.control_depth, true);

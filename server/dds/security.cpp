@@ -18,9 +18,9 @@ bool SecurityFiles::enabled() const {
 bool SecurityFiles::IsValid(std::string* why) const {
   if (!enabled()) return true;
   const std::pair<const char*, const std::string*> files[] = {
-      {"identity_ca", &identity_ca},       {"identity_certificate", &identity_certificate},
-      {"private_key", &private_key},       {"permissions_ca", &permissions_ca},
-      {"governance", &governance},         {"permissions", &permissions}};
+      {"identity_ca", &identity_ca}, {"identity_certificate", &identity_certificate},
+      {"private_key", &private_key}, {"permissions_ca", &permissions_ca},
+      {"governance", &governance},   {"permissions", &permissions}};
   for (const auto& [key, path] : files) {
     auto fail = [&](const std::string& m) {
       if (why) *why = "security " + std::string(key) + ": " + m;
@@ -38,12 +38,13 @@ bool SecurityFiles::IsValid(std::string* why) const {
 
 SecurityFiles SecurityFiles::from_directory(const std::string& dir, const std::string& identity) {
   const std::filesystem::path d(dir), id = d / identity;
-  return {(d / "identity_ca.pem").string(), (id / "identity.pem").string(),
+  return {(d / "identity_ca.pem").string(),   (id / "identity.pem").string(),
           (id / "identity_key.pem").string(), (d / "permissions_ca.pem").string(),
-          (d / "governance.p7s").string(),  (id / "permissions.p7s").string()};
+          (d / "governance.p7s").string(),    (id / "permissions.p7s").string()};
 }
 
-std::vector<std::pair<std::string, std::string>> security_properties(DdsVendor vendor, const SecurityFiles& f) {
+std::vector<std::pair<std::string, std::string>> security_properties(DdsVendor vendor,
+                                                                     const SecurityFiles& f) {
   if (!f.enabled()) return {};
   const std::string scheme = vendor == DdsVendor::kFastDds ? "file://" : "file:";
   auto uri = [&](const std::string& p) {

@@ -34,6 +34,7 @@ struct SecurityFiles {
 
 /// Participant properties enabling the builtin plugins with `f` (absolute
 /// file URIs: Fast DDS wants file://, Cyclone file:). Empty when !f.enabled().
-std::vector<std::pair<std::string, std::string>> security_properties(DdsVendor vendor, const SecurityFiles& f);
+std::vector<std::pair<std::string, std::string>> security_properties(DdsVendor vendor,
+                                                                     const SecurityFiles& f);
 
 }  // namespace terraloc::service

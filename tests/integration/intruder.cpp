@@ -63,7 +63,8 @@ int main(int argc, char** argv) {
     s.t_s = static_cast<double>(k) / rate_hz;
     s.pitch_deg = 1.0;
     if (t->publish(s)) published++;
-    std::this_thread::sleep_until(t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(period * (k + 1)));
+    std::this_thread::sleep_until(
+        t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(period * (k + 1)));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // late estimates still count
   t->stop();

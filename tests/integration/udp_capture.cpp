@@ -64,7 +64,8 @@ int main(int argc, char** argv) {
     socklen_t fl = sizeof from;
     const ssize_t n = recvfrom(fd, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&from), &fl);
     // Loopback shows each datagram twice (outgoing and incoming): keep one.
-    if (n < static_cast<ssize_t>(sizeof(iphdr) + sizeof(udphdr)) || from.sll_pkttype == PACKET_OUTGOING) continue;
+    if (n < static_cast<ssize_t>(sizeof(iphdr) + sizeof(udphdr)) || from.sll_pkttype == PACKET_OUTGOING)
+      continue;
     const auto* ip = reinterpret_cast<const iphdr*>(buf.data());
     if (ip->version != 4 || ip->protocol != IPPROTO_UDP) continue;
     const std::size_t ihl = ip->ihl * 4u;

@@ -66,13 +66,15 @@ struct Connection::Impl {
 
 namespace {
 service::SecurityFiles to_files(const SecurityOptions& s) {
-  return {s.identity_ca, s.identity_certificate, s.private_key, s.permissions_ca, s.governance, s.permissions};
+  return {s.identity_ca,    s.identity_certificate, s.private_key,
+          s.permissions_ca, s.governance,           s.permissions};
 }
 }  // namespace
 
 SecurityOptions SecurityOptions::from_directory(const std::string& dir, const std::string& identity) {
   const auto f = service::SecurityFiles::from_directory(dir, identity);
-  return {f.identity_ca, f.identity_certificate, f.private_key, f.permissions_ca, f.governance, f.permissions};
+  return {f.identity_ca,    f.identity_certificate, f.private_key,
+          f.permissions_ca, f.governance,           f.permissions};
 }
 
 bool ConnectionOptions::IsValid(std::string* why) const {
@@ -113,8 +115,9 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
     if (why) {
       *why = "no terraloc-server matched on " + o.dds + " domain " + std::to_string(o.domain);
       if (t.security.enabled())
-        *why += " (secured: the server must trust the same CAs; a Cyclone server does not authenticate "
-                "Fast DDS clients, deploy/security/README.md)";
+        *why +=
+            " (secured: the server must trust the same CAs; a Cyclone server does not authenticate "
+            "Fast DDS clients, deploy/security/README.md)";
     }
     impl->transport->stop();
     return nullptr;
