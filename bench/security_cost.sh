@@ -4,6 +4,7 @@
 # governance/permissions, AES-GCM ENCRYPT on everything), back to back, plus
 # ddsperf (Cyclone) with and without the same security. Bounded: every step
 # has a timeout (whole script < 6 min). Writes JSON + a markdown table.
+# Domains DOMAIN_BASE .. DOMAIN_BASE+3.
 #
 #   bench/security_cost.sh [BUILD_DIR] [OUT_DIR]
 #   LEVELS=50,100,200,400 SECONDS_PER_LEVEL=4 VENDORS="cyclone fastdds" DOMAIN_BASE=146
@@ -106,7 +107,7 @@ sed -e 's|<topic>terraloc_attitude</topic><topic>terraloc_session</topic></topic
     "$PKI/vehicle/permissions.xml" >"$PKI/ca/ddsperf-permissions.xml"
 openssl smime -sign -text -in "$PKI/ca/ddsperf-permissions.xml" -out "$PKI/ddsperf/permissions.p7s" \
   -signer "$PKI/permissions_ca.pem" -inkey "$PKI/ca/permissions_ca_key.pem"
-d=$((DOMAIN_BASE + 4))
+d=$DOMAIN_BASE  # the ramp's domains again (nothing else runs on them by now)
 if has ddsperf; then
   ddsperf_rate "$OUT/ddsperf-unsecured"
   d=$((d + 1))

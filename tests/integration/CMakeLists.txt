@@ -71,7 +71,7 @@ set_tests_properties(ops.dashboard_chromium PROPERTIES ENVIRONMENT "${LOOPBACK_E
   SKIP_RETURN_CODE 77 LABELS integration)
 math(EXPR domain "${domain} + 1")
 
-# DDS Security (domains 140-147, ports 18840-18847): secured tracking and
+# DDS Security (domains 140-145, ports 18840-18845): secured tracking and
 # intruders kept out for three vendor pairings; encryption seen on the wire
 # by a raw-socket loopback capture (skipped, exit 77, without CAP_NET_RAW).
 add_executable(terraloc_intruder intruder.cpp)
@@ -93,6 +93,16 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "fastdds;cyclone")
   math(EXPR sec_domain "${sec_domain} + 1")
   math(EXPR sec_port "${sec_port} + 1")
 endforeach()
+# Cyclone server with Fast DDS clients: only when the Cyclone side starts the
+# PKI-DH handshake, i.e. has the lower GUID prefix, which PKI-DH derives from the
+# certificate subject. "server-41" sorts below "vehicle" and "operator" (0x89 <
+# 0x91, 0xb5; scripts/security-init prints them); "server" (0xc6) does not.
+add_test(NAME security.cyclone_server.fastdds_clients
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/security_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          $<TARGET_FILE:terraloc_intruder> ${SECURITY_INIT} cyclone fastdds 145 18845
+          ${CMAKE_CURRENT_BINARY_DIR}/security-cyclone-fastdds server-41)
+set_tests_properties(security.cyclone_server.fastdds_clients PROPERTIES
+  ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS "integration;security")
 foreach(v cyclone fastdds)
   add_test(NAME security.capture_encrypted.${v}
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/security_capture_check.sh $<TARGET_FILE:terraloc-server>

@@ -6,18 +6,20 @@
 # read estimates. The server's API and counters must show no trace of them,
 # and none may receive an estimate. Then the operator identity may command
 # (ctl ack), a vehicle identity may not.
-# Usage: security_check.sh SERVER_BIN TERRALOC_BIN INTRUDER_BIN SECURITY_INIT SERVER_DDS CLIENT_DDS DOMAIN PORT OUTDIR
+# Usage: security_check.sh SERVER_BIN TERRALOC_BIN INTRUDER_BIN SECURITY_INIT SERVER_DDS CLIENT_DDS DOMAIN PORT OUTDIR [SERVER_ID]
+# SERVER_ID (default server): the server's identity name; a Cyclone server with
+# Fast DDS peers needs one whose GUID prefix sorts below theirs (deploy/security/README.md).
 set -u
-SERVER=$1 CLI=$2 INTRUDER=$3 INIT=$4 SDDS=$5 CDDS=$6 DOMAIN=$7 PORT=$8 OUT=$9
+SERVER=$1 CLI=$2 INTRUDER=$3 INIT=$4 SDDS=$5 CDDS=$6 DOMAIN=$7 PORT=$8 OUT=$9 SERVER_ID=${10:-server}
 rm -rf "$OUT"; mkdir -p "$OUT"
 URL=http://127.0.0.1:$PORT
 SP= SIM=
 fail() { echo "FAIL: $*"; [ -n "$SP" ] && kill -INT "$SP" 2>/dev/null; exit 1; }
-"$INIT" --out "$OUT/pki" >"$OUT/init.log" 2>&1 || fail "security-init: $(tail -1 "$OUT/init.log")"
+"$INIT" --out "$OUT/pki" --server "$SERVER_ID" >"$OUT/init.log" 2>&1 || fail "security-init: $(tail -1 "$OUT/init.log")"
 "$INIT" --out "$OUT/foreign" --org intruders >>"$OUT/init.log" 2>&1 || fail "security-init (other CA)"
 
 "$SERVER" --dds "$SDDS" --domain "$DOMAIN" --http-port "$PORT" --inactivity-timeout 60 \
-  --security-dir "$OUT/pki" --identity server >"$OUT/server.log" 2>&1 &
+  --security-dir "$OUT/pki" --identity "$SERVER_ID" >"$OUT/server.log" 2>&1 &
 SP=$!
 for i in $(seq 1 50); do curl -sf "$URL/readyz" >/dev/null && break; sleep 0.1; done
 grep -q "secured" "$OUT/server.log" || fail "server not secured: $(tail -2 "$OUT/server.log")"
@@ -44,7 +46,8 @@ jq -e '(.vehicles | length == 3) and (.vehicles | all(.published == 600 and .ans
 # The operator identity may command: the command reaches the server and is acknowledged.
 CTL="$CLI ctl --dds $CDDS --domain $DOMAIN --url $URL --timeout 15 --security-dir $OUT/pki"
 $CTL --identity operator sessions close no-such-vehicle --json >"$OUT/ctl-operator.json" 2>"$OUT/ctl-operator.err"
-jq -e '.ok == false and (.error | test("unknown"))' "$OUT/ctl-operator.json" >/dev/null \
+# (Fast DDS logs its errors on stdout, also at teardown: take the JSON line.)
+grep '^{' "$OUT/ctl-operator.json" | tail -1 | jq -e '.ok == false and (.error | test("unknown"))' >/dev/null \
   || fail "operator command not acknowledged: $(cat "$OUT/ctl-operator.json" "$OUT/ctl-operator.err")"
 # A vehicle identity may not: its participant is refused the command topic.
 $CTL --identity vehicle sessions close no-such-vehicle --json >"$OUT/ctl-vehicle.json" 2>"$OUT/ctl-vehicle.err" \

@@ -116,8 +116,8 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
       *why = "no terraloc-server matched on " + o.dds + " domain " + std::to_string(o.domain);
       if (t.security.enabled())
         *why +=
-            " (secured: the server must trust the same CAs; a Cyclone server does not authenticate "
-            "Fast DDS clients, deploy/security/README.md)";
+            " (secured: the server must trust the same CAs; between vendors the Cyclone side needs "
+            "the lower GUID prefix, see deploy/security/README.md)";
     }
     impl->transport->stop();
     return nullptr;
