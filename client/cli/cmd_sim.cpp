@@ -15,6 +15,7 @@
 #include "cli/commands.hpp"
 #include "cli/fleet_sim.hpp"
 #include "cli/map_source.hpp"
+#include "cli/security_options.hpp"
 #include "cli/sensor_options.hpp"
 #include "track/tracking_run.hpp"
 
@@ -32,9 +33,11 @@ struct SimArgs {
   std::string dds = "cyclone";
   std::uint32_t domain = 0;
   std::uint64_t seed = 1;
+  std::string id_prefix = "sim-vehicle-";
   bool unknown_start = false;
   bool json = false;
   double connect_timeout_s = 15.0;
+  SecurityArgs security;
 };
 
 /// What the receive callback stores for one vehicle.
@@ -95,11 +98,16 @@ void run_sim(const SimArgs& a) {
   fo.rate_hz = a.rate_hz;
   fo.seed = a.seed;
   fo.unknown_start = a.unknown_start;
+  fo.id_prefix = a.id_prefix;
+  if (a.id_prefix.empty() || a.id_prefix.size() + std::to_string(a.vehicles).size() > 32)
+    fail("--id-prefix must be 1.." + std::to_string(32 - std::to_string(a.vehicles).size()) +
+         " characters (vehicle ids are at most 32)");
   const std::vector<SimVehicle> fleet = make_fleet(map, SensorCatalog::builtin(), fo);
 
   std::string why;
   client::ConnectionOptions co{a.dds, a.domain,
                                std::chrono::milliseconds(static_cast<long>(a.connect_timeout_s * 1000))};
+  co.security = security_files(a.security);
   auto conn = client::Connection::create(co, &why);
   if (!conn) fail(why);
   std::vector<std::unique_ptr<Inbox>> inbox;
@@ -235,7 +243,9 @@ void register_sim(CLI::App& app) {
   c->add_option("--rate", a->rate_hz, "IMU sample rate [Hz]")->capture_default_str();
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
   c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
+  add_security_options(c, a->security, "vehicle");
   c->add_option("--seed", a->seed, "Random seed")->capture_default_str();
+  c->add_option("--id-prefix", a->id_prefix, "Vehicle ids: PREFIX0, PREFIX1, ...")->capture_default_str();
   c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")
       ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "No start hint: the server searches the whole map");
