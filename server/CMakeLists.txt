@@ -36,10 +36,15 @@ add_library(terraloc_ops STATIC ops/ops_json.cpp ops/ops_http.cpp ${CMAKE_CURREN
 target_include_directories(terraloc_ops PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_ops PUBLIC terraloc_session PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
 
+# Hot standby: failover rule and estimate gate (no DDS; heartbeats travel on the transport).
+add_library(terraloc_ha STATIC ha/hot_standby.cpp)
+target_include_directories(terraloc_ha PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terraloc_ha PUBLIC Threads::Threads)
+
 find_package(spdlog REQUIRED)
 add_library(terraloc_server_config STATIC server_config.cpp)
 find_package(yaml-cpp REQUIRED)
-target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds terraloc_ops PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
+target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds terraloc_ops terraloc_ha PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
 add_executable(terraloc-server main.cpp)
 target_link_libraries(terraloc-server PRIVATE terraloc_server_config CLI11::CLI11 spdlog::spdlog)
 install(TARGETS terraloc-server RUNTIME DESTINATION bin)

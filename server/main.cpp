@@ -9,9 +9,11 @@
 #include <ctime>
 #include <map>
 #include <memory>
+#include <thread>
 #include <unistd.h>
 
 #include "dds/transport.hpp"
+#include "ha/hot_standby.hpp"
 #include "map/map_store.hpp"
 #include "ops/ops_http.hpp"
 #include "ops/ops_json.hpp"
@@ -24,7 +26,7 @@ using namespace terraloc;
 using namespace terraloc::service;
 
 struct Args {
-  std::string map, dds, config;
+  std::string map, dds, config, ha_role, server_id;
   int domain = -1;
   int workers = -1;
   double inactivity_timeout_s = -1;
@@ -58,12 +60,23 @@ int run(const Args& a, const sigset_t& signals) {
   if (a.inactivity_timeout_s >= 0) cfg.sessions.inactivity_timeout_s = a.inactivity_timeout_s;
   if (a.http_port >= 0) cfg.http.port = a.http_port;
   if (a.no_http) cfg.http.enabled = false;
+  if (!a.server_id.empty()) cfg.server_id = a.server_id;
+  if (!a.ha_role.empty()) {
+    const auto r = parse_ha_role(a.ha_role);
+    if (!r) {
+      spdlog::critical("--ha-role must be primary or standby, not '{}'", a.ha_role);
+      return 2;
+    }
+    cfg.ha.enabled = true;
+    cfg.ha.role = *r;
+  }
   if (cfg.server_id.empty()) {
     char host[128] = {};
     gethostname(host, sizeof host - 1);
     cfg.server_id = std::string(host) + "-" + std::to_string(getpid());
   }
   cfg.transport.role = TransportRole::kServer;
+  cfg.transport.hot_standby = cfg.ha.enabled;
   std::string why;
   if (!cfg.IsValid(&why)) {
     spdlog::critical("invalid configuration: {}", why);
@@ -84,13 +97,29 @@ int run(const Args& a, const sigset_t& signals) {
   std::atomic<std::size_t> publish_failures{0};
   std::atomic<bool> ready{false};
   ServerMetrics metrics;
-  SessionManager manager(*map, SensorCatalog::builtin(), cfg.sessions, [&](const EstimateMsg& e) {
+  auto write_estimate = [&](const EstimateMsg& e) {
     if (transport->publish(e)) {
       metrics.count_published();
-    } else {
-      publish_failures++;
-      metrics.count_write_failure();
+      return true;
     }
+    publish_failures++;
+    metrics.count_write_failure();
+    return false;
+  };
+  // Hot standby: every estimate passes the gate, muted until this server is
+  // the active one of its group (docs/RELIABILITY.md). Without ha: always open.
+  std::unique_ptr<FailoverController> failover;
+  std::unique_ptr<EstimateGate> gate;
+  if (cfg.ha.enabled) {
+    failover = std::make_unique<FailoverController>(cfg.ha, cfg.server_id, started);
+    gate = std::make_unique<EstimateGate>(cfg.ha.replay_depth, write_estimate);
+  }
+  auto is_active = [&] { return !gate || gate->active(); };
+  SessionManager manager(*map, SensorCatalog::builtin(), cfg.sessions, [&](const EstimateMsg& e) {
+    if (gate)
+      gate->submit(e);
+    else
+      write_estimate(e);
     if (e.kind != EstimateKind::kAnswer)
       spdlog::info("vehicle {}: session {}", e.vehicle_id,
                    e.kind == EstimateKind::kOpened     ? "opened"
@@ -108,6 +137,7 @@ int run(const Args& a, const sigset_t& signals) {
     for (auto& m : batch) manager.submit(std::move(m));
   });
   manager.set_ack_sink([&](const CommandAck& ack) {
+    if (!is_active()) return;  // applied here too (same state), acknowledged by the active server
     CommandAck out = ack;
     if (out.error.size() > kMaxErrorLength) out.error.resize(kMaxErrorLength);
     if (!transport->publish(out)) metrics.count_write_failure();
@@ -117,11 +147,49 @@ int run(const Args& a, const sigset_t& signals) {
     if (!accepting) return;
     for (auto& m : batch) manager.submit(std::move(m));
   });
+  if (failover) {
+    transport->set_heartbeat_handler([&](std::vector<HeartbeatMsg>& batch) {
+      const auto now = std::chrono::steady_clock::now();
+      for (const HeartbeatMsg& h : batch) failover->on_heartbeat(h, now);
+    });
+    transport->set_estimate_handler([&](std::vector<EstimateMsg>& batch) { gate->delivered(batch); });
+  }
   if (!transport->start(&why)) {
     spdlog::critical("cannot start DDS transport: {}", why);
     return 3;
   }
   ready = true;
+
+  // Heartbeat + failover decisions, every ha.heartbeat_interval_s.
+  std::atomic<bool> ha_running{true}, status_all_now{false};
+  std::thread ha_thread;
+  if (failover) {
+    spdlog::info("hot standby: {} (priority {}), heartbeat {} s, takeover after {} s; muted until then",
+                 to_string(cfg.ha.role), cfg.ha.effective_priority(), cfg.ha.heartbeat_interval_s,
+                 cfg.ha.takeover_after_s);
+    ha_thread = std::thread([&] {
+      const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(cfg.ha.heartbeat_interval_s));
+      auto next = std::chrono::steady_clock::now();
+      while (ha_running) {
+        const auto now = std::chrono::steady_clock::now();
+        const HaTransition t = failover->tick(now);
+        if (t == HaTransition::kTakeOver) {
+          const std::size_t n = gate->activate();
+          status_all_now = true;
+          spdlog::warn("hot standby: now ACTIVE (takeover {}), {} answers replayed", failover->takeovers(), n);
+        } else if (t == HaTransition::kStandDown) {
+          gate->deactivate();
+          spdlog::warn("hot standby: a better-ranked server is active, muted");
+        }
+        const auto sessions = static_cast<std::uint32_t>(manager.summary().active_sessions);
+        if (!transport->publish(failover->next_heartbeat(sessions))) metrics.count_write_failure();
+        next += period;
+        if (next < now) next = now + period;
+        std::this_thread::sleep_until(next);
+      }
+    });
+  }
 
   auto uptime = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); };
   OpsSources src;
@@ -134,7 +202,15 @@ int run(const Args& a, const sigset_t& signals) {
       if (i.status < m.sessions_by_status.size()) m.sessions_by_status[i.status]++;
     read_process_stats(m.process_cpu_seconds, m.process_resident_bytes);
     m.uptime_s = uptime();
-    return format_prometheus(m);
+    std::string text = format_prometheus(m);
+    if (failover) {
+      std::size_t live = 0;
+      for (const HaPeer& p : failover->peers(std::chrono::steady_clock::now()))
+        live += p.age_s <= cfg.ha.takeover_after_s ? 1 : 0;
+      text += format_ha_prometheus(gate->active(), failover->takeovers(), failover->stand_downs(),
+                                   gate->replayed(), live);
+    }
+    return text;
   };
   src.sessions_json = [&] { return service::sessions_json(manager.sessions(), cfg.server_id); };
   src.session_json = [&](const std::string& id) -> std::optional<std::string> {
@@ -155,6 +231,13 @@ int run(const Args& a, const sigset_t& signals) {
     i.map_length_m = map->total_length_m();
     i.uptime_s = uptime();
     i.sessions = manager.sessions().size();
+    i.ha_enabled = cfg.ha.enabled;
+    i.ha_active = is_active();
+    if (failover) {
+      i.ha_role = std::string(to_string(cfg.ha.role));
+      i.ha_priority = cfg.ha.effective_priority();
+      i.ha_takeovers = failover->takeovers();
+    }
     return server_info_json(i);
   };
   std::unique_ptr<OpsHttpServer> http;
@@ -162,6 +245,8 @@ int run(const Args& a, const sigset_t& signals) {
     http = std::make_unique<OpsHttpServer>(cfg.http, std::move(src));
     if (!http->start(&why)) {
       spdlog::critical("cannot start the HTTP endpoint: {}", why);
+      ha_running = false;
+      if (ha_thread.joinable()) ha_thread.join();
       transport->stop();
       return 3;
     }
@@ -175,6 +260,10 @@ int run(const Args& a, const sigset_t& signals) {
   // segment changed (and open = false for closed ones); all of them every 5 s.
   std::map<std::string, SessionStatusMsg> last_status;
   auto publish_status = [&](bool all) {
+    if (!is_active()) {  // muted: the active server publishes; all of ours after a takeover
+      last_status.clear();
+      return;
+    }
     std::map<std::string, SessionStatusMsg> now;
     for (const SessionInfo& i : manager.sessions()) {
       SessionStatusMsg m;
@@ -219,6 +308,7 @@ int run(const Args& a, const sigset_t& signals) {
       break;
     }
     const double t = uptime();
+    if (status_all_now.exchange(false)) next_full = t;
     publish_status(t >= next_full);
     if (t >= next_full) next_full = t + 5.0;
     if (t >= next_log) {
@@ -230,6 +320,16 @@ int run(const Args& a, const sigset_t& signals) {
   ready = false;
   if (http) http->stop();
   manager.drain_and_stop();
+  if (failover) {
+    // Graceful stop: tell the group, so a standby takes over without waiting.
+    ha_running = false;
+    ha_thread.join();
+    HeartbeatMsg last = failover->next_heartbeat(0);
+    last.active = false;
+    last.stopping = true;
+    transport->publish(last);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));  // let it reach the group
+  }
   transport->stop();
   spdlog::info("final: {}; publish failures {}", manager.summary().BriefReport(), publish_failures.load());
   return 0;
@@ -260,6 +360,9 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error")->capture_default_str();
   app.add_option("--http-port", a.http_port, "Operator HTTP port on loopback (default 8642; 0: any free)");
   app.add_flag("--no-http", a.no_http, "Disable the operator HTTP endpoint");
+  app.add_option("--ha-role", a.ha_role,
+                 "Join a hot-standby group as primary|standby (enables ha; other keys: docs/SERVICE.md)");
+  app.add_option("--server-id", a.server_id, "Server id in the API and heartbeats (default <hostname>-<pid>)");
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
   try {
     app.parse(argc, argv);

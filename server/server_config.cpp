@@ -86,6 +86,14 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = "http: " + w;
     return false;
   }
+  if (!ha.IsValid(&w)) {
+    if (why) *why = "ha: " + w;
+    return false;
+  }
+  if (ha.enabled && server_id.size() > kMaxServerIdLength) {
+    if (why) *why = "server_id must be at most 64 characters with ha.enabled";
+    return false;
+  }
   return true;
 }
 
@@ -103,7 +111,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     } else {
       j = json::parse(in);
     }
-    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id"});
+    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id", "ha"});
     get(j, "map", c.map);
     get(j, "server_id", c.server_id);
     if (j.contains("http")) {
@@ -114,6 +122,23 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(h, "port", c.http.port);
     }
     get(j, "status_interval_s", c.status_interval_s);
+    if (j.contains("ha")) {
+      const json& h = j["ha"];
+      check_keys(h, "ha",
+                 {"enabled", "role", "priority", "heartbeat_interval_s", "takeover_after_s", "replay_depth"});
+      get(h, "enabled", c.ha.enabled);
+      if (h.contains("role")) {
+        std::string r;
+        get(h, "role", r);
+        const auto role = parse_ha_role(r);
+        if (!role) return Error{"config '" + path + "': ha.role must be primary or standby, not '" + r + "'"};
+        c.ha.role = *role;
+      }
+      get(h, "priority", c.ha.priority);
+      get(h, "heartbeat_interval_s", c.ha.heartbeat_interval_s);
+      get(h, "takeover_after_s", c.ha.takeover_after_s);
+      get(h, "replay_depth", c.ha.replay_depth);
+    }
     if (j.contains("dds")) {
       const json& d = j["dds"];
       check_keys(
@@ -175,6 +200,13 @@ std::string default_config_json() {
             {"status_interval_s", c.status_interval_s},
             {"server_id", c.server_id},
             {"http", {{"enabled", c.http.enabled}, {"address", c.http.address}, {"port", c.http.port}}},
+            {"ha",
+             {{"enabled", c.ha.enabled},
+              {"role", std::string(to_string(c.ha.role))},
+              {"priority", c.ha.priority},
+              {"heartbeat_interval_s", c.ha.heartbeat_interval_s},
+              {"takeover_after_s", c.ha.takeover_after_s},
+              {"replay_depth", c.ha.replay_depth}}},
             {"dds",
              {{"vendor", std::string(to_string(c.transport.vendor))},
               {"domain", c.transport.domain},

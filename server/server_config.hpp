@@ -7,6 +7,7 @@
 
 #include "core/status.hpp"
 #include "dds/transport.hpp"
+#include "ha/hot_standby.hpp"
 #include "ops/ops_http.hpp"
 #include "session/session_manager.hpp"
 
@@ -19,6 +20,7 @@ struct ServerConfig {
   double status_interval_s = 10.0;  ///< period of the status log line (0: off)
   OpsHttpOptions http;              ///< operator endpoint (loopback:8642 by default)
   std::string server_id;            ///< reported by the API; empty: "<hostname>-<pid>"
+  HotStandbyOptions ha;             ///< hot-standby group (off by default)
 
   bool IsValid(std::string* why) const;
 };

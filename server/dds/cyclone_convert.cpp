@@ -222,4 +222,18 @@ CommandAck from_idl(const terraloc_CommandAck& s) {
   return CommandAck{s.request_id, from_bounded(s.vehicle_id), s.ok, from_bounded(s.error)};
 }
 
+void to_idl(const HeartbeatMsg& m, terraloc_ServerHeartbeat& o) {
+  std::memset(&o, 0, sizeof o);
+  copy_bounded(m.server_id, o.server_id);
+  o.priority = m.priority;
+  o.active = m.active;
+  o.seq = m.seq;
+  o.sessions = m.sessions;
+  o.stopping = m.stopping;
+}
+
+HeartbeatMsg from_idl(const terraloc_ServerHeartbeat& s) {
+  return HeartbeatMsg{from_bounded(s.server_id), s.priority, s.active, s.seq, s.sessions, s.stopping};
+}
+
 }  // namespace terraloc::service::cyclone

@@ -23,4 +23,7 @@ CommandAck from_idl(const terraloc_CommandAck& s);
 EstimateMsg from_idl(const terraloc_PositionEstimate& s);
 ControlMsg from_idl(const terraloc_SessionControl& s);
 
+void to_idl(const HeartbeatMsg& m, terraloc_ServerHeartbeat& out);
+HeartbeatMsg from_idl(const terraloc_ServerHeartbeat& s);
+
 }  // namespace terraloc::service::cyclone

@@ -44,7 +44,8 @@ class CycloneTransport final : public Transport {
     t_stat_ = dds_create_topic(pp_, &terraloc_SessionStatus_desc, kStatusTopic, nullptr, nullptr);
     t_cmd_ = dds_create_topic(pp_, &terraloc_SessionCommand_desc, kCommandTopic, nullptr, nullptr);
     t_ack_ = dds_create_topic(pp_, &terraloc_CommandAck_desc, kAckTopic, nullptr, nullptr);
-    if (t_att_ < 0 || t_est_ < 0 || t_ses_ < 0 || t_stat_ < 0 || t_cmd_ < 0 || t_ack_ < 0)
+    t_hb_ = dds_create_topic(pp_, &terraloc_ServerHeartbeat_desc, kHeartbeatTopic, nullptr, nullptr);
+    if (t_att_ < 0 || t_est_ < 0 || t_ses_ < 0 || t_stat_ < 0 || t_cmd_ < 0 || t_ack_ < 0 || t_hb_ < 0)
       return fail(why, "dds_create_topic", t_att_ < 0 ? t_att_ : t_est_);
     const bool server = o_.role == TransportRole::kServer;
     if (server) {
@@ -56,6 +57,13 @@ class CycloneTransport final : public Transport {
       w_stat_ = make_durable_writer(t_stat_, 1);
       if (r_att_ < 0 || r_ses_ < 0 || w_est_ < 0 || r_cmd_ < 0 || w_ack_ < 0 || w_stat_ < 0)
         return fail(why, "create reader/writer", -1);
+      if (o_.hot_standby) {
+        // Other servers' heartbeats and estimates only (not this participant's).
+        w_hb_ = make_writer(t_hb_, 1);
+        r_hb_ = make_reader(t_hb_, 1, true);
+        r_est_ = make_reader(t_est_, o_.history_depth, true);
+        if (w_hb_ < 0 || r_hb_ < 0 || r_est_ < 0) return fail(why, "create hot-standby reader/writer", -1);
+      }
     } else if (o_.role == TransportRole::kOperator) {
       w_cmd_ = make_durable_writer(t_cmd_, o_.control_depth);
       r_ack_ = make_durable_reader(t_ack_, o_.control_depth);
@@ -70,7 +78,7 @@ class CycloneTransport final : public Transport {
     ws_ = dds_create_waitset(pp_);
     guard_ = dds_create_guardcondition(pp_);
     dds_waitset_attach(ws_, guard_, 0);
-    for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_cmd_, r_ack_, r_stat_})
+    for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_cmd_, r_ack_, r_stat_, r_hb_})
       if (r > 0) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
     running_ = true;
     thread_ = std::thread([this] { receive_loop(); });
@@ -114,6 +122,12 @@ class CycloneTransport final : public Transport {
     cyclone::to_idl(m, s);
     return dds_write(w_ack_, &s) == DDS_RETCODE_OK;
   }
+  bool publish(const HeartbeatMsg& m) override {
+    if (w_hb_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_ServerHeartbeat s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_hb_, &s) == DDS_RETCODE_OK;
+  }
 
   /// Operator entities count only for the operator role (a server runs
   /// without operators).
@@ -124,7 +138,7 @@ class CycloneTransport final : public Transport {
       if (dds_get_publication_matched_status(w, &st) != DDS_RETCODE_OK || st.current_count == 0) return false;
     }
     for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_ack_}) {
-      if (r <= 0) continue;
+      if (r <= 0 || (r == r_est_ && o_.role == TransportRole::kServer)) continue;
       dds_subscription_matched_status_t st;
       if (dds_get_subscription_matched_status(r, &st) != DDS_RETCODE_OK || st.current_count == 0)
         return false;
@@ -141,6 +155,7 @@ class CycloneTransport final : public Transport {
     pp_ = 0;
     w_att_ = w_ses_ = w_est_ = r_att_ = r_ses_ = r_est_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
+    w_hb_ = r_hb_ = 0;
   }
 
  private:
@@ -149,9 +164,10 @@ class CycloneTransport final : public Transport {
     return false;
   }
 
-  dds_entity_t make_reader(dds_entity_t topic, int32_t depth) {
+  dds_entity_t make_reader(dds_entity_t topic, int32_t depth, bool ignore_local = false) {
     Qos q;
     common_qos(q.q, o_, depth);
+    if (ignore_local) dds_qset_ignorelocal(q.q, DDS_IGNORELOCAL_PARTICIPANT);
     dds_qset_resource_limits(q.q, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
     return dds_create_reader(pp_, topic, q.q, nullptr);
   }
@@ -217,13 +233,14 @@ class CycloneTransport final : public Transport {
       if (r_cmd_ > 0) drain<terraloc_SessionCommand, CommandMsg>(r_cmd_, on_commands_);
       if (r_stat_ > 0) drain<terraloc_SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
       if (r_ack_ > 0) drain<terraloc_CommandAck, CommandAck>(r_ack_, on_acks_);
+      if (r_hb_ > 0) drain<terraloc_ServerHeartbeat, HeartbeatMsg>(r_hb_, on_heartbeats_);
     }
   }
 
   TransportOptions o_;
   dds_entity_t pp_ = 0, t_att_ = 0, t_est_ = 0, t_ses_ = 0;
   dds_entity_t w_att_ = 0, w_ses_ = 0, w_est_ = 0, r_att_ = 0, r_ses_ = 0, r_est_ = 0;
-  dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0;
+  dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0, t_hb_ = 0, w_hb_ = 0, r_hb_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
   dds_entity_t ws_ = 0, guard_ = 0;
   std::atomic<bool> running_{false};

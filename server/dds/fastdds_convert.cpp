@@ -196,4 +196,17 @@ CommandAck from_idl(const ::terraloc::CommandAck& s) {
   return CommandAck{s.request_id(), s.vehicle_id().to_string(), s.ok(), s.error().to_string()};
 }
 
+void to_idl(const HeartbeatMsg& m, ::terraloc::ServerHeartbeat& o) {
+  o.server_id(m.server_id);
+  o.priority(m.priority);
+  o.active(m.active);
+  o.seq(m.seq);
+  o.sessions(m.sessions);
+  o.stopping(m.stopping);
+}
+
+HeartbeatMsg from_idl(const ::terraloc::ServerHeartbeat& s) {
+  return HeartbeatMsg{s.server_id().to_string(), s.priority(), s.active(), s.seq(), s.sessions(), s.stopping()};
+}
+
 }  // namespace terraloc::service::fastdds

@@ -22,4 +22,7 @@ CommandAck from_idl(const ::terraloc::CommandAck& s);
 EstimateMsg from_idl(const ::terraloc::PositionEstimate& s);
 ControlMsg from_idl(const ::terraloc::SessionControl& s);
 
+void to_idl(const HeartbeatMsg& m, ::terraloc::ServerHeartbeat& out);
+HeartbeatMsg from_idl(const ::terraloc::ServerHeartbeat& s);
+
 }  // namespace terraloc::service::fastdds

@@ -67,9 +67,11 @@ class FastDdsTransport final : public Transport {
     fdds::TypeSupport tst(new ::terraloc::SessionStatusPubSubType());
     fdds::TypeSupport tcm(new ::terraloc::SessionCommandPubSubType());
     fdds::TypeSupport tak(new ::terraloc::CommandAckPubSubType());
+    fdds::TypeSupport thb(new ::terraloc::ServerHeartbeatPubSubType());
     if (ta.register_type(pp_) != ReturnOk() || te.register_type(pp_) != ReturnOk() ||
         tc.register_type(pp_) != ReturnOk() || tst.register_type(pp_) != ReturnOk() ||
-        tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk())
+        tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk() ||
+        thb.register_type(pp_) != ReturnOk())
       return fail(why, "register_type");
     t_stat_ = pp_->create_topic(kStatusTopic, tst.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     t_cmd_ = pp_->create_topic(kCommandTopic, tcm.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
@@ -92,6 +94,15 @@ class FastDdsTransport final : public Transport {
       w_stat_ = make_writer(t_stat_, 1, true);
       if (!r_att_ || !r_ses_ || !w_est_ || !r_cmd_ || !w_ack_ || !w_stat_)
         return fail(why, "create reader/writer");
+      if (o_.hot_standby) {
+        // Fast DDS 2.9 has no ignore-local: drain() drops this participant's own samples.
+        t_hb_ = pp_->create_topic(kHeartbeatTopic, thb.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+        if (!t_hb_) return fail(why, "create_topic");
+        w_hb_ = make_writer(t_hb_, 1);
+        r_hb_ = make_reader(t_hb_, 1);
+        r_est_ = make_reader(t_est_, o_.history_depth);
+        if (!w_hb_ || !r_hb_ || !r_est_) return fail(why, "create hot-standby reader/writer");
+      }
     } else if (o_.role == TransportRole::kOperator) {
       w_cmd_ = make_writer(t_cmd_, o_.control_depth, true);
       r_ack_ = make_reader(t_ack_, o_.control_depth, true);
@@ -145,6 +156,12 @@ class FastDdsTransport final : public Transport {
     fastdds::to_idl(m, s);
     return w_ack_->write(&s);
   }
+  bool publish(const HeartbeatMsg& m) override {
+    if (!w_hb_ || !fits_bounds(m)) return false;
+    ::terraloc::ServerHeartbeat s;
+    fastdds::to_idl(m, s);
+    return w_hb_->write(&s);
+  }
 
   /// Operator entities count only for the operator role.
   bool all_matched() const override {
@@ -154,7 +171,7 @@ class FastDdsTransport final : public Transport {
       if (w->get_publication_matched_status(st) != ReturnOk() || st.current_count == 0) return false;
     }
     for (fdds::DataReader* r : {r_att_, r_ses_, r_est_, r_ack_}) {
-      if (!r) continue;
+      if (!r || (r == r_est_ && o_.role == TransportRole::kServer)) continue;
       fdds::SubscriptionMatchedStatus st;
       if (r->get_subscription_matched_status(st) != ReturnOk() || st.current_count == 0) return false;
     }
@@ -175,6 +192,8 @@ class FastDdsTransport final : public Transport {
     r_att_ = r_ses_ = r_est_ = nullptr;
     w_stat_ = w_cmd_ = w_ack_ = nullptr;
     r_stat_ = r_cmd_ = r_ack_ = nullptr;
+    w_hb_ = nullptr;
+    r_hb_ = nullptr;
   }
 
  private:
@@ -221,7 +240,8 @@ class FastDdsTransport final : public Transport {
   }
 
   template <typename Idl, typename Msg, typename Handler>
-  void drain(fdds::DataReader* reader, Handler& handler) {
+  void drain(fdds::DataReader* reader, Handler& handler, bool skip_own = false) {
+    const auto own = pp_->guid().guidPrefix;
     std::vector<Msg> batch;
     for (;;) {
       fdds::LoanableSequence<Idl> data;
@@ -230,7 +250,8 @@ class FastDdsTransport final : public Transport {
       batch.clear();
       const auto n = data.length();
       for (decltype(data.length()) i = 0; i < n; ++i)
-        if (infos[i].valid_data) batch.push_back(fastdds::from_idl(data[i]));
+        if (infos[i].valid_data && !(skip_own && infos[i].sample_identity.writer_guid().guidPrefix == own))
+          batch.push_back(fastdds::from_idl(data[i]));
       reader->return_loan(data, infos);
       if (!batch.empty() && handler) handler(batch);
       if (static_cast<std::size_t>(n) < o_.take_batch) break;
@@ -247,10 +268,11 @@ class FastDdsTransport final : public Transport {
       if (!running_) break;
       if (r_ses_) drain<::terraloc::SessionControl, ControlMsg>(r_ses_, on_controls_);
       if (r_att_) drain<::terraloc::AttitudeSample, SampleMsg>(r_att_, on_samples_);
-      if (r_est_) drain<::terraloc::PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
+      if (r_est_) drain<::terraloc::PositionEstimate, EstimateMsg>(r_est_, on_estimates_, true);
       if (r_cmd_) drain<::terraloc::SessionCommand, CommandMsg>(r_cmd_, on_commands_);
       if (r_stat_) drain<::terraloc::SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
       if (r_ack_) drain<::terraloc::CommandAck, CommandAck>(r_ack_, on_acks_);
+      if (r_hb_) drain<::terraloc::ServerHeartbeat, HeartbeatMsg>(r_hb_, on_heartbeats_, true);
     }
   }
 
@@ -261,6 +283,9 @@ class FastDdsTransport final : public Transport {
   fdds::Topic *t_stat_ = nullptr, *t_cmd_ = nullptr, *t_ack_ = nullptr;
   fdds::DataWriter *w_stat_ = nullptr, *w_cmd_ = nullptr, *w_ack_ = nullptr;
   fdds::DataReader *r_stat_ = nullptr, *r_cmd_ = nullptr, *r_ack_ = nullptr;
+  fdds::Topic* t_hb_ = nullptr;
+  fdds::DataWriter* w_hb_ = nullptr;
+  fdds::DataReader* r_hb_ = nullptr;
   fdds::Publisher* pub_ = nullptr;
   fdds::Subscriber* sub_ = nullptr;
   fdds::DataWriter *w_att_ = nullptr, *w_ses_ = nullptr, *w_est_ = nullptr;

@@ -34,6 +34,7 @@ inline constexpr const char* kSessionTopic = "terraloc_session";
 inline constexpr const char* kStatusTopic = "terraloc_session_status";
 inline constexpr const char* kCommandTopic = "terraloc_command";
 inline constexpr const char* kAckTopic = "terraloc_command_ack";
+inline constexpr const char* kHeartbeatTopic = "terraloc_server_heartbeat";
 
 struct TransportOptions {
   DdsVendor vendor = DdsVendor::kCyclone;
@@ -47,6 +48,9 @@ struct TransportOptions {
   std::int32_t writer_max_instances = 500;       ///< finite on writers (Fast DDS fails writes at -1)
   std::size_t take_batch = 512;                  ///< samples per take
   std::chrono::milliseconds max_blocking{1000};  ///< reliable write blocking limit
+  /// Server role in a hot-standby group: also reads and writes heartbeats and
+  /// reads the estimate topic (what the active server already delivered).
+  bool hot_standby = false;
 
   bool IsValid(std::string* why) const;
 };
@@ -59,6 +63,7 @@ class Transport {
   using CommandHandler = std::function<void(std::vector<CommandMsg>&)>;
   using StatusHandler = std::function<void(std::vector<SessionStatusMsg>&)>;
   using AckHandler = std::function<void(std::vector<CommandAck>&)>;
+  using HeartbeatHandler = std::function<void(std::vector<HeartbeatMsg>&)>;
 
   virtual ~Transport() = default;
 
@@ -69,6 +74,7 @@ class Transport {
   void set_command_handler(CommandHandler h) { on_commands_ = std::move(h); }
   void set_status_handler(StatusHandler h) { on_statuses_ = std::move(h); }
   void set_ack_handler(AckHandler h) { on_acks_ = std::move(h); }
+  void set_heartbeat_handler(HeartbeatHandler h) { on_heartbeats_ = std::move(h); }
 
   /// Creates the participant, topics, readers/writers of the role, and the
   /// receive thread. False with a reason on failure.
@@ -82,6 +88,7 @@ class Transport {
   virtual bool publish(const SessionStatusMsg& m) = 0;
   virtual bool publish(const CommandMsg& m) = 0;
   virtual bool publish(const CommandAck& m) = 0;
+  virtual bool publish(const HeartbeatMsg& m) = 0;
 
   /// True once every writer of the role has a matched reader and every
   /// reader a matched writer (polls until `timeout`).
@@ -98,6 +105,7 @@ class Transport {
   CommandHandler on_commands_;
   StatusHandler on_statuses_;
   AckHandler on_acks_;
+  HeartbeatHandler on_heartbeats_;
 };
 
 /// The vendor's implementation for `opts` (not started).

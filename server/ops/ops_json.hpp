@@ -17,6 +17,10 @@ struct ServerInfo {
   std::size_t map_segments = 0;
   double map_length_m = 0.0, uptime_s = 0.0;
   std::size_t sessions = 0;
+  bool ha_enabled = false, ha_active = true;  ///< hot standby: this server publishes
+  std::string ha_role;
+  std::int32_t ha_priority = 0;
+  std::uint64_t ha_takeovers = 0;
 };
 
 /// One session; `with_trace` adds "pitch_trace" (the single-session endpoint).

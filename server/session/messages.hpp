@@ -101,6 +101,16 @@ struct SessionStatusMsg {
 };
 inline constexpr std::size_t kMaxServerIdLength = 64;  ///< string<64> in the IDL
 
+/// One server's heartbeat in a hot-standby group (topic terraloc_server_heartbeat).
+struct HeartbeatMsg {
+  std::string server_id;  ///< at most kMaxServerIdLength characters
+  std::int32_t priority = 0;
+  bool active = false;
+  std::uint64_t seq = 0;
+  std::uint32_t sessions = 0;
+  bool stopping = false;  ///< last heartbeat of a graceful stop
+};
+
 /// True when every string and sequence fits its IDL bound (check before writing).
 inline bool fits_bounds(const SampleMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
@@ -122,6 +132,10 @@ inline bool fits_bounds(const CommandMsg& m) {
 }
 inline bool fits_bounds(const CommandAck& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength && m.error.size() <= kMaxErrorLength;
+}
+
+inline bool fits_bounds(const HeartbeatMsg& m) {
+  return !m.server_id.empty() && m.server_id.size() <= kMaxServerIdLength;
 }
 
 }  // namespace terraloc::service
