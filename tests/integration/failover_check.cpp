@@ -1,0 +1,373 @@
+// Hot-standby failover check of one vendor pairing: starts a primary and a
+// standby terraloc-server (--ha-role), opens N vehicles through the client
+// library, streams at `rate`, then kills the primary (SIGKILL, or SIGTERM for
+// a graceful stop) mid-stream. Per vehicle it measures the largest time
+// between two received estimates, missing and duplicate answers (by seq),
+// and requires: the standby becomes active, every vehicle's answers continue
+// to the last sample, every answer equals the offline TerrainTracker (no
+// session lost or reset), the largest gap is under --gap-bound. Optionally
+// restarts the primary and requires it to stay muted (no preemption).
+// Prints one JSON line with the figures (docs/RELIABILITY.md). Every wait is bounded.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "map/synth_network.hpp"
+#include "map/synth_profile.hpp"
+#include "sensor/attitude_sensor.hpp"
+#include "sensor/sensor_catalog.hpp"
+#include "terraloc/vehicle_client.hpp"
+#include "track/drive_sim.hpp"
+#include "track/terrain_tracker.hpp"
+#include "track/tracking_run.hpp"
+
+// Last: a macro of its includes breaks Eigen headers included after it.
+#include <httplib.h>
+
+namespace {
+
+using namespace terraloc;
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+double secs(Clock::time_point a, Clock::time_point b = Clock::now()) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+struct Fix {
+  client::PositionFix f;
+  Clock::time_point at;
+};
+
+struct Vehicle {
+  std::string id;
+  const SensorProfile* profile = nullptr;
+  client::SessionSpec spec;
+  std::vector<client::AttitudeReading> readings;
+  std::mutex mu;
+  std::vector<Fix> fixes;
+};
+
+bool close_enough(double a, double b) { return a == b || std::abs(a - b) <= 1e-9 * (1.0 + std::abs(b)); }
+
+pid_t spawn(const std::vector<std::string>& args_in, const std::string& log) {
+  std::vector<std::string> args = args_in;
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the check
+    if (getppid() != parent) _exit(127);
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+    }
+    execv(args[0].c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int reap(pid_t pid, double timeout_s) {
+  const auto t0 = Clock::now();
+  while (secs(t0) < timeout_s) {
+    int st = 0;
+    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  return -1;
+}
+
+/// GET http://127.0.0.1:port/api/server as JSON (null when unreachable).
+json server_info(int port) {
+  httplib::Client c("127.0.0.1", port);
+  c.set_connection_timeout(1, 0);
+  c.set_read_timeout(2, 0);
+  auto r = c.Get("/api/server");
+  if (!r || r->status != 200) return nullptr;
+  return json::parse(r->body, nullptr, false);
+}
+
+/// Polls until pred(info) holds; false after timeout_s.
+template <typename Pred>
+bool wait_info(int port, double timeout_s, Pred pred) {
+  const auto t0 = Clock::now();
+  while (secs(t0) < timeout_s) {
+    const json j = server_info(port);
+    if (j.is_object() && pred(j)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(std::min<double>(v.size() - 1, std::floor(p * (v.size() - 1) + 0.5)))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log_prefix = "failover", mode = "kill";
+  int domain = 130, vehicles = 20, port = 18830;
+  double rate = 100.0, seconds = 8.0, stop_at = 3.0, gap_bound = 1.5, restart_at = -1;
+  CLI::App app{"terraloc hot-standby failover check"};
+  app.add_option("--server-bin", server_bin, "terraloc-server executable")->required();
+  app.add_option("--server-dds", server_dds, "Vendor of both servers: cyclone|fastdds");
+  app.add_option("--client-dds", client_dds, "Vendor of the fleet: cyclone|fastdds");
+  app.add_option("--domain", domain, "DDS domain id");
+  app.add_option("--port", port, "HTTP port of the primary; the standby uses +1, the restarted primary +2");
+  app.add_option("--vehicles", vehicles, "Fleet size");
+  app.add_option("--rate", rate, "Samples per second per vehicle");
+  app.add_option("--seconds", seconds, "Streaming duration [s]");
+  app.add_option("--stop-at", stop_at, "Stop the primary this long into the stream [s]");
+  app.add_option("--mode", mode, "kill (SIGKILL) | term (graceful SIGTERM)")
+      ->check(CLI::IsMember({"kill", "term"}));
+  app.add_option("--gap-bound", gap_bound, "Largest allowed gap between estimates per vehicle [s]");
+  app.add_option("--restart-primary-at", restart_at,
+                 "Start a new primary this long into the stream; it must stay muted (<0: no)");
+  app.add_option("--log-prefix", log_prefix, "Server logs: PREFIX-primary.log, PREFIX-standby.log, ...");
+  CLI11_PARSE(app, argc, argv);
+
+  const auto t_start = Clock::now();
+  const int samples = static_cast<int>(std::lround(seconds * rate));
+  const AttitudeMap map = default_map();
+  auto road = perturbed_map(map, PerturbOptions{}, 77);
+  if (!road) return std::fprintf(stderr, "road: %s\n", road.error().c_str()), 1;
+  const char* sensors[] = {"HG1700", "Landmark30", "Landmark10", "ADIS16367"};
+  std::vector<std::unique_ptr<Vehicle>> fleet;
+  for (int i = 0; i < vehicles; ++i) {
+    auto v = std::make_unique<Vehicle>();
+    v->id = "failover-vehicle-" + std::to_string(i);
+    v->profile = SensorCatalog::builtin().find(sensors[i % 4]);
+    DriveOptions d;
+    d.rate_hz = rate;
+    d.duration_s = samples / rate + 0.5;
+    auto dr = simulate_drive(*road, d, 2000 + static_cast<std::uint64_t>(i));
+    if (!dr) return std::fprintf(stderr, "drive: %s\n", dr.error().c_str()), 1;
+    AttitudeSensorOptions so;
+    so.gyro = v->profile->gyro;
+    AttitudeSensor pitch(so, 1.0 / rate, 10 + static_cast<std::uint64_t>(i)),
+        roll(so, 1.0 / rate, 5000 + static_cast<std::uint64_t>(i));
+    for (int k = 0; k < samples; ++k) {
+      const TruthSample& t = dr->samples[static_cast<std::size_t>(k)];
+      client::AttitudeReading r;
+      r.t_s = t.t_s;
+      r.pitch_deg = pitch.measure(t.pitch_deg, t.pitch_rate_dps);
+      if (std::isfinite(t.roll_deg)) r.roll_deg = roll.measure(t.roll_deg, t.roll_rate_dps);
+      v->readings.push_back(r);
+    }
+    const TruthSample& t0 = dr->samples.front();
+    v->spec.sensor_profile = v->profile->name;
+    v->spec.rate_hz = rate;
+    v->spec.t0_s = t0.t_s - 1.0 / rate;
+    v->spec.start = client::StartHint{t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0};
+    fleet.push_back(std::move(v));
+  }
+
+  auto server_args = [&](const char* role, const std::string& id, int http_port) {
+    return std::vector<std::string>{server_bin, "--dds", server_dds, "--domain", std::to_string(domain),
+                                    "--workers", "2", "--inactivity-timeout", "60", "--ha-role", role,
+                                    "--server-id", id, "--http-port", std::to_string(http_port)};
+  };
+  int failures = 0;
+  auto fail = [&](const std::string& what) {
+    std::fprintf(stderr, "FAIL: %s\n", what.c_str());
+    failures++;
+  };
+  pid_t primary = spawn(server_args("primary", "primary-1", port), log_prefix + "-primary.log");
+  pid_t standby = spawn(server_args("standby", "standby-1", port + 1), log_prefix + "-standby.log");
+  pid_t primary2 = -1;
+  auto cleanup = [&] {
+    for (pid_t p : {primary, standby, primary2})
+      if (p > 0) kill(p, SIGKILL), waitpid(p, nullptr, 0);
+  };
+  // The primary must be the active one before the fleet opens.
+  if (!wait_info(port, 20, [](const json& j) { return j["ha"]["active"] == true; }) ||
+      !wait_info(port + 1, 20, [](const json& j) { return j["ha"]["active"] == false; })) {
+    cleanup();
+    return std::fprintf(stderr, "FAIL: primary not active / standby not muted (logs %s-*.log)\n",
+                        log_prefix.c_str()), 1;
+  }
+  double t_kill_rel = -1;
+  json report;
+  {
+    std::string why;
+    auto conn = client::Connection::create(
+        {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
+    if (!conn) {
+      cleanup();
+      return std::fprintf(stderr, "FAIL: connect: %s\n", why.c_str()), 1;
+    }
+    std::vector<std::unique_ptr<client::VehicleClient>> clients;
+    for (auto& v : fleet) {
+      auto c = std::make_unique<client::VehicleClient>(*conn, v->id);
+      Vehicle* raw = v.get();
+      c->on_fix([raw](const client::PositionFix& f) {
+        std::lock_guard l(raw->mu);
+        raw->fixes.push_back({f, Clock::now()});
+      });
+      clients.push_back(std::move(c));
+    }
+    // The standby must hold every session too: it hears the same opens once its
+    // reader has matched the fleet's writer, which can lag the primary's match
+    // (Connection::create waits for one server). Re-opening before the first
+    // sample restarts identical sessions on both servers.
+    bool standby_has_all = false;
+    for (int attempt = 0; attempt < 3 && !standby_has_all; ++attempt) {
+      for (std::size_t i = 0; i < clients.size(); ++i)
+        if (!clients[i]->open(fleet[i]->spec, std::chrono::seconds(10), &why)) fail("open " + fleet[i]->id + ": " + why);
+      standby_has_all = wait_info(port + 1, 3, [&](const json& j) { return j["sessions"] == vehicles; });
+    }
+    if (!standby_has_all) fail("standby does not hold all " + std::to_string(vehicles) + " sessions");
+
+    const auto t_pub = Clock::now();
+    bool stopped = false, restarted = false;
+    for (int k = 0; k < samples; ++k) {
+      for (std::size_t i = 0; i < fleet.size(); ++i)
+        if (!clients[i]->publish(fleet[i]->readings[static_cast<std::size_t>(k)])) failures++;
+      const double t = (k + 1) / rate;
+      if (!stopped && t >= stop_at) {
+        kill(primary, mode == "kill" ? SIGKILL : SIGTERM);
+        t_kill_rel = secs(t_pub);
+        stopped = true;
+      }
+      if (!restarted && restart_at >= 0 && t >= restart_at) {
+        primary2 = spawn(server_args("primary", "primary-2", port + 2), log_prefix + "-primary2.log");
+        restarted = true;
+      }
+      std::this_thread::sleep_until(t_pub + std::chrono::duration<double>(t));
+    }
+    const auto answer_deadline = Clock::now() + std::chrono::seconds(10);
+    for (std::size_t i = 0; i < clients.size(); ++i) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(answer_deadline - Clock::now());
+      // Until the last sample's answer arrived (count is not enough with duplicates).
+      while (Clock::now() < answer_deadline) {
+        {
+          std::lock_guard l(fleet[i]->mu);
+          if (!fleet[i]->fixes.empty() &&
+              fleet[i]->fixes.back().f.seq == static_cast<std::uint64_t>(samples - 1))
+            break;
+        }
+        clients[i]->wait_for_fixes(clients[i]->fixes_received() + 1,
+                                   std::min(left, std::chrono::milliseconds(100)));
+      }
+    }
+    const int rc_primary = reap(primary, 10);
+    primary = -1;
+    if (mode == "term" && rc_primary != 0) fail("primary exit status " + std::to_string(rc_primary));
+    const json si = server_info(port + 1);
+    if (!(si.is_object() && si["ha"]["active"] == true && si["ha"]["takeovers"] == 1))
+      fail("standby not active with one takeover: " + si.dump());
+    if (restarted) {
+      const json p2 = server_info(port + 2);
+      if (!(p2.is_object() && p2["ha"]["active"] == false))
+        fail("restarted primary is not muted (split brain): " + p2.dump());
+      report["restarted_primary_active"] = p2.is_object() ? p2["ha"]["active"] : json(nullptr);
+    }
+    for (auto& c : clients) c->close();
+    clients.clear();
+    report["t_stop_s"] = t_kill_rel;
+    report["publish_s"] = secs(t_pub);
+  }
+  if (primary2 > 0) {
+    kill(primary2, SIGTERM);
+    if (reap(primary2, 15) != 0) fail("restarted primary exit status");
+    primary2 = -1;
+  }
+  kill(standby, SIGTERM);
+  if (const int rc = reap(standby, 15); rc != 0) fail("standby exit status " + std::to_string(rc));
+  standby = -1;
+
+  // Per vehicle: gaps, missing, duplicates, and every answer equal to the offline tracker.
+  std::vector<double> gaps;
+  std::size_t missing_total = 0, dup_total = 0, mismatched = 0, compared = 0, max_missing_run = 0;
+  int not_tracking = 0;
+  for (auto& v : fleet) {
+    std::lock_guard l(v->mu);
+    double gap = 0;
+    for (std::size_t i = 1; i < v->fixes.size(); ++i) gap = std::max(gap, secs(v->fixes[i - 1].at, v->fixes[i].at));
+    gaps.push_back(gap);
+    std::vector<int> count(static_cast<std::size_t>(samples), 0);
+    for (const Fix& f : v->fixes)
+      if (f.f.seq < count.size()) count[f.f.seq]++;
+    std::size_t run = 0, missing = 0, dups = 0;
+    for (int c : count) {
+      missing += c == 0;
+      dups += c > 1 ? static_cast<std::size_t>(c - 1) : 0;
+      run = c == 0 ? run + 1 : 0;
+      max_missing_run = std::max(max_missing_run, run);
+    }
+    missing_total += missing;
+    dup_total += dups;
+    if (gap > gap_bound) fail(v->id + ": largest gap " + std::to_string(gap) + " s > " + std::to_string(gap_bound));
+    if (v->fixes.empty() || v->fixes.back().f.seq != static_cast<std::uint64_t>(samples - 1)) {
+      fail(v->id + ": answers stopped before the last sample (session lost)");
+      continue;
+    }
+    if (v->fixes.back().f.status != 1) not_tracking++;  // reported: the sensor grade's business, not failover's
+    // The standby's session must be the same filter: every answer, from either server,
+    // equals the offline tracker fed the same samples.
+    AttitudeSensorOptions so;
+    so.gyro = v->profile->gyro;
+    TerrainTracker offline(map, tracker_options_for(so, rate, TrackerOptions{}));
+    const auto& h = *v->spec.start;
+    offline.start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, v->spec.t0_s);
+    std::vector<TrackEstimate> expect;
+    for (const auto& r : v->readings) {
+      AttitudeSample z;
+      z.t_s = r.t_s;
+      z.pitch_deg = r.pitch_deg;
+      z.roll_deg = r.roll_deg;
+      offline.step(z);
+      expect.push_back(offline.estimate());
+    }
+    for (const Fix& f : v->fixes) {
+      if (f.f.seq >= expect.size()) continue;
+      const TrackEstimate& e = expect[f.f.seq];
+      compared++;
+      if (f.f.segment != e.segment || f.f.status != static_cast<std::uint8_t>(e.status) ||
+          !close_enough(f.f.s_m, e.s_m) || !close_enough(f.f.v_mps, e.v_mps)) {
+        if (mismatched++ < 5)
+          std::fprintf(stderr, "%s seq %llu: s %.6f v %.6f | offline s %.6f v %.6f\n", v->id.c_str(),
+                       static_cast<unsigned long long>(f.f.seq), f.f.s_m, f.f.v_mps, e.s_m, e.v_mps);
+      }
+    }
+  }
+  if (mismatched) fail(std::to_string(mismatched) + " answers differ from the offline tracker");
+  report["server_dds"] = server_dds;
+  report["client_dds"] = client_dds;
+  report["mode"] = mode;
+  report["vehicles"] = vehicles;
+  report["rate_hz"] = rate;
+  report["gap_p50_s"] = percentile(gaps, 0.5);
+  report["gap_max_s"] = percentile(gaps, 1.0);
+  report["missing"] = missing_total;
+  report["max_missing_run"] = max_missing_run;
+  report["duplicates"] = dup_total;
+  report["compared"] = compared;
+  report["mismatched"] = mismatched;
+  report["not_tracking"] = not_tracking;
+  report["total_s"] = secs(t_start);
+  report["result"] = failures ? "FAIL" : "PASS";
+  std::printf("%s\n", report.dump().c_str());
+  return failures ? 1 : 0;
+}
