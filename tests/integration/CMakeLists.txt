@@ -72,29 +72,33 @@ set_tests_properties(ops.dashboard_chromium PROPERTIES ENVIRONMENT "${LOOPBACK_E
 math(EXPR domain "${domain} + 1")
 
 # Hot standby: primary + standby servers, a 20-vehicle fleet at 100 Hz, the
-# primary killed (SIGKILL) or stopped (SIGTERM) mid-stream; domains 130-133,
-# HTTP ports 18830-18839 (3 per kill test: primary, standby, restarted primary).
+# primary killed (SIGKILL) or stopped (SIGTERM) 3 s into an 8 s stream.
+# Domains 130-135; HTTP ports 18830-18839 (primary, standby, restarted
+# primary); tests sharing ports hold the same RESOURCE_LOCK.
 add_executable(terraloc_failover_check failover_check.cpp)
 target_link_libraries(terraloc_failover_check PRIVATE terraloc::client terraloc::common CLI11::CLI11
   nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
 add_dependencies(terraloc_failover_check terraloc-server)
 set(ha_domain 130)
-set(ha_port 18830)
-foreach(spec "cyclone;fastdds;kill" "fastdds;cyclone;kill" "cyclone;cyclone;term" "fastdds;fastdds;term")
+# server vendor; client vendor; mode; HTTP port; restart the primary at 5 s
+foreach(spec "cyclone;fastdds;kill;18830;1" "fastdds;cyclone;kill;18833;1" "cyclone;cyclone;kill;18836;0"
+             "fastdds;fastdds;kill;18838;0" "cyclone;cyclone;term;18836;0" "fastdds;fastdds;term;18838;0")
   list(GET spec 0 srv)
   list(GET spec 1 cli)
   list(GET spec 2 mode)
+  list(GET spec 3 port)
+  list(GET spec 4 restart)
   set(extra)
-  if(mode STREQUAL "kill")
+  if(restart)
     set(extra --restart-primary-at 5)
   endif()
-  add_test(NAME failover.${srv}_servers.${cli}_clients.${mode}
+  set(name failover.${srv}_servers.${cli}_clients.${mode})
+  add_test(NAME ${name}
     COMMAND terraloc_failover_check --server-bin $<TARGET_FILE:terraloc-server>
-            --server-dds ${srv} --client-dds ${cli} --mode ${mode} --domain ${ha_domain} --port ${ha_port}
+            --server-dds ${srv} --client-dds ${cli} --mode ${mode} --domain ${ha_domain} --port ${port}
             --vehicles 20 --rate 100 --seconds 8 --stop-at 3 --gap-bound 1.5 ${extra}
             --log-prefix ${CMAKE_CURRENT_BINARY_DIR}/failover-${srv}-${cli}-${mode})
-  set_tests_properties(failover.${srv}_servers.${cli}_clients.${mode} PROPERTIES
-    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 90 LABELS "integration;failover")
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 90
+    LABELS "integration;failover" RESOURCE_LOCK failover_port_${port})
   math(EXPR ha_domain "${ha_domain} + 1")
-  math(EXPR ha_port "${ha_port} + 3")
 endforeach()

@@ -105,6 +105,17 @@ json server_info(int port) {
   return json::parse(r->body, nullptr, false);
 }
 
+/// process_cpu_seconds_total from http://127.0.0.1:port/metrics (-1 when unreachable).
+double cpu_seconds(int port) {
+  httplib::Client c("127.0.0.1", port);
+  c.set_connection_timeout(1, 0);
+  auto r = c.Get("/metrics");
+  if (!r || r->status != 200) return -1;
+  const std::string key = "\nprocess_cpu_seconds_total ";
+  const auto at = r->body.find(key);
+  return at == std::string::npos ? -1 : std::atof(r->body.c_str() + at + key.size());
+}
+
 /// Polls until pred(info) holds; false after timeout_s.
 template <typename Pred>
 bool wait_info(int port, double timeout_s, Pred pred) {
@@ -126,7 +137,8 @@ double percentile(std::vector<double> v, double p) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log_prefix = "failover", mode = "kill";
+  std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log_prefix = "failover", mode = "kill",
+              server_config;
   int domain = 130, vehicles = 20, port = 18830;
   double rate = 100.0, seconds = 8.0, stop_at = 3.0, gap_bound = 1.5, restart_at = -1;
   CLI::App app{"terraloc hot-standby failover check"};
@@ -144,6 +156,7 @@ int main(int argc, char** argv) {
   app.add_option("--gap-bound", gap_bound, "Largest allowed gap between estimates per vehicle [s]");
   app.add_option("--restart-primary-at", restart_at,
                  "Start a new primary this long into the stream; it must stay muted (<0: no)");
+  app.add_option("--server-config", server_config, "Extra --config file for every server (experiments)");
   app.add_option("--log-prefix", log_prefix, "Server logs: PREFIX-primary.log, PREFIX-standby.log, ...");
   CLI11_PARSE(app, argc, argv);
 
@@ -184,9 +197,11 @@ int main(int argc, char** argv) {
   }
 
   auto server_args = [&](const char* role, const std::string& id, int http_port) {
-    return std::vector<std::string>{server_bin, "--dds", server_dds, "--domain", std::to_string(domain),
-                                    "--workers", "2", "--inactivity-timeout", "60", "--ha-role", role,
-                                    "--server-id", id, "--http-port", std::to_string(http_port)};
+    std::vector<std::string> a{server_bin, "--dds", server_dds, "--domain", std::to_string(domain),
+                               "--workers", "2", "--inactivity-timeout", "60", "--ha-role", role,
+                               "--server-id", id, "--http-port", std::to_string(http_port)};
+    if (!server_config.empty()) a.insert(a.end(), {"--config", server_config});
+    return a;
   };
   int failures = 0;
   auto fail = [&](const std::string& what) {
@@ -240,12 +255,17 @@ int main(int argc, char** argv) {
     if (!standby_has_all) fail("standby does not hold all " + std::to_string(vehicles) + " sessions");
 
     const auto t_pub = Clock::now();
+    const double cpu0_primary = cpu_seconds(port), cpu0_standby = cpu_seconds(port + 1);
     bool stopped = false, restarted = false;
     for (int k = 0; k < samples; ++k) {
       for (std::size_t i = 0; i < fleet.size(); ++i)
         if (!clients[i]->publish(fleet[i]->readings[static_cast<std::size_t>(k)])) failures++;
       const double t = (k + 1) / rate;
       if (!stopped && t >= stop_at) {
+        // CPU share of each server while both track the fleet (the standby's cost).
+        const double dt = secs(t_pub);
+        report["cpu_primary_pct"] = 100.0 * (cpu_seconds(port) - cpu0_primary) / dt;
+        report["cpu_standby_pct"] = 100.0 * (cpu_seconds(port + 1) - cpu0_standby) / dt;
         kill(primary, mode == "kill" ? SIGKILL : SIGTERM);
         t_kill_rel = secs(t_pub);
         stopped = true;
