@@ -43,6 +43,11 @@ add_executable(terraloc_session_tests server/session_manager_test.cpp server/met
 target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# Hot standby: failover rule and estimate gate (no DDS).
+add_executable(terraloc_ha_tests server/hot_standby_test.cpp)
+target_link_libraries(terraloc_ha_tests PRIVATE terraloc_ha terraloc_session GTest::gtest_main)
+gtest_discover_tests(terraloc_ha_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS unit)
+
 add_subdirectory(integration)
 
 add_executable(terraloc_server_config_tests server/server_config_test.cpp)

@@ -96,5 +96,41 @@ TEST(ServerConfig, DefaultDocumentRoundTrips) {
   std::remove(path.c_str());
 }
 
+TEST(ServerConfig, HotStandbyKeys) {
+  const auto path = write_temp(
+      "ha:\n  enabled: true\n  role: standby\n  heartbeat_interval_s: 0.05\n  takeover_after_s: 0.3\n"
+      "  replay_depth: 200\n",
+      ".yaml");
+  auto c = load_server_config(path, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_TRUE(c->ha.enabled);
+  EXPECT_EQ(c->ha.role, HaRole::kStandby);
+  EXPECT_EQ(c->ha.effective_priority(), 1);
+  EXPECT_DOUBLE_EQ(c->ha.heartbeat_interval_s, 0.05);
+  EXPECT_DOUBLE_EQ(c->ha.takeover_after_s, 0.3);
+  EXPECT_EQ(c->ha.replay_depth, 200u);
+  std::string why;
+  EXPECT_TRUE(c->IsValid(&why)) << why;
+  std::remove(path.c_str());
+}
+
+TEST(ServerConfig, HotStandbyErrorsNameTheKey) {
+  const auto role = write_temp(R"({"ha": {"role": "backup"}})");
+  auto a = load_server_config(role, ServerConfig{});
+  ASSERT_FALSE(a.ok());
+  EXPECT_NE(a.error().find("ha.role"), std::string::npos) << a.error();
+  const auto unknown = write_temp(R"({"ha": {"lease_s": 1}})");
+  auto b = load_server_config(unknown, ServerConfig{});
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.error().find("ha.lease_s"), std::string::npos) << b.error();
+  const auto range = write_temp(R"({"ha": {"enabled": true, "heartbeat_interval_s": 1, "takeover_after_s": 1}})");
+  auto c = load_server_config(range, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  std::string why;
+  EXPECT_FALSE(c->IsValid(&why));
+  EXPECT_NE(why.find("ha: takeover_after_s"), std::string::npos) << why;
+  for (const auto& p : {role, unknown, range}) std::remove(p.c_str());
+}
+
 }  // namespace
 }  // namespace terraloc::service
