@@ -184,6 +184,14 @@ class FastDdsTransport final : public Transport {
       if (thread_.joinable()) thread_.join();
     }
     if (pp_) {
+      // Empty every writer's history first: Fast DDS 2.9 can deadlock deleting
+      // a reliable writer whose history still holds unacknowledged samples
+      // (a killed reader, e.g. a primary server after kill -9) while its
+      // heartbeat event runs (eProsima/Fast-DDS#4076, fixed after 2.9).
+      for (fdds::DataWriter* w : {w_att_, w_ses_, w_est_, w_stat_, w_cmd_, w_ack_, w_hb_}) {
+        std::size_t removed = 0;
+        if (w) w->clear_history(&removed);
+      }
       pp_->delete_contained_entities();
       fdds::DomainParticipantFactory::get_instance()->delete_participant(pp_);
       pp_ = nullptr;
