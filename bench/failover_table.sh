@@ -42,12 +42,13 @@ done
 {
   echo "| servers | clients | stop | runs passed | largest gap per vehicle: p50 of runs' p50 / max [s] | missing | duplicates | CPU primary / standby [% of a core] |"
   echo "|---|---|---|---|---|---|---|---|"
-  jq -rs 'group_by([.mode, .server_dds, .client_dds])[] |
+  jq -rs 'def avg: if length == 0 then "-" else (add / length | round) end;
+    group_by([.mode, .server_dds, .client_dds])[] |
     "| \(.[0].server_dds) | \(.[0].client_dds) | \(.[0].mode) | \([.[] | select(.result == "PASS")] | length)/\(length) | " +
     "\([.[] | .gap_p50_s // empty] | sort | .[(length / 2 | floor)] // 0 | . * 1000 | round / 1000) / " +
     "\([.[] | .gap_max_s // empty] | max // 0 | . * 1000 | round / 1000) | " +
     "\([.[] | .missing // 0] | add) | \([.[] | .duplicates // 0] | add) | " +
-    "\([.[] | .cpu_primary_pct // empty] | add / length | round) / \([.[] | .cpu_standby_pct // empty] | add / length | round) |"' \
+    "\([.[] | .cpu_primary_pct // empty] | avg) / \([.[] | .cpu_standby_pct // empty] | avg) |"' \
     "$RUNS_FILE"
 } >"$OUT/failover_table.md"
 cat "$OUT/failover_table.md"

@@ -112,7 +112,7 @@ int run(const Args& a, const sigset_t& signals) {
   std::unique_ptr<EstimateGate> gate;
   if (cfg.ha.enabled) {
     failover = std::make_unique<FailoverController>(cfg.ha, cfg.server_id, started);
-    gate = std::make_unique<EstimateGate>(cfg.ha.replay_depth, write_estimate);
+    gate = std::make_unique<EstimateGate>(cfg.ha.replay_depth, write_estimate, cfg.ha.replay_margin);
   }
   auto is_active = [&] { return !gate || gate->active(); };
   SessionManager manager(*map, SensorCatalog::builtin(), cfg.sessions, [&](const EstimateMsg& e) {

@@ -125,7 +125,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     if (j.contains("ha")) {
       const json& h = j["ha"];
       check_keys(h, "ha",
-                 {"enabled", "role", "priority", "heartbeat_interval_s", "takeover_after_s", "replay_depth"});
+                 {"enabled", "role", "priority", "heartbeat_interval_s", "takeover_after_s", "replay_depth", "replay_margin"});
       get(h, "enabled", c.ha.enabled);
       if (h.contains("role")) {
         std::string r;
@@ -138,6 +138,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(h, "heartbeat_interval_s", c.ha.heartbeat_interval_s);
       get(h, "takeover_after_s", c.ha.takeover_after_s);
       get(h, "replay_depth", c.ha.replay_depth);
+      get(h, "replay_margin", c.ha.replay_margin);
     }
     if (j.contains("dds")) {
       const json& d = j["dds"];
@@ -206,7 +207,8 @@ std::string default_config_json() {
               {"priority", c.ha.priority},
               {"heartbeat_interval_s", c.ha.heartbeat_interval_s},
               {"takeover_after_s", c.ha.takeover_after_s},
-              {"replay_depth", c.ha.replay_depth}}},
+              {"replay_depth", c.ha.replay_depth},
+              {"replay_margin", c.ha.replay_margin}}},
             {"dds",
              {{"vendor", std::string(to_string(c.transport.vendor))},
               {"domain", c.transport.domain},

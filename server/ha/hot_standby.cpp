@@ -25,6 +25,7 @@ bool HotStandbyOptions::IsValid(std::string* why) const {
     return fail("takeover_after_s must be in [2 x heartbeat_interval_s, 60]");
   if (priority < -1) return fail("priority must be >= 0 (or -1: from role)");
   if (replay_depth > 100000) return fail("replay_depth must be <= 100000");
+  if (replay_margin > replay_depth) return fail("replay_margin must be <= replay_depth");
   return true;
 }
 
@@ -108,12 +109,13 @@ std::vector<HaPeer> FailoverController::peers(Clock::time_point now) const {
 
 // ---------------------------------------------------------------- gate
 
-EstimateGate::EstimateGate(std::size_t replay_depth, Writer write) : depth_(replay_depth), write_(std::move(write)) {}
+EstimateGate::EstimateGate(std::size_t replay_depth, Writer write, std::size_t margin)
+    : depth_(replay_depth), write_(std::move(write)), margin_(margin) {}
 
 void EstimateGate::keep(Vehicle& v, const EstimateMsg& e) {
   switch (e.kind) {
     case EstimateKind::kAnswer:
-      if (v.delivered_seq && e.seq <= *v.delivered_seq) return;  // the active server was faster
+      if (superseded(v, e.seq)) return;  // the active server was faster
       if (depth_ == 0) return;
       if (v.kept.size() >= depth_) v.kept.pop_front();
       v.kept.push_back(e);
@@ -159,7 +161,7 @@ void EstimateGate::delivered(const std::vector<EstimateMsg>& batch) {
     }
     if (e.kind != EstimateKind::kAnswer) continue;
     if (!v.delivered_seq || e.seq > *v.delivered_seq) v.delivered_seq = e.seq;
-    while (!v.kept.empty() && v.kept.front().seq <= *v.delivered_seq) v.kept.pop_front();
+    while (!v.kept.empty() && superseded(v, v.kept.front().seq)) v.kept.pop_front();
   }
 }
 
@@ -168,7 +170,7 @@ std::size_t EstimateGate::activate() {
   std::size_t n = 0;
   for (auto& [id, v] : vehicles_) {
     for (const EstimateMsg& e : v.kept)
-      if (!v.delivered_seq || e.seq > *v.delivered_seq) {
+      if (!superseded(v, e.seq)) {
         write_(e);
         n++;
       }

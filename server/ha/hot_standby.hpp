@@ -33,6 +33,10 @@ struct HotStandbyOptions {
   double heartbeat_interval_s = 0.1; ///< period of this server's heartbeat
   double takeover_after_s = 0.5;     ///< silence of every active server before a standby takes over
   std::size_t replay_depth = 1000;   ///< muted answers kept per vehicle for the replay at takeover
+  /// Answers per vehicle re-sent at takeover from before the last one the
+  /// standby saw delivered (in flight to a slower client when the primary
+  /// died): 0 = no duplicates, possibly a few missing; n = up to n duplicates.
+  std::size_t replay_margin = 0;
 
   std::int32_t effective_priority() const { return priority >= 0 ? priority : role == HaRole::kPrimary ? 0 : 1; }
   bool IsValid(std::string* why) const;
@@ -91,13 +95,13 @@ class FailoverController {
 
 /// Between the session workers and the estimate writer. Active: every
 /// estimate is written. Muted: answers are kept per vehicle (at most
-/// replay_depth, oldest dropped) and forgotten as soon as the active server's
-/// answer with the same or a later seq is seen on the topic; activate()
-/// writes what is left, in seq order, before any live answer.
+/// replay_depth, oldest dropped) and forgotten once the active server's
+/// answer `margin` seqs later is seen on the topic; activate() writes what is
+/// left, in seq order, before any live answer.
 class EstimateGate {
  public:
   using Writer = std::function<bool(const EstimateMsg&)>;
-  EstimateGate(std::size_t replay_depth, Writer write);
+  EstimateGate(std::size_t replay_depth, Writer write, std::size_t margin = 0);
 
   /// From a session worker (per vehicle in order).
   void submit(const EstimateMsg& e);
@@ -118,8 +122,13 @@ class EstimateGate {
   };
   void keep(Vehicle& v, const EstimateMsg& e);
 
+  bool superseded(const Vehicle& v, std::uint64_t seq) const {
+    return v.delivered_seq && seq + margin_ <= *v.delivered_seq;
+  }
+
   std::size_t depth_;
   Writer write_;
+  std::size_t margin_;
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> replayed_{0};
   mutable std::mutex mu_;

@@ -135,6 +135,21 @@ TEST(EstimateGate, MutedGateWritesNothingAndReplaysOnlyWhatWasNotDelivered) {
   EXPECT_EQ(g.replayed(), 3u);
 }
 
+TEST(EstimateGate, MarginReplaysThatManyAlreadyDeliveredAnswers) {
+  std::vector<std::uint64_t> written;
+  EstimateGate g(
+      100,
+      [&](const EstimateMsg& e) {
+        written.push_back(e.seq);
+        return true;
+      },
+      3);
+  for (std::uint64_t k = 0; k < 10; ++k) g.submit(answer("v", k));
+  g.delivered({answer("v", 6)});
+  EXPECT_EQ(g.activate(), 6u);  // 4, 5, 6 (margin) and 7, 8, 9
+  EXPECT_EQ(written, (std::vector<std::uint64_t>{4, 5, 6, 7, 8, 9}));
+}
+
 TEST(EstimateGate, KeepsAtMostTheReplayDepthPerVehicle) {
   EstimateGate g(5, [](const EstimateMsg&) { return true; });
   for (std::uint64_t k = 0; k < 20; ++k) g.submit(answer("v", k));
