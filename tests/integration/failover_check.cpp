@@ -223,6 +223,7 @@ int main(int argc, char** argv) {
                         log_prefix.c_str()), 1;
   }
   double t_kill_rel = -1;
+  Clock::time_point t_stop = Clock::now();
   json report;
   {
     std::string why;
@@ -268,6 +269,7 @@ int main(int argc, char** argv) {
         report["cpu_standby_pct"] = 100.0 * (cpu_seconds(port + 1) - cpu0_standby) / dt;
         kill(primary, mode == "kill" ? SIGKILL : SIGTERM);
         t_kill_rel = secs(t_pub);
+        t_stop = Clock::now();
         stopped = true;
       }
       if (!restarted && restart_at >= 0 && t >= restart_at) {
@@ -322,14 +324,19 @@ int main(int argc, char** argv) {
   standby = -1;
 
   // Per vehicle: gaps, missing, duplicates, and every answer equal to the offline tracker.
-  std::vector<double> gaps;
+  std::vector<double> gaps, gap_starts;  // largest gap per vehicle, and when it began (s after the stop)
   std::size_t missing_total = 0, dup_total = 0, mismatched = 0, compared = 0, max_missing_run = 0;
   int not_tracking = 0;
   for (auto& v : fleet) {
     std::lock_guard l(v->mu);
-    double gap = 0;
-    for (std::size_t i = 1; i < v->fixes.size(); ++i) gap = std::max(gap, secs(v->fixes[i - 1].at, v->fixes[i].at));
+    double gap = 0, gap_at = 0;
+    for (std::size_t i = 1; i < v->fixes.size(); ++i)
+      if (const double g = secs(v->fixes[i - 1].at, v->fixes[i].at); g > gap) {
+        gap = g;
+        gap_at = secs(t_stop, v->fixes[i - 1].at);
+      }
     gaps.push_back(gap);
+    gap_starts.push_back(gap_at);
     std::vector<int> count(static_cast<std::size_t>(samples), 0);
     for (const Fix& f : v->fixes)
       if (f.f.seq < count.size()) count[f.f.seq]++;
@@ -384,6 +391,7 @@ int main(int argc, char** argv) {
   report["rate_hz"] = rate;
   report["gap_p50_s"] = percentile(gaps, 0.5);
   report["gap_max_s"] = percentile(gaps, 1.0);
+  report["gap_start_p50_s"] = percentile(gap_starts, 0.5);  // relative to the stop signal
   report["missing"] = missing_total;
   report["max_missing_run"] = max_missing_run;
   report["duplicates"] = dup_total;
