@@ -125,7 +125,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     if (j.contains("ha")) {
       const json& h = j["ha"];
       check_keys(h, "ha",
-                 {"enabled", "role", "priority", "heartbeat_interval_s", "takeover_after_s", "replay_depth", "replay_margin"});
+                 {"enabled", "role", "priority", "heartbeat_interval_s", "takeover_after_s", "startup_grace_s", "replay_depth", "replay_margin"});
       get(h, "enabled", c.ha.enabled);
       if (h.contains("role")) {
         std::string r;
@@ -137,6 +137,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(h, "priority", c.ha.priority);
       get(h, "heartbeat_interval_s", c.ha.heartbeat_interval_s);
       get(h, "takeover_after_s", c.ha.takeover_after_s);
+      get(h, "startup_grace_s", c.ha.startup_grace_s);
       get(h, "replay_depth", c.ha.replay_depth);
       get(h, "replay_margin", c.ha.replay_margin);
     }
@@ -207,6 +208,7 @@ std::string default_config_json() {
               {"priority", c.ha.priority},
               {"heartbeat_interval_s", c.ha.heartbeat_interval_s},
               {"takeover_after_s", c.ha.takeover_after_s},
+              {"startup_grace_s", c.ha.startup_grace_s},
               {"replay_depth", c.ha.replay_depth},
               {"replay_margin", c.ha.replay_margin}}},
             {"dds",

@@ -1,6 +1,7 @@
 // Failover rule, estimate gate and the HA metrics lines (see hot_standby.hpp).
 #include "ha/hot_standby.hpp"
 
+#include <algorithm>
 #include <sstream>
 #include <tuple>
 
@@ -24,6 +25,7 @@ bool HotStandbyOptions::IsValid(std::string* why) const {
   if (!(takeover_after_s >= 2.0 * heartbeat_interval_s && takeover_after_s <= 60.0))
     return fail("takeover_after_s must be in [2 x heartbeat_interval_s, 60]");
   if (priority < -1) return fail("priority must be >= 0 (or -1: from role)");
+  if (!(startup_grace_s >= 0.0 && startup_grace_s <= 60.0)) return fail("startup_grace_s must be in [0, 60]");
   if (replay_depth > 100000) return fail("replay_depth must be <= 100000");
   if (replay_margin > replay_depth) return fail("replay_margin must be <= replay_depth");
   return true;
@@ -73,7 +75,8 @@ HaTransition FailoverController::tick(Clock::time_point now) {
     stand_downs_++;
     return HaTransition::kStandDown;
   }
-  if (now - start_ < window || live_active || better_standby) return HaTransition::kNone;
+  const auto grace = std::chrono::duration<double>(std::max(o_.startup_grace_s, o_.takeover_after_s));
+  if (now - start_ < grace || live_active || better_standby) return HaTransition::kNone;
   active_ = true;
   takeovers_++;
   return HaTransition::kTakeOver;

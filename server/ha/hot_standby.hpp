@@ -32,6 +32,9 @@ struct HotStandbyOptions {
   std::int32_t priority = -1;        ///< lower is preferred when nobody is active; -1: from role
   double heartbeat_interval_s = 0.1; ///< period of this server's heartbeat
   double takeover_after_s = 0.5;     ///< silence of every active server before a standby takes over
+  /// After start, listen at least this long before taking over: discovery of
+  /// the other servers can take ~1 s (a standby started first must not win).
+  double startup_grace_s = 2.0;
   std::size_t replay_depth = 1000;   ///< muted answers kept per vehicle for the replay at takeover
   /// Answers per vehicle re-sent at takeover from before the last one the
   /// standby saw delivered (in flight to a slower client when the primary
@@ -55,7 +58,7 @@ struct HaPeer {
 };
 
 /// The failover rule (docs/RELIABILITY.md, "Hot standby"):
-/// - every server starts muted and listens for takeover_after_s;
+/// - every server starts muted and listens for max(startup_grace_s, takeover_after_s);
 /// - a muted server takes over when no active peer was heard for
 ///   takeover_after_s and no live muted peer ranks better (lower
 ///   priority, then lower server id);

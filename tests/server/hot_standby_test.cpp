@@ -19,6 +19,7 @@ HotStandbyOptions opts(HaRole role) {
   o.role = role;
   o.heartbeat_interval_s = 0.1;
   o.takeover_after_s = 0.5;
+  o.startup_grace_s = 0.5;
   return o;
 }
 
@@ -35,6 +36,17 @@ TEST(FailoverController, AloneTakesOverOnlyAfterListeningForTheWindow) {
   EXPECT_TRUE(c.active());
   EXPECT_EQ(c.takeovers(), 1u);
   EXPECT_TRUE(c.next_heartbeat(3).active);
+}
+
+TEST(FailoverController, StartupGraceCoversSlowDiscovery) {
+  const auto t0 = Clock::now();
+  HotStandbyOptions o = opts(HaRole::kStandby);
+  o.startup_grace_s = 2.0;
+  FailoverController c(o, "b", t0);
+  EXPECT_EQ(c.tick(t0 + milliseconds(1500)), HaTransition::kNone);  // nobody heard yet
+  c.on_heartbeat(hb("a", 0, false), t0 + milliseconds(1600));        // the primary, discovered late
+  EXPECT_EQ(c.tick(t0 + milliseconds(2100)), HaTransition::kNone);   // it ranks better
+  EXPECT_FALSE(c.active());
 }
 
 TEST(FailoverController, StandbyTakesOverWhenTheActiveServerFallsSilent) {
