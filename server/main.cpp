@@ -77,6 +77,10 @@ int run(const Args& a, const sigset_t& signals) {
   }
   cfg.transport.role = TransportRole::kServer;
   cfg.transport.hot_standby = cfg.ha.enabled;
+  // A killed server's readers stay matched at the clients until its lease
+  // expires, and Fast DDS writers then stall for seconds releasing what they
+  // held for it (docs/RELIABILITY.md): a hot-standby group announces 2 s.
+  if (cfg.ha.enabled && cfg.transport.lease_duration_s == 0.0) cfg.transport.lease_duration_s = 2.0;
   std::string why;
   if (!cfg.IsValid(&why)) {
     spdlog::critical("invalid configuration: {}", why);

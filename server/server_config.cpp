@@ -145,7 +145,8 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       const json& d = j["dds"];
       check_keys(
           d, "dds",
-          {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch"});
+          {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch",
+           "lease_duration_s"});
       if (d.contains("vendor")) {
         const auto v = parse_vendor(d["vendor"].get<std::string>());
         if (!v) return Error{"config '" + path + "': dds.vendor must be cyclone or fastdds"};
@@ -156,6 +157,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(d, "control_depth", c.transport.control_depth);
       get(d, "writer_max_instances", c.transport.writer_max_instances);
       get(d, "take_batch", c.transport.take_batch);
+      get(d, "lease_duration_s", c.transport.lease_duration_s);
     }
     if (j.contains("sessions")) {
       const json& s = j["sessions"];
@@ -217,7 +219,8 @@ std::string default_config_json() {
               {"history_depth", c.transport.history_depth},
               {"control_depth", c.transport.control_depth},
               {"writer_max_instances", c.transport.writer_max_instances},
-              {"take_batch", c.transport.take_batch}}},
+              {"take_batch", c.transport.take_batch},
+              {"lease_duration_s", c.transport.lease_duration_s}}},
             {"sessions",
              {{"workers", c.sessions.workers},
               {"queue_capacity", c.sessions.queue_capacity},

@@ -5,6 +5,8 @@
 #include <dds/dds.h>
 
 #include <atomic>
+#include <cstdlib>
+#include <string>
 #include <thread>
 
 #include "dds/cyclone_convert.hpp"
@@ -36,6 +38,16 @@ class CycloneTransport final : public Transport {
 
   bool start(std::string* why) override {
     if (!o_.IsValid(why)) return false;
+    if (o_.lease_duration_s > 0) {
+      // The lease is domain configuration in Cyclone: the environment's file(s) plus a fragment.
+      const char* env = std::getenv("CYCLONEDDS_URI");
+      std::string cfg = env && *env ? std::string(env) + "," : std::string();
+      cfg += "<CycloneDDS><Domain id=\"any\"><Discovery><LeaseDuration>" +
+             std::to_string(static_cast<long long>(o_.lease_duration_s * 1000)) +
+             "ms</LeaseDuration></Discovery></Domain></CycloneDDS>";
+      domain_ = dds_create_domain(o_.domain, cfg.c_str());
+      if (domain_ < 0) return fail(why, "dds_create_domain (lease_duration_s)", domain_);
+    }
     pp_ = dds_create_participant(o_.domain, nullptr, nullptr);
     if (pp_ < 0) return fail(why, "dds_create_participant", pp_);
     t_att_ = dds_create_topic(pp_, &terraloc_AttitudeSample_desc, kAttitudeTopic, nullptr, nullptr);
@@ -153,6 +165,8 @@ class CycloneTransport final : public Transport {
     }
     if (pp_ > 0) dds_delete(pp_);  // deletes every contained entity
     pp_ = 0;
+    if (domain_ > 0) dds_delete(domain_);
+    domain_ = 0;
     w_att_ = w_ses_ = w_est_ = r_att_ = r_ses_ = r_est_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
     w_hb_ = r_hb_ = 0;
@@ -242,7 +256,7 @@ class CycloneTransport final : public Transport {
   dds_entity_t w_att_ = 0, w_ses_ = 0, w_est_ = 0, r_att_ = 0, r_ses_ = 0, r_est_ = 0;
   dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0, t_hb_ = 0, w_hb_ = 0, r_hb_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
-  dds_entity_t ws_ = 0, guard_ = 0;
+  dds_entity_t ws_ = 0, guard_ = 0, domain_ = 0;
   std::atomic<bool> running_{false};
   std::thread thread_;
 };

@@ -59,7 +59,14 @@ class FastDdsTransport final : public Transport {
   bool start(std::string* why) override {
     if (!o_.IsValid(why)) return false;
     auto* f = fdds::DomainParticipantFactory::get_instance();
-    pp_ = f->create_participant(o_.domain, fdds::PARTICIPANT_QOS_DEFAULT);
+    f->load_profiles();  // the XML default profile (FASTRTPS_DEFAULT_PROFILES_FILE) first
+    fdds::DomainParticipantQos pq = f->get_default_participant_qos();
+    if (o_.lease_duration_s > 0) {
+      auto& d = pq.wire_protocol().builtin.discovery_config;
+      d.leaseDuration = eprosima::fastrtps::Duration_t(o_.lease_duration_s);
+      d.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(o_.lease_duration_s / 4);
+    }
+    pp_ = f->create_participant(o_.domain, pq);
     if (pp_ == nullptr) return fail(why, "create_participant");
     fdds::TypeSupport ta(new ::terraloc::AttitudeSamplePubSubType());
     fdds::TypeSupport te(new ::terraloc::PositionEstimatePubSubType());

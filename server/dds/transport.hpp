@@ -51,6 +51,11 @@ struct TransportOptions {
   /// Server role in a hot-standby group: also reads and writes heartbeats and
   /// reads the estimate topic (what the active server already delivered).
   bool hot_standby = false;
+  /// Participant lease announced to the others [s] (0: vendor default, 10 s
+  /// Cyclone / 20 s Fast DDS). Until a killed process's lease expires, the
+  /// peers' reliable writers keep its readers matched and hold unacknowledged
+  /// samples for them.
+  double lease_duration_s = 0.0;
 
   bool IsValid(std::string* why) const;
 };
