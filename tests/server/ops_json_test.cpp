@@ -55,6 +55,22 @@ TEST(OpsJson, MapDrawsEachTwoWayRoadOnceWithinItsBounds) {
     }
 }
 
+TEST(OpsJson, ServerInfoCarriesTheHotStandbyState) {
+  ServerInfo single;
+  EXPECT_EQ(json::parse(server_info_json(single))["ha"], json({{"active", true}}));
+  ServerInfo standby;
+  standby.ha_enabled = true;
+  standby.ha_active = false;
+  standby.ha_role = "standby";
+  standby.ha_priority = 1;
+  standby.ha_takeovers = 0;
+  const json j = json::parse(server_info_json(standby))["ha"];
+  EXPECT_EQ(j["role"], "standby");
+  EXPECT_EQ(j["active"], false);
+  EXPECT_EQ(j["priority"], 1);
+  EXPECT_EQ(j["takeovers"], 0);
+}
+
 TEST(ServerConfigHttp, ReadsHttpKeysAndRejectsUnknownOnes) {
   const std::string path = ::testing::TempDir() + "ops_http_config.json";
   {

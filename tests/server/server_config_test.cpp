@@ -129,7 +129,12 @@ TEST(ServerConfig, HotStandbyErrorsNameTheKey) {
   std::string why;
   EXPECT_FALSE(c->IsValid(&why));
   EXPECT_NE(why.find("ha: takeover_after_s"), std::string::npos) << why;
-  for (const auto& p : {role, unknown, range}) std::remove(p.c_str());
+  const auto lease = write_temp(R"({"dds": {"lease_duration_s": 0.5}})");
+  auto d = load_server_config(lease, ServerConfig{});
+  ASSERT_TRUE(d.ok()) << d.error();
+  EXPECT_FALSE(d->IsValid(&why));
+  EXPECT_NE(why.find("lease_duration_s"), std::string::npos) << why;
+  for (const auto& p : {role, unknown, range, lease}) std::remove(p.c_str());
 }
 
 }  // namespace
