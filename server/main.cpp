@@ -181,7 +181,8 @@ int run(const Args& a, const sigset_t& signals) {
         if (t == HaTransition::kTakeOver) {
           const std::size_t n = gate->activate();
           status_all_now = true;
-          spdlog::warn("hot standby: now ACTIVE (takeover {}), {} answers replayed", failover->takeovers(), n);
+          spdlog::warn("hot standby: now ACTIVE (takeover {}), {} answers replayed", failover->takeovers(),
+                       n);
         } else if (t == HaTransition::kStandDown) {
           gate->deactivate();
           spdlog::warn("hot standby: a better-ranked server is active, muted");

@@ -125,7 +125,8 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     if (j.contains("ha")) {
       const json& h = j["ha"];
       check_keys(h, "ha",
-                 {"enabled", "role", "priority", "heartbeat_interval_s", "takeover_after_s", "startup_grace_s", "replay_depth", "replay_margin"});
+                 {"enabled", "role", "priority", "heartbeat_interval_s", "takeover_after_s",
+                  "startup_grace_s", "replay_depth", "replay_margin"});
       get(h, "enabled", c.ha.enabled);
       if (h.contains("role")) {
         std::string r;
@@ -143,10 +144,9 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     }
     if (j.contains("dds")) {
       const json& d = j["dds"];
-      check_keys(
-          d, "dds",
-          {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch",
-           "lease_duration_s"});
+      check_keys(d, "dds",
+                 {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch",
+                  "lease_duration_s"});
       if (d.contains("vendor")) {
         const auto v = parse_vendor(d["vendor"].get<std::string>());
         if (!v) return Error{"config '" + path + "': dds.vendor must be cyclone or fastdds"};

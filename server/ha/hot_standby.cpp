@@ -84,8 +84,8 @@ HaTransition FailoverController::tick(Clock::time_point now) {
 
 HeartbeatMsg FailoverController::next_heartbeat(std::uint32_t sessions) {
   std::lock_guard l(mu_);
-  return HeartbeatMsg{self_.substr(0, kMaxServerIdLength), o_.effective_priority(), active_, ++seq_, sessions,
-                      false};
+  return HeartbeatMsg{
+      self_.substr(0, kMaxServerIdLength), o_.effective_priority(), active_, ++seq_, sessions, false};
 }
 
 bool FailoverController::active() const {
@@ -203,11 +203,13 @@ std::string format_ha_prometheus(bool active, std::uint64_t takeovers, std::uint
      << "# TYPE terraloc_ha_active gauge\nterraloc_ha_active " << (active ? 1 : 0) << '\n'
      << "# HELP terraloc_ha_takeovers_total Times this server became the active one.\n"
      << "# TYPE terraloc_ha_takeovers_total counter\nterraloc_ha_takeovers_total " << takeovers << '\n'
-     << "# HELP terraloc_ha_stand_downs_total Times this server muted itself for a better-ranked active one.\n"
+     << "# HELP terraloc_ha_stand_downs_total Times this server muted itself for a better-ranked active "
+        "one.\n"
      << "# TYPE terraloc_ha_stand_downs_total counter\nterraloc_ha_stand_downs_total " << stand_downs << '\n'
-     << "# HELP terraloc_ha_replayed_estimates_total Answers re-sent at takeover (not delivered by the old active server).\n"
-     << "# TYPE terraloc_ha_replayed_estimates_total counter\nterraloc_ha_replayed_estimates_total " << replayed
-     << '\n'
+     << "# HELP terraloc_ha_replayed_estimates_total Answers re-sent at takeover (not delivered by the old "
+        "active server).\n"
+     << "# TYPE terraloc_ha_replayed_estimates_total counter\nterraloc_ha_replayed_estimates_total "
+     << replayed << '\n'
      << "# HELP terraloc_ha_peers Other servers of the group heard within takeover_after_s.\n"
      << "# TYPE terraloc_ha_peers gauge\nterraloc_ha_peers " << live_peers << '\n';
   return os.str();

@@ -27,21 +27,23 @@ std::string_view to_string(HaRole r);
 
 /// The `ha` section of the server configuration.
 struct HotStandbyOptions {
-  bool enabled = false;              ///< off: a single server, always active, no heartbeat topic
-  HaRole role = HaRole::kPrimary;    ///< sets the default priority (primary 0, standby 1)
-  std::int32_t priority = -1;        ///< lower is preferred when nobody is active; -1: from role
-  double heartbeat_interval_s = 0.1; ///< period of this server's heartbeat
-  double takeover_after_s = 0.5;     ///< silence of every active server before a standby takes over
+  bool enabled = false;               ///< off: a single server, always active, no heartbeat topic
+  HaRole role = HaRole::kPrimary;     ///< sets the default priority (primary 0, standby 1)
+  std::int32_t priority = -1;         ///< lower is preferred when nobody is active; -1: from role
+  double heartbeat_interval_s = 0.1;  ///< period of this server's heartbeat
+  double takeover_after_s = 0.5;      ///< silence of every active server before a standby takes over
   /// After start, listen at least this long before taking over: discovery of
   /// the other servers can take ~1 s (a standby started first must not win).
   double startup_grace_s = 2.0;
-  std::size_t replay_depth = 1000;   ///< muted answers kept per vehicle for the replay at takeover
+  std::size_t replay_depth = 1000;  ///< muted answers kept per vehicle for the replay at takeover
   /// Answers per vehicle re-sent at takeover from before the last one the
   /// standby saw delivered (in flight to a slower client when the primary
   /// died): 0 = no duplicates, possibly a few missing; n = up to n duplicates.
   std::size_t replay_margin = 0;
 
-  std::int32_t effective_priority() const { return priority >= 0 ? priority : role == HaRole::kPrimary ? 0 : 1; }
+  std::int32_t effective_priority() const {
+    return priority >= 0 ? priority : role == HaRole::kPrimary ? 0 : 1;
+  }
   bool IsValid(std::string* why) const;
 };
 

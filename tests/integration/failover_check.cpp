@@ -137,8 +137,8 @@ double percentile(std::vector<double> v, double p) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log_prefix = "failover", mode = "kill",
-              server_config;
+  std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log_prefix = "failover",
+                          mode = "kill", server_config;
   int domain = 130, vehicles = 20, port = 18830;
   double rate = 100.0, seconds = 8.0, stop_at = 3.0, gap_bound = 1.5, restart_at = -1;
   CLI::App app{"terraloc hot-standby failover check"};
@@ -197,9 +197,21 @@ int main(int argc, char** argv) {
   }
 
   auto server_args = [&](const char* role, const std::string& id, int http_port) {
-    std::vector<std::string> a{server_bin, "--dds", server_dds, "--domain", std::to_string(domain),
-                               "--workers", "2", "--inactivity-timeout", "60", "--ha-role", role,
-                               "--server-id", id, "--http-port", std::to_string(http_port)};
+    std::vector<std::string> a{server_bin,
+                               "--dds",
+                               server_dds,
+                               "--domain",
+                               std::to_string(domain),
+                               "--workers",
+                               "2",
+                               "--inactivity-timeout",
+                               "60",
+                               "--ha-role",
+                               role,
+                               "--server-id",
+                               id,
+                               "--http-port",
+                               std::to_string(http_port)};
     if (!server_config.empty()) a.insert(a.end(), {"--config", server_config});
     return a;
   };
@@ -220,7 +232,8 @@ int main(int argc, char** argv) {
       !wait_info(port + 1, 20, [](const json& j) { return j["ha"]["active"] == false; })) {
     cleanup();
     return std::fprintf(stderr, "FAIL: primary not active / standby not muted (logs %s-*.log)\n",
-                        log_prefix.c_str()), 1;
+                        log_prefix.c_str()),
+           1;
   }
   double t_kill_rel = -1;
   Clock::time_point t_stop = Clock::now();
@@ -250,7 +263,8 @@ int main(int argc, char** argv) {
     bool standby_has_all = false;
     for (int attempt = 0; attempt < 3 && !standby_has_all; ++attempt) {
       for (std::size_t i = 0; i < clients.size(); ++i)
-        if (!clients[i]->open(fleet[i]->spec, std::chrono::seconds(10), &why)) fail("open " + fleet[i]->id + ": " + why);
+        if (!clients[i]->open(fleet[i]->spec, std::chrono::seconds(10), &why))
+          fail("open " + fleet[i]->id + ": " + why);
       standby_has_all = wait_info(port + 1, 3, [&](const json& j) { return j["sessions"] == vehicles; });
     }
     if (!standby_has_all) fail("standby does not hold all " + std::to_string(vehicles) + " sessions");
@@ -349,12 +363,14 @@ int main(int argc, char** argv) {
     }
     missing_total += missing;
     dup_total += dups;
-    if (gap > gap_bound) fail(v->id + ": largest gap " + std::to_string(gap) + " s > " + std::to_string(gap_bound));
+    if (gap > gap_bound)
+      fail(v->id + ": largest gap " + std::to_string(gap) + " s > " + std::to_string(gap_bound));
     if (v->fixes.empty() || v->fixes.back().f.seq != static_cast<std::uint64_t>(samples - 1)) {
       fail(v->id + ": answers stopped before the last sample (session lost)");
       continue;
     }
-    if (v->fixes.back().f.status != 1) not_tracking++;  // reported: the sensor grade's business, not failover's
+    if (v->fixes.back().f.status != 1)
+      not_tracking++;  // reported: the sensor grade's business, not failover's
     // The standby's session must be the same filter: every answer, from either server,
     // equals the offline tracker fed the same samples.
     AttitudeSensorOptions so;

@@ -44,8 +44,8 @@ TEST(FailoverController, StartupGraceCoversSlowDiscovery) {
   o.startup_grace_s = 2.0;
   FailoverController c(o, "b", t0);
   EXPECT_EQ(c.tick(t0 + milliseconds(1500)), HaTransition::kNone);  // nobody heard yet
-  c.on_heartbeat(hb("a", 0, false), t0 + milliseconds(1600));        // the primary, discovered late
-  EXPECT_EQ(c.tick(t0 + milliseconds(2100)), HaTransition::kNone);   // it ranks better
+  c.on_heartbeat(hb("a", 0, false), t0 + milliseconds(1600));       // the primary, discovered late
+  EXPECT_EQ(c.tick(t0 + milliseconds(2100)), HaTransition::kNone);  // it ranks better
   EXPECT_FALSE(c.active());
 }
 
@@ -87,7 +87,7 @@ TEST(FailoverController, ReturningPrimaryDoesNotPreemptTheActiveStandby) {
 
 TEST(FailoverController, OnlyTheBestRankedStandbyTakesOver) {
   const auto t0 = Clock::now();
-  FailoverController worse(opts(HaRole::kStandby), "c", t0);  // priority 1, id "c"
+  FailoverController worse(opts(HaRole::kStandby), "c", t0);   // priority 1, id "c"
   FailoverController better(opts(HaRole::kStandby), "b", t0);  // priority 1, id "b" (tie: lower id)
   for (int i = 0; i <= 10; ++i) {
     const auto t = t0 + milliseconds(100 * i);
