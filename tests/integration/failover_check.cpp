@@ -317,6 +317,13 @@ int main(int argc, char** argv) {
     if (!(si.is_object() && si["ha"]["active"] == true && si["ha"]["takeovers"] >= 1))
       fail("standby not active after the primary stopped: " + si.dump());
     report["standby_takeovers"] = si.is_object() ? si["ha"]["takeovers"] : json(nullptr);
+    {
+      httplib::Client c("127.0.0.1", port + 1);
+      auto m = c.Get("/metrics");
+      if (!m || m->body.find("\nterraloc_ha_active 1\n") == std::string::npos ||
+          m->body.find("\nterraloc_ha_takeovers_total ") == std::string::npos)
+        fail("standby /metrics lacks terraloc_ha_active 1 / terraloc_ha_takeovers_total");
+    }
     if (restarted) {
       const json p2 = server_info(port + 2);
       if (!(p2.is_object() && p2["ha"]["active"] == false))
