@@ -113,6 +113,14 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = "http: " + w;
     return false;
   }
+  if (!ha.IsValid(&w)) {
+    if (why) *why = "ha: " + w;
+    return false;
+  }
+  if (ha.enabled && server_id.size() > kMaxServerIdLength) {
+    if (why) *why = "server_id must be at most 64 characters with ha.enabled";
+    return false;
+  }
   return true;
 }
 
@@ -130,7 +138,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     } else {
       j = json::parse(in);
     }
-    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id"});
+    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id", "ha"});
     get(j, "map", c.map);
     get(j, "server_id", c.server_id);
     if (j.contains("http")) {
@@ -141,11 +149,31 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(h, "port", c.http.port);
     }
     get(j, "status_interval_s", c.status_interval_s);
+    if (j.contains("ha")) {
+      const json& h = j["ha"];
+      check_keys(h, "ha",
+                 {"enabled", "role", "priority", "heartbeat_interval_s", "takeover_after_s",
+                  "startup_grace_s", "replay_depth", "replay_margin"});
+      get(h, "enabled", c.ha.enabled);
+      if (h.contains("role")) {
+        std::string r;
+        get(h, "role", r);
+        const auto role = parse_ha_role(r);
+        if (!role) return Error{"config '" + path + "': ha.role must be primary or standby, not '" + r + "'"};
+        c.ha.role = *role;
+      }
+      get(h, "priority", c.ha.priority);
+      get(h, "heartbeat_interval_s", c.ha.heartbeat_interval_s);
+      get(h, "takeover_after_s", c.ha.takeover_after_s);
+      get(h, "startup_grace_s", c.ha.startup_grace_s);
+      get(h, "replay_depth", c.ha.replay_depth);
+      get(h, "replay_margin", c.ha.replay_margin);
+    }
     if (j.contains("dds")) {
       const json& d = j["dds"];
-      check_keys(
-          d, "dds",
-          {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch", "security"});
+      check_keys(d, "dds",
+                 {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch",
+                  "security", "lease_duration_s"});
       if (d.contains("vendor")) {
         const auto v = parse_vendor(d["vendor"].get<std::string>());
         if (!v) return Error{"config '" + path + "': dds.vendor must be cyclone or fastdds"};
@@ -157,6 +185,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(d, "writer_max_instances", c.transport.writer_max_instances);
       get(d, "take_batch", c.transport.take_batch);
       if (d.contains("security")) read_security(d["security"], path, c.transport.security);
+      get(d, "lease_duration_s", c.transport.lease_duration_s);
     }
     if (j.contains("sessions")) {
       const json& s = j["sessions"];
@@ -203,6 +232,15 @@ std::string default_config_json() {
             {"status_interval_s", c.status_interval_s},
             {"server_id", c.server_id},
             {"http", {{"enabled", c.http.enabled}, {"address", c.http.address}, {"port", c.http.port}}},
+            {"ha",
+             {{"enabled", c.ha.enabled},
+              {"role", std::string(to_string(c.ha.role))},
+              {"priority", c.ha.priority},
+              {"heartbeat_interval_s", c.ha.heartbeat_interval_s},
+              {"takeover_after_s", c.ha.takeover_after_s},
+              {"startup_grace_s", c.ha.startup_grace_s},
+              {"replay_depth", c.ha.replay_depth},
+              {"replay_margin", c.ha.replay_margin}}},
             {"dds",
              {{"vendor", std::string(to_string(c.transport.vendor))},
               {"domain", c.transport.domain},
@@ -210,7 +248,8 @@ std::string default_config_json() {
               {"control_depth", c.transport.control_depth},
               {"writer_max_instances", c.transport.writer_max_instances},
               {"take_batch", c.transport.take_batch},
-              {"security", {{"dir", ""}, {"identity", "server"}}}}},
+              {"security", {{"dir", ""}, {"identity", "server"}}},
+              {"lease_duration_s", c.transport.lease_duration_s}}},
             {"sessions",
              {{"workers", c.sessions.workers},
               {"queue_capacity", c.sessions.queue_capacity},

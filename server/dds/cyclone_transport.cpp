@@ -5,6 +5,8 @@
 #include <dds/dds.h>
 
 #include <atomic>
+#include <cstdlib>
+#include <string>
 #include <thread>
 
 #include "dds/cyclone_convert.hpp"
@@ -36,6 +38,16 @@ class CycloneTransport final : public Transport {
 
   bool start(std::string* why) override {
     if (!o_.IsValid(why)) return false;
+    if (o_.lease_duration_s > 0) {
+      // The lease is domain configuration in Cyclone: the environment's file(s) plus a fragment.
+      const char* env = std::getenv("CYCLONEDDS_URI");
+      std::string cfg = env && *env ? std::string(env) + "," : std::string();
+      cfg += "<CycloneDDS><Domain id=\"any\"><Discovery><LeaseDuration>" +
+             std::to_string(static_cast<long long>(o_.lease_duration_s * 1000)) +
+             "ms</LeaseDuration></Discovery></Domain></CycloneDDS>";
+      domain_ = dds_create_domain(o_.domain, cfg.c_str());
+      if (domain_ < 0) return fail(why, "dds_create_domain (lease_duration_s)", domain_);
+    }
     Qos pq;
     for (const auto& [name, value] : security_properties(o_.vendor, o_.security))
       dds_qset_prop(pq.q, name.c_str(), value.c_str());
@@ -72,6 +84,15 @@ class CycloneTransport final : public Transport {
       w_stat_ = make_durable_writer(t_stat_, 1);
       for (dds_entity_t e : {r_att_, r_ses_, w_est_, r_cmd_, w_ack_, w_stat_})
         if (e < 0) return fail(why, "create reader/writer", e);
+      if (o_.hot_standby) {
+        // Other servers' heartbeats and estimates only (not this participant's).
+        t_hb_ = dds_create_topic(pp_, &terraloc_ServerHeartbeat_desc, kHeartbeatTopic, nullptr, nullptr);
+        if (t_hb_ < 0) return fail(why, "dds_create_topic", t_hb_);
+        w_hb_ = make_writer(t_hb_, 1, /*keep_all=*/false);
+        r_hb_ = make_reader(t_hb_, 1, true);
+        r_est_ = make_reader(t_est_, o_.history_depth, true);
+        if (w_hb_ < 0 || r_hb_ < 0 || r_est_ < 0) return fail(why, "create hot-standby reader/writer", -1);
+      }
     } else if (o_.role == TransportRole::kOperator) {
       w_cmd_ = make_durable_writer(t_cmd_, o_.control_depth);
       r_ack_ = make_durable_reader(t_ack_, o_.control_depth);
@@ -88,7 +109,7 @@ class CycloneTransport final : public Transport {
     ws_ = dds_create_waitset(pp_);
     guard_ = dds_create_guardcondition(pp_);
     dds_waitset_attach(ws_, guard_, 0);
-    for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_cmd_, r_ack_, r_stat_})
+    for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_cmd_, r_ack_, r_stat_, r_hb_})
       if (r > 0) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
     running_ = true;
     thread_ = std::thread([this] { receive_loop(); });
@@ -138,6 +159,12 @@ class CycloneTransport final : public Transport {
     cyclone::to_idl(m, s);
     return dds_write(w_ack_, &s) == DDS_RETCODE_OK;
   }
+  bool publish(const HeartbeatMsg& m) override {
+    if (w_hb_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_ServerHeartbeat s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_hb_, &s) == DDS_RETCODE_OK;
+  }
 
   /// Operator entities count only for the operator role (a server runs
   /// without operators).
@@ -148,7 +175,7 @@ class CycloneTransport final : public Transport {
       if (dds_get_publication_matched_status(w, &st) != DDS_RETCODE_OK || st.current_count == 0) return false;
     }
     for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_ack_}) {
-      if (r <= 0) continue;
+      if (r <= 0 || (r == r_est_ && o_.role == TransportRole::kServer)) continue;
       dds_subscription_matched_status_t st;
       if (dds_get_subscription_matched_status(r, &st) != DDS_RETCODE_OK || st.current_count == 0)
         return false;
@@ -163,8 +190,11 @@ class CycloneTransport final : public Transport {
     }
     if (pp_ > 0) dds_delete(pp_);  // deletes every contained entity
     pp_ = 0;
+    if (domain_ > 0) dds_delete(domain_);
+    domain_ = 0;
     w_att_ = w_ses_ = w_est_ = r_att_ = r_ses_ = r_est_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
+    w_hb_ = r_hb_ = 0;
   }
 
  private:
@@ -176,14 +206,15 @@ class CycloneTransport final : public Transport {
     return false;
   }
 
-  dds_entity_t make_reader(dds_entity_t topic, int32_t depth) {
+  dds_entity_t make_reader(dds_entity_t topic, int32_t depth, bool ignore_local = false) {
     Qos q;
     common_qos(q.q, o_, depth);
+    if (ignore_local) dds_qset_ignorelocal(q.q, DDS_IGNORELOCAL_PARTICIPANT);
     dds_qset_resource_limits(q.q, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
     return dds_create_reader(pp_, topic, q.q, nullptr);
   }
 
-  dds_entity_t make_writer(dds_entity_t topic, int32_t depth) {
+  dds_entity_t make_writer(dds_entity_t topic, int32_t depth, bool keep_all = true) {
     Qos q;
     common_qos(q.q, o_, depth);
     // Volatile writers keep all unacknowledged samples, bounded by the same
@@ -191,7 +222,8 @@ class CycloneTransport final : public Transport {
     // an index of `depth` slots per instance — 8 kB per vehicle at depth
     // 1000, most of an idle session's memory (heaptrack); keep-all has none,
     // and never overwrites an unacknowledged sample either.
-    dds_qset_history(q.q, DDS_HISTORY_KEEP_ALL, 0);
+    // (Heartbeats stay keep-last: only the newest matters.)
+    if (keep_all) dds_qset_history(q.q, DDS_HISTORY_KEEP_ALL, 0);
     dds_qset_resource_limits(q.q, o_.writer_max_instances * depth, o_.writer_max_instances, depth);
     return dds_create_writer(pp_, topic, q.q, nullptr);
   }
@@ -250,15 +282,16 @@ class CycloneTransport final : public Transport {
       if (r_cmd_ > 0) drain<terraloc_SessionCommand, CommandMsg>(r_cmd_, on_commands_);
       if (r_stat_ > 0) drain<terraloc_SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
       if (r_ack_ > 0) drain<terraloc_CommandAck, CommandAck>(r_ack_, on_acks_);
+      if (r_hb_ > 0) drain<terraloc_ServerHeartbeat, HeartbeatMsg>(r_hb_, on_heartbeats_);
     }
   }
 
   TransportOptions o_;
   dds_entity_t pp_ = 0, t_att_ = 0, t_est_ = 0, t_ses_ = 0;
   dds_entity_t w_att_ = 0, w_ses_ = 0, w_est_ = 0, r_att_ = 0, r_ses_ = 0, r_est_ = 0;
-  dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0;
+  dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0, t_hb_ = 0, w_hb_ = 0, r_hb_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
-  dds_entity_t ws_ = 0, guard_ = 0;
+  dds_entity_t ws_ = 0, guard_ = 0, domain_ = 0;
   std::atomic<bool> running_{false};
   std::thread thread_;
 };

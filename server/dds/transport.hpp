@@ -35,6 +35,7 @@ inline constexpr const char* kSessionTopic = "terraloc_session";
 inline constexpr const char* kStatusTopic = "terraloc_session_status";
 inline constexpr const char* kCommandTopic = "terraloc_command";
 inline constexpr const char* kAckTopic = "terraloc_command_ack";
+inline constexpr const char* kHeartbeatTopic = "terraloc_server_heartbeat";
 
 struct TransportOptions {
   DdsVendor vendor = DdsVendor::kCyclone;
@@ -49,6 +50,14 @@ struct TransportOptions {
   std::size_t take_batch = 512;                  ///< samples per take
   std::chrono::milliseconds max_blocking{1000};  ///< reliable write blocking limit
   SecurityFiles security;                        ///< DDS Security documents; all empty: unsecured
+  /// Server role in a hot-standby group: also reads and writes heartbeats and
+  /// reads the estimate topic (what the active server already delivered).
+  bool hot_standby = false;
+  /// Participant lease announced to the others [s] (0: vendor default, 10 s
+  /// Cyclone / 20 s Fast DDS). Until a killed process's lease expires, the
+  /// peers' reliable writers keep its readers matched and hold unacknowledged
+  /// samples for them.
+  double lease_duration_s = 0.0;
 
   bool IsValid(std::string* why) const;
 };
@@ -61,6 +70,7 @@ class Transport {
   using CommandHandler = std::function<void(std::vector<CommandMsg>&)>;
   using StatusHandler = std::function<void(std::vector<SessionStatusMsg>&)>;
   using AckHandler = std::function<void(std::vector<CommandAck>&)>;
+  using HeartbeatHandler = std::function<void(std::vector<HeartbeatMsg>&)>;
 
   virtual ~Transport() = default;
 
@@ -71,6 +81,7 @@ class Transport {
   void set_command_handler(CommandHandler h) { on_commands_ = std::move(h); }
   void set_status_handler(StatusHandler h) { on_statuses_ = std::move(h); }
   void set_ack_handler(AckHandler h) { on_acks_ = std::move(h); }
+  void set_heartbeat_handler(HeartbeatHandler h) { on_heartbeats_ = std::move(h); }
 
   /// Creates the participant, topics, readers/writers of the role, and the
   /// receive thread. False with a reason on failure.
@@ -84,6 +95,7 @@ class Transport {
   virtual bool publish(const SessionStatusMsg& m) = 0;
   virtual bool publish(const CommandMsg& m) = 0;
   virtual bool publish(const CommandAck& m) = 0;
+  virtual bool publish(const HeartbeatMsg& m) = 0;
 
   /// Sends what the vendor's write batching holds back (Cyclone
   /// `<Internal><WriteBatch>true</WriteBatch></Internal>`: many samples per
@@ -106,6 +118,7 @@ class Transport {
   CommandHandler on_commands_;
   StatusHandler on_statuses_;
   AckHandler on_acks_;
+  HeartbeatHandler on_heartbeats_;
 };
 
 /// The vendor's implementation for `opts` (not started).
