@@ -91,13 +91,13 @@ int run(const Args& a, const sigset_t& signals) {
       publish_failures++;
       metrics.count_write_failure();
     }
-    if (e.kind != EstimateKind::kAnswer)
+    if (e.kind != EstimateKind::kAnswer && e.kind != EstimateKind::kRefused)  // refusals: notice sink
       spdlog::info("vehicle {}: session {}", e.vehicle_id,
-                   e.kind == EstimateKind::kOpened     ? "opened"
-                   : e.kind == EstimateKind::kClosed   ? "closed"
-                   : e.kind == EstimateKind::kTimedOut ? "timed out"
-                                                       : "open refused");
+                   e.kind == EstimateKind::kOpened   ? "opened"
+                   : e.kind == EstimateKind::kClosed ? "closed"
+                                                     : "timed out");
   }, &metrics);
+  manager.set_notice_sink([](const std::string& line) { spdlog::warn("{}", line); });
   std::atomic<bool> accepting{true};
   transport->set_sample_handler([&](std::vector<SampleMsg>& batch) {
     if (!accepting) return;
@@ -130,6 +130,8 @@ int run(const Args& a, const sigset_t& signals) {
     MetricsSnapshot m = metrics.snapshot();
     const SessionManagerSummary sum = manager.summary();
     m.dropped_queue_full = sum.dropped_queue_full;
+    m.dropped_bad_id = sum.dropped_bad_id;
+    m.dropped_no_session = sum.dropped_no_session;
     for (const SessionInfo& i : manager.sessions())
       if (i.status < m.sessions_by_status.size()) m.sessions_by_status[i.status]++;
     read_process_stats(m.process_cpu_seconds, m.process_resident_bytes);
@@ -195,10 +197,16 @@ int run(const Args& a, const sigset_t& signals) {
       m.last_sample_t_s = i.last_sample_t_s;
       m.estimate_latency_s = i.last_latency_s;
       m.estimate_rate_hz = i.estimate_rate_hz;
+      m.last_reject_reason = i.last_reject_reason;
+      m.rejected_by_reason.assign(i.counters.rejected.begin(), i.counters.rejected.end());
+      m.gaps_bridged = i.counters.gaps_bridged;
+      m.gaps_reinitialized = i.counters.gaps_reinitialized;
       auto old = last_status.find(m.vehicle_id);
       const bool changed = old == last_status.end() || old->second.status != m.status ||
                            old->second.segment != m.segment ||
-                           old->second.estimate_rate_hz != m.estimate_rate_hz;
+                           old->second.estimate_rate_hz != m.estimate_rate_hz ||
+                           old->second.rejected != m.rejected ||
+                           old->second.gaps_reinitialized != m.gaps_reinitialized;
       if ((all || changed) && !transport->publish(m)) metrics.count_write_failure();
       now[m.vehicle_id] = m;
     }

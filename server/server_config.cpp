@@ -103,7 +103,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     } else {
       j = json::parse(in);
     }
-    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id"});
+    check_keys(j, "", {"map", "dds", "sessions", "tracker", "input", "status_interval_s", "http", "server_id"});
     get(j, "map", c.map);
     get(j, "server_id", c.server_id);
     if (j.contains("http")) {
@@ -147,6 +147,19 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
         c.sessions.defaults.attitude_mode = *m;
       }
     }
+    if (j.contains("input")) {
+      const json& ij = j["input"];
+      InputPolicy& p = c.sessions.defaults.input;
+      check_keys(ij, "input",
+                 {"max_abs_pitch_deg", "max_abs_roll_deg", "max_gap_s", "rate_limit_factor", "rate_burst_s",
+                  "log_interval_s"});
+      get(ij, "max_abs_pitch_deg", p.max_abs_pitch_deg);
+      get(ij, "max_abs_roll_deg", p.max_abs_roll_deg);
+      get(ij, "max_gap_s", p.max_gap_s);
+      get(ij, "rate_limit_factor", p.rate_limit_factor);
+      get(ij, "rate_burst_s", p.rate_burst_s);
+      get(ij, "log_interval_s", p.log_interval_s);
+    }
     if (j.contains("tracker")) {
       const json& t = j["tracker"];
       TrackerOptions& o = c.sessions.defaults.tracker;
@@ -171,6 +184,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
 std::string default_config_json() {
   const ServerConfig c;
   const TrackerOptions& t = c.sessions.defaults.tracker;
+  const InputPolicy& in = c.sessions.defaults.input;
   json j = {{"map", c.map},
             {"status_interval_s", c.status_interval_s},
             {"server_id", c.server_id},
@@ -190,6 +204,13 @@ std::string default_config_json() {
               {"default_sensor", c.sessions.defaults.sensor_profile},
               {"default_mode", std::string(to_string(c.sessions.defaults.attitude_mode))},
               {"default_rate_hz", c.sessions.defaults.rate_hz}}},
+            {"input",
+             {{"max_abs_pitch_deg", in.max_abs_pitch_deg},
+              {"max_abs_roll_deg", in.max_abs_roll_deg},
+              {"max_gap_s", in.max_gap_s},
+              {"rate_limit_factor", in.rate_limit_factor},
+              {"rate_burst_s", in.rate_burst_s},
+              {"log_interval_s", in.log_interval_s}}},
             {"tracker",
              {{"estimate_bias", t.estimate_bias},
               {"use_roll", t.use_roll},

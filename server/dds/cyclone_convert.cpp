@@ -55,6 +55,7 @@ void to_idl(const EstimateMsg& m, terraloc_PositionEstimate& o) {
   o.lon_deg = m.lon_deg;
   o.status = m.status;
   o.nis = m.nis;
+  o.reason = m.reason;
 }
 
 void to_idl(const ControlMsg& m, terraloc_SessionControl& o) {
@@ -118,6 +119,7 @@ EstimateMsg from_idl(const terraloc_PositionEstimate& s) {
   m.lon_deg = s.lon_deg;
   m.status = s.status;
   m.nis = s.nis;
+  m.reason = s.reason;
   return m;
 }
 
@@ -160,6 +162,13 @@ void to_idl(const SessionStatusMsg& m, terraloc_SessionStatus& o) {
   o.last_sample_t_s = m.last_sample_t_s;
   o.estimate_latency_s = m.estimate_latency_s;
   o.estimate_rate_hz = m.estimate_rate_hz;
+  o.last_reject_reason = m.last_reject_reason;
+  o.rejected_by_reason._length = o.rejected_by_reason._maximum =
+      static_cast<uint32_t>(m.rejected_by_reason.size());
+  o.rejected_by_reason._buffer = const_cast<uint64_t*>(m.rejected_by_reason.data());  // borrowed
+  o.rejected_by_reason._release = false;
+  o.gaps_bridged = m.gaps_bridged;
+  o.gaps_reinitialized = m.gaps_reinitialized;
 }
 
 void to_idl(const CommandMsg& m, terraloc_SessionCommand& o) {
@@ -204,6 +213,12 @@ SessionStatusMsg from_idl(const terraloc_SessionStatus& s) {
   m.last_sample_t_s = s.last_sample_t_s;
   m.estimate_latency_s = s.estimate_latency_s;
   m.estimate_rate_hz = s.estimate_rate_hz;
+  m.last_reject_reason = s.last_reject_reason;
+  if (s.rejected_by_reason._buffer != nullptr)
+    m.rejected_by_reason.assign(s.rejected_by_reason._buffer,
+                                s.rejected_by_reason._buffer + s.rejected_by_reason._length);
+  m.gaps_bridged = s.gaps_bridged;
+  m.gaps_reinitialized = s.gaps_reinitialized;
   return m;
 }
 

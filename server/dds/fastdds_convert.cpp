@@ -36,6 +36,7 @@ void to_idl(const EstimateMsg& m, ::terraloc::PositionEstimate& o) {
   o.lon_deg(m.lon_deg);
   o.status(m.status);
   o.nis(m.nis);
+  o.reason(m.reason);
 }
 
 void to_idl(const ControlMsg& m, ::terraloc::SessionControl& o) {
@@ -95,6 +96,7 @@ EstimateMsg from_idl(const ::terraloc::PositionEstimate& s) {
   m.lon_deg = s.lon_deg();
   m.status = s.status();
   m.nis = s.nis();
+  m.reason = s.reason();
   return m;
 }
 
@@ -136,6 +138,10 @@ void to_idl(const SessionStatusMsg& m, ::terraloc::SessionStatus& o) {
   o.last_sample_t_s(m.last_sample_t_s);
   o.estimate_latency_s(m.estimate_latency_s);
   o.estimate_rate_hz(m.estimate_rate_hz);
+  o.last_reject_reason(m.last_reject_reason);
+  o.rejected_by_reason(std::vector<uint64_t>(m.rejected_by_reason.begin(), m.rejected_by_reason.end()));
+  o.gaps_bridged(m.gaps_bridged);
+  o.gaps_reinitialized(m.gaps_reinitialized);
 }
 
 void to_idl(const CommandMsg& m, ::terraloc::SessionCommand& o) {
@@ -178,6 +184,10 @@ SessionStatusMsg from_idl(const ::terraloc::SessionStatus& s) {
   m.last_sample_t_s = s.last_sample_t_s();
   m.estimate_latency_s = s.estimate_latency_s();
   m.estimate_rate_hz = s.estimate_rate_hz();
+  m.last_reject_reason = s.last_reject_reason();
+  m.rejected_by_reason.assign(s.rejected_by_reason().begin(), s.rejected_by_reason().end());
+  m.gaps_bridged = s.gaps_bridged();
+  m.gaps_reinitialized = s.gaps_reinitialized();
   return m;
 }
 

@@ -36,7 +36,13 @@ json session_object(const SessionInfo& s, const std::string& server_id) {
                 {"accepted", s.counters.accepted},
                 {"gated", s.counters.gated},
                 {"rejected", s.counters.rejected_total()},
-                {"rejected_by_reason", rej}}},
+                {"rejected_by_reason", rej},
+                {"last_reject_reason",
+                 s.last_reject_reason == 0
+                     ? json(nullptr)
+                     : json(std::string(to_string(static_cast<RejectReason>(s.last_reject_reason - 1))))},
+                {"gaps_bridged", s.counters.gaps_bridged},
+                {"gaps_reinitialized", s.counters.gaps_reinitialized}}},
               {"last_sample_t_s", number(s.last_sample_t_s)},
               {"estimate_latency_s", number(s.last_latency_s)},
               {"idle_s", number(s.idle_s)},

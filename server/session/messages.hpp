@@ -66,6 +66,8 @@ struct EstimateMsg {
   double x_m = 0.0, y_m = 0.0, lat_deg = 0.0, lon_deg = 0.0;
   std::uint8_t status = 0;  ///< TrackStatus: 0 initializing, 1 tracking, 2 uncertain, 3 lost
   double nis = 0.0;
+  /// kAnswer: RejectReason wire code (0: not rejected); kRefused: OpenRefusal wire code.
+  std::uint8_t reason = 0;
 };
 
 /// An operator command for one session (topic terraloc_command).
@@ -98,7 +100,11 @@ struct SessionStatusMsg {
   double s_m = 0.0, sigma_s_m = 0.0, v_mps = 0.0, x_m = 0.0, y_m = 0.0;
   std::uint64_t samples = 0, accepted = 0, gated = 0, rejected = 0;
   double last_sample_t_s = 0.0, estimate_latency_s = 0.0, estimate_rate_hz = 0.0;
+  std::uint8_t last_reject_reason = 0;          ///< RejectReason wire code (0: none)
+  std::vector<std::uint64_t> rejected_by_reason;  ///< [code - 1] = count; at most kMaxReasonCodes
+  std::uint64_t gaps_bridged = 0, gaps_reinitialized = 0;
 };
+inline constexpr std::size_t kMaxReasonCodes = 16;     ///< sequence<uint64, 16> in the IDL
 inline constexpr std::size_t kMaxServerIdLength = 64;  ///< string<64> in the IDL
 
 /// True when every string and sequence fits its IDL bound (check before writing).
@@ -115,7 +121,8 @@ inline bool fits_bounds(const EstimateMsg& m) {
 
 inline bool fits_bounds(const SessionStatusMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength &&
-         m.server_id.size() <= kMaxServerIdLength && m.sensor_profile.size() <= kMaxProfileNameLength;
+         m.server_id.size() <= kMaxServerIdLength && m.sensor_profile.size() <= kMaxProfileNameLength &&
+         m.rejected_by_reason.size() <= kMaxReasonCodes;
 }
 inline bool fits_bounds(const CommandMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;

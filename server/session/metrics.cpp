@@ -38,6 +38,32 @@ std::string_view to_string(MetricVerdict v) {
   return "?";
 }
 
+std::string_view to_string(CommandRefusal r) {
+  switch (r) {
+    case CommandRefusal::kUnknownVehicle:
+      return "unknown_vehicle";
+    case CommandRefusal::kBadVehicleId:
+      return "bad_vehicle_id";
+    case CommandRefusal::kInvalidArgument:
+      return "invalid_argument";
+    case CommandRefusal::kCount:
+      break;
+  }
+  return "?";
+}
+
+std::string_view to_string(GapPolicy g) {
+  switch (g) {
+    case GapPolicy::kBridged:
+      return "bridged";
+    case GapPolicy::kReinitialized:
+      return "reinitialized";
+    case GapPolicy::kCount:
+      break;
+  }
+  return "?";
+}
+
 void ServerMetrics::observe_latency(double seconds) {
   std::size_t i = 0;
   while (i < kLatencyBucketsS.size() && seconds > kLatencyBucketsS[i]) ++i;
@@ -50,6 +76,10 @@ MetricsSnapshot ServerMetrics::snapshot() const {
   MetricsSnapshot m;
   for (std::size_t i = 0; i < samples_.size(); ++i) m.samples[i] = samples_[i].load(kRelaxed);
   for (std::size_t i = 0; i < rejected_.size(); ++i) m.rejected[i] = rejected_[i].load(kRelaxed);
+  for (std::size_t i = 0; i < opens_refused_.size(); ++i) m.opens_refused[i] = opens_refused_[i].load(kRelaxed);
+  for (std::size_t i = 0; i < commands_refused_.size(); ++i)
+    m.commands_refused[i] = commands_refused_[i].load(kRelaxed);
+  for (std::size_t i = 0; i < gaps_.size(); ++i) m.gaps[i] = gaps_[i].load(kRelaxed);
   m.estimates_published = published_.load(kRelaxed);
   m.dds_write_failures = write_failures_.load(kRelaxed);
   for (std::size_t i = 0; i < buckets_.size(); ++i) m.latency_buckets[i] = buckets_[i].load(kRelaxed);
@@ -93,6 +123,24 @@ std::string format_prometheus(const MetricsSnapshot& m) {
   for (std::size_t i = 0; i < m.rejected.size(); ++i)
     os << "terraloc_samples_rejected_total{reason=\"" << to_string(static_cast<RejectReason>(i)) << "\"} "
        << m.rejected[i] << '\n';
+  header(os, "terraloc_sample_gaps_total", "counter",
+         "Gaps in sample time: bridged (predicted across) or reinitialized (longer than input.max_gap_s).");
+  for (std::size_t i = 0; i < m.gaps.size(); ++i)
+    os << "terraloc_sample_gaps_total{policy=\"" << to_string(static_cast<GapPolicy>(i)) << "\"} " << m.gaps[i]
+       << '\n';
+  header(os, "terraloc_opens_refused_total", "counter", "Session open messages refused, by reason.");
+  for (std::size_t i = 0; i < m.opens_refused.size(); ++i)
+    os << "terraloc_opens_refused_total{reason=\"" << to_string(static_cast<OpenRefusal>(i)) << "\"} "
+       << m.opens_refused[i] << '\n';
+  header(os, "terraloc_commands_refused_total", "counter", "Operator commands answered ok=false, by reason.");
+  for (std::size_t i = 0; i < m.commands_refused.size(); ++i)
+    os << "terraloc_commands_refused_total{reason=\"" << to_string(static_cast<CommandRefusal>(i)) << "\"} "
+       << m.commands_refused[i] << '\n';
+  header(os, "terraloc_messages_dropped_total", "counter",
+         "Messages dropped without an answer: bad vehicle id, no session (open_on_first_sample off), queue full.");
+  os << "terraloc_messages_dropped_total{reason=\"bad_vehicle_id\"} " << m.dropped_bad_id << '\n';
+  os << "terraloc_messages_dropped_total{reason=\"no_session\"} " << m.dropped_no_session << '\n';
+  os << "terraloc_messages_dropped_total{reason=\"queue_full\"} " << m.dropped_queue_full << '\n';
   header(os, "terraloc_estimates_published_total", "counter",
          "Position estimates and session events written.");
   os << "terraloc_estimates_published_total " << m.estimates_published << '\n';

@@ -23,6 +23,14 @@ inline constexpr std::array<double, 12> kLatencyBucketsS = {1e-5, 2.5e-5, 5e-5, 
 enum class MetricVerdict : std::size_t { kAccepted, kGated, kRejected, kCount };
 std::string_view to_string(MetricVerdict v);
 
+/// Why an operator command was refused (terraloc_commands_refused_total{reason=...}).
+enum class CommandRefusal : std::size_t { kUnknownVehicle, kBadVehicleId, kInvalidArgument, kCount };
+std::string_view to_string(CommandRefusal r);
+
+/// Gaps in a vehicle's sample times (terraloc_sample_gaps_total{policy=...}).
+enum class GapPolicy : std::size_t { kBridged, kReinitialized, kCount };
+std::string_view to_string(GapPolicy g);
+
 /// A copy of every counter at one instant (plain numbers, formatting input).
 struct MetricsSnapshot {
   std::array<std::uint64_t, static_cast<std::size_t>(MetricVerdict::kCount)> samples{};
@@ -30,6 +38,10 @@ struct MetricsSnapshot {
   std::uint64_t estimates_published = 0;
   std::uint64_t dds_write_failures = 0;
   std::uint64_t dropped_queue_full = 0;
+  std::uint64_t dropped_bad_id = 0, dropped_no_session = 0;  ///< filled by the caller
+  std::array<std::uint64_t, static_cast<std::size_t>(OpenRefusal::kCount)> opens_refused{};
+  std::array<std::uint64_t, static_cast<std::size_t>(CommandRefusal::kCount)> commands_refused{};
+  std::array<std::uint64_t, static_cast<std::size_t>(GapPolicy::kCount)> gaps{};
   std::array<std::uint64_t, kLatencyBucketsS.size() + 1> latency_buckets{};  ///< non-cumulative; last = +Inf
   double latency_sum_s = 0.0;
   std::array<std::uint64_t, 4> sessions_by_status{};  ///< TrackStatus order
@@ -43,6 +55,11 @@ class ServerMetrics {
  public:
   void count_sample(MetricVerdict v) { samples_[static_cast<std::size_t>(v)].fetch_add(1, kRelaxed); }
   void count_rejected(RejectReason r) { rejected_[static_cast<std::size_t>(r)].fetch_add(1, kRelaxed); }
+  void count_open_refused(OpenRefusal r) { opens_refused_[static_cast<std::size_t>(r)].fetch_add(1, kRelaxed); }
+  void count_command_refused(CommandRefusal r) {
+    commands_refused_[static_cast<std::size_t>(r)].fetch_add(1, kRelaxed);
+  }
+  void count_gap(GapPolicy g) { gaps_[static_cast<std::size_t>(g)].fetch_add(1, kRelaxed); }
   void count_published() { published_.fetch_add(1, kRelaxed); }
   void count_write_failure() { write_failures_.fetch_add(1, kRelaxed); }
   /// Processing time of one sample [s] (validation, tracker step, answer write).
@@ -55,6 +72,9 @@ class ServerMetrics {
   static constexpr auto kRelaxed = std::memory_order_relaxed;
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(MetricVerdict::kCount)> samples_{};
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(RejectReason::kCount)> rejected_{};
+  std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(OpenRefusal::kCount)> opens_refused_{};
+  std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(CommandRefusal::kCount)> commands_refused_{};
+  std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(GapPolicy::kCount)> gaps_{};
   std::atomic<std::uint64_t> published_{0}, write_failures_{0};
   std::array<std::atomic<std::uint64_t>, kLatencyBucketsS.size() + 1> buckets_{};
   std::atomic<std::uint64_t> latency_sum_ns_{0};

@@ -14,6 +14,8 @@ void add(SessionCounters& into, const SessionCounters& c) {
   into.accepted += c.accepted;
   into.gated += c.gated;
   for (std::size_t i = 0; i < into.rejected.size(); ++i) into.rejected[i] += c.rejected[i];
+  into.gaps_bridged += c.gaps_bridged;
+  into.gaps_reinitialized += c.gaps_reinitialized;
 }
 
 EstimateMsg event(const std::string& id, EstimateKind kind) {
@@ -48,9 +50,15 @@ std::string SessionManagerSummary::BriefReport() const {
 
 SessionManager::SessionManager(const AttitudeMap& map, const SensorCatalog& catalog,
                                SessionManagerOptions opts, EstimateSink sink, ServerMetrics* metrics)
-    : map_(&map), catalog_(&catalog), o_(std::move(opts)), sink_(std::move(sink)), metrics_(metrics) {
+    : map_(&map),
+      catalog_(&catalog),
+      o_(std::move(opts)),
+      sink_(std::move(sink)),
+      bad_id_log_(1, o_.defaults.input.log_interval_s),
+      metrics_(metrics) {
   const std::size_t n = o_.workers < 1 ? 1 : o_.workers;
-  for (std::size_t i = 0; i < n; ++i) shards_.push_back(std::make_unique<Shard>(o_.queue_capacity));
+  for (std::size_t i = 0; i < n; ++i)
+    shards_.push_back(std::make_unique<Shard>(o_.queue_capacity, o_.defaults.input.log_interval_s));
   for (auto& s : shards_) s->worker = std::thread([this, sh = s.get()] { run_shard(*sh); });
 }
 
@@ -63,6 +71,16 @@ std::size_t SessionManager::shard_of(const std::string& vehicle_id) const {
 bool SessionManager::enqueue(const std::string& id, Item item) {
   if (id.empty() || id.size() > kMaxVehicleIdLength) {
     dropped_bad_id_++;
+    std::size_t held = 0;
+    bool log = false;
+    {
+      std::lock_guard lock(bad_id_mu_);
+      log = bad_id_log_.allow(0, Clock::now(), &held);
+    }
+    if (log)
+      notice("dropped a message with a vehicle id of " + std::to_string(id.size()) +
+             " characters (1.." + std::to_string(kMaxVehicleIdLength) + " allowed); " + std::to_string(held) +
+             " more since the last such line");
     return false;
   }
   if (stopped_) return false;
@@ -86,6 +104,7 @@ bool SessionManager::submit(ControlMsg m) {
 bool SessionManager::submit(CommandMsg m) {
   const std::string id = m.vehicle_id;
   if (id.empty() || id.size() > kMaxVehicleIdLength) {
+    if (metrics_ != nullptr) metrics_->count_command_refused(CommandRefusal::kBadVehicleId);
     if (ack_sink_) ack_sink_(CommandAck{m.request_id, id, false, "vehicle id empty or too long"});
     return false;
   }
@@ -152,6 +171,9 @@ void SessionManager::handle(Shard& s, CommandMsg& m) {
         ack.error = "unknown command kind";
     }
   }
+  if (!ack.ok && metrics_ != nullptr)
+    metrics_->count_command_refused(it == s.sessions.end() ? CommandRefusal::kUnknownVehicle
+                                                           : CommandRefusal::kInvalidArgument);
   refresh_snapshot(s);
   if (ack_sink_) ack_sink_(ack);
 }
@@ -205,11 +227,22 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
     handle(s, open);
     it = s.sessions.find(m.vehicle_id);
     if (it == s.sessions.end()) return;
+    it->second->set_implicit(true);
   }
   const auto t0 = Clock::now();
   VehicleSession& sess = *it->second;
-  const auto rejected_before = sess.counters().rejected;
+  const SessionCounters before = sess.counters();
   const EstimateMsg answer = sess.on_sample(m, t0);
+  if (answer.reason != 0) {
+    const auto r = static_cast<RejectReason>(answer.reason - 1);
+    std::size_t held = 0;
+    if (sess.reject_log().allow(static_cast<std::size_t>(r), t0, &held))
+      notice("vehicle " + m.vehicle_id + ": sample seq " + std::to_string(m.seq) + " rejected (" +
+             std::string(to_string(r)) + "); " + std::to_string(held) + " more for this reason since the last line");
+  }
+  if (sess.counters().gaps_reinitialized != before.gaps_reinitialized)
+    notice("vehicle " + m.vehicle_id + ": gap in sample time beyond input.max_gap_s before t = " +
+           std::to_string(m.t_s) + " s; session re-initialized (unknown start)");
   if (sess.should_publish(m.t_s)) sink_(answer);
   const double latency = std::chrono::duration<double>(Clock::now() - t0).count();
   sess.set_last_latency(latency);
@@ -223,10 +256,26 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
       metrics_->count_sample(MetricVerdict::kRejected);
     const auto& after = sess.counters().rejected;
     for (std::size_t r = 0; r < after.size(); ++r)
-      if (after[r] != rejected_before[r]) metrics_->count_rejected(static_cast<RejectReason>(r));
+      if (after[r] != before.rejected[r]) metrics_->count_rejected(static_cast<RejectReason>(r));
+    if (sess.counters().gaps_bridged != before.gaps_bridged) metrics_->count_gap(GapPolicy::kBridged);
+    if (sess.counters().gaps_reinitialized != before.gaps_reinitialized)
+      metrics_->count_gap(GapPolicy::kReinitialized);
   }
   std::lock_guard lock(s.stats_mu);
   s.stats.answers++;
+}
+
+void SessionManager::refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, const std::string& why) {
+  EstimateMsg e = event(m.vehicle_id, EstimateKind::kRefused);
+  e.reason = wire_code(r);
+  sink_(e);
+  if (metrics_ != nullptr) metrics_->count_open_refused(r);
+  std::size_t held = 0;
+  if (s.open_log.allow(static_cast<std::size_t>(r), Clock::now(), &held))
+    notice("vehicle " + m.vehicle_id + ": open refused (" + std::string(to_string(r)) + "): " + why + "; " +
+           std::to_string(held) + " more refusals for this reason since the last line");
+  std::lock_guard lock(s.stats_mu);
+  s.stats.opens_refused++;
 }
 
 void SessionManager::handle(Shard& s, ControlMsg& m) {
@@ -234,15 +283,25 @@ void SessionManager::handle(Shard& s, ControlMsg& m) {
     close_session(s, m.vehicle_id, EstimateKind::kClosed);
     return;
   }
-  auto sess = VehicleSession::open(*map_, *catalog_, o_.defaults, m);
-  if (!sess) {
-    sink_(event(m.vehicle_id, EstimateKind::kRefused));
-    std::lock_guard lock(s.stats_mu);
-    s.stats.opens_refused++;
+  // Re-open policy: the same parameters again (a retried open) keep the
+  // running session; other parameters are refused while it is open, unless
+  // the session was only opened implicitly by a sample.
+  auto old = s.sessions.find(m.vehicle_id);
+  if (old != s.sessions.end() && !old->second->implicit()) {
+    if (same_session_parameters(old->second->open_message(), m)) {
+      sink_(event(m.vehicle_id, EstimateKind::kOpened));
+      return;
+    }
+    refuse_open(s, m, OpenRefusal::kAlreadyOpen,
+                "the vehicle has an open session with other parameters; close it first");
     return;
   }
-  // Re-opening an open vehicle restarts its session.
-  auto old = s.sessions.find(m.vehicle_id);
+  OpenRefusal refusal = OpenRefusal::kTrackerOptions;
+  auto sess = VehicleSession::open(*map_, *catalog_, o_.defaults, m, &refusal);
+  if (!sess) {
+    refuse_open(s, m, refusal, sess.error());
+    return;
+  }
   if (old != s.sessions.end()) {
     std::lock_guard lock(s.stats_mu);
     add(s.stats.samples, old->second->counters());

@@ -54,6 +54,8 @@ class SessionManager {
  public:
   using EstimateSink = std::function<void(const EstimateMsg&)>;
   using AckSink = std::function<void(const CommandAck&)>;
+  /// One warning line about bad input (already rate-limited per session and reason).
+  using NoticeSink = std::function<void(const std::string&)>;
   using Clock = std::chrono::steady_clock;
 
   /// `map` and `catalog` must outlive the manager. Starts the workers.
@@ -72,6 +74,8 @@ class SessionManager {
   bool submit(CommandMsg m);
   /// Set before the first command is submitted.
   void set_ack_sink(AckSink sink) { ack_sink_ = std::move(sink); }
+  /// Set before the first message is submitted; called from worker and producer threads.
+  void set_notice_sink(NoticeSink sink) { notice_sink_ = std::move(sink); }
 
   /// Operator view of every open session, at most ~250 ms old, sorted by id.
   std::vector<SessionInfo> sessions() const;
@@ -86,8 +90,10 @@ class SessionManager {
  private:
   using Item = std::variant<SampleMsg, ControlMsg, CommandMsg>;
   struct Shard {
-    explicit Shard(std::size_t cap) : queue(cap) {}
+    Shard(std::size_t cap, double log_interval_s)
+        : queue(cap), open_log(static_cast<std::size_t>(OpenRefusal::kCount), log_interval_s) {}
     BoundedQueue<Item> queue;
+    LogThrottle open_log;  // worker thread only
     std::map<std::string, std::unique_ptr<VehicleSession>> sessions;  // worker thread only
     mutable std::mutex stats_mu;
     SessionManagerSummary stats;  // guarded by stats_mu
@@ -103,6 +109,10 @@ class SessionManager {
   void handle(Shard& s, CommandMsg& m);
   void refresh_snapshot(Shard& s);
   void close_session(Shard& s, const std::string& id, EstimateKind why);
+  void refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, const std::string& why);
+  void notice(const std::string& line) const {
+    if (notice_sink_) notice_sink_(line);
+  }
   void expire_idle(Shard& s, Clock::time_point now);
 
   const AttitudeMap* map_;
@@ -110,6 +120,9 @@ class SessionManager {
   SessionManagerOptions o_;
   EstimateSink sink_;
   AckSink ack_sink_;
+  NoticeSink notice_sink_;
+  std::mutex bad_id_mu_;
+  LogThrottle bad_id_log_;  // guarded by bad_id_mu_
   ServerMetrics* metrics_;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::atomic<bool> stopped_{false};

@@ -1,6 +1,7 @@
 // Implementation of one vehicle's session: tracker set-up and per-sample work.
 #include "session/vehicle_session.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <numeric>
@@ -23,10 +24,62 @@ std::string_view to_string(RejectReason r) {
       return "time_not_increasing";
     case RejectReason::kTrackerInput:
       return "tracker_input";
+    case RejectReason::kPitchOutOfRange:
+      return "pitch_out_of_range";
+    case RejectReason::kRollOutOfRange:
+      return "roll_out_of_range";
+    case RejectReason::kDuplicateSeq:
+      return "duplicate_seq";
+    case RejectReason::kRateExceeded:
+      return "rate_exceeded";
     case RejectReason::kCount:
       break;
   }
   return "?";
+}
+
+std::string_view to_string(OpenRefusal r) {
+  switch (r) {
+    case OpenRefusal::kUnknownSensorProfile:
+      return "unknown_sensor_profile";
+    case OpenRefusal::kBadSensorParameters:
+      return "bad_sensor_parameters";
+    case OpenRefusal::kBadAttitudeMode:
+      return "bad_attitude_mode";
+    case OpenRefusal::kBadRate:
+      return "bad_rate";
+    case OpenRefusal::kBadStartTime:
+      return "bad_start_time";
+    case OpenRefusal::kBadPositionHint:
+      return "bad_position_hint";
+    case OpenRefusal::kBadRouteHint:
+      return "bad_route_hint";
+    case OpenRefusal::kOutOfBounds:
+      return "out_of_bounds";
+    case OpenRefusal::kAlreadyOpen:
+      return "already_open";
+    case OpenRefusal::kTrackerOptions:
+      return "tracker_options";
+    case OpenRefusal::kCount:
+      break;
+  }
+  return "?";
+}
+
+bool InputPolicy::IsValid(std::string* why) const {
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(max_abs_pitch_deg > 0 && max_abs_pitch_deg <= 90)) return fail("input.max_abs_pitch_deg must be in (0, 90]");
+  if (!(max_abs_roll_deg > 0 && max_abs_roll_deg <= 180)) return fail("input.max_abs_roll_deg must be in (0, 180]");
+  if (!(max_gap_s > 0) || !std::isfinite(max_gap_s)) return fail("input.max_gap_s must be finite and > 0");
+  if (!(rate_limit_factor == 0 || (rate_limit_factor >= 1 && std::isfinite(rate_limit_factor))))
+    return fail("input.rate_limit_factor must be 0 (off) or finite and >= 1");
+  if (!(rate_burst_s > 0) || !std::isfinite(rate_burst_s)) return fail("input.rate_burst_s must be finite and > 0");
+  if (!(log_interval_s >= 0) || !std::isfinite(log_interval_s))
+    return fail("input.log_interval_s must be finite and >= 0");
+  return true;
 }
 
 std::size_t SessionCounters::rejected_total() const {
@@ -42,7 +95,20 @@ bool SessionDefaults::IsValid(std::string* why) const {
     if (why) *why = "default rate_hz must be finite and > 0";
     return false;
   }
-  return true;
+  return input.IsValid(why);
+}
+
+bool same_session_parameters(const ControlMsg& a, const ControlMsg& b) {
+  auto same_hint = [](const std::optional<PositionHint>& x, const std::optional<PositionHint>& y) {
+    if (x.has_value() != y.has_value()) return false;
+    if (!x) return true;
+    return x->segment == y->segment && x->s_m == y->s_m && x->sigma_s_m == y->sigma_s_m &&
+           x->v_mps == y->v_mps && x->sigma_v_mps == y->sigma_v_mps;
+  };
+  return a.vehicle_id == b.vehicle_id && a.sensor_profile == b.sensor_profile && a.gyro_n == b.gyro_n &&
+         a.gyro_b == b.gyro_b && a.gyro_tc == b.gyro_tc && a.attitude_mode == b.attitude_mode &&
+         a.rate_hz == b.rate_hz && a.t0_s == b.t0_s && a.seed == b.seed && same_hint(a.hint, b.hint) &&
+         a.route == b.route;
 }
 
 Result<TrackerOptions> tracker_options_for_open(const ControlMsg& open, const SensorCatalog& catalog,
@@ -109,22 +175,37 @@ void fill_estimate(const AttitudeMap& map, const TrackEstimate& est, EstimateMsg
 Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& map,
                                                              const SensorCatalog& catalog,
                                                              const SessionDefaults& defaults,
-                                                             const ControlMsg& o) {
-  if (!fits_bounds(o)) return Error{"vehicle id, profile name or route hint exceeds its bound"};
-  if (!std::isfinite(o.t0_s)) return Error{"t0_s must be finite"};
+                                                             const ControlMsg& o, OpenRefusal* refusal) {
+  auto refuse = [&](OpenRefusal r, std::string why) -> Result<std::unique_ptr<VehicleSession>> {
+    if (refusal) *refusal = r;
+    return Error{std::move(why)};
+  };
+  if (!fits_bounds(o))
+    return refuse(OpenRefusal::kOutOfBounds, "vehicle id, profile name or route hint exceeds its bound");
+  if (!std::isfinite(o.t0_s)) return refuse(OpenRefusal::kBadStartTime, "t0_s must be finite");
+  if (o.attitude_mode > 1)
+    return refuse(OpenRefusal::kBadAttitudeMode, "attitude_mode must be 0 (direct) or 1 (strapdown)");
+  if (!o.sensor_profile.empty() && catalog.find(o.sensor_profile) == nullptr)
+    return refuse(OpenRefusal::kUnknownSensorProfile, "unknown sensor profile '" + o.sensor_profile + "'");
+  if (!(o.rate_hz > 0) || !std::isfinite(o.rate_hz))
+    return refuse(OpenRefusal::kBadRate, "rate_hz must be finite and > 0");
   auto topt = tracker_options_for_open(o, catalog, defaults);
-  if (!topt) return Error{topt.error()};
+  if (!topt)
+    return refuse(topt.error().rfind("sensor:", 0) == 0 ? OpenRefusal::kBadSensorParameters
+                                                          : OpenRefusal::kTrackerOptions,
+                  topt.error());
   for (std::uint32_t seg : o.route)
     if (seg >= map.segment_count())
-      return Error{"route hint segment " + std::to_string(seg) + " is not in the map"};
+      return refuse(OpenRefusal::kBadRouteHint, "route hint segment " + std::to_string(seg) + " is not in the map");
   if (o.hint) {
     const PositionHint& h = *o.hint;
-    if (h.segment >= map.segment_count()) return Error{"position hint segment is not in the map"};
+    if (h.segment >= map.segment_count())
+      return refuse(OpenRefusal::kBadPositionHint, "position hint segment is not in the map");
     if (!(h.s_m >= 0 && h.s_m <= map.segment(h.segment).length_m))
-      return Error{"position hint s outside the segment"};
+      return refuse(OpenRefusal::kBadPositionHint, "position hint s outside the segment");
     if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) ||
         !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) || !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
-      return Error{"position hint: need finite v >= 0 and sigmas > 0"};
+      return refuse(OpenRefusal::kBadPositionHint, "position hint: need finite v >= 0 and sigmas > 0");
   }
   auto tracker = std::make_unique<TerrainTracker>(map, *topt);
   if (!o.route.empty()) tracker->set_route(std::vector<SegmentId>(o.route.begin(), o.route.end()));
@@ -135,18 +216,37 @@ Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& 
     tracker->start_unknown(o.t0_s, o.seed);
   std::string profile = o.sensor_profile.empty() ? std::string("custom") : o.sensor_profile;
   return std::unique_ptr<VehicleSession>(
-      new VehicleSession(map, o.vehicle_id, std::move(profile), std::move(tracker)));
+      new VehicleSession(map, o, defaults.input, std::move(profile), std::move(tracker)));
 }
 
-VehicleSession::VehicleSession(const AttitudeMap& map, std::string id, std::string profile,
-                               std::unique_ptr<TerrainTracker> tracker)
+VehicleSession::VehicleSession(const AttitudeMap& map, const ControlMsg& open, InputPolicy policy,
+                               std::string profile, std::unique_ptr<TerrainTracker> tracker)
     : map_(&map),
-      id_(std::move(id)),
+      open_(open),
+      policy_(policy),
+      id_(open.vehicle_id),
       tracker_(std::move(tracker)),
       profile_(std::move(profile)),
       last_activity_(Clock::now()),
       last_t_s_(NAN),
+      tokens_(policy.rate_limit_factor * open.rate_hz * policy.rate_burst_s),
+      tokens_at_(Clock::now()),
+      reject_log_(static_cast<std::size_t>(RejectReason::kCount), policy.log_interval_s),
       last_published_t_s_(-INFINITY) {}
+
+bool VehicleSession::take_token(Clock::time_point now) {
+  if (policy_.rate_limit_factor <= 0) return true;
+  const double limit_hz = policy_.rate_limit_factor * open_.rate_hz;
+  const double depth = limit_hz * policy_.rate_burst_s;
+  const double dt = std::chrono::duration<double>(now - tokens_at_).count();
+  if (dt > 0) {
+    tokens_ = std::min(depth, tokens_ + dt * limit_hz);
+    tokens_at_ = now;
+  }
+  if (tokens_ < 1.0) return false;
+  tokens_ -= 1.0;
+  return true;
+}
 
 Result<bool> VehicleSession::reset_known(const PositionHint& h) {
   if (h.segment >= map_->segment_count()) return Error{"segment " + std::to_string(h.segment) + " is not in the map"};
@@ -207,6 +307,7 @@ SessionInfo VehicleSession::info(Clock::time_point now) const {
     i.y_m = p.y();
   }
   i.counters = counters_;
+  i.last_reject_reason = last_reject_;
   i.last_sample_t_s = last_t_s_;
   i.last_latency_s = last_latency_s_;
   i.idle_s = std::chrono::duration<double>(now - last_activity_).count();
@@ -223,20 +324,41 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   out.kind = EstimateKind::kAnswer;
   out.t_s = m.t_s;
   out.seq = m.seq;
-  if (std::isfinite(m.t_s)) last_t_s_ = m.t_s;
 
   auto reject = [&](RejectReason r) {
     counters_.rejected[static_cast<std::size_t>(r)]++;
-    out.verdict = static_cast<std::uint8_t>(
-        r == RejectReason::kTimeNotIncreasing ? SampleVerdict::kRejectedTime : SampleVerdict::kRejectedInput);
+    last_reject_ = wire_code(r);
+    out.reason = last_reject_;
+    out.verdict = static_cast<std::uint8_t>(r == RejectReason::kTimeNotIncreasing || r == RejectReason::kDuplicateSeq
+                                                ? SampleVerdict::kRejectedTime
+                                                : SampleVerdict::kRejectedInput);
     fill_estimate(*map_, tracker_->estimate(), out);
     return out;
   };
+  // Order: flooding first (costs nothing to refuse), then sequence, then values.
+  if (!take_token(now)) return reject(RejectReason::kRateExceeded);
+  if (has_seq_ && m.seq <= last_seq_) return reject(RejectReason::kDuplicateSeq);
+  has_seq_ = true;
+  last_seq_ = m.seq;
   if (!std::isfinite(m.t_s)) return reject(RejectReason::kNonFiniteTime);
   if (!std::isfinite(m.pitch_deg)) return reject(RejectReason::kNonFinitePitch);
   if (m.has_roll && !std::isfinite(m.roll_deg)) return reject(RejectReason::kNonFiniteRoll);
+  if (std::abs(m.pitch_deg) > policy_.max_abs_pitch_deg) return reject(RejectReason::kPitchOutOfRange);
+  if (m.has_roll && std::abs(m.roll_deg) > policy_.max_abs_roll_deg) return reject(RejectReason::kRollOutOfRange);
   if (m.has_speed && !(std::isfinite(m.speed_mps) && m.speed_mps >= 0))
     return reject(RejectReason::kBadSpeed);
+  const double t_prev = std::isfinite(last_t_s_) ? last_t_s_ : open_.t0_s;
+  if (!(m.t_s > t_prev)) return reject(RejectReason::kTimeNotIncreasing);
+
+  // Gap policy: short gaps are predicted across by the tracker; past
+  // max_gap_s the old state says nothing about the vehicle any more.
+  const double gap = m.t_s - t_prev;
+  if (std::isfinite(last_t_s_) && gap > policy_.max_gap_s) {
+    counters_.gaps_reinitialized++;
+    tracker_->start_unknown(m.t_s - 1.0 / open_.rate_hz, open_.seed);
+  } else if (std::isfinite(last_t_s_) && gap > 5.0 / open_.rate_hz) {
+    counters_.gaps_bridged++;
+  }
 
   const SampleVerdict v = tracker_->step(to_tracker_sample(m));
   switch (v) {
@@ -251,6 +373,7 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
     case SampleVerdict::kRejectedTime:
       return reject(RejectReason::kTimeNotIncreasing);
   }
+  last_t_s_ = m.t_s;
   out.verdict = static_cast<std::uint8_t>(v);
   fill_estimate(*map_, tracker_->estimate(), out);
   trace(m, out);

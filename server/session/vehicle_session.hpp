@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <deque>
 #include <memory>
 #include <string>
@@ -16,27 +17,73 @@
 #include "core/status.hpp"
 #include "map/attitude_map.hpp"
 #include "sensor/sensor_catalog.hpp"
+#include "session/log_throttle.hpp"
 #include "session/messages.hpp"
 #include "track/terrain_tracker.hpp"
 
 namespace terraloc::service {
 
 /// Why a sample was not given to the tracker (or the tracker refused it).
+/// On the wire (PositionEstimate.reason, SessionStatus) the code is index + 1;
+/// 0 means "not rejected". Append only: the codes are part of the wire format.
 enum class RejectReason : std::size_t {
   kNonFinitePitch,
   kNonFiniteRoll,
-  kBadSpeed,
+  kBadSpeed,           ///< speed NaN/Inf or negative (when has_speed)
   kNonFiniteTime,
-  kTimeNotIncreasing,  ///< the tracker's kRejectedTime
+  kTimeNotIncreasing,  ///< t_s <= the last tracked sample's (backwards or repeated)
   kTrackerInput,       ///< the tracker's kRejectedInput
+  kPitchOutOfRange,    ///< |pitch| > InputPolicy::max_abs_pitch_deg
+  kRollOutOfRange,     ///< |roll| > InputPolicy::max_abs_roll_deg
+  kDuplicateSeq,       ///< seq <= the previous sample's seq
+  kRateExceeded,       ///< arrivals above rate_limit_factor x the declared rate_hz
   kCount
 };
 std::string_view to_string(RejectReason r);
+static_assert(static_cast<std::size_t>(RejectReason::kCount) <= kMaxReasonCodes,
+              "SessionStatus.rejected_by_reason holds one count per reason");
+/// The wire code of `r` (index + 1; 0 = none).
+inline std::uint8_t wire_code(RejectReason r) { return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1); }
+
+/// Why an open message was refused (PositionEstimate kind 4, `reason` = index + 1).
+enum class OpenRefusal : std::size_t {
+  kUnknownSensorProfile,
+  kBadSensorParameters,  ///< gyro N/B/Tc invalid
+  kBadAttitudeMode,
+  kBadRate,              ///< rate_hz not finite or <= 0
+  kBadStartTime,         ///< t0_s not finite
+  kBadPositionHint,
+  kBadRouteHint,
+  kOutOfBounds,          ///< id, profile name or route longer than the IDL allows
+  kAlreadyOpen,          ///< the vehicle has an open session with other parameters
+  kTrackerOptions,       ///< the derived tracker options are invalid
+  kCount
+};
+std::string_view to_string(OpenRefusal r);
+inline std::uint8_t wire_code(OpenRefusal r) { return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1); }
+
+/// What the server accepts from a vehicle (docs/RELIABILITY.md, "Bad input").
+struct InputPolicy {
+  double max_abs_pitch_deg = 30.0;  ///< steeper than any road (a 35 % grade is 19.3 deg)
+  double max_abs_roll_deg = 45.0;
+  /// Gaps up to this are predicted across; a longer gap re-initializes the
+  /// session (unknown-start search from the sample after the gap).
+  double max_gap_s = 10.0;
+  /// Samples arriving (wall clock) faster than this x the declared rate_hz are
+  /// rejected (token bucket; 0: no limit).
+  double rate_limit_factor = 4.0;
+  double rate_burst_s = 2.0;      ///< bucket depth, in seconds at the limit rate
+  double log_interval_s = 10.0;   ///< at most one log line per session and reason this often
+
+  bool IsValid(std::string* why) const;
+};
 
 struct SessionCounters {
   std::size_t samples = 0;  ///< every sample seen (= answers sent)
   std::size_t accepted = 0, gated = 0;
   std::array<std::size_t, static_cast<std::size_t>(RejectReason::kCount)> rejected{};
+  std::size_t gaps_bridged = 0;        ///< gaps > 5 sample periods and <= max_gap_s, predicted across
+  std::size_t gaps_reinitialized = 0;  ///< gaps > max_gap_s: tracker restarted (unknown start)
   std::size_t rejected_total() const;
 };
 
@@ -46,6 +93,7 @@ struct SessionDefaults {
   AttitudeMode attitude_mode = AttitudeMode::kDirect;
   double rate_hz = 100.0;
   TrackerOptions tracker;  ///< error models are replaced from the sensor profile
+  InputPolicy input;       ///< validation bounds, gap policy, rate limit
 
   bool IsValid(std::string* why) const;
 };
@@ -54,6 +102,9 @@ struct SessionDefaults {
 /// and offline tools so they can reproduce the server exactly).
 Result<TrackerOptions> tracker_options_for_open(const ControlMsg& open, const SensorCatalog& catalog,
                                                 const SessionDefaults& defaults);
+
+/// True if `a` and `b` ask for the same session (every field but the kind).
+bool same_session_parameters(const ControlMsg& a, const ControlMsg& b);
 
 /// The open message the server assumes for a vehicle first seen by `first`.
 ControlMsg implicit_open(const SampleMsg& first, const SessionDefaults& defaults);
@@ -80,6 +131,7 @@ struct SessionInfo {
   double s_m = 0.0, sigma_s_m = 0.0, v_mps = 0.0;
   double x_m = 0.0, y_m = 0.0;
   SessionCounters counters;
+  std::uint8_t last_reject_reason = 0;  ///< wire code of the last rejection (0: none yet)
   double last_sample_t_s = 0.0;        ///< sensor time of the last sample (NaN: none yet)
   double last_latency_s = 0.0;         ///< processing time of the last sample
   double idle_s = 0.0;                 ///< wall time since the last message
@@ -93,13 +145,23 @@ class VehicleSession {
  public:
   using Clock = std::chrono::steady_clock;
 
-  /// Builds the tracker for `open`; an error names the offending field.
+  /// Builds the tracker for `open`; an error names the offending field and
+  /// `refusal` (if given) gets its code.
   static Result<std::unique_ptr<VehicleSession>> open(const AttitudeMap& map, const SensorCatalog& catalog,
-                                                      const SessionDefaults& defaults,
-                                                      const ControlMsg& open);
+                                                      const SessionDefaults& defaults, const ControlMsg& open,
+                                                      OpenRefusal* refusal = nullptr);
 
-  /// Validates and tracks one sample; returns its answer.
+  /// Validates and tracks one sample at wall time `now`; returns its answer
+  /// (`reason` = the rejection's wire code, 0 if not rejected).
   EstimateMsg on_sample(const SampleMsg& m, Clock::time_point now);
+
+  /// The open message this session was built from (re-open comparison).
+  const ControlMsg& open_message() const { return open_; }
+  /// True if the session was opened by a sample, not by an open message.
+  bool implicit() const { return implicit_; }
+  void set_implicit(bool v) { implicit_ = v; }
+  /// Per-reason rate limit for this session's bad-input log lines.
+  LogThrottle& reject_log() { return reject_log_; }
 
   const std::string& vehicle_id() const { return id_; }
   const SessionCounters& counters() const { return counters_; }
@@ -120,17 +182,28 @@ class VehicleSession {
   SessionInfo info(Clock::time_point now) const;
 
  private:
-  VehicleSession(const AttitudeMap& map, std::string id, std::string profile,
+  VehicleSession(const AttitudeMap& map, const ControlMsg& open, InputPolicy policy, std::string profile,
                  std::unique_ptr<TerrainTracker> tracker);
   void trace(const SampleMsg& m, const EstimateMsg& out);
+  /// Token bucket on arrival time; false if this sample exceeds the rate limit.
+  bool take_token(Clock::time_point now);
 
   const AttitudeMap* map_;
+  ControlMsg open_;
+  InputPolicy policy_;
+  bool implicit_ = false;
   std::string id_;
   std::unique_ptr<TerrainTracker> tracker_;
   std::string profile_;
   SessionCounters counters_;
   Clock::time_point last_activity_;
-  double last_t_s_;
+  double last_t_s_;            ///< time of the last sample given to the tracker
+  bool has_seq_ = false;
+  std::uint64_t last_seq_ = 0;
+  std::uint8_t last_reject_ = 0;
+  double tokens_ = 0.0;        ///< rate-limit bucket
+  Clock::time_point tokens_at_;
+  LogThrottle reject_log_;
   double last_latency_s_ = 0.0;
   double estimate_rate_hz_ = 0.0;
   double last_published_t_s_;
