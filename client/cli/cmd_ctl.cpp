@@ -82,6 +82,15 @@ std::vector<SessionStatusMsg> read_sessions(const CtlArgs& a) {
 
 std::string status_name(std::uint8_t s) { return s < 4 ? kStatusNames[s] : "?"; }
 
+/// {reason name: count} for the non-zero per-reason counts.
+json rejected_by_reason(const SessionStatusMsg& m) {
+  json o = json::object();
+  for (std::size_t i = 0; i < m.rejected_by_reason.size(); ++i)
+    if (m.rejected_by_reason[i] > 0)
+      o[std::string(reject_reason_name(static_cast<std::uint8_t>(i + 1)))] = m.rejected_by_reason[i];
+  return o;
+}
+
 json to_json(const SessionStatusMsg& m) {
   const bool placed = m.segment != kNoSegmentId;
   return json{{"vehicle_id", m.vehicle_id},
@@ -98,7 +107,13 @@ json to_json(const SessionStatusMsg& m) {
               {"rejected", m.rejected},
               {"last_sample_t_s", m.last_sample_t_s},
               {"estimate_latency_s", m.estimate_latency_s},
-              {"estimate_rate_hz", m.estimate_rate_hz}};
+              {"estimate_rate_hz", m.estimate_rate_hz},
+              {"rejected_by_reason", rejected_by_reason(m)},
+              {"last_reject_reason", m.last_reject_reason == 0
+                                         ? json(nullptr)
+                                         : json(std::string(reject_reason_name(m.last_reject_reason)))},
+              {"gaps_bridged", m.gaps_bridged},
+              {"gaps_reinitialized", m.gaps_reinitialized}};
 }
 
 void print_table(const std::vector<SessionStatusMsg>& rows) {

@@ -2,10 +2,12 @@
 // produces from and turns into the IDL types of idl/terraloc.idl.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace terraloc::service {
@@ -14,6 +16,64 @@ inline constexpr std::size_t kMaxVehicleIdLength = 32;    ///< string<32> in the
 inline constexpr std::size_t kMaxProfileNameLength = 32;  ///< string<32> in the IDL
 inline constexpr std::size_t kMaxRouteHint = 64;          ///< sequence<uint32, 64> in the IDL
 inline constexpr std::uint32_t kNoSegmentId = 0xFFFFFFFFu;
+
+/// Why a sample was not given to the tracker (or the tracker refused it).
+/// On the wire (PositionEstimate.reason, SessionStatus) the code is index + 1;
+/// 0 means "not rejected". Append only: the codes are part of the wire format.
+enum class RejectReason : std::size_t {
+  kNonFinitePitch,
+  kNonFiniteRoll,
+  kBadSpeed,           ///< speed NaN/Inf or negative (when has_speed)
+  kNonFiniteTime,
+  kTimeNotIncreasing,  ///< t_s <= the last tracked sample's (backwards or repeated)
+  kTrackerInput,       ///< the tracker's kRejectedInput
+  kPitchOutOfRange,    ///< |pitch| > InputPolicy::max_abs_pitch_deg
+  kRollOutOfRange,     ///< |roll| > InputPolicy::max_abs_roll_deg
+  kDuplicateSeq,       ///< seq <= the previous sample's seq
+  kRateExceeded,       ///< arrivals above rate_limit_factor x the declared rate_hz
+  kCount
+};
+/// The wire code of `r` (index + 1; 0 = none).
+inline std::uint8_t wire_code(RejectReason r) { return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1); }
+
+/// Why an open message was refused (PositionEstimate kind 4, `reason` = index + 1).
+enum class OpenRefusal : std::size_t {
+  kUnknownSensorProfile,
+  kBadSensorParameters,  ///< gyro N/B/Tc invalid
+  kBadAttitudeMode,
+  kBadRate,              ///< rate_hz not finite or <= 0
+  kBadStartTime,         ///< t0_s not finite
+  kBadPositionHint,
+  kBadRouteHint,
+  kOutOfBounds,          ///< id, profile name or route longer than the IDL allows
+  kAlreadyOpen,          ///< the vehicle has an open session with other parameters
+  kTrackerOptions,       ///< the derived tracker options are invalid
+  kCount
+};
+inline std::uint8_t wire_code(OpenRefusal r) { return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1); }
+
+inline constexpr std::array<std::string_view, static_cast<std::size_t>(RejectReason::kCount)> kRejectReasonNames = {
+    "non_finite_pitch",   "non_finite_roll",    "bad_speed",         "non_finite_time", "time_not_increasing",
+    "tracker_input",      "pitch_out_of_range", "roll_out_of_range", "duplicate_seq",   "rate_exceeded"};
+inline constexpr std::array<std::string_view, static_cast<std::size_t>(OpenRefusal::kCount)> kOpenRefusalNames = {
+    "unknown_sensor_profile", "bad_sensor_parameters", "bad_attitude_mode", "bad_rate",     "bad_start_time",
+    "bad_position_hint",      "bad_route_hint",        "out_of_bounds",     "already_open", "tracker_options"};
+inline std::string_view to_string(RejectReason r) {
+  const auto i = static_cast<std::size_t>(r);
+  return i < kRejectReasonNames.size() ? kRejectReasonNames[i] : "?";
+}
+inline std::string_view to_string(OpenRefusal r) {
+  const auto i = static_cast<std::size_t>(r);
+  return i < kOpenRefusalNames.size() ? kOpenRefusalNames[i] : "?";
+}
+/// Name of a RejectReason wire code ("" for 0, "?" for an unknown code).
+inline std::string_view reject_reason_name(std::uint8_t code) {
+  return code == 0 ? std::string_view{} : to_string(static_cast<RejectReason>(code - 1));
+}
+/// Name of an OpenRefusal wire code ("" for 0, "?" for an unknown code).
+inline std::string_view open_refusal_name(std::uint8_t code) {
+  return code == 0 ? std::string_view{} : to_string(static_cast<OpenRefusal>(code - 1));
+}
 
 /// One attitude sample of one vehicle (topic terraloc/attitude).
 struct SampleMsg {
@@ -105,6 +165,8 @@ struct SessionStatusMsg {
   std::uint64_t gaps_bridged = 0, gaps_reinitialized = 0;
 };
 inline constexpr std::size_t kMaxReasonCodes = 16;     ///< sequence<uint64, 16> in the IDL
+static_assert(static_cast<std::size_t>(RejectReason::kCount) <= kMaxReasonCodes,
+              "SessionStatus.rejected_by_reason holds one count per reason");
 inline constexpr std::size_t kMaxServerIdLength = 64;  ///< string<64> in the IDL
 
 /// True when every string and sequence fits its IDL bound (check before writing).

@@ -10,62 +10,6 @@
 
 namespace terraloc::service {
 
-std::string_view to_string(RejectReason r) {
-  switch (r) {
-    case RejectReason::kNonFinitePitch:
-      return "non_finite_pitch";
-    case RejectReason::kNonFiniteRoll:
-      return "non_finite_roll";
-    case RejectReason::kBadSpeed:
-      return "bad_speed";
-    case RejectReason::kNonFiniteTime:
-      return "non_finite_time";
-    case RejectReason::kTimeNotIncreasing:
-      return "time_not_increasing";
-    case RejectReason::kTrackerInput:
-      return "tracker_input";
-    case RejectReason::kPitchOutOfRange:
-      return "pitch_out_of_range";
-    case RejectReason::kRollOutOfRange:
-      return "roll_out_of_range";
-    case RejectReason::kDuplicateSeq:
-      return "duplicate_seq";
-    case RejectReason::kRateExceeded:
-      return "rate_exceeded";
-    case RejectReason::kCount:
-      break;
-  }
-  return "?";
-}
-
-std::string_view to_string(OpenRefusal r) {
-  switch (r) {
-    case OpenRefusal::kUnknownSensorProfile:
-      return "unknown_sensor_profile";
-    case OpenRefusal::kBadSensorParameters:
-      return "bad_sensor_parameters";
-    case OpenRefusal::kBadAttitudeMode:
-      return "bad_attitude_mode";
-    case OpenRefusal::kBadRate:
-      return "bad_rate";
-    case OpenRefusal::kBadStartTime:
-      return "bad_start_time";
-    case OpenRefusal::kBadPositionHint:
-      return "bad_position_hint";
-    case OpenRefusal::kBadRouteHint:
-      return "bad_route_hint";
-    case OpenRefusal::kOutOfBounds:
-      return "out_of_bounds";
-    case OpenRefusal::kAlreadyOpen:
-      return "already_open";
-    case OpenRefusal::kTrackerOptions:
-      return "tracker_options";
-    case OpenRefusal::kCount:
-      break;
-  }
-  return "?";
-}
-
 bool InputPolicy::IsValid(std::string* why) const {
   auto fail = [&](const char* m) {
     if (why) *why = m;

@@ -23,45 +23,6 @@
 
 namespace terraloc::service {
 
-/// Why a sample was not given to the tracker (or the tracker refused it).
-/// On the wire (PositionEstimate.reason, SessionStatus) the code is index + 1;
-/// 0 means "not rejected". Append only: the codes are part of the wire format.
-enum class RejectReason : std::size_t {
-  kNonFinitePitch,
-  kNonFiniteRoll,
-  kBadSpeed,           ///< speed NaN/Inf or negative (when has_speed)
-  kNonFiniteTime,
-  kTimeNotIncreasing,  ///< t_s <= the last tracked sample's (backwards or repeated)
-  kTrackerInput,       ///< the tracker's kRejectedInput
-  kPitchOutOfRange,    ///< |pitch| > InputPolicy::max_abs_pitch_deg
-  kRollOutOfRange,     ///< |roll| > InputPolicy::max_abs_roll_deg
-  kDuplicateSeq,       ///< seq <= the previous sample's seq
-  kRateExceeded,       ///< arrivals above rate_limit_factor x the declared rate_hz
-  kCount
-};
-std::string_view to_string(RejectReason r);
-static_assert(static_cast<std::size_t>(RejectReason::kCount) <= kMaxReasonCodes,
-              "SessionStatus.rejected_by_reason holds one count per reason");
-/// The wire code of `r` (index + 1; 0 = none).
-inline std::uint8_t wire_code(RejectReason r) { return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1); }
-
-/// Why an open message was refused (PositionEstimate kind 4, `reason` = index + 1).
-enum class OpenRefusal : std::size_t {
-  kUnknownSensorProfile,
-  kBadSensorParameters,  ///< gyro N/B/Tc invalid
-  kBadAttitudeMode,
-  kBadRate,              ///< rate_hz not finite or <= 0
-  kBadStartTime,         ///< t0_s not finite
-  kBadPositionHint,
-  kBadRouteHint,
-  kOutOfBounds,          ///< id, profile name or route longer than the IDL allows
-  kAlreadyOpen,          ///< the vehicle has an open session with other parameters
-  kTrackerOptions,       ///< the derived tracker options are invalid
-  kCount
-};
-std::string_view to_string(OpenRefusal r);
-inline std::uint8_t wire_code(OpenRefusal r) { return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1); }
-
 /// What the server accepts from a vehicle (docs/RELIABILITY.md, "Bad input").
 struct InputPolicy {
   double max_abs_pitch_deg = 30.0;  ///< steeper than any road (a 35 % grade is 19.3 deg)

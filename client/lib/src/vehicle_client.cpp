@@ -25,6 +25,7 @@ struct VehicleClient::State {
   std::vector<PositionFix> pending;
   std::size_t received = 0;
   int acks = 0, refusals = 0;
+  std::uint8_t refusal_code = 0;  ///< of the last refusal
 };
 
 struct Connection::Impl {
@@ -40,11 +41,14 @@ struct Connection::Impl {
       VehicleClient::State& s = *it->second;
       std::function<void(const PositionFix&)> cb;
       PositionFix f{e.t_s,         e.seq, e.verdict, e.segment, e.s_m,     e.sigma_s_m, e.v_mps,
-                    e.sigma_v_mps, e.x_m, e.y_m,     e.lat_deg, e.lon_deg, e.status,    e.nis};
+                    e.sigma_v_mps, e.x_m, e.y_m,     e.lat_deg, e.lon_deg, e.status,    e.nis, e.reason};
       {
         std::lock_guard l(s.mu);
         if (e.kind == EstimateKind::kOpened) s.acks++;
-        if (e.kind == EstimateKind::kRefused) s.refusals++;
+        if (e.kind == EstimateKind::kRefused) {
+          s.refusals++;
+          s.refusal_code = e.reason;
+        }
         if (e.kind == EstimateKind::kAnswer) {
           if (s.callback)
             cb = s.callback;
@@ -63,6 +67,18 @@ struct Connection::Impl {
     }
   }
 };
+
+std::string reject_reason_name(std::uint8_t code) { return std::string(service::reject_reason_name(code)); }
+std::string open_refusal_name(std::uint8_t code) { return std::string(service::open_refusal_name(code)); }
+
+bool VehicleClient::valid_id(const std::string& id, std::string* why) {
+  if (!id.empty() && id.size() <= service::kMaxVehicleIdLength) return true;
+  if (why)
+    *why = id.empty() ? std::string("vehicle id is empty (1..32 characters)")
+                      : "vehicle id '" + id.substr(0, 40) + (id.size() > 40 ? "...'" : "'") + " has " +
+                            std::to_string(id.size()) + " characters (1..32 allowed)";
+  return false;
+}
 
 bool ConnectionOptions::IsValid(std::string* why) const {
   if (!service::parse_vendor(dds)) {
@@ -112,12 +128,21 @@ VehicleClient::VehicleClient(Connection& conn, std::string id)
 }
 
 VehicleClient::~VehicleClient() {
-  close();
+  if (open_) close();  // never a refused session: it may be another process's
   std::lock_guard lock(conn_->impl_->mu);
   conn_->impl_->vehicles.erase(id_);
 }
 
 bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds timeout, std::string* why) {
+  auto failed = [&](std::string w) {
+    last_error_ = std::move(w);
+    if (why) *why = last_error_;
+    return false;
+  };
+  std::string bad;
+  if (!valid_id(id_, &bad)) return failed(bad);
+  if (open_) close();  // restart: the server refuses other parameters while a session is open
+  last_error_.clear();
   ControlMsg m;
   m.vehicle_id = id_;
   m.kind = ControlKind::kOpen;
@@ -133,10 +158,7 @@ bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds time
     m.hint = service::PositionHint{spec.start->segment, spec.start->s_m, spec.start->sigma_s_m,
                                    spec.start->v_mps, spec.start->sigma_v_mps};
   m.route = spec.route;
-  if (!service::fits_bounds(m)) {
-    if (why) *why = "vehicle id (1..32), profile name (<= 32) or route hint (<= 64) out of bounds";
-    return false;
-  }
+  if (!service::fits_bounds(m)) return failed("profile name (<= 32 characters) or route hint (<= 64) out of bounds");
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   std::unique_lock lock(state_->mu);
   const int acks0 = state_->acks, refusals0 = state_->refusals;
@@ -145,23 +167,26 @@ bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds time
     const bool sent = conn_->impl_->transport->publish(m);
     lock.lock();
     if (!sent) break;
+    open_sent_ = true;
     const auto step = std::min(deadline, std::chrono::steady_clock::now() + std::chrono::milliseconds(500));
     state_->cv.wait_until(lock, step, [&] { return state_->acks > acks0 || state_->refusals > refusals0; });
-    if (state_->refusals > refusals0) {
-      if (why) *why = "server refused the session (unknown profile or bad hint)";
-      return false;
-    }
+    if (state_->refusals > refusals0)
+      return failed("server refused the session: " + open_refusal_name(state_->refusal_code) +
+                    (state_->refusal_code == service::wire_code(service::OpenRefusal::kAlreadyOpen) ? " (another open session has this id; close() it first)" : ""));
     if (state_->acks > acks0) {
       open_ = true;
       next_seq_ = 0;
       return true;
     }
   }
-  if (why) *why = "no acknowledgement from the server";
-  return false;
+  return failed("no acknowledgement from the server");
 }
 
 bool VehicleClient::publish(const AttitudeReading& r) {
+  if (std::string bad; !valid_id(id_, &bad)) {
+    last_error_ = bad;
+    return false;
+  }
   SampleMsg m;
   m.vehicle_id = id_;
   m.seq = next_seq_;
@@ -178,18 +203,22 @@ bool VehicleClient::publish(const AttitudeReading& r) {
     m.pitch_rate_dps = r.pitch_rate_dps;
     m.yaw_rate_dps = std::isnan(r.yaw_rate_dps) ? 0.0 : r.yaw_rate_dps;
   }
-  if (!conn_->impl_->transport->publish(m)) return false;
+  if (!conn_->impl_->transport->publish(m)) {
+    last_error_ = "DDS write failed";
+    return false;
+  }
   next_seq_++;
   return true;
 }
 
 void VehicleClient::close() {
-  if (!open_) return;
+  if (!open_ && !open_sent_) return;
   ControlMsg m;
   m.vehicle_id = id_;
   m.kind = ControlKind::kClose;
   conn_->impl_->transport->publish(m);
   open_ = false;
+  open_sent_ = false;
 }
 
 void VehicleClient::on_fix(std::function<void(const PositionFix&)> cb) {

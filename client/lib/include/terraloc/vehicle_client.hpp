@@ -67,7 +67,13 @@ struct PositionFix {
   double x_m = 0, y_m = 0, lat_deg = 0, lon_deg = 0;
   std::uint8_t status = 0;  ///< 0 initializing, 1 tracking, 2 uncertain, 3 lost
   double nis = 0;
+  std::uint8_t reason = 0;  ///< why the sample was rejected (0: not rejected; see reject_reason_name)
 };
+
+/// Name of a rejection code, e.g. "pitch_out_of_range" ("" for 0; docs/FORMATS.md lists them).
+std::string reject_reason_name(std::uint8_t code);
+/// Name of an open-refusal code, e.g. "unknown_sensor_profile" ("" for 0).
+std::string open_refusal_name(std::uint8_t code);
 
 class VehicleClient;
 
@@ -89,19 +95,28 @@ class Connection {
 
 class VehicleClient {
  public:
-  /// `id`: 1..32 characters. The connection must outlive the client.
+  /// `id`: 1..32 characters (longer ids would be dropped unseen by the DDS
+  /// reader, so open() and publish() refuse them). The connection must outlive the client.
   VehicleClient(Connection& conn, std::string id);
-  ~VehicleClient();  ///< closes an open session
+  /// True if `id` can be used as a vehicle id; otherwise `why` says what is wrong.
+  static bool valid_id(const std::string& id, std::string* why);
+  ~VehicleClient();  ///< closes the session if open() succeeded
   VehicleClient(const VehicleClient&) = delete;
   VehicleClient& operator=(const VehicleClient&) = delete;
 
-  /// Opens (or restarts) the session and waits for the server's acknowledgement,
-  /// re-sending the request every 500 ms until `timeout`.
+  /// Opens the session and waits for the server's acknowledgement, re-sending
+  /// the request every 500 ms until `timeout`. If this client had opened
+  /// before, the old session is closed first (restart). The server refuses an
+  /// open with other parameters while another open session has this id
+  /// ("already_open"): close() first. `why` names the server's refusal code.
   bool open(const SessionSpec& spec, std::chrono::milliseconds timeout, std::string* why);
-  /// Publishes one sample (sequence numbers are assigned 0, 1, 2...).
+  /// Publishes one sample (sequence numbers are assigned 0, 1, 2...). False if
+  /// the id is invalid or the write failed (last_error() says which).
   bool publish(const AttitudeReading& r);
-  /// Ends the session with an explicit close message.
+  /// Ends the session with an explicit close message (also after a refused open).
   void close();
+  /// Why the last open() or publish() failed ("" if it did not).
+  const std::string& last_error() const { return last_error_; }
 
   /// Callback mode: called on the library's receive thread (keep it short).
   void on_fix(std::function<void(const PositionFix&)> cb);
@@ -122,6 +137,8 @@ class VehicleClient {
   std::shared_ptr<State> state_;
   std::uint64_t next_seq_ = 0;
   bool open_ = false;
+  bool open_sent_ = false;  ///< an open was written since the last close
+  std::string last_error_;
 };
 
 }  // namespace terraloc::client
