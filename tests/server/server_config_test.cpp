@@ -87,6 +87,30 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
   EXPECT_FALSE(load_server_config("/nonexistent/terraloc.json", ServerConfig{}).ok());
 }
 
+TEST(ServerConfig, InputPolicyKeysAreReadAndChecked) {
+  const auto ok = write_temp(R"({"input": {"max_abs_pitch_deg": 20, "max_gap_s": 60, "rate_limit_factor": 0}})");
+  auto c = load_server_config(ok, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_DOUBLE_EQ(c->sessions.defaults.input.max_abs_pitch_deg, 20.0);
+  EXPECT_DOUBLE_EQ(c->sessions.defaults.input.max_gap_s, 60.0);
+  EXPECT_DOUBLE_EQ(c->sessions.defaults.input.rate_limit_factor, 0.0);
+  const auto unknown = write_temp(R"({"input": {"max_pitch": 20}})");
+  auto u = load_server_config(unknown, ServerConfig{});
+  ASSERT_FALSE(u.ok());
+  EXPECT_NE(u.error().find("input.max_pitch"), std::string::npos) << u.error();
+  const auto wrong = write_temp(R"({"input": {"max_gap_s": "long"}})");
+  auto w = load_server_config(wrong, ServerConfig{});
+  ASSERT_FALSE(w.ok());
+  EXPECT_NE(w.error().find("max_gap_s"), std::string::npos) << w.error();
+  const auto bad = write_temp(R"({"input": {"max_gap_s": -1}})");
+  auto b = load_server_config(bad, ServerConfig{});
+  ASSERT_TRUE(b.ok());
+  std::string why;
+  EXPECT_FALSE(b->IsValid(&why));
+  EXPECT_NE(why.find("input.max_gap_s"), std::string::npos) << why;
+  for (const auto& p : {ok, unknown, wrong, bad}) std::remove(p.c_str());
+}
+
 TEST(ServerConfig, DefaultDocumentRoundTrips) {
   const auto path = write_temp(default_config_json());
   auto c = load_server_config(path, ServerConfig{});
