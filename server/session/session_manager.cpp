@@ -18,6 +18,11 @@ void add(SessionCounters& into, const SessionCounters& c) {
   into.gaps_reinitialized += c.gaps_reinitialized;
 }
 
+/// Suffix of a rate-limited log line: how many like it were held back.
+std::string suppressed(std::size_t held) {
+  return held == 0 ? std::string() : "; " + std::to_string(held) + " similar lines suppressed since the last";
+}
+
 EstimateMsg event(const std::string& id, EstimateKind kind) {
   EstimateMsg e;
   e.vehicle_id = id;
@@ -79,8 +84,7 @@ bool SessionManager::enqueue(const std::string& id, Item item) {
     }
     if (log)
       notice("dropped a message with a vehicle id of " + std::to_string(id.size()) +
-             " characters (1.." + std::to_string(kMaxVehicleIdLength) + " allowed); " + std::to_string(held) +
-             " more since the last such line");
+             " characters (1.." + std::to_string(kMaxVehicleIdLength) + " allowed)" + suppressed(held));
     return false;
   }
   if (stopped_) return false;
@@ -238,7 +242,7 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
     std::size_t held = 0;
     if (sess.reject_log().allow(static_cast<std::size_t>(r), t0, &held))
       notice("vehicle " + m.vehicle_id + ": sample seq " + std::to_string(m.seq) + " rejected (" +
-             std::string(to_string(r)) + "); " + std::to_string(held) + " more for this reason since the last line");
+             std::string(to_string(r)) + ")" + suppressed(held));
   }
   if (sess.counters().gaps_reinitialized != before.gaps_reinitialized)
     notice("vehicle " + m.vehicle_id + ": gap in sample time beyond input.max_gap_s before t = " +
@@ -272,8 +276,8 @@ void SessionManager::refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, c
   if (metrics_ != nullptr) metrics_->count_open_refused(r);
   std::size_t held = 0;
   if (s.open_log.allow(static_cast<std::size_t>(r), Clock::now(), &held))
-    notice("vehicle " + m.vehicle_id + ": open refused (" + std::string(to_string(r)) + "): " + why + "; " +
-           std::to_string(held) + " more refusals for this reason since the last line");
+    notice("vehicle " + m.vehicle_id + ": open refused (" + std::string(to_string(r)) + "): " + why +
+           suppressed(held));
   std::lock_guard lock(s.stats_mu);
   s.stats.opens_refused++;
 }

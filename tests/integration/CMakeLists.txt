@@ -70,3 +70,25 @@ add_test(NAME ops.dashboard_chromium
 set_tests_properties(ops.dashboard_chromium PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
   SKIP_RETURN_CODE 77 LABELS integration)
 math(EXPR domain "${domain} + 1")
+
+# Bad input (docs/RELIABILITY.md): every case on its own vehicle while a
+# reference vehicle is compared with the offline tracker; server of each
+# vendor, clients on the same and on the other vendor. Domains 100-103, ports 18800-18803.
+add_executable(terraloc_bad_input_check bad_input_check.cpp)
+target_link_libraries(terraloc_bad_input_check PRIVATE terraloc::client terraloc_dds terraloc::common CLI11::CLI11
+  PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+add_dependencies(terraloc_bad_input_check terraloc-server)
+set(bad_domain 100)
+set(bad_port 18800)
+foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cyclone")
+  list(GET pair 0 srv)
+  list(GET pair 1 cli)
+  add_test(NAME reliability.bad_input.${srv}_server.${cli}_clients
+    COMMAND terraloc_bad_input_check --server-bin $<TARGET_FILE:terraloc-server>
+            --server-dds ${srv} --client-dds ${cli} --domain ${bad_domain} --http-port ${bad_port}
+            --server-log ${CMAKE_CURRENT_BINARY_DIR}/bad-input-${srv}-${cli}.log)
+  set_tests_properties(reliability.bad_input.${srv}_server.${cli}_clients PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS "integration;reliability")
+  math(EXPR bad_domain "${bad_domain} + 1")
+  math(EXPR bad_port "${bad_port} + 1")
+endforeach()
