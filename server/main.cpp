@@ -72,7 +72,7 @@ int run(const Args& a, const sigset_t& signals) {
 
   auto map = open_map(cfg.map);
   if (!map) {
-    spdlog::critical("cannot load map '{}': {}", cfg.map, map.error());
+    spdlog::critical("cannot load the map: {}", map.error());  // the error names the file
     return 2;
   }
   spdlog::info("map {}: {} segments, {:.1f} km", cfg.map, map->segment_count(),

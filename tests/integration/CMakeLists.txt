@@ -92,3 +92,13 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cycl
   math(EXPR bad_domain "${bad_domain} + 1")
   math(EXPR bad_port "${bad_port} + 1")
 endforeach()
+
+# A bad map or configuration file stops terraloc-server at start with a message
+# naming the file and the problem (no DDS traffic: it exits before the transport starts).
+foreach(v cyclone fastdds)
+  add_test(NAME reliability.bad_startup.${v}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/bad_startup_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+            ${v} ${CMAKE_CURRENT_BINARY_DIR}/bad-startup-${v})
+  set_tests_properties(reliability.bad_startup.${v} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120
+    LABELS "integration;reliability")
+endforeach()

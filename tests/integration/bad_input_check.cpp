@@ -328,7 +328,7 @@ int main(int argc, char** argv) {
          one_bad([](SampleMsg& m, const SampleMsg& p) { m = p; }), {"duplicate_seq", 1}},
         {"gap_3s", "3 s without samples (max_gap_s 10)", gap_case(3.0), {"", 0, false, false, 1, 0}},
         {"gap_2h", "2 h without samples", gap_case(7200.0), {"", 0, false, false, 0, 1}},
-        {"burst_10x", "400 samples at once, declared 10 Hz (limit 4x, 2 s bucket)",
+        {"burst_10x", "400 samples at once (t 10 ms apart), declared 10 Hz",
          [&](const std::string& id) -> std::size_t {
            ControlMsg o = open_msg(id);
            o.rate_hz = 10;
@@ -336,7 +336,7 @@ int main(int argc, char** argv) {
            for (std::size_t k = 0; k < 400; ++k) {
              SampleMsg m = sample(id, 0);
              m.seq = k;
-             m.t_s = b0.t_s + 0.1 * static_cast<double>(k);
+             m.t_s = b0.t_s + 0.01 * static_cast<double>(k);  // 4 s in all: no gap > max_gap_s
              raw->publish(m);
            }
            return 400;

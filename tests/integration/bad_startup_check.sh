@@ -1,0 +1,48 @@
+#!/bin/sh
+# terraloc-server refuses a bad map or configuration file at start: exits
+# non-zero within seconds with a message naming the file and the problem
+# (docs/RELIABILITY.md, "Bad input"). Usage: bad_startup_check.sh SERVER_BIN TERRALOC_BIN DDS OUTDIR
+set -u
+SERVER=$1 CLI=$2 DDS=$3 OUT=$4
+mkdir -p "$OUT"
+fail() { echo "FAIL: $*"; exit 1; }
+"$CLI" map synth --network loop --length 1000 --out "$OUT/good.db" >/dev/null || fail "map synth"
+size=$(stat -c %s "$OUT/good.db")
+head -c $((size / 2)) "$OUT/good.db" >"$OUT/truncated.db"
+cp "$OUT/good.db" "$OUT/corrupt.db"
+# Overwrite 4 KiB in the second half with a pattern (profile blobs live there).
+dd if=/dev/zero bs=1 count=4096 2>/dev/null | tr '\0' 'Z' |
+  dd of="$OUT/corrupt.db" bs=1 seek=$((size * 3 / 4)) conv=notrunc 2>/dev/null
+cp "$OUT/good.db" "$OUT/version.db"
+sqlite3 "$OUT/version.db" "UPDATE meta SET value = '99' WHERE key = 'schema_version'" || fail "sqlite3"
+cp "$OUT/good.db" "$OUT/checksum.db"
+sqlite3 "$OUT/checksum.db" "UPDATE profiles SET samples = zeroblob(length(samples)) WHERE segment_id = 0 AND kind = 'pitch'" ||
+  fail "sqlite3"
+printf 'not a database\n' >"$OUT/text.db"
+printf '{"sessions": {"workerz": 2}}\n' >"$OUT/unknown_key.json"
+printf '{"input": {"max_gap_s": "long"}}\n' >"$OUT/wrong_type.json"
+printf 'sessions:\n  workers: [1, 2\n' >"$OUT/bad_syntax.yaml"
+printf '{"input": {"rate_limit_factor": 0.5}}\n' >"$OUT/bad_value.json"
+
+# case | server arguments | text the message must contain
+check() {
+  name=$1 args=$2 want=$3
+  # shellcheck disable=SC2086
+  timeout 30 "$SERVER" --dds "$DDS" --no-http $args >"$OUT/$name.log" 2>&1
+  rc=$?
+  [ "$rc" -ne 0 ] || fail "$name: exit status 0"
+  [ "$rc" -ne 124 ] || fail "$name: still running after 30 s"
+  grep -qF -- "$want" "$OUT/$name.log" || fail "$name: message lacks '$want': $(cat "$OUT/$name.log")"
+  echo "ok: $name -> exit $rc: $(grep -F -- "$want" "$OUT/$name.log" | head -1 | sed 's/^\[[^]]*\] \[[^]]*\] //')"
+}
+check map_missing "--map $OUT/none.db" "map '$OUT/none.db': no such file"
+check map_truncated "--map $OUT/truncated.db" "map '$OUT/truncated.db': corrupt or truncated file"
+check map_corrupt "--map $OUT/corrupt.db" "map '$OUT/corrupt.db'"
+check map_checksum "--map $OUT/checksum.db" "checksum mismatch"
+check map_version "--map $OUT/version.db" "unsupported schema_version '99'"
+check map_not_sqlite "--map $OUT/text.db" "map '$OUT/text.db'"
+check config_unknown_key "--config $OUT/unknown_key.json" "unknown key 'sessions.workerz'"
+check config_wrong_type "--config $OUT/wrong_type.json" "key 'max_gap_s' has the wrong type"
+check config_bad_yaml "--config $OUT/bad_syntax.yaml" "config '$OUT/bad_syntax.yaml': not valid YAML"
+check config_bad_value "--config $OUT/bad_value.json" "input.rate_limit_factor"
+echo "ok: every bad start refused ($DDS)"
