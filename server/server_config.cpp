@@ -2,10 +2,10 @@
 // both read into one JSON tree and validated by the same code.
 #include "server_config.hpp"
 
+#include <yaml-cpp/yaml.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <yaml-cpp/yaml.h>
 
 namespace terraloc::service {
 namespace {
@@ -18,7 +18,8 @@ void get(const json& j, const char* key, T& out) {
   try {
     out = j.at(key).get<T>();
   } catch (const json::type_error&) {
-    throw std::runtime_error("key '" + std::string(key) + "' has the wrong type (" + j.at(key).type_name() + ")");
+    throw std::runtime_error("key '" + std::string(key) + "' has the wrong type (" + j.at(key).type_name() +
+                             ")");
   }
 }
 
@@ -103,7 +104,8 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     } else {
       j = json::parse(in);
     }
-    check_keys(j, "", {"map", "dds", "sessions", "tracker", "input", "status_interval_s", "http", "server_id"});
+    check_keys(j, "",
+               {"map", "dds", "sessions", "tracker", "input", "status_interval_s", "http", "server_id"});
     get(j, "map", c.map);
     get(j, "server_id", c.server_id);
     if (j.contains("http")) {

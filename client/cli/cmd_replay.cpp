@@ -127,7 +127,9 @@ void register_replay(CLI::App& app) {
   c->add_flag("--strapdown", a->strapdown, "Attitude from the strapdown model (default direct)");
   c->add_option("--rate", a->rate_hz, "Nominal sample rate [Hz]")->capture_default_str();
   c->add_option("--start", a->start, "Known start SEGMENT,S_M (default: unknown start)");
-  c->add_option("--speedup", a->speedup, "Replay speed factor (0: as fast as possible; the server rejects samples beyond input.rate_limit_factor, 4 by default, x the declared --rate)")
+  c->add_option("--speedup", a->speedup,
+                "Replay speed factor (0: as fast as possible; the server rejects samples beyond "
+                "input.rate_limit_factor, 4 by default, x the declared --rate)")
       ->capture_default_str();
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
   c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();

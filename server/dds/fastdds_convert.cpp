@@ -196,7 +196,8 @@ CommandMsg from_idl(const ::terraloc::SessionCommand& s) {
   m.vehicle_id = s.vehicle_id().to_string();
   m.request_id = s.request_id();
   m.kind = static_cast<CommandKind>(s.kind());
-  m.hint = PositionHint{s.hint_segment(), s.hint_s_m(), s.hint_sigma_s_m(), s.hint_v_mps(), s.hint_sigma_v_mps()};
+  m.hint =
+      PositionHint{s.hint_segment(), s.hint_s_m(), s.hint_sigma_s_m(), s.hint_v_mps(), s.hint_sigma_v_mps()};
   m.seed = s.seed();
   m.rate_hz = s.rate_hz();
   return m;

@@ -23,7 +23,7 @@ inline constexpr std::uint32_t kNoSegmentId = 0xFFFFFFFFu;
 enum class RejectReason : std::size_t {
   kNonFinitePitch,
   kNonFiniteRoll,
-  kBadSpeed,           ///< speed NaN/Inf or negative (when has_speed)
+  kBadSpeed,  ///< speed NaN/Inf or negative (when has_speed)
   kNonFiniteTime,
   kTimeNotIncreasing,  ///< t_s <= the last tracked sample's (backwards or repeated)
   kTrackerInput,       ///< the tracker's kRejectedInput
@@ -34,30 +34,37 @@ enum class RejectReason : std::size_t {
   kCount
 };
 /// The wire code of `r` (index + 1; 0 = none).
-inline std::uint8_t wire_code(RejectReason r) { return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1); }
+inline std::uint8_t wire_code(RejectReason r) {
+  return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1);
+}
 
 /// Why an open message was refused (PositionEstimate kind 4, `reason` = index + 1).
 enum class OpenRefusal : std::size_t {
   kUnknownSensorProfile,
   kBadSensorParameters,  ///< gyro N/B/Tc invalid
   kBadAttitudeMode,
-  kBadRate,              ///< rate_hz not finite or <= 0
-  kBadStartTime,         ///< t0_s not finite
+  kBadRate,       ///< rate_hz not finite or <= 0
+  kBadStartTime,  ///< t0_s not finite
   kBadPositionHint,
   kBadRouteHint,
-  kOutOfBounds,          ///< id, profile name or route longer than the IDL allows
-  kAlreadyOpen,          ///< the vehicle has an open session with other parameters
-  kTrackerOptions,       ///< the derived tracker options are invalid
+  kOutOfBounds,     ///< id, profile name or route longer than the IDL allows
+  kAlreadyOpen,     ///< the vehicle has an open session with other parameters
+  kTrackerOptions,  ///< the derived tracker options are invalid
   kCount
 };
-inline std::uint8_t wire_code(OpenRefusal r) { return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1); }
+inline std::uint8_t wire_code(OpenRefusal r) {
+  return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1);
+}
 
-inline constexpr std::array<std::string_view, static_cast<std::size_t>(RejectReason::kCount)> kRejectReasonNames = {
-    "non_finite_pitch",   "non_finite_roll",    "bad_speed",         "non_finite_time", "time_not_increasing",
-    "tracker_input",      "pitch_out_of_range", "roll_out_of_range", "duplicate_seq",   "rate_exceeded"};
-inline constexpr std::array<std::string_view, static_cast<std::size_t>(OpenRefusal::kCount)> kOpenRefusalNames = {
-    "unknown_sensor_profile", "bad_sensor_parameters", "bad_attitude_mode", "bad_rate",     "bad_start_time",
-    "bad_position_hint",      "bad_route_hint",        "out_of_bounds",     "already_open", "tracker_options"};
+inline constexpr std::array<std::string_view, static_cast<std::size_t>(RejectReason::kCount)>
+    kRejectReasonNames = {"non_finite_pitch",    "non_finite_roll", "bad_speed",          "non_finite_time",
+                          "time_not_increasing", "tracker_input",   "pitch_out_of_range", "roll_out_of_range",
+                          "duplicate_seq",       "rate_exceeded"};
+inline constexpr std::array<std::string_view, static_cast<std::size_t>(OpenRefusal::kCount)>
+    kOpenRefusalNames = {
+        "unknown_sensor_profile", "bad_sensor_parameters", "bad_attitude_mode", "bad_rate",
+        "bad_start_time",         "bad_position_hint",     "bad_route_hint",    "out_of_bounds",
+        "already_open",           "tracker_options"};
 inline std::string_view to_string(RejectReason r) {
   const auto i = static_cast<std::size_t>(r);
   return i < kRejectReasonNames.size() ? kRejectReasonNames[i] : "?";
@@ -137,9 +144,9 @@ struct CommandMsg {
   std::uint64_t request_id = 0;  ///< echoed in the acknowledgement
   std::string vehicle_id;
   CommandKind kind = CommandKind::kReset;
-  PositionHint hint;             ///< kReset
-  std::uint64_t seed = 1;        ///< kReinitialize
-  double rate_hz = 0.0;          ///< kSetEstimateRate (0: every sample)
+  PositionHint hint;       ///< kReset
+  std::uint64_t seed = 1;  ///< kReinitialize
+  double rate_hz = 0.0;    ///< kSetEstimateRate (0: every sample)
 };
 
 /// The server's reply to one CommandMsg (topic terraloc_command_ack).
@@ -160,11 +167,11 @@ struct SessionStatusMsg {
   double s_m = 0.0, sigma_s_m = 0.0, v_mps = 0.0, x_m = 0.0, y_m = 0.0;
   std::uint64_t samples = 0, accepted = 0, gated = 0, rejected = 0;
   double last_sample_t_s = 0.0, estimate_latency_s = 0.0, estimate_rate_hz = 0.0;
-  std::uint8_t last_reject_reason = 0;          ///< RejectReason wire code (0: none)
+  std::uint8_t last_reject_reason = 0;            ///< RejectReason wire code (0: none)
   std::vector<std::uint64_t> rejected_by_reason;  ///< [code - 1] = count; at most kMaxReasonCodes
   std::uint64_t gaps_bridged = 0, gaps_reinitialized = 0;
 };
-inline constexpr std::size_t kMaxReasonCodes = 16;     ///< sequence<uint64, 16> in the IDL
+inline constexpr std::size_t kMaxReasonCodes = 16;  ///< sequence<uint64, 16> in the IDL
 static_assert(static_cast<std::size_t>(RejectReason::kCount) <= kMaxReasonCodes,
               "SessionStatus.rejected_by_reason holds one count per reason");
 inline constexpr std::size_t kMaxServerIdLength = 64;  ///< string<64> in the IDL
@@ -190,7 +197,8 @@ inline bool fits_bounds(const CommandMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
 }
 inline bool fits_bounds(const CommandAck& m) {
-  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength && m.error.size() <= kMaxErrorLength;
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength &&
+         m.error.size() <= kMaxErrorLength;
 }
 
 }  // namespace terraloc::service

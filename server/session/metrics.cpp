@@ -76,7 +76,8 @@ MetricsSnapshot ServerMetrics::snapshot() const {
   MetricsSnapshot m;
   for (std::size_t i = 0; i < samples_.size(); ++i) m.samples[i] = samples_[i].load(kRelaxed);
   for (std::size_t i = 0; i < rejected_.size(); ++i) m.rejected[i] = rejected_[i].load(kRelaxed);
-  for (std::size_t i = 0; i < opens_refused_.size(); ++i) m.opens_refused[i] = opens_refused_[i].load(kRelaxed);
+  for (std::size_t i = 0; i < opens_refused_.size(); ++i)
+    m.opens_refused[i] = opens_refused_[i].load(kRelaxed);
   for (std::size_t i = 0; i < commands_refused_.size(); ++i)
     m.commands_refused[i] = commands_refused_[i].load(kRelaxed);
   for (std::size_t i = 0; i < gaps_.size(); ++i) m.gaps[i] = gaps_[i].load(kRelaxed);
@@ -126,8 +127,8 @@ std::string format_prometheus(const MetricsSnapshot& m) {
   header(os, "terraloc_sample_gaps_total", "counter",
          "Gaps in sample time: bridged (predicted across) or reinitialized (longer than input.max_gap_s).");
   for (std::size_t i = 0; i < m.gaps.size(); ++i)
-    os << "terraloc_sample_gaps_total{policy=\"" << to_string(static_cast<GapPolicy>(i)) << "\"} " << m.gaps[i]
-       << '\n';
+    os << "terraloc_sample_gaps_total{policy=\"" << to_string(static_cast<GapPolicy>(i)) << "\"} "
+       << m.gaps[i] << '\n';
   header(os, "terraloc_opens_refused_total", "counter", "Session open messages refused, by reason.");
   for (std::size_t i = 0; i < m.opens_refused.size(); ++i)
     os << "terraloc_opens_refused_total{reason=\"" << to_string(static_cast<OpenRefusal>(i)) << "\"} "
@@ -137,7 +138,8 @@ std::string format_prometheus(const MetricsSnapshot& m) {
     os << "terraloc_commands_refused_total{reason=\"" << to_string(static_cast<CommandRefusal>(i)) << "\"} "
        << m.commands_refused[i] << '\n';
   header(os, "terraloc_messages_dropped_total", "counter",
-         "Messages dropped without an answer: bad vehicle id, no session (open_on_first_sample off), queue full.");
+         "Messages dropped without an answer: bad vehicle id, no session (open_on_first_sample off), queue "
+         "full.");
   os << "terraloc_messages_dropped_total{reason=\"bad_vehicle_id\"} " << m.dropped_bad_id << '\n';
   os << "terraloc_messages_dropped_total{reason=\"no_session\"} " << m.dropped_no_session << '\n';
   os << "terraloc_messages_dropped_total{reason=\"queue_full\"} " << m.dropped_queue_full << '\n';

@@ -55,7 +55,9 @@ class ServerMetrics {
  public:
   void count_sample(MetricVerdict v) { samples_[static_cast<std::size_t>(v)].fetch_add(1, kRelaxed); }
   void count_rejected(RejectReason r) { rejected_[static_cast<std::size_t>(r)].fetch_add(1, kRelaxed); }
-  void count_open_refused(OpenRefusal r) { opens_refused_[static_cast<std::size_t>(r)].fetch_add(1, kRelaxed); }
+  void count_open_refused(OpenRefusal r) {
+    opens_refused_[static_cast<std::size_t>(r)].fetch_add(1, kRelaxed);
+  }
   void count_command_refused(CommandRefusal r) {
     commands_refused_[static_cast<std::size_t>(r)].fetch_add(1, kRelaxed);
   }
@@ -73,7 +75,8 @@ class ServerMetrics {
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(MetricVerdict::kCount)> samples_{};
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(RejectReason::kCount)> rejected_{};
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(OpenRefusal::kCount)> opens_refused_{};
-  std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(CommandRefusal::kCount)> commands_refused_{};
+  std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(CommandRefusal::kCount)>
+      commands_refused_{};
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(GapPolicy::kCount)> gaps_{};
   std::atomic<std::uint64_t> published_{0}, write_failures_{0};
   std::array<std::atomic<std::uint64_t>, kLatencyBucketsS.size() + 1> buckets_{};

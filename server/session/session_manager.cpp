@@ -83,8 +83,8 @@ bool SessionManager::enqueue(const std::string& id, Item item) {
       log = bad_id_log_.allow(0, Clock::now(), &held);
     }
     if (log)
-      notice("dropped a message with a vehicle id of " + std::to_string(id.size()) +
-             " characters (1.." + std::to_string(kMaxVehicleIdLength) + " allowed)" + suppressed(held));
+      notice("dropped a message with a vehicle id of " + std::to_string(id.size()) + " characters (1.." +
+             std::to_string(kMaxVehicleIdLength) + " allowed)" + suppressed(held));
     return false;
   }
   if (stopped_) return false;

@@ -93,7 +93,7 @@ class SessionManager {
     Shard(std::size_t cap, double log_interval_s)
         : queue(cap), open_log(static_cast<std::size_t>(OpenRefusal::kCount), log_interval_s) {}
     BoundedQueue<Item> queue;
-    LogThrottle open_log;  // worker thread only
+    LogThrottle open_log;                                             // worker thread only
     std::map<std::string, std::unique_ptr<VehicleSession>> sessions;  // worker thread only
     mutable std::mutex stats_mu;
     SessionManagerSummary stats;  // guarded by stats_mu

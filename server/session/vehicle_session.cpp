@@ -15,12 +15,15 @@ bool InputPolicy::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (!(max_abs_pitch_deg > 0 && max_abs_pitch_deg <= 90)) return fail("input.max_abs_pitch_deg must be in (0, 90]");
-  if (!(max_abs_roll_deg > 0 && max_abs_roll_deg <= 180)) return fail("input.max_abs_roll_deg must be in (0, 180]");
+  if (!(max_abs_pitch_deg > 0 && max_abs_pitch_deg <= 90))
+    return fail("input.max_abs_pitch_deg must be in (0, 90]");
+  if (!(max_abs_roll_deg > 0 && max_abs_roll_deg <= 180))
+    return fail("input.max_abs_roll_deg must be in (0, 180]");
   if (!(max_gap_s > 0) || !std::isfinite(max_gap_s)) return fail("input.max_gap_s must be finite and > 0");
   if (!(rate_limit_factor == 0 || (rate_limit_factor >= 1 && std::isfinite(rate_limit_factor))))
     return fail("input.rate_limit_factor must be 0 (off) or finite and >= 1");
-  if (!(rate_burst_s > 0) || !std::isfinite(rate_burst_s)) return fail("input.rate_burst_s must be finite and > 0");
+  if (!(rate_burst_s > 0) || !std::isfinite(rate_burst_s))
+    return fail("input.rate_burst_s must be finite and > 0");
   if (!(log_interval_s >= 0) || !std::isfinite(log_interval_s))
     return fail("input.log_interval_s must be finite and >= 0");
   return true;
@@ -136,11 +139,12 @@ Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& 
   auto topt = tracker_options_for_open(o, catalog, defaults);
   if (!topt)
     return refuse(topt.error().rfind("sensor:", 0) == 0 ? OpenRefusal::kBadSensorParameters
-                                                          : OpenRefusal::kTrackerOptions,
+                                                        : OpenRefusal::kTrackerOptions,
                   topt.error());
   for (std::uint32_t seg : o.route)
     if (seg >= map.segment_count())
-      return refuse(OpenRefusal::kBadRouteHint, "route hint segment " + std::to_string(seg) + " is not in the map");
+      return refuse(OpenRefusal::kBadRouteHint,
+                    "route hint segment " + std::to_string(seg) + " is not in the map");
   if (o.hint) {
     const PositionHint& h = *o.hint;
     if (h.segment >= map.segment_count())
@@ -193,10 +197,11 @@ bool VehicleSession::take_token(Clock::time_point now) {
 }
 
 Result<bool> VehicleSession::reset_known(const PositionHint& h) {
-  if (h.segment >= map_->segment_count()) return Error{"segment " + std::to_string(h.segment) + " is not in the map"};
+  if (h.segment >= map_->segment_count())
+    return Error{"segment " + std::to_string(h.segment) + " is not in the map"};
   if (!(h.s_m >= 0 && h.s_m <= map_->segment(h.segment).length_m)) return Error{"s outside the segment"};
-  if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) || !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) ||
-      !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
+  if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) ||
+      !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) || !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
     return Error{"need finite v >= 0 and sigmas > 0"};
   const double t0 = std::isfinite(last_t_s_) ? last_t_s_ : tracker_->estimate().t_s;
   tracker_->start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, t0);
@@ -273,9 +278,10 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
     counters_.rejected[static_cast<std::size_t>(r)]++;
     last_reject_ = wire_code(r);
     out.reason = last_reject_;
-    out.verdict = static_cast<std::uint8_t>(r == RejectReason::kTimeNotIncreasing || r == RejectReason::kDuplicateSeq
-                                                ? SampleVerdict::kRejectedTime
-                                                : SampleVerdict::kRejectedInput);
+    out.verdict =
+        static_cast<std::uint8_t>(r == RejectReason::kTimeNotIncreasing || r == RejectReason::kDuplicateSeq
+                                      ? SampleVerdict::kRejectedTime
+                                      : SampleVerdict::kRejectedInput);
     fill_estimate(*map_, tracker_->estimate(), out);
     return out;
   };
@@ -288,7 +294,8 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   if (!std::isfinite(m.pitch_deg)) return reject(RejectReason::kNonFinitePitch);
   if (m.has_roll && !std::isfinite(m.roll_deg)) return reject(RejectReason::kNonFiniteRoll);
   if (std::abs(m.pitch_deg) > policy_.max_abs_pitch_deg) return reject(RejectReason::kPitchOutOfRange);
-  if (m.has_roll && std::abs(m.roll_deg) > policy_.max_abs_roll_deg) return reject(RejectReason::kRollOutOfRange);
+  if (m.has_roll && std::abs(m.roll_deg) > policy_.max_abs_roll_deg)
+    return reject(RejectReason::kRollOutOfRange);
   if (m.has_speed && !(std::isfinite(m.speed_mps) && m.speed_mps >= 0))
     return reject(RejectReason::kBadSpeed);
   const double t_prev = std::isfinite(last_t_s_) ? last_t_s_ : open_.t0_s;

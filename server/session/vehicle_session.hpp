@@ -33,8 +33,8 @@ struct InputPolicy {
   /// Samples arriving (wall clock) faster than this x the declared rate_hz are
   /// rejected (token bucket; 0: no limit).
   double rate_limit_factor = 4.0;
-  double rate_burst_s = 2.0;      ///< bucket depth, in seconds at the limit rate
-  double log_interval_s = 10.0;   ///< at most one log line per session and reason this often
+  double rate_burst_s = 2.0;     ///< bucket depth, in seconds at the limit rate
+  double log_interval_s = 10.0;  ///< at most one log line per session and reason this often
 
   bool IsValid(std::string* why) const;
 };
@@ -93,11 +93,11 @@ struct SessionInfo {
   double x_m = 0.0, y_m = 0.0;
   SessionCounters counters;
   std::uint8_t last_reject_reason = 0;  ///< wire code of the last rejection (0: none yet)
-  double last_sample_t_s = 0.0;        ///< sensor time of the last sample (NaN: none yet)
-  double last_latency_s = 0.0;         ///< processing time of the last sample
-  double idle_s = 0.0;                 ///< wall time since the last message
-  double estimate_rate_hz = 0.0;       ///< 0: every sample answered
-  std::vector<PitchTracePoint> trace;  ///< oldest first, ~10 Hz, last kTraceLength points
+  double last_sample_t_s = 0.0;         ///< sensor time of the last sample (NaN: none yet)
+  double last_latency_s = 0.0;          ///< processing time of the last sample
+  double idle_s = 0.0;                  ///< wall time since the last message
+  double estimate_rate_hz = 0.0;        ///< 0: every sample answered
+  std::vector<PitchTracePoint> trace;   ///< oldest first, ~10 Hz, last kTraceLength points
 };
 
 inline constexpr std::size_t kTraceLength = 200;
@@ -158,11 +158,11 @@ class VehicleSession {
   std::string profile_;
   SessionCounters counters_;
   Clock::time_point last_activity_;
-  double last_t_s_;            ///< time of the last sample given to the tracker
+  double last_t_s_;  ///< time of the last sample given to the tracker
   bool has_seq_ = false;
   std::uint64_t last_seq_ = 0;
   std::uint8_t last_reject_ = 0;
-  double tokens_ = 0.0;        ///< rate-limit bucket
+  double tokens_ = 0.0;  ///< rate-limit bucket
   Clock::time_point tokens_at_;
   LogThrottle reject_log_;
   double last_latency_s_ = 0.0;

@@ -46,9 +46,17 @@ using nlohmann::json;
 
 double secs(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
-pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, int port, const std::string& log) {
-  std::vector<std::string> args = {bin, "--dds", dds, "--domain", std::to_string(domain), "--http-port",
-                                   std::to_string(port), "--inactivity-timeout", "60"};
+pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, int port,
+                   const std::string& log) {
+  std::vector<std::string> args = {bin,
+                                   "--dds",
+                                   dds,
+                                   "--domain",
+                                   std::to_string(domain),
+                                   "--http-port",
+                                   std::to_string(port),
+                                   "--inactivity-timeout",
+                                   "60"};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -102,17 +110,17 @@ struct Inbox {
 
 /// What one case expects the server to have done.
 struct Expect {
-  std::string reason;          ///< reject reason or open refusal name ("" none)
-  std::size_t rejected = 0;    ///< samples rejected for `reason` (exact unless at_least)
+  std::string reason;        ///< reject reason or open refusal name ("" none)
+  std::size_t rejected = 0;  ///< samples rejected for `reason` (exact unless at_least)
   bool at_least = false;
-  bool refusal = false;        ///< open refused, no session
+  bool refusal = false;  ///< open refused, no session
   std::size_t gaps_bridged = 0, gaps_reinitialized = 0;
-  bool gaps_checked = true;    ///< false: gaps are a side effect (the burst's dropped samples)
+  bool gaps_checked = true;  ///< false: gaps are a side effect (the burst's dropped samples)
 };
 
 struct Case {
   std::string name;
-  std::string where;  ///< how the case is produced
+  std::string where;                                      ///< how the case is produced
   std::function<std::size_t(const std::string& id)> act;  ///< returns answers expected
   Expect expect;
 };
@@ -122,7 +130,8 @@ struct Case {
 int main(int argc, char** argv) {
   std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log = "server.log";
   int domain = 0, port = 0, ref_samples = 500;
-  CLI::App app{"terraloc bad-input check: every bad case on its own vehicle, a reference vehicle undisturbed"};
+  CLI::App app{
+      "terraloc bad-input check: every bad case on its own vehicle, a reference vehicle undisturbed"};
   app.add_option("--server-bin", server_bin, "terraloc-server binary")->required();
   app.add_option("--server-dds", server_dds, "cyclone|fastdds");
   app.add_option("--client-dds", client_dds, "cyclone|fastdds");
@@ -263,7 +272,9 @@ int main(int argc, char** argv) {
       for (int i = 0; i < 20; ++i) {  // re-send like the client library (the first may precede the match)
         raw->publish(o);
         if (raw_in.wait(0.5, [&] {
-              return raw_in.count(o.vehicle_id, EstimateKind::kOpened) + raw_in.count(o.vehicle_id, EstimateKind::kRefused) > 0;
+              return raw_in.count(o.vehicle_id, EstimateKind::kOpened) +
+                         raw_in.count(o.vehicle_id, EstimateKind::kRefused) >
+                     0;
             }))
           return true;
       }
@@ -303,32 +314,47 @@ int main(int argc, char** argv) {
     };
 
     const std::vector<Case> cases = {
-        {"nan_pitch", "sample pitch = NaN", one_bad([](SampleMsg& m, const SampleMsg&) { m.pitch_deg = NAN; }),
+        {"nan_pitch",
+         "sample pitch = NaN",
+         one_bad([](SampleMsg& m, const SampleMsg&) { m.pitch_deg = NAN; }),
          {"non_finite_pitch", 1}},
-        {"inf_roll", "sample roll = +Inf", one_bad([](SampleMsg& m, const SampleMsg&) {
+        {"inf_roll",
+         "sample roll = +Inf",
+         one_bad([](SampleMsg& m, const SampleMsg&) {
            m.has_roll = true;
            m.roll_deg = INFINITY;
          }),
          {"non_finite_roll", 1}},
-        {"pitch_75deg", "sample pitch = 75 deg (bound 30)",
-         one_bad([](SampleMsg& m, const SampleMsg&) { m.pitch_deg = 75; }), {"pitch_out_of_range", 1}},
-        {"roll_120deg", "sample roll = 120 deg (bound 45)", one_bad([](SampleMsg& m, const SampleMsg&) {
+        {"pitch_75deg",
+         "sample pitch = 75 deg (bound 30)",
+         one_bad([](SampleMsg& m, const SampleMsg&) { m.pitch_deg = 75; }),
+         {"pitch_out_of_range", 1}},
+        {"roll_120deg",
+         "sample roll = 120 deg (bound 45)",
+         one_bad([](SampleMsg& m, const SampleMsg&) {
            m.has_roll = true;
            m.roll_deg = 120;
          }),
          {"roll_out_of_range", 1}},
-        {"negative_speed", "odometer speed = -5 m/s", one_bad([](SampleMsg& m, const SampleMsg&) {
+        {"negative_speed",
+         "odometer speed = -5 m/s",
+         one_bad([](SampleMsg& m, const SampleMsg&) {
            m.has_speed = true;
            m.speed_mps = -5;
          }),
          {"bad_speed", 1}},
-        {"time_backwards", "t_s 1 s before the previous sample",
-         one_bad([](SampleMsg& m, const SampleMsg& p) { m.t_s = p.t_s - 1.0; }), {"time_not_increasing", 1}},
-        {"duplicate_seq", "the previous sample written again",
-         one_bad([](SampleMsg& m, const SampleMsg& p) { m = p; }), {"duplicate_seq", 1}},
+        {"time_backwards",
+         "t_s 1 s before the previous sample",
+         one_bad([](SampleMsg& m, const SampleMsg& p) { m.t_s = p.t_s - 1.0; }),
+         {"time_not_increasing", 1}},
+        {"duplicate_seq",
+         "the previous sample written again",
+         one_bad([](SampleMsg& m, const SampleMsg& p) { m = p; }),
+         {"duplicate_seq", 1}},
         {"gap_3s", "3 s without samples (max_gap_s 10)", gap_case(3.0), {"", 0, false, false, 1, 0}},
         {"gap_2h", "2 h without samples", gap_case(7200.0), {"", 0, false, false, 0, 1}},
-        {"burst_10x", "400 samples at once (t 10 ms apart), declared 10 Hz",
+        {"burst_10x",
+         "400 samples at once (t 10 ms apart), declared 10 Hz",
          [&](const std::string& id) -> std::size_t {
            ControlMsg o = open_msg(id);
            o.rate_hz = 10;
@@ -342,13 +368,20 @@ int main(int argc, char** argv) {
            return 400;
          },
          {"rate_exceeded", 250, true, false, 0, 0, false}},
-        {"unknown_profile", "open with sensor_profile 'NoSuchGyro'",
-         refused_open([](ControlMsg& o) { o.sensor_profile = "NoSuchGyro"; }), {"unknown_sensor_profile", 0, false, true}},
-        {"rate_zero", "open with rate_hz = 0", refused_open([](ControlMsg& o) { o.rate_hz = 0; }),
+        {"unknown_profile",
+         "open with sensor_profile 'NoSuchGyro'",
+         refused_open([](ControlMsg& o) { o.sensor_profile = "NoSuchGyro"; }),
+         {"unknown_sensor_profile", 0, false, true}},
+        {"rate_zero",
+         "open with rate_hz = 0",
+         refused_open([](ControlMsg& o) { o.rate_hz = 0; }),
          {"bad_rate", 0, false, true}},
-        {"hint_off_map", "open with hint segment 99999",
-         refused_open([](ControlMsg& o) { o.hint->segment = 99999; }), {"bad_position_hint", 0, false, true}},
-        {"reopen_identical", "the same open again after 10 samples",
+        {"hint_off_map",
+         "open with hint segment 99999",
+         refused_open([](ControlMsg& o) { o.hint->segment = 99999; }),
+         {"bad_position_hint", 0, false, true}},
+        {"reopen_identical",
+         "the same open again after 10 samples",
          [&](const std::string& id) -> std::size_t {
            const ControlMsg o = open_msg(id);
            if (!open_and_wait(o)) fail(id + ": no open ack");
@@ -359,7 +392,8 @@ int main(int argc, char** argv) {
            return 20;
          },
          {"", 0}},
-        {"reopen_conflicting", "open with another profile while open",
+        {"reopen_conflicting",
+         "open with another profile while open",
          [&](const std::string& id) -> std::size_t {
            if (!open_and_wait(open_msg(id))) fail(id + ": no open ack");
            for (std::size_t k = 0; k < 10; ++k) raw->publish(sample(id, k));
@@ -439,8 +473,8 @@ int main(int argc, char** argv) {
         if (!refusal || open_refusal_name(refusal->reason) != c.expect.reason)
           fail(id + ": expected refusal " + c.expect.reason + ", got " +
                (refusal ? std::string(open_refusal_name(refusal->reason)) : std::string("none")));
-      } else if (other_reason > 0 || (c.expect.at_least ? with_reason < c.expect.rejected
-                                                         : with_reason != c.expect.rejected)) {
+      } else if (other_reason > 0 ||
+                 (c.expect.at_least ? with_reason < c.expect.rejected : with_reason != c.expect.rejected)) {
         fail(id + ": " + std::to_string(with_reason) + " answers with reason '" + c.expect.reason + "', " +
              std::to_string(other_reason) + " with another");
       }
@@ -459,8 +493,8 @@ int main(int argc, char** argv) {
     const bool status_ok = op_in.wait(12, [&] {
       for (const Case& c : cases) {
         auto it = op_in.status.find("bad-" + c.name);
-        if (bad_sample_case(c) &&
-            (it == op_in.status.end() || reject_reason_name(it->second.last_reject_reason) != c.expect.reason))
+        if (bad_sample_case(c) && (it == op_in.status.end() ||
+                                   reject_reason_name(it->second.last_reject_reason) != c.expect.reason))
           return false;
         if (c.expect.gaps_bridged + c.expect.gaps_reinitialized > 0 &&
             (it == op_in.status.end() || it->second.gaps_bridged != c.expect.gaps_bridged ||
@@ -475,7 +509,8 @@ int main(int argc, char** argv) {
       for (const Case& c : cases) {
         auto it = op_in.status.find("bad-" + c.name);
         if (c.expect.refusal && c.expect.reason != "already_open") {
-          if (it != op_in.status.end() && it->second.open) fail("bad-" + c.name + ": refused open has a session");
+          if (it != op_in.status.end() && it->second.open)
+            fail("bad-" + c.name + ": refused open has a session");
           continue;
         }
         if (it == op_in.status.end()) {
@@ -486,14 +521,15 @@ int main(int argc, char** argv) {
         if (bad_sample_case(c)) {
           std::uint64_t n = 0;
           for (std::size_t r = 0; r < s.rejected_by_reason.size(); ++r)
-            if (reject_reason_name(static_cast<std::uint8_t>(r + 1)) == c.expect.reason) n = s.rejected_by_reason[r];
+            if (reject_reason_name(static_cast<std::uint8_t>(r + 1)) == c.expect.reason)
+              n = s.rejected_by_reason[r];
           if (c.expect.at_least ? n < c.expect.rejected : n != c.expect.rejected)
             fail("bad-" + c.name + ": status rejected_by_reason = " + std::to_string(n));
         }
         if (c.expect.gaps_checked &&
             (s.gaps_reinitialized != c.expect.gaps_reinitialized || s.gaps_bridged != c.expect.gaps_bridged))
-          fail("bad-" + c.name + ": status gaps bridged/reinitialized = " + std::to_string(s.gaps_bridged) + "/" +
-               std::to_string(s.gaps_reinitialized));
+          fail("bad-" + c.name + ": status gaps bridged/reinitialized = " + std::to_string(s.gaps_bridged) +
+               "/" + std::to_string(s.gaps_reinitialized));
       }
     }
     for (const Case& c : cases) {
@@ -524,7 +560,8 @@ int main(int argc, char** argv) {
     }
     auto metric_is = [&](const std::string& key, double want, bool at_least) {
       const double got = mv.count(key) ? mv[key] : -1;
-      if (at_least ? got < want : got != want) fail(key + " = " + std::to_string(got) + ", want " + std::to_string(want));
+      if (at_least ? got < want : got != want)
+        fail(key + " = " + std::to_string(got) + ", want " + std::to_string(want));
     };
     for (const Case& c : cases) {
       if (c.expect.reason.empty()) continue;
@@ -558,11 +595,13 @@ int main(int argc, char** argv) {
         const SampleVerdict v = offline.step(z);
         const TrackEstimate e = offline.estimate();
         const client::PositionFix& f = ref_fixes[k];
-        if (f.seq != k || f.verdict != static_cast<std::uint8_t>(v) || f.reason != 0 || f.segment != e.segment ||
-            f.s_m != e.s_m || f.sigma_s_m != e.sigma_s_m || f.v_mps != e.v_mps || f.nis != e.nis)
+        if (f.seq != k || f.verdict != static_cast<std::uint8_t>(v) || f.reason != 0 ||
+            f.segment != e.segment || f.s_m != e.s_m || f.sigma_s_m != e.sigma_s_m || f.v_mps != e.v_mps ||
+            f.nis != e.nis)
           mismatched++;
       }
-      if (mismatched) fail("reference vehicle: " + std::to_string(mismatched) + " answers differ from the offline tracker");
+      if (mismatched)
+        fail("reference vehicle: " + std::to_string(mismatched) + " answers differ from the offline tracker");
       std::printf("reference vehicle: %zu answers, %zu differ from the offline tracker\n", ref_fixes.size(),
                   mismatched);
     }
@@ -587,7 +626,8 @@ int main(int argc, char** argv) {
       n += line.find(a) != std::string::npos && line.find(b) != std::string::npos;
     return n;
   };
-  if (lines_with("bad-burst_10x", "rate_exceeded") != 1) fail("burst: expected exactly one rate_exceeded log line");
+  if (lines_with("bad-burst_10x", "rate_exceeded") != 1)
+    fail("burst: expected exactly one rate_exceeded log line");
   if (lines_with("bad-nan_pitch", "non_finite_pitch") != 1) fail("nan_pitch: no log line");
   if (lines_with("bad-unknown_profile", "unknown_sensor_profile") != 1) fail("unknown_profile: no log line");
   if (lines_with("bad-gap_2h", "re-initialized") != 1) fail("gap_2h: no log line");

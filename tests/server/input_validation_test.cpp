@@ -113,50 +113,52 @@ TEST_P(BadSample, IsRejectedWithItsReasonAndChangesNothingElse) {
   EXPECT_EQ(sess->counters().rejected_total(), 1u);
   EXPECT_EQ(sess->info(now).last_reject_reason, wire_code(c.reason));
   ASSERT_EQ(got.size(), want.size());
-  for (std::size_t k = 0; k < got.size(); ++k) EXPECT_TRUE(same_answer(got[k], want[k])) << c.name << " k=" << k;
+  for (std::size_t k = 0; k < got.size(); ++k)
+    EXPECT_TRUE(same_answer(got[k], want[k])) << c.name << " k=" << k;
 }
 
 INSTANTIATE_TEST_SUITE_P(
     EveryReason, BadSample,
-    ::testing::Values(
-        BadSampleCase{"nan_pitch", [](SampleMsg& m, const SampleMsg&) { m.pitch_deg = NAN; },
-                      RejectReason::kNonFinitePitch, SampleVerdict::kRejectedInput},
-        BadSampleCase{"inf_pitch", [](SampleMsg& m, const SampleMsg&) { m.pitch_deg = -INFINITY; },
-                      RejectReason::kNonFinitePitch, SampleVerdict::kRejectedInput},
-        BadSampleCase{"inf_roll",
-                      [](SampleMsg& m, const SampleMsg&) {
-                        m.has_roll = true;
-                        m.roll_deg = INFINITY;
-                      },
-                      RejectReason::kNonFiniteRoll, SampleVerdict::kRejectedInput},
-        BadSampleCase{"pitch_80", [](SampleMsg& m, const SampleMsg&) { m.pitch_deg = 80; },
-                      RejectReason::kPitchOutOfRange, SampleVerdict::kRejectedInput},
-        BadSampleCase{"roll_minus_90",
-                      [](SampleMsg& m, const SampleMsg&) {
-                        m.has_roll = true;
-                        m.roll_deg = -90;
-                      },
-                      RejectReason::kRollOutOfRange, SampleVerdict::kRejectedInput},
-        BadSampleCase{"negative_speed",
-                      [](SampleMsg& m, const SampleMsg&) {
-                        m.has_speed = true;
-                        m.speed_mps = -1;
-                      },
-                      RejectReason::kBadSpeed, SampleVerdict::kRejectedInput},
-        BadSampleCase{"nan_time", [](SampleMsg& m, const SampleMsg&) { m.t_s = NAN; },
-                      RejectReason::kNonFiniteTime, SampleVerdict::kRejectedInput},
-        BadSampleCase{"time_backwards", [](SampleMsg& m, const SampleMsg& p) { m.t_s = p.t_s - 0.5; },
-                      RejectReason::kTimeNotIncreasing, SampleVerdict::kRejectedTime},
-        BadSampleCase{"time_repeated", [](SampleMsg& m, const SampleMsg& p) { m.t_s = p.t_s; },
-                      RejectReason::kTimeNotIncreasing, SampleVerdict::kRejectedTime},
-        BadSampleCase{"duplicate_seq", [](SampleMsg& m, const SampleMsg& p) { m = p; },
-                      RejectReason::kDuplicateSeq, SampleVerdict::kRejectedTime},
-        BadSampleCase{"seq_backwards",
-                      [](SampleMsg& m, const SampleMsg& p) {
-                        m.seq = p.seq - 2;
-                        m.t_s = p.t_s + 0.001;
-                      },
-                      RejectReason::kDuplicateSeq, SampleVerdict::kRejectedTime}),
+    ::testing::Values(BadSampleCase{"nan_pitch", [](SampleMsg& m, const SampleMsg&) { m.pitch_deg = NAN; },
+                                    RejectReason::kNonFinitePitch, SampleVerdict::kRejectedInput},
+                      BadSampleCase{"inf_pitch",
+                                    [](SampleMsg& m, const SampleMsg&) { m.pitch_deg = -INFINITY; },
+                                    RejectReason::kNonFinitePitch, SampleVerdict::kRejectedInput},
+                      BadSampleCase{"inf_roll",
+                                    [](SampleMsg& m, const SampleMsg&) {
+                                      m.has_roll = true;
+                                      m.roll_deg = INFINITY;
+                                    },
+                                    RejectReason::kNonFiniteRoll, SampleVerdict::kRejectedInput},
+                      BadSampleCase{"pitch_80", [](SampleMsg& m, const SampleMsg&) { m.pitch_deg = 80; },
+                                    RejectReason::kPitchOutOfRange, SampleVerdict::kRejectedInput},
+                      BadSampleCase{"roll_minus_90",
+                                    [](SampleMsg& m, const SampleMsg&) {
+                                      m.has_roll = true;
+                                      m.roll_deg = -90;
+                                    },
+                                    RejectReason::kRollOutOfRange, SampleVerdict::kRejectedInput},
+                      BadSampleCase{"negative_speed",
+                                    [](SampleMsg& m, const SampleMsg&) {
+                                      m.has_speed = true;
+                                      m.speed_mps = -1;
+                                    },
+                                    RejectReason::kBadSpeed, SampleVerdict::kRejectedInput},
+                      BadSampleCase{"nan_time", [](SampleMsg& m, const SampleMsg&) { m.t_s = NAN; },
+                                    RejectReason::kNonFiniteTime, SampleVerdict::kRejectedInput},
+                      BadSampleCase{"time_backwards",
+                                    [](SampleMsg& m, const SampleMsg& p) { m.t_s = p.t_s - 0.5; },
+                                    RejectReason::kTimeNotIncreasing, SampleVerdict::kRejectedTime},
+                      BadSampleCase{"time_repeated", [](SampleMsg& m, const SampleMsg& p) { m.t_s = p.t_s; },
+                                    RejectReason::kTimeNotIncreasing, SampleVerdict::kRejectedTime},
+                      BadSampleCase{"duplicate_seq", [](SampleMsg& m, const SampleMsg& p) { m = p; },
+                                    RejectReason::kDuplicateSeq, SampleVerdict::kRejectedTime},
+                      BadSampleCase{"seq_backwards",
+                                    [](SampleMsg& m, const SampleMsg& p) {
+                                      m.seq = p.seq - 2;
+                                      m.t_s = p.t_s + 0.001;
+                                    },
+                                    RejectReason::kDuplicateSeq, SampleVerdict::kRejectedTime}),
     [](const ::testing::TestParamInfo<BadSampleCase>& i) { return std::string(i.param.name); });
 
 TEST(InputPolicy, AngleBoundsAreConfigurable) {
@@ -276,8 +278,13 @@ INSTANTIATE_TEST_SUITE_P(
         RefusalCase{"t0_inf", [](ControlMsg& o) { o.t0_s = INFINITY; }, OpenRefusal::kBadStartTime},
         RefusalCase{"hint_segment", [](ControlMsg& o) { o.hint->segment = 1u << 30; },
                     OpenRefusal::kBadPositionHint},
-        RefusalCase{"hint_sigma", [](ControlMsg& o) { o.hint->sigma_s_m = 0; }, OpenRefusal::kBadPositionHint},
-        RefusalCase{"route_segment", [](ControlMsg& o) { o.route = {0, 1u << 30}; }, OpenRefusal::kBadRouteHint},
+        RefusalCase{"hint_sigma", [](ControlMsg& o) { o.hint->sigma_s_m = 0; },
+                    OpenRefusal::kBadPositionHint},
+        RefusalCase{"route_segment",
+                    [](ControlMsg& o) {
+                      o.route = {0, 1u << 30};
+                    },
+                    OpenRefusal::kBadRouteHint},
         RefusalCase{"long_profile", [](ControlMsg& o) { o.sensor_profile = std::string(40, 'p'); },
                     OpenRefusal::kOutOfBounds}),
     [](const ::testing::TestParamInfo<RefusalCase>& i) { return std::string(i.param.name); });
@@ -306,12 +313,13 @@ SessionManagerOptions one_worker() {
 TEST(ReopenPolicy, IdenticalIsIdempotentConflictingIsRefusedAndTheSessionGoesOn) {
   Sinks k;
   ServerMetrics metrics;
-  SessionManager mgr(test_map(), SensorCatalog::builtin(), one_worker(),
-                     [&](const EstimateMsg& e) {
-                       std::lock_guard l(k.mu);
-                       k.out.push_back(e);
-                     },
-                     &metrics);
+  SessionManager mgr(
+      test_map(), SensorCatalog::builtin(), one_worker(),
+      [&](const EstimateMsg& e) {
+        std::lock_guard l(k.mu);
+        k.out.push_back(e);
+      },
+      &metrics);
   const auto s = clean_samples("twice", 60);
   const ControlMsg o = open_for("twice");
   mgr.submit(o);
@@ -344,7 +352,7 @@ TEST(ReopenPolicy, ExplicitOpenReplacesAnImplicitSessionAndReopenAfterCloseWorks
     k.out.push_back(e);
   });
   const auto s = clean_samples("implicit", 5);
-  mgr.submit(s[0]);           // opens implicitly with the defaults
+  mgr.submit(s[0]);                  // opens implicitly with the defaults
   mgr.submit(open_for("implicit"));  // the vehicle's own parameters win
   ControlMsg close;
   close.vehicle_id = "implicit";
@@ -361,12 +369,13 @@ TEST(ReopenPolicy, ExplicitOpenReplacesAnImplicitSessionAndReopenAfterCloseWorks
 TEST(BadInputMetrics, RefusedOpensAndRejectionsAreCountedPerReasonAndLogLinesAreRateLimited) {
   Sinks k;
   ServerMetrics metrics;
-  SessionManager mgr(test_map(), SensorCatalog::builtin(), one_worker(),
-                     [&](const EstimateMsg& e) {
-                       std::lock_guard l(k.mu);
-                       k.out.push_back(e);
-                     },
-                     &metrics);
+  SessionManager mgr(
+      test_map(), SensorCatalog::builtin(), one_worker(),
+      [&](const EstimateMsg& e) {
+        std::lock_guard l(k.mu);
+        k.out.push_back(e);
+      },
+      &metrics);
   mgr.set_notice_sink([&](const std::string& line) {
     std::lock_guard l(k.mu);
     k.notices.push_back(line);
@@ -409,7 +418,8 @@ TEST(BadInputMetrics, RefusedOpensAndRejectionsAreCountedPerReasonAndLogLinesAre
   EXPECT_EQ(id_lines, 1u);
   const std::string text = format_prometheus(m);
   EXPECT_NE(text.find("terraloc_samples_rejected_total{reason=\"non_finite_pitch\"} 50"), std::string::npos);
-  EXPECT_NE(text.find("terraloc_opens_refused_total{reason=\"unknown_sensor_profile\"} 1"), std::string::npos);
+  EXPECT_NE(text.find("terraloc_opens_refused_total{reason=\"unknown_sensor_profile\"} 1"),
+            std::string::npos);
   EXPECT_NE(text.find("terraloc_commands_refused_total{reason=\"unknown_vehicle\"} 1"), std::string::npos);
 }
 

@@ -88,7 +88,8 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
 }
 
 TEST(ServerConfig, InputPolicyKeysAreReadAndChecked) {
-  const auto ok = write_temp(R"({"input": {"max_abs_pitch_deg": 20, "max_gap_s": 60, "rate_limit_factor": 0}})");
+  const auto ok =
+      write_temp(R"({"input": {"max_abs_pitch_deg": 20, "max_gap_s": 60, "rate_limit_factor": 0}})");
   auto c = load_server_config(ok, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_DOUBLE_EQ(c->sessions.defaults.input.max_abs_pitch_deg, 20.0);

@@ -40,8 +40,8 @@ struct Connection::Impl {
       if (it == vehicles.end()) continue;  // another process's vehicle
       VehicleClient::State& s = *it->second;
       std::function<void(const PositionFix&)> cb;
-      PositionFix f{e.t_s,         e.seq, e.verdict, e.segment, e.s_m,     e.sigma_s_m, e.v_mps,
-                    e.sigma_v_mps, e.x_m, e.y_m,     e.lat_deg, e.lon_deg, e.status,    e.nis, e.reason};
+      PositionFix f{e.t_s, e.seq, e.verdict, e.segment, e.s_m,    e.sigma_s_m, e.v_mps, e.sigma_v_mps,
+                    e.x_m, e.y_m, e.lat_deg, e.lon_deg, e.status, e.nis,       e.reason};
       {
         std::lock_guard l(s.mu);
         if (e.kind == EstimateKind::kOpened) s.acks++;
@@ -158,7 +158,8 @@ bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds time
     m.hint = service::PositionHint{spec.start->segment, spec.start->s_m, spec.start->sigma_s_m,
                                    spec.start->v_mps, spec.start->sigma_v_mps};
   m.route = spec.route;
-  if (!service::fits_bounds(m)) return failed("profile name (<= 32 characters) or route hint (<= 64) out of bounds");
+  if (!service::fits_bounds(m))
+    return failed("profile name (<= 32 characters) or route hint (<= 64) out of bounds");
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   std::unique_lock lock(state_->mu);
   const int acks0 = state_->acks, refusals0 = state_->refusals;
@@ -172,7 +173,9 @@ bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds time
     state_->cv.wait_until(lock, step, [&] { return state_->acks > acks0 || state_->refusals > refusals0; });
     if (state_->refusals > refusals0)
       return failed("server refused the session: " + open_refusal_name(state_->refusal_code) +
-                    (state_->refusal_code == service::wire_code(service::OpenRefusal::kAlreadyOpen) ? " (another open session has this id; close() it first)" : ""));
+                    (state_->refusal_code == service::wire_code(service::OpenRefusal::kAlreadyOpen)
+                         ? " (another open session has this id; close() it first)"
+                         : ""));
     if (state_->acks > acks0) {
       open_ = true;
       next_seq_ = 0;
