@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -93,6 +94,9 @@ struct SampleMsg {
   bool has_speed = false;
   double roll_rate_dps = 0.0, pitch_rate_dps = 0.0, yaw_rate_dps = 0.0;
   bool has_rates = false;
+  /// When the server queued it (SessionManager::submit; not on the wire). The
+  /// rate limit counts arrivals, so a backlog after a worker stall is no burst.
+  std::chrono::steady_clock::time_point received{};
 };
 
 enum class ControlKind : std::uint8_t { kOpen = 0, kClose = 1 };

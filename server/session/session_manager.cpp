@@ -97,6 +97,7 @@ bool SessionManager::enqueue(const std::string& id, Item item) {
 
 bool SessionManager::submit(SampleMsg m) {
   const std::string id = m.vehicle_id;
+  m.received = Clock::now();
   return enqueue(id, Item(std::move(m)));
 }
 

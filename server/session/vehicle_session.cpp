@@ -286,7 +286,8 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
     return out;
   };
   // Order: flooding first (costs nothing to refuse), then sequence, then values.
-  if (!take_token(now)) return reject(RejectReason::kRateExceeded);
+  if (!take_token(m.received == Clock::time_point{} ? now : m.received))
+    return reject(RejectReason::kRateExceeded);
   if (has_seq_ && m.seq <= last_seq_) return reject(RejectReason::kDuplicateSeq);
   has_seq_ = true;
   last_seq_ = m.seq;

@@ -112,7 +112,8 @@ class VehicleSession {
                                                       const SessionDefaults& defaults, const ControlMsg& open,
                                                       OpenRefusal* refusal = nullptr);
 
-  /// Validates and tracks one sample at wall time `now`; returns its answer
+  /// Validates and tracks one sample at wall time `now` (the rate limit uses
+  /// `m.received` when set); returns its answer
   /// (`reason` = the rejection's wire code, 0 if not rejected).
   EstimateMsg on_sample(const SampleMsg& m, Clock::time_point now);
 

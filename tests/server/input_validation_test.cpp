@@ -230,6 +230,22 @@ TEST(InputPolicy, BurstAboveTheDeclaredRateIsCutByTheTokenBucket) {
   EXPECT_EQ(sess->counters().rejected[static_cast<std::size_t>(RejectReason::kRateExceeded)], 300u);
 }
 
+TEST(InputPolicy, ABacklogThatArrivedAtTheDeclaredRateIsNoBurst) {
+  // 2000 samples received at 100 Hz (20 s) but processed at one instant, as
+  // after a worker stall: the limit counts arrivals, so none is rejected.
+  auto sess = open_session(open_for("v"));
+  SampleMsg m = clean_samples("v", 1)[0];
+  const auto t0 = Clock::now();
+  for (int i = 0; i < 2000; ++i) {
+    m.received = t0 + std::chrono::milliseconds(10 * i);
+    ASSERT_NE(sess->on_sample(m, t0 + std::chrono::seconds(30)).reason,
+              wire_code(RejectReason::kRateExceeded))
+        << i;
+    m.seq++;
+    m.t_s += 0.01;
+  }
+}
+
 TEST(InputPolicy, RateLimitFactorZeroTurnsTheLimitOff) {
   SessionDefaults d;
   d.input.rate_limit_factor = 0;
