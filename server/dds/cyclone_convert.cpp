@@ -126,7 +126,7 @@ EstimateMsg from_idl(const terraloc_PositionEstimate& s) {
 ControlMsg from_idl(const terraloc_SessionControl& s) {
   ControlMsg m;
   m.vehicle_id = from_bounded(s.vehicle_id);
-  m.kind = s.kind == 1 ? ControlKind::kClose : ControlKind::kOpen;
+  m.kind = static_cast<ControlKind>(s.kind);
   m.sensor_profile = from_bounded(s.sensor_profile);
   m.gyro_n = s.gyro_n;
   m.gyro_b = s.gyro_b;

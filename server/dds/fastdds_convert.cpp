@@ -103,7 +103,7 @@ EstimateMsg from_idl(const ::terraloc::PositionEstimate& s) {
 ControlMsg from_idl(const ::terraloc::SessionControl& s) {
   ControlMsg m;
   m.vehicle_id = s.vehicle_id().to_string();
-  m.kind = s.kind() == 1 ? ControlKind::kClose : ControlKind::kOpen;
+  m.kind = static_cast<ControlKind>(s.kind());
   m.sensor_profile = s.sensor_profile().to_string();
   m.gyro_n = s.gyro_n();
   m.gyro_b = s.gyro_b();

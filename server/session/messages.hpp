@@ -51,6 +51,7 @@ enum class OpenRefusal : std::size_t {
   kOutOfBounds,     ///< id, profile name or route longer than the IDL allows
   kAlreadyOpen,     ///< the vehicle has an open session with other parameters
   kTrackerOptions,  ///< the derived tracker options are invalid
+  kBadKind,         ///< SessionControl.kind neither 0 (open) nor 1 (close)
   kCount
 };
 inline std::uint8_t wire_code(OpenRefusal r) {
@@ -65,7 +66,7 @@ inline constexpr std::array<std::string_view, static_cast<std::size_t>(OpenRefus
     kOpenRefusalNames = {
         "unknown_sensor_profile", "bad_sensor_parameters", "bad_attitude_mode", "bad_rate",
         "bad_start_time",         "bad_position_hint",     "bad_route_hint",    "out_of_bounds",
-        "already_open",           "tracker_options"};
+        "already_open",           "tracker_options",       "bad_kind"};
 inline std::string_view to_string(RejectReason r) {
   const auto i = static_cast<std::size_t>(r);
   return i < kRejectReasonNames.size() ? kRejectReasonNames[i] : "?";
@@ -99,6 +100,7 @@ struct SampleMsg {
   std::chrono::steady_clock::time_point received{};
 };
 
+/// Other values arrive from the wire as they are and are refused (OpenRefusal::kBadKind).
 enum class ControlKind : std::uint8_t { kOpen = 0, kClose = 1 };
 
 /// Known start of a session: where the vehicle is, and how sure.

@@ -288,6 +288,11 @@ void SessionManager::handle(Shard& s, ControlMsg& m) {
     close_session(s, m.vehicle_id, EstimateKind::kClosed);
     return;
   }
+  if (m.kind != ControlKind::kOpen) {
+    refuse_open(s, m, OpenRefusal::kBadKind,
+                "kind " + std::to_string(static_cast<int>(m.kind)) + " is neither 0 (open) nor 1 (close)");
+    return;
+  }
   // Re-open policy: the same parameters again (a retried open) keep the
   // running session; other parameters are refused while it is open, unless
   // the session was only opened implicitly by a sample.

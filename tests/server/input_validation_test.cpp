@@ -361,6 +361,22 @@ TEST(ReopenPolicy, IdenticalIsIdempotentConflictingIsRefusedAndTheSessionGoesOn)
   EXPECT_EQ(mgr.summary().sessions_opened, 1u);
 }
 
+TEST(BadControl, UnknownKindIsRefusedAndOpensNothing) {
+  Sinks k;
+  SessionManager mgr(test_map(), SensorCatalog::builtin(), one_worker(), [&](const EstimateMsg& e) {
+    std::lock_guard l(k.mu);
+    k.out.push_back(e);
+  });
+  ControlMsg o = open_for("kind7");
+  o.kind = static_cast<ControlKind>(7);
+  mgr.submit(o);
+  mgr.drain_and_stop();
+  const auto refused = k.of("kind7", EstimateKind::kRefused);
+  ASSERT_EQ(refused.size(), 1u);
+  EXPECT_EQ(refused[0].reason, wire_code(OpenRefusal::kBadKind));
+  EXPECT_TRUE(k.of("kind7", EstimateKind::kOpened).empty());
+}
+
 TEST(ReopenPolicy, ExplicitOpenReplacesAnImplicitSessionAndReopenAfterCloseWorks) {
   Sinks k;
   SessionManager mgr(test_map(), SensorCatalog::builtin(), one_worker(), [&](const EstimateMsg& e) {
