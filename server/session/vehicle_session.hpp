@@ -93,7 +93,7 @@ struct SessionInfo {
   double x_m = 0.0, y_m = 0.0;
   SessionCounters counters;
   std::uint8_t last_reject_reason = 0;  ///< wire code of the last rejection (0: none yet)
-  double last_sample_t_s = 0.0;         ///< sensor time of the last sample (NaN: none yet)
+  double last_sample_t_s = 0.0;         ///< sensor time of the last tracked sample (NaN: none yet)
   double last_latency_s = 0.0;          ///< processing time of the last sample
   double idle_s = 0.0;                  ///< wall time since the last message
   double estimate_rate_hz = 0.0;        ///< 0: every sample answered
