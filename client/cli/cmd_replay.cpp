@@ -92,12 +92,13 @@ void run_replay(const ReplayArgs& a) {
   if (!conn) fail(why);
   client::VehicleClient vc(*conn, a.vehicle);
   if (!vc.open(spec, std::chrono::seconds(10), &why)) fail("open: " + why);
-  std::puts("t_s,seq,verdict,segment,s_m,sigma_s_m,v_mps,x_m,y_m,lat_deg,lon_deg,status,nis");
+  std::puts("t_s,seq,verdict,segment,s_m,sigma_s_m,v_mps,x_m,y_m,lat_deg,lon_deg,status,nis,reason");
   auto print = [](const std::vector<client::PositionFix>& fixes) {
     for (const auto& f : fixes)
-      std::printf("%.3f,%llu,%u,%u,%.3f,%.3f,%.3f,%.2f,%.2f,%.7f,%.7f,%u,%.3f\n", f.t_s,
+      std::printf("%.3f,%llu,%u,%u,%.3f,%.3f,%.3f,%.2f,%.2f,%.7f,%.7f,%u,%.3f,%s\n", f.t_s,
                   static_cast<unsigned long long>(f.seq), f.verdict, f.segment, f.s_m, f.sigma_s_m, f.v_mps,
-                  f.x_m, f.y_m, f.lat_deg, f.lon_deg, f.status, f.nis);
+                  f.x_m, f.y_m, f.lat_deg, f.lon_deg, f.status, f.nis,
+                  client::reject_reason_name(f.reason).c_str());
   };
   const auto t0 = std::chrono::steady_clock::now();
   for (const auto& r : log) {
