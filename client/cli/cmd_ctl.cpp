@@ -135,7 +135,7 @@ int cmd_list(const CtlArgs& a) {
   if (a.json) {
     json arr = json::array();
     for (const auto& m : rows) arr.push_back(to_json(m));
-    fmt::print("{}\n", json{{"count", rows.size()}, {"sessions", arr}}.dump(2));
+    fmt::print("{}\n", json{{"count", rows.size()}, {"sessions", arr}}.dump(2, ' ', false, json::error_handler_t::replace));
   } else {
     print_table(rows);
   }
@@ -147,7 +147,7 @@ int cmd_show(const CtlArgs& a) {
     if (m.vehicle_id != a.id) continue;
     const json j = to_json(m);
     if (a.json) {
-      fmt::print("{}\n", j.dump(2));
+      fmt::print("{}\n", j.dump(2, ' ', false, json::error_handler_t::replace));
     } else {
       for (const auto& [k, v] : j.items())
         fmt::print("{:<20} {}\n", k, v.is_string() ? v.get<std::string>() : v.dump());

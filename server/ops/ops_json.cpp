@@ -13,6 +13,10 @@ namespace {
 
 using nlohmann::json;
 
+/// Vehicle ids come from the wire: bytes that are not UTF-8 become U+FFFD
+/// instead of an exception that would fail the whole document.
+std::string text(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
 /// JSON has no NaN/Inf: they become null.
 json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
@@ -59,13 +63,13 @@ std::string session_json(const SessionInfo& s, const std::string& server_id, boo
       t.push_back({{"t_s", p.t_s}, {"measured_deg", number(p.measured_deg)}, {"map_deg", number(p.map_deg)}});
     j["pitch_trace"] = std::move(t);
   }
-  return j.dump();
+  return text(j);
 }
 
 std::string sessions_json(const std::vector<SessionInfo>& all, const std::string& server_id) {
   json a = json::array();
   for (const SessionInfo& s : all) a.push_back(session_object(s, server_id));
-  return json{{"server_id", server_id}, {"count", all.size()}, {"sessions", std::move(a)}}.dump();
+  return text(json{{"server_id", server_id}, {"count", all.size()}, {"sessions", std::move(a)}});
 }
 
 std::string map_json(const AttitudeMap& map) {

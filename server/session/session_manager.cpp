@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <sstream>
 
@@ -18,6 +19,22 @@ void add(SessionCounters& into, const SessionCounters& c) {
   into.gaps_reinitialized += c.gaps_reinitialized;
 }
 
+/// A log line with text from the wire (ids, profile names): bytes outside
+/// printable ASCII as \xNN, so a vehicle cannot forge or break lines.
+std::string printable(const std::string& id) {
+  std::string out;
+  for (unsigned char c : id) {
+    if (c >= 0x20 && c < 0x7f && c != '\\') {
+      out += static_cast<char>(c);
+    } else {
+      char buf[5];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    }
+  }
+  return out;
+}
+
 /// Suffix of a rate-limited log line: how many like it were held back.
 std::string suppressed(std::size_t held) {
   return held == 0 ? std::string() : "; " + std::to_string(held) + " similar lines suppressed since the last";
@@ -31,6 +48,10 @@ EstimateMsg event(const std::string& id, EstimateKind kind) {
 }
 
 }  // namespace
+
+void SessionManager::notice(const std::string& line) const {
+  if (notice_sink_) notice_sink_(printable(line));
+}
 
 bool SessionManagerOptions::IsValid(std::string* why) const {
   auto fail = [&](const char* m) {

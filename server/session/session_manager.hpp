@@ -110,9 +110,7 @@ class SessionManager {
   void refresh_snapshot(Shard& s);
   void close_session(Shard& s, const std::string& id, EstimateKind why);
   void refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, const std::string& why);
-  void notice(const std::string& line) const {
-    if (notice_sink_) notice_sink_(line);
-  }
+  void notice(const std::string& line) const;  ///< escapes what came from the wire
   void expire_idle(Shard& s, Clock::time_point now);
 
   const AttitudeMap* map_;

@@ -413,7 +413,7 @@ TEST(BadInputMetrics, RefusedOpensAndRejectionsAreCountedPerReasonAndLogLinesAre
     k.notices.push_back(line);
   });
   ControlMsg bad = open_for("nogyro");
-  bad.sensor_profile = "NoSuchGyro";
+  bad.sensor_profile = "NoSuch\nGyro\x1b";  // control bytes from the wire must not reach the log raw
   mgr.submit(bad);
   mgr.submit(open_for("nan"));
   auto s = clean_samples("nan", 50);
@@ -448,6 +448,8 @@ TEST(BadInputMetrics, RefusedOpensAndRejectionsAreCountedPerReasonAndLogLinesAre
   EXPECT_EQ(nan_lines, 1u);
   EXPECT_EQ(refused_lines, 1u);
   EXPECT_EQ(id_lines, 1u);
+  for (const auto& l : k.notices)
+    for (unsigned char c : l) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << l;
   const std::string text = format_prometheus(m);
   EXPECT_NE(text.find("terraloc_samples_rejected_total{reason=\"non_finite_pitch\"} 50"), std::string::npos);
   EXPECT_NE(text.find("terraloc_opens_refused_total{reason=\"unknown_sensor_profile\"} 1"),

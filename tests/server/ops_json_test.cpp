@@ -16,6 +16,16 @@ namespace {
 
 using nlohmann::json;
 
+TEST(OpsJson, AVehicleIdThatIsNotUtf8DoesNotBreakTheSessionList) {
+  SessionInfo bad, good;
+  bad.vehicle_id = "v\xff\xfe";
+  good.vehicle_id = "v-2";
+  const json j = json::parse(sessions_json({bad, good}, "srv"));
+  ASSERT_EQ(j["count"], 2);
+  EXPECT_EQ(j["sessions"][0]["vehicle_id"], "v\xef\xbf\xbd\xef\xbf\xbd");  // U+FFFD twice
+  EXPECT_EQ(j["sessions"][1]["vehicle_id"], "v-2");
+}
+
 TEST(OpsJson, UnplacedSessionHasNullPositionAndNoNaN) {
   SessionInfo s;
   s.vehicle_id = "v-1";
@@ -57,17 +67,13 @@ TEST(OpsJson, MapDrawsEachTwoWayRoadOnceWithinItsBounds) {
 
 TEST(ServerConfigHttp, ReadsHttpKeysAndRejectsUnknownOnes) {
   const std::string path = ::testing::TempDir() + "ops_http_config.json";
-  {
-    std::ofstream(path) << R"({"http": {"port": 9100, "enabled": false}, "server_id": "a"})";
-  }
+  { std::ofstream(path) << R"({"http": {"port": 9100, "enabled": false}, "server_id": "a"})"; }
   auto c = load_server_config(path, ServerConfig{});
   ASSERT_TRUE(c) << c.error();
   EXPECT_EQ(c->http.port, 9100);
   EXPECT_FALSE(c->http.enabled);
   EXPECT_EQ(c->server_id, "a");
-  {
-    std::ofstream(path) << R"({"http": {"prot": 1}})";
-  }
+  { std::ofstream(path) << R"({"http": {"prot": 1}})"; }
   auto bad = load_server_config(path, ServerConfig{});
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().find("http.prot"), std::string::npos);
