@@ -87,6 +87,15 @@ std::vector<SessionStatusMsg> read_sessions(const CtlArgs& a) {
 
 std::string status_name(std::uint8_t s) { return s < 4 ? kStatusNames[s] : "?"; }
 
+/// {reason name: count} for the non-zero per-reason counts.
+json rejected_by_reason(const SessionStatusMsg& m) {
+  json o = json::object();
+  for (std::size_t i = 0; i < m.rejected_by_reason.size(); ++i)
+    if (m.rejected_by_reason[i] > 0)
+      o[std::string(reject_reason_name(static_cast<std::uint8_t>(i + 1)))] = m.rejected_by_reason[i];
+  return o;
+}
+
 json to_json(const SessionStatusMsg& m) {
   const bool placed = m.segment != kNoSegmentId;
   return json{{"vehicle_id", m.vehicle_id},
@@ -103,7 +112,13 @@ json to_json(const SessionStatusMsg& m) {
               {"rejected", m.rejected},
               {"last_sample_t_s", m.last_sample_t_s},
               {"estimate_latency_s", m.estimate_latency_s},
-              {"estimate_rate_hz", m.estimate_rate_hz}};
+              {"estimate_rate_hz", m.estimate_rate_hz},
+              {"rejected_by_reason", rejected_by_reason(m)},
+              {"last_reject_reason", m.last_reject_reason == 0
+                                         ? json(nullptr)
+                                         : json(std::string(reject_reason_name(m.last_reject_reason)))},
+              {"gaps_bridged", m.gaps_bridged},
+              {"gaps_reinitialized", m.gaps_reinitialized}};
 }
 
 void print_table(const std::vector<SessionStatusMsg>& rows) {
@@ -125,7 +140,7 @@ int cmd_list(const CtlArgs& a) {
   if (a.json) {
     json arr = json::array();
     for (const auto& m : rows) arr.push_back(to_json(m));
-    fmt::print("{}\n", json{{"count", rows.size()}, {"sessions", arr}}.dump(2));
+    fmt::print("{}\n", json{{"count", rows.size()}, {"sessions", arr}}.dump(2, ' ', false, json::error_handler_t::replace));
   } else {
     print_table(rows);
   }
@@ -137,7 +152,7 @@ int cmd_show(const CtlArgs& a) {
     if (m.vehicle_id != a.id) continue;
     const json j = to_json(m);
     if (a.json) {
-      fmt::print("{}\n", j.dump(2));
+      fmt::print("{}\n", j.dump(2, ' ', false, json::error_handler_t::replace));
     } else {
       for (const auto& [k, v] : j.items())
         fmt::print("{:<20} {}\n", k, v.is_string() ? v.get<std::string>() : v.dump());

@@ -36,6 +36,7 @@ void to_idl(const EstimateMsg& m, ::terraloc::PositionEstimate& o) {
   o.lon_deg(m.lon_deg);
   o.status(m.status);
   o.nis(m.nis);
+  o.reason(m.reason);
 }
 
 void to_idl(const ControlMsg& m, ::terraloc::SessionControl& o) {
@@ -95,13 +96,14 @@ EstimateMsg from_idl(const ::terraloc::PositionEstimate& s) {
   m.lon_deg = s.lon_deg();
   m.status = s.status();
   m.nis = s.nis();
+  m.reason = s.reason();
   return m;
 }
 
 ControlMsg from_idl(const ::terraloc::SessionControl& s) {
   ControlMsg m;
   m.vehicle_id = s.vehicle_id().to_string();
-  m.kind = s.kind() == 1 ? ControlKind::kClose : ControlKind::kOpen;
+  m.kind = static_cast<ControlKind>(s.kind());
   m.sensor_profile = s.sensor_profile().to_string();
   m.gyro_n = s.gyro_n();
   m.gyro_b = s.gyro_b();
@@ -136,6 +138,10 @@ void to_idl(const SessionStatusMsg& m, ::terraloc::SessionStatus& o) {
   o.last_sample_t_s(m.last_sample_t_s);
   o.estimate_latency_s(m.estimate_latency_s);
   o.estimate_rate_hz(m.estimate_rate_hz);
+  o.last_reject_reason(m.last_reject_reason);
+  o.rejected_by_reason(std::vector<uint64_t>(m.rejected_by_reason.begin(), m.rejected_by_reason.end()));
+  o.gaps_bridged(m.gaps_bridged);
+  o.gaps_reinitialized(m.gaps_reinitialized);
 }
 
 void to_idl(const CommandMsg& m, ::terraloc::SessionCommand& o) {
@@ -178,6 +184,10 @@ SessionStatusMsg from_idl(const ::terraloc::SessionStatus& s) {
   m.last_sample_t_s = s.last_sample_t_s();
   m.estimate_latency_s = s.estimate_latency_s();
   m.estimate_rate_hz = s.estimate_rate_hz();
+  m.last_reject_reason = s.last_reject_reason();
+  m.rejected_by_reason.assign(s.rejected_by_reason().begin(), s.rejected_by_reason().end());
+  m.gaps_bridged = s.gaps_bridged();
+  m.gaps_reinitialized = s.gaps_reinitialized();
   return m;
 }
 
@@ -186,7 +196,8 @@ CommandMsg from_idl(const ::terraloc::SessionCommand& s) {
   m.vehicle_id = s.vehicle_id().to_string();
   m.request_id = s.request_id();
   m.kind = static_cast<CommandKind>(s.kind());
-  m.hint = PositionHint{s.hint_segment(), s.hint_s_m(), s.hint_sigma_s_m(), s.hint_v_mps(), s.hint_sigma_v_mps()};
+  m.hint =
+      PositionHint{s.hint_segment(), s.hint_s_m(), s.hint_sigma_s_m(), s.hint_v_mps(), s.hint_sigma_v_mps()};
   m.seed = s.seed();
   m.rate_hz = s.rate_hz();
   return m;

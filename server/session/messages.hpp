@@ -2,10 +2,13 @@
 // produces from and turns into the IDL types of idl/terraloc.idl.
 #pragma once
 
+#include <array>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace terraloc::service {
@@ -14,6 +17,72 @@ inline constexpr std::size_t kMaxVehicleIdLength = 32;    ///< string<32> in the
 inline constexpr std::size_t kMaxProfileNameLength = 32;  ///< string<32> in the IDL
 inline constexpr std::size_t kMaxRouteHint = 64;          ///< sequence<uint32, 64> in the IDL
 inline constexpr std::uint32_t kNoSegmentId = 0xFFFFFFFFu;
+
+/// Why a sample was not given to the tracker (or the tracker refused it).
+/// On the wire (PositionEstimate.reason, SessionStatus) the code is index + 1;
+/// 0 means "not rejected". Append only: the codes are part of the wire format.
+enum class RejectReason : std::size_t {
+  kNonFinitePitch,
+  kNonFiniteRoll,
+  kBadSpeed,  ///< speed NaN/Inf or negative (when has_speed)
+  kNonFiniteTime,
+  kTimeNotIncreasing,  ///< t_s <= the last tracked sample's (backwards or repeated)
+  kTrackerInput,       ///< the tracker's kRejectedInput
+  kPitchOutOfRange,    ///< |pitch| > InputPolicy::max_abs_pitch_deg
+  kRollOutOfRange,     ///< |roll| > InputPolicy::max_abs_roll_deg
+  kDuplicateSeq,       ///< seq <= the previous sample's seq
+  kRateExceeded,       ///< arrivals above rate_limit_factor x the declared rate_hz
+  kCount
+};
+/// The wire code of `r` (index + 1; 0 = none).
+inline std::uint8_t wire_code(RejectReason r) {
+  return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1);
+}
+
+/// Why an open message was refused (PositionEstimate kind 4, `reason` = index + 1).
+enum class OpenRefusal : std::size_t {
+  kUnknownSensorProfile,
+  kBadSensorParameters,  ///< gyro N/B/Tc invalid
+  kBadAttitudeMode,
+  kBadRate,       ///< rate_hz not finite or <= 0
+  kBadStartTime,  ///< t0_s not finite
+  kBadPositionHint,
+  kBadRouteHint,
+  kOutOfBounds,     ///< id, profile name or route longer than the IDL allows
+  kAlreadyOpen,     ///< the vehicle has an open session with other parameters
+  kTrackerOptions,  ///< the derived tracker options are invalid
+  kBadKind,         ///< SessionControl.kind neither 0 (open) nor 1 (close)
+  kCount
+};
+inline std::uint8_t wire_code(OpenRefusal r) {
+  return static_cast<std::uint8_t>(static_cast<std::size_t>(r) + 1);
+}
+
+inline constexpr std::array<std::string_view, static_cast<std::size_t>(RejectReason::kCount)>
+    kRejectReasonNames = {"non_finite_pitch",    "non_finite_roll", "bad_speed",          "non_finite_time",
+                          "time_not_increasing", "tracker_input",   "pitch_out_of_range", "roll_out_of_range",
+                          "duplicate_seq",       "rate_exceeded"};
+inline constexpr std::array<std::string_view, static_cast<std::size_t>(OpenRefusal::kCount)>
+    kOpenRefusalNames = {
+        "unknown_sensor_profile", "bad_sensor_parameters", "bad_attitude_mode", "bad_rate",
+        "bad_start_time",         "bad_position_hint",     "bad_route_hint",    "out_of_bounds",
+        "already_open",           "tracker_options",       "bad_kind"};
+inline std::string_view to_string(RejectReason r) {
+  const auto i = static_cast<std::size_t>(r);
+  return i < kRejectReasonNames.size() ? kRejectReasonNames[i] : "?";
+}
+inline std::string_view to_string(OpenRefusal r) {
+  const auto i = static_cast<std::size_t>(r);
+  return i < kOpenRefusalNames.size() ? kOpenRefusalNames[i] : "?";
+}
+/// Name of a RejectReason wire code ("" for 0, "?" for an unknown code).
+inline std::string_view reject_reason_name(std::uint8_t code) {
+  return code == 0 ? std::string_view{} : to_string(static_cast<RejectReason>(code - 1));
+}
+/// Name of an OpenRefusal wire code ("" for 0, "?" for an unknown code).
+inline std::string_view open_refusal_name(std::uint8_t code) {
+  return code == 0 ? std::string_view{} : to_string(static_cast<OpenRefusal>(code - 1));
+}
 
 /// One attitude sample of one vehicle (topic terraloc/attitude).
 struct SampleMsg {
@@ -26,8 +95,12 @@ struct SampleMsg {
   bool has_speed = false;
   double roll_rate_dps = 0.0, pitch_rate_dps = 0.0, yaw_rate_dps = 0.0;
   bool has_rates = false;
+  /// When the server queued it (SessionManager::submit; not on the wire). The
+  /// rate limit counts arrivals, so a backlog after a worker stall is no burst.
+  std::chrono::steady_clock::time_point received{};
 };
 
+/// Other values arrive from the wire as they are and are refused (OpenRefusal::kBadKind).
 enum class ControlKind : std::uint8_t { kOpen = 0, kClose = 1 };
 
 /// Known start of a session: where the vehicle is, and how sure.
@@ -66,6 +139,8 @@ struct EstimateMsg {
   double x_m = 0.0, y_m = 0.0, lat_deg = 0.0, lon_deg = 0.0;
   std::uint8_t status = 0;  ///< TrackStatus: 0 initializing, 1 tracking, 2 uncertain, 3 lost
   double nis = 0.0;
+  /// kAnswer: RejectReason wire code (0: not rejected); kRefused: OpenRefusal wire code.
+  std::uint8_t reason = 0;
 };
 
 /// An operator command for one session (topic terraloc_command).
@@ -75,9 +150,9 @@ struct CommandMsg {
   std::uint64_t request_id = 0;  ///< echoed in the acknowledgement
   std::string vehicle_id;
   CommandKind kind = CommandKind::kReset;
-  PositionHint hint;             ///< kReset
-  std::uint64_t seed = 1;        ///< kReinitialize
-  double rate_hz = 0.0;          ///< kSetEstimateRate (0: every sample)
+  PositionHint hint;       ///< kReset
+  std::uint64_t seed = 1;  ///< kReinitialize
+  double rate_hz = 0.0;    ///< kSetEstimateRate (0: every sample)
 };
 
 /// The server's reply to one CommandMsg (topic terraloc_command_ack).
@@ -98,7 +173,13 @@ struct SessionStatusMsg {
   double s_m = 0.0, sigma_s_m = 0.0, v_mps = 0.0, x_m = 0.0, y_m = 0.0;
   std::uint64_t samples = 0, accepted = 0, gated = 0, rejected = 0;
   double last_sample_t_s = 0.0, estimate_latency_s = 0.0, estimate_rate_hz = 0.0;
+  std::uint8_t last_reject_reason = 0;            ///< RejectReason wire code (0: none)
+  std::vector<std::uint64_t> rejected_by_reason;  ///< [code - 1] = count; at most kMaxReasonCodes
+  std::uint64_t gaps_bridged = 0, gaps_reinitialized = 0;
 };
+inline constexpr std::size_t kMaxReasonCodes = 16;  ///< sequence<uint64, 16> in the IDL
+static_assert(static_cast<std::size_t>(RejectReason::kCount) <= kMaxReasonCodes,
+              "SessionStatus.rejected_by_reason holds one count per reason");
 inline constexpr std::size_t kMaxServerIdLength = 64;  ///< string<64> in the IDL
 
 /// One server's heartbeat in a hot-standby group (topic terraloc_server_heartbeat).
@@ -125,13 +206,15 @@ inline bool fits_bounds(const EstimateMsg& m) {
 
 inline bool fits_bounds(const SessionStatusMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength &&
-         m.server_id.size() <= kMaxServerIdLength && m.sensor_profile.size() <= kMaxProfileNameLength;
+         m.server_id.size() <= kMaxServerIdLength && m.sensor_profile.size() <= kMaxProfileNameLength &&
+         m.rejected_by_reason.size() <= kMaxReasonCodes;
 }
 inline bool fits_bounds(const CommandMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
 }
 inline bool fits_bounds(const CommandAck& m) {
-  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength && m.error.size() <= kMaxErrorLength;
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength &&
+         m.error.size() <= kMaxErrorLength;
 }
 
 inline bool fits_bounds(const HeartbeatMsg& m) {
