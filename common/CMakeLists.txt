@@ -11,6 +11,7 @@ add_library(terraloc_common STATIC
   map/synth_network.cpp
   map/survey_import.cpp
   map/map_store.cpp
+  map/map_regions.cpp
   track/particle_localizer.cpp
   track/terrain_tracker.cpp
   track/drive_sim.cpp

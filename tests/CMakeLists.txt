@@ -9,6 +9,7 @@ add_executable(terraloc_common_tests
   common/gyro_log_test.cpp
   common/map_lookup_test.cpp
   common/map_store_test.cpp
+  common/map_regions_test.cpp
   common/map_synth_test.cpp
   common/map_survey_test.cpp
   common/study_stats_test.cpp
