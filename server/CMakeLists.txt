@@ -6,9 +6,10 @@ add_library(terraloc_session STATIC
   session/vehicle_session.cpp
   session/session_manager.cpp
   session/metrics.cpp
+  session/region_ownership.cpp
 )
 target_include_directories(terraloc_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(terraloc_session PUBLIC terraloc::common Threads::Threads)
+target_link_libraries(terraloc_session PUBLIC terraloc::common Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
 
 # DDS transports (both vendors behind one interface). Position-independent:
 # the shared client library links it too.

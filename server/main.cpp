@@ -5,14 +5,19 @@
 #include <systemd/sd-daemon.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
+#include <cmath>
 #include <ctime>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <unistd.h>
 
 #include "dds/transport.hpp"
+#include "map/map_regions.hpp"
 #include "map/map_store.hpp"
 #include "ops/ops_http.hpp"
 #include "ops/ops_json.hpp"
@@ -26,6 +31,8 @@ using namespace terraloc::service;
 
 struct Args {
   std::string map, dds, config, http_address, server_id;
+  int regions = -1;
+  std::vector<std::uint32_t> own, backup;
   int domain = -1;
   int workers = -1;
   double inactivity_timeout_s = -1;
@@ -62,6 +69,9 @@ int run(const Args& a, const sigset_t& signals) {
   if (a.no_http) cfg.http.enabled = false;
   if (!a.http_address.empty()) cfg.http.address = a.http_address;
   if (!a.server_id.empty()) cfg.server_id = a.server_id;
+  if (a.regions >= 0) cfg.shard.regions = static_cast<std::uint32_t>(a.regions);
+  if (!a.own.empty()) cfg.shard.own = a.own;
+  if (!a.backup.empty()) cfg.shard.backup = a.backup;
   if (cfg.server_id.empty()) {
     char host[128] = {};
     gethostname(host, sizeof host - 1);
@@ -81,6 +91,29 @@ int run(const Args& a, const sigset_t& signals) {
   }
   spdlog::info("map {}: {} segments, {:.1f} km", cfg.map, map->segment_count(),
                map->total_length_m() / 1000.0);
+  std::optional<MapRegions> regions;
+  if (cfg.shard.sharded()) {
+    auto r = MapRegions::split(*map, cfg.shard.regions);
+    if (!r) {
+      spdlog::critical("shard: {}", r.error());
+      return 2;
+    }
+    regions = std::move(r).value();
+    cfg.transport.regions = cfg.shard.regions;
+    cfg.transport.subscribe_regions = cfg.shard.own;
+    std::string own;
+    for (std::uint32_t x : cfg.shard.own) own += (own.empty() ? "" : ",") + std::to_string(x);
+    std::string backup;
+    for (std::uint32_t x : cfg.shard.backup) backup += (backup.empty() ? "" : ",") + std::to_string(x);
+    spdlog::info("sharded: {} regions, serving [{}] (segments {}), backup for [{}], takeover after {} s",
+                 cfg.shard.regions, own,
+                 [&] {
+                   std::size_t n = 0;
+                   for (std::uint32_t x : cfg.shard.own) n += regions->segments_in(x);
+                   return n;
+                 }(),
+                 backup, cfg.shard.takeover_s);
+  }
   if (a.check_config) {
     std::printf("configuration ok: %s; map %s (%zu segments, %.1f km); dds %s domain %u; http %s\n",
                 a.config.empty() ? "defaults" : a.config.c_str(), cfg.map.c_str(), map->segment_count(),
@@ -108,8 +141,48 @@ int run(const Args& a, const sigset_t& signals) {
                    e.kind == EstimateKind::kOpened     ? "opened"
                    : e.kind == EstimateKind::kClosed   ? "closed"
                    : e.kind == EstimateKind::kTimedOut ? "timed out"
+                   : e.kind == EstimateKind::kHandedOver ? "handed over to region " + std::to_string(e.region)
                                                        : "open refused");
   }, &metrics);
+  // Sharding: ownership from heartbeats, hand-overs, forwarding, takeover hints.
+  std::unique_ptr<RegionOwnership> ownership;
+  std::mutex peer_status_mu;
+  std::map<std::string, SessionStatusMsg> peer_status;  // last status other servers published per vehicle
+  if (regions) {
+    ownership = std::make_unique<RegionOwnership>(cfg.shard, cfg.server_id, started);
+    ShardContext ctx;
+    ctx.regions = &*regions;
+    ctx.ownership = ownership.get();
+    ctx.server_id = cfg.server_id;
+    ctx.hold_s = cfg.shard.hold_s;
+    ctx.handover_sink = [&](const HandOverMsg& h) {
+      const bool ok = transport->publish(h);
+      if (!ok) metrics.count_write_failure();
+      return ok;
+    };
+    ctx.forward_sink = [&](std::uint32_t region, const SampleMsg& m) {
+      if (!transport->publish_to(region, m)) metrics.count_write_failure();
+    };
+    ctx.resume_hint = [&](const std::string& id) -> std::optional<ResumeHint> {
+      std::lock_guard l(peer_status_mu);
+      auto it = peer_status.find(id);
+      if (it == peer_status.end() || it->second.segment >= map->segment_count() ||
+          !std::isfinite(it->second.last_sample_t_s))
+        return std::nullopt;
+      const SessionStatusMsg& st = it->second;
+      ResumeHint r;
+      r.hint.segment = st.segment;
+      r.hint.s_m = std::clamp(st.s_m, 0.0, map->segment(st.segment).length_m);
+      r.hint.sigma_s_m = std::max(st.sigma_s_m, 5.0);
+      r.hint.v_mps = std::max(st.v_mps, 0.0);
+      r.hint.sigma_v_mps = 3.0;
+      r.t_s = st.last_sample_t_s;
+      spdlog::info("vehicle {}: resuming from {}'s last status (segment {}, s {:.1f} m)", id, st.server_id,
+                   st.segment, st.s_m);
+      return r;
+    };
+    manager.enable_sharding(std::move(ctx));
+  }
   std::atomic<bool> accepting{true};
   transport->set_sample_handler([&](std::vector<SampleMsg>& batch) {
     if (!accepting) return;
@@ -129,6 +202,27 @@ int run(const Args& a, const sigset_t& signals) {
     if (!accepting) return;
     for (auto& m : batch) manager.submit(std::move(m));
   });
+  if (ownership) {
+    transport->set_handover_handler([&](std::vector<HandOverMsg>& batch) {
+      if (!accepting) return;
+      for (auto& m : batch) manager.submit(std::move(m));
+    });
+    transport->set_heartbeat_handler([&](std::vector<HeartbeatMsg>& batch) {
+      const auto now = std::chrono::steady_clock::now();
+      for (const auto& m : batch) ownership->heard(m, now);
+    });
+    transport->set_status_handler([&](std::vector<SessionStatusMsg>& batch) {
+      std::lock_guard l(peer_status_mu);
+      for (auto& m : batch) {
+        if (m.server_id == cfg.server_id) continue;
+        auto it = peer_status.find(m.vehicle_id);
+        if (m.open)
+          peer_status[m.vehicle_id] = std::move(m);
+        else if (it != peer_status.end() && it->second.server_id == m.server_id)
+          peer_status.erase(it);
+      }
+    });
+  }
   if (!transport->start(&why)) {
     spdlog::critical("cannot start DDS transport: {}", why);
     return 3;
@@ -227,9 +321,14 @@ int run(const Args& a, const sigset_t& signals) {
       }
     last_status = std::move(now);
   };
-  const timespec tick{1, 0};
+  // Sharded: heartbeat and takeover checks every 250 ms, every session's
+  // status every second (a takeover resumes from it).
+  const timespec tick = ownership ? timespec{0, 250000000} : timespec{1, 0};
+  const double full_period = ownership ? 1.0 : 5.0;
   double next_log = cfg.status_interval_s > 0 ? cfg.status_interval_s : 1e300;
-  double next_full = 5.0;
+  double next_full = full_period, next_status = 1.0;
+  std::uint64_t beat = 0;
+  if (ownership && !transport->publish(ownership->heartbeat(beat++))) metrics.count_write_failure();
   for (;;) {
     const int sig = sigtimedwait(&signals, nullptr, &tick);
     if (sig == SIGINT || sig == SIGTERM) {
@@ -237,8 +336,22 @@ int run(const Args& a, const sigset_t& signals) {
       break;
     }
     const double t = uptime();
+    if (ownership) {
+      const std::vector<std::uint32_t> adopted = ownership->take_over(std::chrono::steady_clock::now());
+      if (!adopted.empty()) {
+        std::string list;
+        for (std::uint32_t r : adopted) list += (list.empty() ? "" : ",") + std::to_string(r);
+        if (transport->add_regions(adopted, &why))
+          spdlog::warn("takeover: no live server serves region(s) [{}]; serving them now", list);
+        else
+          spdlog::error("takeover of region(s) [{}] failed: {}", list, why);
+      }
+      if (!transport->publish(ownership->heartbeat(beat++))) metrics.count_write_failure();
+    }
+    if (t < next_status) continue;
+    next_status = t + 1.0;
     publish_status(t >= next_full);
-    if (t >= next_full) next_full = t + 5.0;
+    if (t >= next_full) next_full = t + full_period;
     if (t >= next_log) {
       spdlog::info("status: {}", manager.summary().BriefReport());
       next_log = t + cfg.status_interval_s;
@@ -287,6 +400,9 @@ int main(int argc, char** argv) {
   app.add_option("--http-address", a.http_address, "Operator HTTP bind address (default 127.0.0.1)");
   app.add_flag("--no-http", a.no_http, "Disable the operator HTTP endpoint");
   app.add_option("--server-id", a.server_id, "Server id reported in status and API (default <hostname>-<pid>)");
+  app.add_option("--regions", a.regions, "Shard: split the map into this many regions (0: unsharded; docs/OPERATIONS.md)");
+  app.add_option("--own", a.own, "Shard: regions this server serves from the start (e.g. --own 0 1)");
+  app.add_option("--backup", a.backup, "Shard: regions this server adopts when no live server serves them");
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
   app.add_flag("--check-config", a.check_config,
                "Validate the configuration and load the map, print a summary and exit (0: ok, 2: error)");

@@ -86,6 +86,10 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = "http: " + w;
     return false;
   }
+  if (!shard.IsValid(&w)) {
+    if (why) *why = w;
+    return false;
+  }
   return true;
 }
 
@@ -103,7 +107,16 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     } else {
       j = json::parse(in);
     }
-    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id"});
+    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id", "shard"});
+    if (j.contains("shard")) {
+      const json& h = j["shard"];
+      check_keys(h, "shard", {"regions", "own", "backup", "takeover_s", "hold_s"});
+      get(h, "regions", c.shard.regions);
+      get(h, "own", c.shard.own);
+      get(h, "backup", c.shard.backup);
+      get(h, "takeover_s", c.shard.takeover_s);
+      get(h, "hold_s", c.shard.hold_s);
+    }
     get(j, "map", c.map);
     get(j, "server_id", c.server_id);
     if (j.contains("http")) {
@@ -174,6 +187,12 @@ std::string default_config_json() {
   json j = {{"map", c.map},
             {"status_interval_s", c.status_interval_s},
             {"server_id", c.server_id},
+            {"shard",
+             {{"regions", c.shard.regions},
+              {"own", c.shard.own},
+              {"backup", c.shard.backup},
+              {"takeover_s", c.shard.takeover_s},
+              {"hold_s", c.shard.hold_s}}},
             {"http", {{"enabled", c.http.enabled}, {"address", c.http.address}, {"port", c.http.port}}},
             {"dds",
              {{"vendor", std::string(to_string(c.transport.vendor))},

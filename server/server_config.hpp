@@ -8,6 +8,7 @@
 #include "core/status.hpp"
 #include "dds/transport.hpp"
 #include "ops/ops_http.hpp"
+#include "session/region_ownership.hpp"
 #include "session/session_manager.hpp"
 
 namespace terraloc::service {
@@ -19,6 +20,7 @@ struct ServerConfig {
   double status_interval_s = 10.0;  ///< period of the status log line (0: off)
   OpsHttpOptions http;              ///< operator endpoint (loopback:8642 by default)
   std::string server_id;            ///< reported by the API; empty: "<hostname>-<pid>"
+  ShardOptions shard;               ///< regions served (absent: unsharded)
 
   bool IsValid(std::string* why) const;
 };

@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -16,6 +17,7 @@
 #include "cli/fleet_sim.hpp"
 #include "cli/map_source.hpp"
 #include "cli/sensor_options.hpp"
+#include "map/map_regions.hpp"
 #include "track/tracking_run.hpp"
 
 namespace terraloc::cli {
@@ -35,12 +37,14 @@ struct SimArgs {
   bool unknown_start = false;
   bool json = false;
   double connect_timeout_s = 15.0;
+  std::uint32_t regions = 0;
 };
 
 /// What the receive callback stores for one vehicle.
 struct Inbox {
   std::mutex mu;
   std::vector<client::PositionFix> fixes;
+  std::vector<Clock::time_point> arrived;  ///< receipt time of each fix
 };
 
 const char* status_name(std::uint8_t s) {
@@ -100,6 +104,13 @@ void run_sim(const SimArgs& a) {
   std::string why;
   client::ConnectionOptions co{a.dds, a.domain,
                                std::chrono::milliseconds(static_cast<long>(a.connect_timeout_s * 1000))};
+  co.regions = a.regions;
+  std::optional<MapRegions> regions;
+  if (a.regions > 0) {
+    auto r = MapRegions::split(map, a.regions);
+    if (!r) fail(r.error());
+    regions = std::move(r).value();
+  }
   auto conn = client::Connection::create(co, &why);
   if (!conn) fail(why);
   std::vector<std::unique_ptr<Inbox>> inbox;
@@ -111,6 +122,7 @@ void run_sim(const SimArgs& a) {
     c->on_fix([box](const client::PositionFix& f) {
       std::lock_guard l(box->mu);
       box->fixes.push_back(f);
+      box->arrived.push_back(Clock::now());
     });
     if (!c->open(v.spec, std::chrono::seconds(10), &why)) fail("open " + v.id + ": " + why);
     clients.push_back(std::move(c));
@@ -138,6 +150,8 @@ void run_sim(const SimArgs& a) {
     clients[i]->wait_for_fixes(fleet[i].readings.size(), std::max(left, std::chrono::milliseconds(0)));
   }
   const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::vector<std::vector<client::HandOverEvent>> handovers;
+  for (auto& c : clients) handovers.push_back(c->handovers());
   for (auto& c : clients) c->close();
 
   std::vector<VehicleScore> scores;
@@ -149,6 +163,8 @@ void run_sim(const SimArgs& a) {
     }
     scores.push_back(score_vehicle(map, fleet[i], fixes, clients[i]->published()));
   }
+  std::vector<std::size_t> clients_published;
+  for (auto& c : clients) clients_published.push_back(c->published());
   clients.clear();
 
   // Per-sensor aggregation (sample-weighted).
@@ -185,6 +201,43 @@ void run_sim(const SimArgs& a) {
            {"max_abs_error_m", s.max_abs_m},
            {"final_abs_error_m", s.final_abs_m},
            {"tracking_fraction", s.scored ? double(s.tracking) / double(s.scored) : 0.0}});
+      nlohmann::json& jv = j["vehicles"].back();
+      // Exactly-once accounting by seq, and the longest wait between two estimates.
+      std::vector<std::uint32_t> times(clients_published[i], 0);
+      double max_gap = 0;
+      {
+        std::lock_guard l(inbox[i]->mu);
+        for (const auto& f : inbox[i]->fixes)
+          if (f.seq < times.size()) times[f.seq]++;
+        for (std::size_t k = 1; k < inbox[i]->arrived.size(); ++k)
+          max_gap = std::max(max_gap,
+                             std::chrono::duration<double>(inbox[i]->arrived[k] - inbox[i]->arrived[k - 1]).count());
+      }
+      std::size_t missing = 0, duplicates = 0;
+      for (std::uint32_t n : times) {
+        missing += n == 0;
+        duplicates += n > 1 ? n - 1 : 0;
+      }
+      jv["missing"] = missing;
+      jv["duplicates"] = duplicates;
+      jv["max_gap_s"] = max_gap;
+      if (regions) {
+        std::size_t crossings = 0;
+        const auto& truth = fleet[i].drive.samples;
+        for (std::size_t k = 1; k < truth.size(); ++k)
+          crossings += regions->region_of(truth[k].segment) != regions->region_of(truth[k - 1].segment);
+        jv["true_region_changes"] = crossings;
+        jv["handovers"] = nlohmann::json::array();
+        for (const client::HandOverEvent& h : handovers[i]) {
+          const bool on_map = h.segment < map.segment_count();
+          jv["handovers"].push_back({{"seq", h.seq},
+                                     {"to_region", h.to_region},
+                                     {"segment", h.segment},
+                                     {"s_m", h.s_m},
+                                     {"segment_region", on_map ? regions->region_of(h.segment) : kNoRegion},
+                                     {"segment_starts_at_border", on_map && regions->starts_at_border(h.segment)}});
+        }
+      }
     }
     for (const auto& [name, g] : per_sensor)
       j["sensors"].push_back({{"sensor", name},
@@ -238,6 +291,9 @@ void register_sim(CLI::App& app) {
   c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")
       ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "No start hint: the server searches the whole map");
+  c->add_option("--regions", a->regions,
+                "Sharded servers: their region count (0: unsharded); the JSON report adds hand-overs")
+      ->capture_default_str();
   c->add_flag("--json", a->json, "JSON report on stdout (no live table)");
   c->callback([a] { run_sim(*a); });
 }

@@ -55,6 +55,7 @@ void to_idl(const EstimateMsg& m, terraloc_PositionEstimate& o) {
   o.lon_deg = m.lon_deg;
   o.status = m.status;
   o.nis = m.nis;
+  o.region = m.region;
 }
 
 void to_idl(const ControlMsg& m, terraloc_SessionControl& o) {
@@ -118,6 +119,7 @@ EstimateMsg from_idl(const terraloc_PositionEstimate& s) {
   m.lon_deg = s.lon_deg;
   m.status = s.status;
   m.nis = s.nis;
+  m.region = s.region;
   return m;
 }
 
@@ -220,6 +222,48 @@ CommandMsg from_idl(const terraloc_SessionCommand& s) {
 
 CommandAck from_idl(const terraloc_CommandAck& s) {
   return CommandAck{s.request_id, from_bounded(s.vehicle_id), s.ok, from_bounded(s.error)};
+}
+
+void to_idl(const HandOverMsg& m, terraloc_SessionHandOver& o) {
+  std::memset(&o, 0, sizeof o);
+  copy_bounded(m.vehicle_id, o.vehicle_id);
+  o.from_region = m.from_region;
+  o.to_region = m.to_region;
+  copy_bounded(m.from_server, o.from_server);
+  o.last_seq = m.last_seq;
+  o.state._length = o.state._maximum = static_cast<uint32_t>(m.state.size());
+  o.state._buffer = const_cast<uint8_t*>(m.state.data());  // borrowed, never freed by us
+  o.state._release = false;
+}
+
+void to_idl(const HeartbeatMsg& m, terraloc_ServerHeartbeat& o) {
+  std::memset(&o, 0, sizeof o);
+  copy_bounded(m.server_id, o.server_id);
+  o.regions = m.regions;
+  o.owned._length = o.owned._maximum = static_cast<uint32_t>(m.owned.size());
+  o.owned._buffer = const_cast<uint32_t*>(m.owned.data());  // borrowed
+  o.owned._release = false;
+  o.beat = m.beat;
+}
+
+HandOverMsg from_idl(const terraloc_SessionHandOver& s) {
+  HandOverMsg m;
+  m.vehicle_id = from_bounded(s.vehicle_id);
+  m.from_region = s.from_region;
+  m.to_region = s.to_region;
+  m.from_server = from_bounded(s.from_server);
+  m.last_seq = s.last_seq;
+  if (s.state._buffer != nullptr) m.state.assign(s.state._buffer, s.state._buffer + s.state._length);
+  return m;
+}
+
+HeartbeatMsg from_idl(const terraloc_ServerHeartbeat& s) {
+  HeartbeatMsg m;
+  m.server_id = from_bounded(s.server_id);
+  m.regions = s.regions;
+  if (s.owned._buffer != nullptr) m.owned.assign(s.owned._buffer, s.owned._buffer + s.owned._length);
+  m.beat = s.beat;
+  return m;
 }
 
 }  // namespace terraloc::service::cyclone

@@ -22,5 +22,10 @@ CommandMsg from_idl(const terraloc_SessionCommand& s);
 CommandAck from_idl(const terraloc_CommandAck& s);
 EstimateMsg from_idl(const terraloc_PositionEstimate& s);
 ControlMsg from_idl(const terraloc_SessionControl& s);
+/// `out.state` / `out.owned` borrow the message's buffers: keep `m` alive while writing.
+void to_idl(const HandOverMsg& m, terraloc_SessionHandOver& out);
+void to_idl(const HeartbeatMsg& m, terraloc_ServerHeartbeat& out);
+HandOverMsg from_idl(const terraloc_SessionHandOver& s);
+HeartbeatMsg from_idl(const terraloc_ServerHeartbeat& s);
 
 }  // namespace terraloc::service::cyclone

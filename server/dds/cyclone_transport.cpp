@@ -4,7 +4,9 @@
 
 #include <dds/dds.h>
 
+#include <algorithm>
 #include <atomic>
+#include <mutex>
 #include <thread>
 
 #include "dds/cyclone_convert.hpp"
@@ -47,31 +49,63 @@ class CycloneTransport final : public Transport {
     if (t_att_ < 0 || t_est_ < 0 || t_ses_ < 0 || t_stat_ < 0 || t_cmd_ < 0 || t_ack_ < 0)
       return fail(why, "dds_create_topic", t_att_ < 0 ? t_att_ : t_est_);
     const bool server = o_.role == TransportRole::kServer;
+    const bool sharded = o_.regions > 0;
+    if (sharded && server) {
+      t_ho_ = dds_create_topic(pp_, &terraloc_SessionHandOver_desc, kHandOverTopic, nullptr, nullptr);
+      t_hb_ = dds_create_topic(pp_, &terraloc_ServerHeartbeat_desc, kHeartbeatTopic, nullptr, nullptr);
+      if (t_ho_ < 0 || t_hb_ < 0) return fail(why, "dds_create_topic", t_ho_ < 0 ? t_ho_ : t_hb_);
+    }
+    ws_ = dds_create_waitset(pp_);
+    guard_ = dds_create_guardcondition(pp_);
+    dds_waitset_attach(ws_, guard_, 0);
     if (server) {
-      r_att_ = make_reader(t_att_, o_.history_depth);
-      r_ses_ = make_reader(t_ses_, o_.control_depth);
-      w_est_ = make_writer(t_est_, o_.history_depth);
+      if (!sharded) {
+        std::lock_guard l(readers_mu_);
+        r_att_.push_back(make_reader(pp_, t_att_, o_.history_depth));
+        r_ses_.push_back(make_reader(pp_, t_ses_, o_.control_depth));
+        if (r_att_[0] < 0 || r_ses_[0] < 0) return fail(why, "create reader", -1);
+      } else {
+        for (std::uint32_t r = 0; r < o_.regions; ++r) {
+          const dds_entity_t pub = partition_publisher(region_partition(r));
+          w_att_.push_back(make_writer(pub, t_att_, o_.history_depth));
+          if (w_att_.back() < 0) return fail(why, "create region writer", w_att_.back());
+        }
+        if (!o_.subscribe_regions.empty() && !add_regions(o_.subscribe_regions, why)) return false;
+        w_ho_ = make_writer(pp_, t_ho_, o_.control_depth);
+        r_ho_ = make_reader(pp_, t_ho_, o_.control_depth);
+        w_hb_ = make_writer(pp_, t_hb_, 1);
+        r_hb_ = make_reader(pp_, t_hb_, 1);
+        r_stat_ = make_durable_reader(t_stat_, 1);  // last position of every session, for takeovers
+        if (w_ho_ < 0 || r_ho_ < 0 || w_hb_ < 0 || r_hb_ < 0 || r_stat_ < 0)
+          return fail(why, "create hand-over/heartbeat reader/writer", -1);
+      }
+      w_est_ = make_writer(pp_, t_est_, o_.history_depth);
       r_cmd_ = make_durable_reader(t_cmd_, o_.control_depth);
       w_ack_ = make_durable_writer(t_ack_, o_.control_depth);
       w_stat_ = make_durable_writer(t_stat_, 1);
-      if (r_att_ < 0 || r_ses_ < 0 || w_est_ < 0 || r_cmd_ < 0 || w_ack_ < 0 || w_stat_ < 0)
-        return fail(why, "create reader/writer", -1);
+      if (w_est_ < 0 || r_cmd_ < 0 || w_ack_ < 0 || w_stat_ < 0) return fail(why, "create reader/writer", -1);
     } else if (o_.role == TransportRole::kOperator) {
       w_cmd_ = make_durable_writer(t_cmd_, o_.control_depth);
       r_ack_ = make_durable_reader(t_ack_, o_.control_depth);
       r_stat_ = make_durable_reader(t_stat_, 1);
       if (w_cmd_ < 0 || r_ack_ < 0 || r_stat_ < 0) return fail(why, "create reader/writer", -1);
     } else {
-      w_att_ = make_writer(t_att_, o_.history_depth);
-      w_ses_ = make_writer(t_ses_, o_.control_depth);
-      r_est_ = make_reader(t_est_, o_.history_depth);
-      if (w_att_ < 0 || w_ses_ < 0 || r_est_ < 0) return fail(why, "create reader/writer", -1);
+      for (std::uint32_t r = 0; r < std::max<std::uint32_t>(o_.regions, 1); ++r) {
+        const dds_entity_t pub = sharded ? partition_publisher(region_partition(r)) : pp_;
+        w_att_.push_back(make_writer(pub, t_att_, o_.history_depth));
+        w_ses_.push_back(make_writer(pub, t_ses_, o_.control_depth));
+        if (pub < 0 || w_att_.back() < 0 || w_ses_.back() < 0) return fail(why, "create writer", -1);
+      }
+      r_est_ = make_reader(pp_, t_est_, o_.history_depth);
+      if (r_est_ < 0) return fail(why, "create reader", r_est_);
     }
-    ws_ = dds_create_waitset(pp_);
-    guard_ = dds_create_guardcondition(pp_);
-    dds_waitset_attach(ws_, guard_, 0);
-    for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_cmd_, r_ack_, r_stat_})
+    for (dds_entity_t r : {r_est_, r_cmd_, r_ack_, r_stat_, r_ho_, r_hb_})
       if (r > 0) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
+    {
+      std::lock_guard l(readers_mu_);
+      for (dds_entity_t r : r_att_) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
+      for (dds_entity_t r : r_ses_) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
+    }
     running_ = true;
     thread_ = std::thread([this] { receive_loop(); });
     return true;
@@ -83,17 +117,65 @@ class CycloneTransport final : public Transport {
     cyclone::to_idl(m, s);
     return dds_write(w_est_, &s) == DDS_RETCODE_OK;
   }
-  bool publish(const SampleMsg& m) override {
-    if (w_att_ <= 0 || !fits_bounds(m)) return false;
+  bool publish(const SampleMsg& m) override { return publish_to(0, m); }
+  bool publish(const ControlMsg& m) override { return publish_to(0, m); }
+  bool publish_to(std::uint32_t region, const SampleMsg& m) override {
+    const std::size_t i = o_.regions > 0 ? region : 0;
+    if (i >= w_att_.size() || !fits_bounds(m)) return false;
     terraloc_AttitudeSample s;
     cyclone::to_idl(m, s);
-    return dds_write(w_att_, &s) == DDS_RETCODE_OK;
+    return dds_write(w_att_[i], &s) == DDS_RETCODE_OK;
   }
-  bool publish(const ControlMsg& m) override {
-    if (w_ses_ <= 0 || !fits_bounds(m)) return false;
+  bool publish_to(std::uint32_t region, const ControlMsg& m) override {
+    const std::size_t i = o_.regions > 0 ? region : 0;
+    if (i >= w_ses_.size() || !fits_bounds(m)) return false;
     terraloc_SessionControl s;
     cyclone::to_idl(m, s);
-    return dds_write(w_ses_, &s) == DDS_RETCODE_OK;
+    return dds_write(w_ses_[i], &s) == DDS_RETCODE_OK;
+  }
+  bool publish(const HandOverMsg& m) override {
+    if (w_ho_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_SessionHandOver s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_ho_, &s) == DDS_RETCODE_OK;
+  }
+  bool publish(const HeartbeatMsg& m) override {
+    if (w_hb_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_ServerHeartbeat s;
+    cyclone::to_idl(m, s);
+    return dds_write(w_hb_, &s) == DDS_RETCODE_OK;
+  }
+
+  bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) override {
+    if (o_.role != TransportRole::kServer || o_.regions == 0 || regions.empty()) {
+      if (why) *why = "add_regions needs a sharded server transport and at least one region";
+      return false;
+    }
+    std::vector<std::string> names;
+    for (std::uint32_t r : regions) {
+      if (r >= o_.regions) {
+        if (why) *why = "region " + std::to_string(r) + " is not below the region count";
+        return false;
+      }
+      names.push_back(region_partition(r));
+    }
+    std::vector<const char*> ps;
+    for (const auto& n : names) ps.push_back(n.c_str());
+    Qos q;
+    dds_qset_partition(q.q, static_cast<uint32_t>(ps.size()), ps.data());
+    const dds_entity_t sub = dds_create_subscriber(pp_, q.q, nullptr);
+    if (sub < 0) return fail(why, "dds_create_subscriber", sub);
+    const dds_entity_t ra = make_reader(sub, t_att_, o_.history_depth);
+    const dds_entity_t rs = make_reader(sub, t_ses_, o_.control_depth);
+    if (ra < 0 || rs < 0) return fail(why, "create region reader", ra < 0 ? ra : rs);
+    std::lock_guard l(readers_mu_);
+    r_att_.push_back(ra);
+    r_ses_.push_back(rs);
+    if (running_) {  // start() attaches the initial ones
+      dds_waitset_attach(ws_, dds_create_readcondition(ra, DDS_ANY_STATE), ra);
+      dds_waitset_attach(ws_, dds_create_readcondition(rs, DDS_ANY_STATE), rs);
+    }
+    return true;
   }
 
   bool publish(const SessionStatusMsg& m) override {
@@ -118,12 +200,17 @@ class CycloneTransport final : public Transport {
   /// Operator entities count only for the operator role (a server runs
   /// without operators).
   bool all_matched() const override {
-    for (dds_entity_t w : {w_att_, w_ses_, w_est_, w_cmd_}) {
+    std::vector<dds_entity_t> ws{w_est_, w_cmd_};
+    if (o_.role == TransportRole::kClient) {  // a server's region writers only forward
+      ws.insert(ws.end(), w_att_.begin(), w_att_.end());
+      ws.insert(ws.end(), w_ses_.begin(), w_ses_.end());
+    }
+    for (dds_entity_t w : ws) {
       if (w <= 0) continue;
       dds_publication_matched_status_t st;
       if (dds_get_publication_matched_status(w, &st) != DDS_RETCODE_OK || st.current_count == 0) return false;
     }
-    for (dds_entity_t r : {r_att_, r_ses_, r_est_, r_ack_}) {
+    for (dds_entity_t r : {r_est_, r_ack_}) {
       if (r <= 0) continue;
       dds_subscription_matched_status_t st;
       if (dds_get_subscription_matched_status(r, &st) != DDS_RETCODE_OK || st.current_count == 0)
@@ -139,8 +226,14 @@ class CycloneTransport final : public Transport {
     }
     if (pp_ > 0) dds_delete(pp_);  // deletes every contained entity
     pp_ = 0;
-    w_att_ = w_ses_ = w_est_ = r_att_ = r_ses_ = r_est_ = 0;
+    w_est_ = r_est_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
+    w_ho_ = r_ho_ = w_hb_ = r_hb_ = 0;
+    w_att_.clear();
+    w_ses_.clear();
+    std::lock_guard l(readers_mu_);
+    r_att_.clear();
+    r_ses_.clear();
   }
 
  private:
@@ -149,18 +242,25 @@ class CycloneTransport final : public Transport {
     return false;
   }
 
-  dds_entity_t make_reader(dds_entity_t topic, int32_t depth) {
+  /// `parent`: the participant (default partition) or a partitioned subscriber/publisher.
+  dds_entity_t make_reader(dds_entity_t parent, dds_entity_t topic, int32_t depth) {
     Qos q;
     common_qos(q.q, o_, depth);
     dds_qset_resource_limits(q.q, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
-    return dds_create_reader(pp_, topic, q.q, nullptr);
+    return dds_create_reader(parent, topic, q.q, nullptr);
   }
 
-  dds_entity_t make_writer(dds_entity_t topic, int32_t depth) {
+  dds_entity_t make_writer(dds_entity_t parent, dds_entity_t topic, int32_t depth) {
     Qos q;
     common_qos(q.q, o_, depth);
     dds_qset_resource_limits(q.q, o_.writer_max_instances * depth, o_.writer_max_instances, depth);
-    return dds_create_writer(pp_, topic, q.q, nullptr);
+    return dds_create_writer(parent, topic, q.q, nullptr);
+  }
+
+  dds_entity_t partition_publisher(const std::string& partition) {
+    Qos q;
+    dds_qset_partition1(q.q, partition.c_str());
+    return dds_create_publisher(pp_, q.q, nullptr);
   }
 
   /// Operator topics (status keep-last 1, commands/acks): reliable,
@@ -210,9 +310,18 @@ class CycloneTransport final : public Transport {
       const dds_return_t n = dds_waitset_wait(ws_, triggered.data(), triggered.size(), DDS_MSECS(500));
       if (!running_) break;
       if (n < 0) continue;
+      std::vector<dds_entity_t> ra, rs;
+      {
+        std::lock_guard l(readers_mu_);
+        ra = r_att_;
+        rs = r_ses_;
+      }
       // Session control first so an open queued with samples is seen before them.
-      if (r_ses_ > 0) drain<terraloc_SessionControl, ControlMsg>(r_ses_, on_controls_);
-      if (r_att_ > 0) drain<terraloc_AttitudeSample, SampleMsg>(r_att_, on_samples_);
+      for (dds_entity_t r : rs) drain<terraloc_SessionControl, ControlMsg>(r, on_controls_);
+      // A hand-over before the samples it covers (the receiver buffers either way).
+      if (r_ho_ > 0) drain<terraloc_SessionHandOver, HandOverMsg>(r_ho_, on_handovers_);
+      for (dds_entity_t r : ra) drain<terraloc_AttitudeSample, SampleMsg>(r, on_samples_);
+      if (r_hb_ > 0) drain<terraloc_ServerHeartbeat, HeartbeatMsg>(r_hb_, on_heartbeats_);
       if (r_est_ > 0) drain<terraloc_PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
       if (r_cmd_ > 0) drain<terraloc_SessionCommand, CommandMsg>(r_cmd_, on_commands_);
       if (r_stat_ > 0) drain<terraloc_SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
@@ -221,8 +330,11 @@ class CycloneTransport final : public Transport {
   }
 
   TransportOptions o_;
-  dds_entity_t pp_ = 0, t_att_ = 0, t_est_ = 0, t_ses_ = 0;
-  dds_entity_t w_att_ = 0, w_ses_ = 0, w_est_ = 0, r_att_ = 0, r_ses_ = 0, r_est_ = 0;
+  dds_entity_t pp_ = 0, t_att_ = 0, t_est_ = 0, t_ses_ = 0, t_ho_ = 0, t_hb_ = 0;
+  std::vector<dds_entity_t> w_att_, w_ses_;  ///< one per region (unsharded: one)
+  std::mutex readers_mu_;
+  std::vector<dds_entity_t> r_att_, r_ses_;  ///< guarded by readers_mu_ (add_regions appends)
+  dds_entity_t w_est_ = 0, r_est_ = 0, w_ho_ = 0, r_ho_ = 0, w_hb_ = 0, r_hb_ = 0;
   dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
   dds_entity_t ws_ = 0, guard_ = 0;

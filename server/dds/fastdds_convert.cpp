@@ -36,6 +36,7 @@ void to_idl(const EstimateMsg& m, ::terraloc::PositionEstimate& o) {
   o.lon_deg(m.lon_deg);
   o.status(m.status);
   o.nis(m.nis);
+  o.region(m.region);
 }
 
 void to_idl(const ControlMsg& m, ::terraloc::SessionControl& o) {
@@ -95,6 +96,7 @@ EstimateMsg from_idl(const ::terraloc::PositionEstimate& s) {
   m.lon_deg = s.lon_deg();
   m.status = s.status();
   m.nis = s.nis();
+  m.region = s.region();
   return m;
 }
 
@@ -194,6 +196,42 @@ CommandMsg from_idl(const ::terraloc::SessionCommand& s) {
 
 CommandAck from_idl(const ::terraloc::CommandAck& s) {
   return CommandAck{s.request_id(), s.vehicle_id().to_string(), s.ok(), s.error().to_string()};
+}
+
+void to_idl(const HandOverMsg& m, ::terraloc::SessionHandOver& o) {
+  o.vehicle_id(m.vehicle_id);
+  o.from_region(m.from_region);
+  o.to_region(m.to_region);
+  o.from_server(m.from_server);
+  o.last_seq(m.last_seq);
+  o.state(m.state);
+}
+
+void to_idl(const HeartbeatMsg& m, ::terraloc::ServerHeartbeat& o) {
+  o.server_id(m.server_id);
+  o.regions(m.regions);
+  o.owned(m.owned);
+  o.beat(m.beat);
+}
+
+HandOverMsg from_idl(const ::terraloc::SessionHandOver& s) {
+  HandOverMsg m;
+  m.vehicle_id = s.vehicle_id();
+  m.from_region = s.from_region();
+  m.to_region = s.to_region();
+  m.from_server = s.from_server();
+  m.last_seq = s.last_seq();
+  m.state = s.state();
+  return m;
+}
+
+HeartbeatMsg from_idl(const ::terraloc::ServerHeartbeat& s) {
+  HeartbeatMsg m;
+  m.server_id = s.server_id();
+  m.regions = s.regions();
+  m.owned = s.owned();
+  m.beat = s.beat();
+  return m;
 }
 
 }  // namespace terraloc::service::fastdds

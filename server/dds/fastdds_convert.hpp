@@ -21,5 +21,9 @@ CommandMsg from_idl(const ::terraloc::SessionCommand& s);
 CommandAck from_idl(const ::terraloc::CommandAck& s);
 EstimateMsg from_idl(const ::terraloc::PositionEstimate& s);
 ControlMsg from_idl(const ::terraloc::SessionControl& s);
+void to_idl(const HandOverMsg& m, ::terraloc::SessionHandOver& out);
+void to_idl(const HeartbeatMsg& m, ::terraloc::ServerHeartbeat& out);
+HandOverMsg from_idl(const ::terraloc::SessionHandOver& s);
+HeartbeatMsg from_idl(const ::terraloc::ServerHeartbeat& s);
 
 }  // namespace terraloc::service::fastdds

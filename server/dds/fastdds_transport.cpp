@@ -9,6 +9,8 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
@@ -17,6 +19,7 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <mutex>
@@ -67,9 +70,12 @@ class FastDdsTransport final : public Transport {
     fdds::TypeSupport tst(new ::terraloc::SessionStatusPubSubType());
     fdds::TypeSupport tcm(new ::terraloc::SessionCommandPubSubType());
     fdds::TypeSupport tak(new ::terraloc::CommandAckPubSubType());
+    fdds::TypeSupport tho(new ::terraloc::SessionHandOverPubSubType());
+    fdds::TypeSupport thb(new ::terraloc::ServerHeartbeatPubSubType());
     if (ta.register_type(pp_) != ReturnOk() || te.register_type(pp_) != ReturnOk() ||
         tc.register_type(pp_) != ReturnOk() || tst.register_type(pp_) != ReturnOk() ||
-        tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk())
+        tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk() ||
+        tho.register_type(pp_) != ReturnOk() || thb.register_type(pp_) != ReturnOk())
       return fail(why, "register_type");
     t_stat_ = pp_->create_topic(kStatusTopic, tst.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     t_cmd_ = pp_->create_topic(kCommandTopic, tcm.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
@@ -82,26 +88,52 @@ class FastDdsTransport final : public Transport {
     pub_ = pp_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     sub_ = pp_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
     if (!pub_ || !sub_) return fail(why, "create_publisher/subscriber");
+    const bool sharded = o_.regions > 0;
     if (o_.role == TransportRole::kServer) {
-      r_att_ = make_reader(t_att_, o_.history_depth);
-      r_ses_ = make_reader(t_ses_, o_.control_depth);
-      w_est_ = make_writer(t_est_, o_.history_depth);
+      if (!sharded) {
+        std::lock_guard l(readers_mu_);
+        r_att_.push_back(make_reader(sub_, t_att_, o_.history_depth));
+        r_ses_.push_back(make_reader(sub_, t_ses_, o_.control_depth));
+        if (!r_att_[0] || !r_ses_[0]) return fail(why, "create reader");
+      } else {
+        t_ho_ = pp_->create_topic(kHandOverTopic, tho.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+        t_hb_ = pp_->create_topic(kHeartbeatTopic, thb.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+        if (!t_ho_ || !t_hb_) return fail(why, "create_topic");
+        for (std::uint32_t r = 0; r < o_.regions; ++r) {
+          fdds::Publisher* pub = partition_publisher(region_partition(r));
+          w_att_.push_back(pub ? make_writer(pub, t_att_, o_.history_depth) : nullptr);
+          if (!w_att_.back()) return fail(why, "create region writer");
+        }
+        if (!o_.subscribe_regions.empty() && !add_regions(o_.subscribe_regions, why)) return false;
+        w_ho_ = make_writer(pub_, t_ho_, o_.control_depth);
+        r_ho_ = make_reader(sub_, t_ho_, o_.control_depth);
+        w_hb_ = make_writer(pub_, t_hb_, 1);
+        r_hb_ = make_reader(sub_, t_hb_, 1);
+        r_stat_ = make_reader(sub_, t_stat_, 1, true);  // last position of every session, for takeovers
+        if (!w_ho_ || !r_ho_ || !w_hb_ || !r_hb_ || !r_stat_)
+          return fail(why, "create hand-over/heartbeat reader/writer");
+      }
+      w_est_ = make_writer(pub_, t_est_, o_.history_depth);
       // Operator topics transient-local: see cyclone_transport.cpp.
-      r_cmd_ = make_reader(t_cmd_, o_.control_depth, true);
-      w_ack_ = make_writer(t_ack_, o_.control_depth, true);
-      w_stat_ = make_writer(t_stat_, 1, true);
-      if (!r_att_ || !r_ses_ || !w_est_ || !r_cmd_ || !w_ack_ || !w_stat_)
-        return fail(why, "create reader/writer");
+      r_cmd_ = make_reader(sub_, t_cmd_, o_.control_depth, true);
+      w_ack_ = make_writer(pub_, t_ack_, o_.control_depth, true);
+      w_stat_ = make_writer(pub_, t_stat_, 1, true);
+      if (!w_est_ || !r_cmd_ || !w_ack_ || !w_stat_) return fail(why, "create reader/writer");
     } else if (o_.role == TransportRole::kOperator) {
-      w_cmd_ = make_writer(t_cmd_, o_.control_depth, true);
-      r_ack_ = make_reader(t_ack_, o_.control_depth, true);
-      r_stat_ = make_reader(t_stat_, 1, true);
+      w_cmd_ = make_writer(pub_, t_cmd_, o_.control_depth, true);
+      r_ack_ = make_reader(sub_, t_ack_, o_.control_depth, true);
+      r_stat_ = make_reader(sub_, t_stat_, 1, true);
       if (!w_cmd_ || !r_ack_ || !r_stat_) return fail(why, "create reader/writer");
     } else {
-      w_att_ = make_writer(t_att_, o_.history_depth);
-      w_ses_ = make_writer(t_ses_, o_.control_depth);
-      r_est_ = make_reader(t_est_, o_.history_depth);
-      if (!w_att_ || !w_ses_ || !r_est_) return fail(why, "create reader/writer");
+      for (std::uint32_t r = 0; r < std::max<std::uint32_t>(o_.regions, 1); ++r) {
+        fdds::Publisher* pub = sharded ? partition_publisher(region_partition(r)) : pub_;
+        if (!pub) return fail(why, "create_publisher");
+        w_att_.push_back(make_writer(pub, t_att_, o_.history_depth));
+        w_ses_.push_back(make_writer(pub, t_ses_, o_.control_depth));
+        if (!w_att_.back() || !w_ses_.back()) return fail(why, "create writer");
+      }
+      r_est_ = make_reader(sub_, t_est_, o_.history_depth);
+      if (!r_est_) return fail(why, "create reader");
     }
     running_ = true;
     thread_ = std::thread([this] { receive_loop(); });
@@ -114,17 +146,57 @@ class FastDdsTransport final : public Transport {
     fastdds::to_idl(m, s);
     return w_est_->write(&s);
   }
-  bool publish(const SampleMsg& m) override {
-    if (!w_att_ || !fits_bounds(m)) return false;
+  bool publish(const SampleMsg& m) override { return publish_to(0, m); }
+  bool publish(const ControlMsg& m) override { return publish_to(0, m); }
+  bool publish_to(std::uint32_t region, const SampleMsg& m) override {
+    const std::size_t i = o_.regions > 0 ? region : 0;
+    if (i >= w_att_.size() || !fits_bounds(m)) return false;
     ::terraloc::AttitudeSample s;
     fastdds::to_idl(m, s);
-    return w_att_->write(&s);
+    return w_att_[i]->write(&s);
   }
-  bool publish(const ControlMsg& m) override {
-    if (!w_ses_ || !fits_bounds(m)) return false;
+  bool publish_to(std::uint32_t region, const ControlMsg& m) override {
+    const std::size_t i = o_.regions > 0 ? region : 0;
+    if (i >= w_ses_.size() || !fits_bounds(m)) return false;
     ::terraloc::SessionControl s;
     fastdds::to_idl(m, s);
-    return w_ses_->write(&s);
+    return w_ses_[i]->write(&s);
+  }
+  bool publish(const HandOverMsg& m) override {
+    if (!w_ho_ || !fits_bounds(m)) return false;
+    ::terraloc::SessionHandOver s;
+    fastdds::to_idl(m, s);
+    return w_ho_->write(&s);
+  }
+  bool publish(const HeartbeatMsg& m) override {
+    if (!w_hb_ || !fits_bounds(m)) return false;
+    ::terraloc::ServerHeartbeat s;
+    fastdds::to_idl(m, s);
+    return w_hb_->write(&s);
+  }
+
+  bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) override {
+    if (o_.role != TransportRole::kServer || o_.regions == 0 || regions.empty()) {
+      if (why) *why = "add_regions needs a sharded server transport and at least one region";
+      return false;
+    }
+    fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
+    for (std::uint32_t r : regions) {
+      if (r >= o_.regions) {
+        if (why) *why = "region " + std::to_string(r) + " is not below the region count";
+        return false;
+      }
+      sq.partition().push_back(region_partition(r).c_str());
+    }
+    fdds::Subscriber* sub = pp_->create_subscriber(sq);
+    if (!sub) return fail(why, "create_subscriber (partitions)");
+    fdds::DataReader* ra = make_reader(sub, t_att_, o_.history_depth);
+    fdds::DataReader* rs = make_reader(sub, t_ses_, o_.control_depth);
+    if (!ra || !rs) return fail(why, "create region reader");
+    std::lock_guard l(readers_mu_);
+    r_att_.push_back(ra);
+    r_ses_.push_back(rs);
+    return true;
   }
 
   bool publish(const SessionStatusMsg& m) override {
@@ -148,12 +220,17 @@ class FastDdsTransport final : public Transport {
 
   /// Operator entities count only for the operator role.
   bool all_matched() const override {
-    for (fdds::DataWriter* w : {w_att_, w_ses_, w_est_, w_cmd_}) {
+    std::vector<fdds::DataWriter*> ws{w_est_, w_cmd_};
+    if (o_.role == TransportRole::kClient) {  // a server's region writers only forward
+      ws.insert(ws.end(), w_att_.begin(), w_att_.end());
+      ws.insert(ws.end(), w_ses_.begin(), w_ses_.end());
+    }
+    for (fdds::DataWriter* w : ws) {
       if (!w) continue;
       fdds::PublicationMatchedStatus st;
       if (w->get_publication_matched_status(st) != ReturnOk() || st.current_count == 0) return false;
     }
-    for (fdds::DataReader* r : {r_att_, r_ses_, r_est_, r_ack_}) {
+    for (fdds::DataReader* r : {r_est_, r_ack_}) {
       if (!r) continue;
       fdds::SubscriptionMatchedStatus st;
       if (r->get_subscription_matched_status(st) != ReturnOk() || st.current_count == 0) return false;
@@ -171,8 +248,15 @@ class FastDdsTransport final : public Transport {
       fdds::DomainParticipantFactory::get_instance()->delete_participant(pp_);
       pp_ = nullptr;
     }
-    w_att_ = w_ses_ = w_est_ = nullptr;
-    r_att_ = r_ses_ = r_est_ = nullptr;
+    w_est_ = nullptr;
+    r_est_ = nullptr;
+    w_ho_ = w_hb_ = nullptr;
+    r_ho_ = r_hb_ = nullptr;
+    w_att_.clear();
+    w_ses_.clear();
+    std::lock_guard l(readers_mu_);
+    r_att_.clear();
+    r_ses_.clear();
     w_stat_ = w_cmd_ = w_ack_ = nullptr;
     r_stat_ = r_cmd_ = r_ack_ = nullptr;
   }
@@ -186,7 +270,8 @@ class FastDdsTransport final : public Transport {
     return false;
   }
 
-  fdds::DataReader* make_reader(fdds::Topic* topic, int32_t depth, bool transient_local = false) {
+  fdds::DataReader* make_reader(fdds::Subscriber* sub, fdds::Topic* topic, int32_t depth,
+                                bool transient_local = false) {
     fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
     common_qos(q, o_, depth);
     if (transient_local) q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
@@ -194,10 +279,17 @@ class FastDdsTransport final : public Transport {
     q.resource_limits().max_samples = -1;
     q.resource_limits().max_instances = -1;
     q.resource_limits().max_samples_per_instance = -1;
-    return sub_->create_datareader(topic, q, &listener_, fdds::StatusMask::data_available());
+    return sub->create_datareader(topic, q, &listener_, fdds::StatusMask::data_available());
   }
 
-  fdds::DataWriter* make_writer(fdds::Topic* topic, int32_t depth, bool transient_local = false) {
+  fdds::Publisher* partition_publisher(const std::string& partition) {
+    fdds::PublisherQos pq = fdds::PUBLISHER_QOS_DEFAULT;
+    pq.partition().push_back(partition.c_str());
+    return pp_->create_publisher(pq);
+  }
+
+  fdds::DataWriter* make_writer(fdds::Publisher* pub, fdds::Topic* topic, int32_t depth,
+                                bool transient_local = false) {
     fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
     common_qos(q, o_, depth);
     if (transient_local) q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
@@ -209,7 +301,7 @@ class FastDdsTransport final : public Transport {
     // Fast's default heartbeat period is 3 s: at 100 Hz a keep-last writer
     // would hold 300 unacknowledged samples per vehicle. 100 ms as Cyclone.
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000u);
-    return pub_->create_datawriter(topic, q, nullptr);
+    return pub->create_datawriter(topic, q, nullptr);
   }
 
   void wake() {
@@ -245,8 +337,16 @@ class FastDdsTransport final : public Transport {
         pending_ = false;
       }
       if (!running_) break;
-      if (r_ses_) drain<::terraloc::SessionControl, ControlMsg>(r_ses_, on_controls_);
-      if (r_att_) drain<::terraloc::AttitudeSample, SampleMsg>(r_att_, on_samples_);
+      std::vector<fdds::DataReader*> ra, rs;
+      {
+        std::lock_guard l(readers_mu_);
+        ra = r_att_;
+        rs = r_ses_;
+      }
+      for (fdds::DataReader* r : rs) drain<::terraloc::SessionControl, ControlMsg>(r, on_controls_);
+      if (r_ho_) drain<::terraloc::SessionHandOver, HandOverMsg>(r_ho_, on_handovers_);
+      for (fdds::DataReader* r : ra) drain<::terraloc::AttitudeSample, SampleMsg>(r, on_samples_);
+      if (r_hb_) drain<::terraloc::ServerHeartbeat, HeartbeatMsg>(r_hb_, on_heartbeats_);
       if (r_est_) drain<::terraloc::PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
       if (r_cmd_) drain<::terraloc::SessionCommand, CommandMsg>(r_cmd_, on_commands_);
       if (r_stat_) drain<::terraloc::SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
@@ -263,8 +363,12 @@ class FastDdsTransport final : public Transport {
   fdds::DataReader *r_stat_ = nullptr, *r_cmd_ = nullptr, *r_ack_ = nullptr;
   fdds::Publisher* pub_ = nullptr;
   fdds::Subscriber* sub_ = nullptr;
-  fdds::DataWriter *w_att_ = nullptr, *w_ses_ = nullptr, *w_est_ = nullptr;
-  fdds::DataReader *r_att_ = nullptr, *r_ses_ = nullptr, *r_est_ = nullptr;
+  fdds::Topic *t_ho_ = nullptr, *t_hb_ = nullptr;
+  std::vector<fdds::DataWriter*> w_att_, w_ses_;  ///< one per region (unsharded: one)
+  std::mutex readers_mu_;
+  std::vector<fdds::DataReader*> r_att_, r_ses_;  ///< guarded by readers_mu_ (add_regions appends)
+  fdds::DataWriter *w_est_ = nullptr, *w_ho_ = nullptr, *w_hb_ = nullptr;
+  fdds::DataReader *r_est_ = nullptr, *r_ho_ = nullptr, *r_hb_ = nullptr;
   std::mutex mu_;
   std::condition_variable cv_;
   bool pending_ = false;

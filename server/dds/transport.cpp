@@ -14,6 +14,8 @@ std::optional<DdsVendor> parse_vendor(std::string_view s) {
   return std::nullopt;
 }
 
+std::string region_partition(std::uint32_t region) { return "terraloc.region." + std::to_string(region); }
+
 std::string_view to_string(DdsVendor v) { return v == DdsVendor::kCyclone ? "cyclone" : "fastdds"; }
 
 bool TransportOptions::IsValid(std::string* why) const {
@@ -25,6 +27,9 @@ bool TransportOptions::IsValid(std::string* why) const {
   if (history_depth < 1 || control_depth < 1) return fail("history depths must be >= 1");
   if (writer_max_instances < 1) return fail("writer_max_instances must be >= 1");
   if (take_batch < 1 || take_batch > 65536) return fail("take_batch must be in [1, 65536]");
+  if (regions > kMaxOwnedRegions) return fail("regions must be in [0, 64]");
+  for (std::uint32_t r : subscribe_regions)
+    if (r >= regions) return fail("a subscribed region is not below the region count");
   return true;
 }
 

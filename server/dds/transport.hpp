@@ -34,6 +34,11 @@ inline constexpr const char* kSessionTopic = "terraloc_session";
 inline constexpr const char* kStatusTopic = "terraloc_session_status";
 inline constexpr const char* kCommandTopic = "terraloc_command";
 inline constexpr const char* kAckTopic = "terraloc_command_ack";
+inline constexpr const char* kHandOverTopic = "terraloc_handover";   ///< sharded servers only
+inline constexpr const char* kHeartbeatTopic = "terraloc_server";    ///< sharded servers only
+
+/// DDS partition of region r's attitude and session-control traffic.
+std::string region_partition(std::uint32_t region);
 
 struct TransportOptions {
   DdsVendor vendor = DdsVendor::kCyclone;
@@ -47,6 +52,13 @@ struct TransportOptions {
   std::int32_t writer_max_instances = 500;       ///< finite on writers (Fast DDS fails writes at -1)
   std::size_t take_batch = 512;                  ///< samples per take
   std::chrono::milliseconds max_blocking{1000};  ///< reliable write blocking limit
+  /// Sharding: 0 = unsharded (default partition). K > 0: attitude and
+  /// session control travel in partition region_partition(r), r < K; every
+  /// other topic stays in the default partition. Clients and servers get one
+  /// attitude (clients: and control) writer per region.
+  std::uint32_t regions = 0;
+  /// Server, sharded: the regions its attitude/session readers listen to at start.
+  std::vector<std::uint32_t> subscribe_regions;
 
   bool IsValid(std::string* why) const;
 };
@@ -59,6 +71,8 @@ class Transport {
   using CommandHandler = std::function<void(std::vector<CommandMsg>&)>;
   using StatusHandler = std::function<void(std::vector<SessionStatusMsg>&)>;
   using AckHandler = std::function<void(std::vector<CommandAck>&)>;
+  using HandOverHandler = std::function<void(std::vector<HandOverMsg>&)>;
+  using HeartbeatHandler = std::function<void(std::vector<HeartbeatMsg>&)>;
 
   virtual ~Transport() = default;
 
@@ -69,6 +83,8 @@ class Transport {
   void set_command_handler(CommandHandler h) { on_commands_ = std::move(h); }
   void set_status_handler(StatusHandler h) { on_statuses_ = std::move(h); }
   void set_ack_handler(AckHandler h) { on_acks_ = std::move(h); }
+  void set_handover_handler(HandOverHandler h) { on_handovers_ = std::move(h); }
+  void set_heartbeat_handler(HeartbeatHandler h) { on_heartbeats_ = std::move(h); }
 
   /// Creates the participant, topics, readers/writers of the role, and the
   /// receive thread. False with a reason on failure.
@@ -82,6 +98,15 @@ class Transport {
   virtual bool publish(const SessionStatusMsg& m) = 0;
   virtual bool publish(const CommandMsg& m) = 0;
   virtual bool publish(const CommandAck& m) = 0;
+  /// Sharded: write into region r's partition (r < regions); unsharded: r is ignored.
+  virtual bool publish_to(std::uint32_t region, const SampleMsg& m) = 0;
+  virtual bool publish_to(std::uint32_t region, const ControlMsg& m) = 0;
+  /// Sharded servers only.
+  virtual bool publish(const HandOverMsg& m) = 0;
+  virtual bool publish(const HeartbeatMsg& m) = 0;
+  /// Sharded server: also listen to these regions' partitions from now on
+  /// (new readers; call from one thread, not from a handler).
+  virtual bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) = 0;
 
   /// True once every writer of the role has a matched reader and every
   /// reader a matched writer (polls until `timeout`).
@@ -98,6 +123,8 @@ class Transport {
   CommandHandler on_commands_;
   StatusHandler on_statuses_;
   AckHandler on_acks_;
+  HandOverHandler on_handovers_;
+  HeartbeatHandler on_heartbeats_;
 };
 
 /// The vendor's implementation for `opts` (not started).

@@ -52,7 +52,16 @@ struct ControlMsg {
 };
 
 /// What a PositionEstimate carries: an answer to a sample or a session event.
-enum class EstimateKind : std::uint8_t { kAnswer = 0, kOpened = 1, kClosed = 2, kTimedOut = 3, kRefused = 4 };
+enum class EstimateKind : std::uint8_t {
+  kAnswer = 0,
+  kOpened = 1,
+  kClosed = 2,
+  kTimedOut = 3,
+  kRefused = 4,
+  kHandedOver = 5  ///< sharded: `region` now takes this vehicle's samples
+};
+
+inline constexpr std::uint32_t kNoRegionId = 0xFFFFFFFFu;
 
 /// The server's answer (topic terraloc/estimate).
 struct EstimateMsg {
@@ -66,6 +75,7 @@ struct EstimateMsg {
   double x_m = 0.0, y_m = 0.0, lat_deg = 0.0, lon_deg = 0.0;
   std::uint8_t status = 0;  ///< TrackStatus: 0 initializing, 1 tracking, 2 uncertain, 3 lost
   double nis = 0.0;
+  std::uint32_t region = kNoRegionId;  ///< sharded: partition for this vehicle's samples
 };
 
 /// An operator command for one session (topic terraloc_command).
@@ -101,6 +111,26 @@ struct SessionStatusMsg {
 };
 inline constexpr std::size_t kMaxServerIdLength = 64;  ///< string<64> in the IDL
 
+inline constexpr std::size_t kMaxStateBytes = 4096;  ///< sequence<octet, 4096> in the IDL
+inline constexpr std::size_t kMaxOwnedRegions = 64;  ///< sequence<uint32, 64> in the IDL
+
+/// A session moving between sharded servers (topic terraloc_handover).
+struct HandOverMsg {
+  std::string vehicle_id;
+  std::uint32_t from_region = 0, to_region = 0;
+  std::string from_server;
+  std::uint64_t last_seq = 0;
+  std::vector<std::uint8_t> state;
+};
+
+/// A sharded server's ownership record (topic terraloc_server).
+struct HeartbeatMsg {
+  std::string server_id;
+  std::uint32_t regions = 0;
+  std::vector<std::uint32_t> owned;
+  std::uint64_t beat = 0;
+};
+
 /// True when every string and sequence fits its IDL bound (check before writing).
 inline bool fits_bounds(const SampleMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
@@ -122,6 +152,14 @@ inline bool fits_bounds(const CommandMsg& m) {
 }
 inline bool fits_bounds(const CommandAck& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength && m.error.size() <= kMaxErrorLength;
+}
+
+inline bool fits_bounds(const HandOverMsg& m) {
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength &&
+         m.from_server.size() <= kMaxServerIdLength && m.state.size() <= kMaxStateBytes;
+}
+inline bool fits_bounds(const HeartbeatMsg& m) {
+  return !m.server_id.empty() && m.server_id.size() <= kMaxServerIdLength && m.owned.size() <= kMaxOwnedRegions;
 }
 
 }  // namespace terraloc::service

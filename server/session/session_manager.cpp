@@ -43,6 +43,9 @@ std::string SessionManagerSummary::BriefReport() const {
      << answers << " (accepted " << samples.accepted << ", gated " << samples.gated << ", rejected "
      << samples.rejected_total() << "); dropped: bad id " << dropped_bad_id << ", no session "
      << dropped_no_session << ", queue full " << dropped_queue_full;
+  if (handovers_out + handovers_in + forwarded + resumed + handover_failures + dropped_duplicate > 0)
+    os << "; hand-overs out " << handovers_out << ", in " << handovers_in << ", failed " << handover_failures
+       << ", forwarded " << forwarded << ", duplicates dropped " << dropped_duplicate << ", resumed " << resumed;
   return os.str();
 }
 
@@ -92,6 +95,11 @@ bool SessionManager::submit(CommandMsg m) {
   return enqueue(id, Item(std::move(m)));
 }
 
+bool SessionManager::submit(HandOverMsg m) {
+  const std::string id = m.vehicle_id;
+  return enqueue(id, Item(std::move(m)));
+}
+
 std::vector<SessionInfo> SessionManager::sessions() const {
   std::vector<SessionInfo> all;
   for (const auto& s : shards_) {
@@ -124,6 +132,7 @@ void SessionManager::refresh_snapshot(Shard& s) {
 void SessionManager::handle(Shard& s, CommandMsg& m) {
   CommandAck ack{m.request_id, m.vehicle_id, false, {}};
   auto it = s.sessions.find(m.vehicle_id);
+  if (it == s.sessions.end() && shard_) return;  // another server's vehicle: its holder answers
   if (it == s.sessions.end()) {
     ack.error = "unknown vehicle '" + m.vehicle_id + "'";
   } else {
@@ -174,6 +183,7 @@ void SessionManager::run_shard(Shard& s) {
       std::visit([&](auto& m) { handle(s, m); }, it);
     }
     const auto now = Clock::now();
+    if (shard_) flush_sharded(s, now);
     if (now >= next_expiry) {
       expire_idle(s, now);
       next_expiry = now + std::chrono::milliseconds(100);
@@ -194,6 +204,26 @@ void SessionManager::run_shard(Shard& s) {
 }
 
 void SessionManager::handle(Shard& s, SampleMsg& m) {
+  if (shard_) {
+    if (auto mv = s.moved.find(m.vehicle_id); mv != s.moved.end()) {
+      std::lock_guard lock(s.stats_mu);
+      if (m.seq > mv->second.last_seq) {
+        shard_->forward_sink(mv->second.to, m);
+        s.stats.forwarded++;
+      } else {
+        s.stats.dropped_duplicate++;
+      }
+      return;
+    }
+    if (!s.sessions.count(m.vehicle_id)) {
+      Held& h = s.held[m.vehicle_id];
+      if (h.samples.empty()) h.since = Clock::now();
+      h.samples.push_back(std::move(m));
+      return;
+    }
+    resequence(s, m);
+    return;
+  }
   auto it = s.sessions.find(m.vehicle_id);
   if (it == s.sessions.end()) {
     if (!o_.open_on_first_sample) {
@@ -206,8 +236,11 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
     it = s.sessions.find(m.vehicle_id);
     if (it == s.sessions.end()) return;
   }
+  process(s, *it->second, m);
+}
+
+bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m) {
   const auto t0 = Clock::now();
-  VehicleSession& sess = *it->second;
   const auto rejected_before = sess.counters().rejected;
   const EstimateMsg answer = sess.on_sample(m, t0);
   if (sess.should_publish(m.t_s)) sink_(answer);
@@ -225,15 +258,220 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
     for (std::size_t r = 0; r < after.size(); ++r)
       if (after[r] != rejected_before[r]) metrics_->count_rejected(static_cast<RejectReason>(r));
   }
+  {
+    std::lock_guard lock(s.stats_mu);
+    s.stats.answers++;
+  }
+  if (!shard_) return true;
+  // Hand-over: a confident fix (tracking, one hypothesis) in a region another
+  // live server serves moves the session there.
+  const TrackEstimate e = sess.tracker().estimate();
+  if (e.status != TrackStatus::kTracking || e.hypotheses != 1) return true;
+  const RegionId r = shard_->regions->region_of(e.segment);
+  const auto now = Clock::now();
+  if (r == kNoRegion || shard_->ownership->owns(r) || !shard_->ownership->has_live_owner(r, now)) return true;
+  HandOverMsg h;
+  h.vehicle_id = sess.vehicle_id();
+  h.from_region = sess.region();
+  h.to_region = r;
+  h.from_server = shard_->server_id.substr(0, kMaxServerIdLength);
+  h.last_seq = m.seq;
+  h.state = sess.export_state();
+  if (!fits_bounds(h) || !shard_->handover_sink(h)) {
+    std::lock_guard lock(s.stats_mu);
+    s.stats.handover_failures++;
+    return true;
+  }
+  EstimateMsg ev = answer;
+  ev.kind = EstimateKind::kHandedOver;
+  ev.region = r;
+  sink_(ev);
+  const std::string id = sess.vehicle_id();
+  s.moved[id] = Moved{r, m.seq, now};
+  s.reseq.erase(id);
+  s.sessions.erase(id);  // `sess` is gone from here on
   std::lock_guard lock(s.stats_mu);
-  s.stats.answers++;
+  s.stats.handovers_out++;
+  s.stats.active_sessions = s.sessions.size();
+  return false;
+}
+
+void SessionManager::resequence(Shard& s, const SampleMsg& m) {
+  auto sit = s.sessions.find(m.vehicle_id);
+  if (sit == s.sessions.end()) return;
+  auto rit = s.reseq.find(m.vehicle_id);
+  if (rit == s.reseq.end()) {
+    process(s, *sit->second, m);
+    return;
+  }
+  Resequence& r = rit->second;
+  if (m.seq < r.next) {
+    std::lock_guard lock(s.stats_mu);
+    s.stats.dropped_duplicate++;
+    return;
+  }
+  if (m.seq > r.next) {
+    if (r.waiting.empty()) r.stalled_since = Clock::now();
+    r.waiting.emplace(m.seq, m);
+    return;
+  }
+  const std::string id = m.vehicle_id;
+  if (!process(s, *sit->second, m)) return;
+  r.next = m.seq + 1;
+  while (!r.waiting.empty() && r.waiting.begin()->first == r.next) {
+    SampleMsg next = std::move(r.waiting.begin()->second);
+    r.waiting.erase(r.waiting.begin());
+    auto again = s.sessions.find(id);
+    if (again == s.sessions.end() || !process(s, *again->second, next)) {
+      // Handed on meanwhile: the rest follows it.
+      if (auto mv = s.moved.find(id); mv != s.moved.end())
+        for (auto& [seq, w] : r.waiting) shard_->forward_sink(mv->second.to, w);
+      return;
+    }
+    r.next = next.seq + 1;
+  }
+  if (r.waiting.empty() && Clock::now() >= r.until) s.reseq.erase(rit);
+}
+
+void SessionManager::flush_sharded(Shard& s, Clock::time_point now) {
+  // Gaps after a hand-over that did not fill in time: answer what is there, in order.
+  std::vector<std::string> stalled;
+  for (auto& [id, r] : s.reseq)
+    if (!r.waiting.empty() && now - r.stalled_since >= shard_->resequence_wait) stalled.push_back(id);
+    else if (r.waiting.empty() && now >= r.until) stalled.push_back(id);
+  for (const std::string& id : stalled) {
+    auto rit = s.reseq.find(id);
+    std::map<std::uint64_t, SampleMsg> waiting;
+    waiting.swap(rit->second.waiting);
+    s.reseq.erase(rit);
+    for (auto& [seq, w] : waiting) {
+      auto sit = s.sessions.find(id);
+      if (sit != s.sessions.end()) {
+        process(s, *sit->second, w);
+      } else if (auto mv = s.moved.find(id); mv != s.moved.end()) {
+        shard_->forward_sink(mv->second.to, w);
+      }
+    }
+  }
+  // Vehicles whose samples waited long enough for a hand-over that did not come.
+  const auto hold = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(shard_->hold_s));
+  std::vector<std::string> due;
+  for (const auto& [id, h] : s.held)
+    if (now - h.since >= hold) due.push_back(id);
+  for (const std::string& id : due) open_held(s, id);
+}
+
+void SessionManager::open_held(Shard& s, const std::string& id) {
+  auto hit = s.held.find(id);
+  if (hit == s.held.end()) return;
+  std::vector<SampleMsg> samples = std::move(hit->second.samples);
+  s.held.erase(hit);
+  if (samples.empty()) return;
+  std::sort(samples.begin(), samples.end(), [](const SampleMsg& a, const SampleMsg& b) { return a.seq < b.seq; });
+  if (!s.sessions.count(id)) {
+    if (!o_.open_on_first_sample) {
+      std::lock_guard lock(s.stats_mu);
+      s.stats.dropped_no_session += samples.size();
+      return;
+    }
+    ControlMsg open = implicit_open(samples.front(), o_.defaults);
+    if (shard_->resume_hint) {
+      if (auto r = shard_->resume_hint(id); r && r->t_s < samples.front().t_s) {
+        open.hint = r->hint;
+        open.t0_s = r->t_s;
+      }
+    }
+    open_session(s, open);
+    if (!s.sessions.count(id)) return;
+    std::lock_guard lock(s.stats_mu);
+    s.stats.resumed++;
+  }
+  for (const SampleMsg& m : samples) {
+    auto sit = s.sessions.find(id);
+    if (sit == s.sessions.end()) {
+      SampleMsg copy = m;
+      handle(s, copy);  // moved on: forwarded
+      continue;
+    }
+    resequence(s, m);
+  }
+}
+
+std::uint32_t SessionManager::region_for(const std::optional<PositionHint>& hint) const {
+  const std::vector<std::uint32_t> owned = shard_->ownership->owned();
+  if (hint) {
+    const RegionId r = shard_->regions->region_of(hint->segment);
+    if (shard_->ownership->owns(r)) return r;
+  }
+  return owned.empty() ? kNoRegionId : owned.front();
+}
+
+void SessionManager::handle(Shard& s, HandOverMsg& m) {
+  if (!shard_ || !shard_->ownership->owns(m.to_region)) return;  // for another server
+  auto sess = VehicleSession::import_state(*map_, *catalog_, o_.defaults, m.vehicle_id, m.state);
+  if (!sess) {
+    std::lock_guard lock(s.stats_mu);
+    s.stats.handover_failures++;
+    return;  // its held samples open a fresh session after hold_s
+  }
+  (*sess)->set_region(m.to_region);
+  s.sessions[m.vehicle_id] = std::move(sess).value();
+  s.moved.erase(m.vehicle_id);
+  Resequence r;
+  r.next = m.last_seq + 1;
+  r.until = Clock::now() + std::chrono::seconds(2);
+  r.stalled_since = Clock::now();
+  s.reseq[m.vehicle_id] = std::move(r);
+  {
+    std::lock_guard lock(s.stats_mu);
+    s.stats.handovers_in++;
+    s.stats.active_sessions = s.sessions.size();
+  }
+  auto hit = s.held.find(m.vehicle_id);
+  if (hit == s.held.end()) return;
+  std::vector<SampleMsg> samples = std::move(hit->second.samples);
+  s.held.erase(hit);
+  for (const SampleMsg& x : samples) {
+    if (!s.sessions.count(m.vehicle_id)) {
+      SampleMsg copy = x;
+      handle(s, copy);
+      continue;
+    }
+    resequence(s, x);
+  }
 }
 
 void SessionManager::handle(Shard& s, ControlMsg& m) {
+  if (shard_) {
+    // Opens and closes go to every region's partition: only the owner of the
+    // start region (with no hint: the lowest region) opens; everyone else
+    // forgets the vehicle.
+    const std::uint32_t home = m.hint ? shard_->regions->region_of(m.hint->segment) : 0;
+    if (m.kind == ControlKind::kClose || !shard_->ownership->owns(home)) {
+      s.moved.erase(m.vehicle_id);
+      s.held.erase(m.vehicle_id);
+      s.reseq.erase(m.vehicle_id);
+      if (m.kind == ControlKind::kClose) {
+        close_session(s, m.vehicle_id, EstimateKind::kClosed);
+      } else if (s.sessions.erase(m.vehicle_id)) {
+        std::lock_guard lock(s.stats_mu);
+        s.stats.sessions_closed++;
+        s.stats.active_sessions = s.sessions.size();
+      }
+      return;
+    }
+    s.moved.erase(m.vehicle_id);
+    s.held.erase(m.vehicle_id);
+    s.reseq.erase(m.vehicle_id);
+  }
   if (m.kind == ControlKind::kClose) {
     close_session(s, m.vehicle_id, EstimateKind::kClosed);
     return;
   }
+  open_session(s, m);
+}
+
+void SessionManager::open_session(Shard& s, const ControlMsg& m) {
   auto sess = VehicleSession::open(*map_, *catalog_, o_.defaults, m);
   if (!sess) {
     sink_(event(m.vehicle_id, EstimateKind::kRefused));
@@ -248,8 +486,12 @@ void SessionManager::handle(Shard& s, ControlMsg& m) {
     add(s.stats.samples, old->second->counters());
     s.stats.sessions_closed++;
   }
+  if (shard_) (*sess)->set_region(region_for(m.hint));
+  const std::uint32_t region = (*sess)->region();
   s.sessions[m.vehicle_id] = std::move(sess).value();
-  sink_(event(m.vehicle_id, EstimateKind::kOpened));
+  EstimateMsg opened = event(m.vehicle_id, EstimateKind::kOpened);
+  opened.region = region;
+  sink_(opened);
   std::lock_guard lock(s.stats_mu);
   s.stats.sessions_opened++;
   s.stats.active_sessions = s.sessions.size();
@@ -282,6 +524,8 @@ void SessionManager::expire_idle(Shard& s, Clock::time_point now) {
   for (const auto& [id, sess] : s.sessions)
     if (now - sess->last_activity() > limit) idle.push_back(id);
   for (const auto& id : idle) close_session(s, id, EstimateKind::kTimedOut);
+  for (auto it = s.moved.begin(); it != s.moved.end();)
+    it = now - it->second.at > limit ? s.moved.erase(it) : std::next(it);
 }
 
 SessionManagerSummary SessionManager::summary() const {
@@ -296,6 +540,12 @@ SessionManagerSummary SessionManager::summary() const {
     total.active_sessions += x.active_sessions;
     total.answers += x.answers;
     total.dropped_no_session += x.dropped_no_session;
+    total.handovers_out += x.handovers_out;
+    total.handovers_in += x.handovers_in;
+    total.handover_failures += x.handover_failures;
+    total.forwarded += x.forwarded;
+    total.dropped_duplicate += x.dropped_duplicate;
+    total.resumed += x.resumed;
     add(total.samples, x.samples);
   }
   total.dropped_bad_id = dropped_bad_id_;

@@ -19,10 +19,12 @@
 #include <vector>
 
 #include "map/attitude_map.hpp"
+#include "map/map_regions.hpp"
 #include "sensor/sensor_catalog.hpp"
 #include "session/bounded_queue.hpp"
 #include "session/messages.hpp"
 #include "session/metrics.hpp"
+#include "session/region_ownership.hpp"
 #include "session/vehicle_session.hpp"
 
 namespace terraloc::service {
@@ -46,8 +48,32 @@ struct SessionManagerSummary {
   std::size_t dropped_bad_id = 0;      ///< id empty or longer than the IDL bound
   std::size_t dropped_no_session = 0;  ///< sample for a closed vehicle with open_on_first_sample off
   std::size_t dropped_queue_full = 0;
+  // Sharded servers:
+  std::size_t handovers_out = 0, handovers_in = 0, handover_failures = 0;
+  std::size_t forwarded = 0;          ///< samples of handed-over vehicles sent on to the new owner
+  std::size_t dropped_duplicate = 0;  ///< seq already answered (at or before a hand-over's last seq)
+  std::size_t resumed = 0;            ///< sessions opened from held samples (takeover or no open)
   SessionCounters samples;  ///< summed over sessions
   std::string BriefReport() const;
+};
+
+/// A takeover's starting point for a vehicle: the last position a (dead)
+/// server published for it, valid at sensor time t_s.
+struct ResumeHint {
+  PositionHint hint;
+  double t_s = 0.0;
+};
+
+/// What a sharded manager needs besides the map (all must outlive it).
+struct ShardContext {
+  const MapRegions* regions = nullptr;
+  RegionOwnership* ownership = nullptr;
+  std::string server_id;
+  std::function<bool(const HandOverMsg&)> handover_sink;                  ///< publish; false: keep the session
+  std::function<void(std::uint32_t region, const SampleMsg&)> forward_sink;  ///< into region's partition
+  std::function<std::optional<ResumeHint>(const std::string& vehicle_id)> resume_hint;
+  double hold_s = 0.5;
+  std::chrono::milliseconds resequence_wait{200};  ///< wait this long for a missing seq after a hand-over
 };
 
 class SessionManager {
@@ -72,6 +98,10 @@ class SessionManager {
   bool submit(CommandMsg m);
   /// Set before the first command is submitted.
   void set_ack_sink(AckSink sink) { ack_sink_ = std::move(sink); }
+  /// Sharded operation (hand-overs, held samples, region checks); set before the first submit.
+  void enable_sharding(ShardContext ctx) { shard_ = std::move(ctx); }
+  /// Queue a hand-over addressed to one of this server's regions.
+  bool submit(HandOverMsg m);
 
   /// Operator view of every open session, at most ~250 ms old, sorted by id.
   std::vector<SessionInfo> sessions() const;
@@ -84,11 +114,31 @@ class SessionManager {
   std::size_t shard_of(const std::string& vehicle_id) const;
 
  private:
-  using Item = std::variant<SampleMsg, ControlMsg, CommandMsg>;
+  using Item = std::variant<SampleMsg, ControlMsg, CommandMsg, HandOverMsg>;
+  /// Samples of a vehicle with no session yet, waiting for its hand-over.
+  struct Held {
+    std::vector<SampleMsg> samples;
+    Clock::time_point since;
+  };
+  /// A vehicle handed away: its late samples go on to `to`.
+  struct Moved {
+    std::uint32_t to = 0;
+    std::uint64_t last_seq = 0;
+    Clock::time_point at;
+  };
+  /// After a hand-over: answer in seq order from `next`, briefly waiting for gaps.
+  struct Resequence {
+    std::uint64_t next = 0;
+    std::map<std::uint64_t, SampleMsg> waiting;
+    Clock::time_point until, stalled_since;
+  };
   struct Shard {
     explicit Shard(std::size_t cap) : queue(cap) {}
     BoundedQueue<Item> queue;
     std::map<std::string, std::unique_ptr<VehicleSession>> sessions;  // worker thread only
+    std::map<std::string, Held> held;                                  // worker thread only
+    std::map<std::string, Moved> moved;                                // worker thread only
+    std::map<std::string, Resequence> reseq;                           // worker thread only
     mutable std::mutex stats_mu;
     SessionManagerSummary stats;  // guarded by stats_mu
     mutable std::mutex snap_mu;
@@ -101,6 +151,14 @@ class SessionManager {
   void handle(Shard& s, SampleMsg& m);
   void handle(Shard& s, ControlMsg& m);
   void handle(Shard& s, CommandMsg& m);
+  void handle(Shard& s, HandOverMsg& m);
+  /// Tracks one sample of an existing session; false if the session was handed over.
+  bool process(Shard& s, VehicleSession& sess, const SampleMsg& m);
+  void resequence(Shard& s, const SampleMsg& m);
+  void flush_sharded(Shard& s, Clock::time_point now);
+  void open_held(Shard& s, const std::string& id);
+  void open_session(Shard& s, const ControlMsg& m);
+  std::uint32_t region_for(const std::optional<PositionHint>& hint) const;
   void refresh_snapshot(Shard& s);
   void close_session(Shard& s, const std::string& id, EstimateKind why);
   void expire_idle(Shard& s, Clock::time_point now);
@@ -110,6 +168,7 @@ class SessionManager {
   SessionManagerOptions o_;
   EstimateSink sink_;
   AckSink ack_sink_;
+  std::optional<ShardContext> shard_;
   ServerMetrics* metrics_;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::atomic<bool> stopped_{false};

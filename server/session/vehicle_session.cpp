@@ -1,8 +1,10 @@
 // Implementation of one vehicle's session: tracker set-up and per-sample work.
 #include "session/vehicle_session.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <numeric>
 
 #include "track/tracking_run.hpp"
@@ -134,8 +136,95 @@ Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& 
   else
     tracker->start_unknown(o.t0_s, o.seed);
   std::string profile = o.sensor_profile.empty() ? std::string("custom") : o.sensor_profile;
-  return std::unique_ptr<VehicleSession>(
+  auto sess = std::unique_ptr<VehicleSession>(
       new VehicleSession(map, o.vehicle_id, std::move(profile), std::move(tracker)));
+  sess->open_ = o;
+  sess->open_.hint.reset();
+  return sess;
+}
+
+namespace {
+constexpr int kStateVersion = 1;
+}
+
+std::vector<std::uint8_t> VehicleSession::export_state() const {
+  const TrackEstimate e = tracker_->estimate();
+  nlohmann::json j = {{"version", kStateVersion},
+                      {"profile", open_.sensor_profile},
+                      {"gyro", {open_.gyro_n, open_.gyro_b, open_.gyro_tc}},
+                      {"mode", open_.attitude_mode},
+                      {"rate_hz", open_.rate_hz},
+                      {"seed", open_.seed},
+                      {"route", open_.route},
+                      {"t_s", std::isfinite(last_t_s_) ? last_t_s_ : e.t_s},
+                      {"segment", e.segment},
+                      {"s_m", e.s_m},
+                      {"sigma_s_m", e.sigma_s_m},
+                      {"v_mps", e.v_mps},
+                      {"sigma_v_mps", e.sigma_v_mps},
+                      {"samples", counters_.samples},
+                      {"accepted", counters_.accepted},
+                      {"gated", counters_.gated},
+                      {"rejected", counters_.rejected},
+                      {"estimate_rate_hz", estimate_rate_hz_}};
+  if (last_seq_) j["last_seq"] = *last_seq_;
+  return nlohmann::json::to_cbor(j);
+}
+
+Result<std::unique_ptr<VehicleSession>> VehicleSession::import_state(const AttitudeMap& map,
+                                                                     const SensorCatalog& catalog,
+                                                                     const SessionDefaults& defaults,
+                                                                     const std::string& vehicle_id,
+                                                                     const std::vector<std::uint8_t>& state) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::from_cbor(state);
+  } catch (const std::exception& e) {
+    return Error{std::string("session state is not CBOR: ") + e.what()};
+  }
+  try {
+    if (j.value("version", 0) != kStateVersion)
+      return Error{"session state version " + std::to_string(j.value("version", 0)) + " is not " +
+                   std::to_string(kStateVersion)};
+    ControlMsg o;
+    o.vehicle_id = vehicle_id;
+    o.sensor_profile = j.at("profile").get<std::string>();
+    const auto g = j.at("gyro").get<std::vector<double>>();
+    if (g.size() != 3) return Error{"session state: gyro needs 3 values"};
+    o.gyro_n = g[0];
+    o.gyro_b = g[1];
+    o.gyro_tc = g[2];
+    o.attitude_mode = j.at("mode").get<std::uint8_t>();
+    o.rate_hz = j.at("rate_hz").get<double>();
+    o.seed = j.at("seed").get<std::uint64_t>();
+    o.route = j.at("route").get<std::vector<std::uint32_t>>();
+    o.t0_s = j.at("t_s").get<double>();
+    const auto seg = j.at("segment").get<std::uint32_t>();
+    if (seg < map.segment_count()) {
+      PositionHint h;
+      h.segment = seg;
+      h.s_m = std::clamp(j.at("s_m").get<double>(), 0.0, map.segment(seg).length_m);
+      h.sigma_s_m = std::max(j.at("sigma_s_m").get<double>(), 0.1);
+      h.v_mps = std::max(j.at("v_mps").get<double>(), 0.0);
+      h.sigma_v_mps = std::max(j.at("sigma_v_mps").get<double>(), 0.05);
+      o.hint = h;
+    }
+    auto sess = open(map, catalog, defaults, o);
+    if (!sess) return Error{"session state: " + sess.error()};
+    VehicleSession& v = **sess;
+    v.counters_.samples = j.at("samples").get<std::size_t>();
+    v.counters_.accepted = j.at("accepted").get<std::size_t>();
+    v.counters_.gated = j.at("gated").get<std::size_t>();
+    const auto rej = j.at("rejected").get<std::vector<std::size_t>>();
+    for (std::size_t i = 0; i < std::min(rej.size(), v.counters_.rejected.size()); ++i)
+      v.counters_.rejected[i] = rej[i];
+    v.estimate_rate_hz_ = j.at("estimate_rate_hz").get<double>();
+    if (j.contains("last_seq")) v.last_seq_ = j.at("last_seq").get<std::uint64_t>();
+    v.last_t_s_ = o.t0_s;
+    return sess;
+  } catch (const nlohmann::json::exception& e) {
+    return Error{std::string("session state: ") + e.what()};
+  }
 }
 
 VehicleSession::VehicleSession(const AttitudeMap& map, std::string id, std::string profile,
@@ -223,6 +312,8 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   out.kind = EstimateKind::kAnswer;
   out.t_s = m.t_s;
   out.seq = m.seq;
+  out.region = region_;
+  last_seq_ = m.seq;
   if (std::isfinite(m.t_s)) last_t_s_ = m.t_s;
 
   auto reject = [&](RejectReason r) {

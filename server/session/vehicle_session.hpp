@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -116,6 +117,29 @@ class VehicleSession {
   bool should_publish(double t_s);
 
   void set_last_latency(double s) { last_latency_s_ = s; }
+
+  /// Sharded: the region whose partition carries this vehicle's samples
+  /// (reported in every estimate); kNoRegionId unsharded.
+  std::uint32_t region() const { return region_; }
+  void set_region(std::uint32_t r) { region_ = r; }
+  /// Sequence number of the last sample processed (nullopt: none yet).
+  std::optional<std::uint64_t> last_seq() const { return last_seq_; }
+
+  /// The session's state for a hand-over to another server: a versioned
+  /// CBOR document (format: docs/FORMATS.md). Version 1 carries the open
+  /// parameters (sensor, mode, rate, seed, route), the best hypothesis
+  /// (segment, s, σ_s, v, σ_v at the last sample's time), the counters, the
+  /// last seq and the estimate rate — not the full hypothesis bank, the UKF
+  /// covariance cross-terms or the bias state (a full tracker snapshot
+  /// replaces this behind the same two functions).
+  std::vector<std::uint8_t> export_state() const;
+  /// Rebuilds a session from export_state() bytes: the tracker restarts at
+  /// the transferred position (known start) at the last sample's time.
+  static Result<std::unique_ptr<VehicleSession>> import_state(const AttitudeMap& map,
+                                                              const SensorCatalog& catalog,
+                                                              const SessionDefaults& defaults,
+                                                              const std::string& vehicle_id,
+                                                              const std::vector<std::uint8_t>& state);
   /// Operator view of this session now.
   SessionInfo info(Clock::time_point now) const;
 
@@ -125,6 +149,9 @@ class VehicleSession {
   void trace(const SampleMsg& m, const EstimateMsg& out);
 
   const AttitudeMap* map_;
+  ControlMsg open_;  ///< what it was opened with (travels in a hand-over)
+  std::uint32_t region_ = kNoRegionId;
+  std::optional<std::uint64_t> last_seq_;
   std::string id_;
   std::unique_ptr<TerrainTracker> tracker_;
   std::string profile_;

@@ -25,10 +25,13 @@ struct VehicleClient::State {
   std::vector<PositionFix> pending;
   std::size_t received = 0;
   int acks = 0, refusals = 0;
+  std::uint32_t region = 0;  ///< sharded: partition of this vehicle's samples
+  std::vector<HandOverEvent> handovers;
 };
 
 struct Connection::Impl {
   std::unique_ptr<service::Transport> transport;
+  std::uint32_t regions = 0;
   std::mutex mu;
   std::map<std::string, std::shared_ptr<VehicleClient::State>> vehicles;
 
@@ -45,6 +48,9 @@ struct Connection::Impl {
         std::lock_guard l(s.mu);
         if (e.kind == EstimateKind::kOpened) s.acks++;
         if (e.kind == EstimateKind::kRefused) s.refusals++;
+        if (e.region != service::kNoRegionId && e.region < std::max<std::uint32_t>(regions, 1))
+          s.region = e.region;
+        if (e.kind == EstimateKind::kHandedOver) s.handovers.push_back({e.seq, e.region, e.segment, e.s_m});
         if (e.kind == EstimateKind::kAnswer) {
           if (s.callback)
             cb = s.callback;
@@ -77,6 +83,10 @@ bool ConnectionOptions::IsValid(std::string* why) const {
     if (why) *why = "domain must be in [0, 232]";
     return false;
   }
+  if (regions > 64) {
+    if (why) *why = "regions must be in [0, 64]";
+    return false;
+  }
   return true;
 }
 
@@ -92,13 +102,19 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   t.domain = o.domain;
   t.role = service::TransportRole::kClient;
   t.writer_max_instances = o.writer_max_instances;
+  t.regions = o.regions;
   auto impl = std::make_unique<Connection::Impl>();
+  impl->regions = o.regions;
   impl->transport = service::make_transport(t);
   Impl* raw = impl.get();
   impl->transport->set_estimate_handler([raw](std::vector<EstimateMsg>& b) { raw->dispatch(b); });
   if (!impl->transport->start(why)) return nullptr;
   if (!impl->transport->wait_matched(o.match_timeout)) {
-    if (why) *why = "no terraloc-server matched on " + o.dds + " domain " + std::to_string(o.domain);
+    if (why)
+      *why = "no terraloc-server matched on " + o.dds + " domain " + std::to_string(o.domain) +
+             (o.regions > 0 ? " in every one of the " + std::to_string(o.regions) +
+                                  " region partitions (are the servers sharded over as many regions?)"
+                            : " (sharded servers need the client's region count)");
     impl->transport->stop();
     return nullptr;
   }
@@ -142,7 +158,9 @@ bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds time
   const int acks0 = state_->acks, refusals0 = state_->refusals;
   while (std::chrono::steady_clock::now() < deadline) {
     lock.unlock();
-    const bool sent = conn_->impl_->transport->publish(m);
+    bool sent = true;  // sharded: every region's partition, the start region's server answers
+    for (std::uint32_t r = 0; r < std::max<std::uint32_t>(conn_->impl_->regions, 1); ++r)
+      sent = conn_->impl_->transport->publish_to(r, m) && sent;
     lock.lock();
     if (!sent) break;
     const auto step = std::min(deadline, std::chrono::steady_clock::now() + std::chrono::milliseconds(500));
@@ -178,7 +196,12 @@ bool VehicleClient::publish(const AttitudeReading& r) {
     m.pitch_rate_dps = r.pitch_rate_dps;
     m.yaw_rate_dps = std::isnan(r.yaw_rate_dps) ? 0.0 : r.yaw_rate_dps;
   }
-  if (!conn_->impl_->transport->publish(m)) return false;
+  std::uint32_t region = 0;
+  {
+    std::lock_guard l(state_->mu);
+    region = state_->region;
+  }
+  if (!conn_->impl_->transport->publish_to(region, m)) return false;
   next_seq_++;
   return true;
 }
@@ -188,7 +211,8 @@ void VehicleClient::close() {
   ControlMsg m;
   m.vehicle_id = id_;
   m.kind = ControlKind::kClose;
-  conn_->impl_->transport->publish(m);
+  for (std::uint32_t r = 0; r < std::max<std::uint32_t>(conn_->impl_->regions, 1); ++r)
+    conn_->impl_->transport->publish_to(r, m);
   open_ = false;
 }
 
@@ -212,6 +236,20 @@ bool VehicleClient::wait_for_fixes(std::size_t n, std::chrono::milliseconds time
 std::size_t VehicleClient::fixes_received() const {
   std::lock_guard l(state_->mu);
   return state_->received;
+}
+
+}  // namespace terraloc::client
+
+namespace terraloc::client {
+
+std::uint32_t VehicleClient::region() const {
+  std::lock_guard l(state_->mu);
+  return state_->region;
+}
+
+std::vector<HandOverEvent> VehicleClient::handovers() const {
+  std::lock_guard l(state_->mu);
+  return state_->handovers;
 }
 
 }  // namespace terraloc::client

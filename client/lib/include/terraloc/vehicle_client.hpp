@@ -24,6 +24,10 @@ struct ConnectionOptions {
   /// Vehicles (DDS instances) this connection's writers hold; a write for one
   /// more vehicle fails. Raise it for large simulated fleets (`terraloc load`).
   std::int32_t writer_max_instances = 500;
+  /// Sharded deployment (docs/OPERATIONS.md): the servers' region count. Each
+  /// vehicle's samples go to the partition of the region its server names;
+  /// opens and closes go to every region. 0: unsharded servers.
+  std::uint32_t regions = 0;
 
   bool IsValid(std::string* why) const;
 };
@@ -67,6 +71,14 @@ struct PositionFix {
   double x_m = 0, y_m = 0, lat_deg = 0, lon_deg = 0;
   std::uint8_t status = 0;  ///< 0 initializing, 1 tracking, 2 uncertain, 3 lost
   double nis = 0;
+};
+
+/// A sharded server passed this vehicle on to the server of another region.
+struct HandOverEvent {
+  std::uint64_t seq = 0;  ///< the last sample the old server answered
+  std::uint32_t to_region = 0;
+  std::uint32_t segment = 0xFFFFFFFFu;  ///< where the old server had it then
+  double s_m = 0;
 };
 
 class VehicleClient;
@@ -113,6 +125,10 @@ class VehicleClient {
   const std::string& id() const { return id_; }
   std::uint64_t published() const { return next_seq_; }
   std::size_t fixes_received() const;
+  /// Sharded: the region whose partition takes this vehicle's samples now.
+  std::uint32_t region() const;
+  /// Sharded: every hand-over so far, oldest first.
+  std::vector<HandOverEvent> handovers() const;
 
   struct State;
 

@@ -1,0 +1,65 @@
+// Which regions of a sharded deployment this server serves, who serves the
+// others (from their heartbeats), and when to adopt a silent peer's regions.
+// Thread-safe; knows nothing of DDS.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "session/messages.hpp"
+
+namespace terraloc::service {
+
+/// The `shard:` section of the server configuration.
+struct ShardOptions {
+  std::uint32_t regions = 0;          ///< K of the map split; 0: unsharded (every other field ignored)
+  std::vector<std::uint32_t> own;     ///< regions served from the start
+  std::vector<std::uint32_t> backup;  ///< regions adopted when no live server claims them
+  double takeover_s = 3.0;            ///< a peer silent this long is presumed dead
+  double hold_s = 0.5;                ///< an unknown vehicle's samples wait this long for a hand-over
+
+  bool sharded() const { return regions > 0; }
+  bool IsValid(std::string* why) const;
+};
+
+class RegionOwnership {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  RegionOwnership(ShardOptions o, std::string self, Clock::time_point start);
+
+  bool owns(std::uint32_t region) const;
+  std::vector<std::uint32_t> owned() const;
+  /// Records a peer's heartbeat (its own are ignored).
+  void heard(const HeartbeatMsg& hb, Clock::time_point now);
+  /// True if this server or a peer heard within takeover_s serves `region`.
+  bool has_live_owner(std::uint32_t region, Clock::time_point now) const;
+  /// Backup regions nobody live serves — after their owner fell silent, or
+  /// when no owner was ever heard within 3·takeover_s of start. Marks them
+  /// owned and returns them (the caller subscribes to their partitions).
+  std::vector<std::uint32_t> take_over(Clock::time_point now);
+  HeartbeatMsg heartbeat(std::uint64_t beat) const;
+  const ShardOptions& options() const { return o_; }
+
+ private:
+  struct Peer {
+    std::vector<std::uint32_t> owned;
+    Clock::time_point last;
+  };
+  bool live_owner_locked(std::uint32_t region, Clock::time_point now) const;
+
+  ShardOptions o_;
+  std::string self_;
+  Clock::time_point start_;
+  mutable std::mutex mu_;
+  std::set<std::uint32_t> owned_;            // guarded by mu_
+  std::map<std::string, Peer> peers_;        // guarded by mu_
+  std::set<std::uint32_t> ever_served_;      // regions some peer was heard serving
+};
+
+}  // namespace terraloc::service
