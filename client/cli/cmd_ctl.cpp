@@ -48,15 +48,17 @@ std::unique_ptr<Transport> connect(const CtlArgs& a) {
   return make_transport(o);
 }
 
-/// Latest status per vehicle from the transient-local topic (open sessions only).
+/// Latest status per vehicle from the transient-local topic (open sessions
+/// only), across every server on the domain: kept per (vehicle, server) so a
+/// hand-over's "closed here" from the old server does not hide the new one's.
 std::vector<SessionStatusMsg> read_sessions(const CtlArgs& a) {
   auto t = connect(a);
   std::mutex mu;
-  std::map<std::string, SessionStatusMsg> latest;
+  std::map<std::pair<std::string, std::string>, SessionStatusMsg> latest;
   auto last_rx = Clock::now();
   t->set_status_handler([&](std::vector<SessionStatusMsg>& batch) {
     std::lock_guard l(mu);
-    for (auto& m : batch) latest[m.vehicle_id] = m;
+    for (auto& m : batch) latest[{m.vehicle_id, m.server_id}] = m;
     last_rx = Clock::now();
   });
   std::string why;
@@ -102,14 +104,14 @@ json to_json(const SessionStatusMsg& m) {
 }
 
 void print_table(const std::vector<SessionStatusMsg>& rows) {
-  fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10}\n", "VEHICLE", "SENSOR", "STATUS",
-             "SEGMENT", "S_M", "SIGMA_M", "ACCEPTED", "REJECTED", "LATENCY_US");
+  fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10} {}\n", "VEHICLE", "SENSOR", "STATUS",
+             "SEGMENT", "S_M", "SIGMA_M", "ACCEPTED", "REJECTED", "LATENCY_US", "SERVER");
   for (const auto& m : rows) {
     const bool placed = m.segment != kNoSegmentId;
-    fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10.0f}\n", m.vehicle_id,
+    fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10.0f} {}\n", m.vehicle_id,
                m.sensor_profile, status_name(m.status), placed ? std::to_string(m.segment) : "-",
                placed ? fmt::format("{:.1f}", m.s_m) : "-", placed ? fmt::format("{:.2f}", m.sigma_s_m) : "-",
-               m.accepted, m.rejected, m.estimate_latency_s * 1e6);
+               m.accepted, m.rejected, m.estimate_latency_s * 1e6, m.server_id);
   }
 }
 

@@ -230,10 +230,31 @@ void run_sim(const SimArgs& a) {
         jv["handovers"] = nlohmann::json::array();
         for (const client::HandOverEvent& h : handovers[i]) {
           const bool on_map = h.segment < map.segment_count();
+          // Hand-over notice -> first answer from the new server (seq after the last old one).
+          double to_answer = -1, err_after = 0;
+          {
+            std::lock_guard l(inbox[i]->mu);
+            // Largest along-road error over the 5 s after the hand-over.
+            for (const auto& f : inbox[i]->fixes) {
+              if (f.seq <= h.seq || f.seq > h.seq + static_cast<std::uint64_t>(5 * a.rate_hz) ||
+                  f.seq >= fleet[i].drive.samples.size() || f.segment >= map.segment_count())
+                continue;
+              bool wrong = false;
+              const double e = along_road_error(map, fleet[i].drive, f.seq, f.segment, f.s_m, &wrong);
+              if (std::isfinite(e)) err_after = std::max(err_after, std::abs(e));
+            }
+            for (std::size_t k = 0; k < inbox[i]->fixes.size(); ++k)
+              if (inbox[i]->fixes[k].seq == h.seq + 1) {
+                to_answer = std::chrono::duration<double>(inbox[i]->arrived[k] - h.received).count();
+                break;
+              }
+          }
           jv["handovers"].push_back({{"seq", h.seq},
                                      {"to_region", h.to_region},
                                      {"segment", h.segment},
                                      {"s_m", h.s_m},
+                                     {"notice_to_next_answer_s", to_answer},
+                                     {"max_abs_error_next_5s_m", err_after},
                                      {"segment_region", on_map ? regions->region_of(h.segment) : kNoRegion},
                                      {"segment_starts_at_border", on_map && regions->starts_at_border(h.segment)}});
         }

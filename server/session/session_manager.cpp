@@ -377,7 +377,10 @@ void SessionManager::open_held(Shard& s, const std::string& id) {
     ControlMsg open = implicit_open(samples.front(), o_.defaults);
     if (shard_->resume_hint) {
       if (auto r = shard_->resume_hint(id); r && r->t_s < samples.front().t_s) {
+        // The samples between the hint and now are lost: widen σ_s by 30 % of
+        // the distance driven meanwhile at the hinted speed.
         open.hint = r->hint;
+        open.hint->sigma_s_m += 0.3 * r->hint.v_mps * (samples.front().t_s - r->t_s);
         open.t0_s = r->t_s;
       }
     }

@@ -94,3 +94,15 @@ foreach(mode cyclone-unicast fastdds-unicast mixed-unicast discovery-server)
   math(EXPR domain "${domain} + 1")
   math(EXPR port "${port} + 1")
 endforeach()
+
+# Scale-out: three sharded servers (2 Cyclone + 1 Fast DDS), 12 vehicles
+# crossing region borders; hand-overs (Cyclone clients) and takeover after
+# kill -9 (Fast DDS clients). Domains 170/171, ports 18870-18872/18880-18882.
+add_test(NAME scale.handover
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          cyclone 170 18870 handover ${CMAKE_CURRENT_BINARY_DIR}/scale-handover)
+add_test(NAME scale.takeover
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          fastdds 171 18880 takeover ${CMAKE_CURRENT_BINARY_DIR}/scale-takeover)
+set_tests_properties(scale.handover scale.takeover PROPERTIES
+  ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")

@@ -50,7 +50,7 @@ struct Connection::Impl {
         if (e.kind == EstimateKind::kRefused) s.refusals++;
         if (e.region != service::kNoRegionId && e.region < std::max<std::uint32_t>(regions, 1))
           s.region = e.region;
-        if (e.kind == EstimateKind::kHandedOver) s.handovers.push_back({e.seq, e.region, e.segment, e.s_m});
+        if (e.kind == EstimateKind::kHandedOver) s.handovers.push_back({e.seq, e.region, e.segment, e.s_m, std::chrono::steady_clock::now()});
         if (e.kind == EstimateKind::kAnswer) {
           if (s.callback)
             cb = s.callback;

@@ -79,6 +79,7 @@ struct HandOverEvent {
   std::uint32_t to_region = 0;
   std::uint32_t segment = 0xFFFFFFFFu;  ///< where the old server had it then
   double s_m = 0;
+  std::chrono::steady_clock::time_point received;  ///< when the client learned of it
 };
 
 class VehicleClient;

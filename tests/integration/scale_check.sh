@@ -1,0 +1,77 @@
+#!/bin/sh
+# Scale-out over loopback: three sharded servers (two Cyclone, one Fast DDS)
+# over the builtin map split in 3 regions, a 12-vehicle fleet driving 60 s
+# across region borders. MODE handover: every sample answered exactly once,
+# hand-overs at borders, tracking error bounded after each, each server
+# received only its share. MODE takeover: the region-1 server is killed -9
+# mid-run; its vehicles get estimates again from the backup server within a
+# bound, no session is lost, nothing is answered twice.
+# Usage: scale_check.sh SERVER_BIN CLI_BIN CLIENT_DDS DOMAIN PORT_BASE MODE OUTDIR
+set -u
+SERVER=$1 CLI=$2 CDDS=$3 DOMAIN=$4 PORT=$5 MODE=$6 OUT=$7
+mkdir -p "$OUT"
+P0= P1= P2= SIM=
+fail() {
+  echo "FAIL: $*"
+  for p in $P0 $P1 $P2 $SIM; do kill -9 "$p" 2>/dev/null; done
+  exit 1
+}
+# server NAME DDS OWN BACKUP PORT -> pid in $!
+server() {
+  "$SERVER" --dds "$2" --domain "$DOMAIN" --http-port "$5" --server-id "$1" --regions 3 --own "$3" --backup "$4" \
+    --inactivity-timeout 60 >"$OUT/$1.log" 2>&1 &
+}
+server srv-r0 cyclone 0 2 "$PORT"; P0=$!
+server srv-r1 cyclone 1 0 $((PORT + 1)); P1=$!
+server srv-r2 fastdds 2 1 $((PORT + 2)); P2=$!
+for port in "$PORT" $((PORT + 1)) $((PORT + 2)); do
+  for i in $(seq 1 50); do curl -sf "http://127.0.0.1:$port/readyz" >/dev/null && break; sleep 0.1; done
+done
+"$CLI" sim --vehicles 12 --duration 60 --dds "$CDDS" --domain "$DOMAIN" --regions 3 --json \
+  >"$OUT/sim.json" 2>"$OUT/sim.err" &
+SIM=$!
+if [ "$MODE" = takeover ]; then
+  sleep 25
+  kill -9 "$P1"; P1=
+  echo "killed srv-r1 at $(date +%T)"
+fi
+wait $SIM || fail "sim exit status: $(tail -3 "$OUT/sim.err")"
+SIM=
+for p in $P0 $P1 $P2; do kill -INT "$p"; done
+for p in $P0 $P1 $P2; do wait "$p" || fail "server exit status"; done
+J="$OUT/sim.json"
+jq -e '.vehicles | length == 12' "$J" >/dev/null || fail "fleet size"
+jq -e '[.vehicles[].duplicates] | add == 0' "$J" >/dev/null || fail "duplicate answers: $(jq -c '[.vehicles[] | {id, duplicates}]' "$J")"
+# Every hand-over: into the segment's region, on a segment that starts at a
+# border, at most 100 m past it, the next answer within 1 s, the error over
+# the next 5 s within 15 m.
+jq -e '[.vehicles[].handovers[]] | length >= 3' "$J" >/dev/null || fail "fewer than 3 hand-overs: $(jq -c '[.vehicles[] | {id, true_region_changes, n: (.handovers | length)}]' "$J")"
+jq -e '[.vehicles[].handovers[] | select((.to_region != .segment_region) or (.segment_starts_at_border | not) or (.s_m > 100))] | length == 0' \
+  "$J" >/dev/null || fail "hand-over not at a border: $(jq -c '[.vehicles[].handovers[]]' "$J")"
+jq -e '[.vehicles[].handovers[] | select(.notice_to_next_answer_s < 0 or .notice_to_next_answer_s > 1.0)] | length == 0' \
+  "$J" >/dev/null || fail "slow hand-over: $(jq -c '[.vehicles[].handovers[].notice_to_next_answer_s]' "$J")"
+jq -e '[.vehicles[].handovers[] | select(.max_abs_error_next_5s_m > 15)] | length == 0' \
+  "$J" >/dev/null || fail "error after a hand-over: $(jq -c '[.vehicles[].handovers[].max_abs_error_next_5s_m]' "$J")"
+answers() { sed -n 's/.*final: .*answers \([0-9]*\) .*/\1/p' "$OUT/$1.log"; }
+forwarded() { sed -n 's/.*final: .*forwarded \([0-9]*\),.*/\1/p' "$OUT/$1.log"; }
+if [ "$MODE" = handover ]; then
+  jq -e '[.vehicles[] | .missing] | add == 0' "$J" >/dev/null || fail "missing answers: $(jq -c '[.vehicles[] | {id, missing}]' "$J")"
+  jq -e '[.vehicles[] | select(.max_gap_s > 1.0)] | length == 0' "$J" >/dev/null || fail "estimate gap > 1 s"
+  # Each sample reached exactly one server (unsharded delivery would give 3x).
+  published=$(jq '[.vehicles[].published] | add' "$J")
+  a0=$(answers srv-r0) a1=$(answers srv-r1) a2=$(answers srv-r2)
+  [ -n "$a0" ] && [ -n "$a1" ] && [ -n "$a2" ] || fail "final lines missing"
+  [ $((a0 + a1 + a2)) -eq "$published" ] || fail "servers answered $a0+$a1+$a2, fleet published $published"
+  [ "$a0" -gt 0 ] && [ "$a1" -gt 0 ] && [ "$a2" -gt 0 ] || fail "a server answered nothing: $a0 $a1 $a2"
+  echo "ok: $published samples answered once ($a0 + $a1 + $a2), $(jq '[.vehicles[].handovers[]] | length' "$J") hand-overs"
+else
+  grep -q "takeover: no live server serves region(s) \[1\]" "$OUT/srv-r2.log" || fail "srv-r2 did not take over region 1"
+  # No session lost: every vehicle's last sample was answered; the gap of the
+  # killed server's vehicles stays under 15 s.
+  jq -e '[.vehicles[] | select(.answered == 0)] | length == 0' "$J" >/dev/null || fail "a vehicle got nothing"
+  jq -e '[.vehicles[] | select(.max_gap_s > 15)] | length == 0' "$J" >/dev/null || fail "gap > 15 s: $(jq -c '[.vehicles[].max_gap_s]' "$J")"
+  hit=$(jq '[.vehicles[] | select(.missing > 0)] | length' "$J")
+  [ "$hit" -gt 0 ] || fail "no vehicle was on the killed server"
+  grep -q "resuming from srv-r1's last status" "$OUT/srv-r2.log" || fail "no session resumed from srv-r1's status"
+  echo "ok: takeover; $hit vehicles had a gap, max $(jq '[.vehicles[].max_gap_s] | max' "$J") s"
+fi

@@ -1,0 +1,261 @@
+// Sharded servers without DDS: region ownership and takeover decisions, the
+// session state transfer, and a hand-over between two session managers where
+// every sample is answered exactly once.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include "core/random.hpp"
+#include "map/map_regions.hpp"
+#include "map/synth_network.hpp"
+#include "session/region_ownership.hpp"
+#include "session/session_manager.hpp"
+#include "track/drive_sim.hpp"
+
+namespace terraloc::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+const AttitudeMap& test_map() {
+  static const AttitudeMap m = default_map();
+  return m;
+}
+
+ShardOptions shard(std::vector<std::uint32_t> own, std::vector<std::uint32_t> backup) {
+  ShardOptions o;
+  o.regions = 3;
+  o.own = std::move(own);
+  o.backup = std::move(backup);
+  o.takeover_s = 1.0;
+  return o;
+}
+
+HeartbeatMsg beat(const std::string& id, std::vector<std::uint32_t> owned) {
+  HeartbeatMsg h;
+  h.server_id = id;
+  h.regions = 3;
+  h.owned = std::move(owned);
+  return h;
+}
+
+TEST(ShardOptions, RejectsBadRegionLists) {
+  std::string why;
+  EXPECT_TRUE(shard({0}, {2}).IsValid(&why)) << why;
+  EXPECT_FALSE(shard({3}, {}).IsValid(&why));
+  EXPECT_NE(why.find("region 3"), std::string::npos) << why;
+  EXPECT_FALSE(shard({1}, {1}).IsValid(&why));
+  EXPECT_NE(why.find("both"), std::string::npos) << why;
+  EXPECT_FALSE(shard({}, {}).IsValid(&why));
+  ShardOptions t = shard({0}, {});
+  t.takeover_s = 0;
+  EXPECT_FALSE(t.IsValid(&why));
+  EXPECT_TRUE(ShardOptions{}.IsValid(&why));  // unsharded
+}
+
+TEST(RegionOwnership, AdoptsABackupRegionOnlyAfterItsOwnerFallsSilent) {
+  const auto t0 = Clock::now();
+  RegionOwnership o(shard({0}, {1}), "a", t0);
+  EXPECT_TRUE(o.owns(0));
+  EXPECT_FALSE(o.owns(1));
+  o.heard(beat("b", {1}), t0);
+  EXPECT_TRUE(o.has_live_owner(1, t0 + milliseconds(900)));
+  EXPECT_TRUE(o.take_over(t0 + milliseconds(900)).empty());
+  EXPECT_FALSE(o.has_live_owner(1, t0 + milliseconds(1100)));
+  const auto adopted = o.take_over(t0 + milliseconds(1100));
+  ASSERT_EQ(adopted, std::vector<std::uint32_t>{1});
+  EXPECT_TRUE(o.owns(1));
+  EXPECT_TRUE(o.take_over(t0 + milliseconds(1200)).empty());  // once
+  const HeartbeatMsg h = o.heartbeat(7);
+  EXPECT_EQ(h.server_id, "a");
+  EXPECT_EQ(h.owned, (std::vector<std::uint32_t>{0, 1}));
+  EXPECT_EQ(h.beat, 7u);
+}
+
+TEST(RegionOwnership, NeverServedRegionWaitsForTheStartGrace) {
+  const auto t0 = Clock::now();
+  RegionOwnership o(shard({0}, {2}), "a", t0);
+  EXPECT_TRUE(o.take_over(t0 + milliseconds(2900)).empty());  // peers may still be starting
+  EXPECT_EQ(o.take_over(t0 + milliseconds(3100)), std::vector<std::uint32_t>{2});
+}
+
+TEST(RegionOwnership, IgnoresItsOwnHeartbeat) {
+  const auto t0 = Clock::now();
+  RegionOwnership o(shard({0}, {1}), "a", t0);
+  o.heard(beat("a", {1}), t0);
+  EXPECT_FALSE(o.has_live_owner(1, t0));
+  EXPECT_FALSE(o.has_live_owner(2, t0));
+  EXPECT_TRUE(o.has_live_owner(0, t0));
+}
+
+std::vector<SampleMsg> samples_of(const std::string& id, const Drive& dr, std::uint64_t seed) {
+  Rng rng(seed);
+  std::vector<SampleMsg> v;
+  for (std::size_t k = 0; k < dr.samples.size(); ++k) {
+    const TruthSample& t = dr.samples[k];
+    SampleMsg m;
+    m.vehicle_id = id;
+    m.seq = k;
+    m.t_s = t.t_s;
+    m.pitch_deg = t.pitch_deg + 0.02 * rng.normal();
+    m.has_roll = std::isfinite(t.roll_deg);
+    m.roll_deg = m.has_roll ? t.roll_deg : 0.0;
+    v.push_back(m);
+  }
+  return v;
+}
+
+ControlMsg known_open(const std::string& id, const Drive& dr) {
+  ControlMsg o;
+  o.vehicle_id = id;
+  o.sensor_profile = "HG1700";
+  o.t0_s = dr.samples.front().t_s - 0.01;
+  o.hint = PositionHint{dr.samples.front().segment, dr.samples.front().s_m, 2.0, dr.samples.front().v_mps, 1.0};
+  return o;
+}
+
+Drive drive(std::uint64_t seed, double duration_s) {
+  DriveOptions d;
+  d.duration_s = duration_s;
+  auto dr = simulate_drive(test_map(), d, seed);
+  EXPECT_TRUE(dr.ok());
+  return std::move(dr).value();
+}
+
+TEST(SessionState, RoundTripResumesAtTheSamePlace) {
+  const Drive dr = drive(3, 20.0);
+  auto s = VehicleSession::open(test_map(), SensorCatalog::builtin(), SessionDefaults{}, known_open("v-1", dr));
+  ASSERT_TRUE(s.ok()) << s.error();
+  const auto samples = samples_of("v-1", dr, 5);
+  for (std::size_t k = 0; k < 1500; ++k) (*s)->on_sample(samples[k], Clock::now());
+  const std::vector<std::uint8_t> state = (*s)->export_state();
+  ASSERT_LE(state.size(), kMaxStateBytes);
+  auto r = VehicleSession::import_state(test_map(), SensorCatalog::builtin(), SessionDefaults{}, "v-1", state);
+  ASSERT_TRUE(r.ok()) << r.error();
+  const TrackEstimate a = (*s)->tracker().estimate(), b = (*r)->tracker().estimate();
+  EXPECT_EQ(a.segment, b.segment);
+  EXPECT_NEAR(a.s_m, b.s_m, 1e-9);
+  EXPECT_NEAR(a.v_mps, b.v_mps, 1e-9);
+  EXPECT_EQ((*r)->last_seq(), std::optional<std::uint64_t>(1499));
+  EXPECT_EQ((*r)->counters().samples, 1500u);
+  EXPECT_EQ((*r)->counters().accepted, (*s)->counters().accepted);
+  // Both continue alike: the next second's estimates stay within a metre.
+  for (std::size_t k = 1500; k < 1600; ++k) {
+    const EstimateMsg ea = (*s)->on_sample(samples[k], Clock::now());
+    const EstimateMsg eb = (*r)->on_sample(samples[k], Clock::now());
+    ASSERT_EQ(eb.verdict, 0) << "sample " << k;
+    if (ea.segment == eb.segment) {
+      EXPECT_NEAR(ea.s_m, eb.s_m, 1.0) << "sample " << k;
+    }
+  }
+}
+
+TEST(SessionState, BadBytesAndVersionsAreRejectedWithAReason) {
+  auto garbage = VehicleSession::import_state(test_map(), SensorCatalog::builtin(), SessionDefaults{}, "v",
+                                              {0xff, 0x00, 0x13});
+  ASSERT_FALSE(garbage.ok());
+  EXPECT_NE(garbage.error().find("CBOR"), std::string::npos) << garbage.error();
+  const std::vector<std::uint8_t> v9 = {0xa1, 0x67, 'v', 'e', 'r', 's', 'i', 'o', 'n', 0x09};  // {"version": 9}
+  auto wrong = VehicleSession::import_state(test_map(), SensorCatalog::builtin(), SessionDefaults{}, "v", v9);
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.error().find("version 9"), std::string::npos) << wrong.error();
+}
+
+/// One sharded manager with its sink; the test plays DDS between two of them.
+struct Node {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<EstimateMsg> out;
+  std::unique_ptr<RegionOwnership> own;
+  std::unique_ptr<SessionManager> mgr;
+};
+
+TEST(ShardedSessions, HandOverAnswersEverySampleExactlyOnce) {
+  auto regions = MapRegions::split(test_map(), 3);
+  ASSERT_TRUE(regions.ok());
+  // The first seed whose 40 s drive changes region after 5 s.
+  Drive dr;
+  std::uint64_t seed = 1;
+  for (; seed < 50; ++seed) {
+    dr = drive(seed, 40.0);
+    bool crosses = false;
+    for (std::size_t k = 500; k < dr.samples.size(); ++k)
+      crosses = crosses || regions->region_of(dr.samples[k].segment) != regions->region_of(dr.samples[0].segment);
+    if (crosses) break;
+  }
+  ASSERT_LT(seed, 50u);
+  const std::uint32_t home = regions->region_of(dr.samples[0].segment);
+  std::vector<std::uint32_t> others;
+  for (std::uint32_t r = 0; r < 3; ++r)
+    if (r != home) others.push_back(r);
+
+  const auto t0 = Clock::now();
+  Node a, b;
+  a.own = std::make_unique<RegionOwnership>(shard({home}, {}), "a", t0);
+  b.own = std::make_unique<RegionOwnership>(shard(others, {}), "b", t0);
+  a.own->heard(beat("b", others), t0 + std::chrono::hours(1));  // alive for the whole test
+  b.own->heard(beat("a", {home}), t0 + std::chrono::hours(1));
+  std::atomic<std::uint32_t> route{kNoRegionId};  // the client's partition
+  auto make = [&](Node& n, Node& peer) {
+    SessionManagerOptions o;
+    o.workers = 2;
+    o.inactivity_timeout_s = 0;
+    n.mgr = std::make_unique<SessionManager>(test_map(), SensorCatalog::builtin(), o, [&n, &route](const EstimateMsg& e) {
+      if (e.region != kNoRegionId) route = e.region;
+      std::lock_guard l(n.mu);
+      n.out.push_back(e);
+      n.cv.notify_all();
+    });
+    ShardContext c;
+    c.regions = &*regions;
+    c.ownership = n.own.get();
+    c.server_id = &n == &a ? "a" : "b";
+    c.handover_sink = [&peer](const HandOverMsg& h) { return peer.mgr->submit(HandOverMsg(h)); };
+    c.forward_sink = [&peer](std::uint32_t, const SampleMsg& m) { peer.mgr->submit(SampleMsg(m)); };
+    n.mgr->enable_sharding(std::move(c));
+  };
+  make(a, b);
+  make(b, a);
+  auto owner = [&](std::uint32_t r) -> SessionManager& { return r == home ? *a.mgr : *b.mgr; };
+  // The open goes to both; only the start region's owner opens.
+  a.mgr->submit(known_open("v-7", dr));
+  b.mgr->submit(known_open("v-7", dr));
+  for (int i = 0; i < 200 && route == kNoRegionId; ++i) std::this_thread::sleep_for(milliseconds(10));
+  ASSERT_EQ(route.load(), home);
+  const auto samples = samples_of("v-7", dr, seed + 7);
+  for (const SampleMsg& m : samples) {
+    owner(route).submit(SampleMsg(m));
+    if (m.seq % 100 == 0) std::this_thread::sleep_for(milliseconds(2));  // let the router see hand-overs
+  }
+  auto answers = [](Node& n) {
+    std::lock_guard l(n.mu);
+    return static_cast<std::size_t>(std::count_if(n.out.begin(), n.out.end(),
+                                                  [](const EstimateMsg& e) { return e.kind == EstimateKind::kAnswer; }));
+  };
+  for (int i = 0; i < 500 && answers(a) + answers(b) < samples.size(); ++i) std::this_thread::sleep_for(milliseconds(10));
+  a.mgr->drain_and_stop();
+  b.mgr->drain_and_stop();
+  std::vector<int> times(samples.size(), 0);
+  std::size_t handovers = 0;
+  for (Node* n : {&a, &b})
+    for (const EstimateMsg& e : n->out) {
+      if (e.kind == EstimateKind::kAnswer && e.seq < times.size()) times[e.seq]++;
+      if (e.kind == EstimateKind::kHandedOver) {
+        handovers++;
+        EXPECT_TRUE(regions->starts_at_border(e.segment)) << "segment " << e.segment;
+        EXPECT_EQ(regions->region_of(e.segment), e.region);
+      }
+    }
+  EXPECT_GE(handovers, 1u);
+  for (std::size_t k = 0; k < times.size(); ++k) ASSERT_EQ(times[k], 1) << "seq " << k;
+  EXPECT_EQ(a.mgr->summary().handovers_out + b.mgr->summary().handovers_out, handovers);
+  EXPECT_EQ(a.mgr->summary().handovers_in + b.mgr->summary().handovers_in, handovers);
+}
+
+}  // namespace
+}  // namespace terraloc::service
