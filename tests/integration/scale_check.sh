@@ -27,6 +27,12 @@ server srv-r2 fastdds 2 1 $((PORT + 2)); P2=$!
 for port in "$PORT" $((PORT + 1)) $((PORT + 2)); do
   for i in $(seq 1 50); do curl -sf "http://127.0.0.1:$port/readyz" >/dev/null && break; sleep 0.1; done
 done
+if [ "$MODE" = handover ]; then
+  # An unsharded client against sharded servers fails at connect, saying why.
+  "$CLI" sim --vehicles 1 --duration 1 --dds "$CDDS" --domain "$DOMAIN" --connect-timeout 3 --json \
+    >"$OUT/unsharded.json" 2>"$OUT/unsharded.err" && fail "unsharded client connected to sharded servers"
+  grep -q "sharded servers need the client's region count" "$OUT/unsharded.err" || fail "unclear error: $(cat "$OUT/unsharded.err")"
+fi
 "$CLI" sim --vehicles 12 --duration 60 --dds "$CDDS" --domain "$DOMAIN" --regions 3 --json \
   >"$OUT/sim.json" 2>"$OUT/sim.err" &
 SIM=$!

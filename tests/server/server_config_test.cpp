@@ -87,6 +87,34 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
   EXPECT_FALSE(load_server_config("/nonexistent/terraloc.json", ServerConfig{}).ok());
 }
 
+TEST(ServerConfig, ShardSectionIsReadAndValidated) {
+  const auto path = write_temp(
+      "shard:\n  regions: 3\n  own: [1]\n  backup: [0]\n  takeover_s: 2.5\n  hold_s: 0.25\n", ".yaml");
+  auto c = load_server_config(path, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->shard.regions, 3u);
+  EXPECT_EQ(c->shard.own, std::vector<std::uint32_t>{1});
+  EXPECT_EQ(c->shard.backup, std::vector<std::uint32_t>{0});
+  EXPECT_DOUBLE_EQ(c->shard.takeover_s, 2.5);
+  EXPECT_DOUBLE_EQ(c->shard.hold_s, 0.25);
+  std::string why;
+  EXPECT_TRUE(c->IsValid(&why)) << why;
+  std::remove(path.c_str());
+
+  const auto bad = write_temp("shard:\n  regions: 3\n  own: [4]\n", ".yaml");
+  auto b = load_server_config(bad, ServerConfig{});
+  ASSERT_TRUE(b.ok()) << b.error();
+  EXPECT_FALSE(b->IsValid(&why));
+  EXPECT_NE(why.find("region 4"), std::string::npos) << why;
+  std::remove(bad.c_str());
+
+  const auto unknown = write_temp("shard:\n  regoins: 3\n", ".yaml");
+  auto u = load_server_config(unknown, ServerConfig{});
+  ASSERT_FALSE(u.ok());
+  EXPECT_NE(u.error().find("shard.regoins"), std::string::npos) << u.error();
+  std::remove(unknown.c_str());
+}
+
 TEST(ServerConfig, DefaultDocumentRoundTrips) {
   const auto path = write_temp(default_config_json());
   auto c = load_server_config(path, ServerConfig{});

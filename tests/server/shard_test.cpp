@@ -135,6 +135,7 @@ TEST(SessionState, RoundTripResumesAtTheSamePlace) {
   for (std::size_t k = 0; k < 1500; ++k) (*s)->on_sample(samples[k], Clock::now());
   const std::vector<std::uint8_t> state = (*s)->export_state();
   ASSERT_LE(state.size(), kMaxStateBytes);
+  RecordProperty("state_bytes", static_cast<int>(state.size()));
   auto r = VehicleSession::import_state(test_map(), SensorCatalog::builtin(), SessionDefaults{}, "v-1", state);
   ASSERT_TRUE(r.ok()) << r.error();
   const TrackEstimate a = (*s)->tracker().estimate(), b = (*r)->tracker().estimate();
@@ -175,7 +176,10 @@ struct Node {
   std::unique_ptr<SessionManager> mgr;
 };
 
-TEST(ShardedSessions, HandOverAnswersEverySampleExactlyOnce) {
+/// Runs one vehicle across a region border between two managers. `follow`:
+/// the "client" switches to the new owner on the hand-over notice; otherwise
+/// it keeps writing to the old one, which must forward every later sample.
+void run_handover(bool follow) {
   auto regions = MapRegions::split(test_map(), 3);
   ASSERT_TRUE(regions.ok());
   // The first seed whose 40 s drive changes region after 5 s.
@@ -229,7 +233,7 @@ TEST(ShardedSessions, HandOverAnswersEverySampleExactlyOnce) {
   ASSERT_EQ(route.load(), home);
   const auto samples = samples_of("v-7", dr, seed + 7);
   for (const SampleMsg& m : samples) {
-    owner(route).submit(SampleMsg(m));
+    owner(follow ? route.load() : home).submit(SampleMsg(m));
     if (m.seq % 100 == 0) std::this_thread::sleep_for(milliseconds(2));  // let the router see hand-overs
   }
   auto answers = [](Node& n) {
@@ -255,7 +259,14 @@ TEST(ShardedSessions, HandOverAnswersEverySampleExactlyOnce) {
   for (std::size_t k = 0; k < times.size(); ++k) ASSERT_EQ(times[k], 1) << "seq " << k;
   EXPECT_EQ(a.mgr->summary().handovers_out + b.mgr->summary().handovers_out, handovers);
   EXPECT_EQ(a.mgr->summary().handovers_in + b.mgr->summary().handovers_in, handovers);
+  if (!follow) {
+    EXPECT_GT(a.mgr->summary().forwarded, 0u);
+  }
 }
+
+TEST(ShardedSessions, HandOverAnswersEverySampleExactlyOnce) { run_handover(true); }
+
+TEST(ShardedSessions, OldOwnerForwardsLateSamplesAndTheyAreAnsweredOnce) { run_handover(false); }
 
 }  // namespace
 }  // namespace terraloc::service
