@@ -97,12 +97,17 @@ endforeach()
 
 # Scale-out: three sharded servers (2 Cyclone + 1 Fast DDS), 12 vehicles
 # crossing region borders; hand-overs (Cyclone clients) and takeover after
-# kill -9 (Fast DDS clients). Domains 170/171, ports 18870-18872/18880-18882.
+# kill -9 of the Cyclone region-1 server (Fast DDS clients) or of the Fast DDS
+# region-2 server (Cyclone clients). Domains 170-172, ports 18870-18872,
+# 18880-18882, 18885-18887.
 add_test(NAME scale.handover
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
           cyclone 170 18870 handover ${CMAKE_CURRENT_BINARY_DIR}/scale-handover)
 add_test(NAME scale.takeover
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
-          fastdds 171 18880 takeover ${CMAKE_CURRENT_BINARY_DIR}/scale-takeover)
-set_tests_properties(scale.handover scale.takeover PROPERTIES
+          fastdds 171 18880 takeover-r1 ${CMAKE_CURRENT_BINARY_DIR}/scale-takeover)
+add_test(NAME scale.takeover_fastdds_server
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          cyclone 172 18885 takeover-r2 ${CMAKE_CURRENT_BINARY_DIR}/scale-takeover-fastdds)
+set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server PROPERTIES
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
