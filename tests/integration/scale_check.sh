@@ -5,7 +5,7 @@
 # hand-overs at borders, tracking error bounded after each, each server
 # received only its share. MODE takeover-r1 / takeover-r2: that region's
 # server (r1: Cyclone, adopted by the Fast DDS server r2; r2: Fast DDS,
-# adopted by the Cyclone server r1) is killed -9 mid-run; its vehicles get
+# adopted by the Cyclone server r0) is killed -9 mid-run; its vehicles get
 # estimates again from the backup server within a bound, no session is lost,
 # nothing is answered twice. Timing bounds are loose (shared 2-core machine).
 # Usage: scale_check.sh SERVER_BIN CLI_BIN CLIENT_DDS DOMAIN PORT_BASE MODE OUTDIR
@@ -40,7 +40,7 @@ fi
 SIM=$!
 case "$MODE" in
   takeover-r1) VICTIM=srv-r1 ADOPTER=srv-r2 REGION=1 ;;
-  takeover-r2) VICTIM=srv-r2 ADOPTER=srv-r1 REGION=2 ;;
+  takeover-r2) VICTIM=srv-r2 ADOPTER=srv-r0 REGION=2 ;;
   handover) ;;
   *) fail "unknown mode $MODE" ;;
 esac
