@@ -64,7 +64,9 @@ jq -e '[.vehicles[].handovers[] | select((.to_region != .segment_region) or (.se
   "$J" >/dev/null || fail "hand-over not at a border: $(jq -c '[.vehicles[].handovers[]]' "$J")"
 jq -e '[.vehicles[].handovers[] | select(.notice_to_next_answer_s < 0 or .notice_to_next_answer_s > 2.0)] | length == 0' \
   "$J" >/dev/null || fail "slow hand-over: $(jq -c '[.vehicles[].handovers[].notice_to_next_answer_s]' "$J")"
-jq -e '[.vehicles[].handovers[] | select(.max_abs_error_next_5s_m > 15)] | length == 0' \
+# (Takeover runs: only vehicles the kill did not touch; a resumed session's
+# error is the takeover's, bounded separately below.)
+jq -e '[.vehicles[] | select(.missing == 0) | .handovers[] | select(.max_abs_error_next_5s_m > 15)] | length == 0' \
   "$J" >/dev/null || fail "error after a hand-over: $(jq -c '[.vehicles[].handovers[].max_abs_error_next_5s_m]' "$J")"
 answers() { sed -n 's/.*final: .*answers \([0-9]*\) .*/\1/p' "$OUT/$1.log"; }
 forwarded() { sed -n 's/.*final: .*forwarded \([0-9]*\),.*/\1/p' "$OUT/$1.log"; }
@@ -84,6 +86,10 @@ else
   # killed server's vehicles stays under 15 s.
   jq -e '[.vehicles[] | select(.answered == 0)] | length == 0' "$J" >/dev/null || fail "a vehicle got nothing"
   jq -e '[.vehicles[] | select(.max_gap_s > 15)] | length == 0' "$J" >/dev/null || fail "gap > 15 s: $(jq -c '[.vehicles[].max_gap_s]' "$J")"
+  # Resumed sessions re-converge: each hit vehicle's rms error over the whole
+  # drive stays under 50 m (one unwidened resume once gave 269 m).
+  jq -e '[.vehicles[] | select(.missing > 0 and .rms_error_m > 50)] | length == 0' "$J" >/dev/null ||
+    fail "a resumed vehicle diverged: $(jq -c '[.vehicles[] | {id, missing, rms_error_m}]' "$J")"
   hit=$(jq '[.vehicles[] | select(.missing > 0)] | length' "$J")
   [ "$hit" -gt 0 ] || fail "no vehicle was on the killed server"
   grep -q "resuming from $VICTIM's last status" "$OUT/$ADOPTER.log" || fail "no session resumed from $VICTIM's status"
