@@ -5,6 +5,7 @@ find_package(Threads REQUIRED)
 add_library(terraloc_session STATIC
   session/vehicle_session.cpp
   session/session_manager.cpp
+  session/session_manager_shard.cpp
   session/metrics.cpp
   session/region_ownership.cpp
 )

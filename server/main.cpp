@@ -236,6 +236,16 @@ int run(const Args& a, const sigset_t& signals) {
     MetricsSnapshot m = metrics.snapshot();
     const SessionManagerSummary sum = manager.summary();
     m.dropped_queue_full = sum.dropped_queue_full;
+    if (ownership) {
+      m.sharded = true;
+      m.handovers_out = sum.handovers_out;
+      m.handovers_in = sum.handovers_in;
+      m.handover_failures = sum.handover_failures;
+      m.forwarded = sum.forwarded;
+      m.dropped_duplicate = sum.dropped_duplicate;
+      m.resumed = sum.resumed;
+      m.regions_served = ownership->owned();
+    }
     for (const SessionInfo& i : manager.sessions())
       if (i.status < m.sessions_by_status.size()) m.sessions_by_status[i.status]++;
     read_process_stats(m.process_cpu_seconds, m.process_resident_bytes);

@@ -118,6 +118,21 @@ std::string format_prometheus(const MetricsSnapshot& m) {
   os << "terraloc_sample_processing_seconds_bucket{le=\"+Inf\"} " << cum << '\n';
   os << "terraloc_sample_processing_seconds_sum " << num(m.latency_sum_s) << '\n';
   os << "terraloc_sample_processing_seconds_count " << cum << '\n';
+  if (m.sharded) {
+    header(os, "terraloc_handovers_total", "counter", "Sessions handed to (out) or taken from (in) another server.");
+    os << "terraloc_handovers_total{direction=\"out\"} " << m.handovers_out << '\n';
+    os << "terraloc_handovers_total{direction=\"in\"} " << m.handovers_in << '\n';
+    header(os, "terraloc_handover_failures_total", "counter", "Hand-overs not written or not importable.");
+    os << "terraloc_handover_failures_total " << m.handover_failures << '\n';
+    header(os, "terraloc_samples_forwarded_total", "counter", "Late samples of handed-over vehicles sent on.");
+    os << "terraloc_samples_forwarded_total " << m.forwarded << '\n';
+    header(os, "terraloc_samples_dropped_duplicate_total", "counter", "Samples already answered before a hand-over.");
+    os << "terraloc_samples_dropped_duplicate_total " << m.dropped_duplicate << '\n';
+    header(os, "terraloc_sessions_resumed_total", "counter", "Sessions opened from held samples (takeover).");
+    os << "terraloc_sessions_resumed_total " << m.resumed << '\n';
+    header(os, "terraloc_region_served", "gauge", "Map regions this server serves (1 per region).");
+    for (std::uint32_t r : m.regions_served) os << "terraloc_region_served{region=\"" << r << "\"} 1\n";
+  }
   header(os, "terraloc_uptime_seconds", "gauge", "Seconds since the server started.");
   os << "terraloc_uptime_seconds " << num(m.uptime_s) << '\n';
   header(os, "process_cpu_seconds_total", "counter", "Total user and system CPU time spent in seconds.");

@@ -36,6 +36,11 @@ struct MetricsSnapshot {
   double process_cpu_seconds = 0.0;
   double process_resident_bytes = 0.0;
   double uptime_s = 0.0;
+  // Sharded servers only (printed when `sharded`):
+  bool sharded = false;
+  std::uint64_t handovers_out = 0, handovers_in = 0, handover_failures = 0;
+  std::uint64_t forwarded = 0, dropped_duplicate = 0, resumed = 0;
+  std::vector<std::uint32_t> regions_served;
 };
 
 /// The live counters. All updates are relaxed atomic increments.

@@ -206,13 +206,10 @@ void SessionManager::run_shard(Shard& s) {
 void SessionManager::handle(Shard& s, SampleMsg& m) {
   if (shard_) {
     if (auto mv = s.moved.find(m.vehicle_id); mv != s.moved.end()) {
+      const bool late = m.seq > mv->second.last_seq;
+      if (late) shard_->forward_sink(mv->second.to, m);
       std::lock_guard lock(s.stats_mu);
-      if (m.seq > mv->second.last_seq) {
-        shard_->forward_sink(mv->second.to, m);
-        s.stats.forwarded++;
-      } else {
-        s.stats.dropped_duplicate++;
-      }
+      (late ? s.stats.forwarded : s.stats.dropped_duplicate)++;
       return;
     }
     if (!s.sessions.count(m.vehicle_id)) {
@@ -294,154 +291,6 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
   s.stats.handovers_out++;
   s.stats.active_sessions = s.sessions.size();
   return false;
-}
-
-void SessionManager::resequence(Shard& s, const SampleMsg& m) {
-  auto sit = s.sessions.find(m.vehicle_id);
-  if (sit == s.sessions.end()) return;
-  auto rit = s.reseq.find(m.vehicle_id);
-  if (rit == s.reseq.end()) {
-    process(s, *sit->second, m);
-    return;
-  }
-  Resequence& r = rit->second;
-  if (m.seq < r.next) {
-    std::lock_guard lock(s.stats_mu);
-    s.stats.dropped_duplicate++;
-    return;
-  }
-  if (m.seq > r.next) {
-    if (r.waiting.empty()) r.stalled_since = Clock::now();
-    r.waiting.emplace(m.seq, m);
-    return;
-  }
-  const std::string id = m.vehicle_id;
-  if (!process(s, *sit->second, m)) return;
-  r.next = m.seq + 1;
-  while (!r.waiting.empty() && r.waiting.begin()->first == r.next) {
-    SampleMsg next = std::move(r.waiting.begin()->second);
-    r.waiting.erase(r.waiting.begin());
-    auto again = s.sessions.find(id);
-    if (again == s.sessions.end() || !process(s, *again->second, next)) {
-      // Handed on meanwhile: the rest follows it.
-      if (auto mv = s.moved.find(id); mv != s.moved.end())
-        for (auto& [seq, w] : r.waiting) shard_->forward_sink(mv->second.to, w);
-      return;
-    }
-    r.next = next.seq + 1;
-  }
-  if (r.waiting.empty() && Clock::now() >= r.until) s.reseq.erase(rit);
-}
-
-void SessionManager::flush_sharded(Shard& s, Clock::time_point now) {
-  // Gaps after a hand-over that did not fill in time: answer what is there, in order.
-  std::vector<std::string> stalled;
-  for (auto& [id, r] : s.reseq)
-    if (!r.waiting.empty() && now - r.stalled_since >= shard_->resequence_wait) stalled.push_back(id);
-    else if (r.waiting.empty() && now >= r.until) stalled.push_back(id);
-  for (const std::string& id : stalled) {
-    auto rit = s.reseq.find(id);
-    std::map<std::uint64_t, SampleMsg> waiting;
-    waiting.swap(rit->second.waiting);
-    s.reseq.erase(rit);
-    for (auto& [seq, w] : waiting) {
-      auto sit = s.sessions.find(id);
-      if (sit != s.sessions.end()) {
-        process(s, *sit->second, w);
-      } else if (auto mv = s.moved.find(id); mv != s.moved.end()) {
-        shard_->forward_sink(mv->second.to, w);
-      }
-    }
-  }
-  // Vehicles whose samples waited long enough for a hand-over that did not come.
-  const auto hold = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(shard_->hold_s));
-  std::vector<std::string> due;
-  for (const auto& [id, h] : s.held)
-    if (now - h.since >= hold) due.push_back(id);
-  for (const std::string& id : due) open_held(s, id);
-}
-
-void SessionManager::open_held(Shard& s, const std::string& id) {
-  auto hit = s.held.find(id);
-  if (hit == s.held.end()) return;
-  std::vector<SampleMsg> samples = std::move(hit->second.samples);
-  s.held.erase(hit);
-  if (samples.empty()) return;
-  std::sort(samples.begin(), samples.end(), [](const SampleMsg& a, const SampleMsg& b) { return a.seq < b.seq; });
-  if (!s.sessions.count(id)) {
-    if (!o_.open_on_first_sample) {
-      std::lock_guard lock(s.stats_mu);
-      s.stats.dropped_no_session += samples.size();
-      return;
-    }
-    ControlMsg open = implicit_open(samples.front(), o_.defaults);
-    if (shard_->resume_hint) {
-      if (auto r = shard_->resume_hint(id); r && r->t_s < samples.front().t_s) {
-        // The samples between the hint and now are lost: widen σ_s by 30 % of
-        // the distance driven meanwhile at the hinted speed.
-        open.hint = r->hint;
-        open.hint->sigma_s_m += 0.3 * r->hint.v_mps * (samples.front().t_s - r->t_s);
-        open.t0_s = r->t_s;
-      }
-    }
-    open_session(s, open);
-    if (!s.sessions.count(id)) return;
-    std::lock_guard lock(s.stats_mu);
-    s.stats.resumed++;
-  }
-  for (const SampleMsg& m : samples) {
-    auto sit = s.sessions.find(id);
-    if (sit == s.sessions.end()) {
-      SampleMsg copy = m;
-      handle(s, copy);  // moved on: forwarded
-      continue;
-    }
-    resequence(s, m);
-  }
-}
-
-std::uint32_t SessionManager::region_for(const std::optional<PositionHint>& hint) const {
-  const std::vector<std::uint32_t> owned = shard_->ownership->owned();
-  if (hint) {
-    const RegionId r = shard_->regions->region_of(hint->segment);
-    if (shard_->ownership->owns(r)) return r;
-  }
-  return owned.empty() ? kNoRegionId : owned.front();
-}
-
-void SessionManager::handle(Shard& s, HandOverMsg& m) {
-  if (!shard_ || !shard_->ownership->owns(m.to_region)) return;  // for another server
-  auto sess = VehicleSession::import_state(*map_, *catalog_, o_.defaults, m.vehicle_id, m.state);
-  if (!sess) {
-    std::lock_guard lock(s.stats_mu);
-    s.stats.handover_failures++;
-    return;  // its held samples open a fresh session after hold_s
-  }
-  (*sess)->set_region(m.to_region);
-  s.sessions[m.vehicle_id] = std::move(sess).value();
-  s.moved.erase(m.vehicle_id);
-  Resequence r;
-  r.next = m.last_seq + 1;
-  r.until = Clock::now() + std::chrono::seconds(2);
-  r.stalled_since = Clock::now();
-  s.reseq[m.vehicle_id] = std::move(r);
-  {
-    std::lock_guard lock(s.stats_mu);
-    s.stats.handovers_in++;
-    s.stats.active_sessions = s.sessions.size();
-  }
-  auto hit = s.held.find(m.vehicle_id);
-  if (hit == s.held.end()) return;
-  std::vector<SampleMsg> samples = std::move(hit->second.samples);
-  s.held.erase(hit);
-  for (const SampleMsg& x : samples) {
-    if (!s.sessions.count(m.vehicle_id)) {
-      SampleMsg copy = x;
-      handle(s, copy);
-      continue;
-    }
-    resequence(s, x);
-  }
 }
 
 void SessionManager::handle(Shard& s, ControlMsg& m) {

@@ -44,12 +44,28 @@ case "$MODE" in
   handover) ;;
   *) fail "unknown mode $MODE" ;;
 esac
+if [ "$MODE" = handover ]; then
+  # terraloc ctl sees every server's sessions, with the server of each.
+  sleep 20
+  "$CLI" ctl --dds "$CDDS" --domain "$DOMAIN" --timeout 8 sessions list --json >"$OUT/ctl.json" || fail "ctl list"
+  jq -e '.count == 12 and ([.sessions[].vehicle_id] | unique | length) == 12 and
+         ([.sessions[].server_id] | unique | length) == 3 and
+         (.sessions | all(.server_id | test("^srv-r[012]$")))' "$OUT/ctl.json" >/dev/null ||
+    fail "ctl list across servers: $(jq -c '[.sessions[] | {vehicle_id, server_id}]' "$OUT/ctl.json")"
+fi
 if [ "$MODE" != handover ]; then
   sleep 25
   if [ "$VICTIM" = srv-r1 ]; then kill -9 "$P1"; P1=; else kill -9 "$P2"; P2=; fi
   echo "killed $VICTIM at $(date +%T.%N)"
 fi
 wait $SIM || fail "sim exit status: $(tail -3 "$OUT/sim.err")"
+if [ "$MODE" != handover ]; then
+  # The adopter's /metrics lists the region it took over.
+  case "$ADOPTER" in srv-r0) aport=$PORT ;; srv-r2) aport=$((PORT + 2)) ;; esac
+  curl -sf "http://127.0.0.1:$aport/metrics" >"$OUT/adopter-metrics.txt" || fail "adopter /metrics"
+  grep -q "^terraloc_region_served{region=\"$REGION\"} 1" "$OUT/adopter-metrics.txt" || fail "adopter metrics lack region $REGION"
+  grep -q '^terraloc_sessions_resumed_total [1-9]' "$OUT/adopter-metrics.txt" || fail "adopter metrics: no resumed sessions"
+fi
 SIM=
 for p in $P0 $P1 $P2; do kill -INT "$p"; done
 for p in $P0 $P1 $P2; do wait "$p" || fail "server exit status"; done

@@ -35,6 +35,23 @@ TEST(MetricsFormat, CountersCarryTotalSuffixLabelsAndTypes) {
   EXPECT_TRUE(has_line(t, "# TYPE process_resident_memory_bytes gauge"));
 }
 
+TEST(MetricsFormat, ShardCountersOnlyWhenSharded) {
+  MetricsSnapshot m;
+  EXPECT_EQ(format_prometheus(m).find("terraloc_handovers_total"), std::string::npos);
+  m.sharded = true;
+  m.handovers_out = 3;
+  m.handovers_in = 2;
+  m.forwarded = 7;
+  m.regions_served = {0, 2};
+  const std::string t = format_prometheus(m);
+  EXPECT_NE(t.find("terraloc_handovers_total{direction=\"out\"} 3\n"), std::string::npos) << t;
+  EXPECT_NE(t.find("terraloc_handovers_total{direction=\"in\"} 2\n"), std::string::npos);
+  EXPECT_NE(t.find("terraloc_samples_forwarded_total 7\n"), std::string::npos);
+  EXPECT_NE(t.find("terraloc_region_served{region=\"0\"} 1\n"), std::string::npos);
+  EXPECT_NE(t.find("terraloc_region_served{region=\"2\"} 1\n"), std::string::npos);
+  EXPECT_EQ(t.find("terraloc_region_served{region=\"1\"}"), std::string::npos);
+}
+
 TEST(MetricsFormat, HistogramBucketsAreCumulativeAndEndAtCount) {
   ServerMetrics live;
   live.observe_latency(5e-6);  // first bucket
