@@ -30,6 +30,7 @@ struct CtlArgs {
   int domain = 0;
   std::string url = "http://127.0.0.1:8642";
   double timeout_s = 5.0;
+  double listen_s = 0.7;  ///< listen to the status topic at least this long after the first match
   bool json = false;
   std::string status_filter;
   std::string id;
@@ -71,7 +72,8 @@ std::vector<SessionStatusMsg> read_sessions(const CtlArgs& a) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     std::lock_guard l(mu);
     const auto now = Clock::now();
-    if (now - matched > std::chrono::milliseconds(700) && now - last_rx > std::chrono::milliseconds(500))
+    if (now - matched > std::chrono::milliseconds(static_cast<long>(a.listen_s * 1000)) &&
+        now - last_rx > std::chrono::milliseconds(500))
       break;
     if (now - matched > timeout) break;
   }
@@ -227,6 +229,10 @@ void register_ctl(CLI::App& app) {
   ctl->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
   ctl->add_option("--url", a->url, "Server HTTP endpoint (server info)")->capture_default_str();
   ctl->add_option("--timeout", a->timeout_s, "Wait this long for the server [s]")->capture_default_str();
+  ctl->add_option("--listen", a->listen_s,
+                  "sessions list/show: read session status at least this long after the first server matched "
+                  "[s] (several servers, e.g. sharded: 3, so every server is discovered)")
+      ->capture_default_str();
   auto exit_with = [](int rc) {
     if (rc != 0) throw CLI::RuntimeError(rc);
   };

@@ -45,10 +45,11 @@ case "$MODE" in
   *) fail "unknown mode $MODE" ;;
 esac
 if [ "$MODE" = handover ]; then
-  # terraloc ctl sees every server's sessions, with the server of each.
+  # terraloc ctl sees every server's sessions, with the server of each (a vehicle
+  # being handed over may briefly be listed by both servers).
   sleep 20
-  "$CLI" ctl --dds "$CDDS" --domain "$DOMAIN" --timeout 8 sessions list --json >"$OUT/ctl.json" || fail "ctl list"
-  jq -e '.count == 12 and ([.sessions[].vehicle_id] | unique | length) == 12 and
+  "$CLI" ctl --dds "$CDDS" --domain "$DOMAIN" --timeout 8 --listen 3 sessions list --json >"$OUT/ctl.json" || fail "ctl list"
+  jq -e '.count >= 12 and ([.sessions[].vehicle_id] | unique | length) == 12 and
          ([.sessions[].server_id] | unique | length) == 3 and
          (.sessions | all(.server_id | test("^srv-r[012]$")))' "$OUT/ctl.json" >/dev/null ||
     fail "ctl list across servers: $(jq -c '[.sessions[] | {vehicle_id, server_id}]' "$OUT/ctl.json")"
