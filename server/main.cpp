@@ -207,7 +207,7 @@ int run(const Args& a, const sigset_t& signals) {
       if (!accepting) return;
       for (auto& m : batch) manager.submit(std::move(m));
     });
-    transport->set_heartbeat_handler([&](std::vector<HeartbeatMsg>& batch) {
+    transport->set_shard_heartbeat_handler([&](std::vector<ShardHeartbeatMsg>& batch) {
       const auto now = std::chrono::steady_clock::now();
       for (const auto& m : batch) ownership->heard(m, now);
     });

@@ -236,7 +236,7 @@ void to_idl(const HandOverMsg& m, terraloc_SessionHandOver& o) {
   o.state._release = false;
 }
 
-void to_idl(const HeartbeatMsg& m, terraloc_ServerHeartbeat& o) {
+void to_idl(const ShardHeartbeatMsg& m, terraloc_ShardHeartbeat& o) {
   std::memset(&o, 0, sizeof o);
   copy_bounded(m.server_id, o.server_id);
   o.regions = m.regions;
@@ -257,8 +257,8 @@ HandOverMsg from_idl(const terraloc_SessionHandOver& s) {
   return m;
 }
 
-HeartbeatMsg from_idl(const terraloc_ServerHeartbeat& s) {
-  HeartbeatMsg m;
+ShardHeartbeatMsg from_idl(const terraloc_ShardHeartbeat& s) {
+  ShardHeartbeatMsg m;
   m.server_id = from_bounded(s.server_id);
   m.regions = s.regions;
   if (s.owned._buffer != nullptr) m.owned.assign(s.owned._buffer, s.owned._buffer + s.owned._length);

@@ -24,8 +24,8 @@ EstimateMsg from_idl(const terraloc_PositionEstimate& s);
 ControlMsg from_idl(const terraloc_SessionControl& s);
 /// `out.state` / `out.owned` borrow the message's buffers: keep `m` alive while writing.
 void to_idl(const HandOverMsg& m, terraloc_SessionHandOver& out);
-void to_idl(const HeartbeatMsg& m, terraloc_ServerHeartbeat& out);
+void to_idl(const ShardHeartbeatMsg& m, terraloc_ShardHeartbeat& out);
 HandOverMsg from_idl(const terraloc_SessionHandOver& s);
-HeartbeatMsg from_idl(const terraloc_ServerHeartbeat& s);
+ShardHeartbeatMsg from_idl(const terraloc_ShardHeartbeat& s);
 
 }  // namespace terraloc::service::cyclone

@@ -52,8 +52,8 @@ class CycloneTransport final : public Transport {
     const bool sharded = o_.regions > 0;
     if (sharded && server) {
       t_ho_ = dds_create_topic(pp_, &terraloc_SessionHandOver_desc, kHandOverTopic, nullptr, nullptr);
-      t_hb_ = dds_create_topic(pp_, &terraloc_ServerHeartbeat_desc, kHeartbeatTopic, nullptr, nullptr);
-      if (t_ho_ < 0 || t_hb_ < 0) return fail(why, "dds_create_topic", t_ho_ < 0 ? t_ho_ : t_hb_);
+      t_shb_ = dds_create_topic(pp_, &terraloc_ShardHeartbeat_desc, kShardHeartbeatTopic, nullptr, nullptr);
+      if (t_ho_ < 0 || t_shb_ < 0) return fail(why, "dds_create_topic", t_ho_ < 0 ? t_ho_ : t_shb_);
     }
     ws_ = dds_create_waitset(pp_);
     guard_ = dds_create_guardcondition(pp_);
@@ -73,10 +73,10 @@ class CycloneTransport final : public Transport {
         if (!o_.subscribe_regions.empty() && !add_regions(o_.subscribe_regions, why)) return false;
         w_ho_ = make_writer(pp_, t_ho_, o_.control_depth);
         r_ho_ = make_reader(pp_, t_ho_, o_.control_depth);
-        w_hb_ = make_writer(pp_, t_hb_, 1);
-        r_hb_ = make_reader(pp_, t_hb_, 1);
+        w_shb_ = make_writer(pp_, t_shb_, 1);
+        r_shb_ = make_reader(pp_, t_shb_, 1);
         r_stat_ = make_durable_reader(t_stat_, 1);  // last position of every session, for takeovers
-        if (w_ho_ < 0 || r_ho_ < 0 || w_hb_ < 0 || r_hb_ < 0 || r_stat_ < 0)
+        if (w_ho_ < 0 || r_ho_ < 0 || w_shb_ < 0 || r_shb_ < 0 || r_stat_ < 0)
           return fail(why, "create hand-over/heartbeat reader/writer", -1);
       }
       w_est_ = make_writer(pp_, t_est_, o_.history_depth);
@@ -99,7 +99,7 @@ class CycloneTransport final : public Transport {
       r_est_ = make_reader(pp_, t_est_, o_.history_depth);
       if (r_est_ < 0) return fail(why, "create reader", r_est_);
     }
-    for (dds_entity_t r : {r_est_, r_cmd_, r_ack_, r_stat_, r_ho_, r_hb_})
+    for (dds_entity_t r : {r_est_, r_cmd_, r_ack_, r_stat_, r_ho_, r_shb_})
       if (r > 0) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
     {
       std::lock_guard l(readers_mu_);
@@ -139,11 +139,11 @@ class CycloneTransport final : public Transport {
     cyclone::to_idl(m, s);
     return dds_write(w_ho_, &s) == DDS_RETCODE_OK;
   }
-  bool publish(const HeartbeatMsg& m) override {
-    if (w_hb_ <= 0 || !fits_bounds(m)) return false;
-    terraloc_ServerHeartbeat s;
+  bool publish(const ShardHeartbeatMsg& m) override {
+    if (w_shb_ <= 0 || !fits_bounds(m)) return false;
+    terraloc_ShardHeartbeat s;
     cyclone::to_idl(m, s);
-    return dds_write(w_hb_, &s) == DDS_RETCODE_OK;
+    return dds_write(w_shb_, &s) == DDS_RETCODE_OK;
   }
 
   bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) override {
@@ -228,7 +228,7 @@ class CycloneTransport final : public Transport {
     pp_ = 0;
     w_est_ = r_est_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
-    w_ho_ = r_ho_ = w_hb_ = r_hb_ = 0;
+    w_ho_ = r_ho_ = w_shb_ = r_shb_ = 0;
     w_att_.clear();
     w_ses_.clear();
     std::lock_guard l(readers_mu_);
@@ -321,7 +321,7 @@ class CycloneTransport final : public Transport {
       // A hand-over before the samples it covers (the receiver buffers either way).
       if (r_ho_ > 0) drain<terraloc_SessionHandOver, HandOverMsg>(r_ho_, on_handovers_);
       for (dds_entity_t r : ra) drain<terraloc_AttitudeSample, SampleMsg>(r, on_samples_);
-      if (r_hb_ > 0) drain<terraloc_ServerHeartbeat, HeartbeatMsg>(r_hb_, on_heartbeats_);
+      if (r_shb_ > 0) drain<terraloc_ShardHeartbeat, ShardHeartbeatMsg>(r_shb_, on_shard_heartbeats_);
       if (r_est_ > 0) drain<terraloc_PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
       if (r_cmd_ > 0) drain<terraloc_SessionCommand, CommandMsg>(r_cmd_, on_commands_);
       if (r_stat_ > 0) drain<terraloc_SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
@@ -330,11 +330,11 @@ class CycloneTransport final : public Transport {
   }
 
   TransportOptions o_;
-  dds_entity_t pp_ = 0, t_att_ = 0, t_est_ = 0, t_ses_ = 0, t_ho_ = 0, t_hb_ = 0;
+  dds_entity_t pp_ = 0, t_att_ = 0, t_est_ = 0, t_ses_ = 0, t_ho_ = 0, t_shb_ = 0;
   std::vector<dds_entity_t> w_att_, w_ses_;  ///< one per region (unsharded: one)
   std::mutex readers_mu_;
   std::vector<dds_entity_t> r_att_, r_ses_;  ///< guarded by readers_mu_ (add_regions appends)
-  dds_entity_t w_est_ = 0, r_est_ = 0, w_ho_ = 0, r_ho_ = 0, w_hb_ = 0, r_hb_ = 0;
+  dds_entity_t w_est_ = 0, r_est_ = 0, w_ho_ = 0, r_ho_ = 0, w_shb_ = 0, r_shb_ = 0;
   dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
   dds_entity_t ws_ = 0, guard_ = 0;

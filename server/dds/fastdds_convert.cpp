@@ -207,7 +207,7 @@ void to_idl(const HandOverMsg& m, ::terraloc::SessionHandOver& o) {
   o.state(m.state);
 }
 
-void to_idl(const HeartbeatMsg& m, ::terraloc::ServerHeartbeat& o) {
+void to_idl(const ShardHeartbeatMsg& m, ::terraloc::ShardHeartbeat& o) {
   o.server_id(m.server_id);
   o.regions(m.regions);
   o.owned(m.owned);
@@ -225,8 +225,8 @@ HandOverMsg from_idl(const ::terraloc::SessionHandOver& s) {
   return m;
 }
 
-HeartbeatMsg from_idl(const ::terraloc::ServerHeartbeat& s) {
-  HeartbeatMsg m;
+ShardHeartbeatMsg from_idl(const ::terraloc::ShardHeartbeat& s) {
+  ShardHeartbeatMsg m;
   m.server_id = s.server_id();
   m.regions = s.regions();
   m.owned = s.owned();

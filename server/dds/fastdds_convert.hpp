@@ -22,8 +22,8 @@ CommandAck from_idl(const ::terraloc::CommandAck& s);
 EstimateMsg from_idl(const ::terraloc::PositionEstimate& s);
 ControlMsg from_idl(const ::terraloc::SessionControl& s);
 void to_idl(const HandOverMsg& m, ::terraloc::SessionHandOver& out);
-void to_idl(const HeartbeatMsg& m, ::terraloc::ServerHeartbeat& out);
+void to_idl(const ShardHeartbeatMsg& m, ::terraloc::ShardHeartbeat& out);
 HandOverMsg from_idl(const ::terraloc::SessionHandOver& s);
-HeartbeatMsg from_idl(const ::terraloc::ServerHeartbeat& s);
+ShardHeartbeatMsg from_idl(const ::terraloc::ShardHeartbeat& s);
 
 }  // namespace terraloc::service::fastdds

@@ -71,11 +71,11 @@ class FastDdsTransport final : public Transport {
     fdds::TypeSupport tcm(new ::terraloc::SessionCommandPubSubType());
     fdds::TypeSupport tak(new ::terraloc::CommandAckPubSubType());
     fdds::TypeSupport tho(new ::terraloc::SessionHandOverPubSubType());
-    fdds::TypeSupport thb(new ::terraloc::ServerHeartbeatPubSubType());
+    fdds::TypeSupport tshb(new ::terraloc::ShardHeartbeatPubSubType());
     if (ta.register_type(pp_) != ReturnOk() || te.register_type(pp_) != ReturnOk() ||
         tc.register_type(pp_) != ReturnOk() || tst.register_type(pp_) != ReturnOk() ||
         tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk() ||
-        tho.register_type(pp_) != ReturnOk() || thb.register_type(pp_) != ReturnOk())
+        tho.register_type(pp_) != ReturnOk() || tshb.register_type(pp_) != ReturnOk())
       return fail(why, "register_type");
     t_stat_ = pp_->create_topic(kStatusTopic, tst.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     t_cmd_ = pp_->create_topic(kCommandTopic, tcm.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
@@ -97,8 +97,8 @@ class FastDdsTransport final : public Transport {
         if (!r_att_[0] || !r_ses_[0]) return fail(why, "create reader");
       } else {
         t_ho_ = pp_->create_topic(kHandOverTopic, tho.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-        t_hb_ = pp_->create_topic(kHeartbeatTopic, thb.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-        if (!t_ho_ || !t_hb_) return fail(why, "create_topic");
+        t_shb_ = pp_->create_topic(kShardHeartbeatTopic, tshb.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+        if (!t_ho_ || !t_shb_) return fail(why, "create_topic");
         for (std::uint32_t r = 0; r < o_.regions; ++r) {
           fdds::Publisher* pub = partition_publisher(region_partition(r));
           w_att_.push_back(pub ? make_writer(pub, t_att_, o_.history_depth) : nullptr);
@@ -107,10 +107,10 @@ class FastDdsTransport final : public Transport {
         if (!o_.subscribe_regions.empty() && !add_regions(o_.subscribe_regions, why)) return false;
         w_ho_ = make_writer(pub_, t_ho_, o_.control_depth);
         r_ho_ = make_reader(sub_, t_ho_, o_.control_depth);
-        w_hb_ = make_writer(pub_, t_hb_, 1);
-        r_hb_ = make_reader(sub_, t_hb_, 1);
+        w_shb_ = make_writer(pub_, t_shb_, 1);
+        r_shb_ = make_reader(sub_, t_shb_, 1);
         r_stat_ = make_reader(sub_, t_stat_, 1, true);  // last position of every session, for takeovers
-        if (!w_ho_ || !r_ho_ || !w_hb_ || !r_hb_ || !r_stat_)
+        if (!w_ho_ || !r_ho_ || !w_shb_ || !r_shb_ || !r_stat_)
           return fail(why, "create hand-over/heartbeat reader/writer");
       }
       w_est_ = make_writer(pub_, t_est_, o_.history_depth);
@@ -168,11 +168,11 @@ class FastDdsTransport final : public Transport {
     fastdds::to_idl(m, s);
     return w_ho_->write(&s);
   }
-  bool publish(const HeartbeatMsg& m) override {
-    if (!w_hb_ || !fits_bounds(m)) return false;
-    ::terraloc::ServerHeartbeat s;
+  bool publish(const ShardHeartbeatMsg& m) override {
+    if (!w_shb_ || !fits_bounds(m)) return false;
+    ::terraloc::ShardHeartbeat s;
     fastdds::to_idl(m, s);
-    return w_hb_->write(&s);
+    return w_shb_->write(&s);
   }
 
   bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) override {
@@ -250,8 +250,8 @@ class FastDdsTransport final : public Transport {
     }
     w_est_ = nullptr;
     r_est_ = nullptr;
-    w_ho_ = w_hb_ = nullptr;
-    r_ho_ = r_hb_ = nullptr;
+    w_ho_ = w_shb_ = nullptr;
+    r_ho_ = r_shb_ = nullptr;
     w_att_.clear();
     w_ses_.clear();
     std::lock_guard l(readers_mu_);
@@ -346,7 +346,7 @@ class FastDdsTransport final : public Transport {
       for (fdds::DataReader* r : rs) drain<::terraloc::SessionControl, ControlMsg>(r, on_controls_);
       if (r_ho_) drain<::terraloc::SessionHandOver, HandOverMsg>(r_ho_, on_handovers_);
       for (fdds::DataReader* r : ra) drain<::terraloc::AttitudeSample, SampleMsg>(r, on_samples_);
-      if (r_hb_) drain<::terraloc::ServerHeartbeat, HeartbeatMsg>(r_hb_, on_heartbeats_);
+      if (r_shb_) drain<::terraloc::ShardHeartbeat, ShardHeartbeatMsg>(r_shb_, on_shard_heartbeats_);
       if (r_est_) drain<::terraloc::PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
       if (r_cmd_) drain<::terraloc::SessionCommand, CommandMsg>(r_cmd_, on_commands_);
       if (r_stat_) drain<::terraloc::SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
@@ -363,12 +363,12 @@ class FastDdsTransport final : public Transport {
   fdds::DataReader *r_stat_ = nullptr, *r_cmd_ = nullptr, *r_ack_ = nullptr;
   fdds::Publisher* pub_ = nullptr;
   fdds::Subscriber* sub_ = nullptr;
-  fdds::Topic *t_ho_ = nullptr, *t_hb_ = nullptr;
+  fdds::Topic *t_ho_ = nullptr, *t_shb_ = nullptr;
   std::vector<fdds::DataWriter*> w_att_, w_ses_;  ///< one per region (unsharded: one)
   std::mutex readers_mu_;
   std::vector<fdds::DataReader*> r_att_, r_ses_;  ///< guarded by readers_mu_ (add_regions appends)
-  fdds::DataWriter *w_est_ = nullptr, *w_ho_ = nullptr, *w_hb_ = nullptr;
-  fdds::DataReader *r_est_ = nullptr, *r_ho_ = nullptr, *r_hb_ = nullptr;
+  fdds::DataWriter *w_est_ = nullptr, *w_ho_ = nullptr, *w_shb_ = nullptr;
+  fdds::DataReader *r_est_ = nullptr, *r_ho_ = nullptr, *r_shb_ = nullptr;
   std::mutex mu_;
   std::condition_variable cv_;
   bool pending_ = false;

@@ -35,7 +35,7 @@ inline constexpr const char* kStatusTopic = "terraloc_session_status";
 inline constexpr const char* kCommandTopic = "terraloc_command";
 inline constexpr const char* kAckTopic = "terraloc_command_ack";
 inline constexpr const char* kHandOverTopic = "terraloc_handover";   ///< sharded servers only
-inline constexpr const char* kHeartbeatTopic = "terraloc_server";    ///< sharded servers only
+inline constexpr const char* kShardHeartbeatTopic = "terraloc_server";    ///< sharded servers only
 
 /// DDS partition of region r's attitude and session-control traffic.
 std::string region_partition(std::uint32_t region);
@@ -72,7 +72,7 @@ class Transport {
   using StatusHandler = std::function<void(std::vector<SessionStatusMsg>&)>;
   using AckHandler = std::function<void(std::vector<CommandAck>&)>;
   using HandOverHandler = std::function<void(std::vector<HandOverMsg>&)>;
-  using HeartbeatHandler = std::function<void(std::vector<HeartbeatMsg>&)>;
+  using ShardHeartbeatHandler = std::function<void(std::vector<ShardHeartbeatMsg>&)>;
 
   virtual ~Transport() = default;
 
@@ -84,7 +84,7 @@ class Transport {
   void set_status_handler(StatusHandler h) { on_statuses_ = std::move(h); }
   void set_ack_handler(AckHandler h) { on_acks_ = std::move(h); }
   void set_handover_handler(HandOverHandler h) { on_handovers_ = std::move(h); }
-  void set_heartbeat_handler(HeartbeatHandler h) { on_heartbeats_ = std::move(h); }
+  void set_shard_heartbeat_handler(ShardHeartbeatHandler h) { on_shard_heartbeats_ = std::move(h); }
 
   /// Creates the participant, topics, readers/writers of the role, and the
   /// receive thread. False with a reason on failure.
@@ -103,7 +103,7 @@ class Transport {
   virtual bool publish_to(std::uint32_t region, const ControlMsg& m) = 0;
   /// Sharded servers only.
   virtual bool publish(const HandOverMsg& m) = 0;
-  virtual bool publish(const HeartbeatMsg& m) = 0;
+  virtual bool publish(const ShardHeartbeatMsg& m) = 0;
   /// Sharded server: also listen to these regions' partitions from now on
   /// (new readers; call from one thread, not from a handler).
   virtual bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) = 0;
@@ -124,7 +124,7 @@ class Transport {
   StatusHandler on_statuses_;
   AckHandler on_acks_;
   HandOverHandler on_handovers_;
-  HeartbeatHandler on_heartbeats_;
+  ShardHeartbeatHandler on_shard_heartbeats_;
 };
 
 /// The vendor's implementation for `opts` (not started).

@@ -124,7 +124,7 @@ struct HandOverMsg {
 };
 
 /// A sharded server's ownership record (topic terraloc_server).
-struct HeartbeatMsg {
+struct ShardHeartbeatMsg {
   std::string server_id;
   std::uint32_t regions = 0;
   std::vector<std::uint32_t> owned;
@@ -158,7 +158,7 @@ inline bool fits_bounds(const HandOverMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength &&
          m.from_server.size() <= kMaxServerIdLength && m.state.size() <= kMaxStateBytes;
 }
-inline bool fits_bounds(const HeartbeatMsg& m) {
+inline bool fits_bounds(const ShardHeartbeatMsg& m) {
   return !m.server_id.empty() && m.server_id.size() <= kMaxServerIdLength && m.owned.size() <= kMaxOwnedRegions;
 }
 

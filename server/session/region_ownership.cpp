@@ -40,7 +40,7 @@ std::vector<std::uint32_t> RegionOwnership::owned() const {
   return {owned_.begin(), owned_.end()};
 }
 
-void RegionOwnership::heard(const HeartbeatMsg& hb, Clock::time_point now) {
+void RegionOwnership::heard(const ShardHeartbeatMsg& hb, Clock::time_point now) {
   if (hb.server_id == self_) return;
   std::lock_guard l(mu_);
   peers_[hb.server_id] = Peer{hb.owned, now};
@@ -74,9 +74,9 @@ std::vector<std::uint32_t> RegionOwnership::take_over(Clock::time_point now) {
   return adopted;
 }
 
-HeartbeatMsg RegionOwnership::heartbeat(std::uint64_t beat) const {
+ShardHeartbeatMsg RegionOwnership::heartbeat(std::uint64_t beat) const {
   std::lock_guard l(mu_);
-  HeartbeatMsg m;
+  ShardHeartbeatMsg m;
   m.server_id = self_.substr(0, kMaxServerIdLength);
   m.regions = o_.regions;
   m.owned.assign(owned_.begin(), owned_.end());

@@ -36,14 +36,14 @@ class RegionOwnership {
   bool owns(std::uint32_t region) const;
   std::vector<std::uint32_t> owned() const;
   /// Records a peer's heartbeat (its own are ignored).
-  void heard(const HeartbeatMsg& hb, Clock::time_point now);
+  void heard(const ShardHeartbeatMsg& hb, Clock::time_point now);
   /// True if this server or a peer heard within takeover_s serves `region`.
   bool has_live_owner(std::uint32_t region, Clock::time_point now) const;
   /// Backup regions nobody live serves — after their owner fell silent, or
   /// when no owner was ever heard within 3·takeover_s of start. Marks them
   /// owned and returns them (the caller subscribes to their partitions).
   std::vector<std::uint32_t> take_over(Clock::time_point now);
-  HeartbeatMsg heartbeat(std::uint64_t beat) const;
+  ShardHeartbeatMsg heartbeat(std::uint64_t beat) const;
   const ShardOptions& options() const { return o_; }
 
  private:

@@ -36,8 +36,8 @@ ShardOptions shard(std::vector<std::uint32_t> own, std::vector<std::uint32_t> ba
   return o;
 }
 
-HeartbeatMsg beat(const std::string& id, std::vector<std::uint32_t> owned) {
-  HeartbeatMsg h;
+ShardHeartbeatMsg beat(const std::string& id, std::vector<std::uint32_t> owned) {
+  ShardHeartbeatMsg h;
   h.server_id = id;
   h.regions = 3;
   h.owned = std::move(owned);
@@ -71,7 +71,7 @@ TEST(RegionOwnership, AdoptsABackupRegionOnlyAfterItsOwnerFallsSilent) {
   ASSERT_EQ(adopted, std::vector<std::uint32_t>{1});
   EXPECT_TRUE(o.owns(1));
   EXPECT_TRUE(o.take_over(t0 + milliseconds(1200)).empty());  // once
-  const HeartbeatMsg h = o.heartbeat(7);
+  const ShardHeartbeatMsg h = o.heartbeat(7);
   EXPECT_EQ(h.server_id, "a");
   EXPECT_EQ(h.owned, (std::vector<std::uint32_t>{0, 1}));
   EXPECT_EQ(h.beat, 7u);
