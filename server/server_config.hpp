@@ -9,6 +9,7 @@
 #include "dds/transport.hpp"
 #include "ha/hot_standby.hpp"
 #include "ops/ops_http.hpp"
+#include "session/region_ownership.hpp"
 #include "session/session_manager.hpp"
 
 namespace terraloc::service {
@@ -21,6 +22,7 @@ struct ServerConfig {
   OpsHttpOptions http;              ///< operator endpoint (loopback:8642 by default)
   std::string server_id;            ///< reported by the API; empty: "<hostname>-<pid>"
   HotStandbyOptions ha;             ///< hot-standby group (off by default)
+  ShardOptions shard;               ///< regions served (absent: unsharded)
 
   bool IsValid(std::string* why) const;
 };

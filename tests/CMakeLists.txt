@@ -9,6 +9,7 @@ add_executable(terraloc_common_tests
   common/gyro_log_test.cpp
   common/map_lookup_test.cpp
   common/map_store_test.cpp
+  common/map_regions_test.cpp
   common/map_synth_test.cpp
   common/map_survey_test.cpp
   common/study_stats_test.cpp
@@ -40,7 +41,7 @@ set_tests_properties(cli.map_rejects_bad_file PROPERTIES WILL_FAIL TRUE)
 
 # Server session manager (no DDS).
 add_executable(terraloc_session_tests server/session_manager_test.cpp server/metrics_test.cpp
-  server/input_validation_test.cpp)
+  server/input_validation_test.cpp server/shard_test.cpp)
 target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 

@@ -31,6 +31,7 @@ struct CtlArgs {
   int domain = 0;
   std::string url = "http://127.0.0.1:8642";
   double timeout_s = 5.0;
+  double listen_s = 0.7;  ///< listen to the status topic at least this long after the first match
   bool json = false;
   std::string status_filter;
   std::string id;
@@ -53,15 +54,17 @@ std::unique_ptr<Transport> connect(const CtlArgs& a) {
   return make_transport(o);
 }
 
-/// Latest status per vehicle from the transient-local topic (open sessions only).
+/// Latest status per vehicle from the transient-local topic (open sessions
+/// only), across every server on the domain: kept per (vehicle, server) so a
+/// hand-over's "closed here" from the old server does not hide the new one's.
 std::vector<SessionStatusMsg> read_sessions(const CtlArgs& a) {
   auto t = connect(a);
   std::mutex mu;
-  std::map<std::string, SessionStatusMsg> latest;
+  std::map<std::pair<std::string, std::string>, SessionStatusMsg> latest;
   auto last_rx = Clock::now();
   t->set_status_handler([&](std::vector<SessionStatusMsg>& batch) {
     std::lock_guard l(mu);
-    for (auto& m : batch) latest[m.vehicle_id] = m;
+    for (auto& m : batch) latest[{m.vehicle_id, m.server_id}] = m;
     last_rx = Clock::now();
   });
   std::string why;
@@ -74,7 +77,8 @@ std::vector<SessionStatusMsg> read_sessions(const CtlArgs& a) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     std::lock_guard l(mu);
     const auto now = Clock::now();
-    if (now - matched > std::chrono::milliseconds(700) && now - last_rx > std::chrono::milliseconds(500))
+    if (now - matched > std::chrono::milliseconds(static_cast<long>(a.listen_s * 1000)) &&
+        now - last_rx > std::chrono::milliseconds(500))
       break;
     if (now - matched > timeout) break;
   }
@@ -122,14 +126,14 @@ json to_json(const SessionStatusMsg& m) {
 }
 
 void print_table(const std::vector<SessionStatusMsg>& rows) {
-  fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10}\n", "VEHICLE", "SENSOR", "STATUS",
-             "SEGMENT", "S_M", "SIGMA_M", "ACCEPTED", "REJECTED", "LATENCY_US");
+  fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10} {}\n", "VEHICLE", "SENSOR", "STATUS",
+             "SEGMENT", "S_M", "SIGMA_M", "ACCEPTED", "REJECTED", "LATENCY_US", "SERVER");
   for (const auto& m : rows) {
     const bool placed = m.segment != kNoSegmentId;
-    fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10.0f}\n", m.vehicle_id,
+    fmt::print("{:<20} {:<12} {:<12} {:>7} {:>9} {:>7} {:>9} {:>8} {:>10.0f} {}\n", m.vehicle_id,
                m.sensor_profile, status_name(m.status), placed ? std::to_string(m.segment) : "-",
                placed ? fmt::format("{:.1f}", m.s_m) : "-", placed ? fmt::format("{:.2f}", m.sigma_s_m) : "-",
-               m.accepted, m.rejected, m.estimate_latency_s * 1e6);
+               m.accepted, m.rejected, m.estimate_latency_s * 1e6, m.server_id);
   }
 }
 
@@ -246,6 +250,10 @@ void register_ctl(CLI::App& app) {
   add_security_options(ctl, a->security, "operator");
   ctl->add_option("--url", a->url, "Server HTTP endpoint (server info)")->capture_default_str();
   ctl->add_option("--timeout", a->timeout_s, "Wait this long for the server [s]")->capture_default_str();
+  ctl->add_option("--listen", a->listen_s,
+                  "sessions list/show: read session status at least this long after the first server matched "
+                  "[s] (several servers, e.g. sharded: 3, so every server is discovered)")
+      ->capture_default_str();
   auto exit_with = [](int rc) {
     if (rc != 0) throw CLI::RuntimeError(rc);
   };

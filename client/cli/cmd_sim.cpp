@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -17,6 +18,7 @@
 #include "cli/map_source.hpp"
 #include "cli/security_options.hpp"
 #include "cli/sensor_options.hpp"
+#include "map/map_regions.hpp"
 #include "track/tracking_run.hpp"
 
 namespace terraloc::cli {
@@ -38,12 +40,14 @@ struct SimArgs {
   bool json = false;
   double connect_timeout_s = 15.0;
   SecurityArgs security;
+  std::uint32_t regions = 0;
 };
 
 /// What the receive callback stores for one vehicle.
 struct Inbox {
   std::mutex mu;
   std::vector<client::PositionFix> fixes;
+  std::vector<Clock::time_point> arrived;  ///< receipt time of each fix
 };
 
 const char* status_name(std::uint8_t s) {
@@ -108,6 +112,13 @@ void run_sim(const SimArgs& a) {
   client::ConnectionOptions co{a.dds, a.domain,
                                std::chrono::milliseconds(static_cast<long>(a.connect_timeout_s * 1000))};
   co.security = security_files(a.security);
+  co.regions = a.regions;
+  std::optional<MapRegions> regions;
+  if (a.regions > 0) {
+    auto r = MapRegions::split(map, a.regions);
+    if (!r) fail(r.error());
+    regions = std::move(r).value();
+  }
   auto conn = client::Connection::create(co, &why);
   if (!conn) fail(why);
   std::vector<std::unique_ptr<Inbox>> inbox;
@@ -119,6 +130,7 @@ void run_sim(const SimArgs& a) {
     c->on_fix([box](const client::PositionFix& f) {
       std::lock_guard l(box->mu);
       box->fixes.push_back(f);
+      box->arrived.push_back(Clock::now());
     });
     if (!c->open(v.spec, std::chrono::seconds(10), &why)) fail("open " + v.id + ": " + why);
     clients.push_back(std::move(c));
@@ -147,6 +159,8 @@ void run_sim(const SimArgs& a) {
     clients[i]->wait_for_fixes(fleet[i].readings.size(), std::max(left, std::chrono::milliseconds(0)));
   }
   const double wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::vector<std::vector<client::HandOverEvent>> handovers;
+  for (auto& c : clients) handovers.push_back(c->handovers());
   for (auto& c : clients) c->close();
 
   std::vector<VehicleScore> scores;
@@ -158,6 +172,8 @@ void run_sim(const SimArgs& a) {
     }
     scores.push_back(score_vehicle(map, fleet[i], fixes, clients[i]->published()));
   }
+  std::vector<std::size_t> clients_published;
+  for (auto& c : clients) clients_published.push_back(c->published());
   clients.clear();
 
   // Per-sensor aggregation (sample-weighted).
@@ -194,6 +210,64 @@ void run_sim(const SimArgs& a) {
            {"max_abs_error_m", s.max_abs_m},
            {"final_abs_error_m", s.final_abs_m},
            {"tracking_fraction", s.scored ? double(s.tracking) / double(s.scored) : 0.0}});
+      nlohmann::json& jv = j["vehicles"].back();
+      // Exactly-once accounting by seq, and the longest wait between two estimates.
+      std::vector<std::uint32_t> times(clients_published[i], 0);
+      double max_gap = 0;
+      {
+        std::lock_guard l(inbox[i]->mu);
+        for (const auto& f : inbox[i]->fixes)
+          if (f.seq < times.size()) times[f.seq]++;
+        for (std::size_t k = 1; k < inbox[i]->arrived.size(); ++k)
+          max_gap = std::max(max_gap,
+                             std::chrono::duration<double>(inbox[i]->arrived[k] - inbox[i]->arrived[k - 1]).count());
+      }
+      std::size_t missing = 0, duplicates = 0;
+      for (std::uint32_t n : times) {
+        missing += n == 0;
+        duplicates += n > 1 ? n - 1 : 0;
+      }
+      jv["missing"] = missing;
+      jv["duplicates"] = duplicates;
+      jv["max_gap_s"] = max_gap;
+      if (regions) {
+        std::size_t crossings = 0;
+        const auto& truth = fleet[i].drive.samples;
+        for (std::size_t k = 1; k < truth.size(); ++k)
+          crossings += regions->region_of(truth[k].segment) != regions->region_of(truth[k - 1].segment);
+        jv["true_region_changes"] = crossings;
+        jv["handovers"] = nlohmann::json::array();
+        for (const client::HandOverEvent& h : handovers[i]) {
+          const bool on_map = h.segment < map.segment_count();
+          // Hand-over notice -> first answer from the new server (seq after the last old one).
+          double to_answer = -1, err_after = 0;
+          {
+            std::lock_guard l(inbox[i]->mu);
+            // Largest along-road error over the 5 s after the hand-over.
+            for (const auto& f : inbox[i]->fixes) {
+              if (f.seq <= h.seq || f.seq > h.seq + static_cast<std::uint64_t>(5 * a.rate_hz) ||
+                  f.seq >= fleet[i].drive.samples.size() || f.segment >= map.segment_count())
+                continue;
+              bool wrong = false;
+              const double e = along_road_error(map, fleet[i].drive, f.seq, f.segment, f.s_m, &wrong);
+              if (std::isfinite(e)) err_after = std::max(err_after, std::abs(e));
+            }
+            for (std::size_t k = 0; k < inbox[i]->fixes.size(); ++k)
+              if (inbox[i]->fixes[k].seq == h.seq + 1) {
+                to_answer = std::chrono::duration<double>(inbox[i]->arrived[k] - h.received).count();
+                break;
+              }
+          }
+          jv["handovers"].push_back({{"seq", h.seq},
+                                     {"to_region", h.to_region},
+                                     {"segment", h.segment},
+                                     {"s_m", h.s_m},
+                                     {"notice_to_next_answer_s", to_answer},
+                                     {"max_abs_error_next_5s_m", err_after},
+                                     {"segment_region", on_map ? regions->region_of(h.segment) : kNoRegion},
+                                     {"segment_starts_at_border", on_map && regions->starts_at_border(h.segment)}});
+        }
+      }
     }
     for (const auto& [name, g] : per_sensor)
       j["sensors"].push_back({{"sensor", name},
@@ -249,6 +323,9 @@ void register_sim(CLI::App& app) {
   c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")
       ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "No start hint: the server searches the whole map");
+  c->add_option("--regions", a->regions,
+                "Sharded servers: their region count (0: unsharded); the JSON report adds hand-overs")
+      ->capture_default_str();
   c->add_flag("--json", a->json, "JSON report on stdout (no live table)");
   c->callback([a] { run_sim(*a); });
 }

@@ -56,6 +56,7 @@ void to_idl(const EstimateMsg& m, terraloc_PositionEstimate& o) {
   o.status = m.status;
   o.nis = m.nis;
   o.reason = m.reason;
+  o.region = m.region;
 }
 
 void to_idl(const ControlMsg& m, terraloc_SessionControl& o) {
@@ -120,6 +121,7 @@ EstimateMsg from_idl(const terraloc_PositionEstimate& s) {
   m.status = s.status;
   m.nis = s.nis;
   m.reason = s.reason;
+  m.region = s.region;
   return m;
 }
 
@@ -249,6 +251,48 @@ void to_idl(const HeartbeatMsg& m, terraloc_ServerHeartbeat& o) {
 
 HeartbeatMsg from_idl(const terraloc_ServerHeartbeat& s) {
   return HeartbeatMsg{from_bounded(s.server_id), s.priority, s.active, s.seq, s.sessions, s.stopping};
+}
+
+void to_idl(const HandOverMsg& m, terraloc_SessionHandOver& o) {
+  std::memset(&o, 0, sizeof o);
+  copy_bounded(m.vehicle_id, o.vehicle_id);
+  o.from_region = m.from_region;
+  o.to_region = m.to_region;
+  copy_bounded(m.from_server, o.from_server);
+  o.last_seq = m.last_seq;
+  o.state._length = o.state._maximum = static_cast<uint32_t>(m.state.size());
+  o.state._buffer = const_cast<uint8_t*>(m.state.data());  // borrowed, never freed by us
+  o.state._release = false;
+}
+
+void to_idl(const ShardHeartbeatMsg& m, terraloc_ShardHeartbeat& o) {
+  std::memset(&o, 0, sizeof o);
+  copy_bounded(m.server_id, o.server_id);
+  o.regions = m.regions;
+  o.owned._length = o.owned._maximum = static_cast<uint32_t>(m.owned.size());
+  o.owned._buffer = const_cast<uint32_t*>(m.owned.data());  // borrowed
+  o.owned._release = false;
+  o.beat = m.beat;
+}
+
+HandOverMsg from_idl(const terraloc_SessionHandOver& s) {
+  HandOverMsg m;
+  m.vehicle_id = from_bounded(s.vehicle_id);
+  m.from_region = s.from_region;
+  m.to_region = s.to_region;
+  m.from_server = from_bounded(s.from_server);
+  m.last_seq = s.last_seq;
+  if (s.state._buffer != nullptr) m.state.assign(s.state._buffer, s.state._buffer + s.state._length);
+  return m;
+}
+
+ShardHeartbeatMsg from_idl(const terraloc_ShardHeartbeat& s) {
+  ShardHeartbeatMsg m;
+  m.server_id = from_bounded(s.server_id);
+  m.regions = s.regions;
+  if (s.owned._buffer != nullptr) m.owned.assign(s.owned._buffer, s.owned._buffer + s.owned._length);
+  m.beat = s.beat;
+  return m;
 }
 
 }  // namespace terraloc::service::cyclone

@@ -37,6 +37,7 @@ void to_idl(const EstimateMsg& m, ::terraloc::PositionEstimate& o) {
   o.status(m.status);
   o.nis(m.nis);
   o.reason(m.reason);
+  o.region(m.region);
 }
 
 void to_idl(const ControlMsg& m, ::terraloc::SessionControl& o) {
@@ -97,6 +98,7 @@ EstimateMsg from_idl(const ::terraloc::PositionEstimate& s) {
   m.status = s.status();
   m.nis = s.nis();
   m.reason = s.reason();
+  m.region = s.region();
   return m;
 }
 
@@ -218,6 +220,42 @@ void to_idl(const HeartbeatMsg& m, ::terraloc::ServerHeartbeat& o) {
 
 HeartbeatMsg from_idl(const ::terraloc::ServerHeartbeat& s) {
   return HeartbeatMsg{s.server_id().to_string(), s.priority(), s.active(), s.seq(), s.sessions(), s.stopping()};
+}
+
+void to_idl(const HandOverMsg& m, ::terraloc::SessionHandOver& o) {
+  o.vehicle_id(m.vehicle_id);
+  o.from_region(m.from_region);
+  o.to_region(m.to_region);
+  o.from_server(m.from_server);
+  o.last_seq(m.last_seq);
+  o.state(m.state);
+}
+
+void to_idl(const ShardHeartbeatMsg& m, ::terraloc::ShardHeartbeat& o) {
+  o.server_id(m.server_id);
+  o.regions(m.regions);
+  o.owned(m.owned);
+  o.beat(m.beat);
+}
+
+HandOverMsg from_idl(const ::terraloc::SessionHandOver& s) {
+  HandOverMsg m;
+  m.vehicle_id = s.vehicle_id();
+  m.from_region = s.from_region();
+  m.to_region = s.to_region();
+  m.from_server = s.from_server();
+  m.last_seq = s.last_seq();
+  m.state = s.state();
+  return m;
+}
+
+ShardHeartbeatMsg from_idl(const ::terraloc::ShardHeartbeat& s) {
+  ShardHeartbeatMsg m;
+  m.server_id = s.server_id();
+  m.regions = s.regions();
+  m.owned = s.owned();
+  m.beat = s.beat();
+  return m;
 }
 
 }  // namespace terraloc::service::fastdds

@@ -14,6 +14,8 @@ std::optional<DdsVendor> parse_vendor(std::string_view s) {
   return std::nullopt;
 }
 
+std::string region_partition(std::uint32_t region) { return "terraloc.region." + std::to_string(region); }
+
 std::string_view to_string(DdsVendor v) { return v == DdsVendor::kCyclone ? "cyclone" : "fastdds"; }
 
 bool TransportOptions::IsValid(std::string* why) const {
@@ -28,6 +30,9 @@ bool TransportOptions::IsValid(std::string* why) const {
   if (!security.IsValid(why)) return false;
   if (!(lease_duration_s == 0.0 || (lease_duration_s >= 1.0 && lease_duration_s <= 3600.0)))
     return fail("lease_duration_s must be 0 (vendor default) or in [1, 3600]");
+  if (regions > kMaxOwnedRegions) return fail("regions must be in [0, 64]");
+  for (std::uint32_t r : subscribe_regions)
+    if (r >= regions) return fail("a subscribed region is not below the region count");
   return true;
 }
 

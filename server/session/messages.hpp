@@ -125,7 +125,16 @@ struct ControlMsg {
 };
 
 /// What a PositionEstimate carries: an answer to a sample or a session event.
-enum class EstimateKind : std::uint8_t { kAnswer = 0, kOpened = 1, kClosed = 2, kTimedOut = 3, kRefused = 4 };
+enum class EstimateKind : std::uint8_t {
+  kAnswer = 0,
+  kOpened = 1,
+  kClosed = 2,
+  kTimedOut = 3,
+  kRefused = 4,
+  kHandedOver = 5  ///< sharded: `region` now takes this vehicle's samples
+};
+
+inline constexpr std::uint32_t kNoRegionId = 0xFFFFFFFFu;
 
 /// The server's answer (topic terraloc/estimate).
 struct EstimateMsg {
@@ -141,6 +150,7 @@ struct EstimateMsg {
   double nis = 0.0;
   /// kAnswer: RejectReason wire code (0: not rejected); kRefused: OpenRefusal wire code.
   std::uint8_t reason = 0;
+  std::uint32_t region = kNoRegionId;  ///< sharded: partition for this vehicle's samples
 };
 
 /// An operator command for one session (topic terraloc_command).
@@ -192,6 +202,26 @@ struct HeartbeatMsg {
   bool stopping = false;  ///< last heartbeat of a graceful stop
 };
 
+inline constexpr std::size_t kMaxStateBytes = 4096;  ///< sequence<octet, 4096> in the IDL
+inline constexpr std::size_t kMaxOwnedRegions = 64;  ///< sequence<uint32, 64> in the IDL
+
+/// A session moving between sharded servers (topic terraloc_handover).
+struct HandOverMsg {
+  std::string vehicle_id;
+  std::uint32_t from_region = 0, to_region = 0;
+  std::string from_server;
+  std::uint64_t last_seq = 0;
+  std::vector<std::uint8_t> state;
+};
+
+/// A sharded server's ownership record (topic terraloc_server).
+struct ShardHeartbeatMsg {
+  std::string server_id;
+  std::uint32_t regions = 0;
+  std::vector<std::uint32_t> owned;
+  std::uint64_t beat = 0;
+};
+
 /// True when every string and sequence fits its IDL bound (check before writing).
 inline bool fits_bounds(const SampleMsg& m) {
   return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength;
@@ -219,6 +249,14 @@ inline bool fits_bounds(const CommandAck& m) {
 
 inline bool fits_bounds(const HeartbeatMsg& m) {
   return !m.server_id.empty() && m.server_id.size() <= kMaxServerIdLength;
+}
+
+inline bool fits_bounds(const HandOverMsg& m) {
+  return !m.vehicle_id.empty() && m.vehicle_id.size() <= kMaxVehicleIdLength &&
+         m.from_server.size() <= kMaxServerIdLength && m.state.size() <= kMaxStateBytes;
+}
+inline bool fits_bounds(const ShardHeartbeatMsg& m) {
+  return !m.server_id.empty() && m.server_id.size() <= kMaxServerIdLength && m.owned.size() <= kMaxOwnedRegions;
 }
 
 }  // namespace terraloc::service

@@ -71,6 +71,9 @@ std::string SessionManagerSummary::BriefReport() const {
      << answers << " (accepted " << samples.accepted << ", gated " << samples.gated << ", rejected "
      << samples.rejected_total() << "); dropped: bad id " << dropped_bad_id << ", no session "
      << dropped_no_session << ", queue full " << dropped_queue_full;
+  if (handovers_out + handovers_in + forwarded + resumed + handover_failures + dropped_duplicate > 0)
+    os << "; hand-overs out " << handovers_out << ", in " << handovers_in << ", failed " << handover_failures
+       << ", forwarded " << forwarded << ", duplicates dropped " << dropped_duplicate << ", resumed " << resumed;
   return os.str();
 }
 
@@ -137,6 +140,11 @@ bool SessionManager::submit(CommandMsg m) {
   return enqueue(id, Item(std::move(m)));
 }
 
+bool SessionManager::submit(HandOverMsg m) {
+  const std::string id = m.vehicle_id;
+  return enqueue(id, Item(std::move(m)));
+}
+
 std::vector<SessionInfo> SessionManager::sessions() const {
   std::vector<SessionInfo> all;
   for (const auto& s : shards_) {
@@ -169,6 +177,7 @@ void SessionManager::refresh_snapshot(Shard& s) {
 void SessionManager::handle(Shard& s, CommandMsg& m) {
   CommandAck ack{m.request_id, m.vehicle_id, false, {}};
   auto it = s.sessions.find(m.vehicle_id);
+  if (it == s.sessions.end() && shard_) return;  // another server's vehicle: its holder answers
   if (it == s.sessions.end()) {
     ack.error = "unknown vehicle '" + m.vehicle_id + "'";
   } else {
@@ -223,6 +232,7 @@ void SessionManager::run_shard(Shard& s) {
     }
     if (batch_done_) batch_done_();
     const auto now = Clock::now();
+    if (shard_) flush_sharded(s, now);
     if (now >= next_expiry) {
       expire_idle(s, now);
       next_expiry = now + std::chrono::milliseconds(100);
@@ -243,6 +253,23 @@ void SessionManager::run_shard(Shard& s) {
 }
 
 void SessionManager::handle(Shard& s, SampleMsg& m) {
+  if (shard_) {
+    if (auto mv = s.moved.find(m.vehicle_id); mv != s.moved.end()) {
+      const bool late = m.seq > mv->second.last_seq;
+      if (late) shard_->forward_sink(mv->second.to, m);
+      std::lock_guard lock(s.stats_mu);
+      (late ? s.stats.forwarded : s.stats.dropped_duplicate)++;
+      return;
+    }
+    if (!s.sessions.count(m.vehicle_id)) {
+      Held& h = s.held[m.vehicle_id];
+      if (h.samples.empty()) h.since = Clock::now();
+      h.samples.push_back(std::move(m));
+      return;
+    }
+    resequence(s, m);
+    return;
+  }
   auto it = s.sessions.find(m.vehicle_id);
   if (it == s.sessions.end()) {
     if (!o_.open_on_first_sample) {
@@ -256,8 +283,11 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
     if (it == s.sessions.end()) return;
     it->second->set_implicit(true);
   }
+  process(s, *it->second, m);
+}
+
+bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m) {
   const auto t0 = Clock::now();
-  VehicleSession& sess = *it->second;
   const SessionCounters before = sess.counters();
   const EstimateMsg answer = sess.on_sample(m, t0);
   if (answer.reason != 0) {
@@ -288,8 +318,42 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
     if (sess.counters().gaps_reinitialized != before.gaps_reinitialized)
       metrics_->count_gap(GapPolicy::kReinitialized);
   }
+  {
+    std::lock_guard lock(s.stats_mu);
+    s.stats.answers++;
+  }
+  if (!shard_) return true;
+  // Hand-over: a confident fix (tracking, one hypothesis) in a region another
+  // live server serves moves the session there.
+  const TrackEstimate e = sess.tracker().estimate();
+  if (e.status != TrackStatus::kTracking || e.hypotheses != 1) return true;
+  const RegionId r = shard_->regions->region_of(e.segment);
+  const auto now = Clock::now();
+  if (r == kNoRegion || shard_->ownership->owns(r) || !shard_->ownership->has_live_owner(r, now)) return true;
+  HandOverMsg h;
+  h.vehicle_id = sess.vehicle_id();
+  h.from_region = sess.region();
+  h.to_region = r;
+  h.from_server = shard_->server_id.substr(0, kMaxServerIdLength);
+  h.last_seq = m.seq;
+  h.state = sess.export_state();
+  if (!fits_bounds(h) || !shard_->handover_sink(h)) {
+    std::lock_guard lock(s.stats_mu);
+    s.stats.handover_failures++;
+    return true;
+  }
+  EstimateMsg ev = answer;
+  ev.kind = EstimateKind::kHandedOver;
+  ev.region = r;
+  sink_(ev);
+  const std::string id = sess.vehicle_id();
+  s.moved[id] = Moved{r, m.seq, now};
+  s.reseq.erase(id);
+  s.sessions.erase(id);  // `sess` is gone from here on
   std::lock_guard lock(s.stats_mu);
-  s.stats.answers++;
+  s.stats.handovers_out++;
+  s.stats.active_sessions = s.sessions.size();
+  return false;
 }
 
 void SessionManager::refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, const std::string& why) {
@@ -306,10 +370,36 @@ void SessionManager::refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, c
 }
 
 void SessionManager::handle(Shard& s, ControlMsg& m) {
+  if (shard_) {
+    // Opens and closes go to every region's partition: only the owner of the
+    // start region (with no hint: the lowest region) opens; everyone else
+    // forgets the vehicle.
+    const std::uint32_t home = m.hint ? shard_->regions->region_of(m.hint->segment) : 0;
+    if (m.kind == ControlKind::kClose || !shard_->ownership->owns(home)) {
+      s.moved.erase(m.vehicle_id);
+      s.held.erase(m.vehicle_id);
+      s.reseq.erase(m.vehicle_id);
+      if (m.kind == ControlKind::kClose) {
+        close_session(s, m.vehicle_id, EstimateKind::kClosed);
+      } else if (s.sessions.erase(m.vehicle_id)) {
+        std::lock_guard lock(s.stats_mu);
+        s.stats.sessions_closed++;
+        s.stats.active_sessions = s.sessions.size();
+      }
+      return;
+    }
+    s.moved.erase(m.vehicle_id);
+    s.held.erase(m.vehicle_id);
+    s.reseq.erase(m.vehicle_id);
+  }
   if (m.kind == ControlKind::kClose) {
     close_session(s, m.vehicle_id, EstimateKind::kClosed);
     return;
   }
+  open_session(s, m);
+}
+
+void SessionManager::open_session(Shard& s, const ControlMsg& m) {
   if (m.kind != ControlKind::kOpen) {
     refuse_open(s, m, OpenRefusal::kBadKind,
                 "kind " + std::to_string(static_cast<int>(m.kind)) + " is neither 0 (open) nor 1 (close)");
@@ -321,7 +411,9 @@ void SessionManager::handle(Shard& s, ControlMsg& m) {
   auto old = s.sessions.find(m.vehicle_id);
   if (old != s.sessions.end() && !old->second->implicit()) {
     if (same_session_parameters(old->second->open_message(), m)) {
-      sink_(event(m.vehicle_id, EstimateKind::kOpened));
+      EstimateMsg again = event(m.vehicle_id, EstimateKind::kOpened);
+      again.region = old->second->region();
+      sink_(again);
       return;
     }
     refuse_open(s, m, OpenRefusal::kAlreadyOpen,
@@ -339,8 +431,12 @@ void SessionManager::handle(Shard& s, ControlMsg& m) {
     add(s.stats.samples, old->second->counters());
     s.stats.sessions_closed++;
   }
+  if (shard_) (*sess)->set_region(region_for(m.hint));
+  const std::uint32_t region = (*sess)->region();
   s.sessions[m.vehicle_id] = std::move(sess).value();
-  sink_(event(m.vehicle_id, EstimateKind::kOpened));
+  EstimateMsg opened = event(m.vehicle_id, EstimateKind::kOpened);
+  opened.region = region;
+  sink_(opened);
   std::lock_guard lock(s.stats_mu);
   s.stats.sessions_opened++;
   s.stats.active_sessions = s.sessions.size();
@@ -373,6 +469,8 @@ void SessionManager::expire_idle(Shard& s, Clock::time_point now) {
   for (const auto& [id, sess] : s.sessions)
     if (now - sess->last_activity() > limit) idle.push_back(id);
   for (const auto& id : idle) close_session(s, id, EstimateKind::kTimedOut);
+  for (auto it = s.moved.begin(); it != s.moved.end();)
+    it = now - it->second.at > limit ? s.moved.erase(it) : std::next(it);
 }
 
 SessionManagerSummary SessionManager::summary() const {
@@ -387,6 +485,12 @@ SessionManagerSummary SessionManager::summary() const {
     total.active_sessions += x.active_sessions;
     total.answers += x.answers;
     total.dropped_no_session += x.dropped_no_session;
+    total.handovers_out += x.handovers_out;
+    total.handovers_in += x.handovers_in;
+    total.handover_failures += x.handover_failures;
+    total.forwarded += x.forwarded;
+    total.dropped_duplicate += x.dropped_duplicate;
+    total.resumed += x.resumed;
     add(total.samples, x.samples);
   }
   total.dropped_bad_id = dropped_bad_id_;

@@ -36,6 +36,10 @@ struct ConnectionOptions {
   /// more vehicle fails. Raise it for large simulated fleets (`terraloc load`).
   std::int32_t writer_max_instances = 500;
   SecurityOptions security{};
+  /// Sharded deployment (docs/OPERATIONS.md): the servers' region count. Each
+  /// vehicle's samples go to the partition of the region its server names;
+  /// opens and closes go to every region. 0: unsharded servers.
+  std::uint32_t regions = 0;
 
   /// Also checks that the security files (if any) are all set and readable.
   bool IsValid(std::string* why) const;
@@ -87,6 +91,14 @@ struct PositionFix {
 std::string reject_reason_name(std::uint8_t code);
 /// Name of an open-refusal code, e.g. "unknown_sensor_profile" ("" for 0).
 std::string open_refusal_name(std::uint8_t code);
+/// A sharded server passed this vehicle on to the server of another region.
+struct HandOverEvent {
+  std::uint64_t seq = 0;  ///< the last sample the old server answered
+  std::uint32_t to_region = 0;
+  std::uint32_t segment = 0xFFFFFFFFu;  ///< where the old server had it then
+  double s_m = 0;
+  std::chrono::steady_clock::time_point received;  ///< when the client learned of it
+};
 
 class VehicleClient;
 
@@ -146,6 +158,10 @@ class VehicleClient {
   const std::string& id() const { return id_; }
   std::uint64_t published() const { return next_seq_; }
   std::size_t fixes_received() const;
+  /// Sharded: the region whose partition takes this vehicle's samples now.
+  std::uint32_t region() const;
+  /// Sharded: every hand-over so far, oldest first.
+  std::vector<HandOverEvent> handovers() const;
 
   struct State;
 
