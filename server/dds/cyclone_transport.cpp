@@ -118,7 +118,7 @@ class CycloneTransport final : public Transport {
         // Other servers' heartbeats and estimates only (not this participant's).
         t_hb_ = dds_create_topic(pp_, &terraloc_ServerHeartbeat_desc, kHeartbeatTopic, nullptr, nullptr);
         if (t_hb_ < 0) return fail(why, "dds_create_topic", t_hb_);
-        w_hb_ = make_writer(pp_, t_hb_, 1, /*keep_all=*/false);
+        w_hb_ = make_writer(pp_, t_hb_, 1);
         r_hb_ = make_reader(pp_, t_hb_, 1, true);
         r_est_ = make_reader(pp_, t_est_, o_.history_depth, true);
         if (w_hb_ < 0 || r_hb_ < 0 || r_est_ < 0) return fail(why, "create hot-standby reader/writer", -1);
@@ -309,16 +309,15 @@ class CycloneTransport final : public Transport {
     return dds_create_reader(parent, topic, q.q, nullptr);
   }
 
-  dds_entity_t make_writer(dds_entity_t parent, dds_entity_t topic, int32_t depth, bool keep_all = true) {
+  dds_entity_t make_writer(dds_entity_t parent, dds_entity_t topic, int32_t depth) {
     Qos q;
     common_qos(q.q, o_, depth);
-    // Volatile writers keep all unacknowledged samples, bounded by the same
-    // resource limits (depth per instance). Cyclone gives a keep-last writer
-    // an index of `depth` slots per instance — 8 kB per vehicle at depth
-    // 1000, most of an idle session's memory (heaptrack); keep-all has none,
-    // and never overwrites an unacknowledged sample either. (Heartbeats stay
-    // keep-last: only the newest matters.)
-    if (keep_all) dds_qset_history(q.q, DDS_HISTORY_KEEP_ALL, 0);
+    // Keep-last (common_qos), not keep-all, although Cyclone gives a keep-last
+    // writer an index of `depth` slots per instance (8 kB per vehicle at depth
+    // 1000): a keep-all writer holds every sample a killed reader never
+    // acknowledged until that reader's lease expires and blocks every write
+    // once its cache is full (measured: a 2 s stall of all vehicles at a
+    // hot-standby takeover; docs/PERFORMANCE.md).
     dds_qset_resource_limits(q.q, o_.writer_max_instances * depth, o_.writer_max_instances, depth);
     return dds_create_writer(parent, topic, q.q, nullptr);
   }

@@ -132,7 +132,10 @@ TEST(SessionState, RoundTripResumesAtTheSamePlace) {
   auto s = VehicleSession::open(test_map(), SensorCatalog::builtin(), SessionDefaults{}, known_open("v-1", dr));
   ASSERT_TRUE(s.ok()) << s.error();
   const auto samples = samples_of("v-1", dr, 5);
-  for (std::size_t k = 0; k < 1500; ++k) (*s)->on_sample(samples[k], Clock::now());
+  // Arrivals at the sample rate (the session rate-limits by arrival time).
+  const auto t_arrive = Clock::now();
+  auto arrival = [&](std::size_t k) { return t_arrive + std::chrono::milliseconds(10 * k); };
+  for (std::size_t k = 0; k < 1500; ++k) (*s)->on_sample(samples[k], arrival(k));
   const std::vector<std::uint8_t> state = (*s)->export_state();
   ASSERT_LE(state.size(), kMaxStateBytes);
   RecordProperty("state_bytes", static_cast<int>(state.size()));
@@ -147,8 +150,8 @@ TEST(SessionState, RoundTripResumesAtTheSamePlace) {
   EXPECT_EQ((*r)->counters().accepted, (*s)->counters().accepted);
   // Both continue alike: the next second's estimates stay within a metre.
   for (std::size_t k = 1500; k < 1600; ++k) {
-    const EstimateMsg ea = (*s)->on_sample(samples[k], Clock::now());
-    const EstimateMsg eb = (*r)->on_sample(samples[k], Clock::now());
+    const EstimateMsg ea = (*s)->on_sample(samples[k], arrival(k));
+    const EstimateMsg eb = (*r)->on_sample(samples[k], arrival(k));
     ASSERT_EQ(eb.verdict, 0) << "sample " << k;
     if (ea.segment == eb.segment) {
       EXPECT_NEAR(ea.s_m, eb.s_m, 1.0) << "sample " << k;
@@ -209,6 +212,7 @@ void run_handover(bool follow) {
     SessionManagerOptions o;
     o.workers = 2;
     o.inactivity_timeout_s = 0;
+    o.defaults.input.rate_limit_factor = 0;  // samples are submitted as fast as the test runs
     n.mgr = std::make_unique<SessionManager>(test_map(), SensorCatalog::builtin(), o, [&n, &route](const EstimateMsg& e) {
       if (e.region != kNoRegionId) route = e.region;
       std::lock_guard l(n.mu);
