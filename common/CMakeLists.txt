@@ -13,6 +13,7 @@ add_library(terraloc_common STATIC
   map/map_store.cpp
   track/particle_localizer.cpp
   track/terrain_tracker.cpp
+  track/tracker_snapshot.cpp
   track/drive_sim.cpp
   track/tracking_run.cpp
   study/study_plan.cpp

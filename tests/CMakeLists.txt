@@ -15,6 +15,7 @@ add_executable(terraloc_common_tests
   common/study_trend_test.cpp
   common/track_survey_test.cpp
   common/terrain_tracker_test.cpp
+  common/tracker_snapshot_test.cpp
 )
 target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtest_main
   SQLite::SQLite3 GeographicLib::GeographicLib)

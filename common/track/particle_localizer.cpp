@@ -11,6 +11,7 @@ namespace terraloc {
 
 bool ParticleOptions::IsValid(std::string* why) const {
   auto fail = [&](const char* m) { if (why) *why = m; return false; };
+  if (count > 1000000) return fail("particle count must be <= 1000000 (0: automatic)");
   if (!(v_min_mps >= 0 && v_max_mps > v_min_mps)) return fail("need 0 <= v_min < v_max");
   if (!(window_s > 0)) return fail("window_s must be > 0");
   if (!(accel_noise_mps2 >= 0) || !(roughen_s_m >= 0) || !(roughen_v_mps >= 0)) return fail("noise terms must be >= 0");

@@ -27,6 +27,16 @@ class RoutePath {
     cur_ = 0;
   }
 
+  /// A chain rebuilt from its parts (tracker snapshots); the caller checks
+  /// that 1 <= n <= kCapacity, cur < n and the segments exist.
+  RoutePath(const AttitudeMap* map, const SegmentId* segs, const double* starts, std::size_t n, std::size_t cur)
+      : map_(map), n_(n), cur_(cur) {
+    for (std::size_t i = 0; i < n; ++i) {
+      seg_[i] = segs[i];
+      start_[i] = starts[i];
+    }
+  }
+
   SegmentId current() const { return seg_[cur_]; }
   double current_length() const { return map_->segment(seg_[cur_]).length_m; }
   SegmentId last() const { return seg_[n_ - 1]; }
@@ -35,6 +45,8 @@ class RoutePath {
   bool full() const { return n_ == kCapacity; }
   std::size_t size() const { return n_; }
   SegmentId at(std::size_t i) const { return seg_[i]; }
+  /// Path distance of the start of the i-th chain segment.
+  double start_at(std::size_t i) const { return start_[i]; }
   /// Index of the current segment within the chain.
   std::size_t current_index() const { return cur_; }
 

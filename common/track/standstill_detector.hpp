@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 namespace terraloc {
@@ -78,6 +80,51 @@ class StandstillDetector {
   void reset() {
     count_ = head_ = samples_stopped_ = 0;
     stopped_ = just_left_ = false;
+  }
+
+  /// Everything the detector holds (tracker snapshots).
+  struct State {
+    std::uint64_t window = 50, exit_window = 20;
+    double var = 1e-4, k = 4.0, floor2 = 0.0;
+    std::vector<double> ring = std::vector<double>(100, 0.0);
+    std::uint64_t head = 0, count = 0, samples_stopped = 0;
+    bool stopped = false, just_left = false;
+    double ref_sum = 0.0, ref_n = 0.0;
+  };
+  State state() const {
+    return {window_, exit_window_, var_, k_, floor2_, ring_, head_, count_, samples_stopped_,
+            stopped_, just_left_, ref_sum_, ref_n_};
+  }
+  /// The detector holding `s`; false (with `why`) when `s` is inconsistent.
+  static bool from_state(const State& s, StandstillDetector* out, std::string* why) {
+    auto fail = [&](const char* m) {
+      if (why) *why = m;
+      return false;
+    };
+    if (s.window < 2 || s.exit_window < 1 || s.exit_window > s.window) return fail("standstill windows out of range");
+    if (s.ring.size() != 2 * s.window) return fail("standstill ring size is not twice the window");
+    if (s.head >= s.ring.size() || s.count > s.ring.size()) return fail("standstill ring position out of range");
+    for (double v : s.ring)
+      if (!std::isfinite(v)) return fail("standstill ring holds a non-finite pitch");
+    if (!std::isfinite(s.var) || !std::isfinite(s.k) || !std::isfinite(s.floor2) || !std::isfinite(s.ref_sum) ||
+        !(s.ref_n >= 0))
+      return fail("standstill statistics not finite");
+    StandstillDetector d;
+    d.window_ = s.window;
+    d.exit_window_ = s.exit_window;
+    d.var_ = s.var;
+    d.k_ = s.k;
+    d.floor2_ = s.floor2;
+    d.ring_ = s.ring;
+    d.head_ = s.head;
+    d.count_ = s.count;
+    d.samples_stopped_ = s.samples_stopped;
+    d.stopped_ = s.stopped;
+    d.just_left_ = s.just_left;
+    d.ref_sum_ = s.ref_sum;
+    d.ref_n_ = s.ref_n;
+    *out = std::move(d);
+    return true;
   }
 
  private:

@@ -2,6 +2,8 @@
 // hypotheses, divergence detection and particle-filter (re)initialization.
 #include "track/terrain_tracker.hpp"
 
+#include "track/tracker_snapshot.hpp"
+
 #include <Eigen/LU>
 #include <algorithm>
 #include <array>
@@ -41,7 +43,7 @@ bool TrackerOptions::IsValid(std::string* why) const {
   if (!(window_per_sigma > 0) || !(fine_window_m > 0) || !(max_window_m >= fine_window_m))
     return fail("scale-space windows: need window_per_sigma > 0, 0 < fine_window_m <= max_window_m");
   if (!(nis_gate >= 0)) return fail("nis_gate must be >= 0");
-  if (max_hypotheses < 1) return fail("max_hypotheses must be >= 1");
+  if (max_hypotheses < 1 || max_hypotheses > 64) return fail("max_hypotheses must be in [1, 64]");
   if (!(prune_weight >= 0 && prune_weight < 0.5)) return fail("prune_weight must be in [0, 0.5)");
   if (!(tracking_sigma_m > 0)) return fail("tracking_sigma_m must be > 0");
   if (!(nis_average_updates >= 1)) return fail("nis_average_updates must be >= 1");
@@ -513,6 +515,134 @@ TrackEstimate TerrainTracker::estimate() const {
     e.status = TrackStatus::kTracking;
   else e.status = TrackStatus::kUncertain;
   return e;
+}
+
+TrackerSnapshot TerrainTracker::snapshot() const {
+  TrackerSnapshot s;
+  s.options = o_;
+  s.route = route_;
+  s.hypotheses.reserve(hyps_.size());
+  for (const Hypothesis& h : hyps_) {
+    HypothesisSnapshot x;
+    for (int i = 0; i < 3; ++i) x.x[static_cast<std::size_t>(i)] = h.ukf.state()(i);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) x.P[static_cast<std::size_t>(3 * i + j)] = h.ukf.covariance()(i, j);
+    for (std::size_t i = 0; i < h.path.size(); ++i) {
+      x.path_segments.push_back(h.path.at(i));
+      x.path_starts.push_back(h.path.start_at(i));
+    }
+    x.path_current = static_cast<std::uint32_t>(h.path.current_index());
+    x.logw = h.logw;
+    x.route_pos = h.route_pos;
+    x.branched_at = h.branched_at;
+    x.branch_node = h.branch_node;
+    x.branch_candidates = h.branch_candidates;
+    x.judged_from_junction = h.judged_from_junction;
+    s.hypotheses.push_back(std::move(x));
+  }
+  s.search = !pf_ ? SearchPhase::kNone : lost_ ? SearchPhase::kRelocating : SearchPhase::kInitial;
+  s.seed = seed_;
+  s.t_s = t_;
+  s.dt_s = dt_;
+  s.converged_at_s = converged_at_;
+  s.scale_m = scale_;
+  s.last_nis = last_nis_;
+  s.nis_ema = nis_ema_;
+  s.updates_since_start = updates_since_start_;
+  s.recent_updates = recent_updates_;
+  s.recent_gated = recent_gated_;
+  s.counters = counters_;
+  const std::size_t skip = decisions_.size() > kSnapshotDecisions ? decisions_.size() - kSnapshotDecisions : 0;
+  s.decisions.assign(decisions_.begin() + static_cast<std::ptrdiff_t>(skip), decisions_.end());
+  s.standstill_ready = standstill_ready_;
+  s.standstill = standstill_.state();
+  s.pulling_away = pulling_away_;
+  s.pullaway_since_s = pullaway_since_;
+  s.map_segments = map_->segment_count();
+  s.pitch_change_per_m = pitch_change_per_m_;
+  s.detail_var = detail_var_;
+  return s;
+}
+
+Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMap& map, const TrackerSnapshot& s) {
+  std::string why;
+  if (!s.options.IsValid(&why)) return Error{"tracker snapshot: options: " + why};
+  auto t = std::make_unique<TerrainTracker>(map, s.options);
+  if (s.map_segments != map.segment_count() || s.pitch_change_per_m != t->pitch_change_per_m_ ||
+      s.detail_var != t->detail_var_)
+    return Error{"tracker snapshot was taken on another map (" + std::to_string(s.map_segments) +
+                 " segments; this map has " + std::to_string(map.segment_count()) + " or other terrain)"};
+  const auto n_seg = map.segment_count();
+  for (SegmentId id : s.route)
+    if (id >= n_seg) return Error{"tracker snapshot: route segment " + std::to_string(id) + " is not in the map"};
+  if (s.hypotheses.size() > t->hyps_.capacity())
+    return Error{"tracker snapshot: " + std::to_string(s.hypotheses.size()) + " hypotheses, more than " +
+                 std::to_string(t->hyps_.capacity()) + " the options allow"};
+  if (s.search == SearchPhase::kRelocating && s.hypotheses.empty())
+    return Error{"tracker snapshot: relocating without a hypothesis"};
+  for (std::size_t k = 0; k < s.hypotheses.size(); ++k) {
+    const HypothesisSnapshot& h = s.hypotheses[k];
+    const std::string which = "tracker snapshot: hypothesis " + std::to_string(k) + ": ";
+    const std::size_t n = h.path_segments.size();
+    if (n < 1 || n > RoutePath::kCapacity || h.path_starts.size() != n || h.path_current >= n)
+      return Error{which + "segment chain out of range"};
+    for (std::size_t i = 0; i < n; ++i) {
+      if (h.path_segments[i] >= n_seg) return Error{which + "segment " + std::to_string(h.path_segments[i]) + " is not in the map"};
+      if (!std::isfinite(h.path_starts[i])) return Error{which + "segment start not finite"};
+    }
+    for (double v : h.x)
+      if (!std::isfinite(v)) return Error{which + "state not finite"};
+    for (double v : h.P)
+      if (!std::isfinite(v)) return Error{which + "covariance not finite"};
+    if (std::isnan(h.logw) || h.logw == INFINITY) return Error{which + "weight is NaN or +Inf"};
+    if (h.route_pos > s.route.size()) return Error{which + "route position past the route"};
+    if (std::isinf(h.branched_at)) return Error{which + "branch time infinite"};
+    if (h.branch_candidates > 8) return Error{which + "more than 8 branch candidates"};
+    Hypothesis x{Ukf<3>(s.options.ukf),
+                 RoutePath(&map, h.path_segments.data(), h.path_starts.data(), n, h.path_current)};
+    x.ukf.reset(Eigen::Vector3d(h.x[0], h.x[1], h.x[2]), Eigen::Matrix<double, 3, 3, Eigen::RowMajor>(h.P.data()));
+    x.logw = h.logw;
+    x.route_pos = h.route_pos;
+    x.branched_at = h.branched_at;
+    x.branch_node = h.branch_node;
+    x.branch_candidates = h.branch_candidates;
+    x.judged_from_junction = h.judged_from_junction;
+    t->hyps_.push_back(std::move(x));
+  }
+  if (std::isinf(s.t_s) || !(s.dt_s > 0) || !std::isfinite(s.dt_s) || std::isinf(s.converged_at_s) ||
+      !std::isfinite(s.scale_m) || !std::isfinite(s.last_nis) || !std::isfinite(s.nis_ema) ||
+      !std::isfinite(s.pullaway_since_s))
+    return Error{"tracker snapshot: times or divergence monitor not finite"};
+  if (!StandstillDetector::from_state(s.standstill, &t->standstill_, &why))
+    return Error{"tracker snapshot: " + why};
+  t->route_ = s.route;
+  t->seed_ = s.seed;
+  t->t_ = s.t_s;
+  t->dt_ = s.dt_s;
+  t->converged_at_ = s.converged_at_s;
+  t->scale_ = s.scale_m;
+  t->last_nis_ = s.last_nis;
+  t->nis_ema_ = s.nis_ema;
+  t->updates_since_start_ = s.updates_since_start;
+  t->recent_updates_ = s.recent_updates;
+  t->recent_gated_ = s.recent_gated;
+  t->counters_ = s.counters;
+  t->decisions_ = s.decisions;
+  t->standstill_ready_ = s.standstill_ready;
+  t->pulling_away_ = s.pulling_away;
+  t->pullaway_since_ = s.pullaway_since_s;
+  switch (s.search) {
+    case SearchPhase::kNone:
+      break;
+    case SearchPhase::kInitial:
+      t->pf_ = std::make_unique<ParticleLocalizer>(map, whole_network(map), t->o_.particles, t->o_.pitch_error,
+                                                   t->seed_);
+      break;
+    case SearchPhase::kRelocating:
+      t->relocate(t->t_, t->o_.relocate_radius_m <= 0);
+      break;
+  }
+  return t;
 }
 
 }  // namespace terraloc

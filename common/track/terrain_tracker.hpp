@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/status.hpp"
 #include "filter/ukf.hpp"
 #include "map/attitude_map.hpp"
 #include "sensor/attitude_sensor.hpp"
@@ -18,6 +19,8 @@
 #include "track/standstill_detector.hpp"
 
 namespace terraloc {
+
+struct TrackerSnapshot;
 
 /// initializing: the particle filter is searching an unknown start.
 /// tracking: one hypothesis holds ≥ 95 % of the weight, σ_s ≤ tracking_sigma_m
@@ -143,6 +146,13 @@ class TerrainTracker {
   const std::vector<BranchDecision>& decisions() const { return decisions_; }
   /// Time at which the particle filter first handed over (NaN if not yet / not used).
   double converged_at_s() const { return converged_at_; }
+
+  /// Everything needed to resume this tracker (track/tracker_snapshot.hpp).
+  TrackerSnapshot snapshot() const;
+  /// A tracker on `map` that continues exactly where the snapshot's left off
+  /// (a particle search starts again with its seed). Refuses, naming the
+  /// problem, a snapshot inconsistent with itself or taken on another map.
+  static Result<std::unique_ptr<TerrainTracker>> restore(const AttitudeMap& map, const TrackerSnapshot& s);
 
  private:
   struct Hypothesis {

@@ -1,0 +1,242 @@
+// Binary encoding of TrackerSnapshot: one frame "TLTK" (core/byte_codec.hpp)
+// whose payload lists every field in a fixed order (docs/FORMATS.md).
+#include "track/tracker_snapshot.hpp"
+
+#include <cmath>
+
+#include "core/byte_codec.hpp"
+
+namespace terraloc {
+namespace {
+
+constexpr char kMagic[5] = "TLTK";
+// Decoding limits: far above anything a tracker holds, low enough that a
+// damaged count cannot make the decoder allocate much.
+constexpr std::size_t kMaxRoute = 1 << 16;
+constexpr std::size_t kMaxHypotheses = 1024;
+constexpr std::size_t kMaxRing = 1 << 20;
+constexpr std::size_t kMaxDetail = 64;
+
+void put(ByteWriter& w, const AttitudeErrorModel& e) {
+  w.f64(e.white_var_deg2);
+  w.f64(e.corr_std_deg);
+  w.f64(e.corr_time_s);
+}
+/// An option value: finite, or the snapshot is refused.
+double fin(ByteReader& r, const char* what) {
+  const double v = r.f64(what);
+  if (!std::isfinite(v)) r.fail(std::string(what) + ": not finite");
+  return v;
+}
+
+AttitudeErrorModel get_error(ByteReader& r) {
+  AttitudeErrorModel e;
+  e.white_var_deg2 = fin(r, "options.error_model");
+  e.corr_std_deg = fin(r, "options.error_model");
+  e.corr_time_s = fin(r, "options.error_model");
+  return e;
+}
+
+void put(ByteWriter& w, const TrackerOptions& o) {
+  put(w, o.pitch_error);
+  put(w, o.roll_error);
+  w.boolean(o.use_roll);
+  w.boolean(o.estimate_bias);
+  for (double v : {o.accel_noise_mps2, o.odometer_std_mps, o.map_error_std_deg, o.map_corr_length_m,
+                   o.max_inflation, o.window_per_sigma, o.fine_window_m, o.max_window_m, o.nis_gate})
+    w.f64(v);
+  w.u64(o.max_hypotheses);
+  for (double v : {o.branch_min_distance_m, o.prune_weight, o.tracking_sigma_m, o.nis_average_updates,
+                   o.lost_nis_level, o.uncertain_nis_level})
+    w.f64(v);
+  w.u64(o.min_updates_before_lost);
+  w.f64(o.lost_sigma_m);
+  w.f64(o.relocate_radius_m);
+  w.boolean(o.standstill_model);
+  for (double v : {o.standstill_speed_mps, o.standstill_window_s, o.standstill_exit_window_s, o.standstill_sigmas,
+                   o.pullaway_accel_mps2, o.pullaway_end_speed_mps, o.pullaway_max_s})
+    w.f64(v);
+  const ParticleOptions& p = o.particles;
+  w.u64(p.count);
+  for (double v : {p.v_min_mps, p.v_max_mps, p.window_s, p.accel_noise_mps2, p.roughen_s_m, p.roughen_v_mps,
+                   p.r_inflation, p.map_error_std_deg, p.odometer_std_mps, p.converge_sigma_m,
+                   p.converge_sigma_v_mps, p.converge_weight, p.converge_min_distance_m})
+    w.f64(v);
+  for (double v : {o.ukf.alpha, o.ukf.beta, o.ukf.kappa, o.ukf.jitter}) w.f64(v);
+}
+
+TrackerOptions get_options(ByteReader& r) {
+  TrackerOptions o;
+  o.pitch_error = get_error(r);
+  o.roll_error = get_error(r);
+  o.use_roll = r.boolean("options.use_roll");
+  o.estimate_bias = r.boolean("options.estimate_bias");
+  for (double* v : {&o.accel_noise_mps2, &o.odometer_std_mps, &o.map_error_std_deg, &o.map_corr_length_m,
+                    &o.max_inflation, &o.window_per_sigma, &o.fine_window_m, &o.max_window_m, &o.nis_gate})
+    *v = fin(r, "options");
+  o.max_hypotheses = r.u64("options.max_hypotheses");
+  for (double* v : {&o.branch_min_distance_m, &o.prune_weight, &o.tracking_sigma_m, &o.nis_average_updates,
+                    &o.lost_nis_level, &o.uncertain_nis_level})
+    *v = fin(r, "options");
+  o.min_updates_before_lost = r.u64("options.min_updates_before_lost");
+  o.lost_sigma_m = fin(r, "options.lost_sigma_m");
+  o.relocate_radius_m = fin(r, "options.relocate_radius_m");
+  o.standstill_model = r.boolean("options.standstill_model");
+  for (double* v : {&o.standstill_speed_mps, &o.standstill_window_s, &o.standstill_exit_window_s,
+                    &o.standstill_sigmas, &o.pullaway_accel_mps2, &o.pullaway_end_speed_mps, &o.pullaway_max_s})
+    *v = fin(r, "options.standstill");
+  ParticleOptions& p = o.particles;
+  p.count = r.u64("options.particles.count");
+  for (double* v : {&p.v_min_mps, &p.v_max_mps, &p.window_s, &p.accel_noise_mps2, &p.roughen_s_m,
+                    &p.roughen_v_mps, &p.r_inflation, &p.map_error_std_deg, &p.odometer_std_mps,
+                    &p.converge_sigma_m, &p.converge_sigma_v_mps, &p.converge_weight, &p.converge_min_distance_m})
+    *v = fin(r, "options.particles");
+  for (double* v : {&o.ukf.alpha, &o.ukf.beta, &o.ukf.kappa, &o.ukf.jitter}) *v = fin(r, "options.ukf");
+  return o;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
+  ByteWriter w;
+  w.buffer().reserve(2048 + 8 * s.standstill.ring.size());
+  begin_frame(w, kMagic, kTrackerSnapshotVersion);
+  put(w, s.options);
+  w.u32(static_cast<std::uint32_t>(s.route.size()));
+  for (SegmentId id : s.route) w.u32(id);
+  w.u32(static_cast<std::uint32_t>(s.hypotheses.size()));
+  for (const HypothesisSnapshot& h : s.hypotheses) {
+    for (double v : h.x) w.f64(v);
+    for (double v : h.P) w.f64(v);
+    w.u32(static_cast<std::uint32_t>(h.path_segments.size()));
+    for (std::size_t i = 0; i < h.path_segments.size(); ++i) {
+      w.u32(h.path_segments[i]);
+      w.f64(i < h.path_starts.size() ? h.path_starts[i] : NAN);
+    }
+    w.u32(h.path_current);
+    w.f64(h.logw);
+    w.u64(h.route_pos);
+    w.f64(h.branched_at);
+    w.u32(h.branch_node);
+    w.u64(h.branch_candidates);
+    w.boolean(h.judged_from_junction);
+  }
+  w.u8(static_cast<std::uint8_t>(s.search));
+  w.u64(s.seed);
+  for (double v : {s.t_s, s.dt_s, s.converged_at_s, s.scale_m, s.last_nis, s.nis_ema}) w.f64(v);
+  w.u64(s.updates_since_start);
+  w.u64(s.recent_updates);
+  w.u64(s.recent_gated);
+  const TrackerCounters& c = s.counters;
+  for (std::size_t v : {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations,
+                        c.branch_points})
+    w.u64(v);
+  w.u32(static_cast<std::uint32_t>(s.decisions.size()));
+  for (const BranchDecision& d : s.decisions) {
+    w.f64(d.t_s);
+    w.u32(d.node);
+    w.u32(d.chosen);
+    w.u64(d.candidates);
+    w.f64(d.decided_after_s);
+  }
+  w.boolean(s.standstill_ready);
+  const StandstillDetector::State& st = s.standstill;
+  w.u64(st.window);
+  w.u64(st.exit_window);
+  w.f64(st.var);
+  w.f64(st.k);
+  w.f64(st.floor2);
+  w.u32(static_cast<std::uint32_t>(st.ring.size()));
+  for (double v : st.ring) w.f64(v);
+  w.u64(st.head);
+  w.u64(st.count);
+  w.u64(st.samples_stopped);
+  w.boolean(st.stopped);
+  w.boolean(st.just_left);
+  w.f64(st.ref_sum);
+  w.f64(st.ref_n);
+  w.boolean(s.pulling_away);
+  w.f64(s.pullaway_since_s);
+  w.u64(s.map_segments);
+  w.f64(s.pitch_change_per_m);
+  w.u32(static_cast<std::uint32_t>(s.detail_var.size()));
+  for (double v : s.detail_var) w.f64(v);
+  end_frame(w);
+  return std::move(w.buffer());
+}
+
+Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::size_t size) {
+  auto frame = open_frame(data, size, kMagic, kTrackerSnapshotVersion, kTrackerSnapshotVersion,
+                          "tracker snapshot");
+  if (!frame) return Error{frame.error()};
+  ByteReader r(frame->data, frame->size);
+  TrackerSnapshot s;
+  s.options = get_options(r);
+  s.route.resize(r.count("route length", kMaxRoute, 4));
+  for (SegmentId& id : s.route) id = r.u32("route");
+  s.hypotheses.resize(r.count("hypothesis count", kMaxHypotheses, 12 * 8));
+  for (HypothesisSnapshot& h : s.hypotheses) {
+    for (double& v : h.x) v = r.f64("hypothesis state");
+    for (double& v : h.P) v = r.f64("hypothesis covariance");
+    const std::size_t n = r.count("hypothesis path length", RoutePath::kCapacity, 12);
+    for (std::size_t i = 0; i < n; ++i) {
+      h.path_segments.push_back(r.u32("hypothesis path segment"));
+      h.path_starts.push_back(r.f64("hypothesis path start"));
+    }
+    h.path_current = r.u32("hypothesis path index");
+    h.logw = r.f64("hypothesis weight");
+    h.route_pos = r.u64("hypothesis route position");
+    h.branched_at = r.f64("hypothesis branch time");
+    h.branch_node = r.u32("hypothesis branch node");
+    h.branch_candidates = r.u64("hypothesis branch candidates");
+    h.judged_from_junction = r.boolean("hypothesis judged_from_junction");
+  }
+  const std::uint8_t phase = r.u8("search phase");
+  if (phase > 2) r.fail("search phase " + std::to_string(phase) + " is not 0, 1 or 2");
+  s.search = static_cast<SearchPhase>(phase);
+  s.seed = r.u64("seed");
+  for (double* v : {&s.t_s, &s.dt_s, &s.converged_at_s, &s.scale_m, &s.last_nis, &s.nis_ema}) *v = r.f64("times");
+  s.updates_since_start = r.u64("updates_since_start");
+  s.recent_updates = r.u64("recent_updates");
+  s.recent_gated = r.u64("recent_gated");
+  TrackerCounters& c = s.counters;
+  for (std::size_t* v : {&c.accepted, &c.gated, &c.rejected_input, &c.rejected_time, &c.updates, &c.relocations,
+                         &c.branch_points})
+    *v = r.u64("counters");
+  s.decisions.resize(r.count("decision count", kSnapshotDecisions, 28));
+  for (BranchDecision& d : s.decisions) {
+    d.t_s = r.f64("decision");
+    d.node = r.u32("decision");
+    d.chosen = r.u32("decision");
+    d.candidates = r.u64("decision");
+    d.decided_after_s = r.f64("decision");
+  }
+  s.standstill_ready = r.boolean("standstill_ready");
+  StandstillDetector::State& st = s.standstill;
+  st.window = r.u64("standstill window");
+  st.exit_window = r.u64("standstill exit window");
+  st.var = r.f64("standstill var");
+  st.k = r.f64("standstill k");
+  st.floor2 = r.f64("standstill floor");
+  st.ring.resize(r.count("standstill ring length", kMaxRing, 8));
+  for (double& v : st.ring) v = r.f64("standstill ring");
+  st.head = r.u64("standstill head");
+  st.count = r.u64("standstill count");
+  st.samples_stopped = r.u64("standstill samples_stopped");
+  st.stopped = r.boolean("standstill stopped");
+  st.just_left = r.boolean("standstill just_left");
+  st.ref_sum = r.f64("standstill ref_sum");
+  st.ref_n = r.f64("standstill ref_n");
+  s.pulling_away = r.boolean("pulling_away");
+  s.pullaway_since_s = r.f64("pullaway_since");
+  s.map_segments = r.u64("map segments");
+  s.pitch_change_per_m = r.f64("map pitch change");
+  s.detail_var.resize(r.count("map detail table length", kMaxDetail, 8));
+  for (double& v : s.detail_var) v = r.f64("map detail table");
+  if (!r.ok()) return Error{"tracker snapshot: " + r.error()};
+  if (r.remaining() != 0)
+    return Error{"tracker snapshot: " + std::to_string(r.remaining()) + " unread bytes after the last field"};
+  return s;
+}
+
+}  // namespace terraloc

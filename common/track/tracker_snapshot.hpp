@@ -1,0 +1,72 @@
+// The complete resumable state of a TerrainTracker as plain data, and its
+// versioned binary encoding (layout in docs/FORMATS.md, "Tracker snapshot"):
+// what a checkpoint stores and what a session hand-over will carry.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/status.hpp"
+#include "track/standstill_detector.hpp"
+#include "track/terrain_tracker.hpp"
+
+namespace terraloc {
+
+/// Format version written by encode_tracker_snapshot(); decoding reads only it.
+inline constexpr std::uint16_t kTrackerSnapshotVersion = 1;
+/// Branch decisions kept in a snapshot (the newest): history, not state.
+inline constexpr std::size_t kSnapshotDecisions = 64;
+
+/// One UKF hypothesis: state [s, v, b], covariance, its segment chain, weight.
+struct HypothesisSnapshot {
+  std::array<double, 3> x{};
+  std::array<double, 9> P{};  ///< row-major
+  std::vector<SegmentId> path_segments;
+  std::vector<double> path_starts;  ///< path distance of each segment's start
+  std::uint32_t path_current = 0;   ///< index of the current segment in the chain
+  double logw = 0.0;
+  std::uint64_t route_pos = 0;
+  double branched_at = NAN;
+  NodeId branch_node = 0;
+  std::uint64_t branch_candidates = 0;
+  bool judged_from_junction = false;
+};
+
+/// What the particle filter was doing. Its particles are not stored (5,000 to
+/// 100,000 of them): on restore the search starts again with the same seed.
+enum class SearchPhase : std::uint8_t {
+  kNone = 0,        ///< tracking with the UKF bank: resumes exactly
+  kInitial = 1,     ///< unknown start: a new network-wide search
+  kRelocating = 2,  ///< after a loss: a new local search around the best hypothesis
+};
+
+struct TrackerSnapshot {
+  TrackerOptions options;
+  std::vector<SegmentId> route;
+  std::vector<HypothesisSnapshot> hypotheses;
+  SearchPhase search = SearchPhase::kNone;
+  std::uint64_t seed = 1;
+  double t_s = NAN, dt_s = 0.01, converged_at_s = NAN, scale_m = 0.0;
+  double last_nis = 0.0, nis_ema = 1.0;
+  std::uint64_t updates_since_start = 0, recent_updates = 0, recent_gated = 0;
+  TrackerCounters counters;
+  std::vector<BranchDecision> decisions;  ///< at most kSnapshotDecisions, oldest first
+  bool standstill_ready = false;
+  StandstillDetector::State standstill;
+  bool pulling_away = false;
+  double pullaway_since_s = 0.0;
+  /// Figures the tracker derives from the map: a restore on another map is refused.
+  std::uint64_t map_segments = 0;
+  double pitch_change_per_m = 0.0;
+  std::vector<double> detail_var;
+};
+
+/// Versioned, CRC-checked bytes of `s`.
+std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s);
+/// Parses bytes from encode_tracker_snapshot(); any damage (truncation, bad
+/// CRC, other version, counts out of range, trailing bytes) is an error
+/// naming it. Consistency with a map is checked by TerrainTracker::restore().
+Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::size_t size);
+
+}  // namespace terraloc

@@ -1,0 +1,254 @@
+// Tests of tracker snapshots: a restored tracker continues bit for bit like
+// the original; damaged, foreign-version or foreign-map snapshots are refused
+// with a message naming the problem, never a crash.
+#include "track/tracker_snapshot.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "core/random.hpp"
+#include "map/crc32.hpp"
+#include "map/synth_network.hpp"
+#include "map/synth_profile.hpp"
+#include "sensor/attitude_sensor.hpp"
+#include "sensor/sensor_catalog.hpp"
+#include "track/drive_sim.hpp"
+#include "track/tracking_run.hpp"
+
+namespace terraloc {
+namespace {
+
+const AttitudeMap& test_map() {
+  static const AttitudeMap map = default_map();
+  return map;
+}
+
+/// Measured samples of one simulated drive (stops at intersections, turns).
+std::vector<AttitudeSample> drive_samples(const std::string& sensor, std::uint64_t seed, double duration_s,
+                                          TruthSample* first, TrackerOptions* opts) {
+  auto road = perturbed_map(test_map(), PerturbOptions{}, seed);
+  EXPECT_TRUE(road.ok());
+  DriveOptions d;
+  d.duration_s = duration_s;
+  d.stop_probability = 0.5;
+  auto drive = simulate_drive(*road, d, seed);
+  EXPECT_TRUE(drive.ok());
+  AttitudeSensorOptions so;
+  so.gyro = SensorCatalog::builtin().find(sensor)->gyro;
+  AttitudeSensor pitch(so, 0.01, seed + 10), roll(so, 0.01, seed + 20);
+  std::vector<AttitudeSample> out;
+  for (const TruthSample& t : drive->samples) {
+    AttitudeSample z;
+    z.t_s = t.t_s;
+    z.pitch_deg = pitch.measure(t.pitch_deg, t.pitch_rate_dps);
+    if (std::isfinite(t.roll_deg)) z.roll_deg = roll.measure(t.roll_deg, t.roll_rate_dps);
+    out.push_back(z);
+  }
+  *first = drive->samples.front();
+  *opts = tracker_options_for(so, 100.0, TrackerOptions{});
+  return out;
+}
+
+void expect_same(const TrackEstimate& a, const TrackEstimate& b, std::size_t k) {
+  // Bitwise: the restored tracker runs the same arithmetic on the same numbers.
+  EXPECT_EQ(a.segment, b.segment) << "sample " << k;
+  EXPECT_EQ(std::memcmp(&a.s_m, &b.s_m, sizeof(double)), 0) << "sample " << k << ": " << a.s_m << " vs " << b.s_m;
+  EXPECT_EQ(std::memcmp(&a.sigma_s_m, &b.sigma_s_m, sizeof(double)), 0) << "sample " << k;
+  EXPECT_EQ(std::memcmp(&a.v_mps, &b.v_mps, sizeof(double)), 0) << "sample " << k;
+  EXPECT_EQ(std::memcmp(&a.nis, &b.nis, sizeof(double)), 0) << "sample " << k;
+  EXPECT_EQ(std::memcmp(&a.nis_average, &b.nis_average, sizeof(double)), 0) << "sample " << k;
+  EXPECT_EQ(a.status, b.status) << "sample " << k;
+  EXPECT_EQ(a.hypotheses, b.hypotheses) << "sample " << k;
+  EXPECT_EQ(a.scale_m, b.scale_m) << "sample " << k;
+}
+
+std::unique_ptr<TerrainTracker> round_trip(const TerrainTracker& t) {
+  const std::vector<std::uint8_t> bytes = encode_tracker_snapshot(t.snapshot());
+  auto decoded = decode_tracker_snapshot(bytes.data(), bytes.size());
+  EXPECT_TRUE(decoded.ok()) << (decoded ? "" : decoded.error());
+  if (!decoded) return nullptr;
+  auto r = TerrainTracker::restore(test_map(), *decoded);
+  EXPECT_TRUE(r.ok()) << (r ? "" : r.error());
+  return r ? std::move(r).value() : nullptr;
+}
+
+// Snapshots taken every 7 s of a 90 s drive with stops and junctions (so in
+// standstills, pull-aways and open branches alike): each restored tracker
+// gives the original's estimates, bit for bit, for the next 20 s.
+TEST(TrackerSnapshot, RestoredTrackerContinuesIdentically) {
+  for (const char* sensor : {"tactical", "Landmark10"}) {
+    TruthSample t0{};
+    TrackerOptions opts;
+    const auto z = drive_samples(sensor, 5, 90.0, &t0, &opts);
+    TerrainTracker original(test_map(), opts);
+    original.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
+    std::size_t checked = 0, branching = 0, stopped = 0;
+    // Followers: restored copies that run alongside the original for 20 s.
+    std::vector<std::pair<std::size_t, std::unique_ptr<TerrainTracker>>> followers;
+    for (std::size_t k = 0; k < z.size(); ++k) {
+      const SampleVerdict v = original.step(z[k]);
+      for (auto& [since, f] : followers) {
+        ASSERT_EQ(f->step(z[k]), v) << sensor << " sample " << k;
+        expect_same(original.estimate(), f->estimate(), k);
+      }
+      std::erase_if(followers, [k](const auto& f) { return k >= f.first + 2000; });
+      if (k % 700 != 699 || k + 2000 > z.size()) continue;
+      const TrackerSnapshot snap = original.snapshot();
+      branching += snap.hypotheses.size() > 1;
+      stopped += snap.standstill.stopped;
+      auto restored = round_trip(original);
+      ASSERT_NE(restored, nullptr);
+      followers.emplace_back(k, std::move(restored));
+      checked++;
+    }
+    EXPECT_GE(checked, 8u) << sensor;
+    // Also exact against the original itself over the rest of the drive.
+    TerrainTracker a(test_map(), opts);
+    a.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
+    for (std::size_t k = 0; k < 3000; ++k) a.step(z[k]);
+    auto b = round_trip(a);
+    ASSERT_NE(b, nullptr);
+    for (std::size_t k = 3000; k < z.size(); ++k) {
+      ASSERT_EQ(a.step(z[k]), b->step(z[k])) << k;
+      expect_same(a.estimate(), b->estimate(), k);
+    }
+    EXPECT_EQ(a.counters().updates, b->counters().updates);
+    EXPECT_EQ(a.counters().accepted, b->counters().accepted);
+    EXPECT_EQ(a.decisions().size(), b->decisions().size());
+    RecordProperty(std::string(sensor) + "_snapshots_with_branches", static_cast<int>(branching));
+    RecordProperty(std::string(sensor) + "_snapshots_stopped", static_cast<int>(stopped));
+  }
+}
+
+// The particle search is not stored: it restarts with its seed, as documented.
+TEST(TrackerSnapshot, UnknownStartResumesAsANewSearch) {
+  TruthSample t0{};
+  TrackerOptions opts;
+  const auto z = drive_samples("tactical", 3, 10.0, &t0, &opts);
+  TerrainTracker t(test_map(), opts);
+  t.start_unknown(t0.t_s - 0.01, 42);
+  for (std::size_t k = 0; k < 200; ++k) t.step(z[k]);
+  const TrackerSnapshot s = t.snapshot();
+  EXPECT_EQ(s.search, SearchPhase::kInitial);
+  EXPECT_EQ(s.seed, 42u);
+  auto r = round_trip(t);
+  ASSERT_NE(r, nullptr);
+  EXPECT_EQ(r->estimate().status, TrackStatus::kInitializing);
+  EXPECT_EQ(r->estimate().t_s, t.estimate().t_s);
+  EXPECT_EQ(r->step(z[200]), SampleVerdict::kAccepted);
+  EXPECT_EQ(r->counters().accepted, t.counters().accepted + 1);
+}
+
+std::vector<std::uint8_t> sample_bytes() {
+  TruthSample t0{};
+  TrackerOptions opts;
+  const auto z = drive_samples("tactical", 2, 8.0, &t0, &opts);
+  TerrainTracker t(test_map(), opts);
+  t.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
+  for (const auto& s : z) t.step(s);
+  return encode_tracker_snapshot(t.snapshot());
+}
+
+TEST(TrackerSnapshot, EveryTruncationIsRefused) {
+  const auto bytes = sample_bytes();
+  for (std::size_t n = 0; n < bytes.size(); ++n) {
+    auto r = decode_tracker_snapshot(bytes.data(), n);
+    ASSERT_FALSE(r.ok()) << n;
+    EXPECT_NE(r.error().find("tracker snapshot"), std::string::npos) << r.error();
+  }
+}
+
+TEST(TrackerSnapshot, FlippedBitFailsTheCrc) {
+  auto bytes = sample_bytes();
+  bytes[bytes.size() / 2] ^= 0x10;
+  auto r = decode_tracker_snapshot(bytes.data(), bytes.size());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("CRC-32"), std::string::npos) << r.error();
+}
+
+/// Recomputes the CRC after editing the payload (a damaged but well-framed blob).
+void reseal(std::vector<std::uint8_t>& b) {
+  const std::uint32_t c = crc32(b.data(), b.size() - 4);
+  for (int i = 0; i < 4; ++i) b[b.size() - 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(c >> (8 * i));
+}
+
+TEST(TrackerSnapshot, OtherVersionAndMagicAreNamed) {
+  auto bytes = sample_bytes();
+  auto v2 = bytes;
+  v2[4] = 2;
+  reseal(v2);
+  auto r = decode_tracker_snapshot(v2.data(), v2.size());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("version 2"), std::string::npos) << r.error();
+  auto m = bytes;
+  m[0] = 'X';
+  r = decode_tracker_snapshot(m.data(), m.size());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("magic"), std::string::npos) << r.error();
+}
+
+// Random edits with a valid CRC (what a fuzzer produces): an error or a
+// snapshot that restore() validates, never a crash (run under ASan in CI's
+// sanitizer build).
+TEST(TrackerSnapshot, ResealedGarbageNeverCrashes) {
+  const auto bytes = sample_bytes();
+  Rng rng(11);
+  std::size_t refused = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    auto b = bytes;
+    const int edits = 1 + static_cast<int>(rng.next_u64() % 4);
+    for (int e = 0; e < edits; ++e) {
+      const std::size_t at = 12 + rng.next_u64() % (b.size() - 16);
+      b[at] = static_cast<std::uint8_t>(rng.next_u64());
+    }
+    reseal(b);
+    auto d = decode_tracker_snapshot(b.data(), b.size());
+    if (!d) {
+      refused++;
+      EXPECT_FALSE(d.error().empty());
+      continue;
+    }
+    auto t = TerrainTracker::restore(test_map(), *d);
+    if (!t) {
+      refused++;
+      continue;
+    }
+    AttitudeSample z;
+    z.t_s = d->t_s + 0.01;
+    z.pitch_deg = 0.5;
+    (void)(*t)->step(z);
+    (void)(*t)->estimate();
+  }
+  EXPECT_GT(refused, 0u);
+}
+
+TEST(TrackerSnapshot, RestoreOnAnotherMapIsRefused) {
+  const auto bytes = sample_bytes();
+  auto d = decode_tracker_snapshot(bytes.data(), bytes.size());
+  ASSERT_TRUE(d.ok()) << d.error();
+  auto other = perturbed_map(test_map(), PerturbOptions{}, 99);
+  ASSERT_TRUE(other.ok());
+  auto r = TerrainTracker::restore(*other, *d);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("another map"), std::string::npos) << r.error();
+}
+
+TEST(TrackerSnapshot, InconsistentContentIsNamed) {
+  const auto bytes = sample_bytes();
+  auto d = decode_tracker_snapshot(bytes.data(), bytes.size());
+  ASSERT_TRUE(d.ok());
+  TrackerSnapshot s = *d;
+  s.hypotheses[0].path_segments[0] = 999999;
+  auto r = TerrainTracker::restore(test_map(), s);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("not in the map"), std::string::npos) << r.error();
+  s = *d;
+  s.hypotheses[0].P[4] = NAN;
+  r = TerrainTracker::restore(test_map(), s);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("covariance"), std::string::npos) << r.error();
+}
+
+}  // namespace
+}  // namespace terraloc
