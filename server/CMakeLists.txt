@@ -6,6 +6,7 @@ add_library(terraloc_session STATIC
   session/vehicle_session.cpp
   session/session_manager.cpp
   session/metrics.cpp
+  session/session_snapshot.cpp
 )
 target_include_directories(terraloc_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_session PUBLIC terraloc::common Threads::Threads)
@@ -36,10 +37,15 @@ add_library(terraloc_ops STATIC ops/ops_json.cpp ops/ops_http.cpp ${CMAKE_CURREN
 target_include_directories(terraloc_ops PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_ops PUBLIC terraloc_session PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
 
+# State database: checkpoints of every session (SQLite, WAL) and their writer thread.
+add_library(terraloc_state STATIC state/state_store.cpp state/checkpointer.cpp)
+target_include_directories(terraloc_state PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terraloc_state PUBLIC terraloc_session PRIVATE SQLite::SQLite3 fmt::fmt nlohmann_json::nlohmann_json)
+
 find_package(spdlog REQUIRED)
 add_library(terraloc_server_config STATIC server_config.cpp)
 find_package(yaml-cpp REQUIRED)
-target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds terraloc_ops PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
+target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds terraloc_ops terraloc_state PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
 add_executable(terraloc-server main.cpp)
 target_link_libraries(terraloc-server PRIVATE terraloc_server_config CLI11::CLI11 spdlog::spdlog)
 install(TARGETS terraloc-server RUNTIME DESTINATION bin)

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <unistd.h>
@@ -17,6 +18,8 @@
 #include "ops/ops_json.hpp"
 #include "server_config.hpp"
 #include "session/session_manager.hpp"
+#include "state/checkpointer.hpp"
+#include "state/state_store.hpp"
 
 namespace {
 
@@ -31,6 +34,9 @@ struct Args {
   int http_port = -1;
   bool no_http = false;
   bool print_config = false;
+  std::string state_db;
+  double checkpoint_interval_s = -1;
+  bool state_move_aside = false;
   std::string log_level = "info";
 };
 
@@ -58,6 +64,10 @@ int run(const Args& a, const sigset_t& signals) {
   if (a.inactivity_timeout_s >= 0) cfg.sessions.inactivity_timeout_s = a.inactivity_timeout_s;
   if (a.http_port >= 0) cfg.http.port = a.http_port;
   if (a.no_http) cfg.http.enabled = false;
+  if (!a.state_db.empty()) cfg.state.path = a.state_db;
+  if (a.checkpoint_interval_s >= 0) cfg.state.checkpoint_interval_s = a.checkpoint_interval_s;
+  if (a.state_move_aside) cfg.state.move_aside_bad_file = true;
+  cfg.sessions.checkpoint_interval_s = cfg.state.checkpoint_interval_s;
   if (cfg.server_id.empty()) {
     char host[128] = {};
     gethostname(host, sizeof host - 1);
@@ -77,6 +87,29 @@ int run(const Args& a, const sigset_t& signals) {
   }
   spdlog::info("map {}: {} segments, {:.1f} km", cfg.map, map->segment_count(),
                map->total_length_m() / 1000.0);
+
+  // State database: opened before anything listens, so a bad file stops the start.
+  std::unique_ptr<StateStore> store;
+  if (!cfg.state.path.empty()) {
+    auto st = StateStore::open(cfg.state.path, cfg.state.synchronous);
+    if (!st && cfg.state.move_aside_bad_file && std::filesystem::exists(cfg.state.path)) {
+      spdlog::error("{}", st.error());
+      auto moved = move_state_aside(cfg.state.path);
+      if (!moved) {
+        spdlog::critical("{}", moved.error());
+        return 2;
+      }
+      spdlog::warn("moved the bad state database aside to '{}'; starting with a fresh one", *moved);
+      st = StateStore::open(cfg.state.path, cfg.state.synchronous);
+    }
+    if (!st) {
+      spdlog::critical("{} (start with --state-move-aside to move it aside and begin a fresh one)", st.error());
+      return 2;
+    }
+    store = std::move(st).value();
+  }
+  std::unique_ptr<Checkpointer> checkpointer;
+  if (store) checkpointer = std::make_unique<Checkpointer>(*store);
 
   // Owned here, destroyed in reverse order: transport last-created, first-stopped.
   std::unique_ptr<Transport> transport = make_transport(cfg.transport);
@@ -98,6 +131,31 @@ int run(const Args& a, const sigset_t& signals) {
                    : e.kind == EstimateKind::kTimedOut ? "timed out"
                                                        : "open refused");
   }, &metrics);
+  if (store) {
+    const auto t_restore = std::chrono::steady_clock::now();
+    auto loaded = store->load_sessions();
+    if (!loaded) {
+      spdlog::critical("{}", loaded.error());
+      return 2;
+    }
+    for (const std::string& bad : loaded->bad_rows) spdlog::error("state database '{}': {}", store->path(), bad);
+    std::size_t adopted = 0;
+    for (const SessionSnapshot& snap : loaded->sessions) {
+      auto sess = VehicleSession::restore(*map, snap);
+      if (!sess) {
+        spdlog::error("vehicle {}: saved session not restored: {}", snap.open.vehicle_id, sess.error());
+        continue;
+      }
+      if (manager.adopt(std::move(sess).value())) adopted++;
+    }
+    spdlog::info("state database {}: restored {} of {} saved sessions in {:.3f} s ({} unreadable rows)",
+                 store->path(), adopted, loaded->sessions.size() + loaded->bad_rows.size(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t_restore).count(),
+                 loaded->bad_rows.size());
+    // Rows that could not be restored are left in the file for inspection; a
+    // session of that vehicle opened later overwrites its row.
+    manager.set_checkpoint_sink([&](CheckpointBatch&& b) { checkpointer->submit(std::move(b)); });
+  }
   std::atomic<bool> accepting{true};
   transport->set_sample_handler([&](std::vector<SampleMsg>& batch) {
     if (!accepting) return;
@@ -130,6 +188,14 @@ int run(const Args& a, const sigset_t& signals) {
     MetricsSnapshot m = metrics.snapshot();
     const SessionManagerSummary sum = manager.summary();
     m.dropped_queue_full = sum.dropped_queue_full;
+    m.sessions_restored = sum.sessions_restored;
+    if (checkpointer) {
+      const CheckpointStats cs = checkpointer->stats();
+      m.checkpoints = cs.transactions;
+      m.checkpoint_failures = cs.failures;
+      m.checkpoint_sessions = cs.sessions_written;
+      m.checkpoint_last_s = cs.last_write_s;
+    }
     for (const SessionInfo& i : manager.sessions())
       if (i.status < m.sessions_by_status.size()) m.sessions_by_status[i.status]++;
     read_process_stats(m.process_cpu_seconds, m.process_resident_bytes);
@@ -155,6 +221,8 @@ int run(const Args& a, const sigset_t& signals) {
     i.map_length_m = map->total_length_m();
     i.uptime_s = uptime();
     i.sessions = manager.sessions().size();
+    i.state_db = cfg.state.path;
+    i.sessions_restored = manager.summary().sessions_restored;
     return server_info_json(i);
   };
   std::unique_ptr<OpsHttpServer> http;
@@ -230,6 +298,13 @@ int run(const Args& a, const sigset_t& signals) {
   ready = false;
   if (http) http->stop();
   manager.drain_and_stop();
+  if (checkpointer) {
+    checkpointer->stop();
+    const CheckpointStats cs = checkpointer->stats();
+    spdlog::info("state database {}: {} checkpoints, {} failed{}{}; {} sessions saved", store->path(),
+                 cs.transactions, cs.failures, cs.failures ? ", last error: " : "", cs.last_error,
+                 store->row_count());
+  }
   transport->stop();
   spdlog::info("final: {}; publish failures {}", manager.summary().BriefReport(), publish_failures.load());
   return 0;
@@ -260,6 +335,12 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error")->capture_default_str();
   app.add_option("--http-port", a.http_port, "Operator HTTP port on loopback (default 8642; 0: any free)");
   app.add_flag("--no-http", a.no_http, "Disable the operator HTTP endpoint");
+  app.add_option("--state-db", a.state_db,
+                 "State database (SQLite): sessions are checkpointed to it and resumed from it at start");
+  app.add_option("--checkpoint-interval", a.checkpoint_interval_s,
+                 "Seconds between checkpoints of changed sessions (default 1)");
+  app.add_flag("--state-move-aside", a.state_move_aside,
+               "If the state database is corrupt or not ours, rename it to <file>.bad-<time> and start fresh");
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
   try {
     app.parse(argc, argv);

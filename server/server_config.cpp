@@ -86,6 +86,10 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = "http: " + w;
     return false;
   }
+  if (!state.IsValid(&w)) {
+    if (why) *why = "state: " + w;
+    return false;
+  }
   return true;
 }
 
@@ -103,7 +107,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     } else {
       j = json::parse(in);
     }
-    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id"});
+    check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id", "state"});
     get(j, "map", c.map);
     get(j, "server_id", c.server_id);
     if (j.contains("http")) {
@@ -114,6 +118,14 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(h, "port", c.http.port);
     }
     get(j, "status_interval_s", c.status_interval_s);
+    if (j.contains("state")) {
+      const json& st = j["state"];
+      check_keys(st, "state", {"path", "checkpoint_interval_s", "synchronous", "move_aside_bad_file"});
+      get(st, "path", c.state.path);
+      get(st, "checkpoint_interval_s", c.state.checkpoint_interval_s);
+      get(st, "synchronous", c.state.synchronous);
+      get(st, "move_aside_bad_file", c.state.move_aside_bad_file);
+    }
     if (j.contains("dds")) {
       const json& d = j["dds"];
       check_keys(
@@ -175,6 +187,11 @@ std::string default_config_json() {
             {"status_interval_s", c.status_interval_s},
             {"server_id", c.server_id},
             {"http", {{"enabled", c.http.enabled}, {"address", c.http.address}, {"port", c.http.port}}},
+            {"state",
+             {{"path", c.state.path},
+              {"checkpoint_interval_s", c.state.checkpoint_interval_s},
+              {"synchronous", c.state.synchronous},
+              {"move_aside_bad_file", c.state.move_aside_bad_file}}},
             {"dds",
              {{"vendor", std::string(to_string(c.transport.vendor))},
               {"domain", c.transport.domain},

@@ -9,6 +9,7 @@
 #include "dds/transport.hpp"
 #include "ops/ops_http.hpp"
 #include "session/session_manager.hpp"
+#include "state/state_store.hpp"
 
 namespace terraloc::service {
 
@@ -18,6 +19,7 @@ struct ServerConfig {
   SessionManagerOptions sessions;
   double status_interval_s = 10.0;  ///< period of the status log line (0: off)
   OpsHttpOptions http;              ///< operator endpoint (loopback:8642 by default)
+  StateOptions state;               ///< state database (checkpoints); off without a path
   std::string server_id;            ///< reported by the API; empty: "<hostname>-<pid>"
 
   bool IsValid(std::string* why) const;

@@ -17,6 +17,8 @@ struct ServerInfo {
   std::size_t map_segments = 0;
   double map_length_m = 0.0, uptime_s = 0.0;
   std::size_t sessions = 0;
+  std::string state_db;             ///< state database path ("" when off)
+  std::size_t sessions_restored = 0;
 };
 
 /// One session; `with_trace` adds "pitch_trace" (the single-session endpoint).

@@ -118,6 +118,16 @@ std::string format_prometheus(const MetricsSnapshot& m) {
   os << "terraloc_sample_processing_seconds_bucket{le=\"+Inf\"} " << cum << '\n';
   os << "terraloc_sample_processing_seconds_sum " << num(m.latency_sum_s) << '\n';
   os << "terraloc_sample_processing_seconds_count " << cum << '\n';
+  header(os, "terraloc_sessions_restored_total", "counter", "Sessions resumed from the state database at start.");
+  os << "terraloc_sessions_restored_total " << m.sessions_restored << '\n';
+  header(os, "terraloc_checkpoints_total", "counter", "State database transactions committed.");
+  os << "terraloc_checkpoints_total " << m.checkpoints << '\n';
+  header(os, "terraloc_checkpoint_failures_total", "counter", "State database transactions that failed.");
+  os << "terraloc_checkpoint_failures_total " << m.checkpoint_failures << '\n';
+  header(os, "terraloc_checkpoint_sessions_total", "counter", "Session rows written to the state database.");
+  os << "terraloc_checkpoint_sessions_total " << m.checkpoint_sessions << '\n';
+  header(os, "terraloc_checkpoint_last_seconds", "gauge", "Duration of the last checkpoint transaction.");
+  os << "terraloc_checkpoint_last_seconds " << num(m.checkpoint_last_s) << '\n';
   header(os, "terraloc_uptime_seconds", "gauge", "Seconds since the server started.");
   os << "terraloc_uptime_seconds " << num(m.uptime_s) << '\n';
   header(os, "process_cpu_seconds_total", "counter", "Total user and system CPU time spent in seconds.");

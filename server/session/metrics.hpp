@@ -36,6 +36,9 @@ struct MetricsSnapshot {
   double process_cpu_seconds = 0.0;
   double process_resident_bytes = 0.0;
   double uptime_s = 0.0;
+  /// State database (all 0 without one).
+  std::uint64_t sessions_restored = 0, checkpoints = 0, checkpoint_failures = 0, checkpoint_sessions = 0;
+  double checkpoint_last_s = 0.0;
 };
 
 /// The live counters. All updates are relaxed atomic increments.

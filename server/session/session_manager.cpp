@@ -33,12 +33,14 @@ bool SessionManagerOptions::IsValid(std::string* why) const {
   if (workers < 1 || workers > 256) return fail("workers must be in [1, 256]");
   if (queue_capacity < 1) return fail("queue_capacity must be >= 1");
   if (!std::isfinite(inactivity_timeout_s)) return fail("inactivity_timeout_s must be finite");
+  if (!(checkpoint_interval_s > 0) || !std::isfinite(checkpoint_interval_s))
+    return fail("checkpoint_interval_s must be finite and > 0");
   return defaults.IsValid(why);
 }
 
 std::string SessionManagerSummary::BriefReport() const {
   std::ostringstream os;
-  os << "sessions opened " << sessions_opened << ", closed " << sessions_closed << ", timed out "
+  os << "sessions opened " << sessions_opened << ", restored " << sessions_restored << ", closed " << sessions_closed << ", timed out "
      << sessions_timed_out << ", refused " << opens_refused << ", active " << active_sessions << "; answers "
      << answers << " (accepted " << samples.accepted << ", gated " << samples.gated << ", rejected "
      << samples.rejected_total() << "); dropped: bad id " << dropped_bad_id << ", no session "
@@ -90,6 +92,17 @@ bool SessionManager::submit(CommandMsg m) {
     return false;
   }
   return enqueue(id, Item(std::move(m)));
+}
+
+void SessionManager::set_checkpoint_sink(CheckpointSink sink) {
+  checkpoint_sink_ = std::move(sink);
+  checkpointing_.store(static_cast<bool>(checkpoint_sink_), std::memory_order_release);
+}
+
+bool SessionManager::adopt(std::unique_ptr<VehicleSession> session) {
+  if (!session) return false;
+  const std::string id = session->vehicle_id();
+  return enqueue(id, Item(Adopted{std::move(session)}));
 }
 
 std::vector<SessionInfo> SessionManager::sessions() const {
@@ -152,8 +165,30 @@ void SessionManager::handle(Shard& s, CommandMsg& m) {
         ack.error = "unknown command kind";
     }
   }
+  if (ack.ok && m.kind != CommandKind::kClose) mark_dirty(s, m.vehicle_id);
   refresh_snapshot(s);
   if (ack_sink_) ack_sink_(ack);
+}
+
+void SessionManager::handle(Shard& s, Adopted& m) {
+  const std::string id = m.session->vehicle_id();
+  s.sessions[id] = std::move(m.session);
+  std::lock_guard lock(s.stats_mu);
+  s.stats.sessions_restored++;
+  s.stats.active_sessions = s.sessions.size();
+}
+
+void SessionManager::checkpoint(Shard& s) {
+  if (s.dirty.empty() && s.ended.empty()) return;
+  CheckpointBatch b;
+  b.changed.reserve(s.dirty.size());
+  for (const std::string& id : s.dirty) {
+    auto it = s.sessions.find(id);
+    if (it != s.sessions.end()) b.changed.push_back(it->second->snapshot());
+  }
+  b.ended.swap(s.ended);
+  s.dirty.clear();
+  checkpoint_sink_(std::move(b));
 }
 
 void SessionManager::drain_and_stop() {
@@ -167,6 +202,9 @@ void SessionManager::run_shard(Shard& s) {
   std::vector<Item> batch;
   auto next_expiry = Clock::now();
   auto next_snapshot = Clock::now();
+  const auto checkpoint_period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(o_.checkpoint_interval_s));
+  auto next_checkpoint = Clock::now() + checkpoint_period;
   while (s.queue.pop_all(batch, std::chrono::milliseconds(100))) {
     bool control = false;
     for (Item& it : batch) {
@@ -182,7 +220,13 @@ void SessionManager::run_shard(Shard& s) {
       refresh_snapshot(s);
       next_snapshot = now + std::chrono::milliseconds(250);
     }
+    if (now >= next_checkpoint && checkpointing_.load(std::memory_order_acquire)) {
+      checkpoint(s);
+      next_checkpoint = now + checkpoint_period;
+    }
   }
+  // Stopping: the sessions stay saved (a restart resumes them), with their latest state.
+  if (checkpointing_.load(std::memory_order_acquire)) checkpoint(s);
   {
     std::lock_guard lock(s.snap_mu);
     s.snap.clear();
@@ -210,6 +254,7 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
   VehicleSession& sess = *it->second;
   const auto rejected_before = sess.counters().rejected;
   const EstimateMsg answer = sess.on_sample(m, t0);
+  mark_dirty(s, m.vehicle_id);
   if (sess.should_publish(m.t_s)) sink_(answer);
   const double latency = std::chrono::duration<double>(Clock::now() - t0).count();
   sess.set_last_latency(latency);
@@ -249,6 +294,7 @@ void SessionManager::handle(Shard& s, ControlMsg& m) {
     s.stats.sessions_closed++;
   }
   s.sessions[m.vehicle_id] = std::move(sess).value();
+  mark_dirty(s, m.vehicle_id);
   sink_(event(m.vehicle_id, EstimateKind::kOpened));
   std::lock_guard lock(s.stats_mu);
   s.stats.sessions_opened++;
@@ -267,6 +313,10 @@ void SessionManager::close_session(Shard& s, const std::string& id, EstimateKind
       s.stats.sessions_closed++;
   }
   s.sessions.erase(it);
+  if (checkpointing_.load(std::memory_order_relaxed)) {
+    s.dirty.erase(id);
+    s.ended.push_back(id);
+  }
   {
     std::lock_guard lock(s.stats_mu);
     s.stats.active_sessions = s.sessions.size();
@@ -293,6 +343,7 @@ SessionManagerSummary SessionManager::summary() const {
     total.sessions_closed += x.sessions_closed;
     total.sessions_timed_out += x.sessions_timed_out;
     total.opens_refused += x.opens_refused;
+    total.sessions_restored += x.sessions_restored;
     total.active_sessions += x.active_sessions;
     total.answers += x.answers;
     total.dropped_no_session += x.dropped_no_session;

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <unordered_set>
 #include <variant>
 #include <vector>
 
@@ -23,6 +24,7 @@
 #include "session/bounded_queue.hpp"
 #include "session/messages.hpp"
 #include "session/metrics.hpp"
+#include "session/session_snapshot.hpp"
 #include "session/vehicle_session.hpp"
 
 namespace terraloc::service {
@@ -33,14 +35,24 @@ struct SessionManagerOptions {
   std::chrono::milliseconds enqueue_timeout{2000};  ///< producer wait when a queue is full
   double inactivity_timeout_s = 30.0;               ///< close a session silent this long (<= 0: never)
   bool open_on_first_sample = true;                 ///< unknown vehicles get a session with `defaults`
+  double checkpoint_interval_s = 1.0;               ///< period of checkpoint batches (with a checkpoint sink)
   SessionDefaults defaults;
 
   bool IsValid(std::string* why) const;
 };
 
+/// What changed in one shard since its last checkpoint: snapshots of the
+/// sessions that processed anything (taken on the worker) and the ids of
+/// sessions that ended (closed or timed out), whose saved state is obsolete.
+struct CheckpointBatch {
+  std::vector<SessionSnapshot> changed;
+  std::vector<std::string> ended;
+};
+
 /// Totals over all sessions, past and present.
 struct SessionManagerSummary {
   std::size_t sessions_opened = 0, sessions_closed = 0, sessions_timed_out = 0, opens_refused = 0;
+  std::size_t sessions_restored = 0;   ///< adopted from saved state (adopt())
   std::size_t active_sessions = 0;
   std::size_t answers = 0;
   std::size_t dropped_bad_id = 0;      ///< id empty or longer than the IDL bound
@@ -54,6 +66,7 @@ class SessionManager {
  public:
   using EstimateSink = std::function<void(const EstimateMsg&)>;
   using AckSink = std::function<void(const CommandAck&)>;
+  using CheckpointSink = std::function<void(CheckpointBatch&&)>;
   using Clock = std::chrono::steady_clock;
 
   /// `map` and `catalog` must outlive the manager. Starts the workers.
@@ -72,6 +85,13 @@ class SessionManager {
   bool submit(CommandMsg m);
   /// Set before the first command is submitted.
   void set_ack_sink(AckSink sink) { ack_sink_ = std::move(sink); }
+  /// Set once, before the first message: every checkpoint_interval_s each
+  /// worker hands it what changed (from the worker thread; keep it short),
+  /// and a last batch from drain_and_stop().
+  void set_checkpoint_sink(CheckpointSink sink);
+  /// Gives a restored session to its shard; queue it before the vehicle's
+  /// first message. False when stopped or the queue stayed full.
+  bool adopt(std::unique_ptr<VehicleSession> session);
 
   /// Operator view of every open session, at most ~250 ms old, sorted by id.
   std::vector<SessionInfo> sessions() const;
@@ -84,7 +104,10 @@ class SessionManager {
   std::size_t shard_of(const std::string& vehicle_id) const;
 
  private:
-  using Item = std::variant<SampleMsg, ControlMsg, CommandMsg>;
+  struct Adopted {
+    std::unique_ptr<VehicleSession> session;
+  };
+  using Item = std::variant<SampleMsg, ControlMsg, CommandMsg, Adopted>;
   struct Shard {
     explicit Shard(std::size_t cap) : queue(cap) {}
     BoundedQueue<Item> queue;
@@ -93,6 +116,8 @@ class SessionManager {
     SessionManagerSummary stats;  // guarded by stats_mu
     mutable std::mutex snap_mu;
     std::vector<SessionInfo> snap;  // guarded by snap_mu, refreshed by the worker
+    std::unordered_set<std::string> dirty;  // changed since the last checkpoint (worker only)
+    std::vector<std::string> ended;         // ended since the last checkpoint (worker only)
     std::thread worker;
   };
 
@@ -101,6 +126,11 @@ class SessionManager {
   void handle(Shard& s, SampleMsg& m);
   void handle(Shard& s, ControlMsg& m);
   void handle(Shard& s, CommandMsg& m);
+  void handle(Shard& s, Adopted& m);
+  void checkpoint(Shard& s);
+  void mark_dirty(Shard& s, const std::string& id) {
+    if (checkpointing_.load(std::memory_order_relaxed)) s.dirty.insert(id);
+  }
   void refresh_snapshot(Shard& s);
   void close_session(Shard& s, const std::string& id, EstimateKind why);
   void expire_idle(Shard& s, Clock::time_point now);
@@ -110,6 +140,8 @@ class SessionManager {
   SessionManagerOptions o_;
   EstimateSink sink_;
   AckSink ack_sink_;
+  CheckpointSink checkpoint_sink_;
+  std::atomic<bool> checkpointing_{false};
   ServerMetrics* metrics_;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::atomic<bool> stopped_{false};

@@ -5,6 +5,7 @@
 #include <functional>
 #include <numeric>
 
+#include "session/session_snapshot.hpp"
 #include "track/tracking_run.hpp"
 
 namespace terraloc::service {
@@ -133,17 +134,15 @@ Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& 
                          o.t0_s);
   else
     tracker->start_unknown(o.t0_s, o.seed);
-  std::string profile = o.sensor_profile.empty() ? std::string("custom") : o.sensor_profile;
-  return std::unique_ptr<VehicleSession>(
-      new VehicleSession(map, o.vehicle_id, std::move(profile), std::move(tracker)));
+  return std::unique_ptr<VehicleSession>(new VehicleSession(map, o, std::move(tracker)));
 }
 
-VehicleSession::VehicleSession(const AttitudeMap& map, std::string id, std::string profile,
-                               std::unique_ptr<TerrainTracker> tracker)
+VehicleSession::VehicleSession(const AttitudeMap& map, ControlMsg open, std::unique_ptr<TerrainTracker> tracker)
     : map_(&map),
-      id_(std::move(id)),
+      open_(std::move(open)),
+      id_(open_.vehicle_id),
       tracker_(std::move(tracker)),
-      profile_(std::move(profile)),
+      profile_(open_.sensor_profile.empty() ? std::string("custom") : open_.sensor_profile),
       last_activity_(Clock::now()),
       last_t_s_(NAN),
       last_published_t_s_(-INFINITY) {}
@@ -224,6 +223,8 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   out.t_s = m.t_s;
   out.seq = m.seq;
   if (std::isfinite(m.t_s)) last_t_s_ = m.t_s;
+  has_seq_ = true;
+  last_seq_ = m.seq;
 
   auto reject = [&](RejectReason r) {
     counters_.rejected[static_cast<std::size_t>(r)]++;
@@ -255,6 +256,36 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   fill_estimate(*map_, tracker_->estimate(), out);
   trace(m, out);
   return out;
+}
+
+SessionSnapshot VehicleSession::snapshot() const {
+  SessionSnapshot s;
+  s.open = open_;
+  s.counters = counters_;
+  s.has_seq = has_seq_;
+  s.last_seq = last_seq_;
+  s.last_sample_t_s = last_t_s_;
+  s.estimate_rate_hz = estimate_rate_hz_;
+  s.last_published_t_s = last_published_t_s_;
+  s.tracker = tracker_->snapshot();
+  return s;
+}
+
+Result<std::unique_ptr<VehicleSession>> VehicleSession::restore(const AttitudeMap& map, const SessionSnapshot& s) {
+  if (!fits_bounds(s.open)) return Error{"vehicle id, profile name or route hint exceeds its bound"};
+  if (!(s.estimate_rate_hz >= 0) || !std::isfinite(s.estimate_rate_hz))
+    return Error{"estimate rate must be finite and >= 0"};
+  if (std::isinf(s.last_sample_t_s)) return Error{"last sample time is infinite"};
+  auto tracker = TerrainTracker::restore(map, s.tracker);
+  if (!tracker) return Error{tracker.error()};
+  std::unique_ptr<VehicleSession> v(new VehicleSession(map, s.open, std::move(tracker).value()));
+  v->counters_ = s.counters;
+  v->has_seq_ = s.has_seq;
+  v->last_seq_ = s.last_seq;
+  v->last_t_s_ = s.last_sample_t_s;
+  v->estimate_rate_hz_ = s.estimate_rate_hz;
+  v->last_published_t_s_ = s.last_published_t_s;
+  return v;
 }
 
 }  // namespace terraloc::service

@@ -21,6 +21,8 @@
 
 namespace terraloc::service {
 
+struct SessionSnapshot;
+
 /// Why a sample was not given to the tracker (or the tracker refused it).
 enum class RejectReason : std::size_t {
   kNonFinitePitch,
@@ -119,18 +121,26 @@ class VehicleSession {
   /// Operator view of this session now.
   SessionInfo info(Clock::time_point now) const;
 
+  /// Everything needed to resume this session (session/session_snapshot.hpp).
+  SessionSnapshot snapshot() const;
+  /// The session a snapshot describes, on `map`, active as of now. Refuses,
+  /// naming the problem, a snapshot that does not fit the map or itself.
+  static Result<std::unique_ptr<VehicleSession>> restore(const AttitudeMap& map, const SessionSnapshot& s);
+
  private:
-  VehicleSession(const AttitudeMap& map, std::string id, std::string profile,
-                 std::unique_ptr<TerrainTracker> tracker);
+  VehicleSession(const AttitudeMap& map, ControlMsg open, std::unique_ptr<TerrainTracker> tracker);
   void trace(const SampleMsg& m, const EstimateMsg& out);
 
   const AttitudeMap* map_;
+  ControlMsg open_;
   std::string id_;
   std::unique_ptr<TerrainTracker> tracker_;
   std::string profile_;
   SessionCounters counters_;
   Clock::time_point last_activity_;
   double last_t_s_;
+  bool has_seq_ = false;
+  std::uint64_t last_seq_ = 0;
   double last_latency_s_ = 0.0;
   double estimate_rate_hz_ = 0.0;
   double last_published_t_s_;
