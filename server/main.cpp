@@ -222,7 +222,9 @@ int run(const Args& a, const sigset_t& signals) {
     i.uptime_s = uptime();
     i.sessions = manager.sessions().size();
     i.state_db = cfg.state.path;
-    i.sessions_restored = manager.summary().sessions_restored;
+    const SessionManagerSummary sum = manager.summary();
+    i.sessions_restored = sum.sessions_restored;
+    i.sessions_opened = sum.sessions_opened;
     return server_info_json(i);
   };
   std::unique_ptr<OpsHttpServer> http;

@@ -93,7 +93,8 @@ std::string server_info_json(const ServerInfo& i) {
   return json{{"server_id", i.server_id},       {"version", i.version},   {"dds_vendor", i.vendor},
               {"dds_domain", i.domain},         {"map", i.map},           {"map_segments", i.map_segments},
               {"map_length_m", i.map_length_m}, {"uptime_s", i.uptime_s}, {"sessions", i.sessions},
-              {"state_db", i.state_db},         {"sessions_restored", i.sessions_restored}}
+              {"state_db", i.state_db},         {"sessions_restored", i.sessions_restored},
+              {"sessions_opened", i.sessions_opened}}
       .dump();
 }
 

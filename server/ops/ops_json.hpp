@@ -19,6 +19,7 @@ struct ServerInfo {
   std::size_t sessions = 0;
   std::string state_db;             ///< state database path ("" when off)
   std::size_t sessions_restored = 0;
+  std::size_t sessions_opened = 0;  ///< open messages (explicit or implicit) since start
 };
 
 /// One session; `with_trace` adds "pitch_trace" (the single-session endpoint).

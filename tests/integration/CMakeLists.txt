@@ -70,3 +70,21 @@ add_test(NAME ops.dashboard_chromium
 set_tests_properties(ops.dashboard_chromium PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
   SKIP_RETURN_CODE 77 LABELS integration)
 math(EXPR domain "${domain} + 1")
+
+# Crash and restart: kill -9 the server mid-run, restart it on its state
+# database, the fleet keeps streaming (domains 120/121, ports 18820/18821).
+add_executable(terraloc_restart_check restart_check.cpp)
+target_link_libraries(terraloc_restart_check PRIVATE terraloc::client terraloc::common CLI11::CLI11
+  PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3)
+add_dependencies(terraloc_restart_check terraloc-server)
+set(port 18820)
+foreach(v cyclone fastdds)
+  math(EXPR rdomain "120 + ${port} - 18820")
+  add_test(NAME restart.kill9_resumes.${v}
+    COMMAND terraloc_restart_check --server-bin $<TARGET_FILE:terraloc-server> --dds ${v}
+            --domain ${rdomain} --http-port ${port} --vehicles 20
+            --state-db ${CMAKE_CURRENT_BINARY_DIR}/restart-${v}.db --log ${CMAKE_CURRENT_BINARY_DIR}/restart-${v})
+  set_tests_properties(restart.kill9_resumes.${v} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
+    LABELS integration)
+  math(EXPR port "${port} + 1")
+endforeach()
