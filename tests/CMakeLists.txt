@@ -44,6 +44,11 @@ add_executable(terraloc_session_tests server/session_manager_test.cpp server/met
 target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# State database, session snapshots and checkpoints (no DDS).
+add_executable(terraloc_state_tests server/state_store_test.cpp)
+target_link_libraries(terraloc_state_tests PRIVATE terraloc_state SQLite::SQLite3 GTest::gtest_main)
+gtest_discover_tests(terraloc_state_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS server)
+
 add_subdirectory(integration)
 
 add_executable(terraloc_server_config_tests server/server_config_test.cpp)

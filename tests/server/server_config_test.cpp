@@ -87,6 +87,29 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
   EXPECT_FALSE(load_server_config("/nonexistent/terraloc.json", ServerConfig{}).ok());
 }
 
+TEST(ServerConfig, StateSectionIsReadAndChecked) {
+  const auto path = write_temp("state:\n  path: /var/lib/terraloc/state.db\n  checkpoint_interval_s: 0.5\n"
+                               "  synchronous: full\n  move_aside_bad_file: true\n",
+                               ".yaml");
+  auto c = load_server_config(path, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->state.path, "/var/lib/terraloc/state.db");
+  EXPECT_EQ(c->state.checkpoint_interval_s, 0.5);
+  EXPECT_EQ(c->state.synchronous, "full");
+  EXPECT_TRUE(c->state.move_aside_bad_file);
+  std::remove(path.c_str());
+  const auto typo = write_temp(R"({"state": {"checkpoint_interval": 1}})");
+  auto bad = load_server_config(typo, ServerConfig{});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("state.checkpoint_interval"), std::string::npos) << bad.error();
+  std::remove(typo.c_str());
+  ServerConfig v;
+  v.state.synchronous = "sometimes";
+  std::string why;
+  EXPECT_FALSE(v.IsValid(&why));
+  EXPECT_NE(why.find("state: synchronous"), std::string::npos) << why;
+}
+
 TEST(ServerConfig, DefaultDocumentRoundTrips) {
   const auto path = write_temp(default_config_json());
   auto c = load_server_config(path, ServerConfig{});
