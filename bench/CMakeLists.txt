@@ -8,3 +8,6 @@ target_link_libraries(terraloc_bench_track PRIVATE terraloc::common benchmark::b
 # The server's per-sample path without DDS (links the session library; server/ files unchanged).
 add_executable(terraloc_bench_server_path server_path_bench.cpp)
 target_link_libraries(terraloc_bench_server_path PRIVATE terraloc_session benchmark::benchmark)
+# Checkpoint and recovery cost of the state database (plain program, table on stdout).
+add_executable(terraloc_bench_state state_bench.cpp)
+target_link_libraries(terraloc_bench_state PRIVATE terraloc_state CLI11::CLI11)

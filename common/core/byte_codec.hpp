@@ -42,7 +42,10 @@ class ByteWriter {
 
  private:
   void put(std::uint64_t v, int n) {
-    for (int i = 0; i < n; ++i) out_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+    static_assert(std::endian::native == std::endian::little, "the byte layout assumes a little-endian host");
+    const std::size_t at = out_.size();
+    out_.resize(at + static_cast<std::size_t>(n));
+    std::memcpy(out_.data() + at, &v, static_cast<std::size_t>(n));
   }
   std::vector<std::uint8_t> out_;
 };

@@ -127,6 +127,9 @@ Result<std::unique_ptr<StateStore>> StateStore::open(const std::string& path, co
     if (*version != std::to_string(kStateSchemaVersion))
       return bad(fmt::format("unsupported schema_version '{}' (this build reads {})", *version, kStateSchemaVersion));
   }
+  // 8 KiB pages hold three ~2 kB session rows (4 KiB pages hold one).
+  if (fresh)
+    if (auto e = exec(db, "PRAGMA page_size=8192"); !e.empty()) return bad(e);
   auto mode = scalar(db, "PRAGMA journal_mode=WAL");
   if (!mode) return bad(mode.error());
   if (*mode != "wal") return bad("cannot switch to WAL mode (journal_mode is '" + *mode + "')");
