@@ -92,7 +92,8 @@ int run(const Args& a, const sigset_t& signals) {
   std::unique_ptr<StateStore> store;
   if (!cfg.state.path.empty()) {
     auto st = StateStore::open(cfg.state.path, cfg.state.synchronous);
-    if (!st && cfg.state.move_aside_bad_file && std::filesystem::exists(cfg.state.path)) {
+    if (!st && cfg.state.move_aside_bad_file && std::filesystem::exists(cfg.state.path) &&
+        st.error().find(kStateInUse) == std::string::npos) {
       spdlog::error("{}", st.error());
       auto moved = move_state_aside(cfg.state.path);
       if (!moved) {
@@ -103,7 +104,10 @@ int run(const Args& a, const sigset_t& signals) {
       st = StateStore::open(cfg.state.path, cfg.state.synchronous);
     }
     if (!st) {
-      spdlog::critical("{} (start with --state-move-aside to move it aside and begin a fresh one)", st.error());
+      if (st.error().find(kStateInUse) != std::string::npos)
+        spdlog::critical("{}: is another terraloc-server running on it?", st.error());
+      else
+        spdlog::critical("{} (start with --state-move-aside to move it aside and begin a fresh one)", st.error());
       return 2;
     }
     store = std::move(st).value();

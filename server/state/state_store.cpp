@@ -35,7 +35,7 @@ std::string describe(sqlite3* db, int rc) {
     case SQLITE_NOTADB: return "not an SQLite database (file is not a database)";
     case SQLITE_CORRUPT: return fmt::format("corrupt file ({})", sqlite3_errmsg(db));
     case SQLITE_BUSY:
-    case SQLITE_LOCKED: return "in use by another process (locked)";
+    case SQLITE_LOCKED: return std::string(kStateInUse) + " (locked)";
     default: return db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
   }
 }

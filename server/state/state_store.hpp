@@ -17,6 +17,8 @@ namespace terraloc::service {
 
 inline constexpr const char* kStateFormat = "terraloc-state";
 inline constexpr int kStateSchemaVersion = 1;
+/// Part of the open() error when another process holds the file: never move such a file aside.
+inline constexpr const char* kStateInUse = "in use by another process";
 
 /// The `state:` configuration section.
 struct StateOptions {

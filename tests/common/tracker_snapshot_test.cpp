@@ -189,8 +189,8 @@ TEST(TrackerSnapshot, OtherVersionAndMagicAreNamed) {
 }
 
 // Random edits with a valid CRC (what a fuzzer produces): an error or a
-// snapshot that restore() validates, never a crash (run under ASan in CI's
-// sanitizer build).
+// snapshot that restore() validates, never a crash (also run in the ASan +
+// UBSan build, TERRALOC_SANITIZE=1 scripts/test).
 TEST(TrackerSnapshot, ResealedGarbageNeverCrashes) {
   const auto bytes = sample_bytes();
   Rng rng(11);
