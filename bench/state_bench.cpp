@@ -2,12 +2,12 @@
 // the worker, encoding, one state-database transaction (first insert and a
 // steady-state update of every row), file size per session, and the restart
 // path (read + decode + restore every session). Results: docs/PERFORMANCE.md.
+#include <time.h>
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <time.h>
 
 #include "core/random.hpp"
 #include "map/synth_network.hpp"
@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
   CLI::App app{"terraloc state-database benchmark: checkpoint and recovery cost for N sessions"};
   app.add_option("--sessions", counts, "Session counts to measure")->capture_default_str();
   app.add_option("--synchronous", synchronous, "normal|full (PRAGMA synchronous)")->capture_default_str();
-  app.add_option("--samples", samples, "Samples each session tracks before the snapshot")->capture_default_str();
+  app.add_option("--samples", samples, "Samples each session tracks before the snapshot")
+      ->capture_default_str();
   app.add_option("--dir", dir, "Directory for the database file")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
@@ -55,8 +56,8 @@ int main(int argc, char** argv) {
     drives.push_back(std::move(dr).value());
   }
   std::printf("wall time, and [thread CPU time] where the work is CPU only\n");
-  std::printf("%8s %8s %16s %16s %10s %10s %10s %12s %16s\n", "sessions", "open_s", "snapshot_ms", "encode_ms",
-              "insert_ms", "update_ms", "B/session", "file_B/sess", "restore_s");
+  std::printf("%8s %8s %16s %16s %10s %10s %10s %12s %16s\n", "sessions", "open_s", "snapshot_ms",
+              "encode_ms", "insert_ms", "update_ms", "B/session", "file_B/sess", "restore_s");
   for (std::size_t n : counts) {
     std::vector<std::unique_ptr<VehicleSession>> sessions;
     sessions.reserve(n);
@@ -68,7 +69,8 @@ int main(int argc, char** argv) {
       o.vehicle_id = "bench-vehicle-" + std::to_string(i);
       o.sensor_profile = "HG1700";
       o.t0_s = dr.samples.front().t_s - 0.01;
-      o.hint = PositionHint{dr.samples.front().segment, dr.samples.front().s_m, 2.0, dr.samples.front().v_mps, 1.0};
+      o.hint = PositionHint{dr.samples.front().segment, dr.samples.front().s_m, 2.0, dr.samples.front().v_mps,
+                            1.0};
       auto v = VehicleSession::open(map, SensorCatalog::builtin(), SessionDefaults{}, o);
       if (!v) return std::fprintf(stderr, "%s\n", v.error().c_str()), 1;
       Rng rng(i);
@@ -109,10 +111,12 @@ int main(int argc, char** argv) {
       auto st = StateStore::open(path, synchronous);
       if (!st) return std::fprintf(stderr, "%s\n", st.error().c_str()), 1;
       t0 = Clock::now();
-      if (auto r = (*st)->write(snaps, blobs, {}); !r) return std::fprintf(stderr, "%s\n", r.error().c_str()), 1;
+      if (auto r = (*st)->write(snaps, blobs, {}); !r)
+        return std::fprintf(stderr, "%s\n", r.error().c_str()), 1;
       insert_ms = 1e3 * since(t0);
       t0 = Clock::now();
-      if (auto r = (*st)->write(snaps, blobs, {}); !r) return std::fprintf(stderr, "%s\n", r.error().c_str()), 1;
+      if (auto r = (*st)->write(snaps, blobs, {}); !r)
+        return std::fprintf(stderr, "%s\n", r.error().c_str()), 1;
       update_ms = 1e3 * since(t0);
     }
     file_bytes = std::filesystem::file_size(path);  // closing checkpointed the WAL into the file
@@ -130,8 +134,8 @@ int main(int argc, char** argv) {
       if (ok != n) return std::fprintf(stderr, "%zu of %zu restored\n", ok, n), 1;
     }
     std::printf("%8zu %8.2f %7.1f [%6.1f] %7.1f [%6.1f] %10.1f %10.1f %10zu %12ju %6.2f [%6.2f]\n", n, open_s,
-                snap_ms, snap_cpu_ms, encode_ms, encode_cpu_ms, insert_ms, update_ms, bytes / n, file_bytes / n,
-                restore_s, restore_cpu_s);
+                snap_ms, snap_cpu_ms, encode_ms, encode_cpu_ms, insert_ms, update_ms, bytes / n,
+                file_bytes / n, restore_s, restore_cpu_s);
     for (const char* sfx : {"", "-wal", "-shm"}) std::filesystem::remove(path + sfx);
   }
   return 0;

@@ -35,7 +35,8 @@ class ByteWriter {
   }
   /// Overwrites 4 bytes at `pos` (a length written before its payload was known).
   void patch_u32(std::size_t pos, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) out_[pos + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+    for (int i = 0; i < 4; ++i)
+      out_[pos + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
   }
   std::size_t size() const { return out_.size(); }
   std::vector<std::uint8_t>& buffer() { return out_; }
@@ -152,7 +153,8 @@ struct FramePayload {
   std::size_t size = 0;
 };
 inline Result<FramePayload> open_frame(const std::uint8_t* data, std::size_t n, const char (&magic)[5],
-                                       std::uint16_t min_version, std::uint16_t max_version, const char* what) {
+                                       std::uint16_t min_version, std::uint16_t max_version,
+                                       const char* what) {
   const std::string w(what);
   if (n < kFrameOverhead) return Error{w + ": " + std::to_string(n) + " bytes, shorter than the frame"};
   if (std::memcmp(data, magic, 4) != 0) return Error{w + ": wrong magic (not a " + w + ")"};
@@ -166,8 +168,8 @@ inline Result<FramePayload> open_frame(const std::uint8_t* data, std::size_t n, 
                  std::to_string(min_version) + ".." + std::to_string(max_version)};
   if (reserved != 0) return Error{w + ": reserved header field is not 0"};
   if (len != n - kFrameOverhead)
-    return Error{w + ": payload length " + std::to_string(len) + " but " + std::to_string(n - kFrameOverhead) +
-                 " bytes present (truncated or padded)"};
+    return Error{w + ": payload length " + std::to_string(len) + " but " +
+                 std::to_string(n - kFrameOverhead) + " bytes present (truncated or padded)"};
   ByteReader c(data + n - 4, 4);
   const std::uint32_t stored = c.u32("crc");
   if (crc32(data, n - 4) != stored) return Error{w + ": CRC-32 mismatch (corrupt)"};

@@ -587,7 +587,8 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     if (n < 1 || n > RoutePath::kCapacity || h.path_starts.size() != n || h.path_current >= n)
       return Error{which + "segment chain out of range"};
     for (std::size_t i = 0; i < n; ++i) {
-      if (h.path_segments[i] >= n_seg) return Error{which + "segment " + std::to_string(h.path_segments[i]) + " is not in the map"};
+      if (h.path_segments[i] >= n_seg)
+        return Error{which + "segment " + std::to_string(h.path_segments[i]) + " is not in the map"};
       if (!std::isfinite(h.path_starts[i])) return Error{which + "segment start not finite"};
     }
     for (double v : h.x)
@@ -600,7 +601,8 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     if (h.branch_candidates > 8) return Error{which + "more than 8 branch candidates"};
     Hypothesis x{Ukf<3>(s.options.ukf),
                  RoutePath(&map, h.path_segments.data(), h.path_starts.data(), n, h.path_current)};
-    x.ukf.reset(Eigen::Vector3d(h.x[0], h.x[1], h.x[2]), Eigen::Matrix<double, 3, 3, Eigen::RowMajor>(h.P.data()));
+    x.ukf.reset(Eigen::Vector3d(h.x[0], h.x[1], h.x[2]),
+                Eigen::Matrix<double, 3, 3, Eigen::RowMajor>(h.P.data()));
     x.logw = h.logw;
     x.route_pos = h.route_pos;
     x.branched_at = h.branched_at;

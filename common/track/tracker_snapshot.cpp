@@ -53,8 +53,8 @@ void put(ByteWriter& w, const TrackerOptions& o) {
   w.f64(o.lost_sigma_m);
   w.f64(o.relocate_radius_m);
   w.boolean(o.standstill_model);
-  for (double v : {o.standstill_speed_mps, o.standstill_window_s, o.standstill_exit_window_s, o.standstill_sigmas,
-                   o.pullaway_accel_mps2, o.pullaway_end_speed_mps, o.pullaway_max_s})
+  for (double v : {o.standstill_speed_mps, o.standstill_window_s, o.standstill_exit_window_s,
+                   o.standstill_sigmas, o.pullaway_accel_mps2, o.pullaway_end_speed_mps, o.pullaway_max_s})
     w.f64(v);
   const ParticleOptions& p = o.particles;
   w.u64(p.count);
@@ -82,14 +82,16 @@ TrackerOptions get_options(ByteReader& r) {
   o.lost_sigma_m = fin(r, "options.lost_sigma_m");
   o.relocate_radius_m = fin(r, "options.relocate_radius_m");
   o.standstill_model = r.boolean("options.standstill_model");
-  for (double* v : {&o.standstill_speed_mps, &o.standstill_window_s, &o.standstill_exit_window_s,
-                    &o.standstill_sigmas, &o.pullaway_accel_mps2, &o.pullaway_end_speed_mps, &o.pullaway_max_s})
+  for (double* v :
+       {&o.standstill_speed_mps, &o.standstill_window_s, &o.standstill_exit_window_s, &o.standstill_sigmas,
+        &o.pullaway_accel_mps2, &o.pullaway_end_speed_mps, &o.pullaway_max_s})
     *v = fin(r, "options.standstill");
   ParticleOptions& p = o.particles;
   p.count = r.u64("options.particles.count");
-  for (double* v : {&p.v_min_mps, &p.v_max_mps, &p.window_s, &p.accel_noise_mps2, &p.roughen_s_m,
-                    &p.roughen_v_mps, &p.r_inflation, &p.map_error_std_deg, &p.odometer_std_mps,
-                    &p.converge_sigma_m, &p.converge_sigma_v_mps, &p.converge_weight, &p.converge_min_distance_m})
+  for (double* v :
+       {&p.v_min_mps, &p.v_max_mps, &p.window_s, &p.accel_noise_mps2, &p.roughen_s_m, &p.roughen_v_mps,
+        &p.r_inflation, &p.map_error_std_deg, &p.odometer_std_mps, &p.converge_sigma_m,
+        &p.converge_sigma_v_mps, &p.converge_weight, &p.converge_min_distance_m})
     *v = fin(r, "options.particles");
   for (double* v : {&o.ukf.alpha, &o.ukf.beta, &o.ukf.kappa, &o.ukf.jitter}) *v = fin(r, "options.ukf");
   return o;
@@ -128,8 +130,8 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   w.u64(s.recent_updates);
   w.u64(s.recent_gated);
   const TrackerCounters& c = s.counters;
-  for (std::size_t v : {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations,
-                        c.branch_points})
+  for (std::size_t v :
+       {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations, c.branch_points})
     w.u64(v);
   w.u32(static_cast<std::uint32_t>(s.decisions.size()));
   for (const BranchDecision& d : s.decisions) {
@@ -166,8 +168,8 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
 }
 
 Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::size_t size) {
-  auto frame = open_frame(data, size, kMagic, kTrackerSnapshotVersion, kTrackerSnapshotVersion,
-                          "tracker snapshot");
+  auto frame =
+      open_frame(data, size, kMagic, kTrackerSnapshotVersion, kTrackerSnapshotVersion, "tracker snapshot");
   if (!frame) return Error{frame.error()};
   ByteReader r(frame->data, frame->size);
   TrackerSnapshot s;
@@ -195,13 +197,14 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
   if (phase > 2) r.fail("search phase " + std::to_string(phase) + " is not 0, 1 or 2");
   s.search = static_cast<SearchPhase>(phase);
   s.seed = r.u64("seed");
-  for (double* v : {&s.t_s, &s.dt_s, &s.converged_at_s, &s.scale_m, &s.last_nis, &s.nis_ema}) *v = r.f64("times");
+  for (double* v : {&s.t_s, &s.dt_s, &s.converged_at_s, &s.scale_m, &s.last_nis, &s.nis_ema})
+    *v = r.f64("times");
   s.updates_since_start = r.u64("updates_since_start");
   s.recent_updates = r.u64("recent_updates");
   s.recent_gated = r.u64("recent_gated");
   TrackerCounters& c = s.counters;
-  for (std::size_t* v : {&c.accepted, &c.gated, &c.rejected_input, &c.rejected_time, &c.updates, &c.relocations,
-                         &c.branch_points})
+  for (std::size_t* v : {&c.accepted, &c.gated, &c.rejected_input, &c.rejected_time, &c.updates,
+                         &c.relocations, &c.branch_points})
     *v = r.u64("counters");
   s.decisions.resize(r.count("decision count", kSnapshotDecisions, 28));
   for (BranchDecision& d : s.decisions) {

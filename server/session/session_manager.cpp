@@ -40,7 +40,8 @@ bool SessionManagerOptions::IsValid(std::string* why) const {
 
 std::string SessionManagerSummary::BriefReport() const {
   std::ostringstream os;
-  os << "sessions opened " << sessions_opened << ", restored " << sessions_restored << ", closed " << sessions_closed << ", timed out "
+  os << "sessions opened " << sessions_opened << ", restored " << sessions_restored << ", closed "
+     << sessions_closed << ", timed out "
      << sessions_timed_out << ", refused " << opens_refused << ", active " << active_sessions << "; answers "
      << answers << " (accepted " << samples.accepted << ", gated " << samples.gated << ", rejected "
      << samples.rejected_total() << "); dropped: bad id " << dropped_bad_id << ", no session "

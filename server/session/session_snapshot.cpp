@@ -48,8 +48,8 @@ std::vector<std::uint8_t> encode_session_snapshot(const SessionSnapshot& s) {
 }
 
 Result<SessionSnapshot> decode_session_snapshot(const std::uint8_t* data, std::size_t size) {
-  auto frame = open_frame(data, size, kMagic, kSessionSnapshotVersion, kSessionSnapshotVersion,
-                          "session snapshot");
+  auto frame =
+      open_frame(data, size, kMagic, kSessionSnapshotVersion, kSessionSnapshotVersion, "session snapshot");
   if (!frame) return Error{frame.error()};
   ByteReader r(frame->data, frame->size);
   SessionSnapshot s;

@@ -21,8 +21,8 @@ struct SessionSnapshot {
   ControlMsg open;  ///< the open message the session was built from (implicit opens too)
   SessionCounters counters;
   bool has_seq = false;
-  std::uint64_t last_seq = 0;          ///< of the last sample processed (has_seq)
-  double last_sample_t_s = NAN;        ///< sensor time of the last sample
+  std::uint64_t last_seq = 0;    ///< of the last sample processed (has_seq)
+  double last_sample_t_s = NAN;  ///< sensor time of the last sample
   double estimate_rate_hz = 0.0;
   double last_published_t_s = -INFINITY;
   TrackerSnapshot tracker;

@@ -7,7 +7,9 @@
 
 namespace terraloc::service {
 
-Checkpointer::Checkpointer(StateStore& store) : store_(&store) { thread_ = std::thread([this] { run(); }); }
+Checkpointer::Checkpointer(StateStore& store) : store_(&store) {
+  thread_ = std::thread([this] { run(); });
+}
 
 Checkpointer::~Checkpointer() { stop(); }
 

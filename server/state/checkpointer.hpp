@@ -16,11 +16,11 @@
 namespace terraloc::service {
 
 struct CheckpointStats {
-  std::uint64_t transactions = 0;     ///< committed
-  std::uint64_t failures = 0;         ///< failed transactions (their sessions stay pending)
-  std::uint64_t sessions_written = 0; ///< rows upserted, summed
+  std::uint64_t transactions = 0;      ///< committed
+  std::uint64_t failures = 0;          ///< failed transactions (their sessions stay pending)
+  std::uint64_t sessions_written = 0;  ///< rows upserted, summed
   std::uint64_t sessions_deleted = 0;
-  double last_write_s = 0.0;          ///< encode + transaction time of the last commit
+  double last_write_s = 0.0;  ///< encode + transaction time of the last commit
   std::size_t last_batch_sessions = 0;
   std::string last_error;
 };

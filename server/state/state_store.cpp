@@ -32,11 +32,15 @@ using Stmt = std::unique_ptr<sqlite3_stmt, StmtFinalizer>;
 
 std::string describe(sqlite3* db, int rc) {
   switch (rc & 0xFF) {
-    case SQLITE_NOTADB: return "not an SQLite database (file is not a database)";
-    case SQLITE_CORRUPT: return fmt::format("corrupt file ({})", sqlite3_errmsg(db));
+    case SQLITE_NOTADB:
+      return "not an SQLite database (file is not a database)";
+    case SQLITE_CORRUPT:
+      return fmt::format("corrupt file ({})", sqlite3_errmsg(db));
     case SQLITE_BUSY:
-    case SQLITE_LOCKED: return std::string(kStateInUse) + " (locked)";
-    default: return db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+    case SQLITE_LOCKED:
+      return std::string(kStateInUse) + " (locked)";
+    default:
+      return db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
   }
 }
 
@@ -85,11 +89,16 @@ bool StateOptions::IsValid(std::string* why) const {
 }
 
 std::string open_message_json(const ControlMsg& m) {
-  nlohmann::json j = {{"vehicle_id", m.vehicle_id}, {"sensor_profile", m.sensor_profile},
-                      {"gyro_n", m.gyro_n},         {"gyro_b", m.gyro_b},
-                      {"gyro_tc", m.gyro_tc},       {"attitude_mode", m.attitude_mode},
-                      {"rate_hz", m.rate_hz},       {"t0_s", m.t0_s},
-                      {"seed", m.seed},             {"route", m.route}};
+  nlohmann::json j = {{"vehicle_id", m.vehicle_id},
+                      {"sensor_profile", m.sensor_profile},
+                      {"gyro_n", m.gyro_n},
+                      {"gyro_b", m.gyro_b},
+                      {"gyro_tc", m.gyro_tc},
+                      {"attitude_mode", m.attitude_mode},
+                      {"rate_hz", m.rate_hz},
+                      {"t0_s", m.t0_s},
+                      {"seed", m.seed},
+                      {"route", m.route}};
   if (m.hint)
     j["hint"] = {{"segment", m.hint->segment},
                  {"s_m", m.hint->s_m},
@@ -99,7 +108,8 @@ std::string open_message_json(const ControlMsg& m) {
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
-Result<std::unique_ptr<StateStore>> StateStore::open(const std::string& path, const std::string& synchronous) {
+Result<std::unique_ptr<StateStore>> StateStore::open(const std::string& path,
+                                                     const std::string& synchronous) {
   auto bad = [&](const std::string& m) { return Error{fmt::format("state database '{}': {}", path, m)}; };
   std::error_code ec;
   const bool fresh = !std::filesystem::exists(path, ec) || std::filesystem::file_size(path, ec) == 0;
@@ -121,11 +131,13 @@ Result<std::unique_ptr<StateStore>> StateStore::open(const std::string& path, co
     if (has_meta->empty()) return bad("not a terraloc state database (SQLite file without a 'meta' table)");
     auto format = scalar(db, "SELECT value FROM meta WHERE key='format'");
     if (!format) return bad(format.error());
-    if (*format != kStateFormat) return bad(fmt::format("not a terraloc state database (meta.format = '{}')", *format));
+    if (*format != kStateFormat)
+      return bad(fmt::format("not a terraloc state database (meta.format = '{}')", *format));
     auto version = scalar(db, "SELECT value FROM meta WHERE key='schema_version'");
     if (!version) return bad(version.error());
     if (*version != std::to_string(kStateSchemaVersion))
-      return bad(fmt::format("unsupported schema_version '{}' (this build reads {})", *version, kStateSchemaVersion));
+      return bad(fmt::format("unsupported schema_version '{}' (this build reads {})", *version,
+                             kStateSchemaVersion));
   }
   // 8 KiB pages hold three ~2 kB session rows (4 KiB pages hold one).
   if (fresh)
@@ -133,13 +145,15 @@ Result<std::unique_ptr<StateStore>> StateStore::open(const std::string& path, co
   auto mode = scalar(db, "PRAGMA journal_mode=WAL");
   if (!mode) return bad(mode.error());
   if (*mode != "wal") return bad("cannot switch to WAL mode (journal_mode is '" + *mode + "')");
-  if (auto e = exec(db, synchronous == "full" ? "PRAGMA synchronous=FULL" : "PRAGMA synchronous=NORMAL"); !e.empty())
+  if (auto e = exec(db, synchronous == "full" ? "PRAGMA synchronous=FULL" : "PRAGMA synchronous=NORMAL");
+      !e.empty())
     return bad(e);
   if (fresh) {
     if (auto e = exec(db, "BEGIN IMMEDIATE"); !e.empty()) return bad(e);
     if (auto e = exec(db, kSchema); !e.empty()) return bad(e);
     const std::string meta = fmt::format(
-        "INSERT INTO meta(key, value) VALUES('format', '{}'), ('schema_version', '{}'), ('created_at', '{:.3f}')",
+        "INSERT INTO meta(key, value) VALUES('format', '{}'), ('schema_version', '{}'), ('created_at', "
+        "'{:.3f}')",
         kStateFormat, kStateSchemaVersion, unix_now());
     if (auto e = exec(db, meta.c_str()); !e.empty()) return bad(e);
     if (auto e = exec(db, "COMMIT"); !e.empty()) return bad(e);
@@ -184,12 +198,14 @@ Result<bool> StateStore::write(const std::vector<SessionSnapshot>& changed,
     exec(db_, "ROLLBACK");
     return Error{fmt::format("state database '{}': {}", path_, m)};
   };
-  if (auto e = exec(db_, "BEGIN IMMEDIATE"); !e.empty()) return Error{fmt::format("state database '{}': {}", path_, e)};
-  auto up = prepare(db_,
-                    "INSERT INTO sessions(vehicle_id, open_msg, snapshot, samples, accepted, gated, rejected, "
-                    "last_seq, last_sample_t_s, updated_at) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) "
-                    "ON CONFLICT(vehicle_id) DO UPDATE SET open_msg=?2, snapshot=?3, samples=?4, accepted=?5, "
-                    "gated=?6, rejected=?7, last_seq=?8, last_sample_t_s=?9, updated_at=?10");
+  if (auto e = exec(db_, "BEGIN IMMEDIATE"); !e.empty())
+    return Error{fmt::format("state database '{}': {}", path_, e)};
+  auto up =
+      prepare(db_,
+              "INSERT INTO sessions(vehicle_id, open_msg, snapshot, samples, accepted, gated, rejected, "
+              "last_seq, last_sample_t_s, updated_at) VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) "
+              "ON CONFLICT(vehicle_id) DO UPDATE SET open_msg=?2, snapshot=?3, samples=?4, accepted=?5, "
+              "gated=?6, rejected=?7, last_seq=?8, last_sample_t_s=?9, updated_at=?10");
   if (!up) return bad(up.error());
   const double now = unix_now();
   for (std::size_t i = 0; i < changed.size() && i < blobs.size(); ++i) {
@@ -203,10 +219,14 @@ Result<bool> StateStore::write(const std::vector<SessionSnapshot>& changed,
     sqlite3_bind_int64(q, 5, static_cast<sqlite3_int64>(s.counters.accepted));
     sqlite3_bind_int64(q, 6, static_cast<sqlite3_int64>(s.counters.gated));
     sqlite3_bind_int64(q, 7, static_cast<sqlite3_int64>(s.counters.rejected_total()));
-    if (s.has_seq) sqlite3_bind_int64(q, 8, static_cast<sqlite3_int64>(s.last_seq));
-    else sqlite3_bind_null(q, 8);
-    if (std::isfinite(s.last_sample_t_s)) sqlite3_bind_double(q, 9, s.last_sample_t_s);
-    else sqlite3_bind_null(q, 9);
+    if (s.has_seq)
+      sqlite3_bind_int64(q, 8, static_cast<sqlite3_int64>(s.last_seq));
+    else
+      sqlite3_bind_null(q, 8);
+    if (std::isfinite(s.last_sample_t_s))
+      sqlite3_bind_double(q, 9, s.last_sample_t_s);
+    else
+      sqlite3_bind_null(q, 9);
     sqlite3_bind_double(q, 10, now);
     if (const int rc = sqlite3_step(q); rc != SQLITE_DONE) return bad(describe(db_, rc));
     sqlite3_reset(q);

@@ -22,8 +22,8 @@ inline constexpr const char* kStateInUse = "in use by another process";
 
 /// The `state:` configuration section.
 struct StateOptions {
-  std::string path;                   ///< state database file; empty: no checkpoints
-  double checkpoint_interval_s = 1.0; ///< how often changed sessions are written
+  std::string path;                    ///< state database file; empty: no checkpoints
+  double checkpoint_interval_s = 1.0;  ///< how often changed sessions are written
   /// PRAGMA synchronous: "normal" (a commit can be lost on power loss, never on
   /// a process crash; the default) or "full" (fsync on every commit).
   std::string synchronous = "normal";
@@ -54,7 +54,8 @@ class StateStore {
   Result<LoadedState> load_sessions();
   /// One transaction: upserts `changed` (already encoded in `blobs`, same
   /// order) and deletes `ended`. `changed` is only read for the plain columns.
-  Result<bool> write(const std::vector<SessionSnapshot>& changed, const std::vector<std::vector<std::uint8_t>>& blobs,
+  Result<bool> write(const std::vector<SessionSnapshot>& changed,
+                     const std::vector<std::vector<std::uint8_t>>& blobs,
                      const std::vector<std::string>& ended);
   std::size_t row_count();
   const std::string& path() const { return path_; }

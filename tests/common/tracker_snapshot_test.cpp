@@ -53,7 +53,8 @@ std::vector<AttitudeSample> drive_samples(const std::string& sensor, std::uint64
 void expect_same(const TrackEstimate& a, const TrackEstimate& b, std::size_t k) {
   // Bitwise: the restored tracker runs the same arithmetic on the same numbers.
   EXPECT_EQ(a.segment, b.segment) << "sample " << k;
-  EXPECT_EQ(std::memcmp(&a.s_m, &b.s_m, sizeof(double)), 0) << "sample " << k << ": " << a.s_m << " vs " << b.s_m;
+  EXPECT_EQ(std::memcmp(&a.s_m, &b.s_m, sizeof(double)), 0)
+      << "sample " << k << ": " << a.s_m << " vs " << b.s_m;
   EXPECT_EQ(std::memcmp(&a.sigma_s_m, &b.sigma_s_m, sizeof(double)), 0) << "sample " << k;
   EXPECT_EQ(std::memcmp(&a.v_mps, &b.v_mps, sizeof(double)), 0) << "sample " << k;
   EXPECT_EQ(std::memcmp(&a.nis, &b.nis, sizeof(double)), 0) << "sample " << k;
@@ -170,7 +171,8 @@ TEST(TrackerSnapshot, FlippedBitFailsTheCrc) {
 /// Recomputes the CRC after editing the payload (a damaged but well-framed blob).
 void reseal(std::vector<std::uint8_t>& b) {
   const std::uint32_t c = crc32(b.data(), b.size() - 4);
-  for (int i = 0; i < 4; ++i) b[b.size() - 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(c >> (8 * i));
+  for (int i = 0; i < 4; ++i)
+    b[b.size() - 4 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(c >> (8 * i));
 }
 
 TEST(TrackerSnapshot, OtherVersionAndMagicAreNamed) {

@@ -18,9 +18,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
-#include <map>
 #include <set>
 #include <thread>
 
@@ -158,7 +158,8 @@ int main(int argc, char** argv) {
   int domain = 0, port = 0, vehicles = 20;
   double rate = 100.0, before_s = 12.0, after_s = 18.0, resume_bound_s = 10.0, error_bound_m = 3.0,
          max_out_fraction = 0.1;
-  CLI::App app{"terraloc crash-and-restart check: kill -9 the server mid-run, restart it on its state database"};
+  CLI::App app{
+      "terraloc crash-and-restart check: kill -9 the server mid-run, restart it on its state database"};
   app.add_option("--server-bin", server_bin, "terraloc-server executable")->required();
   app.add_option("--dds", dds, "Server DDS implementation: cyclone|fastdds")->capture_default_str();
   app.add_option("--client-dds", client_dds, "Fleet DDS implementation (default: as the server)");
@@ -171,8 +172,9 @@ int main(int argc, char** argv) {
   app.add_option("--after", after_s, "Streaming time after the restart [s]")->capture_default_str();
   app.add_option("--resume-bound", resume_bound_s, "Restart to first estimate, every vehicle, at most [s]")
       ->capture_default_str();
-  app.add_option("--error-bound", error_bound_m,
-                 "RMS along-road error over the last 5 s, every vehicle [m] (or the no-crash run's + 1 m if larger)")
+  app.add_option(
+         "--error-bound", error_bound_m,
+         "RMS along-road error over the last 5 s, every vehicle [m] (or the no-crash run's + 1 m if larger)")
       ->capture_default_str();
   app.add_option("--max-out-fraction", max_out_fraction,
                  "Share of the fleet that may stay outside the error bound (lost over the missed samples)")
@@ -225,9 +227,19 @@ int main(int argc, char** argv) {
   std::remove(state_db.c_str());
   std::remove((state_db + "-wal").c_str());
   std::remove((state_db + "-shm").c_str());
-  const std::vector<std::string> server_args = {server_bin, "--dds", dds, "--domain", std::to_string(domain),
-                                                "--http-port", std::to_string(port), "--state-db", state_db,
-                                                "--checkpoint-interval", "1", "--inactivity-timeout", "60"};
+  const std::vector<std::string> server_args = {server_bin,
+                                                "--dds",
+                                                dds,
+                                                "--domain",
+                                                std::to_string(domain),
+                                                "--http-port",
+                                                std::to_string(port),
+                                                "--state-db",
+                                                state_db,
+                                                "--checkpoint-interval",
+                                                "1",
+                                                "--inactivity-timeout",
+                                                "60"};
   int failures = 0;
   auto check = [&](bool ok, const std::string& what) {
     if (!ok) {
@@ -278,7 +290,8 @@ int main(int argc, char** argv) {
         for (std::size_t i = 0; i < fleet.size(); ++i)
           if (k < fleet[i]->readings.size()) (void)clients[i]->publish(fleet[i]->readings[k]);
         k_now = k + 1;
-        std::this_thread::sleep_until(t_pub + std::chrono::duration<double>(static_cast<double>(k + 1) / rate));
+        std::this_thread::sleep_until(t_pub +
+                                      std::chrono::duration<double>(static_cast<double>(k + 1) / rate));
       }
     });
     std::this_thread::sleep_for(std::chrono::duration<double>(before_s));
@@ -296,8 +309,9 @@ int main(int argc, char** argv) {
     restart_to_ready_s = secs(t_restart);
     // Right after the restart, before any sample can have been tracked: the saved sessions.
     if (auto info = get_json(port, "/api/server")) {
-      check((*info)["sessions_restored"] == vehicles,
-            "sessions restored: " + (*info)["sessions_restored"].dump() + ", want " + std::to_string(vehicles));
+      check(
+          (*info)["sessions_restored"] == vehicles,
+          "sessions restored: " + (*info)["sessions_restored"].dump() + ", want " + std::to_string(vehicles));
     } else {
       check(false, "GET /api/server after the restart");
     }
@@ -305,19 +319,21 @@ int main(int argc, char** argv) {
       std::set<std::string> ids, want;
       for (const auto& s : (*list)["sessions"]) ids.insert(s["vehicle_id"].get<std::string>());
       for (const auto& v : fleet) want.insert(v->id);
-      check(ids == want, "restored session ids differ from the fleet's (" + std::to_string(ids.size()) + " ids)");
+      check(ids == want,
+            "restored session ids differ from the fleet's (" + std::to_string(ids.size()) + " ids)");
     } else {
       check(false, "GET /api/sessions after the restart");
     }
-    std::this_thread::sleep_until(t_restart + std::chrono::duration_cast<Clock::duration>(
-                                                  std::chrono::duration<double>(after_s)));
+    std::this_thread::sleep_until(
+        t_restart + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(after_s)));
     stop = true;
     streamer.join();
     end_k = k_now;
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // last answers
     if (auto info = get_json(port, "/api/server")) {
-      check((*info)["sessions_opened"] == 0, "sessions opened after the restart: " + (*info)["sessions_opened"].dump() +
-                                                 " (a vehicle was re-opened)");
+      check((*info)["sessions_opened"] == 0,
+            "sessions opened after the restart: " + (*info)["sessions_opened"].dump() +
+                " (a vehicle was re-opened)");
     } else {
       check(false, "GET /api/server at the end");
     }
@@ -391,7 +407,8 @@ int main(int argc, char** argv) {
           std::abs(e.v_mps - r.fix.v_mps) > 1e-9 * (1 + std::abs(e.v_mps)))
         differ++;
     }
-    check(compared > 0 && differ == 0, v->id + ": " + std::to_string(differ) + " of " + std::to_string(compared) +
+    check(compared > 0 && differ == 0, v->id + ": " + std::to_string(differ) + " of " +
+                                           std::to_string(compared) +
                                            " answers after the restart differ from the offline replica");
     gap_s.push_back(v->fixes.empty() || last_saved < 0 ? NAN : [&] {
       for (const Received& r : v->fixes)
@@ -407,8 +424,8 @@ int main(int argc, char** argv) {
       if (v->readings[k].t_s > t_end - 5.0)
         e_nocrash.push_back(std::abs(along_road_error(map, v->drive, k, est.segment, est.s_m, &wrong)));
     }
-    std::printf("%s: samples lost %.2f s; RMS error last 5 s %.2f m (without the crash %.2f m)\n", v->id.c_str(),
-                gap_s.back(), rms(e_after), rms(e_nocrash));
+    std::printf("%s: samples lost %.2f s; RMS error last 5 s %.2f m (without the crash %.2f m)\n",
+                v->id.c_str(), gap_s.back(), rms(e_after), rms(e_nocrash));
     // Back within bounds: no worse than the bound, or than the same drive
     // without a crash plus 1 m where the tracker alone does worse.
     const double bound = std::max(error_bound_m, rms(e_nocrash) + 1.0);
@@ -435,11 +452,14 @@ int main(int argc, char** argv) {
   std::sort(gap_s.begin(), gap_s.end());
   std::printf(
       "%s server, %s fleet: %d vehicles; killed at sample %zu, restarted at %zu, ready after %.2f s; first "
-      "estimate after the restart: median %.2f s, max %.2f s; samples missed per vehicle: median %.2f s, max %.2f s; "
-      "answers %zu before, %zu after; RMS error last 5 s before the kill max %.2f m, last 5 s of the run max %.2f m, "
+      "estimate after the restart: median %.2f s, max %.2f s; samples missed per vehicle: median %.2f s, max "
+      "%.2f s; "
+      "answers %zu before, %zu after; RMS error last 5 s before the kill max %.2f m, last 5 s of the run max "
+      "%.2f m, "
       "%zu vehicles outside the bound -> %s\n",
       dds.c_str(), client_dds.c_str(), vehicles, kill_k, restart_k, restart_to_ready_s,
-      resume_s.empty() ? NAN : resume_s[resume_s.size() / 2], mx(resume_s), gap_s.empty() ? NAN : gap_s[gap_s.size() / 2],
-      mx(gap_s), pre, post, mx(before_rms), mx(after_rms), out_of_bound, failures ? "FAIL" : "PASS");
+      resume_s.empty() ? NAN : resume_s[resume_s.size() / 2], mx(resume_s),
+      gap_s.empty() ? NAN : gap_s[gap_s.size() / 2], mx(gap_s), pre, post, mx(before_rms), mx(after_rms),
+      out_of_bound, failures ? "FAIL" : "PASS");
   return failures ? 1 : 0;
 }

@@ -6,15 +6,15 @@
 
 #include <gtest/gtest.h>
 
+#include <sqlite3.h>
+#include <unistd.h>
 #include <cmath>
 #include <condition_variable>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <map>
-#include <fstream>
 #include <mutex>
-#include <sqlite3.h>
-#include <unistd.h>
 
 #include "core/random.hpp"
 #include "map/synth_network.hpp"
@@ -47,7 +47,8 @@ Fleet make_fleet(std::size_t n, std::size_t samples) {
     o.vehicle_id = id;
     o.sensor_profile = "HG1700";
     o.t0_s = dr->samples.front().t_s - 0.01;
-    o.hint = PositionHint{dr->samples.front().segment, dr->samples.front().s_m, 2.0, dr->samples.front().v_mps, 1.0};
+    o.hint = PositionHint{dr->samples.front().segment, dr->samples.front().s_m, 2.0,
+                          dr->samples.front().v_mps, 1.0};
     f.opens.push_back(o);
     Rng rng(i + 7);
     std::vector<SampleMsg> v;
@@ -66,7 +67,8 @@ Fleet make_fleet(std::size_t n, std::size_t samples) {
 }
 
 std::string temp_path(const std::string& name) {
-  const auto p = std::filesystem::temp_directory_path() / ("terraloc-state-test-" + std::to_string(getpid()) + "-" + name);
+  const auto p = std::filesystem::temp_directory_path() /
+                 ("terraloc-state-test-" + std::to_string(getpid()) + "-" + name);
   for (const char* s : {"", "-wal", "-shm"}) std::filesystem::remove(p.string() + s);
   return p.string();
 }
