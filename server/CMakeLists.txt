@@ -8,6 +8,7 @@ add_library(terraloc_session STATIC
   session/session_manager_shard.cpp
   session/metrics.cpp
   session/region_ownership.cpp
+  session/session_snapshot.cpp
 )
 target_include_directories(terraloc_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_session PUBLIC terraloc::common Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
@@ -43,11 +44,15 @@ target_link_libraries(terraloc_ops PUBLIC terraloc_session PRIVATE PkgConfig::HT
 add_library(terraloc_ha STATIC ha/hot_standby.cpp)
 target_include_directories(terraloc_ha PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_ha PUBLIC Threads::Threads)
+# State database: checkpoints of every session (SQLite, WAL) and their writer thread.
+add_library(terraloc_state STATIC state/state_store.cpp state/checkpointer.cpp)
+target_include_directories(terraloc_state PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terraloc_state PUBLIC terraloc_session PRIVATE SQLite::SQLite3 fmt::fmt nlohmann_json::nlohmann_json)
 
 find_package(spdlog REQUIRED)
 add_library(terraloc_server_config STATIC server_config.cpp)
 find_package(yaml-cpp REQUIRED)
-target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds terraloc_ops terraloc_ha PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
+target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds terraloc_ops terraloc_ha terraloc_state PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
 # libsystemd: sd_notify readiness/watchdog under the systemd unit (deploy/systemd).
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_executable(terraloc-server main.cpp)

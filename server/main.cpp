@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cmath>
 #include <ctime>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -25,6 +26,8 @@
 #include "ops/ops_json.hpp"
 #include "server_config.hpp"
 #include "session/session_manager.hpp"
+#include "state/checkpointer.hpp"
+#include "state/state_store.hpp"
 
 namespace {
 
@@ -43,6 +46,9 @@ struct Args {
   bool no_http = false;
   bool print_config = false;
   bool check_config = false;
+  std::string state_db;
+  double checkpoint_interval_s = -1;
+  bool state_move_aside = false;
   std::string log_level = "info";
 };
 
@@ -85,6 +91,10 @@ int run(const Args& a, const sigset_t& signals) {
   if (a.regions >= 0) cfg.shard.regions = static_cast<std::uint32_t>(a.regions);
   if (!a.own.empty()) cfg.shard.own = a.own;
   if (!a.backup.empty()) cfg.shard.backup = a.backup;
+  if (!a.state_db.empty()) cfg.state.path = a.state_db;
+  if (a.checkpoint_interval_s >= 0) cfg.state.checkpoint_interval_s = a.checkpoint_interval_s;
+  if (a.state_move_aside) cfg.state.move_aside_bad_file = true;
+  cfg.sessions.checkpoint_interval_s = cfg.state.checkpoint_interval_s;
   if (cfg.server_id.empty()) {
     char host[128] = {};
     gethostname(host, sizeof host - 1);
@@ -140,6 +150,33 @@ int run(const Args& a, const sigset_t& signals) {
                 cfg.http.enabled ? (cfg.http.address + ":" + std::to_string(cfg.http.port)).c_str() : "off");
     return 0;
   }
+
+  // State database: opened before anything listens, so a bad file stops the start.
+  std::unique_ptr<StateStore> store;
+  if (!cfg.state.path.empty()) {
+    auto st = StateStore::open(cfg.state.path, cfg.state.synchronous);
+    if (!st && cfg.state.move_aside_bad_file && std::filesystem::exists(cfg.state.path) &&
+        st.error().find(kStateInUse) == std::string::npos) {
+      spdlog::error("{}", st.error());
+      auto moved = move_state_aside(cfg.state.path);
+      if (!moved) {
+        spdlog::critical("{}", moved.error());
+        return 2;
+      }
+      spdlog::warn("moved the bad state database aside to '{}'; starting with a fresh one", *moved);
+      st = StateStore::open(cfg.state.path, cfg.state.synchronous);
+    }
+    if (!st) {
+      if (st.error().find(kStateInUse) != std::string::npos)
+        spdlog::critical("{}: is another terraloc-server running on it?", st.error());
+      else
+        spdlog::critical("{} (start with --state-move-aside to move it aside and begin a fresh one)", st.error());
+      return 2;
+    }
+    store = std::move(st).value();
+  }
+  std::unique_ptr<Checkpointer> checkpointer;
+  if (store) checkpointer = std::make_unique<Checkpointer>(*store);
 
   // Owned here, destroyed in reverse order: transport last-created, first-stopped.
   std::unique_ptr<Transport> transport = make_transport(cfg.transport);
@@ -216,6 +253,31 @@ int run(const Args& a, const sigset_t& signals) {
       return r;
     };
     manager.enable_sharding(std::move(ctx));
+  }
+  if (store) {
+    const auto t_restore = std::chrono::steady_clock::now();
+    auto loaded = store->load_sessions();
+    if (!loaded) {
+      spdlog::critical("{}", loaded.error());
+      return 2;
+    }
+    for (const std::string& bad : loaded->bad_rows) spdlog::error("state database '{}': {}", store->path(), bad);
+    std::size_t adopted = 0;
+    for (const SessionSnapshot& snap : loaded->sessions) {
+      auto sess = VehicleSession::restore(*map, snap, cfg.sessions.defaults.input);
+      if (!sess) {
+        spdlog::error("vehicle {}: saved session not restored: {}", snap.open.vehicle_id, sess.error());
+        continue;
+      }
+      if (manager.adopt(std::move(sess).value())) adopted++;
+    }
+    spdlog::info("state database {}: restored {} of {} saved sessions in {:.3f} s ({} unreadable rows)",
+                 store->path(), adopted, loaded->sessions.size() + loaded->bad_rows.size(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t_restore).count(),
+                 loaded->bad_rows.size());
+    // Rows that could not be restored are left in the file for inspection; a
+    // session of that vehicle opened later overwrites its row.
+    manager.set_checkpoint_sink([&](CheckpointBatch&& b) { checkpointer->submit(std::move(b)); });
   }
   std::atomic<bool> accepting{true};
   transport->set_sample_handler([&](std::vector<SampleMsg>& batch) {
@@ -323,6 +385,14 @@ int run(const Args& a, const sigset_t& signals) {
       m.resumed = sum.resumed;
       m.regions_served = ownership->owned();
     }
+    m.sessions_restored = sum.sessions_restored;
+    if (checkpointer) {
+      const CheckpointStats cs = checkpointer->stats();
+      m.checkpoints = cs.transactions;
+      m.checkpoint_failures = cs.failures;
+      m.checkpoint_sessions = cs.sessions_written;
+      m.checkpoint_last_s = cs.last_write_s;
+    }
     for (const SessionInfo& i : manager.sessions())
       if (i.status < m.sessions_by_status.size()) m.sessions_by_status[i.status]++;
     read_process_stats(m.process_cpu_seconds, m.process_resident_bytes);
@@ -363,6 +433,10 @@ int run(const Args& a, const sigset_t& signals) {
       i.ha_priority = cfg.ha.effective_priority();
       i.ha_takeovers = failover->takeovers();
     }
+    i.state_db = cfg.state.path;
+    const SessionManagerSummary sum = manager.summary();
+    i.sessions_restored = sum.sessions_restored;
+    i.sessions_opened = sum.sessions_opened;
     return server_info_json(i);
   };
   std::unique_ptr<OpsHttpServer> http;
@@ -495,6 +569,13 @@ int run(const Args& a, const sigset_t& signals) {
     transport->publish(last);
     std::this_thread::sleep_for(std::chrono::milliseconds(200));  // let it reach the group
   }
+  if (checkpointer) {
+    checkpointer->stop();
+    const CheckpointStats cs = checkpointer->stats();
+    spdlog::info("state database {}: {} checkpoints, {} failed{}{}; {} sessions saved", store->path(),
+                 cs.transactions, cs.failures, cs.failures ? ", last error: " : "", cs.last_error,
+                 store->row_count());
+  }
   transport->stop();
   spdlog::info("final: {}; publish failures {}", manager.summary().BriefReport(), publish_failures.load());
   return 0;
@@ -535,6 +616,12 @@ int main(int argc, char** argv) {
   app.add_option("--regions", a.regions, "Shard: split the map into this many regions (0: unsharded; docs/OPERATIONS.md)");
   app.add_option("--own", a.own, "Shard: regions this server serves from the start (e.g. --own 0 1)");
   app.add_option("--backup", a.backup, "Shard: regions this server adopts when no live server serves them");
+  app.add_option("--state-db", a.state_db,
+                 "State database (SQLite): sessions are checkpointed to it and resumed from it at start");
+  app.add_option("--checkpoint-interval", a.checkpoint_interval_s,
+                 "Seconds between checkpoints of changed sessions (default 1)");
+  app.add_flag("--state-move-aside", a.state_move_aside,
+               "If the state database is corrupt or not ours, rename it to <file>.bad-<time> and start fresh");
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
   app.add_flag("--check-config", a.check_config,
                "Validate the configuration and load the map, print a summary and exit (0: ok, 2: error)");

@@ -126,6 +126,10 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = w;
     return false;
   }
+  if (!state.IsValid(&w)) {
+    if (why) *why = "state: " + w;
+    return false;
+  }
   return true;
 }
 
@@ -145,7 +149,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
     }
     check_keys(j, "",
                {"map", "dds", "sessions", "tracker", "input", "status_interval_s", "http", "server_id", "ha",
-                "shard"});
+                "shard", "state"});
     if (j.contains("shard")) {
       const json& h = j["shard"];
       check_keys(h, "shard", {"regions", "own", "backup", "takeover_s", "hold_s"});
@@ -184,6 +188,14 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(h, "startup_grace_s", c.ha.startup_grace_s);
       get(h, "replay_depth", c.ha.replay_depth);
       get(h, "replay_margin", c.ha.replay_margin);
+    }
+    if (j.contains("state")) {
+      const json& st = j["state"];
+      check_keys(st, "state", {"path", "checkpoint_interval_s", "synchronous", "move_aside_bad_file"});
+      get(st, "path", c.state.path);
+      get(st, "checkpoint_interval_s", c.state.checkpoint_interval_s);
+      get(st, "synchronous", c.state.synchronous);
+      get(st, "move_aside_bad_file", c.state.move_aside_bad_file);
     }
     if (j.contains("dds")) {
       const json& d = j["dds"];
@@ -277,6 +289,11 @@ std::string default_config_json() {
               {"startup_grace_s", c.ha.startup_grace_s},
               {"replay_depth", c.ha.replay_depth},
               {"replay_margin", c.ha.replay_margin}}},
+            {"state",
+             {{"path", c.state.path},
+              {"checkpoint_interval_s", c.state.checkpoint_interval_s},
+              {"synchronous", c.state.synchronous},
+              {"move_aside_bad_file", c.state.move_aside_bad_file}}},
             {"dds",
              {{"vendor", std::string(to_string(c.transport.vendor))},
               {"domain", c.transport.domain},

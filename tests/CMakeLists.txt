@@ -16,6 +16,7 @@ add_executable(terraloc_common_tests
   common/study_trend_test.cpp
   common/track_survey_test.cpp
   common/terrain_tracker_test.cpp
+  common/tracker_snapshot_test.cpp
 )
 target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtest_main
   SQLite::SQLite3 GeographicLib::GeographicLib)
@@ -49,6 +50,11 @@ gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIME
 add_executable(terraloc_ha_tests server/hot_standby_test.cpp)
 target_link_libraries(terraloc_ha_tests PRIVATE terraloc_ha terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_ha_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS unit)
+
+# State database, session snapshots and checkpoints (no DDS).
+add_executable(terraloc_state_tests server/state_store_test.cpp)
+target_link_libraries(terraloc_state_tests PRIVATE terraloc_state SQLite::SQLite3 GTest::gtest_main)
+gtest_discover_tests(terraloc_state_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS server)
 
 add_subdirectory(integration)
 

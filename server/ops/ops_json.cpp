@@ -107,7 +107,10 @@ std::string server_info_json(const ServerInfo& i) {
                                          {"priority", i.ha_priority},
                                          {"active", i.ha_active},
                                          {"takeovers", i.ha_takeovers}}
-                                  : json{{"active", true}}}}
+                                  : json{{"active", true}}},
+              {"state_db", i.state_db},
+              {"sessions_restored", i.sessions_restored},
+              {"sessions_opened", i.sessions_opened}}
       .dump();
 }
 

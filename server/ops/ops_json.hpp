@@ -21,6 +21,9 @@ struct ServerInfo {
   std::string ha_role;
   std::int32_t ha_priority = 0;
   std::uint64_t ha_takeovers = 0;
+  std::string state_db;             ///< state database path ("" when off)
+  std::size_t sessions_restored = 0;
+  std::size_t sessions_opened = 0;  ///< open messages (explicit or implicit) since start
 };
 
 /// One session; `with_trace` adds "pitch_trace" (the single-session endpoint).

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <unordered_set>
 #include <variant>
 #include <vector>
 
@@ -25,6 +26,7 @@
 #include "session/messages.hpp"
 #include "session/metrics.hpp"
 #include "session/region_ownership.hpp"
+#include "session/session_snapshot.hpp"
 #include "session/vehicle_session.hpp"
 
 namespace terraloc::service {
@@ -35,14 +37,24 @@ struct SessionManagerOptions {
   std::chrono::milliseconds enqueue_timeout{2000};  ///< producer wait when a queue is full
   double inactivity_timeout_s = 30.0;               ///< close a session silent this long (<= 0: never)
   bool open_on_first_sample = true;                 ///< unknown vehicles get a session with `defaults`
+  double checkpoint_interval_s = 1.0;               ///< period of checkpoint batches (with a checkpoint sink)
   SessionDefaults defaults;
 
   bool IsValid(std::string* why) const;
 };
 
+/// What changed in one shard since its last checkpoint: snapshots of the
+/// sessions that processed anything (taken on the worker) and the ids of
+/// sessions that ended (closed or timed out), whose saved state is obsolete.
+struct CheckpointBatch {
+  std::vector<SessionSnapshot> changed;
+  std::vector<std::string> ended;
+};
+
 /// Totals over all sessions, past and present.
 struct SessionManagerSummary {
   std::size_t sessions_opened = 0, sessions_closed = 0, sessions_timed_out = 0, opens_refused = 0;
+  std::size_t sessions_restored = 0;   ///< adopted from saved state (adopt())
   std::size_t active_sessions = 0;
   std::size_t answers = 0;
   std::size_t dropped_bad_id = 0;      ///< id empty or longer than the IDL bound
@@ -82,6 +94,7 @@ class SessionManager {
   using AckSink = std::function<void(const CommandAck&)>;
   /// One warning line about bad input (already rate-limited per session and reason).
   using NoticeSink = std::function<void(const std::string&)>;
+  using CheckpointSink = std::function<void(CheckpointBatch&&)>;
   using Clock = std::chrono::steady_clock;
 
   /// `map` and `catalog` must outlive the manager. Starts the workers.
@@ -110,6 +123,13 @@ class SessionManager {
   void enable_sharding(ShardContext ctx) { shard_ = std::move(ctx); }
   /// Queue a hand-over addressed to one of this server's regions.
   bool submit(HandOverMsg m);
+  /// Set once, before the first message: every checkpoint_interval_s each
+  /// worker hands it what changed (from the worker thread; keep it short),
+  /// and a last batch from drain_and_stop().
+  void set_checkpoint_sink(CheckpointSink sink);
+  /// Gives a restored session to its shard; queue it before the vehicle's
+  /// first message. False when stopped or the queue stayed full.
+  bool adopt(std::unique_ptr<VehicleSession> session);
 
   /// Operator view of every open session, at most ~250 ms old, sorted by id.
   std::vector<SessionInfo> sessions() const;
@@ -122,7 +142,6 @@ class SessionManager {
   std::size_t shard_of(const std::string& vehicle_id) const;
 
  private:
-  using Item = std::variant<SampleMsg, ControlMsg, CommandMsg, HandOverMsg>;
   /// Samples of a vehicle with no session yet, waiting for its hand-over.
   struct Held {
     std::vector<SampleMsg> samples;
@@ -140,6 +159,10 @@ class SessionManager {
     std::map<std::uint64_t, SampleMsg> waiting;
     Clock::time_point until, stalled_since;
   };
+  struct Adopted {
+    std::unique_ptr<VehicleSession> session;
+  };
+  using Item = std::variant<SampleMsg, ControlMsg, CommandMsg, HandOverMsg, Adopted>;
   struct Shard {
     Shard(std::size_t cap, double log_interval_s)
         : queue(cap), open_log(static_cast<std::size_t>(OpenRefusal::kCount), log_interval_s) {}
@@ -153,6 +176,8 @@ class SessionManager {
     SessionManagerSummary stats;  // guarded by stats_mu
     mutable std::mutex snap_mu;
     std::vector<SessionInfo> snap;  // guarded by snap_mu, refreshed by the worker
+    std::unordered_set<std::string> dirty;  // changed since the last checkpoint (worker only)
+    std::vector<std::string> ended;         // ended since the last checkpoint (worker only)
     std::thread worker;
   };
 
@@ -169,6 +194,11 @@ class SessionManager {
   void open_held(Shard& s, const std::string& id);
   void open_session(Shard& s, const ControlMsg& m);
   std::uint32_t region_for(const std::optional<PositionHint>& hint) const;
+  void handle(Shard& s, Adopted& m);
+  void checkpoint(Shard& s);
+  void mark_dirty(Shard& s, const std::string& id) {
+    if (checkpointing_.load(std::memory_order_relaxed)) s.dirty.insert(id);
+  }
   void refresh_snapshot(Shard& s);
   void close_session(Shard& s, const std::string& id, EstimateKind why);
   void refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, const std::string& why);
@@ -185,6 +215,8 @@ class SessionManager {
   std::mutex bad_id_mu_;
   LogThrottle bad_id_log_;  // guarded by bad_id_mu_
   std::optional<ShardContext> shard_;
+  CheckpointSink checkpoint_sink_;
+  std::atomic<bool> checkpointing_{false};
   ServerMetrics* metrics_;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::atomic<bool> stopped_{false};

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <numeric>
 
+#include "session/session_snapshot.hpp"
 #include "track/tracking_run.hpp"
 
 namespace terraloc::service {
@@ -173,6 +174,11 @@ constexpr int kStateVersion = 1;
 }
 
 std::vector<std::uint8_t> VehicleSession::export_state() const {
+  // The full session snapshot (every hypothesis with its covariance, the
+  // monitors, counters — the same bytes the state database keeps) when it
+  // fits the hand-over message; else the compact best-fix document below.
+  std::vector<std::uint8_t> full = encode_session_snapshot(snapshot());
+  if (full.size() <= kMaxStateBytes) return full;
   const TrackEstimate e = tracker_->estimate();
   nlohmann::json j = {{"version", kStateVersion},
                       {"profile", open_.sensor_profile},
@@ -201,6 +207,11 @@ Result<std::unique_ptr<VehicleSession>> VehicleSession::import_state(const Attit
                                                                      const SessionDefaults& defaults,
                                                                      const std::string& vehicle_id,
                                                                      const std::vector<std::uint8_t>& state) {
+  if (auto snap = decode_session_snapshot(state.data(), state.size()); snap.ok()) {
+    if (snap->open.vehicle_id != vehicle_id)
+      return Error{"session state is for vehicle '" + snap->open.vehicle_id + "', not '" + vehicle_id + "'"};
+    return restore(map, *snap, defaults.input);
+  }
   nlohmann::json j;
   try {
     j = nlohmann::json::from_cbor(state);
@@ -419,6 +430,39 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   fill_estimate(*map_, tracker_->estimate(), out);
   trace(m, out);
   return out;
+}
+
+SessionSnapshot VehicleSession::snapshot() const {
+  SessionSnapshot s;
+  s.open = open_;
+  s.counters = counters_;
+  s.has_seq = has_seq_;
+  s.last_seq = last_seq_;
+  s.last_sample_t_s = last_t_s_;
+  s.estimate_rate_hz = estimate_rate_hz_;
+  s.last_published_t_s = last_published_t_s_;
+  s.tracker = tracker_->snapshot();
+  return s;
+}
+
+Result<std::unique_ptr<VehicleSession>> VehicleSession::restore(const AttitudeMap& map, const SessionSnapshot& s,
+                                                                const InputPolicy& policy) {
+  if (!fits_bounds(s.open)) return Error{"vehicle id, profile name or route hint exceeds its bound"};
+  if (!(s.estimate_rate_hz >= 0) || !std::isfinite(s.estimate_rate_hz))
+    return Error{"estimate rate must be finite and >= 0"};
+  if (std::isinf(s.last_sample_t_s)) return Error{"last sample time is infinite"};
+  auto tracker = TerrainTracker::restore(map, s.tracker);
+  if (!tracker) return Error{tracker.error()};
+  std::string profile = s.open.sensor_profile.empty() ? std::string("custom") : s.open.sensor_profile;
+  std::unique_ptr<VehicleSession> v(
+      new VehicleSession(map, s.open, policy, std::move(profile), std::move(tracker).value()));
+  v->counters_ = s.counters;
+  v->has_seq_ = s.has_seq;
+  v->last_seq_ = s.last_seq;
+  v->last_t_s_ = s.last_sample_t_s;
+  v->estimate_rate_hz_ = s.estimate_rate_hz;
+  v->last_published_t_s_ = s.last_published_t_s;
+  return v;
 }
 
 }  // namespace terraloc::service

@@ -24,6 +24,8 @@
 
 namespace terraloc::service {
 
+struct SessionSnapshot;
+
 /// What the server accepts from a vehicle (docs/RELIABILITY.md, "Bad input").
 struct InputPolicy {
   double max_abs_pitch_deg = 30.0;  ///< steeper than any road (a 35 % grade is 19.3 deg)
@@ -168,6 +170,13 @@ class VehicleSession {
                                                               const std::vector<std::uint8_t>& state);
   /// Operator view of this session now.
   SessionInfo info(Clock::time_point now) const;
+
+  /// Everything needed to resume this session (session/session_snapshot.hpp).
+  SessionSnapshot snapshot() const;
+  /// The session a snapshot describes, on `map`, active as of now. Refuses,
+  /// naming the problem, a snapshot that does not fit the map or itself.
+  static Result<std::unique_ptr<VehicleSession>> restore(const AttitudeMap& map, const SessionSnapshot& s,
+                                                         const InputPolicy& policy = InputPolicy{});
 
  private:
   VehicleSession(const AttitudeMap& map, const ControlMsg& open, InputPolicy policy, std::string profile,
