@@ -557,9 +557,11 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
   const auto n_seg = map.segment_count();
   for (SegmentId id : s.route)
     if (id >= n_seg) return Error{"tracker snapshot: route segment " + std::to_string(id) + " is not in the map"};
-  if (s.hypotheses.size() > t->hyps_.capacity())
+  // At most every hypothesis times the widest junction (8 branches).
+  const std::size_t max_hyps = 8 * (s.options.max_hypotheses + 1);
+  if (s.hypotheses.size() > max_hyps)
     return Error{"tracker snapshot: " + std::to_string(s.hypotheses.size()) + " hypotheses, more than " +
-                 std::to_string(t->hyps_.capacity()) + " the options allow"};
+                 std::to_string(max_hyps) + " the options allow"};
   if (s.search == SearchPhase::kRelocating && s.hypotheses.empty())
     return Error{"tracker snapshot: relocating without a hypothesis"};
   for (std::size_t k = 0; k < s.hypotheses.size(); ++k) {

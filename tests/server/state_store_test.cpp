@@ -77,8 +77,10 @@ TEST(SessionSnapshot, RoundTripResumesTheSessionExactly) {
   const Fleet f = make_fleet(1, 1500);
   auto a = VehicleSession::open(test_map(), SensorCatalog::builtin(), SessionDefaults{}, f.opens[0]);
   ASSERT_TRUE(a.ok()) << a.error();
-  const auto now = VehicleSession::Clock::now();
-  for (std::size_t k = 0; k < 700; ++k) (*a)->on_sample(f.samples[0][k], now);
+  // Arrivals at the sample rate (the session rate-limits by arrival time).
+  const auto t0 = VehicleSession::Clock::now();
+  auto now = [&](std::size_t k) { return t0 + std::chrono::milliseconds(10 * k); };
+  for (std::size_t k = 0; k < 700; ++k) (*a)->on_sample(f.samples[0][k], now(k));
   ASSERT_TRUE((*a)->set_estimate_rate(5.0).ok());
   const auto bytes = encode_session_snapshot((*a)->snapshot());
   auto snap = decode_session_snapshot(bytes.data(), bytes.size());
@@ -89,8 +91,8 @@ TEST(SessionSnapshot, RoundTripResumesTheSessionExactly) {
   ASSERT_TRUE(b.ok()) << b.error();
   EXPECT_EQ((*b)->counters().samples, 700u);
   for (std::size_t k = 700; k < 1500; ++k) {
-    const EstimateMsg ea = (*a)->on_sample(f.samples[0][k], now);
-    const EstimateMsg eb = (*b)->on_sample(f.samples[0][k], now);
+    const EstimateMsg ea = (*a)->on_sample(f.samples[0][k], now(k));
+    const EstimateMsg eb = (*b)->on_sample(f.samples[0][k], now(k));
     ASSERT_EQ(ea.s_m, eb.s_m) << k;
     ASSERT_EQ(ea.v_mps, eb.v_mps) << k;
     ASSERT_EQ(ea.segment, eb.segment) << k;
