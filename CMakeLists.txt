@@ -7,6 +7,7 @@ option(TERRALOC_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitiz
 option(TERRALOC_WERROR "Treat compiler warnings as errors" OFF)
 option(TERRALOC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TERRALOC_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(TERRALOC_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; implies ASan+UBSan)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
@@ -15,6 +16,17 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 include(cmake/TerralocOptions.cmake)
+if(TERRALOC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TERRALOC_FUZZ needs clang (CC=clang-14 CXX=clang++-14)")
+  endif()
+  # A fuzz build instruments every target, generated DDS type code included,
+  # for coverage (fuzzer-no-link) and ASan+UBSan; the fuzz programs add the
+  # libFuzzer driver (-fsanitize=fuzzer) themselves.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 include(cmake/Embed.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -40,6 +52,9 @@ if(TERRALOC_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(TERRALOC_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(TERRALOC_BUILD_BENCH)
   find_package(benchmark REQUIRED)

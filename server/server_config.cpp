@@ -3,7 +3,10 @@
 #include "server_config.hpp"
 
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <type_traits>
+#include <utility>
 #include <sstream>
 #include <yaml-cpp/yaml.h>
 
@@ -12,9 +15,26 @@ namespace {
 
 using nlohmann::json;
 
+/// True when `v` is an integer that T can hold. nlohmann's get<T>() would
+/// otherwise cast a float or an out-of-range integer (undefined for 1e300,
+/// wrapping for -1 into size_t).
+template <typename T>
+bool integer_fits(const json& v) {
+  if (v.is_number_unsigned()) return std::in_range<T>(v.get<std::uint64_t>());
+  if (v.is_number_integer()) return std::in_range<T>(v.get<std::int64_t>());
+  return false;
+}
+
 template <typename T>
 void get(const json& j, const char* key, T& out) {
   if (!j.contains(key)) return;
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    const json& v = j.at(key);
+    if (v.is_number() && !integer_fits<T>(v))
+      throw std::runtime_error("key '" + std::string(key) + "' must be an integer in [" +
+                               std::to_string(std::numeric_limits<T>::min()) + ", " +
+                               std::to_string(std::numeric_limits<T>::max()) + "], not " + v.dump());
+  }
   try {
     out = j.at(key).get<T>();
   } catch (const json::type_error&) {
@@ -51,7 +71,7 @@ json yaml_to_json(const YAML::Node& n) {
   }
 }
 
-bool is_yaml(const std::string& path) {
+bool has_yaml_extension(const std::string& path) {
   const auto dot = path.rfind('.');
   const std::string ext = dot == std::string::npos ? "" : path.substr(dot);
   return ext == ".yaml" || ext == ".yml";
@@ -89,19 +109,27 @@ bool ServerConfig::IsValid(std::string* why) const {
   return true;
 }
 
-Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c) {
+Result<ServerConfig> load_server_config(const std::string& path, ServerConfig base) {
   std::ifstream in(path);
   if (!in) return Error{"config '" + path + "': cannot open"};
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_server_config(text.str(), has_yaml_extension(path) ? ConfigFormat::kYaml : ConfigFormat::kJson,
+                             std::move(base), "config '" + path + "'");
+}
+
+Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat format, ServerConfig c,
+                                         const std::string& origin) {
   try {
     json j;
-    if (is_yaml(path)) {
+    if (format == ConfigFormat::kYaml) {
       try {
-        j = yaml_to_json(YAML::LoadFile(path));
+        j = yaml_to_json(YAML::Load(text));
       } catch (const YAML::Exception& e) {
-        return Error{"config '" + path + "': not valid YAML: " + e.what()};
+        return Error{origin + ": not valid YAML: " + e.what()};
       }
     } else {
-      j = json::parse(in);
+      j = json::parse(text);
     }
     check_keys(j, "", {"map", "dds", "sessions", "tracker", "status_interval_s", "http", "server_id"});
     get(j, "map", c.map);
@@ -120,8 +148,10 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
           d, "dds",
           {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch"});
       if (d.contains("vendor")) {
-        const auto v = parse_vendor(d["vendor"].get<std::string>());
-        if (!v) return Error{"config '" + path + "': dds.vendor must be cyclone or fastdds"};
+        std::string name;
+        get(d, "vendor", name);
+        const auto v = parse_vendor(name);
+        if (!v) return Error{origin + ": dds.vendor must be cyclone or fastdds"};
         c.transport.vendor = *v;
       }
       get(d, "domain", c.transport.domain);
@@ -142,8 +172,10 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(s, "default_sensor", c.sessions.defaults.sensor_profile);
       get(s, "default_rate_hz", c.sessions.defaults.rate_hz);
       if (s.contains("default_mode")) {
-        const auto m = parse_attitude_mode(s["default_mode"].get<std::string>());
-        if (!m) return Error{"config '" + path + "': sessions.default_mode must be direct or strapdown"};
+        std::string name;
+        get(s, "default_mode", name);
+        const auto m = parse_attitude_mode(name);
+        if (!m) return Error{origin + ": sessions.default_mode must be direct or strapdown"};
         c.sessions.defaults.attitude_mode = *m;
       }
     }
@@ -163,7 +195,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(t, "relocate_radius_m", o.relocate_radius_m);
     }
   } catch (const std::exception& e) {
-    return Error{"config '" + path + "': " + e.what()};
+    return Error{origin + ": " + e.what()};
   }
   return c;
 }

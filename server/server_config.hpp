@@ -23,8 +23,15 @@ struct ServerConfig {
   bool IsValid(std::string* why) const;
 };
 
-/// Reads `path` over `base`; errors name the file and key.
+enum class ConfigFormat { kJson, kYaml };
+
+/// Reads `path` over `base` (YAML for .yaml/.yml, JSON otherwise); errors name the file and key.
 Result<ServerConfig> load_server_config(const std::string& path, ServerConfig base);
+
+/// Parses a configuration document `text` over `base`; errors start with
+/// `origin` (e.g. "config 'x.yaml'") and name the key.
+Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat format, ServerConfig base,
+                                         const std::string& origin = "config");
 
 /// An example document with every key at its default (for docs and --print-config).
 std::string default_config_json();

@@ -51,8 +51,11 @@ Result<SensorCatalog> SensorCatalog::parse(std::string_view text, std::string_vi
     if (!e.contains("name") || !e["name"].is_string() || e["name"].get<std::string>().empty())
       return Error{where + ": missing or empty string field \"name\""};
     p.name = e["name"].get<std::string>();
-    p.grade = e.value("grade", std::string{});
-    p.source = e.value("source", std::string{});
+    for (auto [key, out] : {std::pair{"grade", &p.grade}, std::pair{"source", &p.source}}) {
+      if (!e.contains(key) || e[key].is_null()) continue;
+      if (!e[key].is_string()) return Error{where + ": field \"" + key + "\" must be a string"};
+      *out = e[key].get<std::string>();
+    }
     auto n = num("N", true, 0), b = num("B", true, 0), tc = num("Tc", false, 200.0),
          k = num("K", false, 0.0);
     for (auto* r : {&n, &b, &tc, &k})
@@ -67,7 +70,10 @@ Result<SensorCatalog> SensorCatalog::parse(std::string_view text, std::string_vi
     }
     if (e.contains("assumed")) {
       if (!e["assumed"].is_array()) return Error{where + ": \"assumed\" must be an array of field names"};
-      for (const auto& a : e["assumed"]) p.assumed.push_back(a.get<std::string>());
+      for (const auto& a : e["assumed"]) {
+        if (!a.is_string()) return Error{where + ": \"assumed\" must be an array of field names"};
+        p.assumed.push_back(a.get<std::string>());
+      }
     }
     cat.merge_one(std::move(p));
   }

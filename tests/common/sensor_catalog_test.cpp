@@ -40,6 +40,22 @@ TEST(SensorCatalog, ParseErrorsNameEntryAndField) {
   ASSERT_FALSE(neg.ok());
 }
 
+// Found by tests/fuzz/fuzz_sensor_catalog: a field of the wrong JSON type
+// threw nlohmann::json::type_error out of parse() (the CLI terminated).
+TEST(SensorCatalog, WronglyTypedOptionalFieldsAreErrorsNotExceptions) {
+  for (const char* doc : {R"({"sensors":[{"name":"x","N":0.1,"B":0.01,"assumed":[1]}]})",
+                          R"({"sensors":[{"name":"x","N":0.1,"B":0.01,"grade":5}]})",
+                          R"({"sensors":[{"name":"x","N":0.1,"B":0.01,"source":{}}]})"}) {
+    Result<SensorCatalog> r = Error{"not run"};
+    EXPECT_NO_THROW(r = SensorCatalog::parse(doc, "user.json")) << doc;
+    ASSERT_FALSE(r.ok()) << doc;
+    EXPECT_NE(r.error().find("user.json: sensors[0]"), std::string::npos) << r.error();
+  }
+  auto ok = SensorCatalog::parse(R"({"sensors":[{"name":"x","N":0.1,"B":0.01,"grade":null}]})", "u");
+  ASSERT_TRUE(ok.ok()) << ok.error();
+  EXPECT_EQ(ok->profiles()[0].grade, "");
+}
+
 TEST(SensorCatalog, MergeOverridesByName) {
   SensorCatalog cat = SensorCatalog::builtin();
   auto extra = SensorCatalog::parse(

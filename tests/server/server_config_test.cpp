@@ -87,6 +87,34 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
   EXPECT_FALSE(load_server_config("/nonexistent/terraloc.json", ServerConfig{}).ok());
 }
 
+// A float or out-of-range number for an integer key was cast by nlohmann's
+// get<T>() (undefined behaviour for 1e300, -1 wrapped into a size_t); found
+// while fuzzing the configuration (tests/fuzz/fuzz_server_config).
+TEST(ServerConfig, IntegerKeysRejectFloatsAndOutOfRangeValues) {
+  struct Case { const char* text; ConfigFormat format; const char* key; };
+  for (const Case& k : {Case{R"({"sessions": {"workers": 1e300}})", ConfigFormat::kJson, "workers"},
+                        Case{R"({"sessions": {"queue_capacity": -1}})", ConfigFormat::kJson, "queue_capacity"},
+                        Case{R"({"dds": {"domain": 4294967296}})", ConfigFormat::kJson, "domain"},
+                        Case{R"({"http": {"port": 8642.5}})", ConfigFormat::kJson, "port"},
+                        Case{"dds:\n  domain: -1\n", ConfigFormat::kYaml, "domain"},
+                        Case{"tracker:\n  max_hypotheses: 1e30\n", ConfigFormat::kYaml, "max_hypotheses"}}) {
+    auto c = parse_server_config(k.text, k.format, ServerConfig{}, "config 'x'");
+    ASSERT_FALSE(c.ok()) << k.text;
+    EXPECT_NE(c.error().find(std::string("'") + k.key + "' must be an integer"), std::string::npos) << c.error();
+    EXPECT_EQ(c.error().rfind("config 'x': ", 0), 0u) << c.error();
+  }
+  auto ok = parse_server_config(R"({"dds": {"domain": 232}, "http": {"port": 0}})", ConfigFormat::kJson,
+                                ServerConfig{});
+  ASSERT_TRUE(ok.ok()) << ok.error();
+  EXPECT_EQ(ok->transport.domain, 232u);
+}
+
+TEST(ServerConfig, WrongTypeOfVendorNamesTheKey) {
+  auto c = parse_server_config(R"({"dds": {"vendor": 3}})", ConfigFormat::kJson, ServerConfig{});
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.error().find("'vendor' has the wrong type"), std::string::npos) << c.error();
+}
+
 TEST(ServerConfig, DefaultDocumentRoundTrips) {
   const auto path = write_temp(default_config_json());
   auto c = load_server_config(path, ServerConfig{});

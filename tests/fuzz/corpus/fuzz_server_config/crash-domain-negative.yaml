@@ -1,0 +1,4 @@
+dds:
+  domain: -1
+http:
+  port: 1e30

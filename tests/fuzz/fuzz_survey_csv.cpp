@@ -1,0 +1,17 @@
+// Fuzz target: survey import (GPS drive log CSV -> terrain map) on one
+// arbitrary file with the default options.
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+
+#include "fuzz_input_file.hpp"
+#include "map/survey_import.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static terraloc::fuzz::InputFile file("drive.csv");
+  const std::string& path = file.write(data, size);
+  auto r = terraloc::import_surveys({path}, terraloc::SurveyOptions{});
+  if (!r && r.error().empty()) std::abort();  // every refusal names its reason
+  if (r && r->map.segment_count() != 1) std::abort();  // one drive, one segment
+  return 0;
+}
