@@ -56,3 +56,8 @@ add_test(NAME cli.study_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_res
 add_executable(terraloc_ops_tests server/ops_json_test.cpp)
 target_link_libraries(terraloc_ops_tests PRIVATE terraloc_server_config terraloc_ops nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(terraloc_ops_tests DISCOVERY_TIMEOUT 60)
+
+# Fast DDS type support that refuses undecodable payloads (no DDS entities).
+add_executable(terraloc_fastdds_type_tests server/fastdds_type_support_test.cpp)
+target_link_libraries(terraloc_fastdds_type_tests PRIVATE terraloc_dds terraloc_idl_fastdds GTest::gtest_main)
+gtest_discover_tests(terraloc_fastdds_type_tests DISCOVERY_TIMEOUT 60)

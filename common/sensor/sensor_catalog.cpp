@@ -29,7 +29,7 @@ Result<SensorCatalog> SensorCatalog::parse(std::string_view text, std::string_vi
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number like 1e3081
     return Error{std::string(origin) + ": not valid JSON: " + e.what()};
   }
   if (!doc.is_object() || !doc.contains("sensors") || !doc["sensors"].is_array())

@@ -23,6 +23,7 @@
 #include <thread>
 
 #include "dds/fastdds_convert.hpp"
+#include "dds/fastdds_type_support.hpp"
 #include "terraloc_fastdds/terralocPubSubTypes.h"
 
 namespace terraloc::service {
@@ -61,12 +62,12 @@ class FastDdsTransport final : public Transport {
     auto* f = fdds::DomainParticipantFactory::get_instance();
     pp_ = f->create_participant(o_.domain, fdds::PARTICIPANT_QOS_DEFAULT);
     if (pp_ == nullptr) return fail(why, "create_participant");
-    fdds::TypeSupport ta(new ::terraloc::AttitudeSamplePubSubType());
-    fdds::TypeSupport te(new ::terraloc::PositionEstimatePubSubType());
-    fdds::TypeSupport tc(new ::terraloc::SessionControlPubSubType());
-    fdds::TypeSupport tst(new ::terraloc::SessionStatusPubSubType());
-    fdds::TypeSupport tcm(new ::terraloc::SessionCommandPubSubType());
-    fdds::TypeSupport tak(new ::terraloc::CommandAckPubSubType());
+    fdds::TypeSupport ta(new service::fastdds::SafeTypeSupport<::terraloc::AttitudeSamplePubSubType>());
+    fdds::TypeSupport te(new service::fastdds::SafeTypeSupport<::terraloc::PositionEstimatePubSubType>());
+    fdds::TypeSupport tc(new service::fastdds::SafeTypeSupport<::terraloc::SessionControlPubSubType>());
+    fdds::TypeSupport tst(new service::fastdds::SafeTypeSupport<::terraloc::SessionStatusPubSubType>());
+    fdds::TypeSupport tcm(new service::fastdds::SafeTypeSupport<::terraloc::SessionCommandPubSubType>());
+    fdds::TypeSupport tak(new service::fastdds::SafeTypeSupport<::terraloc::CommandAckPubSubType>());
     if (ta.register_type(pp_) != ReturnOk() || te.register_type(pp_) != ReturnOk() ||
         tc.register_type(pp_) != ReturnOk() || tst.register_type(pp_) != ReturnOk() ||
         tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk())

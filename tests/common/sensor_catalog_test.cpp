@@ -56,6 +56,15 @@ TEST(SensorCatalog, WronglyTypedOptionalFieldsAreErrorsNotExceptions) {
   EXPECT_EQ(ok->profiles()[0].grade, "");
 }
 
+// Found by tests/fuzz/fuzz_sensor_catalog: nlohmann throws out_of_range, not
+// parse_error, for a number too large for a double; it escaped parse().
+TEST(SensorCatalog, NumberOverflowIsAParseError) {
+  Result<SensorCatalog> r = Error{"not run"};
+  EXPECT_NO_THROW(r = SensorCatalog::parse(R"({"sensors":[{"name":"x","N":3.1e3081,"B":0}]})", "big.json"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("big.json: not valid JSON"), std::string::npos) << r.error();
+}
+
 TEST(SensorCatalog, MergeOverridesByName) {
   SensorCatalog cat = SensorCatalog::builtin();
   auto extra = SensorCatalog::parse(

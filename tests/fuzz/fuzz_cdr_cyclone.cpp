@@ -32,6 +32,7 @@ std::vector<unsigned char> encode(const void* sample, const dds_topic_descriptor
 
 template <typename T>
 void decode(const dds_topic_descriptor_t& desc, bool bswap, const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return;  // a reader never decodes an empty body (it has no encapsulation header)
   std::vector<char> buf(data, data + size);  // normalized in place
   std::uint32_t off = 0;
   if (dds_stream_normalize_data(buf.data(), &off, static_cast<std::uint32_t>(buf.size()), bswap, kXcdr1,

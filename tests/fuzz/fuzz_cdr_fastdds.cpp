@@ -14,17 +14,13 @@
 #include "dds/fastdds_type_support.hpp"
 #include "terraloc_fastdds/terralocPubSubTypes.h"
 
-#ifndef FUZZ_TYPE_SUPPORT
-#define FUZZ_TYPE_SUPPORT terraloc::service::fastdds::SafeTypeSupport<PubSubType>
-#endif
-
 namespace {
 
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 
 template <typename PubSubType>
 void decode(const std::uint8_t* data, std::size_t size) {
-  FUZZ_TYPE_SUPPORT type;
+  terraloc::service::fastdds::SafeTypeSupport<PubSubType> type;
   SerializedPayload_t in(static_cast<std::uint32_t>(size));
   if (size > 0) std::memcpy(in.data, data, size);
   in.length = static_cast<std::uint32_t>(size);

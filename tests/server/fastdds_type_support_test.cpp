@@ -1,0 +1,64 @@
+// SafeTypeSupport: a payload fastcdr cannot decode is refused, not thrown.
+#include "dds/fastdds_type_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <vector>
+
+#include "terraloc_fastdds/terralocPubSubTypes.h"
+
+namespace terraloc::service::fastdds {
+namespace {
+
+using eprosima::fastrtps::rtps::SerializedPayload_t;
+
+/// An encoded AttitudeSample with the byte of its has_roll boolean set to `b`.
+SerializedPayload_t sample_with_has_roll_byte(unsigned char b) {
+  ::terraloc::AttitudeSamplePubSubType type;
+  ::terraloc::AttitudeSample s;
+  s.vehicle_id("vehicle-0");
+  SerializedPayload_t p(type.m_typeSize);
+  EXPECT_TRUE(type.serialize(&s, &p));
+  // 4-byte encapsulation + string (4 + 10) padded to 16, then five 8-byte fields.
+  const std::size_t has_roll = 4 + 16 + 5 * 8;
+  EXPECT_LT(has_roll, p.length);
+  p.data[has_roll] = b;
+  return p;
+}
+
+// Found by tests/fuzz/fuzz_cdr_fastdds: the generated deserialize() catches
+// only NotEnoughMemoryException; fastcdr throws BadParamException for a
+// boolean byte other than 0/1, which escaped a Fast DDS reader's take().
+TEST(FastDdsTypeSupport, BadBooleanByteIsRefusedNotThrown) {
+  SerializedPayload_t p = sample_with_has_roll_byte(2);
+  ::terraloc::AttitudeSample out;
+  ::terraloc::AttitudeSamplePubSubType generated;
+  EXPECT_ANY_THROW(generated.deserialize(&p, &out));  // the library behaviour being guarded against
+  SafeTypeSupport<::terraloc::AttitudeSamplePubSubType> safe;
+  bool ok = true;
+  EXPECT_NO_THROW(ok = safe.deserialize(&p, &out));
+  EXPECT_FALSE(ok);
+}
+
+TEST(FastDdsTypeSupport, ValidPayloadStillDecodes) {
+  SerializedPayload_t p = sample_with_has_roll_byte(1);
+  ::terraloc::AttitudeSample out;
+  SafeTypeSupport<::terraloc::AttitudeSamplePubSubType> safe;
+  ASSERT_TRUE(safe.deserialize(&p, &out));
+  EXPECT_TRUE(out.has_roll());
+  EXPECT_EQ(out.vehicle_id().to_string(), "vehicle-0");
+}
+
+TEST(FastDdsTypeSupport, UnknownEncapsulationIsRefused) {
+  SerializedPayload_t p = sample_with_has_roll_byte(0);
+  p.data[1] = 0x7f;  // neither CDR_BE nor CDR_LE
+  ::terraloc::AttitudeSample out;
+  SafeTypeSupport<::terraloc::AttitudeSamplePubSubType> safe;
+  bool ok = true;
+  EXPECT_NO_THROW(ok = safe.deserialize(&p, &out));
+  EXPECT_FALSE(ok);
+}
+
+}  // namespace
+}  // namespace terraloc::service::fastdds
