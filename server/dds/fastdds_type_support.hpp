@@ -1,8 +1,9 @@
 // Fast DDS type support that refuses malformed payloads instead of throwing.
 // The fastddsgen 2.x PubSubType::deserialize catches only fastcdr's
 // NotEnoughMemoryException; any other fastcdr exception (BadParamException
-// for a bool byte other than 0/1, or an unknown encapsulation) escapes into
-// the reader's take() and ends the process. Found by tests/fuzz/fuzz_cdr_fastdds.
+// for a bool byte other than 0/1, or an unknown encapsulation) escapes from
+// it (tests/server/fastdds_type_support_test.cpp). Rather than rely on the
+// Fast DDS reader catching it, the payload is refused here.
 #pragma once
 
 #include <fastcdr/exceptions/Exception.h>

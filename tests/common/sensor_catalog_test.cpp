@@ -40,8 +40,8 @@ TEST(SensorCatalog, ParseErrorsNameEntryAndField) {
   ASSERT_FALSE(neg.ok());
 }
 
-// Found by tests/fuzz/fuzz_sensor_catalog: a field of the wrong JSON type
-// threw nlohmann::json::type_error out of parse() (the CLI terminated).
+// Seen while writing tests/fuzz/fuzz_sensor_catalog: a field of the wrong
+// JSON type threw nlohmann::json::type_error out of parse() (the CLI terminated).
 TEST(SensorCatalog, WronglyTypedOptionalFieldsAreErrorsNotExceptions) {
   for (const char* doc : {R"({"sensors":[{"name":"x","N":0.1,"B":0.01,"assumed":[1]}]})",
                           R"({"sensors":[{"name":"x","N":0.1,"B":0.01,"grade":5}]})",

@@ -20,7 +20,8 @@ terraloc_fuzzer(fuzz_cdr_cyclone terraloc_dds terraloc_idl_cyclone)
 
 add_custom_target(terraloc_fuzzers DEPENDS ${TERRALOC_FUZZERS})
 
-# Regression: every committed corpus input once (no fuzzing), as a CTest test.
+# Regression: every committed corpus input once (no fuzzing), as a CTest test
+# (ctest --test-dir build-fuzz -L fuzz).
 foreach(f ${TERRALOC_FUZZERS})
   add_test(NAME fuzz.corpus.${f}
            COMMAND ${f} -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${f})

@@ -27,7 +27,7 @@ SerializedPayload_t sample_with_has_roll_byte(unsigned char b) {
   return p;
 }
 
-// Found by tests/fuzz/fuzz_cdr_fastdds: the generated deserialize() catches
+// Seen while writing tests/fuzz/fuzz_cdr_fastdds: the generated deserialize() catches
 // only NotEnoughMemoryException; fastcdr throws BadParamException for a
 // boolean byte other than 0/1, which escaped a Fast DDS reader's take().
 TEST(FastDdsTypeSupport, BadBooleanByteIsRefusedNotThrown) {

@@ -88,8 +88,8 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
 }
 
 // A float or out-of-range number for an integer key was cast by nlohmann's
-// get<T>() (undefined behaviour for 1e300, -1 wrapped into a size_t); found
-// while fuzzing the configuration (tests/fuzz/fuzz_server_config).
+// get<T>() (undefined behaviour for 1e300, -1 wrapped into a size_t). Seen
+// while writing tests/fuzz/fuzz_server_config; the UBSan report reproduced.
 TEST(ServerConfig, IntegerKeysRejectFloatsAndOutOfRangeValues) {
   struct Case { const char* text; ConfigFormat format; const char* key; };
   for (const Case& k : {Case{R"({"sessions": {"workers": 1e300}})", ConfigFormat::kJson, "workers"},
