@@ -22,6 +22,7 @@ add_library(terraloc_common STATIC
   allan/correlation_time.cpp
   allan/noise_estimate.cpp
   io/gyro_log.cpp
+  io/attitude_log.cpp
 )
 add_library(terraloc::common ALIAS terraloc_common)
 terraloc_embed(terraloc_common terraloc_sensors_json ${CMAKE_CURRENT_SOURCE_DIR}/data/sensors.json)

@@ -7,6 +7,7 @@ add_executable(terraloc_common_tests
   common/allan_deviation_test.cpp
   common/noise_estimate_test.cpp
   common/gyro_log_test.cpp
+  common/attitude_log_test.cpp
   common/map_lookup_test.cpp
   common/map_store_test.cpp
   common/map_synth_test.cpp

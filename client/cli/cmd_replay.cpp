@@ -8,11 +8,11 @@
 #include <cmath>
 #include <fstream>
 #include <memory>
-#include <sstream>
 #include <thread>
 
 #include "cli/commands.hpp"
 #include "cli/sensor_options.hpp"
+#include "io/attitude_log.hpp"
 #include "terraloc/vehicle_client.hpp"
 
 namespace terraloc::cli {
@@ -29,49 +29,19 @@ struct ReplayArgs {
 std::vector<client::AttitudeReading> read_log(const std::string& path) {
   std::ifstream in(path);
   if (!in) fail("cannot open '" + path + "'");
-  std::string line;
-  if (!std::getline(in, line)) fail(path + ": empty file");
-  std::vector<std::string> cols;
-  {
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cols.push_back(c);
-  }
-  auto col = [&](const char* name) -> int {
-    for (std::size_t i = 0; i < cols.size(); ++i)
-      if (cols[i] == name) return static_cast<int>(i);
-    return -1;
-  };
-  const int it = col("t_s"), ip = col("pitch_deg"), ir = col("roll_deg"), iy = col("yaw_deg"),
-            iv = col("speed_mps");
-  if (it < 0 || ip < 0) fail(path + ": need columns t_s and pitch_deg (have: " + line + ")");
+  auto rows = io::parse_attitude_log(in);
+  if (!rows) fail(path + ": " + rows.error());
   std::vector<client::AttitudeReading> out;
-  std::size_t row = 1;
-  while (std::getline(in, line)) {
-    row++;
-    if (line.empty()) continue;
-    std::vector<double> v;
-    std::stringstream ss(line);
-    std::string f;
-    while (std::getline(ss, f, ',')) {
-      try {
-        v.push_back(f.empty() ? NAN : std::stod(f));
-      } catch (const std::exception&) {
-        fail(fmt::format("{}:{}: '{}' is not a number", path, row, f));
-      }
-    }
-    if (v.size() != cols.size())
-      fail(fmt::format("{}:{}: {} fields, header has {}", path, row, v.size(), cols.size()));
-    client::AttitudeReading r;
-    r.t_s = v[static_cast<std::size_t>(it)];
-    r.pitch_deg = v[static_cast<std::size_t>(ip)];
-    if (ir >= 0) r.roll_deg = v[static_cast<std::size_t>(ir)];
-    if (iy >= 0) r.yaw_deg = v[static_cast<std::size_t>(iy)];
-    if (iv >= 0) r.speed_mps = v[static_cast<std::size_t>(iv)];
-    if (!out.empty() && !(r.t_s > out.back().t_s)) fail(fmt::format("{}:{}: t_s not increasing", path, row));
-    out.push_back(r);
+  out.reserve(rows->size());
+  for (const io::AttitudeLogRow& r : *rows) {
+    client::AttitudeReading a;
+    a.t_s = r.t_s;
+    a.pitch_deg = r.pitch_deg;
+    a.roll_deg = r.roll_deg;
+    a.yaw_deg = r.yaw_deg;
+    a.speed_mps = r.speed_mps;
+    out.push_back(a);
   }
-  if (out.empty()) fail(path + ": no samples");
   return out;
 }
 

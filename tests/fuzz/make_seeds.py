@@ -131,6 +131,15 @@ def write_gyro_logs():
     out("fuzz_gyro_log", "fixed-rate.csv", b"\x06" + only.encode())
 
 
+# ---- attitude logs (common/io/attitude_log.cpp, terraloc replay) -----------
+def write_attitude_logs():
+    rows = ["t_s,pitch_deg,roll_deg,yaw_deg,speed_mps"]
+    for k in range(12):
+        rows.append(f"{10 + 0.01 * k:.2f},{0.3 * math.sin(k / 3):.4f},{'' if k % 4 == 0 else '0.1'},45,8.5")
+    out("fuzz_attitude_log", "full.csv", "\n".join(rows) + "\n")
+    out("fuzz_attitude_log", "minimal-crlf.csv", "pitch_deg,t_s\r\n0.5,1\r\n+0.25,1.01\r\n\r\n-1e-3,1.02\r\n")
+
+
 # ---- sensor catalog (common/sensor/sensor_catalog.cpp) ----------------------
 def write_catalogs():
     with open(os.path.join(ROOT, "common", "data", "sensors.json")) as f:
@@ -224,6 +233,7 @@ if __name__ == "__main__":
     write_maps()
     write_surveys()
     write_gyro_logs()
+    write_attitude_logs()
     write_catalogs()
     write_configs()
     write_cdr()
