@@ -3,8 +3,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cstring>
-#include <vector>
 
 #include "terraloc_fastdds/terralocPubSubTypes.h"
 
@@ -13,25 +11,27 @@ namespace {
 
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 
-/// An encoded AttitudeSample with the byte of its has_roll boolean set to `b`.
-SerializedPayload_t sample_with_has_roll_byte(unsigned char b) {
+// SerializedPayload_t owns a raw buffer and has only the implicit (shallow)
+// copy: never return or copy one; fill one in place.
+/// Encodes an AttitudeSample into `p` with the byte of its has_roll boolean set to `b`.
+void encode_with_has_roll_byte(unsigned char b, SerializedPayload_t* p) {
   ::terraloc::AttitudeSamplePubSubType type;
   ::terraloc::AttitudeSample s;
   s.vehicle_id("vehicle-0");
-  SerializedPayload_t p(type.m_typeSize);
-  EXPECT_TRUE(type.serialize(&s, &p));
+  p->reserve(type.m_typeSize);
+  ASSERT_TRUE(type.serialize(&s, p));
   // 4-byte encapsulation + string (4 + 10) padded to 16, then five 8-byte fields.
   const std::size_t has_roll = 4 + 16 + 5 * 8;
-  EXPECT_LT(has_roll, p.length);
-  p.data[has_roll] = b;
-  return p;
+  ASSERT_LT(has_roll, p->length);
+  p->data[has_roll] = b;
 }
 
 // Seen while writing tests/fuzz/fuzz_cdr_fastdds: the generated deserialize() catches
 // only NotEnoughMemoryException; fastcdr throws BadParamException for a
 // boolean byte other than 0/1, which escaped a Fast DDS reader's take().
 TEST(FastDdsTypeSupport, BadBooleanByteIsRefusedNotThrown) {
-  SerializedPayload_t p = sample_with_has_roll_byte(2);
+  SerializedPayload_t p;
+  encode_with_has_roll_byte(2, &p);
   ::terraloc::AttitudeSample out;
   ::terraloc::AttitudeSamplePubSubType generated;
   EXPECT_ANY_THROW(generated.deserialize(&p, &out));  // the library behaviour being guarded against
@@ -42,7 +42,8 @@ TEST(FastDdsTypeSupport, BadBooleanByteIsRefusedNotThrown) {
 }
 
 TEST(FastDdsTypeSupport, ValidPayloadStillDecodes) {
-  SerializedPayload_t p = sample_with_has_roll_byte(1);
+  SerializedPayload_t p;
+  encode_with_has_roll_byte(1, &p);
   ::terraloc::AttitudeSample out;
   SafeTypeSupport<::terraloc::AttitudeSamplePubSubType> safe;
   ASSERT_TRUE(safe.deserialize(&p, &out));
@@ -51,8 +52,9 @@ TEST(FastDdsTypeSupport, ValidPayloadStillDecodes) {
 }
 
 TEST(FastDdsTypeSupport, UnknownEncapsulationIsRefused) {
-  SerializedPayload_t p = sample_with_has_roll_byte(0);
-  p.data[1] = 0x7f;  // neither CDR_BE nor CDR_LE
+  SerializedPayload_t p;
+  encode_with_has_roll_byte(0, &p);
+  p.data[0] = 0x01;  // the first byte of the encapsulation header must be 0
   ::terraloc::AttitudeSample out;
   SafeTypeSupport<::terraloc::AttitudeSamplePubSubType> safe;
   bool ok = true;
