@@ -5,7 +5,10 @@
 #include <filesystem>
 #include <yaml-cpp/yaml.h>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <type_traits>
+#include <utility>
 #include <sstream>
 
 namespace terraloc::service {
@@ -13,9 +16,26 @@ namespace {
 
 using nlohmann::json;
 
+/// True when `v` is an integer that T can hold. nlohmann's get<T>() would
+/// otherwise cast a float or an out-of-range integer (undefined for 1e300,
+/// wrapping for -1 into size_t).
+template <typename T>
+bool integer_fits(const json& v) {
+  if (v.is_number_unsigned()) return std::in_range<T>(v.get<std::uint64_t>());
+  if (v.is_number_integer()) return std::in_range<T>(v.get<std::int64_t>());
+  return false;
+}
+
 template <typename T>
 void get(const json& j, const char* key, T& out) {
   if (!j.contains(key)) return;
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    const json& v = j.at(key);
+    if (v.is_number() && !integer_fits<T>(v))
+      throw std::runtime_error("key '" + std::string(key) + "' must be an integer in [" +
+                               std::to_string(std::numeric_limits<T>::min()) + ", " +
+                               std::to_string(std::numeric_limits<T>::max()) + "], not " + v.dump());
+  }
   try {
     out = j.at(key).get<T>();
   } catch (const json::type_error&) {
@@ -53,7 +73,7 @@ json yaml_to_json(const YAML::Node& n) {
   }
 }
 
-bool is_yaml(const std::string& path) {
+bool has_yaml_extension(const std::string& path) {
   const auto dot = path.rfind('.');
   const std::string ext = dot == std::string::npos ? "" : path.substr(dot);
   return ext == ".yaml" || ext == ".yml";
@@ -71,11 +91,10 @@ void check_keys(const json& j, const std::string& where, std::initializer_list<c
 /// dds.security: a security-init directory + identity, and/or explicit files
 /// (which override the directory's). Relative paths are taken from the
 /// configuration file's directory.
-void read_security(const json& s, const std::string& config_path, SecurityFiles& out) {
+void read_security(const json& s, const std::filesystem::path& base, SecurityFiles& out) {
   check_keys(s, "dds.security",
              {"dir", "identity", "identity_ca", "identity_certificate", "private_key", "permissions_ca",
               "governance", "permissions"});
-  const std::filesystem::path base = std::filesystem::path(config_path).parent_path();
   auto resolve = [&](std::string p) {
     return p.empty() || std::filesystem::path(p).is_absolute() ? p : (base / p).string();
   };
@@ -133,19 +152,28 @@ bool ServerConfig::IsValid(std::string* why) const {
   return true;
 }
 
-Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c) {
+Result<ServerConfig> load_server_config(const std::string& path, ServerConfig base) {
   std::ifstream in(path);
   if (!in) return Error{"config '" + path + "': cannot open"};
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_server_config(text.str(), has_yaml_extension(path) ? ConfigFormat::kYaml : ConfigFormat::kJson,
+                             std::move(base), "config '" + path + "'",
+                             std::filesystem::path(path).parent_path().string());
+}
+
+Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat format, ServerConfig c,
+                                         const std::string& origin, const std::string& base_dir) {
   try {
     json j;
-    if (is_yaml(path)) {
+    if (format == ConfigFormat::kYaml) {
       try {
-        j = yaml_to_json(YAML::LoadFile(path));
+        j = yaml_to_json(YAML::Load(text));
       } catch (const YAML::Exception& e) {
-        return Error{"config '" + path + "': not valid YAML: " + e.what()};
+        return Error{origin + ": not valid YAML: " + e.what()};
       }
     } else {
-      j = json::parse(in);
+      j = json::parse(text);
     }
     check_keys(j, "",
                {"map", "dds", "sessions", "tracker", "input", "status_interval_s", "http", "server_id", "ha",
@@ -179,7 +207,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
         std::string r;
         get(h, "role", r);
         const auto role = parse_ha_role(r);
-        if (!role) return Error{"config '" + path + "': ha.role must be primary or standby, not '" + r + "'"};
+        if (!role) return Error{origin + ": ha.role must be primary or standby, not '" + r + "'"};
         c.ha.role = *role;
       }
       get(h, "priority", c.ha.priority);
@@ -203,8 +231,10 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
                  {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch",
                   "security", "lease_duration_s"});
       if (d.contains("vendor")) {
-        const auto v = parse_vendor(d["vendor"].get<std::string>());
-        if (!v) return Error{"config '" + path + "': dds.vendor must be cyclone or fastdds"};
+        std::string name;
+        get(d, "vendor", name);
+        const auto v = parse_vendor(name);
+        if (!v) return Error{origin + ": dds.vendor must be cyclone or fastdds"};
         c.transport.vendor = *v;
       }
       get(d, "domain", c.transport.domain);
@@ -212,7 +242,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(d, "control_depth", c.transport.control_depth);
       get(d, "writer_max_instances", c.transport.writer_max_instances);
       get(d, "take_batch", c.transport.take_batch);
-      if (d.contains("security")) read_security(d["security"], path, c.transport.security);
+      if (d.contains("security")) read_security(d["security"], base_dir, c.transport.security);
       get(d, "lease_duration_s", c.transport.lease_duration_s);
     }
     if (j.contains("sessions")) {
@@ -227,8 +257,10 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(s, "default_sensor", c.sessions.defaults.sensor_profile);
       get(s, "default_rate_hz", c.sessions.defaults.rate_hz);
       if (s.contains("default_mode")) {
-        const auto m = parse_attitude_mode(s["default_mode"].get<std::string>());
-        if (!m) return Error{"config '" + path + "': sessions.default_mode must be direct or strapdown"};
+        std::string name;
+        get(s, "default_mode", name);
+        const auto m = parse_attitude_mode(name);
+        if (!m) return Error{origin + ": sessions.default_mode must be direct or strapdown"};
         c.sessions.defaults.attitude_mode = *m;
       }
     }
@@ -261,7 +293,7 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig c)
       get(t, "relocate_radius_m", o.relocate_radius_m);
     }
   } catch (const std::exception& e) {
-    return Error{"config '" + path + "': " + e.what()};
+    return Error{origin + ": " + e.what()};
   }
   return c;
 }

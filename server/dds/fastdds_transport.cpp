@@ -27,6 +27,7 @@
 #include <thread>
 
 #include "dds/fastdds_convert.hpp"
+#include "dds/fastdds_type_support.hpp"
 #include "terraloc_fastdds/terralocPubSubTypes.h"
 
 namespace terraloc::service {
@@ -78,15 +79,15 @@ class FastDdsTransport final : public Transport {
       return fail(why, o_.security.enabled()
                            ? "create_participant (secured: see the DDS log above for the rejected document)"
                            : "create_participant");
-    fdds::TypeSupport ta(new ::terraloc::AttitudeSamplePubSubType());
-    fdds::TypeSupport te(new ::terraloc::PositionEstimatePubSubType());
-    fdds::TypeSupport tc(new ::terraloc::SessionControlPubSubType());
-    fdds::TypeSupport tst(new ::terraloc::SessionStatusPubSubType());
-    fdds::TypeSupport tcm(new ::terraloc::SessionCommandPubSubType());
-    fdds::TypeSupport tak(new ::terraloc::CommandAckPubSubType());
-    fdds::TypeSupport thb(new ::terraloc::ServerHeartbeatPubSubType());
-    fdds::TypeSupport tho(new ::terraloc::SessionHandOverPubSubType());
-    fdds::TypeSupport tshb(new ::terraloc::ShardHeartbeatPubSubType());
+    fdds::TypeSupport ta(new service::fastdds::SafeTypeSupport<::terraloc::AttitudeSamplePubSubType>());
+    fdds::TypeSupport te(new service::fastdds::SafeTypeSupport<::terraloc::PositionEstimatePubSubType>());
+    fdds::TypeSupport tc(new service::fastdds::SafeTypeSupport<::terraloc::SessionControlPubSubType>());
+    fdds::TypeSupport tst(new service::fastdds::SafeTypeSupport<::terraloc::SessionStatusPubSubType>());
+    fdds::TypeSupport tcm(new service::fastdds::SafeTypeSupport<::terraloc::SessionCommandPubSubType>());
+    fdds::TypeSupport tak(new service::fastdds::SafeTypeSupport<::terraloc::CommandAckPubSubType>());
+    fdds::TypeSupport thb(new service::fastdds::SafeTypeSupport<::terraloc::ServerHeartbeatPubSubType>());
+    fdds::TypeSupport tho(new service::fastdds::SafeTypeSupport<::terraloc::SessionHandOverPubSubType>());
+    fdds::TypeSupport tshb(new service::fastdds::SafeTypeSupport<::terraloc::ShardHeartbeatPubSubType>());
     if (ta.register_type(pp_) != ReturnOk() || te.register_type(pp_) != ReturnOk() ||
         tc.register_type(pp_) != ReturnOk() || tst.register_type(pp_) != ReturnOk() ||
         tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk() ||
