@@ -153,16 +153,13 @@ class VehicleSession {
     return has_seq_ ? std::optional<std::uint64_t>(last_seq_) : std::nullopt;
   }
 
-  /// The session's state for a hand-over to another server: a versioned
-  /// CBOR document (format: docs/FORMATS.md). Version 1 carries the open
-  /// parameters (sensor, mode, rate, seed, route), the best hypothesis
-  /// (segment, s, σ_s, v, σ_v at the last sample's time), the counters, the
-  /// last seq and the estimate rate — not the full hypothesis bank, the UKF
-  /// covariance cross-terms or the bias state (a full tracker snapshot
-  /// replaces this behind the same two functions).
+  /// The session's state for a hand-over to another server: the encoded
+  /// session snapshot (session_snapshot.hpp) when it fits kMaxStateBytes,
+  /// else a compact CBOR best-fix document (format: docs/FORMATS.md).
   std::vector<std::uint8_t> export_state() const;
-  /// Rebuilds a session from export_state() bytes: the tracker restarts at
-  /// the transferred position (known start) at the last sample's time.
+  /// Rebuilds a session from export_state() bytes: a snapshot resumes the
+  /// filter exactly; the CBOR fallback restarts it at the transferred
+  /// position (known start) at the last sample's time.
   static Result<std::unique_ptr<VehicleSession>> import_state(const AttitudeMap& map,
                                                               const SensorCatalog& catalog,
                                                               const SessionDefaults& defaults,
