@@ -1,7 +1,6 @@
-# Sharded terraloc servers: one pod per region map. Pod terraloc-N loads the
-# map /var/lib/terraloc/maps/terraloc-N.db (provisioned into its volume by
-# the operator: terraloc map synth|import-survey; the image's builtin map is
-# the fallback for a first try) and reports server id terraloc-N.
+# Sharded terraloc servers: every pod loads the whole network map (the
+# config's `map`; builtin here) and serves one region of it — pod terraloc-N
+# region N — handing vehicles over at region borders.
 # Sizing (docs/PERFORMANCE.md, 2-core machine, Cyclone): ~600 vehicles at
 # 100 Hz per server at ~0.9 core and ~1 GB RSS while streaming; idle
 # sessions ~15 kB each. Requests below fit ~500 streaming vehicles per pod.
@@ -33,16 +32,24 @@ spec:
       containers:
         - name: server
           image: terraloc:latest
+          # Pod terraloc-N serves map region N of REGIONS and backs up region
+          # N+1 (a ring): when a server dies its successor's predecessor adopts
+          # its region (docs/OPERATIONS.md). REGIONS must equal `replicas`.
+          command: ["/bin/sh", "-c"]
           args:
-            - --config
-            - /etc/terraloc-config/terraloc-server.yaml
-            - --server-id
-            - $(POD_NAME)
+            - >-
+              i=${POD_NAME##*-};
+              exec /usr/bin/terraloc-server
+              --config /etc/terraloc-config/terraloc-server.yaml
+              --server-id "$POD_NAME" --regions "$REGIONS"
+              --own "$i" --backup "$(( (i + 1) % REGIONS ))"
           env:
             - name: POD_NAME
               valueFrom:
                 fieldRef:
                   fieldPath: metadata.name
+            - name: REGIONS
+              value: "3"
             # Unicast DDS discovery between the servers of the headless
             # Service (pod networks rarely carry multicast).
             - name: TERRALOC_DDS_PEER_1

@@ -49,7 +49,7 @@ grep -q 'workers' "$OUT/wrong.txt" || { cat "$OUT/wrong.txt"; fail "error does n
 echo "config: ok (unknown key and wrong type refused by name)"
 
 # 4. Kubernetes manifests against the config.
-python3 - "$SRC" <<'PY' || fail "kubernetes manifests"
+python3 - "$SRC" "$OUT/pod-start.sh" <<'PY' || fail "kubernetes manifests"
 import sys, yaml
 src = sys.argv[1]
 cfg = yaml.safe_load(open(f"{src}/deploy/config/terraloc-server.yaml"))
@@ -68,8 +68,14 @@ assert c["readinessProbe"]["httpGet"]["path"] == "/readyz"
 assert c["startupProbe"]["httpGet"]["path"] == "/readyz"
 assert c["livenessProbe"]["httpGet"]["path"] == "/healthz"
 mount = {m["name"]: m["mountPath"] for m in c["volumeMounts"]}["config"]
-cfg_arg = c["args"][c["args"].index("--config") + 1]
+assert c["command"] == ["/bin/sh", "-c"], c["command"]
+script = c["args"][0]
+words = script.split()
+cfg_arg = words[words.index("--config") + 1]
 assert cfg_arg == mount + "/terraloc-server.yaml", (cfg_arg, mount)
+env = {e["name"]: e.get("value") for e in c["env"]}
+assert env["REGIONS"] == str(sts["spec"]["replicas"]), (env["REGIONS"], sts["spec"]["replicas"])
+open(sys.argv[2], "w").write(script + "\n")
 vol = {v["name"]: v for v in spec["volumes"]}["config"]
 assert vol["configMap"]["name"] == gen["name"]
 assert sts["spec"]["serviceName"] == svc["metadata"]["name"] and svc["spec"]["clusterIP"] == "None"
@@ -78,6 +84,18 @@ assert spec["securityContext"]["runAsNonRoot"] is True
 assert c["securityContext"]["allowPrivilegeEscalation"] is False
 print("kubernetes manifests: ok (probes on", port, "config mounted at", cfg_arg + ")")
 PY
+
+# The pod's start script, run by sh as in the container for pods 0 and 2 of
+# 3: the real server must accept the arguments it builds (--check-config).
+for n in 0 2; do
+  sed "s|exec /usr/bin/terraloc-server|exec \"$SERVER\" --check-config --log-level warn|; s|/etc/terraloc-config/terraloc-server.yaml|$CONFIG|" \
+    "$OUT/pod-start.sh" >"$OUT/pod-start-$n.sh"
+  POD_NAME=terraloc-$n REGIONS=3 sh -x "$OUT/pod-start-$n.sh" >"$OUT/pod-$n.txt" 2>&1 || { cat "$OUT/pod-$n.txt"; fail "pod $n start script"; }
+  want_backup=$(( (n + 1) % 3 ))
+  grep -q -- "--own $n --backup $want_backup" "$OUT/pod-$n.txt" || { cat "$OUT/pod-$n.txt"; fail "pod $n: not --own $n --backup $want_backup"; }
+  grep -q '^configuration ok' "$OUT/pod-$n.txt" || { cat "$OUT/pod-$n.txt"; fail "pod $n: server refused its arguments"; }
+done
+echo "pod start script: ok (terraloc-0 owns 0 backs up 1, terraloc-2 owns 2 backs up 0)"
 
 # 5. Dockerfile runtime packages cover the binaries' NEEDED libraries.
 DOCKERFILE=$SRC/deploy/docker/Dockerfile
