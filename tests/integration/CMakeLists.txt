@@ -77,7 +77,8 @@ math(EXPR domain "${domain} + 1")
 # (domains 160-165, ports 18860-18865).
 add_test(NAME deploy.files
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/deploy_check.sh ${PROJECT_SOURCE_DIR}
-          $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc> ${CMAKE_CURRENT_BINARY_DIR}/deploy-files)
+          $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc> ${CMAKE_CURRENT_BINARY_DIR}/deploy-files
+          $<BOOL:${TERRALOC_SANITIZE}>)
 set_tests_properties(deploy.files PROPERTIES TIMEOUT 60 LABELS deploy)
 add_test(NAME deploy.sd_notify
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/sd_notify_check.py $<TARGET_FILE:terraloc-server>
