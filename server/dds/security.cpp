@@ -21,7 +21,9 @@ bool SecurityFiles::IsValid(std::string* why) const {
       {"identity_ca", &identity_ca}, {"identity_certificate", &identity_certificate},
       {"private_key", &private_key}, {"permissions_ca", &permissions_ca},
       {"governance", &governance},   {"permissions", &permissions}};
-  for (const auto& [key, path] : files) {
+  for (const auto& entry : files) {
+    const char* key = entry.first;  // not a structured binding: clang 14 cannot capture those
+    const std::string* path = entry.second;
     auto fail = [&](const std::string& m) {
       if (why) *why = "security " + std::string(key) + ": " + m;
       return false;
