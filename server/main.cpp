@@ -548,9 +548,9 @@ int run(const Args& a, const sigset_t& signals) {
       next_log = t + cfg.status_interval_s;
     }
     if (watchdog && t >= next_watchdog) {
-      // The main loop runs once a second; systemd restarts the service when
+      // The main loop ticks at least once a second; systemd restarts the service when
       // it stops ticking for WatchdogSec.
-      sd_notifyf(0, "WATCHDOG=1\nSTATUS=tracking, %zu sessions", manager.sessions().size());
+      sd_notifyf(0, "WATCHDOG=1\nSTATUS=tracking, %zu sessions", manager.summary().active_sessions);
       next_watchdog = t + static_cast<double>(watchdog_us) * 0.5e-6;
     }
   }
