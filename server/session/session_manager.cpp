@@ -371,6 +371,8 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
   if (!shard_) return true;
   // Hand-over: a confident fix (tracking, one hypothesis) in a region another
   // live server serves moves the session there.
+  // The answer already carries the status: only a tracking fix needs the estimate.
+  if (answer.status != static_cast<std::uint8_t>(TrackStatus::kTracking)) return true;
   const TrackEstimate e = sess.tracker().estimate();
   if (e.status != TrackStatus::kTracking || e.hypotheses != 1) return true;
   const RegionId r = shard_->regions->region_of(e.segment);
