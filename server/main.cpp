@@ -282,7 +282,7 @@ int run(const Args& a, const sigset_t& signals) {
   std::atomic<bool> accepting{true};
   transport->set_sample_handler([&](std::vector<SampleMsg>& batch) {
     if (!accepting) return;
-    for (auto& m : batch) manager.submit(std::move(m));
+    manager.submit(batch);  // one hand-off per shard per DDS take
   });
   transport->set_control_handler([&](std::vector<ControlMsg>& batch) {
     if (!accepting) return;

@@ -171,19 +171,19 @@ class CycloneTransport final : public Transport {
     if (i >= w_ses_.size() || !fits_bounds(m)) return false;
     terraloc_SessionControl s;
     cyclone::to_idl(m, s);
-    return dds_write(w_ses_[i], &s) == DDS_RETCODE_OK;
+    return write_now(w_ses_[i], &s);
   }
   bool publish(const HandOverMsg& m) override {
     if (w_ho_ <= 0 || !fits_bounds(m)) return false;
     terraloc_SessionHandOver s;
     cyclone::to_idl(m, s);
-    return dds_write(w_ho_, &s) == DDS_RETCODE_OK;
+    return write_now(w_ho_, &s);
   }
   bool publish(const ShardHeartbeatMsg& m) override {
     if (w_shb_ <= 0 || !fits_bounds(m)) return false;
     terraloc_ShardHeartbeat s;
     cyclone::to_idl(m, s);
-    return dds_write(w_shb_, &s) == DDS_RETCODE_OK;
+    return write_now(w_shb_, &s);
   }
 
   bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) override {
@@ -222,25 +222,35 @@ class CycloneTransport final : public Transport {
     if (w_stat_ <= 0 || !fits_bounds(m)) return false;
     terraloc_SessionStatus s;
     cyclone::to_idl(m, s);
-    return dds_write(w_stat_, &s) == DDS_RETCODE_OK;
+    return write_now(w_stat_, &s);
   }
   bool publish(const CommandMsg& m) override {
     if (w_cmd_ <= 0 || !fits_bounds(m)) return false;
     terraloc_SessionCommand s;
     cyclone::to_idl(m, s);
-    return dds_write(w_cmd_, &s) == DDS_RETCODE_OK;
+    return write_now(w_cmd_, &s);
   }
   bool publish(const CommandAck& m) override {
     if (w_ack_ <= 0 || !fits_bounds(m)) return false;
     terraloc_CommandAck s;
     cyclone::to_idl(m, s);
-    return dds_write(w_ack_, &s) == DDS_RETCODE_OK;
+    return write_now(w_ack_, &s);
   }
   bool publish(const HeartbeatMsg& m) override {
     if (w_hb_ <= 0 || !fits_bounds(m)) return false;
     terraloc_ServerHeartbeat s;
     cyclone::to_idl(m, s);
-    return dds_write(w_hb_, &s) == DDS_RETCODE_OK;
+    return write_now(w_hb_, &s);
+  }
+
+  /// Low-rate writers (session control, status, commands, heartbeats, hand-
+  /// overs) send at once: with Cyclone's Internal/WriteBatch a write waits in
+  /// its writer's queue until that writer is flushed, and only the high-rate
+  /// writers are flushed per burst (flush()).
+  static bool write_now(dds_entity_t w, const void* sample) {
+    const bool ok = dds_write(w, sample) == DDS_RETCODE_OK;
+    dds_write_flush(w);
+    return ok;
   }
 
   void flush() override {

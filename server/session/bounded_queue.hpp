@@ -28,6 +28,22 @@ class BoundedQueue {
     return true;
   }
 
+  /// Appends `items` in order under one lock and one wake-up, waiting up to
+  /// `timeout` in all for room. Returns how many were queued (the first n);
+  /// the rest stay in `items` unconsumed.
+  std::size_t push_all(std::vector<T>& items, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::size_t n = 0;
+    std::unique_lock lock(mu_);
+    while (n < items.size()) {
+      if (!not_full_.wait_until(lock, deadline, [&] { return closed_ || items_.size() < capacity_; })) break;
+      if (closed_) break;
+      while (n < items.size() && items_.size() < capacity_) items_.push_back(std::move(items[n++]));
+      not_empty_.notify_one();  // the consumer may drain while we wait for more room
+    }
+    return n;
+  }
+
   /// Moves every queued item into `out` (cleared first); waits up to `timeout`
   /// for at least one. False when closed and empty (the consumer should end).
   bool pop_all(std::vector<T>& out, std::chrono::milliseconds timeout) {

@@ -100,20 +100,23 @@ std::size_t SessionManager::shard_of(const std::string& vehicle_id) const {
   return std::hash<std::string>{}(vehicle_id) % shards_.size();
 }
 
-bool SessionManager::enqueue(const std::string& id, Item item) {
-  if (id.empty() || id.size() > kMaxVehicleIdLength) {
-    dropped_bad_id_++;
-    std::size_t held = 0;
-    bool log = false;
-    {
-      std::lock_guard lock(bad_id_mu_);
-      log = bad_id_log_.allow(0, Clock::now(), &held);
-    }
-    if (log)
-      notice("dropped a message with a vehicle id of " + std::to_string(id.size()) + " characters (1.." +
-             std::to_string(kMaxVehicleIdLength) + " allowed)" + suppressed(held));
-    return false;
+bool SessionManager::valid_id(const std::string& id) {
+  if (!id.empty() && id.size() <= kMaxVehicleIdLength) return true;
+  dropped_bad_id_++;
+  std::size_t held = 0;
+  bool log = false;
+  {
+    std::lock_guard lock(bad_id_mu_);
+    log = bad_id_log_.allow(0, Clock::now(), &held);
   }
+  if (log)
+    notice("dropped a message with a vehicle id of " + std::to_string(id.size()) + " characters (1.." +
+           std::to_string(kMaxVehicleIdLength) + " allowed)" + suppressed(held));
+  return false;
+}
+
+bool SessionManager::enqueue(const std::string& id, Item item) {
+  if (!valid_id(id)) return false;
   if (stopped_) return false;
   if (!shards_[shard_of(id)]->queue.push(std::move(item), o_.enqueue_timeout)) {
     dropped_queue_full_++;
@@ -126,6 +129,27 @@ bool SessionManager::submit(SampleMsg m) {
   const std::string id = m.vehicle_id;
   m.received = Clock::now();
   return enqueue(id, Item(std::move(m)));
+}
+
+std::size_t SessionManager::submit(std::vector<SampleMsg>& batch) {
+  if (stopped_) return 0;
+  const auto now = Clock::now();
+  std::vector<std::vector<Item>> per_shard(shards_.size());
+  for (SampleMsg& m : batch) {
+    if (!valid_id(m.vehicle_id)) continue;
+    m.received = now;
+    const std::size_t k = shard_of(m.vehicle_id);
+    per_shard[k].emplace_back(std::move(m));
+  }
+  std::size_t queued = 0;
+  for (std::size_t k = 0; k < shards_.size(); ++k) {
+    if (per_shard[k].empty()) continue;
+    const std::size_t n = shards_[k]->queue.push_all(per_shard[k], o_.enqueue_timeout);
+    queued += n;
+    dropped_queue_full_ += per_shard[k].size() - n;
+  }
+  batch.clear();
+  return queued;
 }
 
 bool SessionManager::submit(ControlMsg m) {

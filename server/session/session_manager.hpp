@@ -108,6 +108,10 @@ class SessionManager {
   /// Queue one sample / control message for its vehicle's shard. False if
   /// dropped (bad id, queue full past the timeout, or stopped).
   bool submit(SampleMsg m);
+  /// Queues a batch (one lock and one wake-up per shard instead of per sample;
+  /// `batch` is consumed). Returns how many were queued; the others are
+  /// counted as dropped, as by submit(SampleMsg).
+  std::size_t submit(std::vector<SampleMsg>& batch);
   bool submit(ControlMsg m);
   /// Queue an operator command; its CommandAck goes to the ack sink (worker thread).
   bool submit(CommandMsg m);
@@ -182,6 +186,7 @@ class SessionManager {
   };
 
   bool enqueue(const std::string& id, Item item);
+  bool valid_id(const std::string& id);  ///< counts and logs a bad one
   void run_shard(Shard& s);
   void handle(Shard& s, SampleMsg& m);
   void handle(Shard& s, ControlMsg& m);

@@ -21,6 +21,13 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cycl
   math(EXPR domain "${domain} + 1")
 endforeach()
 
+# Cyclone write batching on server and clients (domain 59).
+add_test(NAME loopback.cyclone_write_batch
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/batch_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          59 ${CMAKE_CURRENT_BINARY_DIR}/write-batch)
+set_tests_properties(loopback.cyclone_write_batch PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120
+  LABELS integration)
+
 add_test(NAME common_has_no_dds COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_common_no_dds.sh ${PROJECT_SOURCE_DIR})
 
 # The installed package: find_package(terraloc) + terraloc::client from outside.

@@ -360,6 +360,7 @@ int main(int argc, char** argv) {
   for (auto& v : fleet) {
     std::lock_guard l(v->mu);
     double first_after = NAN;
+    std::size_t v_post = 0, v_last_seq = 0;
     std::vector<double> e_before, e_after;
     const double t_kill = v->readings[std::min(kill_k, v->readings.size() - 1)].t_s;
     const double t_end = v->readings[std::min(end_k, v->readings.size()) - 1].t_s;
@@ -374,6 +375,8 @@ int main(int argc, char** argv) {
         if (f.t_s > t_kill - 5.0) e_before.push_back(e);
       } else {
         post++;
+        v_post++;
+        v_last_seq = std::max<std::size_t>(v_last_seq, f.seq);
         if (f.t_s > t_end - 5.0) e_after.push_back(e);
       }
     }
@@ -424,8 +427,8 @@ int main(int argc, char** argv) {
       if (v->readings[k].t_s > t_end - 5.0)
         e_nocrash.push_back(std::abs(along_road_error(map, v->drive, k, est.segment, est.s_m, &wrong)));
     }
-    std::printf("%s: samples lost %.2f s; RMS error last 5 s %.2f m (without the crash %.2f m)\n",
-                v->id.c_str(), gap_s.back(), rms(e_after), rms(e_nocrash));
+    std::printf("%s: samples lost %.2f s; %zu answers after the restart, last seq %zu of %zu sent; RMS error last 5 s %.2f m (without the crash %.2f m)\n",
+                v->id.c_str(), gap_s.back(), v_post, v_last_seq, end_k, rms(e_after), rms(e_nocrash));
     // Back within bounds: no worse than the bound, or than the same drive
     // without a crash plus 1 m where the tracker alone does worse.
     const double bound = std::max(error_bound_m, rms(e_nocrash) + 1.0);

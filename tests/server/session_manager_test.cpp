@@ -1,6 +1,7 @@
 // SessionManager without DDS: ordering, answers equal to an offline tracker,
 // counted rejections, implicit open, refused open, close and inactivity timeout.
 #include "session/session_manager.hpp"
+#include "session/bounded_queue.hpp"
 
 #include <gtest/gtest.h>
 
@@ -115,6 +116,77 @@ TEST(SessionManager, AnswersEverySampleInOrderAndMatchesOfflineTracker) {
       EXPECT_EQ(got[k].segment, e.segment);
       EXPECT_DOUBLE_EQ(got[k].s_m, e.s_m);
       EXPECT_DOUBLE_EQ(got[k].sigma_s_m, e.sigma_s_m);
+    }
+  }
+}
+
+TEST(BoundedQueue, PushAllWaitsForRoomKeepsOrderAndStopsWhenClosedOrTimedOut) {
+  BoundedQueue<int> q(4);
+  std::vector<int> got;
+  std::thread consumer([&] {
+    std::vector<int> part;
+    while (got.size() < 10 && q.pop_all(part, std::chrono::milliseconds(100)))
+      got.insert(got.end(), part.begin(), part.end());
+  });
+  std::vector<int> items(10);
+  for (int i = 0; i < 10; ++i) items[static_cast<std::size_t>(i)] = i;
+  EXPECT_EQ(q.push_all(items, std::chrono::seconds(5)), 10u);  // more than the capacity: waits for room
+  consumer.join();
+  EXPECT_EQ(got, items);
+  // Nobody consumes: the first 4 fit, the rest time out and stay with the caller.
+  BoundedQueue<int> full(4);
+  EXPECT_EQ(full.push_all(items, std::chrono::milliseconds(20)), 4u);
+  full.close();
+  std::vector<int> more{1, 2};
+  EXPECT_EQ(full.push_all(more, std::chrono::milliseconds(20)), 0u);
+}
+
+TEST(SessionManager, BatchSubmitAnswersLikeOneByOneAndDropsBadIds) {
+  Collector one, many;
+  const SensorCatalog& cat = SensorCatalog::builtin();
+  std::vector<std::string> ids = {"veh-a", "veh-b", "veh-c", "veh-d", "veh-e"};
+  std::vector<std::vector<SampleMsg>> samples;
+  std::vector<ControlMsg> opens;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    Drive dr;
+    samples.push_back(drive_samples(ids[i], 20 + i, 200, &dr));
+    opens.push_back(known_open(ids[i], dr));
+  }
+  {
+    SessionManager mgr(test_map(), cat, options(2), [&](const EstimateMsg& e) { one(e); });
+    for (const auto& o : opens) ASSERT_TRUE(mgr.submit(o));
+    for (std::size_t k = 0; k < 200; ++k)
+      for (std::size_t i = 0; i < ids.size(); ++i) ASSERT_TRUE(mgr.submit(samples[i][k]));
+    mgr.drain_and_stop();
+  }
+  std::size_t queued = 0;
+  {
+    SessionManager mgr(test_map(), cat, options(2), [&](const EstimateMsg& e) { many(e); });
+    for (const auto& o : opens) ASSERT_TRUE(mgr.submit(o));
+    // Batches of 10 rounds of every vehicle, each with one bad id in it.
+    for (std::size_t k0 = 0; k0 < 200; k0 += 10) {
+      std::vector<SampleMsg> batch;
+      for (std::size_t k = k0; k < k0 + 10; ++k)
+        for (std::size_t i = 0; i < ids.size(); ++i) batch.push_back(samples[i][k]);
+      SampleMsg bad = samples[0][k0];
+      bad.vehicle_id.clear();
+      batch.insert(batch.begin() + 3, bad);
+      queued += mgr.submit(batch);
+      EXPECT_TRUE(batch.empty());
+    }
+    mgr.drain_and_stop();
+    EXPECT_EQ(mgr.summary().dropped_bad_id, 20u);
+    EXPECT_EQ(mgr.summary().answers, 5u * 200u);
+  }
+  EXPECT_EQ(queued, 5u * 200u);
+  for (const auto& id : ids) {
+    const auto a = one.of(id, EstimateKind::kAnswer), b = many.of(id, EstimateKind::kAnswer);
+    ASSERT_EQ(a.size(), 200u);
+    ASSERT_EQ(b.size(), 200u);
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(b[k].seq, k);
+      EXPECT_EQ(a[k].segment, b[k].segment);
+      EXPECT_DOUBLE_EQ(a[k].s_m, b[k].s_m);
     }
   }
 }
