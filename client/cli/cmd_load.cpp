@@ -343,18 +343,23 @@ void run_idle(const LoadArgs& a) {
     const std::size_t first = clients.size();
     const std::size_t count = std::min(a.idle_step, a.idle_sessions - first);
     std::vector<std::unique_ptr<client::VehicleClient>> batch(count);
-    std::atomic<std::size_t> next{0}, failures{0};
+    std::atomic<std::size_t> next{0}, failures{0}, not_tried{0};
     std::vector<std::thread> pool;
     for (std::size_t t = 0; t < a.open_threads; ++t)
       pool.emplace_back([&] {
         std::string why;
         for (std::size_t i; (i = next.fetch_add(1)) < count;) {
+          if (Clock::now() >= stop_at) {  // the time limit fell inside this step
+            not_tried++;
+            continue;
+          }
           batch[i] = std::make_unique<client::VehicleClient>(*conn, fmt::format("idle-{:07d}", first + i));
-          if (Clock::now() >= stop_at || !batch[i]->open(spec, std::chrono::seconds(5), &why)) failures++;
+          if (!batch[i]->open(spec, std::chrono::seconds(5), &why)) failures++;
         }
       });
     for (auto& t : pool) t.join();
-    for (auto& c : batch) clients.push_back(std::move(c));
+    for (auto& c : batch)
+      if (c) clients.push_back(std::move(c));
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the server settle
     const auto p = read_proc(a.server_pid);
     if (!p) {
@@ -370,6 +375,10 @@ void run_idle(const LoadArgs& a) {
       fmt::print(stderr, "{:>7} sessions: server RSS {:.1f} MB ({:.1f} s)\n", clients.size(), p->rss_kb / 1024.0, el);
     if (failures.load() > 0) {
       stop_reason = fmt::format("{} opens failed", failures.load());
+      break;
+    }
+    if (not_tried.load() > 0) {
+      stop_reason = "time limit";
       break;
     }
   }
