@@ -229,7 +229,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       const json& d = j["dds"];
       check_keys(d, "dds",
                  {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch",
-                  "security", "lease_duration_s"});
+                  "receive_coalesce_us", "security", "lease_duration_s"});
       if (d.contains("vendor")) {
         std::string name;
         get(d, "vendor", name);
@@ -242,6 +242,11 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       get(d, "control_depth", c.transport.control_depth);
       get(d, "writer_max_instances", c.transport.writer_max_instances);
       get(d, "take_batch", c.transport.take_batch);
+      if (d.contains("receive_coalesce_us")) {
+        std::int64_t us = 0;
+        get(d, "receive_coalesce_us", us);
+        c.transport.receive_coalesce = std::chrono::microseconds(us);
+      }
       if (d.contains("security")) read_security(d["security"], base_dir, c.transport.security);
       get(d, "lease_duration_s", c.transport.lease_duration_s);
     }
@@ -333,6 +338,7 @@ std::string default_config_json() {
               {"control_depth", c.transport.control_depth},
               {"writer_max_instances", c.transport.writer_max_instances},
               {"take_batch", c.transport.take_batch},
+              {"receive_coalesce_us", c.transport.receive_coalesce.count()},
               {"security", {{"dir", ""}, {"identity", "server"}}},
               {"lease_duration_s", c.transport.lease_duration_s}}},
             {"sessions",

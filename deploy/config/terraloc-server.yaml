@@ -17,6 +17,7 @@ dds:
   domain: 0
   history_depth: 1000
   take_batch: 512
+  receive_coalesce_us: 0  # > 0 trades latency for larger takes at high rates
   control_depth: 16
   # One instance per vehicle on each writer; sized above the vehicles one
   # server sustains (docs/PERFORMANCE.md: ~600 at 100 Hz on 2 cores).

@@ -385,6 +385,7 @@ class CycloneTransport final : public Transport {
       const dds_return_t n = dds_waitset_wait(ws_, triggered.data(), triggered.size(), DDS_MSECS(500));
       if (!running_) break;
       if (n < 0) continue;
+      if (n > 0 && o_.receive_coalesce.count() > 0) std::this_thread::sleep_for(o_.receive_coalesce);
       std::vector<dds_entity_t> ra, rs;
       {
         std::lock_guard l(readers_mu_);

@@ -393,6 +393,7 @@ class FastDdsTransport final : public Transport {
         pending_ = false;
       }
       if (!running_) break;
+      if (o_.receive_coalesce.count() > 0) std::this_thread::sleep_for(o_.receive_coalesce);
       std::vector<fdds::DataReader*> ra, rs;
       {
         std::lock_guard l(readers_mu_);

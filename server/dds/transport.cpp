@@ -27,6 +27,8 @@ bool TransportOptions::IsValid(std::string* why) const {
   if (history_depth < 1 || control_depth < 1) return fail("history depths must be >= 1");
   if (writer_max_instances < 1) return fail("writer_max_instances must be >= 1");
   if (take_batch < 1 || take_batch > 65536) return fail("take_batch must be in [1, 65536]");
+  if (receive_coalesce.count() < 0 || receive_coalesce > std::chrono::milliseconds(50))
+    return fail("receive_coalesce_us must be in [0, 50000]");
   if (!security.IsValid(why)) return false;
   if (!(lease_duration_s == 0.0 || (lease_duration_s >= 1.0 && lease_duration_s <= 3600.0)))
     return fail("lease_duration_s must be 0 (vendor default) or in [1, 3600]");

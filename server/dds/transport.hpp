@@ -53,6 +53,10 @@ struct TransportOptions {
   std::int32_t control_depth = 16;               ///< keep-last depth per vehicle, session topic
   std::int32_t writer_max_instances = 500;       ///< finite on writers (Fast DDS fails writes at -1)
   std::size_t take_batch = 512;                  ///< samples per take
+  /// After a wake-up for new data, wait this long before taking, so that one
+  /// take (and one hand-off to the workers) carries more samples at high
+  /// rates. Adds up to this much latency. 0: take at once.
+  std::chrono::microseconds receive_coalesce{0};
   std::chrono::milliseconds max_blocking{1000};  ///< reliable write blocking limit
   SecurityFiles security;                        ///< DDS Security documents; all empty: unsecured
   /// Server role in a hot-standby group: also reads and writes heartbeats and

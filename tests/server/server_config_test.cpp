@@ -87,6 +87,25 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
   EXPECT_FALSE(load_server_config("/nonexistent/terraloc.json", ServerConfig{}).ok());
 }
 
+TEST(ServerConfig, ReceiveCoalesceIsReadAndBounded) {
+  const auto ok = write_temp(R"({"dds": {"receive_coalesce_us": 500}})");
+  auto c = load_server_config(ok, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->transport.receive_coalesce.count(), 500);
+  std::string why;
+  EXPECT_TRUE(c->IsValid(&why)) << why;
+  const auto big = write_temp(R"({"dds": {"receive_coalesce_us": 60000}})");
+  auto d = load_server_config(big, ServerConfig{});
+  ASSERT_TRUE(d.ok()) << d.error();
+  EXPECT_FALSE(d->IsValid(&why));
+  EXPECT_NE(why.find("receive_coalesce_us"), std::string::npos) << why;
+  const auto wrong = write_temp(R"({"dds": {"receive_coalesce_us": "fast"}})");
+  auto e = load_server_config(wrong, ServerConfig{});
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.error().find("receive_coalesce_us"), std::string::npos) << e.error();
+  for (const auto& p : {ok, big, wrong}) std::remove(p.c_str());
+}
+
 TEST(ServerConfig, InputPolicyKeysAreReadAndChecked) {
   const auto ok =
       write_temp(R"({"input": {"max_abs_pitch_deg": 20, "max_gap_s": 60, "rate_limit_factor": 0}})");
