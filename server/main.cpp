@@ -12,6 +12,7 @@
 #include <ctime>
 #include <filesystem>
 #include <map>
+#include <unordered_map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -465,17 +466,38 @@ int run(const Args& a, const sigset_t& signals) {
 
   // Session status topic: every second, write the sessions whose status or
   // segment changed (and open = false for closed ones); all of them every 5 s.
-  std::map<std::string, SessionStatusMsg> last_status;
+  // Per session only what the change test compares is kept (a whole
+  // SessionStatusMsg per session, twice while comparing, cost ~0.6 kB each).
+  struct StatusSeen {
+    std::uint8_t status = 0;
+    std::uint32_t segment = 0;
+    double estimate_rate_hz = 0.0;
+    std::uint64_t rejected = 0, gaps_reinitialized = 0;
+    std::uint64_t round = 0;  ///< last publish_status round that saw the session
+    bool operator==(const StatusSeen& o) const {
+      return status == o.status && segment == o.segment && estimate_rate_hz == o.estimate_rate_hz &&
+             rejected == o.rejected && gaps_reinitialized == o.gaps_reinitialized;
+    }
+  };
+  std::unordered_map<std::string, StatusSeen> last_status;
+  std::uint64_t status_round = 0;
   auto publish_status = [&](bool all) {
     if (!is_active()) {  // muted: the active server publishes; all of ours after a takeover
       last_status.clear();
       return;
     }
-    std::map<std::string, SessionStatusMsg> now;
+    ++status_round;
+    const std::string server_id = cfg.server_id.substr(0, kMaxServerIdLength);
+    SessionStatusMsg m;
     for (const SessionInfo& i : manager.sessions()) {
-      SessionStatusMsg m;
+      const StatusSeen seen{i.status, i.segment, i.estimate_rate_hz, i.counters.rejected_total(),
+                            i.counters.gaps_reinitialized, status_round};
+      auto [it, added] = last_status.try_emplace(i.vehicle_id, seen);
+      const bool changed = added || !(it->second == seen);
+      it->second = seen;
+      if (!all && !changed) continue;
       m.vehicle_id = i.vehicle_id;
-      m.server_id = cfg.server_id.substr(0, kMaxServerIdLength);
+      m.server_id = server_id;
       m.sensor_profile = i.sensor_profile;
       m.status = i.status;
       m.segment = i.segment;
@@ -487,7 +509,7 @@ int run(const Args& a, const sigset_t& signals) {
       m.samples = i.counters.samples;
       m.accepted = i.counters.accepted;
       m.gated = i.counters.gated;
-      m.rejected = i.counters.rejected_total();
+      m.rejected = seen.rejected;
       m.last_sample_t_s = i.last_sample_t_s;
       m.estimate_latency_s = i.last_latency_s;
       m.estimate_rate_hz = i.estimate_rate_hz;
@@ -495,21 +517,23 @@ int run(const Args& a, const sigset_t& signals) {
       m.rejected_by_reason.assign(i.counters.rejected.begin(), i.counters.rejected.end());
       m.gaps_bridged = i.counters.gaps_bridged;
       m.gaps_reinitialized = i.counters.gaps_reinitialized;
-      auto old = last_status.find(m.vehicle_id);
-      const bool changed = old == last_status.end() || old->second.status != m.status ||
-                           old->second.segment != m.segment ||
-                           old->second.estimate_rate_hz != m.estimate_rate_hz ||
-                           old->second.rejected != m.rejected ||
-                           old->second.gaps_reinitialized != m.gaps_reinitialized;
-      if ((all || changed) && !transport->publish(m)) metrics.count_write_failure();
-      now[m.vehicle_id] = m;
+      if (!transport->publish(m)) metrics.count_write_failure();
     }
-    for (auto& [id, m] : last_status)
-      if (!now.count(id)) {
-        m.open = false;
-        if (!transport->publish(m)) metrics.count_write_failure();
+    // Sessions gone since the last round: open = false (the counters are not repeated).
+    for (auto it = last_status.begin(); it != last_status.end();) {
+      if (it->second.round == status_round) {
+        ++it;
+        continue;
       }
-    last_status = std::move(now);
+      SessionStatusMsg closed;
+      closed.vehicle_id = it->first;
+      closed.server_id = server_id;
+      closed.open = false;
+      closed.status = it->second.status;
+      closed.segment = it->second.segment;
+      if (!transport->publish(closed)) metrics.count_write_failure();
+      it = last_status.erase(it);
+    }
   };
   // Sharded: heartbeat and takeover checks every 250 ms, every session's
   // status every second (a takeover resumes from it).

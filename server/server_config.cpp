@@ -228,8 +228,8 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
     if (j.contains("dds")) {
       const json& d = j["dds"];
       check_keys(d, "dds",
-                 {"vendor", "domain", "history_depth", "control_depth", "writer_max_instances", "take_batch",
-                  "security", "lease_duration_s"});
+                 {"vendor", "domain", "history_depth", "estimate_depth", "control_depth", "writer_max_instances",
+                  "take_batch", "security", "lease_duration_s"});
       if (d.contains("vendor")) {
         std::string name;
         get(d, "vendor", name);
@@ -239,6 +239,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       }
       get(d, "domain", c.transport.domain);
       get(d, "history_depth", c.transport.history_depth);
+      get(d, "estimate_depth", c.transport.estimate_depth);
       get(d, "control_depth", c.transport.control_depth);
       get(d, "writer_max_instances", c.transport.writer_max_instances);
       get(d, "take_batch", c.transport.take_batch);
@@ -330,6 +331,7 @@ std::string default_config_json() {
              {{"vendor", std::string(to_string(c.transport.vendor))},
               {"domain", c.transport.domain},
               {"history_depth", c.transport.history_depth},
+              {"estimate_depth", c.transport.estimate_depth},
               {"control_depth", c.transport.control_depth},
               {"writer_max_instances", c.transport.writer_max_instances},
               {"take_batch", c.transport.take_batch},

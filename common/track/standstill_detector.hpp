@@ -19,7 +19,8 @@ namespace terraloc {
 ///  leave: the mean of the last `exit_window` samples departs from the mean
 ///         of the stop's earlier samples by k·√(σ²/n_exit + σ²/n_ref).
 /// σ² is the per-sample white variance; `floor_deg` guards the test against a
-/// perfect sensor. Keeps a fixed ring buffer: no allocation after construction.
+/// perfect sensor. Keeps a fixed ring buffer: no allocation after construction
+/// with a window (a default-constructed detector allocates it on its first push).
 class StandstillDetector {
  public:
   StandstillDetector() = default;
@@ -35,6 +36,7 @@ class StandstillDetector {
   /// Feeds one pitch sample; `speed_low` says the tracker's speed estimate
   /// allows a stop. Returns true while the vehicle is judged stopped.
   bool push(double pitch_deg, bool speed_low) {
+    if (ring_.empty()) ring_.assign(2 * window_, 0.0);  // a default detector allocates on first use
     ring_[head_] = pitch_deg;
     head_ = (head_ + 1) % ring_.size();
     count_ = std::min(count_ + 1, ring_.size());
@@ -92,8 +94,8 @@ class StandstillDetector {
     double ref_sum = 0.0, ref_n = 0.0;
   };
   State state() const {
-    return {window_, exit_window_, var_, k_, floor2_, ring_, head_, count_, samples_stopped_,
-            stopped_, just_left_, ref_sum_, ref_n_};
+    return {window_, exit_window_, var_, k_, floor2_, ring_.empty() ? std::vector<double>(2 * window_, 0.0) : ring_,
+            head_, count_, samples_stopped_, stopped_, just_left_, ref_sum_, ref_n_};
   }
   /// The detector holding `s`; false (with `why`) when `s` is inconsistent.
   static bool from_state(const State& s, StandstillDetector* out, std::string* why) {
@@ -145,7 +147,7 @@ class StandstillDetector {
 
   std::size_t window_ = 50, exit_window_ = 20;
   double var_ = 1e-4, k_ = 4.0, floor2_ = 0.0;
-  std::vector<double> ring_ = std::vector<double>(100, 0.0);
+  std::vector<double> ring_;  ///< 2 x window_ once used (empty: all zeros, not yet allocated)
   std::size_t head_ = 0, count_ = 0, samples_stopped_ = 0;
   bool stopped_ = false, just_left_ = false;
   double ref_sum_ = 0.0, ref_n_ = 0.0;

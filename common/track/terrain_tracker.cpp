@@ -60,7 +60,7 @@ TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opt
   // Hypotheses grow on the first junction (and stay at their peak): an idle
   // session holds one. Reserving for every branch up front cost ~31 kB per
   // session (bench BM_IdleSessionHeap).
-  hyps_.reserve(2);
+  hyps_.reserve(1);
   // Map detail variance per box width (the extra measurement noise of
   // comparing raw attitude with the coarse map) and the pitch change per
   // metre: properties of the map, computed once when it was built.

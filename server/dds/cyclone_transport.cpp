@@ -3,9 +3,11 @@
 #include "dds/cyclone_transport.hpp"
 
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <mutex>
 #include <string>
@@ -32,6 +34,24 @@ void common_qos(dds_qos_t* q, const TransportOptions& o, int32_t depth) {
   dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
   dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
   dds_qset_data_representation(q, 1, &xcdr1);  // Fast DDS 2.9 reads XCDR1 only
+}
+
+/// Writes `sample` as a right-sized serialized copy. Cyclone serializes a
+/// sample of more than ~128 bytes into a buffer it grows in 4 KiB steps and
+/// keeps that buffer as the sample, so a transient-local writer holds 4 KiB
+/// per instance for a ~300-byte SessionStatus. `type` must be the writer's
+/// sertype (else dds_writecdr converts back through a full-size buffer).
+dds_return_t write_compact(dds_entity_t writer, const ddsi_sertype* type, const void* sample) {
+  ddsi_serdata* full = ddsi_serdata_from_sample(type, SDK_DATA, sample);
+  if (full == nullptr) return DDS_RETCODE_BAD_PARAMETER;
+  const uint32_t size = ddsi_serdata_size(full);
+  ddsrt_iovec_t iov;
+  ddsi_serdata* ref = ddsi_serdata_to_ser_ref(full, 0, size, &iov);
+  ddsi_serdata* compact = ddsi_serdata_from_ser_iov(type, SDK_DATA, 1, &iov, size);
+  ddsi_serdata_to_ser_unref(ref, &iov);
+  ddsi_serdata_unref(full);
+  if (compact == nullptr) return DDS_RETCODE_ERROR;
+  return dds_writecdr(writer, compact);  // consumes the reference
 }
 
 class CycloneTransport final : public Transport {
@@ -72,7 +92,12 @@ class CycloneTransport final : public Transport {
       t_ses_ = dds_create_topic(pp_, &terraloc_SessionControl_desc, kSessionTopic, nullptr, nullptr);
     }
     if (operator_topics) {
-      t_stat_ = dds_create_topic(pp_, &terraloc_SessionStatus_desc, kStatusTopic, nullptr, nullptr);
+      // XCDR1 on the topic itself: every XCDR1 writer then shares the topic's
+      // sertype, which write_compact relies on (probe_status_type).
+      Qos tq;
+      dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+      dds_qset_data_representation(tq.q, 1, &xcdr1);
+      t_stat_ = dds_create_topic(pp_, &terraloc_SessionStatus_desc, kStatusTopic, tq.q, nullptr);
       t_cmd_ = dds_create_topic(pp_, &terraloc_SessionCommand_desc, kCommandTopic, nullptr, nullptr);
       t_ack_ = dds_create_topic(pp_, &terraloc_CommandAck_desc, kAckTopic, nullptr, nullptr);
     }
@@ -108,12 +133,13 @@ class CycloneTransport final : public Transport {
         if (w_ho_ < 0 || r_ho_ < 0 || w_shb_ < 0 || r_shb_ < 0 || r_stat_ < 0)
           return fail(why, "create hand-over/heartbeat reader/writer", -1);
       }
-      w_est_ = make_writer(pp_, t_est_, o_.history_depth);
+      w_est_ = make_writer(pp_, t_est_, o_.estimate_depth);
       r_cmd_ = make_durable_reader(t_cmd_, o_.control_depth);
       w_ack_ = make_durable_writer(t_ack_, o_.control_depth);
       w_stat_ = make_durable_writer(t_stat_, 1);
       for (dds_entity_t e : {w_est_, r_cmd_, w_ack_, w_stat_})
         if (e < 0) return fail(why, "create reader/writer", e);
+      if (!o_.security.enabled()) stat_type_ = probe_status_type();
       if (o_.hot_standby) {
         // Other servers' heartbeats and estimates only (not this participant's).
         t_hb_ = dds_create_topic(pp_, &terraloc_ServerHeartbeat_desc, kHeartbeatTopic, nullptr, nullptr);
@@ -222,6 +248,7 @@ class CycloneTransport final : public Transport {
     if (w_stat_ <= 0 || !fits_bounds(m)) return false;
     terraloc_SessionStatus s;
     cyclone::to_idl(m, s);
+    if (stat_type_ != nullptr) return write_compact(w_stat_, stat_type_, &s) == DDS_RETCODE_OK;
     return dds_write(w_stat_, &s) == DDS_RETCODE_OK;
   }
   bool publish(const CommandMsg& m) override {
@@ -284,6 +311,7 @@ class CycloneTransport final : public Transport {
     w_hb_ = r_hb_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
     w_ho_ = r_ho_ = w_shb_ = r_shb_ = 0;
+    stat_type_ = nullptr;
     w_att_.clear();
     w_ses_.clear();
     std::lock_guard l(readers_mu_);
@@ -349,6 +377,44 @@ class CycloneTransport final : public Transport {
     return dds_create_reader(pp_, topic, q.q, nullptr);
   }
 
+  /// The sertype the status writer serializes with (the C API has no getter
+  /// in 0.10): one sample written by a writer of the same QoS to a reader, both
+  /// in a partition of their own, carries it; both are deleted again. Null if
+  /// that fails (publish then uses dds_write). Not done with DDS Security (the
+  /// permissions grant no probe partition).
+  const ddsi_sertype* probe_status_type() {
+    Qos pq;
+    const char* partition = "terraloc.internal.probe";
+    dds_qset_partition1(pq.q, partition);
+    const dds_entity_t pub = dds_create_publisher(pp_, pq.q, nullptr);
+    const dds_entity_t sub = dds_create_subscriber(pp_, pq.q, nullptr);
+    const ddsi_sertype* type = nullptr;
+    if (pub > 0 && sub > 0) {
+      Qos wq;
+      common_qos(wq.q, o_, 1);
+      dds_qset_durability(wq.q, DDS_DURABILITY_TRANSIENT_LOCAL);
+      dds_qset_durability_service(wq.q, 0, DDS_HISTORY_KEEP_LAST, 1, 1, 1, 1);
+      const dds_entity_t w = dds_create_writer(pub, t_stat_, wq.q, nullptr);
+      const dds_entity_t r = dds_create_reader(sub, t_stat_, wq.q, nullptr);
+      terraloc_SessionStatus probe{};  // bounded strings are char arrays: empty
+      if (w > 0 && r > 0 && dds_write(w, &probe) == DDS_RETCODE_OK) {
+        for (int i = 0; i < 50 && type == nullptr; ++i) {  // local delivery is immediate; bounded anyway
+          ddsi_serdata* sd = nullptr;
+          dds_sample_info_t info;
+          if (dds_takecdr(r, &sd, 1, &info, DDS_ANY_STATE) == 1 && sd != nullptr) {
+            type = sd->type;
+            ddsi_serdata_unref(sd);
+          } else {
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+          }
+        }
+      }
+    }
+    if (pub > 0) dds_delete(pub);
+    if (sub > 0) dds_delete(sub);
+    return type;
+  }
+
   /// Takes everything available from `reader` in loaned batches.
   template <typename Idl, typename Msg, typename Handler>
   void drain(dds_entity_t reader, Handler& handler) {
@@ -404,6 +470,7 @@ class CycloneTransport final : public Transport {
   dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0, t_hb_ = 0, w_hb_ = 0, r_hb_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
   dds_entity_t ws_ = 0, guard_ = 0, domain_ = 0;
+  const ddsi_sertype* stat_type_ = nullptr;  ///< status writer's sertype (probe_status_type), owned by t_stat_
   std::atomic<bool> running_{false};
   std::thread thread_;
 };

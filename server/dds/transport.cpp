@@ -1,6 +1,8 @@
 // Vendor selection, option validation and the matched-wait helper.
 #include "dds/transport.hpp"
 
+#include <algorithm>
+#include <climits>
 #include <thread>
 
 #include "dds/cyclone_transport.hpp"
@@ -24,7 +26,10 @@ bool TransportOptions::IsValid(std::string* why) const {
     return false;
   };
   if (domain > 232) return fail("DDS domain id must be in [0, 232]");
-  if (history_depth < 1 || control_depth < 1) return fail("history depths must be >= 1");
+  if (history_depth < 1 || control_depth < 1 || estimate_depth < 1)
+    return fail("history_depth, estimate_depth and control_depth must be >= 1");
+  if (static_cast<std::int64_t>(writer_max_instances) * std::max(history_depth, estimate_depth) > INT32_MAX)
+    return fail("writer_max_instances x history depth must fit a 32-bit sample count");
   if (writer_max_instances < 1) return fail("writer_max_instances must be >= 1");
   if (take_batch < 1 || take_batch > 65536) return fail("take_batch must be in [1, 65536]");
   if (!security.IsValid(why)) return false;

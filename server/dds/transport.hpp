@@ -46,10 +46,14 @@ struct TransportOptions {
   DdsVendor vendor = DdsVendor::kCyclone;
   TransportRole role = TransportRole::kServer;
   std::uint32_t domain = 0;
-  /// Keep-last depth per vehicle for samples and estimates: 10 s at 100 Hz.
-  /// 100 (1 s) lost samples/estimates between a Fast DDS server and Cyclone
-  /// clients with 50 vehicles at 100 Hz on loopback; 1000 lost none.
+  /// Keep-last depth per vehicle for attitude samples (writers and readers)
+  /// and for estimate readers: 10 s at 100 Hz.
   std::int32_t history_depth = 1000;
+  /// Keep-last depth per vehicle of the server's estimate writer: the answers
+  /// it keeps for retransmission. Cyclone gives every instance of a keep-last
+  /// writer an index of `depth` slots (8 B each) for as long as the vehicle
+  /// exists, so this is memory per idle session (docs/PERFORMANCE.md).
+  std::int32_t estimate_depth = 100;
   std::int32_t control_depth = 16;               ///< keep-last depth per vehicle, session topic
   std::int32_t writer_max_instances = 500;       ///< finite on writers (Fast DDS fails writes at -1)
   std::size_t take_batch = 512;                  ///< samples per take

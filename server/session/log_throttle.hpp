@@ -13,12 +13,15 @@ class LogThrottle {
   using Clock = std::chrono::steady_clock;
 
   /// `keys` distinct keys (0..keys-1); `interval_s` <= 0 lets every line through.
-  LogThrottle(std::size_t keys, double interval_s) : slots_(keys), interval_(interval_s) {}
+  /// The slots are allocated on the first line (one throttle per session: an
+  /// idle session should not pay for them).
+  LogThrottle(std::size_t keys, double interval_s) : keys_(keys), interval_(interval_s) {}
 
   /// True if a line for `key` may be written at `now`; then `*suppressed` is the
   /// number of lines held back for this key since the previous one written.
   bool allow(std::size_t key, Clock::time_point now, std::size_t* suppressed) {
-    if (key >= slots_.size()) return false;
+    if (key >= keys_) return false;
+    if (slots_.empty()) slots_.resize(keys_);
     Slot& s = slots_[key];
     if (s.written && std::chrono::duration<double>(now - s.last).count() < interval_) {
       s.held++;
@@ -35,7 +38,8 @@ class LogThrottle {
     Clock::time_point last{};
     std::size_t held = 0;
   };
-  std::vector<Slot> slots_;
+  std::size_t keys_;
+  std::vector<Slot> slots_;  ///< empty until the first allow()
   double interval_;
 };
 

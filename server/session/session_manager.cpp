@@ -180,12 +180,13 @@ std::optional<SessionInfo> SessionManager::session(const std::string& vehicle_id
 }
 
 void SessionManager::refresh_snapshot(Shard& s) {
-  std::vector<SessionInfo> snap;
-  snap.reserve(s.sessions.size());
+  // Rebuilt in place (under the lock) rather than swapped with a new vector:
+  // one SessionInfo per session instead of two (memory per idle session).
   const auto now = Clock::now();
-  for (const auto& [id, sess] : s.sessions) snap.push_back(sess->info(now));
   std::lock_guard lock(s.snap_mu);
-  s.snap.swap(snap);
+  s.snap.clear();
+  s.snap.reserve(s.sessions.size());
+  for (const auto& [id, sess] : s.sessions) s.snap.push_back(sess->info(now));
 }
 
 void SessionManager::handle(Shard& s, CommandMsg& m) {

@@ -330,13 +330,14 @@ bool VehicleSession::should_publish(double t_s) {
 
 void VehicleSession::trace(const SampleMsg& m, const EstimateMsg& out) {
   if (!std::isfinite(m.t_s) || !std::isfinite(m.pitch_deg)) return;
-  if (!trace_.empty() && m.t_s - trace_.back().t_s < 0.1 && m.t_s >= trace_.back().t_s) return;
+  if (trace_ && !trace_->empty() && m.t_s - trace_->back().t_s < 0.1 && m.t_s >= trace_->back().t_s) return;
   PitchTracePoint p;
   p.t_s = m.t_s;
   p.measured_deg = m.pitch_deg;
   p.map_deg = out.segment < map_->segment_count() ? map_->pitch(out.segment, out.s_m).value_deg : NAN;
-  trace_.push_back(p);
-  while (trace_.size() > kTraceLength) trace_.pop_front();
+  if (!trace_) trace_.emplace();  // not before the first sample: an idle session holds no trace
+  trace_->push_back(p);
+  while (trace_->size() > kTraceLength) trace_->pop_front();
 }
 
 SessionInfo VehicleSession::info(Clock::time_point now) const {
@@ -360,7 +361,7 @@ SessionInfo VehicleSession::info(Clock::time_point now) const {
   i.last_latency_s = last_latency_s_;
   i.idle_s = std::chrono::duration<double>(now - last_activity_).count();
   i.estimate_rate_hz = estimate_rate_hz_;
-  i.trace.assign(trace_.begin(), trace_.end());
+  if (trace_) i.trace.assign(trace_->begin(), trace_->end());
   return i;
 }
 

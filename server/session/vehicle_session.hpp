@@ -202,7 +202,7 @@ class VehicleSession {
   double last_latency_s_ = 0.0;
   double estimate_rate_hz_ = 0.0;
   double last_published_t_s_;
-  std::deque<PitchTracePoint> trace_;
+  std::optional<std::deque<PitchTracePoint>> trace_;  ///< created on the first sample (a deque allocates ~0.5 kB)
 };
 
 }  // namespace terraloc::service
