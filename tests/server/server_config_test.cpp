@@ -67,6 +67,25 @@ TEST(ServerConfig, FileOverridesDefaults) {
   std::remove(path.c_str());
 }
 
+TEST(ServerConfig, EstimateDepthIsReadAndChecked) {
+  auto c = parse_server_config(R"({"dds": {"estimate_depth": 32, "history_depth": 500}})", ConfigFormat::kJson,
+                               ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->transport.estimate_depth, 32);
+  EXPECT_EQ(c->transport.history_depth, 500);
+  std::string why;
+  EXPECT_TRUE(c->IsValid(&why)) << why;
+  c->transport.estimate_depth = 0;
+  EXPECT_FALSE(c->IsValid(&why));
+  EXPECT_NE(why.find("estimate_depth"), std::string::npos) << why;
+  // writer_max_instances x depth is the writer's sample limit (a 32-bit count).
+  c->transport.estimate_depth = 100;
+  c->transport.writer_max_instances = 5000000;  // x 500 > 2^31
+  EXPECT_FALSE(c->IsValid(&why));
+  EXPECT_NE(why.find("writer_max_instances"), std::string::npos) << why;
+  EXPECT_FALSE(parse_server_config(R"({"dds": {"estimate_depth": 1.5}})", ConfigFormat::kJson, ServerConfig{}).ok());
+}
+
 TEST(ServerConfig, UnknownKeyIsNamed) {
   const auto path = write_temp(R"({"sessions": {"wrokers": 3}})");
   auto c = load_server_config(path, ServerConfig{});
