@@ -133,7 +133,7 @@ class CycloneTransport final : public Transport {
         if (w_ho_ < 0 || r_ho_ < 0 || w_shb_ < 0 || r_shb_ < 0 || r_stat_ < 0)
           return fail(why, "create hand-over/heartbeat reader/writer", -1);
       }
-      w_est_ = make_writer(pp_, t_est_, o_.estimate_depth);
+      w_est_ = make_writer(pp_, t_est_, o_.estimate_writer_depth());
       r_cmd_ = make_durable_reader(t_cmd_, o_.control_depth);
       w_ack_ = make_durable_writer(t_ack_, o_.control_depth);
       w_stat_ = make_durable_writer(t_stat_, 1);

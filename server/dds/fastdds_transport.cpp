@@ -137,7 +137,7 @@ class FastDdsTransport final : public Transport {
         if (!w_ho_ || !r_ho_ || !w_shb_ || !r_shb_ || !r_stat_)
           return fail(why, "create hand-over/heartbeat reader/writer");
       }
-      w_est_ = make_writer(pub_, t_est_, o_.estimate_depth);
+      w_est_ = make_writer(pub_, t_est_, o_.estimate_writer_depth());
       // Operator topics transient-local: see cyclone_transport.cpp.
       r_cmd_ = make_reader(sub_, t_cmd_, o_.control_depth, true);
       w_ack_ = make_writer(pub_, t_ack_, o_.control_depth, true);

@@ -26,9 +26,9 @@ bool TransportOptions::IsValid(std::string* why) const {
     return false;
   };
   if (domain > 232) return fail("DDS domain id must be in [0, 232]");
-  if (history_depth < 1 || control_depth < 1 || estimate_depth < 1)
-    return fail("history_depth, estimate_depth and control_depth must be >= 1");
-  if (static_cast<std::int64_t>(writer_max_instances) * std::max(history_depth, estimate_depth) > INT32_MAX)
+  if (history_depth < 1 || control_depth < 1) return fail("history_depth and control_depth must be >= 1");
+  if (estimate_depth < 0) return fail("estimate_depth must be >= 1, or 0 for the vendor default");
+  if (static_cast<std::int64_t>(writer_max_instances) * std::max(history_depth, estimate_writer_depth()) > INT32_MAX)
     return fail("writer_max_instances x history depth must fit a 32-bit sample count");
   if (writer_max_instances < 1) return fail("writer_max_instances must be >= 1");
   if (take_batch < 1 || take_batch > 65536) return fail("take_batch must be in [1, 65536]");

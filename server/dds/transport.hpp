@@ -50,10 +50,8 @@ struct TransportOptions {
   /// and for estimate readers: 10 s at 100 Hz.
   std::int32_t history_depth = 1000;
   /// Keep-last depth per vehicle of the server's estimate writer: the answers
-  /// it keeps for retransmission. Cyclone gives every instance of a keep-last
-  /// writer an index of `depth` slots (8 B each) for as long as the vehicle
-  /// exists, so this is memory per idle session (docs/PERFORMANCE.md).
-  std::int32_t estimate_depth = 100;
+  /// it keeps for retransmission. 0: the vendor default (estimate_writer_depth).
+  std::int32_t estimate_depth = 0;
   std::int32_t control_depth = 16;               ///< keep-last depth per vehicle, session topic
   std::int32_t writer_max_instances = 500;       ///< finite on writers (Fast DDS fails writes at -1)
   std::size_t take_batch = 512;                  ///< samples per take
@@ -74,6 +72,17 @@ struct TransportOptions {
   std::uint32_t regions = 0;
   /// Server, sharded: the regions its attitude/session readers listen to at start.
   std::vector<std::uint32_t> subscribe_regions;
+
+  /// The estimate writer's depth: estimate_depth, or for 0 Cyclone 100 (1 s at
+  /// 100 Hz; Cyclone gives every instance of a keep-last writer an index of
+  /// `depth` 8-byte slots for as long as the vehicle exists: 8 kB per idle
+  /// session at 1000) and Fast DDS 1000 (no per-slot cost; a Fast DDS server
+  /// lagging seconds behind 200 vehicles lost answers with 100). Measured:
+  /// docs/PERFORMANCE.md, "Memory per idle session".
+  std::int32_t estimate_writer_depth() const {
+    if (estimate_depth > 0) return estimate_depth;
+    return vendor == DdsVendor::kCyclone ? 100 : 1000;
+  }
 
   bool IsValid(std::string* why) const;
 };
