@@ -261,6 +261,8 @@ void SessionManager::run_shard(Shard& s) {
   std::vector<Item> batch;
   auto next_expiry = Clock::now();
   auto next_snapshot = Clock::now();
+  auto last_refresh = Clock::now();
+  Clock::duration refresh_cost{};
   const auto checkpoint_period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(o_.checkpoint_interval_s));
   auto next_checkpoint = Clock::now() + checkpoint_period;
@@ -277,9 +279,15 @@ void SessionManager::run_shard(Shard& s) {
       expire_idle(s, now);
       next_expiry = now + std::chrono::milliseconds(100);
     }
-    if (control || now >= next_snapshot) {
+    // The snapshot shows a control (open, close, command) at once while
+    // rebuilding it is cheap; it costs O(sessions), and rebuilt after every
+    // control batch it made opening N sessions O(N^2) (100,000 opens took
+    // minutes), so after a control it waits at least 4x the last rebuild's time.
+    if (now >= next_snapshot || (control && now - last_refresh >= 4 * refresh_cost)) {
       refresh_snapshot(s);
-      next_snapshot = now + std::chrono::milliseconds(250);
+      last_refresh = Clock::now();
+      refresh_cost = last_refresh - now;
+      next_snapshot = last_refresh + std::chrono::milliseconds(250);
     }
     if (now >= next_checkpoint && checkpointing_.load(std::memory_order_acquire)) {
       checkpoint(s);
