@@ -346,7 +346,12 @@ class FastDdsTransport final : public Transport {
                                 bool transient_local = false) {
     fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
     common_qos(q, o_, depth);
-    if (transient_local) q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    if (transient_local) {
+      q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+      // The kept sample of every instance in a payload of its own size, not
+      // the type's maximum (preallocated: 422 B per SessionStatus).
+      q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+    }
     // Finite and consistent on writers (-1 made every write fail).
     q.resource_limits().max_samples = o_.writer_max_instances * depth;
     q.resource_limits().max_instances = o_.writer_max_instances;
