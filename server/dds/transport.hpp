@@ -76,9 +76,8 @@ struct TransportOptions {
   /// The estimate writer's depth: estimate_depth, or for 0 Cyclone 100 (1 s at
   /// 100 Hz; Cyclone gives every instance of a keep-last writer an index of
   /// `depth` 8-byte slots for as long as the vehicle exists: 8 kB per idle
-  /// session at 1000) and Fast DDS 1000 (no per-slot cost; a Fast DDS server
-  /// lagging seconds behind 200 vehicles lost answers with 100). Measured:
-  /// docs/PERFORMANCE.md, "Memory per idle session".
+  /// session at 1000) and Fast DDS 1000 (its memory does not depend on it).
+  /// Measured: docs/PERFORMANCE.md, "Memory per idle session".
   std::int32_t estimate_writer_depth() const {
     if (estimate_depth > 0) return estimate_depth;
     return vendor == DdsVendor::kCyclone ? 100 : 1000;
