@@ -11,3 +11,6 @@ target_link_libraries(terraloc_bench_server_path PRIVATE terraloc_session benchm
 # Checkpoint and recovery cost of the state database (plain program, table on stdout).
 add_executable(terraloc_bench_state state_bench.cpp)
 target_link_libraries(terraloc_bench_state PRIVATE terraloc_state CLI11::CLI11)
+# Bare DDS receive+write through the server's transport, no tracker (CPU reference for terraloc-server).
+add_executable(terraloc_bench_dds_echo dds_echo.cpp)
+target_link_libraries(terraloc_bench_dds_echo PRIVATE terraloc_dds CLI11::CLI11)
