@@ -16,6 +16,9 @@ dds:
   vendor: cyclone          # cyclone | fastdds (clients may use either)
   domain: 0
   history_depth: 1000
+  # Answers kept per vehicle for retransmission; 0 = vendor default (Cyclone
+  # 100: 8 B per slot per vehicle for its lifetime; Fast DDS 1000).
+  estimate_depth: 0
   take_batch: 512
   control_depth: 16
   # One instance per vehicle on each writer; sized above the vehicles one
