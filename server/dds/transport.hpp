@@ -46,10 +46,12 @@ struct TransportOptions {
   DdsVendor vendor = DdsVendor::kCyclone;
   TransportRole role = TransportRole::kServer;
   std::uint32_t domain = 0;
-  /// Keep-last depth per vehicle for samples and estimates: 10 s at 100 Hz.
-  /// 100 (1 s) lost samples/estimates between a Fast DDS server and Cyclone
-  /// clients with 50 vehicles at 100 Hz on loopback; 1000 lost none.
+  /// Keep-last depth per vehicle for attitude samples (writers and readers)
+  /// and for estimate readers: 10 s at 100 Hz.
   std::int32_t history_depth = 1000;
+  /// Keep-last depth per vehicle of the server's estimate writer: the answers
+  /// it keeps for retransmission. 0: the vendor default (estimate_writer_depth).
+  std::int32_t estimate_depth = 0;
   std::int32_t control_depth = 16;               ///< keep-last depth per vehicle, session topic
   std::int32_t writer_max_instances = 500;       ///< finite on writers (Fast DDS fails writes at -1)
   std::size_t take_batch = 512;                  ///< samples per take
@@ -74,6 +76,16 @@ struct TransportOptions {
   std::uint32_t regions = 0;
   /// Server, sharded: the regions its attitude/session readers listen to at start.
   std::vector<std::uint32_t> subscribe_regions;
+
+  /// The estimate writer's depth: estimate_depth, or for 0 Cyclone 100 (1 s at
+  /// 100 Hz; Cyclone gives every instance of a keep-last writer an index of
+  /// `depth` 8-byte slots for as long as the vehicle exists: 8 kB per idle
+  /// session at 1000) and Fast DDS 1000 (its memory does not depend on it).
+  /// Measured: docs/PERFORMANCE.md, "Memory per idle session".
+  std::int32_t estimate_writer_depth() const {
+    if (estimate_depth > 0) return estimate_depth;
+    return vendor == DdsVendor::kCyclone ? 100 : 1000;
+  }
 
   bool IsValid(std::string* why) const;
 };

@@ -204,12 +204,13 @@ std::optional<SessionInfo> SessionManager::session(const std::string& vehicle_id
 }
 
 void SessionManager::refresh_snapshot(Shard& s) {
-  std::vector<SessionInfo> snap;
-  snap.reserve(s.sessions.size());
+  // Rebuilt in place (under the lock) rather than swapped with a new vector:
+  // one SessionInfo per session instead of two (memory per idle session).
   const auto now = Clock::now();
-  for (const auto& [id, sess] : s.sessions) snap.push_back(sess->info(now));
   std::lock_guard lock(s.snap_mu);
-  s.snap.swap(snap);
+  s.snap.clear();
+  s.snap.reserve(s.sessions.size());
+  for (const auto& [id, sess] : s.sessions) s.snap.push_back(sess->info(now));
 }
 
 void SessionManager::handle(Shard& s, CommandMsg& m) {
@@ -284,6 +285,8 @@ void SessionManager::run_shard(Shard& s) {
   std::vector<Item> batch;
   auto next_expiry = Clock::now();
   auto next_snapshot = Clock::now();
+  auto last_refresh = Clock::now();
+  Clock::duration refresh_cost{};
   const auto checkpoint_period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(o_.checkpoint_interval_s));
   auto next_checkpoint = Clock::now() + checkpoint_period;
@@ -300,9 +303,15 @@ void SessionManager::run_shard(Shard& s) {
       expire_idle(s, now);
       next_expiry = now + std::chrono::milliseconds(100);
     }
-    if (control || now >= next_snapshot) {
+    // The snapshot shows a control (open, close, command) at once while
+    // rebuilding it is cheap; it costs O(sessions), and rebuilt after every
+    // control batch it made opening N sessions O(N^2) (100,000 opens took
+    // minutes), so after a control it waits at least 4x the last rebuild's time.
+    if (now >= next_snapshot || (control && now - last_refresh >= 4 * refresh_cost)) {
       refresh_snapshot(s);
-      next_snapshot = now + std::chrono::milliseconds(250);
+      last_refresh = Clock::now();
+      refresh_cost = last_refresh - now;
+      next_snapshot = last_refresh + std::chrono::milliseconds(250);
     }
     if (now >= next_checkpoint && checkpointing_.load(std::memory_order_acquire)) {
       checkpoint(s);
