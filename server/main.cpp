@@ -102,10 +102,13 @@ int run(const Args& a, const sigset_t& signals) {
   }
   cfg.transport.role = TransportRole::kServer;
   cfg.transport.hot_standby = cfg.ha.enabled;
-  // A killed server's readers stay matched at the clients until its lease
-  // expires, and Fast DDS writers then stall for seconds releasing what they
-  // held for it (docs/RELIABILITY.md): a hot-standby group announces 2 s.
-  if (cfg.ha.enabled && cfg.transport.lease_duration_s == 0.0) cfg.transport.lease_duration_s = 2.0;
+  // A killed server's endpoints stay matched at the clients until its lease
+  // expires. Meanwhile a Fast DDS 2.9 client's reliable writers keep every
+  // sample for the dead reader, and once their keep-last histories are full
+  // each write costs O(history) (the client falls behind and loses answers),
+  // then they stall for seconds releasing it all (docs/RELIABILITY.md, "Crash
+  // and restart"): every server announces 2 s unless configured otherwise.
+  if (cfg.transport.lease_duration_s == 0.0) cfg.transport.lease_duration_s = 2.0;
   std::string why;
   if (!cfg.IsValid(&why)) {
     spdlog::critical("invalid configuration: {}", why);

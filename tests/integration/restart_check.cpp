@@ -56,6 +56,7 @@ struct Vehicle {
   std::vector<client::AttitudeReading> readings;
   std::mutex mu;
   std::vector<Received> fixes;
+  std::size_t observed_after = 0, observed_last_seq = 0;  ///< --observer: answers the second reader got
 };
 
 pid_t spawn_server(const std::vector<std::string>& args_in, const std::string& log) {
@@ -179,6 +180,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-out-fraction", max_out_fraction,
                  "Share of the fleet that may stay outside the error bound (lost over the missed samples)")
       ->capture_default_str();
+  bool observer = false;
+  app.add_flag("--observer", observer,
+               "Also read the estimates through a second, independent connection (diagnostic)");
   app.add_option("--log", log, "Server log path prefix (-1.log, -2.log)")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   if (client_dds.empty()) client_dds = dds;
@@ -269,6 +273,30 @@ int main(int argc, char** argv) {
       reap(server, 5);
       return 1;
     }
+    std::unique_ptr<client::Connection> obs_conn;
+    std::vector<std::unique_ptr<client::VehicleClient>> observers;
+    std::atomic<bool> restarted{false};
+    if (observer) {
+      obs_conn = client::Connection::create(
+          {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
+      if (!obs_conn) {
+        std::fprintf(stderr, "observer connect: %s\n", why.c_str());
+        kill(server, SIGKILL);
+        reap(server, 5);
+        return 1;
+      }
+      for (auto& v : fleet) {
+        auto c = std::make_unique<client::VehicleClient>(*obs_conn, v->id);
+        Vehicle* raw = v.get();
+        c->on_fix([raw, &restarted](const client::PositionFix& f) {
+          if (!restarted) return;
+          std::lock_guard l(raw->mu);
+          raw->observed_after++;
+          raw->observed_last_seq = std::max<std::size_t>(raw->observed_last_seq, f.seq);
+        });
+        observers.push_back(std::move(c));
+      }
+    }
     std::vector<std::unique_ptr<client::VehicleClient>> clients;
     for (auto& v : fleet) {
       auto c = std::make_unique<client::VehicleClient>(*conn, v->id);
@@ -303,6 +331,7 @@ int main(int argc, char** argv) {
     check(saved.size() == static_cast<std::size_t>(vehicles),
           "state database holds " + std::to_string(saved.size()) + " sessions after the kill");
     t_restart = Clock::now();
+    restarted = true;
     restart_k = k_now;
     server = spawn_server(server_args, log + "-2.log");
     check(wait_ready(port, 20), "restarted server ready");
@@ -347,6 +376,7 @@ int main(int argc, char** argv) {
     for (auto& c : clients) c->close();
     std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // one checkpoint deletes the rows
     clients.clear();
+    observers.clear();
   }
   kill(server, SIGTERM);
   check(reap(server, 15) == 0, "restarted server's exit status (log " + log + "-2.log)");
@@ -357,17 +387,23 @@ int main(int argc, char** argv) {
   std::vector<double> resume_s, before_rms, after_rms, gap_s;
   std::size_t out_of_bound = 0;
   std::size_t pre = 0, post = 0;
+  std::size_t stale_total = 0, rate_limited_total = 0;
   for (auto& v : fleet) {
     std::lock_guard l(v->mu);
+    const long long last_saved = saved.count(v->id) ? saved[v->id] : -1;
     double first_after = NAN;
     std::size_t v_post = 0, v_last_seq = 0;
+    double v_last_at = NAN;
     std::vector<double> e_before, e_after;
     const double t_kill = v->readings[std::min(kill_k, v->readings.size() - 1)].t_s;
     const double t_end = v->readings[std::min(end_k, v->readings.size()) - 1].t_s;
     for (const Received& r : v->fixes) {
       const auto& f = r.fix;
       if (f.seq >= v->drive.samples.size()) continue;
-      if (r.at > t_restart && !std::isfinite(first_after)) first_after = secs(t_restart, r.at);
+      // Resumed: the first answer to a sample the dead server had not saved
+      // (not one of the old samples a writer's history may deliver again).
+      if (r.at > t_restart && static_cast<long long>(f.seq) > last_saved && !std::isfinite(first_after))
+        first_after = secs(t_restart, r.at);
       bool wrong = false;
       const double e = std::abs(along_road_error(map, v->drive, f.seq, f.segment, f.s_m, &wrong));
       if (r.at < t_restart) {
@@ -377,6 +413,7 @@ int main(int argc, char** argv) {
         post++;
         v_post++;
         v_last_seq = std::max<std::size_t>(v_last_seq, f.seq);
+        v_last_at = secs(t_restart, r.at);
         if (f.t_s > t_end - 5.0) e_after.push_back(e);
       }
     }
@@ -397,25 +434,59 @@ int main(int argc, char** argv) {
       const auto& r = v->readings[k];
       return AttitudeSample{r.t_s, r.pitch_deg, r.roll_deg, NAN};
     };
-    const long long last_saved = saved.count(v->id) ? saved[v->id] : -1;
     for (long long k = 0; k <= last_saved && k < static_cast<long long>(v->readings.size()); ++k)
       replica.step(sample(static_cast<std::size_t>(k)));
-    std::size_t compared = 0, differ = 0;
+    // The replica does with each answered sample what the server's session
+    // does (VehicleSession::on_sample): a rate-limited sample (wall-clock
+    // token bucket, checked first) and a seq at or below the last one
+    // (duplicate: after a restart a writer's history can deliver old samples
+    // again) are rejected before the tracker sees them; any other sample is
+    // tracked. Verdict, reason and estimate must all agree.
+    long long replica_last = last_saved;
+    std::size_t compared = 0, differ = 0, stale = 0, rate_limited = 0;
+    std::string first_difference;
     for (const Received& r : v->fixes) {
       if (r.at < t_restart || r.fix.seq >= v->readings.size()) continue;
-      replica.step(sample(r.fix.seq));
+      const std::string reason = client::reject_reason_name(r.fix.reason);
+      std::uint8_t want_verdict = 0;
+      std::string want_reason;
+      if (reason == "rate_exceeded") {
+        rate_limited++;
+        want_verdict = static_cast<std::uint8_t>(SampleVerdict::kRejectedInput);
+        want_reason = reason;
+      } else if (static_cast<long long>(r.fix.seq) <= replica_last) {
+        stale++;
+        want_verdict = static_cast<std::uint8_t>(SampleVerdict::kRejectedTime);
+        want_reason = "duplicate_seq";
+      } else {
+        replica_last = static_cast<long long>(r.fix.seq);
+        const SampleVerdict sv = replica.step(sample(r.fix.seq));
+        want_verdict = static_cast<std::uint8_t>(sv);
+        want_reason = sv == SampleVerdict::kRejectedInput  ? "tracker_input"
+                      : sv == SampleVerdict::kRejectedTime ? "time_not_increasing"
+                                                           : "";
+      }
       const TrackEstimate e = replica.estimate();
       compared++;
-      if (e.segment != r.fix.segment || std::abs(e.s_m - r.fix.s_m) > 1e-9 * (1 + std::abs(e.s_m)) ||
-          std::abs(e.v_mps - r.fix.v_mps) > 1e-9 * (1 + std::abs(e.v_mps)))
-        differ++;
+      if (r.fix.verdict != want_verdict || reason != want_reason || e.segment != r.fix.segment ||
+          std::abs(e.s_m - r.fix.s_m) > 1e-9 * (1 + std::abs(e.s_m)) ||
+          std::abs(e.v_mps - r.fix.v_mps) > 1e-9 * (1 + std::abs(e.v_mps))) {
+        if (differ++ == 0)
+          first_difference = " (first: seq " + std::to_string(r.fix.seq) + ", verdict " +
+                             std::to_string(r.fix.verdict) + " '" + reason + "'; replica " +
+                             std::to_string(want_verdict) + " '" + want_reason + "')";
+      }
     }
+    stale_total += stale;
+    rate_limited_total += rate_limited;
     check(compared > 0 && differ == 0, v->id + ": " + std::to_string(differ) + " of " +
                                            std::to_string(compared) +
-                                           " answers after the restart differ from the offline replica");
+                                           " answers after the restart differ from the offline replica" +
+                                           first_difference);
     gap_s.push_back(v->fixes.empty() || last_saved < 0 ? NAN : [&] {
       for (const Received& r : v->fixes)
-        if (r.at >= t_restart) return r.fix.t_s - v->readings[static_cast<std::size_t>(last_saved)].t_s;
+        if (r.at >= t_restart && static_cast<long long>(r.fix.seq) > last_saved)
+          return r.fix.t_s - v->readings[static_cast<std::size_t>(last_saved)].t_s;
       return static_cast<double>(NAN);
     }());
     // The drive's own difficulty: the same samples without any gap.
@@ -427,8 +498,15 @@ int main(int argc, char** argv) {
       if (v->readings[k].t_s > t_end - 5.0)
         e_nocrash.push_back(std::abs(along_road_error(map, v->drive, k, est.segment, est.s_m, &wrong)));
     }
-    std::printf("%s: samples lost %.2f s; %zu answers after the restart, last seq %zu of %zu sent; RMS error last 5 s %.2f m (without the crash %.2f m)\n",
-                v->id.c_str(), gap_s.back(), v_post, v_last_seq, end_k, rms(e_after), rms(e_nocrash));
+    std::printf(
+        "%s: samples lost %.2f s; %zu answers after the restart (%zu to old samples, %zu rate-limited), last "
+        "seq %zu of %zu sent (received %.2f s after the restart); RMS error last 5 s %.2f m (without the crash "
+        "%.2f m)\n",
+        v->id.c_str(), gap_s.back(), v_post, stale, rate_limited, v_last_seq, end_k, v_last_at, rms(e_after),
+        rms(e_nocrash));
+    if (observer)
+      std::printf("%s: observer connection: %zu answers after the restart, last seq %zu\n", v->id.c_str(),
+                  v->observed_after, v->observed_last_seq);
     // Back within bounds: no worse than the bound, or than the same drive
     // without a crash plus 1 m where the tracker alone does worse.
     const double bound = std::max(error_bound_m, rms(e_nocrash) + 1.0);
@@ -457,12 +535,12 @@ int main(int argc, char** argv) {
       "%s server, %s fleet: %d vehicles; killed at sample %zu, restarted at %zu, ready after %.2f s; first "
       "estimate after the restart: median %.2f s, max %.2f s; samples missed per vehicle: median %.2f s, max "
       "%.2f s; "
-      "answers %zu before, %zu after; RMS error last 5 s before the kill max %.2f m, last 5 s of the run max "
+      "answers %zu before, %zu after (%zu to old samples, %zu rate-limited); RMS error last 5 s before the kill max %.2f m, last 5 s of the run max "
       "%.2f m, "
       "%zu vehicles outside the bound -> %s\n",
       dds.c_str(), client_dds.c_str(), vehicles, kill_k, restart_k, restart_to_ready_s,
       resume_s.empty() ? NAN : resume_s[resume_s.size() / 2], mx(resume_s),
-      gap_s.empty() ? NAN : gap_s[gap_s.size() / 2], mx(gap_s), pre, post, mx(before_rms), mx(after_rms),
+      gap_s.empty() ? NAN : gap_s[gap_s.size() / 2], mx(gap_s), pre, post, stale_total, rate_limited_total, mx(before_rms), mx(after_rms),
       out_of_bound, failures ? "FAIL" : "PASS");
   return failures ? 1 : 0;
 }
