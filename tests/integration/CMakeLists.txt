@@ -228,19 +228,29 @@ set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
 
 # Crash and restart: kill -9 the server mid-run, restart it on its state
-# database, the fleet keeps streaming (domains 120/121, ports 18820/18821).
+# database, the fleet keeps streaming; server/fleet vendor pairings (domains
+# 120-123, ports 18820-18823).
 add_executable(terraloc_restart_check restart_check.cpp)
 target_link_libraries(terraloc_restart_check PRIVATE terraloc::client terraloc::common CLI11::CLI11
   PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3)
 add_dependencies(terraloc_restart_check terraloc-server)
 set(port 18820)
-foreach(v cyclone fastdds)
+foreach(pair "cyclone;cyclone" "fastdds;fastdds" "fastdds;cyclone" "cyclone;fastdds")
+  list(GET pair 0 srv)
+  list(GET pair 1 cli)
   math(EXPR rdomain "120 + ${port} - 18820")
-  add_test(NAME restart.kill9_resumes.${v}
-    COMMAND terraloc_restart_check --server-bin $<TARGET_FILE:terraloc-server> --dds ${v}
+  # Same-vendor pairings keep their short names.
+  if(srv STREQUAL cli)
+    set(name restart.kill9_resumes.${srv})
+    set(tag ${srv})
+  else()
+    set(name restart.kill9_resumes.${srv}_server.${cli}_clients)
+    set(tag ${srv}-${cli})
+  endif()
+  add_test(NAME ${name}
+    COMMAND terraloc_restart_check --server-bin $<TARGET_FILE:terraloc-server> --dds ${srv} --client-dds ${cli}
             --domain ${rdomain} --http-port ${port} --vehicles 20
-            --state-db ${CMAKE_CURRENT_BINARY_DIR}/restart-${v}.db --log ${CMAKE_CURRENT_BINARY_DIR}/restart-${v})
-  set_tests_properties(restart.kill9_resumes.${v} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
-    LABELS integration)
+            --state-db ${CMAKE_CURRENT_BINARY_DIR}/restart-${tag}.db --log ${CMAKE_CURRENT_BINARY_DIR}/restart-${tag})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS integration)
   math(EXPR port "${port} + 1")
 endforeach()
