@@ -77,15 +77,16 @@ struct TransportOptions {
   /// Server, sharded: the regions its attitude/session readers listen to at start.
   std::vector<std::uint32_t> subscribe_regions;
 
-  /// The estimate writer's depth: estimate_depth, or for 0 Cyclone 100 (1 s at
-  /// 100 Hz; Cyclone gives every instance of a keep-last writer an index of
-  /// `depth` 8-byte slots for as long as the vehicle exists: 8 kB per idle
-  /// session at 1000) and Fast DDS 1000 (its memory does not depend on it).
+  /// The estimate writer's depth: estimate_depth, or for 0 history_depth
+  /// (1000). A keep-last writer drops a vehicle's oldest unacknowledged answer
+  /// once `depth` are outstanding: a burst of more answers than the depth
+  /// before the reader acknowledges loses answers (seen at 100 with a burst of
+  /// 400 samples from a Fast DDS client, reliability.bad_input). Cyclone gives
+  /// every instance of a keep-last writer an index of `depth` 8-byte slots for
+  /// as long as the vehicle exists (8 kB per idle session at 1000, 0.8 kB at
+  /// 100): memory-bound servers with well-paced clients may set 100.
   /// Measured: docs/PERFORMANCE.md, "Memory per idle session".
-  std::int32_t estimate_writer_depth() const {
-    if (estimate_depth > 0) return estimate_depth;
-    return vendor == DdsVendor::kCyclone ? 100 : 1000;
-  }
+  std::int32_t estimate_writer_depth() const { return estimate_depth > 0 ? estimate_depth : history_depth; }
 
   bool IsValid(std::string* why) const;
 };

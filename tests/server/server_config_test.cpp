@@ -78,10 +78,10 @@ TEST(ServerConfig, EstimateDepthIsReadAndChecked) {
   c->transport.estimate_depth = -1;
   EXPECT_FALSE(c->IsValid(&why));
   EXPECT_NE(why.find("estimate_depth"), std::string::npos) << why;
-  c->transport.estimate_depth = 0;  // vendor default
-  EXPECT_EQ(c->transport.estimate_writer_depth(), 100);
+  c->transport.estimate_depth = 0;  // default: the history depth, on both vendors
+  EXPECT_EQ(c->transport.estimate_writer_depth(), 500);
   c->transport.vendor = DdsVendor::kFastDds;
-  EXPECT_EQ(c->transport.estimate_writer_depth(), 1000);
+  EXPECT_EQ(c->transport.estimate_writer_depth(), 500);
   // writer_max_instances x depth is the writer's sample limit (a 32-bit count).
   c->transport.estimate_depth = 100;
   c->transport.writer_max_instances = 5000000;  // x 500 > 2^31
