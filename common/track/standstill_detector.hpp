@@ -70,6 +70,8 @@ class StandstillDetector {
   }
   /// Samples spent in the standstill that is current (or just ended).
   std::size_t samples_stopped() const { return samples_stopped_; }
+  /// Samples of each of the two windows the entry test compares.
+  std::size_t window() const { return window_; }
   /// Samples the leave test needs to see a departure: it is decided on them.
   std::size_t exit_window() const { return exit_window_; }
   /// The departure threshold [deg] the leave test uses with the current reference.
