@@ -3,7 +3,8 @@
 # FIRST..LAST, with and without stops (and optionally unknown start), then a
 # markdown table per setting: runs < 1 m, the range of mean |e| over the runs
 # that kept the vehicle, and the seeds that lost it (final |e| > 50 m, the
-# study's kLostFinalErrorM). Bounded: one 150 s drive per sensor and seed,
+# study's kLostFinalErrorM, or no fix at all); unknown start adds the distance
+# driven before the particle filter's fix. Bounded: one 150 s drive per sensor and seed,
 # each call with a 120 s timeout.
 #
 #   bench/track_table.sh [BUILD_DIR] [OUT_DIR]
@@ -35,7 +36,7 @@ for st in "${settings[@]}"; do
       "${flag[@]}" "${EXTRA_ARGS[@]}" --json |
       jq -c --arg start "$start" --argjson p "$p" --argjson seed "$seed" \
         '.runs[] | {start: $start, stops: $p, seed: $seed, sensor, mean_abs_error_m, final_abs_error_m,
-                    converged_after_m, relocations, wrong_branch_samples}' >>"$RUNS"
+                    converged, converged_after_m, relocations, wrong_branch_samples}' >>"$RUNS"
   done
 done
 python3 - "$RUNS" <<'EOF'
@@ -49,11 +50,15 @@ for sen in sensors:
     cells = []
     for s, p in settings:
         rs = [r for r in runs if r["sensor"] == sen and r["start"] == s and r["stops"] == p]
-        kept = [r for r in rs if r["final_abs_error_m"] <= 50.0]
-        lost = [r["seed"] for r in rs if r["final_abs_error_m"] > 50.0]
-        sub = sum(1 for r in rs if r["mean_abs_error_m"] < 1.0)
+        # A run that never got a fix (unknown start) counts as lost.
+        bad = lambda r: r["final_abs_error_m"] > 50.0 or not r["converged"]
+        kept = [r for r in rs if not bad(r)]
+        lost = [r["seed"] for r in rs if bad(r)]
+        sub = sum(1 for r in kept if r["mean_abs_error_m"] < 1.0)
         rng = (f"{min(r['mean_abs_error_m'] for r in kept):.2f}–{max(r['mean_abs_error_m'] for r in kept):.2f}"
                if kept else "–")
-        cells.append(f"{sub}/{len(rs)} < 1 m; kept {rng}; lost {len(lost)}" + (f" ({', '.join(map(str, lost))})" if lost else ""))
+        conv = [r["converged_after_m"] for r in kept]
+        fix = f"; fix after {min(conv):.0f}–{max(conv):.0f} m" if s == "unknown" and conv else ""
+        cells.append(f"{sub}/{len(rs)} < 1 m; kept {rng}; lost {len(lost)}" + (f" ({', '.join(map(str, lost))})" if lost else "") + fix)
     print(f"| {sen} | " + " | ".join(cells) + " |")
 EOF
