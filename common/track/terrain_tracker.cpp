@@ -341,11 +341,14 @@ void TerrainTracker::normalize_and_prune(double t) {
   }
   // A branch is only judged once the vehicle is clearly past its junction:
   // before that the hypotheses differ only in where the sigma points that
-  // overshoot the junction look, which says nothing about the turn.
-  for (const auto& h : hyps_) {
-    if (!std::isfinite(h.branched_at)) continue;
-    const double past = h.path.past_node(h.branch_node, h.ukf.state()(0));
-    const double sig = std::sqrt(std::max(h.ukf.covariance()(0, 0), 0.0));
+  // overshoot the junction look, which says nothing about the turn. The
+  // heaviest hypothesis decides: one that lags far behind at v ≈ 0 must not
+  // hold every pruning back (the bank then grew to max_hypotheses and a
+  // session never had the single hypothesis a hand-over needs).
+  const Hypothesis& heaviest = best();
+  if (std::isfinite(heaviest.branched_at)) {
+    const double past = heaviest.path.past_node(heaviest.branch_node, heaviest.ukf.state()(0));
+    const double sig = std::sqrt(std::max(heaviest.ukf.covariance()(0, 0), 0.0));
     if (!(past > o_.branch_min_distance_m + 3.0 * sig)) return;
   }
   const double floor = std::log(o_.prune_weight * sum);
