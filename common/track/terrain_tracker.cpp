@@ -51,6 +51,8 @@ bool TrackerOptions::IsValid(std::string* why) const {
   if (!(nis_average_updates >= 1)) return fail("nis_average_updates must be >= 1");
   if (!(lost_nis_level > uncertain_nis_level)) return fail("lost_nis_level must exceed uncertain_nis_level");
   if (!(lost_nis_cap > lost_nis_level)) return fail("lost_nis_cap must exceed lost_nis_level");
+  if (!(probation_s >= 0) || !(probation_nis_level > 0))
+    return fail("probation: need probation_s >= 0 and probation_nis_level > 0");
   if (!(relocate_radius_m >= 0)) return fail("relocate_radius_m must be >= 0");
   if (!(standstill_speed_mps >= 0) || !(standstill_window_s > 0) || !(standstill_exit_window_s > 0) ||
       !(standstill_exit_window_s <= standstill_window_s) || !(standstill_sigmas > 0) ||
@@ -374,8 +376,16 @@ void TerrainTracker::check_divergence(double t) {
     }
   }
   if (updates_since_start_ >= o_.min_updates_before_lost &&
-      (nis_ema_ > o_.lost_nis_level || sigma_s() > o_.lost_sigma_m))
+      (nis_ema_ > o_.lost_nis_level || sigma_s() > o_.lost_sigma_m)) {
     relocate(t, o_.relocate_radius_m <= 0);
+    return;
+  }
+  // Probation of the first fix of an unknown start: the particle cloud can
+  // collapse onto a wrong place that fits the first 50 m; there the NIS
+  // average climbs within seconds. Such a fix starts the search again.
+  if (std::isfinite(converged_at_) && counters_.relocations == 0 && t - converged_at_ < o_.probation_s &&
+      updates_since_start_ >= o_.min_updates_before_lost && nis_ema_ > o_.probation_nis_level)
+    relocate(t, true);
 }
 
 bool TerrainTracker::standstill_step(const AttitudeSample& z, double dt, bool* left) {

@@ -74,6 +74,14 @@ struct TrackerOptions {
   /// the EMA past lost_nis_level within 0.1 s on a vehicle still held
   /// (tactical seed 6 with stops); a lasting divergence still reaches it.
   double lost_nis_cap = 25.0;
+  /// For probation_s after the first particle-filter fix of an unknown start,
+  /// a NIS average above probation_nis_level (instead of lost_nis_level)
+  /// starts the network-wide search again: on seeds 5 and 9 of `terraloc
+  /// track --unknown-start` the cloud collapsed onto a wrong place after 50 m
+  /// and the NIS average rose to 3–8 within seconds; with the probation both
+  /// end on the right place, and the Landmark runs did not change.
+  double probation_s = 10.0;
+  double probation_nis_level = 3.0;
   double uncertain_nis_level = 2.0;
   std::size_t min_updates_before_lost = 100;
   double lost_sigma_m = 60.0;        ///< σ_s above this = lost

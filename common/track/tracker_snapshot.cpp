@@ -47,8 +47,9 @@ void put(ByteWriter& w, const TrackerOptions& o) {
                    o.fine_window_m, o.max_window_m, o.nis_gate})
     w.f64(v);
   w.u64(o.max_hypotheses);
-  for (double v : {o.branch_min_distance_m, o.prune_weight, o.tracking_sigma_m, o.nis_average_updates,
-                   o.lost_nis_level, o.uncertain_nis_level, o.lost_nis_cap})
+  for (double v :
+       {o.branch_min_distance_m, o.prune_weight, o.tracking_sigma_m, o.nis_average_updates, o.lost_nis_level,
+        o.uncertain_nis_level, o.lost_nis_cap, o.probation_s, o.probation_nis_level})
     w.f64(v);
   w.u64(o.min_updates_before_lost);
   w.f64(o.lost_sigma_m);
@@ -77,8 +78,9 @@ TrackerOptions get_options(ByteReader& r) {
                     &o.fine_window_m, &o.max_window_m, &o.nis_gate})
     *v = fin(r, "options");
   o.max_hypotheses = r.u64("options.max_hypotheses");
-  for (double* v : {&o.branch_min_distance_m, &o.prune_weight, &o.tracking_sigma_m, &o.nis_average_updates,
-                    &o.lost_nis_level, &o.uncertain_nis_level, &o.lost_nis_cap})
+  for (double* v :
+       {&o.branch_min_distance_m, &o.prune_weight, &o.tracking_sigma_m, &o.nis_average_updates,
+        &o.lost_nis_level, &o.uncertain_nis_level, &o.lost_nis_cap, &o.probation_s, &o.probation_nis_level})
     *v = fin(r, "options");
   o.min_updates_before_lost = r.u64("options.min_updates_before_lost");
   o.lost_sigma_m = fin(r, "options.lost_sigma_m");

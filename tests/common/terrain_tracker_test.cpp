@@ -146,8 +146,8 @@ TEST(TerrainTracker, PicksTheDrivenBranches) {
 }
 
 // (d) Unknown start, with stops: the particle filter hands over after 45–55 m
-// and the tracker ends within 1 m on seeds 1–4, 6–8 and 10 of 1..10 (5 and 9
-// hand over to a wrong place; see docs/SCIENCE.md).
+// and the tracker ends within 1 m on seeds 1–4, 6–8 and 10 of 1..10 (5 and 9:
+// below).
 TEST(TerrainTracker, UnknownStartConverges) {
   for (std::uint64_t seed : {1u, 3u, 8u, 10u}) {
     RunOptions o = run_options("tactical", seed);
@@ -155,6 +155,20 @@ TEST(TerrainTracker, UnknownStartConverges) {
     const RunResult r = run(o);
     EXPECT_TRUE(r.converged) << "seed " << seed;
     EXPECT_LT(r.converged_after_m, 100.0) << "seed " << seed;
+    EXPECT_LT(r.final_abs_error_m, 1.0) << "seed " << seed;
+  }
+}
+
+// (d2) On seeds 5 and 9 the first particle-filter fix is a wrong place (612
+// and 769 m off); the probation after it restarts the search and the tracker
+// ends on the vehicle. Before the probation both ended hundreds of metres off.
+TEST(TerrainTracker, WrongFirstFixOfAnUnknownStartIsSearchedAgain) {
+  for (std::uint64_t seed : {5u, 9u}) {
+    RunOptions o = run_options("tactical", seed);
+    o.unknown_start = true;
+    const RunResult r = run(o);
+    EXPECT_TRUE(r.converged) << "seed " << seed;
+    EXPECT_GE(r.counters.relocations, 1u) << "seed " << seed;
     EXPECT_LT(r.final_abs_error_m, 1.0) << "seed " << seed;
   }
 }
