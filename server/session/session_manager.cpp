@@ -290,8 +290,8 @@ void SessionManager::run_shard(Shard& s) {
   const auto checkpoint_period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(o_.checkpoint_interval_s));
   auto next_checkpoint = Clock::now() + checkpoint_period;
-  while (s.queue.pop_all(batch, std::chrono::milliseconds(100))) {
-    bool control = false;
+  bool control = false;  // a control not yet shown in the snapshot
+  while (s.queue.pop_all(batch, std::chrono::milliseconds(control ? 5 : 100))) {
     for (Item& it : batch) {
       control = control || !std::holds_alternative<SampleMsg>(it);
       std::visit([&](auto& m) { handle(s, m); }, it);
@@ -306,12 +306,14 @@ void SessionManager::run_shard(Shard& s) {
     // The snapshot shows a control (open, close, command) at once while
     // rebuilding it is cheap; it costs O(sessions), and rebuilt after every
     // control batch it made opening N sessions O(N^2) (100,000 opens took
-    // minutes), so after a control it waits at least 4x the last rebuild's time.
+    // minutes), so after a control it waits at least 4x the last rebuild's time
+    // (and a control that had to wait is shown as soon as that time is up).
     if (now >= next_snapshot || (control && now - last_refresh >= 4 * refresh_cost)) {
       refresh_snapshot(s);
       last_refresh = Clock::now();
       refresh_cost = last_refresh - now;
       next_snapshot = last_refresh + std::chrono::milliseconds(250);
+      control = false;  // else kept: shown by the next batch (or 5 ms wake-up) past the wait
     }
     if (now >= next_checkpoint && checkpointing_.load(std::memory_order_acquire)) {
       checkpoint(s);

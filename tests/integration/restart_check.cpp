@@ -344,10 +344,19 @@ int main(int argc, char** argv) {
     } else {
       check(false, "GET /api/server after the restart");
     }
-    if (auto list = get_json(port, "/api/sessions")) {
-      std::set<std::string> ids, want;
-      for (const auto& s : (*list)["sessions"]) ids.insert(s["vehicle_id"].get<std::string>());
-      for (const auto& v : fleet) want.insert(v->id);
+    // The session list is a snapshot the workers refresh (within ms of a
+    // change): give it up to 1 s to show every restored session.
+    std::set<std::string> ids, want;
+    for (const auto& v : fleet) want.insert(v->id);
+    std::optional<nlohmann::json> listing;
+    for (int i = 0; i < 20 && ids != want; ++i) {
+      if (i > 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      listing = get_json(port, "/api/sessions");
+      ids.clear();
+      if (listing)
+        for (const auto& s : (*listing)["sessions"]) ids.insert(s["vehicle_id"].get<std::string>());
+    }
+    if (listing) {
       check(ids == want,
             "restored session ids differ from the fleet's (" + std::to_string(ids.size()) + " ids)");
     } else {

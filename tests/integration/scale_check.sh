@@ -79,10 +79,12 @@ jq -e '[.vehicles[].duplicates] | add == 0' "$J" >/dev/null || fail "duplicate a
 jq -e '[.vehicles[].handovers[]] | length >= 3' "$J" >/dev/null || fail "fewer than 3 hand-overs: $(jq -c '[.vehicles[] | {id, true_region_changes, n: (.handovers | length)}]' "$J")"
 jq -e '[.vehicles[].handovers[] | select((.to_region != .segment_region) or (.segment_starts_at_border | not) or (.s_m > 100))] | length == 0' \
   "$J" >/dev/null || fail "hand-over not at a border: $(jq -c '[.vehicles[].handovers[]]' "$J")"
-jq -e '[.vehicles[].handovers[] | select(.notice_to_next_answer_s < 0 or .notice_to_next_answer_s > 2.0)] | length == 0' \
-  "$J" >/dev/null || fail "slow hand-over: $(jq -c '[.vehicles[].handovers[].notice_to_next_answer_s]' "$J")"
-# (Takeover runs: only vehicles the kill did not touch; a resumed session's
-# error is the takeover's, bounded separately below.)
+# (Takeover runs: only vehicles the kill did not touch — a hand-over into the
+# server at the moment it is killed waits for the takeover; a resumed
+# session's gap and error are the takeover's, bounded separately below. In
+# handover mode no vehicle may miss anything, checked below.)
+jq -e '[.vehicles[] | select(.missing == 0) | .handovers[] | select(.notice_to_next_answer_s < 0 or .notice_to_next_answer_s > 2.0)] | length == 0' \
+  "$J" >/dev/null || fail "slow hand-over: $(jq -c '[.vehicles[] | {id, missing, n: [.handovers[].notice_to_next_answer_s]}]' "$J")"
 jq -e '[.vehicles[] | select(.missing == 0) | .handovers[] | select(.max_abs_error_next_5s_m > 15)] | length == 0' \
   "$J" >/dev/null || fail "error after a hand-over: $(jq -c '[.vehicles[].handovers[].max_abs_error_next_5s_m]' "$J")"
 answers() { sed -n 's/.*final: .*answers \([0-9]*\) .*/\1/p' "$OUT/$1.log"; }
