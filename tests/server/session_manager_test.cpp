@@ -75,6 +75,22 @@ ControlMsg known_open(const std::string& id, const Drive& dr) {
   return o;
 }
 
+/// A small fleet: `n` samples of each vehicle's simulated drive (seed
+/// seed0 + i) and its known-start open.
+struct Fleet {
+  std::vector<std::vector<SampleMsg>> samples;
+  std::vector<ControlMsg> opens;
+};
+Fleet make_fleet(const std::vector<std::string>& ids, std::uint64_t seed0, std::size_t n) {
+  Fleet f;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    Drive dr;
+    f.samples.push_back(drive_samples(ids[i], seed0 + i, n, &dr));
+    f.opens.push_back(known_open(ids[i], dr));
+  }
+  return f;
+}
+
 SessionManagerOptions options(std::size_t workers) {
   SessionManagerOptions o;
   o.workers = workers;
@@ -86,13 +102,9 @@ TEST(SessionManager, AnswersEverySampleInOrderAndMatchesOfflineTracker) {
   Collector out;
   const SensorCatalog& cat = SensorCatalog::builtin();
   std::vector<std::string> ids = {"veh-a", "veh-b", "veh-c", "veh-d"};
-  std::vector<std::vector<SampleMsg>> samples;
-  std::vector<ControlMsg> opens;
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    Drive dr;
-    samples.push_back(drive_samples(ids[i], 10 + i, 300, &dr));
-    opens.push_back(known_open(ids[i], dr));
-  }
+  const Fleet fleet = make_fleet(ids, 10, 300);
+  const auto& samples = fleet.samples;
+  const auto& opens = fleet.opens;
   {
     SessionManager mgr(test_map(), cat, options(3), [&](const EstimateMsg& e) { out(e); });
     for (const auto& o : opens) ASSERT_TRUE(mgr.submit(o));
@@ -145,13 +157,9 @@ TEST(SessionManager, BatchSubmitAnswersLikeOneByOneAndDropsBadIds) {
   Collector one, many;
   const SensorCatalog& cat = SensorCatalog::builtin();
   std::vector<std::string> ids = {"veh-a", "veh-b", "veh-c", "veh-d", "veh-e"};
-  std::vector<std::vector<SampleMsg>> samples;
-  std::vector<ControlMsg> opens;
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    Drive dr;
-    samples.push_back(drive_samples(ids[i], 20 + i, 200, &dr));
-    opens.push_back(known_open(ids[i], dr));
-  }
+  const Fleet fleet = make_fleet(ids, 20, 200);
+  const auto& samples = fleet.samples;
+  const auto& opens = fleet.opens;
   {
     SessionManager mgr(test_map(), cat, options(2), [&](const EstimateMsg& e) { one(e); });
     for (const auto& o : opens) ASSERT_TRUE(mgr.submit(o));
