@@ -1,9 +1,9 @@
 # Sharded terraloc servers: every pod loads the whole network map (the
 # config's `map`; builtin here) and serves one region of it — pod terraloc-N
 # region N — handing vehicles over at region borders.
-# Sizing (docs/PERFORMANCE.md, 2-core machine, Cyclone): ~600 vehicles at
-# 100 Hz per server at ~0.9 core and ~1 GB RSS while streaming; idle
-# sessions ~15 kB each. Requests below fit ~500 streaming vehicles per pod.
+# Sizing (docs/PERFORMANCE.md, 2-core machine, Cyclone): ~500 vehicles at
+# 100 Hz per server at ~0.8-1 core and ~1.5 GB RSS while streaming; idle
+# sessions ~12 kB each. Requests below fit ~400 streaming vehicles per pod.
 apiVersion: apps/v1
 kind: StatefulSet
 metadata:
@@ -87,7 +87,7 @@ spec:
           resources:
             requests:
               cpu: "1"
-              memory: 1Gi
+              memory: 1536Mi
             limits:
               cpu: "2"
               memory: 2Gi
