@@ -248,10 +248,8 @@ class CycloneTransport final : public Transport {
     if (w_stat_ <= 0 || !fits_bounds(m)) return false;
     terraloc_SessionStatus s;
     cyclone::to_idl(m, s);
-    const bool ok = stat_type_ != nullptr ? write_compact(w_stat_, stat_type_, &s) == DDS_RETCODE_OK
-                                          : dds_write(w_stat_, &s) == DDS_RETCODE_OK;
-    dds_write_flush(w_stat_);  // a low-rate writer: see write_now()
-    return ok;
+    return sent(w_stat_,
+                stat_type_ != nullptr ? write_compact(w_stat_, stat_type_, &s) : dds_write(w_stat_, &s));
   }
   bool publish(const CommandMsg& m) override {
     if (w_cmd_ <= 0 || !fits_bounds(m)) return false;
@@ -276,10 +274,11 @@ class CycloneTransport final : public Transport {
   /// overs) send at once: with Cyclone's Internal/WriteBatch a write waits in
   /// its writer's queue until that writer is flushed, and only the high-rate
   /// writers are flushed per burst (flush()).
-  static bool write_now(dds_entity_t w, const void* sample) {
-    const bool ok = dds_write(w, sample) == DDS_RETCODE_OK;
+  static bool write_now(dds_entity_t w, const void* sample) { return sent(w, dds_write(w, sample)); }
+  /// Flushes low-rate writer `w` after a write that returned `rc`.
+  static bool sent(dds_entity_t w, dds_return_t rc) {
     dds_write_flush(w);
-    return ok;
+    return rc == DDS_RETCODE_OK;
   }
 
   void flush() override {
