@@ -386,10 +386,13 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
     fill_estimate(*map_, tracker_->estimate(), out);
     return out;
   };
-  // Order: flooding first (costs nothing to refuse), then sequence, then values.
+  // Order: sequence first, then flooding, then values. A sample already seen
+  // (a writer's history delivered again after a restart) must not spend the
+  // rate limit's tokens that the vehicle's new samples need; both checks cost
+  // nothing, so a flood of duplicates is as cheap to refuse as any flood.
+  if (has_seq_ && m.seq <= last_seq_) return reject(RejectReason::kDuplicateSeq);
   if (!take_token(m.received == Clock::time_point{} ? now : m.received))
     return reject(RejectReason::kRateExceeded);
-  if (has_seq_ && m.seq <= last_seq_) return reject(RejectReason::kDuplicateSeq);
   has_seq_ = true;
   last_seq_ = m.seq;
   if (!std::isfinite(m.t_s)) return reject(RejectReason::kNonFiniteTime);

@@ -446,10 +446,10 @@ int main(int argc, char** argv) {
     for (long long k = 0; k <= last_saved && k < static_cast<long long>(v->readings.size()); ++k)
       replica.step(sample(static_cast<std::size_t>(k)));
     // The replica does with each answered sample what the server's session
-    // does (VehicleSession::on_sample): a rate-limited sample (wall-clock
-    // token bucket, checked first) and a seq at or below the last one
-    // (duplicate: after a restart a writer's history can deliver old samples
-    // again) are rejected before the tracker sees them; any other sample is
+    // does (VehicleSession::on_sample): a seq at or below the last one
+    // (duplicate, checked first: after a restart a writer's history can
+    // deliver old samples again) and a rate-limited sample (wall-clock token
+    // bucket) are rejected before the tracker sees them; any other sample is
     // tracked. Verdict, reason and estimate must all agree.
     long long replica_last = last_saved;
     std::size_t compared = 0, differ = 0, stale = 0, rate_limited = 0;
@@ -459,14 +459,14 @@ int main(int argc, char** argv) {
       const std::string reason = client::reject_reason_name(r.fix.reason);
       std::uint8_t want_verdict = 0;
       std::string want_reason;
-      if (reason == "rate_exceeded") {
-        rate_limited++;
-        want_verdict = static_cast<std::uint8_t>(SampleVerdict::kRejectedInput);
-        want_reason = reason;
-      } else if (static_cast<long long>(r.fix.seq) <= replica_last) {
+      if (static_cast<long long>(r.fix.seq) <= replica_last) {
         stale++;
         want_verdict = static_cast<std::uint8_t>(SampleVerdict::kRejectedTime);
         want_reason = "duplicate_seq";
+      } else if (reason == "rate_exceeded") {
+        rate_limited++;
+        want_verdict = static_cast<std::uint8_t>(SampleVerdict::kRejectedInput);
+        want_reason = reason;
       } else {
         replica_last = static_cast<long long>(r.fix.seq);
         const SampleVerdict sv = replica.step(sample(r.fix.seq));

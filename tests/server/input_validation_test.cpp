@@ -230,6 +230,27 @@ TEST(InputPolicy, BurstAboveTheDeclaredRateIsCutByTheTokenBucket) {
   EXPECT_EQ(sess->counters().rejected[static_cast<std::size_t>(RejectReason::kRateExceeded)], 300u);
 }
 
+TEST(InputPolicy, DuplicatesDoNotSpendTheRateLimit) {
+  // A writer's history delivered again after a restart: 2000 old samples at
+  // one instant are duplicates, and the 800 new ones the bucket allows at
+  // that instant (100 Hz x 4 x 2 s) are all accepted past the limit check.
+  auto sess = open_session(open_for("v"));
+  SampleMsg m = clean_samples("v", 1)[0];
+  const auto t0 = Clock::now();
+  ASSERT_EQ(sess->on_sample(m, t0).reason, 0);
+  const SampleMsg old = m;
+  for (int i = 0; i < 2000; ++i)
+    ASSERT_EQ(sess->on_sample(old, t0).reason, wire_code(RejectReason::kDuplicateSeq)) << i;
+  std::size_t limited = 0;
+  for (int i = 0; i < 800; ++i) {
+    m.seq++;
+    m.t_s += 0.001;
+    if (sess->on_sample(m, t0).reason == wire_code(RejectReason::kRateExceeded)) limited++;
+  }
+  EXPECT_EQ(limited, 1u);  // the first sample took one token
+  EXPECT_EQ(sess->counters().rejected[static_cast<std::size_t>(RejectReason::kDuplicateSeq)], 2000u);
+}
+
 TEST(InputPolicy, ABacklogThatArrivedAtTheDeclaredRateIsNoBurst) {
   // 2000 samples received at 100 Hz (20 s) but processed at one instant, as
   // after a worker stall: the limit counts arrivals, so none is rejected.
