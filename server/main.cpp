@@ -11,6 +11,7 @@
 #include <cmath>
 #include <ctime>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <unordered_map>
 #include <memory>
@@ -132,12 +133,13 @@ int run(const Args& a, const sigset_t& signals) {
     }
     regions = std::move(r).value();
     cfg.transport.regions = cfg.shard.regions;
-    cfg.transport.subscribe_regions = cfg.shard.own;
+    // The own regions' partitions are subscribed only after the claim (below).
+    cfg.transport.subscribe_regions.clear();
     std::string own;
     for (std::uint32_t x : cfg.shard.own) own += (own.empty() ? "" : ",") + std::to_string(x);
     std::string backup;
     for (std::uint32_t x : cfg.shard.backup) backup += (backup.empty() ? "" : ",") + std::to_string(x);
-    spdlog::info("sharded: {} regions, serving [{}] (segments {}), backup for [{}], takeover after {} s",
+    spdlog::info("sharded: {} regions, own [{}] (segments {}), backup for [{}], takeover after {} s",
                  cfg.shard.regions, own,
                  [&] {
                    std::size_t n = 0;
@@ -258,31 +260,40 @@ int run(const Args& a, const sigset_t& signals) {
     };
     manager.enable_sharding(std::move(ctx));
   }
-  if (store) {
+  // Restores the saved sessions (`keep`: which of them this server serves).
+  auto restore_sessions = [&](const std::function<bool(VehicleSession&)>& keep) -> bool {
     const auto t_restore = std::chrono::steady_clock::now();
     auto loaded = store->load_sessions();
     if (!loaded) {
       spdlog::critical("{}", loaded.error());
-      return 2;
+      return false;
     }
     for (const std::string& bad : loaded->bad_rows) spdlog::error("state database '{}': {}", store->path(), bad);
-    std::size_t adopted = 0;
+    std::size_t adopted = 0, elsewhere = 0;
     for (const SessionSnapshot& snap : loaded->sessions) {
       auto sess = VehicleSession::restore(*map, snap, cfg.sessions.defaults.input);
       if (!sess) {
         spdlog::error("vehicle {}: saved session not restored: {}", snap.open.vehicle_id, sess.error());
         continue;
       }
+      if (!keep(**sess)) {
+        elsewhere++;
+        continue;
+      }
       if (manager.adopt(std::move(sess).value())) adopted++;
     }
-    spdlog::info("state database {}: restored {} of {} saved sessions in {:.3f} s ({} unreadable rows)",
+    spdlog::info("state database {}: restored {} of {} saved sessions in {:.3f} s ({} unreadable rows{})",
                  store->path(), adopted, loaded->sessions.size() + loaded->bad_rows.size(),
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t_restore).count(),
-                 loaded->bad_rows.size());
+                 loaded->bad_rows.size(),
+                 elsewhere ? fmt::format(", {} in regions another server serves", elsewhere) : std::string());
     // Rows that could not be restored are left in the file for inspection; a
     // session of that vehicle opened later overwrites its row.
     manager.set_checkpoint_sink([&](CheckpointBatch&& b) { checkpointer->submit(std::move(b)); });
-  }
+    return true;
+  };
+  // Unsharded: restored before anything listens. Sharded: after the claim.
+  if (store && !ownership && !restore_sessions([](VehicleSession&) { return true; })) return 2;
   std::atomic<bool> accepting{true};
   transport->set_sample_handler([&](std::vector<SampleMsg>& batch) {
     if (!accepting) return;
@@ -318,7 +329,12 @@ int run(const Args& a, const sigset_t& signals) {
     });
     transport->set_shard_heartbeat_handler([&](std::vector<ShardHeartbeatMsg>& batch) {
       const auto now = std::chrono::steady_clock::now();
-      for (const auto& m : batch) ownership->heard(m, now);
+      for (const auto& m : batch)
+        if (ownership->heard(m, now)) {
+          std::string list;
+          for (std::uint32_t x : m.owned) list += (list.empty() ? "" : ",") + std::to_string(x);
+          spdlog::info("shard: server {} serves region(s) [{}]", m.server_id, list);
+        }
     });
     transport->set_status_handler([&](std::vector<SessionStatusMsg>& batch) {
       std::lock_guard l(peer_status_mu);
@@ -335,6 +351,44 @@ int run(const Args& a, const sigset_t& signals) {
   if (!transport->start(&why)) {
     spdlog::critical("cannot start DDS transport: {}", why);
     return 3;
+  }
+  if (ownership) {
+    // Claim: listen for peers first. An own region a live peer serves was
+    // adopted while this server was down; taking it back would have both
+    // answer its vehicles, so it stays with the peer (this server is its
+    // backup from now on) and its saved sessions are not restored here.
+    std::this_thread::sleep_for(std::chrono::duration<double>(cfg.shard.claim_wait_s));
+    const std::vector<std::uint32_t> deferred = ownership->defer_served(std::chrono::steady_clock::now());
+    const std::vector<std::uint32_t> claimed = ownership->owned();
+    auto list = [](const std::vector<std::uint32_t>& v) {
+      std::string out;
+      for (std::uint32_t x : v) out += (out.empty() ? "" : ",") + std::to_string(x);
+      return out;
+    };
+    if (!deferred.empty())
+      spdlog::warn("shard: region(s) [{}] are served by another server (adopted while this one was down); "
+                   "not claimed, backup for them now",
+                   list(deferred));
+    auto region_of_session = [&](const VehicleSession& v) {
+      const TrackEstimate e = v.tracker().estimate();
+      if (e.segment < map->segment_count()) return regions->region_of(e.segment);
+      const auto& hint = v.open_message().hint;
+      if (hint && hint->segment < map->segment_count()) return regions->region_of(hint->segment);
+      return kNoRegionId;
+    };
+    if (store && !restore_sessions([&](VehicleSession& v) {
+          const std::uint32_t r = region_of_session(v);
+          if (r == kNoRegionId) return true;  // no position yet: stays here
+          if (!ownership->owns(r)) return false;
+          v.set_region(r);
+          return true;
+        }))
+      return 2;
+    if (!claimed.empty() && !transport->add_regions(claimed, &why)) {
+      spdlog::critical("cannot subscribe to region(s) [{}]: {}", list(claimed), why);
+      return 3;
+    }
+    spdlog::info("shard: serving region(s) [{}]", list(claimed));
   }
   ready = true;
 

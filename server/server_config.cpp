@@ -180,12 +180,13 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
                 "shard", "state"});
     if (j.contains("shard")) {
       const json& h = j["shard"];
-      check_keys(h, "shard", {"regions", "own", "backup", "takeover_s", "hold_s"});
+      check_keys(h, "shard", {"regions", "own", "backup", "takeover_s", "hold_s", "claim_wait_s"});
       get(h, "regions", c.shard.regions);
       get(h, "own", c.shard.own);
       get(h, "backup", c.shard.backup);
       get(h, "takeover_s", c.shard.takeover_s);
       get(h, "hold_s", c.shard.hold_s);
+      get(h, "claim_wait_s", c.shard.claim_wait_s);
     }
     get(j, "map", c.map);
     get(j, "server_id", c.server_id);
@@ -316,7 +317,8 @@ std::string default_config_json() {
               {"own", c.shard.own},
               {"backup", c.shard.backup},
               {"takeover_s", c.shard.takeover_s},
-              {"hold_s", c.shard.hold_s}}},
+              {"hold_s", c.shard.hold_s},
+              {"claim_wait_s", c.shard.claim_wait_s}}},
             {"http", {{"enabled", c.http.enabled}, {"address", c.http.address}, {"port", c.http.port}}},
             {"ha",
              {{"enabled", c.ha.enabled},

@@ -24,11 +24,17 @@ bool ShardOptions::IsValid(std::string* why) const {
       return fail("shard region " + std::to_string(r) + " is both in own and backup");
   if (!(takeover_s > 0) || !std::isfinite(takeover_s)) return fail("shard.takeover_s must be finite and > 0");
   if (!(hold_s >= 0) || !std::isfinite(hold_s)) return fail("shard.hold_s must be finite and >= 0");
+  if (!(claim_wait_s >= 0) || !(claim_wait_s <= 60))
+    return fail("shard.claim_wait_s must be in [0, 60]");
   return true;
 }
 
 RegionOwnership::RegionOwnership(ShardOptions o, std::string self, Clock::time_point start)
-    : o_(std::move(o)), self_(std::move(self)), start_(start), owned_(o_.own.begin(), o_.own.end()) {}
+    : o_(std::move(o)),
+      self_(std::move(self)),
+      start_(start),
+      owned_(o_.own.begin(), o_.own.end()),
+      backup_(o_.backup.begin(), o_.backup.end()) {}
 
 bool RegionOwnership::owns(std::uint32_t region) const {
   std::lock_guard l(mu_);
@@ -40,11 +46,15 @@ std::vector<std::uint32_t> RegionOwnership::owned() const {
   return {owned_.begin(), owned_.end()};
 }
 
-void RegionOwnership::heard(const ShardHeartbeatMsg& hb, Clock::time_point now) {
-  if (hb.server_id == self_) return;
+bool RegionOwnership::heard(const ShardHeartbeatMsg& hb, Clock::time_point now) {
+  if (hb.server_id == self_) return false;
   std::lock_guard l(mu_);
+  auto it = peers_.find(hb.server_id);
+  const bool news = it == peers_.end() || it->second.owned != hb.owned ||
+                    now - it->second.last > std::chrono::duration<double>(o_.takeover_s);
   peers_[hb.server_id] = Peer{hb.owned, now};
   ever_served_.insert(hb.owned.begin(), hb.owned.end());
+  return news;
 }
 
 bool RegionOwnership::live_owner_locked(std::uint32_t region, Clock::time_point now) const {
@@ -61,11 +71,27 @@ bool RegionOwnership::has_live_owner(std::uint32_t region, Clock::time_point now
   return live_owner_locked(region, now);
 }
 
+std::vector<std::uint32_t> RegionOwnership::defer_served(Clock::time_point now) {
+  std::lock_guard l(mu_);
+  std::vector<std::uint32_t> deferred;
+  const auto limit = std::chrono::duration<double>(o_.takeover_s);
+  for (std::uint32_t r : o_.own) {
+    bool served = false;
+    for (const auto& [id, p] : peers_)
+      served = served || (now - p.last <= limit && std::find(p.owned.begin(), p.owned.end(), r) != p.owned.end());
+    if (!served) continue;
+    owned_.erase(r);
+    backup_.insert(r);
+    deferred.push_back(r);
+  }
+  return deferred;
+}
+
 std::vector<std::uint32_t> RegionOwnership::take_over(Clock::time_point now) {
   std::lock_guard l(mu_);
   std::vector<std::uint32_t> adopted;
   const bool grace_over = now - start_ >= std::chrono::duration<double>(3 * o_.takeover_s);
-  for (std::uint32_t r : o_.backup) {
+  for (std::uint32_t r : backup_) {
     if (owned_.count(r) || live_owner_locked(r, now)) continue;
     if (!ever_served_.count(r) && !grace_over) continue;
     owned_.insert(r);

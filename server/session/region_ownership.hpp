@@ -22,6 +22,7 @@ struct ShardOptions {
   std::vector<std::uint32_t> backup;  ///< regions adopted when no live server claims them
   double takeover_s = 3.0;            ///< a peer silent this long is presumed dead
   double hold_s = 0.5;                ///< an unknown vehicle's samples wait this long for a hand-over
+  double claim_wait_s = 1.0;          ///< at start, listen this long for peers before claiming `own`
 
   bool sharded() const { return regions > 0; }
   bool IsValid(std::string* why) const;
@@ -35,10 +36,16 @@ class RegionOwnership {
 
   bool owns(std::uint32_t region) const;
   std::vector<std::uint32_t> owned() const;
-  /// Records a peer's heartbeat (its own are ignored).
-  void heard(const ShardHeartbeatMsg& hb, Clock::time_point now);
+  /// Records a peer's heartbeat (its own are ignored). True if the peer is
+  /// new, was silent past takeover_s, or serves other regions than before.
+  bool heard(const ShardHeartbeatMsg& hb, Clock::time_point now);
   /// True if this server or a peer heard within takeover_s serves `region`.
   bool has_live_owner(std::uint32_t region, Clock::time_point now) const;
+  /// Called once, after listening claim_wait_s at start: `own` regions a live
+  /// peer already serves (it adopted them while this server was down) are not
+  /// claimed — they become backup regions, adopted again if that peer falls
+  /// silent. Returns them; owned() is what is left.
+  std::vector<std::uint32_t> defer_served(Clock::time_point now);
   /// Backup regions nobody live serves — after their owner fell silent, or
   /// when no owner was ever heard within 3·takeover_s of start. Marks them
   /// owned and returns them (the caller subscribes to their partitions).
@@ -58,6 +65,7 @@ class RegionOwnership {
   Clock::time_point start_;
   mutable std::mutex mu_;
   std::set<std::uint32_t> owned_;            // guarded by mu_
+  std::set<std::uint32_t> backup_;           // guarded by mu_: o_.backup plus deferred own regions
   std::map<std::string, Peer> peers_;        // guarded by mu_
   std::set<std::uint32_t> ever_served_;      // regions some peer was heard serving
 };

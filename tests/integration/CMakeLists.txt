@@ -224,7 +224,10 @@ add_test(NAME scale.takeover
 add_test(NAME scale.takeover_fastdds_server
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
           cyclone 172 18885 takeover-r2 ${CMAKE_CURRENT_BINARY_DIR}/scale-takeover-fastdds)
-set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server PROPERTIES
+add_test(NAME scale.rejoin
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          fastdds 173 18890 rejoin-r1 ${CMAKE_CURRENT_BINARY_DIR}/scale-rejoin)
+set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server scale.rejoin PROPERTIES
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
 
 # Crash and restart: kill -9 the server mid-run, restart it on its state

@@ -7,7 +7,10 @@
 # server (r1: Cyclone, adopted by the Fast DDS server r2; r2: Fast DDS,
 # adopted by the Cyclone server r0) is killed -9 mid-run; its vehicles get
 # estimates again from the backup server within a bound, no session is lost,
-# nothing is answered twice. Timing bounds are loose (shared 2-core machine).
+# nothing is answered twice. MODE rejoin-r1: as takeover-r1, then the killed
+# server is restarted while its region is adopted: it must not claim the
+# region back (both would answer), so still nothing is answered twice.
+# Timing bounds are loose (shared 2-core machine).
 # Usage: scale_check.sh SERVER_BIN CLI_BIN CLIENT_DDS DOMAIN PORT_BASE MODE OUTDIR
 set -u
 SERVER=$1 CLI=$2 CDDS=$3 DOMAIN=$4 PORT=$5 MODE=$6 OUT=$7
@@ -39,7 +42,7 @@ fi
   >"$OUT/sim.json" 2>"$OUT/sim.err" &
 SIM=$!
 case "$MODE" in
-  takeover-r1) VICTIM=srv-r1 ADOPTER=srv-r2 REGION=1 ;;
+  takeover-r1 | rejoin-r1) VICTIM=srv-r1 ADOPTER=srv-r2 REGION=1 ;;
   takeover-r2) VICTIM=srv-r2 ADOPTER=srv-r0 REGION=2 ;;
   handover) ;;
   *) fail "unknown mode $MODE" ;;
@@ -58,6 +61,13 @@ if [ "$MODE" != handover ]; then
   sleep 25
   if [ "$VICTIM" = srv-r1 ]; then kill -9 "$P1"; P1=; else kill -9 "$P2"; P2=; fi
   echo "killed $VICTIM at $(date +%T.%N)"
+fi
+if [ "$MODE" = rejoin-r1 ]; then
+  sleep 10  # the takeover is done by now (takeover_s 3 + hold 0.5)
+  grep -q "takeover: no live server serves region(s) \[1\]" "$OUT/$ADOPTER.log" || fail "no takeover before the rejoin"
+  mv "$OUT/srv-r1.log" "$OUT/srv-r1-killed.log"
+  server srv-r1 cyclone 1 0 $((PORT + 1)); P1=$!
+  echo "restarted srv-r1 at $(date +%T.%N)"
 fi
 wait $SIM || fail "sim exit status: $(tail -3 "$OUT/sim.err")"
 if [ "$MODE" != handover ]; then
@@ -112,5 +122,10 @@ else
   hit=$(jq '[.vehicles[] | select(.missing > 0)] | length' "$J")
   [ "$hit" -gt 0 ] || fail "no vehicle was on the killed server"
   grep -q "resuming from $VICTIM's last status" "$OUT/$ADOPTER.log" || fail "no session resumed from $VICTIM's status"
-  echo "ok: takeover; $hit vehicles had a gap, max $(jq '[.vehicles[].max_gap_s] | max' "$J") s"
+  if [ "$MODE" = rejoin-r1 ]; then
+    grep -q "region(s) \[1\] are served by another server" "$OUT/srv-r1.log" || fail "rejoined srv-r1 did not defer region 1"
+    r1=$(answers srv-r1)
+    [ "$r1" = 0 ] || fail "rejoined srv-r1 answered $r1 samples"
+  fi
+  echo "ok: $MODE; $hit vehicles had a gap, max $(jq '[.vehicles[].max_gap_s] | max' "$J") s"
 fi

@@ -156,7 +156,8 @@ TEST(ServerConfig, InputPolicyKeysAreReadAndChecked) {
 
 TEST(ServerConfig, ShardSectionIsReadAndValidated) {
   const auto path = write_temp(
-      "shard:\n  regions: 3\n  own: [1]\n  backup: [0]\n  takeover_s: 2.5\n  hold_s: 0.25\n", ".yaml");
+      "shard:\n  regions: 3\n  own: [1]\n  backup: [0]\n  takeover_s: 2.5\n  hold_s: 0.25\n  claim_wait_s: 0.5\n",
+      ".yaml");
   auto c = load_server_config(path, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c->shard.regions, 3u);
@@ -164,9 +165,17 @@ TEST(ServerConfig, ShardSectionIsReadAndValidated) {
   EXPECT_EQ(c->shard.backup, std::vector<std::uint32_t>{0});
   EXPECT_DOUBLE_EQ(c->shard.takeover_s, 2.5);
   EXPECT_DOUBLE_EQ(c->shard.hold_s, 0.25);
+  EXPECT_DOUBLE_EQ(c->shard.claim_wait_s, 0.5);
   std::string why;
   EXPECT_TRUE(c->IsValid(&why)) << why;
   std::remove(path.c_str());
+
+  const auto slow = write_temp("shard:\n  regions: 3\n  own: [1]\n  claim_wait_s: 120\n", ".yaml");
+  auto w = load_server_config(slow, ServerConfig{});
+  ASSERT_TRUE(w.ok()) << w.error();
+  EXPECT_FALSE(w->IsValid(&why));
+  EXPECT_NE(why.find("shard.claim_wait_s"), std::string::npos) << why;
+  std::remove(slow.c_str());
 
   const auto bad = write_temp("shard:\n  regions: 3\n  own: [4]\n", ".yaml");
   auto b = load_server_config(bad, ServerConfig{});

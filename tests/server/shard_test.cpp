@@ -84,6 +84,30 @@ TEST(RegionOwnership, NeverServedRegionWaitsForTheStartGrace) {
   EXPECT_EQ(o.take_over(t0 + milliseconds(3100)), std::vector<std::uint32_t>{2});
 }
 
+TEST(RegionOwnership, RestartedServerLeavesAnAdoptedRegionToItsAdopter) {
+  // "a" owns 0 and backs up 1; while it was down, "b" adopted region 0.
+  const auto t0 = Clock::now();
+  RegionOwnership o(shard({0}, {1}), "a", t0);
+  o.heard(beat("b", {0, 1}), t0 + milliseconds(200));
+  EXPECT_EQ(o.defer_served(t0 + milliseconds(1000)), std::vector<std::uint32_t>{0});
+  EXPECT_FALSE(o.owns(0));
+  EXPECT_TRUE(o.owned().empty());
+  EXPECT_TRUE(o.heartbeat(1).owned.empty());  // "a" announces nothing: no double answers
+  EXPECT_TRUE(o.take_over(t0 + milliseconds(1100)).empty());  // "b" is alive
+  // "b" falls silent: "a" adopts both, its deferred own region included.
+  EXPECT_EQ(o.take_over(t0 + milliseconds(2300)), (std::vector<std::uint32_t>{0, 1}));
+  EXPECT_TRUE(o.owns(0));
+}
+
+TEST(RegionOwnership, ClaimsItsOwnRegionsWhenNoPeerServesThem) {
+  const auto t0 = Clock::now();
+  RegionOwnership o(shard({0, 2}, {1}), "a", t0);
+  o.heard(beat("b", {1}), t0);                        // a peer serving another region
+  o.heard(beat("c", {0}), t0 - milliseconds(5000));   // long silent: does not count
+  EXPECT_TRUE(o.defer_served(t0 + milliseconds(500)).empty());
+  EXPECT_EQ(o.owned(), (std::vector<std::uint32_t>{0, 2}));
+}
+
 TEST(RegionOwnership, IgnoresItsOwnHeartbeat) {
   const auto t0 = Clock::now();
   RegionOwnership o(shard({0}, {1}), "a", t0);
