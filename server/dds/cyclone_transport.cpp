@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
+#include <map>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -54,6 +55,50 @@ dds_return_t write_compact(dds_entity_t writer, const ddsi_sertype* type, const 
   return dds_writecdr(writer, compact);  // consumes the reference
 }
 
+// One explicitly configured Cyclone domain per domain id in this process,
+// shared by the transports on it: Cyclone refuses a second
+// dds_create_domain for an id, and deleting a domain deletes every
+// participant in it. The first transport's lease applies to all of them; a
+// domain that already exists implicitly (a participant created without a
+// lease) is used as it is.
+class DomainShare {
+ public:
+  static dds_return_t acquire(std::uint32_t id, const std::string& config) {
+    std::lock_guard l(mu());
+    Entry& e = table()[id];
+    if (e.refs++ > 0) return DDS_RETCODE_OK;
+    e.entity = dds_create_domain(id, config.c_str());
+    if (e.entity == DDS_RETCODE_PRECONDITION_NOT_MET) e.entity = 0;  // exists already: not ours to delete
+    if (e.entity < 0) {
+      const dds_return_t rc = e.entity;
+      table().erase(id);
+      return rc;
+    }
+    return DDS_RETCODE_OK;
+  }
+  static void release(std::uint32_t id) {
+    std::lock_guard l(mu());
+    auto it = table().find(id);
+    if (it == table().end() || --it->second.refs > 0) return;
+    if (it->second.entity > 0) dds_delete(it->second.entity);
+    table().erase(it);
+  }
+
+ private:
+  struct Entry {
+    dds_entity_t entity = 0;
+    int refs = 0;
+  };
+  static std::mutex& mu() {
+    static std::mutex m;
+    return m;
+  }
+  static std::map<std::uint32_t, Entry>& table() {
+    static std::map<std::uint32_t, Entry> t;
+    return t;
+  }
+};
+
 class CycloneTransport final : public Transport {
  public:
   explicit CycloneTransport(TransportOptions o) : o_(o) {}
@@ -68,8 +113,9 @@ class CycloneTransport final : public Transport {
       cfg += "<CycloneDDS><Domain id=\"any\"><Discovery><LeaseDuration>" +
              std::to_string(static_cast<long long>(o_.lease_duration_s * 1000)) +
              "ms</LeaseDuration></Discovery></Domain></CycloneDDS>";
-      domain_ = dds_create_domain(o_.domain, cfg.c_str());
-      if (domain_ < 0) return fail(why, "dds_create_domain (lease_duration_s)", domain_);
+      const dds_return_t rc = DomainShare::acquire(o_.domain, cfg);
+      if (rc < 0) return fail(why, "dds_create_domain (lease_duration_s)", rc);
+      domain_held_ = true;
     }
     Qos pq;
     for (const auto& [name, value] : security_properties(o_.vendor, o_.security))
@@ -316,8 +362,8 @@ class CycloneTransport final : public Transport {
     }
     if (pp_ > 0) dds_delete(pp_);  // deletes every contained entity
     pp_ = 0;
-    if (domain_ > 0) dds_delete(domain_);
-    domain_ = 0;
+    if (domain_held_) DomainShare::release(o_.domain);
+    domain_held_ = false;
     w_est_ = r_est_ = 0;
     w_hb_ = r_hb_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
@@ -481,7 +527,8 @@ class CycloneTransport final : public Transport {
   dds_entity_t w_est_ = 0, r_est_ = 0, w_ho_ = 0, r_ho_ = 0, w_shb_ = 0, r_shb_ = 0;
   dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0, t_hb_ = 0, w_hb_ = 0, r_hb_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
-  dds_entity_t ws_ = 0, guard_ = 0, domain_ = 0;
+  dds_entity_t ws_ = 0, guard_ = 0;
+  bool domain_held_ = false;  ///< a DomainShare reference (lease_duration_s set)
   const ddsi_sertype* stat_type_ = nullptr;  ///< status writer's sertype (probe_status_type), owned by t_stat_
   std::atomic<bool> running_{false};
   std::thread thread_;

@@ -230,6 +230,19 @@ add_test(NAME scale.rejoin
 set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server scale.rejoin PROPERTIES
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
 
+# A client process killed -9 does not disturb the other vehicles (domains
+# 124-125, ports 18824-18825).
+set(kdomain 124)
+foreach(vendor cyclone fastdds)
+  math(EXPR kport "18700 + ${kdomain}")
+  add_test(NAME reliability.client_kill.${vendor}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/client_kill_check.sh $<TARGET_FILE:terraloc-server>
+            $<TARGET_FILE:terraloc> ${vendor} ${kdomain} ${kport} ${CMAKE_CURRENT_BINARY_DIR}/client-kill-${vendor})
+  set_tests_properties(reliability.client_kill.${vendor} PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS "integration;reliability")
+  math(EXPR kdomain "${kdomain} + 1")
+endforeach()
+
 # Crash and restart: kill -9 the server mid-run, restart it on its state
 # database, the fleet keeps streaming; server/fleet vendor pairings (domains
 # 120-123, ports 18820-18823).

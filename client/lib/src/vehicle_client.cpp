@@ -117,6 +117,10 @@ bool ConnectionOptions::IsValid(std::string* why) const {
     if (why) *why = "regions must be in [0, 64]";
     return false;
   }
+  if (!(lease_duration_s == 0.0 || (lease_duration_s >= 1.0 && lease_duration_s <= 3600.0))) {
+    if (why) *why = "lease_duration_s must be 0 (vendor default) or in [1, 3600]";
+    return false;
+  }
   return to_files(security).IsValid(why);
 }
 
@@ -135,6 +139,7 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   t.writer_max_instances = o.writer_max_instances;
   t.security = to_files(o.security);
   t.regions = o.regions;
+  t.lease_duration_s = o.lease_duration_s;
   auto impl = std::make_unique<Connection::Impl>();
   impl->regions = o.regions;
   impl->transport = service::make_transport(t);

@@ -40,6 +40,13 @@ struct ConnectionOptions {
   /// vehicle's samples go to the partition of the region its server names;
   /// opens and closes go to every region. 0: unsharded servers.
   std::uint32_t regions = 0;
+  /// Participant lease announced to the servers [s]; 0: the vendor default
+  /// (10 s Cyclone, 20 s Fast DDS). A killed client's estimate reader stays
+  /// matched at the server until its lease expires, and the server's writer
+  /// then releases everything it kept for it at once (a Fast DDS server
+  /// stalled every vehicle's answers for ~1 s with the 20 s default).
+  /// In one process the first Cyclone connection's lease applies to all.
+  double lease_duration_s = 2.0;
 
   /// Also checks that the security files (if any) are all set and readable.
   bool IsValid(std::string* why) const;
