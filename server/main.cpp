@@ -331,9 +331,15 @@ int run(const Args& a, const sigset_t& signals) {
       const auto now = std::chrono::steady_clock::now();
       for (const auto& m : batch)
         if (ownership->heard(m, now)) {
-          std::string list;
+          std::string list, both;
           for (std::uint32_t x : m.owned) list += (list.empty() ? "" : ",") + std::to_string(x);
+          for (std::uint32_t x : ownership->contested(m)) both += (both.empty() ? "" : ",") + std::to_string(x);
           spdlog::info("shard: server {} serves region(s) [{}]", m.server_id, list);
+          if (!both.empty())
+            spdlog::error("shard: server {} serves region(s) [{}] as this one does: their vehicles are answered "
+                          "twice (peer heard after the claim: raise shard.claim_wait_s; or a split network); "
+                          "restart one of the two",
+                          m.server_id, both);
         }
     });
     transport->set_status_handler([&](std::vector<SessionStatusMsg>& batch) {

@@ -73,6 +73,7 @@ bool RegionOwnership::has_live_owner(std::uint32_t region, Clock::time_point now
 
 std::vector<std::uint32_t> RegionOwnership::defer_served(Clock::time_point now) {
   std::lock_guard l(mu_);
+  claimed_ = true;
   std::vector<std::uint32_t> deferred;
   const auto limit = std::chrono::duration<double>(o_.takeover_s);
   for (std::uint32_t r : o_.own) {
@@ -85,6 +86,16 @@ std::vector<std::uint32_t> RegionOwnership::defer_served(Clock::time_point now) 
     deferred.push_back(r);
   }
   return deferred;
+}
+
+std::vector<std::uint32_t> RegionOwnership::contested(const ShardHeartbeatMsg& hb) const {
+  std::vector<std::uint32_t> both;
+  if (hb.server_id == self_) return both;
+  std::lock_guard l(mu_);
+  if (!claimed_) return both;  // still listening: defer_served() settles it
+  for (std::uint32_t r : hb.owned)
+    if (owned_.count(r)) both.push_back(r);
+  return both;
 }
 
 std::vector<std::uint32_t> RegionOwnership::take_over(Clock::time_point now) {

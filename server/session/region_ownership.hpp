@@ -22,7 +22,7 @@ struct ShardOptions {
   std::vector<std::uint32_t> backup;  ///< regions adopted when no live server claims them
   double takeover_s = 3.0;            ///< a peer silent this long is presumed dead
   double hold_s = 0.5;                ///< an unknown vehicle's samples wait this long for a hand-over
-  double claim_wait_s = 1.0;          ///< at start, listen this long for peers before claiming `own`
+  double claim_wait_s = 3.0;          ///< at start, listen this long for peers before claiming `own`
 
   bool sharded() const { return regions > 0; }
   bool IsValid(std::string* why) const;
@@ -46,6 +46,9 @@ class RegionOwnership {
   /// claimed — they become backup regions, adopted again if that peer falls
   /// silent. Returns them; owned() is what is left.
   std::vector<std::uint32_t> defer_served(Clock::time_point now);
+  /// Regions both this server and the peer of `hb` serve (a peer heard only
+  /// after the claim, or a split network): their vehicles are answered twice.
+  std::vector<std::uint32_t> contested(const ShardHeartbeatMsg& hb) const;
   /// Backup regions nobody live serves — after their owner fell silent, or
   /// when no owner was ever heard within 3·takeover_s of start. Marks them
   /// owned and returns them (the caller subscribes to their partitions).
@@ -66,6 +69,7 @@ class RegionOwnership {
   mutable std::mutex mu_;
   std::set<std::uint32_t> owned_;            // guarded by mu_
   std::set<std::uint32_t> backup_;           // guarded by mu_: o_.backup plus deferred own regions
+  bool claimed_ = false;                     // guarded by mu_: defer_served() ran
   std::map<std::string, Peer> peers_;        // guarded by mu_
   std::set<std::uint32_t> ever_served_;      // regions some peer was heard serving
 };

@@ -29,8 +29,10 @@ server() {
 server srv-r0 cyclone 0 2 "$PORT"; P0=$!
 server srv-r1 cyclone 1 0 $((PORT + 1)); P1=$!
 server srv-r2 fastdds 2 1 $((PORT + 2)); P2=$!
+# Ready after the claim (shard.claim_wait_s, 3 s).
 for port in "$PORT" $((PORT + 1)) $((PORT + 2)); do
-  for i in $(seq 1 50); do curl -sf "http://127.0.0.1:$port/readyz" >/dev/null && break; sleep 0.1; done
+  for i in $(seq 1 200); do curl -sf "http://127.0.0.1:$port/readyz" >/dev/null && break; sleep 0.1; done
+  curl -sf "http://127.0.0.1:$port/readyz" >/dev/null || fail "server on port $port not ready after 20 s"
 done
 if [ "$MODE" = handover ]; then
   # An unsharded client against sharded servers fails at connect, saying why.

@@ -104,8 +104,13 @@ TEST(RegionOwnership, ClaimsItsOwnRegionsWhenNoPeerServesThem) {
   RegionOwnership o(shard({0, 2}, {1}), "a", t0);
   o.heard(beat("b", {1}), t0);                        // a peer serving another region
   o.heard(beat("c", {0}), t0 - milliseconds(5000));   // long silent: does not count
+  EXPECT_TRUE(o.contested(beat("d", {2})).empty());    // before the claim: nothing contested yet
   EXPECT_TRUE(o.defer_served(t0 + milliseconds(500)).empty());
   EXPECT_EQ(o.owned(), (std::vector<std::uint32_t>{0, 2}));
+  // A peer heard only after the claim, serving region 2 too: reported.
+  EXPECT_EQ(o.contested(beat("d", {1, 2})), std::vector<std::uint32_t>{2});
+  EXPECT_TRUE(o.contested(beat("b", {1})).empty());
+  EXPECT_TRUE(o.contested(beat("a", {0, 2})).empty());  // its own heartbeat
 }
 
 TEST(RegionOwnership, IgnoresItsOwnHeartbeat) {
