@@ -100,11 +100,16 @@ void run_track(const TrackArgs& a) {
   if (!a.csv.empty()) {
     std::FILE* f = std::fopen(a.csv.c_str(), "w");
     if (f == nullptr) fail("cannot write '" + a.csv + "'");
-    std::fputs("sensor,t_s,error_m,sigma_m,pcrb_m,status\n", f);
+    std::fputs(
+        "sensor,t_s,error_m,sigma_m,pcrb_m,status,v_true_mps,v_est_mps,nis_average,hypotheses,segment_true,"
+        "segment_est,wrong_branch\n",
+        f);
     for (const auto& [name, r] : results)
       for (const auto& p : r.series)
-        std::fprintf(f, "%s,%.2f,%.4f,%.4f,%.4f,%s\n", name.c_str(), p.t_s, p.error_m, p.sigma_m, p.pcrb_m,
-                     std::string(to_string(p.status)).c_str());
+        std::fprintf(f, "%s,%.2f,%.4f,%.4f,%.4f,%s,%.3f,%.3f,%.3f,%zu,%u,%u,%d\n", name.c_str(), p.t_s,
+                     p.error_m, p.sigma_m, p.pcrb_m, std::string(to_string(p.status)).c_str(), p.v_true_mps,
+                     p.v_est_mps, p.nis_average, p.hypotheses, p.segment_true, p.segment_est,
+                     p.wrong_branch ? 1 : 0);
     std::fclose(f);
   }
   if (!a.plot.empty()) {
@@ -121,10 +126,10 @@ void run_track(const TrackArgs& a) {
         b.rows.push_back({p.t_s, p.error_m, p.pcrb_m});
       }
       blocks.push_back(std::move(b));
-      plots += fmt::format("{}$e{} using 1:2 with lines lw 1.5 lc {} title '{}'", plots.empty() ? "plot " : ", ",
-                           i, i + 1, results[i].first);
-      plots += fmt::format(", $e{} using 1:3 with lines dt 2 lc {} title '{} PCRB σ'", i, i + 1,
-                           results[i].first);
+      plots += fmt::format("{}$e{} using 1:2 with lines lw 1.5 lc {} title '{}'",
+                           plots.empty() ? "plot " : ", ", i, i + 1, results[i].first);
+      plots +=
+          fmt::format(", $e{} using 1:3 with lines dt 2 lc {} title '{} PCRB σ'", i, i + 1, results[i].first);
     }
     render_plot(a.plot, blocks, cmd + plots + "\n", 1000, 560);
   }
@@ -148,10 +153,12 @@ void run_track(const TrackArgs& a) {
   fmt::print("{:<11} {:>7} {:>9} {:>8} {:>9} {:>8} {:>8} {:>9} {:>6} {:>6} {:>7} {:>8}\n", "sensor", "dist_m",
              "mean|e|", "rms", "var_m2", "max|e|", "pcrb", "conv_m", "NEES", "track%", "relocs", "branches");
   for (const auto& [name, r] : results)
-    fmt::print("{:<11} {:>7.0f} {:>9.3f} {:>8.3f} {:>9.3f} {:>8.2f} {:>8.3f} {:>9.1f} {:>6.2f} {:>6.1f} {:>7} {:>5}/{}\n",
-               name, r.distance_m, r.mean_abs_error_m, r.rms_error_m, r.error_variance_m2, r.max_abs_error_m,
-               r.pcrb_rms_m, r.converged_after_m, r.nees_mean, 100.0 * r.tracking_fraction,
-               r.counters.relocations, r.branch_decisions_correct, r.branch_decisions);
+    fmt::print(
+        "{:<11} {:>7.0f} {:>9.3f} {:>8.3f} {:>9.3f} {:>8.2f} {:>8.3f} {:>9.1f} {:>6.2f} {:>6.1f} {:>7} "
+        "{:>5}/{}\n",
+        name, r.distance_m, r.mean_abs_error_m, r.rms_error_m, r.error_variance_m2, r.max_abs_error_m,
+        r.pcrb_rms_m, r.converged_after_m, r.nees_mean, 100.0 * r.tracking_fraction, r.counters.relocations,
+        r.branch_decisions_correct, r.branch_decisions);
   if (!a.plot.empty()) fmt::print("plot: {}\n", a.plot);
 }
 
@@ -159,7 +166,8 @@ void run_track(const TrackArgs& a) {
 
 void register_track(CLI::App& app) {
   auto a = std::make_shared<TrackArgs>();
-  auto* c = app.add_subcommand("track", "Offline tracking run: simulated drive + sensor model + terrain tracker");
+  auto* c =
+      app.add_subcommand("track", "Offline tracking run: simulated drive + sensor model + terrain tracker");
   add_map_option(*c, &a->map);
   c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated")->capture_default_str();
   c->add_option("--catalog", a->catalog, "Extra sensor catalog JSON")->check(CLI::ExistingFile);
@@ -167,7 +175,8 @@ void register_track(CLI::App& app) {
   c->add_option("--stop-probability", a->stop_probability, "Chance the vehicle stops at each intersection")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
-  c->add_option("--seed", a->seed, "Random seed (drive, road realisation, sensor noise)")->capture_default_str();
+  c->add_option("--seed", a->seed, "Random seed (drive, road realisation, sensor noise)")
+      ->capture_default_str();
   c->add_option("--mode", a->mode, "Attitude measurement model: direct|strapdown")->capture_default_str();
   c->add_flag("--bias-state", a->bias_state, "Estimate the attitude-sensor bias as a filter state");
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");

@@ -14,8 +14,9 @@ namespace terraloc {
 
 /// Two-state (moving / stopped) switch on the measured pitch.
 ///  enter: the means of the last two windows of `window` samples agree within
-///         (k/2)·√(2σ²/window) (strict: a false stop freezes a moving vehicle)
-///         and the caller's speed estimate is low;
+///         (k/2)·√(2σ²/window), their sample variance is within
+///         σ²(1 + (k/2)·√(2/(2·window − 1))) (strict: a false stop freezes a
+///         moving vehicle) and the caller's speed estimate is low;
 ///  leave: the mean of the last `exit_window` samples departs from the mean
 ///         of the stop's earlier samples by k·√(σ²/n_exit + σ²/n_ref).
 /// σ² is the per-sample white variance; `floor_deg` guards the test against a
@@ -72,6 +73,8 @@ class StandstillDetector {
   }
   /// Samples spent in the standstill that is current (or just ended).
   std::size_t samples_stopped() const { return samples_stopped_; }
+  /// Samples of each of the two windows the entry test compares.
+  std::size_t window() const { return window_; }
   /// Samples the leave test needs to see a departure: it is decided on them.
   std::size_t exit_window() const { return exit_window_; }
   /// The departure threshold [deg] the leave test uses with the current reference.
@@ -139,7 +142,16 @@ class StandstillDetector {
   }
   bool constant() const {
     const double d = mean(0, window_) - mean(window_, window_);
-    return std::abs(d) <= 0.5 * k_ * std::sqrt(2.0 * var_ / static_cast<double>(window_) + floor2_);
+    if (std::abs(d) > 0.5 * k_ * std::sqrt(2.0 * var_ / static_cast<double>(window_) + floor2_)) return false;
+    // A vehicle rolling over a rough road keeps the window means close yet
+    // spreads the samples beyond the white noise: the sample variance of
+    // both windows must be white too (its relative std is √(2/(n−1))).
+    const std::size_t n = ring_.size();
+    const double m = mean(0, n);
+    double ss = 0.0;
+    for (std::size_t i = 0; i < n; ++i) ss += (at(i) - m) * (at(i) - m);
+    const double var = ss / static_cast<double>(n - 1);
+    return var <= var_ * (1.0 + 0.5 * k_ * std::sqrt(2.0 / static_cast<double>(n - 1))) + floor2_;
   }
   bool departed() const {
     return std::abs(mean(0, exit_window_) - ref_sum_ / std::max(ref_n_, 1.0)) > exit_threshold_deg();

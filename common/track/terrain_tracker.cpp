@@ -38,6 +38,8 @@ bool TrackerOptions::IsValid(std::string* why) const {
   if (!(pitch_error.corr_std_deg >= 0) || !(pitch_error.corr_time_s > 0))
     return fail("pitch_error correlated part must have std >= 0 and time > 0");
   if (!(accel_noise_mps2 > 0)) return fail("accel_noise_mps2 must be > 0");
+  if (!(accel_std_mps2 > 0) || !(accel_corr_time_s > 0))
+    return fail("acceleration state: accel_std_mps2 and accel_corr_time_s must be > 0");
   if (!(odometer_std_mps > 0)) return fail("odometer_std_mps must be > 0");
   if (!(map_error_std_deg >= 0) || !(map_corr_length_m > 0)) return fail("map error model out of range");
   if (!(window_per_sigma > 0) || !(fine_window_m > 0) || !(max_window_m >= fine_window_m))
@@ -48,6 +50,9 @@ bool TrackerOptions::IsValid(std::string* why) const {
   if (!(tracking_sigma_m > 0)) return fail("tracking_sigma_m must be > 0");
   if (!(nis_average_updates >= 1)) return fail("nis_average_updates must be >= 1");
   if (!(lost_nis_level > uncertain_nis_level)) return fail("lost_nis_level must exceed uncertain_nis_level");
+  if (!(lost_nis_cap > lost_nis_level)) return fail("lost_nis_cap must exceed lost_nis_level");
+  if (!(probation_s >= 0) || !(probation_nis_level > 0))
+    return fail("probation: need probation_s >= 0 and probation_nis_level > 0");
   if (!(relocate_radius_m >= 0)) return fail("relocate_radius_m must be >= 0");
   if (!(standstill_speed_mps >= 0) || !(standstill_window_s > 0) || !(standstill_exit_window_s > 0) ||
       !(standstill_exit_window_s <= standstill_window_s) || !(standstill_sigmas > 0) ||
@@ -71,9 +76,10 @@ TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opt
 }
 
 void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
-  Hypothesis h{Ukf<3>(o_.ukf), RoutePath(map_, seg)};
+  Hypothesis h{Ukf<kStates>(o_.ukf), RoutePath(map_, seg)};
   const double sb = o_.estimate_bias ? std::max(o_.pitch_error.corr_std_deg, 1e-6) : 1e-9;
-  h.ukf.reset(Eigen::Vector3d(s, v, 0.0), Eigen::Vector3d(sigma_s * sigma_s, sigma_v * sigma_v, sb * sb).asDiagonal());
+  const double sa = o_.accel_std_mps2;
+  h.ukf.reset(State(s, v, 0.0, 0.0), State(sigma_s * sigma_s, sigma_v * sigma_v, sb * sb, sa * sa).asDiagonal());
   h.route_pos = 0;
   if (!route_.empty()) {
     auto it = std::find(route_.begin(), route_.end(), seg);
@@ -83,6 +89,7 @@ void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, do
   hyps_.push_back(std::move(h));
   nis_ema_ = 1.0;
   updates_since_start_ = recent_updates_ = recent_gated_ = 0;
+  pulling_away_ = false;
 }
 
 void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m, double v_mps,
@@ -112,6 +119,9 @@ void TerrainTracker::relocate(double t, bool global) {
   pf_ = std::make_unique<ParticleLocalizer>(*map_, regions, po, o_.pitch_error,
                                             seed_ + 7919 * (counters_.relocations + 1));
   lost_ = true;
+  // The bank keeps predicting while the particles search: a pull-away's
+  // control input must not keep accelerating it (it reached 100 m/s).
+  pulling_away_ = false;
   (void)t;
 }
 
@@ -123,32 +133,42 @@ const TerrainTracker::Hypothesis& TerrainTracker::best() const {
 double TerrainTracker::sigma_s() const { return std::sqrt(std::max(0.0, best().ukf.covariance()(0, 0))); }
 
 void TerrainTracker::predict(double dt, double speed) {
+  // x = [s, v, b, a]: constant acceleration over dt, a a Gauss–Markov
+  // (Singer) process of std accel_std_mps2 and time constant accel_corr_time_s,
+  // plus white acceleration noise; b Gauss–Markov with the sensor's Tc.
   const double q = o_.accel_noise_mps2 * o_.accel_noise_mps2;
   const double phi = o_.estimate_bias ? std::exp(-dt / o_.pitch_error.corr_time_s) : 1.0;
-  Eigen::Matrix3d Q = Eigen::Matrix3d::Zero();
+  const double phi_a = std::exp(-dt / o_.accel_corr_time_s);
+  Cov Q = Cov::Zero();
   Q(0, 0) = q * dt * dt * dt / 3.0;
   Q(0, 1) = Q(1, 0) = q * dt * dt / 2.0;
   Q(1, 1) = q * dt;
   if (o_.estimate_bias) Q(2, 2) = o_.pitch_error.corr_std_deg * o_.pitch_error.corr_std_deg * (1 - phi * phi);
-  // During a pull-away the known acceleration is a control input
-  // (s += v·dt + a·dt²/2, v += a·dt); the white noise covers its spread.
-  const double a = pulling_away_ ? o_.pullaway_accel_mps2 : 0.0;
-  const auto f = [dt, phi, a](const Eigen::Vector3d& x) -> Eigen::Vector3d {
-    return {x(0) + x(1) * dt + 0.5 * a * dt * dt, x(1) + a * dt, phi * x(2)};
+  Q(3, 3) = o_.accel_std_mps2 * o_.accel_std_mps2 * (1 - phi_a * phi_a);
+  const auto f = [dt, phi, phi_a](const State& x) -> State {
+    return {x(0) + x(1) * dt + 0.5 * x(3) * dt * dt, x(1) + x(3) * dt, phi * x(2), phi_a * x(3)};
   };
   for (auto& h : hyps_) {
     (void)h.ukf.predict(f, Q);
     if (std::isfinite(speed)) {
-      (void)h.ukf.update<1>([](const Eigen::Vector3d& x) { return Eigen::Matrix<double, 1, 1>(x(1)); },
+      (void)h.ukf.update<1>([](const State& x) { return Eigen::Matrix<double, 1, 1>(x(1)); },
                             Eigen::Matrix<double, 1, 1>(speed),
                             Eigen::Matrix<double, 1, 1>(o_.odometer_std_mps * o_.odometer_std_mps));
     }
-    // Vehicles do not reverse: project the speed onto v >= 0.
-    if (h.ukf.state()(1) < 0) h.ukf.mutable_state()(1) = 0.0;
+    project_speed(h);
     // Move the origin to the next segment once the estimate has passed the end.
     while (h.path.current_index() + 1 < h.path.size() && h.ukf.state()(0) >= h.path.current_length()) {
       h.ukf.mutable_state()(0) -= h.path.advance();
     }
+  }
+}
+
+void TerrainTracker::project_speed(Hypothesis& h) {
+  // Vehicles do not reverse: v >= 0, and a stopped vehicle does not brake.
+  State& x = h.ukf.mutable_state();
+  if (x(1) < 0) {
+    x(1) = 0.0;
+    x(3) = std::max(x(3), 0.0);
   }
 }
 
@@ -206,15 +226,15 @@ void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& 
   bool all_gated = true;
   double min_nis = INFINITY;
   for (auto& h : hyps_) {
-    typename Ukf<3>::template Innovation<NZ> inn;
+    typename Ukf<kStates>::template Innovation<NZ> inn;
     const RoutePath& path = h.path;
-    const UkfStatus st = h.ukf.template update<NZ>([&](const Eigen::Vector3d& x) { return hfun(path, x); }, z, R,
+    const UkfStatus st = h.ukf.template update<NZ>([&](const State& x) { return hfun(path, x); }, z, R,
                                                    o_.nis_gate, &inn);
     if (st == UkfStatus::kOk || st == UkfStatus::kCovarianceRepaired || st == UkfStatus::kGated) {
       const double logdet = std::log(std::max(inn.S.determinant(), 1e-300));
       h.logw += -0.5 * (std::min(inn.nis, 400.0) + logdet);
     }
-    if (h.ukf.state()(1) < 0) h.ukf.mutable_state()(1) = 0.0;
+    project_speed(h);
     all_gated = all_gated && st == UkfStatus::kGated;
     min_nis = std::min(min_nis, inn.nis);
   }
@@ -224,7 +244,7 @@ void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& 
   updates_since_start_++;
   last_nis_ = best_nis;
   const double a = 1.0 / o_.nis_average_updates;
-  nis_ema_ = (1 - a) * nis_ema_ + a * std::min(best_nis / NZ, 100.0);
+  nis_ema_ = (1 - a) * nis_ema_ + a * std::min(best_nis / NZ, o_.lost_nis_cap);
   recent_updates_++;
   if (best_gated) {
     recent_gated_++;
@@ -249,19 +269,19 @@ void TerrainTracker::update_fine(const AttitudeSample& z, double w) {
     const double Rr = re.white_var_deg2 + re.corr_std_deg * re.corr_std_deg +
                       o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
     apply_update<2>(
-        [](const RoutePath& p, const Eigen::Vector3d& x) {
+        [](const RoutePath& p, const State& x) {
           return Eigen::Vector2d(p.pitch(x(0)) + x(2), p.roll(x(0)));
         },
         Eigen::Vector2d(z.pitch_deg, z.roll_deg), Eigen::Vector2d(Rp, Rr).asDiagonal().toDenseMatrix());
   } else if (w > 0) {
     apply_update<1>(
-        [w](const RoutePath& p, const Eigen::Vector3d& x) {
+        [w](const RoutePath& p, const State& x) {
           return Eigen::Matrix<double, 1, 1>(p.pitch_mean(x(0) - 0.5 * w, x(0) + 0.5 * w) + x(2));
         },
         Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp));
   } else {
     apply_update<1>(
-        [](const RoutePath& p, const Eigen::Vector3d& x) {
+        [](const RoutePath& p, const State& x) {
           return Eigen::Matrix<double, 1, 1>(p.pitch(x(0)) + x(2));
         },
         Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp));
@@ -323,11 +343,14 @@ void TerrainTracker::normalize_and_prune(double t) {
   }
   // A branch is only judged once the vehicle is clearly past its junction:
   // before that the hypotheses differ only in where the sigma points that
-  // overshoot the junction look, which says nothing about the turn.
-  for (const auto& h : hyps_) {
-    if (!std::isfinite(h.branched_at)) continue;
-    const double past = h.path.past_node(h.branch_node, h.ukf.state()(0));
-    const double sig = std::sqrt(std::max(h.ukf.covariance()(0, 0), 0.0));
+  // overshoot the junction look, which says nothing about the turn. The
+  // heaviest hypothesis decides: one that lags far behind at v ≈ 0 must not
+  // hold every pruning back (the bank then grew to max_hypotheses and a
+  // session never had the single hypothesis a hand-over needs).
+  const Hypothesis& heaviest = best();
+  if (std::isfinite(heaviest.branched_at)) {
+    const double past = heaviest.path.past_node(heaviest.branch_node, heaviest.ukf.state()(0));
+    const double sig = std::sqrt(std::max(heaviest.ukf.covariance()(0, 0), 0.0));
     if (!(past > o_.branch_min_distance_m + 3.0 * sig)) return;
   }
   const double floor = std::log(o_.prune_weight * sum);
@@ -353,8 +376,16 @@ void TerrainTracker::check_divergence(double t) {
     }
   }
   if (updates_since_start_ >= o_.min_updates_before_lost &&
-      (nis_ema_ > o_.lost_nis_level || sigma_s() > o_.lost_sigma_m))
+      (nis_ema_ > o_.lost_nis_level || sigma_s() > o_.lost_sigma_m)) {
     relocate(t, o_.relocate_radius_m <= 0);
+    return;
+  }
+  // Probation of the first fix of an unknown start: the particle cloud can
+  // collapse onto a wrong place that fits the first 50 m; there the NIS
+  // average climbs within seconds. Such a fix starts the search again.
+  if (std::isfinite(converged_at_) && counters_.relocations == 0 && t - converged_at_ < o_.probation_s &&
+      updates_since_start_ >= o_.min_updates_before_lost && nis_ema_ > o_.probation_nis_level)
+    relocate(t, true);
 }
 
 bool TerrainTracker::standstill_step(const AttitudeSample& z, double dt, bool* left) {
@@ -375,7 +406,22 @@ bool TerrainTracker::standstill_step(const AttitudeSample& z, double dt, bool* l
   return stopped;
 }
 
-void TerrainTracker::apply_pullaway() {
+bool TerrainTracker::apply_pullaway() {
+  if (standstill_.samples_stopped() < standstill_.window()) {
+    // Shorter than the entry window: a creeping vehicle, not a stop. Its
+    // speed is anywhere below the entry gate: v ~ U(0, standstill_speed).
+    const double g = o_.standstill_speed_mps;
+    for (auto& h : hyps_) {
+      State x = h.ukf.state();
+      Cov P = h.ukf.covariance();
+      x(1) = 0.5 * g;
+      P.row(1).setZero();
+      P.col(1).setZero();
+      P(1, 1) = g * g / 12.0 + 1e-6;
+      h.ukf.reset(x, P);
+    }
+    return false;
+  }
   // The vehicle started at an unknown τ ∈ [0, T] before the leave test fired,
   // accelerating at a ± 50 %: v = aτ, s = s_stop + aτ²/2. T is the time the
   // pull-away needs to move the attitude by the test threshold (twice that
@@ -391,16 +437,21 @@ void TerrainTracker::apply_pullaway() {
   const double var_s = a * a * T4 / 45.0 + sa2 * T4 / 20.0;
   const double cov_sv = a * a * T3 / 24.0 + sa2 * T3 / 8.0;
   for (auto& h : hyps_) {
-    Eigen::Vector3d x = h.ukf.state();
-    Eigen::Matrix3d P = h.ukf.covariance();
+    State x = h.ukf.state();
+    Cov P = h.ukf.covariance();
     x(0) += mean_s;
     x(1) = mean_v;
+    x(3) = a;
     P(0, 0) += var_s;
     P(1, 1) = var_v;
     P(0, 1) = P(1, 0) = cov_sv;
     P(1, 2) = P(2, 1) = 0.0;
+    P.row(3).setZero();
+    P.col(3).setZero();
+    P(3, 3) = sa2;
     h.ukf.reset(x, P);
   }
+  return true;
 }
 
 SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
@@ -438,17 +489,19 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
     pulling_away_ = false;
     // Standstill: s held, v = 0 exactly, no attitude update.
     for (auto& h : hyps_) {
-      Eigen::Vector3d x = h.ukf.state();
-      Eigen::Matrix3d P = h.ukf.covariance();
-      x(1) = 0.0;
+      State x = h.ukf.state();
+      Cov P = h.ukf.covariance();
+      x(1) = x(3) = 0.0;
       P(0, 1) = P(1, 0) = P(1, 2) = P(2, 1) = 0.0;
+      P.row(3).setZero();
+      P.col(3).setZero();
+      P(3, 3) = o_.accel_std_mps2 * o_.accel_std_mps2;
       h.ukf.reset(x, P);
     }
     return SampleVerdict::kAccepted;
   }
   if (left_standstill) {
-    apply_pullaway();
-    pulling_away_ = true;
+    pulling_away_ = apply_pullaway();
     pullaway_since_ = z.t_s;
   }
   if (pulling_away_ && (best().ukf.state()(1) >= o_.pullaway_end_speed_mps ||
@@ -506,9 +559,10 @@ TrackerSnapshot TerrainTracker::snapshot() const {
   s.hypotheses.reserve(hyps_.size());
   for (const Hypothesis& h : hyps_) {
     HypothesisSnapshot x;
-    for (int i = 0; i < 3; ++i) x.x[static_cast<std::size_t>(i)] = h.ukf.state()(i);
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) x.P[static_cast<std::size_t>(3 * i + j)] = h.ukf.covariance()(i, j);
+    for (int i = 0; i < kStates; ++i) x.x[static_cast<std::size_t>(i)] = h.ukf.state()(i);
+    for (int i = 0; i < kStates; ++i)
+      for (int j = 0; j < kStates; ++j)
+        x.P[static_cast<std::size_t>(kStates * i + j)] = h.ukf.covariance()(i, j);
     for (std::size_t i = 0; i < h.path.size(); ++i) {
       x.path_segments.push_back(h.path.at(i));
       x.path_starts.push_back(h.path.start_at(i));
@@ -583,10 +637,10 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     if (h.route_pos > s.route.size()) return Error{which + "route position past the route"};
     if (std::isinf(h.branched_at)) return Error{which + "branch time infinite"};
     if (h.branch_candidates > 8) return Error{which + "more than 8 branch candidates"};
-    Hypothesis x{Ukf<3>(s.options.ukf),
+    Hypothesis x{Ukf<kStates>(s.options.ukf),
                  RoutePath(&map, h.path_segments.data(), h.path_starts.data(), n, h.path_current)};
-    x.ukf.reset(Eigen::Vector3d(h.x[0], h.x[1], h.x[2]),
-                Eigen::Matrix<double, 3, 3, Eigen::RowMajor>(h.P.data()));
+    x.ukf.reset(Eigen::Map<const State>(h.x.data()),
+                Eigen::Matrix<double, kStates, kStates, Eigen::RowMajor>(h.P.data()));
     x.logw = h.logw;
     x.route_pos = h.route_pos;
     x.branched_at = h.branched_at;

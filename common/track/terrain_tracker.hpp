@@ -1,4 +1,4 @@
-// The terrain tracker: a bank of UKF hypotheses on [s, v, b] that follows a
+// The terrain tracker: a bank of UKF hypotheses on [s, v, b, a] that follows a
 // vehicle along the road network by matching measured attitude against the
 // map, branching at intersections and recovering through the particle filter.
 #pragma once
@@ -38,7 +38,17 @@ struct TrackerOptions {
   /// with the sensor's correlation time). Off: b is held at 0 and its variance
   /// goes into R, as the seed did.
   bool estimate_bias = false;
-  double accel_noise_mps2 = 1.5;     ///< white acceleration noise density of the speed model
+  /// Speed model: the acceleration a is a state, a Gauss–Markov (Singer)
+  /// process: braking and pull-away ramps last seconds, and a constant-speed
+  /// model lagged them by metres. accel_noise_mps2 is a white acceleration
+  /// noise density on top.
+  /// Stationary std of the acceleration state. 0.7, not 1.5: on the smooth
+  /// real test-track map 1.5 let the speed wander (a relocation on seed 2).
+  /// Seeds 1–30 with stops, tactical: 23 runs < 1 m, 3 lost (1.5 with a 25 s
+  /// correlation time: 21 and 3).
+  double accel_std_mps2 = 0.7;
+  double accel_corr_time_s = 4.0;    ///< its correlation time (braking and pull-away ramps last seconds)
+  double accel_noise_mps2 = 0.5;     ///< white acceleration noise density of the speed model
   double odometer_std_mps = 0.1;     ///< speed measurement noise when the vehicle sends speed
   double map_error_std_deg = 0.025;  ///< map-vs-road mismatch; perturbed_map() defaults give 0.023° RMS
   double map_corr_length_m = 2.7;    ///< its correlation length (≈ wheelbase)
@@ -59,6 +69,19 @@ struct TrackerOptions {
   double tracking_sigma_m = 3.0;
   double nis_average_updates = 50;   ///< EMA length of the NIS divergence monitor
   double lost_nis_level = 10.0;      ///< EMA of NIS per measurement dimension above this = lost (4 fired at pull-aways)
+  /// Each update's NIS per dimension enters that EMA capped at this. 25, not
+  /// 100: at a pitch step where roads join, a few samples of NIS ~100 pushed
+  /// the EMA past lost_nis_level within 0.1 s on a vehicle still held
+  /// (tactical seed 6 with stops); a lasting divergence still reaches it.
+  double lost_nis_cap = 25.0;
+  /// For probation_s after the first particle-filter fix of an unknown start,
+  /// a NIS average above probation_nis_level (instead of lost_nis_level)
+  /// starts the network-wide search again: on seeds 5 and 9 of `terraloc
+  /// track --unknown-start` the cloud collapsed onto a wrong place after 50 m
+  /// and the NIS average rose to 3–8 within seconds; with the probation both
+  /// end on the right place, and the Landmark runs did not change.
+  double probation_s = 10.0;
+  double probation_nis_level = 3.0;
   double uncertain_nis_level = 2.0;
   std::size_t min_updates_before_lost = 100;
   double lost_sigma_m = 60.0;        ///< σ_s above this = lost
@@ -71,13 +94,16 @@ struct TrackerOptions {
   /// leaving, [s, v] get a pull-away prior (pullaway_accel_mps2 ± 50 % since
   /// an unknown time within the detection delay).
   bool standstill_model = true;
-  double standstill_speed_mps = 2.0;      ///< enter only while the best speed estimate is below this
+  /// Enter only while the best speed estimate is below this (1, not 2: with
+  /// the acceleration state the estimate follows the braking, and at 2 the
+  /// test fired on vehicles creeping to the stop line).
+  double standstill_speed_mps = 1.0;
   double standstill_window_s = 0.5;       ///< enter: the means of two such windows agree
   double standstill_exit_window_s = 0.2;  ///< leave: the mean over this departs from the stop's
   double standstill_sigmas = 4.0;         ///< threshold of both tests in standard deviations
   double pullaway_accel_mps2 = 1.5;
-  /// After a standstill the prediction applies pullaway_accel_mps2 until the
-  /// speed estimate reaches this or pullaway_max_s has passed.
+  /// After a standstill no new one is entered until the speed estimate
+  /// reaches this or pullaway_max_s has passed.
   double pullaway_end_speed_mps = 6.0;
   double pullaway_max_s = 6.0;
   ParticleOptions particles;
@@ -155,8 +181,11 @@ class TerrainTracker {
   static Result<std::unique_ptr<TerrainTracker>> restore(const AttitudeMap& map, const TrackerSnapshot& s);
 
  private:
+  static constexpr int kStates = 4;  // s, v, b, a
+  using State = Ukf<kStates>::State;
+  using Cov = Ukf<kStates>::Cov;
   struct Hypothesis {
-    Ukf<3> ukf;
+    Ukf<kStates> ukf;
     RoutePath path;
     double logw = 0.0;
     std::size_t route_pos = 0;   ///< index into route_ of path.last()
@@ -177,7 +206,8 @@ class TerrainTracker {
   void check_divergence(double t);
   void relocate(double t, bool global);
   bool standstill_step(const AttitudeSample& z, double dt, bool* left);
-  void apply_pullaway();
+  bool apply_pullaway();  ///< false: the standstill was too short to be a stop
+  static void project_speed(Hypothesis& h);
   const Hypothesis& best() const;
   double sigma_s() const;
 

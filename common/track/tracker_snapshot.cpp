@@ -42,12 +42,14 @@ void put(ByteWriter& w, const TrackerOptions& o) {
   put(w, o.roll_error);
   w.boolean(o.use_roll);
   w.boolean(o.estimate_bias);
-  for (double v : {o.accel_noise_mps2, o.odometer_std_mps, o.map_error_std_deg, o.map_corr_length_m,
-                   o.max_inflation, o.window_per_sigma, o.fine_window_m, o.max_window_m, o.nis_gate})
+  for (double v : {o.accel_std_mps2, o.accel_corr_time_s, o.accel_noise_mps2, o.odometer_std_mps,
+                   o.map_error_std_deg, o.map_corr_length_m, o.max_inflation, o.window_per_sigma,
+                   o.fine_window_m, o.max_window_m, o.nis_gate})
     w.f64(v);
   w.u64(o.max_hypotheses);
-  for (double v : {o.branch_min_distance_m, o.prune_weight, o.tracking_sigma_m, o.nis_average_updates,
-                   o.lost_nis_level, o.uncertain_nis_level})
+  for (double v :
+       {o.branch_min_distance_m, o.prune_weight, o.tracking_sigma_m, o.nis_average_updates, o.lost_nis_level,
+        o.uncertain_nis_level, o.lost_nis_cap, o.probation_s, o.probation_nis_level})
     w.f64(v);
   w.u64(o.min_updates_before_lost);
   w.f64(o.lost_sigma_m);
@@ -71,12 +73,14 @@ TrackerOptions get_options(ByteReader& r) {
   o.roll_error = get_error(r);
   o.use_roll = r.boolean("options.use_roll");
   o.estimate_bias = r.boolean("options.estimate_bias");
-  for (double* v : {&o.accel_noise_mps2, &o.odometer_std_mps, &o.map_error_std_deg, &o.map_corr_length_m,
-                    &o.max_inflation, &o.window_per_sigma, &o.fine_window_m, &o.max_window_m, &o.nis_gate})
+  for (double* v : {&o.accel_std_mps2, &o.accel_corr_time_s, &o.accel_noise_mps2, &o.odometer_std_mps,
+                    &o.map_error_std_deg, &o.map_corr_length_m, &o.max_inflation, &o.window_per_sigma,
+                    &o.fine_window_m, &o.max_window_m, &o.nis_gate})
     *v = fin(r, "options");
   o.max_hypotheses = r.u64("options.max_hypotheses");
-  for (double* v : {&o.branch_min_distance_m, &o.prune_weight, &o.tracking_sigma_m, &o.nis_average_updates,
-                    &o.lost_nis_level, &o.uncertain_nis_level})
+  for (double* v :
+       {&o.branch_min_distance_m, &o.prune_weight, &o.tracking_sigma_m, &o.nis_average_updates,
+        &o.lost_nis_level, &o.uncertain_nis_level, &o.lost_nis_cap, &o.probation_s, &o.probation_nis_level})
     *v = fin(r, "options");
   o.min_updates_before_lost = r.u64("options.min_updates_before_lost");
   o.lost_sigma_m = fin(r, "options.lost_sigma_m");

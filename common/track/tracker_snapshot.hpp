@@ -14,14 +14,14 @@
 namespace terraloc {
 
 /// Format version written by encode_tracker_snapshot(); decoding reads only it.
-inline constexpr std::uint16_t kTrackerSnapshotVersion = 1;
+inline constexpr std::uint16_t kTrackerSnapshotVersion = 2;
 /// Branch decisions kept in a snapshot (the newest): history, not state.
 inline constexpr std::size_t kSnapshotDecisions = 64;
 
-/// One UKF hypothesis: state [s, v, b], covariance, its segment chain, weight.
+/// One UKF hypothesis: state [s, v, b, a], covariance, its segment chain, weight.
 struct HypothesisSnapshot {
-  std::array<double, 3> x{};
-  std::array<double, 9> P{};  ///< row-major
+  std::array<double, 4> x{};
+  std::array<double, 16> P{};  ///< row-major
   std::vector<SegmentId> path_segments;
   std::vector<double> path_starts;  ///< path distance of each segment's start
   std::uint32_t path_current = 0;   ///< index of the current segment in the chain

@@ -158,7 +158,7 @@ Result<RunResult> run_tracking(const AttitudeMap& map, const RunOptions& o) {
       }
     }
     if (o.keep_series) r.series.push_back({ts.t_s, e, est.sigma_s_m, std::sqrt(pcrb_s), est.status, ts.v_mps, est.v_mps,
-                                         est.nis_average, est.hypotheses});
+                                         est.nis_average, est.hypotheses, ts.segment, est.segment, wrong});
   }
   if (r.scored_samples > 0) {
     const double n = static_cast<double>(r.scored_samples);

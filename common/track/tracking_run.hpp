@@ -39,6 +39,8 @@ struct RunSeriesPoint {
   TrackStatus status;
   double v_true_mps = 0.0, v_est_mps = 0.0, nis_average = 0.0;
   std::size_t hypotheses = 0;
+  SegmentId segment_true = kNoSegment, segment_est = kNoSegment;
+  bool wrong_branch = false;
 };
 
 struct RunResult {

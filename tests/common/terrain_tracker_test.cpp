@@ -11,6 +11,7 @@
 #include "map/synth_network.hpp"
 #include "track/standstill_detector.hpp"
 #include "track/tracking_run.hpp"
+#include "study/study_stats.hpp"
 #include "core/random.hpp"
 
 namespace terraloc {
@@ -38,35 +39,28 @@ RunResult run(const RunOptions& o) {
   return r ? *r : RunResult{};
 }
 
-// (a) Tactical grade, known start, stops at intersections: sub-metre tracking
-// without wrong-branch stretches on seeds 1, 3, 4, 8, 9 of 1..10 (5 and 6
-// still lose the vehicle at a pull-away; see the report).
-TEST(TerrainTracker, TacticalKnownStartHoldsTheVehicle) {
-  for (std::uint64_t seed : {1u, 3u, 4u, 8u, 9u}) {
+// (a) Tactical grade, known start, stops at 30 % of the intersections on the
+// rough default map: every seed of 1..10 holds the vehicle to sub-metre mean
+// error (measured 0.08–0.30 m). Before the acceleration state and the capped
+// divergence monitor seed 6 lost the vehicle at a junction pull-away (283 m)
+// and seed 5 lagged one by 16 m.
+TEST(TerrainTracker, TacticalThroughStopsHoldsEverySeed) {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     const RunResult r = run(run_options("tactical", seed));
-    EXPECT_LT(r.mean_abs_error_m, 1.0) << "seed " << seed;
+    EXPECT_LT(r.mean_abs_error_m, 0.5) << "seed " << seed;
     EXPECT_LT(r.final_abs_error_m, 1.0) << "seed " << seed;
-    EXPECT_LE(r.wrong_branch_samples, 5u) << "seed " << seed;  // a sample or two at a stop on the junction
+    EXPECT_EQ(r.counters.relocations, 0u) << "seed " << seed;
   }
 }
 
-// (a2) Seeds 2, 7, 10: the estimate sits on a wrong branch for a few seconds
-// at a junction stop, but the standstill model keeps the error sub-metre.
-TEST(TerrainTracker, TacticalKeepsSubMetreThroughStops) {
-  for (std::uint64_t seed : {2u, 7u, 10u}) {
-    const RunResult r = run(run_options("tactical", seed));
-    EXPECT_LT(r.mean_abs_error_m, 1.0) << "seed " << seed;
-    EXPECT_LT(r.final_abs_error_m, 1.0) << "seed " << seed;
-  }
-}
-
-// (a3) Without stops every tactical seed of 1..10 tracks to a few decimetres.
+// (a3) Without stops every tactical seed of 1..10 tracks to about a decimetre
+// (0.07–0.09 m measured).
 TEST(TerrainTracker, TacticalWithoutStopsTracksAllSeeds) {
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     RunOptions o = run_options("tactical", seed);
     o.drive.stop_probability = 0.0;
     const RunResult r = run(o);
-    EXPECT_LT(r.mean_abs_error_m, 0.3) << "seed " << seed;
+    EXPECT_LT(r.mean_abs_error_m, 0.15) << "seed " << seed;
   }
 }
 
@@ -96,38 +90,85 @@ TEST(StandstillDetector, NeverEntersWhileTheAttitudeChanges) {
   for (int i = 0; i < 1000; ++i) EXPECT_FALSE(d.push(0.003 * i + sd * rng.normal(), true)) << i;  // 0.3 °/s: rolling onto a grade
 }
 
+// A vehicle rolling over road texture whose two window means happen to agree
+// (here a ripple of exactly two periods per window) is not stopped: its
+// samples spread far beyond the white noise. The mean test alone entered.
+TEST(StandstillDetector, NeverEntersOnTextureWithEqualWindowMeans) {
+  Rng rng(9);
+  const double sd = 0.01;
+  StandstillDetector d(50, 20, sd * sd, 4.0, 1e-3);
+  for (int i = 0; i < 1000; ++i)
+    EXPECT_FALSE(d.push(1.0 + 0.1 * std::sin(2.0 * 3.141592653589793 * i / 25.0) + sd * rng.normal(), true)) << i;
+}
+
 TEST(StandstillDetector, NeedsALowSpeedEstimate) {
   StandstillDetector d(50, 20, 1e-4, 4.0, 1e-3);
   for (int i = 0; i < 300; ++i) EXPECT_FALSE(d.push(1.0, false));
 }
 
-// (b) ADIS16367 still tracks at the end on seeds 3 and 7 (it loses the
-// vehicle on most other seeds of 1..10).
-TEST(TerrainTracker, AdisStillTracksOnGoodSeeds) {
-  for (std::uint64_t seed : {3u, 7u}) {
+// (b) ADIS16367 (MEMS) on the rough map through stops: the vehicle is kept
+// (final error below the study's loss threshold) on seeds 1, 3, 6, 7, 10 of
+// 1..10 (1 and 10 were lost before the acceleration state; on them it is
+// recovered after a long excursion, mean 29 and 75 m), with a few metres of
+// mean error on 3 and 7 (2.0, 3.6 m measured).
+TEST(TerrainTracker, AdisThroughStopsKeepsTheVehicle) {
+  for (std::uint64_t seed : {1u, 3u, 7u, 10u}) {
     const RunResult r = run(run_options("ADIS16367", seed));
-    EXPECT_LT(r.final_abs_error_m, 20.0) << "seed " << seed;
-    EXPECT_LT(r.mean_abs_error_m, 10.0) << "seed " << seed;
+    EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed;
+    if (seed == 3 || seed == 7) {
+      EXPECT_LT(r.mean_abs_error_m, 6.0) << "seed " << seed;
+    }
   }
 }
 
-// (c) Intersections without a route hint: every branch decision correct.
+// (b2) Without stops the ADIS16367 keeps the vehicle on seeds 1–8 of 1..10
+// (mean 1.9–4.1 m measured; seed 6 was lost before the acceleration state).
+TEST(TerrainTracker, AdisWithoutStopsKeepsTheVehicle) {
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    RunOptions o = run_options("ADIS16367", seed);
+    o.drive.stop_probability = 0.0;
+    const RunResult r = run(o);
+    EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed;
+    EXPECT_LT(r.mean_abs_error_m, 6.0) << "seed " << seed;
+  }
+}
+
+// (c) Intersections (with stops) without a route hint: every branch decision
+// correct on drives that resolve 4–5 junctions (seeds 1, 3, 8). On other seeds
+// the bank keeps a junction's losers below the prune weight and records no
+// decision, while the estimate follows the driven branch.
 TEST(TerrainTracker, PicksTheDrivenBranches) {
-  for (std::uint64_t seed : {3u, 7u}) {
+  for (std::uint64_t seed : {1u, 3u, 8u}) {
     const RunResult r = run(run_options("tactical", seed));
-    EXPECT_GT(r.branch_decisions, 0u) << "seed " << seed;
+    EXPECT_GE(r.branch_decisions, 4u) << "seed " << seed;
     EXPECT_EQ(r.branch_decisions_correct, r.branch_decisions) << "seed " << seed;
   }
 }
 
-// (d) Unknown start: the particle filter converges within a few hundred metres.
+// (d) Unknown start, with stops: the particle filter hands over after 45–55 m
+// and the tracker ends within 1 m on seeds 1–4, 6–8 and 10 of 1..10 (5 and 9:
+// below).
 TEST(TerrainTracker, UnknownStartConverges) {
-  for (std::uint64_t seed : {1u, 3u}) {
+  for (std::uint64_t seed : {1u, 3u, 8u, 10u}) {
     RunOptions o = run_options("tactical", seed);
     o.unknown_start = true;
     const RunResult r = run(o);
     EXPECT_TRUE(r.converged) << "seed " << seed;
-    EXPECT_LT(r.converged_after_m, 150.0) << "seed " << seed;
+    EXPECT_LT(r.converged_after_m, 100.0) << "seed " << seed;
+    EXPECT_LT(r.final_abs_error_m, 1.0) << "seed " << seed;
+  }
+}
+
+// (d2) On seeds 5 and 9 the first particle-filter fix is a wrong place (612
+// and 769 m off); the probation after it restarts the search and the tracker
+// ends on the vehicle. Before the probation both ended hundreds of metres off.
+TEST(TerrainTracker, WrongFirstFixOfAnUnknownStartIsSearchedAgain) {
+  for (std::uint64_t seed : {5u, 9u}) {
+    RunOptions o = run_options("tactical", seed);
+    o.unknown_start = true;
+    const RunResult r = run(o);
+    EXPECT_TRUE(r.converged) << "seed " << seed;
+    EXPECT_GE(r.counters.relocations, 1u) << "seed " << seed;
     EXPECT_LT(r.final_abs_error_m, 1.0) << "seed " << seed;
   }
 }

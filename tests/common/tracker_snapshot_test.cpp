@@ -177,12 +177,12 @@ void reseal(std::vector<std::uint8_t>& b) {
 
 TEST(TrackerSnapshot, OtherVersionAndMagicAreNamed) {
   auto bytes = sample_bytes();
-  auto v2 = bytes;
-  v2[4] = 2;
-  reseal(v2);
-  auto r = decode_tracker_snapshot(v2.data(), v2.size());
+  auto v3 = bytes;
+  v3[4] = 3;
+  reseal(v3);
+  auto r = decode_tracker_snapshot(v3.data(), v3.size());
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().find("version 2"), std::string::npos) << r.error();
+  EXPECT_NE(r.error().find("version 3"), std::string::npos) << r.error();
   auto m = bytes;
   m[0] = 'X';
   r = decode_tracker_snapshot(m.data(), m.size());
