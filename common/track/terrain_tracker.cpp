@@ -54,6 +54,7 @@ bool TrackerOptions::IsValid(std::string* why) const {
   if (!(probation_s >= 0) || !(probation_nis_level > 0))
     return fail("probation: need probation_s >= 0 and probation_nis_level > 0");
   if (!(relocate_radius_m >= 0)) return fail("relocate_radius_m must be >= 0");
+  if (!(split_start_sigma_m >= 0)) return fail("split_start_sigma_m must be >= 0");
   if (!(standstill_speed_mps >= 0) || !(standstill_window_s > 0) || !(standstill_exit_window_s > 0) ||
       !(standstill_exit_window_s <= standstill_window_s) || !(standstill_sigmas > 0) ||
       !(pullaway_accel_mps2 > 0))
@@ -123,6 +124,29 @@ void TerrainTracker::relocate(double t, bool global) {
   // control input must not keep accelerating it (it reached 100 m/s).
   pulling_away_ = false;
   (void)t;
+}
+
+void TerrainTracker::split_start() {
+  // Gaussian split along s (conditioning the other states on s): component k
+  // at u_k σ_s with covariance P − (1 − λ²) P e₀ e₀ᵀ P / P₀₀, λ = 0.5, prior
+  // weight −u_k²/2 (Alspach & Sorenson 1972, a mixture for a wide prior).
+  const Hypothesis h0 = hyps_.front();
+  const State x = h0.ukf.state();
+  const Cov P = h0.ukf.covariance();
+  const double p00 = P(0, 0), sd = std::sqrt(p00), lambda = 0.5;
+  const auto gain = P.col(0) / p00;
+  const Cov Pk = P - (1.0 - lambda * lambda) * (P.col(0) * P.row(0)) / p00;
+  const std::size_t n = o_.max_hypotheses;
+  hyps_.clear();
+  for (std::size_t k = 0; k < n; ++k) {
+    const double u = n == 1 ? 0.0 : -1.75 + 3.5 * static_cast<double>(k) / static_cast<double>(n - 1);
+    Hypothesis c = h0;
+    State xk = x + gain * (u * sd);
+    xk(1) = std::max(xk(1), 0.0);
+    c.ukf.reset(xk, 0.5 * (Pk + Pk.transpose()));
+    c.logw = h0.logw - 0.5 * u * u;
+    hyps_.push_back(std::move(c));
+  }
 }
 
 const TerrainTracker::Hypothesis& TerrainTracker::best() const {
@@ -393,7 +417,11 @@ bool TerrainTracker::standstill_step(const AttitudeSample& z, double dt, bool* l
   // With an odometer the speed is measured: the constant-speed model sees the stop.
   if (!o_.standstill_model || std::isfinite(z.speed_mps)) return false;
   if (!standstill_ready_) {
-    if (!(dt > 0)) return false;
+    // The windows are sized on an interval between two samples: the first
+    // sample's dt runs from the start time, which after a resume from a
+    // peer's status is seconds earlier (windows of 2 samples then froze a
+    // moving vehicle again and again).
+    if (!(dt > 0) || counters_.accepted < 2) return false;
     const auto n = [dt](double s) { return static_cast<std::size_t>(std::max(1.0, std::round(s / dt))); };
     standstill_ = StandstillDetector(n(o_.standstill_window_s), n(o_.standstill_exit_window_s),
                                      o_.pitch_error.white_var_deg2, o_.standstill_sigmas, 1e-3);
@@ -480,7 +508,7 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
       if (!std::isfinite(converged_at_)) converged_at_ = z.t_s;
       init_hypothesis(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
       pf_.reset();
-      lost_ = false;
+          lost_ = false;
     }
     return SampleVerdict::kAccepted;
   }
@@ -509,6 +537,9 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
     pulling_away_ = false;
 
   if (dt > 0) predict(dt, z.speed_mps);
+  if (updates_since_start_ == 0 && hyps_.size() == 1 && o_.split_start_sigma_m > 0 &&
+      std::sqrt(std::max(hyps_.front().ukf.covariance()(0, 0), 0.0)) > o_.split_start_sigma_m)
+    split_start();
   extend_and_branch(z.t_s);
 
   const std::size_t gated_before = counters_.gated;

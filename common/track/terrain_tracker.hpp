@@ -82,6 +82,14 @@ struct TrackerOptions {
   /// end on the right place, and the Landmark runs did not change.
   double probation_s = 10.0;
   double probation_nis_level = 3.0;
+  /// A start whose position σ at its first sample (after that prediction)
+  /// exceeds this (0 = never) is split along s into max_hypotheses Gaussians
+  /// (offsets ±1.75σ, each 0.5σ wide, weighted by the prior) that the bank
+  /// weighs and prunes like branches: one wide UKF on the rough map locked
+  /// onto a wrong stretch or settled behind at v ≈ 0. A sharded server resumes
+  /// a killed peer's vehicle from its last status seconds old (σ_s ≥ 5 m,
+  /// σ_v 3 m/s, ≈ 3.5 s gap: σ ≈ 12–25 m).
+  double split_start_sigma_m = 8.0;
   double uncertain_nis_level = 2.0;
   std::size_t min_updates_before_lost = 100;
   double lost_sigma_m = 60.0;        ///< σ_s above this = lost
@@ -205,6 +213,7 @@ class TerrainTracker {
   void normalize_and_prune(double t);
   void check_divergence(double t);
   void relocate(double t, bool global);
+  void split_start();
   bool standstill_step(const AttitudeSample& z, double dt, bool* left);
   bool apply_pullaway();  ///< false: the standstill was too short to be a stop
   static void project_speed(Hypothesis& h);

@@ -49,7 +49,7 @@ void put(ByteWriter& w, const TrackerOptions& o) {
   w.u64(o.max_hypotheses);
   for (double v :
        {o.branch_min_distance_m, o.prune_weight, o.tracking_sigma_m, o.nis_average_updates, o.lost_nis_level,
-        o.uncertain_nis_level, o.lost_nis_cap, o.probation_s, o.probation_nis_level})
+        o.uncertain_nis_level, o.lost_nis_cap, o.probation_s, o.probation_nis_level, o.split_start_sigma_m})
     w.f64(v);
   w.u64(o.min_updates_before_lost);
   w.f64(o.lost_sigma_m);
@@ -80,7 +80,8 @@ TrackerOptions get_options(ByteReader& r) {
   o.max_hypotheses = r.u64("options.max_hypotheses");
   for (double* v :
        {&o.branch_min_distance_m, &o.prune_weight, &o.tracking_sigma_m, &o.nis_average_updates,
-        &o.lost_nis_level, &o.uncertain_nis_level, &o.lost_nis_cap, &o.probation_s, &o.probation_nis_level})
+        &o.lost_nis_level, &o.uncertain_nis_level, &o.lost_nis_cap, &o.probation_s, &o.probation_nis_level,
+        &o.split_start_sigma_m})
     *v = fin(r, "options");
   o.min_updates_before_lost = r.u64("options.min_updates_before_lost");
   o.lost_sigma_m = fin(r, "options.lost_sigma_m");
