@@ -416,17 +416,21 @@ bool TerrainTracker::standstill_step(const AttitudeSample& z, double dt, bool* l
   *left = false;
   // With an odometer the speed is measured: the constant-speed model sees the stop.
   if (!o_.standstill_model || std::isfinite(z.speed_mps)) return false;
-  if (!standstill_ready_) {
-    // The windows are sized on an interval between two samples: the first
-    // sample's dt runs from the start time, which after a resume from a
-    // peer's status is seconds earlier (windows of 2 samples then froze a
-    // moving vehicle again and again).
-    if (!(dt > 0) || counters_.accepted < 2) return false;
+  if (dt > 0) {
     const auto n = [dt](double s) { return static_cast<std::size_t>(std::max(1.0, std::round(s / dt))); };
-    standstill_ = StandstillDetector(n(o_.standstill_window_s), n(o_.standstill_exit_window_s),
-                                     o_.pitch_error.white_var_deg2, o_.standstill_sigmas, 1e-3);
-    standstill_ready_ = true;
+    // Sized on the first interval; rebuilt once on the second when that is
+    // shorter: the first runs from the start time, which after a resume from
+    // a peer's status is seconds earlier (windows of 2 samples then froze a
+    // moving vehicle again and again).
+    const bool resize = standstill_ready_ && counters_.accepted == 2 &&
+                        std::max<std::size_t>(n(o_.standstill_window_s), 2) > standstill_.window();
+    if (!standstill_ready_ || resize) {
+      standstill_ = StandstillDetector(n(o_.standstill_window_s), n(o_.standstill_exit_window_s),
+                                       o_.pitch_error.white_var_deg2, o_.standstill_sigmas, 1e-3);
+      standstill_ready_ = true;
+    }
   }
+  if (!standstill_ready_) return false;
   // No new standstill while pulling away: the speed estimate lags the ramp.
   const bool low = !hyps_.empty() && !pulling_away_ && best().ukf.state()(1) < o_.standstill_speed_mps;
   const bool stopped = standstill_.push(z.pitch_deg, low);
