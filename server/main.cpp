@@ -223,6 +223,13 @@ int run(const Args& a, const sigset_t& signals) {
   std::unique_ptr<RegionOwnership> ownership;
   std::mutex peer_status_mu;
   std::map<std::string, SessionStatusMsg> peer_status;  // last status other servers published per vehicle
+  // The last open status of sessions another server closed, kept 30 s: a
+  // session handed over into a server killed before it answered is lost with
+  // it, and its vehicle's samples then resume from here (without, it started
+  // an unknown-start search that once ended 353 m off in scale.takeover).
+  using SteadyClock = std::chrono::steady_clock;
+  std::map<std::string, std::pair<SessionStatusMsg, SteadyClock::time_point>> closed_status;
+  constexpr auto kClosedStatusKept = std::chrono::seconds(30);
   if (regions) {
     ownership = std::make_unique<RegionOwnership>(cfg.shard, cfg.server_id, started);
     ShardContext ctx;
@@ -240,11 +247,14 @@ int run(const Args& a, const sigset_t& signals) {
     };
     ctx.resume_hint = [&](const std::string& id) -> std::optional<ResumeHint> {
       std::lock_guard l(peer_status_mu);
-      auto it = peer_status.find(id);
-      if (it == peer_status.end() || it->second.segment >= map->segment_count() ||
-          !std::isfinite(it->second.last_sample_t_s))
+      const SessionStatusMsg* found = nullptr;
+      if (auto it = peer_status.find(id); it != peer_status.end()) found = &it->second;
+      else if (auto c = closed_status.find(id);
+               c != closed_status.end() && SteadyClock::now() - c->second.second <= kClosedStatusKept)
+        found = &c->second.first;
+      if (found == nullptr || found->segment >= map->segment_count() || !std::isfinite(found->last_sample_t_s))
         return std::nullopt;
-      const SessionStatusMsg& st = it->second;
+      const SessionStatusMsg& st = *found;
       ResumeHint r;
       r.hint.segment = st.segment;
       r.hint.s_m = std::clamp(st.s_m, 0.0, map->segment(st.segment).length_m);
@@ -322,13 +332,18 @@ int run(const Args& a, const sigset_t& signals) {
     });
     transport->set_status_handler([&](std::vector<SessionStatusMsg>& batch) {
       std::lock_guard l(peer_status_mu);
+      const auto now = SteadyClock::now();
+      std::erase_if(closed_status, [&](const auto& c) { return now - c.second.second > kClosedStatusKept; });
       for (auto& m : batch) {
         if (m.server_id == cfg.server_id) continue;
         auto it = peer_status.find(m.vehicle_id);
-        if (m.open)
+        if (m.open) {
+          closed_status.erase(m.vehicle_id);
           peer_status[m.vehicle_id] = std::move(m);
-        else if (it != peer_status.end() && it->second.server_id == m.server_id)
+        } else if (it != peer_status.end() && it->second.server_id == m.server_id) {
+          closed_status[m.vehicle_id] = {std::move(it->second), now};
           peer_status.erase(it);
+        }
       }
     });
   }
