@@ -115,8 +115,12 @@ void TerrainTracker::relocate(double t, bool global) {
                               : neighbourhood(*map_, b.path.current(), std::max(0.0, b.ukf.state()(0)),
                                               o_.relocate_radius_m);
   ParticleOptions po = o_.particles;
-  po.v_min_mps = std::max(0.0, b.ukf.state()(1) - 5.0);
-  po.v_max_mps = b.ukf.state()(1) + 5.0;
+  // A bank lost at low speed may have settled at v ≈ 0 behind a vehicle that
+  // pulled away: then every speed is searched, not v ± 5 m/s.
+  const double v = b.ukf.state()(1);
+  const bool slow = v < o_.pullaway_end_speed_mps;
+  po.v_min_mps = slow ? 0.0 : std::max(0.0, v - 5.0);
+  po.v_max_mps = slow ? std::max(v + 5.0, o_.particles.v_max_mps) : v + 5.0;
   pf_ = std::make_unique<ParticleLocalizer>(*map_, regions, po, o_.pitch_error,
                                             seed_ + 7919 * (counters_.relocations + 1));
   lost_ = true;
