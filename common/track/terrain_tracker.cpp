@@ -516,7 +516,7 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
       if (!std::isfinite(converged_at_)) converged_at_ = z.t_s;
       init_hypothesis(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
       pf_.reset();
-          lost_ = false;
+      lost_ = false;
     }
     return SampleVerdict::kAccepted;
   }
