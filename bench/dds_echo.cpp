@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
       e.kind = c.kind == ControlKind::kOpen ? EstimateKind::kOpened : EstimateKind::kClosed;
       if (!t->publish(e)) failed++;
     }
+    t->flush();  // with Cyclone write batching the acks would wait for the next sample burst
   });
   auto stop_writer = [&] {
     {

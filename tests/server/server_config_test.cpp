@@ -103,10 +103,12 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
   EXPECT_FALSE(load_server_config(path, ServerConfig{}).ok());
   std::remove(path.c_str());
   ServerConfig c;
-  c.sessions.workers = 0;
+  c.sessions.workers = 257;
   std::string why;
   EXPECT_FALSE(c.IsValid(&why));
   EXPECT_NE(why.find("workers"), std::string::npos);
+  c.sessions.workers = 0;  // inline on the receive thread
+  EXPECT_TRUE(c.IsValid(&why)) << why;
   EXPECT_FALSE(load_server_config("/nonexistent/terraloc.json", ServerConfig{}).ok());
 }
 
