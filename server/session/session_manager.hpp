@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <unordered_map>
 #include <unordered_set>
 #include <variant>
 #include <vector>
@@ -179,7 +180,9 @@ class SessionManager {
         : queue(cap), open_log(static_cast<std::size_t>(OpenRefusal::kCount), log_interval_s) {}
     BoundedQueue<Item> queue;
     LogThrottle open_log;                                             // worker thread only
-    std::map<std::string, std::unique_ptr<VehicleSession>> sessions;  // worker thread only
+    /// Hashed: the per-sample lookup was the server's largest own symbol in a
+    /// 1000-vehicle profile as a std::map (string compares down the tree).
+    std::unordered_map<std::string, std::unique_ptr<VehicleSession>> sessions;  // worker thread only
     std::map<std::string, Held> held;                                  // worker thread only
     std::map<std::string, Moved> moved;                                // worker thread only
     std::map<std::string, Resequence> reseq;                           // worker thread only
