@@ -112,6 +112,20 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
   EXPECT_FALSE(load_server_config("/nonexistent/terraloc.json", ServerConfig{}).ok());
 }
 
+TEST(ServerConfig, InlineWorkersAreReadAndNegativeOnesRejected) {
+  const auto ok = write_temp("sessions:\n  workers: 0\n", ".yaml");
+  auto c = load_server_config(ok, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->sessions.workers, 0u);
+  std::string why;
+  EXPECT_TRUE(c->IsValid(&why)) << why;
+  const auto negative = write_temp("sessions:\n  workers: -1\n", ".yaml");
+  auto d = load_server_config(negative, ServerConfig{});
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().find("workers"), std::string::npos) << d.error();
+  for (const auto& p : {ok, negative}) std::remove(p.c_str());
+}
+
 TEST(ServerConfig, ReceiveCoalesceIsReadAndBounded) {
   const auto ok = write_temp(R"({"dds": {"receive_coalesce_us": 500}})");
   auto c = load_server_config(ok, ServerConfig{});
