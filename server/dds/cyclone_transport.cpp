@@ -86,18 +86,18 @@ class CycloneTransport final : public Transport {
     const bool server = o_.role == TransportRole::kServer;
     const bool vehicle_topics = o_.role != TransportRole::kOperator;
     const bool operator_topics = o_.role != TransportRole::kClient;
+    Qos xcdr1_topic;  // every XCDR1 writer of such a topic shares its sertype (write_compact, probe_type)
+    {
+      dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+      dds_qset_data_representation(xcdr1_topic.q, 1, &xcdr1);
+    }
     if (vehicle_topics) {
       t_att_ = dds_create_topic(pp_, &terraloc_AttitudeSample_desc, kAttitudeTopic, nullptr, nullptr);
-      t_est_ = dds_create_topic(pp_, &terraloc_PositionEstimate_desc, kEstimateTopic, nullptr, nullptr);
+      t_est_ = dds_create_topic(pp_, &terraloc_PositionEstimate_desc, kEstimateTopic, xcdr1_topic.q, nullptr);
       t_ses_ = dds_create_topic(pp_, &terraloc_SessionControl_desc, kSessionTopic, nullptr, nullptr);
     }
     if (operator_topics) {
-      // XCDR1 on the topic itself: every XCDR1 writer then shares the topic's
-      // sertype, which write_compact relies on (probe_status_type).
-      Qos tq;
-      dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
-      dds_qset_data_representation(tq.q, 1, &xcdr1);
-      t_stat_ = dds_create_topic(pp_, &terraloc_SessionStatus_desc, kStatusTopic, tq.q, nullptr);
+      t_stat_ = dds_create_topic(pp_, &terraloc_SessionStatus_desc, kStatusTopic, xcdr1_topic.q, nullptr);
       t_cmd_ = dds_create_topic(pp_, &terraloc_SessionCommand_desc, kCommandTopic, nullptr, nullptr);
       t_ack_ = dds_create_topic(pp_, &terraloc_CommandAck_desc, kAckTopic, nullptr, nullptr);
     }
@@ -139,7 +139,12 @@ class CycloneTransport final : public Transport {
       w_stat_ = make_durable_writer(t_stat_, 1);
       for (dds_entity_t e : {w_est_, r_cmd_, w_ack_, w_stat_})
         if (e < 0) return fail(why, "create reader/writer", e);
-      if (!o_.security.enabled()) stat_type_ = probe_status_type();
+      if (!o_.security.enabled()) {
+        const terraloc_SessionStatus status{};  // bounded strings are char arrays: empty
+        const terraloc_PositionEstimate estimate{};
+        stat_type_ = probe_type(t_stat_, &status, true);
+        est_type_ = probe_type(t_est_, &estimate, false);
+      }
       if (o_.hot_standby) {
         // Other servers' heartbeats and estimates only (not this participant's).
         t_hb_ = dds_create_topic(pp_, &terraloc_ServerHeartbeat_desc, kHeartbeatTopic, nullptr, nullptr);
@@ -181,7 +186,8 @@ class CycloneTransport final : public Transport {
     if (w_est_ <= 0 || !fits_bounds(m)) return false;
     terraloc_PositionEstimate s;
     cyclone::to_idl(m, s);
-    return dds_write(w_est_, &s) == DDS_RETCODE_OK;
+    // Right-sized (~170 B instead of a 4 KiB buffer per answer held until acknowledged).
+    return (est_type_ != nullptr ? write_compact(w_est_, est_type_, &s) : dds_write(w_est_, &s)) == DDS_RETCODE_OK;
   }
   bool publish(const SampleMsg& m) override { return publish_to(0, m); }
   bool publish(const ControlMsg& m) override { return publish_to(0, m); }
@@ -322,7 +328,7 @@ class CycloneTransport final : public Transport {
     w_hb_ = r_hb_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
     w_ho_ = r_ho_ = w_shb_ = r_shb_ = 0;
-    stat_type_ = nullptr;
+    stat_type_ = est_type_ = nullptr;
     w_att_.clear();
     w_ses_.clear();
     std::lock_guard l(readers_mu_);
@@ -388,12 +394,12 @@ class CycloneTransport final : public Transport {
     return dds_create_reader(pp_, topic, q.q, nullptr);
   }
 
-  /// The sertype the status writer serializes with (the C API has no getter
-  /// in 0.10): one sample written by a writer of the same QoS to a reader, both
-  /// in a partition of their own, carries it; both are deleted again. Null if
-  /// that fails (publish then uses dds_write). Not done with DDS Security (the
-  /// permissions grant no probe partition).
-  const ddsi_sertype* probe_status_type() {
+  /// The sertype the writers of `topic` (XCDR1 topic QoS) serialize with (the
+  /// C API has no getter in 0.10): one `sample` written by a writer of the same
+  /// QoS to a reader, both in a partition of their own, carries it; both are
+  /// deleted again. Null if that fails (publish then uses dds_write). Not done
+  /// with DDS Security (the permissions grant no probe partition).
+  const ddsi_sertype* probe_type(dds_entity_t topic, const void* sample, bool transient_local) {
     Qos pq;
     const char* partition = "terraloc.internal.probe";
     dds_qset_partition1(pq.q, partition);
@@ -403,12 +409,13 @@ class CycloneTransport final : public Transport {
     if (pub > 0 && sub > 0) {
       Qos wq;
       common_qos(wq.q, o_, 1);
-      dds_qset_durability(wq.q, DDS_DURABILITY_TRANSIENT_LOCAL);
-      dds_qset_durability_service(wq.q, 0, DDS_HISTORY_KEEP_LAST, 1, 1, 1, 1);
-      const dds_entity_t w = dds_create_writer(pub, t_stat_, wq.q, nullptr);
-      const dds_entity_t r = dds_create_reader(sub, t_stat_, wq.q, nullptr);
-      terraloc_SessionStatus probe{};  // bounded strings are char arrays: empty
-      if (w > 0 && r > 0 && dds_write(w, &probe) == DDS_RETCODE_OK) {
+      if (transient_local) {
+        dds_qset_durability(wq.q, DDS_DURABILITY_TRANSIENT_LOCAL);
+        dds_qset_durability_service(wq.q, 0, DDS_HISTORY_KEEP_LAST, 1, 1, 1, 1);
+      }
+      const dds_entity_t w = dds_create_writer(pub, topic, wq.q, nullptr);
+      const dds_entity_t r = dds_create_reader(sub, topic, wq.q, nullptr);
+      if (w > 0 && r > 0 && dds_write(w, sample) == DDS_RETCODE_OK) {
         for (int i = 0; i < 50 && type == nullptr; ++i) {  // local delivery is immediate; bounded anyway
           ddsi_serdata* sd = nullptr;
           dds_sample_info_t info;
@@ -482,7 +489,8 @@ class CycloneTransport final : public Transport {
   dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0, t_hb_ = 0, w_hb_ = 0, r_hb_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
   dds_entity_t ws_ = 0, guard_ = 0, domain_ = 0;
-  const ddsi_sertype* stat_type_ = nullptr;  ///< status writer's sertype (probe_status_type), owned by t_stat_
+  const ddsi_sertype* stat_type_ = nullptr;  ///< status writer's sertype (probe_type), owned by t_stat_
+  const ddsi_sertype* est_type_ = nullptr;   ///< estimate writer's sertype, owned by t_est_
   std::atomic<bool> running_{false};
   std::thread thread_;
 };
