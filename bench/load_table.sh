@@ -8,7 +8,9 @@
 #   LEVELS=50,100,200,500,1000,2000 SECONDS_PER_LEVEL=5 IDLE_SESSIONS=100000 IDLE_LIMIT_S=90
 #   VENDORS="cyclone cyclone-batch fastdds"   (cyclone-batch: Cyclone with
 #   <Internal><WriteBatch>true</WriteBatch></Internal> on server and client,
-#   both flushing after each burst; its idle-session run is skipped: same memory)
+#   both flushing after each burst; cyclone-batch-whc: also the writer-cache
+#   watermarks of WHC_XML; their idle-session runs are skipped: same memory)
+#   SERVER_WORKERS=2   the server's sessions.workers (0: inline on the DDS receive thread)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${1:-$ROOT/build}
@@ -18,6 +20,8 @@ SECONDS_PER_LEVEL=${SECONDS_PER_LEVEL:-5}
 IDLE_SESSIONS=${IDLE_SESSIONS:-100000}
 IDLE_LIMIT_S=${IDLE_LIMIT_S:-90}
 VENDORS=${VENDORS:-cyclone cyclone-batch fastdds}
+SERVER_WORKERS=${SERVER_WORKERS:-2}
+WHC_XML=${WHC_XML:-<Internal><Watermarks><WhcHigh>20MB</WhcHigh><WhcHighInit>2MB</WhcHighInit></Watermarks></Internal>}
 DOMAIN_BASE=${DOMAIN_BASE:-71}
 mkdir -p "$OUT"
 CYCLONE_BASE=file://$ROOT/deploy/dds/cyclone-loopback.xml
@@ -34,7 +38,7 @@ CFG=$OUT/server-config.json
 cat > "$CFG" <<JSON
 { "status_interval_s": 0,
   "dds": { "writer_max_instances": 110000 },
-  "sessions": { "inactivity_timeout_s": 0 } }
+  "sessions": { "inactivity_timeout_s": 0, "workers": $SERVER_WORKERS } }
 JSON
 
 start_server() {  # vendor domain log
@@ -55,6 +59,8 @@ for v in $VENDORS; do
   dds=${v%%-*}
   if [[ $v == *-batch ]]; then
     export CYCLONEDDS_URI="$CYCLONE_BASE,<Internal><WriteBatch>true</WriteBatch></Internal>"
+  elif [[ $v == *-batch-whc ]]; then
+    export CYCLONEDDS_URI="$CYCLONE_BASE,<Internal><WriteBatch>true</WriteBatch></Internal>,$WHC_XML"
   else
     export CYCLONEDDS_URI=$CYCLONE_BASE
   fi
@@ -64,7 +70,7 @@ for v in $VENDORS; do
     --server-pid "$SRV_PID" --writer-max-instances 110000 --json > "$OUT/load-$v.json" || echo "load $v failed: $?" >&2
   stop_server
   d=$((d + 1))
-  [[ $v == *-batch ]] && continue
+  [[ $v == *-batch || $v == *-batch-whc ]] && continue
   echo "== $v: idle sessions (up to $IDLE_SESSIONS, ${IDLE_LIMIT_S} s)" >&2
   start_server "$dds" "$d" "$OUT/server-$v-idle.log"
   timeout $((IDLE_LIMIT_S + 60)) "$LOAD" load --dds "$dds" --domain "$d" --idle-sessions "$IDLE_SESSIONS" \
@@ -120,7 +126,7 @@ for v in vendors:
                       + (f" saturated: {L['why_saturated']}" if L["saturated"] else ""))
     except Exception as e:
         md.append(f"| {v} | load run failed: {e} |")
-    if v.endswith("-batch"):
+    if v.endswith(("-batch", "-batch-whc")):
         table["vendors"][v] = entry
         continue
     try:
@@ -132,7 +138,7 @@ md.append("")
 md.append("| server | idle sessions held | stop reason | RSS growth per 1,000 idle sessions |")
 md.append("|---|---|---|---|")
 for v in vendors:
-    if v.endswith("-batch"):
+    if v.endswith(("-batch", "-batch-whc")):
         continue
     i = table["vendors"][v]["idle"]
     if "error" in i:
