@@ -5,7 +5,7 @@
 
 #include <algorithm>
 #include <condition_variable>
-#include <map>
+#include <unordered_map>
 #include <mutex>
 
 #include "dds/transport.hpp"
@@ -34,7 +34,7 @@ struct Connection::Impl {
   std::unique_ptr<service::Transport> transport;
   std::uint32_t regions = 0;
   std::mutex mu;
-  std::map<std::string, std::shared_ptr<VehicleClient::State>> vehicles;
+  std::unordered_map<std::string, std::shared_ptr<VehicleClient::State>> vehicles;  ///< looked up per estimate
 
   void dispatch(std::vector<EstimateMsg>& batch) {
     std::lock_guard lock(mu);
