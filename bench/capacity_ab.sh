@@ -11,6 +11,8 @@
 #     batch       1: Cyclone <Internal><WriteBatch>true</WriteBatch></Internal> on both sides
 #     whc         1: Cyclone <Internal><Watermarks><WhcHigh>... on both sides (WHC_XML)
 #     workers     the server's sessions.workers (0: inline on the receive thread)
+#   load_bin's client library is taken from lib/ beside it when that exists
+#   (frozen copies of two builds).
 #   LEVELS=500,1000,1500,2000 SECONDS_PER_LEVEL=5 DOMAIN_BASE=220 CYCLONE_XML=deploy/dds/cyclone-loopback.xml
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -43,7 +45,9 @@ for c in "$@"; do
   PID=$!
   sleep 1
   echo "== $name ($(uptime | sed 's/.*load/load/'))" >&2
-  timeout 150 "$load" load --dds "$vendor" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
+  # A frozen copy of a build may keep its client library in lib/ beside it.
+  libdir=$(dirname "$load")/lib
+  timeout 150 env ${LD_LIBRARY_PATH:+LD_LIBRARY_PATH=$LD_LIBRARY_PATH} $([[ -d $libdir ]] && echo "LD_LIBRARY_PATH=$libdir") "$load" load --dds "$vendor" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
     --server-pid "$PID" --writer-max-instances 110000 --json > "$OUT/load-$name.json" || echo "load $name failed: $?" >&2
   kill -INT "$PID" 2>/dev/null || true
   for _ in $(seq 1 30); do kill -0 "$PID" 2>/dev/null || break; sleep 0.1; done
