@@ -332,6 +332,7 @@ void SessionManager::run_housekeeping(Shard& s) {
     {
       std::lock_guard g(s.inline_mu);
       after_batch(s, inline_periodic_);
+      if (batch_done_) batch_done_();  // what expiry or resequencing wrote (batched writes)
     }
     l.lock();
   }

@@ -218,7 +218,9 @@ TEST(SessionManager, InlineModeAnswersOnTheSubmittingThreadLikeTheWorkers) {
     if (std::this_thread::get_id() != caller) off_thread++;
     inl(e);
   });
-  mgr.set_batch_done([&] { batches++; });
+  mgr.set_batch_done([&] {
+    if (std::this_thread::get_id() == caller) batches++;  // the housekeeping thread flushes too
+  });
   for (const auto& o : fleet.opens) ASSERT_TRUE(mgr.submit(o));
   // Answered before submit returns: every open is acknowledged already.
   for (const auto& id : ids) EXPECT_EQ(inl.of(id, EstimateKind::kOpened).size(), 1u);
@@ -258,12 +260,16 @@ TEST(SessionManager, InlineModeExpiresIdleSessionsFromItsHousekeepingThread) {
   SessionManagerOptions o = options(0);
   o.inactivity_timeout_s = 0.2;
   SessionManager mgr(test_map(), SensorCatalog::builtin(), o, [&](const EstimateMsg& e) { out(e); });
+  std::atomic<bool> flushed_after_timeout{false};  // batched writes of the housekeeping thread go out
+  mgr.set_batch_done([&] {
+    if (!out.of("sleeper", EstimateKind::kTimedOut).empty()) flushed_after_timeout = true;
+  });
   Drive dr;
   drive_samples("sleeper", 5, 1, &dr);
   ASSERT_TRUE(mgr.submit(known_open("sleeper", dr)));
-  for (int i = 0; i < 40 && out.of("sleeper", EstimateKind::kTimedOut).empty(); ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  for (int i = 0; i < 40 && !flushed_after_timeout; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_EQ(out.of("sleeper", EstimateKind::kTimedOut).size(), 1u);
+  EXPECT_TRUE(flushed_after_timeout.load());
   mgr.drain_and_stop();
   EXPECT_EQ(mgr.summary().sessions_timed_out, 1u);
 }
