@@ -6,11 +6,12 @@
 # ratios within one run only. Bounded: every step has a timeout.
 #
 #   bench/capacity_ab.sh OUT_DIR CASE...
-#   CASE = name:server_bin:load_bin:vendor:batch:whc:workers
+#   CASE = name:server_bin:load_bin:vendor:batch:whc:workers[:coalesce_us]
 #     server_bin  terraloc-server, or terraloc_bench_dds_echo (bare DDS, no tracker)
 #     batch       1: Cyclone <Internal><WriteBatch>true</WriteBatch></Internal> on both sides
 #     whc         1: Cyclone <Internal><Watermarks><WhcHigh>... on both sides (WHC_XML)
 #     workers     the server's sessions.workers (0: inline on the receive thread)
+#     coalesce_us the server's dds.receive_coalesce_us (default 0)
 #   load_bin's client library is taken from lib/ beside it when that exists
 #   (frozen copies of two builds).
 #   LEVELS=500,1000,1500,2000 SECONDS_PER_LEVEL=5 DOMAIN_BASE=220 CYCLONE_XML=deploy/dds/cyclone-loopback.xml
@@ -30,13 +31,13 @@ cleanup() { if [[ -n $PID ]] && kill -0 "$PID" 2>/dev/null; then kill -KILL "$PI
 trap cleanup EXIT
 d=$DOMAIN_BASE
 for c in "$@"; do
-  IFS=: read -r name srv load vendor batch whc workers <<< "$c"
+  IFS=: read -r name srv load vendor batch whc workers coalesce <<< "$c"
   uri=file://$CYCLONE_XML
   [[ $batch == 1 ]] && uri="$uri,<Internal><WriteBatch>true</WriteBatch></Internal>"
   [[ $whc == 1 ]] && uri="$uri,$WHC_XML"
   export CYCLONEDDS_URI=$uri
   cfg=$OUT/cfg-$name.json
-  echo "{\"status_interval_s\":0,\"http\":{\"enabled\":false},\"dds\":{\"writer_max_instances\":110000},\"sessions\":{\"inactivity_timeout_s\":0,\"workers\":$workers}}" > "$cfg"
+  echo "{\"status_interval_s\":0,\"http\":{\"enabled\":false},\"dds\":{\"writer_max_instances\":110000,\"receive_coalesce_us\":${coalesce:-0}},\"sessions\":{\"inactivity_timeout_s\":0,\"workers\":$workers}}" > "$cfg"
   if [[ $(basename "$srv") == terraloc_bench_dds_echo ]]; then
     "$srv" --dds "$vendor" --domain "$d" --writer-max-instances 110000 --seconds 200 > "$OUT/server-$name.log" 2>&1 &
   else
@@ -89,7 +90,8 @@ for c in cases:
         r = f"{L['achieved_samples_per_s']/ref:.3f}" if ref else ""
         md.append(f"| {c} | {L['vehicles']} | {L['sent_samples_per_s']:,.0f} | {L['achieved_samples_per_s']:,.0f} | {L['lost']} | "
                   f"{lat['p50']:.2f} | {lat['p99']:.1f} | {L['server_cpu_pct']:.0f} | {L['server_rss_mb']:.0f} | "
-                  f"{L['client_cpu_pct']:.0f} | {r} |" + (f" saturated: {L['why_saturated']}" if L["saturated"] else ""))
+                  f"{L['client_cpu_pct']:.0f} | {r} |" + (f" saturated: {L['why_saturated']}" if L["saturated"] else "")
+                  + (" DUPLICATE ANSWERS: another server on this domain?" if L["answered"] > L["sent"] else ""))
 open(f"{out}/capacity_ab.md", "w").write("\n".join(md) + "\n")
 print("\n".join(md))
 PY
