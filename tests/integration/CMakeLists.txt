@@ -21,10 +21,10 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cycl
   math(EXPR domain "${domain} + 1")
 endforeach()
 
-# Inline tracking on the server's DDS receive thread (--workers 0), both
-# cross-vendor pairings (domains 228-229).
+# Inline tracking on the server's DDS receive thread (--workers 0; Cyclone
+# servers only, a Fast DDS server refuses it), both client vendors (domains 228-229).
 set(inline_domain 228)
-foreach(pair "cyclone;fastdds" "fastdds;cyclone")
+foreach(pair "cyclone;fastdds" "cyclone;cyclone")
   list(GET pair 0 srv)
   list(GET pair 1 cli)
   add_test(NAME loopback.inline.${srv}_server.${cli}_clients
