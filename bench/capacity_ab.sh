@@ -10,7 +10,7 @@
 #     server_bin  terraloc-server, or terraloc_bench_dds_echo (bare DDS, no tracker)
 #     batch       1: Cyclone <Internal><WriteBatch>true</WriteBatch></Internal> on both sides
 #     whc         1: Cyclone <Internal><Watermarks><WhcHigh>... on both sides (WHC_XML)
-#     workers     the server's sessions.workers (0: inline on the receive thread)
+#     workers     the server's sessions.workers
 #     coalesce_us the server's dds.receive_coalesce_us (default 0)
 #   load_bin's client library is taken from lib/ beside it when that exists
 #   (frozen copies of two builds).

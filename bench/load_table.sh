@@ -10,7 +10,7 @@
 #   <Internal><WriteBatch>true</WriteBatch></Internal> on server and client,
 #   both flushing after each burst; cyclone-batch-whc: also the writer-cache
 #   watermarks of WHC_XML; their idle-session runs are skipped: same memory)
-#   SERVER_WORKERS=2   the server's sessions.workers (0: inline on the DDS receive thread)
+#   SERVER_WORKERS=2   the server's sessions.workers
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BUILD=${1:-$ROOT/build}

@@ -56,7 +56,7 @@ void wait_for(const std::atomic<std::size_t>& counter, std::size_t n) {
   while (counter.load(std::memory_order_acquire) < n) std::this_thread::yield();
 }
 
-/// range(0) vehicles, range(1) workers (0: inline); one iteration = one sample of every vehicle, all answered.
+/// range(0) vehicles, range(1) workers; one iteration = one sample of every vehicle, all answered.
 void BM_ServerPath(benchmark::State& state) {
   const auto vehicles = static_cast<std::size_t>(state.range(0));
   const Replay& rp = bench_replay();
@@ -117,8 +117,6 @@ BENCHMARK(BM_ServerPath)
     ->Args({100, 1})
     ->Args({100, 2})
     ->Args({1000, 2})
-    ->Args({100, 0})   // inline: answered on the submitting thread
-    ->Args({1000, 0})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 

@@ -630,8 +630,7 @@ int main(int argc, char** argv) {
                  "DDS Security: directory written by scripts/security-init (default: unsecured)");
   app.add_option("--identity", a.identity, "DDS Security: identity in --security-dir")->capture_default_str();
   app.add_option("--config", a.config, "Configuration file, YAML (.yaml/.yml) or JSON (keys: docs/SERVICE.md)");
-  app.add_option("--workers", a.workers,
-                 "Tracker worker threads (default 2; 0: track on the DDS receive thread, no hand-off)");
+  app.add_option("--workers", a.workers, "Tracker worker threads (default 2)");
   app.add_option("--inactivity-timeout", a.inactivity_timeout_s,
                  "Close sessions silent this long [s] (0: never)");
   app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error")->capture_default_str();

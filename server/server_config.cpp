@@ -129,12 +129,6 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = "sessions: " + w;
     return false;
   }
-  if (sessions.workers == 0 && transport.vendor == DdsVendor::kFastDds) {
-    // loopback.inline runs: a Fast DDS server tracking on its receive thread
-    // never answered some Cyclone vehicles' samples (3 of 6 runs; 0 of 6 with workers).
-    if (why) *why = "sessions.workers 0 (inline) needs dds.vendor cyclone; a Fast DDS server needs workers >= 1";
-    return false;
-  }
   if (!http.IsValid(&w)) {
     if (why) *why = "http: " + w;
     return false;

@@ -27,8 +27,6 @@ dds:
   writer_max_instances: 2000
 
 sessions:
-  # Tracker threads; 0: track on the DDS receive thread (no hand-off; less CPU
-  # per sample on 2-core hosts, all tracking on one core; docs/SERVICE.md).
   workers: 2
   queue_capacity: 16384
   inactivity_timeout_s: 30

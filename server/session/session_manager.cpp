@@ -58,7 +58,7 @@ bool SessionManagerOptions::IsValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (workers > 256) return fail("workers must be in [0, 256] (0: inline on the receive thread)");
+  if (workers < 1 || workers > 256) return fail("workers must be in [1, 256]");
   if (queue_capacity < 1) return fail("queue_capacity must be >= 1");
   if (!std::isfinite(inactivity_timeout_s)) return fail("inactivity_timeout_s must be finite");
   if (!(checkpoint_interval_s > 0) || !std::isfinite(checkpoint_interval_s))
@@ -91,11 +91,6 @@ SessionManager::SessionManager(const AttitudeMap& map, const SensorCatalog& cata
   const std::size_t n = o_.workers < 1 ? 1 : o_.workers;
   for (std::size_t i = 0; i < n; ++i)
     shards_.push_back(std::make_unique<Shard>(o_.queue_capacity, o_.defaults.input.log_interval_s));
-  if (inline_mode()) {
-    inline_periodic_ = start_periodic();
-    shards_[0]->worker = std::thread([this] { run_housekeeping(*shards_[0]); });
-    return;
-  }
   for (auto& s : shards_) s->worker = std::thread([this, sh = s.get()] { run_shard(*sh); });
 }
 
@@ -123,11 +118,6 @@ bool SessionManager::valid_id(const std::string& id) {
 bool SessionManager::enqueue(const std::string& id, Item item) {
   if (!valid_id(id)) return false;
   if (stopped_) return false;
-  if (inline_mode()) {
-    std::vector<Item> one;
-    one.push_back(std::move(item));
-    return handle_inline(one) == 1;
-  }
   if (!shards_[shard_of(id)]->queue.push(std::move(item), o_.enqueue_timeout)) {
     dropped_queue_full_++;
     return false;
@@ -144,17 +134,6 @@ bool SessionManager::submit(SampleMsg m) {
 std::size_t SessionManager::submit(std::vector<SampleMsg>& batch) {
   if (stopped_) return 0;
   const auto now = Clock::now();
-  if (inline_mode()) {
-    std::vector<Item> items;
-    items.reserve(batch.size());
-    for (SampleMsg& m : batch) {
-      if (!valid_id(m.vehicle_id)) continue;
-      m.received = now;
-      items.emplace_back(std::move(m));
-    }
-    batch.clear();
-    return handle_inline(items);
-  }
   std::vector<std::vector<Item>> per_shard(shards_.size());
   for (SampleMsg& m : batch) {
     if (!valid_id(m.vehicle_id)) continue;
@@ -297,97 +276,50 @@ void SessionManager::checkpoint(Shard& s) {
 
 void SessionManager::drain_and_stop() {
   if (stopped_.exchange(true)) return;
-  if (inline_mode()) {
-    { std::lock_guard l(housekeeping_mu_); }  // the housekeeping thread is waiting or will see stopped_
-    housekeeping_cv_.notify_all();
-    if (shards_[0]->worker.joinable()) shards_[0]->worker.join();
-    std::lock_guard l(shards_[0]->inline_mu);  // after a submit still running
-    finish_shard(*shards_[0]);
-    return;
-  }
   for (auto& s : shards_) s->queue.close();
   for (auto& s : shards_)
     if (s->worker.joinable()) s->worker.join();
 }
 
-std::size_t SessionManager::handle_inline(std::vector<Item>& items) {
-  Shard& s = *shards_[0];
-  std::lock_guard l(s.inline_mu);
-  if (stopped_) return 0;  // drain_and_stop has finished the shard (or is about to)
-  for (Item& it : items) {
-    inline_periodic_.control = inline_periodic_.control || !std::holds_alternative<SampleMsg>(it);
-    std::visit([&](auto& m) { handle(s, m); }, it);
-  }
-  if (batch_done_) batch_done_();
-  return items.size();
-}
-
-void SessionManager::run_housekeeping(Shard& s) {
-  std::unique_lock l(housekeeping_mu_);
-  while (!stopped_) {
-    // 5 ms: a control shows in the snapshot about as soon as with a worker.
-    housekeeping_cv_.wait_for(l, std::chrono::milliseconds(5), [&] { return stopped_.load(); });
-    if (stopped_) break;
-    l.unlock();
-    {
-      std::lock_guard g(s.inline_mu);
-      after_batch(s, inline_periodic_);
-      if (batch_done_) batch_done_();  // what expiry or resequencing wrote (batched writes)
-    }
-    l.lock();
-  }
-}
-
-SessionManager::Periodic SessionManager::start_periodic() const {
-  Periodic p;
-  const auto now = Clock::now();
-  p.next_expiry = p.next_snapshot = p.last_refresh = now;
-  p.checkpoint_period =
-      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o_.checkpoint_interval_s));
-  p.next_checkpoint = now + p.checkpoint_period;
-  return p;
-}
-
-void SessionManager::after_batch(Shard& s, Periodic& p) {
-  const auto now = Clock::now();
-  if (shard_) flush_sharded(s, now);
-  if (now >= p.next_expiry) {
-    expire_idle(s, now);
-    p.next_expiry = now + std::chrono::milliseconds(100);
-  }
-  // The snapshot shows a control (open, close, command) at once while
-  // rebuilding it is cheap; it costs O(sessions), and rebuilt after every
-  // control batch it made opening N sessions O(N^2) (100,000 opens took
-  // minutes), so after a control it waits at least 4x the last rebuild's time
-  // (and a control that had to wait is shown as soon as that time is up).
-  if (now >= p.next_snapshot || (p.control && now - p.last_refresh >= 4 * p.refresh_cost)) {
-    refresh_snapshot(s);
-    p.last_refresh = Clock::now();
-    p.refresh_cost = p.last_refresh - now;
-    p.next_snapshot = p.last_refresh + std::chrono::milliseconds(250);
-    p.control = false;  // else kept: shown by the next batch (or 5 ms wake-up) past the wait
-  }
-  if (now >= p.next_checkpoint && checkpointing_.load(std::memory_order_acquire)) {
-    checkpoint(s);
-    p.next_checkpoint = now + p.checkpoint_period;
-  }
-}
-
 void SessionManager::run_shard(Shard& s) {
   std::vector<Item> batch;
-  Periodic p = start_periodic();
-  while (s.queue.pop_all(batch, std::chrono::milliseconds(p.control ? 5 : 100))) {
+  auto next_expiry = Clock::now();
+  auto next_snapshot = Clock::now();
+  auto last_refresh = Clock::now();
+  Clock::duration refresh_cost{};
+  const auto checkpoint_period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(o_.checkpoint_interval_s));
+  auto next_checkpoint = Clock::now() + checkpoint_period;
+  bool control = false;  // a control not yet shown in the snapshot
+  while (s.queue.pop_all(batch, std::chrono::milliseconds(control ? 5 : 100))) {
     for (Item& it : batch) {
-      p.control = p.control || !std::holds_alternative<SampleMsg>(it);
+      control = control || !std::holds_alternative<SampleMsg>(it);
       std::visit([&](auto& m) { handle(s, m); }, it);
     }
     if (batch_done_) batch_done_();
-    after_batch(s, p);
+    const auto now = Clock::now();
+    if (shard_) flush_sharded(s, now);
+    if (now >= next_expiry) {
+      expire_idle(s, now);
+      next_expiry = now + std::chrono::milliseconds(100);
+    }
+    // The snapshot shows a control (open, close, command) at once while
+    // rebuilding it is cheap; it costs O(sessions), and rebuilt after every
+    // control batch it made opening N sessions O(N^2) (100,000 opens took
+    // minutes), so after a control it waits at least 4x the last rebuild's time
+    // (and a control that had to wait is shown as soon as that time is up).
+    if (now >= next_snapshot || (control && now - last_refresh >= 4 * refresh_cost)) {
+      refresh_snapshot(s);
+      last_refresh = Clock::now();
+      refresh_cost = last_refresh - now;
+      next_snapshot = last_refresh + std::chrono::milliseconds(250);
+      control = false;  // else kept: shown by the next batch (or 5 ms wake-up) past the wait
+    }
+    if (now >= next_checkpoint && checkpointing_.load(std::memory_order_acquire)) {
+      checkpoint(s);
+      next_checkpoint = now + checkpoint_period;
+    }
   }
-  finish_shard(s);
-}
-
-void SessionManager::finish_shard(Shard& s) {
   // Stopping: the sessions stay saved (a restart resumes them), with their latest state.
   if (checkpointing_.load(std::memory_order_acquire)) checkpoint(s);
   {

@@ -7,7 +7,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <cstddef>
 #include <functional>
 #include <map>
@@ -34,11 +33,7 @@
 namespace terraloc::service {
 
 struct SessionManagerOptions {
-  /// Shard threads. 0: inline — every message is handled on the thread that
-  /// submits it (the DDS receive thread), one batch per DDS take, and a
-  /// housekeeping thread does the periodic work (expiry, snapshot,
-  /// checkpoints); no queue hand-off and one estimate-writing thread.
-  std::size_t workers = 2;
+  std::size_t workers = 2;                          ///< shard threads
   std::size_t queue_capacity = 16384;               ///< messages per shard queue
   std::chrono::milliseconds enqueue_timeout{2000};  ///< producer wait when a queue is full
   double inactivity_timeout_s = 30.0;               ///< close a session silent this long (<= 0: never)
@@ -111,9 +106,8 @@ class SessionManager {
   SessionManager(const SessionManager&) = delete;
   SessionManager& operator=(const SessionManager&) = delete;
 
-  /// Queue one sample / control message for its vehicle's shard (inline:
-  /// handle it now, on the caller's thread). False if dropped (bad id, queue
-  /// full past the timeout, or stopped).
+  /// Queue one sample / control message for its vehicle's shard. False if
+  /// dropped (bad id, queue full past the timeout, or stopped).
   bool submit(SampleMsg m);
   /// Queues a batch (one lock and one wake-up per shard instead of per sample;
   /// `batch` is consumed). Returns how many were queued; the others are
@@ -125,8 +119,7 @@ class SessionManager {
   /// Set before the first command is submitted.
   void set_ack_sink(AckSink sink) { ack_sink_ = std::move(sink); }
   /// Called on a worker thread after it has answered every message it took
-  /// from its queue at once (inline: after each submitted batch, on the
-  /// submitting thread; the transport flushes batched writes there).
+  /// from its queue at once (the transport flushes batched writes there).
   /// Set before the first message is submitted.
   void set_batch_done(std::function<void()> f) { batch_done_ = std::move(f); }
   /// Set before the first message is submitted; called from worker and producer threads.
@@ -192,29 +185,12 @@ class SessionManager {
     std::vector<SessionInfo> snap;  // guarded by snap_mu, refreshed by the worker
     std::unordered_set<std::string> dirty;  // changed since the last checkpoint (worker only)
     std::vector<std::string> ended;         // ended since the last checkpoint (worker only)
-    std::thread worker;                     // inline: the housekeeping thread
-    /// Inline mode: held while a submitting thread or the housekeeping thread
-    /// acts as the shard's worker ("worker only" above means: under this lock).
-    std::mutex inline_mu;
-  };
-  /// The worker's periodic bookkeeping between batches (run_shard and, inline, housekeeping).
-  struct Periodic {
-    Clock::time_point next_expiry, next_snapshot, last_refresh, next_checkpoint;
-    Clock::duration refresh_cost{};
-    Clock::duration checkpoint_period{};
-    bool control = false;  ///< a control not yet shown in the snapshot
+    std::thread worker;
   };
 
   bool enqueue(const std::string& id, Item item);
   bool valid_id(const std::string& id);  ///< counts and logs a bad one
   void run_shard(Shard& s);
-  void run_housekeeping(Shard& s);             ///< inline mode's periodic thread
-  Periodic start_periodic() const;
-  void after_batch(Shard& s, Periodic& p);     ///< expiry, snapshot, checkpoint when due
-  void finish_shard(Shard& s);                 ///< last checkpoint, totals, sessions dropped
-  bool inline_mode() const { return o_.workers == 0; }
-  /// Inline mode: handle `items` now under the shard's lock, then batch_done.
-  std::size_t handle_inline(std::vector<Item>& items);
   void handle(Shard& s, SampleMsg& m);
   void handle(Shard& s, ControlMsg& m);
   void handle(Shard& s, CommandMsg& m);
@@ -252,9 +228,6 @@ class SessionManager {
   ServerMetrics* metrics_;
   std::vector<std::unique_ptr<Shard>> shards_;
   std::atomic<bool> stopped_{false};
-  Periodic inline_periodic_;  // inline mode, under shards_[0]->inline_mu
-  std::mutex housekeeping_mu_;
-  std::condition_variable housekeeping_cv_;  // wakes the housekeeping thread to stop
   std::atomic<std::size_t> dropped_bad_id_{0}, dropped_queue_full_{0};
 };
 

@@ -21,21 +21,6 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cycl
   math(EXPR domain "${domain} + 1")
 endforeach()
 
-# Inline tracking on the server's DDS receive thread (--workers 0; Cyclone
-# servers only, a Fast DDS server refuses it), both client vendors (domains 228-229).
-set(inline_domain 228)
-foreach(pair "cyclone;fastdds" "cyclone;cyclone")
-  list(GET pair 0 srv)
-  list(GET pair 1 cli)
-  add_test(NAME loopback.inline.${srv}_server.${cli}_clients
-    COMMAND terraloc_loopback_check --server-bin $<TARGET_FILE:terraloc-server> --server-workers 0
-            --server-dds ${srv} --client-dds ${cli} --domain ${inline_domain} --vehicles 50 --samples 300
-            --server-log ${CMAKE_CURRENT_BINARY_DIR}/server-inline-${srv}-${cli}.log)
-  set_tests_properties(loopback.inline.${srv}_server.${cli}_clients PROPERTIES
-    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS integration)
-  math(EXPR inline_domain "${inline_domain} + 1")
-endforeach()
-
 # Cyclone write batching on server and clients (domain 59).
 add_test(NAME loopback.cyclone_write_batch
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/batch_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>

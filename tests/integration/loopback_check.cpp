@@ -46,10 +46,8 @@ struct Vehicle {
 
 bool close_enough(double a, double b) { return a == b || std::abs(a - b) <= 1e-9 * (1.0 + std::abs(b)); }
 
-pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, const std::string& log,
-                   int workers) {
-  std::vector<std::string> args = {bin, "--dds", dds, "--domain", std::to_string(domain), "--workers",
-                                   std::to_string(workers),
+pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, const std::string& log) {
+  std::vector<std::string> args = {bin, "--dds", dds, "--domain", std::to_string(domain), "--workers", "2",
                                    "--inactivity-timeout", "60"};
   if (const char* cfg = std::getenv("TL_SERVER_CONFIG")) {  // optional server --config for experiments
     args.push_back("--config");
@@ -93,7 +91,7 @@ int reap(pid_t pid, double timeout_s) {
 
 int main(int argc, char** argv) {
   std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log = "server.log";
-  int domain = 0, vehicles = 50, samples = 300, server_workers = 2;
+  int domain = 0, vehicles = 50, samples = 300;
   double rate = 100.0;
   CLI::App app{"terraloc loopback check"};
   app.add_option("--server-bin", server_bin)->required();
@@ -104,8 +102,6 @@ int main(int argc, char** argv) {
   app.add_option("--samples", samples, "per vehicle");
   app.add_option("--rate", rate, "publish rate per vehicle [Hz]");
   app.add_option("--server-log", log);
-  app.add_option("--server-workers", server_workers, "server --workers (0: inline on its DDS receive thread)")
-      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   const auto t_start = Clock::now();
@@ -145,7 +141,7 @@ int main(int argc, char** argv) {
     fleet.push_back(std::move(v));
   }
 
-  const pid_t server = spawn_server(server_bin, server_dds, domain, log, server_workers);
+  const pid_t server = spawn_server(server_bin, server_dds, domain, log);
   if (server <= 0) return std::fprintf(stderr, "cannot start %s\n", server_bin.c_str()), 1;
   int failures = 0;
   {

@@ -103,31 +103,11 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
   EXPECT_FALSE(load_server_config(path, ServerConfig{}).ok());
   std::remove(path.c_str());
   ServerConfig c;
-  c.sessions.workers = 257;
+  c.sessions.workers = 0;
   std::string why;
   EXPECT_FALSE(c.IsValid(&why));
   EXPECT_NE(why.find("workers"), std::string::npos);
-  c.sessions.workers = 0;  // inline on the receive thread
-  EXPECT_TRUE(c.IsValid(&why)) << why;
   EXPECT_FALSE(load_server_config("/nonexistent/terraloc.json", ServerConfig{}).ok());
-}
-
-TEST(ServerConfig, InlineWorkersAreReadForCycloneAndRefusedForFastDdsAndNegative) {
-  const auto ok = write_temp("sessions:\n  workers: 0\n", ".yaml");
-  auto c = load_server_config(ok, ServerConfig{});
-  ASSERT_TRUE(c.ok()) << c.error();
-  EXPECT_EQ(c->sessions.workers, 0u);
-  std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
-  c->transport.vendor = DdsVendor::kFastDds;  // inline is Cyclone only
-  EXPECT_FALSE(c->IsValid(&why));
-  EXPECT_NE(why.find("workers"), std::string::npos) << why;
-  EXPECT_NE(why.find("cyclone"), std::string::npos) << why;
-  const auto negative = write_temp("sessions:\n  workers: -1\n", ".yaml");
-  auto d = load_server_config(negative, ServerConfig{});
-  ASSERT_FALSE(d.ok());
-  EXPECT_NE(d.error().find("workers"), std::string::npos) << d.error();
-  for (const auto& p : {ok, negative}) std::remove(p.c_str());
 }
 
 TEST(ServerConfig, ReceiveCoalesceIsReadAndBounded) {

@@ -5,7 +5,6 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
@@ -198,80 +197,6 @@ TEST(SessionManager, BatchSubmitAnswersLikeOneByOneAndDropsBadIds) {
       EXPECT_DOUBLE_EQ(a[k].s_m, b[k].s_m);
     }
   }
-}
-
-TEST(SessionManager, InlineModeAnswersOnTheSubmittingThreadLikeTheWorkers) {
-  Collector queued, inl;
-  const SensorCatalog& cat = SensorCatalog::builtin();
-  std::vector<std::string> ids = {"veh-a", "veh-b", "veh-c"};
-  const Fleet fleet = make_fleet(ids, 30, 150);
-  {
-    SessionManager mgr(test_map(), cat, options(2), [&](const EstimateMsg& e) { queued(e); });
-    for (const auto& o : fleet.opens) ASSERT_TRUE(mgr.submit(o));
-    for (std::size_t k = 0; k < 150; ++k)
-      for (std::size_t i = 0; i < ids.size(); ++i) ASSERT_TRUE(mgr.submit(fleet.samples[i][k]));
-    mgr.drain_and_stop();
-  }
-  const auto caller = std::this_thread::get_id();
-  std::atomic<std::size_t> off_thread{0}, batches{0};
-  SessionManager mgr(test_map(), cat, options(0), [&](const EstimateMsg& e) {
-    if (std::this_thread::get_id() != caller) off_thread++;
-    inl(e);
-  });
-  mgr.set_batch_done([&] {
-    if (std::this_thread::get_id() == caller) batches++;  // the housekeeping thread flushes too
-  });
-  for (const auto& o : fleet.opens) ASSERT_TRUE(mgr.submit(o));
-  // Answered before submit returns: every open is acknowledged already.
-  for (const auto& id : ids) EXPECT_EQ(inl.of(id, EstimateKind::kOpened).size(), 1u);
-  std::size_t taken = 0;
-  for (std::size_t k0 = 0; k0 < 150; k0 += 50) {
-    std::vector<SampleMsg> batch;
-    for (std::size_t k = k0; k < k0 + 50; ++k)
-      for (std::size_t i = 0; i < ids.size(); ++i) batch.push_back(fleet.samples[i][k]);
-    taken += mgr.submit(batch);
-    EXPECT_EQ(inl.of(ids[0], EstimateKind::kAnswer).size(), k0 + 50);
-  }
-  EXPECT_EQ(taken, 3u * 150u);
-  EXPECT_EQ(batches.load(), 3u + 3u);  // one per open, one per sample batch
-  // The housekeeping thread refreshes the operator snapshot.
-  for (int i = 0; i < 100 && mgr.sessions().size() < ids.size(); ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  EXPECT_EQ(mgr.sessions().size(), ids.size());
-  mgr.drain_and_stop();
-  EXPECT_EQ(off_thread.load(), 0u);
-  EXPECT_EQ(mgr.summary().answers, 3u * 150u);
-  EXPECT_FALSE(mgr.submit(fleet.samples[0][0]));  // stopped
-  for (const auto& id : ids) {
-    const auto a = queued.of(id, EstimateKind::kAnswer), b = inl.of(id, EstimateKind::kAnswer);
-    ASSERT_EQ(a.size(), 150u);
-    ASSERT_EQ(b.size(), 150u);
-    for (std::size_t k = 0; k < a.size(); ++k) {
-      EXPECT_EQ(b[k].seq, k);
-      EXPECT_EQ(a[k].segment, b[k].segment);
-      EXPECT_DOUBLE_EQ(a[k].s_m, b[k].s_m);
-      EXPECT_DOUBLE_EQ(a[k].sigma_s_m, b[k].sigma_s_m);
-    }
-  }
-}
-
-TEST(SessionManager, InlineModeExpiresIdleSessionsFromItsHousekeepingThread) {
-  Collector out;
-  SessionManagerOptions o = options(0);
-  o.inactivity_timeout_s = 0.2;
-  SessionManager mgr(test_map(), SensorCatalog::builtin(), o, [&](const EstimateMsg& e) { out(e); });
-  std::atomic<bool> flushed_after_timeout{false};  // batched writes of the housekeeping thread go out
-  mgr.set_batch_done([&] {
-    if (!out.of("sleeper", EstimateKind::kTimedOut).empty()) flushed_after_timeout = true;
-  });
-  Drive dr;
-  drive_samples("sleeper", 5, 1, &dr);
-  ASSERT_TRUE(mgr.submit(known_open("sleeper", dr)));
-  for (int i = 0; i < 40 && !flushed_after_timeout; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  EXPECT_EQ(out.of("sleeper", EstimateKind::kTimedOut).size(), 1u);
-  EXPECT_TRUE(flushed_after_timeout.load());
-  mgr.drain_and_stop();
-  EXPECT_EQ(mgr.summary().sessions_timed_out, 1u);
 }
 
 TEST(SessionManager, CountsRejectionsPerReason) {
