@@ -23,7 +23,7 @@ dds:
   receive_coalesce_us: 0  # > 0 trades latency for larger takes at high rates
   control_depth: 16
   # One instance per vehicle on each writer; sized above the vehicles one
-  # server sustains (docs/PERFORMANCE.md: ~600 at 100 Hz on 2 cores).
+  # server sustains (docs/PERFORMANCE.md: ~1000 at 100 Hz on 2 cores with WriteBatch).
   writer_max_instances: 2000
 
 sessions:

@@ -1,9 +1,10 @@
 # Sharded terraloc servers: every pod loads the whole network map (the
 # config's `map`; builtin here) and serves one region of it — pod terraloc-N
 # region N — handing vehicles over at region borders.
-# Sizing (docs/PERFORMANCE.md, 2-core machine, Cyclone): ~500 vehicles at
-# 100 Hz per server at ~0.8-1 core and ~1.5 GB RSS while streaming; idle
-# sessions ~12 kB each. Requests below fit ~400 streaming vehicles per pod.
+# Sizing (docs/PERFORMANCE.md "Fourth session", 2-core machine, Cyclone with
+# WriteBatch): ~1000 vehicles at 100 Hz per server at ~1 core and 0.3-0.5 GB
+# RSS while streaming (175 MB at 500); idle sessions ~12 kB each. Requests
+# below fit ~700 streaming vehicles per pod (0.7 headroom), memory to spare.
 apiVersion: apps/v1
 kind: StatefulSet
 metadata:
