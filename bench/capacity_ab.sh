@@ -17,6 +17,7 @@
 #   LEVELS=500,1000,1500,2000 SECONDS_PER_LEVEL=5 DOMAIN_BASE=220 CYCLONE_XML=deploy/dds/cyclone-loopback.xml
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
+source "$ROOT/bench/lib.sh"
 OUT=${1:?usage: capacity_ab.sh OUT_DIR CASE...}
 shift
 LEVELS=${LEVELS:-500,1000,1500,2000}
@@ -50,21 +51,14 @@ for c in "$@"; do
   libdir=$(dirname "$load")/lib
   timeout 150 env ${LD_LIBRARY_PATH:+LD_LIBRARY_PATH=$LD_LIBRARY_PATH} $([[ -d $libdir ]] && echo "LD_LIBRARY_PATH=$libdir") "$load" load --dds "$vendor" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
     --server-pid "$PID" --writer-max-instances 110000 --json > "$OUT/load-$name.json" || echo "load $name failed: $?" >&2
-  kill -INT "$PID" 2>/dev/null || true
-  for _ in $(seq 1 30); do kill -0 "$PID" 2>/dev/null || break; sleep 0.1; done
-  kill -KILL "$PID" 2>/dev/null || true
-  wait "$PID" 2>/dev/null || true
+  stop_pid "$PID" 30
   PID=
   d=$((d + 1))
 done
 if [[ ${DDSPERF:-1} == 1 ]]; then
   export CYCLONEDDS_URI=file://$CYCLONE_XML
   echo "== ddsperf one way" >&2
-  timeout 20 ddsperf -i "$d" -D 12 sub > "$OUT/ddsperf-sub.txt" 2>&1 &
-  SUB=$!
-  sleep 1
-  timeout 20 ddsperf -i "$d" -D 10 pub size 64 > "$OUT/ddsperf-pub.txt" 2>&1 || true
-  wait "$SUB" || true
+  ddsperf_one_way "$d" "$OUT"
 fi
 python3 - "$OUT" "$@" <<'PY'
 import json, re, statistics, sys

@@ -9,6 +9,7 @@
 #   VENDORS="cyclone fastdds" LEVELS=100,200 SECONDS_PER_LEVEL=5 DOMAIN_BASE=71
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
+source "$ROOT/bench/lib.sh"
 BUILD=${1:-$ROOT/build}
 OUT=${2:-$ROOT/out/cpu-vs-bare}
 VENDORS=${VENDORS:-cyclone fastdds}
@@ -37,10 +38,7 @@ for v in $VENDORS; do
     timeout 100 "$BUILD/bin/terraloc" load --dds "$v" --domain "$d" --levels "$LEVELS" \
       --seconds-per-level "$SECONDS_PER_LEVEL" --server-pid "$PID" --json > "$OUT/load-$what-$v.json" ||
       echo "load $v $what failed: $?" >&2
-    kill -INT "$PID"
-    for _ in $(seq 1 50); do kill -0 "$PID" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$PID" 2>/dev/null || true
-    wait "$PID" 2>/dev/null || true
+    stop_pid "$PID" 50
     PID=
     d=$((d + 1))
   done

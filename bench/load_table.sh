@@ -13,6 +13,7 @@
 #   SERVER_WORKERS=2   the server's sessions.workers
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
+source "$ROOT/bench/lib.sh"
 BUILD=${1:-$ROOT/build}
 OUT=${2:-$ROOT/out/load}
 LEVELS=${LEVELS:-50,100,200,500,1000,2000}
@@ -47,10 +48,7 @@ start_server() {  # vendor domain log
   sleep 1
 }
 stop_server() {
-  kill -INT "$SRV_PID"
-  for _ in $(seq 1 100); do kill -0 "$SRV_PID" 2>/dev/null || break; sleep 0.1; done
-  kill -KILL "$SRV_PID" 2>/dev/null || true
-  wait "$SRV_PID" 2>/dev/null || true
+  stop_pid "$SRV_PID" 100
   SRV_PID=
 }
 
@@ -82,11 +80,7 @@ done
 
 export CYCLONEDDS_URI=$CYCLONE_BASE
 echo "== ddsperf reference (Cyclone, loopback)" >&2
-timeout 20 ddsperf -i "$d" -D 12 sub > "$OUT/ddsperf-sub.txt" 2>&1 &
-SUB=$!
-sleep 1
-timeout 20 ddsperf -i "$d" -D 10 pub size 64 > "$OUT/ddsperf-pub.txt" 2>&1 || true
-wait "$SUB" || true
+ddsperf_one_way "$d" "$OUT"
 d=$((d + 1))
 timeout 20 ddsperf -i "$d" -D 12 pong > "$OUT/ddsperf-pong.txt" 2>&1 &
 PONG=$!
