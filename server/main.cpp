@@ -1,6 +1,7 @@
 // terraloc-server: composes the map, the session manager and one DDS
 // transport; runs until SIGINT/SIGTERM, then drains the queues and exits.
 #include <signal.h>
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
 
@@ -135,18 +136,14 @@ int run(const Args& a, const sigset_t& signals) {
     cfg.transport.regions = cfg.shard.regions;
     // The own regions' partitions are subscribed only after the claim (below).
     cfg.transport.subscribe_regions.clear();
-    std::string own;
-    for (std::uint32_t x : cfg.shard.own) own += (own.empty() ? "" : ",") + std::to_string(x);
-    std::string backup;
-    for (std::uint32_t x : cfg.shard.backup) backup += (backup.empty() ? "" : ",") + std::to_string(x);
     spdlog::info("sharded: {} regions, own [{}] (segments {}), backup for [{}], takeover after {} s",
-                 cfg.shard.regions, own,
+                 cfg.shard.regions, fmt::join(cfg.shard.own, ","),
                  [&] {
                    std::size_t n = 0;
                    for (std::uint32_t x : cfg.shard.own) n += regions->segments_in(x);
                    return n;
                  }(),
-                 backup, cfg.shard.takeover_s);
+                 fmt::join(cfg.shard.backup, ","), cfg.shard.takeover_s);
   }
   if (a.check_config) {
     std::printf("configuration ok: %s; map %s (%zu segments, %.1f km); dds %s domain %u; http %s\n",
@@ -341,15 +338,13 @@ int run(const Args& a, const sigset_t& signals) {
       const auto now = std::chrono::steady_clock::now();
       for (const auto& m : batch)
         if (ownership->heard(m, now)) {
-          std::string list, both;
-          for (std::uint32_t x : m.owned) list += (list.empty() ? "" : ",") + std::to_string(x);
-          for (std::uint32_t x : ownership->contested(m)) both += (both.empty() ? "" : ",") + std::to_string(x);
-          spdlog::info("shard: server {} serves region(s) [{}]", m.server_id, list);
+          const std::vector<std::uint32_t> both = ownership->contested(m);
+          spdlog::info("shard: server {} serves region(s) [{}]", m.server_id, fmt::join(m.owned, ","));
           if (!both.empty())
             spdlog::error("shard: server {} serves region(s) [{}] as this one does: their vehicles are answered "
                           "twice (peer heard after the claim: raise shard.claim_wait_s; or a split network); "
                           "restart one of the two",
-                          m.server_id, both);
+                          m.server_id, fmt::join(both, ","));
         }
     });
     transport->set_status_handler([&](std::vector<SessionStatusMsg>& batch) {
@@ -381,15 +376,10 @@ int run(const Args& a, const sigset_t& signals) {
     std::this_thread::sleep_for(std::chrono::duration<double>(cfg.shard.claim_wait_s));
     const std::vector<std::uint32_t> deferred = ownership->defer_served(std::chrono::steady_clock::now());
     const std::vector<std::uint32_t> claimed = ownership->owned();
-    auto list = [](const std::vector<std::uint32_t>& v) {
-      std::string out;
-      for (std::uint32_t x : v) out += (out.empty() ? "" : ",") + std::to_string(x);
-      return out;
-    };
     if (!deferred.empty())
       spdlog::warn("shard: region(s) [{}] are served by another server (adopted while this one was down); "
                    "not claimed, backup for them now",
-                   list(deferred));
+                   fmt::join(deferred, ","));
     auto region_of_session = [&](const VehicleSession& v) {
       const TrackEstimate e = v.tracker().estimate();
       if (e.segment < map->segment_count()) return regions->region_of(e.segment);
@@ -406,10 +396,10 @@ int run(const Args& a, const sigset_t& signals) {
         }))
       return 2;
     if (!claimed.empty() && !transport->add_regions(claimed, &why)) {
-      spdlog::critical("cannot subscribe to region(s) [{}]: {}", list(claimed), why);
+      spdlog::critical("cannot subscribe to region(s) [{}]: {}", fmt::join(claimed, ","), why);
       return 3;
     }
-    spdlog::info("shard: serving region(s) [{}]", list(claimed));
+    spdlog::info("shard: serving region(s) [{}]", fmt::join(claimed, ","));
   }
   ready = true;
 
@@ -632,12 +622,10 @@ int run(const Args& a, const sigset_t& signals) {
     if (ownership) {
       const std::vector<std::uint32_t> adopted = ownership->take_over(std::chrono::steady_clock::now());
       if (!adopted.empty()) {
-        std::string list;
-        for (std::uint32_t r : adopted) list += (list.empty() ? "" : ",") + std::to_string(r);
         if (transport->add_regions(adopted, &why))
-          spdlog::warn("takeover: no live server serves region(s) [{}]; serving them now", list);
+          spdlog::warn("takeover: no live server serves region(s) [{}]; serving them now", fmt::join(adopted, ","));
         else
-          spdlog::error("takeover of region(s) [{}] failed: {}", list, why);
+          spdlog::error("takeover of region(s) [{}] failed: {}", fmt::join(adopted, ","), why);
       }
       if (!transport->publish(ownership->heartbeat(beat++))) metrics.count_write_failure();
     }
