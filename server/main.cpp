@@ -1,5 +1,6 @@
 // terraloc-server: composes the map, the session manager and one DDS
 // transport; runs until SIGINT/SIGTERM, then drains the queues and exits.
+#include <malloc.h>  // malloc_trim (glibc)
 #include <signal.h>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -218,6 +219,9 @@ int run(const Args& a, const sigset_t& signals) {
                                                        : "handed over to region " + std::to_string(e.region));
   }, &metrics);
   manager.set_notice_sink([](const std::string& line) { spdlog::warn("{}", line); });
+  // Idle and ended sessions: the estimate writer frees its per-vehicle state.
+  // A muted standby has written nothing for them (asked again later).
+  manager.set_release_sink([&](const std::string& id) { return is_active() && transport->release(id); });
   // Sharding: ownership from heartbeats, hand-overs, forwarding, takeover hints.
   std::unique_ptr<RegionOwnership> ownership;
   std::mutex peer_status_mu;
@@ -455,6 +459,7 @@ int run(const Args& a, const sigset_t& signals) {
       m.regions_served = ownership->owned();
     }
     m.sessions_restored = sum.sessions_restored;
+    m.estimates_released = sum.estimates_released;
     if (checkpointer) {
       const CheckpointStats cs = checkpointer->stats();
       m.checkpoints = cs.transactions;
@@ -610,6 +615,7 @@ int run(const Args& a, const sigset_t& signals) {
   double next_log = cfg.status_interval_s > 0 ? cfg.status_interval_s : 1e300;
   double next_full = full_period, next_status = 1.0;
   std::uint64_t beat = 0;
+  std::size_t released_at_trim = 0;
   if (ownership && !transport->publish(ownership->heartbeat(beat++))) metrics.count_write_failure();
   for (;;) {
     const int sig = sigtimedwait(&signals, nullptr, &tick);
@@ -631,6 +637,13 @@ int run(const Args& a, const sigset_t& signals) {
     }
     if (t < next_status) continue;
     next_status = t + 1.0;
+    // Released estimate instances free many small blocks between live ones;
+    // glibc keeps those pages until trimmed (measured: docs/PERFORMANCE.md,
+    // "Memory per idle session").
+    if (const std::size_t released = manager.summary().estimates_released; released >= released_at_trim + 1000) {
+      malloc_trim(0);
+      released_at_trim = released;
+    }
     publish_status(t >= next_full);
     if (t >= next_full) next_full = t + full_period;
     if (t >= next_log) {

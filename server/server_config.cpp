@@ -255,11 +255,12 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
     if (j.contains("sessions")) {
       const json& s = j["sessions"];
       check_keys(s, "sessions",
-                 {"workers", "queue_capacity", "inactivity_timeout_s", "open_on_first_sample",
+                 {"workers", "queue_capacity", "inactivity_timeout_s", "estimate_release_s", "open_on_first_sample",
                   "default_sensor", "default_mode", "default_rate_hz"});
       get(s, "workers", c.sessions.workers);
       get(s, "queue_capacity", c.sessions.queue_capacity);
       get(s, "inactivity_timeout_s", c.sessions.inactivity_timeout_s);
+      get(s, "estimate_release_s", c.sessions.estimate_release_s);
       get(s, "open_on_first_sample", c.sessions.open_on_first_sample);
       get(s, "default_sensor", c.sessions.defaults.sensor_profile);
       get(s, "default_rate_hz", c.sessions.defaults.rate_hz);
@@ -349,6 +350,7 @@ std::string default_config_json() {
              {{"workers", c.sessions.workers},
               {"queue_capacity", c.sessions.queue_capacity},
               {"inactivity_timeout_s", c.sessions.inactivity_timeout_s},
+              {"estimate_release_s", c.sessions.estimate_release_s},
               {"open_on_first_sample", c.sessions.open_on_first_sample},
               {"default_sensor", c.sessions.defaults.sensor_profile},
               {"default_mode", std::string(to_string(c.sessions.defaults.attitude_mode))},

@@ -48,6 +48,7 @@ struct LoadArgs {
   std::size_t idle_step = 1000;
   std::size_t open_threads = 8;
   double time_limit_s = 120.0;
+  double idle_settle_s = 0.0;  ///< wait after the last open, then read the RSS once more
   bool json = false;
   bool clean_exit = false;  ///< close every session and delete the participant before exiting
   SecurityArgs security;
@@ -324,6 +325,7 @@ void run_ramp(const LoadArgs& a) {
 void run_idle(const LoadArgs& a) {
   if (a.server_pid <= 0) fail("--idle-sessions needs --server-pid");
   if (a.idle_step < 1 || a.open_threads < 1) fail("--idle-step and --open-threads must be >= 1");
+  if (!(a.idle_settle_s >= 0) || a.idle_settle_s > 600) fail("--idle-settle must be in [0, 600] s");
   auto conn = connect(a);
   const auto t0 = Clock::now();
   const auto stop_at = t0 + std::chrono::duration<double>(a.time_limit_s);
@@ -382,6 +384,24 @@ void run_idle(const LoadArgs& a) {
       break;
     }
   }
+  if (a.idle_settle_s > 0 && stop_reason != "server exited") {
+    // What the server holds once idle sessions have settled (e.g. released
+    // their estimate instances, sessions.estimate_release_s).
+    std::this_thread::sleep_for(std::chrono::duration<double>(a.idle_settle_s));
+    if (const auto p = read_proc(a.server_pid)) {
+      const double el = std::chrono::duration<double>(Clock::now() - t0).count();
+      nlohmann::json settled = steps.back();
+      settled["server_rss_mb"] = p->rss_kb / 1024.0;
+      settled["elapsed_s"] = el;
+      settled["settled"] = true;
+      steps.push_back(settled);
+      if (!a.json)
+        fmt::print(stderr, "{:>7} sessions: server RSS {:.1f} MB ({:.1f} s, after {:.0f} s settling)\n",
+                   clients.size(), p->rss_kb / 1024.0, el, a.idle_settle_s);
+    } else {
+      stop_reason = "server exited";
+    }
+  }
   const nlohmann::json& last = steps.back();
   const double sessions = last["sessions"].get<double>();
   const double kb_per_1000 =
@@ -435,6 +455,10 @@ void register_load(CLI::App& app) {
   c->add_option("--idle-step", a->idle_step, "Idle mode: sessions per RSS reading")->capture_default_str();
   c->add_option("--open-threads", a->open_threads, "Idle mode: concurrent opens")->capture_default_str();
   c->add_option("--time-limit", a->time_limit_s, "Idle mode: stop opening after this long [s]")->capture_default_str();
+  c->add_option("--idle-settle", a->idle_settle_s,
+                "Idle mode: after the last open wait this long and read the server's RSS once more (the reported "
+                "growth uses that reading) [s]")
+      ->capture_default_str();
   c->add_flag("--json", a->json, "JSON report on stdout");
   c->add_flag("--clean-exit", a->clean_exit,
               "Close every session and delete the DDS participant before exiting (slow after saturation)");

@@ -179,7 +179,7 @@ class CycloneTransport final : public Transport {
         if (w_ho_ < 0 || r_ho_ < 0 || w_shb_ < 0 || r_shb_ < 0 || r_stat_ < 0)
           return fail(why, "create hand-over/heartbeat reader/writer", -1);
       }
-      w_est_ = make_writer(pp_, t_est_, o_.estimate_writer_depth());
+      w_est_ = make_writer(pp_, t_est_, o_.estimate_writer_depth(), /*autodispose=*/false);
       r_cmd_ = make_durable_reader(t_cmd_, o_.control_depth);
       w_ack_ = make_durable_writer(t_ack_, o_.control_depth);
       w_stat_ = make_durable_writer(t_stat_, 1);
@@ -234,6 +234,17 @@ class CycloneTransport final : public Transport {
     cyclone::to_idl(m, s);
     // Right-sized (~170 B instead of a 4 KiB buffer per answer held until acknowledged).
     return (est_type_ != nullptr ? write_compact(w_est_, est_type_, &s) : dds_write(w_est_, &s)) == DDS_RETCODE_OK;
+  }
+  bool release(const std::string& vehicle_id) override {
+    if (w_est_ <= 0 || vehicle_id.empty() || vehicle_id.size() > kMaxVehicleIdLength) return false;
+    terraloc_PositionEstimate key{};
+    EstimateMsg m;
+    m.vehicle_id = vehicle_id;
+    cyclone::to_idl(m, key);
+    // Unregister (dds_whc.c: drops the instance's index node and key map
+    // reference; unacknowledged samples stay until acknowledged).
+    const dds_return_t rc = dds_unregister_instance(w_est_, &key);
+    return rc == DDS_RETCODE_OK || rc == DDS_RETCODE_PRECONDITION_NOT_MET;  // not registered: nothing held
   }
   bool publish(const SampleMsg& m) override { return publish_to(0, m); }
   bool publish(const ControlMsg& m) override { return publish_to(0, m); }
@@ -400,9 +411,11 @@ class CycloneTransport final : public Transport {
     return dds_create_reader(parent, topic, q.q, nullptr);
   }
 
-  dds_entity_t make_writer(dds_entity_t parent, dds_entity_t topic, int32_t depth) {
+  /// `autodispose` false: unregistering an instance (release()) does not dispose it.
+  dds_entity_t make_writer(dds_entity_t parent, dds_entity_t topic, int32_t depth, bool autodispose = true) {
     Qos q;
     common_qos(q.q, o_, depth);
+    dds_qset_writer_data_lifecycle(q.q, autodispose);
     // Keep-last (common_qos), not keep-all, although Cyclone gives a keep-last
     // writer an index of `depth` slots per instance (8 kB per vehicle at depth
     // 1000): a keep-all writer holds every sample a killed reader never

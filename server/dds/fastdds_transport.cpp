@@ -137,7 +137,7 @@ class FastDdsTransport final : public Transport {
         if (!w_ho_ || !r_ho_ || !w_shb_ || !r_shb_ || !r_stat_)
           return fail(why, "create hand-over/heartbeat reader/writer");
       }
-      w_est_ = make_writer(pub_, t_est_, o_.estimate_writer_depth());
+      w_est_ = make_writer(pub_, t_est_, o_.estimate_writer_depth(), false, /*autodispose=*/false);
       // Operator topics transient-local: see cyclone_transport.cpp.
       r_cmd_ = make_reader(sub_, t_cmd_, o_.control_depth, true);
       w_ack_ = make_writer(pub_, t_ack_, o_.control_depth, true);
@@ -178,6 +178,14 @@ class FastDdsTransport final : public Transport {
     ::terraloc::PositionEstimate s;
     fastdds::to_idl(m, s);
     return w_est_->write(&s);
+  }
+  bool release(const std::string& vehicle_id) override {
+    if (!w_est_ || vehicle_id.empty() || vehicle_id.size() > kMaxVehicleIdLength) return false;
+    ::terraloc::PositionEstimate key;
+    key.vehicle_id(vehicle_id);
+    const auto rc = w_est_->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
+    return rc == ReturnOk() ||  // not registered (never written): nothing held
+           rc == eprosima::fastrtps::types::ReturnCode_t::RETCODE_PRECONDITION_NOT_MET;
   }
   bool publish(const SampleMsg& m) override { return publish_to(0, m); }
   bool publish(const ControlMsg& m) override { return publish_to(0, m); }
@@ -342,10 +350,12 @@ class FastDdsTransport final : public Transport {
     return pp_->create_publisher(pq);
   }
 
+  /// `autodispose` false: unregistering an instance (release()) does not dispose it.
   fdds::DataWriter* make_writer(fdds::Publisher* pub, fdds::Topic* topic, int32_t depth,
-                                bool transient_local = false) {
+                                bool transient_local = false, bool autodispose = true) {
     fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
     common_qos(q, o_, depth);
+    q.writer_data_lifecycle().autodispose_unregistered_instances = autodispose;
     if (transient_local) {
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
       // The kept sample of every instance in a payload of its own size, not

@@ -130,6 +130,16 @@ class Transport {
   virtual bool publish(const CommandAck& m) = 0;
   virtual bool publish(const HeartbeatMsg& m) = 0;
 
+  /// Server: the estimate writer will write nothing for this vehicle for a
+  /// while (an idle or ended session): unregisters its instance, so the
+  /// vendor frees what it keeps per vehicle (Cyclone: the writer's keep-last
+  /// index of `depth` slots and the instance's key map entry). Answers not yet
+  /// acknowledged stay queued and are still delivered; readers see the
+  /// instance "no writers" (not a data sample) until the next estimate
+  /// registers it again. The writer does not dispose on unregister.
+  /// Thread-safe; false if the role has no estimate writer or the call failed.
+  virtual bool release(const std::string& vehicle_id) = 0;
+
   /// Sends what the vendor's write batching holds back (Cyclone
   /// `<Internal><WriteBatch>true</WriteBatch></Internal>`: many samples per
   /// datagram until flushed). Thread-safe; cheap when nothing is pending;

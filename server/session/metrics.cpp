@@ -183,6 +183,9 @@ std::string format_prometheus(const MetricsSnapshot& m) {
     header(os, "terraloc_region_served", "gauge", "Map regions this server serves (1 per region).");
     for (std::uint32_t r : m.regions_served) os << "terraloc_region_served{region=\"" << r << "\"} 1\n";
   }
+  header(os, "terraloc_estimate_instances_released_total", "counter",
+         "Estimate writer instances released for idle or ended sessions (sessions.estimate_release_s).");
+  os << "terraloc_estimate_instances_released_total " << m.estimates_released << '\n';
   header(os, "terraloc_sessions_restored_total", "counter", "Sessions resumed from the state database at start.");
   os << "terraloc_sessions_restored_total " << m.sessions_restored << '\n';
   header(os, "terraloc_checkpoints_total", "counter", "State database transactions committed.");

@@ -55,6 +55,7 @@ struct MetricsSnapshot {
   std::vector<std::uint32_t> regions_served;
   /// State database (all 0 without one).
   std::uint64_t sessions_restored = 0, checkpoints = 0, checkpoint_failures = 0, checkpoint_sessions = 0;
+  std::uint64_t estimates_released = 0;  ///< estimate instances released (sessions.estimate_release_s)
   double checkpoint_last_s = 0.0;
 };
 

@@ -61,6 +61,8 @@ bool SessionManagerOptions::IsValid(std::string* why) const {
   if (workers < 1 || workers > 256) return fail("workers must be in [1, 256]");
   if (queue_capacity < 1) return fail("queue_capacity must be >= 1");
   if (!std::isfinite(inactivity_timeout_s)) return fail("inactivity_timeout_s must be finite");
+  if (!(estimate_release_s >= 0) || !std::isfinite(estimate_release_s))
+    return fail("estimate_release_s must be finite and >= 0 (0: never release)");
   if (!(checkpoint_interval_s > 0) || !std::isfinite(checkpoint_interval_s))
     return fail("checkpoint_interval_s must be finite and > 0");
   return defaults.IsValid(why);
@@ -74,6 +76,7 @@ std::string SessionManagerSummary::BriefReport() const {
      << answers << " (accepted " << samples.accepted << ", gated " << samples.gated << ", rejected "
      << samples.rejected_total() << "); dropped: bad id " << dropped_bad_id << ", no session "
      << dropped_no_session << ", queue full " << dropped_queue_full;
+  if (estimates_released > 0) os << "; estimate instances released " << estimates_released;
   if (handovers_out + handovers_in + forwarded + resumed + handover_failures + dropped_duplicate > 0)
     os << "; hand-overs out " << handovers_out << ", in " << handovers_in << ", failed " << handover_failures
        << ", forwarded " << forwarded << ", duplicates dropped " << dropped_duplicate << ", resumed " << resumed;
@@ -284,6 +287,7 @@ void SessionManager::drain_and_stop() {
 void SessionManager::run_shard(Shard& s) {
   std::vector<Item> batch;
   auto next_expiry = Clock::now();
+  auto next_release = Clock::now();
   auto next_snapshot = Clock::now();
   auto last_refresh = Clock::now();
   Clock::duration refresh_cost{};
@@ -302,6 +306,10 @@ void SessionManager::run_shard(Shard& s) {
     if (now >= next_expiry) {
       expire_idle(s, now);
       next_expiry = now + std::chrono::milliseconds(100);
+    }
+    if (now >= next_release) {  // O(sessions): once a second
+      release_idle(s, now);
+      next_release = now + std::chrono::seconds(1);
     }
     // The snapshot shows a control (open, close, command) at once while
     // rebuilding it is cheap; it costs O(sessions), and rebuilt after every
@@ -358,7 +366,7 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
       return;
     }
     ControlMsg open = implicit_open(m, o_.defaults);
-    handle(s, open);
+    handle(s, open, /*sample_follows=*/true);
     it = s.sessions.find(m.vehicle_id);
     if (it == s.sessions.end()) return;
     it->second->set_implicit(true);
@@ -381,7 +389,10 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
     notice("vehicle " + m.vehicle_id + ": gap in sample time beyond input.max_gap_s before t = " +
            std::to_string(m.t_s) + " s; session re-initialized (unknown start)");
   mark_dirty(s, m.vehicle_id);
-  if (sess.should_publish(m.t_s)) sink_(answer);
+  if (sess.should_publish(m.t_s)) {
+    sess.set_estimate_released(false);  // the write registers the instance again
+    sink_(answer);
+  }
   const double latency = std::chrono::duration<double>(Clock::now() - t0).count();
   sess.set_last_latency(latency);
   if (metrics_ != nullptr) {
@@ -430,6 +441,7 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
   ev.region = r;
   sink_(ev);
   const std::string id = sess.vehicle_id();
+  release_now(s, id);  // the new owner answers from here on
   s.moved[id] = Moved{r, m.seq, now};
   s.reseq.erase(id);
   s.sessions.erase(id);  // `sess` is gone from here on
@@ -443,6 +455,10 @@ void SessionManager::refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, c
   EstimateMsg e = event(m.vehicle_id, EstimateKind::kRefused);
   e.reason = wire_code(r);
   sink_(e);
+  if (auto it = s.sessions.find(m.vehicle_id); it != s.sessions.end())
+    it->second->set_estimate_released(false);  // an open session's instance: released when idle
+  else
+    release_now(s, m.vehicle_id);  // no session will write for it
   if (metrics_ != nullptr) metrics_->count_open_refused(r);
   std::size_t held = 0;
   if (s.open_log.allow(static_cast<std::size_t>(r), Clock::now(), &held))
@@ -452,7 +468,7 @@ void SessionManager::refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, c
   s.stats.opens_refused++;
 }
 
-void SessionManager::handle(Shard& s, ControlMsg& m) {
+void SessionManager::handle(Shard& s, ControlMsg& m, bool sample_follows) {
   if (shard_) {
     // Opens and closes go to every region's partition: only the owner of the
     // start region (with no hint: the lowest region) opens; everyone else
@@ -465,6 +481,7 @@ void SessionManager::handle(Shard& s, ControlMsg& m) {
       if (m.kind == ControlKind::kClose) {
         close_session(s, m.vehicle_id, EstimateKind::kClosed);
       } else if (s.sessions.erase(m.vehicle_id)) {
+        release_now(s, m.vehicle_id);
         std::lock_guard lock(s.stats_mu);
         s.stats.sessions_closed++;
         s.stats.active_sessions = s.sessions.size();
@@ -479,10 +496,18 @@ void SessionManager::handle(Shard& s, ControlMsg& m) {
     close_session(s, m.vehicle_id, EstimateKind::kClosed);
     return;
   }
-  open_session(s, m);
+  open_session(s, m, sample_follows);
 }
 
-void SessionManager::open_session(Shard& s, const ControlMsg& m) {
+void SessionManager::release_unanswered(Shard& s, VehicleSession& sess) {
+  if (sess.counters().samples > 0 || !release_sink_ || o_.estimate_release_s <= 0) return;
+  if (!release_sink_(sess.vehicle_id())) return;
+  sess.set_estimate_released(true);
+  std::lock_guard lock(s.stats_mu);
+  s.stats.estimates_released++;
+}
+
+void SessionManager::open_session(Shard& s, const ControlMsg& m, bool sample_follows) {
   if (m.kind != ControlKind::kOpen) {
     refuse_open(s, m, OpenRefusal::kBadKind,
                 "kind " + std::to_string(static_cast<int>(m.kind)) + " is neither 0 (open) nor 1 (close)");
@@ -496,7 +521,9 @@ void SessionManager::open_session(Shard& s, const ControlMsg& m) {
     if (same_session_parameters(old->second->open_message(), m)) {
       EstimateMsg again = event(m.vehicle_id, EstimateKind::kOpened);
       again.region = old->second->region();
+      old->second->set_estimate_released(false);
       sink_(again);
+      release_unanswered(s, *old->second);
       return;
     }
     refuse_open(s, m, OpenRefusal::kAlreadyOpen,
@@ -516,11 +543,12 @@ void SessionManager::open_session(Shard& s, const ControlMsg& m) {
   }
   if (shard_) (*sess)->set_region(region_for(m.hint));
   const std::uint32_t region = (*sess)->region();
-  s.sessions[m.vehicle_id] = std::move(sess).value();
+  VehicleSession& session = *(s.sessions[m.vehicle_id] = std::move(sess).value());
   mark_dirty(s, m.vehicle_id);
   EstimateMsg opened = event(m.vehicle_id, EstimateKind::kOpened);
   opened.region = region;
   sink_(opened);
+  if (!sample_follows) release_unanswered(s, session);
   std::lock_guard lock(s.stats_mu);
   s.stats.sessions_opened++;
   s.stats.active_sessions = s.sessions.size();
@@ -547,6 +575,29 @@ void SessionManager::close_session(Shard& s, const std::string& id, EstimateKind
     s.stats.active_sessions = s.sessions.size();
   }
   sink_(event(id, why));
+  release_now(s, id);  // after the close event: readers get it first
+}
+
+void SessionManager::release_now(Shard& s, const std::string& id) {
+  if (!release_sink_ || o_.estimate_release_s <= 0 || !release_sink_(id)) return;
+  std::lock_guard lock(s.stats_mu);
+  s.stats.estimates_released++;
+}
+
+void SessionManager::release_idle(Shard& s, Clock::time_point now) {
+  if (!release_sink_ || o_.estimate_release_s <= 0) return;
+  const auto limit =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o_.estimate_release_s));
+  std::size_t n = 0;
+  for (auto& [id, sess] : s.sessions)
+    if (!sess->estimate_released() && now - sess->last_activity() > limit && release_sink_(id)) {
+      sess->set_estimate_released(true);
+      ++n;
+    }
+  if (n == 0) return;
+  if (batch_done_) batch_done_();  // batched writers send the unregisters now
+  std::lock_guard lock(s.stats_mu);
+  s.stats.estimates_released += n;
 }
 
 void SessionManager::expire_idle(Shard& s, Clock::time_point now) {
@@ -580,6 +631,7 @@ SessionManagerSummary SessionManager::summary() const {
     total.forwarded += x.forwarded;
     total.dropped_duplicate += x.dropped_duplicate;
     total.resumed += x.resumed;
+    total.estimates_released += x.estimates_released;
     add(total.samples, x.samples);
   }
   total.dropped_bad_id = dropped_bad_id_;

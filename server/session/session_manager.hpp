@@ -37,6 +37,11 @@ struct SessionManagerOptions {
   std::size_t queue_capacity = 16384;               ///< messages per shard queue
   std::chrono::milliseconds enqueue_timeout{2000};  ///< producer wait when a queue is full
   double inactivity_timeout_s = 30.0;               ///< close a session silent this long (<= 0: never)
+  /// A session with no message for this long has its estimate instance
+  /// released (the release sink: the DDS writer unregisters it and frees its
+  /// per-vehicle state, 8 kB on Cyclone at depth 1000) until it writes again;
+  /// ended sessions are released at once. 0: never (and not on end).
+  double estimate_release_s = 2.0;
   bool open_on_first_sample = true;                 ///< unknown vehicles get a session with `defaults`
   double checkpoint_interval_s = 1.0;               ///< period of checkpoint batches (with a checkpoint sink)
   SessionDefaults defaults;
@@ -66,6 +71,7 @@ struct SessionManagerSummary {
   std::size_t forwarded = 0;          ///< samples of handed-over vehicles sent on to the new owner
   std::size_t dropped_duplicate = 0;  ///< seq already answered (at or before a hand-over's last seq)
   std::size_t resumed = 0;            ///< sessions opened from held samples (takeover or no open)
+  std::size_t estimates_released = 0;  ///< estimate instances released (idle or ended sessions)
   SessionCounters samples;  ///< summed over sessions
   std::string BriefReport() const;
 };
@@ -96,6 +102,9 @@ class SessionManager {
   /// One warning line about bad input (already rate-limited per session and reason).
   using NoticeSink = std::function<void(const std::string&)>;
   using CheckpointSink = std::function<void(CheckpointBatch&&)>;
+  /// Releases a vehicle's estimate instance (Transport::release); false: not
+  /// released (e.g. a muted standby), asked again later.
+  using ReleaseSink = std::function<bool(const std::string& vehicle_id)>;
   using Clock = std::chrono::steady_clock;
 
   /// `map` and `catalog` must outlive the manager. Starts the workers.
@@ -122,6 +131,9 @@ class SessionManager {
   /// from its queue at once (the transport flushes batched writes there).
   /// Set before the first message is submitted.
   void set_batch_done(std::function<void()> f) { batch_done_ = std::move(f); }
+  /// Set before the first message is submitted; called from the worker
+  /// threads (estimate_release_s). Without one nothing is released.
+  void set_release_sink(ReleaseSink sink) { release_sink_ = std::move(sink); }
   /// Set before the first message is submitted; called from worker and producer threads.
   void set_notice_sink(NoticeSink sink) { notice_sink_ = std::move(sink); }
   /// Sharded operation (hand-overs, held samples, region checks); set before the first submit.
@@ -192,7 +204,8 @@ class SessionManager {
   bool valid_id(const std::string& id);  ///< counts and logs a bad one
   void run_shard(Shard& s);
   void handle(Shard& s, SampleMsg& m);
-  void handle(Shard& s, ControlMsg& m);
+  /// `sample_follows`: an implicit open for a sample about to be answered.
+  void handle(Shard& s, ControlMsg& m, bool sample_follows = false);
   void handle(Shard& s, CommandMsg& m);
   void handle(Shard& s, HandOverMsg& m);
   /// Tracks one sample of an existing session; false if the session was handed over.
@@ -200,7 +213,13 @@ class SessionManager {
   void resequence(Shard& s, const SampleMsg& m);
   void flush_sharded(Shard& s, Clock::time_point now);
   void open_held(Shard& s, const std::string& id);
-  void open_session(Shard& s, const ControlMsg& m);
+  void open_session(Shard& s, const ControlMsg& m, bool sample_follows = false);
+  /// After an opened event for a session that has answered nothing yet: its
+  /// estimate instance is released at once (the event stays queued until
+  /// acknowledged), not after estimate_release_s: freed right away, the
+  /// writer's per-vehicle block is reused by the next session's allocations
+  /// instead of leaving a hole between them (RSS, docs/PERFORMANCE.md).
+  void release_unanswered(Shard& s, VehicleSession& sess);
   std::uint32_t region_for(const std::optional<PositionHint>& hint) const;
   void handle(Shard& s, Adopted& m);
   void checkpoint(Shard& s);
@@ -212,6 +231,10 @@ class SessionManager {
   void refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, const std::string& why);
   void notice(const std::string& line) const;  ///< escapes what came from the wire
   void expire_idle(Shard& s, Clock::time_point now);
+  /// Releases the estimate instances of sessions silent for estimate_release_s.
+  void release_idle(Shard& s, Clock::time_point now);
+  /// Releases `id`'s estimate instance now (an ended session); counts it.
+  void release_now(Shard& s, const std::string& id);
 
   const AttitudeMap* map_;
   const SensorCatalog* catalog_;
@@ -220,6 +243,7 @@ class SessionManager {
   AckSink ack_sink_;
   std::function<void()> batch_done_;
   NoticeSink notice_sink_;
+  ReleaseSink release_sink_;
   std::mutex bad_id_mu_;
   LogThrottle bad_id_log_;  // guarded by bad_id_mu_
   std::optional<ShardContext> shard_;

@@ -95,7 +95,7 @@ void SessionManager::open_held(Shard& s, const std::string& id) {
         open.t0_s = r->t_s;
       }
     }
-    open_session(s, open);
+    open_session(s, open, /*sample_follows=*/true);
     if (!s.sessions.count(id)) {  // refused
       std::lock_guard lock(s.stats_mu);
       s.stats.dropped_no_session += samples.size();

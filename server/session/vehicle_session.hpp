@@ -125,6 +125,11 @@ class VehicleSession {
   /// True if the session was opened by a sample, not by an open message.
   bool implicit() const { return implicit_; }
   void set_implicit(bool v) { implicit_ = v; }
+  /// True once the estimate writer was told to release this vehicle's
+  /// instance (SessionManager, sessions.estimate_release_s); false again
+  /// after the next estimate for it is written.
+  bool estimate_released() const { return estimate_released_; }
+  void set_estimate_released(bool v) { estimate_released_ = v; }
   /// Per-reason rate limit for this session's bad-input log lines.
   LogThrottle& reject_log() { return reject_log_; }
 
@@ -186,6 +191,7 @@ class VehicleSession {
   ControlMsg open_;
   InputPolicy policy_;
   bool implicit_ = false;
+  bool estimate_released_ = false;  // in implicit_'s padding: no bytes per session
   std::uint32_t region_ = kNoRegionId;
   std::string id_;
   std::unique_ptr<TerrainTracker> tracker_;
