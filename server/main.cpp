@@ -385,7 +385,7 @@ int run(const Args& a, const sigset_t& signals) {
                    "not claimed, backup for them now",
                    fmt::join(deferred, ","));
     auto region_of_session = [&](const VehicleSession& v) {
-      const TrackEstimate e = v.tracker().estimate();
+      const TrackEstimate e = v.estimate();
       if (e.segment < map->segment_count()) return regions->region_of(e.segment);
       const auto& hint = v.open_message().hint;
       if (hint && hint->segment < map->segment_count()) return regions->region_of(hint->segment);

@@ -137,7 +137,7 @@ class FastDdsTransport final : public Transport {
         if (!w_ho_ || !r_ho_ || !w_shb_ || !r_shb_ || !r_stat_)
           return fail(why, "create hand-over/heartbeat reader/writer");
       }
-      w_est_ = make_writer(pub_, t_est_, o_.estimate_writer_depth(), false, /*autodispose=*/false);
+      w_est_ = make_writer(pub_, t_est_, o_.estimate_writer_depth());
       // Operator topics transient-local: see cyclone_transport.cpp.
       r_cmd_ = make_reader(sub_, t_cmd_, o_.control_depth, true);
       w_ack_ = make_writer(pub_, t_ack_, o_.control_depth, true);
@@ -179,13 +179,12 @@ class FastDdsTransport final : public Transport {
     fastdds::to_idl(m, s);
     return w_est_->write(&s);
   }
+  /// Nothing to free: Fast DDS 2.9 keeps a writer's per-instance state after
+  /// an unregister, and the unregister change itself while it is unacknowledged.
+  /// Measured (20,000 idle sessions, docs/PERFORMANCE.md): unregistering
+  /// right after the open cost 0.6-1.1 kB more per session, not less.
   bool release(const std::string& vehicle_id) override {
-    if (!w_est_ || vehicle_id.empty() || vehicle_id.size() > kMaxVehicleIdLength) return false;
-    ::terraloc::PositionEstimate key;
-    key.vehicle_id(vehicle_id);
-    const auto rc = w_est_->unregister_instance(&key, eprosima::fastrtps::rtps::c_InstanceHandle_Unknown);
-    return rc == ReturnOk() ||  // not registered (never written): nothing held
-           rc == eprosima::fastrtps::types::ReturnCode_t::RETCODE_PRECONDITION_NOT_MET;
+    return w_est_ != nullptr && !vehicle_id.empty() && vehicle_id.size() <= kMaxVehicleIdLength;
   }
   bool publish(const SampleMsg& m) override { return publish_to(0, m); }
   bool publish(const ControlMsg& m) override { return publish_to(0, m); }
@@ -350,12 +349,10 @@ class FastDdsTransport final : public Transport {
     return pp_->create_publisher(pq);
   }
 
-  /// `autodispose` false: unregistering an instance (release()) does not dispose it.
   fdds::DataWriter* make_writer(fdds::Publisher* pub, fdds::Topic* topic, int32_t depth,
-                                bool transient_local = false, bool autodispose = true) {
+                                bool transient_local = false) {
     fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
     common_qos(q, o_, depth);
-    q.writer_data_lifecycle().autodispose_unregistered_instances = autodispose;
     if (transient_local) {
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
       // The kept sample of every instance in a payload of its own size, not

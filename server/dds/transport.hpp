@@ -131,13 +131,14 @@ class Transport {
   virtual bool publish(const HeartbeatMsg& m) = 0;
 
   /// Server: the estimate writer will write nothing for this vehicle for a
-  /// while (an idle or ended session): unregisters its instance, so the
-  /// vendor frees what it keeps per vehicle (Cyclone: the writer's keep-last
-  /// index of `depth` slots and the instance's key map entry). Answers not yet
-  /// acknowledged stay queued and are still delivered; readers see the
-  /// instance "no writers" (not a data sample) until the next estimate
-  /// registers it again. The writer does not dispose on unregister.
-  /// Thread-safe; false if the role has no estimate writer or the call failed.
+  /// while (an idle or ended session). Cyclone unregisters its instance and
+  /// so frees the writer's keep-last index of `depth` slots and the key map
+  /// entry (dds_whc.c); answers not yet acknowledged stay queued and are
+  /// still delivered; readers see the instance "no writers" (not a data
+  /// sample) until the next estimate registers it again; no dispose. Fast DDS
+  /// 2.9: nothing (an unregister frees nothing there and costs memory,
+  /// measured). Thread-safe; false if the role has no estimate writer or the
+  /// call failed.
   virtual bool release(const std::string& vehicle_id) = 0;
 
   /// Sends what the vendor's write batching holds back (Cyclone

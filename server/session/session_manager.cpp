@@ -419,7 +419,7 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
   // live server serves moves the session there.
   // The answer already carries the status: only a tracking fix needs the estimate.
   if (answer.status != static_cast<std::uint8_t>(TrackStatus::kTracking)) return true;
-  const TrackEstimate e = sess.tracker().estimate();
+  const TrackEstimate e = sess.estimate();
   if (e.status != TrackStatus::kTracking || e.hypotheses != 1) return true;
   const RegionId r = shard_->regions->region_of(e.segment);
   const auto now = Clock::now();
@@ -531,7 +531,7 @@ void SessionManager::open_session(Shard& s, const ControlMsg& m, bool sample_fol
     return;
   }
   OpenRefusal refusal = OpenRefusal::kTrackerOptions;
-  auto sess = VehicleSession::open(*map_, *catalog_, o_.defaults, m, &refusal);
+  auto sess = VehicleSession::open(*map_, *catalog_, o_.defaults, m, &refusal, /*lazy_tracker=*/true);
   if (!sess) {
     refuse_open(s, m, refusal, sess.error());
     return;

@@ -121,10 +121,26 @@ void fill_estimate(const AttitudeMap& map, const TrackEstimate& est, EstimateMsg
   }
 }
 
+namespace {
+/// The tracker an open message starts (deterministic: a lazy session builds the same one later).
+std::unique_ptr<TerrainTracker> tracker_at_open(const AttitudeMap& map, const ControlMsg& o,
+                                                const TrackerOptions& topt) {
+  auto tracker = std::make_unique<TerrainTracker>(map, topt);
+  if (!o.route.empty()) tracker->set_route(std::vector<SegmentId>(o.route.begin(), o.route.end()));
+  if (o.hint)
+    tracker->start_known(o.hint->segment, o.hint->s_m, o.hint->sigma_s_m, o.hint->v_mps, o.hint->sigma_v_mps,
+                         o.t0_s);
+  else
+    tracker->start_unknown(o.t0_s, o.seed);
+  return tracker;
+}
+}  // namespace
+
 Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& map,
                                                              const SensorCatalog& catalog,
                                                              const SessionDefaults& defaults,
-                                                             const ControlMsg& o, OpenRefusal* refusal) {
+                                                             const ControlMsg& o, OpenRefusal* refusal,
+                                                             bool lazy_tracker) {
   auto refuse = [&](OpenRefusal r, std::string why) -> Result<std::unique_ptr<VehicleSession>> {
     if (refusal) *refusal = r;
     return Error{std::move(why)};
@@ -157,16 +173,26 @@ Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& 
         !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) || !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
       return refuse(OpenRefusal::kBadPositionHint, "position hint: need finite v >= 0 and sigmas > 0");
   }
-  auto tracker = std::make_unique<TerrainTracker>(map, *topt);
-  if (!o.route.empty()) tracker->set_route(std::vector<SegmentId>(o.route.begin(), o.route.end()));
-  if (o.hint)
-    tracker->start_known(o.hint->segment, o.hint->s_m, o.hint->sigma_s_m, o.hint->v_mps, o.hint->sigma_v_mps,
-                         o.t0_s);
-  else
-    tracker->start_unknown(o.t0_s, o.seed);
+  auto tracker = tracker_at_open(map, o, *topt);
   std::string profile = o.sensor_profile.empty() ? std::string("custom") : o.sensor_profile;
-  return std::unique_ptr<VehicleSession>(
-      new VehicleSession(map, o, defaults.input, std::move(profile), std::move(tracker)));
+  const TrackEstimate start = tracker->estimate();
+  std::unique_ptr<VehicleSession> v(new VehicleSession(map, o, defaults.input, std::move(profile),
+                                                       lazy_tracker ? nullptr : std::move(tracker)));
+  if (lazy_tracker) {
+    v->catalog_ = &catalog;
+    v->defaults_ = &defaults;
+    v->start_estimate_ = start;
+  }
+  return v;
+}
+
+TerrainTracker& VehicleSession::built_tracker() const {
+  if (!tracker_) {
+    // Validated at the open with the same catalog and defaults: cannot fail.
+    auto topt = tracker_options_for_open(open_, *catalog_, *defaults_);
+    tracker_ = tracker_at_open(*map_, open_, topt.value());
+  }
+  return *tracker_;
 }
 
 namespace {
@@ -179,7 +205,7 @@ std::vector<std::uint8_t> VehicleSession::export_state() const {
   // fits the hand-over message; else the compact best-fix document below.
   std::vector<std::uint8_t> full = encode_session_snapshot(snapshot());
   if (full.size() <= kMaxStateBytes) return full;
-  const TrackEstimate e = tracker_->estimate();
+  const TrackEstimate e = estimate();
   nlohmann::json j = {{"version", kStateVersion},
                       {"profile", open_.sensor_profile},
                       {"gyro", {open_.gyro_n, open_.gyro_b, open_.gyro_tc}},
@@ -302,14 +328,14 @@ Result<bool> VehicleSession::reset_known(const PositionHint& h) {
   if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) ||
       !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) || !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
     return Error{"need finite v >= 0 and sigmas > 0"};
-  const double t0 = std::isfinite(last_t_s_) ? last_t_s_ : tracker_->estimate().t_s;
-  tracker_->start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, t0);
+  const double t0 = std::isfinite(last_t_s_) ? last_t_s_ : estimate().t_s;
+  built_tracker().start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, t0);
   return true;
 }
 
 void VehicleSession::reinitialize(std::uint64_t seed) {
-  const double t0 = std::isfinite(last_t_s_) ? last_t_s_ : tracker_->estimate().t_s;
-  tracker_->start_unknown(t0, seed);
+  const double t0 = std::isfinite(last_t_s_) ? last_t_s_ : estimate().t_s;
+  built_tracker().start_unknown(t0, seed);
 }
 
 Result<bool> VehicleSession::set_estimate_rate(double hz) {
@@ -344,7 +370,7 @@ SessionInfo VehicleSession::info(Clock::time_point now) const {
   SessionInfo i;
   i.vehicle_id = id_;
   i.sensor_profile = profile_;
-  const TrackEstimate e = tracker_->estimate();
+  const TrackEstimate e = estimate();
   i.status = static_cast<std::uint8_t>(e.status);
   i.segment = e.segment;
   i.s_m = e.s_m;
@@ -383,7 +409,7 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
         static_cast<std::uint8_t>(r == RejectReason::kTimeNotIncreasing || r == RejectReason::kDuplicateSeq
                                       ? SampleVerdict::kRejectedTime
                                       : SampleVerdict::kRejectedInput);
-    fill_estimate(*map_, tracker_->estimate(), out);
+    fill_estimate(*map_, estimate(), out);
     return out;
   };
   // Order: sequence first, then flooding, then values. A sample already seen
@@ -411,12 +437,12 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   const double gap = m.t_s - t_prev;
   if (std::isfinite(last_t_s_) && gap > policy_.max_gap_s) {
     counters_.gaps_reinitialized++;
-    tracker_->start_unknown(m.t_s - 1.0 / open_.rate_hz, open_.seed);
+    built_tracker().start_unknown(m.t_s - 1.0 / open_.rate_hz, open_.seed);
   } else if (std::isfinite(last_t_s_) && gap > 5.0 / open_.rate_hz) {
     counters_.gaps_bridged++;
   }
 
-  const SampleVerdict v = tracker_->step(to_tracker_sample(m));
+  const SampleVerdict v = built_tracker().step(to_tracker_sample(m));
   switch (v) {
     case SampleVerdict::kAccepted:
       counters_.accepted++;
@@ -445,7 +471,14 @@ SessionSnapshot VehicleSession::snapshot() const {
   s.last_sample_t_s = last_t_s_;
   s.estimate_rate_hz = estimate_rate_hz_;
   s.last_published_t_s = last_published_t_s_;
-  s.tracker = tracker_->snapshot();
+  // A lazy session's tracker as it would be now, built and dropped (a
+  // checkpoint of an idle session does not keep one).
+  if (tracker_) {
+    s.tracker = tracker_->snapshot();
+  } else {
+    auto topt = tracker_options_for_open(open_, *catalog_, *defaults_);
+    s.tracker = tracker_at_open(*map_, open_, topt.value())->snapshot();
+  }
   return s;
 }
 

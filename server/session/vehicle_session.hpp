@@ -111,9 +111,13 @@ class VehicleSession {
 
   /// Builds the tracker for `open`; an error names the offending field and
   /// `refusal` (if given) gets its code.
+  /// `lazy_tracker`: the session holds no tracker (1.4 kB with its first
+  /// hypothesis) until a sample or command needs one, only its start
+  /// estimate; it is then built as it would have been at the open. `catalog`
+  /// and `defaults` must then outlive the session (SessionManager's do).
   static Result<std::unique_ptr<VehicleSession>> open(const AttitudeMap& map, const SensorCatalog& catalog,
                                                       const SessionDefaults& defaults, const ControlMsg& open,
-                                                      OpenRefusal* refusal = nullptr);
+                                                      OpenRefusal* refusal = nullptr, bool lazy_tracker = false);
 
   /// Validates and tracks one sample at wall time `now` (the rate limit uses
   /// `m.received` when set); returns its answer
@@ -136,7 +140,12 @@ class VehicleSession {
   const std::string& vehicle_id() const { return id_; }
   const SessionCounters& counters() const { return counters_; }
   Clock::time_point last_activity() const { return last_activity_; }
-  const TerrainTracker& tracker() const { return *tracker_; }
+  /// The tracker (a lazy session builds it now).
+  const TerrainTracker& tracker() const { return built_tracker(); }
+  /// The tracker's current estimate (a lazy session's start, without building it).
+  TrackEstimate estimate() const { return tracker_ ? tracker_->estimate() : start_estimate_; }
+  /// False while a lazy session has not needed its tracker yet.
+  bool has_tracker() const { return tracker_ != nullptr; }
 
   /// Restarts the tracker at a known position, at the last sample's time.
   Result<bool> reset_known(const PositionHint& hint);
@@ -186,6 +195,8 @@ class VehicleSession {
   void trace(const SampleMsg& m, const EstimateMsg& out);
   /// Token bucket on arrival time; false if this sample exceeds the rate limit.
   bool take_token(Clock::time_point now);
+  /// tracker_, built first for a lazy session.
+  TerrainTracker& built_tracker() const;
 
   const AttitudeMap* map_;
   ControlMsg open_;
@@ -194,7 +205,12 @@ class VehicleSession {
   bool estimate_released_ = false;  // in implicit_'s padding: no bytes per session
   std::uint32_t region_ = kNoRegionId;
   std::string id_;
-  std::unique_ptr<TerrainTracker> tracker_;
+  /// Null while lazy (open(..., lazy_tracker)); then built from open_ with
+  /// catalog_ and defaults_. Worker thread only, like the whole session.
+  mutable std::unique_ptr<TerrainTracker> tracker_;
+  const SensorCatalog* catalog_ = nullptr;
+  const SessionDefaults* defaults_ = nullptr;
+  TrackEstimate start_estimate_;  ///< a lazy session's estimate
   std::string profile_;
   SessionCounters counters_;
   Clock::time_point last_activity_;
