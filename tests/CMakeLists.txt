@@ -44,7 +44,7 @@ set_tests_properties(cli.map_rejects_bad_file PROPERTIES WILL_FAIL TRUE)
 
 # Server session manager (no DDS).
 add_executable(terraloc_session_tests server/session_manager_test.cpp server/metrics_test.cpp
-  server/input_validation_test.cpp server/shard_test.cpp)
+  server/input_validation_test.cpp server/shard_test.cpp server/estimate_release_test.cpp)
 target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 

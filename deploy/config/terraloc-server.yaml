@@ -16,8 +16,9 @@ dds:
   vendor: cyclone          # cyclone | fastdds (clients may use either)
   domain: 0
   history_depth: 1000
-  # Answers kept per vehicle for retransmission; 0 = vendor default (Cyclone
-  # 100: 8 B per slot per vehicle for its lifetime; Fast DDS 1000).
+  # Answers kept per vehicle for retransmission; 0 = history_depth (1000).
+  # Cyclone: 8 B per slot per vehicle while the vehicle answers (released
+  # after sessions.estimate_release_s without samples).
   estimate_depth: 0
   take_batch: 512
   receive_coalesce_us: 0  # > 0 trades latency for larger takes at high rates
@@ -30,6 +31,10 @@ sessions:
   workers: 2
   queue_capacity: 16384
   inactivity_timeout_s: 30
+  # Release a silent session's estimate writer instance after this long (and
+  # an unanswered or ended one at once); 0 = never. Cyclone frees ~8 kB per
+  # idle vehicle with it (docs/PERFORMANCE.md, "Memory per idle session").
+  estimate_release_s: 2
   open_on_first_sample: true
   default_sensor: HG1700
   default_mode: direct

@@ -417,8 +417,9 @@ class CycloneTransport final : public Transport {
     common_qos(q.q, o_, depth);
     dds_qset_writer_data_lifecycle(q.q, autodispose);
     // Keep-last (common_qos), not keep-all, although Cyclone gives a keep-last
-    // writer an index of `depth` slots per instance (8 kB per vehicle at depth
-    // 1000): a keep-all writer holds every sample a killed reader never
+    // writer an index of `depth` slots per registered instance (8 kB per
+    // vehicle at depth 1000; release() unregisters idle vehicles'): a
+    // keep-all writer holds every sample a killed reader never
     // acknowledged until that reader's lease expires and blocks every write
     // once its cache is full (measured: a 2 s stall of all vehicles at a
     // hot-standby takeover; docs/PERFORMANCE.md).

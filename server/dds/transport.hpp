@@ -82,10 +82,9 @@ struct TransportOptions {
   /// once `depth` are outstanding: a burst of more answers than the depth
   /// before the reader acknowledges loses answers (seen at 100 with a burst of
   /// 400 samples from a Fast DDS client, reliability.bad_input). Cyclone gives
-  /// every instance of a keep-last writer an index of `depth` 8-byte slots for
-  /// as long as the vehicle exists (8 kB per idle session at 1000, 0.8 kB at
-  /// 100): memory-bound servers with well-paced clients may set 100.
-  /// Measured: docs/PERFORMANCE.md, "Memory per idle session".
+  /// every registered instance of a keep-last writer an index of `depth`
+  /// 8-byte slots (8 kB at 1000): release() frees it for idle and ended
+  /// sessions. Measured: docs/PERFORMANCE.md, "Memory per idle session".
   std::int32_t estimate_writer_depth() const { return estimate_depth > 0 ? estimate_depth : history_depth; }
 
   bool IsValid(std::string* why) const;

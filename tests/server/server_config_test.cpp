@@ -90,6 +90,28 @@ TEST(ServerConfig, EstimateDepthIsReadAndChecked) {
   EXPECT_FALSE(parse_server_config(R"({"dds": {"estimate_depth": 1.5}})", ConfigFormat::kJson, ServerConfig{}).ok());
 }
 
+TEST(ServerConfig, EstimateReleaseIsReadCheckedAndPrinted) {
+  auto c = parse_server_config(R"({"sessions": {"estimate_release_s": 7.5}})", ConfigFormat::kJson, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_DOUBLE_EQ(c->sessions.estimate_release_s, 7.5);
+  EXPECT_DOUBLE_EQ(ServerConfig{}.sessions.estimate_release_s, 2.0);  // the documented default
+  std::string why;
+  EXPECT_TRUE(c->IsValid(&why)) << why;
+  c->sessions.estimate_release_s = -1;
+  EXPECT_FALSE(c->IsValid(&why));
+  EXPECT_NE(why.find("estimate_release_s"), std::string::npos) << why;
+  auto bad = parse_server_config(R"({"sessions": {"estimate_release_s": "soon"}})", ConfigFormat::kJson,
+                                 ServerConfig{});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("estimate_release_s"), std::string::npos) << bad.error();
+  EXPECT_NE(default_config_json().find("\"estimate_release_s\""), std::string::npos);  // --print-config
+  ServerConfig zero;
+  zero.sessions.estimate_release_s = 0;
+  auto back = parse_server_config(default_config_json(), ConfigFormat::kJson, zero);
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_DOUBLE_EQ(back->sessions.estimate_release_s, 2.0);
+}
+
 TEST(ServerConfig, UnknownKeyIsNamed) {
   const auto path = write_temp(R"({"sessions": {"wrokers": 3}})");
   auto c = load_server_config(path, ServerConfig{});
