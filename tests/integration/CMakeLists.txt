@@ -230,6 +230,25 @@ add_test(NAME scale.rejoin
 set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server scale.rejoin PROPERTIES
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
 
+# Idle vehicles release their estimate instances (sessions.estimate_release_s
+# 0.5 s; Cyclone servers unregister them): 20 vehicles stream 150 samples,
+# fall silent for 2 s, stream 150 more; every answer arrives once, in order,
+# equal to the offline tracker, on every vendor pairing (domains 206-209).
+set(idle_domain 206)
+foreach(pair "cyclone;cyclone" "cyclone;fastdds" "fastdds;cyclone" "fastdds;fastdds")
+  list(GET pair 0 srv)
+  list(GET pair 1 cli)
+  add_test(NAME reliability.idle_release.${srv}_server.${cli}_clients
+    COMMAND terraloc_loopback_check --server-bin $<TARGET_FILE:terraloc-server>
+            --server-dds ${srv} --client-dds ${cli} --domain ${idle_domain} --vehicles 20 --samples 300
+            --pause-after 150 --pause-s 2
+            --server-log ${CMAKE_CURRENT_BINARY_DIR}/idle-release-${srv}-${cli}.log)
+  set_tests_properties(reliability.idle_release.${srv}_server.${cli}_clients PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV};TL_SERVER_CONFIG=${CMAKE_CURRENT_SOURCE_DIR}/idle_release.json"
+    TIMEOUT 120 LABELS "integration;reliability")
+  math(EXPR idle_domain "${idle_domain} + 1")
+endforeach()
+
 # A client process killed -9 does not disturb the other vehicles (domains
 # 124-125, ports 18824-18825).
 set(kdomain 124)

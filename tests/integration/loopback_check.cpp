@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
@@ -92,7 +93,8 @@ int reap(pid_t pid, double timeout_s) {
 int main(int argc, char** argv) {
   std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log = "server.log";
   int domain = 0, vehicles = 50, samples = 300;
-  double rate = 100.0;
+  double rate = 100.0, pause_s = 0.0;
+  int pause_after = -1;
   CLI::App app{"terraloc loopback check"};
   app.add_option("--server-bin", server_bin)->required();
   app.add_option("--server-dds", server_dds);
@@ -102,7 +104,12 @@ int main(int argc, char** argv) {
   app.add_option("--samples", samples, "per vehicle");
   app.add_option("--rate", rate, "publish rate per vehicle [Hz]");
   app.add_option("--server-log", log);
+  app.add_option("--pause-after", pause_after,
+                 "after this many samples per vehicle, publish nothing for --pause-s (the sample times run on)");
+  app.add_option("--pause-s", pause_s, "wall-time pause [s] (an idle fleet: the server releases its estimate "
+                                       "instances, sessions.estimate_release_s)");
   CLI11_PARSE(app, argc, argv);
+  if (pause_s < 0 || pause_s > 60) return std::fprintf(stderr, "--pause-s must be in [0, 60]\n"), 2;
 
   const auto t_start = Clock::now();
   // Arrange: drives on a realisation of the builtin map, four sensor grades.
@@ -175,10 +182,15 @@ int main(int argc, char** argv) {
 
     // Act: stream at `rate` per vehicle, all vehicles at once.
     const auto t_pub = Clock::now();
+    auto t_base = t_pub;
     for (int k = 0; k < samples; ++k) {
+      if (k == pause_after && pause_s > 0) {
+        std::this_thread::sleep_for(std::chrono::duration<double>(pause_s));
+        t_base += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(pause_s));
+      }
       for (std::size_t i = 0; i < fleet.size(); ++i)
         if (!clients[i]->publish(fleet[i]->readings[static_cast<std::size_t>(k)])) failures++;
-      std::this_thread::sleep_until(t_pub + std::chrono::duration<double>((k + 1) / rate));
+      std::this_thread::sleep_until(t_base + std::chrono::duration<double>((k + 1) / rate));
     }
     const double pub_s = secs(t_pub);
     bool all = true;
@@ -199,6 +211,24 @@ int main(int argc, char** argv) {
   if (rc != 0) {
     std::fprintf(stderr, "server exit status %d (log %s)\n", rc, log.c_str());
     failures++;
+  }
+
+  // With a pause: the server released every vehicle's estimate instance after
+  // the open and again during the pause (its final log line counts them).
+  if (pause_s > 0) {
+    std::ifstream in(log);
+    std::string line;
+    long released = -1;
+    const std::string key = "estimate instances released ";
+    while (std::getline(in, line))
+      if (const auto at = line.find(key); at != std::string::npos && line.find("final:") != std::string::npos)
+        released = std::atol(line.c_str() + at + key.size());
+    std::printf("server released %ld estimate instances\n", released);
+    if (released < 2L * vehicles) {
+      std::fprintf(stderr, "expected >= %d estimate releases (open + pause), server log says %ld (%s)\n",
+                   2 * vehicles, released, log.c_str());
+      failures++;
+    }
   }
 
   // Assert: every sample answered once, in order, equal to the offline tracker.
