@@ -5,7 +5,7 @@
 # Bounded: every step has a count and a time limit (whole script < 10 min).
 #
 #   bench/load_table.sh [BUILD_DIR] [OUT_DIR]
-#   LEVELS=50,100,200,500,1000,2000 SECONDS_PER_LEVEL=5 IDLE_SESSIONS=100000 IDLE_LIMIT_S=90
+#   LEVELS=50,100,200,500,1000,2000 SECONDS_PER_LEVEL=5 IDLE_SESSIONS=100000 IDLE_LIMIT_S=90 IDLE_SETTLE_S=8
 #   VENDORS="cyclone cyclone-batch fastdds"   (cyclone-batch: Cyclone with
 #   <Internal><WriteBatch>true</WriteBatch></Internal> on server and client,
 #   both flushing after each burst; cyclone-batch-whc: also the writer-cache
@@ -20,6 +20,7 @@ LEVELS=${LEVELS:-50,100,200,500,1000,2000}
 SECONDS_PER_LEVEL=${SECONDS_PER_LEVEL:-5}
 IDLE_SESSIONS=${IDLE_SESSIONS:-100000}
 IDLE_LIMIT_S=${IDLE_LIMIT_S:-90}
+IDLE_SETTLE_S=${IDLE_SETTLE_S:-8}  # RSS read again this long after the last open
 VENDORS=${VENDORS:-cyclone cyclone-batch fastdds}
 SERVER_WORKERS=${SERVER_WORKERS:-2}
 WHC_XML=${WHC_XML:-<Internal><Watermarks><WhcHigh>20MB</WhcHigh><WhcHighInit>2MB</WhcHighInit></Watermarks></Internal>}
@@ -71,8 +72,8 @@ for v in $VENDORS; do
   [[ $v == *-batch || $v == *-batch-whc ]] && continue
   echo "== $v: idle sessions (up to $IDLE_SESSIONS, ${IDLE_LIMIT_S} s)" >&2
   start_server "$dds" "$d" "$OUT/server-$v-idle.log"
-  timeout $((IDLE_LIMIT_S + 60)) "$LOAD" load --dds "$dds" --domain "$d" --idle-sessions "$IDLE_SESSIONS" \
-    --idle-step 2000 --time-limit "$IDLE_LIMIT_S" --server-pid "$SRV_PID" --writer-max-instances 110000 --json \
+  timeout $((IDLE_LIMIT_S + IDLE_SETTLE_S + 60)) "$LOAD" load --dds "$dds" --domain "$d" --idle-sessions "$IDLE_SESSIONS" \
+    --idle-step 2000 --time-limit "$IDLE_LIMIT_S" --idle-settle "$IDLE_SETTLE_S" --server-pid "$SRV_PID" --writer-max-instances 110000 --json \
     > "$OUT/idle-$v.json" || echo "idle $v failed: $?" >&2
   stop_server
   d=$((d + 1))
