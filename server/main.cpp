@@ -219,9 +219,11 @@ int run(const Args& a, const sigset_t& signals) {
                                                        : "handed over to region " + std::to_string(e.region));
   }, &metrics);
   manager.set_notice_sink([](const std::string& line) { spdlog::warn("{}", line); });
-  // Idle and ended sessions: the estimate writer frees its per-vehicle state.
+  // Idle and ended sessions: the estimate writer frees its per-vehicle state
+  // (Cyclone; Fast DDS frees nothing by an unregister, Transport::release).
   // A muted standby has written nothing for them (asked again later).
-  manager.set_release_sink([&](const std::string& id) { return is_active() && transport->release(id); });
+  if (cfg.transport.vendor == DdsVendor::kCyclone)
+    manager.set_release_sink([&](const std::string& id) { return is_active() && transport->release(id); });
   // Sharding: ownership from heartbeats, hand-overs, forwarding, takeover hints.
   std::unique_ptr<RegionOwnership> ownership;
   std::mutex peer_status_mu;

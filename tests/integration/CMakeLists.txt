@@ -231,9 +231,10 @@ set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
 
 # Idle vehicles release their estimate instances (sessions.estimate_release_s
-# 0.5 s; Cyclone servers unregister them): 20 vehicles stream 150 samples,
-# fall silent for 2 s, stream 150 more; every answer arrives once, in order,
-# equal to the offline tracker, on every vendor pairing (domains 206-209).
+# 0.5 s; Cyclone servers unregister them, at least 2 per vehicle): 20
+# vehicles stream 150 samples, fall silent for 2 s, stream 150 more; every
+# answer arrives once, in order, equal to the offline tracker, on every
+# vendor pairing (domains 206-209).
 set(idle_domain 206)
 foreach(pair "cyclone;cyclone" "cyclone;fastdds" "fastdds;cyclone" "fastdds;fastdds")
   list(GET pair 0 srv)
