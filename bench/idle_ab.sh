@@ -7,7 +7,7 @@
 #   bench/idle_ab.sh OUT_DIR 'NAME|SERVER_BIN|cyclone|fastdds[|SESSIONS_JSON]' ...
 #   SESSIONS_JSON: extra keys of the server's "sessions" section, e.g. "estimate_release_s": 0
 #   SESSIONS=20000 STEP=5000 SETTLE_S=8 LIMIT_S=120 DOMAIN=200 HTTP_PORT=19060
-#   LOAD=build/bin/terraloc (the measuring client, the same for every case)
+#   LOAD=build/bin/terraloc (the measuring client, the same for every case) LOG_LEVEL=warn
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 source "$ROOT/bench/lib.sh"
@@ -20,6 +20,7 @@ LIMIT_S=${LIMIT_S:-120}
 DOMAIN=${DOMAIN:-200}
 HTTP_PORT=${HTTP_PORT:-19060}
 LOAD=${LOAD:-$ROOT/build/bin/terraloc}
+LOG_LEVEL=${LOG_LEVEL:-warn}  # the servers' --log-level (info: also their malloc_trim lines)
 mkdir -p "$OUT"
 export CYCLONEDDS_URI=file://$ROOT/deploy/dds/cyclone-loopback.xml
 export FASTRTPS_DEFAULT_PROFILES_FILE=$ROOT/deploy/dds/fastdds-loopback.xml
@@ -41,7 +42,7 @@ for c in "$@"; do
   "sessions": { "inactivity_timeout_s": 0${extra:+, $extra} } }
 JSON
   echo "== $name: $server ($vendor), $SESSIONS idle sessions" >&2
-  "$server" --dds "$vendor" --domain "$DOMAIN" --config "$cfg" --log-level warn > "$OUT/server-$name.log" 2>&1 &
+  "$server" --dds "$vendor" --domain "$DOMAIN" --config "$cfg" --log-level "$LOG_LEVEL" > "$OUT/server-$name.log" 2>&1 &
   SRV_PID=$!
   sleep 1
   timeout $((LIMIT_S + SETTLE_S + 60)) "$LOAD" load --dds "$vendor" --domain "$DOMAIN" --idle-sessions "$SESSIONS" \

@@ -617,7 +617,8 @@ int run(const Args& a, const sigset_t& signals) {
   double next_log = cfg.status_interval_s > 0 ? cfg.status_interval_s : 1e300;
   double next_full = full_period, next_status = 1.0;
   std::uint64_t beat = 0;
-  std::size_t released_at_trim = 0;
+  std::size_t churn_at_trim = 0, churn_last_tick = 0;
+  double next_forced_trim = 0.0;
   if (ownership && !transport->publish(ownership->heartbeat(beat++))) metrics.count_write_failure();
   for (;;) {
     const int sig = sigtimedwait(&signals, nullptr, &tick);
@@ -639,12 +640,24 @@ int run(const Args& a, const sigset_t& signals) {
     }
     if (t < next_status) continue;
     next_status = t + 1.0;
-    // Released estimate instances free many small blocks between live ones;
-    // glibc keeps those pages until trimmed (measured: docs/PERFORMANCE.md,
-    // "Memory per idle session").
-    if (const std::size_t released = manager.summary().estimates_released; released >= released_at_trim + 1000) {
-      malloc_trim(0);
-      released_at_trim = released;
+    // After a burst of opens, ends and releases (>= 1000 since the last trim,
+    // none in the last second; at most once a minute while they go on) the
+    // freed blocks between live ones go back to the system: glibc keeps those
+    // pages until trimmed (measured: docs/PERFORMANCE.md, "Memory per idle session").
+    {
+      const SessionManagerSummary sum = manager.summary();
+      const std::size_t churn = sum.sessions_opened + sum.sessions_closed + sum.sessions_timed_out +
+                                sum.opens_refused + sum.estimates_released;
+      if (churn >= churn_at_trim + 1000 && (churn == churn_last_tick || t >= next_forced_trim)) {
+        const auto t0 = std::chrono::steady_clock::now();
+        malloc_trim(0);
+        spdlog::info("returned freed memory to the system after {} session changes (malloc_trim, {:.1f} ms)",
+                     churn - churn_at_trim,
+                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        churn_at_trim = churn;
+        next_forced_trim = t + 60.0;
+      }
+      churn_last_tick = churn;
     }
     publish_status(t >= next_full);
     if (t >= next_full) next_full = t + full_period;
