@@ -179,10 +179,9 @@ class FastDdsTransport final : public Transport {
     fastdds::to_idl(m, s);
     return w_est_->write(&s);
   }
-  /// Not released (false): Fast DDS 2.9 keeps a writer's per-instance state
-  /// after an unregister, and the unregister change itself while it is
-  /// unacknowledged. Measured (20,000 idle sessions, docs/PERFORMANCE.md):
-  /// unregistering right after the open cost 0.6-1.1 kB more per session.
+  /// Not released (false): measured with Fast DDS 2.9 (20,000 idle sessions,
+  /// docs/PERFORMANCE.md), unregistering right after the open freed nothing
+  /// and cost 0.6-1.1 kB more per session.
   bool release(const std::string&) override { return false; }
   bool publish(const SampleMsg& m) override { return publish_to(0, m); }
   bool publish(const ControlMsg& m) override { return publish_to(0, m); }

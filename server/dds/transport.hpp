@@ -135,9 +135,8 @@ class Transport {
   /// entry (dds_whc.c); answers not yet acknowledged stay queued and are
   /// still delivered; readers see the instance "no writers" (not a data
   /// sample) until the next estimate registers it again; no dispose. Fast DDS
-  /// 2.9: nothing (an unregister frees nothing there and costs memory,
-  /// measured). Thread-safe; false if the role has no estimate writer or the
-  /// call failed.
+  /// 2.9: false, not released (measured: an unregister freed nothing there and
+  /// cost memory). Thread-safe; false if not released.
   virtual bool release(const std::string& vehicle_id) = 0;
 
   /// Sends what the vendor's write batching holds back (Cyclone
