@@ -1,5 +1,6 @@
 // terraloc-server: composes the map, the session manager and one DDS
 // transport; runs until SIGINT/SIGTERM, then drains the queues and exits.
+#include <malloc.h>  // malloc_trim (glibc)
 #include <signal.h>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -218,6 +219,11 @@ int run(const Args& a, const sigset_t& signals) {
                                                        : "handed over to region " + std::to_string(e.region));
   }, &metrics);
   manager.set_notice_sink([](const std::string& line) { spdlog::warn("{}", line); });
+  // Idle and ended sessions: the estimate writer frees its per-vehicle state
+  // (Cyclone; Fast DDS frees nothing by an unregister, Transport::release).
+  // A muted standby has written nothing for them (asked again later).
+  if (cfg.transport.vendor == DdsVendor::kCyclone)
+    manager.set_release_sink([&](const std::string& id) { return is_active() && transport->release(id); });
   // Sharding: ownership from heartbeats, hand-overs, forwarding, takeover hints.
   std::unique_ptr<RegionOwnership> ownership;
   std::mutex peer_status_mu;
@@ -381,7 +387,7 @@ int run(const Args& a, const sigset_t& signals) {
                    "not claimed, backup for them now",
                    fmt::join(deferred, ","));
     auto region_of_session = [&](const VehicleSession& v) {
-      const TrackEstimate e = v.tracker().estimate();
+      const TrackEstimate e = v.estimate();
       if (e.segment < map->segment_count()) return regions->region_of(e.segment);
       const auto& hint = v.open_message().hint;
       if (hint && hint->segment < map->segment_count()) return regions->region_of(hint->segment);
@@ -455,6 +461,7 @@ int run(const Args& a, const sigset_t& signals) {
       m.regions_served = ownership->owned();
     }
     m.sessions_restored = sum.sessions_restored;
+    m.estimates_released = sum.estimates_released;
     if (checkpointer) {
       const CheckpointStats cs = checkpointer->stats();
       m.checkpoints = cs.transactions;
@@ -610,6 +617,8 @@ int run(const Args& a, const sigset_t& signals) {
   double next_log = cfg.status_interval_s > 0 ? cfg.status_interval_s : 1e300;
   double next_full = full_period, next_status = 1.0;
   std::uint64_t beat = 0;
+  std::size_t churn_at_trim = 0, churn_last_tick = 0;
+  double next_forced_trim = 0.0;
   if (ownership && !transport->publish(ownership->heartbeat(beat++))) metrics.count_write_failure();
   for (;;) {
     const int sig = sigtimedwait(&signals, nullptr, &tick);
@@ -631,6 +640,25 @@ int run(const Args& a, const sigset_t& signals) {
     }
     if (t < next_status) continue;
     next_status = t + 1.0;
+    // After a burst of opens, ends and releases (>= 1000 since the last trim,
+    // none in the last second; at most once a minute while they go on) the
+    // freed blocks between live ones go back to the system: glibc keeps those
+    // pages until trimmed (measured: docs/PERFORMANCE.md, "Memory per idle session").
+    {
+      const SessionManagerSummary sum = manager.summary();
+      const std::size_t churn = sum.sessions_opened + sum.sessions_closed + sum.sessions_timed_out +
+                                sum.opens_refused + sum.estimates_released;
+      if (churn >= churn_at_trim + 1000 && (churn == churn_last_tick || t >= next_forced_trim)) {
+        const auto t0 = std::chrono::steady_clock::now();
+        malloc_trim(0);
+        spdlog::info("returned freed memory to the system after {} session changes (malloc_trim, {:.1f} ms)",
+                     churn - churn_at_trim,
+                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        churn_at_trim = churn;
+        next_forced_trim = t + 60.0;
+      }
+      churn_last_tick = churn;
+    }
     publish_status(t >= next_full);
     if (t >= next_full) next_full = t + full_period;
     if (t >= next_log) {

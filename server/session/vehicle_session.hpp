@@ -111,9 +111,13 @@ class VehicleSession {
 
   /// Builds the tracker for `open`; an error names the offending field and
   /// `refusal` (if given) gets its code.
+  /// `lazy_tracker`: the session holds no tracker (1.4 kB with its first
+  /// hypothesis) until a sample or command needs one, only its start
+  /// estimate; it is then built as it would have been at the open. `catalog`
+  /// and `defaults` must then outlive the session (SessionManager's do).
   static Result<std::unique_ptr<VehicleSession>> open(const AttitudeMap& map, const SensorCatalog& catalog,
                                                       const SessionDefaults& defaults, const ControlMsg& open,
-                                                      OpenRefusal* refusal = nullptr);
+                                                      OpenRefusal* refusal = nullptr, bool lazy_tracker = false);
 
   /// Validates and tracks one sample at wall time `now` (the rate limit uses
   /// `m.received` when set); returns its answer
@@ -125,13 +129,23 @@ class VehicleSession {
   /// True if the session was opened by a sample, not by an open message.
   bool implicit() const { return implicit_; }
   void set_implicit(bool v) { implicit_ = v; }
+  /// True once the estimate writer was told to release this vehicle's
+  /// instance (SessionManager, sessions.estimate_release_s); false again
+  /// after the next estimate for it is written.
+  bool estimate_released() const { return estimate_released_; }
+  void set_estimate_released(bool v) { estimate_released_ = v; }
   /// Per-reason rate limit for this session's bad-input log lines.
   LogThrottle& reject_log() { return reject_log_; }
 
   const std::string& vehicle_id() const { return id_; }
   const SessionCounters& counters() const { return counters_; }
   Clock::time_point last_activity() const { return last_activity_; }
-  const TerrainTracker& tracker() const { return *tracker_; }
+  /// The tracker (a lazy session builds it now).
+  const TerrainTracker& tracker() const { return built_tracker(); }
+  /// The tracker's current estimate (a lazy session's start, without building it).
+  TrackEstimate estimate() const { return tracker_ ? tracker_->estimate() : start_estimate_; }
+  /// False while a lazy session has not needed its tracker yet.
+  bool has_tracker() const { return tracker_ != nullptr; }
 
   /// Restarts the tracker at a known position, at the last sample's time.
   Result<bool> reset_known(const PositionHint& hint);
@@ -181,14 +195,22 @@ class VehicleSession {
   void trace(const SampleMsg& m, const EstimateMsg& out);
   /// Token bucket on arrival time; false if this sample exceeds the rate limit.
   bool take_token(Clock::time_point now);
+  /// tracker_, built first for a lazy session.
+  TerrainTracker& built_tracker() const;
 
   const AttitudeMap* map_;
   ControlMsg open_;
   InputPolicy policy_;
   bool implicit_ = false;
+  bool estimate_released_ = false;  // in implicit_'s padding: no bytes per session
   std::uint32_t region_ = kNoRegionId;
   std::string id_;
-  std::unique_ptr<TerrainTracker> tracker_;
+  /// Null while lazy (open(..., lazy_tracker)); then built from open_ with
+  /// catalog_ and defaults_. Worker thread only, like the whole session.
+  mutable std::unique_ptr<TerrainTracker> tracker_;
+  const SensorCatalog* catalog_ = nullptr;
+  const SessionDefaults* defaults_ = nullptr;
+  TrackEstimate start_estimate_;  ///< a lazy session's estimate
   std::string profile_;
   SessionCounters counters_;
   Clock::time_point last_activity_;
