@@ -17,6 +17,7 @@ target_link_libraries(terraloc_session PUBLIC terraloc::common Threads::Threads 
 # the shared client library links it too.
 add_library(terraloc_dds STATIC
   dds/transport.cpp
+  dds/batching.cpp
   dds/security.cpp
   dds/cyclone_convert.cpp
   dds/cyclone_transport.cpp

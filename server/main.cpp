@@ -47,6 +47,7 @@ struct Args {
   double inactivity_timeout_s = -1;
   int http_port = -1;
   bool no_http = false;
+  bool batch = false;
   bool print_config = false;
   bool check_config = false;
   std::string state_db;
@@ -80,6 +81,7 @@ int run(const Args& a, const sigset_t& signals) {
   if (a.inactivity_timeout_s >= 0) cfg.sessions.inactivity_timeout_s = a.inactivity_timeout_s;
   if (a.http_port >= 0) cfg.http.port = a.http_port;
   if (a.no_http) cfg.http.enabled = false;
+  if (a.batch) cfg.transport.batch = true;
   if (!a.http_address.empty()) cfg.http.address = a.http_address;
   if (!a.server_id.empty()) cfg.server_id = a.server_id;
   if (!a.ha_role.empty()) {
@@ -311,6 +313,21 @@ int run(const Args& a, const sigset_t& signals) {
     for (auto& m : batch) manager.submit(std::move(m));
   });
   manager.set_batch_done([&] { transport->flush(); });
+  if (cfg.transport.batch) {
+    // A malformed fleet batch: counted (terraloc_batches_malformed_total), logged at
+    // most once a second (the handler runs on the one receive thread).
+    transport->set_batch_error_handler([last = SteadyClock::time_point{},
+                                        held = std::size_t{0}](const std::string& what) mutable {
+      const auto now = SteadyClock::now();
+      if (now - last < std::chrono::seconds(1)) {
+        held++;
+        return;
+      }
+      spdlog::error("fleet batch: {}{}", what, held ? fmt::format(" ({} more since the last report)", held) : "");
+      last = now;
+      held = 0;
+    });
+  }
   manager.set_ack_sink([&](const CommandAck& ack) {
     if (!is_active()) return;  // applied here too (same state), acknowledged by the active server
     CommandAck out = ack;
@@ -453,6 +470,16 @@ int run(const Args& a, const sigset_t& signals) {
       m.dropped_duplicate = sum.dropped_duplicate;
       m.resumed = sum.resumed;
       m.regions_served = ownership->owned();
+    }
+    if (cfg.transport.batch) {
+      const Transport::BatchStats b = transport->batch_stats();
+      m.batch = true;
+      m.attitude_batches = b.batches_in;
+      m.attitude_batch_samples = b.batch_samples_in;
+      m.estimate_batches = b.batches_out;
+      m.estimate_batch_answers = b.batch_samples_out;
+      m.batches_malformed = b.batches_malformed;
+      m.batch_write_failures = b.batch_write_failures;
     }
     m.sessions_restored = sum.sessions_restored;
     if (checkpointer) {
@@ -700,6 +727,8 @@ int main(int argc, char** argv) {
   app.add_option("--http-port", a.http_port, "Operator HTTP port on loopback (default 8642; 0: any free)");
   app.add_option("--http-address", a.http_address, "Operator HTTP bind address (default 127.0.0.1)");
   app.add_flag("--no-http", a.no_http, "Disable the operator HTTP endpoint");
+  app.add_flag("--batch", a.batch,
+               "Also accept fleet batches (dds.batch: AttitudeBatch in, EstimateBatch out; docs/SERVICE.md)");
   app.add_option("--ha-role", a.ha_role,
                  "Join a hot-standby group as primary|standby (enables ha; other keys: docs/SERVICE.md)");
   app.add_option("--server-id", a.server_id, "Server id in the API, status and heartbeats (default <hostname>-<pid>)");

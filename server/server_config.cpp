@@ -145,6 +145,17 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = w;
     return false;
   }
+  // Fleet batches are answered by the one server that read them: not with a
+  // standby that would have to learn which batched answers were delivered,
+  // nor with shards whose vehicles move between servers (docs/SERVICE.md).
+  if (transport.batch && ha.enabled) {
+    if (why) *why = "dds.batch is not available with hot standby (ha.enabled / --ha-role)";
+    return false;
+  }
+  if (transport.batch && shard.sharded()) {
+    if (why) *why = "dds.batch is not available with sharding (shard.regions / --regions)";
+    return false;
+  }
   if (!state.IsValid(&w)) {
     if (why) *why = "state: " + w;
     return false;
@@ -230,7 +241,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       const json& d = j["dds"];
       check_keys(d, "dds",
                  {"vendor", "domain", "history_depth", "estimate_depth", "control_depth", "writer_max_instances",
-                  "take_batch", "receive_coalesce_us", "security", "lease_duration_s"});
+                  "take_batch", "receive_coalesce_us", "security", "lease_duration_s", "batch", "batch_depth"});
       if (d.contains("vendor")) {
         std::string name;
         get(d, "vendor", name);
@@ -251,6 +262,8 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       }
       if (d.contains("security")) read_security(d["security"], base_dir, c.transport.security);
       get(d, "lease_duration_s", c.transport.lease_duration_s);
+      get(d, "batch", c.transport.batch);
+      get(d, "batch_depth", c.transport.batch_depth);
     }
     if (j.contains("sessions")) {
       const json& s = j["sessions"];
@@ -344,7 +357,9 @@ std::string default_config_json() {
               {"take_batch", c.transport.take_batch},
               {"receive_coalesce_us", c.transport.receive_coalesce.count()},
               {"security", {{"dir", ""}, {"identity", "server"}}},
-              {"lease_duration_s", c.transport.lease_duration_s}}},
+              {"lease_duration_s", c.transport.lease_duration_s},
+              {"batch", c.transport.batch},
+              {"batch_depth", c.transport.batch_depth}}},
             {"sessions",
              {{"workers", c.sessions.workers},
               {"queue_capacity", c.sessions.queue_capacity},

@@ -49,6 +49,7 @@ struct LoadArgs {
   std::size_t open_threads = 8;
   double time_limit_s = 120.0;
   bool json = false;
+  bool batch = false;       ///< fleet batches (ConnectionOptions::batch)
   bool clean_exit = false;  ///< close every session and delete the participant before exiting
   SecurityArgs security;
 };
@@ -129,6 +130,7 @@ std::unique_ptr<client::Connection> connect(const LoadArgs& a) {
   co.match_timeout = std::chrono::milliseconds(static_cast<long>(a.connect_timeout_s * 1000));
   co.writer_max_instances = a.writer_max_instances;
   co.security = security_files(a.security);
+  co.batch = a.batch;
   std::string why;
   auto conn = client::Connection::create(co, &why);
   if (!conn) fail(why);
@@ -296,6 +298,8 @@ void run_ramp(const LoadArgs& a) {
 
   if (a.json) {
     nlohmann::json j = {{"dds", a.dds},
+                      {"batch", a.batch},
+                        {"batch", a.batch},
                         {"domain", a.domain},
                         {"rate_hz", a.rate_hz},
                         {"seconds_per_level", a.seconds_per_level},
@@ -436,6 +440,9 @@ void register_load(CLI::App& app) {
   c->add_option("--open-threads", a->open_threads, "Idle mode: concurrent opens")->capture_default_str();
   c->add_option("--time-limit", a->time_limit_s, "Idle mode: stop opening after this long [s]")->capture_default_str();
   c->add_flag("--json", a->json, "JSON report on stdout");
+  c->add_flag("--batch", a->batch,
+              "Fleet batches: each 1/10 of a period's samples of all vehicles in one AttitudeBatch, answers "
+              "as EstimateBatch (the server needs --batch / dds.batch: true)");
   c->add_flag("--clean-exit", a->clean_exit,
               "Close every session and delete the DDS participant before exiting (slow after saturation)");
   c->callback([a] {

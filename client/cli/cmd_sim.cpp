@@ -41,6 +41,7 @@ struct SimArgs {
   double connect_timeout_s = 15.0;
   SecurityArgs security;
   std::uint32_t regions = 0;
+  bool batch = false;
 };
 
 /// What the receive callback stores for one vehicle.
@@ -113,6 +114,7 @@ void run_sim(const SimArgs& a) {
                                std::chrono::milliseconds(static_cast<long>(a.connect_timeout_s * 1000))};
   co.security = security_files(a.security);
   co.regions = a.regions;
+  co.batch = a.batch;
   std::optional<MapRegions> regions;
   if (a.regions > 0) {
     auto r = MapRegions::split(map, a.regions);
@@ -326,6 +328,9 @@ void register_sim(CLI::App& app) {
   c->add_option("--regions", a->regions,
                 "Sharded servers: their region count (0: unsharded); the JSON report adds hand-overs")
       ->capture_default_str();
+  c->add_flag("--batch", a->batch,
+              "Fleet batches: every vehicle's sample of one period in one AttitudeBatch, answers as EstimateBatch "
+              "(the server needs --batch / dds.batch: true; not with --regions)");
   c->add_flag("--json", a->json, "JSON report on stdout (no live table)");
   c->callback([a] { run_sim(*a); });
 }

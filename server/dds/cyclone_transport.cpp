@@ -8,12 +8,14 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <mutex>
 #include <string>
 #include <thread>
 
+#include "dds/batching.hpp"
 #include "dds/cyclone_convert.hpp"
 #include "dds/security.hpp"
 
@@ -149,6 +151,12 @@ class CycloneTransport final : public Transport {
     }
     for (dds_entity_t t : {t_att_, t_est_, t_ses_, t_stat_, t_cmd_, t_ack_})
       if (t < 0) return fail(why, "dds_create_topic", t);
+    const bool batch = o_.batch && vehicle_topics;
+    if (batch) {
+      t_attb_ = dds_create_topic(pp_, &terraloc_AttitudeBatch_desc, kAttitudeBatchTopic, xcdr1_topic.q, nullptr);
+      t_estb_ = dds_create_topic(pp_, &terraloc_EstimateBatch_desc, kEstimateBatchTopic, xcdr1_topic.q, nullptr);
+      if (t_attb_ < 0 || t_estb_ < 0) return fail(why, "dds_create_topic (batch)", t_attb_ < 0 ? t_attb_ : t_estb_);
+    }
     const bool sharded = o_.regions > 0;
     if (sharded && server) {
       t_ho_ = dds_create_topic(pp_, &terraloc_SessionHandOver_desc, kHandOverTopic, nullptr, nullptr);
@@ -180,6 +188,13 @@ class CycloneTransport final : public Transport {
           return fail(why, "create hand-over/heartbeat reader/writer", -1);
       }
       w_est_ = make_writer(pp_, t_est_, o_.estimate_writer_depth());
+      if (batch) {
+        r_attb_ = make_reader(pp_, t_attb_, o_.batch_depth);
+        w_estb_ = make_writer(pp_, t_estb_, o_.batch_depth, kMaxBatchSources);
+        if (r_attb_ < 0 || w_estb_ < 0) return fail(why, "create batch reader/writer", -1);
+        estimate_batcher_ = std::make_unique<EstimateBatcher>(
+            [this](std::uint32_t source, const std::vector<EstimateMsg>& v) { return write_estimate_batch(source, v); });
+      }
       r_cmd_ = make_durable_reader(t_cmd_, o_.control_depth);
       w_ack_ = make_durable_writer(t_ack_, o_.control_depth);
       w_stat_ = make_durable_writer(t_stat_, 1);
@@ -215,8 +230,15 @@ class CycloneTransport final : public Transport {
       }
       r_est_ = make_reader(pp_, t_est_, o_.history_depth);
       if (r_est_ < 0) return fail(why, "create reader", r_est_);
+      if (batch) {
+        w_attb_ = make_writer(pp_, t_attb_, o_.batch_depth, 1);
+        r_estb_ = make_reader(pp_, t_estb_, o_.batch_depth);
+        if (w_attb_ < 0 || r_estb_ < 0) return fail(why, "create batch reader/writer", -1);
+        attitude_batcher_ = std::make_unique<AttitudeBatcher>(
+            1, [this](std::uint32_t, const std::vector<SampleMsg>& v) { return write_attitude_batch(v); });
+      }
     }
-    for (dds_entity_t r : {r_est_, r_cmd_, r_ack_, r_stat_, r_ho_, r_shb_, r_hb_})
+    for (dds_entity_t r : {r_est_, r_cmd_, r_ack_, r_stat_, r_ho_, r_shb_, r_hb_, r_attb_, r_estb_})
       if (r > 0) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
     {
       std::lock_guard l(readers_mu_);
@@ -230,6 +252,8 @@ class CycloneTransport final : public Transport {
 
   bool publish(const EstimateMsg& m) override {
     if (w_est_ <= 0 || !fits_bounds(m)) return false;
+    if (estimate_batcher_ && m.source != kNoBatchSource && m.kind == EstimateKind::kAnswer)
+      return estimate_batcher_->append(m);
     terraloc_PositionEstimate s;
     cyclone::to_idl(m, s);
     // Right-sized (~170 B instead of a 4 KiB buffer per answer held until acknowledged).
@@ -240,6 +264,7 @@ class CycloneTransport final : public Transport {
   bool publish_to(std::uint32_t region, const SampleMsg& m) override {
     const std::size_t i = o_.regions > 0 ? region : 0;
     if (i >= w_att_.size() || !fits_bounds(m)) return false;
+    if (attitude_batcher_) return attitude_batcher_->append(0, m);
     terraloc_AttitudeSample s;
     cyclone::to_idl(m, s);
     return dds_write(w_att_[i], &s) == DDS_RETCODE_OK;
@@ -334,9 +359,13 @@ class CycloneTransport final : public Transport {
   }
 
   void flush() override {
+    if (estimate_batcher_) estimate_batcher_->flush();
+    if (attitude_batcher_) attitude_batcher_->flush();
     // The role's high-rate writers: estimates on a server, attitude on a client.
     if (w_est_ > 0) dds_write_flush(w_est_);
     for (dds_entity_t w : w_att_) dds_write_flush(w);
+    if (w_estb_ > 0) dds_write_flush(w_estb_);
+    if (w_attb_ > 0) dds_write_flush(w_attb_);
   }
 
   /// Operator entities count only for the operator role (a server runs
@@ -346,14 +375,15 @@ class CycloneTransport final : public Transport {
     if (o_.role == TransportRole::kClient) {  // a server's region writers only forward
       ws.insert(ws.end(), w_att_.begin(), w_att_.end());
       ws.insert(ws.end(), w_ses_.begin(), w_ses_.end());
+      ws.push_back(w_attb_);
     }
     for (dds_entity_t w : ws) {
       if (w <= 0) continue;
       dds_publication_matched_status_t st;
       if (dds_get_publication_matched_status(w, &st) != DDS_RETCODE_OK || st.current_count == 0) return false;
     }
-    for (dds_entity_t r : {r_est_, r_ack_}) {
-      if (r <= 0 || (r == r_est_ && o_.role == TransportRole::kServer)) continue;
+    for (dds_entity_t r : {r_est_, r_ack_, r_estb_}) {
+      if (r <= 0 || (r != r_ack_ && o_.role == TransportRole::kServer)) continue;
       dds_subscription_matched_status_t st;
       if (dds_get_subscription_matched_status(r, &st) != DDS_RETCODE_OK || st.current_count == 0)
         return false;
@@ -374,6 +404,9 @@ class CycloneTransport final : public Transport {
     w_hb_ = r_hb_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
     w_ho_ = r_ho_ = w_shb_ = r_shb_ = 0;
+    w_attb_ = r_attb_ = w_estb_ = r_estb_ = 0;
+    estimate_batcher_.reset();
+    attitude_batcher_.reset();
     stat_type_ = est_type_ = nullptr;
     w_att_.clear();
     w_ses_.clear();
@@ -400,7 +433,8 @@ class CycloneTransport final : public Transport {
     return dds_create_reader(parent, topic, q.q, nullptr);
   }
 
-  dds_entity_t make_writer(dds_entity_t parent, dds_entity_t topic, int32_t depth) {
+  dds_entity_t make_writer(dds_entity_t parent, dds_entity_t topic, int32_t depth, int32_t max_instances = 0) {
+    if (max_instances <= 0) max_instances = o_.writer_max_instances;
     Qos q;
     common_qos(q.q, o_, depth);
     // Keep-last (common_qos), not keep-all, although Cyclone gives a keep-last
@@ -409,8 +443,111 @@ class CycloneTransport final : public Transport {
     // acknowledged until that reader's lease expires and blocks every write
     // once its cache is full (measured: a 2 s stall of all vehicles at a
     // hot-standby takeover; docs/PERFORMANCE.md).
-    dds_qset_resource_limits(q.q, o_.writer_max_instances * depth, o_.writer_max_instances, depth);
+    dds_qset_resource_limits(q.q, max_instances * depth, max_instances, depth);
     return dds_create_writer(parent, topic, q.q, nullptr);
+  }
+
+  /// Server: one EstimateBatch of `v` (answers of batch source `source`).
+  bool write_estimate_batch(std::uint32_t source, const std::vector<EstimateMsg>& v) {
+    const std::string id = sources_.name(source);
+    if (id.empty() || v.empty()) return false;
+    std::vector<terraloc_PositionEstimate> items(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) cyclone::to_idl(v[i], items[i]);
+    terraloc_EstimateBatch b{};
+    std::snprintf(b.source_id, sizeof b.source_id, "%s", id.c_str());
+    b.batch_seq = estimate_batch_seq_.fetch_add(1, std::memory_order_relaxed);
+    b.estimates._length = b.estimates._maximum = static_cast<uint32_t>(items.size());
+    b.estimates._buffer = items.data();
+    b.estimates._release = false;
+    return count_batch_write(dds_write(w_estb_, &b) == DDS_RETCODE_OK, v.size());
+  }
+
+  /// Client: one AttitudeBatch of `v` under this connection's source id.
+  bool write_attitude_batch(const std::vector<SampleMsg>& v) {
+    std::vector<terraloc_AttitudeSample> items(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) cyclone::to_idl(v[i], items[i]);
+    terraloc_AttitudeBatch b{};
+    std::snprintf(b.source_id, sizeof b.source_id, "%s", o_.batch_source.c_str());
+    b.batch_seq = attitude_batch_seq_++;  // under the batcher's lock
+    b.samples._length = b.samples._maximum = static_cast<uint32_t>(items.size());
+    b.samples._buffer = items.data();
+    b.samples._release = false;
+    return count_batch_write(dds_write(w_attb_, &b) == DDS_RETCODE_OK, v.size());
+  }
+
+  bool count_batch_write(bool ok, std::size_t n) {
+    if (!ok) {
+      batch_counters_.batch_write_failures.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    batch_counters_.batches_out.fetch_add(1, std::memory_order_relaxed);
+    batch_counters_.batch_samples_out.fetch_add(n, std::memory_order_relaxed);
+    return true;
+  }
+
+  /// Server: every AttitudeBatch available, split into samples tagged with
+  /// their source, handed to the sample handler once per take.
+  void drain_attitude_batches() {
+    std::vector<void*> buf(o_.take_batch, nullptr);
+    std::vector<dds_sample_info_t> info(o_.take_batch);
+    std::vector<SampleMsg> samples;
+    for (;;) {
+      buf[0] = nullptr;
+      const dds_return_t n =
+          dds_take(r_attb_, buf.data(), info.data(), buf.size(), static_cast<uint32_t>(buf.size()));
+      if (n <= 0) break;
+      samples.clear();
+      for (dds_return_t i = 0; i < n; ++i) {
+        if (!info[i].valid_data) continue;
+        const auto& b = *static_cast<const terraloc_AttitudeBatch*>(buf[i]);
+        if (!accept_batch(b.source_id, b.samples._length, b.batch_seq)) continue;
+        const std::uint32_t source = sources_.intern(b.source_id);
+        for (uint32_t k = 0; k < b.samples._length; ++k) {
+          samples.push_back(cyclone::from_idl(b.samples._buffer[k]));
+          samples.back().source = source;
+        }
+      }
+      dds_return_loan(r_attb_, buf.data(), n);
+      if (!samples.empty() && on_samples_) on_samples_(samples);
+      if (static_cast<std::size_t>(n) < buf.size()) break;
+    }
+  }
+
+  /// Server: counts a batch, or reports it malformed (empty source, no or too many samples).
+  bool accept_batch(const char* source, std::uint32_t n, std::uint64_t seq) {
+    if (source[0] == '\0' || n == 0 || n > kMaxBatchSamples) {
+      malformed_batch(std::string("AttitudeBatch seq ") + std::to_string(seq) + " from source '" + source +
+                      "' ignored: " + (source[0] == '\0' ? "empty source_id" : n == 0 ? "no samples" : "too many samples"));
+      return false;
+    }
+    batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
+    batch_counters_.batch_samples_in.fetch_add(n, std::memory_order_relaxed);
+    return true;
+  }
+
+  /// Client: the EstimateBatches addressed to this connection, as estimates.
+  void drain_estimate_batches() {
+    std::vector<void*> buf(o_.take_batch, nullptr);
+    std::vector<dds_sample_info_t> info(o_.take_batch);
+    std::vector<EstimateMsg> estimates;
+    for (;;) {
+      buf[0] = nullptr;
+      const dds_return_t n =
+          dds_take(r_estb_, buf.data(), info.data(), buf.size(), static_cast<uint32_t>(buf.size()));
+      if (n <= 0) break;
+      estimates.clear();
+      for (dds_return_t i = 0; i < n; ++i) {
+        if (!info[i].valid_data) continue;
+        const auto& b = *static_cast<const terraloc_EstimateBatch*>(buf[i]);
+        if (o_.batch_source != b.source_id) continue;  // another connection's answers
+        batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
+        batch_counters_.batch_samples_in.fetch_add(b.estimates._length, std::memory_order_relaxed);
+        for (uint32_t k = 0; k < b.estimates._length; ++k) estimates.push_back(cyclone::from_idl(b.estimates._buffer[k]));
+      }
+      dds_return_loan(r_estb_, buf.data(), n);
+      if (!estimates.empty() && on_estimates_) on_estimates_(estimates);
+      if (static_cast<std::size_t>(n) < buf.size()) break;
+    }
   }
 
   dds_entity_t partition_publisher(const std::string& partition) {
@@ -517,9 +654,11 @@ class CycloneTransport final : public Transport {
       // A hand-over before the samples it covers (the receiver buffers either way).
       if (r_ho_ > 0) drain<terraloc_SessionHandOver, HandOverMsg>(r_ho_, on_handovers_);
       for (dds_entity_t r : ra) drain<terraloc_AttitudeSample, SampleMsg>(r, on_samples_);
+      if (r_attb_ > 0) drain_attitude_batches();
       if (r_shb_ > 0) drain<terraloc_ShardHeartbeat, ShardHeartbeatMsg>(r_shb_, on_shard_heartbeats_);
       if (r_hb_ > 0) drain<terraloc_ServerHeartbeat, HeartbeatMsg>(r_hb_, on_heartbeats_);
       if (r_est_ > 0) drain<terraloc_PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
+      if (r_estb_ > 0) drain_estimate_batches();
       if (r_cmd_ > 0) drain<terraloc_SessionCommand, CommandMsg>(r_cmd_, on_commands_);
       if (r_stat_ > 0) drain<terraloc_SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
       if (r_ack_ > 0) drain<terraloc_CommandAck, CommandAck>(r_ack_, on_acks_);
@@ -535,6 +674,13 @@ class CycloneTransport final : public Transport {
   dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0, t_hb_ = 0, w_hb_ = 0, r_hb_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
   dds_entity_t ws_ = 0, guard_ = 0;
+  // Fleet batches (o_.batch): topics, server reader/writer, client writer/reader.
+  dds_entity_t t_attb_ = 0, t_estb_ = 0, r_attb_ = 0, w_estb_ = 0, w_attb_ = 0, r_estb_ = 0;
+  SourceTable sources_;                                 ///< server: AttitudeBatch sources
+  std::unique_ptr<EstimateBatcher> estimate_batcher_;   ///< server
+  std::unique_ptr<AttitudeBatcher> attitude_batcher_;   ///< client
+  std::atomic<std::uint64_t> estimate_batch_seq_{0};
+  std::uint64_t attitude_batch_seq_ = 0;
   bool domain_held_ = false;  ///< a DomainShare reference (lease_duration_s set)
   const ddsi_sertype* stat_type_ = nullptr;  ///< status writer's sertype (probe_type), owned by t_stat_
   const ddsi_sertype* est_type_ = nullptr;   ///< estimate writer's sertype, owned by t_est_

@@ -26,6 +26,7 @@
 #include <mutex>
 #include <thread>
 
+#include "dds/batching.hpp"
 #include "dds/fastdds_convert.hpp"
 #include "dds/fastdds_type_support.hpp"
 #include "terraloc_fastdds/terralocPubSubTypes.h"
@@ -88,6 +89,8 @@ class FastDdsTransport final : public Transport {
     fdds::TypeSupport thb(new service::fastdds::SafeTypeSupport<::terraloc::ServerHeartbeatPubSubType>());
     fdds::TypeSupport tho(new service::fastdds::SafeTypeSupport<::terraloc::SessionHandOverPubSubType>());
     fdds::TypeSupport tshb(new service::fastdds::SafeTypeSupport<::terraloc::ShardHeartbeatPubSubType>());
+    fdds::TypeSupport tab(new service::fastdds::SafeTypeSupport<::terraloc::AttitudeBatchPubSubType>());
+    fdds::TypeSupport teb(new service::fastdds::SafeTypeSupport<::terraloc::EstimateBatchPubSubType>());
     if (ta.register_type(pp_) != ReturnOk() || te.register_type(pp_) != ReturnOk() ||
         tc.register_type(pp_) != ReturnOk() || tst.register_type(pp_) != ReturnOk() ||
         tcm.register_type(pp_) != ReturnOk() || tak.register_type(pp_) != ReturnOk() ||
@@ -106,6 +109,13 @@ class FastDdsTransport final : public Transport {
       t_est_ = pp_->create_topic(kEstimateTopic, te.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
       t_ses_ = pp_->create_topic(kSessionTopic, tc.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
       if (!t_att_ || !t_est_ || !t_ses_) return fail(why, "create_topic");
+      if (o_.batch) {
+        if (tab.register_type(pp_) != ReturnOk() || teb.register_type(pp_) != ReturnOk())
+          return fail(why, "register_type (batch)");
+        t_attb_ = pp_->create_topic(kAttitudeBatchTopic, tab.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+        t_estb_ = pp_->create_topic(kEstimateBatchTopic, teb.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+        if (!t_attb_ || !t_estb_) return fail(why, "create_topic (batch)");
+      }
     }
     pub_ = pp_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     sub_ = pp_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -138,6 +148,13 @@ class FastDdsTransport final : public Transport {
           return fail(why, "create hand-over/heartbeat reader/writer");
       }
       w_est_ = make_writer(pub_, t_est_, o_.estimate_writer_depth());
+      if (o_.batch) {
+        r_attb_ = make_reader(sub_, t_attb_, o_.batch_depth, false, true);
+        w_estb_ = make_writer(pub_, t_estb_, o_.batch_depth, false, kMaxBatchSources);
+        if (!r_attb_ || !w_estb_) return fail(why, "create batch reader/writer");
+        estimate_batcher_ = std::make_unique<EstimateBatcher>(
+            [this](std::uint32_t source, const std::vector<EstimateMsg>& v) { return write_estimate_batch(source, v); });
+      }
       // Operator topics transient-local: see cyclone_transport.cpp.
       r_cmd_ = make_reader(sub_, t_cmd_, o_.control_depth, true);
       w_ack_ = make_writer(pub_, t_ack_, o_.control_depth, true);
@@ -167,6 +184,13 @@ class FastDdsTransport final : public Transport {
       }
       r_est_ = make_reader(sub_, t_est_, o_.history_depth);
       if (!r_est_) return fail(why, rw);
+      if (o_.batch) {
+        w_attb_ = make_writer(pub_, t_attb_, o_.batch_depth, false, 1);
+        r_estb_ = make_reader(sub_, t_estb_, o_.batch_depth, false, true);
+        if (!w_attb_ || !r_estb_) return fail(why, "create batch reader/writer");
+        attitude_batcher_ = std::make_unique<AttitudeBatcher>(
+            1, [this](std::uint32_t, const std::vector<SampleMsg>& v) { return write_attitude_batch(v); });
+      }
     }
     running_ = true;
     thread_ = std::thread([this] { receive_loop(); });
@@ -175,6 +199,8 @@ class FastDdsTransport final : public Transport {
 
   bool publish(const EstimateMsg& m) override {
     if (!w_est_ || !fits_bounds(m)) return false;
+    if (estimate_batcher_ && m.source != kNoBatchSource && m.kind == EstimateKind::kAnswer)
+      return estimate_batcher_->append(m);
     ::terraloc::PositionEstimate s;
     fastdds::to_idl(m, s);
     return w_est_->write(&s);
@@ -184,6 +210,7 @@ class FastDdsTransport final : public Transport {
   bool publish_to(std::uint32_t region, const SampleMsg& m) override {
     const std::size_t i = o_.regions > 0 ? region : 0;
     if (i >= w_att_.size() || !fits_bounds(m)) return false;
+    if (attitude_batcher_) return attitude_batcher_->append(0, m);
     ::terraloc::AttitudeSample s;
     fastdds::to_idl(m, s);
     return w_att_[i]->write(&s);
@@ -257,20 +284,26 @@ class FastDdsTransport final : public Transport {
     return w_hb_->write(&s);
   }
 
+  void flush() override {
+    if (estimate_batcher_) estimate_batcher_->flush();
+    if (attitude_batcher_) attitude_batcher_->flush();
+  }
+
   /// Operator entities count only for the operator role.
   bool all_matched() const override {
     std::vector<fdds::DataWriter*> ws{w_est_, w_cmd_};
     if (o_.role == TransportRole::kClient) {  // a server's region writers only forward
       ws.insert(ws.end(), w_att_.begin(), w_att_.end());
       ws.insert(ws.end(), w_ses_.begin(), w_ses_.end());
+      if (w_attb_) ws.push_back(w_attb_);
     }
     for (fdds::DataWriter* w : ws) {
       if (!w) continue;
       fdds::PublicationMatchedStatus st;
       if (w->get_publication_matched_status(st) != ReturnOk() || st.current_count == 0) return false;
     }
-    for (fdds::DataReader* r : {r_est_, r_ack_}) {
-      if (!r || (r == r_est_ && o_.role == TransportRole::kServer)) continue;
+    for (fdds::DataReader* r : {r_est_, r_ack_, r_estb_}) {
+      if (!r || (r != r_ack_ && o_.role == TransportRole::kServer)) continue;
       fdds::SubscriptionMatchedStatus st;
       if (r->get_subscription_matched_status(st) != ReturnOk() || st.current_count == 0) return false;
     }
@@ -287,7 +320,7 @@ class FastDdsTransport final : public Transport {
       // a reliable writer whose history still holds unacknowledged samples
       // (a killed reader, e.g. a primary server after kill -9) while its
       // heartbeat event runs (eProsima/Fast-DDS#4076, fixed after 2.9).
-      std::vector<fdds::DataWriter*> all{w_est_, w_stat_, w_cmd_, w_ack_, w_hb_, w_ho_, w_shb_};
+      std::vector<fdds::DataWriter*> all{w_est_, w_stat_, w_cmd_, w_ack_, w_hb_, w_ho_, w_shb_, w_estb_, w_attb_};
       all.insert(all.end(), w_att_.begin(), w_att_.end());
       all.insert(all.end(), w_ses_.begin(), w_ses_.end());
       for (fdds::DataWriter* w : all) {
@@ -300,6 +333,10 @@ class FastDdsTransport final : public Transport {
     }
     w_est_ = nullptr;
     r_est_ = nullptr;
+    w_estb_ = w_attb_ = nullptr;
+    r_estb_ = r_attb_ = nullptr;
+    estimate_batcher_.reset();
+    attitude_batcher_.reset();
     w_ho_ = w_shb_ = nullptr;
     r_ho_ = r_shb_ = nullptr;
     w_att_.clear();
@@ -324,11 +361,14 @@ class FastDdsTransport final : public Transport {
     return false;
   }
 
+  /// `dynamic`: payloads of their own size, not the type's maximum (the
+  /// batch types' maximum is ~150 kB; preallocated per sample that is wasted).
   fdds::DataReader* make_reader(fdds::Subscriber* sub, fdds::Topic* topic, int32_t depth,
-                                bool transient_local = false) {
+                                bool transient_local = false, bool dynamic = false) {
     fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
     common_qos(q, o_, depth);
     if (transient_local) q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    if (dynamic) q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
     // Unlimited on readers: the default max_instances = 10 starves a fleet.
     q.resource_limits().max_samples = -1;
     q.resource_limits().max_instances = -1;
@@ -342,10 +382,13 @@ class FastDdsTransport final : public Transport {
     return pp_->create_publisher(pq);
   }
 
+  /// `max_instances` > 0: a batch writer (that many sources, payloads of their own size).
   fdds::DataWriter* make_writer(fdds::Publisher* pub, fdds::Topic* topic, int32_t depth,
-                                bool transient_local = false) {
+                                bool transient_local = false, int32_t max_instances = 0) {
     fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
     common_qos(q, o_, depth);
+    const int32_t instances = max_instances > 0 ? max_instances : o_.writer_max_instances;
+    if (max_instances > 0) q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
     if (transient_local) {
       q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
       // The kept sample of every instance in a payload of its own size, not
@@ -353,14 +396,104 @@ class FastDdsTransport final : public Transport {
       q.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
     }
     // Finite and consistent on writers (-1 made every write fail).
-    q.resource_limits().max_samples = o_.writer_max_instances * depth;
-    q.resource_limits().max_instances = o_.writer_max_instances;
+    q.resource_limits().max_samples = instances * depth;
+    q.resource_limits().max_instances = instances;
     q.resource_limits().max_samples_per_instance = depth;
     q.publish_mode().kind = fdds::SYNCHRONOUS_PUBLISH_MODE;
     // Fast's default heartbeat period is 3 s: at 100 Hz a keep-last writer
     // would hold 300 unacknowledged samples per vehicle. 100 ms as Cyclone.
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000u);
     return pub->create_datawriter(topic, q, nullptr);
+  }
+
+  /// Server: one EstimateBatch of `v` (answers of batch source `source`).
+  bool write_estimate_batch(std::uint32_t source, const std::vector<EstimateMsg>& v) {
+    const std::string id = sources_.name(source);
+    if (id.empty() || v.empty()) return false;
+    ::terraloc::EstimateBatch b;
+    b.source_id(id);
+    b.batch_seq(estimate_batch_seq_.fetch_add(1, std::memory_order_relaxed));
+    b.estimates().resize(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) fastdds::to_idl(v[i], b.estimates()[i]);
+    return count_batch_write(w_estb_->write(&b), v.size());
+  }
+
+  /// Client: one AttitudeBatch of `v` under this connection's source id.
+  bool write_attitude_batch(const std::vector<SampleMsg>& v) {
+    ::terraloc::AttitudeBatch b;
+    b.source_id(o_.batch_source);
+    b.batch_seq(attitude_batch_seq_++);  // under the batcher's lock
+    b.samples().resize(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) fastdds::to_idl(v[i], b.samples()[i]);
+    return count_batch_write(w_attb_->write(&b), v.size());
+  }
+
+  bool count_batch_write(bool ok, std::size_t n) {
+    if (!ok) {
+      batch_counters_.batch_write_failures.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    batch_counters_.batches_out.fetch_add(1, std::memory_order_relaxed);
+    batch_counters_.batch_samples_out.fetch_add(n, std::memory_order_relaxed);
+    return true;
+  }
+
+  /// Server: every AttitudeBatch available, split into samples tagged with
+  /// their source, handed to the sample handler once per take.
+  void drain_attitude_batches() {
+    std::vector<SampleMsg> samples;
+    for (;;) {
+      fdds::LoanableSequence<::terraloc::AttitudeBatch> data;
+      fdds::SampleInfoSeq infos;
+      if (r_attb_->take(data, infos, static_cast<int32_t>(o_.take_batch)) != ReturnOk()) break;
+      samples.clear();
+      const auto n = data.length();
+      for (decltype(data.length()) i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        const ::terraloc::AttitudeBatch& b = data[i];
+        const std::string source_id = b.source_id().to_string();
+        const std::size_t count = b.samples().size();
+        if (source_id.empty() || count == 0 || count > kMaxBatchSamples) {
+          malformed_batch("AttitudeBatch seq " + std::to_string(b.batch_seq()) + " from source '" + source_id +
+                          "' ignored: " +
+                          (source_id.empty() ? "empty source_id" : count == 0 ? "no samples" : "too many samples"));
+          continue;
+        }
+        batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
+        batch_counters_.batch_samples_in.fetch_add(count, std::memory_order_relaxed);
+        const std::uint32_t source = sources_.intern(source_id);
+        for (const auto& s : b.samples()) {
+          samples.push_back(fastdds::from_idl(s));
+          samples.back().source = source;
+        }
+      }
+      r_attb_->return_loan(data, infos);
+      if (!samples.empty() && on_samples_) on_samples_(samples);
+      if (static_cast<std::size_t>(n) < o_.take_batch) break;
+    }
+  }
+
+  /// Client: the EstimateBatches addressed to this connection, as estimates.
+  void drain_estimate_batches() {
+    std::vector<EstimateMsg> estimates;
+    for (;;) {
+      fdds::LoanableSequence<::terraloc::EstimateBatch> data;
+      fdds::SampleInfoSeq infos;
+      if (r_estb_->take(data, infos, static_cast<int32_t>(o_.take_batch)) != ReturnOk()) break;
+      estimates.clear();
+      const auto n = data.length();
+      for (decltype(data.length()) i = 0; i < n; ++i) {
+        if (!infos[i].valid_data) continue;
+        const ::terraloc::EstimateBatch& b = data[i];
+        if (b.source_id().to_string() != o_.batch_source) continue;  // another connection's answers
+        batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
+        batch_counters_.batch_samples_in.fetch_add(b.estimates().size(), std::memory_order_relaxed);
+        for (const auto& e : b.estimates()) estimates.push_back(fastdds::from_idl(e));
+      }
+      r_estb_->return_loan(data, infos);
+      if (!estimates.empty() && on_estimates_) on_estimates_(estimates);
+      if (static_cast<std::size_t>(n) < o_.take_batch) break;
+    }
   }
 
   void wake() {
@@ -408,8 +541,10 @@ class FastDdsTransport final : public Transport {
       for (fdds::DataReader* r : rs) drain<::terraloc::SessionControl, ControlMsg>(r, on_controls_);
       if (r_ho_) drain<::terraloc::SessionHandOver, HandOverMsg>(r_ho_, on_handovers_);
       for (fdds::DataReader* r : ra) drain<::terraloc::AttitudeSample, SampleMsg>(r, on_samples_);
+      if (r_attb_) drain_attitude_batches();
       if (r_shb_) drain<::terraloc::ShardHeartbeat, ShardHeartbeatMsg>(r_shb_, on_shard_heartbeats_);
       if (r_est_) drain<::terraloc::PositionEstimate, EstimateMsg>(r_est_, on_estimates_, true);
+      if (r_estb_) drain_estimate_batches();
       if (r_cmd_) drain<::terraloc::SessionCommand, CommandMsg>(r_cmd_, on_commands_);
       if (r_stat_) drain<::terraloc::SessionStatus, SessionStatusMsg>(r_stat_, on_statuses_);
       if (r_ack_) drain<::terraloc::CommandAck, CommandAck>(r_ack_, on_acks_);
@@ -435,6 +570,15 @@ class FastDdsTransport final : public Transport {
   std::vector<fdds::DataReader*> r_att_, r_ses_;  ///< guarded by readers_mu_ (add_regions appends)
   fdds::DataWriter *w_est_ = nullptr, *w_ho_ = nullptr, *w_shb_ = nullptr;
   fdds::DataReader *r_est_ = nullptr, *r_ho_ = nullptr, *r_shb_ = nullptr;
+  // Fleet batches (o_.batch): topics, server reader/writer, client writer/reader.
+  fdds::Topic *t_attb_ = nullptr, *t_estb_ = nullptr;
+  fdds::DataReader *r_attb_ = nullptr, *r_estb_ = nullptr;
+  fdds::DataWriter *w_estb_ = nullptr, *w_attb_ = nullptr;
+  SourceTable sources_;                                 ///< server: AttitudeBatch sources
+  std::unique_ptr<EstimateBatcher> estimate_batcher_;   ///< server
+  std::unique_ptr<AttitudeBatcher> attitude_batcher_;   ///< client
+  std::atomic<std::uint64_t> estimate_batch_seq_{0};
+  std::uint64_t attitude_batch_seq_ = 0;
   std::mutex mu_;
   std::condition_variable cv_;
   bool pending_ = false;

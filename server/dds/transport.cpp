@@ -40,7 +40,34 @@ bool TransportOptions::IsValid(std::string* why) const {
   if (regions > kMaxOwnedRegions) return fail("regions must be in [0, 64]");
   for (std::uint32_t r : subscribe_regions)
     if (r >= regions) return fail("a subscribed region is not below the region count");
+  if (batch_depth < 1 || batch_depth > 100000) return fail("batch_depth must be in [1, 100000]");
+  if (batch) {
+    if (security.enabled())
+      return fail("dds.batch is not available with DDS Security: a batch carries many vehicles' samples under "
+                  "one identity, the permissions grant attitude per vehicle");
+    if (regions > 0) return fail("dds.batch is not available with sharding (shard.regions > 0)");
+    if (hot_standby) return fail("dds.batch is not available with hot standby (ha.enabled)");
+    if (role == TransportRole::kClient && (batch_source.empty() || batch_source.size() > kMaxSourceIdLength))
+      return fail("batch_source must have 1..64 characters");
+  }
   return true;
+}
+
+Transport::BatchStats Transport::batch_stats() const {
+  const auto& c = batch_counters_;
+  BatchStats s;
+  s.batches_in = c.batches_in.load(std::memory_order_relaxed);
+  s.batch_samples_in = c.batch_samples_in.load(std::memory_order_relaxed);
+  s.batches_out = c.batches_out.load(std::memory_order_relaxed);
+  s.batch_samples_out = c.batch_samples_out.load(std::memory_order_relaxed);
+  s.batches_malformed = c.batches_malformed.load(std::memory_order_relaxed);
+  s.batch_write_failures = c.batch_write_failures.load(std::memory_order_relaxed);
+  return s;
+}
+
+void Transport::malformed_batch(const std::string& what) {
+  batch_counters_.batches_malformed.fetch_add(1, std::memory_order_relaxed);
+  if (on_batch_error_) on_batch_error_(what);
 }
 
 bool Transport::wait_matched(std::chrono::milliseconds timeout) {

@@ -4,6 +4,7 @@
 // plain messages of session/messages.hpp at the edge.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -38,6 +39,9 @@ inline constexpr const char* kAckTopic = "terraloc_command_ack";
 inline constexpr const char* kHeartbeatTopic = "terraloc_server_heartbeat";
 inline constexpr const char* kHandOverTopic = "terraloc_handover";   ///< sharded servers only
 inline constexpr const char* kShardHeartbeatTopic = "terraloc_server";    ///< sharded servers only
+/// Fleet batches (TransportOptions::batch): many vehicles' samples / answers per DDS sample.
+inline constexpr const char* kAttitudeBatchTopic = "terraloc_attitude_batch";
+inline constexpr const char* kEstimateBatchTopic = "terraloc_estimate_batch";
 
 /// DDS partition of region r's attitude and session-control traffic.
 std::string region_partition(std::uint32_t region);
@@ -76,6 +80,19 @@ struct TransportOptions {
   std::uint32_t regions = 0;
   /// Server, sharded: the regions its attitude/session readers listen to at start.
   std::vector<std::uint32_t> subscribe_regions;
+  /// Fleet batches (docs/SERVICE.md, "Fleet batches"). Client: publish()
+  /// appends the sample to the pending AttitudeBatch, flush() (or
+  /// kMaxBatchSamples pending) writes it; answers arrive as EstimateBatch
+  /// samples addressed to batch_source. Server: also reads AttitudeBatch and
+  /// writes the answers to batched samples as EstimateBatch, one per source
+  /// per flush() of the writing thread. Not with DDS Security (permissions
+  /// grant topics per vehicle identity), sharding or hot standby.
+  bool batch = false;
+  /// Client with batch: this connection's AttitudeBatch.source_id (1..64
+  /// characters, unique among the clients of a domain).
+  std::string batch_source;
+  /// Keep-last depth per source of the batch writers and readers.
+  std::int32_t batch_depth = 2000;
 
   /// The estimate writer's depth: estimate_depth, or for 0 history_depth
   /// (1000). A keep-last writer drops a vehicle's oldest unacknowledged answer
@@ -102,6 +119,17 @@ class Transport {
   using HeartbeatHandler = std::function<void(std::vector<HeartbeatMsg>&)>;
   using HandOverHandler = std::function<void(std::vector<HandOverMsg>&)>;
   using ShardHeartbeatHandler = std::function<void(std::vector<ShardHeartbeatMsg>&)>;
+  /// One line about a malformed fleet batch (already counted in batch_stats()).
+  using BatchErrorHandler = std::function<void(const std::string&)>;
+
+  /// Fleet-batch counters since start (all zero without TransportOptions::batch).
+  struct BatchStats {
+    std::uint64_t batches_in = 0, batch_samples_in = 0;        ///< AttitudeBatch read (server) / EstimateBatch for us (client)
+    std::uint64_t batches_out = 0, batch_samples_out = 0;      ///< batches written
+    std::uint64_t batches_malformed = 0;                       ///< empty source or no samples: ignored
+    std::uint64_t batch_write_failures = 0;
+  };
+  BatchStats batch_stats() const;
 
   virtual ~Transport() = default;
 
@@ -115,6 +143,7 @@ class Transport {
   void set_heartbeat_handler(HeartbeatHandler h) { on_heartbeats_ = std::move(h); }
   void set_handover_handler(HandOverHandler h) { on_handovers_ = std::move(h); }
   void set_shard_heartbeat_handler(ShardHeartbeatHandler h) { on_shard_heartbeats_ = std::move(h); }
+  void set_batch_error_handler(BatchErrorHandler h) { on_batch_error_ = std::move(h); }
 
   /// Creates the participant, topics, readers/writers of the role, and the
   /// receive thread. False with a reason on failure.
@@ -132,8 +161,9 @@ class Transport {
 
   /// Sends what the vendor's write batching holds back (Cyclone
   /// `<Internal><WriteBatch>true</WriteBatch></Internal>`: many samples per
-  /// datagram until flushed). Thread-safe; cheap when nothing is pending;
-  /// a no-op for Fast DDS.
+  /// datagram until flushed), and with fleet batches the pending batches:
+  /// a client's AttitudeBatch of every region, a server's EstimateBatches of
+  /// the calling thread. Thread-safe; cheap when nothing is pending.
   virtual void flush() {}
   /// Sharded: write into region r's partition (r < regions); unsharded: r is ignored.
   virtual bool publish_to(std::uint32_t region, const SampleMsg& m) = 0;
@@ -163,6 +193,14 @@ class Transport {
   HeartbeatHandler on_heartbeats_;
   HandOverHandler on_handovers_;
   ShardHeartbeatHandler on_shard_heartbeats_;
+  BatchErrorHandler on_batch_error_;
+  /// Counters behind batch_stats(), bumped by the vendor implementations.
+  struct AtomicBatchStats {
+    std::atomic<std::uint64_t> batches_in{0}, batch_samples_in{0}, batches_out{0}, batch_samples_out{0},
+        batches_malformed{0}, batch_write_failures{0};
+  } batch_counters_;
+  /// Counts a malformed batch and reports `what` to the batch error handler.
+  void malformed_batch(const std::string& what);
 };
 
 /// The vendor's implementation for `opts` (not started).

@@ -17,6 +17,10 @@ inline constexpr std::size_t kMaxVehicleIdLength = 32;    ///< string<32> in the
 inline constexpr std::size_t kMaxProfileNameLength = 32;  ///< string<32> in the IDL
 inline constexpr std::size_t kMaxRouteHint = 64;          ///< sequence<uint32, 64> in the IDL
 inline constexpr std::uint32_t kNoSegmentId = 0xFFFFFFFFu;
+inline constexpr std::size_t kMaxSourceIdLength = 64;   ///< AttitudeBatch.source_id: string<64>
+inline constexpr std::size_t kMaxBatchSamples = 1024;   ///< sequence<..., 1024> of the batch types
+/// SampleMsg/EstimateMsg::source of the per-vehicle topics (no batch).
+inline constexpr std::uint32_t kNoBatchSource = 0;
 
 /// Why a sample was not given to the tracker (or the tracker refused it).
 /// On the wire (PositionEstimate.reason, SessionStatus) the code is index + 1;
@@ -98,6 +102,10 @@ struct SampleMsg {
   /// When the server queued it (SessionManager::submit; not on the wire). The
   /// rate limit counts arrivals, so a backlog after a worker stall is no burst.
   std::chrono::steady_clock::time_point received{};
+  /// Not on the wire: the fleet batch source it came in (the server
+  /// transport's index of AttitudeBatch.source_id), kNoBatchSource for the
+  /// per-vehicle topic. Copied into its answer, which goes back the same way.
+  std::uint32_t source = kNoBatchSource;
 };
 
 /// Other values arrive from the wire as they are and are refused (OpenRefusal::kBadKind).
@@ -151,6 +159,9 @@ struct EstimateMsg {
   /// kAnswer: RejectReason wire code (0: not rejected); kRefused: OpenRefusal wire code.
   std::uint8_t reason = 0;
   std::uint32_t region = kNoRegionId;  ///< sharded: partition for this vehicle's samples
+  /// Not on the wire: the answered sample's SampleMsg::source (kind kAnswer);
+  /// the server transport writes such answers in an EstimateBatch to it.
+  std::uint32_t source = kNoBatchSource;
 };
 
 /// An operator command for one session (topic terraloc_command).

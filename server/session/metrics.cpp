@@ -183,6 +183,21 @@ std::string format_prometheus(const MetricsSnapshot& m) {
     header(os, "terraloc_region_served", "gauge", "Map regions this server serves (1 per region).");
     for (std::uint32_t r : m.regions_served) os << "terraloc_region_served{region=\"" << r << "\"} 1\n";
   }
+  if (m.batch) {
+    header(os, "terraloc_attitude_batches_total", "counter", "Fleet AttitudeBatch samples read and split.");
+    os << "terraloc_attitude_batches_total " << m.attitude_batches << '\n';
+    header(os, "terraloc_attitude_batch_samples_total", "counter", "Vehicle samples that arrived in fleet batches.");
+    os << "terraloc_attitude_batch_samples_total " << m.attitude_batch_samples << '\n';
+    header(os, "terraloc_estimate_batches_total", "counter", "EstimateBatch samples written.");
+    os << "terraloc_estimate_batches_total " << m.estimate_batches << '\n';
+    header(os, "terraloc_estimate_batch_answers_total", "counter", "Answers written inside EstimateBatch samples.");
+    os << "terraloc_estimate_batch_answers_total " << m.estimate_batch_answers << '\n';
+    header(os, "terraloc_batches_malformed_total", "counter",
+           "AttitudeBatch samples ignored: empty source_id, no samples or more than 1024.");
+    os << "terraloc_batches_malformed_total " << m.batches_malformed << '\n';
+    header(os, "terraloc_batch_write_failures_total", "counter", "EstimateBatch writes that failed.");
+    os << "terraloc_batch_write_failures_total " << m.batch_write_failures << '\n';
+  }
   header(os, "terraloc_sessions_restored_total", "counter", "Sessions resumed from the state database at start.");
   os << "terraloc_sessions_restored_total " << m.sessions_restored << '\n';
   header(os, "terraloc_checkpoints_total", "counter", "State database transactions committed.");

@@ -53,6 +53,10 @@ struct MetricsSnapshot {
   std::uint64_t handovers_out = 0, handovers_in = 0, handover_failures = 0;
   std::uint64_t forwarded = 0, dropped_duplicate = 0, resumed = 0;
   std::vector<std::uint32_t> regions_served;
+  /// Fleet batches (printed when `batch`; dds.batch on).
+  bool batch = false;
+  std::uint64_t attitude_batches = 0, attitude_batch_samples = 0, estimate_batches = 0, estimate_batch_answers = 0;
+  std::uint64_t batches_malformed = 0, batch_write_failures = 0;
   /// State database (all 0 without one).
   std::uint64_t sessions_restored = 0, checkpoints = 0, checkpoint_failures = 0, checkpoint_sessions = 0;
   double checkpoint_last_s = 0.0;

@@ -428,6 +428,7 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
   EstimateMsg ev = answer;
   ev.kind = EstimateKind::kHandedOver;
   ev.region = r;
+  ev.source = kNoBatchSource;  // session events travel per vehicle
   sink_(ev);
   const std::string id = sess.vehicle_id();
   s.moved[id] = Moved{r, m.seq, now};

@@ -374,6 +374,7 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   out.t_s = m.t_s;
   out.seq = m.seq;
   out.region = region_;
+  out.source = m.source;
 
   auto reject = [&](RejectReason r) {
     counters_.rejected[static_cast<std::size_t>(r)]++;

@@ -7,6 +7,8 @@
 #include <condition_variable>
 #include <unordered_map>
 #include <mutex>
+#include <atomic>
+#include <unistd.h>
 
 #include "dds/transport.hpp"
 
@@ -33,6 +35,7 @@ struct VehicleClient::State {
 struct Connection::Impl {
   std::unique_ptr<service::Transport> transport;
   std::uint32_t regions = 0;
+  std::string batch_source;
   std::mutex mu;
   std::unordered_map<std::string, std::shared_ptr<VehicleClient::State>> vehicles;  ///< looked up per estimate
 
@@ -121,13 +124,35 @@ bool ConnectionOptions::IsValid(std::string* why) const {
     if (why) *why = "lease_duration_s must be 0 (vendor default) or in [1, 3600]";
     return false;
   }
-  return to_files(security).IsValid(why);
+  if (!to_files(security).IsValid(why)) return false;
+  if (batch) {
+    if (to_files(security).enabled()) {
+      if (why) *why = "batch is not available with DDS Security (the permissions grant attitude per vehicle)";
+      return false;
+    }
+    if (regions > 0) {
+      if (why) *why = "batch is not available with regions (sharded servers)";
+      return false;
+    }
+    if (batch_source.size() > service::kMaxSourceIdLength) {
+      if (why) *why = "batch_source has " + std::to_string(batch_source.size()) + " characters (1..64 allowed)";
+      return false;
+    }
+  } else if (!batch_source.empty()) {
+    if (why) *why = "batch_source is set but batch is off";
+    return false;
+  }
+  return true;
 }
 
 Connection::Connection(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 void Connection::flush() { impl_->transport->flush(); }
+const std::string& Connection::batch_source() const { return impl_->batch_source; }
 Connection::~Connection() {
-  if (impl_ && impl_->transport) impl_->transport->stop();
+  if (impl_ && impl_->transport) {
+    impl_->transport->flush();  // queued batch samples
+    impl_->transport->stop();
+  }
 }
 
 std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::string* why) {
@@ -140,7 +165,18 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   t.security = to_files(o.security);
   t.regions = o.regions;
   t.lease_duration_s = o.lease_duration_s;
+  t.batch = o.batch;
+  if (o.batch) {
+    t.batch_source = o.batch_source;
+    if (t.batch_source.empty()) {
+      static std::atomic<int> n{0};
+      char host[64] = {};
+      gethostname(host, sizeof host - 1);
+      t.batch_source = std::string(host).substr(0, 40) + "-" + std::to_string(getpid()) + "-" + std::to_string(n++);
+    }
+  }
   auto impl = std::make_unique<Connection::Impl>();
+  impl->batch_source = t.batch_source;
   impl->regions = o.regions;
   impl->transport = service::make_transport(t);
   Impl* raw = impl.get();
@@ -151,7 +187,8 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
       *why = "no terraloc-server matched on " + o.dds + " domain " + std::to_string(o.domain) +
              (o.regions > 0 ? " in every one of the " + std::to_string(o.regions) +
                                   " region partitions (are the servers sharded over as many regions?)"
-                            : " (sharded servers need the client's region count)");
+                            : " (sharded servers need the client's region count)") +
+             (o.batch ? " with fleet batches (the server needs dds.batch: true)" : "");
       if (t.security.enabled())
         *why +=
             " (secured: the server must trust the same CAs; between vendors the Cyclone side needs "

@@ -47,6 +47,16 @@ struct ConnectionOptions {
   /// stalled every vehicle's answers for ~1 s with the 20 s default).
   /// In one process the first Cyclone connection's lease applies to all.
   double lease_duration_s = 2.0;
+  /// Fleet batches (docs/SERVICE.md, "Fleet batches"): publish() only queues
+  /// the sample; Connection::flush() (or 1024 queued samples) sends every
+  /// vehicle's queued samples as one AttitudeBatch, and the answers come back
+  /// as EstimateBatch samples for this connection. Needs a server with
+  /// `dds.batch: true`; not with security or regions. Off: one DDS sample per
+  /// vehicle-sample each way.
+  bool batch = false;
+  /// With batch: this connection's source id (1..64 characters, unique in the
+  /// domain); empty: "<hostname>-<pid>-<n>".
+  std::string batch_source{};
 
   /// Also checks that the security files (if any) are all set and readable.
   bool IsValid(std::string* why) const;
@@ -118,9 +128,12 @@ class Connection {
   Connection& operator=(const Connection&) = delete;
 
   /// Sends samples held back by the DDS vendor's write batching (Cyclone
-  /// `Internal/WriteBatch` in CYCLONEDDS_URI); call after publishing a burst
-  /// of vehicles' samples. Cheap when batching is off.
+  /// `Internal/WriteBatch` in CYCLONEDDS_URI) and, with
+  /// ConnectionOptions::batch, the queued AttitudeBatch; call after
+  /// publishing a burst of vehicles' samples. Cheap when nothing is pending.
   void flush();
+  /// This connection's fleet-batch source id ("" without batch).
+  const std::string& batch_source() const;
 
   struct Impl;
 
