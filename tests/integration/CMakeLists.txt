@@ -21,6 +21,22 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cycl
   math(EXPR domain "${domain} + 1")
 endforeach()
 
+# Fleet batches (--batch), every vendor pairing (domains 220-223): each vehicle
+# drives per vehicle and, as a twin, through a batching connection; both fully
+# answered, equal to the offline tracker and to each other.
+set(domain 220)
+foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cyclone")
+  list(GET pair 0 srv)
+  list(GET pair 1 cli)
+  add_test(NAME loopback.batch.${srv}_server.${cli}_clients
+    COMMAND terraloc_loopback_check --server-bin $<TARGET_FILE:terraloc-server> --batch
+            --server-dds ${srv} --client-dds ${cli} --domain ${domain} --vehicles 20 --samples 300
+            --server-log ${CMAKE_CURRENT_BINARY_DIR}/server-batch-${srv}-${cli}.log)
+  set_tests_properties(loopback.batch.${srv}_server.${cli}_clients PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS integration)
+  math(EXPR domain "${domain} + 1")
+endforeach()
+
 # Cyclone write batching on server and clients (domain 59).
 add_test(NAME loopback.cyclone_write_batch
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/batch_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>

@@ -3,6 +3,9 @@
 // library (--client-dds CLIENT), streams simulated attitude, and requires that
 // every sample is answered and that every answer equals what an offline
 // TerrainTracker computes for the same samples. Every wait is bounded.
+// --batch: the server also takes fleet batches, and every vehicle drives
+// twice, once per vehicle and once (same samples, another id) through a
+// batching connection; both must be answered in full and identically.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -37,6 +40,7 @@ double secs(Clock::time_point a) { return std::chrono::duration<double>(Clock::n
 
 struct Vehicle {
   std::string id;
+  bool batched = false;  ///< --batch: the twin driving through the batching connection
   const SensorProfile* profile = nullptr;
   client::SessionSpec spec;
   std::vector<client::AttitudeReading> readings;
@@ -46,9 +50,14 @@ struct Vehicle {
 
 bool close_enough(double a, double b) { return a == b || std::abs(a - b) <= 1e-9 * (1.0 + std::abs(b)); }
 
-pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, const std::string& log) {
+pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, const std::string& log,
+                   bool batch) {
   std::vector<std::string> args = {bin, "--dds", dds, "--domain", std::to_string(domain), "--workers", "2",
                                    "--inactivity-timeout", "60"};
+  if (batch) {
+    args.push_back("--batch");
+    args.push_back("--no-http");
+  }
   if (const char* cfg = std::getenv("TL_SERVER_CONFIG")) {  // optional server --config for experiments
     args.push_back("--config");
     args.push_back(cfg);
@@ -93,7 +102,9 @@ int main(int argc, char** argv) {
   std::string server_bin, server_dds = "cyclone", client_dds = "cyclone", log = "server.log";
   int domain = 0, vehicles = 50, samples = 300;
   double rate = 100.0;
+  bool batch = false;
   CLI::App app{"terraloc loopback check"};
+  app.add_flag("--batch", batch, "Also drive every vehicle through a fleet-batching connection and compare");
   app.add_option("--server-bin", server_bin)->required();
   app.add_option("--server-dds", server_dds);
   app.add_option("--client-dds", client_dds);
@@ -138,10 +149,21 @@ int main(int argc, char** argv) {
     v->spec.rate_hz = rate;
     v->spec.t0_s = t0.t_s - 1.0 / rate;
     v->spec.start = client::StartHint{t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0};
-    fleet.push_back(std::move(v));
+    if (batch) {
+      auto twin = std::make_unique<Vehicle>();
+      twin->id = "loopback-batched-" + std::to_string(i);
+      twin->batched = true;
+      twin->profile = v->profile;
+      twin->spec = v->spec;
+      twin->readings = v->readings;
+      fleet.push_back(std::move(v));
+      fleet.push_back(std::move(twin));
+    } else {
+      fleet.push_back(std::move(v));
+    }
   }
 
-  const pid_t server = spawn_server(server_bin, server_dds, domain, log);
+  const pid_t server = spawn_server(server_bin, server_dds, domain, log, batch);
   if (server <= 0) return std::fprintf(stderr, "cannot start %s\n", server_bin.c_str()), 1;
   int failures = 0;
   {
@@ -149,6 +171,13 @@ int main(int argc, char** argv) {
     const auto t_match = Clock::now();
     auto conn = client::Connection::create(
         {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
+    std::unique_ptr<client::Connection> bconn;
+    if (conn && batch) {
+      client::ConnectionOptions bo{client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)};
+      bo.batch = true;
+      bconn = client::Connection::create(bo, &why);
+      if (!bconn) conn.reset();
+    }
     if (!conn) {
       std::fprintf(stderr, "connect: %s\n", why.c_str());
       kill(server, SIGTERM);
@@ -159,7 +188,7 @@ int main(int argc, char** argv) {
     std::vector<std::unique_ptr<client::VehicleClient>> clients;
     const auto t_open = Clock::now();
     for (auto& v : fleet) {
-      auto c = std::make_unique<client::VehicleClient>(*conn, v->id);
+      auto c = std::make_unique<client::VehicleClient>(v->batched ? *bconn : *conn, v->id);
       Vehicle* raw = v.get();
       c->on_fix([raw](const client::PositionFix& f) {
         std::lock_guard l(raw->mu);
@@ -171,13 +200,14 @@ int main(int argc, char** argv) {
       }
       clients.push_back(std::move(c));
     }
-    std::printf("%d sessions opened in %.2f s\n", vehicles, secs(t_open));
+    std::printf("%zu sessions opened in %.2f s\n", fleet.size(), secs(t_open));
 
     // Act: stream at `rate` per vehicle, all vehicles at once.
     const auto t_pub = Clock::now();
     for (int k = 0; k < samples; ++k) {
       for (std::size_t i = 0; i < fleet.size(); ++i)
         if (!clients[i]->publish(fleet[i]->readings[static_cast<std::size_t>(k)])) failures++;
+      if (bconn) bconn->flush();  // this period's samples of every batched vehicle: one AttitudeBatch
       std::this_thread::sleep_until(t_pub + std::chrono::duration<double>((k + 1) / rate));
     }
     const double pub_s = secs(t_pub);
@@ -189,7 +219,7 @@ int main(int argc, char** argv) {
                               std::max(left, std::chrono::milliseconds(0))) &&
             all;
     }
-    std::printf("published %d x %d samples in %.2f s; all answered %.2f s after the first: %s\n", vehicles,
+    std::printf("published %zu x %d samples in %.2f s; all answered %.2f s after the first: %s\n", fleet.size(),
                 samples, pub_s, secs(t_pub), all ? "yes" : "NO");
     for (auto& c : clients) c->close();
     clients.clear();
@@ -241,10 +271,37 @@ int main(int argc, char** argv) {
     }
   }
   if (mismatched) failures++;
+  // --batch: each batched twin's answers equal its per-vehicle twin's, field by field.
+  std::size_t twins = 0, twin_mismatched = 0;
+  for (std::size_t i = 0; batch && i + 1 < fleet.size(); i += 2) {
+    const Vehicle& a = *fleet[i];
+    const Vehicle& b = *fleet[i + 1];
+    if (a.fixes.size() != b.fixes.size()) {
+      std::fprintf(stderr, "%s: %zu answers, %s: %zu\n", a.id.c_str(), a.fixes.size(), b.id.c_str(), b.fixes.size());
+      twin_mismatched++;
+      continue;
+    }
+    for (std::size_t k = 0; k < a.fixes.size(); ++k) {
+      const client::PositionFix &x = a.fixes[k], &y = b.fixes[k];
+      twins++;
+      if (x.seq != y.seq || x.verdict != y.verdict || x.segment != y.segment || x.s_m != y.s_m ||
+          x.sigma_s_m != y.sigma_s_m || x.v_mps != y.v_mps || x.sigma_v_mps != y.sigma_v_mps || x.x_m != y.x_m ||
+          x.y_m != y.y_m || x.lat_deg != y.lat_deg || x.status != y.status || x.nis != y.nis ||
+          x.reason != y.reason || x.t_s != y.t_s) {
+        if (twin_mismatched++ < 5)
+          std::fprintf(stderr, "%s / %s k=%zu: answers differ (s %.9f / %.9f)\n", a.id.c_str(), b.id.c_str(), k,
+                       x.s_m, y.s_m);
+      }
+    }
+  }
+  if (batch) {
+    std::printf("batched vs per-vehicle twins: %zu answers compared, %zu differ\n", twins, twin_mismatched);
+    if (twin_mismatched || twins == 0) failures++;
+  }
   std::printf(
       "%s server <-> %s clients: %d vehicles, %zu answers compared with the offline tracker, %zu mismatched, "
       "max |diff| %.3g; total %.2f s -> %s\n",
-      server_dds.c_str(), client_dds.c_str(), vehicles, compared, mismatched, max_diff, secs(t_start),
+      server_dds.c_str(), client_dds.c_str(), static_cast<int>(fleet.size()), compared, mismatched, max_diff, secs(t_start),
       failures ? "FAIL" : "PASS");
   return failures ? 1 : 0;
 }
