@@ -48,6 +48,11 @@ add_executable(terraloc_session_tests server/session_manager_test.cpp server/met
 target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# Fleet batches: per-sample checks inside a batch, answer batching, options (no DDS traffic).
+add_executable(terraloc_batching_tests server/batching_test.cpp)
+target_link_libraries(terraloc_batching_tests PRIVATE terraloc_dds terraloc_session GTest::gtest_main)
+gtest_discover_tests(terraloc_batching_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS server)
+
 # Hot standby: failover rule and estimate gate (no DDS).
 add_executable(terraloc_ha_tests server/hot_standby_test.cpp)
 target_link_libraries(terraloc_ha_tests PRIVATE terraloc_ha terraloc_session GTest::gtest_main)

@@ -292,5 +292,38 @@ TEST(ServerConfig, HotStandbyErrorsNameTheKey) {
   for (const auto& p : {role, unknown, range, lease}) std::remove(p.c_str());
 }
 
+TEST(ServerConfig, BatchKeysAreReadAndRefusedWithHotStandbyOrSharding) {
+  const auto ok = write_temp("dds:\n  batch: true\n  batch_depth: 500\n", ".yaml");
+  auto c = load_server_config(ok, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_TRUE(c->transport.batch);
+  EXPECT_EQ(c->transport.batch_depth, 500);
+  std::string why;
+  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_FALSE(ServerConfig{}.transport.batch);  // off by default
+
+  ServerConfig ha = *c;
+  ha.ha.enabled = true;
+  EXPECT_FALSE(ha.IsValid(&why));
+  EXPECT_NE(why.find("dds.batch is not available with hot standby"), std::string::npos) << why;
+  ServerConfig shard = *c;
+  shard.shard.regions = 2;
+  shard.shard.own = {0};
+  shard.shard.backup = {1};
+  EXPECT_FALSE(shard.IsValid(&why));
+  EXPECT_NE(why.find("dds.batch is not available with sharding"), std::string::npos) << why;
+
+  const auto wrong = write_temp(R"({"dds": {"batch": "yes"}})");
+  auto d = load_server_config(wrong, ServerConfig{});
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().find("batch"), std::string::npos) << d.error();
+  const auto depth = write_temp(R"({"dds": {"batch": true, "batch_depth": 0}})");
+  auto e = load_server_config(depth, ServerConfig{});
+  ASSERT_TRUE(e.ok()) << e.error();
+  EXPECT_FALSE(e->IsValid(&why));
+  EXPECT_NE(why.find("batch_depth"), std::string::npos) << why;
+  for (const auto& p : {ok, wrong, depth}) std::remove(p.c_str());
+}
+
 }  // namespace
 }  // namespace terraloc::service
