@@ -6,12 +6,14 @@
 # ratios within one run only. Bounded: every step has a timeout.
 #
 #   bench/capacity_ab.sh OUT_DIR CASE...
-#   CASE = name:server_bin:load_bin:vendor:batch:whc:workers[:coalesce_us]
+#   CASE = name:server_bin:load_bin:vendor:batch:whc:workers[:coalesce_us[:fleet]]
 #     server_bin  terraloc-server, or terraloc_bench_dds_echo (bare DDS, no tracker)
 #     batch       1: Cyclone <Internal><WriteBatch>true</WriteBatch></Internal> on both sides
 #     whc         1: Cyclone <Internal><Watermarks><WhcHigh>... on both sides (WHC_XML)
 #     workers     the server's sessions.workers
 #     coalesce_us the server's dds.receive_coalesce_us (default 0)
+#     fleet       1: fleet batches (server dds.batch, load --batch; not the bare echo);
+#                 BATCH=1 sets it for every terraloc-server case
 #   load_bin's client library is taken from lib/ beside it when that exists
 #   (frozen copies of two builds).
 #   LEVELS=500,1000,1500,2000 SECONDS_PER_LEVEL=5 DOMAIN_BASE=220 CYCLONE_XML=deploy/dds/cyclone-loopback.xml
@@ -32,14 +34,20 @@ cleanup() { if [[ -n $PID ]] && kill -0 "$PID" 2>/dev/null; then kill -KILL "$PI
 trap cleanup EXIT
 d=$DOMAIN_BASE
 for c in "$@"; do
-  IFS=: read -r name srv load vendor batch whc workers coalesce <<< "$c"
+  IFS=: read -r name srv load vendor batch whc workers coalesce fleet <<< "$c"
+  fleet_field=${fleet:-0}
+  fleet=${fleet:-${BATCH:-0}}
+  [[ $(basename "$srv") == terraloc_bench_dds_echo && $fleet_field != 1 ]] && fleet=0
+  fleet_args=()
+  [[ $fleet == 1 ]] && fleet_args=(--batch)
   uri=file://$CYCLONE_XML
   [[ $batch == 1 ]] && uri="$uri,<Internal><WriteBatch>true</WriteBatch></Internal>"
   [[ $whc == 1 ]] && uri="$uri,$WHC_XML"
   export CYCLONEDDS_URI=$uri
   cfg=$OUT/cfg-$name.json
-  echo "{\"status_interval_s\":0,\"http\":{\"enabled\":false},\"dds\":{\"writer_max_instances\":110000,\"receive_coalesce_us\":${coalesce:-0}},\"sessions\":{\"inactivity_timeout_s\":0,\"workers\":$workers}}" > "$cfg"
+  echo "{\"status_interval_s\":0,\"http\":{\"enabled\":false},\"dds\":{\"writer_max_instances\":110000,\"receive_coalesce_us\":${coalesce:-0},\"batch\":$([[ $fleet == 1 ]] && echo true || echo false)},\"sessions\":{\"inactivity_timeout_s\":0,\"workers\":$workers}}" > "$cfg"
   if [[ $(basename "$srv") == terraloc_bench_dds_echo ]]; then
+    [[ $fleet == 1 ]] && { echo "case $name: the bare echo has no fleet batches" >&2; exit 2; }
     "$srv" --dds "$vendor" --domain "$d" --writer-max-instances 110000 --seconds 200 > "$OUT/server-$name.log" 2>&1 &
   else
     "$srv" --dds "$vendor" --domain "$d" --config "$cfg" --log-level warn > "$OUT/server-$name.log" 2>&1 &
@@ -50,7 +58,7 @@ for c in "$@"; do
   # A frozen copy of a build may keep its client library in lib/ beside it.
   libdir=$(dirname "$load")/lib
   timeout 150 env ${LD_LIBRARY_PATH:+LD_LIBRARY_PATH=$LD_LIBRARY_PATH} $([[ -d $libdir ]] && echo "LD_LIBRARY_PATH=$libdir") "$load" load --dds "$vendor" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
-    --server-pid "$PID" --writer-max-instances 110000 --json > "$OUT/load-$name.json" || echo "load $name failed: $?" >&2
+    --server-pid "$PID" --writer-max-instances 110000 "${fleet_args[@]}" --json > "$OUT/load-$name.json" || echo "load $name failed: $?" >&2
   stop_pid "$PID" 30
   PID=
   d=$((d + 1))

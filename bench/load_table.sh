@@ -11,6 +11,9 @@
 #   both flushing after each burst; cyclone-batch-whc: also the writer-cache
 #   watermarks of WHC_XML; their idle-session runs are skipped: same memory)
 #   SERVER_WORKERS=2   the server's sessions.workers
+#   BATCH=1            fleet batches for every ramp (server dds.batch, load --batch);
+#   or per vendor with the suffix -fleet, e.g. VENDORS="cyclone-batch cyclone-batch-fleet fastdds-fleet"
+#   (fleet ramps skip the idle-session run: opens are per vehicle either way)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 source "$ROOT/bench/lib.sh"
@@ -42,8 +45,11 @@ cat > "$CFG" <<JSON
   "sessions": { "inactivity_timeout_s": 0, "workers": $SERVER_WORKERS } }
 JSON
 
-start_server() {  # vendor domain log
-  "$SERVER" --dds "$1" --domain "$2" --config "$CFG" --log-level warn > "$3" 2>&1 &
+CFG_FLEET=$OUT/server-config-fleet.json
+sed 's/"writer_max_instances": 110000/"writer_max_instances": 110000, "batch": true/' "$CFG" > "$CFG_FLEET"
+
+start_server() {  # vendor domain log [config]
+  "$SERVER" --dds "$1" --domain "$2" --config "${4:-$CFG}" --log-level warn > "$3" 2>&1 &
   SRV_PID=$!
   sleep 1
 }
@@ -55,20 +61,30 @@ stop_server() {
 d=$DOMAIN_BASE
 for v in $VENDORS; do
   dds=${v%%-*}
-  if [[ $v == *-batch ]]; then
+  fleet=${BATCH:-0}
+  [[ $v == *-fleet ]] && fleet=1
+  cfg=$CFG
+  fleet_args=()
+  if [[ $fleet == 1 ]]; then
+    cfg=$CFG_FLEET
+    fleet_args=(--batch)
+    [[ $v == *-fleet ]] || v=$v-fleet
+  fi
+  if [[ ${v%-fleet} == *-batch ]]; then
     export CYCLONEDDS_URI="$CYCLONE_BASE,<Internal><WriteBatch>true</WriteBatch></Internal>"
-  elif [[ $v == *-batch-whc ]]; then
+  elif [[ ${v%-fleet} == *-batch-whc ]]; then
     export CYCLONEDDS_URI="$CYCLONE_BASE,<Internal><WriteBatch>true</WriteBatch></Internal>,$WHC_XML"
   else
     export CYCLONEDDS_URI=$CYCLONE_BASE
   fi
   echo "== $v: load ramp (levels $LEVELS, ${SECONDS_PER_LEVEL} s each)" >&2
-  start_server "$dds" "$d" "$OUT/server-$v-ramp.log"
+  start_server "$dds" "$d" "$OUT/server-$v-ramp.log" "$cfg"
   timeout 150 "$LOAD" load --dds "$dds" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
-    --server-pid "$SRV_PID" --writer-max-instances 110000 --json > "$OUT/load-$v.json" || echo "load $v failed: $?" >&2
+    --server-pid "$SRV_PID" --writer-max-instances 110000 "${fleet_args[@]}" --json > "$OUT/load-$v.json" \
+    || echo "load $v failed: $?" >&2
   stop_server
   d=$((d + 1))
-  [[ $v == *-batch || $v == *-batch-whc ]] && continue
+  [[ $v == *-batch || $v == *-batch-whc || $v == *-fleet ]] && continue
   echo "== $v: idle sessions (up to $IDLE_SESSIONS, ${IDLE_LIMIT_S} s)" >&2
   start_server "$dds" "$d" "$OUT/server-$v-idle.log"
   timeout $((IDLE_LIMIT_S + 60)) "$LOAD" load --dds "$dds" --domain "$d" --idle-sessions "$IDLE_SESSIONS" \
