@@ -37,6 +37,17 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cycl
   math(EXPR domain "${domain} + 1")
 endforeach()
 
+# Fleet batches through both vendors' server transports in one process
+# (domains 224/225): tagged samples, malformed batches counted and reported.
+add_executable(terraloc_batch_transport_tests batch_transport_test.cpp)
+target_link_libraries(terraloc_batch_transport_tests PRIVATE terraloc_dds terraloc_idl_cyclone GTest::gtest_main)
+foreach(vendor cyclone fastdds)  # add_test: both environment entries (gtest_discover_tests flattens the list)
+  add_test(NAME loopback.batch_transport.${vendor}
+    COMMAND terraloc_batch_transport_tests --gtest_filter=*/${vendor})
+  set_tests_properties(loopback.batch_transport.${vendor} PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 60 LABELS integration)
+endforeach()
+
 # Cyclone write batching on server and clients (domain 59).
 add_test(NAME loopback.cyclone_write_batch
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/batch_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>

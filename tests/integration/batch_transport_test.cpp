@@ -1,0 +1,156 @@
+// Fleet batches through real DDS in one process (loopback): a server-role
+// transport of each vendor reads a client transport's AttitudeBatch as
+// tagged samples, and ignores, counts and reports malformed batches written
+// by a raw Cyclone writer (empty source_id, no samples).
+#include <dds/dds.h>
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dds/transport.hpp"
+#include "terraloc.h"  // idlc-generated C types (terraloc_idl_cyclone)
+
+namespace terraloc::service {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Seen {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<SampleMsg> samples;
+  std::vector<std::string> errors;
+  template <typename Pred>
+  bool wait(Pred p, std::chrono::seconds t = std::chrono::seconds(10)) {
+    std::unique_lock l(mu);
+    return cv.wait_for(l, t, p);
+  }
+};
+
+/// A plain Cyclone writer of terraloc_attitude_batch, for batches the client library never writes.
+class RawBatchWriter {
+ public:
+  explicit RawBatchWriter(std::uint32_t domain) {
+    pp_ = dds_create_participant(domain, nullptr, nullptr);
+    dds_qos_t* q = dds_create_qos();
+    dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+    dds_qset_data_representation(q, 1, &xcdr1);
+    topic_ = dds_create_topic(pp_, &terraloc_AttitudeBatch_desc, kAttitudeBatchTopic, q, nullptr);
+    dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 100);
+    writer_ = dds_create_writer(pp_, topic_, q, nullptr);
+    dds_delete_qos(q);
+  }
+  ~RawBatchWriter() {
+    if (pp_ > 0) dds_delete(pp_);
+  }
+  bool ok() const { return pp_ > 0 && topic_ > 0 && writer_ > 0; }
+  bool matched() const {
+    dds_publication_matched_status_t st;
+    return dds_get_publication_matched_status(writer_, &st) == DDS_RETCODE_OK && st.current_count > 0;
+  }
+  bool write(const char* source, std::uint32_t n) {
+    std::vector<terraloc_AttitudeSample> items(n);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      terraloc_AttitudeSample& s = items[i];
+      s = terraloc_AttitudeSample{};
+      std::snprintf(s.vehicle_id, sizeof s.vehicle_id, "raw-%u", i);
+      s.t_s = 1.0;
+    }
+    terraloc_AttitudeBatch b{};
+    std::snprintf(b.source_id, sizeof b.source_id, "%s", source);
+    b.batch_seq = 42;
+    b.samples._length = b.samples._maximum = n;
+    b.samples._buffer = n ? items.data() : nullptr;
+    b.samples._release = false;
+    return dds_write(writer_, &b) == DDS_RETCODE_OK;
+  }
+
+ private:
+  dds_entity_t pp_ = 0, topic_ = 0, writer_ = 0;
+};
+
+class BatchTransport : public ::testing::TestWithParam<DdsVendor> {};
+
+TEST_P(BatchTransport, SplitsBatchesIntoTaggedSamplesAndReportsMalformedOnes) {
+  const std::uint32_t domain = GetParam() == DdsVendor::kCyclone ? 224 : 225;
+  Seen seen;
+  TransportOptions so;
+  so.vendor = GetParam();
+  so.role = TransportRole::kServer;
+  so.domain = domain;
+  so.batch = true;
+  auto server = make_transport(so);
+  server->set_sample_handler([&](std::vector<SampleMsg>& b) {
+    std::lock_guard l(seen.mu);
+    seen.samples.insert(seen.samples.end(), b.begin(), b.end());
+    seen.cv.notify_all();
+  });
+  server->set_batch_error_handler([&](const std::string& what) {
+    std::lock_guard l(seen.mu);
+    seen.errors.push_back(what);
+    seen.cv.notify_all();
+  });
+  std::string why;
+  ASSERT_TRUE(server->start(&why)) << why;
+
+  TransportOptions co = so;
+  co.role = TransportRole::kClient;
+  co.vendor = DdsVendor::kCyclone;
+  co.batch_source = "batch-transport-test";
+  auto client = make_transport(co);
+  ASSERT_TRUE(client->start(&why)) << why;
+  RawBatchWriter raw(domain);
+  ASSERT_TRUE(raw.ok());
+  // Both writers matched to the server's reader before writing (volatile).
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while ((!client->all_matched() || !raw.matched()) && Clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(client->all_matched());
+  ASSERT_TRUE(raw.matched());
+
+  // A good batch of three vehicles through the client transport.
+  for (int i = 0; i < 3; ++i) {
+    SampleMsg m;
+    m.vehicle_id = "good-" + std::to_string(i);
+    m.seq = 7;
+    m.t_s = 2.5;
+    ASSERT_TRUE(client->publish(m));
+  }
+  client->flush();
+  ASSERT_TRUE(seen.wait([&] { return seen.samples.size() >= 3; })) << "the good batch did not arrive";
+  // Two malformed ones.
+  ASSERT_TRUE(raw.write("", 2));
+  ASSERT_TRUE(raw.write("raw-source", 0));
+  ASSERT_TRUE(seen.wait([&] { return seen.errors.size() >= 2; })) << "malformed batches not reported";
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  std::lock_guard l(seen.mu);
+  ASSERT_EQ(seen.samples.size(), 3u) << "samples of a malformed batch were queued";
+  for (const SampleMsg& m : seen.samples) {
+    EXPECT_NE(m.source, kNoBatchSource);
+    EXPECT_EQ(m.source, seen.samples.front().source);
+    EXPECT_EQ(m.seq, 7u);
+    EXPECT_EQ(m.vehicle_id.rfind("good-", 0), 0u);
+  }
+  EXPECT_NE(seen.errors[0].find("empty source_id"), std::string::npos) << seen.errors[0];
+  EXPECT_NE(seen.errors[1].find("no samples"), std::string::npos) << seen.errors[1];
+  EXPECT_NE(seen.errors[1].find("raw-source"), std::string::npos) << seen.errors[1];
+  const Transport::BatchStats st = server->batch_stats();
+  EXPECT_EQ(st.batches_malformed, 2u);
+  EXPECT_EQ(st.batches_in, 1u);
+  EXPECT_EQ(st.batch_samples_in, 3u);
+  EXPECT_EQ(client->batch_stats().batches_out, 1u);
+  client->stop();
+  server->stop();
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, BatchTransport, ::testing::Values(DdsVendor::kCyclone, DdsVendor::kFastDds),
+                         [](const ::testing::TestParamInfo<DdsVendor>& p) { return std::string(to_string(p.param)); });
+
+}  // namespace
+}  // namespace terraloc::service
