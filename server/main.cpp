@@ -436,6 +436,7 @@ int run(const Args& a, const sigset_t& signals) {
         const HaTransition t = failover->tick(now);
         if (t == HaTransition::kTakeOver) {
           const std::size_t n = gate->activate();
+          transport->flush();  // fleet batches: the replayed answers wait in this thread's batches
           status_all_now = true;
           spdlog::warn("hot standby: now ACTIVE (takeover {}), {} answers replayed", failover->takeovers(),
                        n);

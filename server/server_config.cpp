@@ -145,13 +145,8 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = w;
     return false;
   }
-  // Fleet batches are answered by the one server that read them: not with a
-  // standby that would have to learn which batched answers were delivered,
-  // nor with shards whose vehicles move between servers (docs/SERVICE.md).
-  if (transport.batch && ha.enabled) {
-    if (why) *why = "dds.batch is not available with hot standby (ha.enabled / --ha-role)";
-    return false;
-  }
+  // Fleet batches are not split across shards whose vehicles move between
+  // servers by partition (docs/SERVICE.md).
   if (transport.batch && shard.sharded()) {
     if (why) *why = "dds.batch is not available with sharding (shard.regions / --regions)";
     return false;

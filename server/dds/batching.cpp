@@ -37,7 +37,7 @@ EstimateBatcher::Pending& EstimateBatcher::mine() {
 bool EstimateBatcher::append(const EstimateMsg& e) {
   auto& v = mine().by_source[e.source];
   v.push_back(e);
-  if (v.size() < kMaxBatchSamples) return true;
+  if (v.size() < kBatchWriteSamples) return true;
   const bool ok = write_(e.source, v);
   v.clear();
   return ok;
@@ -66,7 +66,7 @@ bool AttitudeBatcher::append(std::uint32_t region, const SampleMsg& m) {
   std::unique_lock l(r.mu);
   r.samples.push_back(m);
   // Written under the region's lock: batches leave in the order their samples were published.
-  if (r.samples.size() >= kMaxBatchSamples) return write_out(region, r, l);
+  if (r.samples.size() >= kBatchWriteSamples) return write_out(region, r, l);
   return true;
 }
 

@@ -214,6 +214,10 @@ class CycloneTransport final : public Transport {
         r_hb_ = make_reader(pp_, t_hb_, 1, true);
         r_est_ = make_reader(pp_, t_est_, o_.history_depth, true);
         if (w_hb_ < 0 || r_hb_ < 0 || r_est_ < 0) return fail(why, "create hot-standby reader/writer", -1);
+        if (batch) {  // batched answers the active server delivered, too
+          r_estb_ = make_reader(pp_, t_estb_, o_.batch_depth, true);
+          if (r_estb_ < 0) return fail(why, "create hot-standby batch reader", r_estb_);
+        }
       }
     } else if (o_.role == TransportRole::kOperator) {
       w_cmd_ = make_durable_writer(t_cmd_, o_.control_depth);
@@ -526,7 +530,9 @@ class CycloneTransport final : public Transport {
   }
 
   /// Client: the EstimateBatches addressed to this connection, as estimates.
+  /// Hot-standby server: every other server's EstimateBatch (what it delivered).
   void drain_estimate_batches() {
+    const bool client = o_.role == TransportRole::kClient;
     std::vector<void*> buf(o_.take_batch, nullptr);
     std::vector<dds_sample_info_t> info(o_.take_batch);
     std::vector<EstimateMsg> estimates;
@@ -539,9 +545,11 @@ class CycloneTransport final : public Transport {
       for (dds_return_t i = 0; i < n; ++i) {
         if (!info[i].valid_data) continue;
         const auto& b = *static_cast<const terraloc_EstimateBatch*>(buf[i]);
-        if (o_.batch_source != b.source_id) continue;  // another connection's answers
-        batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
-        batch_counters_.batch_samples_in.fetch_add(b.estimates._length, std::memory_order_relaxed);
+        if (client && o_.batch_source != b.source_id) continue;  // another connection's answers
+        if (client) {
+          batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
+          batch_counters_.batch_samples_in.fetch_add(b.estimates._length, std::memory_order_relaxed);
+        }
         for (uint32_t k = 0; k < b.estimates._length; ++k) estimates.push_back(cyclone::from_idl(b.estimates._buffer[k]));
       }
       dds_return_loan(r_estb_, buf.data(), n);

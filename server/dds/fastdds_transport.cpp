@@ -168,6 +168,10 @@ class FastDdsTransport final : public Transport {
         r_hb_ = make_reader(sub_, t_hb_, 1);
         r_est_ = make_reader(sub_, t_est_, o_.history_depth);
         if (!w_hb_ || !r_hb_ || !r_est_) return fail(why, rw);
+        if (o_.batch) {  // batched answers the active server delivered, too (own ones skipped in the drain)
+          r_estb_ = make_reader(sub_, t_estb_, o_.batch_depth, false, true);
+          if (!r_estb_) return fail(why, "create hot-standby batch reader");
+        }
       }
     } else if (o_.role == TransportRole::kOperator) {
       w_cmd_ = make_writer(pub_, t_cmd_, o_.control_depth, true);
@@ -474,7 +478,10 @@ class FastDdsTransport final : public Transport {
   }
 
   /// Client: the EstimateBatches addressed to this connection, as estimates.
+  /// Hot-standby server: every other server's EstimateBatch (what it delivered).
   void drain_estimate_batches() {
+    const bool client = o_.role == TransportRole::kClient;
+    const auto own = pp_->guid().guidPrefix;
     std::vector<EstimateMsg> estimates;
     for (;;) {
       fdds::LoanableSequence<::terraloc::EstimateBatch> data;
@@ -485,9 +492,12 @@ class FastDdsTransport final : public Transport {
       for (decltype(data.length()) i = 0; i < n; ++i) {
         if (!infos[i].valid_data) continue;
         const ::terraloc::EstimateBatch& b = data[i];
-        if (b.source_id().to_string() != o_.batch_source) continue;  // another connection's answers
-        batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
-        batch_counters_.batch_samples_in.fetch_add(b.estimates().size(), std::memory_order_relaxed);
+        if (client && b.source_id().to_string() != o_.batch_source) continue;  // another connection's answers
+        if (!client && infos[i].sample_identity.writer_guid().guidPrefix == own) continue;  // our own answers
+        if (client) {
+          batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
+          batch_counters_.batch_samples_in.fetch_add(b.estimates().size(), std::memory_order_relaxed);
+        }
         for (const auto& e : b.estimates()) estimates.push_back(fastdds::from_idl(e));
       }
       r_estb_->return_loan(data, infos);

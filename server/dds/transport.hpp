@@ -82,11 +82,12 @@ struct TransportOptions {
   std::vector<std::uint32_t> subscribe_regions;
   /// Fleet batches (docs/SERVICE.md, "Fleet batches"). Client: publish()
   /// appends the sample to the pending AttitudeBatch, flush() (or
-  /// kMaxBatchSamples pending) writes it; answers arrive as EstimateBatch
+  /// kBatchWriteSamples pending) writes it; answers arrive as EstimateBatch
   /// samples addressed to batch_source. Server: also reads AttitudeBatch and
   /// writes the answers to batched samples as EstimateBatch, one per source
-  /// per flush() of the writing thread. Not with DDS Security (permissions
-  /// grant topics per vehicle identity), sharding or hot standby.
+  /// per flush() of the writing thread; a hot-standby server also reads the
+  /// other servers' EstimateBatches. Not with DDS Security (permissions
+  /// grant topics per vehicle identity) or sharding.
   bool batch = false;
   /// Client with batch: this connection's AttitudeBatch.source_id (1..64
   /// characters, unique among the clients of a domain).

@@ -19,6 +19,11 @@ inline constexpr std::size_t kMaxRouteHint = 64;          ///< sequence<uint32, 
 inline constexpr std::uint32_t kNoSegmentId = 0xFFFFFFFFu;
 inline constexpr std::size_t kMaxSourceIdLength = 64;   ///< AttitudeBatch.source_id: string<64>
 inline constexpr std::size_t kMaxBatchSamples = 1024;   ///< sequence<..., 1024> of the batch types
+/// Samples per batch a writer sends at most (a fuller one is split): 256
+/// answers serialize to ~38 kB, one UDP datagram for Fast DDS. Full 1024-answer
+/// batches (~150 kB, fragmented) from a Fast DDS server were lost at a Cyclone
+/// client at a hot-standby takeover (docs/PERFORMANCE.md, "Fifth session").
+inline constexpr std::size_t kBatchWriteSamples = 256;
 /// SampleMsg/EstimateMsg::source of the per-vehicle topics (no batch).
 inline constexpr std::uint32_t kNoBatchSource = 0;
 

@@ -43,7 +43,7 @@ add_executable(terraloc_batch_transport_tests batch_transport_test.cpp)
 target_link_libraries(terraloc_batch_transport_tests PRIVATE terraloc_dds terraloc_idl_cyclone GTest::gtest_main)
 foreach(vendor cyclone fastdds)  # add_test: both environment entries (gtest_discover_tests flattens the list)
   add_test(NAME loopback.batch_transport.${vendor}
-    COMMAND terraloc_batch_transport_tests --gtest_filter=*/${vendor})
+    COMMAND terraloc_batch_transport_tests --gtest_filter=*/${vendor})  # both tests of that server vendor
   set_tests_properties(loopback.batch_transport.${vendor} PROPERTIES
     ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 60 LABELS integration)
 endforeach()
@@ -204,6 +204,17 @@ foreach(spec "cyclone;fastdds;kill;18830;1" "fastdds;cyclone;kill;18833;1" "cycl
     LABELS "integration;failover" RESOURCE_LOCK failover_port_${port})
   math(EXPR ha_domain "${ha_domain} + 1")
 endforeach()
+
+# Hot standby with fleet batches (domain 226, ports 19050-19052): the standby
+# replays muted answers as EstimateBatches; Fast DDS servers to Cyclone clients
+# is the pairing that lost whole replayed batches when they were 1024 long.
+add_test(NAME loopback.batch_failover.fastdds_servers.cyclone_clients
+  COMMAND terraloc_failover_check --server-bin $<TARGET_FILE:terraloc-server> --batch --max-missing 0
+          --server-dds fastdds --client-dds cyclone --mode kill --domain 226 --port 19050
+          --vehicles 20 --rate 100 --seconds 8 --stop-at 3 --gap-bound 1.5
+          --log-prefix ${CMAKE_CURRENT_BINARY_DIR}/batch-failover-fastdds-cyclone)
+set_tests_properties(loopback.batch_failover.fastdds_servers.cyclone_clients PROPERTIES
+  ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 90 LABELS "integration;failover")
 
 # Bad input (docs/RELIABILITY.md): every case on its own vehicle while a
 # reference vehicle is compared with the offline tracker; server of each

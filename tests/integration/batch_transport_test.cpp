@@ -149,6 +149,59 @@ TEST_P(BatchTransport, SplitsBatchesIntoTaggedSamplesAndReportsMalformedOnes) {
   server->stop();
 }
 
+/// 1034 answers for one source leave as batches of kBatchWriteSamples and all
+/// reach a client of the other vendor.
+TEST_P(BatchTransport, ManyAnswersReachAClientOfTheOtherVendorInBatches) {
+  const std::uint32_t domain = GetParam() == DdsVendor::kCyclone ? 224 : 225;
+  const DdsVendor other = GetParam() == DdsVendor::kCyclone ? DdsVendor::kFastDds : DdsVendor::kCyclone;
+  Seen seen;
+  std::vector<EstimateMsg> got;
+  TransportOptions so;
+  so.vendor = GetParam();
+  so.role = TransportRole::kServer;
+  so.domain = domain;
+  so.batch = true;
+  auto server = make_transport(so);
+  std::uint32_t source = kNoBatchSource;
+  server->set_sample_handler([&](std::vector<SampleMsg>& b) {
+    std::lock_guard l(seen.mu);
+    source = b.front().source;
+    seen.cv.notify_all();
+  });
+  std::string why;
+  ASSERT_TRUE(server->start(&why)) << why;
+  TransportOptions co = so;
+  co.role = TransportRole::kClient;
+  co.vendor = other;
+  co.batch_source = "full-batch-test";
+  auto client = make_transport(co);
+  client->set_estimate_handler([&](std::vector<EstimateMsg>& b) {
+    std::lock_guard l(seen.mu);
+    got.insert(got.end(), b.begin(), b.end());
+    seen.cv.notify_all();
+  });
+  ASSERT_TRUE(client->start(&why)) << why;
+  ASSERT_TRUE(client->wait_matched(std::chrono::seconds(10)));
+  SampleMsg m;
+  m.vehicle_id = "full-0";
+  ASSERT_TRUE(client->publish(m));
+  client->flush();
+  ASSERT_TRUE(seen.wait([&] { return source != kNoBatchSource; }));
+  for (std::uint64_t k = 0; k < kMaxBatchSamples + 10; ++k) {
+    EstimateMsg e;
+    e.vehicle_id = "full-vehicle-" + std::to_string(k % 100);
+    e.seq = k;
+    e.source = source;
+    ASSERT_TRUE(server->publish(e));  // the 1024th writes the full batch
+  }
+  server->flush();
+  EXPECT_TRUE(seen.wait([&] { return got.size() >= kMaxBatchSamples + 10; }))
+      << got.size() << " of " << kMaxBatchSamples + 10 << " answers arrived";
+  EXPECT_EQ(server->batch_stats().batches_out, (kMaxBatchSamples + 10 + kBatchWriteSamples - 1) / kBatchWriteSamples);
+  client->stop();
+  server->stop();
+}
+
 INSTANTIATE_TEST_SUITE_P(Vendors, BatchTransport, ::testing::Values(DdsVendor::kCyclone, DdsVendor::kFastDds),
                          [](const ::testing::TestParamInfo<DdsVendor>& p) { return std::string(to_string(p.param)); });
 

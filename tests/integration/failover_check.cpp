@@ -157,6 +157,10 @@ int main(int argc, char** argv) {
   app.add_option("--restart-primary-at", restart_at,
                  "Start a new primary this long into the stream; it must stay muted (<0: no)");
   app.add_option("--server-config", server_config, "Extra --config file for every server (experiments)");
+  bool batch = false;
+  long max_missing = -1;
+  app.add_option("--max-missing", max_missing, "Fail when more answers than this are missing (-1: not checked)");
+  app.add_flag("--batch", batch, "Fleet batches: the servers with --batch, the fleet through a batching connection");
   app.add_option("--log-prefix", log_prefix, "Server logs: PREFIX-primary.log, PREFIX-standby.log, ...");
   CLI11_PARSE(app, argc, argv);
 
@@ -213,6 +217,7 @@ int main(int argc, char** argv) {
                                "--http-port",
                                std::to_string(http_port)};
     if (!server_config.empty()) a.insert(a.end(), {"--config", server_config});
+    if (batch) a.push_back("--batch");
     return a;
   };
   int failures = 0;
@@ -240,8 +245,9 @@ int main(int argc, char** argv) {
   json report;
   {
     std::string why;
-    auto conn = client::Connection::create(
-        {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
+    client::ConnectionOptions co{client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)};
+    co.batch = batch;
+    auto conn = client::Connection::create(co, &why);
     if (!conn) {
       cleanup();
       return std::fprintf(stderr, "FAIL: connect: %s\n", why.c_str()), 1;
@@ -275,6 +281,7 @@ int main(int argc, char** argv) {
     for (int k = 0; k < samples; ++k) {
       for (std::size_t i = 0; i < fleet.size(); ++i)
         if (!clients[i]->publish(fleet[i]->readings[static_cast<std::size_t>(k)])) failures++;
+      conn->flush();  // with --batch: this period's samples as one AttitudeBatch
       const double t = (k + 1) / rate;
       if (!stopped && t >= stop_at) {
         // CPU share of each server while both track the fleet (the standby's cost).
@@ -407,6 +414,8 @@ int main(int argc, char** argv) {
     }
   }
   if (mismatched) fail(std::to_string(mismatched) + " answers differ from the offline tracker");
+  if (max_missing >= 0 && missing_total > static_cast<std::size_t>(max_missing))
+    fail(std::to_string(missing_total) + " answers missing (--max-missing " + std::to_string(max_missing) + ")");
   report["server_dds"] = server_dds;
   report["client_dds"] = client_dds;
   report["mode"] = mode;

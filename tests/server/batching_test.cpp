@@ -174,9 +174,9 @@ TEST(FleetBatch, EachThreadWritesOneBatchPerSourcePerFlushAndFullBatchesAtOnce) 
     }
   }
   written.clear();
-  for (std::uint64_t k = 0; k < kMaxBatchSamples + 5; ++k) EXPECT_TRUE(b.append(answer(3, k)));
+  for (std::uint64_t k = 0; k < kBatchWriteSamples + 5; ++k) EXPECT_TRUE(b.append(answer(3, k)));
   ASSERT_EQ(written.size(), 1u);
-  EXPECT_EQ(written[0].second.size(), kMaxBatchSamples);
+  EXPECT_EQ(written[0].second.size(), kBatchWriteSamples);
   EXPECT_TRUE(b.flush());
   ASSERT_EQ(written.size(), 2u);
   EXPECT_EQ(written[1].second.size(), 5u);
@@ -205,13 +205,13 @@ TEST(FleetBatch, ClientBatchLeavesOnFlushOrWhenFullInPublishOrder) {
   EXPECT_EQ(written[0][2].seq, 2u);
   EXPECT_TRUE(b.flush());
   EXPECT_EQ(written.size(), 1u);  // empty batches are not written
-  for (std::uint64_t k = 0; k < kMaxBatchSamples; ++k) EXPECT_TRUE(b.append(0, m));
+  for (std::uint64_t k = 0; k < kBatchWriteSamples; ++k) EXPECT_TRUE(b.append(0, m));
   EXPECT_EQ(written.size(), 2u);
-  EXPECT_EQ(written[1].size(), kMaxBatchSamples);
+  EXPECT_EQ(written[1].size(), kBatchWriteSamples);
   EXPECT_FALSE(b.append(1, m)) << "no such region";
 }
 
-TEST(FleetBatch, TransportOptionsRefuseBatchWithSecurityShardingHotStandbyOrNoSource) {
+TEST(FleetBatch, TransportOptionsRefuseBatchWithSecurityShardingOrNoSource) {
   TransportOptions o;
   o.batch = true;
   o.role = TransportRole::kClient;
@@ -232,8 +232,7 @@ TEST(FleetBatch, TransportOptionsRefuseBatchWithSecurityShardingHotStandbyOrNoSo
   EXPECT_NE(why.find("sharding"), std::string::npos) << why;
   TransportOptions standby = server;
   standby.hot_standby = true;
-  EXPECT_FALSE(standby.IsValid(&why));
-  EXPECT_NE(why.find("hot standby"), std::string::npos) << why;
+  EXPECT_TRUE(standby.IsValid(&why)) << why;  // the standby reads the active server's EstimateBatches
   // Six readable files: valid unsecured-or-secured, but not with batch.
   const std::string dir = ::testing::TempDir();
   TransportOptions secured = server;

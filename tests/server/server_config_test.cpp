@@ -292,7 +292,7 @@ TEST(ServerConfig, HotStandbyErrorsNameTheKey) {
   for (const auto& p : {role, unknown, range, lease}) std::remove(p.c_str());
 }
 
-TEST(ServerConfig, BatchKeysAreReadAndRefusedWithHotStandbyOrSharding) {
+TEST(ServerConfig, BatchKeysAreReadAndRefusedWithSharding) {
   const auto ok = write_temp("dds:\n  batch: true\n  batch_depth: 500\n", ".yaml");
   auto c = load_server_config(ok, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
@@ -304,8 +304,7 @@ TEST(ServerConfig, BatchKeysAreReadAndRefusedWithHotStandbyOrSharding) {
 
   ServerConfig ha = *c;
   ha.ha.enabled = true;
-  EXPECT_FALSE(ha.IsValid(&why));
-  EXPECT_NE(why.find("dds.batch is not available with hot standby"), std::string::npos) << why;
+  EXPECT_TRUE(ha.IsValid(&why)) << why;  // hot standby works with batches
   ServerConfig shard = *c;
   shard.shard.regions = 2;
   shard.shard.own = {0};

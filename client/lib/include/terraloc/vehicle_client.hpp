@@ -48,7 +48,7 @@ struct ConnectionOptions {
   /// In one process the first Cyclone connection's lease applies to all.
   double lease_duration_s = 2.0;
   /// Fleet batches (docs/SERVICE.md, "Fleet batches"): publish() only queues
-  /// the sample; Connection::flush() (or 1024 queued samples) sends every
+  /// the sample; Connection::flush() (or 256 queued samples) sends every
   /// vehicle's queued samples as one AttitudeBatch, and the answers come back
   /// as EstimateBatch samples for this connection. Needs a server with
   /// `dds.batch: true`; not with security or regions. Off: one DDS sample per
