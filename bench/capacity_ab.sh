@@ -45,7 +45,7 @@ for c in "$@"; do
   [[ $whc == 1 ]] && uri="$uri,$WHC_XML"
   export CYCLONEDDS_URI=$uri
   cfg=$OUT/cfg-$name.json
-  echo "{\"status_interval_s\":0,\"http\":{\"enabled\":false},\"dds\":{\"writer_max_instances\":110000,\"receive_coalesce_us\":${coalesce:-0},\"batch\":$([[ $fleet == 1 ]] && echo true || echo false)},\"sessions\":{\"inactivity_timeout_s\":0,\"workers\":$workers}}" > "$cfg"
+  echo "{\"status_interval_s\":0,\"http\":{\"enabled\":false},\"dds\":{\"writer_max_instances\":110000,\"receive_coalesce_us\":${coalesce:-0}$([[ $fleet == 1 ]] && echo ',"batch":true')},\"sessions\":{\"inactivity_timeout_s\":0,\"workers\":$workers}}" > "$cfg"
   if [[ $(basename "$srv") == terraloc_bench_dds_echo ]]; then
     [[ $fleet == 1 ]] && { echo "case $name: the bare echo has no fleet batches" >&2; exit 2; }
     "$srv" --dds "$vendor" --domain "$d" --writer-max-instances 110000 --seconds 200 > "$OUT/server-$name.log" 2>&1 &
