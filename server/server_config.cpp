@@ -145,12 +145,6 @@ bool ServerConfig::IsValid(std::string* why) const {
     if (why) *why = w;
     return false;
   }
-  // Fleet batches are not split across shards whose vehicles move between
-  // servers by partition (docs/SERVICE.md).
-  if (transport.batch && shard.sharded()) {
-    if (why) *why = "dds.batch is not available with sharding (shard.regions / --regions)";
-    return false;
-  }
   if (!state.IsValid(&w)) {
     if (why) *why = "state: " + w;
     return false;

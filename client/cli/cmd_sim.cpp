@@ -330,7 +330,7 @@ void register_sim(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--batch", a->batch,
               "Fleet batches: every vehicle's sample of one period in one AttitudeBatch, answers as EstimateBatch "
-              "(the server needs --batch / dds.batch: true; not with --regions)");
+              "(the servers need --batch / dds.batch: true)");
   c->add_flag("--json", a->json, "JSON report on stdout (no live table)");
   c->callback([a] { run_sim(*a); });
 }

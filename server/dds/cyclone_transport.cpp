@@ -189,9 +189,13 @@ class CycloneTransport final : public Transport {
       }
       w_est_ = make_writer(pp_, t_est_, o_.estimate_writer_depth());
       if (batch) {
-        r_attb_ = make_reader(pp_, t_attb_, o_.batch_depth);
+        if (!sharded) {  // sharded: per region partition, add_regions()
+          std::lock_guard l(readers_mu_);
+          r_attb_.push_back(make_reader(pp_, t_attb_, o_.batch_depth));
+          if (r_attb_.back() < 0) return fail(why, "create batch reader", r_attb_.back());
+        }
         w_estb_ = make_writer(pp_, t_estb_, o_.batch_depth, kMaxBatchSources);
-        if (r_attb_ < 0 || w_estb_ < 0) return fail(why, "create batch reader/writer", -1);
+        if (w_estb_ < 0) return fail(why, "create batch writer", w_estb_);
         estimate_batcher_ = std::make_unique<EstimateBatcher>(
             [this](std::uint32_t source, const std::vector<EstimateMsg>& v) { return write_estimate_batch(source, v); });
       }
@@ -231,23 +235,28 @@ class CycloneTransport final : public Transport {
         w_att_.push_back(make_writer(pub, t_att_, o_.history_depth));
         w_ses_.push_back(make_writer(pub, t_ses_, o_.control_depth));
         if (pub < 0 || w_att_.back() < 0 || w_ses_.back() < 0) return fail(why, "create writer", -1);
+        if (batch) {  // one AttitudeBatch writer per region, like the attitude writers
+          w_attb_.push_back(make_writer(pub, t_attb_, o_.batch_depth, 1));
+          if (w_attb_.back() < 0) return fail(why, "create batch writer", w_attb_.back());
+        }
       }
       r_est_ = make_reader(pp_, t_est_, o_.history_depth);
       if (r_est_ < 0) return fail(why, "create reader", r_est_);
       if (batch) {
-        w_attb_ = make_writer(pp_, t_attb_, o_.batch_depth, 1);
         r_estb_ = make_reader(pp_, t_estb_, o_.batch_depth);
-        if (w_attb_ < 0 || r_estb_ < 0) return fail(why, "create batch reader/writer", -1);
+        if (r_estb_ < 0) return fail(why, "create batch reader", r_estb_);
         attitude_batcher_ = std::make_unique<AttitudeBatcher>(
-            1, [this](std::uint32_t, const std::vector<SampleMsg>& v) { return write_attitude_batch(v); });
+            w_attb_.size(),
+            [this](std::uint32_t r, const std::vector<SampleMsg>& v) { return write_attitude_batch(r, v); });
       }
     }
-    for (dds_entity_t r : {r_est_, r_cmd_, r_ack_, r_stat_, r_ho_, r_shb_, r_hb_, r_attb_, r_estb_})
+    for (dds_entity_t r : {r_est_, r_cmd_, r_ack_, r_stat_, r_ho_, r_shb_, r_hb_, r_estb_})
       if (r > 0) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
     {
       std::lock_guard l(readers_mu_);
       for (dds_entity_t r : r_att_) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
       for (dds_entity_t r : r_ses_) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
+      for (dds_entity_t r : r_attb_) dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
     }
     running_ = true;
     thread_ = std::thread([this] { receive_loop(); });
@@ -268,7 +277,7 @@ class CycloneTransport final : public Transport {
   bool publish_to(std::uint32_t region, const SampleMsg& m) override {
     const std::size_t i = o_.regions > 0 ? region : 0;
     if (i >= w_att_.size() || !fits_bounds(m)) return false;
-    if (attitude_batcher_) return attitude_batcher_->append(0, m);
+    if (attitude_batcher_) return attitude_batcher_->append(static_cast<std::uint32_t>(i), m);
     terraloc_AttitudeSample s;
     cyclone::to_idl(m, s);
     return dds_write(w_att_[i], &s) == DDS_RETCODE_OK;
@@ -315,12 +324,16 @@ class CycloneTransport final : public Transport {
     const dds_entity_t ra = make_reader(sub, t_att_, o_.history_depth);
     const dds_entity_t rs = make_reader(sub, t_ses_, o_.control_depth);
     if (ra < 0 || rs < 0) return fail(why, "create region reader", ra < 0 ? ra : rs);
+    const dds_entity_t rb = t_attb_ > 0 ? make_reader(sub, t_attb_, o_.batch_depth) : 0;
+    if (rb < 0) return fail(why, "create region batch reader", rb);
     std::lock_guard l(readers_mu_);
     r_att_.push_back(ra);
     r_ses_.push_back(rs);
+    if (rb > 0) r_attb_.push_back(rb);
     if (running_) {  // start() attaches the initial ones
       dds_waitset_attach(ws_, dds_create_readcondition(ra, DDS_ANY_STATE), ra);
       dds_waitset_attach(ws_, dds_create_readcondition(rs, DDS_ANY_STATE), rs);
+      if (rb > 0) dds_waitset_attach(ws_, dds_create_readcondition(rb, DDS_ANY_STATE), rb);
     }
     return true;
   }
@@ -369,7 +382,7 @@ class CycloneTransport final : public Transport {
     if (w_est_ > 0) dds_write_flush(w_est_);
     for (dds_entity_t w : w_att_) dds_write_flush(w);
     if (w_estb_ > 0) dds_write_flush(w_estb_);
-    if (w_attb_ > 0) dds_write_flush(w_attb_);
+    for (dds_entity_t w : w_attb_) dds_write_flush(w);
   }
 
   /// Operator entities count only for the operator role (a server runs
@@ -379,7 +392,7 @@ class CycloneTransport final : public Transport {
     if (o_.role == TransportRole::kClient) {  // a server's region writers only forward
       ws.insert(ws.end(), w_att_.begin(), w_att_.end());
       ws.insert(ws.end(), w_ses_.begin(), w_ses_.end());
-      ws.push_back(w_attb_);
+      ws.insert(ws.end(), w_attb_.begin(), w_attb_.end());
     }
     for (dds_entity_t w : ws) {
       if (w <= 0) continue;
@@ -408,7 +421,8 @@ class CycloneTransport final : public Transport {
     w_hb_ = r_hb_ = 0;
     w_stat_ = r_stat_ = w_cmd_ = r_cmd_ = w_ack_ = r_ack_ = 0;
     w_ho_ = r_ho_ = w_shb_ = r_shb_ = 0;
-    w_attb_ = r_attb_ = w_estb_ = r_estb_ = 0;
+    w_estb_ = r_estb_ = 0;
+    w_attb_.clear();
     estimate_batcher_.reset();
     attitude_batcher_.reset();
     stat_type_ = est_type_ = nullptr;
@@ -417,6 +431,7 @@ class CycloneTransport final : public Transport {
     std::lock_guard l(readers_mu_);
     r_att_.clear();
     r_ses_.clear();
+    r_attb_.clear();
   }
 
  private:
@@ -467,16 +482,17 @@ class CycloneTransport final : public Transport {
   }
 
   /// Client: one AttitudeBatch of `v` under this connection's source id.
-  bool write_attitude_batch(const std::vector<SampleMsg>& v) {
+  bool write_attitude_batch(std::uint32_t region, const std::vector<SampleMsg>& v) {
+    if (region >= w_attb_.size()) return false;
     std::vector<terraloc_AttitudeSample> items(v.size());
     for (std::size_t i = 0; i < v.size(); ++i) cyclone::to_idl(v[i], items[i]);
     terraloc_AttitudeBatch b{};
     std::snprintf(b.source_id, sizeof b.source_id, "%s", o_.batch_source.c_str());
-    b.batch_seq = attitude_batch_seq_++;  // under the batcher's lock
+    b.batch_seq = attitude_batch_seq_.fetch_add(1, std::memory_order_relaxed);
     b.samples._length = b.samples._maximum = static_cast<uint32_t>(items.size());
     b.samples._buffer = items.data();
     b.samples._release = false;
-    return count_batch_write(dds_write(w_attb_, &b) == DDS_RETCODE_OK, v.size());
+    return count_batch_write(dds_write(w_attb_[region], &b) == DDS_RETCODE_OK, v.size());
   }
 
   bool count_batch_write(bool ok, std::size_t n) {
@@ -491,14 +507,14 @@ class CycloneTransport final : public Transport {
 
   /// Server: every AttitudeBatch available, split into samples tagged with
   /// their source, handed to the sample handler once per take.
-  void drain_attitude_batches() {
+  void drain_attitude_batches(dds_entity_t reader) {
     std::vector<void*> buf(o_.take_batch, nullptr);
     std::vector<dds_sample_info_t> info(o_.take_batch);
     std::vector<SampleMsg> samples;
     for (;;) {
       buf[0] = nullptr;
       const dds_return_t n =
-          dds_take(r_attb_, buf.data(), info.data(), buf.size(), static_cast<uint32_t>(buf.size()));
+          dds_take(reader, buf.data(), info.data(), buf.size(), static_cast<uint32_t>(buf.size()));
       if (n <= 0) break;
       samples.clear();
       for (dds_return_t i = 0; i < n; ++i) {
@@ -511,7 +527,7 @@ class CycloneTransport final : public Transport {
           samples.back().source = source;
         }
       }
-      dds_return_loan(r_attb_, buf.data(), n);
+      dds_return_loan(reader, buf.data(), n);
       if (!samples.empty() && on_samples_) on_samples_(samples);
       if (static_cast<std::size_t>(n) < buf.size()) break;
     }
@@ -651,18 +667,19 @@ class CycloneTransport final : public Transport {
       if (!running_) break;
       if (n < 0) continue;
       if (n > 0 && o_.receive_coalesce.count() > 0) std::this_thread::sleep_for(o_.receive_coalesce);
-      std::vector<dds_entity_t> ra, rs;
+      std::vector<dds_entity_t> ra, rs, rb;
       {
         std::lock_guard l(readers_mu_);
         ra = r_att_;
         rs = r_ses_;
+        rb = r_attb_;
       }
       // Session control first so an open queued with samples is seen before them.
       for (dds_entity_t r : rs) drain<terraloc_SessionControl, ControlMsg>(r, on_controls_);
       // A hand-over before the samples it covers (the receiver buffers either way).
       if (r_ho_ > 0) drain<terraloc_SessionHandOver, HandOverMsg>(r_ho_, on_handovers_);
       for (dds_entity_t r : ra) drain<terraloc_AttitudeSample, SampleMsg>(r, on_samples_);
-      if (r_attb_ > 0) drain_attitude_batches();
+      for (dds_entity_t r : rb) drain_attitude_batches(r);
       if (r_shb_ > 0) drain<terraloc_ShardHeartbeat, ShardHeartbeatMsg>(r_shb_, on_shard_heartbeats_);
       if (r_hb_ > 0) drain<terraloc_ServerHeartbeat, HeartbeatMsg>(r_hb_, on_heartbeats_);
       if (r_est_ > 0) drain<terraloc_PositionEstimate, EstimateMsg>(r_est_, on_estimates_);
@@ -683,12 +700,14 @@ class CycloneTransport final : public Transport {
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
   dds_entity_t ws_ = 0, guard_ = 0;
   // Fleet batches (o_.batch): topics, server reader/writer, client writer/reader.
-  dds_entity_t t_attb_ = 0, t_estb_ = 0, r_attb_ = 0, w_estb_ = 0, w_attb_ = 0, r_estb_ = 0;
+  dds_entity_t t_attb_ = 0, t_estb_ = 0, w_estb_ = 0, r_estb_ = 0;
+  std::vector<dds_entity_t> w_attb_;  ///< client: one per region (unsharded: one)
+  std::vector<dds_entity_t> r_attb_;  ///< server: guarded by readers_mu_ (sharded: one per add_regions)
   SourceTable sources_;                                 ///< server: AttitudeBatch sources
   std::unique_ptr<EstimateBatcher> estimate_batcher_;   ///< server
   std::unique_ptr<AttitudeBatcher> attitude_batcher_;   ///< client
   std::atomic<std::uint64_t> estimate_batch_seq_{0};
-  std::uint64_t attitude_batch_seq_ = 0;
+  std::atomic<std::uint64_t> attitude_batch_seq_{0};
   bool domain_held_ = false;  ///< a DomainShare reference (lease_duration_s set)
   const ddsi_sertype* stat_type_ = nullptr;  ///< status writer's sertype (probe_type), owned by t_stat_
   const ddsi_sertype* est_type_ = nullptr;   ///< estimate writer's sertype, owned by t_est_

@@ -149,9 +149,13 @@ class FastDdsTransport final : public Transport {
       }
       w_est_ = make_writer(pub_, t_est_, o_.estimate_writer_depth());
       if (o_.batch) {
-        r_attb_ = make_reader(sub_, t_attb_, o_.batch_depth, false, true);
+        if (!sharded) {  // sharded: per region partition, add_regions()
+          std::lock_guard l(readers_mu_);
+          r_attb_.push_back(make_reader(sub_, t_attb_, o_.batch_depth, false, true));
+          if (!r_attb_.back()) return fail(why, "create batch reader");
+        }
         w_estb_ = make_writer(pub_, t_estb_, o_.batch_depth, false, kMaxBatchSources);
-        if (!r_attb_ || !w_estb_) return fail(why, "create batch reader/writer");
+        if (!w_estb_) return fail(why, "create batch writer");
         estimate_batcher_ = std::make_unique<EstimateBatcher>(
             [this](std::uint32_t source, const std::vector<EstimateMsg>& v) { return write_estimate_batch(source, v); });
       }
@@ -185,15 +189,19 @@ class FastDdsTransport final : public Transport {
         w_att_.push_back(make_writer(pub, t_att_, o_.history_depth));
         w_ses_.push_back(make_writer(pub, t_ses_, o_.control_depth));
         if (!w_att_.back() || !w_ses_.back()) return fail(why, rw);
+        if (o_.batch) {  // one AttitudeBatch writer per region, like the attitude writers
+          w_attb_.push_back(make_writer(pub, t_attb_, o_.batch_depth, false, 1));
+          if (!w_attb_.back()) return fail(why, "create batch writer");
+        }
       }
       r_est_ = make_reader(sub_, t_est_, o_.history_depth);
       if (!r_est_) return fail(why, rw);
       if (o_.batch) {
-        w_attb_ = make_writer(pub_, t_attb_, o_.batch_depth, false, 1);
         r_estb_ = make_reader(sub_, t_estb_, o_.batch_depth, false, true);
-        if (!w_attb_ || !r_estb_) return fail(why, "create batch reader/writer");
+        if (!r_estb_) return fail(why, "create batch reader");
         attitude_batcher_ = std::make_unique<AttitudeBatcher>(
-            1, [this](std::uint32_t, const std::vector<SampleMsg>& v) { return write_attitude_batch(v); });
+            w_attb_.size(),
+            [this](std::uint32_t r, const std::vector<SampleMsg>& v) { return write_attitude_batch(r, v); });
       }
     }
     running_ = true;
@@ -214,7 +222,7 @@ class FastDdsTransport final : public Transport {
   bool publish_to(std::uint32_t region, const SampleMsg& m) override {
     const std::size_t i = o_.regions > 0 ? region : 0;
     if (i >= w_att_.size() || !fits_bounds(m)) return false;
-    if (attitude_batcher_) return attitude_batcher_->append(0, m);
+    if (attitude_batcher_) return attitude_batcher_->append(static_cast<std::uint32_t>(i), m);
     ::terraloc::AttitudeSample s;
     fastdds::to_idl(m, s);
     return w_att_[i]->write(&s);
@@ -257,9 +265,12 @@ class FastDdsTransport final : public Transport {
     fdds::DataReader* ra = make_reader(sub, t_att_, o_.history_depth);
     fdds::DataReader* rs = make_reader(sub, t_ses_, o_.control_depth);
     if (!ra || !rs) return fail(why, "create region reader");
+    fdds::DataReader* rb = t_attb_ ? make_reader(sub, t_attb_, o_.batch_depth, false, true) : nullptr;
+    if (t_attb_ && !rb) return fail(why, "create region batch reader");
     std::lock_guard l(readers_mu_);
     r_att_.push_back(ra);
     r_ses_.push_back(rs);
+    if (rb) r_attb_.push_back(rb);
     return true;
   }
 
@@ -299,7 +310,7 @@ class FastDdsTransport final : public Transport {
     if (o_.role == TransportRole::kClient) {  // a server's region writers only forward
       ws.insert(ws.end(), w_att_.begin(), w_att_.end());
       ws.insert(ws.end(), w_ses_.begin(), w_ses_.end());
-      if (w_attb_) ws.push_back(w_attb_);
+      ws.insert(ws.end(), w_attb_.begin(), w_attb_.end());
     }
     for (fdds::DataWriter* w : ws) {
       if (!w) continue;
@@ -324,7 +335,8 @@ class FastDdsTransport final : public Transport {
       // a reliable writer whose history still holds unacknowledged samples
       // (a killed reader, e.g. a primary server after kill -9) while its
       // heartbeat event runs (eProsima/Fast-DDS#4076, fixed after 2.9).
-      std::vector<fdds::DataWriter*> all{w_est_, w_stat_, w_cmd_, w_ack_, w_hb_, w_ho_, w_shb_, w_estb_, w_attb_};
+      std::vector<fdds::DataWriter*> all{w_est_, w_stat_, w_cmd_, w_ack_, w_hb_, w_ho_, w_shb_, w_estb_};
+      all.insert(all.end(), w_attb_.begin(), w_attb_.end());
       all.insert(all.end(), w_att_.begin(), w_att_.end());
       all.insert(all.end(), w_ses_.begin(), w_ses_.end());
       for (fdds::DataWriter* w : all) {
@@ -337,8 +349,9 @@ class FastDdsTransport final : public Transport {
     }
     w_est_ = nullptr;
     r_est_ = nullptr;
-    w_estb_ = w_attb_ = nullptr;
-    r_estb_ = r_attb_ = nullptr;
+    w_estb_ = nullptr;
+    r_estb_ = nullptr;
+    w_attb_.clear();
     estimate_batcher_.reset();
     attitude_batcher_.reset();
     w_ho_ = w_shb_ = nullptr;
@@ -349,6 +362,7 @@ class FastDdsTransport final : public Transport {
       std::lock_guard l(readers_mu_);
       r_att_.clear();
       r_ses_.clear();
+      r_attb_.clear();
     }
     w_stat_ = w_cmd_ = w_ack_ = nullptr;
     r_stat_ = r_cmd_ = r_ack_ = nullptr;
@@ -423,13 +437,14 @@ class FastDdsTransport final : public Transport {
   }
 
   /// Client: one AttitudeBatch of `v` under this connection's source id.
-  bool write_attitude_batch(const std::vector<SampleMsg>& v) {
+  bool write_attitude_batch(std::uint32_t region, const std::vector<SampleMsg>& v) {
+    if (region >= w_attb_.size()) return false;
     ::terraloc::AttitudeBatch b;
     b.source_id(o_.batch_source);
-    b.batch_seq(attitude_batch_seq_++);  // under the batcher's lock
+    b.batch_seq(attitude_batch_seq_.fetch_add(1, std::memory_order_relaxed));
     b.samples().resize(v.size());
     for (std::size_t i = 0; i < v.size(); ++i) fastdds::to_idl(v[i], b.samples()[i]);
-    return count_batch_write(w_attb_->write(&b), v.size());
+    return count_batch_write(w_attb_[region]->write(&b), v.size());
   }
 
   bool count_batch_write(bool ok, std::size_t n) {
@@ -444,12 +459,12 @@ class FastDdsTransport final : public Transport {
 
   /// Server: every AttitudeBatch available, split into samples tagged with
   /// their source, handed to the sample handler once per take.
-  void drain_attitude_batches() {
+  void drain_attitude_batches(fdds::DataReader* reader) {
     std::vector<SampleMsg> samples;
     for (;;) {
       fdds::LoanableSequence<::terraloc::AttitudeBatch> data;
       fdds::SampleInfoSeq infos;
-      if (r_attb_->take(data, infos, static_cast<int32_t>(o_.take_batch)) != ReturnOk()) break;
+      if (reader->take(data, infos, static_cast<int32_t>(o_.take_batch)) != ReturnOk()) break;
       samples.clear();
       const auto n = data.length();
       for (decltype(data.length()) i = 0; i < n; ++i) {
@@ -471,7 +486,7 @@ class FastDdsTransport final : public Transport {
           samples.back().source = source;
         }
       }
-      r_attb_->return_loan(data, infos);
+      reader->return_loan(data, infos);
       if (!samples.empty() && on_samples_) on_samples_(samples);
       if (static_cast<std::size_t>(n) < o_.take_batch) break;
     }
@@ -542,16 +557,17 @@ class FastDdsTransport final : public Transport {
       }
       if (!running_) break;
       if (o_.receive_coalesce.count() > 0) std::this_thread::sleep_for(o_.receive_coalesce);
-      std::vector<fdds::DataReader*> ra, rs;
+      std::vector<fdds::DataReader*> ra, rs, rb;
       {
         std::lock_guard l(readers_mu_);
         ra = r_att_;
         rs = r_ses_;
+        rb = r_attb_;
       }
       for (fdds::DataReader* r : rs) drain<::terraloc::SessionControl, ControlMsg>(r, on_controls_);
       if (r_ho_) drain<::terraloc::SessionHandOver, HandOverMsg>(r_ho_, on_handovers_);
       for (fdds::DataReader* r : ra) drain<::terraloc::AttitudeSample, SampleMsg>(r, on_samples_);
-      if (r_attb_) drain_attitude_batches();
+      for (fdds::DataReader* r : rb) drain_attitude_batches(r);
       if (r_shb_) drain<::terraloc::ShardHeartbeat, ShardHeartbeatMsg>(r_shb_, on_shard_heartbeats_);
       if (r_est_) drain<::terraloc::PositionEstimate, EstimateMsg>(r_est_, on_estimates_, true);
       if (r_estb_) drain_estimate_batches();
@@ -582,13 +598,15 @@ class FastDdsTransport final : public Transport {
   fdds::DataReader *r_est_ = nullptr, *r_ho_ = nullptr, *r_shb_ = nullptr;
   // Fleet batches (o_.batch): topics, server reader/writer, client writer/reader.
   fdds::Topic *t_attb_ = nullptr, *t_estb_ = nullptr;
-  fdds::DataReader *r_attb_ = nullptr, *r_estb_ = nullptr;
-  fdds::DataWriter *w_estb_ = nullptr, *w_attb_ = nullptr;
+  fdds::DataReader* r_estb_ = nullptr;
+  fdds::DataWriter* w_estb_ = nullptr;
+  std::vector<fdds::DataWriter*> w_attb_;  ///< client: one per region (unsharded: one)
+  std::vector<fdds::DataReader*> r_attb_;  ///< server: guarded by readers_mu_ (sharded: one per add_regions)
   SourceTable sources_;                                 ///< server: AttitudeBatch sources
   std::unique_ptr<EstimateBatcher> estimate_batcher_;   ///< server
   std::unique_ptr<AttitudeBatcher> attitude_batcher_;   ///< client
   std::atomic<std::uint64_t> estimate_batch_seq_{0};
-  std::uint64_t attitude_batch_seq_ = 0;
+  std::atomic<std::uint64_t> attitude_batch_seq_{0};
   std::mutex mu_;
   std::condition_variable cv_;
   bool pending_ = false;

@@ -45,7 +45,6 @@ bool TransportOptions::IsValid(std::string* why) const {
     if (security.enabled())
       return fail("dds.batch is not available with DDS Security: a batch carries many vehicles' samples under "
                   "one identity, the permissions grant attitude per vehicle");
-    if (regions > 0) return fail("dds.batch is not available with sharding (shard.regions > 0)");
     if (role == TransportRole::kClient && (batch_source.empty() || batch_source.size() > kMaxSourceIdLength))
       return fail("batch_source must have 1..64 characters");
   }

@@ -12,9 +12,12 @@
 # region back (both would answer), so still nothing is answered twice.
 # Timing bounds are loose (shared 2-core machine).
 # Usage: scale_check.sh SERVER_BIN CLI_BIN CLIENT_DDS DOMAIN PORT_BASE MODE OUTDIR
+# BATCH=1: fleet batches (servers --batch, sim --batch).
 set -u
 SERVER=$1 CLI=$2 CDDS=$3 DOMAIN=$4 PORT=$5 MODE=$6 OUT=$7
 mkdir -p "$OUT"
+BATCH_ARG=
+[ "${BATCH:-0}" = 1 ] && BATCH_ARG=--batch
 P0= P1= P2= SIM=
 fail() {
   echo "FAIL: $*"
@@ -24,7 +27,7 @@ fail() {
 # server NAME DDS OWN BACKUP PORT -> pid in $!
 server() {
   "$SERVER" --dds "$2" --domain "$DOMAIN" --http-port "$5" --server-id "$1" --regions 3 --own "$3" --backup "$4" \
-    --inactivity-timeout 60 >"$OUT/$1.log" 2>&1 &
+    --inactivity-timeout 60 $BATCH_ARG >"$OUT/$1.log" 2>&1 &
 }
 server srv-r0 cyclone 0 2 "$PORT"; P0=$!
 server srv-r1 cyclone 1 0 $((PORT + 1)); P1=$!
@@ -40,7 +43,7 @@ if [ "$MODE" = handover ]; then
     >"$OUT/unsharded.json" 2>"$OUT/unsharded.err" && fail "unsharded client connected to sharded servers"
   grep -q "sharded servers need the client's region count" "$OUT/unsharded.err" || fail "unclear error: $(cat "$OUT/unsharded.err")"
 fi
-"$CLI" sim --vehicles 12 --duration 60 --dds "$CDDS" --domain "$DOMAIN" --regions 3 --json \
+"$CLI" sim --vehicles 12 --duration 60 --dds "$CDDS" --domain "$DOMAIN" --regions 3 $BATCH_ARG --json \
   >"$OUT/sim.json" 2>"$OUT/sim.err" &
 SIM=$!
 case "$MODE" in

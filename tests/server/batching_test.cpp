@@ -211,7 +211,7 @@ TEST(FleetBatch, ClientBatchLeavesOnFlushOrWhenFullInPublishOrder) {
   EXPECT_FALSE(b.append(1, m)) << "no such region";
 }
 
-TEST(FleetBatch, TransportOptionsRefuseBatchWithSecurityShardingOrNoSource) {
+TEST(FleetBatch, TransportOptionsRefuseBatchWithSecurityOrWithoutSource) {
   TransportOptions o;
   o.batch = true;
   o.role = TransportRole::kClient;
@@ -228,8 +228,7 @@ TEST(FleetBatch, TransportOptionsRefuseBatchWithSecurityShardingOrNoSource) {
   EXPECT_TRUE(server.IsValid(&why)) << why;
   TransportOptions sharded = server;
   sharded.regions = 2;
-  EXPECT_FALSE(sharded.IsValid(&why));
-  EXPECT_NE(why.find("sharding"), std::string::npos) << why;
+  EXPECT_TRUE(sharded.IsValid(&why)) << why;  // batch readers per region partition
   TransportOptions standby = server;
   standby.hot_standby = true;
   EXPECT_TRUE(standby.IsValid(&why)) << why;  // the standby reads the active server's EstimateBatches

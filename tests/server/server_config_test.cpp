@@ -292,7 +292,7 @@ TEST(ServerConfig, HotStandbyErrorsNameTheKey) {
   for (const auto& p : {role, unknown, range, lease}) std::remove(p.c_str());
 }
 
-TEST(ServerConfig, BatchKeysAreReadAndRefusedWithSharding) {
+TEST(ServerConfig, BatchKeysAreReadAndValidated) {
   const auto ok = write_temp("dds:\n  batch: true\n  batch_depth: 500\n", ".yaml");
   auto c = load_server_config(ok, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
@@ -309,8 +309,10 @@ TEST(ServerConfig, BatchKeysAreReadAndRefusedWithSharding) {
   shard.shard.regions = 2;
   shard.shard.own = {0};
   shard.shard.backup = {1};
-  EXPECT_FALSE(shard.IsValid(&why));
-  EXPECT_NE(why.find("dds.batch is not available with sharding"), std::string::npos) << why;
+  EXPECT_TRUE(shard.IsValid(&why)) << why;  // sharding works with batches
+  ServerConfig secured = *c;
+  secured.transport.security.identity_ca = "/nonexistent/ca.pem";
+  EXPECT_FALSE(secured.IsValid(&why));
 
   const auto wrong = write_temp(R"({"dds": {"batch": "yes"}})");
   auto d = load_server_config(wrong, ServerConfig{});

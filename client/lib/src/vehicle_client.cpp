@@ -130,10 +130,6 @@ bool ConnectionOptions::IsValid(std::string* why) const {
       if (why) *why = "batch is not available with DDS Security (the permissions grant attitude per vehicle)";
       return false;
     }
-    if (regions > 0) {
-      if (why) *why = "batch is not available with regions (sharded servers)";
-      return false;
-    }
     if (batch_source.size() > service::kMaxSourceIdLength) {
       if (why) *why = "batch_source has " + std::to_string(batch_source.size()) + " characters (1..64 allowed)";
       return false;
