@@ -267,6 +267,13 @@ add_test(NAME scale.rejoin
           fastdds 173 18890 rejoin-r1 ${CMAKE_CURRENT_BINARY_DIR}/scale-rejoin)
 set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server scale.rejoin PROPERTIES
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
+# The same hand-over run with fleet batches (servers --batch, sim --batch;
+# domain 227, ports 19053-19055): every sample answered once across the shards.
+add_test(NAME loopback.batch_scale.handover
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          cyclone 227 19053 handover ${CMAKE_CURRENT_BINARY_DIR}/batch-scale-handover)
+set_tests_properties(loopback.batch_scale.handover PROPERTIES
+  ENVIRONMENT "${LOOPBACK_ENV};BATCH=1" TIMEOUT 150 LABELS "integration;scale")
 
 # A client process killed -9 does not disturb the other vehicles (domains
 # 124-125, ports 18824-18825).
