@@ -180,11 +180,12 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   if (!impl->transport->start(why)) return nullptr;
   if (!impl->transport->wait_matched(o.match_timeout)) {
     if (why) {
-      *why = "no terraloc-server matched on " + o.dds + " domain " + std::to_string(o.domain) +
+      *why = std::string("no terraloc-server") + (o.batch ? " with fleet batches" : "") + " matched on " + o.dds +
+             " domain " + std::to_string(o.domain) +
              (o.regions > 0 ? " in every one of the " + std::to_string(o.regions) +
                                   " region partitions (are the servers sharded over as many regions?)"
                             : " (sharded servers need the client's region count)") +
-             (o.batch ? " with fleet batches (the server needs dds.batch: true)" : "");
+             (o.batch ? "; batching clients need servers started with --batch (dds.batch: true)" : "");
       if (t.security.enabled())
         *why +=
             " (secured: the server must trust the same CAs; between vendors the Cyclone side needs "
