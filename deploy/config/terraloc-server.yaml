@@ -25,6 +25,9 @@ dds:
   # One instance per vehicle on each writer; sized above the vehicles one
   # server sustains (docs/PERFORMANCE.md: ~1000 at 100 Hz on 2 cores with WriteBatch).
   writer_max_instances: 2000
+  # Fleet batches from gateways (AttitudeBatch in, EstimateBatch out;
+  # docs/SERVICE.md); the per-vehicle topics are served either way. Not with security.
+  batch: false
 
 sessions:
   workers: 2
