@@ -59,6 +59,7 @@ stop_server() {
 }
 
 d=$DOMAIN_BASE
+RAN=()  # the names the runs were recorded under (BATCH=1 appends -fleet)
 for v in $VENDORS; do
   dds=${v%%-*}
   fleet=${BATCH:-0}
@@ -70,6 +71,7 @@ for v in $VENDORS; do
     fleet_args=(--batch)
     [[ $v == *-fleet ]] || v=$v-fleet
   fi
+  RAN+=("$v")
   if [[ ${v%-fleet} == *-batch ]]; then
     export CYCLONEDDS_URI="$CYCLONE_BASE,<Internal><WriteBatch>true</WriteBatch></Internal>"
   elif [[ ${v%-fleet} == *-batch-whc ]]; then
@@ -104,7 +106,7 @@ sleep 1
 timeout 20 ddsperf -i "$d" -D 10 ping size 64 > "$OUT/ddsperf-ping.txt" 2>&1 || true
 wait "$PONG" || true
 
-python3 - "$OUT" $VENDORS <<'PY'
+python3 - "$OUT" "${RAN[@]}" <<'PY'
 import json, re, statistics, sys
 out, vendors = sys.argv[1], sys.argv[2:]
 sub = open(f"{out}/ddsperf-sub.txt").read()
@@ -136,7 +138,7 @@ for v in vendors:
                       + (f" saturated: {L['why_saturated']}" if L["saturated"] else ""))
     except Exception as e:
         md.append(f"| {v} | load run failed: {e} |")
-    if v.endswith(("-batch", "-batch-whc")):
+    if v.endswith(("-batch", "-batch-whc", "-fleet")):
         table["vendors"][v] = entry
         continue
     try:
@@ -148,7 +150,7 @@ md.append("")
 md.append("| server | idle sessions held | stop reason | RSS growth per 1,000 idle sessions |")
 md.append("|---|---|---|---|")
 for v in vendors:
-    if v.endswith(("-batch", "-batch-whc")):
+    if v.endswith(("-batch", "-batch-whc", "-fleet")):
         continue
     i = table["vendors"][v]["idle"]
     if "error" in i:
