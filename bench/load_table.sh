@@ -11,6 +11,9 @@
 #   both flushing after each burst; cyclone-batch-whc: also the writer-cache
 #   watermarks of WHC_XML; their idle-session runs are skipped: same memory)
 #   SERVER_WORKERS=2   the server's sessions.workers
+#   BATCH=1            fleet batches for every ramp (server dds.batch, load --batch);
+#   or per vendor with the suffix -fleet, e.g. VENDORS="cyclone-batch cyclone-batch-fleet fastdds-fleet"
+#   (fleet ramps skip the idle-session run: opens are per vehicle either way)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 source "$ROOT/bench/lib.sh"
@@ -43,8 +46,11 @@ cat > "$CFG" <<JSON
   "sessions": { "inactivity_timeout_s": 0, "workers": $SERVER_WORKERS } }
 JSON
 
-start_server() {  # vendor domain log
-  "$SERVER" --dds "$1" --domain "$2" --config "$CFG" --log-level warn > "$3" 2>&1 &
+CFG_FLEET=$OUT/server-config-fleet.json
+sed 's/"writer_max_instances": 110000/"writer_max_instances": 110000, "batch": true/' "$CFG" > "$CFG_FLEET"
+
+start_server() {  # vendor domain log [config]
+  "$SERVER" --dds "$1" --domain "$2" --config "${4:-$CFG}" --log-level warn > "$3" 2>&1 &
   SRV_PID=$!
   sleep 1
 }
@@ -54,22 +60,34 @@ stop_server() {
 }
 
 d=$DOMAIN_BASE
+RAN=()  # the names the runs were recorded under (BATCH=1 appends -fleet)
 for v in $VENDORS; do
   dds=${v%%-*}
-  if [[ $v == *-batch ]]; then
+  fleet=${BATCH:-0}
+  [[ $v == *-fleet ]] && fleet=1
+  cfg=$CFG
+  fleet_args=()
+  if [[ $fleet == 1 ]]; then
+    cfg=$CFG_FLEET
+    fleet_args=(--batch)
+    [[ $v == *-fleet ]] || v=$v-fleet
+  fi
+  RAN+=("$v")
+  if [[ ${v%-fleet} == *-batch ]]; then
     export CYCLONEDDS_URI="$CYCLONE_BASE,<Internal><WriteBatch>true</WriteBatch></Internal>"
-  elif [[ $v == *-batch-whc ]]; then
+  elif [[ ${v%-fleet} == *-batch-whc ]]; then
     export CYCLONEDDS_URI="$CYCLONE_BASE,<Internal><WriteBatch>true</WriteBatch></Internal>,$WHC_XML"
   else
     export CYCLONEDDS_URI=$CYCLONE_BASE
   fi
   echo "== $v: load ramp (levels $LEVELS, ${SECONDS_PER_LEVEL} s each)" >&2
-  start_server "$dds" "$d" "$OUT/server-$v-ramp.log"
+  start_server "$dds" "$d" "$OUT/server-$v-ramp.log" "$cfg"
   timeout 150 "$LOAD" load --dds "$dds" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
-    --server-pid "$SRV_PID" --writer-max-instances 110000 --json > "$OUT/load-$v.json" || echo "load $v failed: $?" >&2
+    --server-pid "$SRV_PID" --writer-max-instances 110000 "${fleet_args[@]}" --json > "$OUT/load-$v.json" \
+    || echo "load $v failed: $?" >&2
   stop_server
   d=$((d + 1))
-  [[ $v == *-batch || $v == *-batch-whc ]] && continue
+  [[ $v == *-batch || $v == *-batch-whc || $v == *-fleet ]] && continue
   echo "== $v: idle sessions (up to $IDLE_SESSIONS, ${IDLE_LIMIT_S} s)" >&2
   start_server "$dds" "$d" "$OUT/server-$v-idle.log"
   timeout $((IDLE_LIMIT_S + IDLE_SETTLE_S + 60)) "$LOAD" load --dds "$dds" --domain "$d" --idle-sessions "$IDLE_SESSIONS" \
@@ -89,7 +107,7 @@ sleep 1
 timeout 20 ddsperf -i "$d" -D 10 ping size 64 > "$OUT/ddsperf-ping.txt" 2>&1 || true
 wait "$PONG" || true
 
-python3 - "$OUT" $VENDORS <<'PY'
+python3 - "$OUT" "${RAN[@]}" <<'PY'
 import json, re, statistics, sys
 out, vendors = sys.argv[1], sys.argv[2:]
 sub = open(f"{out}/ddsperf-sub.txt").read()
@@ -121,7 +139,7 @@ for v in vendors:
                       + (f" saturated: {L['why_saturated']}" if L["saturated"] else ""))
     except Exception as e:
         md.append(f"| {v} | load run failed: {e} |")
-    if v.endswith(("-batch", "-batch-whc")):
+    if v.endswith(("-batch", "-batch-whc", "-fleet")):
         table["vendors"][v] = entry
         continue
     try:
@@ -133,7 +151,7 @@ md.append("")
 md.append("| server | idle sessions held | stop reason | RSS growth per 1,000 idle sessions |")
 md.append("|---|---|---|---|")
 for v in vendors:
-    if v.endswith(("-batch", "-batch-whc")):
+    if v.endswith(("-batch", "-batch-whc", "-fleet")):
         continue
     i = table["vendors"][v]["idle"]
     if "error" in i:

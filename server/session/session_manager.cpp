@@ -439,6 +439,7 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
   EstimateMsg ev = answer;
   ev.kind = EstimateKind::kHandedOver;
   ev.region = r;
+  ev.source = kNoBatchSource;  // session events travel per vehicle
   sink_(ev);
   const std::string id = sess.vehicle_id();
   release_now(s, id);  // the new owner answers from here on

@@ -21,6 +21,33 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cycl
   math(EXPR domain "${domain} + 1")
 endforeach()
 
+# Fleet batches (--batch), every vendor pairing (domains 220-223): each vehicle
+# drives per vehicle and, as a twin, through a batching connection; both fully
+# answered, equal to the offline tracker and to each other.
+set(domain 220)
+foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cyclone")
+  list(GET pair 0 srv)
+  list(GET pair 1 cli)
+  add_test(NAME loopback.batch.${srv}_server.${cli}_clients
+    COMMAND terraloc_loopback_check --server-bin $<TARGET_FILE:terraloc-server> --batch
+            --server-dds ${srv} --client-dds ${cli} --domain ${domain} --vehicles 20 --samples 300
+            --server-log ${CMAKE_CURRENT_BINARY_DIR}/server-batch-${srv}-${cli}.log)
+  set_tests_properties(loopback.batch.${srv}_server.${cli}_clients PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS integration)
+  math(EXPR domain "${domain} + 1")
+endforeach()
+
+# Fleet batches through both vendors' server transports in one process
+# (domains 224/225): tagged samples, malformed batches counted and reported.
+add_executable(terraloc_batch_transport_tests batch_transport_test.cpp)
+target_link_libraries(terraloc_batch_transport_tests PRIVATE terraloc_dds terraloc_idl_cyclone GTest::gtest_main)
+foreach(vendor cyclone fastdds)  # add_test: both environment entries (gtest_discover_tests flattens the list)
+  add_test(NAME loopback.batch_transport.${vendor}
+    COMMAND terraloc_batch_transport_tests --gtest_filter=*/${vendor})  # both tests of that server vendor
+  set_tests_properties(loopback.batch_transport.${vendor} PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 60 LABELS integration)
+endforeach()
+
 # Cyclone write batching on server and clients (domain 59).
 add_test(NAME loopback.cyclone_write_batch
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/batch_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
@@ -178,6 +205,17 @@ foreach(spec "cyclone;fastdds;kill;18830;1" "fastdds;cyclone;kill;18833;1" "cycl
   math(EXPR ha_domain "${ha_domain} + 1")
 endforeach()
 
+# Hot standby with fleet batches (domain 226, ports 19050-19052): the standby
+# replays muted answers as EstimateBatches; Fast DDS servers to Cyclone clients
+# is the pairing that lost whole replayed batches when they were 1024 long.
+add_test(NAME loopback.batch_failover.fastdds_servers.cyclone_clients
+  COMMAND terraloc_failover_check --server-bin $<TARGET_FILE:terraloc-server> --batch --max-missing 0
+          --server-dds fastdds --client-dds cyclone --mode kill --domain 226 --port 19050
+          --vehicles 20 --rate 100 --seconds 8 --stop-at 3 --gap-bound 1.5
+          --log-prefix ${CMAKE_CURRENT_BINARY_DIR}/batch-failover-fastdds-cyclone)
+set_tests_properties(loopback.batch_failover.fastdds_servers.cyclone_clients PROPERTIES
+  ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 90 LABELS "integration;failover")
+
 # Bad input (docs/RELIABILITY.md): every case on its own vehicle while a
 # reference vehicle is compared with the offline tracker; server of each
 # vendor, clients on the same and on the other vendor. Domains 100-103, ports 18800-18803.
@@ -229,6 +267,13 @@ add_test(NAME scale.rejoin
           fastdds 173 18890 rejoin-r1 ${CMAKE_CURRENT_BINARY_DIR}/scale-rejoin)
 set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server scale.rejoin PROPERTIES
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
+# The same hand-over run with fleet batches (servers --batch, sim --batch;
+# domain 227, ports 19053-19055): every sample answered once across the shards.
+add_test(NAME loopback.batch_scale.handover
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          cyclone 227 19053 handover ${CMAKE_CURRENT_BINARY_DIR}/batch-scale-handover)
+set_tests_properties(loopback.batch_scale.handover PROPERTIES
+  ENVIRONMENT "${LOOPBACK_ENV};BATCH=1" TIMEOUT 150 LABELS "integration;scale")
 
 # Idle vehicles release their estimate instances (sessions.estimate_release_s
 # 0.5 s; Cyclone servers unregister them, at least 2 per vehicle): 20
