@@ -15,6 +15,7 @@ add_library(terraloc_common STATIC
   track/particle_localizer.cpp
   track/terrain_tracker.cpp
   track/tracker_snapshot.cpp
+  track/window_matcher.cpp
   track/drive_sim.cpp
   track/tracking_run.cpp
   study/study_plan.cpp

@@ -56,7 +56,8 @@ nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
           {"branch_decisions_correct", r.branch_decisions_correct},
           {"updates", r.counters.updates},
           {"gated", r.counters.gated},
-          {"relocations", r.counters.relocations}};
+          {"relocations", r.counters.relocations},
+          {"rematches", r.counters.rematches}};
 }
 
 void run_track(const TrackArgs& a) {

@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace terraloc {
 
@@ -59,6 +61,8 @@ bool TrackerOptions::IsValid(std::string* why) const {
       !(standstill_exit_window_s <= standstill_window_s) || !(standstill_sigmas > 0) ||
       !(pullaway_accel_mps2 > 0))
     return fail("standstill model: need speed >= 0, 0 < exit window <= window, sigmas > 0, pull-away accel > 0");
+  const char* wwhy = nullptr;
+  if (!window.IsValid(&wwhy)) return fail(wwhy);
   return particles.IsValid(why) && ukf.IsValid(why);
 }
 
@@ -91,6 +95,7 @@ void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, do
   nis_ema_ = 1.0;
   updates_since_start_ = recent_updates_ = recent_gated_ = 0;
   pulling_away_ = false;
+  history_.clear();
 }
 
 void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m, double v_mps,
@@ -490,6 +495,73 @@ bool TerrainTracker::apply_pullaway() {
   return true;
 }
 
+void TerrainTracker::record_history(const AttitudeSample& z, double dt) {
+  if (!o_.window.enabled || !(dt > 0)) return;
+  // Sized like the standstill windows: on the first interval, once more on
+  // the second when that is shorter (a resume's first interval is the gap).
+  const auto per_block = static_cast<std::size_t>(std::max(1.0, std::round(o_.window.block_s / dt)));
+  if (!history_ready_ || (counters_.accepted == 2 && per_block < history_.block_samples())) {
+    const auto blocks = static_cast<std::size_t>(std::ceil(o_.window.window_s / o_.window.block_s)) + 2;
+    history_ = AttitudeHistory(blocks, per_block);
+    history_ready_ = true;
+  }
+  travelled_m_ += std::max(best().ukf.state()(1), 0.0) * dt;
+  history_.push(z.t_s, travelled_m_, z.pitch_deg);
+}
+
+void TerrainTracker::rematch(double t) {
+  if (!o_.window.enabled || !history_ready_ || hyps_.empty()) return;
+  const Hypothesis& b = best();
+  const double v = std::max(b.ukf.state()(1), 0.0);
+  // Matched often while the filter is in doubt, rarely while it tracks.
+  const bool doubt = sigma_s() > 1.0 || nis_ema_ > o_.uncertain_nis_level || hyps_.size() > 1 ||
+                     v < o_.pullaway_end_speed_mps;
+  if (t - last_match_t_ < (doubt ? o_.window.period_s : o_.window.calm_period_s)) return;
+  last_match_t_ = t;
+  // Map mismatch of a block mean: averaged over the block's length where that
+  // exceeds the mismatch correlation length.
+  const double block_m = v * o_.window.block_s;
+  const double mm = o_.map_error_std_deg * o_.map_error_std_deg *
+                    std::min(1.0, o_.map_corr_length_m / std::max(block_m, 1e-3));
+  const WindowMatch m = match_window(b.path, b.ukf.state()(0), v, t, travelled_m_, history_, o_.window,
+                                     o_.pitch_error.white_var_deg2, mm);
+  if (!m.valid) return;
+  // Quasi-likelihood: when even the best member fits worse than its noise
+  // model says (χ² per block > 1), the gain is scaled down by that factor.
+  const double dof = static_cast<double>(std::max<std::size_t>(m.blocks, 2) - 1);
+  const double gain = (m.own_chi2 - m.chi2) / std::max(1.0, m.chi2 / dof);
+  // Only a trajectory the filter does not already hold counts.
+  const double sig_s = std::sqrt(std::max(b.ukf.covariance()(0, 0), 0.0));
+  const double sig_v = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
+  const double v_new = m.speed_mps >= 0 ? m.speed_mps : m.scale * v;
+  const bool distinct = std::abs(m.offset_m) > 3.0 * sig_s + 1.0 || std::abs(v_new - v) > 3.0 * sig_v + 1.0;
+  if (std::getenv("TL_DEBUG_WM"))
+    std::fprintf(stderr, "wm t=%.2f s=%.1f v=%.2f sig=%.2f own=%.1f best=%.1f n=%zu off=%.1f sc=%.3f sp=%.1f gain=%.1f %s\n", t,
+                 b.ukf.state()(0), v, sig_s, m.own_chi2, m.chi2, m.blocks, m.offset_m, m.scale, m.speed_mps, gain,
+                 distinct ? "D" : "");
+  if (!(gain > o_.window.min_gain) || !distinct) return;
+  Hypothesis c = b;
+  State x = b.ukf.state();
+  Cov P = b.ukf.covariance();
+  x(0) += m.offset_m;
+  x(1) = v_new;
+  x(3) = 0.0;
+  P.row(0).setZero();
+  P.col(0).setZero();
+  P.row(1).setZero();
+  P.col(1).setZero();
+  P.row(3).setZero();
+  P.col(3).setZero();
+  P(0, 0) = o_.window.reseed_sigma_s_m * o_.window.reseed_sigma_s_m;
+  P(1, 1) = o_.window.reseed_sigma_v_mps * o_.window.reseed_sigma_v_mps;
+  P(3, 3) = o_.accel_std_mps2 * o_.accel_std_mps2;
+  c.ukf.reset(x, P);
+  c.logw = b.logw + o_.window.evidence_share * gain;
+  hyps_.push_back(std::move(c));
+  counters_.rematches++;
+  normalize_and_prune(t);
+}
+
 SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   if (!std::isfinite(z.t_s) || !std::isfinite(z.pitch_deg) || std::isinf(z.roll_deg) ||
       std::isinf(z.speed_mps) || (std::isfinite(z.speed_mps) && z.speed_mps < 0)) {
@@ -534,6 +606,7 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
       P(3, 3) = o_.accel_std_mps2 * o_.accel_std_mps2;
       h.ukf.reset(x, P);
     }
+    record_history(z, dt);
     return SampleVerdict::kAccepted;
   }
   if (left_standstill) {
@@ -556,6 +629,8 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   scale_ = w;
   if (dt > 0) update_fine(z, w);
   normalize_and_prune(z.t_s);
+  record_history(z, dt);
+  rematch(z.t_s);
   check_divergence(z.t_s);
   return counters_.gated > gated_before ? SampleVerdict::kGated : SampleVerdict::kAccepted;
 }

@@ -17,6 +17,7 @@
 #include "track/particle_localizer.hpp"
 #include "track/route_path.hpp"
 #include "track/standstill_detector.hpp"
+#include "track/window_matcher.hpp"
 
 namespace terraloc {
 
@@ -114,6 +115,10 @@ struct TrackerOptions {
   /// reaches this or pullaway_max_s has passed.
   double pullaway_end_speed_mps = 6.0;
   double pullaway_max_s = 6.0;
+  /// Windowed re-matching of the recent pitch history (track/window_matcher.hpp):
+  /// a trajectory that fits it far better than the filter's own is added to
+  /// the bank as a hypothesis.
+  WindowMatchOptions window;
   ParticleOptions particles;
   UkfOptions ukf;
 
@@ -157,6 +162,7 @@ struct BranchDecision {
 struct TrackerCounters {
   std::size_t accepted = 0, gated = 0, rejected_input = 0, rejected_time = 0;
   std::size_t updates = 0, relocations = 0, branch_points = 0;
+  std::size_t rematches = 0;  ///< hypotheses added by the windowed re-match
 };
 
 class TerrainTracker {
@@ -215,7 +221,9 @@ class TerrainTracker {
   void relocate(double t, bool global);
   void split_start();
   bool standstill_step(const AttitudeSample& z, double dt, bool* left);
-  bool apply_pullaway();  ///< false: the standstill was too short to be a stop
+  bool apply_pullaway();
+  void record_history(const AttitudeSample& z, double dt);
+  void rematch(double t);  ///< false: the standstill was too short to be a stop
   static void project_speed(Hypothesis& h);
   const Hypothesis& best() const;
   double sigma_s() const;
@@ -243,6 +251,10 @@ class TerrainTracker {
   bool pulling_away_ = false;          // accelerating out of a standstill
   double pullaway_since_ = 0.0;
   double pitch_change_per_m_ = 0.1;    // RMS pitch change over 1 m of the map [deg/m]
+  AttitudeHistory history_;            // block means of recent pitch (windowed re-match)
+  bool history_ready_ = false;
+  double travelled_m_ = 0.0;           // the best hypothesis' speed integrated
+  double last_match_t_ = -INFINITY;    // time of the last windowed re-match
 };
 
 }  // namespace terraloc
