@@ -191,7 +191,9 @@ void TerrainTracker::predict(double dt, double speed) {
     project_speed(h);
     // Move the origin to the next segment once the estimate has passed the end.
     while (h.path.current_index() + 1 < h.path.size() && h.ukf.state()(0) >= h.path.current_length()) {
-      h.ukf.mutable_state()(0) -= h.path.advance();
+      const double shift = h.path.advance();
+      h.ukf.mutable_state()(0) -= shift;
+      h.odo += shift;
     }
   }
 }
@@ -505,7 +507,12 @@ void TerrainTracker::record_history(const AttitudeSample& z, double dt) {
     history_ = AttitudeHistory(blocks, per_block);
     history_ready_ = true;
   }
-  travelled_m_ += std::max(best().ukf.state()(1), 0.0) * dt;
+  const double v = std::max(best().ukf.state()(1), 0.0);
+  if (v < o_.pullaway_end_speed_mps || pulling_away_) last_slow_t_ = z.t_s;
+  // The own profile is the filter's position history (its corrections
+  // included), not its speed integrated: through a pull-away the updates
+  // move s by metres that the speed never showed.
+  travelled_m_ = best().odo + best().ukf.state()(0);
   history_.push(z.t_s, travelled_m_, z.pitch_deg);
 }
 
@@ -517,29 +524,36 @@ void TerrainTracker::rematch(double t) {
   const bool doubt = sigma_s() > 1.0 || nis_ema_ > o_.uncertain_nis_level || hyps_.size() > 1 ||
                      v < o_.pullaway_end_speed_mps;
   if (t - last_match_t_ < (doubt ? o_.window.period_s : o_.window.calm_period_s)) return;
+  // A window holding a stop, a pull-away or a slow stretch is matched only
+  // against steady driving: standing samples fit any place of that pitch,
+  // and through the speed ramps scaled profiles fitted better than the right
+  // filter (seeds 1–10 with stops: tactical 10 → 5 runs < 1 m with them).
+  // A bank that believes the vehicle stands while it drives on is found so.
+  const double min_speed = t - last_slow_t_ < o_.window.window_s ? o_.pullaway_end_speed_mps : 0.0;
   last_match_t_ = t;
-  // Map mismatch of a block mean: averaged over the block's length where that
-  // exceeds the mismatch correlation length.
-  const double block_m = v * o_.window.block_s;
-  const double mm = o_.map_error_std_deg * o_.map_error_std_deg *
-                    std::min(1.0, o_.map_corr_length_m / std::max(block_m, 1e-3));
-  const WindowMatch m = match_window(b.path, b.ukf.state()(0), v, t, travelled_m_, history_, o_.window,
-                                     o_.pitch_error.white_var_deg2, mm);
+  const double mm = o_.map_error_std_deg * o_.map_error_std_deg;
+  const double sig_s = std::sqrt(std::max(b.ukf.covariance()(0, 0), 0.0));
+  const double sig_v = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
+  // The filter's own trajectory is credited with offsets up to its 3σ, at
+  // most 3 m: a wide filter is not "already holding" a sharp match.
+  const double near = std::min(3.0 * sig_s, 3.0) + 1.0;
+  const WindowMatch m = match_window(b.path, b.ukf.state()(0), v, t, travelled_m_, near, min_speed, history_,
+                                     o_.window, o_.pitch_error.white_var_deg2, mm, o_.map_corr_length_m,
+                                     o_.max_inflation);
   if (!m.valid) return;
   // Quasi-likelihood: when even the best member fits worse than its noise
   // model says (χ² per block > 1), the gain is scaled down by that factor.
   const double dof = static_cast<double>(std::max<std::size_t>(m.blocks, 2) - 1);
   const double gain = (m.own_chi2 - m.chi2) / std::max(1.0, m.chi2 / dof);
   // Only a trajectory the filter does not already hold counts.
-  const double sig_s = std::sqrt(std::max(b.ukf.covariance()(0, 0), 0.0));
-  const double sig_v = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
   const double v_new = m.speed_mps >= 0 ? m.speed_mps : m.scale * v;
-  const bool distinct = std::abs(m.offset_m) > 3.0 * sig_s + 1.0 || std::abs(v_new - v) > 3.0 * sig_v + 1.0;
+  const bool distinct = std::abs(m.offset_m) > near || std::abs(v_new - v) > std::min(3.0 * sig_v, 1.0) + 0.5;
   if (std::getenv("TL_DEBUG_WM"))
     std::fprintf(stderr, "wm t=%.2f s=%.1f v=%.2f sig=%.2f own=%.1f best=%.1f n=%zu off=%.1f sc=%.3f sp=%.1f gain=%.1f %s\n", t,
                  b.ukf.state()(0), v, sig_s, m.own_chi2, m.chi2, m.blocks, m.offset_m, m.scale, m.speed_mps, gain,
                  distinct ? "D" : "");
-  if (!(gain > o_.window.min_gain) || !distinct) return;
+  // Through a stop the bar is 1.5 times as high.
+  if (!(gain > (min_speed > 0 ? 1.5 : 1.0) * o_.window.min_gain) || !distinct) return;
   Hypothesis c = b;
   State x = b.ukf.state();
   Cov P = b.ukf.covariance();
@@ -559,6 +573,8 @@ void TerrainTracker::rematch(double t) {
   c.logw = b.logw + o_.window.evidence_share * gain;
   hyps_.push_back(std::move(c));
   counters_.rematches++;
+  // The history was placed along the old profile: start it again.
+  history_.clear();
   normalize_and_prune(t);
 }
 

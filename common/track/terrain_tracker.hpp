@@ -207,6 +207,7 @@ class TerrainTracker {
     NodeId branch_node = 0;
     std::size_t branch_candidates = 0;
     bool judged_from_junction = false;  ///< the split's weight was reset once all children passed
+    double odo = 0.0;            ///< path origin shifts so far: odo + s is the distance driven
   };
 
   void init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v);
@@ -253,8 +254,9 @@ class TerrainTracker {
   double pitch_change_per_m_ = 0.1;    // RMS pitch change over 1 m of the map [deg/m]
   AttitudeHistory history_;            // block means of recent pitch (windowed re-match)
   bool history_ready_ = false;
-  double travelled_m_ = 0.0;           // the best hypothesis' speed integrated
+  double travelled_m_ = 0.0;           // the best hypothesis' odo + s at the last sample
   double last_match_t_ = -INFINITY;    // time of the last windowed re-match
+  double last_slow_t_ = -INFINITY;     // last sample stopped, pulling away or below pullaway_end_speed_mps
 };
 
 }  // namespace terraloc

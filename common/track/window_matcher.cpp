@@ -90,8 +90,9 @@ bool AttitudeHistory::from_state(const State& s, AttitudeHistory* out, const cha
 }
 
 WindowMatch match_window(const RoutePath& path, double s_end, double v_now, double t_now, double d_now,
-                         const AttitudeHistory& h,
-                         const WindowMatchOptions& o, double white_var_deg2, double mismatch_var_deg2) {
+                         double near_m, double min_speed_mps, const AttitudeHistory& h,
+                         const WindowMatchOptions& o, double white_var_deg2, double mismatch_var_deg2,
+                         double mismatch_corr_m, double max_inflation) {
   WindowMatch best;
   const std::size_t nb = h.size();
   if (nb < 4) return best;
@@ -127,15 +128,19 @@ WindowMatch match_window(const RoutePath& path, double s_end, double v_now, doub
   std::vector<double> w(m), z(m);
   for (std::size_t j = 0; j < m; ++j) {
     const AttitudeHistory::Block& b = h.at(first + j);
-    w[j] = 1.0 / (white_var_deg2 / static_cast<double>(b.n) + mismatch_var_deg2);
+    const double len = std::max(b.d1_m - b.d0_m, 1e-6);
+    w[j] = 1.0 / (white_var_deg2 / static_cast<double>(b.n) +
+                  mismatch_var_deg2 * std::min(mismatch_corr_m / len, max_inflation));
     z[j] = b.pitch_deg;
   }
   // Per member: each block's grid position at offset −n_off as integer + fraction;
   // an offset step moves every block by exactly one grid cell.
   struct Cell { long i0, i1; double f0, f1, len; };
   std::vector<Cell> cells(m);
-  std::vector<double> sw(static_cast<std::size_t>(2 * n_off + 1)), swr(sw.size()), swr2(sw.size());
+  std::vector<double> sw(static_cast<std::size_t>(2 * n_off + 1)), swr(sw.size()), res(m * sw.size());
+  constexpr double kBlockCap = 9.0;
   const double s_base = s_end - static_cast<double>(n_off) * step;
+  double own_min = INFINITY;
   auto eval_member = [&](double scale, double speed) {
     // Positions of block ends at offset −n_off; the member fits if every
     // position at every offset stays on the grid.
@@ -154,15 +159,12 @@ WindowMatch match_window(const RoutePath& path, double s_end, double v_now, doub
       c.f1 = g1 - static_cast<double>(c.i1);
       c.len = g1 - g0;
     }
-    if (pmin < 0 || pmax + static_cast<double>(2 * n_off) >= gmax) {
-      // Only the offsets that keep the member on the grid.
-      if (pmin < 0 && pmax + static_cast<double>(2 * n_off) >= gmax) return;
-    }
-    std::fill(sw.begin(), sw.end(), 0.0);
-    std::fill(swr.begin(), swr.end(), 0.0);
-    std::fill(swr2.begin(), swr2.end(), 0.0);
     const long k_lo = pmin < 0 ? static_cast<long>(std::ceil(-pmin)) : 0;
     const long k_hi = std::min<long>(2 * n_off, static_cast<long>(std::floor(gmax - 1e-9 - pmax)));
+    if (k_lo > k_hi) return;
+    std::fill(sw.begin(), sw.end(), 0.0);
+    std::fill(swr.begin(), swr.end(), 0.0);
+    const std::size_t n_k = sw.size();
     for (std::size_t j = 0; j < m; ++j) {
       const Cell& c = cells[j];
       const double wj = w[j];
@@ -175,20 +177,29 @@ WindowMatch match_window(const RoutePath& path, double s_end, double v_now, doub
         }
         const double r = z[j] - mean;
         const auto ku = static_cast<std::size_t>(k);
+        res[j * n_k + ku] = r;
         sw[ku] += wj;
         swr[ku] += wj * r;
-        swr2[ku] += wj * r * r;
       }
     }
     for (long k = k_lo; k <= k_hi; ++k) {
       const auto ku = static_cast<std::size_t>(k);
-      // Offset-fitted χ²: a constant attitude bias over the window is not evidence.
-      const double chi2 = swr2[ku] - swr[ku] * swr[ku] / sw[ku];
-      const double off = static_cast<double>(k - n_off) * step;
-      if (speed < 0 && scale == 1.0 && k == n_off) {
-        best.own_chi2 = chi2;
-        best.valid = true;
+      // Offset-fitted χ² (a constant attitude bias over the window is not
+      // evidence), each block capped at kBlockCap: a pitch step where roads
+      // join, misplaced by decimetres, must not outweigh the whole window.
+      const double mean_r = swr[ku] / sw[ku];
+      double chi2 = 0.0;
+      for (std::size_t j = 0; j < m; ++j) {
+        const double d = res[j * n_k + ku] - mean_r;
+        chi2 += std::min(w[j] * d * d, kBlockCap);
       }
+      const double off = static_cast<double>(k - n_off) * step;
+      if (speed < 0 && scale == 1.0 && std::abs(off) <= near_m + 1e-9) {
+        own_min = std::min(own_min, chi2);
+        best.valid = best.valid || k == n_off;
+      }
+      // Through a stop only steady driving competes with the own profile.
+      if (speed < 0 && min_speed_mps > 0) continue;
       if (best.blocks == 0 || chi2 < best.chi2) {
         best.chi2 = chi2;
         best.offset_m = off;
@@ -200,9 +211,16 @@ WindowMatch match_window(const RoutePath& path, double s_end, double v_now, doub
   };
   eval_member(1.0, -1.0);
   if (!best.valid) return WindowMatch{};  // the filter's own trajectory is not on the path
-  for (std::size_t i = 1; i < kScales.size(); ++i) eval_member(kScales[i], -1.0);
+  best.own_chi2 = own_min;
+  if (min_speed_mps > 0) {
+    best.chi2 = own_min;
+    best.blocks = m;
+  }
+  if (!(min_speed_mps > 0))
+    for (std::size_t i = 1; i < kScales.size(); ++i) eval_member(kScales[i], -1.0);
   for (int k = 0; k < kSpeeds; ++k) {
     const double v = kSpeedStep * k;
+    if (v < min_speed_mps) continue;
     if (std::abs(v - v_now) < 0.5 * kSpeedStep) continue;  // the own profile covers it
     eval_member(1.0, v);
   }

@@ -20,7 +20,7 @@ struct WindowMatchOptions {
   double step_m = 0.5;       ///< offset grid (the map spacing)
   /// Act only when the best trajectory beats the filter's own by this much
   /// χ² (offset-fitted, over the window's blocks).
-  double min_gain = 30.0;
+  double min_gain = 20.0;
   /// Share of that χ² gain the re-seeded hypothesis gets as log weight (the
   /// blocks are not independent: map mismatch is correlated over metres).
   double evidence_share = 0.1;
@@ -80,20 +80,26 @@ struct WindowMatch {
   double scale = 1.0;
   double speed_mps = -1.0;   ///< ≥ 0: constant-speed member
   double chi2 = 0.0;
-  double own_chi2 = 0.0;     ///< offset 0, scale 1 (the filter's own trajectory)
+  double own_chi2 = 0.0;     ///< best of the filter's own trajectory shifted by at most near_m
   std::size_t blocks = 0;
   bool valid = false;
 };
 
 /// Searches the trajectory family around path position s_end (the filter's
 /// current estimate) for the one whose map pitch, block-averaged like the
-/// measurements, fits the history best. var_block(n) is the variance of a
-/// block mean of n samples against the map (sensor + map mismatch).
+/// measurements, fits the history best. A block mean of n samples over ℓ
+/// metres of the filter's own profile has variance white/n + mismatch ·
+/// min(corr/ℓ, max_inflation): the map mismatch is correlated over corr, so
+/// blocks closer than that (a stop) repeat it rather than add evidence.
 /// v_now: the filter's current speed (centre of the constant-speed grid).
 /// t_now, d_now: the time of s_end and the travelled distance then (the
-/// history's last complete block may end earlier).
+/// history's last complete block may end earlier). near_m: the filter's own
+/// trajectory shifted by up to this much (its position uncertainty) is what
+/// the best member is compared with. min_speed_mps > 0: only the own profile
+/// and constant speeds of at least that are tried (a window through a stop).
 WindowMatch match_window(const RoutePath& path, double s_end, double v_now, double t_now, double d_now,
-                         const AttitudeHistory& h,
-                         const WindowMatchOptions& o, double white_var_deg2, double mismatch_var_deg2);
+                         double near_m, double min_speed_mps, const AttitudeHistory& h,
+                         const WindowMatchOptions& o, double white_var_deg2, double mismatch_var_deg2,
+                         double mismatch_corr_m, double max_inflation);
 
 }  // namespace terraloc
