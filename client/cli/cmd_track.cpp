@@ -24,7 +24,7 @@ struct TrackArgs {
   std::uint64_t seed = 1;
   std::string mode = "direct";
   bool bias_state = false;
-  bool no_window_match = false;
+  bool window_match = false;
   bool unknown_start = false;
   bool route_hint = false;
   bool odometer = false;
@@ -78,7 +78,7 @@ void run_track(const TrackArgs& a) {
   base.odometer = a.odometer;
   base.keep_series = !a.plot.empty() || !a.csv.empty();
   base.tracker.estimate_bias = a.bias_state;
-  base.tracker.window.enabled = !a.no_window_match;
+  base.tracker.window.enabled = a.window_match;
   base.sensor.mode = *mode;
   for (const auto& id : split_list(a.route)) {
     try {
@@ -182,8 +182,9 @@ void register_track(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--mode", a->mode, "Attitude measurement model: direct|strapdown")->capture_default_str();
   c->add_flag("--bias-state", a->bias_state, "Estimate the attitude-sensor bias as a filter state");
-  c->add_flag("--no-window-match", a->no_window_match,
-              "Turn off the windowed re-match of the recent pitch history (the tracker without it)");
+  c->add_flag("--window-match", a->window_match,
+              "Windowed re-match of the last 8 s of pitch against the map (adds a hypothesis where it fits far "
+              "better; off by default, see docs/SCIENCE.md)");
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");
   c->add_flag("--odometer", a->odometer, "The vehicle also sends its odometer speed");

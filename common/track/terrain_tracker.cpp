@@ -8,8 +8,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 namespace terraloc {
 
@@ -548,10 +546,6 @@ void TerrainTracker::rematch(double t) {
   // Only a trajectory the filter does not already hold counts.
   const double v_new = m.speed_mps >= 0 ? m.speed_mps : m.scale * v;
   const bool distinct = std::abs(m.offset_m) > near || std::abs(v_new - v) > std::min(3.0 * sig_v, 1.0) + 0.5;
-  if (std::getenv("TL_DEBUG_WM"))
-    std::fprintf(stderr, "wm t=%.2f s=%.1f v=%.2f sig=%.2f own=%.1f best=%.1f n=%zu off=%.1f sc=%.3f sp=%.1f gain=%.1f %s\n", t,
-                 b.ukf.state()(0), v, sig_s, m.own_chi2, m.chi2, m.blocks, m.offset_m, m.scale, m.speed_mps, gain,
-                 distinct ? "D" : "");
   // Through a stop the bar is 1.5 times as high.
   if (!(gain > (min_speed > 0 ? 1.5 : 1.0) * o_.window.min_gain) || !distinct) return;
   Hypothesis c = b;
@@ -704,6 +698,7 @@ TrackerSnapshot TerrainTracker::snapshot() const {
     x.branch_node = h.branch_node;
     x.branch_candidates = h.branch_candidates;
     x.judged_from_junction = h.judged_from_junction;
+    x.odo = h.odo;
     s.hypotheses.push_back(std::move(x));
   }
   s.search = !pf_ ? SearchPhase::kNone : lost_ ? SearchPhase::kRelocating : SearchPhase::kInitial;
@@ -724,6 +719,11 @@ TrackerSnapshot TerrainTracker::snapshot() const {
   s.standstill = standstill_.state();
   s.pulling_away = pulling_away_;
   s.pullaway_since_s = pullaway_since_;
+  s.history_ready = history_ready_;
+  s.history = history_.state();
+  s.travelled_m = travelled_m_;
+  s.last_match_t_s = last_match_t_;
+  s.last_slow_t_s = last_slow_t_;
   s.map_segments = map_->segment_count();
   s.pitch_change_per_m = pitch_change_per_m_;
   s.detail_var = detail_var_;
@@ -777,6 +777,8 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     x.branch_node = h.branch_node;
     x.branch_candidates = h.branch_candidates;
     x.judged_from_junction = h.judged_from_junction;
+    if (!std::isfinite(h.odo)) return Error{which + "odometer not finite"};
+    x.odo = h.odo;
     t->hyps_.push_back(std::move(x));
   }
   if (std::isinf(s.t_s) || !(s.dt_s > 0) || !std::isfinite(s.dt_s) || std::isinf(s.converged_at_s) ||
@@ -785,6 +787,19 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     return Error{"tracker snapshot: times or divergence monitor not finite"};
   if (!StandstillDetector::from_state(s.standstill, &t->standstill_, &why))
     return Error{"tracker snapshot: " + why};
+  // The re-match clocks start at −∞ (never); NaN or +∞ is damage.
+  if (!std::isfinite(s.travelled_m) || std::isnan(s.last_match_t_s) || s.last_match_t_s == INFINITY ||
+      std::isnan(s.last_slow_t_s) || s.last_slow_t_s == INFINITY)
+    return Error{"tracker snapshot: window match clocks not finite"};
+  if (s.history_ready) {
+    const char* hwhy = nullptr;
+    if (!AttitudeHistory::from_state(s.history, &t->history_, &hwhy))
+      return Error{std::string("tracker snapshot: ") + hwhy};
+  }
+  t->history_ready_ = s.history_ready;
+  t->travelled_m_ = s.travelled_m;
+  t->last_match_t_ = s.last_match_t_s;
+  t->last_slow_t_ = s.last_slow_t_s;
   t->route_ = s.route;
   t->seed_ = s.seed;
   t->t_ = s.t_s;

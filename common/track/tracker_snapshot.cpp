@@ -16,6 +16,7 @@ constexpr std::size_t kMaxRoute = 1 << 16;
 constexpr std::size_t kMaxHypotheses = 1024;
 constexpr std::size_t kMaxRing = 1 << 20;
 constexpr std::size_t kMaxDetail = 64;
+constexpr std::size_t kMaxHistory = 100000;
 
 void put(ByteWriter& w, const AttitudeErrorModel& e) {
   w.f64(e.white_var_deg2);
@@ -65,9 +66,14 @@ void put(ByteWriter& w, const TrackerOptions& o) {
                    p.converge_sigma_v_mps, p.converge_weight, p.converge_min_distance_m})
     w.f64(v);
   for (double v : {o.ukf.alpha, o.ukf.beta, o.ukf.kappa, o.ukf.jitter}) w.f64(v);
+  const WindowMatchOptions& wm = o.window;
+  w.boolean(wm.enabled);
+  for (double v : {wm.block_s, wm.window_s, wm.period_s, wm.calm_period_s, wm.search_m, wm.step_m, wm.min_gain,
+                   wm.evidence_share, wm.reseed_sigma_s_m, wm.reseed_sigma_v_mps})
+    w.f64(v);
 }
 
-TrackerOptions get_options(ByteReader& r) {
+TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
   TrackerOptions o;
   o.pitch_error = get_error(r);
   o.roll_error = get_error(r);
@@ -99,6 +105,12 @@ TrackerOptions get_options(ByteReader& r) {
         &p.converge_sigma_v_mps, &p.converge_weight, &p.converge_min_distance_m})
     *v = fin(r, "options.particles");
   for (double* v : {&o.ukf.alpha, &o.ukf.beta, &o.ukf.kappa, &o.ukf.jitter}) *v = fin(r, "options.ukf");
+  if (version < 3) return o;  // version 2 had no window match: off, defaults
+  WindowMatchOptions& wm = o.window;
+  wm.enabled = r.boolean("options.window.enabled");
+  for (double* v : {&wm.block_s, &wm.window_s, &wm.period_s, &wm.calm_period_s, &wm.search_m, &wm.step_m,
+                    &wm.min_gain, &wm.evidence_share, &wm.reseed_sigma_s_m, &wm.reseed_sigma_v_mps})
+    *v = fin(r, "options.window");
   return o;
 }
 
@@ -127,6 +139,7 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
     w.u32(h.branch_node);
     w.u64(h.branch_candidates);
     w.boolean(h.judged_from_junction);
+    w.f64(h.odo);
   }
   w.u8(static_cast<std::uint8_t>(s.search));
   w.u64(s.seed);
@@ -136,7 +149,8 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   w.u64(s.recent_gated);
   const TrackerCounters& c = s.counters;
   for (std::size_t v :
-       {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations, c.branch_points})
+       {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations, c.branch_points,
+        c.rematches})
     w.u64(v);
   w.u32(static_cast<std::uint32_t>(s.decisions.size()));
   for (const BranchDecision& d : s.decisions) {
@@ -164,6 +178,19 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   w.f64(st.ref_n);
   w.boolean(s.pulling_away);
   w.f64(s.pullaway_since_s);
+  w.boolean(s.history_ready);
+  const AttitudeHistory::State& hs = s.history;
+  w.u64(hs.capacity);
+  w.u64(hs.block_samples);
+  w.u32(static_cast<std::uint32_t>(hs.blocks.size()));
+  for (const AttitudeHistory::Block& b : hs.blocks) {
+    for (double v : {b.t0_s, b.t1_s, b.d0_m, b.d1_m, b.pitch_deg}) w.f64(v);
+    w.u64(b.n);
+  }
+  for (double v : {hs.open.t0_s, hs.open.t1_s, hs.open.d0_m, hs.open.d1_m}) w.f64(v);
+  w.u64(hs.open_n);
+  w.f64(hs.open_sum);
+  for (double v : {s.travelled_m, s.last_match_t_s, s.last_slow_t_s}) w.f64(v);
   w.u64(s.map_segments);
   w.f64(s.pitch_change_per_m);
   w.u32(static_cast<std::uint32_t>(s.detail_var.size()));
@@ -174,11 +201,12 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
 
 Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::size_t size) {
   auto frame =
-      open_frame(data, size, kMagic, kTrackerSnapshotVersion, kTrackerSnapshotVersion, "tracker snapshot");
+      open_frame(data, size, kMagic, 2, kTrackerSnapshotVersion, "tracker snapshot");
   if (!frame) return Error{frame.error()};
   ByteReader r(frame->data, frame->size);
   TrackerSnapshot s;
-  s.options = get_options(r);
+  const std::uint16_t version = frame->version;
+  s.options = get_options(r, version);
   s.route.resize(r.count("route length", kMaxRoute, 4));
   for (SegmentId& id : s.route) id = r.u32("route");
   s.hypotheses.resize(r.count("hypothesis count", kMaxHypotheses, 12 * 8));
@@ -197,6 +225,7 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
     h.branch_node = r.u32("hypothesis branch node");
     h.branch_candidates = r.u64("hypothesis branch candidates");
     h.judged_from_junction = r.boolean("hypothesis judged_from_junction");
+    if (version >= 3) h.odo = r.f64("hypothesis odometer");
   }
   const std::uint8_t phase = r.u8("search phase");
   if (phase > 2) r.fail("search phase " + std::to_string(phase) + " is not 0, 1 or 2");
@@ -211,6 +240,7 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
   for (std::size_t* v : {&c.accepted, &c.gated, &c.rejected_input, &c.rejected_time, &c.updates,
                          &c.relocations, &c.branch_points})
     *v = r.u64("counters");
+  if (version >= 3) c.rematches = r.u64("counters");
   s.decisions.resize(r.count("decision count", kSnapshotDecisions, 28));
   for (BranchDecision& d : s.decisions) {
     d.t_s = r.f64("decision");
@@ -237,6 +267,22 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
   st.ref_n = r.f64("standstill ref_n");
   s.pulling_away = r.boolean("pulling_away");
   s.pullaway_since_s = r.f64("pullaway_since");
+  if (version >= 3) {
+    s.history_ready = r.boolean("history_ready");
+    AttitudeHistory::State& hs = s.history;
+    hs.capacity = r.u64("history capacity");
+    hs.block_samples = r.u64("history block size");
+    hs.blocks.resize(r.count("history length", kMaxHistory, 48));
+    for (AttitudeHistory::Block& b : hs.blocks) {
+      for (double* v : {&b.t0_s, &b.t1_s, &b.d0_m, &b.d1_m, &b.pitch_deg}) *v = r.f64("history block");
+      b.n = r.u64("history block");
+    }
+    for (double* v : {&hs.open.t0_s, &hs.open.t1_s, &hs.open.d0_m, &hs.open.d1_m})
+      *v = r.f64("history open block");
+    hs.open_n = r.u64("history open block");
+    hs.open_sum = r.f64("history open block");
+    for (double* v : {&s.travelled_m, &s.last_match_t_s, &s.last_slow_t_s}) *v = r.f64("window match clocks");
+  }
   s.map_segments = r.u64("map segments");
   s.pitch_change_per_m = r.f64("map pitch change");
   s.detail_var.resize(r.count("map detail table length", kMaxDetail, 8));

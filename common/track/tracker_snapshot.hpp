@@ -14,7 +14,7 @@
 namespace terraloc {
 
 /// Format version written by encode_tracker_snapshot(); decoding reads only it.
-inline constexpr std::uint16_t kTrackerSnapshotVersion = 2;
+inline constexpr std::uint16_t kTrackerSnapshotVersion = 3;
 /// Branch decisions kept in a snapshot (the newest): history, not state.
 inline constexpr std::size_t kSnapshotDecisions = 64;
 
@@ -31,6 +31,7 @@ struct HypothesisSnapshot {
   NodeId branch_node = 0;
   std::uint64_t branch_candidates = 0;
   bool judged_from_junction = false;
+  double odo = 0.0;  ///< path origin shifts so far (version 3)
 };
 
 /// What the particle filter was doing. Its particles are not stored (5,000 to
@@ -56,6 +57,10 @@ struct TrackerSnapshot {
   StandstillDetector::State standstill;
   bool pulling_away = false;
   double pullaway_since_s = 0.0;
+  /// Windowed re-match (version 3): the pitch history and its clocks.
+  bool history_ready = false;
+  AttitudeHistory::State history;
+  double travelled_m = 0.0, last_match_t_s = -INFINITY, last_slow_t_s = -INFINITY;
   /// Figures the tracker derives from the map: a restore on another map is refused.
   std::uint64_t map_segments = 0;
   double pitch_change_per_m = 0.0;

@@ -11,7 +11,9 @@
 namespace terraloc {
 
 struct WindowMatchOptions {
-  bool enabled = true;
+  /// Off by default: on seeds 1–30 it kept as many ADIS16367 runs as it lost
+  /// (docs/SCIENCE.md, "Windowed re-matching").
+  bool enabled = false;
   double block_s = 0.2;      ///< pitch samples are averaged over blocks this long
   double window_s = 8.0;     ///< history matched (at least 3/4 of it must be present)
   double period_s = 1.0;     ///< match this often while the filter is in doubt
