@@ -133,6 +133,42 @@ TEST(TerrainTracker, AdisWithoutStopsKeepsTheVehicle) {
   }
 }
 
+// (b3) The windowed re-match (opt-in) keeps the ADIS16367 on seeds 9 and 10
+// without stops, which the tracker without it loses: on 9 σ_s grows to 20 m
+// on a weakly textured stretch and the bank takes the wrong branch 24 m
+// early; on 10 the speed estimate collapses to 0 behind a vehicle driving
+// 14 m/s and the inflated R never lets the NIS average reach the loss level.
+// (On seeds 11–30 it neither helps nor hurts: 4 lost without, 5 with.)
+TEST(TerrainTracker, AdisWindowMatchKeepsSeedsNineAndTen) {
+  for (std::uint64_t seed : {9u, 10u}) {
+    for (bool window : {false, true}) {
+      RunOptions o = run_options("ADIS16367", seed);
+      o.drive.stop_probability = 0.0;
+      o.tracker.window.enabled = window;
+      const RunResult r = run(o);
+      if (window) {
+        EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed;
+        EXPECT_LT(r.mean_abs_error_m, 6.0) << "seed " << seed;
+        EXPECT_GT(r.counters.rematches, 0u) << "seed " << seed;
+      } else {
+        EXPECT_GT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed << " (without the window match)";
+      }
+    }
+  }
+}
+
+// (b4) With the window match on the tactical profile through stops is as
+// before: every seed of 1..10 below 0.5 m mean (0.08–0.30 m measured).
+TEST(TerrainTracker, WindowMatchLeavesTacticalThroughStopsAlone) {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    RunOptions o = run_options("tactical", seed);
+    o.tracker.window.enabled = true;
+    const RunResult r = run(o);
+    EXPECT_LT(r.mean_abs_error_m, 0.5) << "seed " << seed;
+    EXPECT_EQ(r.counters.relocations, 0u) << "seed " << seed;
+  }
+}
+
 // (c) Intersections (with stops) without a route hint: every branch decision
 // correct on drives that resolve 4–5 junctions (seeds 1, 3, 8). On other seeds
 // the bank keeps a junction's losers below the prune weight and records no

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <string>
 
 #include "core/random.hpp"
 #include "map/crc32.hpp"
@@ -77,11 +78,16 @@ std::unique_ptr<TerrainTracker> round_trip(const TerrainTracker& t) {
 // Snapshots taken every 7 s of a 90 s drive with stops and junctions (so in
 // standstills, pull-aways and open branches alike): each restored tracker
 // gives the original's estimates, bit for bit, for the next 20 s.
+// With the windowed re-match on (ADIS16367: it adds hypotheses) the pitch
+// history and its clocks are carried too.
 TEST(TrackerSnapshot, RestoredTrackerContinuesIdentically) {
-  for (const char* sensor : {"tactical", "Landmark10"}) {
+  std::size_t rematches = 0;
+  for (const auto& [sensor, window] : {std::pair{"tactical", false}, std::pair{"Landmark10", false},
+                                       std::pair{"Landmark10", true}, std::pair{"ADIS16367", true}}) {
     TruthSample t0{};
     TrackerOptions opts;
     const auto z = drive_samples(sensor, 5, 90.0, &t0, &opts);
+    opts.window.enabled = window;
     TerrainTracker original(test_map(), opts);
     original.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
     std::size_t checked = 0, branching = 0, stopped = 0;
@@ -117,9 +123,12 @@ TEST(TrackerSnapshot, RestoredTrackerContinuesIdentically) {
     EXPECT_EQ(a.counters().updates, b->counters().updates);
     EXPECT_EQ(a.counters().accepted, b->counters().accepted);
     EXPECT_EQ(a.decisions().size(), b->decisions().size());
+    EXPECT_EQ(a.counters().rematches, b->counters().rematches);
+    rematches += original.counters().rematches;
     RecordProperty(std::string(sensor) + "_snapshots_with_branches", static_cast<int>(branching));
     RecordProperty(std::string(sensor) + "_snapshots_stopped", static_cast<int>(stopped));
   }
+  EXPECT_GT(rematches, 0u) << "the window-match runs never re-matched: the history was not exercised";
 }
 
 // The particle search is not stored: it restarts with its seed, as documented.
@@ -177,12 +186,13 @@ void reseal(std::vector<std::uint8_t>& b) {
 
 TEST(TrackerSnapshot, OtherVersionAndMagicAreNamed) {
   auto bytes = sample_bytes();
-  auto v3 = bytes;
-  v3[4] = 3;
-  reseal(v3);
-  auto r = decode_tracker_snapshot(v3.data(), v3.size());
+  auto v4 = bytes;
+  v4[4] = kTrackerSnapshotVersion + 1;
+  reseal(v4);
+  auto r = decode_tracker_snapshot(v4.data(), v4.size());
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().find("version 3"), std::string::npos) << r.error();
+  EXPECT_NE(r.error().find("version " + std::to_string(kTrackerSnapshotVersion + 1)), std::string::npos)
+      << r.error();
   auto m = bytes;
   m[0] = 'X';
   r = decode_tracker_snapshot(m.data(), m.size());
