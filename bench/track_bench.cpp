@@ -11,6 +11,7 @@
 #include "track/route_path.hpp"
 #include "track/terrain_tracker.hpp"
 #include "track/tracking_run.hpp"
+#include "track/window_matcher.hpp"
 
 namespace terraloc {
 namespace {
@@ -51,7 +52,7 @@ BENCHMARK(BM_UkfPredictUpdateWithMapLookup);
 
 /// TerrainTracker::step on a realistic drive (tactical sensor): everything the
 /// tracker does per sample, hypotheses and scale selection included.
-void BM_TrackerStep(benchmark::State& state) {
+void tracker_step(benchmark::State& state, bool window_match) {
   const AttitudeMap& map = bench_map();
   RunOptions o;
   o.sensor.gyro = {0.001, 0.0001, 200, 0, 0};
@@ -62,7 +63,8 @@ void BM_TrackerStep(benchmark::State& state) {
   std::vector<AttitudeSample> z;
   for (const auto& t : drive->samples)
     z.push_back({t.t_s, sensor.measure(t.pitch_deg, t.pitch_rate_dps), NAN, NAN});
-  const TrackerOptions topt = tracker_options_for(o.sensor, 100.0, o.tracker);
+  TrackerOptions topt = tracker_options_for(o.sensor, 100.0, o.tracker);
+  topt.window.enabled = window_match;
   const auto& t0 = drive->samples.front();
   std::size_t k = 0;
   std::unique_ptr<TerrainTracker> tr;
@@ -78,7 +80,32 @@ void BM_TrackerStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
 }
+void BM_TrackerStep(benchmark::State& state) { tracker_step(state, false); }
 BENCHMARK(BM_TrackerStep);
+/// The same with the windowed re-match on (a match every 1–4 s of the drive).
+void BM_TrackerStepWindowMatch(benchmark::State& state) { tracker_step(state, true); }
+BENCHMARK(BM_TrackerStepWindowMatch);
+
+/// One windowed re-match: 8 s of history (40 blocks) against ±25 m of the map
+/// for the 5 scaled profiles and 16 constant speeds.
+void BM_WindowMatch(benchmark::State& state) {
+  const AttitudeMap& map = bench_map();
+  RoutePath p(&map, 0);
+  const Segment& sg = map.segment(0);
+  for (SegmentId o : map.outgoing(sg.end))
+    if (o != sg.reverse) {
+      p.append(o);
+      break;
+    }
+  WindowMatchOptions wo;
+  wo.enabled = true;
+  AttitudeHistory h(42, 20);
+  for (int k = 1; k <= 900; ++k) h.push(k * 0.01, 14.0 * k * 0.01, p.pitch(60.0 + 14.0 * k * 0.01));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(match_window(p, 186.0, 14.0, 9.0, 126.0, 1.0, 0.0, h, wo, 0.09, 6.25e-4, 2.7, 30.0));
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_WindowMatch);
 
 /// One particle-filter window update (0.2 s of samples) versus particle count.
 void BM_ParticleWindow(benchmark::State& state) {
