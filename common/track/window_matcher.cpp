@@ -142,16 +142,17 @@ WindowMatch match_window(const RoutePath& path, double s_end, double v_now, doub
   const double s_base = s_end - static_cast<double>(n_off) * step;
   double own_min = INFINITY;
   auto eval_member = [&](double scale, double speed) {
-    // Positions of block ends at offset −n_off; the member fits if every
-    // position at every offset stays on the grid.
+    // Positions of block ends at offset −n_off; only offsets that keep every
+    // position on the grid are scored.
     double pmin = 1e300, pmax = -1e300;
     for (std::size_t j = 0; j < m; ++j) {
       const AttitudeHistory::Block& b = h.at(first + j);
       const double back0 = speed >= 0 ? speed * (t_now - b.t0_s) : scale * (d_now - b.d0_m);
       const double back1 = speed >= 0 ? speed * (t_now - b.t1_s) : scale * (d_now - b.d1_m);
       const double g0 = (s_base - back0 - lo) / step, g1 = (s_base - back1 - lo) / step;
-      pmin = std::min(pmin, g0);
-      pmax = std::max(pmax, g1);
+      // (min/max of both: a switch between hypotheses can make d run back.)
+      pmin = std::min({pmin, g0, g1});
+      pmax = std::max({pmax, g0, g1});
       Cell& c = cells[j];
       c.i0 = static_cast<long>(std::floor(g0));
       c.f0 = g0 - static_cast<double>(c.i0);
