@@ -9,15 +9,21 @@
 namespace terraloc {
 
 bool WindowMatchOptions::IsValid(const char** why) const {
-  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
   if (!enabled) return true;
   if (!(block_s > 0) || !(window_s >= 4 * block_s) || window_s > 60)
     return fail("window match: need block_s > 0 and 4·block_s <= window_s <= 60 s");
-  if (!(period_s > 0) || !(calm_period_s >= period_s)) return fail("window match: need 0 < period_s <= calm_period_s");
+  if (!(period_s > 0) || !(calm_period_s >= period_s))
+    return fail("window match: need 0 < period_s <= calm_period_s");
   if (!(step_m > 0) || !(search_m >= step_m) || search_m / step_m > 1000)
     return fail("window match: need 0 < step_m <= search_m <= 1000·step_m");
-  if (!(min_gain > 0) || !(evidence_share >= 0)) return fail("window match: need min_gain > 0, evidence_share >= 0");
-  if (!(reseed_sigma_s_m > 0) || !(reseed_sigma_v_mps > 0)) return fail("window match: re-seed σ must be > 0");
+  if (!(min_gain > 0) || !(evidence_share >= 0))
+    return fail("window match: need min_gain > 0, evidence_share >= 0");
+  if (!(reseed_sigma_s_m > 0) || !(reseed_sigma_v_mps > 0))
+    return fail("window match: re-seed σ must be > 0");
   return true;
 }
 
@@ -64,7 +70,10 @@ AttitudeHistory::State AttitudeHistory::state() const {
 }
 
 bool AttitudeHistory::from_state(const State& s, AttitudeHistory* out, const char** why) {
-  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
   if (s.capacity < 1 || s.capacity > 100000 || s.block_samples < 1 || s.block_samples > 100000)
     return fail("attitude history: capacity or block size out of range");
   if (s.blocks.size() > s.capacity || s.open_n >= s.block_samples)
@@ -75,8 +84,8 @@ bool AttitudeHistory::from_state(const State& s, AttitudeHistory* out, const cha
   };
   for (const Block& b : s.blocks)
     if (!finite(b) || b.n < 1) return fail("attitude history: block not finite or empty");
-  if (!std::isfinite(s.open_sum) || (s.open_n > 0 && !finite(Block{s.open.t0_s, s.open.t1_s, s.open.d0_m,
-                                                                     s.open.d1_m, 0.0, 1})))
+  if (!std::isfinite(s.open_sum) ||
+      (s.open_n > 0 && !finite(Block{s.open.t0_s, s.open.t1_s, s.open.d0_m, s.open.d1_m, 0.0, 1})))
     return fail("attitude history: open block not finite");
   AttitudeHistory h(s.capacity, s.block_samples);
   for (std::size_t i = 0; i < s.blocks.size(); ++i) h.ring_[i] = s.blocks[i];
@@ -121,7 +130,8 @@ WindowMatch match_window(const RoutePath& path, double s_end, double v_now, doub
   for (std::size_t i = 1; i < ng; ++i) C[i] = C[i - 1] + 0.5 * step * (P[i - 1] + P[i]);
   const double gmax = static_cast<double>(ng - 1);
   auto lerp = [](const std::vector<double>& a, long i, double f) {
-    return a[static_cast<std::size_t>(i)] + f * (a[static_cast<std::size_t>(i) + 1] - a[static_cast<std::size_t>(i)]);
+    return a[static_cast<std::size_t>(i)] +
+           f * (a[static_cast<std::size_t>(i) + 1] - a[static_cast<std::size_t>(i)]);
   };
 
   const long n_off = static_cast<long>(std::floor(o.search_m / step));
@@ -135,7 +145,10 @@ WindowMatch match_window(const RoutePath& path, double s_end, double v_now, doub
   }
   // Per member: each block's grid position at offset −n_off as integer + fraction;
   // an offset step moves every block by exactly one grid cell.
-  struct Cell { long i0, i1; double f0, f1, len; };
+  struct Cell {
+    long i0, i1;
+    double f0, f1, len;
+  };
   std::vector<Cell> cells(m);
   std::vector<double> sw(static_cast<std::size_t>(2 * n_off + 1)), swr(sw.size()), res(m * sw.size());
   constexpr double kBlockCap = 9.0;

@@ -14,12 +14,12 @@ struct WindowMatchOptions {
   /// Off by default: on seeds 1–30 it kept as many ADIS16367 runs as it lost
   /// (docs/SCIENCE.md, "Windowed re-matching").
   bool enabled = false;
-  double block_s = 0.2;      ///< pitch samples are averaged over blocks this long
-  double window_s = 8.0;     ///< history matched (at least 3/4 of it must be present)
-  double period_s = 1.0;     ///< match this often while the filter is in doubt
+  double block_s = 0.2;        ///< pitch samples are averaged over blocks this long
+  double window_s = 8.0;       ///< history matched (at least 3/4 of it must be present)
+  double period_s = 1.0;       ///< match this often while the filter is in doubt
   double calm_period_s = 4.0;  ///< and this often while it is tracking
-  double search_m = 25.0;    ///< end-position offsets searched: ±search_m around the estimate
-  double step_m = 0.5;       ///< offset grid (the map spacing)
+  double search_m = 25.0;      ///< end-position offsets searched: ±search_m around the estimate
+  double step_m = 0.5;         ///< offset grid (the map spacing)
   /// Act only when the best trajectory beats the filter's own by this much
   /// χ² (offset-fitted, over the window's blocks).
   double min_gain = 20.0;
@@ -36,10 +36,10 @@ struct WindowMatchOptions {
 class AttitudeHistory {
  public:
   struct Block {
-    double t0_s, t1_s;    ///< block start and end time
-    double d0_m, d1_m;    ///< tracker's travelled distance at both (its speed integrated)
-    double pitch_deg;     ///< mean measured pitch
-    std::size_t n;        ///< samples averaged
+    double t0_s, t1_s;  ///< block start and end time
+    double d0_m, d1_m;  ///< tracker's travelled distance at both (its speed integrated)
+    double pitch_deg;   ///< mean measured pitch
+    std::size_t n;      ///< samples averaged
   };
 
   AttitudeHistory() = default;
@@ -59,7 +59,7 @@ class AttitudeHistory {
   struct State {
     std::vector<Block> blocks;  ///< oldest first
     std::size_t capacity = 0, block_samples = 0;
-    Block open{};               ///< the block being filled
+    Block open{};  ///< the block being filled
     std::size_t open_n = 0;
     double open_sum = 0.0;
   };
@@ -80,9 +80,9 @@ class AttitudeHistory {
 struct WindowMatch {
   double offset_m = 0.0;
   double scale = 1.0;
-  double speed_mps = -1.0;   ///< ≥ 0: constant-speed member
+  double speed_mps = -1.0;  ///< ≥ 0: constant-speed member
   double chi2 = 0.0;
-  double own_chi2 = 0.0;     ///< best of the filter's own trajectory shifted by at most near_m
+  double own_chi2 = 0.0;  ///< best of the filter's own trajectory shifted by at most near_m
   std::size_t blocks = 0;
   bool valid = false;
 };

@@ -47,7 +47,8 @@ double drive(const RoutePath& p, double s0, double v_true, double v_own, Attitud
   return s;
 }
 
-WindowMatch match(const RoutePath& p, double s_est, double v_est, const AttitudeHistory& h, double min_speed = 0.0) {
+WindowMatch match(const RoutePath& p, double s_est, double v_est, const AttitudeHistory& h,
+                  double min_speed = 0.0) {
   WindowMatchOptions o;
   o.enabled = true;
   return match_window(p, s_est, v_est, 9.0, v_est * 9.0, 1.0, min_speed, h, o, kWhiteSd * kWhiteSd,
@@ -120,7 +121,7 @@ TEST(AttitudeHistory, KeepsTheNewestBlocksAndRoundTripsItsState) {
   ASSERT_EQ(h.size(), 4u);
   EXPECT_DOUBLE_EQ(h.at(3).pitch_deg, 17.0);  // samples 16, 17, 18
   EXPECT_DOUBLE_EQ(h.at(3).t1_s, 18.0);
-  EXPECT_DOUBLE_EQ(h.at(3).t0_s, 15.0);       // the previous block's end
+  EXPECT_DOUBLE_EQ(h.at(3).t0_s, 15.0);  // the previous block's end
   EXPECT_DOUBLE_EQ(h.at(0).pitch_deg, 8.0);
   AttitudeHistory r;
   const char* why = nullptr;
