@@ -530,28 +530,58 @@ void TerrainTracker::rematch(double t) {
   const double min_speed = t - last_slow_t_ < o_.window.window_s ? o_.pullaway_end_speed_mps : 0.0;
   last_match_t_ = t;
   const double mm = o_.map_error_std_deg * o_.map_error_std_deg;
-  const double sig_s = std::sqrt(std::max(b.ukf.covariance()(0, 0), 0.0));
-  const double sig_v = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
   // The filter's own trajectory is credited with offsets up to its 3σ, at
   // most 3 m: a wide filter is not "already holding" a sharp match.
-  const double near = std::min(3.0 * sig_s, 3.0) + 1.0;
-  const WindowMatch m = match_window(b.path, b.ukf.state()(0), v, t, travelled_m_, near, min_speed, history_,
-                                     o_.window, o_.pitch_error.white_var_deg2, mm, o_.map_corr_length_m,
-                                     o_.max_inflation);
-  if (!m.valid) return;
+  auto near_of = [](const Hypothesis& h) {
+    return std::min(3.0 * std::sqrt(std::max(h.ukf.covariance()(0, 0), 0.0)), 3.0) + 1.0;
+  };
+  auto match = [&](const Hypothesis& h, const RoutePath& path) {
+    return match_window(path, h.ukf.state()(0), std::max(h.ukf.state()(1), 0.0), t, travelled_m_, near_of(h),
+                        min_speed, history_, o_.window, o_.pitch_error.white_var_deg2, mm, o_.map_corr_length_m,
+                        o_.max_inflation);
+  };
+  // The reference is the best hypothesis' own trajectory on its own path.
+  const WindowMatch own = match(b, b.path);
+  if (!own.valid) return;
+  // Every hypothesis' path is matched, not only the best one's: a wrong
+  // branch is only found from the right one.
+  const std::size_t ib = static_cast<std::size_t>(&b - hyps_.data());
+  std::size_t win_h = ib;
+  WindowMatch win = own;
+  for (std::size_t i = 0; i < hyps_.size(); ++i) {
+    if (i == ib) continue;
+    const WindowMatch m = match(hyps_[i], hyps_[i].path);
+    if (m.valid && m.chi2 < win.chi2) {
+      win = m;
+      win_h = i;
+    }
+  }
   // Quasi-likelihood: when even the best member fits worse than its noise
   // model says (χ² per block > 1), the gain is scaled down by that factor.
-  const double dof = static_cast<double>(std::max<std::size_t>(m.blocks, 2) - 1);
-  const double gain = (m.own_chi2 - m.chi2) / std::max(1.0, m.chi2 / dof);
-  // Only a trajectory the filter does not already hold counts.
-  const double v_new = m.speed_mps >= 0 ? m.speed_mps : m.scale * v;
-  const bool distinct = std::abs(m.offset_m) > near || std::abs(v_new - v) > std::min(3.0 * sig_v, 1.0) + 0.5;
+  const double dof = static_cast<double>(std::max<std::size_t>(win.blocks, 2) - 1);
+  const double gain = (own.own_chi2 - win.chi2) / std::max(1.0, win.chi2 / dof);
   // Through a stop the bar is 1.5 times as high.
-  if (!(gain > (min_speed > 0 ? 1.5 : 1.0) * o_.window.min_gain) || !distinct) return;
-  Hypothesis c = b;
-  State x = b.ukf.state();
-  Cov P = b.ukf.covariance();
-  x(0) += m.offset_m;
+  if (!(gain > (min_speed > 0 ? 1.5 : 1.0) * o_.window.min_gain)) return;
+  const Hypothesis& h = hyps_[win_h];
+  const double vh = std::max(h.ukf.state()(1), 0.0);
+  const double sig_v = std::sqrt(std::max(h.ukf.covariance()(1, 1), 0.0));
+  const double v_new = win.speed_mps >= 0 ? win.speed_mps : win.scale * vh;
+  // Only a trajectory the bank does not already hold counts; one that another
+  // hypothesis holds raises that hypothesis' weight instead.
+  const bool distinct =
+      std::abs(win.offset_m) > near_of(h) || std::abs(v_new - vh) > std::min(3.0 * sig_v, 1.0) + 0.5;
+  const double logw = b.logw + o_.window.evidence_share * gain;
+  if (!distinct) {
+    if (win_h == ib) return;
+    hyps_[win_h].logw = std::max(hyps_[win_h].logw, logw);
+    counters_.rematches++;
+    normalize_and_prune(t);
+    return;
+  }
+  Hypothesis c = h;
+  State x = h.ukf.state();
+  Cov P = h.ukf.covariance();
+  x(0) += win.offset_m;
   x(1) = v_new;
   x(3) = 0.0;
   P.row(0).setZero();
@@ -564,11 +594,14 @@ void TerrainTracker::rematch(double t) {
   P(1, 1) = o_.window.reseed_sigma_v_mps * o_.window.reseed_sigma_v_mps;
   P(3, 3) = o_.accel_std_mps2 * o_.accel_std_mps2;
   c.ukf.reset(x, P);
-  c.logw = b.logw + o_.window.evidence_share * gain;
+  c.logw = logw;
+  // The history is re-placed along the new trajectory (not restarted: a
+  // bank that stalls right after a re-seed must be found within seconds),
+  // and the new hypothesis' odometer continues the driven distance.
+  c.odo = travelled_m_ - x(0);
+  history_.replace_profile(t, travelled_m_, win.scale, win.speed_mps);
   hyps_.push_back(std::move(c));
   counters_.rematches++;
-  // The history was placed along the old profile: start it again.
-  history_.clear();
   normalize_and_prune(t);
 }
 

@@ -58,6 +58,19 @@ void AttitudeHistory::push(double t_s, double d_m, double pitch_deg) {
   open_sum_ = 0.0;
 }
 
+void AttitudeHistory::replace_profile(double t_now, double d_now, double scale, double speed_mps) {
+  auto place = [&](double t, double d) { return speed_mps >= 0 ? d_now - speed_mps * (t_now - t) : d_now - scale * (d_now - d); };
+  for (std::size_t i = 0; i < count_; ++i) {
+    Block& b = ring_[(head_ + ring_.size() - count_ + i) % ring_.size()];
+    b.d0_m = place(b.t0_s, b.d0_m);
+    b.d1_m = place(b.t1_s, b.d1_m);
+  }
+  if (open_n_ > 0) {
+    open_.d0_m = place(open_.t0_s, open_.d0_m);
+    open_.d1_m = place(open_.t1_s, open_.d1_m);
+  }
+}
+
 AttitudeHistory::State AttitudeHistory::state() const {
   State s;
   s.capacity = ring_.size();

@@ -55,6 +55,11 @@ class AttitudeHistory {
   const Block& at(std::size_t i) const { return ring_[(head_ + ring_.size() - count_ + i) % ring_.size()]; }
   double span_s() const { return count_ == 0 ? 0.0 : at(count_ - 1).t1_s - at(0).t0_s; }
 
+  /// Re-places every block along a new trajectory ending at d_now at t_now:
+  /// speed ≥ 0: d(t) = d_now − speed·(t_now − t); else d(t) = d_now −
+  /// scale·(d_now − d(t)) (the old profile scaled).
+  void replace_profile(double t_now, double d_now, double scale, double speed_mps);
+
   /// Raw state for snapshots.
   struct State {
     std::vector<Block> blocks;  ///< oldest first
