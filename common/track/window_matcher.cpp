@@ -59,7 +59,9 @@ void AttitudeHistory::push(double t_s, double d_m, double pitch_deg) {
 }
 
 void AttitudeHistory::replace_profile(double t_now, double d_now, double scale, double speed_mps) {
-  auto place = [&](double t, double d) { return speed_mps >= 0 ? d_now - speed_mps * (t_now - t) : d_now - scale * (d_now - d); };
+  auto place = [&](double t, double d) {
+    return speed_mps >= 0 ? d_now - speed_mps * (t_now - t) : d_now - scale * (d_now - d);
+  };
   for (std::size_t i = 0; i < count_; ++i) {
     Block& b = ring_[(head_ + ring_.size() - count_ + i) % ring_.size()];
     b.d0_m = place(b.t0_s, b.d0_m);

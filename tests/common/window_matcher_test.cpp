@@ -115,6 +115,34 @@ TEST(WindowMatch, NeedsMostOfTheWindowAndValidOptions) {
   EXPECT_NE(std::string(why).find("block_s"), std::string::npos);
 }
 
+// After a re-seed the history is re-placed along the matched trajectory
+// rather than restarted: the re-seeded estimate's own profile is then the
+// right one (nothing fits far better), while the stalled profile left in
+// place would still be far from the best.
+TEST(AttitudeHistory, ReplacedProfileIsTheMatchedTrajectory) {
+  Rng rng(5);
+  const RoutePath p = test_path();
+  AttitudeHistory h;
+  const double s_true = drive(p, 40.0, 14.0, 0.0, &h, rng);
+  const WindowMatch stalled = match(p, s_true, 14.0, h);
+  ASSERT_TRUE(stalled.valid);
+  EXPECT_GT(stalled.own_chi2 - stalled.chi2, WindowMatchOptions{}.min_gain);
+  h.replace_profile(9.0, 14.0 * 9.0, 1.0, 14.0);
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    EXPECT_NEAR(h.at(i).d1_m, 14.0 * h.at(i).t1_s, 1e-9);
+    EXPECT_NEAR(h.at(i).d0_m, 14.0 * h.at(i).t0_s, 1e-9);
+  }
+  const WindowMatch placed = match(p, s_true, 14.0, h);
+  ASSERT_TRUE(placed.valid);
+  EXPECT_LT(placed.own_chi2 - placed.chi2, WindowMatchOptions{}.min_gain);
+  // Scaled: every distance back from the end shrinks by the scale.
+  AttitudeHistory g(4, 1);
+  for (int k = 1; k <= 5; ++k) g.push(k, 10.0 * k, 0.0);
+  g.replace_profile(5.0, 50.0, 0.5, -1.0);
+  EXPECT_DOUBLE_EQ(g.at(0).d1_m, 50.0 - 0.5 * 30.0);
+  EXPECT_DOUBLE_EQ(g.at(3).d1_m, 50.0);
+}
+
 TEST(AttitudeHistory, KeepsTheNewestBlocksAndRoundTripsItsState) {
   AttitudeHistory h(4, 3);
   for (int k = 1; k <= 20; ++k) h.push(k, 2.0 * k, k);
