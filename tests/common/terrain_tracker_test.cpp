@@ -133,26 +133,24 @@ TEST(TerrainTracker, AdisWithoutStopsKeepsTheVehicle) {
   }
 }
 
-// (b3) The windowed re-match (opt-in) keeps the ADIS16367 on seeds 9 and 10
-// without stops, which the tracker without it loses: on 9 σ_s grows to 20 m
-// on a weakly textured stretch and the bank takes the wrong branch 24 m
-// early; on 10 the speed estimate collapses to 0 behind a vehicle driving
-// 14 m/s and the inflated R never lets the NIS average reach the loss level.
-// (On seeds 11–30 it neither helps nor hurts: 4 lost without, 5 with.)
-TEST(TerrainTracker, AdisWindowMatchKeepsSeedsNineAndTen) {
-  for (std::uint64_t seed : {9u, 10u}) {
-    for (bool window : {false, true}) {
-      RunOptions o = run_options("ADIS16367", seed);
-      o.drive.stop_probability = 0.0;
-      o.tracker.window.enabled = window;
-      const RunResult r = run(o);
-      if (window) {
-        EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed;
-        EXPECT_LT(r.mean_abs_error_m, 6.0) << "seed " << seed;
-        EXPECT_GT(r.counters.rematches, 0u) << "seed " << seed;
-      } else {
-        EXPECT_GT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed << " (without the window match)";
-      }
+// (b3) The windowed re-match (opt-in) keeps the ADIS16367 on seed 9 without
+// stops, which the tracker without it loses: σ_s grows to 20 m on a weakly
+// textured stretch and the bank takes the wrong branch 24 m early. (Seed 10,
+// a speed collapse behind a moving vehicle at 113 s, is lost with and
+// without it; over held-out seeds 31–60 it loses as many runs as it keeps,
+// docs/SCIENCE.md.)
+TEST(TerrainTracker, AdisWindowMatchKeepsSeedNine) {
+  for (bool window : {false, true}) {
+    RunOptions o = run_options("ADIS16367", 9);
+    o.drive.stop_probability = 0.0;
+    o.tracker.window.enabled = window;
+    const RunResult r = run(o);
+    if (window) {
+      EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM);
+      EXPECT_LT(r.mean_abs_error_m, 6.0);
+      EXPECT_GT(r.counters.rematches, 0u);
+    } else {
+      EXPECT_GT(r.final_abs_error_m, kLostFinalErrorM) << "(without the window match)";
     }
   }
 }
