@@ -24,7 +24,7 @@ struct TrackArgs {
   std::uint64_t seed = 1;
   std::string mode = "direct";
   bool bias_state = false;
-  bool window_match = false;
+  bool window_match = true;
   bool unknown_start = false;
   bool route_hint = false;
   bool odometer = false;
@@ -182,9 +182,9 @@ void register_track(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--mode", a->mode, "Attitude measurement model: direct|strapdown")->capture_default_str();
   c->add_flag("--bias-state", a->bias_state, "Estimate the attitude-sensor bias as a filter state");
-  c->add_flag("--window-match", a->window_match,
-              "Windowed re-match of the last 8 s of pitch against the map (adds a hypothesis where it fits far "
-              "better; off by default, see docs/SCIENCE.md)");
+  c->add_flag("--window-match,!--no-window-match", a->window_match,
+              "Windowed re-match of the last 8 s of pitch against every hypothesis' path (adds or raises a "
+              "hypothesis where the map fits far better; on by default, see docs/SCIENCE.md)");
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");
   c->add_flag("--odometer", a->odometer, "The vehicle also sends its odometer speed");

@@ -11,9 +11,9 @@
 namespace terraloc {
 
 struct WindowMatchOptions {
-  /// Off by default: on seeds 1–30 it kept as many ADIS16367 runs as it lost
-  /// (docs/SCIENCE.md, "Windowed re-matching").
-  bool enabled = false;
+  /// On by default: on held-out seeds 31–90 it keeps more ADIS16367 and
+  /// Landmark runs than it loses (docs/SCIENCE.md, "Windowed re-matching").
+  bool enabled = true;
   double block_s = 0.2;        ///< pitch samples are averaged over blocks this long
   double window_s = 8.0;       ///< history matched (at least 3/4 of it must be present)
   double period_s = 1.0;       ///< match this often while the filter is in doubt
