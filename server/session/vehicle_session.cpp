@@ -177,7 +177,15 @@ std::vector<std::uint8_t> VehicleSession::export_state() const {
   // The full session snapshot (every hypothesis with its covariance, the
   // monitors, counters — the same bytes the state database keeps) when it
   // fits the hand-over message; else the compact best-fix document below.
-  std::vector<std::uint8_t> full = encode_session_snapshot(snapshot());
+  SessionSnapshot snap = snapshot();
+  std::vector<std::uint8_t> full = encode_session_snapshot(snap);
+  if (full.size() <= kMaxStateBytes) return full;
+  // The window match's pitch history (≈ 2 kB) alone makes even one
+  // hypothesis overflow: without it the bank usually fits, and the receiver
+  // refills the history within its 8 s window.
+  snap.tracker.history_ready = false;
+  snap.tracker.history = AttitudeHistory::State{};
+  full = encode_session_snapshot(snap);
   if (full.size() <= kMaxStateBytes) return full;
   const TrackEstimate e = tracker_->estimate();
   nlohmann::json j = {{"version", kStateVersion},

@@ -155,7 +155,8 @@ class VehicleSession {
 
   /// The session's state for a hand-over to another server: the encoded
   /// session snapshot (session_snapshot.hpp) when it fits kMaxStateBytes,
-  /// else a compact CBOR best-fix document (format: docs/FORMATS.md).
+  /// else that snapshot without the window match's pitch history, else a
+  /// compact CBOR best-fix document (format: docs/FORMATS.md).
   std::vector<std::uint8_t> export_state() const;
   /// Rebuilds a session from export_state() bytes: a snapshot resumes the
   /// filter exactly; the CBOR fallback restarts it at the transferred

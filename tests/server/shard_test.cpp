@@ -7,12 +7,14 @@
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
+#include <string>
 #include <thread>
 
 #include "core/random.hpp"
 #include "map/map_regions.hpp"
 #include "map/synth_network.hpp"
 #include "session/region_ownership.hpp"
+#include "session/session_snapshot.hpp"
 #include "session/session_manager.hpp"
 #include "track/drive_sim.hpp"
 
@@ -186,6 +188,41 @@ TEST(SessionState, RoundTripResumesAtTheSamePlace) {
       EXPECT_NEAR(ea.s_m, eb.s_m, 1.0) << "sample " << k;
     }
   }
+}
+
+// With the window match on (the default) its 8 s pitch history alone makes
+// the full snapshot overflow the 4096-byte hand-over; the hand-over then
+// carries the bank without the history (still the binary snapshot, not the
+// compact fix), and the receiver keeps tracking and refills its history.
+TEST(SessionState, HandOverWithoutThePitchHistoryStillCarriesTheBank) {
+  const Drive dr = drive(3, 30.0);
+  auto s = VehicleSession::open(test_map(), SensorCatalog::builtin(), SessionDefaults{}, known_open("v-1", dr));
+  ASSERT_TRUE(s.ok()) << s.error();
+  const auto samples = samples_of("v-1", dr, 5);
+  const auto t_arrive = Clock::now();
+  auto arrival = [&](std::size_t k) { return t_arrive + std::chrono::milliseconds(10 * k); };
+  for (std::size_t k = 0; k < 1500; ++k) (*s)->on_sample(samples[k], arrival(k));
+  const SessionSnapshot snap = (*s)->snapshot();
+  ASSERT_TRUE(snap.tracker.history_ready);
+  ASSERT_GT(encode_session_snapshot(snap).size(), kMaxStateBytes) << "the full snapshot fits: nothing to test";
+  const std::vector<std::uint8_t> state = (*s)->export_state();
+  ASSERT_LE(state.size(), kMaxStateBytes);
+  ASSERT_GE(state.size(), 4u);
+  EXPECT_EQ(std::string(state.begin(), state.begin() + 4), "TLSS") << "fell back to the compact fix";
+  RecordProperty("state_bytes", static_cast<int>(state.size()));
+  auto r = VehicleSession::import_state(test_map(), SensorCatalog::builtin(), SessionDefaults{}, "v-1", state);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ((*r)->snapshot().tracker.hypotheses.size(), snap.tracker.hypotheses.size());
+  EXPECT_FALSE((*r)->snapshot().tracker.history_ready);
+  for (std::size_t k = 1500; k < 2500; ++k) {
+    const EstimateMsg ea = (*s)->on_sample(samples[k], arrival(k));
+    const EstimateMsg eb = (*r)->on_sample(samples[k], arrival(k));
+    ASSERT_EQ(eb.verdict, 0) << "sample " << k;
+    if (ea.segment == eb.segment) {
+      EXPECT_NEAR(ea.s_m, eb.s_m, 1.0) << "sample " << k;
+    }
+  }
+  EXPECT_TRUE((*r)->snapshot().tracker.history_ready);
 }
 
 TEST(SessionState, BadBytesAndVersionsAreRejectedWithAReason) {
