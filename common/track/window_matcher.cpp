@@ -178,6 +178,9 @@ WindowMatch match_window(const RoutePath& path, double s_end, double v_now, doub
       const double back0 = speed >= 0 ? speed * (t_now - b.t0_s) : scale * (d_now - b.d0_m);
       const double back1 = speed >= 0 ? speed * (t_now - b.t1_s) : scale * (d_now - b.d1_m);
       const double g0 = (s_base - back0 - lo) / step, g1 = (s_base - back1 - lo) / step;
+      // A history that places a block far off the grid (a damaged snapshot's
+      // times or distances) is no member: the integer casts below need it.
+      if (!(std::abs(g0) < 1e9) || !(std::abs(g1) < 1e9)) return;
       // (min/max of both: a switch between hypotheses can make d run back.)
       pmin = std::min({pmin, g0, g1});
       pmax = std::max({pmax, g0, g1});

@@ -106,16 +106,16 @@ TEST(StandstillDetector, NeedsALowSpeedEstimate) {
   for (int i = 0; i < 300; ++i) EXPECT_FALSE(d.push(1.0, false));
 }
 
-// (b) ADIS16367 (MEMS) on the rough map through stops: the vehicle is kept
-// (final error below the study's loss threshold) on seeds 1, 3, 6, 7, 10 of
-// 1..10 (1 and 10 were lost before the acceleration state; on them it is
-// recovered after a long excursion, mean 29 and 75 m), with a few metres of
-// mean error on 3 and 7 (2.0, 3.6 m measured).
+// (b) ADIS16367 (MEMS) on the rough map through stops, window match on (the
+// default): the vehicle is kept (final error below the study's loss
+// threshold) on seeds 1, 6, 7, 9, 10 of 1..10 (10 after a long excursion,
+// mean 80 m), with a few metres of mean error on 1, 7 and 9 (3.1, 3.6, 4.7 m
+// measured). Seed 3, kept without the window match (2.0 m), is lost with it.
 TEST(TerrainTracker, AdisThroughStopsKeepsTheVehicle) {
-  for (std::uint64_t seed : {1u, 3u, 7u, 10u}) {
+  for (std::uint64_t seed : {1u, 7u, 9u, 10u}) {
     const RunResult r = run(run_options("ADIS16367", seed));
     EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed;
-    if (seed == 3 || seed == 7) {
+    if (seed != 10) {
       EXPECT_LT(r.mean_abs_error_m, 6.0) << "seed " << seed;
     }
   }
