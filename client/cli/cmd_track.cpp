@@ -24,6 +24,7 @@ struct TrackArgs {
   std::uint64_t seed = 1;
   std::string mode = "direct";
   bool bias_state = false;
+  bool window_match = true;
   bool unknown_start = false;
   bool route_hint = false;
   bool odometer = false;
@@ -56,7 +57,8 @@ nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
           {"branch_decisions_correct", r.branch_decisions_correct},
           {"updates", r.counters.updates},
           {"gated", r.counters.gated},
-          {"relocations", r.counters.relocations}};
+          {"relocations", r.counters.relocations},
+          {"rematches", r.counters.rematches}};
 }
 
 void run_track(const TrackArgs& a) {
@@ -76,6 +78,7 @@ void run_track(const TrackArgs& a) {
   base.odometer = a.odometer;
   base.keep_series = !a.plot.empty() || !a.csv.empty();
   base.tracker.estimate_bias = a.bias_state;
+  base.tracker.window.enabled = a.window_match;
   base.sensor.mode = *mode;
   for (const auto& id : split_list(a.route)) {
     try {
@@ -179,6 +182,9 @@ void register_track(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--mode", a->mode, "Attitude measurement model: direct|strapdown")->capture_default_str();
   c->add_flag("--bias-state", a->bias_state, "Estimate the attitude-sensor bias as a filter state");
+  c->add_flag("--window-match,!--no-window-match", a->window_match,
+              "Windowed re-match of the last 8 s of pitch against every hypothesis' path (adds or raises a "
+              "hypothesis where the map fits far better; on by default, see docs/SCIENCE.md)");
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");
   c->add_flag("--odometer", a->odometer, "The vehicle also sends its odometer speed");

@@ -59,6 +59,8 @@ bool TrackerOptions::IsValid(std::string* why) const {
       !(standstill_exit_window_s <= standstill_window_s) || !(standstill_sigmas > 0) ||
       !(pullaway_accel_mps2 > 0))
     return fail("standstill model: need speed >= 0, 0 < exit window <= window, sigmas > 0, pull-away accel > 0");
+  const char* wwhy = nullptr;
+  if (!window.IsValid(&wwhy)) return fail(wwhy);
   return particles.IsValid(why) && ukf.IsValid(why);
 }
 
@@ -91,6 +93,7 @@ void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, do
   nis_ema_ = 1.0;
   updates_since_start_ = recent_updates_ = recent_gated_ = 0;
   pulling_away_ = false;
+  history_.clear();
 }
 
 void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m, double v_mps,
@@ -186,7 +189,9 @@ void TerrainTracker::predict(double dt, double speed) {
     project_speed(h);
     // Move the origin to the next segment once the estimate has passed the end.
     while (h.path.current_index() + 1 < h.path.size() && h.ukf.state()(0) >= h.path.current_length()) {
-      h.ukf.mutable_state()(0) -= h.path.advance();
+      const double shift = h.path.advance();
+      h.ukf.mutable_state()(0) -= shift;
+      h.odo += shift;
     }
   }
 }
@@ -490,6 +495,116 @@ bool TerrainTracker::apply_pullaway() {
   return true;
 }
 
+void TerrainTracker::record_history(const AttitudeSample& z, double dt) {
+  if (!o_.window.enabled || !(dt > 0)) return;
+  // Sized like the standstill windows: on the first interval, once more on
+  // the second when that is shorter (a resume's first interval is the gap).
+  const auto per_block = static_cast<std::size_t>(std::max(1.0, std::round(o_.window.block_s / dt)));
+  if (!history_ready_ || (counters_.accepted == 2 && per_block < history_.block_samples())) {
+    const auto blocks = static_cast<std::size_t>(std::ceil(o_.window.window_s / o_.window.block_s)) + 2;
+    history_ = AttitudeHistory(blocks, per_block);
+    history_ready_ = true;
+  }
+  const double v = std::max(best().ukf.state()(1), 0.0);
+  if (v < o_.pullaway_end_speed_mps || pulling_away_) last_slow_t_ = z.t_s;
+  // The own profile is the filter's position history (its corrections
+  // included), not its speed integrated: through a pull-away the updates
+  // move s by metres that the speed never showed.
+  travelled_m_ = best().odo + best().ukf.state()(0);
+  history_.push(z.t_s, travelled_m_, z.pitch_deg);
+}
+
+void TerrainTracker::rematch(double t) {
+  if (!o_.window.enabled || !history_ready_ || hyps_.empty()) return;
+  const Hypothesis& b = best();
+  const double v = std::max(b.ukf.state()(1), 0.0);
+  // Matched often while the filter is in doubt, rarely while it tracks.
+  const bool doubt = sigma_s() > 1.0 || nis_ema_ > o_.uncertain_nis_level || hyps_.size() > 1 ||
+                     v < o_.pullaway_end_speed_mps;
+  if (t - last_match_t_ < (doubt ? o_.window.period_s : o_.window.calm_period_s)) return;
+  // A window holding a stop, a pull-away or a slow stretch is matched only
+  // against steady driving: standing samples fit any place of that pitch,
+  // and through the speed ramps scaled profiles fitted better than the right
+  // filter (seeds 1–10 with stops: tactical 10 → 5 runs < 1 m with them).
+  // A bank that believes the vehicle stands while it drives on is found so.
+  const double min_speed = t - last_slow_t_ < o_.window.window_s ? o_.pullaway_end_speed_mps : 0.0;
+  last_match_t_ = t;
+  const double mm = o_.map_error_std_deg * o_.map_error_std_deg;
+  // The filter's own trajectory is credited with offsets up to its 3σ, at
+  // most 3 m: a wide filter is not "already holding" a sharp match.
+  auto near_of = [](const Hypothesis& h) {
+    return std::min(3.0 * std::sqrt(std::max(h.ukf.covariance()(0, 0), 0.0)), 3.0) + 1.0;
+  };
+  auto match = [&](const Hypothesis& h, const RoutePath& path) {
+    return match_window(path, h.ukf.state()(0), std::max(h.ukf.state()(1), 0.0), t, travelled_m_, near_of(h),
+                        min_speed, history_, o_.window, o_.pitch_error.white_var_deg2, mm, o_.map_corr_length_m,
+                        o_.max_inflation);
+  };
+  // The reference is the best hypothesis' own trajectory on its own path.
+  const WindowMatch own = match(b, b.path);
+  if (!own.valid) return;
+  // Every hypothesis' path is matched, not only the best one's: a wrong
+  // branch is only found from the right one.
+  const std::size_t ib = static_cast<std::size_t>(&b - hyps_.data());
+  std::size_t win_h = ib;
+  WindowMatch win = own;
+  for (std::size_t i = 0; i < hyps_.size(); ++i) {
+    if (i == ib) continue;
+    const WindowMatch m = match(hyps_[i], hyps_[i].path);
+    if (m.valid && m.chi2 < win.chi2) {
+      win = m;
+      win_h = i;
+    }
+  }
+  // Quasi-likelihood: when even the best member fits worse than its noise
+  // model says (χ² per block > 1), the gain is scaled down by that factor.
+  const double dof = static_cast<double>(std::max<std::size_t>(win.blocks, 2) - 1);
+  const double gain = (own.own_chi2 - win.chi2) / std::max(1.0, win.chi2 / dof);
+  // Through a stop the bar is 1.5 times as high.
+  if (!(gain > (min_speed > 0 ? 1.5 : 1.0) * o_.window.min_gain)) return;
+  const Hypothesis& h = hyps_[win_h];
+  const double vh = std::max(h.ukf.state()(1), 0.0);
+  const double sig_v = std::sqrt(std::max(h.ukf.covariance()(1, 1), 0.0));
+  const double v_new = win.speed_mps >= 0 ? win.speed_mps : win.scale * vh;
+  // Only a trajectory the bank does not already hold counts; one that another
+  // hypothesis holds raises that hypothesis' weight instead.
+  const bool distinct =
+      std::abs(win.offset_m) > near_of(h) || std::abs(v_new - vh) > std::min(3.0 * sig_v, 1.0) + 0.5;
+  const double logw = b.logw + o_.window.evidence_share * gain;
+  if (!distinct) {
+    if (win_h == ib) return;
+    hyps_[win_h].logw = std::max(hyps_[win_h].logw, logw);
+    counters_.rematches++;
+    normalize_and_prune(t);
+    return;
+  }
+  Hypothesis c = h;
+  State x = h.ukf.state();
+  Cov P = h.ukf.covariance();
+  x(0) += win.offset_m;
+  x(1) = v_new;
+  x(3) = 0.0;
+  P.row(0).setZero();
+  P.col(0).setZero();
+  P.row(1).setZero();
+  P.col(1).setZero();
+  P.row(3).setZero();
+  P.col(3).setZero();
+  P(0, 0) = o_.window.reseed_sigma_s_m * o_.window.reseed_sigma_s_m;
+  P(1, 1) = o_.window.reseed_sigma_v_mps * o_.window.reseed_sigma_v_mps;
+  P(3, 3) = o_.accel_std_mps2 * o_.accel_std_mps2;
+  c.ukf.reset(x, P);
+  c.logw = logw;
+  // The history is re-placed along the new trajectory (not restarted: a
+  // bank that stalls right after a re-seed must be found within seconds),
+  // and the new hypothesis' odometer continues the driven distance.
+  c.odo = travelled_m_ - x(0);
+  history_.replace_profile(t, travelled_m_, win.scale, win.speed_mps);
+  hyps_.push_back(std::move(c));
+  counters_.rematches++;
+  normalize_and_prune(t);
+}
+
 SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   if (!std::isfinite(z.t_s) || !std::isfinite(z.pitch_deg) || std::isinf(z.roll_deg) ||
       std::isinf(z.speed_mps) || (std::isfinite(z.speed_mps) && z.speed_mps < 0)) {
@@ -534,6 +649,7 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
       P(3, 3) = o_.accel_std_mps2 * o_.accel_std_mps2;
       h.ukf.reset(x, P);
     }
+    record_history(z, dt);
     return SampleVerdict::kAccepted;
   }
   if (left_standstill) {
@@ -556,6 +672,8 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   scale_ = w;
   if (dt > 0) update_fine(z, w);
   normalize_and_prune(z.t_s);
+  record_history(z, dt);
+  rematch(z.t_s);
   check_divergence(z.t_s);
   return counters_.gated > gated_before ? SampleVerdict::kGated : SampleVerdict::kAccepted;
 }
@@ -613,6 +731,7 @@ TrackerSnapshot TerrainTracker::snapshot() const {
     x.branch_node = h.branch_node;
     x.branch_candidates = h.branch_candidates;
     x.judged_from_junction = h.judged_from_junction;
+    x.odo = h.odo;
     s.hypotheses.push_back(std::move(x));
   }
   s.search = !pf_ ? SearchPhase::kNone : lost_ ? SearchPhase::kRelocating : SearchPhase::kInitial;
@@ -633,6 +752,11 @@ TrackerSnapshot TerrainTracker::snapshot() const {
   s.standstill = standstill_.state();
   s.pulling_away = pulling_away_;
   s.pullaway_since_s = pullaway_since_;
+  s.history_ready = history_ready_;
+  s.history = history_.state();
+  s.travelled_m = travelled_m_;
+  s.last_match_t_s = last_match_t_;
+  s.last_slow_t_s = last_slow_t_;
   s.map_segments = map_->segment_count();
   s.pitch_change_per_m = pitch_change_per_m_;
   s.detail_var = detail_var_;
@@ -686,6 +810,8 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     x.branch_node = h.branch_node;
     x.branch_candidates = h.branch_candidates;
     x.judged_from_junction = h.judged_from_junction;
+    if (!std::isfinite(h.odo)) return Error{which + "odometer not finite"};
+    x.odo = h.odo;
     t->hyps_.push_back(std::move(x));
   }
   if (std::isinf(s.t_s) || !(s.dt_s > 0) || !std::isfinite(s.dt_s) || std::isinf(s.converged_at_s) ||
@@ -694,6 +820,19 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     return Error{"tracker snapshot: times or divergence monitor not finite"};
   if (!StandstillDetector::from_state(s.standstill, &t->standstill_, &why))
     return Error{"tracker snapshot: " + why};
+  // The re-match clocks start at −∞ (never); NaN or +∞ is damage.
+  if (!std::isfinite(s.travelled_m) || std::isnan(s.last_match_t_s) || s.last_match_t_s == INFINITY ||
+      std::isnan(s.last_slow_t_s) || s.last_slow_t_s == INFINITY)
+    return Error{"tracker snapshot: window match clocks not finite"};
+  if (s.history_ready) {
+    const char* hwhy = nullptr;
+    if (!AttitudeHistory::from_state(s.history, &t->history_, &hwhy))
+      return Error{std::string("tracker snapshot: ") + hwhy};
+  }
+  t->history_ready_ = s.history_ready;
+  t->travelled_m_ = s.travelled_m;
+  t->last_match_t_ = s.last_match_t_s;
+  t->last_slow_t_ = s.last_slow_t_s;
   t->route_ = s.route;
   t->seed_ = s.seed;
   t->t_ = s.t_s;
