@@ -17,6 +17,7 @@
 #   load_bin's client library is taken from lib/ beside it when that exists
 #   (frozen copies of two builds).
 #   LEVELS=500,1000,1500,2000 SECONDS_PER_LEVEL=5 DOMAIN_BASE=220 CYCLONE_XML=deploy/dds/cyclone-loopback.xml
+#   LOAD_ARGS="--stagger 0"   extra arguments of every case's `terraloc load`
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 source "$ROOT/bench/lib.sh"
@@ -58,7 +59,7 @@ for c in "$@"; do
   # A frozen copy of a build may keep its client library in lib/ beside it.
   libdir=$(dirname "$load")/lib
   timeout 150 env ${LD_LIBRARY_PATH:+LD_LIBRARY_PATH=$LD_LIBRARY_PATH} $([[ -d $libdir ]] && echo "LD_LIBRARY_PATH=$libdir") "$load" load --dds "$vendor" --domain "$d" --levels "$LEVELS" --seconds-per-level "$SECONDS_PER_LEVEL" \
-    --server-pid "$PID" --writer-max-instances 110000 "${fleet_args[@]}" --json > "$OUT/load-$name.json" || echo "load $name failed: $?" >&2
+    --server-pid "$PID" --writer-max-instances 110000 "${fleet_args[@]}" ${LOAD_ARGS:-} --json > "$OUT/load-$name.json" || echo "load $name failed: $?" >&2
   stop_pid "$PID" 30
   PID=
   d=$((d + 1))

@@ -33,6 +33,10 @@ struct LoadArgs {
   std::string map = "builtin";
   std::string levels = "50,100,200,500,1000,2000";
   double seconds_per_level = 5.0;
+  /// Before a level is measured, its new vehicles start their streams one
+  /// after another over this long (unmeasured), as a real fleet's vehicles
+  /// start at independent times. 0: all in lockstep.
+  double stagger_s = 4.0;
   double rate_hz = 100.0;
   std::size_t drives = 4;
   double answer_timeout_s = 2.0;  ///< an answer later than this after the level ends is lost
@@ -159,15 +163,42 @@ nlohmann::json to_json(const LevelResult& r) {
           {"why_saturated", r.why_saturated}};
 }
 
+/// The vehicles fleet[first..] start streaming one after another over
+/// a.stagger_s, unmeasured. The tracker's periodic work (the windowed
+/// re-match every 1–4 s of a vehicle's own sample clock) then falls at
+/// spread instants, as in a fleet whose vehicles started at different times;
+/// in lockstep every vehicle matches in the same period (measured:
+/// docs/PERFORMANCE.md, "Fifth session").
+void stagger_start(const LoadArgs& a, client::Connection& conn, std::vector<std::unique_ptr<LoadVehicle>>& fleet,
+                   std::size_t first, const std::vector<SimVehicle>& drives) {
+  const std::size_t added = fleet.size() - first;
+  const auto periods = static_cast<std::size_t>(a.stagger_s * a.rate_hz);
+  if (added == 0 || periods == 0) return;
+  const double period = 1.0 / a.rate_hz;
+  const auto t0 = Clock::now();
+  const auto hard_stop = t0 + std::chrono::duration<double>(3.0 * a.stagger_s + 5.0);
+  for (std::size_t k = 0; k < periods && Clock::now() < hard_stop; ++k) {
+    std::this_thread::sleep_until(t0 + std::chrono::duration<double>(period * static_cast<double>(k)));
+    for (std::size_t j = 0; j < added && j * periods / added <= k; ++j) {
+      LoadVehicle& v = *fleet[first + j];
+      const auto& readings = drives[v.drive].readings;
+      const std::uint64_t seq = v.client->published();
+      if (seq < readings.size()) v.client->publish(readings[seq]);
+    }
+    conn.flush();
+  }
+}
+
 void run_ramp(const LoadArgs& a) {
   const std::vector<std::size_t> levels = parse_levels(a.levels);
   if (!(a.seconds_per_level > 0) || !(a.rate_hz > 0) || a.drives < 1) fail("need seconds, rate, drives > 0");
+  if (!(a.stagger_s >= 0) || a.stagger_s > 60) fail("--stagger must be in [0, 60] s");
   const AttitudeMap map = resolve_map(a.map);
   FleetOptions fo;
   fo.vehicles = a.drives;
   fo.sensors = {"HG1700", "Landmark30"};
   // Long enough for a vehicle that streams through every level.
-  fo.duration_s = static_cast<double>(levels.size()) * a.seconds_per_level + 2.0;
+  fo.duration_s = static_cast<double>(levels.size()) * (a.seconds_per_level + a.stagger_s) + 2.0;
   fo.rate_hz = a.rate_hz;
   fo.id_prefix = "load-drive-";
   const std::vector<SimVehicle> drives = make_fleet(map, SensorCatalog::builtin(), fo);
@@ -185,6 +216,7 @@ void run_ramp(const LoadArgs& a) {
     LevelResult r;
     r.vehicles = n;
     const auto t_open = Clock::now();
+    const std::size_t prev_n = fleet.size();
     std::string why;
     while (fleet.size() < n) {
       auto v = std::make_unique<LoadVehicle>();
@@ -215,6 +247,7 @@ void run_ramp(const LoadArgs& a) {
       fleet.push_back(std::move(v));
     }
     r.open_s = std::chrono::duration<double>(Clock::now() - t_open).count();
+    stagger_start(a, *conn, fleet, prev_n, drives);
 
     LevelCollector col;
     col.latency_ms.reserve(n * per_level);
@@ -305,6 +338,7 @@ void run_ramp(const LoadArgs& a) {
                         {"rate_hz", a.rate_hz},
                         {"seconds_per_level", a.seconds_per_level},
                         {"answer_timeout_s", a.answer_timeout_s},
+                        {"stagger_s", a.stagger_s},
                         {"drives", a.drives},
                         {"server_pid", a.server_pid},
                         {"wall_s", std::chrono::duration<double>(Clock::now() - t_start).count()},
@@ -441,6 +475,10 @@ void register_load(CLI::App& app) {
   c->add_option("--levels", a->levels, "Vehicle counts, rising, comma-separated")->capture_default_str();
   c->add_option("--seconds-per-level", a->seconds_per_level, "Streaming time per level [s]")->capture_default_str();
   c->add_option("--rate", a->rate_hz, "Samples per second per vehicle")->capture_default_str();
+  c->add_option("--stagger", a->stagger_s,
+                "Before each level is measured, its new vehicles start streaming one after another over this "
+                "long [s] (0: all start in lockstep)")
+      ->capture_default_str();
   c->add_option("--drives", a->drives, "Pre-generated drives replayed by the vehicles")->capture_default_str();
   c->add_option("--answer-timeout", a->answer_timeout_s, "Answers later than this after a level are lost [s]")
       ->capture_default_str();
