@@ -511,16 +511,6 @@ class CycloneTransport final : public Transport {
     return count_batch_write(dds_write(w_attb_[region], &b) == DDS_RETCODE_OK, v.size());
   }
 
-  bool count_batch_write(bool ok, std::size_t n) {
-    if (!ok) {
-      batch_counters_.batch_write_failures.fetch_add(1, std::memory_order_relaxed);
-      return false;
-    }
-    batch_counters_.batches_out.fetch_add(1, std::memory_order_relaxed);
-    batch_counters_.batch_samples_out.fetch_add(n, std::memory_order_relaxed);
-    return true;
-  }
-
   /// Server: every AttitudeBatch available, split into samples tagged with
   /// their source, handed to the sample handler once per take.
   void drain_attitude_batches(dds_entity_t reader) {
@@ -549,18 +539,6 @@ class CycloneTransport final : public Transport {
     }
   }
 
-  /// Server: counts a batch, or reports it malformed (empty source, no or too many samples).
-  bool accept_batch(const char* source, std::uint32_t n, std::uint64_t seq) {
-    if (source[0] == '\0' || n == 0 || n > kMaxBatchSamples) {
-      malformed_batch(std::string("AttitudeBatch seq ") + std::to_string(seq) + " from source '" + source +
-                      "' ignored: " + (source[0] == '\0' ? "empty source_id" : n == 0 ? "no samples" : "too many samples"));
-      return false;
-    }
-    batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
-    batch_counters_.batch_samples_in.fetch_add(n, std::memory_order_relaxed);
-    return true;
-  }
-
   /// Client: the EstimateBatches addressed to this connection, as estimates.
   /// Hot-standby server: every other server's EstimateBatch (what it delivered).
   void drain_estimate_batches() {
@@ -578,10 +556,7 @@ class CycloneTransport final : public Transport {
         if (!info[i].valid_data) continue;
         const auto& b = *static_cast<const terraloc_EstimateBatch*>(buf[i]);
         if (client && o_.batch_source != b.source_id) continue;  // another connection's answers
-        if (client) {
-          batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
-          batch_counters_.batch_samples_in.fetch_add(b.estimates._length, std::memory_order_relaxed);
-        }
+        if (client) count_batch_in(b.estimates._length);
         for (uint32_t k = 0; k < b.estimates._length; ++k) estimates.push_back(cyclone::from_idl(b.estimates._buffer[k]));
       }
       dds_return_loan(r_estb_, buf.data(), n);

@@ -451,16 +451,6 @@ class FastDdsTransport final : public Transport {
     return count_batch_write(w_attb_[region]->write(&b), v.size());
   }
 
-  bool count_batch_write(bool ok, std::size_t n) {
-    if (!ok) {
-      batch_counters_.batch_write_failures.fetch_add(1, std::memory_order_relaxed);
-      return false;
-    }
-    batch_counters_.batches_out.fetch_add(1, std::memory_order_relaxed);
-    batch_counters_.batch_samples_out.fetch_add(n, std::memory_order_relaxed);
-    return true;
-  }
-
   /// Server: every AttitudeBatch available, split into samples tagged with
   /// their source, handed to the sample handler once per take.
   void drain_attitude_batches(fdds::DataReader* reader) {
@@ -476,14 +466,7 @@ class FastDdsTransport final : public Transport {
         const ::terraloc::AttitudeBatch& b = data[i];
         const std::string source_id = b.source_id().to_string();
         const std::size_t count = b.samples().size();
-        if (source_id.empty() || count == 0 || count > kMaxBatchSamples) {
-          malformed_batch("AttitudeBatch seq " + std::to_string(b.batch_seq()) + " from source '" + source_id +
-                          "' ignored: " +
-                          (source_id.empty() ? "empty source_id" : count == 0 ? "no samples" : "too many samples"));
-          continue;
-        }
-        batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
-        batch_counters_.batch_samples_in.fetch_add(count, std::memory_order_relaxed);
+        if (!accept_batch(source_id, count, b.batch_seq())) continue;
         const std::uint32_t source = sources_.intern(source_id);
         for (const auto& s : b.samples()) {
           samples.push_back(fastdds::from_idl(s));
@@ -513,10 +496,7 @@ class FastDdsTransport final : public Transport {
         const ::terraloc::EstimateBatch& b = data[i];
         if (client && b.source_id().to_string() != o_.batch_source) continue;  // another connection's answers
         if (!client && infos[i].sample_identity.writer_guid().guidPrefix == own) continue;  // our own answers
-        if (client) {
-          batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
-          batch_counters_.batch_samples_in.fetch_add(b.estimates().size(), std::memory_order_relaxed);
-        }
+        if (client) count_batch_in(b.estimates().size());
         for (const auto& e : b.estimates()) estimates.push_back(fastdds::from_idl(e));
       }
       r_estb_->return_loan(data, infos);

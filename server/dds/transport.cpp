@@ -68,6 +68,32 @@ void Transport::malformed_batch(const std::string& what) {
   if (on_batch_error_) on_batch_error_(what);
 }
 
+bool Transport::count_batch_write(bool ok, std::size_t samples) {
+  if (!ok) {
+    batch_counters_.batch_write_failures.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  batch_counters_.batches_out.fetch_add(1, std::memory_order_relaxed);
+  batch_counters_.batch_samples_out.fetch_add(samples, std::memory_order_relaxed);
+  return true;
+}
+
+void Transport::count_batch_in(std::size_t samples) {
+  batch_counters_.batches_in.fetch_add(1, std::memory_order_relaxed);
+  batch_counters_.batch_samples_in.fetch_add(samples, std::memory_order_relaxed);
+}
+
+bool Transport::accept_batch(std::string_view source, std::size_t samples, std::uint64_t seq) {
+  if (source.empty() || samples == 0 || samples > kMaxBatchSamples) {
+    malformed_batch("AttitudeBatch seq " + std::to_string(seq) + " from source '" + std::string(source) +
+                    "' ignored: " +
+                    (source.empty() ? "empty source_id" : samples == 0 ? "no samples" : "too many samples"));
+    return false;
+  }
+  count_batch_in(samples);
+  return true;
+}
+
 bool Transport::wait_matched(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (!all_matched()) {

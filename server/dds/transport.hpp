@@ -211,6 +211,13 @@ class Transport {
   } batch_counters_;
   /// Counts a malformed batch and reports `what` to the batch error handler.
   void malformed_batch(const std::string& what);
+  /// Counts one batch of `samples` written (ok) or a failed write; returns ok.
+  bool count_batch_write(bool ok, std::size_t samples);
+  /// Counts one arriving batch of `samples`.
+  void count_batch_in(std::size_t samples);
+  /// Server: true for a well-formed AttitudeBatch (counted); otherwise reports
+  /// it malformed (empty source, no or too many samples) and returns false.
+  bool accept_batch(std::string_view source, std::size_t samples, std::uint64_t seq);
 };
 
 /// The vendor's implementation for `opts` (not started).
