@@ -77,14 +77,19 @@ class RawBatchWriter {
 
 class BatchTransport : public ::testing::TestWithParam<DdsVendor> {};
 
+TransportOptions batch_server_options(DdsVendor vendor, std::uint32_t domain) {
+  TransportOptions o;
+  o.vendor = vendor;
+  o.role = TransportRole::kServer;
+  o.domain = domain;
+  o.batch = true;
+  return o;
+}
+
 TEST_P(BatchTransport, SplitsBatchesIntoTaggedSamplesAndReportsMalformedOnes) {
   const std::uint32_t domain = GetParam() == DdsVendor::kCyclone ? 224 : 225;
   Seen seen;
-  TransportOptions so;
-  so.vendor = GetParam();
-  so.role = TransportRole::kServer;
-  so.domain = domain;
-  so.batch = true;
+  const TransportOptions so = batch_server_options(GetParam(), domain);
   auto server = make_transport(so);
   server->set_sample_handler([&](std::vector<SampleMsg>& b) {
     std::lock_guard l(seen.mu);
@@ -156,11 +161,7 @@ TEST_P(BatchTransport, ManyAnswersReachAClientOfTheOtherVendorInBatches) {
   const DdsVendor other = GetParam() == DdsVendor::kCyclone ? DdsVendor::kFastDds : DdsVendor::kCyclone;
   Seen seen;
   std::vector<EstimateMsg> got;
-  TransportOptions so;
-  so.vendor = GetParam();
-  so.role = TransportRole::kServer;
-  so.domain = domain;
-  so.batch = true;
+  const TransportOptions so = batch_server_options(GetParam(), domain);
   auto server = make_transport(so);
   std::uint32_t source = kNoBatchSource;
   server->set_sample_handler([&](std::vector<SampleMsg>& b) {
