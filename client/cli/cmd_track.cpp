@@ -25,6 +25,7 @@ struct TrackArgs {
   std::string mode = "direct";
   bool bias_state = false;
   bool window_match = true;
+  bool guard = true;
   bool unknown_start = false;
   bool route_hint = false;
   bool odometer = false;
@@ -58,7 +59,10 @@ nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
           {"updates", r.counters.updates},
           {"gated", r.counters.gated},
           {"relocations", r.counters.relocations},
-          {"rematches", r.counters.rematches}};
+          {"rematches", r.counters.rematches},
+          {"guard_corrections", r.counters.guard_corrections},
+          {"guard_starts", r.counters.guard_starts},
+          {"guard_refused", r.counters.guard_refused}};
 }
 
 void run_track(const TrackArgs& a) {
@@ -79,6 +83,33 @@ void run_track(const TrackArgs& a) {
   base.keep_series = !a.plot.empty() || !a.csv.empty();
   base.tracker.estimate_bias = a.bias_state;
   base.tracker.window.enabled = a.window_match;
+  base.tracker.guard.enabled = a.guard;
+  if (const char* gv = std::getenv("PFG_TUNE")) {  // TUNING ONLY
+    std::string all(gv);
+    for (const auto& kv : split_list(all)) {
+      const auto eq = kv.find('=');
+      const std::string k = kv.substr(0, eq);
+      const double v = std::stod(kv.substr(eq + 1));
+      auto& g = base.tracker.guard;
+      if (k == "count") g.count = static_cast<std::size_t>(v);
+      else if (k == "block") g.block_s = v;
+      else if (k == "acc") g.accel_noise_mps2 = v;
+      else if (k == "rs") g.roughen_s_m = v;
+      else if (k == "rv") g.roughen_v_mps = v;
+      else if (k == "ess") g.ess_fraction = v;
+      else if (k == "rinf") g.r_inflation = v;
+      else if (k == "cw") g.confident_weight = v;
+      else if (k == "cs") g.confident_sigma_m = v;
+      else if (k == "dis") g.disagree_m = v;
+      else if (k == "persist") g.persist_s = v;
+      else if (k == "odds") g.inject_log_odds = v;
+      else if (k == "reset") g.reset_bank = v != 0;
+      else if (k == "isc") g.inject_sigma_scale = v;
+      else if (k == "minseg") g.min_segment_m = v;
+      else if (k == "refused") g.refused_s = v;
+      else fail("PFG_TUNE: " + k);
+    }
+  }
   base.sensor.mode = *mode;
   for (const auto& id : split_list(a.route)) {
     try {
@@ -105,14 +136,14 @@ void run_track(const TrackArgs& a) {
     if (f == nullptr) fail("cannot write '" + a.csv + "'");
     std::fputs(
         "sensor,t_s,error_m,sigma_m,pcrb_m,status,v_true_mps,v_est_mps,nis_average,hypotheses,segment_true,"
-        "segment_est,wrong_branch\n",
+        "segment_est,wrong_branch,guard_error_m,guard_confident\n",
         f);
     for (const auto& [name, r] : results)
       for (const auto& p : r.series)
-        std::fprintf(f, "%s,%.2f,%.4f,%.4f,%.4f,%s,%.3f,%.3f,%.3f,%zu,%u,%u,%d\n", name.c_str(), p.t_s,
+        std::fprintf(f, "%s,%.2f,%.4f,%.4f,%.4f,%s,%.3f,%.3f,%.3f,%zu,%u,%u,%d,%.4f,%d\n", name.c_str(), p.t_s,
                      p.error_m, p.sigma_m, p.pcrb_m, std::string(to_string(p.status)).c_str(), p.v_true_mps,
                      p.v_est_mps, p.nis_average, p.hypotheses, p.segment_true, p.segment_est,
-                     p.wrong_branch ? 1 : 0);
+                     p.wrong_branch ? 1 : 0, p.guard_error_m, p.guard_confident ? 1 : 0);
     std::fclose(f);
   }
   if (!a.plot.empty()) {
@@ -185,6 +216,9 @@ void register_track(CLI::App& app) {
   c->add_flag("--window-match,!--no-window-match", a->window_match,
               "Windowed re-match of the last 8 s of pitch against every hypothesis' path (adds or raises a "
               "hypothesis where the map fits far better; on by default, see docs/SCIENCE.md)");
+  c->add_flag("--guard,!--no-guard", a->guard,
+              "Guard particle filter beside the UKF bank: its confident cluster enters the bank when the "
+              "bank's best has left it (on by default, see docs/SCIENCE.md)");
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");
   c->add_flag("--odometer", a->odometer, "The vehicle also sends its odometer speed");

@@ -61,6 +61,28 @@ class Rng {
   }
   double normal(double mean, double stddev) { return mean + stddev * normal(); }
 
+  /// The complete generator state (a snapshot continues the same stream).
+  struct State {
+    std::uint64_t s[4]{};
+    double spare = 0.0;
+    bool have_spare = false;
+  };
+  State state() const {
+    State st;
+    for (int i = 0; i < 4; ++i) st.s[i] = s_[i];
+    st.spare = spare_;
+    st.have_spare = have_spare_;
+    return st;
+  }
+  /// False (and unchanged) for the all-zero state, which xoshiro never leaves.
+  bool set_state(const State& st) {
+    if ((st.s[0] | st.s[1] | st.s[2] | st.s[3]) == 0 || !std::isfinite(st.spare)) return false;
+    for (int i = 0; i < 4; ++i) s_[i] = st.s[i];
+    spare_ = st.spare;
+    have_spare_ = st.have_spare;
+    return true;
+  }
+
  private:
   static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
   static std::uint64_t splitmix64(std::uint64_t& x) {

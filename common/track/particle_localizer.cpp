@@ -67,10 +67,7 @@ ParticleLocalizer::ParticleLocalizer(const AttitudeMap& map, const std::vector<S
   for (const auto& r : regions) total += std::max(0.0, r.s_hi - r.s_lo);
   std::size_t n = o_.count;
   if (n == 0) n = static_cast<std::size_t>(std::clamp(2.0 * total, 5000.0, 100000.0));
-  seg_.resize(n);
-  s_.resize(n);
-  v_.resize(n);
-  logw_.assign(n, 0.0);
+  cloud_.resize(n);
   // Stratified placement along the concatenated regions.
   std::size_t ri = 0;
   double acc = 0.0;
@@ -80,9 +77,9 @@ ParticleLocalizer::ParticleLocalizer(const AttitudeMap& map, const std::vector<S
       acc += regions[ri].s_hi - regions[ri].s_lo;
       ++ri;
     }
-    seg_[i] = regions[ri].segment;
-    s_[i] = std::clamp(regions[ri].s_lo + (u - acc), regions[ri].s_lo, regions[ri].s_hi);
-    v_[i] = rng_.uniform(o_.v_min_mps, o_.v_max_mps);
+    cloud_.seg[i] = regions[ri].segment;
+    cloud_.s[i] = std::clamp(regions[ri].s_lo + (u - acc), regions[ri].s_lo, regions[ri].s_hi);
+    cloud_.v[i] = rng_.uniform(o_.v_min_mps, o_.v_max_mps);
   }
 }
 
@@ -97,30 +94,6 @@ void ParticleLocalizer::step(double dt, double pitch_deg, double speed_mps) {
   if (win_t_ + 1e-9 >= o_.window_s) update_window();
 }
 
-void ParticleLocalizer::move(std::size_t i, double ds) {
-  double s = s_[i] + ds;
-  SegmentId seg = seg_[i];
-  for (int hops = 0; hops < 8; ++hops) {
-    const auto& sg = map_->segment(seg);
-    if (s <= sg.length_m) break;
-    const auto& out = map_->outgoing(sg.end);
-    // Choose uniformly among successors, avoiding a U-turn when possible.
-    SegmentId cand[16];
-    int nc = 0;
-    for (SegmentId o : out)
-      if (o != sg.reverse && nc < 16) cand[nc++] = o;
-    if (nc == 0 && sg.reverse != kNoSegment) cand[nc++] = sg.reverse;
-    if (nc == 0) {  // dead end
-      s = sg.length_m;
-      break;
-    }
-    s -= sg.length_m;
-    seg = cand[std::min(nc - 1, static_cast<int>(rng_.uniform() * nc))];
-  }
-  seg_[i] = seg;
-  s_[i] = s;
-}
-
 void ParticleLocalizer::update_window() {
   const double T = win_t_;
   const double zbar = win_sum_ / win_n_;
@@ -130,103 +103,40 @@ void ParticleLocalizer::update_window() {
   const double speed = have_speed ? win_speed_ / win_speed_n_ : 0.0;
   const double Rv = o_.odometer_std_mps * o_.odometer_std_mps;
   const double qv = o_.accel_noise_mps2 * std::sqrt(T);
-  for (std::size_t i = 0; i < seg_.size(); ++i) {
-    v_[i] = std::max(0.0, v_[i] + qv * rng_.normal());
-    const double ds = v_[i] * T;
-    move(i, ds);
-    const double lo = std::max(0.0, s_[i] - ds);
-    const double h = map_->pitch_box_mean(seg_[i], 0.5 * (lo + s_[i]), s_[i] - lo);
+  ParticleCloud& c = cloud_;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    c.v[i] = std::max(0.0, c.v[i] + qv * rng_.normal());
+    const double ds = c.v[i] * T;
+    move_along_graph(*map_, rng_, c.seg[i], c.s[i], ds);
+    const double lo = std::max(0.0, c.s[i] - ds);
+    const double h = map_->pitch_box_mean(c.seg[i], 0.5 * (lo + c.s[i]), c.s[i] - lo);
     const double y = zbar - h;
-    logw_[i] += -0.5 * y * y / R;
+    c.logw[i] += -0.5 * y * y / R;
     if (have_speed) {
-      const double yv = speed - v_[i];
-      logw_[i] += -0.5 * yv * yv / Rv;
+      const double yv = speed - c.v[i];
+      c.logw[i] += -0.5 * yv * yv / Rv;
     }
   }
   double wsum = 0.0, vsum = 0.0;
-  for (std::size_t i = 0; i < seg_.size(); ++i) {
-    const double w = std::exp(logw_[i]);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const double w = std::exp(c.logw[i]);
     wsum += w;
-    vsum += w * v_[i];
+    vsum += w * c.v[i];
   }
   if (wsum > 0) travelled_m_ += vsum / wsum * T;
   win_t_ = win_sum_ = win_speed_ = 0.0;
   win_n_ = win_speed_n_ = 0;
   ++updates_;
-  resample();
+  resample_if_degenerate(cloud_, rng_, *map_, 0.5, o_.roughen_s_m, o_.roughen_v_mps);
   check_convergence();
 }
 
-void ParticleLocalizer::resample() {
-  const double mx = *std::max_element(logw_.begin(), logw_.end());
-  double sum = 0.0, sum2 = 0.0;
-  for (double& lw : logw_) {
-    lw -= mx;
-    const double w = std::exp(lw);
-    sum += w;
-    sum2 += w * w;
-  }
-  const double ess = sum * sum / sum2;
-  const std::size_t n = seg_.size();
-  if (ess >= 0.5 * static_cast<double>(n)) return;
-  // Systematic resampling.
-  std::vector<SegmentId> seg(n);
-  std::vector<double> s(n), v(n);
-  const double step = sum / static_cast<double>(n);
-  double u = rng_.uniform() * step, c = std::exp(logw_[0]);
-  std::size_t j = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    while (u > c && j + 1 < n) c += std::exp(logw_[++j]);
-    seg[i] = seg_[j];
-    s[i] = std::clamp(s_[j] + o_.roughen_s_m * rng_.normal(), 0.0, map_->segment(seg_[j]).length_m);
-    v[i] = std::max(0.0, v_[j] + o_.roughen_v_mps * rng_.normal());
-    u += step;
-  }
-  seg_.swap(seg);
-  s_.swap(s);
-  v_.swap(v);
-  std::fill(logw_.begin(), logw_.end(), 0.0);
-}
-
 void ParticleLocalizer::check_convergence() {
-  const std::size_t n = seg_.size();
-  std::vector<double> w(n);
-  double sum = 0.0;
-  std::size_t best = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    w[i] = std::exp(logw_[i]);
-    sum += w[i];
-    if (w[i] > w[best]) best = i;
-  }
-  // Cluster: weighted mean of the particles on the best particle's segment
-  // within a generous window, refined once around the cluster mean.
-  const SegmentId cs = seg_[best];
-  double centre = s_[best];
-  double cw = 0, ms = 0, mv = 0, vs = 0, vv = 0;
-  for (int pass = 0; pass < 2; ++pass) {
-    const double half = pass == 0 ? 25.0 : 3.0 * o_.converge_sigma_m;
-    cw = ms = mv = 0;
-    for (std::size_t i = 0; i < n; ++i)
-      if (seg_[i] == cs && std::abs(s_[i] - centre) <= half) {
-        cw += w[i];
-        ms += w[i] * s_[i];
-        mv += w[i] * v_[i];
-      }
-    ms /= cw;
-    mv /= cw;
-    centre = ms;
-  }
-  vs = vv = 0;
-  const double half = 3.0 * o_.converge_sigma_m;
-  for (std::size_t i = 0; i < n; ++i)
-    if (seg_[i] == cs && std::abs(s_[i] - centre) <= half) {
-      vs += w[i] * (s_[i] - ms) * (s_[i] - ms);
-      vv += w[i] * (v_[i] - mv) * (v_[i] - mv);
-    }
-  const double sig_s = std::sqrt(vs / cw), sig_v = std::sqrt(vv / cw);
+  const ClusterStats k = heaviest_cluster(cloud_, 3.0 * o_.converge_sigma_m);
   if (travelled_m_ < o_.converge_min_distance_m) return;
-  if (cw / sum >= o_.converge_weight && sig_s <= o_.converge_sigma_m && sig_v <= o_.converge_sigma_v_mps)
-    fix_ = ParticleFix{cs, ms, std::max(sig_s, 0.1), mv, std::max(sig_v, 0.05)};
+  if (k.weight >= o_.converge_weight && k.sigma_s_m <= o_.converge_sigma_m &&
+      k.sigma_v_mps <= o_.converge_sigma_v_mps)
+    fix_ = ParticleFix{k.segment, k.s_m, std::max(k.sigma_s_m, 0.1), k.v_mps, std::max(k.sigma_v_mps, 0.05)};
 }
 
 }  // namespace terraloc

@@ -11,6 +11,7 @@
 #include "core/random.hpp"
 #include "map/attitude_map.hpp"
 #include "sensor/attitude_sensor.hpp"
+#include "track/particle_cloud.hpp"
 
 namespace terraloc {
 
@@ -64,21 +65,20 @@ class ParticleLocalizer {
   void step(double dt, double pitch_deg, double speed_mps);
   /// The fix once the convergence test has passed.
   const std::optional<ParticleFix>& fix() const { return fix_; }
-  std::size_t particle_count() const { return seg_.size(); }
+  std::size_t particle_count() const { return cloud_.size(); }
+  /// The particles (a guard filter can start from them).
+  const ParticleCloud& particles() const { return cloud_; }
   std::size_t updates() const { return updates_; }
 
  private:
   void update_window();
-  void resample();
   void check_convergence();
-  void move(std::size_t i, double ds);
 
   const AttitudeMap* map_;
   ParticleOptions o_;
   AttitudeErrorModel err_;
   Rng rng_;
-  std::vector<SegmentId> seg_;
-  std::vector<double> s_, v_, logw_;
+  ParticleCloud cloud_;
   double win_t_ = 0.0, win_sum_ = 0.0, win_speed_ = 0.0;
   int win_n_ = 0, win_speed_n_ = 0;
   std::size_t updates_ = 0;

@@ -61,6 +61,7 @@ bool TrackerOptions::IsValid(std::string* why) const {
     return fail("standstill model: need speed >= 0, 0 < exit window <= window, sigmas > 0, pull-away accel > 0");
   const char* wwhy = nullptr;
   if (!window.IsValid(&wwhy)) return fail(wwhy);
+  if (!guard.IsValid(why)) return false;
   return particles.IsValid(why) && ukf.IsValid(why);
 }
 
@@ -102,10 +103,94 @@ void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m
   lost_ = false;
   t_ = t0_s;
   init_hypothesis(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
+  start_guard(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
+}
+
+void TerrainTracker::start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
+  guard_disagree_since_ = NAN;
+  if (!o_.guard.enabled) return;
+  // An independent stream per draw, deterministic in the tracker's seed.
+  guard_ = std::make_unique<GuardFilter>(*map_, o_.guard, o_.pitch_error, o_.map_error_std_deg,
+                                         o_.map_corr_length_m,
+                                         seed_ * 0x9E3779B97F4A7C15ULL + 104729 * (counters_.guard_starts + 1));
+  guard_->start(seg, s, sigma_s, v, sigma_v, route_.empty() ? nullptr : &route_);
+  counters_.guard_starts++;
+}
+
+std::optional<ClusterStats> TerrainTracker::guard_cluster(bool* confident) const {
+  if (!guard_) return std::nullopt;
+  const ClusterStats k = guard_->cluster();
+  if (confident) *confident = guard_->confident(k);
+  return k;
+}
+
+void TerrainTracker::guard_check(double t) {
+  if (!guard_ || pf_ || hyps_.empty()) return;
+  const ClusterStats k = guard_->cluster();
+  if (!guard_->confident(k)) {
+    guard_disagree_since_ = NAN;
+    return;
+  }
+  // Where the cluster lies on a hypothesis' own segment chain (NaN: not on it).
+  auto offset = [&](const Hypothesis& h) {
+    for (std::size_t i = 0; i < h.path.size(); ++i)
+      if (h.path.at(i) == k.segment) return h.path.start_at(i) + k.s_m - h.ukf.state()(0);
+    return static_cast<double>(NAN);
+  };
+  const GuardOptions& g = o_.guard;
+  const Hypothesis& b = best();
+  if (std::abs(offset(b)) <= g.disagree_m) {
+    guard_disagree_since_ = NAN;
+    return;
+  }
+  if (std::isnan(guard_disagree_since_)) guard_disagree_since_ = t;
+  if (t - guard_disagree_since_ < g.persist_s) return;
+  guard_disagree_since_ = NAN;
+  if (g.refused_s > 0 && t - guard_corrected_t_ < g.refused_s) {
+    const double sb = std::sqrt(std::max(b.ukf.covariance()(0, 0), 0.0));
+    const double svb = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
+    const auto [seg, s] = b.path.locate(b.ukf.state()(0));
+    counters_.guard_refused++;
+    start_guard(seg, s, std::max(sb, 1.0), std::max(b.ukf.state()(1), 0.0), std::max(svb, 0.5));
+    guard_corrected_t_ = -INFINITY;
+    return;
+  }
+  guard_corrected_t_ = t;
+  counters_.guard_corrections++;
+  const double logw = b.logw + g.inject_log_odds;
+  // A hypothesis that already agrees with the guard is raised instead.
+  if (!g.reset_bank)
+    for (auto& h : hyps_)
+      if (std::abs(offset(h)) <= g.disagree_m) {
+        h.logw = std::max(h.logw, logw);
+        normalize_and_prune(t);
+        return;
+      }
+  const State xb = b.ukf.state();
+  const Cov Pb = b.ukf.covariance();
+  Hypothesis h{Ukf<kStates>(o_.ukf), RoutePath(map_, k.segment)};
+  const double ss = g.inject_sigma_scale * std::max(k.sigma_s_m, 0.25);
+  const double sv = g.inject_sigma_scale * std::max(k.sigma_v_mps, 0.2);
+  State x(k.s_m, k.v_mps, xb(2), 0.0);
+  Cov P = State(ss * ss, sv * sv, Pb(2, 2), o_.accel_std_mps2 * o_.accel_std_mps2).asDiagonal();
+  h.ukf.reset(x, P);
+  h.logw = logw;
+  h.route_pos = 0;
+  if (!route_.empty()) {
+    auto it = std::find(route_.begin(), route_.end(), k.segment);
+    h.route_pos = it == route_.end() ? route_.size() : static_cast<std::size_t>(it - route_.begin());
+  }
+  // The driven distance continues (the re-match history stays valid).
+  h.odo = travelled_m_ - k.s_m;
+  if (g.reset_bank) hyps_.clear();
+  hyps_.push_back(std::move(h));
+  pulling_away_ = false;
+  normalize_and_prune(t);
 }
 
 void TerrainTracker::start_unknown(double t0_s, std::uint64_t seed) {
   hyps_.clear();
+  guard_.reset();
   lost_ = false;
   t_ = t0_s;
   seed_ = seed;
@@ -619,6 +704,14 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   t_ = z.t_s;
   if (dt > 0) dt_ = dt;
   counters_.accepted++;
+  const bool guard_updated =
+      guard_ && dt > 0 && guard_->step(dt, z.pitch_deg, z.speed_mps, route_.empty() ? nullptr : &route_);
+  const SampleVerdict verdict = step_bank(z, dt);
+  if (guard_updated) guard_check(z.t_s);
+  return verdict;
+}
+
+SampleVerdict TerrainTracker::step_bank(const AttitudeSample& z, double dt) {
   bool left_standstill = false;
   const bool stopped = standstill_step(z, dt, &left_standstill);
 
@@ -630,6 +723,7 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
       if (lost_) counters_.relocations++;
       if (!std::isfinite(converged_at_)) converged_at_ = z.t_s;
       init_hypothesis(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
+      start_guard(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
       pf_.reset();
       lost_ = false;
     }

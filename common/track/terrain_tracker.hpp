@@ -14,6 +14,7 @@
 #include "filter/ukf.hpp"
 #include "map/attitude_map.hpp"
 #include "sensor/attitude_sensor.hpp"
+#include "track/guard_filter.hpp"
 #include "track/particle_localizer.hpp"
 #include "track/route_path.hpp"
 #include "track/standstill_detector.hpp"
@@ -119,6 +120,8 @@ struct TrackerOptions {
   /// a trajectory that fits it far better than the filter's own is added to
   /// the bank as a hypothesis.
   WindowMatchOptions window;
+  /// The guard particle filter beside the bank (track/guard_filter.hpp).
+  GuardOptions guard;
   ParticleOptions particles;
   UkfOptions ukf;
 
@@ -163,6 +166,9 @@ struct TrackerCounters {
   std::size_t accepted = 0, gated = 0, rejected_input = 0, rejected_time = 0;
   std::size_t updates = 0, relocations = 0, branch_points = 0;
   std::size_t rematches = 0;  ///< hypotheses added by the windowed re-match
+  std::size_t guard_corrections = 0;  ///< times the guard's cluster entered the bank
+  std::size_t guard_starts = 0;       ///< guard (re)draws: start, fix, resume without its particles
+  std::size_t guard_refused = 0;      ///< guard re-drawn around the bank after the bank refused it
 };
 
 class TerrainTracker {
@@ -184,6 +190,8 @@ class TerrainTracker {
   TrackEstimate estimate() const;
   const TrackerCounters& counters() const { return counters_; }
   const std::vector<BranchDecision>& decisions() const { return decisions_; }
+  /// The guard's heaviest cluster (nullopt without a guard); *confident by its test.
+  std::optional<ClusterStats> guard_cluster(bool* confident = nullptr) const;
   /// Time at which the particle filter first handed over (NaN if not yet / not used).
   double converged_at_s() const { return converged_at_; }
 
@@ -225,6 +233,9 @@ class TerrainTracker {
   bool apply_pullaway();
   void record_history(const AttitudeSample& z, double dt);
   void rematch(double t);  ///< false: the standstill was too short to be a stop
+  SampleVerdict step_bank(const AttitudeSample& z, double dt);
+  void start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v);
+  void guard_check(double t);
   static void project_speed(Hypothesis& h);
   const Hypothesis& best() const;
   double sigma_s() const;
@@ -234,6 +245,9 @@ class TerrainTracker {
   std::vector<SegmentId> route_;
   std::vector<Hypothesis> hyps_;
   std::unique_ptr<ParticleLocalizer> pf_;
+  std::unique_ptr<GuardFilter> guard_;
+  double guard_disagree_since_ = NAN;  // start of the current guard/bank disagreement
+  double guard_corrected_t_ = -INFINITY;  // time of the last correction
   bool lost_ = false;
   double t_ = NAN;
   double dt_ = 0.01;  // last sample interval

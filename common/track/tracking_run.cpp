@@ -157,8 +157,16 @@ Result<RunResult> run_tracking(const AttitudeMap& map, const RunOptions& o) {
         n_nees++;
       }
     }
-    if (o.keep_series) r.series.push_back({ts.t_s, e, est.sigma_s_m, std::sqrt(pcrb_s), est.status, ts.v_mps, est.v_mps,
-                                         est.nis_average, est.hypotheses, ts.segment, est.segment, wrong});
+    if (o.keep_series) {
+      r.series.push_back({ts.t_s, e, est.sigma_s_m, std::sqrt(pcrb_s), est.status, ts.v_mps, est.v_mps,
+                          est.nis_average, est.hypotheses, ts.segment, est.segment, wrong});
+      bool confident = false;
+      if (const auto g = tracker.guard_cluster(&confident)) {
+        bool gw = false;
+        r.series.back().guard_error_m = along_road_error(map, dr, k, g->segment, g->s_m, &gw);
+        r.series.back().guard_confident = confident;
+      }
+    }
   }
   if (r.scored_samples > 0) {
     const double n = static_cast<double>(r.scored_samples);

@@ -41,6 +41,8 @@ struct RunSeriesPoint {
   std::size_t hypotheses = 0;
   SegmentId segment_true = kNoSegment, segment_est = kNoSegment;
   bool wrong_branch = false;
+  double guard_error_m = NAN;  ///< along-road error of the guard's cluster (NaN: no guard)
+  bool guard_confident = false;
 };
 
 struct RunResult {

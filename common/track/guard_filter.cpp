@@ -1,0 +1,143 @@
+// Implementation of the guard particle filter (track/guard_filter.hpp).
+#include "track/guard_filter.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace terraloc {
+
+bool GuardOptions::IsValid(std::string* why) const {
+  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+  if (count < 16 || count > 100000) return fail("guard.count must be in [16, 100000]");
+  if (!(block_s >= 0) || !(block_s <= 2)) return fail("guard.block_s must be in [0, 2] s (0: every sample)");
+  if (!(accel_noise_mps2 > 0) || !(roughen_s_m >= 0) || !(roughen_v_mps >= 0))
+    return fail("guard: accel_noise_mps2 must be > 0, roughening >= 0");
+  if (!(ess_fraction > 0 && ess_fraction <= 1)) return fail("guard.ess_fraction must be in (0, 1]");
+  if (!(r_inflation >= 1)) return fail("guard.r_inflation must be >= 1");
+  if (!(start_sigma_min_m > 0) || !(start_sigma_min_mps > 0)) return fail("guard start sigmas must be > 0");
+  if (!(confident_weight > 0 && confident_weight <= 1) || !(confident_sigma_m > 0))
+    return fail("guard confidence test: need weight in (0, 1] and sigma > 0");
+  if (!(min_segment_m >= 0) || !(refused_s >= 0)) return fail("guard: need min_segment_m >= 0 and refused_s >= 0");
+  if (!(disagree_m > 0) || !(persist_s >= 0)) return fail("guard: need disagree_m > 0 and persist_s >= 0");
+  if (!std::isfinite(inject_log_odds) || !(inject_sigma_scale >= 1))
+    return fail("guard: inject_log_odds must be finite and inject_sigma_scale >= 1");
+  return true;
+}
+
+GuardFilter::GuardFilter(const AttitudeMap& map, const GuardOptions& opts, const AttitudeErrorModel& pitch_error,
+                         double map_error_std_deg, double map_corr_length_m, std::uint64_t seed)
+    : map_(&map),
+      o_(opts),
+      err_(pitch_error),
+      map_var_(map_error_std_deg * map_error_std_deg),
+      map_corr_m_(map_corr_length_m),
+      rng_(seed) {}
+
+void GuardFilter::start(SegmentId segment, double s_m, double sigma_s_m, double v_mps, double sigma_v_mps,
+                        const std::vector<SegmentId>* route) {
+  const double ss = std::max(sigma_s_m, o_.start_sigma_min_m), sv = std::max(sigma_v_mps, o_.start_sigma_min_mps);
+  cloud_.resize(o_.count);
+  for (std::size_t i = 0; i < o_.count; ++i) {
+    SegmentId seg = segment;
+    double s = std::max(0.0, s_m + ss * rng_.normal());
+    move_along_graph(*map_, rng_, seg, s, 0.0, route);
+    cloud_.seg[i] = seg;
+    cloud_.s[i] = s;
+    cloud_.v[i] = std::max(0.0, v_mps + sv * rng_.normal());
+  }
+  win_t_ = win_sum_ = win_speed_ = 0.0;
+  win_n_ = win_speed_n_ = 0;
+  mean_v_ = std::max(v_mps, 0.0);
+}
+
+bool GuardFilter::step(double dt, double pitch_deg, double speed_mps, const std::vector<SegmentId>* route) {
+  if (!(dt > 0) || cloud_.size() == 0) return false;
+  win_t_ += dt;
+  win_sum_ += pitch_deg;
+  ++win_n_;
+  if (std::isfinite(speed_mps)) {
+    win_speed_ += speed_mps;
+    ++win_speed_n_;
+  }
+  if (win_t_ + 1e-9 < o_.block_s) return false;
+  update_block(route);
+  return true;
+}
+
+void GuardFilter::update_block(const std::vector<SegmentId>* route) {
+  const double T = win_t_;
+  const double n = static_cast<double>(win_n_);
+  const double zbar = win_sum_ / n;
+  // The map mismatch repeats over a correlation length: blocks shorter than
+  // that see the same error, so its variance counts that many times.
+  const double per_corr = std::clamp(map_corr_m_ / std::max(mean_v_ * T, 1e-3), 1.0, 30.0);
+  const double R = o_.r_inflation * (err_.white_var_deg2 / n + err_.corr_std_deg * err_.corr_std_deg +
+                                     map_var_ * per_corr);
+  const bool have_speed = win_speed_n_ > 0;
+  const double speed = have_speed ? win_speed_ / static_cast<double>(win_speed_n_) : 0.0;
+  const double qv = o_.accel_noise_mps2 * std::sqrt(T);
+  ParticleCloud& c = cloud_;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    c.v[i] = std::max(0.0, c.v[i] + qv * rng_.normal());
+    const double ds = c.v[i] * T;
+    move_along_graph(*map_, rng_, c.seg[i], c.s[i], ds, route);
+    const double lo = std::max(0.0, c.s[i] - ds);
+    const double y = zbar - map_->pitch_box_mean(c.seg[i], 0.5 * (lo + c.s[i]), c.s[i] - lo);
+    c.logw[i] += -0.5 * y * y / R;
+    if (have_speed) {
+      const double yv = (speed - c.v[i]) / 0.2;
+      c.logw[i] += -0.5 * yv * yv;
+    }
+  }
+  double sum = 0.0;
+  normalize_log_weights(c.logw, &sum);
+  double vsum = 0.0;
+  for (std::size_t i = 0; i < c.size(); ++i) vsum += std::exp(c.logw[i]) * c.v[i];
+  mean_v_ = vsum / sum;
+  win_t_ = win_sum_ = win_speed_ = 0.0;
+  win_n_ = win_speed_n_ = 0;
+  ++updates_;
+  resample_if_degenerate(c, rng_, *map_, o_.ess_fraction, o_.roughen_s_m, o_.roughen_v_mps);
+}
+
+GuardFilter::State GuardFilter::state() const {
+  State s;
+  s.cloud = cloud_;
+  s.rng = rng_.state();
+  s.win_t = win_t_;
+  s.win_sum = win_sum_;
+  s.win_speed = win_speed_;
+  s.mean_v = mean_v_;
+  s.win_n = win_n_;
+  s.win_speed_n = win_speed_n_;
+  s.updates = updates_;
+  return s;
+}
+
+bool GuardFilter::set_state(const State& s, const char** why) {
+  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+  const ParticleCloud& c = s.cloud;
+  if (c.size() != o_.count || c.s.size() != c.size() || c.v.size() != c.size() || c.logw.size() != c.size())
+    return fail("guard particle count differs from its options");
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    if (c.seg[i] >= map_->segment_count()) return fail("guard particle on a segment not in the map");
+    if (!std::isfinite(c.s[i]) || !(c.v[i] >= 0) || !std::isfinite(c.v[i]) || std::isnan(c.logw[i]) ||
+        c.logw[i] > 0)
+      return fail("guard particle state out of range");
+  }
+  if (!std::isfinite(s.win_t) || !std::isfinite(s.win_sum) || !std::isfinite(s.win_speed) ||
+      !std::isfinite(s.mean_v))
+    return fail("guard block accumulators not finite");
+  if (!rng_.set_state(s.rng)) return fail("guard random state invalid");
+  cloud_ = c;
+  win_t_ = s.win_t;
+  win_sum_ = s.win_sum;
+  win_speed_ = s.win_speed;
+  mean_v_ = s.mean_v;
+  win_n_ = s.win_n;
+  win_speed_n_ = s.win_speed_n;
+  updates_ = s.updates;
+  return true;
+}
+
+}  // namespace terraloc

@@ -1,0 +1,98 @@
+// The tracker's guard: a small local particle filter over (segment, s, v)
+// that runs beside the UKF bank on every drive and whose confident cluster
+// is handed to the bank when the bank's best hypothesis has left it
+// (docs/SCIENCE.md, "Guard particle filter").
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/random.hpp"
+#include "map/attitude_map.hpp"
+#include "sensor/attitude_sensor.hpp"
+#include "track/particle_cloud.hpp"
+
+namespace terraloc {
+
+struct GuardOptions {
+  bool enabled = true;
+  std::size_t count = 1024;         ///< particles
+  /// Likelihood of the mean pitch over blocks of this length against the
+  /// map's box mean over the distance each particle drove in it.
+  double block_s = 0.1;
+  double accel_noise_mps2 = 2.5;    ///< speed random walk density [m/s²/√s], v clamped at 0
+  double roughen_s_m = 0.1;         ///< jitter after resampling
+  double roughen_v_mps = 0.1;
+  double ess_fraction = 0.5;        ///< resample when ESS < this · count
+  double r_inflation = 4.0;         ///< measurement variance inflation (robustness)
+  double start_sigma_min_m = 0.5;   ///< a start is drawn at least this wide in s ...
+  double start_sigma_min_mps = 0.3; ///< ... and in v
+  /// Confidence test: the heaviest cluster (track/particle_cloud.hpp, within
+  /// 3·confident_sigma_m of its mean) holds ≥ confident_weight of the weight
+  /// and its σ_s ≤ confident_sigma_m.
+  /// The cluster must also be at least min_segment_m into its segment: just
+  /// past a junction a cloud can hold on a wrong branch for a second.
+  double confident_weight = 0.8;
+  double confident_sigma_m = 2.0;
+  double min_segment_m = 15.0;
+  /// Disagreement: the bank's best hypothesis is on another segment chain or
+  /// more than disagree_m from the cluster mean, for persist_s on end.
+  double disagree_m = 5.0;
+  double persist_s = 1.0;
+  /// Then the cluster enters the bank as a hypothesis weighted
+  /// exp(inject_log_odds) times the best one (reset_bank: replaces the bank).
+  double inject_log_odds = 1.0;
+  bool reset_bank = false;
+  double inject_sigma_scale = 2.0;  ///< the new hypothesis' σ_s, σ_v = this × the cluster's
+  /// A disagreement that outlasts persist_s again within refused_s of the last
+  /// correction means the bank refused the guard: the guard is re-drawn
+  /// around the bank's best (0 = never).
+  double refused_s = 5.0;
+
+  bool IsValid(std::string* why) const;
+};
+
+class GuardFilter {
+ public:
+  GuardFilter(const AttitudeMap& map, const GuardOptions& opts, const AttitudeErrorModel& pitch_error,
+              double map_error_std_deg, double map_corr_length_m, std::uint64_t seed);
+
+  /// Draws the particles from N(s, σ_s²) × N(v, σ_v²) (v ≥ 0) on `segment`
+  /// (past its end along the graph, before its start clamped to 0).
+  void start(SegmentId segment, double s_m, double sigma_s_m, double v_mps, double sigma_v_mps,
+             const std::vector<SegmentId>* route);
+  /// Feeds one sample (dt > 0); true when a block was completed and weighed.
+  bool step(double dt, double pitch_deg, double speed_mps, const std::vector<SegmentId>* route);
+  ClusterStats cluster() const { return heaviest_cluster(cloud_, 3.0 * o_.confident_sigma_m); }
+  bool confident(const ClusterStats& k) const {
+    return k.weight >= o_.confident_weight && k.sigma_s_m <= o_.confident_sigma_m && k.s_m >= o_.min_segment_m;
+  }
+  std::size_t updates() const { return updates_; }
+
+  /// Everything needed to continue exactly (tracker snapshot).
+  struct State {
+    ParticleCloud cloud;
+    Rng::State rng;
+    double win_t = 0.0, win_sum = 0.0, win_speed = 0.0, mean_v = 0.0;
+    std::uint64_t win_n = 0, win_speed_n = 0, updates = 0;
+  };
+  State state() const;
+  /// False with *why when the state does not fit the map or the options.
+  bool set_state(const State& s, const char** why);
+
+ private:
+  void update_block(const std::vector<SegmentId>* route);
+
+  const AttitudeMap* map_;
+  GuardOptions o_;
+  AttitudeErrorModel err_;
+  double map_var_, map_corr_m_;
+  Rng rng_;
+  ParticleCloud cloud_;
+  double win_t_ = 0.0, win_sum_ = 0.0, win_speed_ = 0.0;
+  std::uint64_t win_n_ = 0, win_speed_n_ = 0, updates_ = 0;
+  double mean_v_ = 0.0;  // weighted mean speed after the last block
+};
+
+}  // namespace terraloc

@@ -1,0 +1,126 @@
+// Implementation of the shared particle-set operations (track/particle_cloud.hpp).
+#include "track/particle_cloud.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace terraloc {
+
+void move_along_graph(const AttitudeMap& map, Rng& rng, SegmentId& seg_io, double& s_io, double ds,
+                      const std::vector<SegmentId>* route) {
+  double s = s_io + ds;
+  SegmentId seg = seg_io;
+  for (int hops = 0; hops < 8; ++hops) {
+    const auto& sg = map.segment(seg);
+    if (s <= sg.length_m) break;
+    if (route != nullptr) {
+      const auto it = std::find(route->begin(), route->end(), seg);
+      if (it != route->end() && it + 1 != route->end()) {
+        s -= sg.length_m;
+        seg = *(it + 1);
+        continue;
+      }
+    }
+    const auto& out = map.outgoing(sg.end);
+    // Choose uniformly among successors, avoiding a U-turn when possible.
+    SegmentId cand[16];
+    int nc = 0;
+    for (SegmentId o : out)
+      if (o != sg.reverse && nc < 16) cand[nc++] = o;
+    if (nc == 0 && sg.reverse != kNoSegment) cand[nc++] = sg.reverse;
+    if (nc == 0) {  // dead end
+      s = sg.length_m;
+      break;
+    }
+    s -= sg.length_m;
+    seg = cand[std::min(nc - 1, static_cast<int>(rng.uniform() * nc))];
+  }
+  seg_io = seg;
+  s_io = s;
+}
+
+double normalize_log_weights(std::vector<double>& logw, double* sum_out) {
+  const double mx = *std::max_element(logw.begin(), logw.end());
+  double sum = 0.0, sum2 = 0.0;
+  for (double& lw : logw) {
+    lw -= mx;
+    const double w = std::exp(lw);
+    sum += w;
+    sum2 += w * w;
+  }
+  if (sum_out) *sum_out = sum;
+  return sum * sum / sum2;
+}
+
+bool resample_if_degenerate(ParticleCloud& c, Rng& rng, const AttitudeMap& map, double ess_fraction,
+                            double roughen_s_m, double roughen_v_mps) {
+  double sum = 0.0;
+  const double ess = normalize_log_weights(c.logw, &sum);
+  const std::size_t n = c.size();
+  if (ess >= ess_fraction * static_cast<double>(n)) return false;
+  // Systematic resampling.
+  std::vector<SegmentId> seg(n);
+  std::vector<double> s(n), v(n);
+  const double step = sum / static_cast<double>(n);
+  double u = rng.uniform() * step, acc = std::exp(c.logw[0]);
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    while (u > acc && j + 1 < n) acc += std::exp(c.logw[++j]);
+    seg[i] = c.seg[j];
+    s[i] = std::clamp(c.s[j] + roughen_s_m * rng.normal(), 0.0, map.segment(c.seg[j]).length_m);
+    v[i] = std::max(0.0, c.v[j] + roughen_v_mps * rng.normal());
+    u += step;
+  }
+  c.seg.swap(seg);
+  c.s.swap(s);
+  c.v.swap(v);
+  std::fill(c.logw.begin(), c.logw.end(), 0.0);
+  return true;
+}
+
+ClusterStats heaviest_cluster(const ParticleCloud& c, double half_m) {
+  const std::size_t n = c.size();
+  ClusterStats out;
+  if (n == 0) return out;
+  std::vector<double> w(n);
+  double sum = 0.0;
+  std::size_t best = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    w[i] = std::exp(c.logw[i]);
+    sum += w[i];
+    if (w[i] > w[best]) best = i;
+  }
+  // Cluster: weighted mean of the particles on the best particle's segment
+  // within a generous window, refined once around the cluster mean.
+  const SegmentId cs = c.seg[best];
+  double centre = c.s[best];
+  double cw = 0, ms = 0, mv = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    const double half = pass == 0 ? 25.0 : half_m;
+    cw = ms = mv = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (c.seg[i] == cs && std::abs(c.s[i] - centre) <= half) {
+        cw += w[i];
+        ms += w[i] * c.s[i];
+        mv += w[i] * c.v[i];
+      }
+    ms /= cw;
+    mv /= cw;
+    centre = ms;
+  }
+  double vs = 0, vv = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (c.seg[i] == cs && std::abs(c.s[i] - centre) <= half_m) {
+      vs += w[i] * (c.s[i] - ms) * (c.s[i] - ms);
+      vv += w[i] * (c.v[i] - mv) * (c.v[i] - mv);
+    }
+  out.segment = cs;
+  out.weight = cw / sum;
+  out.s_m = ms;
+  out.v_mps = mv;
+  out.sigma_s_m = std::sqrt(vs / cw);
+  out.sigma_v_mps = std::sqrt(vv / cw);
+  return out;
+}
+
+}  // namespace terraloc
