@@ -125,10 +125,30 @@ std::optional<ClusterStats> TerrainTracker::guard_cluster(bool* confident) const
 }
 
 void TerrainTracker::guard_check(double t) {
-  if (!guard_ || pf_ || hyps_.empty()) return;
+  // Not during an unknown start's search (the guard starts from its fix).
+  if (!guard_ || hyps_.empty() || (pf_ && !lost_)) return;
   const ClusterStats k = guard_->cluster();
-  if (!guard_->confident(k)) {
+  // An unconfident block neither starts nor ends a disagreement.
+  if (!guard_->confident(k)) return;
+  const GuardOptions& g = o_.guard;
+  const double ss = g.inject_sigma_scale * std::max(k.sigma_s_m, 0.25);
+  const double sv = g.inject_sigma_scale * std::max(k.sigma_v_mps, 0.2);
+  // A moving cluster ends a standstill the bank holds: frozen at v = 0 it
+  // would hold the new hypothesis too.
+  auto leave_standstill = [&] {
+    pulling_away_ = false;
+    if (k.v_mps > o_.standstill_speed_mps) standstill_.reset();
+  };
+  if (pf_) {
+    // Relocating after a loss: a confident guard ends the search at once.
+    init_hypothesis(k.segment, k.s_m, ss, k.v_mps, sv);
+    pf_.reset();
+    lost_ = false;
+    counters_.relocations++;
+    counters_.guard_corrections++;
+    guard_corrected_t_ = t;
     guard_disagree_since_ = NAN;
+    leave_standstill();
     return;
   }
   // Where the cluster lies on a hypothesis' own segment chain (NaN: not on it).
@@ -137,7 +157,6 @@ void TerrainTracker::guard_check(double t) {
       if (h.path.at(i) == k.segment) return h.path.start_at(i) + k.s_m - h.ukf.state()(0);
     return static_cast<double>(NAN);
   };
-  const GuardOptions& g = o_.guard;
   const Hypothesis& b = best();
   if (std::abs(offset(b)) <= g.disagree_m) {
     guard_disagree_since_ = NAN;
@@ -163,14 +182,13 @@ void TerrainTracker::guard_check(double t) {
     for (auto& h : hyps_)
       if (std::abs(offset(h)) <= g.disagree_m) {
         h.logw = std::max(h.logw, logw);
+        leave_standstill();
         normalize_and_prune(t);
         return;
       }
   const State xb = b.ukf.state();
   const Cov Pb = b.ukf.covariance();
   Hypothesis h{Ukf<kStates>(o_.ukf), RoutePath(map_, k.segment)};
-  const double ss = g.inject_sigma_scale * std::max(k.sigma_s_m, 0.25);
-  const double sv = g.inject_sigma_scale * std::max(k.sigma_v_mps, 0.2);
   State x(k.s_m, k.v_mps, xb(2), 0.0);
   Cov P = State(ss * ss, sv * sv, Pb(2, 2), o_.accel_std_mps2 * o_.accel_std_mps2).asDiagonal();
   h.ukf.reset(x, P);
@@ -184,7 +202,7 @@ void TerrainTracker::guard_check(double t) {
   h.odo = travelled_m_ - k.s_m;
   if (g.reset_bank) hyps_.clear();
   hyps_.push_back(std::move(h));
-  pulling_away_ = false;
+  leave_standstill();
   normalize_and_prune(t);
 }
 
