@@ -104,10 +104,12 @@ void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m
   t_ = t0_s;
   init_hypothesis(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
   start_guard(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
+  guard_independent_ = true;
 }
 
 void TerrainTracker::start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
   guard_disagree_since_ = NAN;
+  guard_independent_ = false;
   if (!o_.guard.enabled) return;
   // An independent stream per draw, deterministic in the tracker's seed.
   guard_ = std::make_unique<GuardFilter>(*map_, o_.guard, o_.pitch_error, o_.map_error_std_deg,
@@ -139,8 +141,19 @@ void TerrainTracker::guard_check(double t) {
     pulling_away_ = false;
     if (k.v_mps > o_.standstill_speed_mps) standstill_.reset();
   };
+  // Where the cluster lies on a hypothesis' own segment chain (NaN: not on it).
+  auto offset = [&](const Hypothesis& h) {
+    for (std::size_t i = 0; i < h.path.size(); ++i)
+      if (h.path.at(i) == k.segment) return h.path.start_at(i) + k.s_m - h.ukf.state()(0);
+    return static_cast<double>(NAN);
+  };
   if (pf_) {
-    // Relocating after a loss: a confident guard ends the search at once.
+    // Relocating after a loss: a confident guard that is not where the lost
+    // bank is ends the search at once.
+    // Only a guard drawn from a known start's prior: one drawn from a
+    // particle fix or from the bank is no independent witness (unknown start
+    // seed 9: a wrong fix, its guard ended every search on it again).
+    if (!guard_independent_ || std::abs(offset(best())) <= g.disagree_m) return;
     init_hypothesis(k.segment, k.s_m, ss, k.v_mps, sv);
     pf_.reset();
     lost_ = false;
@@ -151,12 +164,6 @@ void TerrainTracker::guard_check(double t) {
     leave_standstill();
     return;
   }
-  // Where the cluster lies on a hypothesis' own segment chain (NaN: not on it).
-  auto offset = [&](const Hypothesis& h) {
-    for (std::size_t i = 0; i < h.path.size(); ++i)
-      if (h.path.at(i) == k.segment) return h.path.start_at(i) + k.s_m - h.ukf.state()(0);
-    return static_cast<double>(NAN);
-  };
   const Hypothesis& b = best();
   if (std::abs(offset(b)) <= g.disagree_m) {
     guard_disagree_since_ = NAN;
@@ -230,6 +237,8 @@ void TerrainTracker::relocate(double t, bool global) {
   pf_ = std::make_unique<ParticleLocalizer>(*map_, regions, po, o_.pitch_error,
                                             seed_ + 7919 * (counters_.relocations + 1));
   lost_ = true;
+  // A network-wide search discredits the fix the guard was drawn from.
+  if (global) guard_.reset();
   // The bank keeps predicting while the particles search: a pull-away's
   // control input must not keep accelerating it (it reached 100 m/s).
   pulling_away_ = false;

@@ -248,6 +248,7 @@ class TerrainTracker {
   std::unique_ptr<GuardFilter> guard_;
   double guard_disagree_since_ = NAN;  // start of the current guard/bank disagreement
   double guard_corrected_t_ = -INFINITY;  // time of the last correction
+  bool guard_independent_ = false;        // drawn from a known start's prior
   bool lost_ = false;
   double t_ = NAN;
   double dt_ = 0.01;  // last sample interval
