@@ -62,7 +62,8 @@ nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
           {"rematches", r.counters.rematches},
           {"guard_corrections", r.counters.guard_corrections},
           {"guard_starts", r.counters.guard_starts},
-          {"guard_refused", r.counters.guard_refused}};
+          {"guard_refused", r.counters.guard_refused},
+          {"guard_lost", r.counters.guard_lost}};
 }
 
 void run_track(const TrackArgs& a) {
@@ -107,6 +108,8 @@ void run_track(const TrackArgs& a) {
       else if (k == "isc") g.inject_sigma_scale = v;
       else if (k == "minseg") g.min_segment_m = v;
       else if (k == "refused") g.refused_s = v;
+      else if (k == "unconf") g.unconfident_s = v;
+      else if (k == "far") g.unconfident_far_m = v;
       else fail("PFG_TUNE: " + k);
     }
   }

@@ -17,6 +17,8 @@ bool GuardOptions::IsValid(std::string* why) const {
   if (!(start_sigma_min_m > 0) || !(start_sigma_min_mps > 0)) return fail("guard start sigmas must be > 0");
   if (!(confident_weight > 0 && confident_weight <= 1) || !(confident_sigma_m > 0))
     return fail("guard confidence test: need weight in (0, 1] and sigma > 0");
+  if (!(unconfident_s >= 0) || !(unconfident_far_m > 0))
+    return fail("guard: need unconfident_s >= 0 and unconfident_far_m > 0");
   if (!(min_segment_m >= 0) || !(refused_s >= 0)) return fail("guard: need min_segment_m >= 0 and refused_s >= 0");
   if (!(disagree_m > 0) || !(persist_s >= 0)) return fail("guard: need disagree_m > 0 and persist_s >= 0");
   if (!std::isfinite(inject_log_odds) || !(inject_sigma_scale >= 1))

@@ -49,6 +49,12 @@ struct GuardOptions {
   /// correction means the bank refused the guard: the guard is re-drawn
   /// around the bank's best (0 = never).
   double refused_s = 5.0;
+  /// A guard not confident for unconfident_s whose cluster is more than
+  /// unconfident_far_m from a tracking bank's best (or off its segment
+  /// chain) has lost the vehicle itself: it is re-drawn around the bank's
+  /// best (0 = never).
+  double unconfident_s = 20.0;
+  double unconfident_far_m = 25.0;
 
   bool IsValid(std::string* why) const;
 };

@@ -108,7 +108,7 @@ void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m
 }
 
 void TerrainTracker::start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
-  guard_disagree_since_ = NAN;
+  guard_disagree_since_ = guard_confident_t_ = NAN;
   guard_independent_ = false;
   if (!o_.guard.enabled) return;
   // An independent stream per draw, deterministic in the tracker's seed.
@@ -126,13 +126,38 @@ std::optional<ClusterStats> TerrainTracker::guard_cluster(bool* confident) const
   return k;
 }
 
+void TerrainTracker::redraw_guard_around_best() {
+  const Hypothesis& b = best();
+  const double sb = std::sqrt(std::max(b.ukf.covariance()(0, 0), 0.0));
+  const double svb = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
+  const auto [seg, s] = b.path.locate(b.ukf.state()(0));
+  start_guard(seg, s, std::max(sb, 1.0), std::max(b.ukf.state()(1), 0.0), std::max(svb, 0.5));
+  guard_corrected_t_ = -INFINITY;
+}
+
 void TerrainTracker::guard_check(double t) {
   // Not during an unknown start's search (the guard starts from its fix).
   if (!guard_ || hyps_.empty() || (pf_ && !lost_)) return;
   const ClusterStats k = guard_->cluster();
-  // An unconfident block neither starts nor ends a disagreement.
-  if (!guard_->confident(k)) return;
   const GuardOptions& g = o_.guard;
+  // Where the cluster lies on a hypothesis' own segment chain (NaN: not on it).
+  auto offset = [&](const Hypothesis& h) {
+    for (std::size_t i = 0; i < h.path.size(); ++i)
+      if (h.path.at(i) == k.segment) return h.path.start_at(i) + k.s_m - h.ukf.state()(0);
+    return static_cast<double>(NAN);
+  };
+  // An unconfident block neither starts nor ends a disagreement; a guard
+  // unconfident for long, far from a tracking bank, is re-drawn around it.
+  if (!guard_->confident(k)) {
+    if (std::isnan(guard_confident_t_)) guard_confident_t_ = t;
+    if (g.unconfident_s > 0 && !pf_ && t - guard_confident_t_ > g.unconfident_s &&
+        !(std::abs(offset(best())) <= g.unconfident_far_m) && estimate().status == TrackStatus::kTracking) {
+      counters_.guard_lost++;
+      redraw_guard_around_best();
+    }
+    return;
+  }
+  guard_confident_t_ = t;
   const double ss = g.inject_sigma_scale * std::max(k.sigma_s_m, 0.25);
   const double sv = g.inject_sigma_scale * std::max(k.sigma_v_mps, 0.2);
   // A moving cluster ends a standstill the bank holds: frozen at v = 0 it
@@ -140,12 +165,6 @@ void TerrainTracker::guard_check(double t) {
   auto leave_standstill = [&] {
     pulling_away_ = false;
     if (k.v_mps > o_.standstill_speed_mps) standstill_.reset();
-  };
-  // Where the cluster lies on a hypothesis' own segment chain (NaN: not on it).
-  auto offset = [&](const Hypothesis& h) {
-    for (std::size_t i = 0; i < h.path.size(); ++i)
-      if (h.path.at(i) == k.segment) return h.path.start_at(i) + k.s_m - h.ukf.state()(0);
-    return static_cast<double>(NAN);
   };
   if (pf_) {
     // Relocating after a loss: a confident guard that is not where the lost
@@ -173,12 +192,8 @@ void TerrainTracker::guard_check(double t) {
   if (t - guard_disagree_since_ < g.persist_s) return;
   guard_disagree_since_ = NAN;
   if (g.refused_s > 0 && t - guard_corrected_t_ < g.refused_s) {
-    const double sb = std::sqrt(std::max(b.ukf.covariance()(0, 0), 0.0));
-    const double svb = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
-    const auto [seg, s] = b.path.locate(b.ukf.state()(0));
     counters_.guard_refused++;
-    start_guard(seg, s, std::max(sb, 1.0), std::max(b.ukf.state()(1), 0.0), std::max(svb, 0.5));
-    guard_corrected_t_ = -INFINITY;
+    redraw_guard_around_best();
     return;
   }
   guard_corrected_t_ = t;
@@ -878,6 +893,12 @@ TrackerSnapshot TerrainTracker::snapshot() const {
   s.travelled_m = travelled_m_;
   s.last_match_t_s = last_match_t_;
   s.last_slow_t_s = last_slow_t_;
+  s.guard_ready = guard_ != nullptr;
+  if (guard_) s.guard = guard_->state();
+  s.guard_disagree_since_s = guard_disagree_since_;
+  s.guard_corrected_t_s = guard_corrected_t_;
+  s.guard_independent = guard_independent_;
+  s.guard_confident_t_s = guard_confident_t_;
   s.map_segments = map_->segment_count();
   s.pitch_change_per_m = pitch_change_per_m_;
   s.detail_var = detail_var_;
@@ -970,6 +991,24 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
   t->standstill_ready_ = s.standstill_ready;
   t->pulling_away_ = s.pulling_away;
   t->pullaway_since_ = s.pullaway_since_s;
+  if (std::isinf(s.guard_disagree_since_s) || std::isinf(s.guard_confident_t_s) || std::isnan(s.guard_corrected_t_s) ||
+      s.guard_corrected_t_s == INFINITY)
+    return Error{"tracker snapshot: guard clocks not finite"};
+  if (s.guard_ready) {
+    if (!s.options.guard.enabled) return Error{"tracker snapshot: guard particles with the guard off"};
+    t->guard_ = std::make_unique<GuardFilter>(map, s.options.guard, s.options.pitch_error,
+                                              s.options.map_error_std_deg, s.options.map_corr_length_m, 0);
+    const char* gwhy = nullptr;
+    if (!t->guard_->set_state(s.guard, &gwhy)) return Error{std::string("tracker snapshot: ") + gwhy};
+    t->guard_disagree_since_ = s.guard_disagree_since_s;
+    t->guard_corrected_t_ = s.guard_corrected_t_s;
+    t->guard_independent_ = s.guard_independent;
+    t->guard_confident_t_ = s.guard_confident_t_s;
+  } else if (s.options.guard.enabled && s.search != SearchPhase::kInitial && !t->hyps_.empty()) {
+    // Sent without its particles (a hand-over over 4096 bytes): drawn anew
+    // around the best hypothesis, σ_s ≥ 1 m, σ_v ≥ 0.5 m/s.
+    t->redraw_guard_around_best();
+  }
   switch (s.search) {
     case SearchPhase::kNone:
       break;

@@ -169,6 +169,7 @@ struct TrackerCounters {
   std::size_t guard_corrections = 0;  ///< times the guard's cluster entered the bank
   std::size_t guard_starts = 0;       ///< guard (re)draws: start, fix, resume without its particles
   std::size_t guard_refused = 0;      ///< guard re-drawn around the bank after the bank refused it
+  std::size_t guard_lost = 0;         ///< guard re-drawn around the tracking bank after unconfident_s
 };
 
 class TerrainTracker {
@@ -236,6 +237,7 @@ class TerrainTracker {
   SampleVerdict step_bank(const AttitudeSample& z, double dt);
   void start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v);
   void guard_check(double t);
+  void redraw_guard_around_best();
   static void project_speed(Hypothesis& h);
   const Hypothesis& best() const;
   double sigma_s() const;
@@ -249,6 +251,7 @@ class TerrainTracker {
   double guard_disagree_since_ = NAN;  // start of the current guard/bank disagreement
   double guard_corrected_t_ = -INFINITY;  // time of the last correction
   bool guard_independent_ = false;        // drawn from a known start's prior
+  double guard_confident_t_ = NAN;        // last block the guard was confident (NaN: since its draw)
   bool lost_ = false;
   double t_ = NAN;
   double dt_ = 0.01;  // last sample interval

@@ -17,6 +17,7 @@ constexpr std::size_t kMaxHypotheses = 1024;
 constexpr std::size_t kMaxRing = 1 << 20;
 constexpr std::size_t kMaxDetail = 64;
 constexpr std::size_t kMaxHistory = 100000;
+constexpr std::size_t kMaxGuardParticles = 100000;
 
 void put(ByteWriter& w, const AttitudeErrorModel& e) {
   w.f64(e.white_var_deg2);
@@ -71,6 +72,15 @@ void put(ByteWriter& w, const TrackerOptions& o) {
   for (double v : {wm.block_s, wm.window_s, wm.period_s, wm.calm_period_s, wm.search_m, wm.step_m, wm.min_gain,
                    wm.evidence_share, wm.reseed_sigma_s_m, wm.reseed_sigma_v_mps})
     w.f64(v);
+  const GuardOptions& g = o.guard;
+  w.boolean(g.enabled);
+  w.u64(g.count);
+  for (double v : {g.block_s, g.accel_noise_mps2, g.roughen_s_m, g.roughen_v_mps, g.ess_fraction, g.r_inflation,
+                   g.start_sigma_min_m, g.start_sigma_min_mps, g.confident_weight, g.confident_sigma_m,
+                   g.min_segment_m, g.disagree_m, g.persist_s, g.inject_log_odds, g.inject_sigma_scale,
+                   g.refused_s, g.unconfident_s, g.unconfident_far_m})
+    w.f64(v);
+  w.boolean(g.reset_bank);
 }
 
 TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
@@ -105,12 +115,28 @@ TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
         &p.converge_sigma_v_mps, &p.converge_weight, &p.converge_min_distance_m})
     *v = fin(r, "options.particles");
   for (double* v : {&o.ukf.alpha, &o.ukf.beta, &o.ukf.kappa, &o.ukf.jitter}) *v = fin(r, "options.ukf");
-  if (version < 3) return o;  // version 2 had no window match: off, defaults
+  if (version < 3) {  // version 2 had no window match: defaults; and no guard: off
+    o.guard.enabled = false;
+    return o;
+  }
   WindowMatchOptions& wm = o.window;
   wm.enabled = r.boolean("options.window.enabled");
   for (double* v : {&wm.block_s, &wm.window_s, &wm.period_s, &wm.calm_period_s, &wm.search_m, &wm.step_m,
                     &wm.min_gain, &wm.evidence_share, &wm.reseed_sigma_s_m, &wm.reseed_sigma_v_mps})
     *v = fin(r, "options.window");
+  GuardOptions& g = o.guard;
+  if (version < 4) {  // version 3 had no guard: a resumed tracker continues without one
+    g.enabled = false;
+    return o;
+  }
+  g.enabled = r.boolean("options.guard.enabled");
+  g.count = r.u64("options.guard.count");
+  for (double* v : {&g.block_s, &g.accel_noise_mps2, &g.roughen_s_m, &g.roughen_v_mps, &g.ess_fraction,
+                    &g.r_inflation, &g.start_sigma_min_m, &g.start_sigma_min_mps, &g.confident_weight,
+                    &g.confident_sigma_m, &g.min_segment_m, &g.disagree_m, &g.persist_s, &g.inject_log_odds,
+                    &g.inject_sigma_scale, &g.refused_s, &g.unconfident_s, &g.unconfident_far_m})
+    *v = fin(r, "options.guard");
+  g.reset_bank = r.boolean("options.guard.reset_bank");
   return o;
 }
 
@@ -150,7 +176,7 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   const TrackerCounters& c = s.counters;
   for (std::size_t v :
        {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations, c.branch_points,
-        c.rematches})
+        c.rematches, c.guard_corrections, c.guard_starts, c.guard_refused, c.guard_lost})
     w.u64(v);
   w.u32(static_cast<std::uint32_t>(s.decisions.size()));
   for (const BranchDecision& d : s.decisions) {
@@ -191,6 +217,26 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   w.u64(hs.open_n);
   w.f64(hs.open_sum);
   for (double v : {s.travelled_m, s.last_match_t_s, s.last_slow_t_s}) w.f64(v);
+  w.boolean(s.guard_ready);
+  if (s.guard_ready) {
+    const GuardFilter::State& g = s.guard;
+    w.u32(static_cast<std::uint32_t>(g.cloud.size()));
+    for (std::size_t i = 0; i < g.cloud.size(); ++i) {
+      w.u32(g.cloud.seg[i]);
+      w.f64(g.cloud.s[i]);
+      w.f64(g.cloud.v[i]);
+      w.f64(g.cloud.logw[i]);
+    }
+    for (std::uint64_t x : g.rng.s) w.u64(x);
+    w.f64(g.rng.spare);
+    w.boolean(g.rng.have_spare);
+    for (double v : {g.win_t, g.win_sum, g.win_speed, g.mean_v}) w.f64(v);
+    for (std::uint64_t v : {g.win_n, g.win_speed_n, g.updates}) w.u64(v);
+  }
+  w.f64(s.guard_disagree_since_s);
+  w.f64(s.guard_corrected_t_s);
+  w.f64(s.guard_confident_t_s);
+  w.boolean(s.guard_independent);
   w.u64(s.map_segments);
   w.f64(s.pitch_change_per_m);
   w.u32(static_cast<std::uint32_t>(s.detail_var.size()));
@@ -241,6 +287,8 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
                          &c.relocations, &c.branch_points})
     *v = r.u64("counters");
   if (version >= 3) c.rematches = r.u64("counters");
+  if (version >= 4)
+    for (std::size_t* v : {&c.guard_corrections, &c.guard_starts, &c.guard_refused, &c.guard_lost}) *v = r.u64("counters");
   s.decisions.resize(r.count("decision count", kSnapshotDecisions, 28));
   for (BranchDecision& d : s.decisions) {
     d.t_s = r.f64("decision");
@@ -282,6 +330,28 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
     hs.open_n = r.u64("history open block");
     hs.open_sum = r.f64("history open block");
     for (double* v : {&s.travelled_m, &s.last_match_t_s, &s.last_slow_t_s}) *v = r.f64("window match clocks");
+  }
+  if (version >= 4) {
+    s.guard_ready = r.boolean("guard_ready");
+    if (s.guard_ready) {
+      GuardFilter::State& g = s.guard;
+      g.cloud.resize(r.count("guard particle count", kMaxGuardParticles, 28));
+      for (std::size_t i = 0; i < g.cloud.size(); ++i) {
+        g.cloud.seg[i] = r.u32("guard particle");
+        g.cloud.s[i] = r.f64("guard particle");
+        g.cloud.v[i] = r.f64("guard particle");
+        g.cloud.logw[i] = r.f64("guard particle");
+      }
+      for (std::uint64_t& x : g.rng.s) x = r.u64("guard random state");
+      g.rng.spare = r.f64("guard random state");
+      g.rng.have_spare = r.boolean("guard random state");
+      for (double* v : {&g.win_t, &g.win_sum, &g.win_speed, &g.mean_v}) *v = r.f64("guard block");
+      for (std::uint64_t* v : {&g.win_n, &g.win_speed_n, &g.updates}) *v = r.u64("guard block");
+    }
+    s.guard_disagree_since_s = r.f64("guard clocks");
+    s.guard_corrected_t_s = r.f64("guard clocks");
+    s.guard_confident_t_s = r.f64("guard clocks");
+    s.guard_independent = r.boolean("guard_independent");
   }
   s.map_segments = r.u64("map segments");
   s.pitch_change_per_m = r.f64("map pitch change");

@@ -13,8 +13,9 @@
 
 namespace terraloc {
 
-/// Format version written by encode_tracker_snapshot(); decoding reads only it.
-inline constexpr std::uint16_t kTrackerSnapshotVersion = 3;
+/// Format version written by encode_tracker_snapshot(); decoding also reads
+/// versions 2 and 3 (no window match / no guard: those parts off).
+inline constexpr std::uint16_t kTrackerSnapshotVersion = 4;
 /// Branch decisions kept in a snapshot (the newest): history, not state.
 inline constexpr std::size_t kSnapshotDecisions = 64;
 
@@ -61,6 +62,13 @@ struct TrackerSnapshot {
   bool history_ready = false;
   AttitudeHistory::State history;
   double travelled_m = 0.0, last_match_t_s = -INFINITY, last_slow_t_s = -INFINITY;
+  /// Guard particle filter (version 4): its particles and random stream, or
+  /// none (guard_ready false: a restore draws it anew around the best
+  /// hypothesis — what a hand-over too big for 4096 bytes does).
+  bool guard_ready = false;
+  GuardFilter::State guard;
+  double guard_disagree_since_s = NAN, guard_corrected_t_s = -INFINITY, guard_confident_t_s = NAN;
+  bool guard_independent = false;
   /// Figures the tracker derives from the map: a restore on another map is refused.
   std::uint64_t map_segments = 0;
   double pitch_change_per_m = 0.0;

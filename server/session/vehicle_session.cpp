@@ -206,11 +206,14 @@ std::vector<std::uint8_t> VehicleSession::export_state() const {
   SessionSnapshot snap = snapshot();
   std::vector<std::uint8_t> full = encode_session_snapshot(snap);
   if (full.size() <= kMaxStateBytes) return full;
-  // The window match's pitch history (≈ 2 kB) alone makes even one
-  // hypothesis overflow: without it the bank usually fits, and the receiver
-  // refills the history within its 8 s window.
+  // The window match's pitch history (≈ 2 kB) and the guard's particles
+  // (28 B each, 1024 by default) alone make even one hypothesis overflow:
+  // without them the bank usually fits; the receiver refills the history
+  // within its 8 s window and draws the guard anew around the best hypothesis.
   snap.tracker.history_ready = false;
   snap.tracker.history = AttitudeHistory::State{};
+  snap.tracker.guard_ready = false;
+  snap.tracker.guard = GuardFilter::State{};
   full = encode_session_snapshot(snap);
   if (full.size() <= kMaxStateBytes) return full;
   const TrackEstimate e = estimate();
