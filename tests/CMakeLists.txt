@@ -20,6 +20,7 @@ add_executable(terraloc_common_tests
   common/tracker_snapshot_test.cpp
   common/tracker_resume_test.cpp
   common/window_matcher_test.cpp
+  common/guard_filter_test.cpp
 )
 target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtest_main
   SQLite::SQLite3 GeographicLib::GeographicLib)

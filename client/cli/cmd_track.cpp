@@ -85,34 +85,6 @@ void run_track(const TrackArgs& a) {
   base.tracker.estimate_bias = a.bias_state;
   base.tracker.window.enabled = a.window_match;
   base.tracker.guard.enabled = a.guard;
-  if (const char* gv = std::getenv("PFG_TUNE")) {  // TUNING ONLY
-    std::string all(gv);
-    for (const auto& kv : split_list(all)) {
-      const auto eq = kv.find('=');
-      const std::string k = kv.substr(0, eq);
-      const double v = std::stod(kv.substr(eq + 1));
-      auto& g = base.tracker.guard;
-      if (k == "count") g.count = static_cast<std::size_t>(v);
-      else if (k == "block") g.block_s = v;
-      else if (k == "acc") g.accel_noise_mps2 = v;
-      else if (k == "rs") g.roughen_s_m = v;
-      else if (k == "rv") g.roughen_v_mps = v;
-      else if (k == "ess") g.ess_fraction = v;
-      else if (k == "rinf") g.r_inflation = v;
-      else if (k == "cw") g.confident_weight = v;
-      else if (k == "cs") g.confident_sigma_m = v;
-      else if (k == "dis") g.disagree_m = v;
-      else if (k == "persist") g.persist_s = v;
-      else if (k == "odds") g.inject_log_odds = v;
-      else if (k == "reset") g.reset_bank = v != 0;
-      else if (k == "isc") g.inject_sigma_scale = v;
-      else if (k == "minseg") g.min_segment_m = v;
-      else if (k == "refused") g.refused_s = v;
-      else if (k == "unconf") g.unconfident_s = v;
-      else if (k == "far") g.unconfident_far_m = v;
-      else fail("PFG_TUNE: " + k);
-    }
-  }
   base.sensor.mode = *mode;
   for (const auto& id : split_list(a.route)) {
     try {

@@ -103,6 +103,13 @@ void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m
   lost_ = false;
   t_ = t0_s;
   init_hypothesis(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
+  // A start too wide for one Gaussian (split_start_sigma_m) is too wide for
+  // a thousand particles: the guard is drawn once the bank tracks (resumes of
+  // a killed peer's vehicles, σ_s 12–25 m: its early clusters sat on wrong
+  // stretches and pulled the bank there).
+  guard_.reset();
+  guard_pending_ = o_.guard.enabled && o_.split_start_sigma_m > 0 && sigma_s_m > o_.split_start_sigma_m;
+  if (guard_pending_) return;
   start_guard(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
   guard_independent_ = true;
 }
@@ -231,6 +238,7 @@ void TerrainTracker::guard_check(double t) {
 void TerrainTracker::start_unknown(double t0_s, std::uint64_t seed) {
   hyps_.clear();
   guard_.reset();
+  guard_pending_ = false;
   lost_ = false;
   t_ = t0_s;
   seed_ = seed;
@@ -750,6 +758,10 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
       guard_ && dt > 0 && guard_->step(dt, z.pitch_deg, z.speed_mps, route_.empty() ? nullptr : &route_);
   const SampleVerdict verdict = step_bank(z, dt);
   if (guard_updated) guard_check(z.t_s);
+  if (guard_pending_ && !pf_ && !hyps_.empty() && estimate().status == TrackStatus::kTracking) {
+    guard_pending_ = false;
+    redraw_guard_around_best();
+  }
   return verdict;
 }
 
@@ -898,6 +910,7 @@ TrackerSnapshot TerrainTracker::snapshot() const {
   s.guard_disagree_since_s = guard_disagree_since_;
   s.guard_corrected_t_s = guard_corrected_t_;
   s.guard_independent = guard_independent_;
+  s.guard_pending = guard_pending_;
   s.guard_confident_t_s = guard_confident_t_;
   s.map_segments = map_->segment_count();
   s.pitch_change_per_m = pitch_change_per_m_;
@@ -1004,6 +1017,8 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     t->guard_corrected_t_ = s.guard_corrected_t_s;
     t->guard_independent_ = s.guard_independent;
     t->guard_confident_t_ = s.guard_confident_t_s;
+  } else if (s.guard_pending) {
+    t->guard_pending_ = s.options.guard.enabled;
   } else if (s.options.guard.enabled && s.search != SearchPhase::kInitial && !t->hyps_.empty()) {
     // Sent without its particles (a hand-over over 4096 bytes): drawn anew
     // around the best hypothesis, σ_s ≥ 1 m, σ_v ≥ 0.5 m/s.

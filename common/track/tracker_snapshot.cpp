@@ -237,6 +237,7 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   w.f64(s.guard_corrected_t_s);
   w.f64(s.guard_confident_t_s);
   w.boolean(s.guard_independent);
+  w.boolean(s.guard_pending);
   w.u64(s.map_segments);
   w.f64(s.pitch_change_per_m);
   w.u32(static_cast<std::uint32_t>(s.detail_var.size()));
@@ -352,6 +353,7 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
     s.guard_corrected_t_s = r.f64("guard clocks");
     s.guard_confident_t_s = r.f64("guard clocks");
     s.guard_independent = r.boolean("guard_independent");
+    s.guard_pending = r.boolean("guard_pending");
   }
   s.map_segments = r.u64("map segments");
   s.pitch_change_per_m = r.f64("map pitch change");

@@ -69,6 +69,7 @@ struct TrackerSnapshot {
   GuardFilter::State guard;
   double guard_disagree_since_s = NAN, guard_corrected_t_s = -INFINITY, guard_confident_t_s = NAN;
   bool guard_independent = false;
+  bool guard_pending = false;  ///< a wide start's guard, drawn once the bank tracks
   /// Figures the tracker derives from the map: a restore on another map is refused.
   std::uint64_t map_segments = 0;
   double pitch_change_per_m = 0.0;

@@ -16,11 +16,11 @@ TEST(StudyTrend, MeanErrorGrowsWithAngleRandomWalk) {
   o.N_values = {0.001, 0.01};
   o.B_values = {0.002};
   o.sensors = {};
-  o.repetitions = 10;
+  o.repetitions = 12;
   o.drive_s = 60;
   auto plan = make_study_plan(o, SensorCatalog::builtin());
   ASSERT_TRUE(plan.ok()) << plan.error();
-  std::vector<std::vector<double>> paired(2, std::vector<double>(10, NAN));
+  std::vector<std::vector<double>> paired(2, std::vector<double>(static_cast<std::size_t>(o.repetitions), NAN));
   for (int rep = 0; rep < o.repetitions; ++rep)
     for (std::size_t p = 0; p < plan->points.size(); ++p) {
       RunOptions ro;

@@ -144,6 +144,7 @@ TEST(TerrainTracker, AdisWindowMatchKeepsSeedNine) {
     RunOptions o = run_options("ADIS16367", 9);
     o.drive.stop_probability = 0.0;
     o.tracker.window.enabled = window;
+    o.tracker.guard.enabled = false;  // the window match alone (the guard keeps this seed too)
     const RunResult r = run(o);
     if (window) {
       EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM);

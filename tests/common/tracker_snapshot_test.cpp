@@ -124,6 +124,13 @@ TEST(TrackerSnapshot, RestoredTrackerContinuesIdentically) {
     EXPECT_EQ(a.counters().accepted, b->counters().accepted);
     EXPECT_EQ(a.decisions().size(), b->decisions().size());
     EXPECT_EQ(a.counters().rematches, b->counters().rematches);
+    EXPECT_EQ(a.counters().guard_corrections, b->counters().guard_corrections);
+    EXPECT_EQ(a.counters().guard_starts, b->counters().guard_starts);
+    const auto ga = a.guard_cluster(), gb = b->guard_cluster();
+    ASSERT_EQ(ga.has_value(), gb.has_value());
+    if (ga) {
+      EXPECT_EQ(std::memcmp(&ga->s_m, &gb->s_m, sizeof(double)), 0) << "the guard's particles differ";
+    }
     rematches += original.counters().rematches;
     RecordProperty(std::string(sensor) + "_snapshots_with_branches", static_cast<int>(branching));
     RecordProperty(std::string(sensor) + "_snapshots_stopped", static_cast<int>(stopped));
@@ -154,10 +161,51 @@ std::vector<std::uint8_t> sample_bytes() {
   TruthSample t0{};
   TrackerOptions opts;
   const auto z = drive_samples("tactical", 2, 8.0, &t0, &opts);
+  opts.guard.count = 32;  // its particles encoded, few enough for the per-byte loops below
   TerrainTracker t(test_map(), opts);
   t.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
   for (const auto& s : z) t.step(s);
   return encode_tracker_snapshot(t.snapshot());
+}
+
+// A snapshot without the guard's particles (what a hand-over over 4096 bytes
+// sends) restores with a guard drawn anew around the best hypothesis: one
+// more guard start, its cluster near the bank, and bytes 28 per particle fewer.
+TEST(TrackerSnapshot, WithoutTheGuardItIsDrawnAnewAroundTheBest) {
+  TruthSample t0{};
+  TrackerOptions opts;
+  const auto z = drive_samples("tactical", 3, 30.0, &t0, &opts);
+  TerrainTracker t(test_map(), opts);
+  t.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
+  for (const auto& s : z) t.step(s);
+  TrackerSnapshot snap = t.snapshot();
+  ASSERT_TRUE(snap.guard_ready);
+  const std::size_t full = encode_tracker_snapshot(snap).size();
+  snap.guard_ready = false;
+  snap.guard = GuardFilter::State{};
+  const std::vector<std::uint8_t> bytes = encode_tracker_snapshot(snap);
+  EXPECT_GE(full - bytes.size(), 28 * opts.guard.count);
+  auto d = decode_tracker_snapshot(bytes.data(), bytes.size());
+  ASSERT_TRUE(d.ok()) << d.error();
+  auto r = TerrainTracker::restore(test_map(), *d);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ((*r)->counters().guard_starts, t.counters().guard_starts + 1);
+  const auto k = (*r)->guard_cluster();
+  ASSERT_TRUE(k.has_value());
+  const TrackEstimate e = t.estimate();
+  EXPECT_EQ(k->segment, e.segment);
+  EXPECT_NEAR(k->s_m, e.s_m, 3.0);
+  // And a guard in a snapshot whose options turn it off is refused.
+  TrackerSnapshot bad = t.snapshot();
+  bad.options.guard.enabled = false;
+  auto rb = TerrainTracker::restore(test_map(), bad);
+  ASSERT_FALSE(rb.ok());
+  EXPECT_NE(rb.error().find("guard"), std::string::npos) << rb.error();
+  bad = t.snapshot();
+  bad.guard.cloud.seg[0] = 999999;
+  rb = TerrainTracker::restore(test_map(), bad);
+  ASSERT_FALSE(rb.ok());
+  EXPECT_NE(rb.error().find("guard particle"), std::string::npos) << rb.error();
 }
 
 TEST(TrackerSnapshot, EveryTruncationIsRefused) {

@@ -1,0 +1,153 @@
+// Tests of the guard particle filter: option validation, tracking a drive on
+// its own, exact continuation from its state, and as the bank's safety net.
+#include "track/guard_filter.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "map/synth_network.hpp"
+#include "map/synth_profile.hpp"
+#include "sensor/attitude_sensor.hpp"
+#include "sensor/sensor_catalog.hpp"
+#include "track/drive_sim.hpp"
+#include "study/study_stats.hpp"
+#include "track/tracking_run.hpp"
+
+namespace terraloc {
+namespace {
+
+const AttitudeMap& test_map() {
+  static const AttitudeMap map = default_map();
+  return map;
+}
+
+TEST(GuardOptions, ValidatesFields) {
+  std::string why;
+  EXPECT_TRUE(GuardOptions{}.IsValid(&why)) << why;
+  auto bad = [&](auto edit, const char* word) {
+    GuardOptions o;
+    edit(o);
+    why.clear();
+    EXPECT_FALSE(o.IsValid(&why)) << word;
+    EXPECT_NE(why.find(word), std::string::npos) << why;
+  };
+  bad([](GuardOptions& o) { o.count = 4; }, "count");
+  bad([](GuardOptions& o) { o.block_s = -0.1; }, "block_s");
+  bad([](GuardOptions& o) { o.ess_fraction = 0; }, "ess_fraction");
+  bad([](GuardOptions& o) { o.r_inflation = 0.5; }, "r_inflation");
+  bad([](GuardOptions& o) { o.confident_weight = 1.5; }, "confidence");
+  bad([](GuardOptions& o) { o.inject_log_odds = NAN; }, "inject_log_odds");
+  bad([](GuardOptions& o) { o.unconfident_far_m = 0; }, "unconfident");
+  TrackerOptions t;
+  t.pitch_error.white_var_deg2 = 1e-4;
+  t.guard.count = 1;
+  EXPECT_FALSE(t.IsValid(&why));
+  EXPECT_NE(why.find("guard.count"), std::string::npos) << why;
+}
+
+struct GuardDrive {
+  std::vector<TruthSample> truth;
+  std::vector<double> pitch;
+  AttitudeErrorModel err;
+};
+
+GuardDrive guard_drive(const std::string& sensor, std::uint64_t seed, double stops) {
+  GuardDrive g;
+  auto road = perturbed_map(test_map(), PerturbOptions{}, seed);
+  EXPECT_TRUE(road.ok());
+  DriveOptions d;
+  d.duration_s = 60.0;
+  d.stop_probability = stops;
+  auto drive = simulate_drive(*road, d, seed);
+  EXPECT_TRUE(drive.ok());
+  AttitudeSensorOptions so;
+  so.gyro = SensorCatalog::builtin().find(sensor)->gyro;
+  AttitudeSensor pitch(so, 0.01, seed + 10);
+  for (const TruthSample& t : drive->samples) g.pitch.push_back(pitch.measure(t.pitch_deg, t.pitch_rate_dps));
+  g.truth = drive->samples;
+  g.err = tracker_options_for(so, 100.0, TrackerOptions{}).pitch_error;
+  return g;
+}
+
+// On its own, from a known start, the guard follows an ADIS16367 drive
+// through stops: at the end its cluster is on the driven segment within 5 m.
+TEST(GuardFilter, FollowsADriveOnItsOwn) {
+  for (std::uint64_t seed : {1u, 2u}) {
+    const GuardDrive g = guard_drive("ADIS16367", seed, 0.3);
+    GuardFilter f(test_map(), GuardOptions{}, g.err, 0.025, 2.7, 99);
+    const TruthSample& t0 = g.truth.front();
+    f.start(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, nullptr);
+    for (std::size_t k = 1; k < g.truth.size(); ++k)
+      f.step(g.truth[k].t_s - g.truth[k - 1].t_s, g.pitch[k], NAN, nullptr);
+    const ClusterStats c = f.cluster();
+    EXPECT_EQ(c.segment, g.truth.back().segment) << "seed " << seed;
+    EXPECT_NEAR(c.s_m, g.truth.back().s_m, 5.0) << "seed " << seed;
+    EXPECT_GT(f.updates(), 500u);
+  }
+}
+
+// A guard set to another's state continues bit for bit (particles, blocks
+// and random stream); a damaged state is refused and names the problem.
+TEST(GuardFilter, StateContinuesExactlyAndDamageIsRefused) {
+  const GuardDrive g = guard_drive("HG1700", 3, 0.5);
+  GuardOptions o;
+  o.count = 64;
+  GuardFilter a(test_map(), o, g.err, 0.025, 2.7, 5);
+  const TruthSample& t0 = g.truth.front();
+  a.start(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, nullptr);
+  GuardFilter b(test_map(), o, g.err, 0.025, 2.7, 12345);
+  for (std::size_t k = 1; k < g.truth.size(); ++k) {
+    const double dt = g.truth[k].t_s - g.truth[k - 1].t_s;
+    if (k == 1234) {
+      const char* why = nullptr;
+      ASSERT_TRUE(b.set_state(a.state(), &why)) << why;
+    }
+    const bool ua = a.step(dt, g.pitch[k], NAN, nullptr);
+    if (k < 1234) continue;
+    ASSERT_EQ(ua, b.step(dt, g.pitch[k], NAN, nullptr)) << k;
+    const ClusterStats ca = a.cluster(), cb = b.cluster();
+    ASSERT_EQ(ca.segment, cb.segment) << k;
+    ASSERT_EQ(std::memcmp(&ca.s_m, &cb.s_m, sizeof(double)), 0) << k;
+  }
+  GuardFilter::State s = a.state();
+  const char* why = nullptr;
+  s.cloud.v[3] = -1.0;
+  EXPECT_FALSE(b.set_state(s, &why));
+  EXPECT_NE(std::string(why).find("guard particle"), std::string::npos);
+  s = a.state();
+  for (auto& w : s.rng.s) w = 0;
+  EXPECT_FALSE(b.set_state(s, &why));
+  EXPECT_NE(std::string(why).find("random"), std::string::npos);
+  s = a.state();
+  s.cloud.resize(10);
+  EXPECT_FALSE(b.set_state(s, &why));
+  EXPECT_NE(std::string(why).find("count"), std::string::npos);
+}
+
+// The safety net: ADIS16367 seed 3 with stops (tuning set) loses the vehicle
+// without the guard (final error hundreds of metres) and keeps it with it,
+// the guard having corrected the bank.
+TEST(GuardFilter, KeepsAnAdisDriveTheBankAloneLoses) {
+  RunOptions o;
+  o.sensor.gyro = SensorCatalog::builtin().find("ADIS16367")->gyro;
+  o.drive.duration_s = 150.0;
+  o.drive.stop_probability = 0.3;
+  o.seed = 3;
+  for (bool guard : {false, true}) {
+    o.tracker.guard.enabled = guard;
+    auto r = run_tracking(test_map(), o);
+    ASSERT_TRUE(r.ok()) << r.error();
+    if (guard) {
+      EXPECT_LT(r->final_abs_error_m, kLostFinalErrorM);
+      EXPECT_GT(r->counters.guard_corrections, 0u);
+    } else {
+      EXPECT_GT(r->final_abs_error_m, kLostFinalErrorM) << "(without the guard)";
+      EXPECT_EQ(r->counters.guard_corrections, 0u);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace terraloc
