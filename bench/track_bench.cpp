@@ -52,7 +52,7 @@ BENCHMARK(BM_UkfPredictUpdateWithMapLookup);
 
 /// TerrainTracker::step on a realistic drive (tactical sensor): everything the
 /// tracker does per sample, hypotheses and scale selection included.
-void tracker_step(benchmark::State& state, bool window_match) {
+void tracker_step(benchmark::State& state, bool window_match, bool guard) {
   const AttitudeMap& map = bench_map();
   RunOptions o;
   o.sensor.gyro = {0.001, 0.0001, 200, 0, 0};
@@ -65,6 +65,7 @@ void tracker_step(benchmark::State& state, bool window_match) {
     z.push_back({t.t_s, sensor.measure(t.pitch_deg, t.pitch_rate_dps), NAN, NAN});
   TrackerOptions topt = tracker_options_for(o.sensor, 100.0, o.tracker);
   topt.window.enabled = window_match;
+  topt.guard.enabled = guard;
   const auto& t0 = drive->samples.front();
   std::size_t k = 0;
   std::unique_ptr<TerrainTracker> tr;
@@ -80,11 +81,14 @@ void tracker_step(benchmark::State& state, bool window_match) {
   }
   state.SetItemsProcessed(state.iterations());
 }
-void BM_TrackerStep(benchmark::State& state) { tracker_step(state, false); }
+void BM_TrackerStep(benchmark::State& state) { tracker_step(state, false, false); }
 BENCHMARK(BM_TrackerStep);
 /// The same with the windowed re-match on (a match every 1–4 s of the drive).
-void BM_TrackerStepWindowMatch(benchmark::State& state) { tracker_step(state, true); }
+void BM_TrackerStepWindowMatch(benchmark::State& state) { tracker_step(state, true, false); }
 BENCHMARK(BM_TrackerStepWindowMatch);
+/// The default tracker: window re-match and the guard particle filter on.
+void BM_TrackerStepGuard(benchmark::State& state) { tracker_step(state, true, true); }
+BENCHMARK(BM_TrackerStepGuard);
 
 /// One windowed re-match: 8 s of history (40 blocks) against ±25 m of the map
 /// for the 5 scaled profiles and 16 constant speeds.
