@@ -42,7 +42,7 @@ struct GuardOptions {
   double persist_s = 1.0;
   /// Then the cluster enters the bank as a hypothesis weighted
   /// exp(inject_log_odds) times the best one (reset_bank: replaces the bank).
-  double inject_log_odds = 1.0;
+  double inject_log_odds = 0.0;
   bool reset_bank = false;
   double inject_sigma_scale = 2.0;  ///< the new hypothesis' σ_s, σ_v = this × the cluster's
   /// A disagreement that outlasts persist_s again within refused_s of the last
