@@ -47,71 +47,45 @@ void GuardFilter::start(SegmentId segment, double s_m, double sigma_s_m, double 
     cloud_.s[i] = s;
     cloud_.v[i] = std::max(0.0, v_mps + sv * rng_.normal());
   }
-  win_t_ = win_sum_ = win_speed_ = 0.0;
-  win_n_ = win_speed_n_ = 0;
+  block_ = PitchBlock{};
   mean_v_ = std::max(v_mps, 0.0);
 }
 
 bool GuardFilter::step(double dt, double pitch_deg, double speed_mps, const std::vector<SegmentId>* route) {
   if (!(dt > 0) || cloud_.size() == 0) return false;
-  win_t_ += dt;
-  win_sum_ += pitch_deg;
-  ++win_n_;
-  if (std::isfinite(speed_mps)) {
-    win_speed_ += speed_mps;
-    ++win_speed_n_;
-  }
-  if (win_t_ + 1e-9 < o_.block_s) return false;
+  block_.add(dt, pitch_deg, speed_mps);
+  if (!block_.full(o_.block_s)) return false;
   update_block(route);
   return true;
 }
 
 void GuardFilter::update_block(const std::vector<SegmentId>* route) {
-  const double T = win_t_;
-  const double n = static_cast<double>(win_n_);
-  const double zbar = win_sum_ / n;
   // The map mismatch repeats over a correlation length: blocks shorter than
   // that see the same error, so its variance counts that many times.
-  const double per_corr = std::clamp(map_corr_m_ / std::max(mean_v_ * T, 1e-3), 1.0, 30.0);
-  const double R = o_.r_inflation * (err_.white_var_deg2 / n + err_.corr_std_deg * err_.corr_std_deg +
-                                     map_var_ * per_corr);
-  const bool have_speed = win_speed_n_ > 0;
-  const double speed = have_speed ? win_speed_ / static_cast<double>(win_speed_n_) : 0.0;
-  const double qv = o_.accel_noise_mps2 * std::sqrt(T);
-  ParticleCloud& c = cloud_;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    c.v[i] = std::max(0.0, c.v[i] + qv * rng_.normal());
-    const double ds = c.v[i] * T;
-    move_along_graph(*map_, rng_, c.seg[i], c.s[i], ds, route);
-    const double lo = std::max(0.0, c.s[i] - ds);
-    const double y = zbar - map_->pitch_box_mean(c.seg[i], 0.5 * (lo + c.s[i]), c.s[i] - lo);
-    c.logw[i] += -0.5 * y * y / R;
-    if (have_speed) {
-      const double yv = (speed - c.v[i]) / 0.2;
-      c.logw[i] += -0.5 * yv * yv;
-    }
-  }
+  const double per_corr = std::clamp(map_corr_m_ / std::max(mean_v_ * block_.t_s, 1e-3), 1.0, 30.0);
+  const double R = o_.r_inflation * (err_.white_var_deg2 / static_cast<double>(block_.n) +
+                                     err_.corr_std_deg * err_.corr_std_deg + map_var_ * per_corr);
+  predict_and_weigh(cloud_, *map_, rng_, block_, R, o_.accel_noise_mps2, 0.2 * 0.2, route);
   double sum = 0.0;
-  normalize_log_weights(c.logw, &sum);
+  normalize_log_weights(cloud_.logw, &sum);
   double vsum = 0.0;
-  for (std::size_t i = 0; i < c.size(); ++i) vsum += std::exp(c.logw[i]) * c.v[i];
+  for (std::size_t i = 0; i < cloud_.size(); ++i) vsum += std::exp(cloud_.logw[i]) * cloud_.v[i];
   mean_v_ = vsum / sum;
-  win_t_ = win_sum_ = win_speed_ = 0.0;
-  win_n_ = win_speed_n_ = 0;
+  block_ = PitchBlock{};
   ++updates_;
-  resample_if_degenerate(c, rng_, *map_, o_.ess_fraction, o_.roughen_s_m, o_.roughen_v_mps);
+  resample_if_degenerate(cloud_, rng_, *map_, o_.ess_fraction, o_.roughen_s_m, o_.roughen_v_mps);
 }
 
 GuardFilter::State GuardFilter::state() const {
   State s;
   s.cloud = cloud_;
   s.rng = rng_.state();
-  s.win_t = win_t_;
-  s.win_sum = win_sum_;
-  s.win_speed = win_speed_;
+  s.win_t = block_.t_s;
+  s.win_sum = block_.pitch_sum;
+  s.win_speed = block_.speed_sum;
   s.mean_v = mean_v_;
-  s.win_n = win_n_;
-  s.win_speed_n = win_speed_n_;
+  s.win_n = block_.n;
+  s.win_speed_n = block_.speed_n;
   s.updates = updates_;
   return s;
 }
@@ -132,12 +106,8 @@ bool GuardFilter::set_state(const State& s, const char** why) {
     return fail("guard block accumulators not finite");
   if (!rng_.set_state(s.rng)) return fail("guard random state invalid");
   cloud_ = c;
-  win_t_ = s.win_t;
-  win_sum_ = s.win_sum;
-  win_speed_ = s.win_speed;
+  block_ = PitchBlock{s.win_t, s.win_sum, s.win_speed, s.win_n, s.win_speed_n};
   mean_v_ = s.mean_v;
-  win_n_ = s.win_n;
-  win_speed_n_ = s.win_speed_n;
   updates_ = s.updates;
   return true;
 }

@@ -96,8 +96,8 @@ class GuardFilter {
   double map_var_, map_corr_m_;
   Rng rng_;
   ParticleCloud cloud_;
-  double win_t_ = 0.0, win_sum_ = 0.0, win_speed_ = 0.0;
-  std::uint64_t win_n_ = 0, win_speed_n_ = 0, updates_ = 0;
+  PitchBlock block_;
+  std::uint64_t updates_ = 0;
   double mean_v_ = 0.0;  // weighted mean speed after the last block
 };
 

@@ -39,6 +39,27 @@ void move_along_graph(const AttitudeMap& map, Rng& rng, SegmentId& seg_io, doubl
   s_io = s;
 }
 
+void predict_and_weigh(ParticleCloud& c, const AttitudeMap& map, Rng& rng, const PitchBlock& b, double R,
+                         double accel_noise_mps2, double speed_var, const std::vector<SegmentId>* route) {
+  const double T = b.t_s;
+  const double zbar = b.pitch_sum / static_cast<double>(b.n);
+  const bool have_speed = b.speed_n > 0;
+  const double speed = have_speed ? b.speed_sum / static_cast<double>(b.speed_n) : 0.0;
+  const double qv = accel_noise_mps2 * std::sqrt(T);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    c.v[i] = std::max(0.0, c.v[i] + qv * rng.normal());
+    const double ds = c.v[i] * T;
+    move_along_graph(map, rng, c.seg[i], c.s[i], ds, route);
+    const double lo = std::max(0.0, c.s[i] - ds);
+    const double y = zbar - map.pitch_box_mean(c.seg[i], 0.5 * (lo + c.s[i]), c.s[i] - lo);
+    c.logw[i] += -0.5 * y * y / R;
+    if (have_speed) {
+      const double yv = speed - c.v[i];
+      c.logw[i] += -0.5 * yv * yv / speed_var;
+    }
+  }
+}
+
 double normalize_log_weights(std::vector<double>& logw, double* sum_out) {
   const double mx = *std::max_element(logw.begin(), logw.end());
   double sum = 0.0, sum2 = 0.0;

@@ -3,6 +3,7 @@
 // resampling with roughening, and the heaviest-cluster statistics.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -24,6 +25,29 @@ struct ParticleCloud {
     logw.assign(n, 0.0);
   }
 };
+
+/// Running sums of the samples of one measurement block.
+struct PitchBlock {
+  double t_s = 0.0, pitch_sum = 0.0, speed_sum = 0.0;
+  std::uint64_t n = 0, speed_n = 0;
+  void add(double dt, double pitch_deg, double speed_mps) {
+    t_s += dt;
+    pitch_sum += pitch_deg;
+    ++n;
+    if (std::isfinite(speed_mps)) {
+      speed_sum += speed_mps;
+      ++speed_n;
+    }
+  }
+  bool full(double block_s) const { return t_s + 1e-9 >= block_s; }
+};
+
+/// One block's prediction and weighing of every particle: v += N(0, q²T)
+/// clamped at 0, moved v·T along the graph, log weight − ½ (z̄ − map box
+/// mean over the distance driven)² / R, and with an odometer
+/// − ½ (speed − v)² / speed_var.
+void predict_and_weigh(ParticleCloud& c, const AttitudeMap& map, Rng& rng, const PitchBlock& b, double R,
+                         double accel_noise_mps2, double speed_var, const std::vector<SegmentId>* route);
 
 /// Moves (seg, s) by ds ≥ 0 along the graph. At a segment's end the successor
 /// is the one after `seg` in `route` when the route continues there, else one

@@ -84,48 +84,24 @@ ParticleLocalizer::ParticleLocalizer(const AttitudeMap& map, const std::vector<S
 }
 
 void ParticleLocalizer::step(double dt, double pitch_deg, double speed_mps) {
-  win_t_ += dt;
-  win_sum_ += pitch_deg;
-  ++win_n_;
-  if (std::isfinite(speed_mps)) {
-    win_speed_ += speed_mps;
-    ++win_speed_n_;
-  }
-  if (win_t_ + 1e-9 >= o_.window_s) update_window();
+  block_.add(dt, pitch_deg, speed_mps);
+  if (block_.full(o_.window_s)) update_window();
 }
 
 void ParticleLocalizer::update_window() {
-  const double T = win_t_;
-  const double zbar = win_sum_ / win_n_;
-  const double R = o_.r_inflation * (err_.white_var_deg2 / win_n_ + err_.corr_std_deg * err_.corr_std_deg +
+  const double R = o_.r_inflation * (err_.white_var_deg2 / static_cast<double>(block_.n) +
+                                     err_.corr_std_deg * err_.corr_std_deg +
                                      o_.map_error_std_deg * o_.map_error_std_deg);
-  const bool have_speed = win_speed_n_ > 0;
-  const double speed = have_speed ? win_speed_ / win_speed_n_ : 0.0;
-  const double Rv = o_.odometer_std_mps * o_.odometer_std_mps;
-  const double qv = o_.accel_noise_mps2 * std::sqrt(T);
-  ParticleCloud& c = cloud_;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    c.v[i] = std::max(0.0, c.v[i] + qv * rng_.normal());
-    const double ds = c.v[i] * T;
-    move_along_graph(*map_, rng_, c.seg[i], c.s[i], ds);
-    const double lo = std::max(0.0, c.s[i] - ds);
-    const double h = map_->pitch_box_mean(c.seg[i], 0.5 * (lo + c.s[i]), c.s[i] - lo);
-    const double y = zbar - h;
-    c.logw[i] += -0.5 * y * y / R;
-    if (have_speed) {
-      const double yv = speed - c.v[i];
-      c.logw[i] += -0.5 * yv * yv / Rv;
-    }
-  }
+  predict_and_weigh(cloud_, *map_, rng_, block_, R, o_.accel_noise_mps2,
+                    o_.odometer_std_mps * o_.odometer_std_mps, nullptr);
   double wsum = 0.0, vsum = 0.0;
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const double w = std::exp(c.logw[i]);
+  for (std::size_t i = 0; i < cloud_.size(); ++i) {
+    const double w = std::exp(cloud_.logw[i]);
     wsum += w;
-    vsum += w * c.v[i];
+    vsum += w * cloud_.v[i];
   }
-  if (wsum > 0) travelled_m_ += vsum / wsum * T;
-  win_t_ = win_sum_ = win_speed_ = 0.0;
-  win_n_ = win_speed_n_ = 0;
+  if (wsum > 0) travelled_m_ += vsum / wsum * block_.t_s;
+  block_ = PitchBlock{};
   ++updates_;
   resample_if_degenerate(cloud_, rng_, *map_, 0.5, o_.roughen_s_m, o_.roughen_v_mps);
   check_convergence();

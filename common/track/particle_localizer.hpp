@@ -79,8 +79,7 @@ class ParticleLocalizer {
   AttitudeErrorModel err_;
   Rng rng_;
   ParticleCloud cloud_;
-  double win_t_ = 0.0, win_sum_ = 0.0, win_speed_ = 0.0;
-  int win_n_ = 0, win_speed_n_ = 0;
+  PitchBlock block_;
   std::size_t updates_ = 0;
   double travelled_m_ = 0.0;
   std::optional<ParticleFix> fix_;
