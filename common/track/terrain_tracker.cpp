@@ -61,6 +61,7 @@ bool TrackerOptions::IsValid(std::string* why) const {
     return fail("standstill model: need speed >= 0, 0 < exit window <= window, sigmas > 0, pull-away accel > 0");
   const char* wwhy = nullptr;
   if (!window.IsValid(&wwhy)) return fail(wwhy);
+  if (!guard.IsValid(why)) return false;
   return particles.IsValid(why) && ukf.IsValid(why);
 }
 
@@ -102,10 +103,142 @@ void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m
   lost_ = false;
   t_ = t0_s;
   init_hypothesis(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
+  // A start too wide for one Gaussian (split_start_sigma_m) is too wide for
+  // a thousand particles: the guard is drawn once the bank tracks (resumes of
+  // a killed peer's vehicles, σ_s 12–25 m: its early clusters sat on wrong
+  // stretches and pulled the bank there).
+  guard_.reset();
+  guard_pending_ = o_.guard.enabled && o_.split_start_sigma_m > 0 && sigma_s_m > o_.split_start_sigma_m;
+  if (guard_pending_) return;
+  start_guard(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
+  guard_independent_ = true;
+}
+
+void TerrainTracker::start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
+  guard_disagree_since_ = guard_confident_t_ = NAN;
+  guard_independent_ = false;
+  if (!o_.guard.enabled) return;
+  // An independent stream per draw, deterministic in the tracker's seed.
+  guard_ = std::make_unique<GuardFilter>(*map_, o_.guard, o_.pitch_error, o_.map_error_std_deg,
+                                         o_.map_corr_length_m,
+                                         seed_ * 0x9E3779B97F4A7C15ULL + 104729 * (counters_.guard_starts + 1));
+  guard_->start(seg, s, sigma_s, v, sigma_v, route_.empty() ? nullptr : &route_);
+  counters_.guard_starts++;
+}
+
+std::optional<ClusterStats> TerrainTracker::guard_cluster(bool* confident) const {
+  if (!guard_) return std::nullopt;
+  const ClusterStats k = guard_->cluster();
+  if (confident) *confident = guard_->confident(k);
+  return k;
+}
+
+void TerrainTracker::redraw_guard_around_best() {
+  const Hypothesis& b = best();
+  const double sb = std::sqrt(std::max(b.ukf.covariance()(0, 0), 0.0));
+  const double svb = std::sqrt(std::max(b.ukf.covariance()(1, 1), 0.0));
+  const auto [seg, s] = b.path.locate(b.ukf.state()(0));
+  start_guard(seg, s, std::max(sb, 1.0), std::max(b.ukf.state()(1), 0.0), std::max(svb, 0.5));
+  guard_corrected_t_ = -INFINITY;
+}
+
+void TerrainTracker::guard_check(double t) {
+  // Not during an unknown start's search (the guard starts from its fix).
+  if (!guard_ || hyps_.empty() || (pf_ && !lost_)) return;
+  const ClusterStats k = guard_->cluster();
+  const GuardOptions& g = o_.guard;
+  // Where the cluster lies on a hypothesis' own segment chain (NaN: not on it).
+  auto offset = [&](const Hypothesis& h) {
+    for (std::size_t i = 0; i < h.path.size(); ++i)
+      if (h.path.at(i) == k.segment) return h.path.start_at(i) + k.s_m - h.ukf.state()(0);
+    return static_cast<double>(NAN);
+  };
+  // An unconfident block neither starts nor ends a disagreement; a guard
+  // unconfident for long, far from a tracking bank, is re-drawn around it.
+  if (!guard_->confident(k)) {
+    if (std::isnan(guard_confident_t_)) guard_confident_t_ = t;
+    if (g.unconfident_s > 0 && !pf_ && t - guard_confident_t_ > g.unconfident_s &&
+        !(std::abs(offset(best())) <= g.unconfident_far_m) && estimate().status == TrackStatus::kTracking) {
+      counters_.guard_lost++;
+      redraw_guard_around_best();
+    }
+    return;
+  }
+  guard_confident_t_ = t;
+  const double ss = g.inject_sigma_scale * std::max(k.sigma_s_m, 0.25);
+  const double sv = g.inject_sigma_scale * std::max(k.sigma_v_mps, 0.2);
+  // A moving cluster ends a standstill the bank holds: frozen at v = 0 it
+  // would hold the new hypothesis too.
+  auto leave_standstill = [&] {
+    pulling_away_ = false;
+    if (k.v_mps > o_.standstill_speed_mps) standstill_.reset();
+  };
+  if (pf_) {
+    // Relocating after a loss: a confident guard that is not where the lost
+    // bank is ends the search at once.
+    // Only a guard drawn from a known start's prior: one drawn from a
+    // particle fix or from the bank is no independent witness (unknown start
+    // seed 9: a wrong fix, its guard ended every search on it again).
+    if (!guard_independent_ || std::abs(offset(best())) <= g.disagree_m) return;
+    init_hypothesis(k.segment, k.s_m, ss, k.v_mps, sv);
+    pf_.reset();
+    lost_ = false;
+    counters_.relocations++;
+    counters_.guard_corrections++;
+    guard_corrected_t_ = t;
+    guard_disagree_since_ = NAN;
+    leave_standstill();
+    return;
+  }
+  const Hypothesis& b = best();
+  if (std::abs(offset(b)) <= g.disagree_m) {
+    guard_disagree_since_ = NAN;
+    return;
+  }
+  if (std::isnan(guard_disagree_since_)) guard_disagree_since_ = t;
+  if (t - guard_disagree_since_ < g.persist_s) return;
+  guard_disagree_since_ = NAN;
+  if (g.refused_s > 0 && t - guard_corrected_t_ < g.refused_s) {
+    counters_.guard_refused++;
+    redraw_guard_around_best();
+    return;
+  }
+  guard_corrected_t_ = t;
+  counters_.guard_corrections++;
+  const double logw = b.logw + g.inject_log_odds;
+  // A hypothesis that already agrees with the guard is raised instead.
+  if (!g.reset_bank)
+    for (auto& h : hyps_)
+      if (std::abs(offset(h)) <= g.disagree_m) {
+        h.logw = std::max(h.logw, logw);
+        leave_standstill();
+        normalize_and_prune(t);
+        return;
+      }
+  const State xb = b.ukf.state();
+  const Cov Pb = b.ukf.covariance();
+  Hypothesis h{Ukf<kStates>(o_.ukf), RoutePath(map_, k.segment)};
+  State x(k.s_m, k.v_mps, xb(2), 0.0);
+  Cov P = State(ss * ss, sv * sv, Pb(2, 2), o_.accel_std_mps2 * o_.accel_std_mps2).asDiagonal();
+  h.ukf.reset(x, P);
+  h.logw = logw;
+  h.route_pos = 0;
+  if (!route_.empty()) {
+    auto it = std::find(route_.begin(), route_.end(), k.segment);
+    h.route_pos = it == route_.end() ? route_.size() : static_cast<std::size_t>(it - route_.begin());
+  }
+  // The driven distance continues (the re-match history stays valid).
+  h.odo = travelled_m_ - k.s_m;
+  if (g.reset_bank) hyps_.clear();
+  hyps_.push_back(std::move(h));
+  leave_standstill();
+  normalize_and_prune(t);
 }
 
 void TerrainTracker::start_unknown(double t0_s, std::uint64_t seed) {
   hyps_.clear();
+  guard_.reset();
+  guard_pending_ = false;
   lost_ = false;
   t_ = t0_s;
   seed_ = seed;
@@ -127,6 +260,8 @@ void TerrainTracker::relocate(double t, bool global) {
   pf_ = std::make_unique<ParticleLocalizer>(*map_, regions, po, o_.pitch_error,
                                             seed_ + 7919 * (counters_.relocations + 1));
   lost_ = true;
+  // A network-wide search discredits the fix the guard was drawn from.
+  if (global) guard_.reset();
   // The bank keeps predicting while the particles search: a pull-away's
   // control input must not keep accelerating it (it reached 100 m/s).
   pulling_away_ = false;
@@ -619,6 +754,18 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   t_ = z.t_s;
   if (dt > 0) dt_ = dt;
   counters_.accepted++;
+  const bool guard_updated =
+      guard_ && dt > 0 && guard_->step(dt, z.pitch_deg, z.speed_mps, route_.empty() ? nullptr : &route_);
+  const SampleVerdict verdict = step_bank(z, dt);
+  if (guard_updated) guard_check(z.t_s);
+  if (guard_pending_ && !pf_ && !hyps_.empty() && estimate().status == TrackStatus::kTracking) {
+    guard_pending_ = false;
+    redraw_guard_around_best();
+  }
+  return verdict;
+}
+
+SampleVerdict TerrainTracker::step_bank(const AttitudeSample& z, double dt) {
   bool left_standstill = false;
   const bool stopped = standstill_step(z, dt, &left_standstill);
 
@@ -630,6 +777,7 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
       if (lost_) counters_.relocations++;
       if (!std::isfinite(converged_at_)) converged_at_ = z.t_s;
       init_hypothesis(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
+      start_guard(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
       pf_.reset();
       lost_ = false;
     }
@@ -757,6 +905,13 @@ TrackerSnapshot TerrainTracker::snapshot() const {
   s.travelled_m = travelled_m_;
   s.last_match_t_s = last_match_t_;
   s.last_slow_t_s = last_slow_t_;
+  s.guard_ready = guard_ != nullptr;
+  if (guard_) s.guard = guard_->state();
+  s.guard_disagree_since_s = guard_disagree_since_;
+  s.guard_corrected_t_s = guard_corrected_t_;
+  s.guard_independent = guard_independent_;
+  s.guard_pending = guard_pending_;
+  s.guard_confident_t_s = guard_confident_t_;
   s.map_segments = map_->segment_count();
   s.pitch_change_per_m = pitch_change_per_m_;
   s.detail_var = detail_var_;
@@ -849,6 +1004,26 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
   t->standstill_ready_ = s.standstill_ready;
   t->pulling_away_ = s.pulling_away;
   t->pullaway_since_ = s.pullaway_since_s;
+  if (std::isinf(s.guard_disagree_since_s) || std::isinf(s.guard_confident_t_s) || std::isnan(s.guard_corrected_t_s) ||
+      s.guard_corrected_t_s == INFINITY)
+    return Error{"tracker snapshot: guard clocks not finite"};
+  if (s.guard_ready) {
+    if (!s.options.guard.enabled) return Error{"tracker snapshot: guard particles with the guard off"};
+    t->guard_ = std::make_unique<GuardFilter>(map, s.options.guard, s.options.pitch_error,
+                                              s.options.map_error_std_deg, s.options.map_corr_length_m, 0);
+    const char* gwhy = nullptr;
+    if (!t->guard_->set_state(s.guard, &gwhy)) return Error{std::string("tracker snapshot: ") + gwhy};
+    t->guard_disagree_since_ = s.guard_disagree_since_s;
+    t->guard_corrected_t_ = s.guard_corrected_t_s;
+    t->guard_independent_ = s.guard_independent;
+    t->guard_confident_t_ = s.guard_confident_t_s;
+  } else if (s.guard_pending) {
+    t->guard_pending_ = s.options.guard.enabled;
+  } else if (s.options.guard.enabled && s.search != SearchPhase::kInitial && !t->hyps_.empty()) {
+    // Sent without its particles (a hand-over over 4096 bytes): drawn anew
+    // around the best hypothesis, σ_s ≥ 1 m, σ_v ≥ 0.5 m/s.
+    t->redraw_guard_around_best();
+  }
   switch (s.search) {
     case SearchPhase::kNone:
       break;
