@@ -6,7 +6,7 @@
 # ratios within one run only. Bounded: every step has a timeout.
 #
 #   bench/capacity_ab.sh OUT_DIR CASE...
-#   CASE = name:server_bin:load_bin:vendor:batch:whc:workers[:coalesce_us[:fleet]]
+#   CASE = name:server_bin:load_bin:vendor:batch:whc:workers[:coalesce_us[:fleet[:guard]]]
 #     server_bin  terraloc-server, or terraloc_bench_dds_echo (bare DDS, no tracker)
 #     batch       1: Cyclone <Internal><WriteBatch>true</WriteBatch></Internal> on both sides
 #     whc         1: Cyclone <Internal><Watermarks><WhcHigh>... on both sides (WHC_XML)
@@ -14,6 +14,8 @@
 #     coalesce_us the server's dds.receive_coalesce_us (default 0)
 #     fleet       1: fleet batches (server dds.batch, load --batch; not the bare echo);
 #                 BATCH=1 sets it for every terraloc-server case
+#     guard       0: the server's tracker without its guard particle filter
+#                 (tracker.guard false; default 1, the server's default)
 #   load_bin's client library is taken from lib/ beside it when that exists
 #   (frozen copies of two builds).
 #   LEVELS=500,1000,1500,2000 SECONDS_PER_LEVEL=5 DOMAIN_BASE=220 CYCLONE_XML=deploy/dds/cyclone-loopback.xml
@@ -35,7 +37,7 @@ cleanup() { if [[ -n $PID ]] && kill -0 "$PID" 2>/dev/null; then kill -KILL "$PI
 trap cleanup EXIT
 d=$DOMAIN_BASE
 for c in "$@"; do
-  IFS=: read -r name srv load vendor batch whc workers coalesce fleet <<< "$c"
+  IFS=: read -r name srv load vendor batch whc workers coalesce fleet guard <<< "$c"
   fleet_field=${fleet:-0}
   fleet=${fleet:-${BATCH:-0}}
   [[ $(basename "$srv") == terraloc_bench_dds_echo && $fleet_field != 1 ]] && fleet=0
@@ -46,7 +48,7 @@ for c in "$@"; do
   [[ $whc == 1 ]] && uri="$uri,$WHC_XML"
   export CYCLONEDDS_URI=$uri
   cfg=$OUT/cfg-$name.json
-  echo "{\"status_interval_s\":0,\"http\":{\"enabled\":false},\"dds\":{\"writer_max_instances\":110000,\"receive_coalesce_us\":${coalesce:-0}$([[ $fleet == 1 ]] && echo ',"batch":true')},\"sessions\":{\"inactivity_timeout_s\":0,\"workers\":$workers}}" > "$cfg"
+  echo "{\"status_interval_s\":0,\"http\":{\"enabled\":false},\"dds\":{\"writer_max_instances\":110000,\"receive_coalesce_us\":${coalesce:-0}$([[ $fleet == 1 ]] && echo ',"batch":true')},\"sessions\":{\"inactivity_timeout_s\":0,\"workers\":$workers}$([[ ${guard:-1} == 0 ]] && echo ',"tracker":{"guard":false}')}" > "$cfg"
   if [[ $(basename "$srv") == terraloc_bench_dds_echo ]]; then
     [[ $fleet == 1 ]] && { echo "case $name: the bare echo has no fleet batches" >&2; exit 2; }
     "$srv" --dds "$vendor" --domain "$d" --writer-max-instances 110000 --seconds 200 > "$OUT/server-$name.log" 2>&1 &

@@ -292,7 +292,8 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       TrackerOptions& o = c.sessions.defaults.tracker;
       check_keys(t, "tracker",
                  {"estimate_bias", "use_roll", "accel_noise_mps2", "odometer_std_mps", "nis_gate",
-                  "max_hypotheses", "tracking_sigma_m", "relocate_radius_m"});
+                  "max_hypotheses", "tracking_sigma_m", "relocate_radius_m", "window_match", "guard",
+                  "guard_particles"});
       get(t, "estimate_bias", o.estimate_bias);
       get(t, "use_roll", o.use_roll);
       get(t, "accel_noise_mps2", o.accel_noise_mps2);
@@ -301,6 +302,9 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       get(t, "max_hypotheses", o.max_hypotheses);
       get(t, "tracking_sigma_m", o.tracking_sigma_m);
       get(t, "relocate_radius_m", o.relocate_radius_m);
+      get(t, "window_match", o.window.enabled);
+      get(t, "guard", o.guard.enabled);
+      get(t, "guard_particles", o.guard.count);
     }
   } catch (const std::exception& e) {
     return Error{origin + ": " + e.what()};
@@ -374,7 +378,10 @@ std::string default_config_json() {
               {"nis_gate", t.nis_gate},
               {"max_hypotheses", t.max_hypotheses},
               {"tracking_sigma_m", t.tracking_sigma_m},
-              {"relocate_radius_m", t.relocate_radius_m}}}};
+              {"relocate_radius_m", t.relocate_radius_m},
+              {"window_match", t.window.enabled},
+              {"guard", t.guard.enabled},
+              {"guard_particles", t.guard.count}}}};
   return j.dump(2);
 }
 

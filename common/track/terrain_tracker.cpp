@@ -857,7 +857,7 @@ TrackEstimate TerrainTracker::estimate() const {
   return e;
 }
 
-TrackerSnapshot TerrainTracker::snapshot() const {
+TrackerSnapshot TerrainTracker::snapshot(bool with_guard) const {
   TrackerSnapshot s;
   s.options = o_;
   s.route = route_;
@@ -905,8 +905,8 @@ TrackerSnapshot TerrainTracker::snapshot() const {
   s.travelled_m = travelled_m_;
   s.last_match_t_s = last_match_t_;
   s.last_slow_t_s = last_slow_t_;
-  s.guard_ready = guard_ != nullptr;
-  if (guard_) s.guard = guard_->state();
+  s.guard_ready = guard_ != nullptr && with_guard;
+  if (s.guard_ready) s.guard = guard_->state();
   s.guard_disagree_since_s = guard_disagree_since_;
   s.guard_corrected_t_s = guard_corrected_t_;
   s.guard_independent = guard_independent_;

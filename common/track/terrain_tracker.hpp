@@ -197,7 +197,10 @@ class TerrainTracker {
   double converged_at_s() const { return converged_at_; }
 
   /// Everything needed to resume this tracker (track/tracker_snapshot.hpp).
-  TrackerSnapshot snapshot() const;
+  /// with_guard false leaves the guard's particles out (28 B each, ≈ 28 kB at
+  /// the default 1024): a tracker restored from it draws its guard anew
+  /// around the best hypothesis (the server's checkpoints and hand-overs).
+  TrackerSnapshot snapshot(bool with_guard = true) const;
   /// A tracker on `map` that continues exactly where the snapshot's left off
   /// (a particle search starts again with its seed). Refuses, naming the
   /// problem, a snapshot inconsistent with itself or taken on another map.

@@ -270,7 +270,10 @@ void SessionManager::checkpoint(Shard& s) {
   b.changed.reserve(s.dirty.size());
   for (const std::string& id : s.dirty) {
     auto it = s.sessions.find(id);
-    if (it != s.sessions.end()) b.changed.push_back(it->second->snapshot());
+    // Without the guard's particles: ≈ 28 kB per vehicle and interval would
+    // dominate the state database's writes; a restart is approximate anyway
+    // (the samples of the outage are gone) and redraws the guard.
+    if (it != s.sessions.end()) b.changed.push_back(it->second->snapshot(/*with_guard=*/false));
   }
   b.ended.swap(s.ended);
   s.dirty.clear();

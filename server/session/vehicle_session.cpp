@@ -44,6 +44,14 @@ bool SessionDefaults::IsValid(std::string* why) const {
     if (why) *why = "default rate_hz must be finite and > 0";
     return false;
   }
+  // The rest of the tracker's options are checked at each open, with the
+  // sensor's error model; the guard's are checked here, so a bad particle
+  // count stops the server at start rather than refusing every vehicle.
+  std::string w;
+  if (!tracker.guard.IsValid(&w)) {
+    if (why) *why = "tracker.guard_particles: " + w;
+    return false;
+  }
   return input.IsValid(why);
 }
 
@@ -203,17 +211,16 @@ std::vector<std::uint8_t> VehicleSession::export_state() const {
   // The full session snapshot (every hypothesis with its covariance, the
   // monitors, counters — the same bytes the state database keeps) when it
   // fits the hand-over message; else the compact best-fix document below.
-  SessionSnapshot snap = snapshot();
+  // Never with the guard's particles (28 B each, 1024 by default: far over
+  // the limit); the receiver draws the guard anew around the best hypothesis.
+  SessionSnapshot snap = snapshot(/*with_guard=*/false);
   std::vector<std::uint8_t> full = encode_session_snapshot(snap);
   if (full.size() <= kMaxStateBytes) return full;
-  // The window match's pitch history (≈ 2 kB) and the guard's particles
-  // (28 B each, 1024 by default) alone make even one hypothesis overflow:
-  // without them the bank usually fits; the receiver refills the history
-  // within its 8 s window and draws the guard anew around the best hypothesis.
+  // The window match's pitch history (≈ 2 kB) makes a bank of several
+  // hypotheses overflow: without it the bank usually fits; the receiver
+  // refills the history within its 8 s window.
   snap.tracker.history_ready = false;
   snap.tracker.history = AttitudeHistory::State{};
-  snap.tracker.guard_ready = false;
-  snap.tracker.guard = GuardFilter::State{};
   full = encode_session_snapshot(snap);
   if (full.size() <= kMaxStateBytes) return full;
   const TrackEstimate e = estimate();
@@ -474,7 +481,7 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   return out;
 }
 
-SessionSnapshot VehicleSession::snapshot() const {
+SessionSnapshot VehicleSession::snapshot(bool with_guard) const {
   SessionSnapshot s;
   s.open = open_;
   s.counters = counters_;
@@ -486,10 +493,10 @@ SessionSnapshot VehicleSession::snapshot() const {
   // A lazy session's tracker as it would be now, built and dropped (a
   // checkpoint of an idle session does not keep one).
   if (tracker_) {
-    s.tracker = tracker_->snapshot();
+    s.tracker = tracker_->snapshot(with_guard);
   } else {
     auto topt = tracker_options_for_open(open_, *catalog_, *defaults_);
-    s.tracker = tracker_at_open(*map_, open_, topt.value())->snapshot();
+    s.tracker = tracker_at_open(*map_, open_, topt.value())->snapshot(with_guard);
   }
   return s;
 }

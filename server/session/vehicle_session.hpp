@@ -184,7 +184,9 @@ class VehicleSession {
   SessionInfo info(Clock::time_point now) const;
 
   /// Everything needed to resume this session (session/session_snapshot.hpp).
-  SessionSnapshot snapshot() const;
+  /// with_guard false: the tracker's guard particles left out (checkpoints:
+  /// ≈ 28 kB per vehicle each interval otherwise; a restore draws them anew).
+  SessionSnapshot snapshot(bool with_guard = true) const;
   /// The session a snapshot describes, on `map`, active as of now. Refuses,
   /// naming the problem, a snapshot that does not fit the map or itself.
   static Result<std::unique_ptr<VehicleSession>> restore(const AttitudeMap& map, const SessionSnapshot& s,

@@ -31,6 +31,7 @@
 #include "terraloc/vehicle_client.hpp"
 #include "track/drive_sim.hpp"
 #include "track/tracking_run.hpp"
+#include "track/tracker_snapshot.hpp"
 
 // After Eigen: a system header it pulls in defines a macro that breaks Eigen.
 #include <httplib.h>
@@ -445,6 +446,13 @@ int main(int argc, char** argv) {
     };
     for (long long k = 0; k <= last_saved && k < static_cast<long long>(v->readings.size()); ++k)
       replica.step(sample(static_cast<std::size_t>(k)));
+    // As the server's checkpoint: the tracker saved without its guard's
+    // particles and restored (the restore draws the guard anew).
+    auto restored = TerrainTracker::restore(map, replica.snapshot(/*with_guard=*/false));
+    check(restored.ok(), v->id + ": the replica's snapshot does not restore: " +
+                             (restored.ok() ? std::string() : restored.error()));
+    if (!restored.ok()) continue;
+    TerrainTracker& replica_after = **restored;
     // The replica does with each answered sample what the server's session
     // does (VehicleSession::on_sample): a seq at or below the last one
     // (duplicate, checked first: after a restart a writer's history can
@@ -469,13 +477,13 @@ int main(int argc, char** argv) {
         want_reason = reason;
       } else {
         replica_last = static_cast<long long>(r.fix.seq);
-        const SampleVerdict sv = replica.step(sample(r.fix.seq));
+        const SampleVerdict sv = replica_after.step(sample(r.fix.seq));
         want_verdict = static_cast<std::uint8_t>(sv);
         want_reason = sv == SampleVerdict::kRejectedInput  ? "tracker_input"
                       : sv == SampleVerdict::kRejectedTime ? "time_not_increasing"
                                                            : "";
       }
-      const TrackEstimate e = replica.estimate();
+      const TrackEstimate e = replica_after.estimate();
       compared++;
       if (r.fix.verdict != want_verdict || reason != want_reason || e.segment != r.fix.segment ||
           std::abs(e.s_m - r.fix.s_m) > 1e-9 * (1 + std::abs(e.s_m)) ||

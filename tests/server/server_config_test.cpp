@@ -90,6 +90,28 @@ TEST(ServerConfig, EstimateDepthIsReadAndChecked) {
   EXPECT_FALSE(parse_server_config(R"({"dds": {"estimate_depth": 1.5}})", ConfigFormat::kJson, ServerConfig{}).ok());
 }
 
+TEST(ServerConfig, TrackerGuardAndWindowMatchAreReadCheckedAndPrinted) {
+  // Both on by default (the product's accuracy); an operator trading
+  // accuracy for capacity turns them off or shrinks the guard.
+  const ServerConfig d;
+  EXPECT_TRUE(d.sessions.defaults.tracker.guard.enabled);
+  EXPECT_TRUE(d.sessions.defaults.tracker.window.enabled);
+  auto c = parse_server_config("tracker:\n  guard: false\n  window_match: false\n  guard_particles: 512\n",
+                               ConfigFormat::kYaml, ServerConfig{});
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_FALSE(c->sessions.defaults.tracker.guard.enabled);
+  EXPECT_FALSE(c->sessions.defaults.tracker.window.enabled);
+  EXPECT_EQ(c->sessions.defaults.tracker.guard.count, 512u);
+  std::string why;
+  EXPECT_TRUE(c->IsValid(&why)) << why;
+  c->sessions.defaults.tracker.guard.count = 4;
+  EXPECT_FALSE(c->IsValid(&why));
+  EXPECT_NE(why.find("guard_particles"), std::string::npos) << why;
+  const std::string printed = default_config_json();
+  EXPECT_NE(printed.find("\"guard_particles\": 1024"), std::string::npos) << printed;
+  EXPECT_NE(printed.find("\"window_match\": true"), std::string::npos) << printed;
+}
+
 TEST(ServerConfig, EstimateReleaseIsReadCheckedAndPrinted) {
   auto c = parse_server_config(R"({"sessions": {"estimate_release_s": 7.5}})", ConfigFormat::kJson, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
