@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
     double c0 = cpu_now();
     std::vector<SessionSnapshot> snaps;
     snaps.reserve(n);
-    for (const auto& s : sessions) snaps.push_back(s->snapshot());
+    for (const auto& s : sessions) snaps.push_back(s->snapshot(/*with_guard=*/false));
     const double snap_ms = 1e3 * since(t0), snap_cpu_ms = 1e3 * (cpu_now() - c0);
     t0 = Clock::now();
     c0 = cpu_now();
