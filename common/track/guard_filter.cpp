@@ -9,6 +9,8 @@ namespace terraloc {
 bool GuardOptions::IsValid(std::string* why) const {
   auto fail = [&](const char* m) { if (why) *why = m; return false; };
   if (count < 16 || count > 100000) return fail("guard.count must be in [16, 100000]");
+  if (calm_count != 0 && (calm_count < 16 || calm_count > count))
+    return fail("guard.calm_count must be 0 or in [16, guard.count]");
   if (!(block_s >= 0) || !(block_s <= 2)) return fail("guard.block_s must be in [0, 2] s (0: every sample)");
   if (!(accel_noise_mps2 > 0) || !(roughen_s_m >= 0) || !(roughen_v_mps >= 0))
     return fail("guard: accel_noise_mps2 must be > 0, roughening >= 0");
@@ -49,6 +51,20 @@ void GuardFilter::start(SegmentId segment, double s_m, double sigma_s_m, double 
   }
   block_ = PitchBlock{};
   mean_v_ = std::max(v_mps, 0.0);
+  compute_weights(cloud_, weights_);
+  cluster_.reset();
+}
+
+ClusterStats GuardFilter::cluster() const {
+  if (!cluster_) cluster_ = heaviest_cluster(cloud_, weights_.w, weights_.sum, 3.0 * o_.confident_sigma_m);
+  return *cluster_;
+}
+
+void GuardFilter::set_count(std::size_t n) {
+  if (n == cloud_.size() || cloud_.size() == 0) return;
+  normalize_weights(cloud_, weights_);
+  resample_if_degenerate(cloud_, weights_, rng_, *map_, o_.ess_fraction, o_.roughen_s_m, o_.roughen_v_mps, n);
+  cluster_.reset();
 }
 
 bool GuardFilter::step(double dt, double pitch_deg, double speed_mps, const std::vector<SegmentId>* route) {
@@ -66,14 +82,15 @@ void GuardFilter::update_block(const std::vector<SegmentId>* route) {
   const double R = o_.r_inflation * (err_.white_var_deg2 / static_cast<double>(block_.n) +
                                      err_.corr_std_deg * err_.corr_std_deg + map_var_ * per_corr);
   predict_and_weigh(cloud_, *map_, rng_, block_, R, o_.accel_noise_mps2, 0.2 * 0.2, route);
-  double sum = 0.0;
-  normalize_log_weights(cloud_.logw, &sum);
+  normalize_weights(cloud_, weights_);
   double vsum = 0.0;
-  for (std::size_t i = 0; i < cloud_.size(); ++i) vsum += std::exp(cloud_.logw[i]) * cloud_.v[i];
-  mean_v_ = vsum / sum;
+  for (std::size_t i = 0; i < cloud_.size(); ++i) vsum += weights_.w[i] * cloud_.v[i];
+  mean_v_ = vsum / weights_.sum;
   block_ = PitchBlock{};
   ++updates_;
-  resample_if_degenerate(cloud_, rng_, *map_, o_.ess_fraction, o_.roughen_s_m, o_.roughen_v_mps);
+  resample_if_degenerate(cloud_, weights_, rng_, *map_, o_.ess_fraction, o_.roughen_s_m, o_.roughen_v_mps,
+                         cloud_.size());
+  cluster_.reset();
 }
 
 GuardFilter::State GuardFilter::state() const {
@@ -93,8 +110,10 @@ GuardFilter::State GuardFilter::state() const {
 bool GuardFilter::set_state(const State& s, const char** why) {
   auto fail = [&](const char* m) { if (why) *why = m; return false; };
   const ParticleCloud& c = s.cloud;
-  if (c.size() != o_.count || c.s.size() != c.size() || c.v.size() != c.size() || c.logw.size() != c.size())
-    return fail("guard particle count differs from its options");
+  const bool calm_size = o_.calm_count != 0 && c.size() == o_.calm_count;
+  if ((c.size() != o_.count && !calm_size) || c.s.size() != c.size() || c.v.size() != c.size() ||
+      c.logw.size() != c.size())
+    return fail("guard particle count is neither guard.count nor guard.calm_count");
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (c.seg[i] >= map_->segment_count()) return fail("guard particle on a segment not in the map");
     if (!std::isfinite(c.s[i]) || !(c.v[i] >= 0) || !std::isfinite(c.v[i]) || std::isnan(c.logw[i]) ||
@@ -106,6 +125,8 @@ bool GuardFilter::set_state(const State& s, const char** why) {
     return fail("guard block accumulators not finite");
   if (!rng_.set_state(s.rng)) return fail("guard random state invalid");
   cloud_ = c;
+  compute_weights(cloud_, weights_);
+  cluster_.reset();
   block_ = PitchBlock{s.win_t, s.win_sum, s.win_speed, s.win_n, s.win_speed_n};
   mean_v_ = s.mean_v;
   updates_ = s.updates;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,10 @@ namespace terraloc {
 struct GuardOptions {
   bool enabled = true;
   std::size_t count = 1024;         ///< particles
+  /// Particles while the guard is calm (confident, agreeing with a sure bank,
+  /// moving, not near a junction: TerrainTracker::adapt_guard_count); back
+  /// to `count` as soon as it is not. 0 or `count`: always `count`.
+  std::size_t calm_count = 256;
   /// Likelihood of the mean pitch over blocks of this length against the
   /// map's box mean over the distance each particle drove in it.
   double block_s = 0.1;
@@ -70,11 +75,15 @@ class GuardFilter {
              const std::vector<SegmentId>* route);
   /// Feeds one sample (dt > 0); true when a block was completed and weighed.
   bool step(double dt, double pitch_deg, double speed_mps, const std::vector<SegmentId>* route);
-  ClusterStats cluster() const { return heaviest_cluster(cloud_, 3.0 * o_.confident_sigma_m); }
+  /// The heaviest cluster of the current particles (computed once per block).
+  ClusterStats cluster() const;
   bool confident(const ClusterStats& k) const {
     return k.weight >= o_.confident_weight && k.sigma_s_m <= o_.confident_sigma_m && k.s_m >= o_.min_segment_m;
   }
   std::size_t updates() const { return updates_; }
+  std::size_t size() const { return cloud_.size(); }
+  /// Resamples to n particles (n = count or calm_count) now unless it has n.
+  void set_count(std::size_t n);
 
   /// Everything needed to continue exactly (tracker snapshot).
   struct State {
@@ -96,6 +105,8 @@ class GuardFilter {
   double map_var_, map_corr_m_;
   Rng rng_;
   ParticleCloud cloud_;
+  CloudWeights weights_;  // exp(cloud_.logw), valid whenever cloud_ is
+  mutable std::optional<ClusterStats> cluster_;
   PitchBlock block_;
   std::uint64_t updates_ = 0;
   double mean_v_ = 0.0;  // weighted mean speed after the last block

@@ -73,44 +73,79 @@ double normalize_log_weights(std::vector<double>& logw, double* sum_out) {
   return sum * sum / sum2;
 }
 
+void normalize_weights(ParticleCloud& c, CloudWeights& cw) {
+  const double mx = *std::max_element(c.logw.begin(), c.logw.end());
+  cw.w.resize(c.size());
+  double sum = 0.0, sum2 = 0.0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    c.logw[i] -= mx;
+    const double w = std::exp(c.logw[i]);
+    cw.w[i] = w;
+    sum += w;
+    sum2 += w * w;
+  }
+  cw.sum = sum;
+  cw.ess = sum * sum / sum2;
+}
+
+void compute_weights(const ParticleCloud& c, CloudWeights& cw) {
+  cw.w.resize(c.size());
+  cw.sum = 0.0;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    cw.w[i] = std::exp(c.logw[i]);
+    cw.sum += cw.w[i];
+  }
+}
+
 bool resample_if_degenerate(ParticleCloud& c, Rng& rng, const AttitudeMap& map, double ess_fraction,
                             double roughen_s_m, double roughen_v_mps) {
-  double sum = 0.0;
-  const double ess = normalize_log_weights(c.logw, &sum);
+  CloudWeights cw;
+  normalize_weights(c, cw);
+  return resample_if_degenerate(c, cw, rng, map, ess_fraction, roughen_s_m, roughen_v_mps, c.size());
+}
+
+bool resample_if_degenerate(ParticleCloud& c, CloudWeights& cw, Rng& rng, const AttitudeMap& map,
+                            double ess_fraction, double roughen_s_m, double roughen_v_mps, std::size_t count) {
   const std::size_t n = c.size();
-  if (ess >= ess_fraction * static_cast<double>(n)) return false;
-  // Systematic resampling.
-  std::vector<SegmentId> seg(n);
-  std::vector<double> s(n), v(n);
-  const double step = sum / static_cast<double>(n);
-  double u = rng.uniform() * step, acc = std::exp(c.logw[0]);
+  if (count == n && cw.ess >= ess_fraction * static_cast<double>(n)) return false;
+  // Systematic resampling of `count` particles from the n.
+  ParticleCloud& r = cw.scratch;
+  r.seg.resize(count);
+  r.s.resize(count);
+  r.v.resize(count);
+  const double step = cw.sum / static_cast<double>(count);
+  double u = rng.uniform() * step, acc = cw.w[0];
   std::size_t j = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    while (u > acc && j + 1 < n) acc += std::exp(c.logw[++j]);
-    seg[i] = c.seg[j];
-    s[i] = std::clamp(c.s[j] + roughen_s_m * rng.normal(), 0.0, map.segment(c.seg[j]).length_m);
-    v[i] = std::max(0.0, c.v[j] + roughen_v_mps * rng.normal());
+  for (std::size_t i = 0; i < count; ++i) {
+    while (u > acc && j + 1 < n) acc += cw.w[++j];
+    r.seg[i] = c.seg[j];
+    r.s[i] = std::clamp(c.s[j] + roughen_s_m * rng.normal(), 0.0, map.segment(c.seg[j]).length_m);
+    r.v[i] = std::max(0.0, c.v[j] + roughen_v_mps * rng.normal());
     u += step;
   }
-  c.seg.swap(seg);
-  c.s.swap(s);
-  c.v.swap(v);
-  std::fill(c.logw.begin(), c.logw.end(), 0.0);
+  c.seg.swap(r.seg);
+  c.s.swap(r.s);
+  c.v.swap(r.v);
+  c.logw.assign(count, 0.0);
+  cw.w.assign(count, 1.0);
+  cw.sum = static_cast<double>(count);
+  cw.ess = static_cast<double>(count);
   return true;
 }
 
 ClusterStats heaviest_cluster(const ParticleCloud& c, double half_m) {
+  CloudWeights cw;
+  compute_weights(c, cw);
+  return heaviest_cluster(c, cw.w, cw.sum, half_m);
+}
+
+ClusterStats heaviest_cluster(const ParticleCloud& c, const std::vector<double>& w, double sum, double half_m) {
   const std::size_t n = c.size();
   ClusterStats out;
   if (n == 0) return out;
-  std::vector<double> w(n);
-  double sum = 0.0;
   std::size_t best = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    w[i] = std::exp(c.logw[i]);
-    sum += w[i];
+  for (std::size_t i = 1; i < n; ++i)
     if (w[i] > w[best]) best = i;
-  }
   // Cluster: weighted mean of the particles on the best particle's segment
   // within a generous window, refined once around the cluster mean.
   const SegmentId cs = c.seg[best];
