@@ -26,6 +26,7 @@ struct TrackArgs {
   bool bias_state = false;
   bool window_match = true;
   bool guard = true;
+  std::size_t guard_calm_count = GuardOptions{}.calm_count;
   bool unknown_start = false;
   bool route_hint = false;
   bool odometer = false;
@@ -85,6 +86,7 @@ void run_track(const TrackArgs& a) {
   base.tracker.estimate_bias = a.bias_state;
   base.tracker.window.enabled = a.window_match;
   base.tracker.guard.enabled = a.guard;
+  base.tracker.guard.calm_count = a.guard_calm_count;
   base.sensor.mode = *mode;
   for (const auto& id : split_list(a.route)) {
     try {
@@ -194,6 +196,10 @@ void register_track(CLI::App& app) {
   c->add_flag("--guard,!--no-guard", a->guard,
               "Guard particle filter beside the UKF bank: its confident cluster enters the bank when the "
               "bank's best has left it (on by default, see docs/SCIENCE.md)");
+  c->add_option("--guard-calm-count", a->guard_calm_count,
+                "Guard particles while it is calm (confident, agreeing with a sure bank, moving, not near a "
+                "junction); 0: always the full count")
+      ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");
   c->add_flag("--odometer", a->odometer, "The vehicle also sends its odometer speed");

@@ -142,6 +142,32 @@ void TerrainTracker::redraw_guard_around_best() {
   guard_corrected_t_ = -INFINITY;
 }
 
+namespace {
+constexpr double kCalmSpeedMps = 3.0;  // the guard's calm count only above this speed ...
+constexpr double kCalmAheadS = 5.0;    // ... and this far before its segment's end
+}  // namespace
+
+void TerrainTracker::adapt_guard_count() {
+  const GuardOptions& g = o_.guard;
+  if (!guard_ || g.calm_count == 0) return;
+  // Calm: one tracking hypothesis, moving, and a confident cluster on its
+  // segment chain within disagree_m/2 of it, not within 5 s of driving of
+  // its segment's end (a junction's branches need the particles).
+  auto calm = [&] {
+    if (pf_ || hyps_.size() != 1 || pulling_away_ || estimate().status != TrackStatus::kTracking) return false;
+    const ClusterStats k = guard_->cluster();
+    const Hypothesis& b = best();
+    const double v = b.ukf.state()(1);
+    if (!guard_->confident(k) || k.v_mps < kCalmSpeedMps || v < kCalmSpeedMps) return false;
+    if (map_->segment(k.segment).length_m - k.s_m < kCalmAheadS * k.v_mps) return false;
+    for (std::size_t i = 0; i < b.path.size(); ++i)
+      if (b.path.at(i) == k.segment)
+        return std::abs(b.path.start_at(i) + k.s_m - b.ukf.state()(0)) <= 0.5 * g.disagree_m;
+    return false;
+  };
+  guard_->set_count(calm() ? g.calm_count : g.count);
+}
+
 void TerrainTracker::guard_check(double t) {
   // Not during an unknown start's search (the guard starts from its fix).
   if (!guard_ || hyps_.empty() || (pf_ && !lost_)) return;
@@ -757,7 +783,10 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   const bool guard_updated =
       guard_ && dt > 0 && guard_->step(dt, z.pitch_deg, z.speed_mps, route_.empty() ? nullptr : &route_);
   const SampleVerdict verdict = step_bank(z, dt);
-  if (guard_updated) guard_check(z.t_s);
+  if (guard_updated) {
+    guard_check(z.t_s);
+    adapt_guard_count();
+  }
   if (guard_pending_ && !pf_ && !hyps_.empty() && estimate().status == TrackStatus::kTracking) {
     guard_pending_ = false;
     redraw_guard_around_best();
