@@ -9,8 +9,8 @@ namespace terraloc {
 bool GuardOptions::IsValid(std::string* why) const {
   auto fail = [&](const char* m) { if (why) *why = m; return false; };
   if (count < 16 || count > 100000) return fail("guard.count must be in [16, 100000]");
-  if (calm_count != 0 && (calm_count < 16 || calm_count > count))
-    return fail("guard.calm_count must be 0 or in [16, guard.count]");
+  if (calm_count != 0 && (calm_count < 16 || calm_count > 100000))
+    return fail("guard.calm_count must be 0 (off) or in [16, 100000]");
   if (!(block_s >= 0) || !(block_s <= 2)) return fail("guard.block_s must be in [0, 2] s (0: every sample)");
   if (!(accel_noise_mps2 > 0) || !(roughen_s_m >= 0) || !(roughen_v_mps >= 0))
     return fail("guard: accel_noise_mps2 must be > 0, roughening >= 0");
@@ -110,7 +110,7 @@ GuardFilter::State GuardFilter::state() const {
 bool GuardFilter::set_state(const State& s, const char** why) {
   auto fail = [&](const char* m) { if (why) *why = m; return false; };
   const ParticleCloud& c = s.cloud;
-  const bool calm_size = o_.calm_count != 0 && c.size() == o_.calm_count;
+  const bool calm_size = c.size() == o_.calm_particles();
   if ((c.size() != o_.count && !calm_size) || c.s.size() != c.size() || c.v.size() != c.size() ||
       c.logw.size() != c.size())
     return fail("guard particle count is neither guard.count nor guard.calm_count");

@@ -4,6 +4,7 @@
 // (docs/SCIENCE.md, "Guard particle filter").
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -21,7 +22,7 @@ struct GuardOptions {
   std::size_t count = 1024;         ///< particles
   /// Particles while the guard is calm (confident, agreeing with a sure bank,
   /// moving, not near a junction: TerrainTracker::adapt_guard_count); back
-  /// to `count` as soon as it is not. 0 or `count`: always `count`.
+  /// to `count` as soon as it is not. 0 (or ≥ count): always `count`.
   std::size_t calm_count = 256;
   /// Likelihood of the mean pitch over blocks of this length against the
   /// map's box mean over the distance each particle drove in it.
@@ -62,6 +63,8 @@ struct GuardOptions {
   double unconfident_far_m = 25.0;
 
   bool IsValid(std::string* why) const;
+  /// The particle count while calm: calm_count capped at count, 0 → count.
+  std::size_t calm_particles() const { return calm_count == 0 ? count : std::min(calm_count, count); }
 };
 
 class GuardFilter {

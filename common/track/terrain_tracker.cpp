@@ -149,7 +149,7 @@ constexpr double kCalmAheadS = 5.0;    // ... and this far before its segment's 
 
 void TerrainTracker::adapt_guard_count() {
   const GuardOptions& g = o_.guard;
-  if (!guard_ || g.calm_count == 0) return;
+  if (!guard_ || g.calm_particles() == g.count) return;
   // Calm: one tracking hypothesis, moving, and a confident cluster on its
   // segment chain within disagree_m/2 of it, not within 5 s of driving of
   // its segment's end (a junction's branches need the particles).
@@ -165,7 +165,7 @@ void TerrainTracker::adapt_guard_count() {
         return std::abs(b.path.start_at(i) + k.s_m - b.ukf.state()(0)) <= 0.5 * g.disagree_m;
     return false;
   };
-  guard_->set_count(calm() ? g.calm_count : g.count);
+  guard_->set_count(calm() ? g.calm_particles() : g.count);
 }
 
 void TerrainTracker::guard_check(double t) {

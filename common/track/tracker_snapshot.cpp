@@ -81,6 +81,7 @@ void put(ByteWriter& w, const TrackerOptions& o) {
                    g.refused_s, g.unconfident_s, g.unconfident_far_m})
     w.f64(v);
   w.boolean(g.reset_bank);
+  w.u64(g.calm_count);
 }
 
 TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
@@ -137,6 +138,8 @@ TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
                     &g.inject_sigma_scale, &g.refused_s, &g.unconfident_s, &g.unconfident_far_m})
     *v = fin(r, "options.guard");
   g.reset_bank = r.boolean("options.guard.reset_bank");
+  // Version 4 had no calm count: its guard keeps the full count.
+  g.calm_count = version >= 5 ? r.u64("options.guard.calm_count") : 0;
   return o;
 }
 

@@ -14,8 +14,8 @@
 namespace terraloc {
 
 /// Format version written by encode_tracker_snapshot(); decoding also reads
-/// versions 2 and 3 (no window match / no guard: those parts off).
-inline constexpr std::uint16_t kTrackerSnapshotVersion = 4;
+/// versions 2 to 4 (no window match / no guard / no guard calm count: off).
+inline constexpr std::uint16_t kTrackerSnapshotVersion = 5;
 /// Branch decisions kept in a snapshot (the newest): history, not state.
 inline constexpr std::size_t kSnapshotDecisions = 64;
 

@@ -40,6 +40,13 @@ TEST(GuardOptions, ValidatesFields) {
   bad([](GuardOptions& o) { o.confident_weight = 1.5; }, "confidence");
   bad([](GuardOptions& o) { o.inject_log_odds = NAN; }, "inject_log_odds");
   bad([](GuardOptions& o) { o.unconfident_far_m = 0; }, "unconfident");
+  bad([](GuardOptions& o) { o.calm_count = 8; }, "calm_count");
+  GuardOptions small;
+  small.count = 32;  // a calm count above the count is capped: always the count
+  EXPECT_TRUE(small.IsValid(&why)) << why;
+  EXPECT_EQ(small.calm_particles(), 32u);
+  small.calm_count = 0;
+  EXPECT_EQ(small.calm_particles(), 32u);
   TrackerOptions t;
   t.pitch_error.white_var_deg2 = 1e-4;
   t.guard.count = 1;
@@ -124,6 +131,51 @@ TEST(GuardFilter, StateContinuesExactlyAndDamageIsRefused) {
   s.cloud.resize(10);
   EXPECT_FALSE(b.set_state(s, &why));
   EXPECT_NE(std::string(why).find("count"), std::string::npos);
+}
+
+// set_count resamples to the calm count and back; a state taken at the calm
+// count restores and continues exactly through both counts; any other count
+// is refused.
+TEST(GuardFilter, CountChangesAndItsStateRestores) {
+  const GuardDrive g = guard_drive("HG1700", 3, 0.0);
+  GuardOptions o;
+  o.count = 128;
+  o.calm_count = 32;
+  GuardFilter a(test_map(), o, g.err, 0.025, 2.7, 5);
+  const TruthSample& t0 = g.truth.front();
+  a.start(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, nullptr);
+  GuardFilter b(test_map(), o, g.err, 0.025, 2.7, 99);
+  // Alternately 4 s calm and 4 s full; b restored from a once calm.
+  auto want = [&](std::size_t k) { return (k / 400) % 2 ? o.count : o.calm_count; };
+  const std::size_t k0 = 1010;  // in a calm stretch (800–1199)
+  std::size_t sizes_seen[2] = {0, 0};
+  for (std::size_t k = 1; k < g.truth.size(); ++k) {
+    const double dt = g.truth[k].t_s - g.truth[k - 1].t_s;
+    if (k == k0) {
+      ASSERT_EQ(a.size(), o.calm_count);
+      const char* why = nullptr;
+      ASSERT_TRUE(b.set_state(a.state(), &why)) << why;
+    }
+    if (a.step(dt, g.pitch[k], NAN, nullptr)) {
+      a.set_count(want(k));
+      ASSERT_EQ(a.size(), want(k)) << k;
+    }
+    if (k < k0) continue;
+    if (b.step(dt, g.pitch[k], NAN, nullptr)) b.set_count(want(k));
+    ASSERT_EQ(a.size(), b.size()) << k;
+    sizes_seen[a.size() == o.count]++;
+    const ClusterStats ca = a.cluster(), cb = b.cluster();
+    ASSERT_EQ(ca.segment, cb.segment) << k;
+    ASSERT_EQ(std::memcmp(&ca.s_m, &cb.s_m, sizeof(double)), 0) << k;
+    ASSERT_EQ(std::memcmp(&ca.weight, &cb.weight, sizeof(double)), 0) << k;
+  }
+  EXPECT_GT(sizes_seen[0], 100u);
+  EXPECT_GT(sizes_seen[1], 100u);
+  GuardFilter::State s = a.state();
+  s.cloud.resize(64);
+  const char* why = nullptr;
+  EXPECT_FALSE(b.set_state(s, &why));
+  EXPECT_NE(std::string(why).find("calm_count"), std::string::npos) << why;
 }
 
 // The safety net: ADIS16367 seed 3 with stops (tuning set) loses the vehicle

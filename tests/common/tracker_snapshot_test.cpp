@@ -157,6 +157,40 @@ TEST(TrackerSnapshot, UnknownStartResumesAsANewSearch) {
   EXPECT_EQ(r->counters().accepted, t.counters().accepted + 1);
 }
 
+// The guard's particle count varies (calm count while calm): snapshots at
+// either count restore and continue bit for bit, and the calm count is kept.
+TEST(TrackerSnapshot, GuardAtItsCalmCountRoundTrips) {
+  TruthSample t0{};
+  TrackerOptions opts;
+  const auto z = drive_samples("HG1700", 4, 60.0, &t0, &opts);
+  opts.guard.calm_count = 64;
+  TerrainTracker a(test_map(), opts);
+  a.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
+  std::size_t at[2] = {0, 0};
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    a.step(z[k]);
+    if (k % 500 != 250) continue;
+    const TrackerSnapshot snap = a.snapshot();
+    ASSERT_TRUE(snap.guard_ready);
+    const std::size_t n = snap.guard.cloud.size();
+    ASSERT_TRUE(n == opts.guard.count || n == 64u) << n;
+    at[n == 64u]++;
+    auto b = round_trip(a);
+    ASSERT_NE(b, nullptr);
+    EXPECT_EQ(b->snapshot().options.guard.calm_count, 64u);
+    for (std::size_t j = k + 1; j < std::min(z.size(), k + 400); ++j) {
+      ASSERT_EQ(a.step(z[j]), b->step(z[j])) << j;
+      expect_same(a.estimate(), b->estimate(), j);
+    }
+    const auto ga = a.guard_cluster(), gb = b->guard_cluster();
+    ASSERT_TRUE(ga && gb);
+    EXPECT_EQ(std::memcmp(&ga->s_m, &gb->s_m, sizeof(double)), 0) << "the guard's particles differ";
+    k = std::min(z.size(), k + 400) - 1;
+  }
+  EXPECT_GT(at[1], 0u) << "never calm: the test does not test the calm count";
+  EXPECT_GT(at[0], 0u);
+}
+
 std::vector<std::uint8_t> sample_bytes() {
   TruthSample t0{};
   TrackerOptions opts;
