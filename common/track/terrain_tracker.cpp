@@ -143,21 +143,26 @@ void TerrainTracker::redraw_guard_around_best() {
 }
 
 namespace {
-constexpr double kCalmSpeedMps = 3.0;  // the guard's calm count only above this speed ...
-constexpr double kCalmAheadS = 5.0;    // ... and this far before its segment's end
+// The guard's calm count only with a tighter cluster than the confidence
+// test's (weight ≥ 0.95, σ_s ≤ 1 m: with 0.8 / 2 m ADIS16367 seeds 31–90
+// with stops lost 10 instead of 5), above 3 m/s and 5 s before its
+// segment's end.
+constexpr double kCalmWeight = 0.95, kCalmSigmaM = 1.0;
+constexpr double kCalmSpeedMps = 3.0, kCalmAheadS = 5.0;
 }  // namespace
 
 void TerrainTracker::adapt_guard_count() {
   const GuardOptions& g = o_.guard;
   if (!guard_ || g.calm_particles() == g.count) return;
-  // Calm: one tracking hypothesis, moving, and a confident cluster on its
-  // segment chain within disagree_m/2 of it, not within 5 s of driving of
-  // its segment's end (a junction's branches need the particles).
+  // Calm: one tracking hypothesis, moving, and a tight confident cluster on
+  // its segment chain within disagree_m/2 of it, not within 5 s of driving
+  // of its segment's end (a junction's branches need the particles).
   auto calm = [&] {
     if (pf_ || hyps_.size() != 1 || pulling_away_ || estimate().status != TrackStatus::kTracking) return false;
     const ClusterStats k = guard_->cluster();
     const Hypothesis& b = best();
     const double v = b.ukf.state()(1);
+    if (k.weight < kCalmWeight || k.sigma_s_m > kCalmSigmaM) return false;
     if (!guard_->confident(k) || k.v_mps < kCalmSpeedMps || v < kCalmSpeedMps) return false;
     if (map_->segment(k.segment).length_m - k.s_m < kCalmAheadS * k.v_mps) return false;
     for (std::size_t i = 0; i < b.path.size(); ++i)
