@@ -198,7 +198,7 @@ void register_track(CLI::App& app) {
               "bank's best has left it (on by default, see docs/SCIENCE.md)");
   c->add_option("--guard-calm-count", a->guard_calm_count,
                 "Guard particles while it is calm (confident, agreeing with a sure bank, moving, not near a "
-                "junction); 0: always the full count")
+                "junction; docs/SCIENCE.md); 0: always the full count")
       ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");

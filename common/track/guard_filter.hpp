@@ -23,7 +23,9 @@ struct GuardOptions {
   /// Particles while the guard is calm (confident, agreeing with a sure bank,
   /// moving, not near a junction: TerrainTracker::adapt_guard_count); back
   /// to `count` as soon as it is not. 0 (or ≥ count): always `count`.
-  std::size_t calm_count = 256;
+  /// Off by default: 256 lost 2 more of 60 drives with stops on the held-out
+  /// seeds 211–270 (docs/SCIENCE.md, "Cost").
+  std::size_t calm_count = 0;
   /// Likelihood of the mean pitch over blocks of this length against the
   /// map's box mean over the distance each particle drove in it.
   double block_s = 0.1;
