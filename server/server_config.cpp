@@ -293,7 +293,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       check_keys(t, "tracker",
                  {"estimate_bias", "use_roll", "accel_noise_mps2", "odometer_std_mps", "nis_gate",
                   "max_hypotheses", "tracking_sigma_m", "relocate_radius_m", "window_match", "guard",
-                  "guard_particles"});
+                  "guard_particles", "guard_calm_particles"});
       get(t, "estimate_bias", o.estimate_bias);
       get(t, "use_roll", o.use_roll);
       get(t, "accel_noise_mps2", o.accel_noise_mps2);
@@ -305,6 +305,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       get(t, "window_match", o.window.enabled);
       get(t, "guard", o.guard.enabled);
       get(t, "guard_particles", o.guard.count);
+      get(t, "guard_calm_particles", o.guard.calm_count);
     }
   } catch (const std::exception& e) {
     return Error{origin + ": " + e.what()};
@@ -381,7 +382,8 @@ std::string default_config_json() {
               {"relocate_radius_m", t.relocate_radius_m},
               {"window_match", t.window.enabled},
               {"guard", t.guard.enabled},
-              {"guard_particles", t.guard.count}}}};
+              {"guard_particles", t.guard.count},
+              {"guard_calm_particles", t.guard.calm_count}}}};
   return j.dump(2);
 }
 

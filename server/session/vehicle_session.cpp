@@ -49,7 +49,7 @@ bool SessionDefaults::IsValid(std::string* why) const {
   // count stops the server at start rather than refusing every vehicle.
   std::string w;
   if (!tracker.guard.IsValid(&w)) {
-    if (why) *why = "tracker.guard_particles: " + w;
+    if (why) *why = "tracker.guard_particles / guard_calm_particles: " + w;
     return false;
   }
   return input.IsValid(why);

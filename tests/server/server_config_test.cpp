@@ -96,14 +96,20 @@ TEST(ServerConfig, TrackerGuardAndWindowMatchAreReadCheckedAndPrinted) {
   const ServerConfig d;
   EXPECT_TRUE(d.sessions.defaults.tracker.guard.enabled);
   EXPECT_TRUE(d.sessions.defaults.tracker.window.enabled);
-  auto c = parse_server_config("tracker:\n  guard: false\n  window_match: false\n  guard_particles: 512\n",
-                               ConfigFormat::kYaml, ServerConfig{});
+  auto c = parse_server_config(
+      "tracker:\n  guard: false\n  window_match: false\n  guard_particles: 512\n  guard_calm_particles: 128\n",
+      ConfigFormat::kYaml, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->sessions.defaults.tracker.guard.calm_count, 128u);
   EXPECT_FALSE(c->sessions.defaults.tracker.guard.enabled);
   EXPECT_FALSE(c->sessions.defaults.tracker.window.enabled);
   EXPECT_EQ(c->sessions.defaults.tracker.guard.count, 512u);
   std::string why;
   EXPECT_TRUE(c->IsValid(&why)) << why;
+  c->sessions.defaults.tracker.guard.calm_count = 8;
+  EXPECT_FALSE(c->IsValid(&why));
+  EXPECT_NE(why.find("guard_particles"), std::string::npos) << why;
+  c->sessions.defaults.tracker.guard.calm_count = 0;
   c->sessions.defaults.tracker.guard.count = 4;
   EXPECT_FALSE(c->IsValid(&why));
   EXPECT_NE(why.find("guard_particles"), std::string::npos) << why;
