@@ -60,19 +60,6 @@ void predict_and_weigh(ParticleCloud& c, const AttitudeMap& map, Rng& rng, const
   }
 }
 
-double normalize_log_weights(std::vector<double>& logw, double* sum_out) {
-  const double mx = *std::max_element(logw.begin(), logw.end());
-  double sum = 0.0, sum2 = 0.0;
-  for (double& lw : logw) {
-    lw -= mx;
-    const double w = std::exp(lw);
-    sum += w;
-    sum2 += w * w;
-  }
-  if (sum_out) *sum_out = sum;
-  return sum * sum / sum2;
-}
-
 void normalize_weights(ParticleCloud& c, CloudWeights& cw) {
   const double mx = *std::max_element(c.logw.begin(), c.logw.end());
   cw.w.resize(c.size());
@@ -95,13 +82,6 @@ void compute_weights(const ParticleCloud& c, CloudWeights& cw) {
     cw.w[i] = std::exp(c.logw[i]);
     cw.sum += cw.w[i];
   }
-}
-
-bool resample_if_degenerate(ParticleCloud& c, Rng& rng, const AttitudeMap& map, double ess_fraction,
-                            double roughen_s_m, double roughen_v_mps) {
-  CloudWeights cw;
-  normalize_weights(c, cw);
-  return resample_if_degenerate(c, cw, rng, map, ess_fraction, roughen_s_m, roughen_v_mps, c.size());
 }
 
 bool resample_if_degenerate(ParticleCloud& c, CloudWeights& cw, Rng& rng, const AttitudeMap& map,
@@ -131,12 +111,6 @@ bool resample_if_degenerate(ParticleCloud& c, CloudWeights& cw, Rng& rng, const 
   cw.sum = static_cast<double>(count);
   cw.ess = static_cast<double>(count);
   return true;
-}
-
-ClusterStats heaviest_cluster(const ParticleCloud& c, double half_m) {
-  CloudWeights cw;
-  compute_weights(c, cw);
-  return heaviest_cluster(c, cw.w, cw.sum, half_m);
 }
 
 ClusterStats heaviest_cluster(const ParticleCloud& c, const std::vector<double>& w, double sum, double half_m) {

@@ -56,10 +56,6 @@ void predict_and_weigh(ParticleCloud& c, const AttitudeMap& map, Rng& rng, const
 void move_along_graph(const AttitudeMap& map, Rng& rng, SegmentId& seg, double& s, double ds,
                       const std::vector<SegmentId>* route = nullptr);
 
-/// Subtracts the largest log weight; returns the effective sample size and
-/// the sum of the (then ≤ 1) weights in *sum.
-double normalize_log_weights(std::vector<double>& logw, double* sum);
-
 /// A cloud's weights exp(logw) computed once per block and reused by the
 /// mean, the resampling and the cluster (the same doubles as computing them
 /// in each), and the resampling's reused target arrays.
@@ -69,19 +65,18 @@ struct CloudWeights {
   double ess = 0.0;  ///< effective sample size after normalize_weights
   ParticleCloud scratch;
 };
-/// normalize_log_weights on c.logw, keeping the weights in cw.
+/// Subtracts the largest log weight from c.logw; the weights, their sum and
+/// the effective sample size go into cw.
 void normalize_weights(ParticleCloud& c, CloudWeights& cw);
 /// cw.w = exp(c.logw) and cw.sum without normalizing (after a restore).
 void compute_weights(const ParticleCloud& c, CloudWeights& cw);
 
-/// Systematic resampling when ESS < ess_fraction·N, then roughening: s by
+/// On weights from normalize_weights: systematic resampling to `count`
+/// particles when ESS < ess_fraction·N (another count than the cloud's
+/// resamples even when not degenerate), then roughening: s by
 /// N(0, roughen_s_m²) clamped to the segment, v by N(0, roughen_v_mps²)
-/// clamped at 0; the weights become equal. Returns true if it resampled.
-bool resample_if_degenerate(ParticleCloud& c, Rng& rng, const AttitudeMap& map, double ess_fraction,
-                            double roughen_s_m, double roughen_v_mps);
-/// The same on weights from normalize_weights, to `count` particles (the
-/// cloud's own size keeps the behaviour above; another size resamples even
-/// when not degenerate); cw then holds the equal weights.
+/// clamped at 0; the weights become equal (cw holds them). Returns true if
+/// it resampled.
 bool resample_if_degenerate(ParticleCloud& c, CloudWeights& cw, Rng& rng, const AttitudeMap& map,
                             double ess_fraction, double roughen_s_m, double roughen_v_mps, std::size_t count);
 
@@ -92,8 +87,7 @@ struct ClusterStats {
   double weight = 0.0;  ///< share of the total weight
   double s_m = 0.0, sigma_s_m = 0.0, v_mps = 0.0, sigma_v_mps = 0.0;
 };
-ClusterStats heaviest_cluster(const ParticleCloud& c, double half_m);
-/// The same with w = exp(c.logw) and sum = Σ w given (CloudWeights).
+/// w = exp(c.logw) and sum = Σ w as in CloudWeights.
 ClusterStats heaviest_cluster(const ParticleCloud& c, const std::vector<double>& w, double sum, double half_m);
 
 }  // namespace terraloc

@@ -103,12 +103,13 @@ void ParticleLocalizer::update_window() {
   if (wsum > 0) travelled_m_ += vsum / wsum * block_.t_s;
   block_ = PitchBlock{};
   ++updates_;
-  resample_if_degenerate(cloud_, rng_, *map_, 0.5, o_.roughen_s_m, o_.roughen_v_mps);
+  normalize_weights(cloud_, weights_);
+  resample_if_degenerate(cloud_, weights_, rng_, *map_, 0.5, o_.roughen_s_m, o_.roughen_v_mps, cloud_.size());
   check_convergence();
 }
 
 void ParticleLocalizer::check_convergence() {
-  const ClusterStats k = heaviest_cluster(cloud_, 3.0 * o_.converge_sigma_m);
+  const ClusterStats k = heaviest_cluster(cloud_, weights_.w, weights_.sum, 3.0 * o_.converge_sigma_m);
   if (travelled_m_ < o_.converge_min_distance_m) return;
   if (k.weight >= o_.converge_weight && k.sigma_s_m <= o_.converge_sigma_m &&
       k.sigma_v_mps <= o_.converge_sigma_v_mps)

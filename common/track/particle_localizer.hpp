@@ -79,6 +79,7 @@ class ParticleLocalizer {
   AttitudeErrorModel err_;
   Rng rng_;
   ParticleCloud cloud_;
+  CloudWeights weights_;  // of the last update (check_convergence reads them)
   PitchBlock block_;
   std::size_t updates_ = 0;
   double travelled_m_ = 0.0;
