@@ -27,6 +27,8 @@ struct TrackArgs {
   bool window_match = true;
   bool guard = true;
   std::size_t guard_calm_count = GuardOptions{}.calm_count;
+  bool guard_stops = GuardOptions{}.stops;
+  StopProposal guard_stop = GuardOptions{}.stop;
   bool unknown_start = false;
   bool route_hint = false;
   bool odometer = false;
@@ -64,7 +66,8 @@ nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
           {"guard_corrections", r.counters.guard_corrections},
           {"guard_starts", r.counters.guard_starts},
           {"guard_refused", r.counters.guard_refused},
-          {"guard_lost", r.counters.guard_lost}};
+          {"guard_lost", r.counters.guard_lost},
+          {"guard_stop_proposals", r.counters.guard_stop_proposals}};
 }
 
 void run_track(const TrackArgs& a) {
@@ -87,6 +90,8 @@ void run_track(const TrackArgs& a) {
   base.tracker.window.enabled = a.window_match;
   base.tracker.guard.enabled = a.guard;
   base.tracker.guard.calm_count = a.guard_calm_count;
+  base.tracker.guard.stops = a.guard_stops;
+  base.tracker.guard.stop = a.guard_stop;
   base.sensor.mode = *mode;
   for (const auto& id : split_list(a.route)) {
     try {
@@ -199,6 +204,24 @@ void register_track(CLI::App& app) {
   c->add_option("--guard-calm-count", a->guard_calm_count,
                 "Guard particles while it is calm (confident, agreeing with a sure bank, moving, not near a "
                 "junction; docs/SCIENCE.md); 0: always the full count")
+      ->capture_default_str();
+  c->add_flag("--guard-stops,!--no-guard-stops", a->guard_stops,
+              "Stop proposal in the guard: a share of its particles nearing a segment's end brakes to halt "
+              "there, dwells and pulls away (on by default, see docs/SCIENCE.md)");
+  c->add_option("--guard-stop-fraction", a->guard_stop.fraction,
+                "Share of the guard's particles nearing a segment's end that brake to halt there")
+      ->capture_default_str();
+  c->add_option("--guard-stop-decel-min", a->guard_stop.decel_min_mps2,
+                "Stop proposal: least deceleration to halt at the end that starts braking [m/s^2]")
+      ->capture_default_str();
+  c->add_option("--guard-stop-decel-max", a->guard_stop.decel_max_mps2,
+                "Stop proposal: largest deceleration to halt at the end that starts braking [m/s^2]")
+      ->capture_default_str();
+  c->add_option("--guard-stop-halt", a->guard_stop.halt_max_m,
+                "Stop proposal: braking particles halt U(0, this) metres before the end")
+      ->capture_default_str();
+  c->add_option("--guard-stop-dwell", a->guard_stop.dwell_mean_s,
+                "Stop proposal: mean (exponential) dwell of a halted particle [s]")
       ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");

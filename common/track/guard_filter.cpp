@@ -25,6 +25,12 @@ bool GuardOptions::IsValid(std::string* why) const {
   if (!(disagree_m > 0) || !(persist_s >= 0)) return fail("guard: need disagree_m > 0 and persist_s >= 0");
   if (!std::isfinite(inject_log_odds) || !(inject_sigma_scale >= 1))
     return fail("guard: inject_log_odds must be finite and inject_sigma_scale >= 1");
+  const StopProposal& sp = stop;
+  if (!(sp.fraction >= 0 && sp.fraction < 1)) return fail("guard.stop.fraction must be in [0, 1)");
+  if (!(sp.decel_min_mps2 > 0) || !(sp.decel_max_mps2 > sp.decel_min_mps2) || !(sp.decel_max_mps2 <= 20))
+    return fail("guard.stop: need 0 < decel_min_mps2 < decel_max_mps2 <= 20");
+  if (!(sp.halt_max_m >= 0 && sp.halt_max_m <= 50) || !(sp.dwell_mean_s > 0 && sp.dwell_mean_s <= 600))
+    return fail("guard.stop: need halt_max_m in [0, 50] and dwell_mean_s in (0, 600]");
   return true;
 }
 
@@ -41,6 +47,7 @@ void GuardFilter::start(SegmentId segment, double s_m, double sigma_s_m, double 
                         const std::vector<SegmentId>* route) {
   const double ss = std::max(sigma_s_m, o_.start_sigma_min_m), sv = std::max(sigma_v_mps, o_.start_sigma_min_mps);
   cloud_.resize(o_.count);
+  if (o_.stops) cloud_.enable_phases();
   for (std::size_t i = 0; i < o_.count; ++i) {
     SegmentId seg = segment;
     double s = std::max(0.0, s_m + ss * rng_.normal());
@@ -81,7 +88,8 @@ void GuardFilter::update_block(const std::vector<SegmentId>* route) {
   const double per_corr = std::clamp(map_corr_m_ / std::max(mean_v_ * block_.t_s, 1e-3), 1.0, 30.0);
   const double R = o_.r_inflation * (err_.white_var_deg2 / static_cast<double>(block_.n) +
                                      err_.corr_std_deg * err_.corr_std_deg + map_var_ * per_corr);
-  predict_and_weigh(cloud_, *map_, rng_, block_, R, o_.accel_noise_mps2, 0.2 * 0.2, route);
+  stop_proposals_ += predict_and_weigh(cloud_, *map_, rng_, block_, R, o_.accel_noise_mps2, 0.2 * 0.2, route,
+                                       o_.stops ? &o_.stop : nullptr);
   normalize_weights(cloud_, weights_);
   double vsum = 0.0;
   for (std::size_t i = 0; i < cloud_.size(); ++i) vsum += weights_.w[i] * cloud_.v[i];
@@ -114,11 +122,18 @@ bool GuardFilter::set_state(const State& s, const char** why) {
   if ((c.size() != o_.count && !calm_size) || c.s.size() != c.size() || c.v.size() != c.size() ||
       c.logw.size() != c.size())
     return fail("guard particle count is neither guard.count nor guard.calm_count");
+  if (c.has_phases() != o_.stops || (c.has_phases() && (c.phase.size() != c.size() || c.decel.size() != c.size())))
+    return fail("guard particle phases do not match guard.stops");
   for (std::size_t i = 0; i < c.size(); ++i) {
     if (c.seg[i] >= map_->segment_count()) return fail("guard particle on a segment not in the map");
     if (!std::isfinite(c.s[i]) || !(c.v[i] >= 0) || !std::isfinite(c.v[i]) || std::isnan(c.logw[i]) ||
         c.logw[i] > 0)
       return fail("guard particle state out of range");
+    if (c.has_phases()) {
+      const auto ph = static_cast<std::uint8_t>(c.phase[i]);
+      if (ph > 2 || (c.phase[i] == StopPhase::kBraking && !(c.decel[i] > 0 && std::isfinite(c.decel[i]))))
+        return fail("guard particle stop phase out of range");
+    }
   }
   if (!std::isfinite(s.win_t) || !std::isfinite(s.win_sum) || !std::isfinite(s.win_speed) ||
       !std::isfinite(s.mean_v))

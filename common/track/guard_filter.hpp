@@ -63,6 +63,11 @@ struct GuardOptions {
   /// best (0 = never).
   double unconfident_s = 20.0;
   double unconfident_far_m = 25.0;
+  /// The stop proposal (track/particle_cloud.hpp, docs/SCIENCE.md "Stop
+  /// proposal"): a share of the particles approaching a segment's end brakes
+  /// to halt there, dwells and pulls away; the rest keep the random walk.
+  bool stops = true;
+  StopProposal stop;
 
   bool IsValid(std::string* why) const;
   /// The particle count while calm: calm_count capped at count, 0 → count.
@@ -86,6 +91,8 @@ class GuardFilter {
     return k.weight >= o_.confident_weight && k.sigma_s_m <= o_.confident_sigma_m && k.s_m >= o_.min_segment_m;
   }
   std::size_t updates() const { return updates_; }
+  /// Particles that began braking under the stop proposal since the draw.
+  std::uint64_t stop_proposals() const { return stop_proposals_; }
   std::size_t size() const { return cloud_.size(); }
   /// Resamples to n particles (n = count or calm_count) now unless it has n.
   void set_count(std::size_t n);
@@ -114,6 +121,7 @@ class GuardFilter {
   mutable std::optional<ClusterStats> cluster_;
   PitchBlock block_;
   std::uint64_t updates_ = 0;
+  std::uint64_t stop_proposals_ = 0;
   double mean_v_ = 0.0;  // weighted mean speed after the last block
 };
 

@@ -39,16 +39,73 @@ void move_along_graph(const AttitudeMap& map, Rng& rng, SegmentId& seg_io, doubl
   s_io = s;
 }
 
-void predict_and_weigh(ParticleCloud& c, const AttitudeMap& map, Rng& rng, const PitchBlock& b, double R,
-                         double accel_noise_mps2, double speed_var, const std::vector<SegmentId>* route) {
+namespace {
+
+// One block of the stop proposal's motion for particle i: its new speed and
+// the distance driven; true when it began braking.
+bool stop_motion(ParticleCloud& c, std::size_t i, const AttitudeMap& map, Rng& rng, double T, double qv,
+                 const StopProposal& p, double& ds) {
+  StopPhase& ph = c.phase[i];
+  double& v = c.v[i];
+  if (ph == StopPhase::kDwelling) {
+    v = 0.0;
+    ds = 0.0;
+    if (rng.uniform() < 1.0 - std::exp(-T / p.dwell_mean_s)) ph = StopPhase::kFree;
+    return false;
+  }
+  if (ph == StopPhase::kBraking) {
+    const double a = c.decel[i];
+    const double v1 = std::max(0.0, v - a * T);
+    ds = (v * v - v1 * v1) / (2.0 * a);  // exact under constant deceleration
+    v = v1;
+    if (v1 == 0.0) ph = StopPhase::kDwelling;
+    return false;
+  }
+  bool began = false;
+  const double d = map.segment(c.seg[i]).length_m - c.s[i];
+  if (v > 0 && d > 0) {
+    const double need = v * v / (2.0 * d);
+    if (need >= p.decel_min_mps2 && need <= p.decel_max_mps2) {
+      // Hazard per block so that `fraction` of the particles crossing the
+      // window at speed v (for v/2 · (1/a_min − 1/a_max) seconds) brake.
+      const double window_s = 0.5 * v * (1.0 / p.decel_min_mps2 - 1.0 / p.decel_max_mps2);
+      const double q = 1.0 - std::pow(1.0 - p.fraction, T / window_s);
+      if (rng.uniform() < q) {
+        const double to_halt = d - std::min(p.halt_max_m, 0.5 * d) * rng.uniform();
+        if (to_halt > 0.0) {
+          ph = StopPhase::kBraking;
+          c.decel[i] = v * v / (2.0 * to_halt);
+          began = true;
+          return began | stop_motion(c, i, map, rng, T, qv, p, ds);
+        }
+      }
+    }
+  }
+  v = std::max(0.0, v + qv * rng.normal());
+  ds = v * T;
+  return began;
+}
+
+}  // namespace
+
+std::size_t predict_and_weigh(ParticleCloud& c, const AttitudeMap& map, Rng& rng, const PitchBlock& b, double R,
+                              double accel_noise_mps2, double speed_var, const std::vector<SegmentId>* route,
+                              const StopProposal* stops) {
   const double T = b.t_s;
   const double zbar = b.pitch_sum / static_cast<double>(b.n);
   const bool have_speed = b.speed_n > 0;
   const double speed = have_speed ? b.speed_sum / static_cast<double>(b.speed_n) : 0.0;
   const double qv = accel_noise_mps2 * std::sqrt(T);
+  const bool mixture = stops != nullptr && c.has_phases();
+  std::size_t began = 0;
   for (std::size_t i = 0; i < c.size(); ++i) {
-    c.v[i] = std::max(0.0, c.v[i] + qv * rng.normal());
-    const double ds = c.v[i] * T;
+    double ds;
+    if (mixture) {
+      began += stop_motion(c, i, map, rng, T, qv, *stops, ds) ? 1 : 0;
+    } else {
+      c.v[i] = std::max(0.0, c.v[i] + qv * rng.normal());
+      ds = c.v[i] * T;
+    }
     move_along_graph(map, rng, c.seg[i], c.s[i], ds, route);
     const double lo = std::max(0.0, c.s[i] - ds);
     const double y = zbar - map.pitch_box_mean(c.seg[i], 0.5 * (lo + c.s[i]), c.s[i] - lo);
@@ -58,6 +115,7 @@ void predict_and_weigh(ParticleCloud& c, const AttitudeMap& map, Rng& rng, const
       c.logw[i] += -0.5 * yv * yv / speed_var;
     }
   }
+  return began;
 }
 
 void normalize_weights(ParticleCloud& c, CloudWeights& cw) {
@@ -93,6 +151,11 @@ bool resample_if_degenerate(ParticleCloud& c, CloudWeights& cw, Rng& rng, const 
   r.seg.resize(count);
   r.s.resize(count);
   r.v.resize(count);
+  const bool phases = c.has_phases();
+  if (phases) {
+    r.phase.resize(count);
+    r.decel.resize(count);
+  }
   const double step = cw.sum / static_cast<double>(count);
   double u = rng.uniform() * step, acc = cw.w[0];
   std::size_t j = 0;
@@ -101,11 +164,19 @@ bool resample_if_degenerate(ParticleCloud& c, CloudWeights& cw, Rng& rng, const 
     r.seg[i] = c.seg[j];
     r.s[i] = std::clamp(c.s[j] + roughen_s_m * rng.normal(), 0.0, map.segment(c.seg[j]).length_m);
     r.v[i] = std::max(0.0, c.v[j] + roughen_v_mps * rng.normal());
+    if (phases) {
+      r.phase[i] = c.phase[j];
+      r.decel[i] = c.decel[j];
+    }
     u += step;
   }
   c.seg.swap(r.seg);
   c.s.swap(r.s);
   c.v.swap(r.v);
+  if (phases) {
+    c.phase.swap(r.phase);
+    c.decel.swap(r.decel);
+  }
   c.logw.assign(count, 0.0);
   cw.w.assign(count, 1.0);
   cw.sum = static_cast<double>(count);

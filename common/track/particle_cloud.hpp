@@ -12,18 +12,49 @@
 
 namespace terraloc {
 
-/// Particles over (segment, s, v) with log weights.
+/// A particle's motion phase under the stop proposal (StopProposal).
+enum class StopPhase : std::uint8_t { kFree = 0, kBraking = 1, kDwelling = 2 };
+
+/// Particles over (segment, s, v) with log weights; with a stop proposal
+/// also each particle's phase and braking deceleration (empty without one:
+/// every particle free).
 struct ParticleCloud {
   std::vector<SegmentId> seg;
   std::vector<double> s, v, logw;
+  std::vector<StopPhase> phase;
+  std::vector<double> decel;  ///< [m/s²] while braking
 
   std::size_t size() const { return seg.size(); }
+  bool has_phases() const { return !phase.empty(); }
   void resize(std::size_t n) {
     seg.resize(n);
     s.resize(n);
     v.resize(n);
     logw.assign(n, 0.0);
+    if (has_phases()) enable_phases();
   }
+  /// Every particle free, from now on carried through resampling.
+  void enable_phases() {
+    phase.assign(seg.size(), StopPhase::kFree);
+    decel.assign(seg.size(), 0.0);
+  }
+};
+
+/// The stop proposal, a mixture motion model for vehicles that halt at
+/// junctions (docs/SCIENCE.md, "Stop proposal"). A free particle whose
+/// deceleration needed to halt at its segment's end, a = v²/2d, lies in
+/// [decel_min, decel_max] starts braking with a hazard that makes
+/// `fraction` of the particles crossing that window brake; it halts
+/// U(0, halt_max_m) before the end at constant deceleration, dwells with
+/// v = 0 for an exponential time of mean dwell_mean_s, then is free again
+/// (the speed random walk takes it away from 0). The rest keep the random
+/// walk.
+struct StopProposal {
+  double fraction = 0.3;
+  double decel_min_mps2 = 1.0;
+  double decel_max_mps2 = 4.0;
+  double halt_max_m = 2.0;
+  double dwell_mean_s = 4.0;
 };
 
 /// Running sums of the samples of one measurement block.
@@ -45,9 +76,12 @@ struct PitchBlock {
 /// One block's prediction and weighing of every particle: v += N(0, q²T)
 /// clamped at 0, moved v·T along the graph, log weight − ½ (z̄ − map box
 /// mean over the distance driven)² / R, and with an odometer
-/// − ½ (speed − v)² / speed_var.
-void predict_and_weigh(ParticleCloud& c, const AttitudeMap& map, Rng& rng, const PitchBlock& b, double R,
-                         double accel_noise_mps2, double speed_var, const std::vector<SegmentId>* route);
+/// − ½ (speed − v)² / speed_var. With `stops` (the cloud has phases) the
+/// motion is the stop proposal's mixture; returns the particles that began
+/// braking in this block.
+std::size_t predict_and_weigh(ParticleCloud& c, const AttitudeMap& map, Rng& rng, const PitchBlock& b, double R,
+                              double accel_noise_mps2, double speed_var, const std::vector<SegmentId>* route,
+                              const StopProposal* stops = nullptr);
 
 /// Moves (seg, s) by ds ≥ 0 along the graph. At a segment's end the successor
 /// is the one after `seg` in `route` when the route continues there, else one

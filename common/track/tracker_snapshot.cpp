@@ -82,6 +82,10 @@ void put(ByteWriter& w, const TrackerOptions& o) {
     w.f64(v);
   w.boolean(g.reset_bank);
   w.u64(g.calm_count);
+  w.boolean(g.stops);
+  for (double v : {g.stop.fraction, g.stop.decel_min_mps2, g.stop.decel_max_mps2, g.stop.halt_max_m,
+                   g.stop.dwell_mean_s})
+    w.f64(v);
 }
 
 TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
@@ -140,6 +144,15 @@ TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
   g.reset_bank = r.boolean("options.guard.reset_bank");
   // Version 4 had no calm count: its guard keeps the full count.
   g.calm_count = version >= 5 ? r.u64("options.guard.calm_count") : 0;
+  // Version 5 had no stop proposal: its guard keeps the random walk alone.
+  if (version < 6) {
+    g.stops = false;
+    return o;
+  }
+  g.stops = r.boolean("options.guard.stops");
+  for (double* v : {&g.stop.fraction, &g.stop.decel_min_mps2, &g.stop.decel_max_mps2, &g.stop.halt_max_m,
+                    &g.stop.dwell_mean_s})
+    *v = fin(r, "options.guard.stop");
   return o;
 }
 
@@ -179,7 +192,7 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   const TrackerCounters& c = s.counters;
   for (std::size_t v :
        {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations, c.branch_points,
-        c.rematches, c.guard_corrections, c.guard_starts, c.guard_refused, c.guard_lost})
+        c.rematches, c.guard_corrections, c.guard_starts, c.guard_refused, c.guard_lost, c.guard_stop_proposals})
     w.u64(v);
   w.u32(static_cast<std::uint32_t>(s.decisions.size()));
   for (const BranchDecision& d : s.decisions) {
@@ -230,6 +243,14 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
       w.f64(g.cloud.v[i]);
       w.f64(g.cloud.logw[i]);
     }
+    // Version 6: the stop proposal's phases (a flag, then phase and
+    // deceleration per particle when the guard has them).
+    w.boolean(g.cloud.has_phases());
+    if (g.cloud.has_phases())
+      for (std::size_t i = 0; i < g.cloud.size(); ++i) {
+        w.u8(static_cast<std::uint8_t>(g.cloud.phase[i]));
+        w.f64(g.cloud.decel[i]);
+      }
     for (std::uint64_t x : g.rng.s) w.u64(x);
     w.f64(g.rng.spare);
     w.boolean(g.rng.have_spare);
@@ -293,6 +314,7 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
   if (version >= 3) c.rematches = r.u64("counters");
   if (version >= 4)
     for (std::size_t* v : {&c.guard_corrections, &c.guard_starts, &c.guard_refused, &c.guard_lost}) *v = r.u64("counters");
+  if (version >= 6) c.guard_stop_proposals = r.u64("counters");
   s.decisions.resize(r.count("decision count", kSnapshotDecisions, 28));
   for (BranchDecision& d : s.decisions) {
     d.t_s = r.f64("decision");
@@ -345,6 +367,14 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
         g.cloud.s[i] = r.f64("guard particle");
         g.cloud.v[i] = r.f64("guard particle");
         g.cloud.logw[i] = r.f64("guard particle");
+      }
+      if (version >= 6 && r.boolean("guard particle phases")) {
+        g.cloud.enable_phases();
+        for (std::size_t i = 0; i < g.cloud.size(); ++i) {
+          const std::uint8_t ph = r.u8("guard particle phase");
+          g.cloud.phase[i] = static_cast<StopPhase>(ph);
+          g.cloud.decel[i] = r.f64("guard particle deceleration");
+        }
       }
       for (std::uint64_t& x : g.rng.s) x = r.u64("guard random state");
       g.rng.spare = r.f64("guard random state");

@@ -15,7 +15,7 @@ namespace terraloc {
 
 /// Format version written by encode_tracker_snapshot(); decoding also reads
 /// versions 2 to 4 (no window match / no guard / no guard calm count: off).
-inline constexpr std::uint16_t kTrackerSnapshotVersion = 5;
+inline constexpr std::uint16_t kTrackerSnapshotVersion = 6;
 /// Branch decisions kept in a snapshot (the newest): history, not state.
 inline constexpr std::size_t kSnapshotDecisions = 64;
 
