@@ -28,6 +28,7 @@ struct TrackArgs {
   bool guard = true;
   std::size_t guard_calm_count = GuardOptions{}.calm_count;
   bool guard_stops = GuardOptions{}.stops;
+  bool guard_stopped_override = GuardOptions{}.stopped_override;
   StopProposal guard_stop = GuardOptions{}.stop;
   bool unknown_start = false;
   bool route_hint = false;
@@ -67,7 +68,8 @@ nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
           {"guard_starts", r.counters.guard_starts},
           {"guard_refused", r.counters.guard_refused},
           {"guard_lost", r.counters.guard_lost},
-          {"guard_stop_proposals", r.counters.guard_stop_proposals}};
+          {"guard_stop_proposals", r.counters.guard_stop_proposals},
+          {"guard_stop_overrides", r.counters.guard_stop_overrides}};
 }
 
 void run_track(const TrackArgs& a) {
@@ -92,6 +94,7 @@ void run_track(const TrackArgs& a) {
   base.tracker.guard.calm_count = a.guard_calm_count;
   base.tracker.guard.stops = a.guard_stops;
   base.tracker.guard.stop = a.guard_stop;
+  base.tracker.guard.stopped_override = a.guard_stopped_override;
   base.sensor.mode = *mode;
   for (const auto& id : split_list(a.route)) {
     try {
@@ -208,6 +211,9 @@ void register_track(CLI::App& app) {
   c->add_flag("--guard-stops,!--no-guard-stops", a->guard_stops,
               "Stop proposal in the guard: a share of its particles nearing a segment's end brakes to halt "
               "there, dwells and pulls away (on by default, see docs/SCIENCE.md)");
+  c->add_flag("--guard-stopped-override,!--no-guard-stopped-override", a->guard_stopped_override,
+              "With --guard-stops: a guard the bank refused whose confident cluster is stopped replaces the "
+              "bank instead of being re-drawn around it (on by default, see docs/SCIENCE.md)");
   c->add_option("--guard-stop-fraction", a->guard_stop.fraction,
                 "Share of the guard's particles nearing a segment's end that brake to halt there")
       ->capture_default_str();
@@ -222,6 +228,16 @@ void register_track(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--guard-stop-dwell", a->guard_stop.dwell_mean_s,
                 "Stop proposal: mean (exponential) dwell of a halted particle [s]")
+      ->capture_default_str();
+  c->add_option("--guard-stop-pull-min", a->guard_stop.pull_min_mps2,
+                "Stop proposal: least pull-away acceleration of a halted particle [m/s^2]")
+      ->capture_default_str();
+  c->add_option("--guard-stop-pull-max", a->guard_stop.pull_max_mps2,
+                "Stop proposal: largest pull-away acceleration of a halted particle [m/s^2]")
+      ->capture_default_str();
+  c->add_option("--guard-stop-pull", a->guard_stop.pull_mean_s,
+                "Stop proposal: mean (exponential) time a particle keeps its pull-away acceleration [s]; 0: "
+                "the speed random walk at once")
       ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");

@@ -31,6 +31,10 @@ bool GuardOptions::IsValid(std::string* why) const {
     return fail("guard.stop: need 0 < decel_min_mps2 < decel_max_mps2 <= 20");
   if (!(sp.halt_max_m >= 0 && sp.halt_max_m <= 50) || !(sp.dwell_mean_s > 0 && sp.dwell_mean_s <= 600))
     return fail("guard.stop: need halt_max_m in [0, 50] and dwell_mean_s in (0, 600]");
+  if (!(sp.pull_min_mps2 > 0) || !(sp.pull_max_mps2 >= sp.pull_min_mps2) || !(sp.pull_max_mps2 <= 10) ||
+      !(sp.pull_mean_s >= 0 && sp.pull_mean_s <= 600))
+    return fail("guard.stop: need 0 < pull_min_mps2 <= pull_max_mps2 <= 10 and pull_mean_s in [0, 600]");
+  if (!(stopped_speed_mps > 0 && stopped_speed_mps <= 5)) return fail("guard.stopped_speed_mps must be in (0, 5]");
   return true;
 }
 
@@ -131,7 +135,7 @@ bool GuardFilter::set_state(const State& s, const char** why) {
       return fail("guard particle state out of range");
     if (c.has_phases()) {
       const auto ph = static_cast<std::uint8_t>(c.phase[i]);
-      if (ph > 2 || (c.phase[i] == StopPhase::kBraking && !(c.decel[i] > 0 && std::isfinite(c.decel[i]))))
+      if (ph > 3 || (c.phase[i] != StopPhase::kFree && !(c.decel[i] >= 0 && std::isfinite(c.decel[i]))))
         return fail("guard particle stop phase out of range");
     }
   }

@@ -68,6 +68,11 @@ struct GuardOptions {
   /// to halt there, dwells and pulls away; the rest keep the random walk.
   bool stops = true;
   StopProposal stop;
+  /// With stops: a refusal (refused_s) while the confident cluster is
+  /// stopped (mean v < stopped_speed_mps) replaces the bank by the cluster
+  /// instead of re-drawing the guard around the bank.
+  bool stopped_override = true;
+  double stopped_speed_mps = 0.5;
 
   bool IsValid(std::string* why) const;
   /// The particle count while calm: calm_count capped at count, 0 → count.

@@ -50,7 +50,17 @@ bool stop_motion(ParticleCloud& c, std::size_t i, const AttitudeMap& map, Rng& r
   if (ph == StopPhase::kDwelling) {
     v = 0.0;
     ds = 0.0;
-    if (rng.uniform() < 1.0 - std::exp(-T / p.dwell_mean_s)) ph = StopPhase::kFree;
+    if (rng.uniform() < 1.0 - std::exp(-T / p.dwell_mean_s)) {
+      ph = p.pull_mean_s > 0 ? StopPhase::kPulling : StopPhase::kFree;
+      c.decel[i] = p.pull_min_mps2 + (p.pull_max_mps2 - p.pull_min_mps2) * rng.uniform();
+    }
+    return false;
+  }
+  if (ph == StopPhase::kPulling) {
+    const double a = c.decel[i];
+    ds = v * T + 0.5 * a * T * T;
+    v += a * T;
+    if (rng.uniform() < 1.0 - std::exp(-T / p.pull_mean_s)) ph = StopPhase::kFree;
     return false;
   }
   if (ph == StopPhase::kBraking) {

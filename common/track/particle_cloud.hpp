@@ -13,7 +13,7 @@
 namespace terraloc {
 
 /// A particle's motion phase under the stop proposal (StopProposal).
-enum class StopPhase : std::uint8_t { kFree = 0, kBraking = 1, kDwelling = 2 };
+enum class StopPhase : std::uint8_t { kFree = 0, kBraking = 1, kDwelling = 2, kPulling = 3 };
 
 /// Particles over (segment, s, v) with log weights; with a stop proposal
 /// also each particle's phase and braking deceleration (empty without one:
@@ -22,7 +22,7 @@ struct ParticleCloud {
   std::vector<SegmentId> seg;
   std::vector<double> s, v, logw;
   std::vector<StopPhase> phase;
-  std::vector<double> decel;  ///< [m/s²] while braking
+  std::vector<double> decel;  ///< [m/s²] deceleration while braking, acceleration while pulling away
 
   std::size_t size() const { return seg.size(); }
   bool has_phases() const { return !phase.empty(); }
@@ -46,15 +46,19 @@ struct ParticleCloud {
 /// [decel_min, decel_max] starts braking with a hazard that makes
 /// `fraction` of the particles crossing that window brake; it halts
 /// U(0, halt_max_m) before the end at constant deceleration, dwells with
-/// v = 0 for an exponential time of mean dwell_mean_s, then is free again
-/// (the speed random walk takes it away from 0). The rest keep the random
-/// walk.
+/// v = 0 for an exponential time of mean dwell_mean_s, then pulls away at
+/// a constant acceleration U(pull_min, pull_max) for an exponential time of
+/// mean pull_mean_s (pull_mean_s = 0: free at once, the speed random walk
+/// takes it away from 0), then is free again. The rest keep the random walk.
 struct StopProposal {
   double fraction = 0.3;
   double decel_min_mps2 = 1.0;
   double decel_max_mps2 = 4.0;
   double halt_max_m = 2.0;
   double dwell_mean_s = 4.0;
+  double pull_min_mps2 = 0.5;
+  double pull_max_mps2 = 3.0;
+  double pull_mean_s = 5.0;
 };
 
 /// Running sums of the samples of one measurement block.

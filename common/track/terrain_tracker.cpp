@@ -229,16 +229,24 @@ void TerrainTracker::guard_check(double t) {
   if (std::isnan(guard_disagree_since_)) guard_disagree_since_ = t;
   if (t - guard_disagree_since_ < g.persist_s) return;
   guard_disagree_since_ = NAN;
+  // A refused guard whose cluster is stopped (the stop proposal halted it
+  // where the terrain fits) replaces the bank instead of being re-drawn: a
+  // bank that keeps a moving hypothesis through a stop is what it corrects.
+  bool replace = g.reset_bank;
   if (g.refused_s > 0 && t - guard_corrected_t_ < g.refused_s) {
-    counters_.guard_refused++;
-    redraw_guard_around_best();
-    return;
+    if (!(g.stops && g.stopped_override && k.v_mps < g.stopped_speed_mps)) {
+      counters_.guard_refused++;
+      redraw_guard_around_best();
+      return;
+    }
+    replace = true;
+    counters_.guard_stop_overrides++;
   }
   guard_corrected_t_ = t;
   counters_.guard_corrections++;
   const double logw = b.logw + g.inject_log_odds;
   // A hypothesis that already agrees with the guard is raised instead.
-  if (!g.reset_bank)
+  if (!replace)
     for (auto& h : hyps_)
       if (std::abs(offset(h)) <= g.disagree_m) {
         h.logw = std::max(h.logw, logw);
@@ -260,7 +268,7 @@ void TerrainTracker::guard_check(double t) {
   }
   // The driven distance continues (the re-match history stays valid).
   h.odo = travelled_m_ - k.s_m;
-  if (g.reset_bank) hyps_.clear();
+  if (replace) hyps_.clear();
   hyps_.push_back(std::move(h));
   leave_standstill();
   normalize_and_prune(t);

@@ -171,6 +171,7 @@ struct TrackerCounters {
   std::size_t guard_refused = 0;      ///< guard re-drawn around the bank after the bank refused it
   std::size_t guard_lost = 0;         ///< guard re-drawn around the tracking bank after unconfident_s
   std::size_t guard_stop_proposals = 0;  ///< guard particles that began braking under the stop proposal
+  std::size_t guard_stop_overrides = 0;  ///< refusals a stopped cluster overrode by replacing the bank
 };
 
 class TerrainTracker {

@@ -84,8 +84,10 @@ void put(ByteWriter& w, const TrackerOptions& o) {
   w.u64(g.calm_count);
   w.boolean(g.stops);
   for (double v : {g.stop.fraction, g.stop.decel_min_mps2, g.stop.decel_max_mps2, g.stop.halt_max_m,
-                   g.stop.dwell_mean_s})
+                   g.stop.dwell_mean_s, g.stop.pull_min_mps2, g.stop.pull_max_mps2, g.stop.pull_mean_s})
     w.f64(v);
+  w.boolean(g.stopped_override);
+  w.f64(g.stopped_speed_mps);
 }
 
 TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
@@ -151,8 +153,10 @@ TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
   }
   g.stops = r.boolean("options.guard.stops");
   for (double* v : {&g.stop.fraction, &g.stop.decel_min_mps2, &g.stop.decel_max_mps2, &g.stop.halt_max_m,
-                    &g.stop.dwell_mean_s})
+                    &g.stop.dwell_mean_s, &g.stop.pull_min_mps2, &g.stop.pull_max_mps2, &g.stop.pull_mean_s})
     *v = fin(r, "options.guard.stop");
+  g.stopped_override = r.boolean("options.guard.stopped_override");
+  g.stopped_speed_mps = fin(r, "options.guard.stopped_speed_mps");
   return o;
 }
 
@@ -192,7 +196,8 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   const TrackerCounters& c = s.counters;
   for (std::size_t v :
        {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations, c.branch_points,
-        c.rematches, c.guard_corrections, c.guard_starts, c.guard_refused, c.guard_lost, c.guard_stop_proposals})
+        c.rematches, c.guard_corrections, c.guard_starts, c.guard_refused, c.guard_lost, c.guard_stop_proposals,
+        c.guard_stop_overrides})
     w.u64(v);
   w.u32(static_cast<std::uint32_t>(s.decisions.size()));
   for (const BranchDecision& d : s.decisions) {
@@ -314,7 +319,8 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
   if (version >= 3) c.rematches = r.u64("counters");
   if (version >= 4)
     for (std::size_t* v : {&c.guard_corrections, &c.guard_starts, &c.guard_refused, &c.guard_lost}) *v = r.u64("counters");
-  if (version >= 6) c.guard_stop_proposals = r.u64("counters");
+  if (version >= 6)
+    for (std::size_t* v : {&c.guard_stop_proposals, &c.guard_stop_overrides}) *v = r.u64("counters");
   s.decisions.resize(r.count("decision count", kSnapshotDecisions, 28));
   for (BranchDecision& d : s.decisions) {
     d.t_s = r.f64("decision");
