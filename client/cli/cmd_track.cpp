@@ -29,6 +29,7 @@ struct TrackArgs {
   std::size_t guard_calm_count = GuardOptions{}.calm_count;
   bool guard_stops = GuardOptions{}.stops;
   bool guard_stopped_override = GuardOptions{}.stopped_override;
+  bool guard_stopped_constant = GuardOptions{}.stopped_needs_constant_pitch;
   StopProposal guard_stop = GuardOptions{}.stop;
   bool unknown_start = false;
   bool route_hint = false;
@@ -95,6 +96,7 @@ void run_track(const TrackArgs& a) {
   base.tracker.guard.stops = a.guard_stops;
   base.tracker.guard.stop = a.guard_stop;
   base.tracker.guard.stopped_override = a.guard_stopped_override;
+  base.tracker.guard.stopped_needs_constant_pitch = a.guard_stopped_constant;
   base.sensor.mode = *mode;
   for (const auto& id : split_list(a.route)) {
     try {
@@ -214,6 +216,9 @@ void register_track(CLI::App& app) {
   c->add_flag("--guard-stopped-override,!--no-guard-stopped-override", a->guard_stopped_override,
               "With --guard-stops: a guard the bank refused whose confident cluster is stopped replaces the "
               "bank instead of being re-drawn around it (on by default, see docs/SCIENCE.md)");
+  c->add_flag("--guard-stopped-constant,!--no-guard-stopped-constant", a->guard_stopped_constant,
+              "With --guard-stops: a stopped guard cluster is confident only while the measured pitch is "
+              "constant (the standstill detector's test; on by default, see docs/SCIENCE.md)");
   c->add_option("--guard-stop-fraction", a->guard_stop.fraction,
                 "Share of the guard's particles nearing a segment's end that brake to halt there")
       ->capture_default_str();

@@ -73,6 +73,9 @@ struct GuardOptions {
   /// instead of re-drawing the guard around the bank.
   bool stopped_override = true;
   double stopped_speed_mps = 0.5;
+  /// With stops: a stopped cluster counts as confident only while the
+  /// tracker's standstill detector finds the measured pitch constant.
+  bool stopped_needs_constant_pitch = true;
 
   bool IsValid(std::string* why) const;
   /// The particle count while calm: calm_count capped at count, 0 → count.

@@ -65,6 +65,9 @@ class StandstillDetector {
   }
 
   bool stopped() const { return stopped_; }
+  /// The entry test's constancy alone, whatever the speed estimate: the last
+  /// two windows are full and agree (false before they are).
+  bool pitch_constant() const { return !ring_.empty() && count_ == ring_.size() && constant(); }
   /// True once, on the sample that ended a standstill.
   bool take_left() {
     const bool l = just_left_;

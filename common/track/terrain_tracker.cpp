@@ -129,8 +129,20 @@ void TerrainTracker::start_guard(SegmentId seg, double s, double sigma_s, double
 std::optional<ClusterStats> TerrainTracker::guard_cluster(bool* confident) const {
   if (!guard_) return std::nullopt;
   const ClusterStats k = guard_->cluster();
-  if (confident) *confident = guard_->confident(k);
+  if (confident) *confident = guard_confident(k);
   return k;
+}
+
+bool TerrainTracker::guard_confident(const ClusterStats& k) const {
+  if (!guard_->confident(k)) return false;
+  const GuardOptions& g = o_.guard;
+  // A stopped cluster only while the measured pitch is constant too (the
+  // standstill detector's constancy test without its speed condition): a
+  // share of the cloud the stop proposal halted at a junction must not pass
+  // for the vehicle while the pitch shows it moving.
+  if (g.stops && g.stopped_needs_constant_pitch && k.v_mps < g.stopped_speed_mps && standstill_ready_)
+    return standstill_.pitch_constant();
+  return true;
 }
 
 void TerrainTracker::redraw_guard_around_best() {
@@ -163,7 +175,7 @@ void TerrainTracker::adapt_guard_count() {
     const Hypothesis& b = best();
     const double v = b.ukf.state()(1);
     if (k.weight < kCalmWeight || k.sigma_s_m > kCalmSigmaM) return false;
-    if (!guard_->confident(k) || k.v_mps < kCalmSpeedMps || v < kCalmSpeedMps) return false;
+    if (!guard_confident(k) || k.v_mps < kCalmSpeedMps || v < kCalmSpeedMps) return false;
     if (map_->segment(k.segment).length_m - k.s_m < kCalmAheadS * k.v_mps) return false;
     for (std::size_t i = 0; i < b.path.size(); ++i)
       if (b.path.at(i) == k.segment)
@@ -186,7 +198,7 @@ void TerrainTracker::guard_check(double t) {
   };
   // An unconfident block neither starts nor ends a disagreement; a guard
   // unconfident for long, far from a tracking bank, is re-drawn around it.
-  if (!guard_->confident(k)) {
+  if (!guard_confident(k)) {
     if (std::isnan(guard_confident_t_)) guard_confident_t_ = t;
     if (g.unconfident_s > 0 && !pf_ && t - guard_confident_t_ > g.unconfident_s &&
         !(std::abs(offset(best())) <= g.unconfident_far_m) && estimate().status == TrackStatus::kTracking) {

@@ -242,6 +242,7 @@ class TerrainTracker {
   SampleVerdict step_bank(const AttitudeSample& z, double dt);
   void start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v);
   void guard_check(double t);
+  bool guard_confident(const ClusterStats& k) const;
   void adapt_guard_count();
   void redraw_guard_around_best();
   static void project_speed(Hypothesis& h);

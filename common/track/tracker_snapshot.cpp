@@ -88,6 +88,7 @@ void put(ByteWriter& w, const TrackerOptions& o) {
     w.f64(v);
   w.boolean(g.stopped_override);
   w.f64(g.stopped_speed_mps);
+  w.boolean(g.stopped_needs_constant_pitch);
 }
 
 TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
@@ -157,6 +158,7 @@ TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
     *v = fin(r, "options.guard.stop");
   g.stopped_override = r.boolean("options.guard.stopped_override");
   g.stopped_speed_mps = fin(r, "options.guard.stopped_speed_mps");
+  g.stopped_needs_constant_pitch = r.boolean("options.guard.stopped_needs_constant_pitch");
   return o;
 }
 
