@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "map/synth_network.hpp"
@@ -41,6 +42,11 @@ TEST(GuardOptions, ValidatesFields) {
   bad([](GuardOptions& o) { o.inject_log_odds = NAN; }, "inject_log_odds");
   bad([](GuardOptions& o) { o.unconfident_far_m = 0; }, "unconfident");
   bad([](GuardOptions& o) { o.calm_count = 8; }, "calm_count");
+  bad([](GuardOptions& o) { o.stop.fraction = 1.0; }, "stop.fraction");
+  bad([](GuardOptions& o) { o.stop.decel_max_mps2 = 0.5; }, "decel");
+  bad([](GuardOptions& o) { o.stop.dwell_mean_s = 0; }, "dwell_mean_s");
+  bad([](GuardOptions& o) { o.stop.pull_min_mps2 = NAN; }, "pull_min_mps2");
+  bad([](GuardOptions& o) { o.stopped_speed_mps = -1; }, "stopped_speed_mps");
   GuardOptions small;
   small.count = 32;  // a calm count above the count is capped: always the count
   EXPECT_TRUE(small.IsValid(&why)) << why;
@@ -131,6 +137,49 @@ TEST(GuardFilter, StateContinuesExactlyAndDamageIsRefused) {
   s.cloud.resize(10);
   EXPECT_FALSE(b.set_state(s, &why));
   EXPECT_NE(std::string(why).find("count"), std::string::npos);
+  // The stop proposal's phases: present with guard.stops, each in range.
+  s = a.state();
+  ASSERT_TRUE(s.cloud.has_phases());
+  s.cloud.phase[5] = static_cast<StopPhase>(7);
+  EXPECT_FALSE(b.set_state(s, &why));
+  EXPECT_NE(std::string(why).find("stop phase"), std::string::npos) << why;
+  s = a.state();
+  s.cloud.phase.clear();
+  s.cloud.decel.clear();
+  EXPECT_FALSE(b.set_state(s, &why));
+  EXPECT_NE(std::string(why).find("guard.stops"), std::string::npos) << why;
+}
+
+// The stop proposal: on drives that stop at every junction, the guard alone
+// (from a known start) is within 5 m and confident for more of the dwell
+// blocks with it than with the speed random walk alone, and its braking
+// counter moves only with it.
+TEST(GuardFilter, StopProposalMakesTheDwellConfident) {
+  std::size_t near_conf[2] = {0, 0}, dwell_blocks = 0;
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const GuardDrive g = guard_drive("ADIS16367", seed, 1.0);
+    for (int with : {0, 1}) {
+      GuardOptions o;
+      o.stops = with == 1;
+      GuardFilter f(test_map(), o, g.err, 0.025, 2.7, 99 + seed);
+      const TruthSample& t0 = g.truth.front();
+      f.start(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, nullptr);
+      for (std::size_t k = 1; k < g.truth.size(); ++k) {
+        if (!f.step(g.truth[k].t_s - g.truth[k - 1].t_s, g.pitch[k], NAN, nullptr)) continue;
+        const TruthSample& t = g.truth[k];
+        if (t.v_mps > 0.0) continue;
+        if (with == 1) ++dwell_blocks;
+        const ClusterStats c = f.cluster();
+        if (c.segment == t.segment && std::abs(c.s_m - t.s_m) < 5.0 && f.confident(c)) ++near_conf[with];
+      }
+      if (with == 1) EXPECT_GT(f.stop_proposals(), 0u) << "seed " << seed;
+      else EXPECT_EQ(f.stop_proposals(), 0u) << "seed " << seed;
+    }
+  }
+  ASSERT_GT(dwell_blocks, 100u);
+  std::printf("dwell blocks %zu, near and confident: %zu without, %zu with the stop proposal\n", dwell_blocks,
+              near_conf[0], near_conf[1]);
+  EXPECT_GT(near_conf[1], near_conf[0] + dwell_blocks / 10);
 }
 
 // set_count resamples to the calm count and back; a state taken at the calm
