@@ -52,7 +52,8 @@ BENCHMARK(BM_UkfPredictUpdateWithMapLookup);
 
 /// TerrainTracker::step on a realistic drive (tactical sensor): everything the
 /// tracker does per sample, hypotheses and scale selection included.
-void tracker_step(benchmark::State& state, bool window_match, bool guard, std::size_t guard_calm = 0) {
+void tracker_step(benchmark::State& state, bool window_match, bool guard, std::size_t guard_calm = 0,
+                  bool guard_stops = false) {
   const AttitudeMap& map = bench_map();
   RunOptions o;
   o.sensor.gyro = {0.001, 0.0001, 200, 0, 0};
@@ -67,6 +68,7 @@ void tracker_step(benchmark::State& state, bool window_match, bool guard, std::s
   topt.window.enabled = window_match;
   topt.guard.enabled = guard;
   topt.guard.calm_count = guard_calm;
+  topt.guard.stops = guard_stops;
   const auto& t0 = drive->samples.front();
   std::size_t k = 0;
   std::unique_ptr<TerrainTracker> tr;
@@ -93,6 +95,9 @@ BENCHMARK(BM_TrackerStepGuard);
 /// The same with the guard's calm count of 256 particles (--guard-calm-count).
 void BM_TrackerStepGuardCalm(benchmark::State& state) { tracker_step(state, true, true, 256); }
 BENCHMARK(BM_TrackerStepGuardCalm);
+/// The guard with its stop proposal (--guard-stops).
+void BM_TrackerStepGuardStops(benchmark::State& state) { tracker_step(state, true, true, 0, true); }
+BENCHMARK(BM_TrackerStepGuardStops);
 
 /// One windowed re-match: 8 s of history (40 blocks) against ±25 m of the map
 /// for the 5 scaled profiles and 16 constant speeds.

@@ -107,6 +107,7 @@ TEST(GuardFilter, StateContinuesExactlyAndDamageIsRefused) {
   const GuardDrive g = guard_drive("HG1700", 3, 0.5);
   GuardOptions o;
   o.count = 64;
+  o.stops = true;  // the stop proposal's phases are part of the state
   GuardFilter a(test_map(), o, g.err, 0.025, 2.7, 5);
   const TruthSample& t0 = g.truth.front();
   a.start(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, nullptr);

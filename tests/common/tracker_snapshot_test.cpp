@@ -191,6 +191,38 @@ TEST(TrackerSnapshot, GuardAtItsCalmCountRoundTrips) {
   EXPECT_GT(at[0], 0u);
 }
 
+// With the guard's stop proposal (--guard-stops) the particles' phases and
+// decelerations round-trip: a restored tracker continues bit for bit
+// through stops, and its stop counters carry over.
+TEST(TrackerSnapshot, GuardStopPhasesRoundTrip) {
+  TruthSample t0{};
+  TrackerOptions opts;
+  const auto z = drive_samples("ADIS16367", 4, 60.0, &t0, &opts);
+  opts.guard.stops = true;
+  TerrainTracker a(test_map(), opts);
+  a.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
+  std::size_t phased = 0;
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    a.step(z[k]);
+    if (k % 1000 != 500) continue;
+    const TrackerSnapshot snap = a.snapshot();
+    ASSERT_TRUE(snap.guard_ready);
+    ASSERT_TRUE(snap.guard.cloud.has_phases());
+    for (StopPhase p : snap.guard.cloud.phase) phased += p != StopPhase::kFree;
+    auto b = round_trip(a);
+    ASSERT_NE(b, nullptr);
+    EXPECT_TRUE(b->snapshot().options.guard.stops);
+    for (std::size_t j = k + 1; j < std::min(z.size(), k + 600); ++j) {
+      ASSERT_EQ(a.step(z[j]), b->step(z[j])) << j;
+      expect_same(a.estimate(), b->estimate(), j);
+    }
+    EXPECT_EQ(a.counters().guard_stop_proposals, b->counters().guard_stop_proposals);
+    k = std::min(z.size(), k + 600) - 1;
+  }
+  EXPECT_GT(a.counters().guard_stop_proposals, 0u);
+  EXPECT_GT(phased, 0u) << "no particle braking or dwelling in any snapshot: the phases go untested";
+}
+
 std::vector<std::uint8_t> sample_bytes() {
   TruthSample t0{};
   TrackerOptions opts;
