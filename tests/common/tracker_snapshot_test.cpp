@@ -221,7 +221,6 @@ TEST(TrackerSnapshot, GuardStopPhasesRoundTrip) {
   }
   EXPECT_GT(a.counters().guard_stop_proposals, 0u);
   EXPECT_GT(phased, 0u) << "no particle braking or dwelling in any snapshot: the phases go untested";
-
 }
 
 std::vector<std::uint8_t> sample_bytes() {
