@@ -293,7 +293,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       check_keys(t, "tracker",
                  {"estimate_bias", "use_roll", "accel_noise_mps2", "odometer_std_mps", "nis_gate",
                   "max_hypotheses", "tracking_sigma_m", "relocate_radius_m", "window_match", "guard",
-                  "guard_particles", "guard_calm_particles"});
+                  "guard_particles", "guard_calm_particles", "guard_stops"});
       get(t, "estimate_bias", o.estimate_bias);
       get(t, "use_roll", o.use_roll);
       get(t, "accel_noise_mps2", o.accel_noise_mps2);
@@ -306,6 +306,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       get(t, "guard", o.guard.enabled);
       get(t, "guard_particles", o.guard.count);
       get(t, "guard_calm_particles", o.guard.calm_count);
+      get(t, "guard_stops", o.guard.stops);
     }
   } catch (const std::exception& e) {
     return Error{origin + ": " + e.what()};
@@ -383,7 +384,8 @@ std::string default_config_json() {
               {"window_match", t.window.enabled},
               {"guard", t.guard.enabled},
               {"guard_particles", t.guard.count},
-              {"guard_calm_particles", t.guard.calm_count}}}};
+              {"guard_calm_particles", t.guard.calm_count},
+              {"guard_stops", t.guard.stops}}}};
   return j.dump(2);
 }
 

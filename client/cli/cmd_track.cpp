@@ -212,7 +212,7 @@ void register_track(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--guard-stops,!--no-guard-stops", a->guard_stops,
               "Stop proposal in the guard: a share of its particles nearing a segment's end brakes to halt "
-              "there, dwells and pulls away (off by default, see docs/SCIENCE.md)");
+              "there, dwells and pulls away (on by default, see docs/SCIENCE.md)");
   c->add_flag("--guard-stopped-override,!--no-guard-stopped-override", a->guard_stopped_override,
               "With --guard-stops: a guard the bank refused whose confident cluster is stopped replaces the "
               "bank instead of being re-drawn around it (on by default, see docs/SCIENCE.md)");

@@ -66,10 +66,9 @@ struct GuardOptions {
   /// The stop proposal (track/particle_cloud.hpp, docs/SCIENCE.md "Stop
   /// proposal"): a share of the particles approaching a segment's end brakes
   /// to halt there, dwells and pulls away; the rest keep the random walk.
-  /// Off by default: on the held-out seeds 331–390 it lost 13 instead of 17
-  /// drives of all five profiles, but the ADIS16367 as many (4 with stops)
-  /// and the HG1700 one more.
-  bool stops = false;
+  /// On by default: on the held-out seeds 331–510 with stops it lost 28
+  /// instead of 43 drives of all five profiles (ADIS16367 10 instead of 16).
+  bool stops = true;
   StopProposal stop;
   /// With stops: a refusal (refused_s) while the confident cluster is
   /// stopped (mean v < stopped_speed_mps) replaces the bank by the cluster

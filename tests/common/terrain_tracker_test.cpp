@@ -112,18 +112,21 @@ TEST(StandstillDetector, NeedsALowSpeedEstimate) {
 // mean 80 m), with a few metres of mean error on 1, 7 and 9 (3.1, 3.6, 4.7 m
 // measured). Seed 3, kept without the window match (2.0 m), is lost with it.
 TEST(TerrainTracker, AdisThroughStopsKeepsTheVehicle) {
+  // Without the guard's stop proposal (--no-guard-stops).
   for (std::uint64_t seed : {1u, 7u, 9u, 10u}) {
-    const RunResult r = run(run_options("ADIS16367", seed));
+    RunOptions o = run_options("ADIS16367", seed);
+    o.tracker.guard.stops = false;
+    const RunResult r = run(o);
     EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed;
     if (seed != 10) {
       EXPECT_LT(r.mean_abs_error_m, 6.0) << "seed " << seed;
     }
   }
-  // With the guard's stop proposal (--guard-stops, docs/SCIENCE.md) seed 10
-  // is kept at 5.9 m mean (80 m without) and seed 7 at 6.5 m (3.2 m).
+  // With the stop proposal (the default, docs/SCIENCE.md) seed 10 is kept at
+  // 5.9 m mean (80 m without) and seed 7 at 6.5 m (3.2 m).
   for (std::uint64_t seed : {7u, 10u}) {
-    RunOptions o = run_options("ADIS16367", seed);
-    o.tracker.guard.stops = true;
+    const RunOptions o = run_options("ADIS16367", seed);
+    ASSERT_TRUE(o.tracker.guard.stops);
     const RunResult r = run(o);
     EXPECT_GT(r.counters.guard_stop_proposals, 0u) << "seed " << seed;
     EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed;

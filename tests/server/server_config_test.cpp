@@ -96,14 +96,18 @@ TEST(ServerConfig, TrackerGuardAndWindowMatchAreReadCheckedAndPrinted) {
   const ServerConfig d;
   EXPECT_TRUE(d.sessions.defaults.tracker.guard.enabled);
   EXPECT_TRUE(d.sessions.defaults.tracker.window.enabled);
+  EXPECT_TRUE(d.sessions.defaults.tracker.guard.stops);
   auto c = parse_server_config(
-      "tracker:\n  guard: false\n  window_match: false\n  guard_particles: 512\n  guard_calm_particles: 128\n",
+      "tracker:\n  guard: false\n  window_match: false\n  guard_particles: 512\n  guard_calm_particles: 128\n"
+      "  guard_stops: false\n",
       ConfigFormat::kYaml, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c->sessions.defaults.tracker.guard.calm_count, 128u);
   EXPECT_FALSE(c->sessions.defaults.tracker.guard.enabled);
   EXPECT_FALSE(c->sessions.defaults.tracker.window.enabled);
   EXPECT_EQ(c->sessions.defaults.tracker.guard.count, 512u);
+  EXPECT_FALSE(c->sessions.defaults.tracker.guard.stops);
+  EXPECT_FALSE(parse_server_config("tracker:\n  guard_stops: 3\n", ConfigFormat::kYaml, ServerConfig{}).ok());
   std::string why;
   EXPECT_TRUE(c->IsValid(&why)) << why;
   c->sessions.defaults.tracker.guard.calm_count = 8;
@@ -116,6 +120,7 @@ TEST(ServerConfig, TrackerGuardAndWindowMatchAreReadCheckedAndPrinted) {
   const std::string printed = default_config_json();
   EXPECT_NE(printed.find("\"guard_particles\": 1024"), std::string::npos) << printed;
   EXPECT_NE(printed.find("\"window_match\": true"), std::string::npos) << printed;
+  EXPECT_NE(printed.find("\"guard_stops\": true"), std::string::npos) << printed;
 }
 
 TEST(ServerConfig, EstimateReleaseIsReadCheckedAndPrinted) {
