@@ -89,13 +89,14 @@ BENCHMARK(BM_TrackerStep);
 /// The same with the windowed re-match on (a match every 1–4 s of the drive).
 void BM_TrackerStepWindowMatch(benchmark::State& state) { tracker_step(state, true, false); }
 BENCHMARK(BM_TrackerStepWindowMatch);
-/// The default tracker: window re-match and the guard particle filter on.
+/// Window re-match and the guard particle filter on, its stop proposal off
+/// (--no-guard-stops).
 void BM_TrackerStepGuard(benchmark::State& state) { tracker_step(state, true, true); }
 BENCHMARK(BM_TrackerStepGuard);
 /// The same with the guard's calm count of 256 particles (--guard-calm-count).
 void BM_TrackerStepGuardCalm(benchmark::State& state) { tracker_step(state, true, true, 256); }
 BENCHMARK(BM_TrackerStepGuardCalm);
-/// The guard with its stop proposal (--guard-stops).
+/// The default tracker: the guard with its stop proposal.
 void BM_TrackerStepGuardStops(benchmark::State& state) { tracker_step(state, true, true, 0, true); }
 BENCHMARK(BM_TrackerStepGuardStops);
 
