@@ -274,6 +274,39 @@ TEST(TrackerSnapshot, WithoutTheGuardItIsDrawnAnewAroundTheBest) {
   EXPECT_NE(rb.error().find("guard particle"), std::string::npos) << rb.error();
 }
 
+// The server's checkpoint: a snapshot without the guard's particles, encoded
+// and decoded, restores to the same tracker as the snapshot restored directly
+// (the restart test's replica), and both continue identically — with the
+// guard's stop proposal (the default) through stops.
+TEST(TrackerSnapshot, WithoutTheGuardEncodedRestoresAsDirectly) {
+  TruthSample t0{};
+  TrackerOptions opts;
+  const auto z = drive_samples("ADIS16367", 4, 60.0, &t0, &opts);
+  ASSERT_TRUE(opts.guard.stops);
+  TerrainTracker t(test_map(), opts);
+  t.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
+  const std::size_t cut = z.size() / 2;
+  for (std::size_t k = 0; k < cut; ++k) t.step(z[k]);
+  const TrackerSnapshot snap = t.snapshot(/*with_guard=*/false);
+  const std::vector<std::uint8_t> bytes = encode_tracker_snapshot(snap);
+  auto d = decode_tracker_snapshot(bytes.data(), bytes.size());
+  ASSERT_TRUE(d.ok()) << d.error();
+  auto direct = TerrainTracker::restore(test_map(), snap);
+  auto decoded = TerrainTracker::restore(test_map(), *d);
+  ASSERT_TRUE(direct.ok()) << direct.error();
+  ASSERT_TRUE(decoded.ok()) << decoded.error();
+  std::size_t differ = 0;
+  for (std::size_t k = cut; k < z.size(); ++k) {
+    (*direct)->step(z[k]);
+    (*decoded)->step(z[k]);
+    const TrackEstimate a = (*direct)->estimate(), b = (*decoded)->estimate();
+    if (a.segment != b.segment || std::memcmp(&a.s_m, &b.s_m, sizeof(double)) != 0) {
+      if (differ++ == 0) ADD_FAILURE() << "first difference at sample " << k << ": " << a.s_m << " vs " << b.s_m;
+    }
+  }
+  EXPECT_EQ(differ, 0u);
+}
+
 TEST(TrackerSnapshot, EveryTruncationIsRefused) {
   const auto bytes = sample_bytes();
   for (std::size_t n = 0; n < bytes.size(); ++n) {
