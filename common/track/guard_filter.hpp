@@ -101,8 +101,8 @@ class GuardFilter {
     return k.weight >= o_.confident_weight && k.sigma_s_m <= o_.confident_sigma_m && k.s_m >= o_.min_segment_m;
   }
   std::size_t updates() const { return updates_; }
-  /// Particles that began braking under the stop proposal since the draw.
-  std::uint64_t stop_proposals() const { return stop_proposals_; }
+  /// Particles that began braking under the stop proposal in the last block.
+  std::size_t block_stop_proposals() const { return block_stop_proposals_; }
   std::size_t size() const { return cloud_.size(); }
   /// Resamples to n particles (n = count or calm_count) now unless it has n.
   void set_count(std::size_t n);
@@ -131,7 +131,7 @@ class GuardFilter {
   mutable std::optional<ClusterStats> cluster_;
   PitchBlock block_;
   std::uint64_t updates_ = 0;
-  std::uint64_t stop_proposals_ = 0;
+  std::size_t block_stop_proposals_ = 0;
   double mean_v_ = 0.0;  // weighted mean speed after the last block
 };
 

@@ -71,7 +71,6 @@ bool stop_motion(ParticleCloud& c, std::size_t i, const AttitudeMap& map, Rng& r
     if (v1 == 0.0) ph = StopPhase::kDwelling;
     return false;
   }
-  bool began = false;
   const double d = map.segment(c.seg[i]).length_m - c.s[i];
   if (v > 0 && d > 0) {
     const double need = v * v / (2.0 * d);
@@ -85,15 +84,15 @@ bool stop_motion(ParticleCloud& c, std::size_t i, const AttitudeMap& map, Rng& r
         if (to_halt > 0.0) {
           ph = StopPhase::kBraking;
           c.decel[i] = v * v / (2.0 * to_halt);
-          began = true;
-          return began | stop_motion(c, i, map, rng, T, qv, p, ds);
+          stop_motion(c, i, map, rng, T, qv, p, ds);  // this block's braking
+          return true;
         }
       }
     }
   }
   v = std::max(0.0, v + qv * rng.normal());
   ds = v * T;
-  return began;
+  return false;
 }
 
 }  // namespace

@@ -805,10 +805,9 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   t_ = z.t_s;
   if (dt > 0) dt_ = dt;
   counters_.accepted++;
-  const std::uint64_t proposals_before = guard_ ? guard_->stop_proposals() : 0;
   const bool guard_updated =
       guard_ && dt > 0 && guard_->step(dt, z.pitch_deg, z.speed_mps, route_.empty() ? nullptr : &route_);
-  if (guard_updated) counters_.guard_stop_proposals += guard_->stop_proposals() - proposals_before;
+  if (guard_updated) counters_.guard_stop_proposals += guard_->block_stop_proposals();
   const SampleVerdict verdict = step_bank(z, dt);
   if (guard_updated) {
     guard_check(z.t_s);

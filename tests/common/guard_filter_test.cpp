@@ -165,16 +165,18 @@ TEST(GuardFilter, StopProposalMakesTheDwellConfident) {
       GuardFilter f(test_map(), o, g.err, 0.025, 2.7, 99 + seed);
       const TruthSample& t0 = g.truth.front();
       f.start(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, nullptr);
+      std::size_t proposals = 0;
       for (std::size_t k = 1; k < g.truth.size(); ++k) {
         if (!f.step(g.truth[k].t_s - g.truth[k - 1].t_s, g.pitch[k], NAN, nullptr)) continue;
+        proposals += f.block_stop_proposals();
         const TruthSample& t = g.truth[k];
         if (t.v_mps > 0.0) continue;
         if (with == 1) ++dwell_blocks;
         const ClusterStats c = f.cluster();
         if (c.segment == t.segment && std::abs(c.s_m - t.s_m) < 5.0 && f.confident(c)) ++near_conf[with];
       }
-      if (with == 1) EXPECT_GT(f.stop_proposals(), 0u) << "seed " << seed;
-      else EXPECT_EQ(f.stop_proposals(), 0u) << "seed " << seed;
+      if (with == 1) EXPECT_GT(proposals, 0u) << "seed " << seed;
+      else EXPECT_EQ(proposals, 0u) << "seed " << seed;
     }
   }
   ASSERT_GT(dwell_blocks, 100u);
