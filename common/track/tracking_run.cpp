@@ -32,12 +32,13 @@ double along_road_error(const AttitudeMap& map, const Drive& drive, std::size_t 
       const double e = t.distance_m - (drive.route_start[j] + est_s);
       if (std::abs(e) < std::abs(best)) best = e;
     }
-  if (std::isfinite(best)) return best;
-  *wrong_branch = true;
   // A wrong branch: distance from the vehicle back to the junction where the
   // estimate left the route, plus the estimate's distance beyond it. The
   // nearest such junction among the recent route segments is taken (a grid
   // route revisits nodes; a future segment never explains the estimate).
+  // Both readings are taken and the nearer one counts: an estimate just past
+  // a junction on a segment the route also drove a kilometre earlier is a
+  // wrong branch metres away, not the kilometre.
   const std::size_t last = std::min(drive.route.size() - 1, idx + 1);
   double wrong_best = INFINITY;
   for (std::size_t j = lo; j <= last; ++j) {
@@ -49,7 +50,12 @@ double along_road_error(const AttitudeMap& map, const Drive& drive, std::size_t 
     if (std::isnan(junction)) continue;
     wrong_best = std::min(wrong_best, std::abs(t.distance_m - junction) + est_s);
   }
-  if (std::isfinite(wrong_best)) return wrong_best;
+  if (std::isfinite(best) && !(wrong_best < std::abs(best))) return best;
+  if (std::isfinite(wrong_best)) {
+    *wrong_branch = true;
+    return wrong_best;
+  }
+  *wrong_branch = true;
   // Off the route entirely: straight-line distance.
   return (map.xy(t.segment, t.s_m) - map.xy(est_seg, est_s)).norm();
 }

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -270,6 +271,44 @@ TEST(TerrainTracker, RouteHintFollowsTheRoute) {
     EXPECT_EQ(r.wrong_branch_samples, 0u) << "seed " << seed;
     EXPECT_GT(r.distance_m, 600.0) << "seed " << seed;  // several 300 m blocks: intersections crossed
   }
+}
+
+// The along-road error of an estimate just past a junction on a branch the
+// vehicle did not take is the way round by that junction, also when the
+// route drove that branch earlier: the nearer of the two readings counts
+// (ADIS16367 seed 488 with stops had scored a 2 m wrong branch as 1187 m).
+TEST(TrackingRun, WrongBranchScoredByTheJunctionNotAnEarlierVisit) {
+  const AttitudeMap& map = test_map();
+  // A segment a whose end node has two outgoing segments b and c.
+  SegmentId a = kNoSegment, b = kNoSegment, c = kNoSegment;
+  for (SegmentId i = 0; i < map.segment_count() && a == kNoSegment; ++i) {
+    const auto& out = map.outgoing(map.segment(i).end);
+    if (out.size() >= 2) a = i, b = out[0], c = out[1];
+  }
+  ASSERT_NE(a, kNoSegment);
+  // The route: c first (driven long ago), then a and b.
+  Drive d;
+  d.route = {c, a, b};
+  const double la = map.segment(a).length_m, lc = map.segment(c).length_m;
+  d.route_start = {0.0, lc, lc + la};
+  TruthSample t{};
+  t.segment = a;
+  t.s_m = la - 1.0;
+  t.distance_m = lc + la - 1.0;
+  t.route_index = 1;
+  d.samples.push_back(t);
+  bool wrong = false;
+  // On c 1.5 m past the junction: 1 m back to it plus 1.5 m beyond.
+  EXPECT_NEAR(along_road_error(map, d, 0, c, 1.5, &wrong), 2.5, 1e-9);
+  EXPECT_TRUE(wrong);
+  // On a itself: the plain difference, not a wrong branch.
+  EXPECT_NEAR(along_road_error(map, d, 0, a, la - 3.0, &wrong), 2.0, 1e-9);
+  EXPECT_FALSE(wrong);
+  // On c 2 m before its end: the earlier visit reads la + 1 m, the way by
+  // the junction lc - 1 m; the nearer one counts.
+  const double far = along_road_error(map, d, 0, c, lc - 2.0, &wrong);
+  EXPECT_NEAR(std::abs(far), std::min(la + 1.0, lc - 1.0), 1e-9);
+  EXPECT_EQ(wrong, lc - 1.0 < la + 1.0);
 }
 
 }  // namespace
