@@ -108,15 +108,14 @@ void TerrainTracker::start_known(SegmentId segment, double s_m, double sigma_s_m
   // a killed peer's vehicles, σ_s 12–25 m: its early clusters sat on wrong
   // stretches and pulled the bank there).
   guard_.reset();
+  guard_independent_ = true;
   guard_pending_ = o_.guard.enabled && o_.split_start_sigma_m > 0 && sigma_s_m > o_.split_start_sigma_m;
   if (guard_pending_) return;
   start_guard(segment, s_m, sigma_s_m, v_mps, sigma_v_mps);
-  guard_independent_ = true;
 }
 
 void TerrainTracker::start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
   guard_disagree_since_ = guard_confident_t_ = NAN;
-  guard_independent_ = false;
   if (!o_.guard.enabled) return;
   // An independent stream per draw, deterministic in the tracker's seed.
   guard_ = std::make_unique<GuardFilter>(*map_, o_.guard, o_.pitch_error, o_.map_error_std_deg,
@@ -161,6 +160,11 @@ namespace {
 // segment's end.
 constexpr double kCalmWeight = 0.95, kCalmSigmaM = 1.0;
 constexpr double kCalmSpeedMps = 3.0, kCalmAheadS = 5.0;
+// A guard correction raises an agreeing hypothesis only when its speed is within this
+// of the cluster's; a stopped cluster never replaces a bank that tracks above
+// kSureSpeedMps with a NIS average below kSureNis (docs/SCIENCE.md).
+constexpr double kRaiseSpeedMps = 2.0;
+constexpr double kSureSpeedMps = 3.0, kSureNis = 1.0;
 }  // namespace
 
 void TerrainTracker::adapt_guard_count() {
@@ -219,9 +223,13 @@ void TerrainTracker::guard_check(double t) {
   if (pf_) {
     // Relocating after a loss: a confident guard that is not where the lost
     // bank is ends the search at once.
-    // Only a guard drawn from a known start's prior: one drawn from a
-    // particle fix or from the bank is no independent witness (unknown start
-    // seed 9: a wrong fix, its guard ended every search on it again).
+    // Only on a drive that started from a known position: there the guard
+    // descends from that prior, also when it was re-drawn around a tracking
+    // bank since (ADIS16367 with stops, seeds 406, 519, 522: a bank lost at
+    // a stop searched for the rest of the drive beside a guard that held the
+    // vehicle). After an unknown start every guard descends from a particle
+    // fix and is no independent witness (seed 9: a wrong fix, its guard ended
+    // every search on it again).
     if (!guard_independent_ || std::abs(offset(best())) <= g.disagree_m) return;
     init_hypothesis(k.segment, k.s_m, ss, k.v_mps, sv);
     pf_.reset();
@@ -246,7 +254,13 @@ void TerrainTracker::guard_check(double t) {
   // bank that keeps a moving hypothesis through a stop is what it corrects.
   bool replace = g.reset_bank;
   if (g.refused_s > 0 && t - guard_corrected_t_ < g.refused_s) {
-    if (!(g.stops && g.stopped_override && k.v_mps < g.stopped_speed_mps)) {
+    // Not over a bank that is sure of a moving vehicle: a stopped cluster
+    // the stop proposal halted at a junction while the pitch looked constant
+    // had replaced such a bank (Landmark10 seed 481 and Landmark30 seed 431;
+    // the bank then never found the vehicle again).
+    const bool bank_sure = estimate().status == TrackStatus::kTracking && b.ukf.state()(1) > kSureSpeedMps &&
+                           nis_ema_ < kSureNis;
+    if (!(g.stops && g.stopped_override && k.v_mps < g.stopped_speed_mps) || bank_sure) {
       counters_.guard_refused++;
       redraw_guard_around_best();
       return;
@@ -257,10 +271,13 @@ void TerrainTracker::guard_check(double t) {
   guard_corrected_t_ = t;
   counters_.guard_corrections++;
   const double logw = b.logw + g.inject_log_odds;
-  // A hypothesis that already agrees with the guard is raised instead.
+  // A hypothesis that already agrees with the guard, in place and in speed,
+  // is raised instead (one in place but slower by metres per second is the
+  // lagging trajectory the guard corrects: raised, it lost again within a
+  // second after pull-aways, ADIS16367 seed 582 with stops).
   if (!replace)
     for (auto& h : hyps_)
-      if (std::abs(offset(h)) <= g.disagree_m) {
+      if (std::abs(offset(h)) <= g.disagree_m && std::abs(h.ukf.state()(1) - k.v_mps) <= kRaiseSpeedMps) {
         h.logw = std::max(h.logw, logw);
         leave_standstill();
         normalize_and_prune(t);
@@ -290,6 +307,7 @@ void TerrainTracker::start_unknown(double t0_s, std::uint64_t seed) {
   hyps_.clear();
   guard_.reset();
   guard_pending_ = false;
+  guard_independent_ = false;
   lost_ = false;
   t_ = t0_s;
   seed_ = seed;

@@ -257,7 +257,7 @@ class TerrainTracker {
   std::unique_ptr<GuardFilter> guard_;
   double guard_disagree_since_ = NAN;  // start of the current guard/bank disagreement
   double guard_corrected_t_ = -INFINITY;  // time of the last correction
-  bool guard_independent_ = false;        // drawn from a known start's prior
+  bool guard_independent_ = false;        // the drive started from a known position (not a particle fix)
   bool guard_pending_ = false;            // a wide start: drawn once the bank tracks
   double guard_confident_t_ = NAN;        // last block the guard was confident (NaN: since its draw)
   bool lost_ = false;
