@@ -315,6 +315,15 @@ void TerrainTracker::start_unknown(double t0_s, std::uint64_t seed) {
 }
 
 void TerrainTracker::relocate(double t, bool global) {
+  // The first fix of an unknown start that outlived its probation counts
+  // like a known start from here on: its guard (drawn from it or re-drawn
+  // around the bank since) may end this local search (tactical seed 424
+  // with stops: lost at a stop 30 s after a right fix, it searched for the
+  // rest of the drive beside a guard within 1 m). A wrong fix that outlived
+  // it then holds too (tactical seed 417 without stops); seeds 391-450 with
+  // an unknown start lost 27 instead of 41 of 600 drives (docs/SCIENCE.md).
+  if (!global && counters_.relocations == 0 && std::isfinite(converged_at_) && t - converged_at_ >= o_.probation_s)
+    guard_independent_ = true;
   const Hypothesis& b = best();
   const auto regions = global ? whole_network(*map_)
                               : neighbourhood(*map_, b.path.current(), std::max(0.0, b.ukf.state()(0)),
@@ -334,7 +343,6 @@ void TerrainTracker::relocate(double t, bool global) {
   // The bank keeps predicting while the particles search: a pull-away's
   // control input must not keep accelerating it (it reached 100 m/s).
   pulling_away_ = false;
-  (void)t;
 }
 
 void TerrainTracker::split_start() {
