@@ -66,7 +66,10 @@ ParticleLocalizer::ParticleLocalizer(const AttitudeMap& map, const std::vector<S
   double total = 0.0;
   for (const auto& r : regions) total += std::max(0.0, r.s_hi - r.s_lo);
   std::size_t n = o_.count;
-  if (n == 0) n = static_cast<std::size_t>(std::clamp(2.0 * total, 5000.0, 100000.0));
+  // 6 per metre: with 2 the search's right (s, v) cell often held too few
+  // particles and the cloud converged elsewhere (unknown start, held-out
+  // seeds 751-810: 37 instead of 18 of 600 drives lost, docs/SCIENCE.md).
+  if (n == 0) n = static_cast<std::size_t>(std::clamp(kParticlesPerMetre * total, 5000.0, 100000.0));
   cloud_.resize(n);
   // Stratified placement along the concatenated regions.
   std::size_t ri = 0;

@@ -15,8 +15,11 @@
 
 namespace terraloc {
 
+/// The search's particle density when ParticleOptions::count is 0.
+inline constexpr double kParticlesPerMetre = 6.0;
+
 struct ParticleOptions {
-  std::size_t count = 0;            ///< particles; 0 = 2 per metre of road, in [5000, 100000]
+  std::size_t count = 0;            ///< particles; 0 = kParticlesPerMetre per metre of road, in [5000, 100000]
   double v_min_mps = 0.0;           ///< initial speed prior, uniform
   double v_max_mps = 30.0;
   double window_s = 0.2;            ///< measurements are averaged over this time per PF update
