@@ -1088,6 +1088,10 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
   if (std::isinf(s.guard_disagree_since_s) || std::isinf(s.guard_confident_t_s) || std::isnan(s.guard_corrected_t_s) ||
       s.guard_corrected_t_s == INFINITY)
     return Error{"tracker snapshot: guard clocks not finite"};
+  // Where the drive started, whether or not the particles came along (a
+  // guard drawn anew around the best after a hand-over still descends from
+  // a known start).
+  t->guard_independent_ = s.guard_independent;
   if (s.guard_ready) {
     if (!s.options.guard.enabled) return Error{"tracker snapshot: guard particles with the guard off"};
     t->guard_ = std::make_unique<GuardFilter>(map, s.options.guard, s.options.pitch_error,
@@ -1096,7 +1100,6 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     if (!t->guard_->set_state(s.guard, &gwhy)) return Error{std::string("tracker snapshot: ") + gwhy};
     t->guard_disagree_since_ = s.guard_disagree_since_s;
     t->guard_corrected_t_ = s.guard_corrected_t_s;
-    t->guard_independent_ = s.guard_independent;
     t->guard_confident_t_ = s.guard_confident_t_s;
   } else if (s.guard_pending) {
     t->guard_pending_ = s.options.guard.enabled;

@@ -68,7 +68,7 @@ struct TrackerSnapshot {
   bool guard_ready = false;
   GuardFilter::State guard;
   double guard_disagree_since_s = NAN, guard_corrected_t_s = -INFINITY, guard_confident_t_s = NAN;
-  bool guard_independent = false;
+  bool guard_independent = false;  ///< the drive started from a known position (or a fix past its probation): its guard may end a search
   bool guard_pending = false;  ///< a wide start's guard, drawn once the bank tracks
   /// Figures the tracker derives from the map: a restore on another map is refused.
   std::uint64_t map_segments = 0;

@@ -195,10 +195,11 @@ TEST(TerrainTracker, PicksTheDrivenBranches) {
 }
 
 // (d) Unknown start, with stops: the particle filter hands over after 45–55 m
-// and the tracker ends within 1 m on seeds 1–4, 6–8 and 10 of 1..10 (5 and 9:
-// below).
+// and the tracker ends within 1 m. Seeds 5 and 9 found the wrong place first
+// with 2 particles per metre (below); with the default 6 their first fix is
+// right.
 TEST(TerrainTracker, UnknownStartConverges) {
-  for (std::uint64_t seed : {1u, 3u, 8u, 10u}) {
+  for (std::uint64_t seed : {1u, 3u, 5u, 8u, 9u, 10u}) {
     RunOptions o = run_options("tactical", seed);
     o.unknown_start = true;
     const RunResult r = run(o);
@@ -208,13 +209,16 @@ TEST(TerrainTracker, UnknownStartConverges) {
   }
 }
 
-// (d2) On seeds 5 and 9 the first particle-filter fix is a wrong place (612
-// and 769 m off); the probation after it restarts the search and the tracker
-// ends on the vehicle. Before the probation both ended hundreds of metres off.
+// (d2) With the search at 2 particles per metre (28,800 on this map, the
+// density before 2026-12-15) the first fix of seeds 5 and 9 is a wrong place
+// (612 and 769 m off); the probation after it restarts the search and the
+// tracker ends on the vehicle. Before the probation both ended hundreds of
+// metres off.
 TEST(TerrainTracker, WrongFirstFixOfAnUnknownStartIsSearchedAgain) {
   for (std::uint64_t seed : {5u, 9u}) {
     RunOptions o = run_options("tactical", seed);
     o.unknown_start = true;
+    o.tracker.particles.count = 28800;
     const RunResult r = run(o);
     EXPECT_TRUE(r.converged) << "seed " << seed;
     EXPECT_GE(r.counters.relocations, 1u) << "seed " << seed;
