@@ -258,9 +258,10 @@ void TerrainTracker::guard_check(double t) {
     // the stop proposal halted at a junction while the pitch looked constant
     // had replaced such a bank (Landmark10 seed 481 and Landmark30 seed 431;
     // the bank then never found the vehicle again).
-    const bool bank_sure = estimate().status == TrackStatus::kTracking && b.ukf.state()(1) > kSureSpeedMps &&
-                           nis_ema_ < kSureNis;
-    if (!(g.stops && g.stopped_override && k.v_mps < g.stopped_speed_mps) || bank_sure) {
+    const bool override_bank = g.stops && g.stopped_override && k.v_mps < g.stopped_speed_mps &&
+                               !(b.ukf.state()(1) > kSureSpeedMps && nis_ema_ < kSureNis &&
+                                 estimate().status == TrackStatus::kTracking);
+    if (!override_bank) {
       counters_.guard_refused++;
       redraw_guard_around_best();
       return;
@@ -322,8 +323,7 @@ void TerrainTracker::relocate(double t, bool global) {
   // rest of the drive beside a guard within 1 m). A wrong fix that outlived
   // it then holds too (tactical seed 417 without stops); seeds 391-450 with
   // an unknown start lost 27 instead of 41 of 600 drives (docs/SCIENCE.md).
-  if (!global && counters_.relocations == 0 && std::isfinite(converged_at_) && t - converged_at_ >= o_.probation_s)
-    guard_independent_ = true;
+  if (!global && first_fix_age(t) >= o_.probation_s) guard_independent_ = true;
   const Hypothesis& b = best();
   const auto regions = global ? whole_network(*map_)
                               : neighbourhood(*map_, b.path.current(), std::max(0.0, b.ukf.state()(0)),
@@ -628,7 +628,7 @@ void TerrainTracker::check_divergence(double t) {
   // Probation of the first fix of an unknown start: the particle cloud can
   // collapse onto a wrong place that fits the first 50 m; there the NIS
   // average climbs within seconds. Such a fix starts the search again.
-  if (std::isfinite(converged_at_) && counters_.relocations == 0 && t - converged_at_ < o_.probation_s &&
+  if (first_fix_age(t) < o_.probation_s &&
       updates_since_start_ >= o_.min_updates_before_lost && nis_ema_ > o_.probation_nis_level)
     relocate(t, true);
 }

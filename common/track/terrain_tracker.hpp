@@ -233,6 +233,11 @@ class TerrainTracker {
   void extend_and_branch(double t);
   void normalize_and_prune(double t);
   void check_divergence(double t);
+  /// Seconds since the first fix of an unknown start while no relocation has
+  /// followed it (NaN otherwise): its probation runs while this is below probation_s.
+  double first_fix_age(double t) const {
+    return std::isfinite(converged_at_) && counters_.relocations == 0 ? t - converged_at_ : NAN;
+  }
   void relocate(double t, bool global);
   void split_start();
   bool standstill_step(const AttitudeSample& z, double dt, bool* left);
