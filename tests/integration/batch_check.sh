@@ -14,15 +14,19 @@ echo '{"status_interval_s":0,"sessions":{"inactivity_timeout_s":0}}' >"$OUT/conf
 SP=$!
 fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; exit 1; }
 sleep 1
+# The ramp's saturation rule (p99 > 100 ms by default) must not end it: on a
+# shared CI machine a 20-vehicle level's p99 can pass 100 ms, and this check is
+# about every sample being answered, not about latency.
 timeout 90 "$CLI" load --dds cyclone --domain "$DOMAIN" --levels 20,100 --seconds-per-level 2 --server-pid "$SP" \
-  --json >"$OUT/load.json" 2>"$OUT/load.err" || fail "terraloc load did not finish (exit $?; $OUT/load.err)"
+  --max-p99-ms 10000 --max-loss 1 --json >"$OUT/load.json" 2>"$OUT/load.err" || fail "terraloc load did not finish (exit $?; $OUT/load.err)"
 kill -INT "$SP"
 wait "$SP" || fail "server exit status $? ($OUT/server.log)"
 python3 - "$OUT/load.json" <<'PY' || exit 1
 import json, sys
 d = json.load(open(sys.argv[1]))
 levels = d["levels"]
-assert [l["vehicles"] for l in levels] == [20, 100], f"levels run: {[l['vehicles'] for l in levels]}"
+assert [l["vehicles"] for l in levels] == [20, 100], \
+    f"levels run: {[(l['vehicles'], l.get('why_saturated', '')) for l in levels]}"
 for l in levels:
     print(f"{l['vehicles']} vehicles: opened in {l['open_s']:.2f} s, sent {l['sent']}, answered {l['answered']}, lost {l['lost']}, p99 {l['latency_ms']['p99']:.2f} ms")
     assert l["sent"] >= 0.9 * l["vehicles"] * 100 * 2, f"{l['vehicles']} vehicles: only {l['sent']} samples sent"
