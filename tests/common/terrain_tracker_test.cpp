@@ -54,6 +54,28 @@ TEST(TerrainTracker, TacticalThroughStopsHoldsEverySeed) {
   }
 }
 
+// (a2) A recurring disagreement is not a refusal when the guard's moving
+// cluster is ahead of a bank that fell behind on its own road (> 2 m/s
+// faster): it corrects the bank again. Tactical seed 908 with stops: after a
+// pull-away the bank's speed decayed towards 0 while the vehicle accelerated;
+// refused, the right guard was re-drawn 10 m behind and the drive ended
+// 800 m off (mean 387 m). With the rule: mean 0.39 m, final 0.23 m.
+// A cluster on another branch is still refused: Landmark10 seed 1004 without
+// stops, where the rule without its branch condition let a wrong one at
+// 18.7-20.5 m/s correct a right bank (mean 398.9 m); as built 0.33 m.
+// Without the rule the first half fails (386.7 m), without the branch
+// condition the second.
+TEST(TerrainTracker, GuardAheadOfABankThatFellBehindOnItsRoadCorrectsIt) {
+  const RunResult behind = run(run_options("tactical", 908));
+  EXPECT_LT(behind.mean_abs_error_m, 1.0);
+  EXPECT_LT(behind.final_abs_error_m, 1.0);
+  RunOptions o = run_options("Landmark10", 1004);
+  o.drive.stop_probability = 0.0;
+  const RunResult other_branch = run(o);
+  EXPECT_LT(other_branch.mean_abs_error_m, 1.0);
+  EXPECT_LT(other_branch.final_abs_error_m, 1.0);
+}
+
 // (a3) Without stops every tactical seed of 1..10 tracks to about a decimetre
 // (0.07–0.09 m measured).
 TEST(TerrainTracker, TacticalWithoutStopsTracksAllSeeds) {
