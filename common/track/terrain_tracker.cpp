@@ -268,19 +268,18 @@ void TerrainTracker::guard_check(double t) {
     // after a pull-away its speed decays towards 0 while the vehicle
     // accelerates (tactical seed 908 with stops: the right guard, 10 m ahead
     // at 14.2 against 9.7 m/s, was re-drawn around the bank, which ended the
-    // drive 800 m off). A cluster on another branch is
-    // refused as before (Landmark10 seed 1004 without stops: a wrong one at
-    // 18.7-20.5 m/s beside a right bank at 10.5 m/s).
+    // drive 800 m off). A cluster on another branch is refused as before
+    // (Landmark10 seed 1004 without stops: a wrong one at 18.7-20.5 m/s
+    // beside a right bank at 10.5 m/s).
     const bool bank_behind =
         k.v_mps > kSureSpeedMps && k.v_mps - b.ukf.state()(1) > kRaiseSpeedMps && offset(b) > 0;
-    if (!override_bank && !bank_behind) {
-      counters_.guard_refused++;
-      redraw_guard_around_best();
-      return;
-    }
     if (override_bank) {
       replace = true;
       counters_.guard_stop_overrides++;
+    } else if (!bank_behind) {
+      counters_.guard_refused++;
+      redraw_guard_around_best();
+      return;
     }
   }
   guard_corrected_t_ = t;
