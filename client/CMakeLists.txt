@@ -18,6 +18,7 @@ add_executable(terraloc
   cli/main.cpp
   cli/cmd_imu.cpp
   cli/cmd_track.cpp
+  cli/track_log.cpp
   cli/cmd_study.cpp
   cli/cmd_allan.cpp
   cli/cmd_map.cpp

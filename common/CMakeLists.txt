@@ -13,6 +13,8 @@ add_library(terraloc_common STATIC
   map/map_store.cpp
   map/map_regions.cpp
   track/particle_localizer.cpp
+  track/recorded_run.cpp
+  track/road_model.cpp
   track/particle_cloud.cpp
   track/guard_filter.cpp
   track/terrain_tracker.cpp

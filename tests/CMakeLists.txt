@@ -25,6 +25,7 @@ add_executable(terraloc_common_tests
 target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtest_main
   SQLite::SQLite3 GeographicLib::GeographicLib)
 target_compile_definitions(terraloc_common_tests PRIVATE TERRALOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(terraloc_common_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(terraloc_common_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Separate executable: EIGEN_RUNTIME_NO_MALLOC must apply to every Eigen
@@ -37,10 +38,14 @@ gtest_discover_tests(terraloc_nomalloc_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.map_info_builtin COMMAND terraloc map info --json)
 add_test(NAME cli.map_synth_loop COMMAND terraloc map synth --network loop --length 1000 --roughness C
          --out ${CMAKE_CURRENT_BINARY_DIR}/cli_loop.db --json)
-add_test(NAME cli.map_import_survey COMMAND terraloc map import-survey
-         ${PROJECT_SOURCE_DIR}/common/data/lti-test-track/drive1.csv
-         ${PROJECT_SOURCE_DIR}/common/data/lti-test-track/drive2.csv
+# Real drives from ../shared/data (not part of the project): skipped (exit 77)
+# with a message where they are absent.
+set(TERRALOC_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
+add_test(NAME cli.map_import_survey COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_shared_data.sh
+         ${TERRALOC_SHARED_DATA}/lti-test-track $<TARGET_FILE:terraloc> map import-survey
+         ${TERRALOC_SHARED_DATA}/lti-test-track/drive1.csv ${TERRALOC_SHARED_DATA}/lti-test-track/drive2.csv
          --out ${CMAKE_CURRENT_BINARY_DIR}/cli_lti.db --json)
+set_tests_properties(cli.map_import_survey PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME cli.map_rejects_bad_file COMMAND terraloc map info --map ${PROJECT_SOURCE_DIR}/docs/FORMATS.md)
 set_tests_properties(cli.map_rejects_bad_file PROPERTIES WILL_FAIL TRUE)
 

@@ -86,14 +86,16 @@ void run_import(const ImportArgs& a) {
     for (const auto& g : rep.gaps)
       gaps.push_back({{"row", g.row}, {"t_s", g.t_s}, {"duration_s", g.duration_s}, {"distance_m", g.distance_m}});
     reports.push_back({{"source", rep.source}, {"rows", rep.rows}, {"kept", rep.kept}, {"dropped", rep.dropped},
+                       {"dropped_quality", rep.dropped_quality},
                        {"length_m", rep.length_m}, {"gap_length_m", rep.gap_length_m}, {"gaps", gaps},
                        {"pitch_measured", rep.pitch_measured}, {"roll_measured", rep.roll_measured},
                        {"elevation_residual_std_m", rep.elevation_residual_std_m}});
   }
   if (!a.json) {
     for (const auto& rep : r->reports) {
-      fmt::print("{}: {} rows, {} kept, {} stationary/duplicate dropped, {:.1f} m, pitch {}\n", rep.source,
-                 rep.rows, rep.kept, rep.dropped, rep.length_m,
+      fmt::print("{}: {} rows, {} kept, {} stationary/duplicate dropped, {} failed the quality column, {:.1f} m, "
+                 "pitch {}\n",
+                 rep.source, rep.rows, rep.kept, rep.dropped, rep.dropped_quality, rep.length_m,
                  rep.pitch_measured ? "measured" : "derived from smoothed elevation");
       for (const auto& g : rep.gaps)
         fmt::print("  GPS gap bridged at row {} (t = {:.2f} s): {:.2f} s, {:.1f} m\n", g.row, g.t_s, g.duration_s,
@@ -231,6 +233,8 @@ void register_map(CLI::App& app) {
   imp->add_option("--col-elev", ia->opt.columns.elev, "Elevation column [m]")->capture_default_str();
   imp->add_option("--col-pitch", ia->opt.columns.pitch, "Measured pitch column [deg] (default: pitch_deg if present)");
   imp->add_option("--col-roll", ia->opt.columns.roll, "Measured roll column [deg] (default: roll_deg if present)");
+  imp->add_option("--col-quality", ia->opt.columns.quality,
+                  "Keep only rows where this column is 1 (e.g. rtk_fixed: RTK-fixed attitude and position)");
   imp->add_option("--spacing", ia->opt.spacing_m, "Resampling step [m]")->capture_default_str();
   imp->add_option("--max-gap", ia->opt.max_gap_m, "Longest GPS gap bridged by a straight line [m]")->capture_default_str();
   imp->add_option("--smooth", ia->opt.elevation_sigma_m, "Elevation smoothing sigma along s [m]")->capture_default_str();

@@ -10,6 +10,7 @@
 #include "cli/map_source.hpp"
 #include "cli/plot.hpp"
 #include "cli/sensor_options.hpp"
+#include "cli/track_log.hpp"
 #include "track/tracking_run.hpp"
 
 namespace terraloc::cli {
@@ -33,7 +34,11 @@ struct TrackArgs {
   StopProposal guard_stop = GuardOptions{}.stop;
   bool unknown_start = false;
   bool route_hint = false;
-  bool odometer = false;
+  int odometer = 0;  ///< --odometer +1, --no-odometer -1; unset: off for simulated drives, on for --log
+  std::string log, quality_column, start;
+  bool roll = true;
+  bool quality_keeps_speed = true;
+  double rate_hz = 0.0;
   std::string route;
   std::string plot;
   std::string csv;
@@ -73,7 +78,43 @@ nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
           {"guard_stop_overrides", r.counters.guard_stop_overrides}};
 }
 
+TrackerOptions base_tracker(const TrackArgs& a) {
+  TrackerOptions t;
+  t.estimate_bias = a.bias_state;
+  t.window.enabled = a.window_match;
+  t.guard.enabled = a.guard;
+  t.guard.calm_count = a.guard_calm_count;
+  t.guard.stops = a.guard_stops;
+  t.guard.stop = a.guard_stop;
+  t.guard.stopped_override = a.guard_stopped_override;
+  t.guard.stopped_needs_constant_pitch = a.guard_stopped_constant;
+  return t;
+}
+
 void run_track(const TrackArgs& a) {
+  if (!a.log.empty()) {
+    TrackLogArgs l;
+    l.map = a.map;
+    l.log = a.log;
+    l.quality_column = a.quality_column;
+    l.quality_keeps_speed = a.quality_keeps_speed;
+    l.sensors = a.sensors;
+    l.catalog = a.catalog;
+    l.start = a.start;
+    l.unknown_start = a.unknown_start;
+    l.odometer = a.odometer >= 0;
+    l.roll = a.roll;
+    l.rate_hz = a.rate_hz;
+    l.seed = a.seed;
+    l.tracker = base_tracker(a);
+    l.plot = a.plot;
+    l.csv = a.csv;
+    l.json = a.json;
+    run_track_log(l);
+    return;
+  }
+  if (!a.quality_column.empty() || !a.start.empty() || a.rate_hz != 0.0)
+    fail("--col-quality, --start and --rate apply to --log runs only");
   const AttitudeMap map = resolve_map(a.map);
   SensorChoice choice;
   choice.catalog_file = a.catalog;
@@ -87,16 +128,9 @@ void run_track(const TrackArgs& a) {
   base.seed = a.seed;
   base.unknown_start = a.unknown_start;
   base.route_hint = a.route_hint;
-  base.odometer = a.odometer;
+  base.odometer = a.odometer > 0;
   base.keep_series = !a.plot.empty() || !a.csv.empty();
-  base.tracker.estimate_bias = a.bias_state;
-  base.tracker.window.enabled = a.window_match;
-  base.tracker.guard.enabled = a.guard;
-  base.tracker.guard.calm_count = a.guard_calm_count;
-  base.tracker.guard.stops = a.guard_stops;
-  base.tracker.guard.stop = a.guard_stop;
-  base.tracker.guard.stopped_override = a.guard_stopped_override;
-  base.tracker.guard.stopped_needs_constant_pitch = a.guard_stopped_constant;
+  base.tracker = base_tracker(a);
   base.sensor.mode = *mode;
   for (const auto& id : split_list(a.route)) {
     try {
@@ -187,8 +221,10 @@ void run_track(const TrackArgs& a) {
 
 void register_track(CLI::App& app) {
   auto a = std::make_shared<TrackArgs>();
-  auto* c =
-      app.add_subcommand("track", "Offline tracking run: simulated drive + sensor model + terrain tracker");
+  auto* c = app.add_subcommand(
+      "track",
+      "Offline tracking run: a simulated drive + sensor model + terrain tracker, or (--log) a recorded drive "
+      "scored against its own GNSS track");
   add_map_option(*c, &a->map);
   c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated")->capture_default_str();
   c->add_option("--catalog", a->catalog, "Extra sensor catalog JSON")->check(CLI::ExistingFile);
@@ -246,7 +282,23 @@ void register_track(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");
-  c->add_flag("--odometer", a->odometer, "The vehicle also sends its odometer speed");
+  c->add_flag("--odometer,!--no-odometer", a->odometer,
+              "The vehicle also sends its odometer speed (simulated drives: off by default; --log: the log's "
+              "speed_mps, on by default)");
+  c->add_option("--log", a->log,
+                "Track this recorded drive instead of a simulated one: CSV t_s,pitch_deg[,roll_deg][,speed_mps]"
+                "[,lat_deg,lon_deg] (docs/FORMATS.md); a lat/lon truth track is projected onto the map and scored")
+      ->check(CLI::ExistingFile);
+  c->add_option("--col-quality", a->quality_column,
+                "--log: keep only rows where this column is 1 (e.g. rtk_fixed)");
+  c->add_flag("--quality-keeps-speed,!--quality-drops-rows", a->quality_keeps_speed,
+              "--log with --col-quality: a row failing it still gives its speed_mps as an odometer-only sample "
+              "(default; the odometer does not stop when RTK does), or is dropped whole");
+  c->add_option("--start", a->start,
+                "--log: known start SEGMENT,S_M[,V_MPS] (default: the truth track's first point and speed)");
+  c->add_flag("--roll,!--no-roll", a->roll, "--log: feed the log's roll_deg when the map has roll (default on)");
+  c->add_option("--rate", a->rate_hz, "--log: declared sample rate [Hz] (default: 1 / the median interval)")
+      ->check(CLI::Range(0.0, 10000.0));
   c->add_option("--route", a->route, "Drive these segment ids first (comma-separated, connected)");
   c->add_option("--plot", a->plot, "Write the error-over-time plot (seed Fig. 7), .png or .svg");
   c->add_option("--csv", a->csv, "Write the per-sample error series as CSV");

@@ -38,6 +38,12 @@ bool to_double(std::string_view s, double* v) {
 }  // namespace
 
 Result<std::vector<AttitudeLogRow>> parse_attitude_log(std::istream& in) {
+  auto log = parse_attitude_log(in, AttitudeLogOptions{});
+  if (!log) return Error{log.error()};
+  return std::move(log->rows);
+}
+
+Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOptions& opt) {
   std::string line;
   if (!std::getline(in, line)) return Error{"empty file"};
   const std::vector<std::string_view> cols = split(line);
@@ -48,8 +54,17 @@ Result<std::vector<AttitudeLogRow>> parse_attitude_log(std::istream& in) {
   };
   const int it = col("t_s"), ip = col("pitch_deg"), ir = col("roll_deg"), iy = col("yaw_deg"),
             iv = col("speed_mps");
+  const int ilat = col("lat_deg"), ilon = col("lon_deg");
+  const int iq = opt.quality_column.empty() ? -1 : col(opt.quality_column);
   if (it < 0 || ip < 0) return Error{"need columns t_s and pitch_deg (have: " + line + ")"};
-  std::vector<AttitudeLogRow> out;
+  if (!opt.quality_column.empty() && iq < 0)
+    return Error{"no quality column '" + opt.quality_column + "' (have: " + line + ")"};
+  if ((ilat < 0) != (ilon < 0)) return Error{"a truth track needs both lat_deg and lon_deg (have: " + line + ")"};
+  AttitudeLog log;
+  log.has_roll = ir >= 0;
+  log.has_speed = iv >= 0;
+  log.has_truth = ilat >= 0;
+  std::vector<AttitudeLogRow>& out = log.rows;
   std::vector<double> v;
   std::size_t row = 1;
   while (std::getline(in, line)) {
@@ -62,14 +77,31 @@ Result<std::vector<AttitudeLogRow>> parse_attitude_log(std::istream& in) {
     for (std::size_t c = 0; c < f.size(); ++c)
       if (!to_double(f[c], &v[c])) return Error{fmt::format("line {}: '{}' is not a number", row, f[c])};
     auto at = [&](int c) { return c >= 0 ? v[static_cast<std::size_t>(c)] : NAN; };
-    const AttitudeLogRow r{at(it), at(ip), at(ir), at(iy), at(iv)};
+    const AttitudeLogRow r{at(it), at(ip), at(ir), at(iy), at(iv), at(ilat), at(ilon)};
     if (!std::isfinite(r.t_s)) return Error{fmt::format("line {}: t_s must be a finite number", row)};
     if (!out.empty() && !(r.t_s > out.back().t_s))
       return Error{fmt::format("line {}: t_s {} is not after the previous row's {}", row, r.t_s, out.back().t_s)};
+    if (log.has_truth && std::isfinite(r.lat_deg) && !(std::fabs(r.lat_deg) <= 90 && std::fabs(r.lon_deg) <= 180))
+      return Error{fmt::format("line {}: lat_deg/lon_deg out of range ({}, {})", row, r.lat_deg, r.lon_deg)};
+    log.rows_read++;
+    if (iq >= 0 && at(iq) != 1.0) {
+      if (opt.keep_failed_speed && std::isfinite(r.speed_mps)) {
+        AttitudeLogRow odo = r;
+        odo.pitch_deg = odo.roll_deg = odo.yaw_deg = NAN;
+        out.push_back(odo);
+        log.odometer_only++;
+      } else {
+        log.dropped_quality++;
+      }
+      continue;
+    }
     out.push_back(r);
   }
-  if (out.empty()) return Error{"no samples"};
-  return out;
+  if (out.size() == log.odometer_only)
+    return Error{log.rows_read == 0 ? std::string("no samples")
+                                    : fmt::format("no samples: all {} rows fail the quality column '{}'",
+                                                  log.rows_read, opt.quality_column)};
+  return log;
 }
 
 }  // namespace terraloc::io

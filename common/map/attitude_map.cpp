@@ -72,6 +72,18 @@ std::span<const float> AttitudeMap::pitch_samples(SegmentId id) const {
   return {pitch_.data() + d.pitch_offset, d.count};
 }
 
+std::span<const float> AttitudeMap::pitch_variance_samples(SegmentId id) const {
+  const SegData& d = seg_data_[id];
+  if (d.var_offset == kNoOffset) return {};
+  return {pitch_var_.data() + d.var_offset, d.count};
+}
+
+double AttitudeMap::pitch_variance(SegmentId id, double s_m) const {
+  const SegData& d = seg_data_[id];
+  if (d.var_offset == kNoOffset || std::isnan(s_m)) return NAN;
+  return interpolate(pitch_var_.data() + d.var_offset, d, s_m, segments_[id].length_m).value_deg;
+}
+
 std::span<const float> AttitudeMap::roll_samples(SegmentId id) const {
   const SegData& d = seg_data_[id];
   if (d.roll_offset == kNoOffset) return {};
@@ -115,6 +127,7 @@ std::size_t AttitudeMap::memory_bytes() const {
   b += outgoing_.capacity() * sizeof(std::vector<SegmentId>);
   for (const auto& o : outgoing_) b += o.capacity() * sizeof(SegmentId);
   b += pitch_.capacity() * sizeof(float) + prefix_.capacity() * sizeof(float);
+  b += pitch_var_.capacity() * sizeof(float);
   b += anchors_.capacity() * sizeof(double) + roll_.capacity() * sizeof(float);
   b += poly_.capacity() * sizeof(Eigen::Vector2d) + poly_s_.capacity() * sizeof(double);
   return b;

@@ -44,6 +44,18 @@ struct Segment {
   std::string name;
 };
 
+/// How the road as driven differs from this map, when the map knows it
+/// (a surveyed map: measured between its passes, or the survey default for
+/// one pass); docs/SCIENCE.md "Real roads". The tracker's road model.
+struct MismatchModel {
+  bool known = false;
+  double offset_std_deg = 0.0;    ///< long-wave offset (a Gauss–Markov process in distance)
+  double offset_length_m = 0.0;   ///< its correlation length
+  double white_std_deg = 0.0;     ///< the rest: correlated over white_length_m
+  double white_length_m = 0.0;
+  std::uint32_t passes = 0;       ///< passes the map was built from (0: not a survey)
+};
+
 class MapBuilder;
 
 /// Terrain attitude database in memory. Immutable after MapBuilder::build()
@@ -86,6 +98,14 @@ class AttitudeMap {
   std::span<const float> pitch_samples(SegmentId id) const;
   /// Raw roll samples (empty if the segment has no roll).
   std::span<const float> roll_samples(SegmentId id) const;
+  /// Pass-to-pass variance of the pitch samples [deg²] (a map built from
+  /// several passes; empty otherwise).
+  std::span<const float> pitch_variance_samples(SegmentId id) const;
+  bool has_pitch_variance(SegmentId id) const { return seg_data_[id].var_offset != kNoOffset; }
+  /// That variance at s by linear interpolation; NaN where the segment has none.
+  double pitch_variance(SegmentId id, double s_m) const;
+  /// The map's own mismatch model (known = false: synthetic or older maps).
+  const MismatchModel& mismatch() const { return mismatch_; }
   /// Centreline polyline in local ENU metres (first point at the start node).
   std::span<const Eigen::Vector2d> polyline(SegmentId id) const;
 
@@ -116,6 +136,7 @@ class AttitudeMap {
   struct SegData {
     std::uint64_t pitch_offset = 0;       ///< into pitch_ and prefix_
     std::uint64_t roll_offset = kNoOffset;
+    std::uint64_t var_offset = kNoOffset;  ///< into pitch_var_
     std::uint64_t anchor_offset = 0;      ///< into anchors_
     std::uint32_t count = 0;              ///< samples (≥ 2)
     std::uint64_t poly_offset = 0;        ///< into poly_ and poly_s_
@@ -141,6 +162,8 @@ class AttitudeMap {
   std::vector<float> prefix_;   ///< trapezoid prefix integral in deg·samples, minus its anchor
   std::vector<double> anchors_; ///< prefix integral at every kAnchorStride-th sample
   std::vector<float> roll_;
+  std::vector<float> pitch_var_;  ///< pass-to-pass pitch variance per sample [deg²]
+  MismatchModel mismatch_;
   std::vector<Eigen::Vector2d> poly_;
   std::vector<double> poly_s_;  ///< cumulative polyline arc length per point
   DetailStats detail_stats_;

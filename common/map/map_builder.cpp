@@ -40,6 +40,13 @@ std::string validate_segment_spec(const SegmentSpec& spec, std::size_t node_coun
   for (std::size_t i = 0; i < spec.roll_deg.size(); ++i)
     if (!std::isfinite(spec.roll_deg[i]) || std::fabs(spec.roll_deg[i]) >= 90.0f)
       return fmt::format("roll sample {} is {} (must be finite, |roll| < 90°)", i, spec.roll_deg[i]);
+  if (!spec.pitch_var_deg2.empty() && spec.pitch_var_deg2.size() != spec.pitch_deg.size())
+    return fmt::format("pitch variance has {} samples but pitch has {}", spec.pitch_var_deg2.size(),
+                       spec.pitch_deg.size());
+  for (std::size_t i = 0; i < spec.pitch_var_deg2.size(); ++i)
+    if (!std::isfinite(spec.pitch_var_deg2[i]) || spec.pitch_var_deg2[i] < 0.0f || spec.pitch_var_deg2[i] > 100.0f)
+      return fmt::format("pitch variance sample {} is {} (must be finite, in [0, 100] deg²)", i,
+                         spec.pitch_var_deg2[i]);
   const double plen = polyline_length(spec.polyline);
   if (!(plen > 0.0)) return "polyline has zero length";
   if (!std::isfinite(spec.length_m) || spec.length_m < 0.0)
@@ -91,6 +98,10 @@ Result<SegmentId> MapBuilder::append(const SegmentSpec& spec, bool reversed) {
     for (std::size_t i = 0; i < n; ++i)
       m_.roll_.push_back(sign * spec.roll_deg[reversed ? n - 1 - i : i]);
   }
+  if (!spec.pitch_var_deg2.empty()) {
+    d.var_offset = m_.pitch_var_.size();
+    for (std::size_t i = 0; i < n; ++i) m_.pitch_var_.push_back(spec.pitch_var_deg2[reversed ? n - 1 - i : i]);
+  }
   d.poly_offset = m_.poly_.size();
   d.poly_count = static_cast<std::uint32_t>(spec.polyline.size());
   double cs = 0.0;
@@ -136,6 +147,14 @@ void MapBuilder::pair_reverse(SegmentId a, SegmentId b) {
 Result<AttitudeMap> MapBuilder::build() {
   if (!deferred_error_.empty()) return Error{deferred_error_};
   if (m_.segments_.empty()) return Error{"map has no segments"};
+  if (const MismatchModel& mm = m_.mismatch_; mm.known) {
+    const bool ok = std::isfinite(mm.offset_std_deg) && mm.offset_std_deg >= 0 && mm.offset_std_deg < 10 &&
+                    std::isfinite(mm.white_std_deg) && mm.white_std_deg >= 0 && mm.white_std_deg < 10 &&
+                    std::isfinite(mm.offset_length_m) && mm.offset_length_m > 0 && mm.offset_length_m < 1e6 &&
+                    std::isfinite(mm.white_length_m) && mm.white_length_m > 0 && mm.white_length_m < 1e6;
+    if (!ok)
+      return Error{"mismatch model: std devs must be finite in [0, 10) deg and correlation lengths in (0, 1e6) m"};
+  }
   const auto& segs = m_.segments_;
   for (SegmentId i = 0; i < segs.size(); ++i) {
     const SegmentId r = segs[i].reverse;
@@ -174,6 +193,7 @@ Result<AttitudeMap> MapBuilder::build() {
   m_.pitch_.shrink_to_fit();
   m_.prefix_.shrink_to_fit();
   m_.roll_.shrink_to_fit();
+  m_.pitch_var_.shrink_to_fit();
   m_.anchors_.shrink_to_fit();
   m_.poly_.shrink_to_fit();
   m_.poly_s_.shrink_to_fit();

@@ -22,6 +22,7 @@ struct SegmentSpec {
   /// Segment length; 0 = the polyline's arc length. Must agree with the
   /// polyline length within 1 % (or 1 m).
   double length_m = 0.0;
+  std::vector<float> pitch_var_deg2;      ///< empty, or the pass-to-pass variance of each pitch sample [deg²]
 };
 
 /// Accumulates nodes and segments straight into the map's contiguous arrays
@@ -40,6 +41,10 @@ class MapBuilder {
   /// profiles reversed in s, pitch and roll negated). Returns the forward id;
   /// the reverse is forward id + 1.
   Result<SegmentId> add_two_way(const SegmentSpec& forward);
+
+  /// The map's mismatch model (a survey's; docs/SCIENCE.md "Real roads").
+  /// Refused by build() unless finite and >= 0 with positive lengths when known.
+  void set_mismatch(const MismatchModel& m) { m_.mismatch_ = m; }
 
   /// Declares two existing segments each other's reverse (used by the loader).
   void pair_reverse(SegmentId a, SegmentId b);

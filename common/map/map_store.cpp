@@ -29,7 +29,7 @@ CREATE TABLE nodes(id INTEGER PRIMARY KEY, east_m REAL NOT NULL, north_m REAL NO
 CREATE TABLE segments(id INTEGER PRIMARY KEY, start_node INTEGER NOT NULL, end_node INTEGER NOT NULL,
   length_m REAL NOT NULL, spacing_m REAL NOT NULL, reverse INTEGER, name TEXT NOT NULL,
   polyline BLOB NOT NULL, polyline_crc32 INTEGER NOT NULL);
-CREATE TABLE profiles(segment_id INTEGER NOT NULL, kind TEXT NOT NULL CHECK(kind IN ('pitch','roll')),
+CREATE TABLE profiles(segment_id INTEGER NOT NULL, kind TEXT NOT NULL CHECK(kind IN ('pitch','roll','pitch_var')),
   sample_count INTEGER NOT NULL, samples BLOB NOT NULL, crc32 INTEGER NOT NULL,
   PRIMARY KEY(segment_id, kind));
 )sql";
@@ -104,6 +104,12 @@ Result<std::uintmax_t> write_db(const AttitudeMap& map, const std::string& path,
         {"node_count", std::to_string(map.node_count())},
         {"segment_count", std::to_string(map.segment_count())},
         {"total_length_m", exact(map.total_length_m())},
+        {"mismatch_known", map.mismatch().known ? "1" : "0"},
+        {"mismatch_offset_std_deg", exact(map.mismatch().offset_std_deg)},
+        {"mismatch_offset_length_m", exact(map.mismatch().offset_length_m)},
+        {"mismatch_white_std_deg", exact(map.mismatch().white_std_deg)},
+        {"mismatch_white_length_m", exact(map.mismatch().white_length_m)},
+        {"survey_passes", std::to_string(map.mismatch().passes)},
         {"created_utc", utc_now()},
         {"created_by", "terraloc 0.1.0"},
         {"description", description}};
@@ -151,8 +157,10 @@ Result<std::uintmax_t> write_db(const AttitudeMap& map, const std::string& path,
       sqlite3_bind_int64(q, 9, crc32(poly.data(), poly.size_bytes()));
       if (sqlite3_step(q) != SQLITE_DONE) return fail("segments");
       sqlite3_reset(q);
-      for (const char* kind : {"pitch", "roll"}) {
-        const auto v = std::strcmp(kind, "pitch") == 0 ? map.pitch_samples(i) : map.roll_samples(i);
+      for (const char* kind : {"pitch", "roll", "pitch_var"}) {
+        const auto v = std::strcmp(kind, "pitch") == 0  ? map.pitch_samples(i)
+                       : std::strcmp(kind, "roll") == 0 ? map.roll_samples(i)
+                                                        : map.pitch_variance_samples(i);
         if (v.empty()) continue;
         sqlite3_stmt* p = prof->get();
         sqlite3_bind_int64(p, 1, i);
@@ -233,8 +241,8 @@ Result<Db> open_checked(const std::string& path, std::vector<std::pair<std::stri
   }
   if (step != SQLITE_DONE) return bad(describe(db.get(), step));
   if (format != kMapFormat) return bad(fmt::format("not a terraloc map (meta.format = '{}')", format));
-  if (version != std::to_string(kMapSchemaVersion))
-    return bad(fmt::format("unsupported schema_version '{}' (this build reads {})", version, kMapSchemaVersion));
+  if (version != "1" && version != std::to_string(kMapSchemaVersion))
+    return bad(fmt::format("unsupported schema_version '{}' (this build reads 1 and {})", version, kMapSchemaVersion));
   return db;
 }
 
@@ -273,6 +281,17 @@ Result<AttitudeMap> load_map(const std::string& path) {
     return bad("meta table lacks origin_*, spacing_m, node_count or segment_count");
 
   MapBuilder b(o, spacing);
+  if (meta_value(meta, "mismatch_known") == "1") {
+    MismatchModel mm;
+    double passes = 0;
+    mm.known = true;
+    if (!num("mismatch_offset_std_deg", &mm.offset_std_deg) || !num("mismatch_offset_length_m", &mm.offset_length_m) ||
+        !num("mismatch_white_std_deg", &mm.white_std_deg) || !num("mismatch_white_length_m", &mm.white_length_m) ||
+        !num("survey_passes", &passes) || !(passes >= 0 && passes < 1e6))
+      return bad("meta.mismatch_known = 1 but mismatch_* or survey_passes is missing or not a number");
+    mm.passes = static_cast<std::uint32_t>(passes);
+    b.set_mismatch(mm);
+  }
   {
     auto st = prepare(db, "SELECT id, east_m, north_m FROM nodes ORDER BY id");
     if (!st) return bad(st.error());
@@ -288,10 +307,12 @@ Result<AttitudeMap> load_map(const std::string& path) {
   }
   auto st = prepare(db,
                     "SELECT s.id, s.start_node, s.end_node, s.length_m, s.reverse, s.name, s.polyline, "
-                    "s.polyline_crc32, p.sample_count, p.samples, p.crc32, r.sample_count, r.samples, r.crc32 "
+                    "s.polyline_crc32, p.sample_count, p.samples, p.crc32, r.sample_count, r.samples, r.crc32, "
+                    "v.sample_count, v.samples, v.crc32 "
                     "FROM segments s "
                     "LEFT JOIN profiles p ON p.segment_id = s.id AND p.kind = 'pitch' "
-                    "LEFT JOIN profiles r ON r.segment_id = s.id AND r.kind = 'roll' ORDER BY s.id");
+                    "LEFT JOIN profiles r ON r.segment_id = s.id AND r.kind = 'roll' "
+                    "LEFT JOIN profiles v ON v.segment_id = s.id AND v.kind = 'pitch_var' ORDER BY s.id");
   if (!st) return bad(st.error());
   sqlite3_stmt* q = st->get();
   std::vector<std::pair<SegmentId, SegmentId>> reverses;
@@ -341,6 +362,13 @@ Result<AttitudeMap> load_map(const std::string& path) {
       if (auto e = blob(12, 13, 11, sizeof(float), spec.roll_deg.data(), &count, "roll profile"); !e.empty())
         return bad(e);
       spec.roll_deg.resize(count);
+    }
+    spec.pitch_var_deg2.clear();
+    if (sqlite3_column_type(q, 15) != SQLITE_NULL) {
+      spec.pitch_var_deg2.resize(static_cast<std::size_t>(sqlite3_column_bytes(q, 15)) / sizeof(float) + 1);
+      if (auto e = blob(15, 16, 14, sizeof(float), spec.pitch_var_deg2.data(), &count, "pitch variance"); !e.empty())
+        return bad(e);
+      spec.pitch_var_deg2.resize(count);
     }
     auto added = b.add_segment(spec);
     if (!added) return bad(added.error());

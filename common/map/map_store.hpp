@@ -10,9 +10,12 @@
 
 namespace terraloc {
 
-/// Format identifier stored in meta.format, and the schema this build reads and writes.
+/// Format identifier stored in meta.format, and the schema this build writes.
+/// Version 2 adds the per-sample pass-to-pass pitch variance (profiles of
+/// kind 'pitch_var') and the mismatch model (meta.mismatch_*); version 1
+/// files still load (no variance, no model).
 inline constexpr const char* kMapFormat = "terraloc-map";
-inline constexpr int kMapSchemaVersion = 1;
+inline constexpr int kMapSchemaVersion = 2;
 
 /// Writes `map` to `path` (replacing it; written to path + ".tmp" and renamed).
 /// `description` goes into meta.description. Returns the file size in bytes.

@@ -44,7 +44,7 @@ std::vector<std::string> split(const std::string& line) {
 }
 
 Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& cols, bool* has_pitch,
-                                  bool* has_roll) {
+                                  bool* has_roll, std::size_t* dropped_quality, bool keep_position) {
   std::ifstream in(path);
   if (!in) return Error{fmt::format("{}: cannot open", path)};
   std::string line;
@@ -75,6 +75,9 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
     return Error{fmt::format("{}: header has no column '{}' (columns: {})", path, cols.pitch, names)};
   if (!cols.roll.empty() && idx[5] < 0)
     return Error{fmt::format("{}: header has no column '{}' (columns: {})", path, cols.roll, names)};
+  const int iq = cols.quality.empty() ? -1 : find(cols.quality);
+  if (!cols.quality.empty() && iq < 0)
+    return Error{fmt::format("{}: header has no quality column '{}' (columns: {})", path, cols.quality, names)};
   *has_pitch = idx[4] >= 0;
   *has_roll = idx[5] >= 0;
   const std::string col_names[6] = {cols.time, cols.lat, cols.lon, cols.elev, pitch_name, roll_name};
@@ -87,6 +90,17 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
     const auto f = split(line);
     if (f.size() != header.size())
       return Error{fmt::format("{}: row {}: {} fields, header has {}", path, row, f.size(), header.size())};
+    bool quality_ok = true;
+    if (iq >= 0 && f[static_cast<std::size_t>(iq)] != "1") {
+      char* qend = nullptr;
+      const std::string& qs = f[static_cast<std::size_t>(iq)];
+      const double q = std::strtod(qs.c_str(), &qend);
+      if (qs.empty() || *qend != '\0' || q != 1.0) {
+        ++*dropped_quality;
+        if (!keep_position) continue;
+        quality_ok = false;
+      }
+    }
     double v[6] = {kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
     for (int c = 0; c < 6; ++c) {
       if (idx[c] < 0) continue;
@@ -103,9 +117,13 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
     if (!fixes.empty() && v[0] < fixes.back().t)
       return Error{fmt::format("{}: row {}, column '{}': time goes backwards ({} after {})", path, row, cols.time,
                                v[0], fixes.back().t)};
+    if (!quality_ok) v[4] = v[5] = kNaN;  // its position counts, its attitude does not
     fixes.push_back({row, v[0], v[1], v[2], v[3], v[4], v[5]});
   }
-  if (fixes.size() < 2) return Error{fmt::format("{}: fewer than 2 data rows", path)};
+  if (fixes.size() < 2)
+    return Error{*dropped_quality > 0 ? fmt::format("{}: fewer than 2 data rows pass the quality column '{}' ({} failed)",
+                                                    path, cols.quality, *dropped_quality)
+                                      : fmt::format("{}: fewer than 2 data rows", path)};
   return fixes;
 }
 
@@ -163,7 +181,8 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
   for (std::size_t fi = 0; fi < paths.size(); ++fi) {
     const std::string& path = paths[fi];
     bool has_pitch = false, has_roll = false;
-    auto fr = read_csv(path, opt.columns, &has_pitch, &has_roll);
+    std::size_t dropped_quality = 0;
+    auto fr = read_csv(path, opt.columns, &has_pitch, &has_roll, &dropped_quality, opt.quality_keeps_position);
     if (!fr) return Error{fr.error()};
     const std::vector<Fix>& fixes = *fr;
     if (fi == 0) {
@@ -172,7 +191,8 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
     }
     SurveyReport rep;
     rep.source = path;
-    rep.rows = fixes.size();
+    rep.rows = fixes.size() + (opt.quality_keeps_position ? 0 : dropped_quality);
+    rep.dropped_quality = dropped_quality;
     // Keep a fix only once the vehicle has moved min_step_m from the last kept one.
     std::vector<Eigen::Vector2d> xy;
     std::vector<double> s, elev, pitch, roll;
@@ -231,11 +251,21 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
     spec.length_m = L;
     spec.name = std::filesystem::path(path).stem().string();
     spec.pitch_deg.resize(n);
+    // Attitude is interpolated between the fixes that have it (rows failing
+    // the quality column, or with an empty field, have none).
+    std::vector<double> s_pitch, v_pitch, s_roll, v_roll;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (std::isfinite(pitch[i])) s_pitch.push_back(s[i]), v_pitch.push_back(pitch[i]);
+      if (std::isfinite(roll[i])) s_roll.push_back(s[i]), v_roll.push_back(roll[i]);
+    }
+    if (has_pitch && s_pitch.size() < 2)
+      return Error{fmt::format("{}: fewer than 2 rows with a pitch{}", path,
+                               opt.columns.quality.empty() ? "" : " that pass the quality column")};
     std::size_t measured = 0;
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t k0 = k == 0 ? 0 : k - 1, k1 = std::min(n - 1, k + 1);
       const double derived = std::atan((zs[k1] - zs[k0]) / (static_cast<double>(k1 - k0) * h)) * 180.0 / std::numbers::pi;
-      const double m = has_pitch ? interp(s, pitch, sg[k]) : kNaN;
+      const double m = has_pitch ? interp(s_pitch, v_pitch, sg[k]) : kNaN;
       measured += std::isfinite(m) ? 1 : 0;
       spec.pitch_deg[k] = static_cast<float>(std::isfinite(m) ? m : derived);
     }
@@ -243,7 +273,7 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
     if (has_roll) {
       spec.roll_deg.resize(n);
       for (std::size_t k = 0; k < n; ++k) {
-        const double r = interp(s, roll, sg[k]);
+        const double r = s_roll.size() >= 2 ? interp(s_roll, v_roll, sg[k]) : kNaN;
         spec.roll_deg[k] = static_cast<float>(std::isfinite(r) ? r : 0.0);
       }
       rep.roll_measured = true;
@@ -252,6 +282,7 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
     if (!added) return Error{fmt::format("{}: {}", path, added.error())};
     out.reports.push_back(std::move(rep));
   }
+  b.set_mismatch(opt.single_pass_mismatch);
   auto m = b.build();
   if (!m) return Error{m.error()};
   out.map = std::move(m).value();

@@ -19,6 +19,8 @@ struct SurveyColumns {
   std::string elev = "elev_m";
   std::string pitch;
   std::string roll;
+  /// Attitude only from rows whose value here is 1 (e.g. "rtk_fixed"); "" = every row.
+  std::string quality;
 };
 
 struct SurveyOptions {
@@ -27,8 +29,19 @@ struct SurveyOptions {
   double min_step_m = 0.3;            ///< fixes closer than this to the last kept one are stationary/duplicates
   double gap_time_s = 1.0;            ///< a time step above this (while moving) is a GPS gap
   double gap_distance_m = 15.0;       ///< a position jump above this is a GPS gap
-  double max_gap_m = 500.0;           ///< gaps up to this are bridged by a straight line; longer ones fail
+  double max_gap_m = 1000.0;          ///< gaps up to this are bridged by a straight line (20 s at highway speed); longer ones fail
   double elevation_sigma_m = 8.0;     ///< Gaussian smoothing of elevation along s (GPS noise, 0.1 m steps)
+  /// With a quality column: a failing row still gives its position to the
+  /// road's geometry and length (a float GNSS solution is decimetres off,
+  /// its attitude degrees), only its pitch and roll are dropped. False: the
+  /// row is dropped whole and its stretch bridged by a straight line.
+  bool quality_keeps_position = true;
+  /// The mismatch model stored in a map made from one pass (several passes
+  /// measure their own): what the I-376 passes showed between passes of the
+  /// same road (docs/SCIENCE.md "Real roads"): a long-wave offset of 0.2°
+  /// over 300 m and 0.25° correlated over 50 m, 0.32° RMS in all (measured
+  /// 0.32–0.55°).
+  MismatchModel single_pass_mismatch{true, 0.2, 300.0, 0.25, 50.0, 1};
 
   bool IsValid(std::string* why) const;
 };
@@ -47,6 +60,7 @@ struct SurveyReport {
   std::size_t rows = 0;
   std::size_t kept = 0;
   std::size_t dropped = 0;            ///< stationary or duplicate fixes
+  std::size_t dropped_quality = 0;    ///< rows whose quality column was not 1
   std::vector<SurveyGap> gaps;
   double length_m = 0.0;
   double gap_length_m = 0.0;          ///< total bridged distance

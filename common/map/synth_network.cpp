@@ -212,7 +212,7 @@ Result<AttitudeMap> synth_network(const NetworkOptions& opt) {
     const bool closed = r.a == r.b;
     RoadProfile rp = synth_road_profile(r.poly, terrain(r.poly.front()), terrain(r.poly.back()), closed,
                                         opt.profile, road_rng);
-    SegmentSpec spec{r.a, r.b, r.poly, std::move(rp.pitch_deg), std::move(rp.roll_deg), r.name, rp.length_m};
+    SegmentSpec spec{r.a, r.b, r.poly, std::move(rp.pitch_deg), std::move(rp.roll_deg), r.name, rp.length_m, {}};
     auto added = two_way ? b.add_two_way(spec) : b.add_segment(spec);
     if (!added) return Error{added.error()};
   }

@@ -90,8 +90,9 @@ void GuardFilter::update_block(const std::vector<SegmentId>* route) {
   // The map mismatch repeats over a correlation length: blocks shorter than
   // that see the same error, so its variance counts that many times.
   const double per_corr = std::clamp(map_corr_m_ / std::max(mean_v_ * block_.t_s, 1e-3), 1.0, 30.0);
-  const double R = o_.r_inflation * (err_.white_var_deg2 / static_cast<double>(block_.n) +
-                                     err_.corr_std_deg * err_.corr_std_deg + map_var_ * per_corr);
+  const double R = o_.r_inflation * (white_scale_ * (err_.white_var_deg2 / static_cast<double>(block_.n) +
+                                                    map_var_ * per_corr) +
+                                     err_.corr_std_deg * err_.corr_std_deg + offset_var_);
   block_stop_proposals_ = predict_and_weigh(cloud_, *map_, rng_, block_, R, o_.accel_noise_mps2, 0.2 * 0.2, route,
                                              o_.stops ? &o_.stop : nullptr);
   normalize_weights(cloud_, weights_);

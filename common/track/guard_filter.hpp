@@ -93,6 +93,13 @@ class GuardFilter {
   /// (past its end along the graph, before its start clamped to 0).
   void start(SegmentId segment, double s_m, double sigma_s_m, double v_mps, double sigma_v_mps,
              const std::vector<SegmentId>* route);
+  /// The bank's view of the measurement noise for the next blocks: a scale
+  /// of the white part (covariance matching) and the variance of the map
+  /// offset the pitch fed to step() has already been corrected by.
+  void set_noise(double white_scale, double offset_var_deg2) {
+    white_scale_ = white_scale;
+    offset_var_ = offset_var_deg2;
+  }
   /// Feeds one sample (dt > 0); true when a block was completed and weighed.
   bool step(double dt, double pitch_deg, double speed_mps, const std::vector<SegmentId>* route);
   /// The heaviest cluster of the current particles (computed once per block).
@@ -125,6 +132,7 @@ class GuardFilter {
   GuardOptions o_;
   AttitudeErrorModel err_;
   double map_var_, map_corr_m_;
+  double white_scale_ = 1.0, offset_var_ = 0.0;  // set_noise()
   Rng rng_;
   ParticleCloud cloud_;
   CloudWeights weights_;  // exp(cloud_.logw), valid whenever cloud_ is

@@ -16,6 +16,7 @@ bool ParticleOptions::IsValid(std::string* why) const {
   if (!(window_s > 0)) return fail("window_s must be > 0");
   if (!(accel_noise_mps2 >= 0) || !(roughen_s_m >= 0) || !(roughen_v_mps >= 0)) return fail("noise terms must be >= 0");
   if (!(r_inflation >= 1)) return fail("r_inflation must be >= 1");
+  if (!(map_corr_length_m >= 0 && map_corr_length_m < 1e6)) return fail("map_corr_length_m must be in [0, 1e6)");
   if (!(converge_sigma_m > 0) || !(converge_sigma_v_mps > 0)) return fail("convergence sigmas must be > 0");
   if (!(converge_weight > 0 && converge_weight <= 1)) return fail("converge_weight must be in (0, 1]");
   return true;
@@ -92,9 +93,19 @@ void ParticleLocalizer::step(double dt, double pitch_deg, double speed_mps) {
 }
 
 void ParticleLocalizer::update_window() {
+  // The block's length at the cloud's mean speed (before this block's motion).
+  double w0 = 0.0, v0 = 0.0;
+  if (o_.map_corr_length_m > 0)
+    for (std::size_t i = 0; i < cloud_.size(); ++i) {
+      const double w = std::exp(cloud_.logw[i]);
+      w0 += w;
+      v0 += w * cloud_.v[i];
+    }
+  const double block_m = std::max((w0 > 0 ? v0 / w0 : 0.0) * block_.t_s, 0.1);
+  const double per_corr = o_.map_corr_length_m > 0 ? std::clamp(o_.map_corr_length_m / block_m, 1.0, 1e4) : 1.0;
   const double R = o_.r_inflation * (err_.white_var_deg2 / static_cast<double>(block_.n) +
                                      err_.corr_std_deg * err_.corr_std_deg +
-                                     o_.map_error_std_deg * o_.map_error_std_deg);
+                                     o_.map_error_std_deg * o_.map_error_std_deg * per_corr);
   predict_and_weigh(cloud_, *map_, rng_, block_, R, o_.accel_noise_mps2,
                     o_.odometer_std_mps * o_.odometer_std_mps, nullptr);
   double wsum = 0.0, vsum = 0.0;

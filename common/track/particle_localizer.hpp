@@ -28,6 +28,10 @@ struct ParticleOptions {
   double roughen_v_mps = 0.15;
   double r_inflation = 2.0;         ///< measurement variance inflation (robustness)
   double map_error_std_deg = 0.025; ///< map-vs-road mismatch (perturbed_map() defaults: 0.023° RMS)
+  /// Its correlation length: blocks shorter than this see the same mismatch,
+  /// so its variance counts once per this many metres (0 = independent per
+  /// block, the synthetic default; a surveyed road's model sets it).
+  double map_corr_length_m = 0.0;
   double odometer_std_mps = 0.2;    ///< used when samples carry a speed
   /// Convergence test: the heaviest cluster (particles within 3·converge_sigma_m
   /// of the best one along the same segment chain) holds ≥ converge_weight of

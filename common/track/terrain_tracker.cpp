@@ -2,6 +2,7 @@
 // hypotheses, divergence detection and particle-filter (re)initialization.
 #include "track/terrain_tracker.hpp"
 
+#include "track/road_model.hpp"
 #include "track/tracker_snapshot.hpp"
 
 #include <Eigen/LU>
@@ -55,6 +56,16 @@ bool TrackerOptions::IsValid(std::string* why) const {
     return fail("probation: need probation_s >= 0 and probation_nis_level > 0");
   if (!(relocate_radius_m >= 0)) return fail("relocate_radius_m must be >= 0");
   if (!(split_start_sigma_m >= 0)) return fail("split_start_sigma_m must be >= 0");
+  if (!(gap_split_s > 0)) return fail("gap_split_s must be > 0");
+  if (!(off_map_m > 0)) return fail("off_map_m must be > 0");
+  if (!(odometer_std_mps > 0) || !(odometer_corr_std_mps >= 0) || !(odometer_corr_time_s > 0))
+    return fail("odometer: odometer_std_mps > 0, odometer_corr_std_mps >= 0 and odometer_corr_time_s > 0");
+  if (!(map_offset_std_deg >= 0 && map_offset_std_deg < 10) || !(map_offset_length_m > 0))
+    return fail("map offset: map_offset_std_deg in [0, 10) and map_offset_length_m > 0");
+  if (!(adapt_window_updates >= 1) || !(adapt_min_scale > 0) || !(adapt_max_scale >= adapt_min_scale))
+    return fail("adaptive R: adapt_window_updates >= 1 and 0 < adapt_min_scale <= adapt_max_scale");
+  if (!(odometer_scale_std >= 0 && odometer_scale_std < 0.5) || !(odometer_scale_time_s > 0))
+    return fail("odometer scale: odometer_scale_std in [0, 0.5) and odometer_scale_time_s > 0");
   if (!(standstill_speed_mps >= 0) || !(standstill_window_s > 0) || !(standstill_exit_window_s > 0) ||
       !(standstill_exit_window_s <= standstill_window_s) || !(standstill_sigmas > 0) ||
       !(pullaway_accel_mps2 > 0))
@@ -65,7 +76,8 @@ bool TrackerOptions::IsValid(std::string* why) const {
   return particles.IsValid(why) && ukf.IsValid(why);
 }
 
-TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts) : map_(&map), o_(opts) {
+TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts)
+    : map_(&map), o_(apply_road_model(opts, map.mismatch())) {
   // Hypotheses grow on the first junction (and stay at their peak): an idle
   // session holds one. Reserving for every branch up front cost ~31 kB per
   // session (bench BM_IdleSessionHeap).
@@ -81,9 +93,12 @@ TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opt
 
 void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
   Hypothesis h{Ukf<kStates>(o_.ukf), RoutePath(map_, seg)};
-  const double sb = o_.estimate_bias ? std::max(o_.pitch_error.corr_std_deg, 1e-6) : 1e-9;
+  const double sb = offset_state() ? std::max(std::sqrt(offset_variance()), 1e-6) : 1e-9;
   const double sa = o_.accel_std_mps2;
-  h.ukf.reset(State(s, v, 0.0, 0.0), State(sigma_s * sigma_s, sigma_v * sigma_v, sb * sb, sa * sa).asDiagonal());
+  State x0, p0;
+  x0 << s, v, 0.0, 0.0, 0.0;
+  p0 << sigma_s * sigma_s, sigma_v * sigma_v, sb * sb, sa * sa, scale_variance();
+  h.ukf.reset(x0, p0.asDiagonal());
   h.route_pos = 0;
   if (!route_.empty()) {
     auto it = std::find(route_.begin(), route_.end(), seg);
@@ -300,8 +315,10 @@ void TerrainTracker::guard_check(double t) {
   const State xb = b.ukf.state();
   const Cov Pb = b.ukf.covariance();
   Hypothesis h{Ukf<kStates>(o_.ukf), RoutePath(map_, k.segment)};
-  State x(k.s_m, k.v_mps, xb(2), 0.0);
-  Cov P = State(ss * ss, sv * sv, Pb(2, 2), o_.accel_std_mps2 * o_.accel_std_mps2).asDiagonal();
+  State x, pd;
+  x << k.s_m, k.v_mps, xb(2), 0.0, xb(4);
+  pd << ss * ss, sv * sv, Pb(2, 2), o_.accel_std_mps2 * o_.accel_std_mps2, Pb(4, 4);
+  Cov P = pd.asDiagonal();
   h.ukf.reset(x, P);
   h.logw = logw;
   h.route_pos = 0;
@@ -392,24 +409,47 @@ void TerrainTracker::predict(double dt, double speed) {
   // x = [s, v, b, a]: constant acceleration over dt, a a Gauss–Markov
   // (Singer) process of std accel_std_mps2 and time constant accel_corr_time_s,
   // plus white acceleration noise; b Gauss–Markov with the sensor's Tc.
+  // b: the sensor bias decays in time (its Tc), the map offset in distance
+  // (map_offset_length_m at the hypothesis' speed); one Gauss–Markov process
+  // of their summed variance.
   const double q = o_.accel_noise_mps2 * o_.accel_noise_mps2;
-  const double phi = o_.estimate_bias ? std::exp(-dt / o_.pitch_error.corr_time_s) : 1.0;
   const double phi_a = std::exp(-dt / o_.accel_corr_time_s);
+  const double var_b = offset_state() ? offset_variance() : 0.0;
   Cov Q = Cov::Zero();
   Q(0, 0) = q * dt * dt * dt / 3.0;
   Q(0, 1) = Q(1, 0) = q * dt * dt / 2.0;
   Q(1, 1) = q * dt;
-  if (o_.estimate_bias) Q(2, 2) = o_.pitch_error.corr_std_deg * o_.pitch_error.corr_std_deg * (1 - phi * phi);
   Q(3, 3) = o_.accel_std_mps2 * o_.accel_std_mps2 * (1 - phi_a * phi_a);
-  const auto f = [dt, phi, phi_a](const State& x) -> State {
-    return {x(0) + x(1) * dt + 0.5 * x(3) * dt * dt, x(1) + x(3) * dt, phi * x(2), phi_a * x(3)};
-  };
+  const double phi_k = o_.odometer_scale_std > 0 ? std::exp(-dt / o_.odometer_scale_time_s) : 1.0;
+  Q(4, 4) = o_.odometer_scale_std * o_.odometer_scale_std * (1 - phi_k * phi_k);
   for (auto& h : hyps_) {
+    double rate = o_.estimate_bias ? 1.0 / o_.pitch_error.corr_time_s : 0.0;
+    if (o_.map_offset_std_deg > 0) rate += std::max(h.ukf.state()(1), 0.0) / o_.map_offset_length_m;
+    const double phi = offset_state() ? std::exp(-dt * rate) : 1.0;
+    Q(2, 2) = var_b * (1 - phi * phi);
+    const auto f = [dt, phi, phi_a, phi_k](const State& x) -> State {
+      State y;
+      y << x(0) + x(1) * dt + 0.5 * x(3) * dt * dt, x(1) + x(3) * dt, phi * x(2), phi_a * x(3), phi_k * x(4);
+      return y;
+    };
     (void)h.ukf.predict(f, Q);
+  }
+  // The odometer's correlated error (scale, the path it measures vs the
+  // map's) repeats over odometer_corr_time_s: its variance counts once per
+  // that many samples.
+  const double odo_var = o_.odometer_std_mps * o_.odometer_std_mps +
+                         o_.odometer_corr_std_mps * o_.odometer_corr_std_mps *
+                             std::clamp(o_.odometer_corr_time_s / dt, 1.0, 1e4);
+  // Across a sampling gap the prior is split before the odometer's speed
+  // narrows it: that update says little about where the vehicle is after a
+  // gap of seconds.
+  if (dt > o_.gap_split_s && hyps_.size() == 1 && o_.split_start_sigma_m > 0 && updates_since_start_ > 0 &&
+      std::sqrt(std::max(hyps_.front().ukf.covariance()(0, 0), 0.0)) > o_.split_start_sigma_m)
+    split_start();
+  for (auto& h : hyps_) {
     if (std::isfinite(speed)) {
-      (void)h.ukf.update<1>([](const State& x) { return Eigen::Matrix<double, 1, 1>(x(1)); },
-                            Eigen::Matrix<double, 1, 1>(speed),
-                            Eigen::Matrix<double, 1, 1>(o_.odometer_std_mps * o_.odometer_std_mps));
+      (void)h.ukf.update<1>([](const State& x) { return Eigen::Matrix<double, 1, 1>(x(1) * (1.0 + x(4))); },
+                            Eigen::Matrix<double, 1, 1>(speed), Eigen::Matrix<double, 1, 1>(odo_var));
     }
     project_speed(h);
     // Move the origin to the next segment once the estimate has passed the end.
@@ -483,6 +523,7 @@ void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& 
   // whose innovations grow, which is not a loss of the vehicle.
   bool all_gated = true;
   double min_nis = INFINITY;
+  double best_nu2 = 0.0, best_hph = 0.0;
   for (auto& h : hyps_) {
     typename Ukf<kStates>::template Innovation<NZ> inn;
     const RoutePath& path = h.path;
@@ -494,13 +535,19 @@ void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& 
     }
     project_speed(h);
     all_gated = all_gated && st == UkfStatus::kGated;
-    min_nis = std::min(min_nis, inn.nis);
+    if (inn.nis < min_nis) {
+      min_nis = inn.nis;
+      best_nu2 = inn.y.squaredNorm();
+      best_hph = (inn.S - R).trace();
+    }
   }
+  if (o_.adapt_r && std::isfinite(min_nis)) adapt_measurement_noise(best_nu2, best_hph, R.trace(), white_unscaled_);
   const bool best_gated = all_gated;
   const double best_nis = std::isfinite(min_nis) ? min_nis : 0.0;
   counters_.updates++;
   updates_since_start_++;
   last_nis_ = best_nis;
+  last_nis_dof_ = NZ;
   const double a = 1.0 / o_.nis_average_updates;
   nis_ema_ = (1 - a) * nis_ema_ + a * std::min(best_nis / NZ, o_.lost_nis_cap);
   recent_updates_++;
@@ -517,15 +564,20 @@ void TerrainTracker::update_fine(const AttitudeSample& z, double w) {
   // coarse scale leaves out) repeats over that many samples, so its variance
   // is inflated by that count to keep the filter honest.
   const double per_corr = std::clamp(o_.map_corr_length_m / std::max(v * dt_, 1e-3), 1.0, o_.max_inflation);
+  // The white part (sensor white noise + short-wave map mismatch) carries the
+  // covariance-matching scale; a correlated sensor bias not in b and the
+  // coarse map's removed detail are modelled, not adapted.
   const auto& pe = o_.pitch_error;
-  double Rp = pe.white_var_deg2 + (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg) +
-              o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
+  const double map_white = o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
+  white_unscaled_ = pe.white_var_deg2 + map_white;
+  double Rp = r_scale_ * (pe.white_var_deg2 + map_white) +
+              (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg);
   if (w > 0) Rp += detail_variance(w) * per_corr;
   const bool roll = w == 0 && o_.use_roll && std::isfinite(z.roll_deg) && b.path.has_roll();
   if (roll) {
     const auto& re = o_.roll_error;
-    const double Rr = re.white_var_deg2 + re.corr_std_deg * re.corr_std_deg +
-                      o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
+    const double Rr = r_scale_ * (re.white_var_deg2 + map_white) + re.corr_std_deg * re.corr_std_deg;
+    white_unscaled_ += re.white_var_deg2 + map_white;
     apply_update<2>(
         [](const RoutePath& p, const State& x) {
           return Eigen::Vector2d(p.pitch(x(0)) + x(2), p.roll(x(0)));
@@ -544,6 +596,31 @@ void TerrainTracker::update_fine(const AttitudeSample& z, double w) {
         },
         Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp));
   }
+}
+
+double TerrainTracker::scale_variance() const {
+  return o_.odometer_scale_std > 0 ? o_.odometer_scale_std * o_.odometer_scale_std : 1e-18;
+}
+
+double TerrainTracker::offset_variance() const {
+  const double sensor = o_.estimate_bias ? o_.pitch_error.corr_std_deg * o_.pitch_error.corr_std_deg : 0.0;
+  return sensor + o_.map_offset_std_deg * o_.map_offset_std_deg;
+}
+
+void TerrainTracker::adapt_measurement_noise(double nu2, double hph, double r_total, double white) {
+  // Covariance matching on the white part: E[ν²] = E[H P Hᵀ] + E[R], R = the
+  // scaled white part + the modelled rest, so the scale the innovations show
+  // is (E[ν²] − E[H P Hᵀ] − E[rest]) / E[white]. The window is an EMA; the
+  // estimate is used once a tenth of a window has been seen.
+  const double a = 1.0 / o_.adapt_window_updates;
+  adapt_weight_ = adapt_weight_ * (1 - a) + a;
+  adapt_nu2_ = adapt_nu2_ * (1 - a) + a * nu2;
+  adapt_hph_ = adapt_hph_ * (1 - a) + a * hph;
+  adapt_rest_ = adapt_rest_ * (1 - a) + a * (r_total - r_scale_ * white);
+  adapt_white_ = adapt_white_ * (1 - a) + a * white;
+  if (adapt_weight_ < 0.1 || !(adapt_white_ > 0)) return;
+  const double est = (adapt_nu2_ - adapt_hph_ - adapt_rest_) / adapt_white_;
+  r_scale_ = std::clamp(std::isfinite(est) ? est : 1.0, o_.adapt_min_scale, o_.adapt_max_scale);
 }
 
 double TerrainTracker::detail_variance(double w) const {
@@ -625,6 +702,20 @@ void TerrainTracker::normalize_and_prune(double t) {
 }
 
 void TerrainTracker::check_divergence(double t) {
+  // Off the map: past a dead end's end while moving. The estimate is not
+  // held there; the vehicle is searched for over the whole network.
+  {
+    const Hypothesis& b = best();
+    const double past = b.ukf.state()(0) - b.path.end_distance();
+    const Segment& last = map_->segment(b.path.last());
+    const bool dead_end = map_->outgoing(last.end).empty() ||
+                          (map_->outgoing(last.end).size() == 1 && map_->outgoing(last.end)[0] == last.reverse);
+    if (dead_end && past > std::max(o_.off_map_m, 3.0 * sigma_s()) && b.ukf.state()(1) > 1.0) {
+      counters_.off_map++;
+      relocate(t, true);
+      return;
+    }
+  }
   if (recent_updates_ >= 50) {
     const bool gating_storm = recent_gated_ * 2 > recent_updates_;
     recent_updates_ = recent_gated_ = 0;
@@ -831,7 +922,10 @@ void TerrainTracker::rematch(double t) {
 }
 
 SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
-  if (!std::isfinite(z.t_s) || !std::isfinite(z.pitch_deg) || std::isinf(z.roll_deg) ||
+  // An odometer reading without attitude (NaN pitch, a speed): the bank
+  // dead-reckons on it; the particle filters see the attitude gap as one.
+  const bool odometer_only = std::isnan(z.pitch_deg) && std::isnan(z.roll_deg) && std::isfinite(z.speed_mps);
+  if (!std::isfinite(z.t_s) || (!std::isfinite(z.pitch_deg) && !odometer_only) || std::isinf(z.roll_deg) ||
       std::isinf(z.speed_mps) || (std::isfinite(z.speed_mps) && z.speed_mps < 0)) {
     counters_.rejected_input++;
     return SampleVerdict::kRejectedInput;
@@ -840,14 +934,38 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
     counters_.rejected_time++;
     return SampleVerdict::kRejectedTime;
   }
-  const double dt = std::isfinite(t_) ? z.t_s - t_ : 0.0;
+  if (odometer_only) {
+    const double dto = std::isfinite(t_) ? z.t_s - t_ : 0.0;
+    t_ = z.t_s;
+    counters_.accepted++;
+    counters_.odometer_only++;
+    if (!pf_ && !hyps_.empty() && dto > 0) {
+      predict(dto, z.speed_mps);
+      extend_and_branch(z.t_s);
+    }
+    return SampleVerdict::kAccepted;
+  }
+  // Intervals between attitude samples (the particle filters' and the
+  // detectors' clocks) and since the last sample of any kind (the bank's).
+  const double dt = std::isfinite(t_att_) ? z.t_s - t_att_ : (std::isfinite(t_) ? z.t_s - t_ : 0.0);
+  const double dt_bank = std::isfinite(t_) ? z.t_s - t_ : 0.0;
   t_ = z.t_s;
+  t_att_ = z.t_s;
   if (dt > 0) dt_ = dt;
   counters_.accepted++;
+  // The guard sees the pitch corrected by the bank's map-offset estimate and
+  // the bank's adapted noise (the same road model as the bank).
+  double guard_pitch = z.pitch_deg;
+  if (guard_ && !hyps_.empty()) {
+    const Hypothesis& b = best();
+    const bool off = o_.map_offset_std_deg > 0;
+    guard_pitch -= off ? b.ukf.state()(2) : 0.0;
+    guard_->set_noise(r_scale_, off ? std::max(b.ukf.covariance()(2, 2), 0.0) : 0.0);
+  }
   const bool guard_updated =
-      guard_ && dt > 0 && guard_->step(dt, z.pitch_deg, z.speed_mps, route_.empty() ? nullptr : &route_);
+      guard_ && dt > 0 && guard_->step(dt, guard_pitch, z.speed_mps, route_.empty() ? nullptr : &route_);
   if (guard_updated) counters_.guard_stop_proposals += guard_->block_stop_proposals();
-  const SampleVerdict verdict = step_bank(z, dt);
+  const SampleVerdict verdict = step_bank(z, dt, dt_bank);
   if (guard_updated) {
     guard_check(z.t_s);
     adapt_guard_count();
@@ -859,13 +977,13 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   return verdict;
 }
 
-SampleVerdict TerrainTracker::step_bank(const AttitudeSample& z, double dt) {
+SampleVerdict TerrainTracker::step_bank(const AttitudeSample& z, double dt, double dt_bank) {
   bool left_standstill = false;
   const bool stopped = standstill_step(z, dt, &left_standstill);
 
   if (pf_) {
     if (dt > 0) pf_->step(dt, z.pitch_deg, z.speed_mps);
-    if (!hyps_.empty() && dt > 0) predict(dt, z.speed_mps);
+    if (!hyps_.empty() && dt_bank > 0) predict(dt_bank, z.speed_mps);
     if (pf_->fix()) {
       const ParticleFix f = *pf_->fix();
       if (lost_) counters_.relocations++;
@@ -902,7 +1020,7 @@ SampleVerdict TerrainTracker::step_bank(const AttitudeSample& z, double dt) {
                         z.t_s - pullaway_since_ >= o_.pullaway_max_s))
     pulling_away_ = false;
 
-  if (dt > 0) predict(dt, z.speed_mps);
+  if (dt_bank > 0) predict(dt_bank, z.speed_mps);
   if (updates_since_start_ == 0 && hyps_.size() == 1 && o_.split_start_sigma_m > 0 &&
       std::sqrt(std::max(hyps_.front().ukf.covariance()(0, 0), 0.0)) > o_.split_start_sigma_m)
     split_start();
@@ -924,6 +1042,9 @@ TrackEstimate TerrainTracker::estimate() const {
   TrackEstimate e;
   e.t_s = t_;
   e.nis = last_nis_;
+  e.nis_dof = last_nis_dof_;
+  e.r_scale = r_scale_;
+  e.model_fits = !o_.adapt_r || (r_scale_ > o_.adapt_min_scale && r_scale_ < o_.adapt_max_scale);
   e.nis_average = nis_ema_;
   e.hypotheses = hyps_.size();
   if (hyps_.empty()) {
@@ -939,6 +1060,7 @@ TrackEstimate TerrainTracker::estimate() const {
   e.v_mps = x(1);
   e.sigma_v_mps = std::sqrt(std::max(P(1, 1), 0.0));
   e.bias_deg = x(2);
+  e.odometer_scale = x(4);
   e.cov_sv = P.topLeftCorner<2, 2>();
   e.scale_m = scale_;
   double sum = 0.0;
@@ -1009,6 +1131,14 @@ TrackerSnapshot TerrainTracker::snapshot(bool with_guard) const {
   s.map_segments = map_->segment_count();
   s.pitch_change_per_m = pitch_change_per_m_;
   s.detail_var = detail_var_;
+  s.t_att_s = t_att_;
+  s.adapt_nu2 = adapt_nu2_;
+  s.adapt_hph = adapt_hph_;
+  s.adapt_rest = adapt_rest_;
+  s.adapt_white = adapt_white_;
+  s.adapt_weight = adapt_weight_;
+  s.r_scale = r_scale_;
+  s.last_nis_dof = static_cast<std::uint32_t>(last_nis_dof_);
   return s;
 }
 
@@ -1090,6 +1220,18 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
   t->scale_ = s.scale_m;
   t->last_nis_ = s.last_nis;
   t->nis_ema_ = s.nis_ema;
+  for (double v : {s.adapt_nu2, s.adapt_hph, s.adapt_rest, s.adapt_white, s.adapt_weight, s.r_scale})
+    if (!std::isfinite(v)) return Error{"tracker snapshot: measurement noise adaptation not finite"};
+  if (!(s.r_scale > 0) || (s.last_nis_dof != 1 && s.last_nis_dof != 2) || std::isinf(s.t_att_s))
+    return Error{"tracker snapshot: noise scale <= 0, NIS dimension not 1 or 2, or attitude time infinite"};
+  t->t_att_ = s.t_att_s;
+  t->adapt_nu2_ = s.adapt_nu2;
+  t->adapt_hph_ = s.adapt_hph;
+  t->adapt_rest_ = s.adapt_rest;
+  t->adapt_white_ = s.adapt_white;
+  t->adapt_weight_ = s.adapt_weight;
+  t->r_scale_ = s.r_scale;
+  t->last_nis_dof_ = static_cast<int>(s.last_nis_dof);
   t->updates_since_start_ = s.updates_since_start;
   t->recent_updates_ = s.recent_updates;
   t->recent_gated_ = s.recent_gated;

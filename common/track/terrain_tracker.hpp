@@ -51,9 +51,50 @@ struct TrackerOptions {
   double accel_std_mps2 = 0.7;
   double accel_corr_time_s = 4.0;    ///< its correlation time (braking and pull-away ramps last seconds)
   double accel_noise_mps2 = 0.5;     ///< white acceleration noise density of the speed model
-  double odometer_std_mps = 0.1;     ///< speed measurement noise when the vehicle sends speed
-  double map_error_std_deg = 0.025;  ///< map-vs-road mismatch; perturbed_map() defaults give 0.023° RMS
+  double odometer_std_mps = 0.1;     ///< white speed measurement noise when the vehicle sends speed
+  /// The odometer's correlated error: its scale and the path it measures
+  /// differ from the map's centreline (lane, survey) by ~0.1–0.3 % on I-376,
+  /// a slowly varying error that samples do not average away.
+  double odometer_corr_std_mps = 0.0;
+  double odometer_corr_time_s = 10.0;
+  /// The odometer's scale error k as a state (z_v = v·(1 + k)): the path a
+  /// vehicle's odometer measures differs from the map's s by its lane and
+  /// the survey's (I-376: the speed of one pass integrated against the map of
+  /// another differs by 0.1–0.25 %, 12–30 m over 12.8 km). Gauss–Markov, std
+  /// odometer_scale_std, correlation time odometer_scale_time_s; 0 = no such
+  /// state (held at 0). Only a vehicle sending speed makes it observable.
+  double odometer_scale_std = 0.0;
+  double odometer_scale_time_s = 600.0;
+  double map_error_std_deg = 0.025;  ///< short-wave map-vs-road mismatch; perturbed_map() defaults give 0.023° RMS
   double map_corr_length_m = 2.7;    ///< its correlation length (≈ wheelbase)
+  /// Long-wave map mismatch: on real roads the pitch driven differs from the
+  /// pitch mapped by an offset that wanders over tens to hundreds of metres
+  /// (lane, load, speed, the survey's own antenna geometry): 0.3–0.55° RMS
+  /// between passes of I-376, most of it at wavelengths above 50 m
+  /// (docs/SCIENCE.md "Real roads"). It is carried in the b state as a
+  /// Gauss–Markov process in distance: std map_offset_std_deg, correlation
+  /// length map_offset_length_m. 0 = none (b then holds only the sensor
+  /// bias when estimate_bias is on).
+  double map_offset_std_deg = 0.0;
+  double map_offset_length_m = 100.0;
+  /// Adaptive measurement noise by covariance matching (Mehra 1972; Myers &
+  /// Tapley 1976): over an exponential window of adapt_window_updates, the
+  /// white measurement variance is estimated as E[ν²] − E[H P Hᵀ] of the
+  /// best-fitting hypothesis' innovations and the modelled white variance
+  /// (sensor white noise + short-wave map mismatch) is scaled to it, within
+  /// [adapt_min_scale, adapt_max_scale]. A datasheet that is wrong for the
+  /// road is corrected; a scale pinned at a limit reports a model that does
+  /// not fit (TrackEstimate::model_fits).
+  bool adapt_r = false;
+  /// A map that carries a mismatch model (a surveyed road) sets the road
+  /// model above from it (track/road_model.hpp); false: these options as given.
+  bool use_map_mismatch = true;
+  /// Past the end of a dead end by more than this (and 3σ) while moving,
+  /// the vehicle has left the map: a loss, and a network-wide search.
+  double off_map_m = 30.0;
+  double adapt_window_updates = 200.0;
+  double adapt_min_scale = 0.1;
+  double adapt_max_scale = 400.0;
   double max_inflation = 30.0;       ///< cap of the samples-per-correlation-length inflation
   /// Scale space: each sample is compared with the map box-averaged over
   /// w = window_per_sigma·σ_s (at most max_window_m; below fine_window_m the
@@ -92,6 +133,11 @@ struct TrackerOptions {
   /// a killed peer's vehicle from its last status seconds old (σ_s ≥ 5 m,
   /// σ_v 3 m/s, ≈ 3.5 s gap: σ ≈ 12–25 m).
   double split_start_sigma_m = 8.0;
+  /// The same split after a sampling gap longer than this [s] (a recorded
+  /// drive loses its RTK attitude for up to 15–20 s): dead reckoning across
+  /// it leaves σ_s of tens of metres on a road whose pitch repeats, and one
+  /// Gaussian snapped onto the nearest stretch that fits.
+  double gap_split_s = 1.0;
   double uncertain_nis_level = 2.0;
   std::size_t min_updates_before_lost = 100;
   double lost_sigma_m = 60.0;        ///< σ_s above this = lost
@@ -144,9 +190,13 @@ struct TrackEstimate {
   SegmentId segment = kNoSegment;
   double s_m = 0.0, sigma_s_m = 0.0;
   double v_mps = 0.0, sigma_v_mps = 0.0;
-  double bias_deg = 0.0;
+  double bias_deg = 0.0;          ///< b: sensor bias + map offset
+  double odometer_scale = 0.0;    ///< k: the odometer reads v·(1 + k)
   TrackStatus status = TrackStatus::kInitializing;
   double nis = 0.0;            ///< of the last update
+  int nis_dof = 1;             ///< its measurement dimension (2 with roll)
+  double r_scale = 1.0;        ///< adapted / modelled white measurement variance (covariance matching)
+  bool model_fits = true;      ///< false while the adapted scale sits at a limit of its range
   double nis_average = 1.0;    ///< divergence monitor (per measurement dimension)
   std::size_t hypotheses = 0;
   double scale_m = 0.0;        ///< map resolution in use (0 = full resolution)
@@ -172,6 +222,8 @@ struct TrackerCounters {
   std::size_t guard_lost = 0;         ///< guard re-drawn around the tracking bank after unconfident_s
   std::size_t guard_stop_proposals = 0;  ///< guard particles that began braking under the stop proposal
   std::size_t guard_stop_overrides = 0;  ///< refusals a stopped cluster overrode by replacing the bank
+  std::size_t odometer_only = 0;      ///< accepted samples with a speed and no attitude (dead reckoning)
+  std::size_t off_map = 0;            ///< searches started because the estimate ran off a dead end
 };
 
 class TerrainTracker {
@@ -186,8 +238,10 @@ class TerrainTracker {
   /// Follow this segment sequence at intersections (first = the start segment).
   void set_route(std::vector<SegmentId> route) { route_ = std::move(route); }
 
-  /// Processes one sample in time order. Bad input (NaN/Inf pitch, time not
-  /// increasing) is rejected with a verdict and changes nothing.
+  /// Processes one sample in time order. Bad input (Inf pitch, NaN pitch
+  /// without a speed, time not increasing) is rejected with a verdict and
+  /// changes nothing. A NaN pitch and roll with a finite speed is an
+  /// odometer reading: the bank dead-reckons on it.
   SampleVerdict step(const AttitudeSample& z);
 
   TrackEstimate estimate() const;
@@ -209,7 +263,7 @@ class TerrainTracker {
   static Result<std::unique_ptr<TerrainTracker>> restore(const AttitudeMap& map, const TrackerSnapshot& s);
 
  private:
-  static constexpr int kStates = 4;  // s, v, b, a
+  static constexpr int kStates = 5;  // s, v, b, a, k (odometer scale error)
   using State = Ukf<kStates>::State;
   using Cov = Ukf<kStates>::Cov;
   struct Hypothesis {
@@ -244,7 +298,7 @@ class TerrainTracker {
   bool apply_pullaway();
   void record_history(const AttitudeSample& z, double dt);
   void rematch(double t);  ///< false: the standstill was too short to be a stop
-  SampleVerdict step_bank(const AttitudeSample& z, double dt);
+  SampleVerdict step_bank(const AttitudeSample& z, double dt, double dt_bank);
   void start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v);
   void guard_check(double t);
   bool guard_confident(const ClusterStats& k) const;
@@ -267,6 +321,7 @@ class TerrainTracker {
   double guard_confident_t_ = NAN;        // last block the guard was confident (NaN: since its draw)
   bool lost_ = false;
   double t_ = NAN;
+  double t_att_ = NAN;  // time of the last attitude sample (odometer-only samples move t_ alone)
   double dt_ = 0.01;  // last sample interval
   double converged_at_ = NAN;
   std::uint64_t seed_ = 1;
@@ -274,6 +329,18 @@ class TerrainTracker {
   std::vector<double> detail_scales_;  // box widths [m]
   std::vector<double> detail_var_;     // map detail variance each removes [deg²]
   double last_nis_ = 0.0, nis_ema_ = 1.0;
+  int last_nis_dof_ = 1;
+  // Covariance matching: EMAs of the best hypothesis' ν², its H P Hᵀ and the
+  // modelled white variance (sums over the measurement channels), the scale.
+  double adapt_nu2_ = 0.0, adapt_hph_ = 0.0, adapt_rest_ = 0.0, adapt_white_ = 0.0, adapt_weight_ = 0.0;
+  double r_scale_ = 1.0;
+  double white_unscaled_ = 0.0;  // white variance of the update in progress at scale 1 (summed channels)
+  void adapt_measurement_noise(double nu2, double hph, double r_total, double white);
+  /// Variance of b: the sensor's correlated bias (estimate_bias) plus the long-wave map offset.
+  double offset_variance() const;
+  /// Variance of k (a tiny one when the state is off: the UKF needs it positive).
+  double scale_variance() const;
+  bool offset_state() const { return o_.estimate_bias || o_.map_offset_std_deg > 0; }
   std::size_t updates_since_start_ = 0;
   std::size_t recent_updates_ = 0, recent_gated_ = 0;
   TrackerCounters counters_;

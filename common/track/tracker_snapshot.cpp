@@ -89,6 +89,13 @@ void put(ByteWriter& w, const TrackerOptions& o) {
   w.boolean(g.stopped_override);
   w.f64(g.stopped_speed_mps);
   w.boolean(g.stopped_needs_constant_pitch);
+  // Version 7: the road model of real surveys.
+  for (double v : {o.map_offset_std_deg, o.map_offset_length_m, o.odometer_corr_std_mps, o.odometer_corr_time_s,
+                   o.odometer_scale_std, o.odometer_scale_time_s, o.gap_split_s, o.adapt_window_updates,
+                   o.adapt_min_scale, o.adapt_max_scale, o.off_map_m, o.particles.map_corr_length_m})
+    w.f64(v);
+  w.boolean(o.adapt_r);
+  w.boolean(o.use_map_mismatch);
 }
 
 TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
@@ -159,6 +166,13 @@ TrackerOptions get_options(ByteReader& r, std::uint16_t version) {
   g.stopped_override = r.boolean("options.guard.stopped_override");
   g.stopped_speed_mps = fin(r, "options.guard.stopped_speed_mps");
   g.stopped_needs_constant_pitch = r.boolean("options.guard.stopped_needs_constant_pitch");
+  if (version < 7) return o;  // no real-road model: the defaults
+  for (double* v : {&o.map_offset_std_deg, &o.map_offset_length_m, &o.odometer_corr_std_mps, &o.odometer_corr_time_s,
+                    &o.odometer_scale_std, &o.odometer_scale_time_s, &o.gap_split_s, &o.adapt_window_updates,
+                    &o.adapt_min_scale, &o.adapt_max_scale, &o.off_map_m, &o.particles.map_corr_length_m})
+    *v = fin(r, "options.road_model");
+  o.adapt_r = r.boolean("options.adapt_r");
+  o.use_map_mismatch = r.boolean("options.use_map_mismatch");
   return o;
 }
 
@@ -199,7 +213,7 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   for (std::size_t v :
        {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations, c.branch_points,
         c.rematches, c.guard_corrections, c.guard_starts, c.guard_refused, c.guard_lost, c.guard_stop_proposals,
-        c.guard_stop_overrides})
+        c.guard_stop_overrides, c.odometer_only, c.off_map})
     w.u64(v);
   w.u32(static_cast<std::uint32_t>(s.decisions.size()));
   for (const BranchDecision& d : s.decisions) {
@@ -273,6 +287,9 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   w.f64(s.pitch_change_per_m);
   w.u32(static_cast<std::uint32_t>(s.detail_var.size()));
   for (double v : s.detail_var) w.f64(v);
+  for (double v : {s.t_att_s, s.adapt_nu2, s.adapt_hph, s.adapt_rest, s.adapt_white, s.adapt_weight, s.r_scale})
+    w.f64(v);
+  w.u32(s.last_nis_dof);
   end_frame(w);
   return std::move(w.buffer());
 }
@@ -289,8 +306,16 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
   for (SegmentId& id : s.route) id = r.u32("route");
   s.hypotheses.resize(r.count("hypothesis count", kMaxHypotheses, 12 * 8));
   for (HypothesisSnapshot& h : s.hypotheses) {
-    for (double& v : h.x) v = r.f64("hypothesis state");
-    for (double& v : h.P) v = r.f64("hypothesis covariance");
+    if (version >= 7) {
+      for (double& v : h.x) v = r.f64("hypothesis state");
+      for (double& v : h.P) v = r.f64("hypothesis covariance");
+    } else {  // [s, v, b, a]: k = 0 with the prior of the options (tiny when off)
+      for (std::size_t i = 0; i < 4; ++i) h.x[i] = r.f64("hypothesis state");
+      for (std::size_t i = 0; i < 4; ++i)
+        for (std::size_t j = 0; j < 4; ++j) h.P[5 * i + j] = r.f64("hypothesis covariance");
+      const double ks = s.options.odometer_scale_std;
+      h.P[24] = ks > 0 ? ks * ks : 1e-18;
+    }
     const std::size_t n = r.count("hypothesis path length", RoutePath::kCapacity, 12);
     for (std::size_t i = 0; i < n; ++i) {
       h.path_segments.push_back(r.u32("hypothesis path segment"));
@@ -323,6 +348,8 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
     for (std::size_t* v : {&c.guard_corrections, &c.guard_starts, &c.guard_refused, &c.guard_lost}) *v = r.u64("counters");
   if (version >= 6)
     for (std::size_t* v : {&c.guard_stop_proposals, &c.guard_stop_overrides}) *v = r.u64("counters");
+  if (version >= 7)
+    for (std::size_t* v : {&c.odometer_only, &c.off_map}) *v = r.u64("counters");
   s.decisions.resize(r.count("decision count", kSnapshotDecisions, 28));
   for (BranchDecision& d : s.decisions) {
     d.t_s = r.f64("decision");
@@ -400,6 +427,14 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
   s.pitch_change_per_m = r.f64("map pitch change");
   s.detail_var.resize(r.count("map detail table length", kMaxDetail, 8));
   for (double& v : s.detail_var) v = r.f64("map detail table");
+  if (version >= 7) {
+    for (double* v : {&s.t_att_s, &s.adapt_nu2, &s.adapt_hph, &s.adapt_rest, &s.adapt_white, &s.adapt_weight,
+                      &s.r_scale})
+      *v = r.f64("measurement noise adaptation");
+    s.last_nis_dof = r.u32("last NIS dimension");
+  } else {
+    s.t_att_s = s.t_s;
+  }
   if (!r.ok()) return Error{"tracker snapshot: " + r.error()};
   if (r.remaining() != 0)
     return Error{"tracker snapshot: " + std::to_string(r.remaining()) + " unread bytes after the last field"};

@@ -15,14 +15,15 @@ namespace terraloc {
 
 /// Format version written by encode_tracker_snapshot(); decoding also reads
 /// versions 2 to 4 (no window match / no guard / no guard calm count: off).
-inline constexpr std::uint16_t kTrackerSnapshotVersion = 6;
+inline constexpr std::uint16_t kTrackerSnapshotVersion = 7;
 /// Branch decisions kept in a snapshot (the newest): history, not state.
 inline constexpr std::size_t kSnapshotDecisions = 64;
 
-/// One UKF hypothesis: state [s, v, b, a], covariance, its segment chain, weight.
+/// One UKF hypothesis: state [s, v, b, a, k], covariance, its segment chain,
+/// weight (versions before 7 had no k: it is restored as 0 with its prior).
 struct HypothesisSnapshot {
-  std::array<double, 4> x{};
-  std::array<double, 16> P{};  ///< row-major
+  std::array<double, 5> x{};
+  std::array<double, 25> P{};  ///< row-major
   std::vector<SegmentId> path_segments;
   std::vector<double> path_starts;  ///< path distance of each segment's start
   std::uint32_t path_current = 0;   ///< index of the current segment in the chain
@@ -74,6 +75,12 @@ struct TrackerSnapshot {
   std::uint64_t map_segments = 0;
   double pitch_change_per_m = 0.0;
   std::vector<double> detail_var;
+  /// Version 7: the time of the last attitude sample and the covariance
+  /// matching's windows and scale.
+  double t_att_s = NAN;
+  double adapt_nu2 = 0.0, adapt_hph = 0.0, adapt_rest = 0.0, adapt_white = 0.0, adapt_weight = 0.0;
+  double r_scale = 1.0;
+  std::uint32_t last_nis_dof = 1;
 };
 
 /// Versioned, CRC-checked bytes of `s`.

@@ -123,7 +123,7 @@ TEST(MapBuilder, RejectsBadInputWithAReason) {
   MapBuilder b;
   b.add_node({0, 0});
   b.add_node({10, 0});
-  SegmentSpec spec{0, 1, {{0, 0}, {10, 0}}, {0.f, 1.f}, {}, "s", 0.0};
+  SegmentSpec spec{0, 1, {{0, 0}, {10, 0}}, {0.f, 1.f}, {}, "s", 0.0, {}};
   spec.end = 7;
   EXPECT_NE(b.add_segment(spec).error().find("end node 7 does not exist"), std::string::npos);
   spec.end = 1;

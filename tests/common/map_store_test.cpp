@@ -1,7 +1,10 @@
 // Tests of the SQLite map file: exact round trip and refusal of bad files.
+#include "map/map_builder.hpp"
 #include "map/map_store.hpp"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <sqlite3.h>
 #include <unistd.h>
 
@@ -130,10 +133,55 @@ TEST_F(MapStore, SqliteFileOfAnotherApplicationIsRefused) {
 
 TEST_F(MapStore, WrongSchemaVersionIsRefused) {
   const std::string p = saved_default();
-  sql(p, "UPDATE meta SET value = '2' WHERE key = 'schema_version'");
+  sql(p, "UPDATE meta SET value = '3' WHERE key = 'schema_version'");
   auto r = load_map(p);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().find("unsupported schema_version '2'"), std::string::npos) << r.error();
+  EXPECT_NE(r.error().find("unsupported schema_version '3'"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, SchemaVersion1FilesStillLoad) {
+  // A version-1 file: no mismatch keys, no 'pitch_var' profiles.
+  const std::string p = saved_default();
+  sql(p, "UPDATE meta SET value = '1' WHERE key = 'schema_version'; DELETE FROM meta WHERE key LIKE 'mismatch_%' "
+         "OR key = 'survey_passes'");
+  auto r = load_map(p);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_FALSE(r->mismatch().known);
+  EXPECT_FALSE(r->has_pitch_variance(0));
+}
+
+TEST_F(MapStore, PitchVarianceAndMismatchModelRoundTrip) {
+  MapBuilder b(GeoOrigin{40.4, -79.9, 200.0}, 1.0);
+  const NodeId n0 = b.add_node({0, 0}), n1 = b.add_node({10, 0});
+  SegmentSpec spec{n0, n1, {{0, 0}, {10, 0}}, {0.f, 1.f, 2.f}, {}, "road", 0.0, {0.01f, 0.04f, 0.09f}};
+  ASSERT_TRUE(b.add_segment(spec).ok());
+  b.set_mismatch(MismatchModel{true, 0.2, 300.0, 0.25, 50.0, 3});
+  auto m = b.build();
+  ASSERT_TRUE(m.ok()) << m.error();
+  ASSERT_TRUE(save_map(*m, path("var.db")).ok());
+  auto r = load_map(path("var.db"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  ASSERT_TRUE(r->has_pitch_variance(0));
+  EXPECT_NEAR(r->pitch_variance(0, 7.5), 0.065, 1e-6);  // halfway between 0.04 and 0.09
+  EXPECT_TRUE(r->mismatch().known);
+  EXPECT_DOUBLE_EQ(r->mismatch().offset_std_deg, 0.2);
+  EXPECT_DOUBLE_EQ(r->mismatch().white_length_m, 50.0);
+  EXPECT_EQ(r->mismatch().passes, 3u);
+}
+
+TEST_F(MapStore, BadPitchVarianceAndMismatchModelAreRefused) {
+  MapBuilder b(GeoOrigin{}, 1.0);
+  const NodeId n0 = b.add_node({0, 0}), n1 = b.add_node({10, 0});
+  SegmentSpec spec{n0, n1, {{0, 0}, {10, 0}}, {0.f, 1.f}, {}, "road", 0.0, {0.01f, -1.f}};
+  auto added = b.add_segment(spec);
+  ASSERT_FALSE(added.ok());
+  EXPECT_NE(added.error().find("pitch variance sample 1"), std::string::npos) << added.error();
+  spec.pitch_var_deg2 = {0.01f, 0.02f};
+  ASSERT_TRUE(b.add_segment(spec).ok());
+  b.set_mismatch(MismatchModel{true, NAN, 300.0, 0.25, 50.0, 1});
+  auto m = b.build();
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.error().find("mismatch model"), std::string::npos) << m.error();
 }
 
 TEST_F(MapStore, ChecksumMismatchIsRefused) {

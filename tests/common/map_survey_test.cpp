@@ -2,6 +2,8 @@
 #include "map/survey_import.hpp"
 
 #include <gtest/gtest.h>
+
+#include "common/shared_data.hpp"
 #include <unistd.h>
 
 #include <cmath>
@@ -11,9 +13,10 @@
 namespace terraloc {
 namespace {
 
-const std::string kData = std::string(TERRALOC_SOURCE_DIR) + "/common/data/lti-test-track/";
+const std::string kData = test_data::shared_data("lti-test-track");
 
 TEST(SurveyImport, BothRealDrivesImportWithPlausibleLengthPitchAndGaps) {
+  TERRALOC_REQUIRE_SHARED_DATA(kData, "lti-test-track");
   auto r = import_surveys({kData + "drive1.csv", kData + "drive2.csv"}, SurveyOptions{});
   ASSERT_TRUE(r.ok()) << r.error();
   const AttitudeMap& m = r->map;
@@ -42,6 +45,7 @@ TEST(SurveyImport, BothRealDrivesImportWithPlausibleLengthPitchAndGaps) {
 }
 
 TEST(SurveyImport, GapBeyondTheLimitIsAnError) {
+  TERRALOC_REQUIRE_SHARED_DATA(kData, "lti-test-track");
   SurveyOptions o;
   o.max_gap_m = 100.0;
   auto r = import_surveys({kData + "drive2.csv"}, o);

@@ -1,13 +1,15 @@
 // Tracking on maps built from the real LTI test-track survey drives.
 #include <gtest/gtest.h>
 
+#include "common/shared_data.hpp"
+
 #include "map/survey_import.hpp"
 #include "track/tracking_run.hpp"
 
 namespace terraloc {
 namespace {
 
-const std::string kData = std::string(TERRALOC_SOURCE_DIR) + "/common/data/lti-test-track/";
+const std::string kData = test_data::shared_data("lti-test-track");
 
 // The survey map's pitch comes from smoothed GPS elevation (0.1 m
 // quantization), so it is far smoother than a measured attitude profile:
@@ -16,6 +18,7 @@ const std::string kData = std::string(TERRALOC_SOURCE_DIR) + "/common/data/lti-t
 // with `terraloc track --map` on the imported drive). It must hold the vehicle
 // along the surveyed road (one segment, no intersections) without a loss.
 TEST(TrackSurvey, TacticalHoldsTheVehicleOnTheRealTestTrackDrive) {
+  TERRALOC_REQUIRE_SHARED_DATA(kData, "lti-test-track");
   auto imp = import_surveys({kData + "drive2.csv"}, SurveyOptions{});
   ASSERT_TRUE(imp.ok()) << imp.error();
   const AttitudeMap& map = imp->map;
@@ -26,6 +29,10 @@ TEST(TrackSurvey, TacticalHoldsTheVehicleOnTheRealTestTrackDrive) {
     o.drive.stop_probability = 0.0;
     o.drive.start_s_m = 20.0;
     o.seed = seed;
+    // The drive is simulated on a synthetic perturbation of the surveyed
+    // road, not driven on it: the synthetic road model applies, not the
+    // survey's (the real-road model is tested on real passes, recorded_run_test).
+    o.tracker.use_map_mismatch = false;
     auto r = run_tracking(map, o);
     ASSERT_TRUE(r.ok()) << r.error();
     EXPECT_GT(r->distance_m, 500.0) << "seed " << seed;

@@ -104,9 +104,13 @@ def write_maps():
 
 # ---- survey CSV (common/map/survey_import.cpp) ------------------------------
 def write_surveys():
-    with open(os.path.join(ROOT, "common", "data", "lti-test-track", "drive1.csv")) as f:
-        lines = f.read().splitlines()
-    out("fuzz_survey_csv", "lti-drive1-excerpt.csv", "\n".join(lines[:1] + lines[1:90]) + "\n")
+    # The LTI drive lives in ../shared/data (public data, not the project's);
+    # the committed corpus keeps its excerpt when it is absent here.
+    lti = os.path.join(ROOT, "..", "shared", "data", "lti-test-track", "drive1.csv")
+    if os.path.exists(lti):
+        with open(lti) as f:
+            lines = f.read().splitlines()
+        out("fuzz_survey_csv", "lti-drive1-excerpt.csv", "\n".join(lines[:1] + lines[1:90]) + "\n")
     rows = ["# measured attitude", "t_s,lat_deg,lon_deg,elev_m,pitch_deg,roll_deg"]
     for k in range(40):
         rows.append(f"{0.1 * k:.1f},{40.8631116 + 1e-5 * k:.7f},{-77.835044 + 5e-6 * k:.7f},"

@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# Real-road tracking table: on the shared I-376 passes (../shared/data/i376-parkway,
+# not part of the project), every ordered pair of same-direction passes — map
+# from one (`map import-survey --col-quality rtk_fixed`), drive from the other
+# (`track --log --col-quality rtk_fixed`, scored against its own GNSS track) —
+# for each sensor profile, with the odometer (the log's speed_mps) and without,
+# known start (the truth track's first point) and unknown start. Prints one
+# markdown table per setting and writes every run to OUT/runs.jsonl.
+#
+#   bench/real_roads.sh [BUILD_DIR] [OUT_DIR]
+#   DATA=../shared/data/i376-parkway SENSORS=HG1700,ADIS16367
+#   SETTINGS="known:odo known:noodo unknown:odo" EXTRA="--no-guard" (extra track flags)
+# Bounded: 14 pairs x settings, each call with a 300 s timeout.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+BUILD=${1:-$ROOT/build}
+OUT=${2:-$ROOT/out/real-roads}
+DATA=${DATA:-$ROOT/../shared/data/i376-parkway}
+SENSORS=${SENSORS:-HG1700,ADIS16367}
+SETTINGS=${SETTINGS:-known:odo known:noodo unknown:odo}
+read -r -a EXTRA_ARGS <<<"${EXTRA:-}"
+if [ ! -d "$DATA" ]; then
+  echo "real_roads: no data at $DATA (the shared I-376 passes); nothing to run" >&2
+  exit 2
+fi
+BIN=$BUILD/bin/terraloc
+mkdir -p "$OUT/maps"
+RUNS=$OUT/runs.jsonl
+: >"$RUNS"
+# Direction of a pass: eastbound if its last fix is east of its first.
+declare -A dir
+passes=()
+for f in "$DATA"/*.csv; do
+  name=$(basename "$f" .csv)
+  passes+=("$name")
+  dir[$name]=$(awk -F, 'NR==2{x=$3} END{print ($3>x) ? "east" : "west"}' "$f")
+  [ -f "$OUT/maps/$name.db" ] ||
+    "$BIN" map import-survey "$f" --col-quality rtk_fixed --out "$OUT/maps/$name.db" >/dev/null
+done
+for st in $SETTINGS; do
+  start=${st%%:*} odo=${st##*:}
+  flags=()
+  [[ $start == unknown ]] && flags+=(--unknown-start)
+  [[ $odo == noodo ]] && flags+=(--no-odometer)
+  for m in "${passes[@]}"; do
+    for d in "${passes[@]}"; do
+      [[ $m == "$d" || ${dir[$m]} != "${dir[$d]}" ]] && continue
+      timeout 300 "$BIN" track --map "$OUT/maps/$m.db" --log "$DATA/$d.csv" --col-quality rtk_fixed \
+        --sensor "$SENSORS" "${flags[@]}" "${EXTRA_ARGS[@]}" --json |
+        jq -c --arg start "$start" --arg odo "$odo" --arg map "$m" --arg drive "$d" --arg dir "${dir[$m]}" \
+          '.runs[] | {start: $start, odo: $odo, map: $map, drive: $drive, dir: $dir, sensor,
+                      median_abs_error_m, p95_abs_error_m, mean_abs_error_m, max_abs_error_m, lost,
+                      converged_after_m, nees_mean, nis_mean, nees_in_95_band, nis_in_95_band}' >>"$RUNS"
+    done
+  done
+done
+python3 - "$RUNS" <<'PY'
+import json, sys
+runs = [json.loads(l) for l in open(sys.argv[1])]
+short = lambda n: ":".join(n.split("-")[-3:-1])  # i376_2024-07-11-13-15-43 -> 13:15
+for key in dict.fromkeys((r["start"], r["odo"]) for r in runs):
+    rs = [r for r in runs if (r["start"], r["odo"]) == key]
+    sensors = list(dict.fromkeys(r["sensor"] for r in rs))
+    print(f"\n### {key[0]} start, {'odometer' if key[1] == 'odo' else 'no odometer'}\n")
+    print("| map → drive | " + " | ".join(f"{s} median / p95 / max [m]" for s in sensors) + " |")
+    print("|---" * (len(sensors) + 1) + "|")
+    pairs = list(dict.fromkeys((r["map"], r["drive"]) for r in rs))
+    f = lambda v: "–" if v is None else f"{v:.2f}"
+    for m, d in pairs:
+        cells = []
+        for s in sensors:
+            r = next(x for x in rs if x["map"] == m and x["drive"] == d and x["sensor"] == s)
+            c = f"{f(r['median_abs_error_m'])} / {f(r['p95_abs_error_m'])} / {f(r['max_abs_error_m'])}"
+            if r["lost"]: c += " **lost**"
+            if key[0] == "unknown": c += f" (fix after {r['converged_after_m']:.0f} m)"
+            cells.append(c)
+        direction = next(x["dir"] for x in rs if x["map"] == m)
+        print(f"| {short(m)} → {short(d)} ({direction}) | " + " | ".join(cells) + " |")
+    for s in sensors:
+        x = [r for r in rs if r["sensor"] == s]
+        ok = lambda r: (r["median_abs_error_m"] or 1e9) <= 1 and (r["p95_abs_error_m"] or 1e9) <= 5 and not r["lost"]
+        med = sorted(r["median_abs_error_m"] or 1e9 for r in x)
+        print(f"\n{s}: {sum(map(ok, x))}/{len(x)} pairs meet median ≤ 1 m, p95 ≤ 5 m, not lost; "
+              f"lost {sum(r['lost'] for r in x)}; worst median {med[-1]:.2f} m, worst p95 "
+              f"{max(r['p95_abs_error_m'] or 1e9 for r in x):.2f} m; NIS in 95 % band "
+              f"{100*sum(r['nis_in_95_band'] or 0 for r in x)/len(x):.0f} % of updates, NEES in band "
+              f"{100*sum(r['nees_in_95_band'] or 0 for r in x)/len(x):.0f} % of samples (means over pairs)")
+PY
+echo "runs: $RUNS"
