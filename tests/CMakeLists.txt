@@ -21,6 +21,7 @@ add_executable(terraloc_common_tests
   common/tracker_resume_test.cpp
   common/window_matcher_test.cpp
   common/guard_filter_test.cpp
+  common/recorded_run_test.cpp
 )
 target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtest_main
   SQLite::SQLite3 GeographicLib::GeographicLib)
@@ -51,8 +52,11 @@ set_tests_properties(cli.map_rejects_bad_file PROPERTIES WILL_FAIL TRUE)
 
 # Server session manager (no DDS).
 add_executable(terraloc_session_tests server/session_manager_test.cpp server/metrics_test.cpp
-  server/input_validation_test.cpp server/shard_test.cpp server/estimate_release_test.cpp)
+  server/input_validation_test.cpp server/shard_test.cpp server/estimate_release_test.cpp
+  server/recorded_session_test.cpp)
 target_link_libraries(terraloc_session_tests PRIVATE terraloc_session GTest::gtest_main)
+target_compile_definitions(terraloc_session_tests PRIVATE TERRALOC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(terraloc_session_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Fleet batches: per-sample checks inside a batch, answer batching, options (no DDS traffic).

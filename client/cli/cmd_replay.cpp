@@ -1,7 +1,7 @@
 // `terraloc replay FILE.csv`: streams a recorded attitude log of one vehicle
 // to a running terraloc-server and prints the estimates it gets back as CSV.
 // Log columns (header row, any order): t_s, pitch_deg required; roll_deg,
-// yaw_deg, speed_mps optional.
+// yaw_deg, speed_mps, a quality column optional (docs/FORMATS.md).
 #include <fmt/format.h>
 
 #include <chrono>
@@ -20,7 +20,8 @@ namespace terraloc::cli {
 namespace {
 
 struct ReplayArgs {
-  std::string file, vehicle = "replay-vehicle", sensor = "HG1700", dds = "cyclone", start;
+  std::string file, vehicle = "replay-vehicle", sensor = "HG1700", dds = "cyclone", start, quality_column;
+  bool quality_keeps_speed = true, odometer = true, roll = true;
   std::uint32_t domain = 0;
   double speedup = 1.0;
   double rate_hz = 100.0;
@@ -28,14 +29,20 @@ struct ReplayArgs {
   SecurityArgs security;
 };
 
-std::vector<client::AttitudeReading> read_log(const std::string& path) {
+std::vector<client::AttitudeReading> read_log(const std::string& path, const std::string& quality_column,
+                                              bool keep_failed_speed, bool odometer, bool roll) {
   std::ifstream in(path);
   if (!in) fail("cannot open '" + path + "'");
-  auto rows = io::parse_attitude_log(in);
-  if (!rows) fail(path + ": " + rows.error());
+  io::AttitudeLogOptions lo;
+  lo.quality_column = quality_column;
+  lo.keep_failed_speed = keep_failed_speed && odometer;
+  auto log = io::parse_attitude_log(in, lo);
+  if (!log) fail(path + ": " + log.error());
   std::vector<client::AttitudeReading> out;
-  out.reserve(rows->size());
-  for (const io::AttitudeLogRow& r : *rows) {
+  out.reserve(log->rows.size());
+  for (io::AttitudeLogRow r : log->rows) {
+    if (!odometer) r.speed_mps = NAN;
+    if (!roll) r.roll_deg = NAN;
     client::AttitudeReading a;
     a.t_s = r.t_s;
     a.pitch_deg = r.pitch_deg;
@@ -48,7 +55,7 @@ std::vector<client::AttitudeReading> read_log(const std::string& path) {
 }
 
 void run_replay(const ReplayArgs& a) {
-  const auto log = read_log(a.file);
+  const auto log = read_log(a.file, a.quality_column, a.quality_keeps_speed, a.odometer, a.roll);
   client::SessionSpec spec;
   spec.sensor_profile = a.sensor;
   spec.strapdown = a.strapdown;
@@ -56,7 +63,9 @@ void run_replay(const ReplayArgs& a) {
   spec.t0_s = log.front().t_s - 1.0 / a.rate_hz;
   if (!a.start.empty()) {
     client::StartHint h;
-    if (std::sscanf(a.start.c_str(), "%u,%lf", &h.segment, &h.s_m) != 2) fail("--start must be SEGMENT,S_M");
+    if (std::sscanf(a.start.c_str(), "%u,%lf,%lf", &h.segment, &h.s_m, &h.v_mps) < 2 || !std::isfinite(h.s_m) ||
+        h.s_m < 0 || !std::isfinite(h.v_mps) || h.v_mps < 0)
+      fail("--start must be SEGMENT,S_M[,V_MPS] with s, v finite and >= 0");
     spec.start = h;
   }
   std::string why;
@@ -101,7 +110,14 @@ void register_replay(CLI::App& app) {
   c->add_option("--sensor", a->sensor, "Sensor profile name")->capture_default_str();
   c->add_flag("--strapdown", a->strapdown, "Attitude from the strapdown model (default direct)");
   c->add_option("--rate", a->rate_hz, "Nominal sample rate [Hz]")->capture_default_str();
-  c->add_option("--start", a->start, "Known start SEGMENT,S_M (default: unknown start)");
+  c->add_option("--start", a->start, "Known start SEGMENT,S_M[,V_MPS] (default: unknown start)");
+  c->add_option("--col-quality", a->quality_column,
+                "Send attitude only from rows where this column is 1 (e.g. rtk_fixed); see --quality-drops-rows");
+  c->add_flag("--quality-keeps-speed,!--quality-drops-rows", a->quality_keeps_speed,
+              "With --col-quality: a failing row still sends its speed_mps as an odometer-only sample (NaN pitch; "
+              "default), or is not sent");
+  c->add_flag("--odometer,!--no-odometer", a->odometer, "Send the log's speed_mps (default on)");
+  c->add_flag("--roll,!--no-roll", a->roll, "Send the log's roll_deg (default on)");
   c->add_option("--speedup", a->speedup,
                 "Replay speed factor (0: as fast as possible; the server rejects samples beyond "
                 "input.rate_limit_factor, 4 by default, x the declared --rate)")

@@ -72,6 +72,7 @@ bool TrackerOptions::IsValid(std::string* why) const {
     return fail("standstill model: need speed >= 0, 0 < exit window <= window, sigmas > 0, pull-away accel > 0");
   const char* wwhy = nullptr;
   if (!window.IsValid(&wwhy)) return fail(wwhy);
+  if (!global_match.IsValid(&wwhy)) return fail(wwhy);
   if (!guard.IsValid(why)) return false;
   return particles.IsValid(why) && ukf.IsValid(why);
 }
@@ -343,6 +344,7 @@ void TerrainTracker::start_unknown(double t0_s, std::uint64_t seed) {
   t_ = t0_s;
   seed_ = seed;
   pf_ = std::make_unique<ParticleLocalizer>(*map_, whole_network(*map_), o_.particles, o_.pitch_error, seed);
+  start_matcher();
 }
 
 void TerrainTracker::relocate(double t, bool global) {
@@ -369,7 +371,10 @@ void TerrainTracker::relocate(double t, bool global) {
                                             seed_ + 7919 * (counters_.relocations + 1));
   lost_ = true;
   // A network-wide search discredits the fix the guard was drawn from.
-  if (global) guard_.reset();
+  if (global) {
+    guard_.reset();
+    start_matcher();
+  }
   // The bank keeps predicting while the particles search: a pull-away's
   // control input must not keep accelerating it (it reached 100 m/s).
   pulling_away_ = false;
@@ -943,6 +948,10 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
       predict(dto, z.speed_mps);
       extend_and_branch(z.t_s);
     }
+    if (pf_ && matcher_) {
+      matcher_->step(z.t_s, dto, NAN, z.speed_mps);
+      if (matcher_->fix()) start_fix(*matcher_->fix(), z.t_s);
+    }
     return SampleVerdict::kAccepted;
   }
   // Intervals between attitude samples (the particle filters' and the
@@ -977,22 +986,36 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   return verdict;
 }
 
+void TerrainTracker::start_matcher() {
+  const MismatchModel& mm = map_->mismatch();
+  matcher_.reset();
+  if (mm.known && o_.use_map_mismatch)
+    matcher_ = std::make_unique<GlobalMatcher>(*map_, o_.global_match, mm.white_std_deg * mm.white_std_deg,
+                                               mm.white_length_m);
+}
+
+void TerrainTracker::start_fix(const ParticleFix& f, double t) {
+  if (lost_) counters_.relocations++;
+  if (!std::isfinite(converged_at_)) converged_at_ = t;
+  init_hypothesis(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
+  start_guard(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
+  pf_.reset();
+  matcher_.reset();
+  lost_ = false;
+}
+
 SampleVerdict TerrainTracker::step_bank(const AttitudeSample& z, double dt, double dt_bank) {
   bool left_standstill = false;
   const bool stopped = standstill_step(z, dt, &left_standstill);
 
   if (pf_) {
     if (dt > 0) pf_->step(dt, z.pitch_deg, z.speed_mps);
+    if (matcher_) matcher_->step(z.t_s, dt_bank, z.pitch_deg, z.speed_mps);
     if (!hyps_.empty() && dt_bank > 0) predict(dt_bank, z.speed_mps);
-    if (pf_->fix()) {
-      const ParticleFix f = *pf_->fix();
-      if (lost_) counters_.relocations++;
-      if (!std::isfinite(converged_at_)) converged_at_ = z.t_s;
-      init_hypothesis(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
-      start_guard(f.segment, f.s_m, 2.0 * f.sigma_s_m, f.v_mps, 2.0 * f.sigma_v_mps);
-      pf_.reset();
-      lost_ = false;
-    }
+    // With an odometer on a surveyed map the matcher decides: the particle
+    // cloud's early collapse onto a wrong stretch is what it replaces.
+    if (matcher_ && matcher_->fix()) start_fix(*matcher_->fix(), z.t_s);
+    else if (pf_->fix() && !(matcher_ && std::isfinite(z.speed_mps))) start_fix(*pf_->fix(), z.t_s);
     return SampleVerdict::kAccepted;
   }
   if (hyps_.empty()) return SampleVerdict::kAccepted;
@@ -1269,6 +1292,7 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     case SearchPhase::kInitial:
       t->pf_ = std::make_unique<ParticleLocalizer>(map, whole_network(map), t->o_.particles, t->o_.pitch_error,
                                                    t->seed_);
+      t->start_matcher();
       break;
     case SearchPhase::kRelocating:
       t->relocate(t->t_, t->o_.relocate_radius_m <= 0);

@@ -14,6 +14,7 @@
 #include "filter/ukf.hpp"
 #include "map/attitude_map.hpp"
 #include "sensor/attitude_sensor.hpp"
+#include "track/global_matcher.hpp"
 #include "track/guard_filter.hpp"
 #include "track/particle_localizer.hpp"
 #include "track/route_path.hpp"
@@ -166,6 +167,10 @@ struct TrackerOptions {
   /// a trajectory that fits it far better than the filter's own is added to
   /// the bank as a hypothesis.
   WindowMatchOptions window;
+  /// Unknown start on a map with a mismatch model, with an odometer: the
+  /// least-squares match over the whole map (track/global_matcher.hpp) beside
+  /// the particle search; the first of the two to fix starts the bank.
+  GlobalMatchOptions global_match;
   /// The guard particle filter beside the bank (track/guard_filter.hpp).
   GuardOptions guard;
   ParticleOptions particles;
@@ -314,6 +319,9 @@ class TerrainTracker {
   std::vector<Hypothesis> hyps_;
   std::unique_ptr<ParticleLocalizer> pf_;
   std::unique_ptr<GuardFilter> guard_;
+  std::unique_ptr<GlobalMatcher> matcher_;  // unknown start on a surveyed map (restarts on restore, like pf_)
+  void start_fix(const ParticleFix& f, double t);
+  void start_matcher();
   double guard_disagree_since_ = NAN;  // start of the current guard/bank disagreement
   double guard_corrected_t_ = -INFINITY;  // time of the last correction
   bool guard_independent_ = false;        // the drive started from a known position (not a particle fix)

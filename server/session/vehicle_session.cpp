@@ -441,9 +441,13 @@ EstimateMsg VehicleSession::on_sample(const SampleMsg& m, Clock::time_point now)
   has_seq_ = true;
   last_seq_ = m.seq;
   if (!std::isfinite(m.t_s)) return reject(RejectReason::kNonFiniteTime);
-  if (!std::isfinite(m.pitch_deg)) return reject(RejectReason::kNonFinitePitch);
+  // A NaN pitch with a speed and no roll is an odometer reading (the vehicle
+  // lost its attitude, not its odometer): the tracker dead-reckons on it.
+  const bool odometer_only = std::isnan(m.pitch_deg) && m.has_speed && !m.has_roll;
+  if (!std::isfinite(m.pitch_deg) && !odometer_only) return reject(RejectReason::kNonFinitePitch);
   if (m.has_roll && !std::isfinite(m.roll_deg)) return reject(RejectReason::kNonFiniteRoll);
-  if (std::abs(m.pitch_deg) > policy_.max_abs_pitch_deg) return reject(RejectReason::kPitchOutOfRange);
+  if (!odometer_only && std::abs(m.pitch_deg) > policy_.max_abs_pitch_deg)
+    return reject(RejectReason::kPitchOutOfRange);
   if (m.has_roll && std::abs(m.roll_deg) > policy_.max_abs_roll_deg)
     return reject(RejectReason::kRollOutOfRange);
   if (m.has_speed && !(std::isfinite(m.speed_mps) && m.speed_mps >= 0))

@@ -32,7 +32,7 @@ struct InputPolicy {
   double max_abs_roll_deg = 45.0;
   /// Gaps up to this are predicted across; a longer gap re-initializes the
   /// session (unknown-start search from the sample after the gap).
-  double max_gap_s = 10.0;
+  double max_gap_s = 30.0;
   /// Samples arriving (wall clock) faster than this x the declared rate_hz are
   /// rejected (token bucket; 0: no limit).
   double rate_limit_factor = 4.0;

@@ -1,0 +1,237 @@
+// Offline tracking of recorded drives: truth projection, scoring, the
+// real-road model on a synthetic recorded log and on the real I-376 passes.
+#include "track/recorded_run.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "common/shared_data.hpp"
+#include "core/random.hpp"
+#include "map/map_builder.hpp"
+#include "map/survey_import.hpp"
+#include "sensor/sensor_catalog.hpp"
+#include "track/tracking_run.hpp"
+
+namespace terraloc {
+namespace {
+
+constexpr double kRoadM = 3000.0;
+
+/// A straight 3 km road east of (40.4 N, 79.9 W) with hills of several
+/// wavelengths, carrying a surveyed map's mismatch model.
+AttitudeMap straight_road() {
+  MapBuilder b(GeoOrigin{40.4, -79.9, 200.0}, 0.5);
+  const NodeId a = b.add_node({0, 0}), e = b.add_node({kRoadM, 0});
+  SegmentSpec spec;
+  spec.start = a;
+  spec.end = e;
+  spec.polyline = {{0, 0}, {kRoadM, 0}};
+  spec.name = "road";
+  for (double s = 0; s <= kRoadM + 1e-9; s += 0.5)
+    spec.pitch_deg.push_back(static_cast<float>(1.5 * std::sin(s / 110.0) + 0.8 * std::sin(s / 23.0 + 1.0) +
+                                                0.4 * std::sin(s / 7.0 + 2.0) + 2.0 * std::sin(s / 700.0)));
+  EXPECT_TRUE(b.add_segment(spec).ok());
+  b.set_mismatch(SurveyOptions{}.single_pass_mismatch);
+  auto m = b.build();
+  EXPECT_TRUE(m.ok()) << m.error();
+  return std::move(m).value();
+}
+
+/// A recorded drive at 10 Hz and v m/s from s0: pitch = map + 0.15° offset +
+/// 0.1° white noise, the odometer's speed, the truth as lat/lon of the map.
+io::AttitudeLog recorded_drive(const AttitudeMap& map, double s0, double v, double seconds, std::uint64_t seed) {
+  io::AttitudeLog log;
+  log.has_roll = false;
+  log.has_speed = log.has_truth = true;
+  Rng rng(seed);
+  for (double t = 0; t <= seconds + 1e-9; t += 0.1) {
+    const double s = s0 + v * t;
+    io::AttitudeLogRow r;
+    r.t_s = t;
+    r.pitch_deg = map.pitch(0, std::min(s, kRoadM)).value_deg + 0.15 + 0.1 * rng.normal();
+    r.roll_deg = r.yaw_deg = NAN;
+    r.speed_mps = v;
+    const LatLon ll = map.latlon(0, std::min(s, kRoadM));
+    // Past the map's end the truth continues straight east.
+    const double past = std::max(0.0, s - kRoadM);
+    r.lat_deg = ll.lat_deg;
+    r.lon_deg = ll.lon_deg + past / (111320.0 * std::cos(40.4 * M_PI / 180.0));
+    log.rows.push_back(r);
+  }
+  log.rows_read = log.rows.size();
+  return log;
+}
+
+RecordedRunOptions options_for(const char* sensor, double rate_hz = 10.0) {
+  RecordedRunOptions o;
+  AttitudeSensorOptions so;
+  so.gyro = SensorCatalog::builtin().find(sensor)->gyro;
+  o.tracker = tracker_options_for(so, rate_hz, TrackerOptions{});
+  o.rate_hz = rate_hz;
+  o.keep_series = true;
+  return o;
+}
+
+TEST(MapProjector, ProjectsOntoTheCentrelineAndRefusesPointsOffItsEnds) {
+  const AttitudeMap map = straight_road();
+  const MapProjector p(map);
+  const LatLon at100 = map.latlon(0, 100.0);
+  const LatLon north = {at100.lat_deg + 2.0 / 111130.0, at100.lon_deg};  // ~2 m north
+  auto q = p.project(north, 5.0);
+  ASSERT_TRUE(q.has_value());
+  EXPECT_EQ(q->segment, 0u);
+  EXPECT_NEAR(q->s_m, 100.0, 0.05);
+  EXPECT_NEAR(q->lateral_m, 2.0, 0.05);
+  EXPECT_FALSE(p.project(north, 1.0).has_value()) << "farther than max_lateral_m";
+  const Eigen::Vector2d west(-1.0, 0.0);
+  EXPECT_FALSE(p.project(north, 5.0, &west).has_value()) << "against the segment's direction";
+  const LatLon before = map.latlon(0, 0.0);
+  EXPECT_FALSE(p.project({before.lat_deg, before.lon_deg - 10.0 / 85000.0}, 5.0).has_value())
+      << "10 m before the start";
+  EXPECT_FALSE(p.project({NAN, 0.0}, 5.0).has_value());
+}
+
+TEST(RecordedRun, KnownStartOnASyntheticRecordedDriveIsSubMetre) {
+  const AttitudeMap map = straight_road();
+  auto r = run_recorded(map, recorded_drive(map, 50.0, 20.0, 120.0, 1), options_for("HG1700"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_FALSE(r->lost);
+  EXPECT_GT(r->scored, 1000u);
+  EXPECT_LT(r->median_abs_error_m, 1.0);
+  EXPECT_LT(r->p95_abs_error_m, 3.0);
+  EXPECT_TRUE(std::isfinite(r->nis_mean));
+  EXPECT_GT(r->nis_in_band, 0.8) << "the adapted R keeps the innovations in their 95 % band";
+}
+
+TEST(RecordedRun, OdometerOnlyRowsBridgeAFifteenSecondAttitudeGap) {
+  const AttitudeMap map = straight_road();
+  io::AttitudeLog log = recorded_drive(map, 50.0, 20.0, 120.0, 2);
+  std::size_t dropped = 0;
+  for (auto& row : log.rows)
+    if (row.t_s > 50.0 && row.t_s < 65.0) row.pitch_deg = NAN, ++dropped;  // the RTK attitude is gone, speed is not
+  auto r = run_recorded(map, log, options_for("HG1700"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->counters.odometer_only, dropped);
+  EXPECT_FALSE(r->lost);
+  EXPECT_LT(r->p95_abs_error_m, 3.0);
+  EXPECT_LT(r->scored, r->samples) << "odometer-only rows are not scored";
+}
+
+TEST(RecordedRun, AGapWithNoSamplesIsBridgedByTheSpeedModel) {
+  const AttitudeMap map = straight_road();
+  io::AttitudeLog log = recorded_drive(map, 50.0, 20.0, 120.0, 3);
+  std::erase_if(log.rows, [](const io::AttitudeLogRow& row) { return row.t_s > 50.0 && row.t_s < 62.0; });
+  auto r = run_recorded(map, log, options_for("HG1700"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_FALSE(r->lost);
+  EXPECT_LT(r->median_abs_error_m, 1.5);
+  EXPECT_LT(r->final_abs_error_m, 3.0);
+}
+
+TEST(RecordedRun, AVehicleDrivingOffADeadEndIsNotHeldAtTheEnd) {
+  const AttitudeMap map = straight_road();
+  // From 2500 m at 25 m/s for 60 s: the map ends after 20 s, the drive goes on 1000 m.
+  auto r = run_recorded(map, recorded_drive(map, 2500.0, 25.0, 60.0, 4), options_for("HG1700"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_GE(r->counters.off_map, 1u);
+  const RecordedSeriesPoint& last = r->series.back();
+  EXPECT_NE(last.status, TrackStatus::kTracking) << "no tracking claim 1 km past the end of the map";
+  EXPECT_LT(r->max_abs_error_m, 5.0) << "while on the map it tracked";
+}
+
+TEST(RecordedRun, AdaptationCorrectsADatasheetThatIsTooOptimistic) {
+  const AttitudeMap map = straight_road();
+  io::AttitudeLog log = recorded_drive(map, 50.0, 20.0, 120.0, 5);
+  Rng rng(55);
+  for (auto& row : log.rows) row.pitch_deg += 0.5 * rng.normal();  // ~0.5° of noise the model does not know
+  // The synthetic model (0.025° of map mismatch) and the HG1700's datasheet
+  // claim ~0.03° of white noise; the log has 0.5°.
+  RecordedRunOptions o = options_for("HG1700");
+  o.tracker.use_map_mismatch = false;
+  o.tracker.map_offset_std_deg = 0.2;
+  o.tracker.adapt_r = false;
+  auto fixed = run_recorded(map, log, o);
+  o.tracker.adapt_r = true;
+  auto r = run_recorded(map, log, o);
+  ASSERT_TRUE(r.ok() && fixed.ok());
+  EXPECT_GT(r->series.back().r_scale, 20.0) << "the white variance grew to what the innovations show";
+  EXPECT_GT(fixed->nis_mean, 10.0) << "without adaptation the innovations say the model is wrong";
+  EXPECT_LT(r->nis_mean, 0.3 * fixed->nis_mean) << "adapted " << r->nis_mean << ", fixed " << fixed->nis_mean;
+  EXPECT_GT(r->nis_in_band, fixed->nis_in_band);
+  EXPECT_FALSE(r->lost);
+}
+
+TEST(RecordedRun, WithoutATruthTrackNothingIsScoredAndAStartIsNeeded) {
+  const AttitudeMap map = straight_road();
+  io::AttitudeLog log = recorded_drive(map, 50.0, 20.0, 20.0, 6);
+  log.has_truth = false;
+  auto r = run_recorded(map, log, options_for("HG1700"));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("no known start"), std::string::npos) << r.error();
+  RecordedRunOptions o = options_for("HG1700");
+  o.start = RecordedStart{0, 48.0, 5.0, 20.0, 2.0};
+  r = run_recorded(map, log, o);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->scored, 0u);
+  EXPECT_EQ(r->series.size(), log.rows.size());
+  EXPECT_FALSE(r->lost);
+}
+
+TEST(AttitudeLog, QualityColumnDropsRowsOrKeepsTheirSpeed) {
+  const std::string csv =
+      "t_s,pitch_deg,speed_mps,lat_deg,lon_deg,rtk_fixed\n"
+      "0.0,1.0,10,40.4,-79.9,1\n"
+      "0.1,9.0,10,40.4,-79.9,0\n"
+      "0.2,1.2,10,40.4,-79.9,1\n";
+  std::istringstream a(csv);
+  auto dropped = io::parse_attitude_log(a, io::AttitudeLogOptions{"rtk_fixed", false});
+  ASSERT_TRUE(dropped.ok()) << dropped.error();
+  EXPECT_EQ(dropped->rows.size(), 2u);
+  EXPECT_EQ(dropped->dropped_quality, 1u);
+  EXPECT_TRUE(dropped->has_truth);
+  std::istringstream b(csv);
+  auto kept = io::parse_attitude_log(b, io::AttitudeLogOptions{"rtk_fixed", true});
+  ASSERT_TRUE(kept.ok()) << kept.error();
+  ASSERT_EQ(kept->rows.size(), 3u);
+  EXPECT_TRUE(std::isnan(kept->rows[1].pitch_deg));
+  EXPECT_DOUBLE_EQ(kept->rows[1].speed_mps, 10.0);
+  EXPECT_EQ(kept->odometer_only, 1u);
+  std::istringstream c(csv);
+  auto missing = io::parse_attitude_log(c, io::AttitudeLogOptions{"fix_quality", false});
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().find("no quality column 'fix_quality'"), std::string::npos) << missing.error();
+  std::istringstream d("t_s,pitch_deg,q\n0,1,0\n0.1,1,0\n");
+  auto none = io::parse_attitude_log(d, io::AttitudeLogOptions{"q", false});
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().find("all 2 rows fail the quality column 'q'"), std::string::npos) << none.error();
+  std::istringstream e("t_s,pitch_deg,lat_deg\n0,1,40\n");
+  EXPECT_FALSE(io::parse_attitude_log(e, io::AttitudeLogOptions{}).ok()) << "lat without lon";
+}
+
+// The real passes: map from the 13:15 eastbound pass, drive the 13:48 one
+// (rtk_fixed attitude, odometer, known start). Measured with this build
+// (bench/real_roads.sh): HG1700 median 0.82 m, p95 3.0 m, max 4.6 m.
+TEST(RecordedRun, RealI376PassTrackedAgainstTheMapOfAnotherPass) {
+  const std::string dir = test_data::shared_data("i376-parkway");
+  TERRALOC_REQUIRE_SHARED_DATA(dir, "i376-parkway");
+  SurveyOptions so;
+  so.columns.quality = "rtk_fixed";
+  auto imp = import_surveys({dir + "i376_2024-07-11-13-15-43.csv"}, so);
+  ASSERT_TRUE(imp.ok()) << imp.error();
+  std::ifstream in(dir + "i376_2024-07-11-13-48-30.csv");
+  auto log = io::parse_attitude_log(in, io::AttitudeLogOptions{"rtk_fixed", true});
+  ASSERT_TRUE(log.ok()) << log.error();
+  auto r = run_recorded(imp->map, *log, options_for("HG1700"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_FALSE(r->lost);
+  EXPECT_GT(r->scored, 4000u);
+  EXPECT_LT(r->median_abs_error_m, 1.5);
+  EXPECT_LT(r->p95_abs_error_m, 5.0);
+  EXPECT_LT(r->max_abs_error_m, 10.0);
+}
+
+}  // namespace
+}  // namespace terraloc
