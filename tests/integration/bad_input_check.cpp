@@ -351,7 +351,7 @@ int main(int argc, char** argv) {
          "the previous sample written again",
          one_bad([](SampleMsg& m, const SampleMsg& p) { m = p; }),
          {"duplicate_seq", 1}},
-        {"gap_3s", "3 s without samples (max_gap_s 10)", gap_case(3.0), {"", 0, false, false, 1, 0}},
+        {"gap_3s", "3 s without samples (max_gap_s 30)", gap_case(3.0), {"", 0, false, false, 1, 0}},
         {"gap_2h", "2 h without samples", gap_case(7200.0), {"", 0, false, false, 0, 1}},
         {"burst_10x",
          "400 samples at once (t 10 ms apart), declared 10 Hz",
