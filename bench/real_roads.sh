@@ -10,6 +10,7 @@
 #   bench/real_roads.sh [BUILD_DIR] [OUT_DIR]
 #   DATA=../shared/data/i376-parkway SENSORS=HG1700,ADIS16367
 #   SETTINGS="known:odo known:noodo unknown:odo" EXTRA="--no-guard" (extra track flags)
+#   MULTI=1 (default): also each pass against the merged map of all other passes of its direction
 # Bounded: 14 pairs x settings, each call with a 300 s timeout.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -37,6 +38,22 @@ for f in "$DATA"/*.csv; do
   [ -f "$OUT/maps/$name.db" ] ||
     "$BIN" map import-survey "$f" --col-quality rtk_fixed --out "$OUT/maps/$name.db" >/dev/null
 done
+# Leave one out (MULTI=1, on by default): each pass driven against the map of
+# every other pass of its direction merged (`map import-survey --passes`).
+if [[ ${MULTI:-1} == 1 ]]; then
+  for d in "${passes[@]}"; do
+    others=()
+    for m in "${passes[@]}"; do [[ $m != "$d" && ${dir[$m]} == "${dir[$d]}" ]] && others+=("$DATA/$m.csv"); done
+    (( ${#others[@]} >= 2 )) || continue
+    "$BIN" map import-survey --passes "${others[@]}" --col-quality rtk_fixed --out "$OUT/maps/all-but-$d.db" >/dev/null
+    timeout 300 "$BIN" track --map "$OUT/maps/all-but-$d.db" --log "$DATA/$d.csv" --col-quality rtk_fixed \
+      --sensor "$SENSORS" "${EXTRA_ARGS[@]}" --json |
+      jq -c --arg map "all but $d" --arg drive "$d" --arg dir "${dir[$d]}" \
+        '.runs[] | {start: "known", odo: "odo-multi", map: $map, drive: $drive, dir: $dir, sensor,
+                    median_abs_error_m, p95_abs_error_m, mean_abs_error_m, max_abs_error_m, lost,
+                    converged_after_m, nees_mean, nis_mean, nees_in_95_band, nis_in_95_band}' >>"$RUNS"
+  done
+fi
 for st in $SETTINGS; do
   start=${st%%:*} odo=${st##*:}
   flags=()
@@ -57,11 +74,14 @@ done
 python3 - "$RUNS" <<'PY'
 import json, sys
 runs = [json.loads(l) for l in open(sys.argv[1])]
-short = lambda n: ":".join(n.split("-")[-3:-1])  # i376_2024-07-11-13-15-43 -> 13:15
+def short(n):  # i376_2024-07-11-13-15-43 -> 13:15; "all but X" -> "all but 13:15"
+    pre = "all but " if n.startswith("all but ") else ""
+    return pre + ":".join(n.split("-")[-3:-1])
 for key in dict.fromkeys((r["start"], r["odo"]) for r in runs):
     rs = [r for r in runs if (r["start"], r["odo"]) == key]
     sensors = list(dict.fromkeys(r["sensor"] for r in rs))
-    print(f"\n### {key[0]} start, {'odometer' if key[1] == 'odo' else 'no odometer'}\n")
+    what = {"odo": "odometer", "noodo": "no odometer", "odo-multi": "odometer, map from all other passes (--passes)"}
+    print(f"\n### {key[0]} start, {what[key[1]]}\n")
     print("| map → drive | " + " | ".join(f"{s} median / p95 / max [m]" for s in sensors) + " |")
     print("|---" * (len(sensors) + 1) + "|")
     pairs = list(dict.fromkeys((r["map"], r["drive"]) for r in rs))

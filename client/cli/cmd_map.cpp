@@ -102,7 +102,30 @@ void run_import(const ImportArgs& a) {
                    g.distance_m);
     }
   }
-  print_saved(r->map, a.out, *saved, a.json, {{"drives", reports}});
+  const MismatchModel& mm = r->map.mismatch();
+  nlohmann::json extra = {{"drives", reports},
+                          {"mismatch",
+                           {{"offset_std_deg", mm.offset_std_deg},
+                            {"offset_length_m", mm.offset_length_m},
+                            {"white_std_deg", mm.white_std_deg},
+                            {"white_length_m", mm.white_length_m},
+                            {"passes", mm.passes}}}};
+  if (a.opt.merge_passes) {
+    const PassStats& ps = r->passes;
+    extra["passes"] = {{"passes", ps.passes},
+                       {"pairs", ps.pairs},
+                       {"pass_to_pass_rms_deg", ps.pass_to_pass_rms_deg},
+                       {"coverage", ps.coverage}};
+    if (!a.json)
+      fmt::print("{} passes merged: pitch differs by {:.3f}° RMS between two passes ({} pairs), {:.0f} % of the road "
+                 "covered by two or more\n",
+                 ps.passes, ps.pass_to_pass_rms_deg, ps.pairs, 100.0 * ps.coverage);
+  }
+  if (!a.json)
+    fmt::print("mismatch model stored: offset {:.3f}° over {:.0f} m, rest {:.3f}° over {:.0f} m ({})\n",
+               mm.offset_std_deg, mm.offset_length_m, mm.white_std_deg, mm.white_length_m,
+               mm.passes > 1 ? "measured between the passes" : "the single-pass survey default");
+  print_saved(r->map, a.out, *saved, a.json, extra);
 }
 
 nlohmann::json map_info(const AttitudeMap& m) {
@@ -130,7 +153,23 @@ nlohmann::json map_info(const AttitudeMap& m) {
 
 void run_info(const std::string& map_choice, bool json) {
   const AttitudeMap m = resolve_map(map_choice);
-  const nlohmann::json j = map_info(m);
+  nlohmann::json j = map_info(m);
+  // The road model a surveyed map carries, and its per-sample pass-to-pass variance.
+  const MismatchModel& mm = m.mismatch();
+  double var_sum = 0, var_max = 0;
+  std::size_t var_n = 0;
+  for (SegmentId i = 0; i < m.segment_count(); ++i)
+    for (float v : m.pitch_variance_samples(i)) var_sum += v, var_max = std::max(var_max, double(v)), ++var_n;
+  j["mismatch"] = mm.known ? nlohmann::json{{"offset_std_deg", mm.offset_std_deg},
+                                            {"offset_length_m", mm.offset_length_m},
+                                            {"white_std_deg", mm.white_std_deg},
+                                            {"white_length_m", mm.white_length_m},
+                                            {"passes", mm.passes}}
+                           : nlohmann::json();
+  j["pitch_variance"] = var_n > 0 ? nlohmann::json{{"samples", var_n},
+                                                   {"rms_std_deg", std::sqrt(var_sum / static_cast<double>(var_n))},
+                                                   {"max_std_deg", std::sqrt(var_max)}}
+                                  : nlohmann::json();
   if (json) {
     std::puts(j.dump(2).c_str());
     return;
@@ -144,6 +183,15 @@ void run_info(const std::string& map_choice, bool json) {
   fmt::print("memory:    {} bytes ({:.2f} bytes/m)\n", m.memory_bytes(), j["bytes_per_m"].get<double>());
   fmt::print("pitch:     mean {:.3f}°, std {:.3f}°, max |pitch| {:.3f}°\n", j["pitch_deg"]["mean"].get<double>(),
              j["pitch_deg"]["std"].get<double>(), j["pitch_deg"]["max_abs"].get<double>());
+  if (mm.known)
+    fmt::print("mismatch:  offset {:.3f}° over {:.0f} m + {:.3f}° over {:.0f} m ({}; the tracker's road model)\n",
+               mm.offset_std_deg, mm.offset_length_m, mm.white_std_deg, mm.white_length_m,
+               mm.passes > 1 ? fmt::format("measured between {} passes", mm.passes) : "single-pass survey default");
+  else
+    fmt::print("mismatch:  none stored (synthetic road model of the tracker's options)\n");
+  if (var_n > 0)
+    fmt::print("variance:  pass-to-pass pitch std {:.3f}° RMS over {} samples, max {:.3f}°\n",
+               j["pitch_variance"]["rms_std_deg"].get<double>(), var_n, std::sqrt(var_max));
 }
 
 struct ExportArgs {
@@ -235,6 +283,9 @@ void register_map(CLI::App& app) {
   imp->add_option("--col-roll", ia->opt.columns.roll, "Measured roll column [deg] (default: roll_deg if present)");
   imp->add_option("--col-quality", ia->opt.columns.quality,
                   "Keep only rows where this column is 1 (e.g. rtk_fixed: RTK-fixed attitude and position)");
+  imp->add_flag("--passes", ia->opt.merge_passes,
+                "The files are passes of one road: one segment along the first, the pitch averaged over the passes, "
+                "their per-sample variance and the measured mismatch model stored (docs/SCIENCE.md \"Real roads\")");
   imp->add_option("--spacing", ia->opt.spacing_m, "Resampling step [m]")->capture_default_str();
   imp->add_option("--max-gap", ia->opt.max_gap_m, "Longest GPS gap bridged by a straight line [m]")->capture_default_str();
   imp->add_option("--smooth", ia->opt.elevation_sigma_m, "Elevation smoothing sigma along s [m]")->capture_default_str();

@@ -169,8 +169,11 @@ void run_track_log(const TrackLogArgs& a) {
   }
   fmt::print("map {} ({:.1f} km of directed road), log {}: {} samples{} at {:.1f} Hz, {}{}\n", a.map,
              map.total_length_m() / 1000.0, a.log, log->rows.size(),
-             log->dropped_quality > 0 ? fmt::format(" ({} rows failed '{}')", log->dropped_quality, a.quality_column)
-                                      : std::string(),
+             log->dropped_quality + log->odometer_only > 0
+                 ? fmt::format(" ({} rows failed '{}': {} dropped, {} kept for their speed)",
+                               log->dropped_quality + log->odometer_only, a.quality_column, log->dropped_quality,
+                               log->odometer_only)
+                 : std::string(),
              rate, base.use_odometer ? "odometer" : "no odometer", a.unknown_start ? ", unknown start" : ", known start");
   fmt::print("{:<11} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7}\n", "sensor",
              "scored", "med|e|", "p95", "mean|e|", "max|e|", "final", "lost", "conv_m", "NEES", "NIS", "NEES95",

@@ -156,6 +156,188 @@ std::vector<double> gaussian_smooth(const std::vector<double>& z, double sigma) 
   return out;
 }
 
+/// Position at arc length u along a polyline (clamped).
+Eigen::Vector2d along(const std::vector<Eigen::Vector2d>& poly, const std::vector<double>& cum, double u) {
+  const auto it = std::upper_bound(cum.begin(), cum.end(), u);
+  const std::size_t i = std::clamp<std::size_t>(static_cast<std::size_t>(it - cum.begin()), 1, cum.size() - 1) - 1;
+  const double d = cum[i + 1] - cum[i];
+  const double f = d > 0 ? std::clamp((u - cum[i]) / d, 0.0, 1.0) : 0.0;
+  return poly[i] + f * (poly[i + 1] - poly[i]);
+}
+
+std::vector<double> cumulative(const std::vector<Eigen::Vector2d>& poly) {
+  std::vector<double> c(poly.size(), 0.0);
+  for (std::size_t i = 1; i < poly.size(); ++i) c[i] = c[i - 1] + (poly[i] - poly[i - 1]).norm();
+  return c;
+}
+
+/// Variance of x after removing its mean; NaN entries skipped.
+double variance(const std::vector<double>& x) {
+  double s = 0, s2 = 0;
+  std::size_t n = 0;
+  for (double v : x)
+    if (std::isfinite(v)) s += v, s2 += v * v, ++n;
+  return n > 1 ? std::max(0.0, s2 / static_cast<double>(n) - (s / static_cast<double>(n)) * (s / static_cast<double>(n)))
+               : NAN;
+}
+
+/// Passes of one road onto the first pass's geometry: each pass's measured
+/// pitch at the first pass's grid (its samples projected onto that
+/// centreline), their mean and per-sample variance, and the mismatch model
+/// from the pairwise differences: total variance split into a long-wave part
+/// (what a 200 m box mean keeps) and the rest with the 1/e length of its
+/// autocorrelation; a new drive against the mean of N passes sees a pass's
+/// variance times 1 + 1/N.
+Result<SegmentSpec> merge_passes(const std::vector<SegmentSpec>& specs,
+                                 const std::vector<std::vector<double>>& measured, const SurveyOptions& opt,
+                                 PassStats* stats) {
+  const SegmentSpec& ref = specs[0];
+  const std::size_t n = ref.pitch_deg.size();
+  const double h = ref.length_m / static_cast<double>(n - 1);
+  const std::vector<double> ref_cum = cumulative(ref.polyline);
+  const double ref_scale = ref.length_m / ref_cum.back();
+  std::vector<std::vector<double>> on_ref;  // per pass: pitch at the reference grid
+  on_ref.push_back(measured[0]);
+  for (std::size_t p = 1; p < specs.size(); ++p) {
+    const SegmentSpec& sp = specs[p];
+    const std::vector<double> cum = cumulative(sp.polyline);
+    const std::size_t m = sp.pitch_deg.size();
+    const double hp = sp.length_m / static_cast<double>(m - 1);
+    std::vector<double> s_on, v_on;
+    std::size_t seg = 0;  // the reference piece last matched (both passes run the same way)
+    for (std::size_t k = 0; k < m; ++k) {
+      if (!std::isfinite(measured[p][k])) continue;
+      const Eigen::Vector2d q = along(sp.polyline, cum, static_cast<double>(k) * hp * cum.back() / sp.length_m);
+      double best = INFINITY, best_s = 0;
+      std::size_t best_i = seg;
+      const std::size_t lo = seg > 50 ? seg - 50 : 0;
+      for (std::size_t i = lo; i + 1 < ref.polyline.size() && i < seg + 400; ++i) {
+        const Eigen::Vector2d ab = ref.polyline[i + 1] - ref.polyline[i];
+        const double l2 = ab.squaredNorm();
+        if (l2 <= 0) continue;
+        const double f = std::clamp((q - ref.polyline[i]).dot(ab) / l2, 0.0, 1.0);
+        const double d = (ref.polyline[i] + f * ab - q).norm();
+        if (d < best) best = d, best_s = (ref_cum[i] + f * std::sqrt(l2)) * ref_scale, best_i = i;
+      }
+      if (best > opt.merge_max_lateral_m) {
+        // Not near where the last sample was: search the whole reference once.
+        if (s_on.empty()) {
+          for (std::size_t i = 0; i + 1 < ref.polyline.size(); ++i) {
+            const Eigen::Vector2d ab = ref.polyline[i + 1] - ref.polyline[i];
+            const double l2 = ab.squaredNorm();
+            if (l2 <= 0) continue;
+            const double f = std::clamp((q - ref.polyline[i]).dot(ab) / l2, 0.0, 1.0);
+            const double d = (ref.polyline[i] + f * ab - q).norm();
+            if (d < best) best = d, best_s = (ref_cum[i] + f * std::sqrt(l2)) * ref_scale, best_i = i;
+          }
+        }
+        if (best > opt.merge_max_lateral_m) continue;
+      }
+      seg = best_i;
+      if (!s_on.empty() && best_s <= s_on.back()) continue;  // keep s increasing
+      s_on.push_back(best_s);
+      v_on.push_back(measured[p][k]);
+    }
+    std::vector<double> g(n, kNaN);
+    if (s_on.size() >= 2)
+      for (std::size_t k = 0; k < n; ++k) {
+        const double sk = static_cast<double>(k) * h;
+        if (sk < s_on.front() || sk > s_on.back()) continue;
+        const auto it = std::lower_bound(s_on.begin(), s_on.end(), sk);
+        const std::size_t j = std::clamp<std::size_t>(static_cast<std::size_t>(it - s_on.begin()), 1, s_on.size() - 1);
+        if (s_on[j] - s_on[j - 1] > opt.merge_max_hole_m) continue;
+        g[k] = interp(s_on, v_on, sk);
+      }
+    on_ref.push_back(std::move(g));
+  }
+  // Mean and per-sample variance over the passes that cover each sample.
+  SegmentSpec out = ref;
+  out.pitch_var_deg2.assign(n, 0.0f);
+  std::vector<double> var(n, kNaN);
+  std::size_t covered2 = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    double sum = 0, sum2 = 0;
+    std::size_t c = 0;
+    for (const auto& g : on_ref)
+      if (std::isfinite(g[k])) sum += g[k], sum2 += g[k] * g[k], ++c;
+    if (c > 0) out.pitch_deg[k] = static_cast<float>(sum / static_cast<double>(c));
+    if (c >= 2) {
+      var[k] = std::max(0.0, (sum2 - sum * sum / static_cast<double>(c)) / static_cast<double>(c - 1));
+      ++covered2;
+    }
+  }
+  std::vector<double> known;
+  for (double v : var)
+    if (std::isfinite(v)) known.push_back(v);
+  if (known.empty()) return Error{"the passes do not overlap: no sample is covered by two of them"};
+  std::nth_element(known.begin(), known.begin() + static_cast<std::ptrdiff_t>(known.size() / 2), known.end());
+  const double median_var = known[known.size() / 2];
+  for (std::size_t k = 0; k < n; ++k)
+    out.pitch_var_deg2[k] = static_cast<float>(std::min(std::isfinite(var[k]) ? var[k] : median_var, 100.0));
+  // The mismatch model from the pairwise differences, on a 2.5 m grid.
+  const std::size_t stride = std::max<std::size_t>(1, static_cast<std::size_t>(std::round(2.5 / h)));
+  const double step = static_cast<double>(stride) * h;
+  double v_total = 0, v_long = 0, len_sum = 0;
+  std::size_t pairs = 0;
+  for (std::size_t i = 0; i < on_ref.size(); ++i)
+    for (std::size_t j = i + 1; j < on_ref.size(); ++j) {
+      std::vector<double> d;
+      for (std::size_t k = 0; k < n; k += stride) d.push_back(on_ref[i][k] - on_ref[j][k]);
+      const double vt = variance(d);
+      if (!std::isfinite(vt)) continue;
+      // Long-wave part: a 200 m box mean over the finite entries.
+      const auto half = static_cast<std::ptrdiff_t>(100.0 / step);
+      std::vector<double> lw(d.size(), kNaN), sw(d.size(), kNaN);
+      for (std::ptrdiff_t k = 0; k < static_cast<std::ptrdiff_t>(d.size()); ++k) {
+        if (!std::isfinite(d[static_cast<std::size_t>(k)])) continue;
+        double s2 = 0;
+        std::size_t c = 0;
+        for (std::ptrdiff_t q = std::max<std::ptrdiff_t>(0, k - half);
+             q <= std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(d.size()) - 1, k + half); ++q)
+          if (std::isfinite(d[static_cast<std::size_t>(q)])) s2 += d[static_cast<std::size_t>(q)], ++c;
+        lw[static_cast<std::size_t>(k)] = s2 / static_cast<double>(c);
+        sw[static_cast<std::size_t>(k)] = d[static_cast<std::size_t>(k)] - lw[static_cast<std::size_t>(k)];
+      }
+      const double vl = variance(lw), vs = variance(sw);
+      // 1/e length of the short part's autocorrelation.
+      double len = 50.0;
+      if (vs > 0) {
+        for (std::size_t lag = 1; lag * step < 300.0; ++lag) {
+          double acc = 0;
+          std::size_t c = 0;
+          for (std::size_t k = 0; k + lag < sw.size(); ++k)
+            if (std::isfinite(sw[k]) && std::isfinite(sw[k + lag])) acc += sw[k] * sw[k + lag], ++c;
+          if (c == 0) break;
+          if (acc / static_cast<double>(c) < vs / std::exp(1.0)) {
+            len = static_cast<double>(lag) * step;
+            break;
+          }
+        }
+      }
+      v_total += vt;
+      v_long += std::min(vl, vt);
+      len_sum += len;
+      ++pairs;
+    }
+  if (pairs == 0) return Error{"the passes do not overlap: no pair of passes shares a sample"};
+  const double passes = static_cast<double>(on_ref.size());
+  const double pass_var = v_total / static_cast<double>(pairs) / 2.0;  // a difference holds two passes' variance
+  const double long_var = v_long / static_cast<double>(pairs) / 2.0;
+  const double seen = 1.0 + 1.0 / passes;                             // a new drive against the mean of N passes
+  stats->passes = on_ref.size();
+  stats->pairs = pairs;
+  stats->pass_to_pass_rms_deg = std::sqrt(v_total / static_cast<double>(pairs));
+  stats->coverage = static_cast<double>(covered2) / static_cast<double>(n);
+  stats->model = MismatchModel{true,
+                               std::sqrt(long_var * seen),
+                               opt.single_pass_mismatch.offset_length_m,
+                               std::sqrt(std::max(pass_var - long_var, 0.0) * seen),
+                               std::max(len_sum / static_cast<double>(pairs), 2.0 * h),
+                               static_cast<std::uint32_t>(on_ref.size())};
+  out.name = ref.name + " (" + std::to_string(on_ref.size()) + " passes)";
+  return out;
+}
+
 }  // namespace
 
 bool SurveyOptions::IsValid(std::string* why) const {
@@ -178,6 +360,8 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
   SurveyImport out;
   GeographicLib::LocalCartesian lc;
   MapBuilder b;
+  std::vector<SegmentSpec> specs;
+  std::vector<std::vector<double>> measured_pitch;  // per file: pitch on its grid, NaN where it has none
   for (std::size_t fi = 0; fi < paths.size(); ++fi) {
     const std::string& path = paths[fi];
     bool has_pitch = false, has_roll = false;
@@ -245,8 +429,10 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
     rep.elevation_residual_std_m = std::sqrt(res2 / static_cast<double>(s.size()));
 
     SegmentSpec spec;
-    spec.start = b.add_node(xy.front());
-    spec.end = b.add_node(xy.back());
+    // Merged passes share the first pass's nodes.
+    const bool own_nodes = !opt.merge_passes || fi == 0;
+    spec.start = own_nodes ? b.add_node(xy.front()) : 0;
+    spec.end = own_nodes ? b.add_node(xy.back()) : 1;
     spec.polyline = xy;
     spec.length_m = L;
     spec.name = std::filesystem::path(path).stem().string();
@@ -262,13 +448,22 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
       return Error{fmt::format("{}: fewer than 2 rows with a pitch{}", path,
                                opt.columns.quality.empty() ? "" : " that pass the quality column")};
     std::size_t measured = 0;
+    std::vector<double> raw(n, kNaN);
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t k0 = k == 0 ? 0 : k - 1, k1 = std::min(n - 1, k + 1);
       const double derived = std::atan((zs[k1] - zs[k0]) / (static_cast<double>(k1 - k0) * h)) * 180.0 / std::numbers::pi;
       const double m = has_pitch ? interp(s_pitch, v_pitch, sg[k]) : kNaN;
       measured += std::isfinite(m) ? 1 : 0;
       spec.pitch_deg[k] = static_cast<float>(std::isfinite(m) ? m : derived);
+      if (std::isfinite(m)) {
+        const auto it = std::lower_bound(s_pitch.begin(), s_pitch.end(), sg[k]);
+        double near = INFINITY;
+        if (it != s_pitch.end()) near = *it - sg[k];
+        if (it != s_pitch.begin()) near = std::min(near, sg[k] - *(it - 1));
+        if (near <= opt.merge_max_hole_m) raw[k] = m;
+      }
     }
+    measured_pitch.push_back(std::move(raw));
     rep.pitch_measured = has_pitch && measured == n;
     if (has_roll) {
       spec.roll_deg.resize(n);
@@ -278,11 +473,21 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
       }
       rep.roll_measured = true;
     }
-    auto added = b.add_segment(spec);
-    if (!added) return Error{fmt::format("{}: {}", path, added.error())};
     out.reports.push_back(std::move(rep));
+    specs.push_back(std::move(spec));
   }
-  b.set_mismatch(opt.single_pass_mismatch);
+  if (opt.merge_passes && specs.size() >= 2) {
+    auto merged = merge_passes(specs, measured_pitch, opt, &out.passes);
+    if (!merged) return Error{merged.error()};
+    specs = {std::move(merged).value()};
+    b.set_mismatch(out.passes.model);
+  } else {
+    b.set_mismatch(opt.single_pass_mismatch);
+  }
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    auto added = b.add_segment(specs[i]);
+    if (!added) return Error{fmt::format("{}: {}", paths[i], added.error())};
+  }
   auto m = b.build();
   if (!m) return Error{m.error()};
   out.map = std::move(m).value();

@@ -42,6 +42,13 @@ struct SurveyOptions {
   /// over 300 m and 0.25° correlated over 50 m, 0.32° RMS in all (measured
   /// 0.32–0.55°).
   MismatchModel single_pass_mismatch{true, 0.2, 300.0, 0.25, 50.0, 1};
+  /// Every file is a pass of the same road: one segment along the first
+  /// pass, the others aligned onto it along s (each sample projected onto
+  /// its centreline), the pitch averaged, the pass-to-pass variance stored
+  /// per sample, and the mismatch model measured from the passes.
+  bool merge_passes = false;
+  double merge_max_lateral_m = 5.0;   ///< samples of a pass farther from the first pass's centreline are left out
+  double merge_max_hole_m = 10.0;     ///< a pass has no pitch where its nearest measured sample is farther than this
 
   bool IsValid(std::string* why) const;
 };
@@ -69,9 +76,18 @@ struct SurveyReport {
   double elevation_residual_std_m = 0.0;  ///< std of raw − smoothed elevation at the fixes
 };
 
+/// What several passes of one road showed (merge_passes).
+struct PassStats {
+  std::size_t passes = 0, pairs = 0;
+  double pass_to_pass_rms_deg = 0.0;   ///< RMS pitch difference between two passes at the same place
+  double coverage = 0.0;               ///< share of the road's samples with at least two passes
+  MismatchModel model;                 ///< stored in the map: what a new drive sees against the averaged map
+};
+
 struct SurveyImport {
   AttitudeMap map;
   std::vector<SurveyReport> reports;
+  PassStats passes;
 };
 
 /// Imports one or more drive logs `t_s,lat_deg,lon_deg,elev_m[,pitch_deg,roll_deg]`.

@@ -574,8 +574,19 @@ void TerrainTracker::update_fine(const AttitudeSample& z, double w) {
   // coarse map's removed detail are modelled, not adapted.
   const auto& pe = o_.pitch_error;
   const double map_white = o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
-  white_unscaled_ = pe.white_var_deg2 + map_white;
-  double Rp = r_scale_ * (pe.white_var_deg2 + map_white) +
+  // Where a several-pass map's passes disagree more than its model says,
+  // the excess counts too (the map's own variance at this place).
+  double local_excess = 0.0;
+  if (o_.use_map_mismatch && map_->mismatch().known) {
+    const auto [seg, s_seg] = b.path.locate(b.ukf.state()(0));
+    const double var = map_->pitch_variance(seg, s_seg);
+    const MismatchModel& mm = map_->mismatch();
+    if (std::isfinite(var))
+      local_excess = std::max(0.0, var - mm.offset_std_deg * mm.offset_std_deg - mm.white_std_deg * mm.white_std_deg);
+  }
+  const double map_white_local = map_white + local_excess * per_corr;
+  white_unscaled_ = pe.white_var_deg2 + map_white_local;
+  double Rp = r_scale_ * (pe.white_var_deg2 + map_white_local) +
               (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg);
   if (w > 0) Rp += detail_variance(w) * per_corr;
   const bool roll = w == 0 && o_.use_roll && std::isfinite(z.roll_deg) && b.path.has_roll();

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fmt/format.h>
 #include <fstream>
 
 namespace terraloc {
@@ -95,6 +96,56 @@ TEST_F(BadCsv, MeasuredPitchIsUsedWhenPresent) {
   EXPECT_TRUE(r->reports[0].pitch_measured);
   EXPECT_NEAR(r->map.pitch(0, 50.0).value_deg, 1.5, 1e-6);
   EXPECT_NEAR(r->map.segment(0).length_m, 199 * 1.11, 1.0);
+}
+
+}  // namespace
+}  // namespace terraloc
+
+namespace terraloc {
+namespace {
+
+/// 200 m due north at 10 m/s, pitch 1°, except rows 50–79 (rtk_fixed 0) whose
+/// attitude reads 9° (off by degrees, as a float solution's does).
+std::string quality_survey() {
+  std::string csv = "t_s,lat_deg,lon_deg,elev_m,pitch_deg,roll_deg,rtk_fixed\n";
+  for (int k = 0; k <= 200; ++k) {
+    const bool fixed = k < 50 || k >= 80;
+    csv += fmt::format("{:.1f},{:.8f},-77.0,300.0,{},0.0,{}\n", 0.1 * k, 40.0 + k * 1.0 / 111030.0,
+                       fixed ? 1.0 : 9.0, fixed ? 1 : 0);
+  }
+  return csv;
+}
+
+TEST_F(BadCsv, QualityColumnKeepsTheGeometryAndDropsTheAttitudeOfFailingRows) {
+  SurveyOptions o;
+  o.columns.quality = "rtk_fixed";
+  auto r = import_surveys({write(quality_survey())}, o);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->reports[0].dropped_quality, 30u);
+  EXPECT_TRUE(r->reports[0].gaps.empty()) << "the failing rows' positions fill the stretch";
+  EXPECT_NEAR(r->map.segment(0).length_m, 200.0, 1.0);
+  for (float p : r->map.pitch_samples(0)) EXPECT_NEAR(p, 1.0f, 1e-4f) << "no 9° from the failing rows";
+  EXPECT_TRUE(r->map.mismatch().known) << "a survey map carries the single-pass mismatch model";
+  EXPECT_EQ(r->map.mismatch().passes, 1u);
+  o.quality_keeps_position = false;
+  auto whole = import_surveys({write(quality_survey())}, o);
+  ASSERT_TRUE(whole.ok()) << whole.error();
+  EXPECT_EQ(whole->reports[0].gaps.size(), 1u) << "dropped whole: a 3 s, 30 m gap bridged";
+}
+
+TEST_F(BadCsv, QualityColumnThatIsMissingOrNeverOneIsAnError) {
+  SurveyOptions o;
+  o.columns.quality = "fix_type";
+  auto r = import_surveys({write(quality_survey())}, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("no quality column 'fix_type'"), std::string::npos) << r.error();
+  o.columns.quality = "rtk_fixed";
+  std::string none = quality_survey();
+  for (std::size_t p = none.find(",1\n"); p != std::string::npos; p = none.find(",1\n", p)) none.replace(p, 3, ",0\n");
+  r = import_surveys({write(none)}, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("fewer than 2 rows with a pitch that pass the quality column"), std::string::npos)
+      << r.error();
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "map/map_builder.hpp"
 #include "map/survey_import.hpp"
 #include "sensor/sensor_catalog.hpp"
+#include "track/global_matcher.hpp"
 #include "track/tracking_run.hpp"
 
 namespace terraloc {
@@ -180,6 +181,38 @@ TEST(RecordedRun, WithoutATruthTrackNothingIsScoredAndAStartIsNeeded) {
   EXPECT_FALSE(r->lost);
 }
 
+TEST(RecordedRun, UnknownStartWithAnOdometerIsFoundByTheGlobalMatchWithinTwoKilometres) {
+  const AttitudeMap map = straight_road();
+  RecordedRunOptions o = options_for("HG1700");
+  o.unknown_start = true;
+  auto r = run_recorded(map, recorded_drive(map, 200.0, 20.0, 130.0, 7), o);
+  ASSERT_TRUE(r.ok()) << r.error();
+  ASSERT_TRUE(r->converged);
+  EXPECT_LT(r->converged_after_m, 2000.0);
+  EXPECT_GE(r->converged_after_m, GlobalMatchOptions{}.min_window_m - 1.0) << "not before the window's minimum";
+  EXPECT_FALSE(r->lost);
+  EXPECT_LT(r->median_abs_error_m, 1.0) << "the fix is right and the bank then tracks";
+}
+
+TEST(GlobalMatcher, StaysSilentWithoutAnOdometerAndOnAFeaturelessRoad) {
+  const AttitudeMap map = straight_road();
+  GlobalMatcher g(map, GlobalMatchOptions{}, 0.0625, 50.0);
+  for (double t = 0.1; t < 100.0; t += 0.1) g.step(t, 0.1, map.pitch(0, 20.0 * t).value_deg, NAN);
+  EXPECT_FALSE(g.fix().has_value());
+  EXPECT_EQ(g.driven_m(), 0.0);
+  // A flat road: every candidate fits the same, no decision.
+  MapBuilder b(GeoOrigin{}, 0.5);
+  const NodeId a = b.add_node({0, 0}), e = b.add_node({3000, 0});
+  SegmentSpec flat{a, e, {{0, 0}, {3000, 0}}, std::vector<float>(6001, 1.0f), {}, "flat", 0.0, {}};
+  ASSERT_TRUE(b.add_segment(flat).ok());
+  auto fm = b.build();
+  ASSERT_TRUE(fm.ok());
+  GlobalMatcher h(*fm, GlobalMatchOptions{}, 0.0625, 50.0);
+  for (double t = 0.1; t < 100.0; t += 0.1) h.step(t, 0.1, 1.0, 20.0);
+  EXPECT_FALSE(h.fix().has_value());
+  EXPECT_GT(h.driven_m(), 1900.0);
+}
+
 TEST(AttitudeLog, QualityColumnDropsRowsOrKeepsTheirSpeed) {
   const std::string csv =
       "t_s,pitch_deg,speed_mps,lat_deg,lon_deg,rtk_fixed\n"
@@ -231,6 +264,38 @@ TEST(RecordedRun, RealI376PassTrackedAgainstTheMapOfAnotherPass) {
   EXPECT_LT(r->median_abs_error_m, 1.5);
   EXPECT_LT(r->p95_abs_error_m, 5.0);
   EXPECT_LT(r->max_abs_error_m, 10.0);
+}
+
+// Several passes merged into one road: the variance between them stored per
+// sample, the mismatch model measured (bench/real_roads.sh: 0.32° RMS
+// between two eastbound passes), and a held-out pass tracked against it.
+TEST(RecordedRun, MapMergedFromThreeRealPassesTracksTheFourth) {
+  const std::string dir = test_data::shared_data("i376-parkway");
+  TERRALOC_REQUIRE_SHARED_DATA(dir, "i376-parkway");
+  SurveyOptions so;
+  so.columns.quality = "rtk_fixed";
+  so.merge_passes = true;
+  auto imp = import_surveys({dir + "i376_2024-07-11-12-04-46.csv", dir + "i376_2024-07-11-12-41-42.csv",
+                             dir + "i376_2024-07-11-13-15-43.csv"},
+                            so);
+  ASSERT_TRUE(imp.ok()) << imp.error();
+  const AttitudeMap& map = imp->map;
+  ASSERT_EQ(map.segment_count(), 1u);
+  ASSERT_TRUE(map.has_pitch_variance(0));
+  EXPECT_EQ(imp->passes.passes, 3u);
+  EXPECT_EQ(imp->passes.pairs, 3u);
+  EXPECT_GT(imp->passes.pass_to_pass_rms_deg, 0.2);
+  EXPECT_LT(imp->passes.pass_to_pass_rms_deg, 0.6);
+  EXPECT_GT(imp->passes.coverage, 0.8);
+  EXPECT_EQ(map.mismatch().passes, 3u);
+  std::ifstream in(dir + "i376_2024-07-11-13-48-30.csv");
+  auto log = io::parse_attitude_log(in, io::AttitudeLogOptions{"rtk_fixed", true});
+  ASSERT_TRUE(log.ok()) << log.error();
+  auto r = run_recorded(map, *log, options_for("HG1700"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_FALSE(r->lost);
+  EXPECT_LT(r->median_abs_error_m, 1.0);
+  EXPECT_LT(r->p95_abs_error_m, 4.0);
 }
 
 }  // namespace
