@@ -210,29 +210,21 @@ Result<SegmentSpec> merge_passes(const std::vector<SegmentSpec>& specs,
       const Eigen::Vector2d q = along(sp.polyline, cum, static_cast<double>(k) * hp * cum.back() / sp.length_m);
       double best = INFINITY, best_s = 0;
       std::size_t best_i = seg;
-      const std::size_t lo = seg > 50 ? seg - 50 : 0;
-      for (std::size_t i = lo; i + 1 < ref.polyline.size() && i < seg + 400; ++i) {
-        const Eigen::Vector2d ab = ref.polyline[i + 1] - ref.polyline[i];
-        const double l2 = ab.squaredNorm();
-        if (l2 <= 0) continue;
-        const double f = std::clamp((q - ref.polyline[i]).dot(ab) / l2, 0.0, 1.0);
-        const double d = (ref.polyline[i] + f * ab - q).norm();
-        if (d < best) best = d, best_s = (ref_cum[i] + f * std::sqrt(l2)) * ref_scale, best_i = i;
-      }
-      if (best > opt.merge_max_lateral_m) {
-        // Not near where the last sample was: search the whole reference once.
-        if (s_on.empty()) {
-          for (std::size_t i = 0; i + 1 < ref.polyline.size(); ++i) {
-            const Eigen::Vector2d ab = ref.polyline[i + 1] - ref.polyline[i];
-            const double l2 = ab.squaredNorm();
-            if (l2 <= 0) continue;
-            const double f = std::clamp((q - ref.polyline[i]).dot(ab) / l2, 0.0, 1.0);
-            const double d = (ref.polyline[i] + f * ab - q).norm();
-            if (d < best) best = d, best_s = (ref_cum[i] + f * std::sqrt(l2)) * ref_scale, best_i = i;
-          }
+      // The nearest point of reference pieces [lo, hi).
+      auto scan = [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i + 1 < ref.polyline.size() && i < hi; ++i) {
+          const Eigen::Vector2d ab = ref.polyline[i + 1] - ref.polyline[i];
+          const double l2 = ab.squaredNorm();
+          if (l2 <= 0) continue;
+          const double f = std::clamp((q - ref.polyline[i]).dot(ab) / l2, 0.0, 1.0);
+          const double d = (ref.polyline[i] + f * ab - q).norm();
+          if (d < best) best = d, best_s = (ref_cum[i] + f * std::sqrt(l2)) * ref_scale, best_i = i;
         }
-        if (best > opt.merge_max_lateral_m) continue;
-      }
+      };
+      scan(seg > 50 ? seg - 50 : 0, seg + 400);
+      // Not near where the last sample was: the first sample searches the whole reference.
+      if (best > opt.merge_max_lateral_m && s_on.empty()) scan(0, ref.polyline.size());
+      if (best > opt.merge_max_lateral_m) continue;
       seg = best_i;
       if (!s_on.empty() && best_s <= s_on.back()) continue;  // keep s increasing
       s_on.push_back(best_s);

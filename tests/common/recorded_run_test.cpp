@@ -250,9 +250,7 @@ TEST(AttitudeLog, QualityColumnDropsRowsOrKeepsTheirSpeed) {
 TEST(RecordedRun, RealI376PassTrackedAgainstTheMapOfAnotherPass) {
   const std::string dir = test_data::shared_data("i376-parkway");
   TERRALOC_REQUIRE_SHARED_DATA(dir, "i376-parkway");
-  SurveyOptions so;
-  so.columns.quality = "rtk_fixed";
-  auto imp = import_surveys({dir + "i376_2024-07-11-13-15-43.csv"}, so);
+  auto imp = test_data::import_i376(dir, {"i376_2024-07-11-13-15-43"});
   ASSERT_TRUE(imp.ok()) << imp.error();
   std::ifstream in(dir + "i376_2024-07-11-13-48-30.csv");
   auto log = io::parse_attitude_log(in, io::AttitudeLogOptions{"rtk_fixed", true});
@@ -272,12 +270,8 @@ TEST(RecordedRun, RealI376PassTrackedAgainstTheMapOfAnotherPass) {
 TEST(RecordedRun, MapMergedFromThreeRealPassesTracksTheFourth) {
   const std::string dir = test_data::shared_data("i376-parkway");
   TERRALOC_REQUIRE_SHARED_DATA(dir, "i376-parkway");
-  SurveyOptions so;
-  so.columns.quality = "rtk_fixed";
-  so.merge_passes = true;
-  auto imp = import_surveys({dir + "i376_2024-07-11-12-04-46.csv", dir + "i376_2024-07-11-12-41-42.csv",
-                             dir + "i376_2024-07-11-13-15-43.csv"},
-                            so);
+  auto imp = test_data::import_i376(
+      dir, {"i376_2024-07-11-12-04-46", "i376_2024-07-11-12-41-42", "i376_2024-07-11-13-15-43"}, true);
   ASSERT_TRUE(imp.ok()) << imp.error();
   const AttitudeMap& map = imp->map;
   ASSERT_EQ(map.segment_count(), 1u);

@@ -6,8 +6,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
+
+#include "map/survey_import.hpp"
 
 namespace terraloc::test_data {
+
+using terraloc::Result;
+using terraloc::SurveyImport;
 
 /// The shared data folder: $TERRALOC_SHARED_DATA, else ../shared/data beside
 /// the checkout.
@@ -21,6 +27,18 @@ inline std::string shared_data(const std::string& name) {
   const std::string dir = shared_data_dir() + "/" + name;
   std::error_code ec;
   return std::filesystem::is_directory(dir, ec) ? dir + "/" : std::string();
+}
+
+/// A map from I-376 passes (`names` without ".csv", `rtk_fixed` rows),
+/// merged when `merge`; the caller has checked that `dir` exists.
+inline Result<SurveyImport> import_i376(const std::string& dir, const std::vector<std::string>& names,
+                                        bool merge = false) {
+  SurveyOptions so;
+  so.columns.quality = "rtk_fixed";
+  so.merge_passes = merge;
+  std::vector<std::string> paths;
+  for (const auto& n : names) paths.push_back(dir + n + ".csv");
+  return import_surveys(paths, so);
 }
 
 }  // namespace terraloc::test_data

@@ -19,9 +19,7 @@ namespace {
 TEST(RecordedSession, ServedAnswersEqualTheOfflineRunOnARealPass) {
   const std::string dir = test_data::shared_data("i376-parkway");
   TERRALOC_REQUIRE_SHARED_DATA(dir, "i376-parkway");
-  SurveyOptions so;
-  so.columns.quality = "rtk_fixed";
-  auto imp = import_surveys({dir + "i376_2024-07-11-12-41-42.csv"}, so);
+  auto imp = test_data::import_i376(dir, {"i376_2024-07-11-12-41-42"});
   ASSERT_TRUE(imp.ok()) << imp.error();
   const AttitudeMap& map = imp->map;
   std::ifstream in(dir + "i376_2024-07-11-13-15-43.csv");
