@@ -8,6 +8,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/map_source.hpp"
+#include "cli/json_runs.hpp"
 #include "cli/plot.hpp"
 #include "cli/sensor_options.hpp"
 #include "cli/track_log.hpp"
@@ -196,10 +197,7 @@ void run_track(const TrackArgs& a) {
     j["mode"] = a.mode;
     j["bias_state"] = a.bias_state;
     j["unknown_start"] = a.unknown_start;
-    nlohmann::json runs = nlohmann::json::array();
-    for (const auto& [name, r] : results) runs.push_back(to_json(name, r));
-    j["runs"] = runs;
-    std::puts(j.dump(2).c_str());
+    print_json_runs(std::move(j), results, [](const std::string& n, const auto& r) { return to_json(n, r); });
     return;
   }
   fmt::print("map {} ({:.1f} km of directed road), seed {}, {} attitude{}{}\n", a.map,

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/map_source.hpp"
+#include "cli/json_runs.hpp"
 #include "cli/plot.hpp"
 #include "cli/sensor_options.hpp"
 #include "track/recorded_run.hpp"
@@ -161,10 +162,7 @@ void run_track_log(const TrackLogArgs& a) {
     j["rate_hz"] = rate;
     j["odometer"] = base.use_odometer;
     j["unknown_start"] = a.unknown_start;
-    nlohmann::json runs = nlohmann::json::array();
-    for (const auto& [name, r] : results) runs.push_back(to_json(name, r));
-    j["runs"] = runs;
-    std::puts(j.dump(2).c_str());
+    print_json_runs(std::move(j), results, [](const std::string& n, const auto& r) { return to_json(n, r); });
     return;
   }
   fmt::print("map {} ({:.1f} km of directed road), log {}: {} samples{} at {:.1f} Hz, {}{}\n", a.map,
