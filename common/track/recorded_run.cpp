@@ -139,7 +139,7 @@ Result<RecordedRunResult> run_recorded(const AttitudeMap& map, const io::Attitud
   r.skipped_before_map = first;
   std::vector<double> abs_err;
   double nees_sum = 0, sq_sum = 0;
-  std::size_t nees_in = 0, tracking = 0, nis_n = 0, nis_in = 0;
+  std::size_t nees_in = 0, tracking = 0, nis_n = 0, nis_in = 0, fits = 0;
   double nis_sum = 0;
   std::size_t updates_before = 0;
   double first_truth_d = NAN, fix_truth_d = NAN, last_truth_d = NAN;
@@ -170,6 +170,7 @@ Result<RecordedRunResult> run_recorded(const AttitudeMap& map, const io::Attitud
       fix_truth_d = path_d;
     }
     if (std::isnan(first_truth_d) && truth[k]) first_truth_d = path_d;
+    fits += e.model_fits ? 1 : 0;
     RecordedSeriesPoint p;
     p.t_s = rows[k].t_s;
     p.verdict = verdict;
@@ -208,6 +209,7 @@ Result<RecordedRunResult> run_recorded(const AttitudeMap& map, const io::Attitud
   }
   r.counters = tracker.counters();
   r.scored = abs_err.size();
+  r.model_fit_fraction = r.samples > 0 ? static_cast<double>(fits) / static_cast<double>(r.samples) : 1.0;
   if (r.converged && std::isfinite(first_truth_d)) r.converged_after_m = std::max(0.0, fix_truth_d - first_truth_d);
   if (o.unknown_start == false) r.converged_after_m = r.converged_after_s = 0.0;
   if (r.scored > 0) {

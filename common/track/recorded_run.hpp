@@ -88,6 +88,9 @@ struct RecordedRunResult {
   /// two-sided 95 % χ² band.
   double nees_mean = NAN, nis_mean = NAN, nees_in_band = NAN, nis_in_band = NAN;
   double tracking_fraction = 0.0;   ///< share of scored samples with status tracking
+  /// Share of the samples whose measurement model fits (the adapted noise
+  /// scale inside its limits, TrackEstimate::model_fits).
+  double model_fit_fraction = 1.0;
   TrackerCounters counters;
   std::vector<RecordedSeriesPoint> series;
 };
