@@ -15,6 +15,7 @@ add_library(terraloc_common STATIC
   track/particle_localizer.cpp
   track/recorded_run.cpp
   track/road_model.cpp
+  track/sensor_model.cpp
   track/global_matcher.cpp
   track/particle_cloud.cpp
   track/guard_filter.cpp

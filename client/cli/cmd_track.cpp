@@ -76,7 +76,8 @@ nlohmann::json to_json(const std::string& sensor, const RunResult& r) {
           {"guard_refused", r.counters.guard_refused},
           {"guard_lost", r.counters.guard_lost},
           {"guard_stop_proposals", r.counters.guard_stop_proposals},
-          {"guard_stop_overrides", r.counters.guard_stop_overrides}};
+          {"guard_stop_overrides", r.counters.guard_stop_overrides},
+          {"filter_failures", r.counters.filter_failures}};
 }
 
 TrackerOptions base_tracker(const TrackArgs& a) {

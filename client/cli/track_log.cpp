@@ -47,6 +47,7 @@ nlohmann::json to_json(const std::string& sensor, const RecordedRunResult& r) {
           {"model_fit_fraction", r.model_fit_fraction},
           {"odometer_only", r.counters.odometer_only},
           {"off_map", r.counters.off_map},
+          {"filter_failures", r.counters.filter_failures},
           {"accepted", r.counters.accepted},
           {"updates", r.counters.updates},
           {"gated", r.counters.gated},

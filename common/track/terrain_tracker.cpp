@@ -437,7 +437,7 @@ void TerrainTracker::predict(double dt, double speed) {
       y << x(0) + x(1) * dt + 0.5 * x(3) * dt * dt, x(1) + x(3) * dt, phi * x(2), phi_a * x(3), phi_k * x(4);
       return y;
     };
-    (void)h.ukf.predict(f, Q);
+    note_filter_status(h, h.ukf.predict(f, Q));
   }
   // The odometer's correlated error (scale, the path it measures vs the
   // map's) repeats over odometer_corr_time_s: its variance counts once per
@@ -453,8 +453,9 @@ void TerrainTracker::predict(double dt, double speed) {
     split_start();
   for (auto& h : hyps_) {
     if (std::isfinite(speed)) {
-      (void)h.ukf.update<1>([](const State& x) { return Eigen::Matrix<double, 1, 1>(x(1) * (1.0 + x(4))); },
-                            Eigen::Matrix<double, 1, 1>(speed), Eigen::Matrix<double, 1, 1>(odo_var));
+      note_filter_status(
+          h, h.ukf.update<1>([](const State& x) { return Eigen::Matrix<double, 1, 1>(x(1) * (1.0 + x(4))); },
+                             Eigen::Matrix<double, 1, 1>(speed), Eigen::Matrix<double, 1, 1>(odo_var)));
     }
     project_speed(h);
     // Move the origin to the next segment once the estimate has passed the end.
@@ -464,6 +465,15 @@ void TerrainTracker::predict(double dt, double speed) {
       h.odo += shift;
     }
   }
+}
+
+void TerrainTracker::note_filter_status(Hypothesis& h, UkfStatus st) {
+  // A step the UKF refused (Cholesky not repairable, a non-finite model
+  // output) left the hypothesis as it was: it is counted and the hypothesis
+  // discredited, so that the bank's others (or a search) take over.
+  if (st == UkfStatus::kOk || st == UkfStatus::kCovarianceRepaired || st == UkfStatus::kGated) return;
+  counters_.filter_failures++;
+  h.logw -= 50.0;
 }
 
 void TerrainTracker::project_speed(Hypothesis& h) {
@@ -537,6 +547,8 @@ void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& 
     if (st == UkfStatus::kOk || st == UkfStatus::kCovarianceRepaired || st == UkfStatus::kGated) {
       const double logdet = std::log(std::max(inn.S.determinant(), 1e-300));
       h.logw += -0.5 * (std::min(inn.nis, 400.0) + logdet);
+    } else {
+      note_filter_status(h, st);
     }
     project_speed(h);
     all_gated = all_gated && st == UkfStatus::kGated;

@@ -229,6 +229,7 @@ struct TrackerCounters {
   std::size_t guard_stop_overrides = 0;  ///< refusals a stopped cluster overrode by replacing the bank
   std::size_t odometer_only = 0;      ///< accepted samples with a speed and no attitude (dead reckoning)
   std::size_t off_map = 0;            ///< searches started because the estimate ran off a dead end
+  std::size_t filter_failures = 0;    ///< UKF steps refused (state left as it was, the hypothesis discredited)
 };
 
 class TerrainTracker {
@@ -310,6 +311,7 @@ class TerrainTracker {
   void adapt_guard_count();
   void redraw_guard_around_best();
   static void project_speed(Hypothesis& h);
+  void note_filter_status(Hypothesis& h, UkfStatus st);
   const Hypothesis& best() const;
   double sigma_s() const;
 

@@ -213,7 +213,7 @@ std::vector<std::uint8_t> encode_tracker_snapshot(const TrackerSnapshot& s) {
   for (std::size_t v :
        {c.accepted, c.gated, c.rejected_input, c.rejected_time, c.updates, c.relocations, c.branch_points,
         c.rematches, c.guard_corrections, c.guard_starts, c.guard_refused, c.guard_lost, c.guard_stop_proposals,
-        c.guard_stop_overrides, c.odometer_only, c.off_map})
+        c.guard_stop_overrides, c.odometer_only, c.off_map, c.filter_failures})
     w.u64(v);
   w.u32(static_cast<std::uint32_t>(s.decisions.size()));
   for (const BranchDecision& d : s.decisions) {
@@ -349,7 +349,7 @@ Result<TrackerSnapshot> decode_tracker_snapshot(const std::uint8_t* data, std::s
   if (version >= 6)
     for (std::size_t* v : {&c.guard_stop_proposals, &c.guard_stop_overrides}) *v = r.u64("counters");
   if (version >= 7)
-    for (std::size_t* v : {&c.odometer_only, &c.off_map}) *v = r.u64("counters");
+    for (std::size_t* v : {&c.odometer_only, &c.off_map, &c.filter_failures}) *v = r.u64("counters");
   s.decisions.resize(r.count("decision count", kSnapshotDecisions, 28));
   for (BranchDecision& d : s.decisions) {
     d.t_s = r.f64("decision");

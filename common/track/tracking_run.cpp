@@ -11,13 +11,6 @@
 
 namespace terraloc {
 
-TrackerOptions tracker_options_for(const AttitudeSensorOptions& sensor, double rate_hz, TrackerOptions base) {
-  const AttitudeSensor probe(sensor, 1.0 / rate_hz, 0);
-  base.pitch_error = probe.error_model();
-  base.roll_error = probe.error_model();
-  return base;
-}
-
 double along_road_error(const AttitudeMap& map, const Drive& drive, std::size_t k, SegmentId est_seg,
                         double est_s, bool* wrong_branch) {
   const TruthSample& t = drive.samples[k];

@@ -12,6 +12,7 @@
 #include "map/synth_profile.hpp"
 #include "sensor/attitude_sensor.hpp"
 #include "track/drive_sim.hpp"
+#include "track/sensor_model.hpp"
 #include "track/terrain_tracker.hpp"
 
 namespace terraloc {
@@ -63,10 +64,6 @@ struct RunResult {
   TrackerCounters counters;
   std::vector<RunSeriesPoint> series;
 };
-
-/// Tracker options for a sensor: measurement error models from its attitude
-/// model, everything else from `base`.
-TrackerOptions tracker_options_for(const AttitudeSensorOptions& sensor, double rate_hz, TrackerOptions base);
 
 /// The "true" road of a run: perturbed_map() of the map with the run's seed.
 Result<AttitudeMap> realise_road(const AttitudeMap& map, const RunOptions& opts);

@@ -8,7 +8,7 @@
 #include <numeric>
 
 #include "session/session_snapshot.hpp"
-#include "track/tracking_run.hpp"
+#include "track/sensor_model.hpp"
 
 namespace terraloc::service {
 

@@ -11,7 +11,7 @@
 #include "sensor/sensor_catalog.hpp"
 #include "session/vehicle_session.hpp"
 #include "track/recorded_run.hpp"
-#include "track/tracking_run.hpp"
+#include "track/sensor_model.hpp"
 
 namespace terraloc::service {
 namespace {
