@@ -21,6 +21,7 @@ namespace {
 
 /// A table cell: the number, or "-" when there is none (nothing scored).
 std::string cell(double v, int precision) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, precision) : "-"; }
+std::string percent(double share) { return std::isfinite(share) ? fmt::format("{:.0f}%", 100.0 * share) : "-"; }
 
 nlohmann::json to_json(const std::string& sensor, const RecordedRunResult& r) {
   auto num = [](double v) -> nlohmann::json { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
@@ -181,11 +182,11 @@ void run_track_log(const TrackLogArgs& a) {
              "scored", "med|e|", "p95", "mean|e|", "max|e|", "final", "lost", "conv_m", "NEES", "NIS", "NEES95",
              "NIS95", "relocs");
   for (const auto& [name, r] : results)
-    fmt::print("{:<11} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>5} {:>7.0f} {:>6} {:>6} {:>5}% {:>5}% {:>7}\n", name,
+    fmt::print("{:<11} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>5} {:>7.0f} {:>6} {:>6} {:>6} {:>6} {:>7}\n", name,
                r.scored, cell(r.median_abs_error_m, 2), cell(r.p95_abs_error_m, 2), cell(r.mean_abs_error_m, 2),
                cell(r.max_abs_error_m, 1), cell(r.final_abs_error_m, 2), r.lost ? "yes" : "no", r.converged_after_m,
-               cell(r.nees_mean, 2), cell(r.nis_mean, 2), cell(100.0 * r.nees_in_band, 0),
-               cell(100.0 * r.nis_in_band, 0), r.counters.relocations);
+               cell(r.nees_mean, 2), cell(r.nis_mean, 2), percent(r.nees_in_band), percent(r.nis_in_band),
+               r.counters.relocations);
   if (!a.plot.empty()) fmt::print("plot: {}\n", a.plot);
 }
 
