@@ -20,6 +20,10 @@ add_library(terraloc_common STATIC
   track/particle_cloud.cpp
   track/guard_filter.cpp
   track/terrain_tracker.cpp
+  track/tracker_guard.cpp
+  track/tracker_standstill.cpp
+  track/tracker_rematch.cpp
+  track/tracker_restore.cpp
   track/tracker_snapshot.cpp
   track/window_matcher.cpp
   track/drive_sim.cpp
