@@ -329,7 +329,7 @@ void TerrainTracker::extend_and_branch(double t) {
 
 template <int NZ, typename H>
 void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& z,
-                                  const Eigen::Matrix<double, NZ, NZ>& R) {
+                                  const Eigen::Matrix<double, NZ, NZ>& R, double white) {
   // The divergence monitor follows the best-fitting hypothesis (smallest
   // NIS): before a branch is decided the heaviest one may be a wrong turn
   // whose innovations grow, which is not a loss of the vehicle.
@@ -355,7 +355,7 @@ void TerrainTracker::apply_update(H&& hfun, const Eigen::Matrix<double, NZ, 1>& 
       best_hph = (inn.S - R).trace();
     }
   }
-  if (o_.adapt_r && std::isfinite(min_nis)) adapt_measurement_noise(best_nu2, best_hph, R.trace(), white_unscaled_);
+  if (o_.adapt_r && std::isfinite(min_nis)) adapt_measurement_noise(best_nu2, best_hph, R.trace(), white);
   const bool best_gated = all_gated;
   const double best_nis = std::isfinite(min_nis) ? min_nis : 0.0;
   counters_.updates++;
@@ -394,7 +394,8 @@ void TerrainTracker::update_fine(const AttitudeSample& z, double w) {
       local_excess = std::max(0.0, var - mm.offset_std_deg * mm.offset_std_deg - mm.white_std_deg * mm.white_std_deg);
   }
   const double map_white_local = map_white + local_excess * per_corr;
-  white_unscaled_ = pe.white_var_deg2 + map_white_local;
+  // The white variance at scale 1 (summed over channels), for the adaptation.
+  double white = pe.white_var_deg2 + map_white_local;
   double Rp = r_scale_ * (pe.white_var_deg2 + map_white_local) +
               (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg);
   if (w > 0) Rp += detail_variance(w) * per_corr;
@@ -402,24 +403,24 @@ void TerrainTracker::update_fine(const AttitudeSample& z, double w) {
   if (roll) {
     const auto& re = o_.roll_error;
     const double Rr = r_scale_ * (re.white_var_deg2 + map_white) + re.corr_std_deg * re.corr_std_deg;
-    white_unscaled_ += re.white_var_deg2 + map_white;
+    white += re.white_var_deg2 + map_white;
     apply_update<2>(
         [](const RoutePath& p, const State& x) {
           return Eigen::Vector2d(p.pitch(x(0)) + x(2), p.roll(x(0)));
         },
-        Eigen::Vector2d(z.pitch_deg, z.roll_deg), Eigen::Vector2d(Rp, Rr).asDiagonal().toDenseMatrix());
+        Eigen::Vector2d(z.pitch_deg, z.roll_deg), Eigen::Vector2d(Rp, Rr).asDiagonal().toDenseMatrix(), white);
   } else if (w > 0) {
     apply_update<1>(
         [w](const RoutePath& p, const State& x) {
           return Eigen::Matrix<double, 1, 1>(p.pitch_mean(x(0) - 0.5 * w, x(0) + 0.5 * w) + x(2));
         },
-        Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp));
+        Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp), white);
   } else {
     apply_update<1>(
         [](const RoutePath& p, const State& x) {
           return Eigen::Matrix<double, 1, 1>(p.pitch(x(0)) + x(2));
         },
-        Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp));
+        Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp), white);
   }
 }
 

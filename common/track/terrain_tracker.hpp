@@ -289,7 +289,9 @@ class TerrainTracker {
   void update_fine(const AttitudeSample& z, double scale_m);
   double detail_variance(double w) const;
   template <int NZ, typename H>
-  void apply_update(H&& h, const Eigen::Matrix<double, NZ, 1>& z, const Eigen::Matrix<double, NZ, NZ>& R);
+  /// white: the update's white variance at noise scale 1 (summed channels), for the adaptation.
+  void apply_update(H&& h, const Eigen::Matrix<double, NZ, 1>& z, const Eigen::Matrix<double, NZ, NZ>& R,
+                    double white);
   void extend_and_branch(double t);
   void normalize_and_prune(double t);
   void check_divergence(double t);
@@ -344,7 +346,6 @@ class TerrainTracker {
   // modelled white variance (sums over the measurement channels), the scale.
   double adapt_nu2_ = 0.0, adapt_hph_ = 0.0, adapt_rest_ = 0.0, adapt_white_ = 0.0, adapt_weight_ = 0.0;
   double r_scale_ = 1.0;
-  double white_unscaled_ = 0.0;  // white variance of the update in progress at scale 1 (summed channels)
   void adapt_measurement_noise(double nu2, double hph, double r_total, double white);
   /// Variance of b: the sensor's correlated bias (estimate_bias) plus the long-wave map offset.
   double offset_variance() const;
