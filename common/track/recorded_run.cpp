@@ -1,6 +1,8 @@
 // Offline tracking of a recorded drive: truth projection and scoring.
 #include "track/recorded_run.hpp"
 
+#include "allan/confidence.hpp"
+
 #include <GeographicLib/LocalCartesian.hpp>
 #include <algorithm>
 #include <cmath>
@@ -10,8 +12,8 @@ namespace terraloc {
 namespace {
 
 /// Two-sided 95 % band of χ² with 1 and 2 degrees of freedom.
-constexpr double kChi2Lo1 = 0.000982, kChi2Hi1 = 5.024;
-constexpr double kChi2Lo2 = 0.0506, kChi2Hi2 = 7.378;
+const double kChi2Lo1 = allan::chi2_quantile(0.025, 1), kChi2Hi1 = allan::chi2_quantile(0.975, 1);
+const double kChi2Lo2 = allan::chi2_quantile(0.025, 2), kChi2Hi2 = allan::chi2_quantile(0.975, 2);
 
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return NAN;
