@@ -41,21 +41,28 @@ using namespace terraloc::service;
 struct Args {
   std::string map, dds, config, http_address, server_id, ha_role;
   std::string security_dir, identity = "server";
-  int regions = -1;
+  // Unset unless given: a given value is range-checked (validators below), never ignored.
+  std::optional<std::uint32_t> regions, domain, workers;
   std::vector<std::uint32_t> own, backup;
-  int domain = -1;
-  int workers = -1;
-  double inactivity_timeout_s = -1;
-  int http_port = -1;
+  std::optional<double> inactivity_timeout_s, checkpoint_interval_s;
+  std::optional<int> http_port;
   bool no_http = false;
   bool batch = false;
   bool print_config = false;
   bool check_config = false;
   std::string state_db;
-  double checkpoint_interval_s = -1;
   bool state_move_aside = false;
   std::string log_level = "info";
 };
+
+/// A flag's number must be finite (CLI::Range lets NaN through: no comparison fails).
+const CLI::Validator kFinite(
+    [](std::string& s) {
+      double v = 0;
+      return CLI::detail::lexical_cast(s, v) && std::isfinite(v) ? std::string{}
+                                                                   : "must be a finite number, not '" + s + "'";
+    },
+    "FINITE");
 
 int run(const Args& a, const sigset_t& signals) {
   ServerConfig cfg;
@@ -76,11 +83,11 @@ int run(const Args& a, const sigset_t& signals) {
     }
     cfg.transport.vendor = *v;
   }
-  if (a.domain >= 0) cfg.transport.domain = static_cast<std::uint32_t>(a.domain);
+  if (a.domain) cfg.transport.domain = *a.domain;
   if (!a.security_dir.empty()) cfg.transport.security = SecurityFiles::from_directory(a.security_dir, a.identity);
-  if (a.workers >= 0) cfg.sessions.workers = static_cast<std::size_t>(a.workers);
-  if (a.inactivity_timeout_s >= 0) cfg.sessions.inactivity_timeout_s = a.inactivity_timeout_s;
-  if (a.http_port >= 0) cfg.http.port = a.http_port;
+  if (a.workers) cfg.sessions.workers = *a.workers;
+  if (a.inactivity_timeout_s) cfg.sessions.inactivity_timeout_s = *a.inactivity_timeout_s;
+  if (a.http_port) cfg.http.port = *a.http_port;
   if (a.no_http) cfg.http.enabled = false;
   if (a.batch) cfg.transport.batch = true;
   if (!a.http_address.empty()) cfg.http.address = a.http_address;
@@ -94,11 +101,11 @@ int run(const Args& a, const sigset_t& signals) {
     cfg.ha.enabled = true;
     cfg.ha.role = *r;
   }
-  if (a.regions >= 0) cfg.shard.regions = static_cast<std::uint32_t>(a.regions);
+  if (a.regions) cfg.shard.regions = *a.regions;
   if (!a.own.empty()) cfg.shard.own = a.own;
   if (!a.backup.empty()) cfg.shard.backup = a.backup;
   if (!a.state_db.empty()) cfg.state.path = a.state_db;
-  if (a.checkpoint_interval_s >= 0) cfg.state.checkpoint_interval_s = a.checkpoint_interval_s;
+  if (a.checkpoint_interval_s) cfg.state.checkpoint_interval_s = *a.checkpoint_interval_s;
   if (a.state_move_aside) cfg.state.move_aside_bad_file = true;
   cfg.sessions.checkpoint_interval_s = cfg.state.checkpoint_interval_s;
   if (cfg.server_id.empty()) {
@@ -149,11 +156,21 @@ int run(const Args& a, const sigset_t& signals) {
                  fmt::join(cfg.shard.backup, ","), cfg.shard.takeover_s);
   }
   if (a.check_config) {
-    std::printf("configuration ok: %s; map %s (%zu segments, %.1f km); dds %s domain %u; http %s\n",
+    std::string state = "off";
+    if (!cfg.state.path.empty()) {
+      auto st = StateStore::check(cfg.state.path);
+      if (!st && !cfg.state.move_aside_bad_file) {
+        spdlog::critical("{}", st.error());
+        return 2;
+      }
+      state = cfg.state.path + " " + (st ? *st : "bad: moved aside at start (" + st.error() + ")");
+    }
+    std::printf("configuration ok: %s; map %s (%zu segments, %.1f km); dds %s domain %u; http %s; state %s\n",
                 a.config.empty() ? "defaults" : a.config.c_str(), cfg.map.c_str(), map->segment_count(),
                 map->total_length_m() / 1000.0, std::string(to_string(cfg.transport.vendor)).c_str(),
                 static_cast<unsigned>(cfg.transport.domain),
-                cfg.http.enabled ? (cfg.http.address + ":" + std::to_string(cfg.http.port)).c_str() : "off");
+                cfg.http.enabled ? (cfg.http.address + ":" + std::to_string(cfg.http.port)).c_str() : "off",
+                state.c_str());
     return 0;
   }
 
@@ -744,16 +761,21 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "terraloc-server 0.1.0");
   app.add_option("--map", a.map, "Terrain map database, or 'builtin' (default)");
   app.add_option("--dds", a.dds, "DDS implementation: cyclone|fastdds (default cyclone)");
-  app.add_option("--domain", a.domain, "DDS domain id (default 0)");
+  app.add_option("--domain", a.domain, "DDS domain id (default 0)")->check(CLI::Range(0, 232));
   app.add_option("--security-dir", a.security_dir,
                  "DDS Security: directory written by scripts/security-init (default: unsecured)");
   app.add_option("--identity", a.identity, "DDS Security: identity in --security-dir")->capture_default_str();
   app.add_option("--config", a.config, "Configuration file, YAML (.yaml/.yml) or JSON (keys: docs/SERVICE.md)");
-  app.add_option("--workers", a.workers, "Tracker worker threads (default 2)");
+  app.add_option("--workers", a.workers, "Tracker worker threads (default 2)")->check(CLI::Range(1, 256));
   app.add_option("--inactivity-timeout", a.inactivity_timeout_s,
-                 "Close sessions silent this long [s] (0: never)");
-  app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error")->capture_default_str();
-  app.add_option("--http-port", a.http_port, "Operator HTTP port on loopback (default 8642; 0: any free)");
+                 "Close sessions silent this long [s] (0: never)")
+      ->check(kFinite)
+      ->check(CLI::Range(0.0, 1e9));
+  app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error|critical|off")
+      ->capture_default_str()
+      ->transform(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}, CLI::ignore_case));
+  app.add_option("--http-port", a.http_port, "Operator HTTP port on loopback (default 8642; 0: any free)")
+      ->check(CLI::Range(0, 65535));
   app.add_option("--http-address", a.http_address, "Operator HTTP bind address (default 127.0.0.1)");
   app.add_flag("--no-http", a.no_http, "Disable the operator HTTP endpoint");
   app.add_flag("--batch", a.batch,
@@ -761,13 +783,16 @@ int main(int argc, char** argv) {
   app.add_option("--ha-role", a.ha_role,
                  "Join a hot-standby group as primary|standby (enables ha; other keys: docs/SERVICE.md)");
   app.add_option("--server-id", a.server_id, "Server id in the API, status and heartbeats (default <hostname>-<pid>)");
-  app.add_option("--regions", a.regions, "Shard: split the map into this many regions (0: unsharded; docs/OPERATIONS.md)");
+  app.add_option("--regions", a.regions, "Shard: split the map into this many regions (0: unsharded; docs/OPERATIONS.md)")
+      ->check(CLI::Range(0, 64));
   app.add_option("--own", a.own, "Shard: regions this server serves from the start (e.g. --own 0 1)");
   app.add_option("--backup", a.backup, "Shard: regions this server adopts when no live server serves them");
   app.add_option("--state-db", a.state_db,
                  "State database (SQLite): sessions are checkpointed to it and resumed from it at start");
   app.add_option("--checkpoint-interval", a.checkpoint_interval_s,
-                 "Seconds between checkpoints of changed sessions (default 1)");
+                 "Seconds between checkpoints of changed sessions (default 1)")
+      ->check(kFinite)
+      ->check(CLI::Range(0.05, 3600.0));
   app.add_flag("--state-move-aside", a.state_move_aside,
                "If the state database is corrupt or not ours, rename it to <file>.bad-<time> and start fresh");
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
@@ -776,7 +801,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int rc = app.exit(e);  // prints the help, the version or the error
+    return rc == 0 ? 0 : 2;      // a bad flag exits like a bad configuration
   }
   if (a.print_config) {
     std::puts(default_config_json().c_str());

@@ -2,6 +2,8 @@
 // both read into one JSON tree and validated by the same code.
 #include "server_config.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <yaml-cpp/yaml.h>
 #include <fstream>
@@ -9,7 +11,6 @@
 #include <nlohmann/json.hpp>
 #include <type_traits>
 #include <utility>
-#include <sstream>
 
 namespace terraloc::service {
 namespace {
@@ -44,23 +45,44 @@ void get(const json& j, const char* key, T& out) {
   }
 }
 
+/// Limits of a configuration document: a real one has ~60 keys, 4 levels.
+constexpr std::size_t kMaxConfigBytes = 1 << 20;
+constexpr std::size_t kMaxConfigNodes = 10000;
+constexpr int kMaxConfigDepth = 32;
+
 /// YAML scalars become booleans, integers, floats or strings, like JSON's.
-json yaml_to_json(const YAML::Node& n) {
+/// An alias is expanded where it is used, so a document of a few lines can
+/// name billions of nodes or itself: every node expanded counts against
+/// kMaxConfigNodes and the nesting against kMaxConfigDepth.
+json yaml_to_json(const YAML::Node& n, std::size_t& budget, int depth = 0) {
+  if (depth > kMaxConfigDepth)
+    throw std::runtime_error("nested deeper than " + std::to_string(kMaxConfigDepth) +
+                             " levels (an alias that contains itself?)");
+  if (budget == 0)
+    throw std::runtime_error("more than " + std::to_string(kMaxConfigNodes) +
+                             " nodes once its aliases are expanded");
+  --budget;
   switch (n.Type()) {
     case YAML::NodeType::Map: {
       json o = json::object();
-      for (const auto& kv : n) o[kv.first.as<std::string>()] = yaml_to_json(kv.second);
+      for (const auto& kv : n) o[kv.first.as<std::string>()] = yaml_to_json(kv.second, budget, depth + 1);
       return o;
     }
     case YAML::NodeType::Sequence: {
       json a = json::array();
-      for (const auto& e : n) a.push_back(yaml_to_json(e));
+      for (const auto& e : n) a.push_back(yaml_to_json(e, budget, depth + 1));
       return a;
     }
     case YAML::NodeType::Scalar: {
       const std::string v = n.Scalar();
       if (n.Tag() == "!") return v;  // quoted: always a string
       if (v == "true" || v == "false") return v == "true";
+      // YAML 1.2's spellings of the non-finite floats (check_finite refuses them by key).
+      for (const char* inf : {".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF"})
+        if (v == inf) return std::numeric_limits<double>::infinity();
+      for (const char* inf : {"-.inf", "-.Inf", "-.INF"})
+        if (v == inf) return -std::numeric_limits<double>::infinity();
+      if (v == ".nan" || v == ".NaN" || v == ".NAN") return std::numeric_limits<double>::quiet_NaN();
       char* end = nullptr;
       const long long i = std::strtoll(v.c_str(), &end, 10);
       if (!v.empty() && *end == '\0') return i;
@@ -70,6 +92,19 @@ json yaml_to_json(const YAML::Node& n) {
     }
     default:
       return nullptr;
+  }
+}
+
+/// Every number in the document finite: a key's own range check then says
+/// what is allowed ("nan" and ".inf" parse as doubles).
+void check_finite(const json& j, const std::string& where) {
+  if (j.is_object()) {
+    for (const auto& [k, v] : j.items()) check_finite(v, where.empty() ? k : where + "." + k);
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) check_finite(j[i], where + "[" + std::to_string(i) + "]");
+  } else if (j.is_number_float() && !std::isfinite(j.get<double>())) {
+    throw std::runtime_error("key '" + where + "' must be a finite number, not " +
+                             (std::isnan(j.get<double>()) ? "nan" : j.get<double>() > 0 ? "inf" : "-inf"));
   }
 }
 
@@ -121,6 +156,10 @@ bool ServerConfig::IsValid(std::string* why) const {
     return false;
   }
   std::string w;
+  if (!(status_interval_s >= 0 && status_interval_s <= 86400)) {
+    if (why) *why = "status_interval_s must be in [0, 86400] (0: no status lines)";
+    return false;
+  }
   if (!transport.IsValid(&w)) {
     if (why) *why = "dds: " + w;
     return false;
@@ -153,11 +192,20 @@ bool ServerConfig::IsValid(std::string* why) const {
 }
 
 Result<ServerConfig> load_server_config(const std::string& path, ServerConfig base) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st)) return Error{"config '" + path + "': cannot open (no such file)"};
+  if (!std::filesystem::is_regular_file(st)) return Error{"config '" + path + "': not a regular file"};
+  if (std::filesystem::file_size(path, ec) > kMaxConfigBytes)
+    return Error{"config '" + path + "': larger than " + std::to_string(kMaxConfigBytes >> 10) + " KiB"};
   std::ifstream in(path);
   if (!in) return Error{"config '" + path + "': cannot open"};
-  std::stringstream text;
-  text << in.rdbuf();
-  return parse_server_config(text.str(), has_yaml_extension(path) ? ConfigFormat::kYaml : ConfigFormat::kJson,
+  std::string text(kMaxConfigBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxConfigBytes)  // grew while read
+    return Error{"config '" + path + "': larger than " + std::to_string(kMaxConfigBytes >> 10) + " KiB"};
+  return parse_server_config(text, has_yaml_extension(path) ? ConfigFormat::kYaml : ConfigFormat::kJson,
                              std::move(base), "config '" + path + "'",
                              std::filesystem::path(path).parent_path().string());
 }
@@ -165,16 +213,32 @@ Result<ServerConfig> load_server_config(const std::string& path, ServerConfig ba
 Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat format, ServerConfig c,
                                          const std::string& origin, const std::string& base_dir) {
   try {
+    if (text.size() > kMaxConfigBytes)
+      return Error{origin + ": larger than " + std::to_string(kMaxConfigBytes >> 10) + " KiB"};
     json j;
     if (format == ConfigFormat::kYaml) {
       try {
-        j = yaml_to_json(YAML::Load(text));
+        std::size_t budget = kMaxConfigNodes;
+        j = yaml_to_json(YAML::Load(text), budget);
       } catch (const YAML::Exception& e) {
         return Error{origin + ": not valid YAML: " + e.what()};
       }
     } else {
-      j = json::parse(text);
+      std::size_t nodes = 0;
+      // The SAX callback sees every value before it is built: too deep or too
+      // many and the parse stops there.
+      j = json::parse(text, [&](int d, json::parse_event_t ev, json&) {
+        if (ev == json::parse_event_t::value || ev == json::parse_event_t::object_start ||
+            ev == json::parse_event_t::array_start)
+          ++nodes;
+        if (d > kMaxConfigDepth)
+          throw std::runtime_error("nested deeper than " + std::to_string(kMaxConfigDepth) + " levels");
+        if (nodes > kMaxConfigNodes)
+          throw std::runtime_error("more than " + std::to_string(kMaxConfigNodes) + " nodes");
+        return true;
+      });
     }
+    check_finite(j, "");
     check_keys(j, "",
                {"map", "dds", "sessions", "tracker", "input", "status_interval_s", "http", "server_id", "ha",
                 "shard", "state"});
@@ -258,7 +322,8 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       const json& s = j["sessions"];
       check_keys(s, "sessions",
                  {"workers", "queue_capacity", "inactivity_timeout_s", "estimate_release_s", "open_on_first_sample",
-                  "default_sensor", "default_mode", "default_rate_hz"});
+                  "default_sensor", "default_mode", "default_rate_hz", "max_sessions"});
+      get(s, "max_sessions", c.sessions.max_sessions);
       get(s, "workers", c.sessions.workers);
       get(s, "queue_capacity", c.sessions.queue_capacity);
       get(s, "inactivity_timeout_s", c.sessions.inactivity_timeout_s);
@@ -362,6 +427,7 @@ std::string default_config_json() {
               {"inactivity_timeout_s", c.sessions.inactivity_timeout_s},
               {"estimate_release_s", c.sessions.estimate_release_s},
               {"open_on_first_sample", c.sessions.open_on_first_sample},
+              {"max_sessions", c.sessions.max_sessions},
               {"default_sensor", c.sessions.defaults.sensor_profile},
               {"default_mode", std::string(to_string(c.sessions.defaults.attitude_mode))},
               {"default_rate_hz", c.sessions.defaults.rate_hz}}},

@@ -36,41 +36,44 @@ std::string_view to_string(SampleVerdict v) {
 
 bool TrackerOptions::IsValid(std::string* why) const {
   auto fail = [&](const char* m) { if (why) *why = m; return false; };
-  if (!(pitch_error.white_var_deg2 > 0) || !std::isfinite(pitch_error.white_var_deg2))
+  // Every number finite: an infinite noise or radius passes a plain "> 0".
+  auto pos = [](double x) { return x > 0 && std::isfinite(x); };
+  auto nonneg = [](double x) { return x >= 0 && std::isfinite(x); };
+  if (!pos(pitch_error.white_var_deg2) || !std::isfinite(pitch_error.white_var_deg2))
     return fail("pitch_error.white_var_deg2 must be finite and > 0");
-  if (!(pitch_error.corr_std_deg >= 0) || !(pitch_error.corr_time_s > 0))
+  if (!nonneg(pitch_error.corr_std_deg) || !pos(pitch_error.corr_time_s))
     return fail("pitch_error correlated part must have std >= 0 and time > 0");
-  if (!(accel_noise_mps2 > 0)) return fail("accel_noise_mps2 must be > 0");
-  if (!(accel_std_mps2 > 0) || !(accel_corr_time_s > 0))
+  if (!pos(accel_noise_mps2)) return fail("accel_noise_mps2 must be > 0");
+  if (!pos(accel_std_mps2) || !pos(accel_corr_time_s))
     return fail("acceleration state: accel_std_mps2 and accel_corr_time_s must be > 0");
-  if (!(odometer_std_mps > 0)) return fail("odometer_std_mps must be > 0");
-  if (!(map_error_std_deg >= 0) || !(map_corr_length_m > 0)) return fail("map error model out of range");
-  if (!(window_per_sigma > 0) || !(fine_window_m > 0) || !(max_window_m >= fine_window_m))
+  if (!pos(odometer_std_mps)) return fail("odometer_std_mps must be > 0");
+  if (!nonneg(map_error_std_deg) || !pos(map_corr_length_m)) return fail("map error model out of range");
+  if (!pos(window_per_sigma) || !pos(fine_window_m) || !(max_window_m >= fine_window_m) || !std::isfinite(max_window_m))
     return fail("scale-space windows: need window_per_sigma > 0, 0 < fine_window_m <= max_window_m");
-  if (!(nis_gate >= 0)) return fail("nis_gate must be >= 0");
+  if (!nonneg(nis_gate)) return fail("nis_gate must be >= 0");
   if (max_hypotheses < 1 || max_hypotheses > 64) return fail("max_hypotheses must be in [1, 64]");
   if (!(prune_weight >= 0 && prune_weight < 0.5)) return fail("prune_weight must be in [0, 0.5)");
-  if (!(tracking_sigma_m > 0)) return fail("tracking_sigma_m must be > 0");
+  if (!pos(tracking_sigma_m)) return fail("tracking_sigma_m must be > 0");
   if (!(nis_average_updates >= 1)) return fail("nis_average_updates must be >= 1");
-  if (!(lost_nis_level > uncertain_nis_level)) return fail("lost_nis_level must exceed uncertain_nis_level");
-  if (!(lost_nis_cap > lost_nis_level)) return fail("lost_nis_cap must exceed lost_nis_level");
-  if (!(probation_s >= 0) || !(probation_nis_level > 0))
+  if (!(lost_nis_level > uncertain_nis_level) || !std::isfinite(lost_nis_level)) return fail("lost_nis_level must exceed uncertain_nis_level");
+  if (!(lost_nis_cap > lost_nis_level) || !std::isfinite(lost_nis_cap)) return fail("lost_nis_cap must exceed lost_nis_level");
+  if (!nonneg(probation_s) || !pos(probation_nis_level))
     return fail("probation: need probation_s >= 0 and probation_nis_level > 0");
-  if (!(relocate_radius_m >= 0)) return fail("relocate_radius_m must be >= 0");
-  if (!(split_start_sigma_m >= 0)) return fail("split_start_sigma_m must be >= 0");
-  if (!(gap_split_s > 0)) return fail("gap_split_s must be > 0");
-  if (!(off_map_m > 0)) return fail("off_map_m must be > 0");
-  if (!(odometer_std_mps > 0) || !(odometer_corr_std_mps >= 0) || !(odometer_corr_time_s > 0))
+  if (!nonneg(relocate_radius_m)) return fail("relocate_radius_m must be >= 0");
+  if (!nonneg(split_start_sigma_m)) return fail("split_start_sigma_m must be >= 0");
+  if (!pos(gap_split_s)) return fail("gap_split_s must be > 0");
+  if (!pos(off_map_m)) return fail("off_map_m must be > 0");
+  if (!pos(odometer_std_mps) || !nonneg(odometer_corr_std_mps) || !pos(odometer_corr_time_s))
     return fail("odometer: odometer_std_mps > 0, odometer_corr_std_mps >= 0 and odometer_corr_time_s > 0");
-  if (!(map_offset_std_deg >= 0 && map_offset_std_deg < 10) || !(map_offset_length_m > 0))
+  if (!(map_offset_std_deg >= 0 && map_offset_std_deg < 10) || !pos(map_offset_length_m))
     return fail("map offset: map_offset_std_deg in [0, 10) and map_offset_length_m > 0");
-  if (!(adapt_window_updates >= 1) || !(adapt_min_scale > 0) || !(adapt_max_scale >= adapt_min_scale))
+  if (!(adapt_window_updates >= 1) || !pos(adapt_min_scale) || !(adapt_max_scale >= adapt_min_scale) || !std::isfinite(adapt_max_scale))
     return fail("adaptive R: adapt_window_updates >= 1 and 0 < adapt_min_scale <= adapt_max_scale");
-  if (!(odometer_scale_std >= 0 && odometer_scale_std < 0.5) || !(odometer_scale_time_s > 0))
+  if (!(odometer_scale_std >= 0 && odometer_scale_std < 0.5) || !pos(odometer_scale_time_s))
     return fail("odometer scale: odometer_scale_std in [0, 0.5) and odometer_scale_time_s > 0");
-  if (!(standstill_speed_mps >= 0) || !(standstill_window_s > 0) || !(standstill_exit_window_s > 0) ||
-      !(standstill_exit_window_s <= standstill_window_s) || !(standstill_sigmas > 0) ||
-      !(pullaway_accel_mps2 > 0))
+  if (!nonneg(standstill_speed_mps) || !pos(standstill_window_s) || !pos(standstill_exit_window_s) ||
+      !(standstill_exit_window_s <= standstill_window_s) || !pos(standstill_sigmas) ||
+      !pos(pullaway_accel_mps2))
     return fail("standstill model: need speed >= 0, 0 < exit window <= window, sigmas > 0, pull-away accel > 0");
   const char* wwhy = nullptr;
   if (!window.IsValid(&wwhy)) return fail(wwhy);

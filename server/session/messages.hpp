@@ -61,6 +61,7 @@ enum class OpenRefusal : std::size_t {
   kAlreadyOpen,     ///< the vehicle has an open session with other parameters
   kTrackerOptions,  ///< the derived tracker options are invalid
   kBadKind,         ///< SessionControl.kind neither 0 (open) nor 1 (close)
+  kSessionLimit,    ///< the server holds sessions.max_sessions sessions already
   kCount
 };
 inline std::uint8_t wire_code(OpenRefusal r) {
@@ -75,7 +76,7 @@ inline constexpr std::array<std::string_view, static_cast<std::size_t>(OpenRefus
     kOpenRefusalNames = {
         "unknown_sensor_profile", "bad_sensor_parameters", "bad_attitude_mode", "bad_rate",
         "bad_start_time",         "bad_position_hint",     "bad_route_hint",    "out_of_bounds",
-        "already_open",           "tracker_options",       "bad_kind"};
+        "already_open",           "tracker_options",       "bad_kind",          "session_limit"};
 inline std::string_view to_string(RejectReason r) {
   const auto i = static_cast<std::size_t>(r);
   return i < kRejectReasonNames.size() ? kRejectReasonNames[i] : "?";

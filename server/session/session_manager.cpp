@@ -4,8 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <functional>
 #include <sstream>
+#include <sys/resource.h>
+#include <unistd.h>
 
 namespace terraloc::service {
 namespace {
@@ -53,6 +56,18 @@ void SessionManager::notice(const std::string& line) const {
   if (notice_sink_) notice_sink_(printable(line));
 }
 
+std::size_t default_max_sessions() {
+  double bytes = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  if (std::ifstream cg("/sys/fs/cgroup/memory.max"); cg) {  // cgroup v2: a number or "max"
+    double limit = 0;
+    if (cg >> limit && limit > 0) bytes = std::min(bytes, limit);
+  }
+  if (rlimit as{}; getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY)
+    bytes = std::min(bytes, static_cast<double>(as.rlim_cur));
+  const double n = 0.5 * bytes / static_cast<double>(kSessionBudgetBytes);
+  return static_cast<std::size_t>(std::clamp(std::isfinite(n) ? n : 0.0, 1000.0, 1e6));
+}
+
 bool SessionManagerOptions::IsValid(std::string* why) const {
   auto fail = [&](const char* m) {
     if (why) *why = m;
@@ -60,7 +75,9 @@ bool SessionManagerOptions::IsValid(std::string* why) const {
   };
   if (workers < 1 || workers > 256) return fail("workers must be in [1, 256]");
   if (queue_capacity < 1) return fail("queue_capacity must be >= 1");
-  if (!std::isfinite(inactivity_timeout_s)) return fail("inactivity_timeout_s must be finite");
+  if (!(inactivity_timeout_s >= 0) || !std::isfinite(inactivity_timeout_s))
+    return fail("inactivity_timeout_s must be finite and >= 0 (0: never)");
+  if (max_sessions > 10'000'000) return fail("max_sessions must be in [0, 10000000] (0: sized from memory)");
   if (!(estimate_release_s >= 0) || !std::isfinite(estimate_release_s))
     return fail("estimate_release_s must be finite and >= 0 (0: never release)");
   if (!(checkpoint_interval_s > 0) || !std::isfinite(checkpoint_interval_s))
@@ -91,6 +108,7 @@ SessionManager::SessionManager(const AttitudeMap& map, const SensorCatalog& cata
       sink_(std::move(sink)),
       bad_id_log_(1, o_.defaults.input.log_interval_s),
       metrics_(metrics) {
+  if (o_.max_sessions == 0) o_.max_sessions = default_max_sessions();
   const std::size_t n = o_.workers < 1 ? 1 : o_.workers;
   for (std::size_t i = 0; i < n; ++i)
     shards_.push_back(std::make_unique<Shard>(o_.queue_capacity, o_.defaults.input.log_interval_s));
@@ -98,6 +116,15 @@ SessionManager::SessionManager(const AttitudeMap& map, const SensorCatalog& cata
 }
 
 SessionManager::~SessionManager() { drain_and_stop(); }
+
+std::size_t SessionManager::active_total() const {
+  std::size_t n = 0;
+  for (const auto& s : shards_) {
+    std::lock_guard lock(s->stats_mu);
+    n += s->stats.active_sessions;
+  }
+  return n;
+}
 
 std::size_t SessionManager::shard_of(const std::string& vehicle_id) const {
   return std::hash<std::string>{}(vehicle_id) % shards_.size();
@@ -532,6 +559,11 @@ void SessionManager::open_session(Shard& s, const ControlMsg& m, bool sample_fol
     }
     refuse_open(s, m, OpenRefusal::kAlreadyOpen,
                 "the vehicle has an open session with other parameters; close it first");
+    return;
+  }
+  if (old == s.sessions.end() && active_total() >= o_.max_sessions) {
+    refuse_open(s, m, OpenRefusal::kSessionLimit,
+                "the server holds " + std::to_string(o_.max_sessions) + " sessions (sessions.max_sessions)");
     return;
   }
   OpenRefusal refusal = OpenRefusal::kTrackerOptions;

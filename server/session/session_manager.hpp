@@ -36,7 +36,7 @@ struct SessionManagerOptions {
   std::size_t workers = 2;                          ///< shard threads
   std::size_t queue_capacity = 16384;               ///< messages per shard queue
   std::chrono::milliseconds enqueue_timeout{2000};  ///< producer wait when a queue is full
-  double inactivity_timeout_s = 30.0;               ///< close a session silent this long (<= 0: never)
+  double inactivity_timeout_s = 30.0;               ///< close a session silent this long (0: never)
   /// A session with no message for this long has its estimate instance
   /// released (the release sink: the DDS writer unregisters it and frees its
   /// per-vehicle state, 8 kB on Cyclone at depth 1000) until it writes again;
@@ -44,10 +44,23 @@ struct SessionManagerOptions {
   double estimate_release_s = 2.0;
   bool open_on_first_sample = true;                 ///< unknown vehicles get a session with `defaults`
   double checkpoint_interval_s = 1.0;               ///< period of checkpoint batches (with a checkpoint sink)
+  /// Most sessions held at once; a new vehicle past it is refused
+  /// (OpenRefusal::kSessionLimit, counted and logged). Sessions restored,
+  /// resumed or handed over are never refused by it. 0: sized from memory
+  /// (default_max_sessions()).
+  std::size_t max_sessions = 0;
   SessionDefaults defaults;
 
   bool IsValid(std::string* why) const;
 };
+
+/// Bytes one tracking session is budgeted (its tracker, queues and DDS
+/// instance with history, measured in docs/PERFORMANCE.md, "Session cap").
+inline constexpr std::size_t kSessionBudgetBytes = 96 * 1024;
+/// The default session cap: half the memory this process may use (the least
+/// of physical memory, the cgroup limit and RLIMIT_AS) over kSessionBudgetBytes,
+/// clamped to [1000, 1,000,000].
+std::size_t default_max_sessions();
 
 /// What changed in one shard since its last checkpoint: snapshots of the
 /// sessions that processed anything (taken on the worker) and the ids of
@@ -156,9 +169,12 @@ class SessionManager {
   void drain_and_stop();
 
   SessionManagerSummary summary() const;
+  /// The session cap in force (sessions.max_sessions, or its memory-sized default).
+  std::size_t max_sessions() const { return o_.max_sessions; }
   std::size_t shard_of(const std::string& vehicle_id) const;
 
  private:
+  std::size_t active_total() const;  // sessions held, over all shards
   /// Samples of a vehicle with no session yet, waiting for its hand-over.
   struct Held {
     std::vector<SampleMsg> samples;

@@ -44,12 +44,20 @@ bool SessionDefaults::IsValid(std::string* why) const {
     if (why) *why = "default rate_hz must be finite and > 0";
     return false;
   }
-  // The rest of the tracker's options are checked at each open, with the
-  // sensor's error model; the guard's are checked here, so a bad particle
-  // count stops the server at start rather than refusing every vehicle.
+  // Each open derives the tracker's options from its own sensor; the
+  // defaults' derivation is checked here, so a bad tracker key stops the
+  // server at start rather than refusing every vehicle.
   std::string w;
   if (!tracker.guard.IsValid(&w)) {
     if (why) *why = "tracker.guard_particles / guard_calm_particles: " + w;
+    return false;
+  }
+  ControlMsg probe;
+  probe.sensor_profile = sensor_profile;
+  probe.attitude_mode = attitude_mode == AttitudeMode::kStrapdown ? 1 : 0;
+  probe.rate_hz = rate_hz;
+  if (auto t = tracker_options_for_open(probe, SensorCatalog::builtin(), *this); !t) {
+    if (why) *why = "with the default sensor: " + t.error();
     return false;
   }
   return input.IsValid(why);

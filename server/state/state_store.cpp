@@ -108,6 +108,48 @@ std::string open_message_json(const ControlMsg& m) {
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
+namespace {
+
+/// What is wrong with an existing state file open on `db` ("" if nothing).
+std::string check_existing(sqlite3* db) {
+  auto qc = scalar(db, "PRAGMA quick_check");
+  if (!qc) return qc.error();
+  if (*qc != "ok") return "corrupt file (quick_check: " + *qc + ")";
+  auto has_meta = scalar(db, "SELECT name FROM sqlite_master WHERE type='table' AND name='meta'");
+  if (!has_meta) return has_meta.error();
+  if (has_meta->empty()) return "not a terraloc state database (SQLite file without a 'meta' table)";
+  auto format = scalar(db, "SELECT value FROM meta WHERE key='format'");
+  if (!format) return format.error();
+  if (*format != kStateFormat) return fmt::format("not a terraloc state database (meta.format = '{}')", *format);
+  auto version = scalar(db, "SELECT value FROM meta WHERE key='schema_version'");
+  if (!version) return version.error();
+  if (*version != std::to_string(kStateSchemaVersion))
+    return fmt::format("unsupported schema_version '{}' (this build reads {})", *version, kStateSchemaVersion);
+  return {};
+}
+
+}  // namespace
+
+Result<std::string> StateStore::check(const std::string& path) {
+  auto bad = [&](const std::string& m) { return Error{fmt::format("state database '{}': {}", path, m)}; };
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(st)) return std::string("new (created at start)");
+  if (!std::filesystem::is_regular_file(st)) return bad("not a regular file");
+  if (std::filesystem::file_size(path, ec) == 0) return std::string("empty (initialised at start)");
+  sqlite3* raw = nullptr;
+  const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr);
+  std::unique_ptr<sqlite3, int (*)(sqlite3*)> db(raw, sqlite3_close);
+  if (rc != SQLITE_OK) return bad(describe(raw, rc));
+  sqlite3_busy_timeout(raw, 500);
+  if (std::string e = check_existing(raw); !e.empty()) {
+    if (e.find("locked") != std::string::npos || e.find("busy") != std::string::npos)
+      return bad(std::string(kStateInUse) + " (" + e + ")");
+    return bad(e);
+  }
+  return std::string("ok");
+}
+
 Result<std::unique_ptr<StateStore>> StateStore::open(const std::string& path,
                                                      const std::string& synchronous) {
   auto bad = [&](const std::string& m) { return Error{fmt::format("state database '{}': {}", path, m)}; };
@@ -122,23 +164,8 @@ Result<std::unique_ptr<StateStore>> StateStore::open(const std::string& path,
   // One server per state file: the exclusive lock is taken by the first
   // transaction below and held until the connection closes (or the process dies).
   if (auto e = exec(db, "PRAGMA locking_mode=EXCLUSIVE"); !e.empty()) return bad(e);
-  if (!fresh) {
-    auto qc = scalar(db, "PRAGMA quick_check");
-    if (!qc) return bad(qc.error());
-    if (*qc != "ok") return bad("corrupt file (quick_check: " + *qc + ")");
-    auto has_meta = scalar(db, "SELECT name FROM sqlite_master WHERE type='table' AND name='meta'");
-    if (!has_meta) return bad(has_meta.error());
-    if (has_meta->empty()) return bad("not a terraloc state database (SQLite file without a 'meta' table)");
-    auto format = scalar(db, "SELECT value FROM meta WHERE key='format'");
-    if (!format) return bad(format.error());
-    if (*format != kStateFormat)
-      return bad(fmt::format("not a terraloc state database (meta.format = '{}')", *format));
-    auto version = scalar(db, "SELECT value FROM meta WHERE key='schema_version'");
-    if (!version) return bad(version.error());
-    if (*version != std::to_string(kStateSchemaVersion))
-      return bad(fmt::format("unsupported schema_version '{}' (this build reads {})", *version,
-                             kStateSchemaVersion));
-  }
+  if (!fresh)
+    if (std::string e = check_existing(db); !e.empty()) return bad(e);
   // 8 KiB pages hold three ~2 kB session rows (4 KiB pages hold one).
   if (fresh)
     if (auto e = exec(db, "PRAGMA page_size=8192"); !e.empty()) return bad(e);

@@ -46,6 +46,10 @@ class StateStore {
   /// the file and the problem: not SQLite, corrupt (quick_check), not a
   /// terraloc state file, another schema version.
   static Result<std::unique_ptr<StateStore>> open(const std::string& path, const std::string& synchronous);
+  /// The same checks as open() on an existing file, read-only, nothing created
+  /// or locked (for --check-config): "ok", "new ..." / "empty ..." (open()
+  /// creates it), or the error open() would give.
+  static Result<std::string> check(const std::string& path);
   ~StateStore();
   StateStore(const StateStore&) = delete;
   StateStore& operator=(const StateStore&) = delete;

@@ -23,6 +23,23 @@ printf '{"sessions": {"workerz": 2}}\n' >"$OUT/unknown_key.json"
 printf '{"input": {"max_gap_s": "long"}}\n' >"$OUT/wrong_type.json"
 printf 'sessions:\n  workers: [1, 2\n' >"$OUT/bad_syntax.yaml"
 printf '{"input": {"rate_limit_factor": 0.5}}\n' >"$OUT/bad_value.json"
+# Hostile configuration documents: an alias that contains itself, a "billion
+# laughs" (9 levels of 9 aliases: 387 million nodes once expanded), a negative
+# time, a NaN, a directory, a device.
+printf 'a: &a [*a]\n' >"$OUT/alias_cycle.yaml"
+{
+  printf 'l0: &l0 ["x", "x", "x", "x", "x", "x", "x", "x", "x"]\n'
+  for i in 1 2 3 4 5 6 7 8; do
+    p=$((i - 1))
+    printf 'l%d: &l%d [*l%d, *l%d, *l%d, *l%d, *l%d, *l%d, *l%d, *l%d, *l%d]\n' $i $i $p $p $p $p $p $p $p $p $p
+  done
+} >"$OUT/laughs.yaml"
+printf 'sessions:\n  inactivity_timeout_s: -10\n' >"$OUT/negative_timeout.yaml"
+printf 'status_interval_s: nan\n' >"$OUT/nan_interval.yaml"
+printf '{"sessions": {"max_sessions": -1}}\n' >"$OUT/negative_cap.json"
+mkdir -p "$OUT/config_dir.yaml"
+printf 'SQLite format 3\000' >"$OUT/state_bad.db"
+head -c 8192 /dev/urandom >>"$OUT/state_bad.db"
 
 # case | server arguments | text the message must contain
 check() {
@@ -45,4 +62,27 @@ check config_unknown_key "--config $OUT/unknown_key.json" "unknown key 'sessions
 check config_wrong_type "--config $OUT/wrong_type.json" "key 'max_gap_s' has the wrong type"
 check config_bad_yaml "--config $OUT/bad_syntax.yaml" "config '$OUT/bad_syntax.yaml': not valid YAML"
 check config_bad_value "--config $OUT/bad_value.json" "input.rate_limit_factor"
+# Under a 2 GB address-space limit: a configuration must not need more.
+check_limited() { (ulimit -v 2000000 && check "$@"); }
+check_limited config_alias_cycle "--config $OUT/alias_cycle.yaml" "nested deeper than 32 levels"
+check_limited config_billion_laughs "--config $OUT/laughs.yaml" "more than 10000 nodes"
+check config_negative_timeout "--config $OUT/negative_timeout.yaml" "inactivity_timeout_s must be finite and >= 0"
+check config_nan "--config $OUT/nan_interval.yaml" "key 'status_interval_s' must be a finite number, not nan"
+check config_negative_cap "--config $OUT/negative_cap.json" "key 'max_sessions' must be an integer"
+check config_directory "--config $OUT/config_dir.yaml" "not a regular file"
+check config_device "--config /dev/zero" "not a regular file"
+# Every number of a flag is checked, never ignored (a negative or NaN value was the "unset" default).
+check flag_domain "--domain -1" "--domain"
+check flag_domain_high "--domain 233" "--domain"
+check flag_http_port "--http-port -1" "--http-port"
+check flag_inactivity_nan "--inactivity-timeout nan" "--inactivity-timeout"
+check flag_inactivity_negative "--inactivity-timeout -5" "--inactivity-timeout"
+check flag_checkpoint_nan "--checkpoint-interval nan" "--checkpoint-interval"
+check flag_regions "--regions -1" "--regions"
+check flag_workers "--workers 0" "--workers"
+check flag_log_level "--log-level bogus --map $OUT/none.db" "--log-level"
+# A log level in capitals is a log level: the bad map is then reported.
+check flag_log_level_case "--log-level WARN --map $OUT/none.db" "map '$OUT/none.db': no such file"
+# --check-config opens the state database as the start would (read-only).
+check check_config_state "--check-config --state-db $OUT/state_bad.db" "state database '$OUT/state_bad.db'"
 echo "ok: every bad start refused ($DDS)"

@@ -381,5 +381,87 @@ TEST(ServerConfig, BatchKeysAreReadAndValidated) {
   for (const auto& p : {ok, wrong, depth}) std::remove(p.c_str());
 }
 
+// Hostile documents (docs/RELIABILITY.md, "Bad input"): an alias is expanded
+// where it is used, so a few lines can name themselves or billions of nodes.
+TEST(ServerConfig, YamlAliasesAreExpandedWithinABudget) {
+  auto cycle = parse_server_config("a: &a [*a]\n", ConfigFormat::kYaml, ServerConfig{}, "t");
+  ASSERT_FALSE(cycle.ok());
+  EXPECT_NE(cycle.error().find("nested deeper than 32 levels"), std::string::npos) << cycle.error();
+  std::string laughs = "l0: &l0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 9; ++i) {
+    laughs += "l" + std::to_string(i) + ": &l" + std::to_string(i) + " [";
+    for (int k = 0; k < 9; ++k) laughs += (k ? ", *l" : "*l") + std::to_string(i - 1);
+    laughs += "]\n";
+  }
+  auto big = parse_server_config(laughs, ConfigFormat::kYaml, ServerConfig{}, "t");
+  ASSERT_FALSE(big.ok());
+  EXPECT_NE(big.error().find("more than 10000 nodes"), std::string::npos) << big.error();
+  // Aliases used as a document means to share values still work.
+  auto shared = parse_server_config("input: &in {max_gap_s: 12}\n", ConfigFormat::kYaml, ServerConfig{}, "t");
+  ASSERT_TRUE(shared.ok()) << shared.error();
+  EXPECT_DOUBLE_EQ(shared->sessions.defaults.input.max_gap_s, 12.0);
+}
+
+TEST(ServerConfig, JsonDepthAndSizeAreBounded) {
+  const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+  auto d = parse_server_config(deep, ConfigFormat::kJson, ServerConfig{}, "t");
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().find("nested deeper than 32 levels"), std::string::npos) << d.error();
+  std::string many = "{\"map\": [";
+  for (int i = 0; i < 20000; ++i) many += i ? ",1" : "1";
+  many += "]}";
+  auto m = parse_server_config(many, ConfigFormat::kJson, ServerConfig{}, "t");
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.error().find("more than 10000 nodes"), std::string::npos) << m.error();
+  auto huge = parse_server_config(std::string((1 << 20) + 1, ' '), ConfigFormat::kJson, ServerConfig{}, "t");
+  ASSERT_FALSE(huge.ok());
+  EXPECT_NE(huge.error().find("larger than 1024 KiB"), std::string::npos) << huge.error();
+}
+
+TEST(ServerConfig, FilesThatAreNotRegularAreRefused) {
+  for (const char* path : {"/dev/zero", "/tmp"}) {
+    auto c = load_server_config(path, ServerConfig{});
+    ASSERT_FALSE(c.ok()) << path;
+    EXPECT_NE(c.error().find("not a regular file"), std::string::npos) << c.error();
+  }
+  auto missing = load_server_config("/nonexistent/terraloc.yaml", ServerConfig{});
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().find("no such file"), std::string::npos) << missing.error();
+}
+
+TEST(ServerConfig, EveryNumberIsFiniteAndInRange) {
+  for (const char* doc : {"status_interval_s: nan\n", "input:\n  max_gap_s: .inf\n", "tracker:\n  nis_gate: inf\n"}) {
+    auto c = parse_server_config(doc, ConfigFormat::kYaml, ServerConfig{}, "t");
+    ASSERT_FALSE(c.ok()) << doc;
+    EXPECT_NE(c.error().find("must be a finite number"), std::string::npos) << c.error();
+  }
+  struct Case {
+    const char* doc;
+    const char* want;
+  };
+  for (const Case& k : {Case{"sessions:\n  inactivity_timeout_s: -10\n", "inactivity_timeout_s must be finite and >= 0"},
+                        Case{"status_interval_s: -1\n", "status_interval_s must be in [0, 86400]"},
+                        Case{"sessions:\n  max_sessions: 20000000\n", "max_sessions must be in [0, 10000000]"},
+                        Case{"tracker:\n  accel_noise_mps2: 1e308\n", ""},
+                        Case{"tracker:\n  tracking_sigma_m: -3\n", "tracking_sigma_m must be > 0"}}) {
+    auto c = parse_server_config(k.doc, ConfigFormat::kYaml, ServerConfig{}, "t");
+    ASSERT_TRUE(c.ok()) << c.error();  // parsed: the range is the configuration's check
+    std::string why;
+    if (std::string(k.want).empty()) {
+      EXPECT_TRUE(c->IsValid(&why)) << k.doc << why;  // large but finite: allowed
+      continue;
+    }
+    EXPECT_FALSE(c->IsValid(&why)) << k.doc;
+    EXPECT_NE(why.find(k.want), std::string::npos) << why;
+  }
+}
+
+TEST(ServerConfig, SessionCapIsReadAndPrinted) {
+  auto c = parse_server_config("sessions:\n  max_sessions: 250\n", ConfigFormat::kYaml, ServerConfig{}, "t");
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_EQ(c->sessions.max_sessions, 250u);
+  EXPECT_NE(default_config_json().find("\"max_sessions\": 0"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace terraloc::service
