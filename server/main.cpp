@@ -572,11 +572,12 @@ int run(const Args& a, const sigset_t& signals) {
     }
     spdlog::info("operator endpoint http://{}:{}/", cfg.http.address, http->port());
   }
-  spdlog::info("terraloc-server up: dds {} domain {}{}, {} workers, inactivity timeout {} s",
+  spdlog::info("terraloc-server up: dds {} domain {}{}, {} workers, inactivity timeout {} s, at most {} sessions{}",
                to_string(cfg.transport.vendor), cfg.transport.domain,
                cfg.transport.security.enabled() ? " secured (" + cfg.transport.security.identity_certificate + ")"
                                                 : std::string(" unsecured"),
-               cfg.sessions.workers, cfg.sessions.inactivity_timeout_s);
+               cfg.sessions.workers, cfg.sessions.inactivity_timeout_s, manager.max_sessions(),
+               cfg.sessions.max_sessions == 0 ? " (sized from memory)" : "");
   // systemd (Type=notify): ready once the map is loaded, DDS is up and the
   // operator endpoint listens; a no-op when not started by systemd.
   sd_notify(0, "READY=1\nSTATUS=tracking, 0 sessions");

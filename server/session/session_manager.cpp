@@ -561,6 +561,10 @@ void SessionManager::open_session(Shard& s, const ControlMsg& m, bool sample_fol
                 "the vehicle has an open session with other parameters; close it first");
     return;
   }
+  // A new vehicle is admitted under one lock over all shards, held until the
+  // shard's count includes it: two shards cannot both take the last place.
+  std::unique_lock<std::mutex> admit;
+  if (old == s.sessions.end()) admit = std::unique_lock(admit_mu_);
   if (old == s.sessions.end() && active_total() >= o_.max_sessions) {
     refuse_open(s, m, OpenRefusal::kSessionLimit,
                 "the server holds " + std::to_string(o_.max_sessions) + " sessions (sessions.max_sessions)");

@@ -175,6 +175,7 @@ class SessionManager {
 
  private:
   std::size_t active_total() const;  // sessions held, over all shards
+  std::mutex admit_mu_;              // a new session's cap check and insertion
   /// Samples of a vehicle with no session yet, waiting for its hand-over.
   struct Held {
     std::vector<SampleMsg> samples;

@@ -238,6 +238,19 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cycl
   math(EXPR bad_port "${bad_port} + 1")
 endforeach()
 
+# Session cap: 10 vehicles against sessions.max_sessions 6 (domains 228-229, ports 19080-19081).
+set(cap_domain 228)
+set(cap_port 19080)
+foreach(v cyclone fastdds)
+  add_test(NAME reliability.session_cap.${v}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/session_cap_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+            ${v} ${cap_domain} ${cap_port} ${CMAKE_CURRENT_BINARY_DIR}/session-cap-${v})
+  set_tests_properties(reliability.session_cap.${v} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 180
+    LABELS "integration;reliability")
+  math(EXPR cap_domain "${cap_domain} + 1")
+  math(EXPR cap_port "${cap_port} + 1")
+endforeach()
+
 # A bad map or configuration file stops terraloc-server at start with a message
 # naming the file and the problem (no DDS traffic: it exits before the transport starts).
 foreach(v cyclone fastdds)

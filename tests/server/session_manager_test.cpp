@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <mutex>
 #include <optional>
+#include <sys/resource.h>
 #include <thread>
 
 #include "core/random.hpp"
@@ -248,6 +249,89 @@ TEST(SessionManager, RefusesUnknownSensorProfile) {
   mgr.drain_and_stop();
   EXPECT_EQ(out.of("veh-x", EstimateKind::kRefused).size(), 1u);
   EXPECT_EQ(mgr.summary().opens_refused, 1u);
+}
+
+// sessions.max_sessions: a new vehicle past the cap is refused (counted, its
+// samples unanswered), the admitted ones are tracked as before, a close makes
+// room, and a re-open of an admitted vehicle is never refused by the cap.
+TEST(SessionManager, SessionCapRefusesNewVehiclesOnly) {
+  Collector out;
+  SessionManagerOptions o = options(3);
+  o.max_sessions = 5;
+  ServerMetrics metrics;
+  SessionManager mgr(test_map(), SensorCatalog::builtin(), o, [&](const EstimateMsg& e) { out(e); }, &metrics);
+  EXPECT_EQ(mgr.max_sessions(), 5u);
+  std::vector<std::string> ids;
+  for (int i = 0; i < 9; ++i) ids.push_back("cap-" + std::to_string(i));
+  std::vector<Drive> drives(ids.size());
+  std::vector<std::vector<SampleMsg>> samples;
+  for (std::size_t i = 0; i < ids.size(); ++i) samples.push_back(drive_samples(ids[i], 20 + i, 20, &drives[i]));
+  for (std::size_t i = 0; i < ids.size(); ++i) mgr.submit(known_open(ids[i], drives[i]));
+  for (std::size_t k = 0; k < 20; ++k)
+    for (std::size_t i = 0; i < ids.size(); ++i) mgr.submit(samples[i][k]);
+  // Wait for every vehicle's fate (opened and answered, or refused).
+  for (int wait = 0; wait < 3000; ++wait) {
+    std::size_t settled = 0;
+    for (const auto& id : ids)
+      settled += out.of(id, EstimateKind::kAnswer).size() == 20 || !out.of(id, EstimateKind::kRefused).empty();
+    if (settled == ids.size()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::size_t admitted = 0, refused = 0;
+  std::string admitted_id;
+  for (const auto& id : ids) {
+    const auto answers = out.of(id, EstimateKind::kAnswer).size();
+    const auto refusals = out.of(id, EstimateKind::kRefused);
+    if (answers > 0) {
+      EXPECT_EQ(answers, 20u) << id;
+      EXPECT_TRUE(refusals.empty()) << id;
+      ++admitted;
+      admitted_id = id;
+    } else {
+      ASSERT_FALSE(refusals.empty()) << id;
+      EXPECT_EQ(refusals.front().reason, wire_code(OpenRefusal::kSessionLimit)) << id;
+      ++refused;
+    }
+  }
+  EXPECT_EQ(admitted, 5u);
+  EXPECT_EQ(refused, 4u);
+  EXPECT_EQ(mgr.summary().active_sessions, 5u);
+  EXPECT_GE(metrics.snapshot().opens_refused[static_cast<std::size_t>(OpenRefusal::kSessionLimit)], 4u);
+  // The same open again: kept, not refused.
+  const std::size_t i_admitted = static_cast<std::size_t>(std::stoi(admitted_id.substr(4)));
+  mgr.submit(known_open(admitted_id, drives[i_admitted]));
+  // A close makes room for one more.
+  ControlMsg c;
+  c.vehicle_id = admitted_id;
+  c.kind = ControlKind::kClose;
+  mgr.submit(c);
+  Drive late_drive;
+  const auto late = drive_samples("cap-late", 40, 5, &late_drive);
+  mgr.submit(known_open("cap-late", late_drive));
+  for (const auto& m : late) mgr.submit(m);
+  mgr.drain_and_stop();
+  EXPECT_TRUE(out.of(admitted_id, EstimateKind::kRefused).empty());
+  EXPECT_EQ(out.of("cap-late", EstimateKind::kAnswer).size(), 5u);
+  EXPECT_TRUE(out.of("cap-late", EstimateKind::kRefused).empty());
+}
+
+TEST(SessionManager, DefaultSessionCapIsSizedFromMemory) {
+  const std::size_t n = default_max_sessions();
+  EXPECT_GE(n, 1000u);
+  EXPECT_LE(n, 1000000u);
+  // Under an address-space limit the cap shrinks with it (half of it over the budget).
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "ASan's shadow memory does not fit an address-space limit";
+#endif
+  rlimit old{};
+  ASSERT_EQ(getrlimit(RLIMIT_AS, &old), 0);
+  if (old.rlim_cur != RLIM_INFINITY && old.rlim_cur < (rlim_t{8} << 30)) GTEST_SKIP() << "RLIMIT_AS already set";
+  rlimit lim = old;
+  lim.rlim_cur = rlim_t{8} << 30;  // 8 GiB
+  ASSERT_EQ(setrlimit(RLIMIT_AS, &lim), 0);
+  const std::size_t limited = default_max_sessions();
+  ASSERT_EQ(setrlimit(RLIMIT_AS, &old), 0);
+  EXPECT_EQ(limited, std::min<std::size_t>(n, (std::size_t{4} << 30) / kSessionBudgetBytes));
 }
 
 TEST(SessionManager, CloseAndInactivityTimeoutEndSessions) {
