@@ -288,6 +288,38 @@ TEST(StateStore, SecondServerOnTheSameFileIsRefused) {
   EXPECT_NE(second.error().find("in use"), std::string::npos) << second.error();
 }
 
+// --check-config: the checks of open() on an existing file, read-only;
+// nothing created, nothing locked, nothing moved.
+TEST(StateStore, CheckReportsWhatOpenWouldRefuse) {
+  const std::string missing = temp_path("check-missing.db");
+  std::filesystem::remove(missing);
+  auto m = StateStore::check(missing);
+  ASSERT_TRUE(m.ok()) << m.error();
+  EXPECT_EQ(m->rfind("new", 0), 0u) << *m;
+  EXPECT_FALSE(std::filesystem::exists(missing));  // not created
+  const std::string garbage = temp_path("check-garbage.db");
+  std::ofstream(garbage) << "SQLite format 3" << std::string(8192, '\x5a');
+  auto g = StateStore::check(garbage);
+  ASSERT_FALSE(g.ok());
+  EXPECT_NE(g.error().find(garbage), std::string::npos) << g.error();
+  EXPECT_FALSE(StateStore::open(garbage, "normal").ok());  // the start agrees
+  auto dir = StateStore::check("/tmp");
+  ASSERT_FALSE(dir.ok());
+  EXPECT_NE(dir.error().find("not a regular file"), std::string::npos) << dir.error();
+  const std::string good = temp_path("check-good.db");
+  std::filesystem::remove(good);
+  { ASSERT_TRUE(StateStore::open(good, "normal").ok()); }
+  auto ok = StateStore::check(good);
+  ASSERT_TRUE(ok.ok()) << ok.error();
+  EXPECT_EQ(*ok, "ok");
+  // Held by a running server: in use, as open() says.
+  auto held = StateStore::open(good, "normal");
+  ASSERT_TRUE(held.ok()) << held.error();
+  auto busy = StateStore::check(good);
+  ASSERT_FALSE(busy.ok());
+  EXPECT_NE(busy.error().find(kStateInUse), std::string::npos) << busy.error();
+}
+
 TEST(StateStore, BadRowIsReportedAndTheOthersLoad) {
   const std::string path = temp_path("badrow.db");
   const Fleet f = make_fleet(2, 20);
