@@ -171,6 +171,16 @@ def write_configs():
             "sessions:\n  workers: 2\n  inactivity_timeout_s: 12.5\n  default_sensor: Landmark30\n"
             "  default_mode: strapdown\ntracker:\n  estimate_bias: true\nhttp: {enabled: false, port: 0}\n")
     out("fuzz_server_config", "sessions.yaml", b"\x01" + yaml.encode())
+    # Aliases (docs/RELIABILITY.md, "Bad input"): shared, self-containing, a
+    # "billion laughs", YAML's non-finite floats, and JSON nested past the limit.
+    out("fuzz_server_config", "alias-shared.yaml",
+        b"\x01defaults: &in {max_gap_s: 12, rate_burst_s: 2}\ninput: *in\n")
+    out("fuzz_server_config", "alias-cycle.yaml", b"\x01a: &a [*a]\nb: &b {x: *b}\n")
+    laughs = "l0: &l0 [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        "l%d: &l%d [%s]\n" % (i, i, ", ".join(["*l%d" % (i - 1)] * 9)) for i in range(1, 9))
+    out("fuzz_server_config", "alias-laughs.yaml", b"\x01" + laughs.encode())
+    out("fuzz_server_config", "nonfinite.yaml", b"\x01status_interval_s: .nan\ninput:\n  max_gap_s: -.inf\n")
+    out("fuzz_server_config", "deep.json", b"\x00" + b"[" * 200 + b"]" * 200)
 
 
 # ---- CDR payloads of the IDL types (XCDR1, little-endian) -------------------

@@ -1,0 +1,3 @@
+status_interval_s: .nan
+input:
+  max_gap_s: -.inf
