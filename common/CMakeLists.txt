@@ -20,6 +20,7 @@ add_library(terraloc_common STATIC
   track/particle_cloud.cpp
   track/guard_filter.cpp
   track/terrain_tracker.cpp
+  track/tracker_models.cpp
   track/tracker_guard.cpp
   track/tracker_standstill.cpp
   track/tracker_rematch.cpp

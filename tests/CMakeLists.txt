@@ -17,6 +17,7 @@ add_executable(terraloc_common_tests
   common/study_trend_test.cpp
   common/track_survey_test.cpp
   common/terrain_tracker_test.cpp
+  common/tracker_models_test.cpp
   common/tracker_snapshot_test.cpp
   common/tracker_resume_test.cpp
   common/window_matcher_test.cpp

@@ -3,6 +3,7 @@
 // pruning, divergence and particle-filter (re)initialization, the step.
 // Guard arbitration, standstill, re-match and snapshot live in tracker_*.cpp.
 #include "track/terrain_tracker.hpp"
+#include "track/tracker_models.hpp"
 
 #include "track/road_model.hpp"
 #include "track/tracker_snapshot.hpp"
@@ -99,11 +100,12 @@ TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opt
 
 void TerrainTracker::init_hypothesis(SegmentId seg, double s, double sigma_s, double v, double sigma_v) {
   Hypothesis h{Ukf<kStates>(o_.ukf), RoutePath(map_, seg)};
-  const double sb = offset_state() ? std::max(std::sqrt(offset_variance()), 1e-6) : 1e-9;
+  const ProcessModel process(o_);
+  const double sb = process.has_offset() ? std::max(std::sqrt(process.offset_variance()), 1e-6) : 1e-9;
   const double sa = o_.accel_std_mps2;
   State x0, p0;
   x0 << s, v, 0.0, 0.0, 0.0;
-  p0 << sigma_s * sigma_s, sigma_v * sigma_v, sb * sb, sa * sa, scale_variance();
+  p0 << sigma_s * sigma_s, sigma_v * sigma_v, sb * sb, sa * sa, process.scale_variance();
   h.ukf.reset(x0, p0.asDiagonal());
   h.route_pos = 0;
   if (!route_.empty()) {
@@ -211,40 +213,14 @@ const TerrainTracker::Hypothesis& TerrainTracker::best() const {
 double TerrainTracker::sigma_s() const { return std::sqrt(std::max(0.0, best().ukf.covariance()(0, 0))); }
 
 void TerrainTracker::predict(double dt, double speed) {
-  // x = [s, v, b, a]: constant acceleration over dt, a a Gauss–Markov
-  // (Singer) process of std accel_std_mps2 and time constant accel_corr_time_s,
-  // plus white acceleration noise; b Gauss–Markov with the sensor's Tc.
-  // b: the sensor bias decays in time (its Tc), the map offset in distance
-  // (map_offset_length_m at the hypothesis' speed); one Gauss–Markov process
-  // of their summed variance.
-  const double q = o_.accel_noise_mps2 * o_.accel_noise_mps2;
-  const double phi_a = std::exp(-dt / o_.accel_corr_time_s);
-  const double var_b = offset_state() ? offset_variance() : 0.0;
-  Cov Q = Cov::Zero();
-  Q(0, 0) = q * dt * dt * dt / 3.0;
-  Q(0, 1) = Q(1, 0) = q * dt * dt / 2.0;
-  Q(1, 1) = q * dt;
-  Q(3, 3) = o_.accel_std_mps2 * o_.accel_std_mps2 * (1 - phi_a * phi_a);
-  const double phi_k = o_.odometer_scale_std > 0 ? std::exp(-dt / o_.odometer_scale_time_s) : 1.0;
-  Q(4, 4) = o_.odometer_scale_std * o_.odometer_scale_std * (1 - phi_k * phi_k);
+  // The process model (track/tracker_models.hpp) per hypothesis: b's map
+  // offset decays with the distance driven, so its φb depends on the speed.
+  const ProcessModel process(o_);
   for (auto& h : hyps_) {
-    double rate = o_.estimate_bias ? 1.0 / o_.pitch_error.corr_time_s : 0.0;
-    if (o_.map_offset_std_deg > 0) rate += std::max(h.ukf.state()(1), 0.0) / o_.map_offset_length_m;
-    const double phi = offset_state() ? std::exp(-dt * rate) : 1.0;
-    Q(2, 2) = var_b * (1 - phi * phi);
-    const auto f = [dt, phi, phi_a, phi_k](const State& x) -> State {
-      State y;
-      y << x(0) + x(1) * dt + 0.5 * x(3) * dt * dt, x(1) + x(3) * dt, phi * x(2), phi_a * x(3), phi_k * x(4);
-      return y;
-    };
-    note_filter_status(h, h.ukf.predict(f, Q));
+    const ProcessModel::Step st = process.step(dt, h.ukf.state()(1));
+    note_filter_status(h, h.ukf.predict([&st](const State& x) { return st.f(x); }, process.noise(st)));
   }
-  // The odometer's correlated error (scale, the path it measures vs the
-  // map's) repeats over odometer_corr_time_s: its variance counts once per
-  // that many samples.
-  const double odo_var = o_.odometer_std_mps * o_.odometer_std_mps +
-                         o_.odometer_corr_std_mps * o_.odometer_corr_std_mps *
-                             std::clamp(o_.odometer_corr_time_s / dt, 1.0, 1e4);
+  const double odo_var = OdometerModel(o_).variance(dt);
   // Across a sampling gap the prior is split before the odometer's speed
   // narrows it: that update says little about where the vehicle is after a
   // gap of seconds.
@@ -253,9 +229,8 @@ void TerrainTracker::predict(double dt, double speed) {
     split_start();
   for (auto& h : hyps_) {
     if (std::isfinite(speed)) {
-      note_filter_status(
-          h, h.ukf.update<1>([](const State& x) { return Eigen::Matrix<double, 1, 1>(x(1) * (1.0 + x(4))); },
-                             Eigen::Matrix<double, 1, 1>(speed), Eigen::Matrix<double, 1, 1>(odo_var)));
+      note_filter_status(h, h.ukf.update<1>(&OdometerModel::h, Eigen::Matrix<double, 1, 1>(speed),
+                                            Eigen::Matrix<double, 1, 1>(odo_var)));
     }
     project_speed(h);
     // Move the origin to the next segment once the estimate has passed the end.
@@ -384,8 +359,6 @@ void TerrainTracker::update_fine(const AttitudeSample& z, double w) {
   // The white part (sensor white noise + short-wave map mismatch) carries the
   // covariance-matching scale; a correlated sensor bias not in b and the
   // coarse map's removed detail are modelled, not adapted.
-  const auto& pe = o_.pitch_error;
-  const double map_white = o_.map_error_std_deg * o_.map_error_std_deg * per_corr;
   // Where a several-pass map's passes disagree more than its model says,
   // the excess counts too (the map's own variance at this place).
   double local_excess = 0.0;
@@ -396,44 +369,19 @@ void TerrainTracker::update_fine(const AttitudeSample& z, double w) {
     if (std::isfinite(var))
       local_excess = std::max(0.0, var - mm.offset_std_deg * mm.offset_std_deg - mm.white_std_deg * mm.white_std_deg);
   }
-  const double map_white_local = map_white + local_excess * per_corr;
-  // The white variance at scale 1 (summed over channels), for the adaptation.
-  double white = pe.white_var_deg2 + map_white_local;
-  double Rp = r_scale_ * (pe.white_var_deg2 + map_white_local) +
-              (o_.estimate_bias ? 0.0 : pe.corr_std_deg * pe.corr_std_deg);
-  if (w > 0) Rp += detail_variance(w) * per_corr;
   const bool roll = w == 0 && o_.use_roll && std::isfinite(z.roll_deg) && b.path.has_roll();
+  const AttitudeNoise r =
+      attitude_noise(o_, r_scale_, per_corr, local_excess, w > 0 ? detail_variance(w) : 0.0, roll);
   if (roll) {
-    const auto& re = o_.roll_error;
-    const double Rr = r_scale_ * (re.white_var_deg2 + map_white) + re.corr_std_deg * re.corr_std_deg;
-    white += re.white_var_deg2 + map_white;
-    apply_update<2>(
-        [](const RoutePath& p, const State& x) {
-          return Eigen::Vector2d(p.pitch(x(0)) + x(2), p.roll(x(0)));
-        },
-        Eigen::Vector2d(z.pitch_deg, z.roll_deg), Eigen::Vector2d(Rp, Rr).asDiagonal().toDenseMatrix(), white);
+    apply_update<2>(&AttitudeMeasurement::pitch_roll, Eigen::Vector2d(z.pitch_deg, z.roll_deg),
+                    Eigen::Vector2d(r.pitch, r.roll).asDiagonal().toDenseMatrix(), r.white);
   } else if (w > 0) {
-    apply_update<1>(
-        [w](const RoutePath& p, const State& x) {
-          return Eigen::Matrix<double, 1, 1>(p.pitch_mean(x(0) - 0.5 * w, x(0) + 0.5 * w) + x(2));
-        },
-        Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp), white);
+    apply_update<1>([w](const RoutePath& p, const State& x) { return AttitudeMeasurement::pitch_mean(p, x, w); },
+                    Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(r.pitch), r.white);
   } else {
-    apply_update<1>(
-        [](const RoutePath& p, const State& x) {
-          return Eigen::Matrix<double, 1, 1>(p.pitch(x(0)) + x(2));
-        },
-        Eigen::Matrix<double, 1, 1>(z.pitch_deg), Eigen::Matrix<double, 1, 1>(Rp), white);
+    apply_update<1>(&AttitudeMeasurement::pitch, Eigen::Matrix<double, 1, 1>(z.pitch_deg),
+                    Eigen::Matrix<double, 1, 1>(r.pitch), r.white);
   }
-}
-
-double TerrainTracker::scale_variance() const {
-  return o_.odometer_scale_std > 0 ? o_.odometer_scale_std * o_.odometer_scale_std : 1e-18;
-}
-
-double TerrainTracker::offset_variance() const {
-  const double sensor = o_.estimate_bias ? o_.pitch_error.corr_std_deg * o_.pitch_error.corr_std_deg : 0.0;
-  return sensor + o_.map_offset_std_deg * o_.map_offset_std_deg;
 }
 
 void TerrainTracker::adapt_measurement_noise(double nu2, double hph, double r_total, double white) {

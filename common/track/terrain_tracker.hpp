@@ -234,6 +234,11 @@ struct TrackerCounters {
 
 class TerrainTracker {
  public:
+  /// The filter's state x = [s, v, b, a, k] (track/tracker_models.hpp).
+  static constexpr int kStates = 5;  // s, v, b, a, k (odometer scale error)
+  using State = Ukf<kStates>::State;
+  using Cov = Ukf<kStates>::Cov;
+
   TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts);
 
   /// Known start: (segment, s) with σ_s, speed v with σ_v, at time t0.
@@ -269,9 +274,6 @@ class TerrainTracker {
   static Result<std::unique_ptr<TerrainTracker>> restore(const AttitudeMap& map, const TrackerSnapshot& s);
 
  private:
-  static constexpr int kStates = 5;  // s, v, b, a, k (odometer scale error)
-  using State = Ukf<kStates>::State;
-  using Cov = Ukf<kStates>::Cov;
   struct Hypothesis {
     Ukf<kStates> ukf;
     RoutePath path;
@@ -347,11 +349,6 @@ class TerrainTracker {
   double adapt_nu2_ = 0.0, adapt_hph_ = 0.0, adapt_rest_ = 0.0, adapt_white_ = 0.0, adapt_weight_ = 0.0;
   double r_scale_ = 1.0;
   void adapt_measurement_noise(double nu2, double hph, double r_total, double white);
-  /// Variance of b: the sensor's correlated bias (estimate_bias) plus the long-wave map offset.
-  double offset_variance() const;
-  /// Variance of k (a tiny one when the state is off: the UKF needs it positive).
-  double scale_variance() const;
-  bool offset_state() const { return o_.estimate_bias || o_.map_offset_std_deg > 0; }
   std::size_t updates_since_start_ = 0;
   std::size_t recent_updates_ = 0, recent_gated_ = 0;
   TrackerCounters counters_;
