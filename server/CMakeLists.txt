@@ -9,6 +9,7 @@ add_library(terraloc_session STATIC
   session/metrics.cpp
   session/region_ownership.cpp
   session/session_snapshot.cpp
+  session/log_text.cpp
 )
 target_include_directories(terraloc_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_session PUBLIC terraloc::common Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
@@ -37,7 +38,7 @@ configure_file(ops/dashboard.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/dashboard.cpp @O
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ops/dashboard.html)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
-add_library(terraloc_ops STATIC ops/ops_json.cpp ops/ops_http.cpp ${CMAKE_CURRENT_BINARY_DIR}/dashboard.cpp)
+add_library(terraloc_ops STATIC ops/ops_json.cpp ops/ops_http.cpp ops/http_connections.cpp ${CMAKE_CURRENT_BINARY_DIR}/dashboard.cpp)
 target_include_directories(terraloc_ops PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_ops PUBLIC terraloc_session PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
 

@@ -59,6 +59,12 @@ target_compile_definitions(terraloc_session_tests PRIVATE TERRALOC_SOURCE_DIR="$
 target_include_directories(terraloc_session_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# Outside text in log lines: escaping, the one-line formatter, a forged id (no DDS).
+find_package(spdlog REQUIRED)
+add_executable(terraloc_log_tests server/log_text_test.cpp)
+target_link_libraries(terraloc_log_tests PRIVATE terraloc_session spdlog::spdlog GTest::gtest_main)
+gtest_discover_tests(terraloc_log_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS server)
+
 # Fleet batches: per-sample checks inside a batch, answer batching, options (no DDS traffic).
 add_executable(terraloc_batching_tests server/batching_test.cpp)
 target_link_libraries(terraloc_batching_tests PRIVATE terraloc_dds terraloc_session GTest::gtest_main)
@@ -83,9 +89,9 @@ gtest_discover_tests(terraloc_server_config_tests DISCOVERY_TIMEOUT 60)
 # An interrupted study resumes without redoing runs and matches a fresh one.
 add_test(NAME cli.study_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_resume.sh $<TARGET_FILE:terraloc>)
 
-# Operator API documents and configuration keys (no socket, no DDS).
-add_executable(terraloc_ops_tests server/ops_json_test.cpp)
-target_link_libraries(terraloc_ops_tests PRIVATE terraloc_server_config terraloc_ops nlohmann_json::nlohmann_json GTest::gtest_main)
+# Operator API documents and configuration keys; the HTTP endpoint over loopback (no DDS).
+add_executable(terraloc_ops_tests server/ops_json_test.cpp server/ops_http_test.cpp)
+target_link_libraries(terraloc_ops_tests PRIVATE terraloc_server_config terraloc_ops PkgConfig::HTTPLIB nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(terraloc_ops_tests DISCOVERY_TIMEOUT 60)
 
 # Fast DDS type support that refuses undecodable payloads (no DDS entities).

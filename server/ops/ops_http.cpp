@@ -1,9 +1,27 @@
-// Implementation of the operator HTTP endpoint on cpp-httplib.
+// Implementation of the operator HTTP endpoint: cpp-httplib routes, served
+// through HttpConnections (limits on connections, timeouts, workers).
 #include "ops/ops_http.hpp"
 
-#include <httplib.h>
+#include <array>
+#include <regex>
+
+#include "ops/http_connections.hpp"
 
 namespace terraloc::service {
+namespace {
+
+/// Every route; all are read-only (GET and HEAD). Session ids may hold any
+/// byte, '/' included: the path is matched after percent-decoding, so
+/// /api/sessions/a%2Fb is the session "a/b".
+constexpr std::array<const char*, 8> kRoutes = {"/healthz",     "/readyz",  "/metrics",    "/api/sessions",
+                                                "/api/sessions/(.+)", "/api/map", "/api/server", "/"};
+
+std::string counter(const char* name, const char* help, std::uint64_t v) {
+  return std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " counter\n" + name + " " +
+         std::to_string(v) + "\n";
+}
+
+}  // namespace
 
 bool OpsHttpOptions::IsValid(std::string* why) const {
   if (port < 0 || port > 65535) {
@@ -14,19 +32,57 @@ bool OpsHttpOptions::IsValid(std::string* why) const {
     if (why) *why = "http address must not be empty";
     return false;
   }
-  return true;
+  return limits.IsValid(why);
 }
 
 struct OpsHttpServer::Impl {
-  httplib::Server http;
+  HttpRouter http;
   OpsSources src;
+  std::vector<std::regex> routes;
+  std::unique_ptr<HttpConnections> connections;
+
+  /// Text for /metrics: the service's and this endpoint's own counters.
+  std::string metrics() const {
+    std::string t = src.metrics_text();
+    const HttpConnectionStats st = connections ? connections->stats() : HttpConnectionStats{};
+    t += counter("terraloc_http_connections_refused_total",
+                 "Operator HTTP connections closed at accept (http.max_connections open)", st.refused);
+    t += counter("terraloc_http_connections_timed_out_total",
+                 "Operator HTTP connections closed without a complete request within http.idle_timeout_s",
+                 st.timed_out);
+    t += counter("terraloc_http_requests_oversized_total",
+                 "Operator HTTP requests whose head exceeded the limit (431)", st.oversized);
+    t += "# HELP terraloc_http_connections_open Operator HTTP connections open now\n"
+         "# TYPE terraloc_http_connections_open gauge\nterraloc_http_connections_open " +
+         std::to_string(st.open) + "\n";
+    return t;
+  }
 };
 
 OpsHttpServer::OpsHttpServer(OpsHttpOptions opts, OpsSources sources)
     : impl_(std::make_unique<Impl>()), o_(std::move(opts)) {
   impl_->src = std::move(sources);
+  for (const char* r : kRoutes) impl_->routes.emplace_back(r);
   auto& h = impl_->http;
   Impl* im = impl_.get();
+  h.set_payload_max_length(64 * 1024);  // no route takes a body
+  // Methods other than GET/HEAD: 405 with Allow on a known path, 404 elsewhere;
+  // the body is never read, so the connection closes after the answer.
+  h.set_pre_routing_handler([im](const httplib::Request& req, httplib::Response& res) {
+    if (req.method == "GET" || req.method == "HEAD") return httplib::Server::HandlerResponse::Unhandled;
+    HttpConnections::close_after_response();
+    const bool known = std::any_of(im->routes.begin(), im->routes.end(),
+                                   [&](const std::regex& r) { return std::regex_match(req.path, r); });
+    if (known) {
+      res.status = 405;
+      res.set_header("Allow", "GET, HEAD");
+      res.set_content("method " + req.method + " not allowed here (GET, HEAD)\n", "text/plain");
+    } else {
+      res.status = 404;
+      res.set_content("not found\n", "text/plain");
+    }
+    return httplib::Server::HandlerResponse::Handled;
+  });
   h.Get("/healthz",
         [](const httplib::Request&, httplib::Response& res) { res.set_content("ok\n", "text/plain"); });
   h.Get("/readyz", [im](const httplib::Request&, httplib::Response& res) {
@@ -35,12 +91,12 @@ OpsHttpServer::OpsHttpServer(OpsHttpOptions opts, OpsSources sources)
     res.set_content(ready ? "ready\n" : "not ready\n", "text/plain");
   });
   h.Get("/metrics", [im](const httplib::Request&, httplib::Response& res) {
-    res.set_content(im->src.metrics_text(), "text/plain; version=0.0.4; charset=utf-8");
+    res.set_content(im->metrics(), "text/plain; version=0.0.4; charset=utf-8");
   });
   h.Get("/api/sessions", [im](const httplib::Request&, httplib::Response& res) {
     res.set_content(im->src.sessions_json(), "application/json");
   });
-  h.Get(R"(/api/sessions/([^/]+))", [im](const httplib::Request& req, httplib::Response& res) {
+  h.Get(kRoutes[4], [im](const httplib::Request& req, httplib::Response& res) {
     auto j = im->src.session_json(req.matches[1]);
     if (!j) {
       res.status = 404;
@@ -63,22 +119,21 @@ OpsHttpServer::OpsHttpServer(OpsHttpOptions opts, OpsSources sources)
 OpsHttpServer::~OpsHttpServer() { stop(); }
 
 bool OpsHttpServer::start(std::string* why) {
-  auto& h = impl_->http;
-  port_ =
-      o_.port == 0 ? h.bind_to_any_port(o_.address) : (h.bind_to_port(o_.address, o_.port) ? o_.port : -1);
+  impl_->connections = std::make_unique<HttpConnections>(impl_->http, o_.limits);
+  port_ = impl_->connections->start(o_.address, o_.port, why);
   if (port_ <= 0) {
-    if (why) *why = "cannot bind " + o_.address + ":" + std::to_string(o_.port);
+    impl_->connections.reset();
     return false;
   }
-  thread_ = std::thread([this] { impl_->http.listen_after_bind(); });
   return true;
 }
 
 void OpsHttpServer::stop() {
-  if (thread_.joinable()) {
-    impl_->http.stop();
-    thread_.join();
-  }
+  if (impl_->connections) impl_->connections->stop();
+}
+
+HttpConnectionStats OpsHttpServer::stats() const {
+  return impl_->connections ? impl_->connections->stats() : HttpConnectionStats{};
 }
 
 }  // namespace terraloc::service
