@@ -29,6 +29,8 @@
 #include "ops/ops_http.hpp"
 #include "ops/ops_json.hpp"
 #include "server_config.hpp"
+#include "session/log_format.hpp"
+#include "session/log_text.hpp"
 #include "session/session_manager.hpp"
 #include "state/checkpointer.hpp"
 #include "state/state_store.hpp"
@@ -214,7 +216,7 @@ int run(const Args& a, const sigset_t& signals) {
     else
       write_estimate(e);
     if (e.kind != EstimateKind::kAnswer && e.kind != EstimateKind::kRefused)  // refusals: notice sink
-      spdlog::info("vehicle {}: session {}", e.vehicle_id,
+      spdlog::info("vehicle {}: session {}", printable(e.vehicle_id),
                    e.kind == EstimateKind::kOpened     ? "opened"
                    : e.kind == EstimateKind::kClosed   ? "closed"
                    : e.kind == EstimateKind::kTimedOut ? "timed out"
@@ -269,7 +271,8 @@ int run(const Args& a, const sigset_t& signals) {
       r.hint.v_mps = std::max(st.v_mps, 0.0);
       r.hint.sigma_v_mps = 3.0;
       r.t_s = st.last_sample_t_s;
-      spdlog::info("vehicle {}: resuming from {}'s last status (segment {}, s {:.1f} m)", id, st.server_id,
+      spdlog::info("vehicle {}: resuming from {}'s last status (segment {}, s {:.1f} m)", printable(id),
+                   printable(st.server_id),
                    st.segment, st.s_m);
       return r;
     };
@@ -283,12 +286,14 @@ int run(const Args& a, const sigset_t& signals) {
       spdlog::critical("{}", loaded.error());
       return false;
     }
-    for (const std::string& bad : loaded->bad_rows) spdlog::error("state database '{}': {}", store->path(), bad);
+    for (const std::string& bad : loaded->bad_rows)
+      spdlog::error("state database '{}': {}", store->path(), printable(bad));
     std::size_t adopted = 0, elsewhere = 0;
     for (const SessionSnapshot& snap : loaded->sessions) {
       auto sess = VehicleSession::restore(*map, snap, cfg.sessions.defaults.input);
       if (!sess) {
-        spdlog::error("vehicle {}: saved session not restored: {}", snap.open.vehicle_id, sess.error());
+        spdlog::error("vehicle {}: saved session not restored: {}", printable(snap.open.vehicle_id),
+                      printable(sess.error()));
         continue;
       }
       if (!keep(**sess)) {
@@ -339,7 +344,8 @@ int run(const Args& a, const sigset_t& signals) {
     CommandAck out = ack;
     if (out.error.size() > kMaxErrorLength) out.error.resize(kMaxErrorLength);
     if (!transport->publish(out)) metrics.count_write_failure();
-    spdlog::info("command {} for {}: {}", ack.request_id, ack.vehicle_id, ack.ok ? "ok" : ack.error);
+    spdlog::info("command {} for {}: {}", ack.request_id, printable(ack.vehicle_id),
+                 ack.ok ? std::string("ok") : printable(ack.error));
   });
   transport->set_command_handler([&](std::vector<CommandMsg>& batch) {
     if (!accepting) return;
@@ -362,12 +368,12 @@ int run(const Args& a, const sigset_t& signals) {
       for (const auto& m : batch)
         if (ownership->heard(m, now)) {
           const std::vector<std::uint32_t> both = ownership->contested(m);
-          spdlog::info("shard: server {} serves region(s) [{}]", m.server_id, fmt::join(m.owned, ","));
+          spdlog::info("shard: server {} serves region(s) [{}]", printable(m.server_id), fmt::join(m.owned, ","));
           if (!both.empty())
             spdlog::error("shard: server {} serves region(s) [{}] as this one does: their vehicles are answered "
                           "twice (peer heard after the claim: raise shard.claim_wait_s; or a split network); "
                           "restart one of the two",
-                          m.server_id, fmt::join(both, ","));
+                          printable(m.server_id), fmt::join(both, ","));
         }
     });
     transport->set_status_handler([&](std::vector<SessionStatusMsg>& batch) {
@@ -783,6 +789,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   spdlog::set_level(spdlog::level::from_str(a.log_level));
+  spdlog::set_formatter(std::make_unique<OneLineFormatter>());  // no record spans lines
   try {
     return run(a, signals);
   } catch (const std::exception& e) {

@@ -275,13 +275,19 @@ void register_ctl(CLI::App& app) {
   reset->add_option("--segment", a->segment, "Segment id")->required();
   reset->add_option("--s", a->s_m, "Distance along the segment [m]")->required();
   reset->add_option("--sigma", a->sigma_m, "Position uncertainty [m]")->capture_default_str();
-  reset->add_option("--v", a->v_mps, "Speed [m/s]")->capture_default_str();
+  reset->add_option("--v", a->v_mps, "Speed [m/s], 0..100")->capture_default_str();
   reset->add_option("--sigma-v", a->sigma_v_mps, "Speed uncertainty [m/s]")->capture_default_str();
   reset->add_flag("--json", a->json, "JSON acknowledgement");
   reset->callback([a, exit_with] {
     CommandMsg c;
     c.kind = CommandKind::kReset;
     c.hint = PositionHint{a->segment, a->s_m, a->sigma_m, a->v_mps, a->sigma_v_mps};
+    // The physical bounds, checked here too (the server checks them and the
+    // segment's length again): a clear error instead of a round trip.
+    if (const auto bad = hint_value_problem(c.hint)) {
+      fmt::print(stderr, "terraloc ctl: reset not sent: {}\n", *bad);
+      exit_with(2);
+    }
     exit_with(guarded([&] { return send_command(*a, c); }));
   });
 

@@ -106,7 +106,7 @@ void register_replay(CLI::App& app) {
   c->add_option("file", a->file, "CSV log: t_s,pitch_deg[,roll_deg][,yaw_deg][,speed_mps]")
       ->required()
       ->check(CLI::ExistingFile);
-  c->add_option("--vehicle", a->vehicle, "Vehicle id (1..32 characters)")->capture_default_str();
+  c->add_option("--vehicle", a->vehicle, "Vehicle id (1..32 bytes, no control characters)")->capture_default_str();
   c->add_option("--sensor", a->sensor, "Sensor profile name")->capture_default_str();
   c->add_flag("--strapdown", a->strapdown, "Attitude from the strapdown model (default direct)");
   c->add_option("--rate", a->rate_hz, "Nominal sample rate [Hz]")->capture_default_str();

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -122,6 +123,41 @@ struct PositionHint {
   double s_m = 0.0, sigma_s_m = 5.0;
   double v_mps = 0.0, sigma_v_mps = 2.0;
 };
+
+/// Physical bounds of a position hint (open hint, reset command): a road
+/// vehicle's speed is at most 100 m/s (360 km/h); a speed uncertainty beyond
+/// that or a position uncertainty beyond 10 km tells the tracker nothing.
+inline constexpr double kMaxHintSpeedMps = 100.0;
+inline constexpr double kMaxHintSigmaSM = 10000.0;
+inline constexpr double kMaxHintSigmaVMps = 100.0;
+
+/// Why a hint's values are not physical (nullopt when they are). Map-free:
+/// the segment and s within its length are checked by whoever has the map.
+inline std::optional<std::string> hint_value_problem(const PositionHint& h) {
+  if (!(h.s_m >= 0 && std::isfinite(h.s_m))) return "s must be finite and >= 0 m";
+  if (!(h.v_mps >= 0 && h.v_mps <= kMaxHintSpeedMps)) return "v must be in [0, 100] m/s";
+  if (!(h.sigma_s_m > 0 && h.sigma_s_m <= kMaxHintSigmaSM)) return "sigma of s must be in (0, 10000] m";
+  if (!(h.sigma_v_mps > 0 && h.sigma_v_mps <= kMaxHintSigmaVMps)) return "sigma of v must be in (0, 100] m/s";
+  return std::nullopt;
+}
+
+/// Why `id` cannot be a vehicle id (nullopt when it can): 1..32 bytes (UTF-8
+/// is fine; the bound counts bytes, as the IDL's string<32> does) and no
+/// control character, so an id is one printable token in logs and URLs.
+inline std::optional<std::string> vehicle_id_problem(std::string_view id) {
+  if (id.empty()) return "vehicle id is empty (1..32 bytes allowed)";
+  if (id.size() > kMaxVehicleIdLength)
+    return "vehicle id of " + std::to_string(id.size()) + " bytes (1..32 bytes allowed)";
+  for (std::size_t i = 0; i < id.size(); ++i) {
+    const auto c = static_cast<unsigned char>(id[i]);
+    if (c < 0x20 || c == 0x7f) {
+      static const char* hex = "0123456789abcdef";
+      return std::string("vehicle id holds control character 0x") + hex[c >> 4] + hex[c & 15] + " at byte " +
+             std::to_string(i);
+    }
+  }
+  return std::nullopt;
+}
 
 /// Open or close one vehicle's session (topic terraloc/session).
 struct ControlMsg {

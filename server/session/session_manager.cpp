@@ -7,6 +7,8 @@
 #include <functional>
 #include <sstream>
 
+#include "session/log_text.hpp"
+
 namespace terraloc::service {
 namespace {
 
@@ -17,22 +19,6 @@ void add(SessionCounters& into, const SessionCounters& c) {
   for (std::size_t i = 0; i < into.rejected.size(); ++i) into.rejected[i] += c.rejected[i];
   into.gaps_bridged += c.gaps_bridged;
   into.gaps_reinitialized += c.gaps_reinitialized;
-}
-
-/// A log line with text from the wire (ids, profile names): bytes outside
-/// printable ASCII as \xNN, so a vehicle cannot forge or break lines.
-std::string printable(const std::string& id) {
-  std::string out;
-  for (unsigned char c : id) {
-    if (c >= 0x20 && c < 0x7f && c != '\\') {
-      out += static_cast<char>(c);
-    } else {
-      char buf[5];
-      std::snprintf(buf, sizeof buf, "\\x%02x", c);
-      out += buf;
-    }
-  }
-  return out;
 }
 
 /// Suffix of a rate-limited log line: how many like it were held back.
@@ -104,7 +90,8 @@ std::size_t SessionManager::shard_of(const std::string& vehicle_id) const {
 }
 
 bool SessionManager::valid_id(const std::string& id) {
-  if (!id.empty() && id.size() <= kMaxVehicleIdLength) return true;
+  const std::optional<std::string> problem = vehicle_id_problem(id);
+  if (!problem) return true;
   dropped_bad_id_++;
   std::size_t held = 0;
   bool log = false;
@@ -113,8 +100,8 @@ bool SessionManager::valid_id(const std::string& id) {
     log = bad_id_log_.allow(0, Clock::now(), &held);
   }
   if (log)
-    notice("dropped a message with a vehicle id of " + std::to_string(id.size()) + " characters (1.." +
-           std::to_string(kMaxVehicleIdLength) + " allowed)" + suppressed(held));
+    notice("dropped a message: " + *problem + (id.empty() ? std::string() : " ('" + id.substr(0, 40) + "')") +
+           suppressed(held));
   return false;
 }
 
@@ -162,9 +149,9 @@ bool SessionManager::submit(ControlMsg m) {
 
 bool SessionManager::submit(CommandMsg m) {
   const std::string id = m.vehicle_id;
-  if (id.empty() || id.size() > kMaxVehicleIdLength) {
+  if (const auto problem = vehicle_id_problem(id)) {
     if (metrics_ != nullptr) metrics_->count_command_refused(CommandRefusal::kBadVehicleId);
-    if (ack_sink_) ack_sink_(CommandAck{m.request_id, id, false, "vehicle id empty or too long"});
+    if (ack_sink_) ack_sink_(CommandAck{m.request_id, id, false, *problem});
     return false;
   }
   return enqueue(id, Item(std::move(m)));

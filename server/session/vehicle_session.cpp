@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -130,6 +131,13 @@ void fill_estimate(const AttitudeMap& map, const TrackEstimate& est, EstimateMsg
 }
 
 namespace {
+/// A length for an error message: 1 decimal ("1234.5").
+std::string fmt_m(double m) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", m);
+  return buf;
+}
+
 /// The tracker an open message starts (deterministic: a lazy session builds the same one later).
 std::unique_ptr<TerrainTracker> tracker_at_open(const AttitudeMap& map, const ControlMsg& o,
                                                 const TrackerOptions& topt) {
@@ -175,11 +183,9 @@ Result<std::unique_ptr<VehicleSession>> VehicleSession::open(const AttitudeMap& 
     const PositionHint& h = *o.hint;
     if (h.segment >= map.segment_count())
       return refuse(OpenRefusal::kBadPositionHint, "position hint segment is not in the map");
-    if (!(h.s_m >= 0 && h.s_m <= map.segment(h.segment).length_m))
+    if (auto bad = hint_value_problem(h)) return refuse(OpenRefusal::kBadPositionHint, "position hint: " + *bad);
+    if (!(h.s_m <= map.segment(h.segment).length_m))
       return refuse(OpenRefusal::kBadPositionHint, "position hint s outside the segment");
-    if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) ||
-        !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) || !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
-      return refuse(OpenRefusal::kBadPositionHint, "position hint: need finite v >= 0 and sigmas > 0");
   }
   auto tracker = tracker_at_open(map, o, *topt);
   std::string profile = o.sensor_profile.empty() ? std::string("custom") : o.sensor_profile;
@@ -342,10 +348,10 @@ bool VehicleSession::take_token(Clock::time_point now) {
 Result<bool> VehicleSession::reset_known(const PositionHint& h) {
   if (h.segment >= map_->segment_count())
     return Error{"segment " + std::to_string(h.segment) + " is not in the map"};
-  if (!(h.s_m >= 0 && h.s_m <= map_->segment(h.segment).length_m)) return Error{"s outside the segment"};
-  if (!(h.sigma_s_m > 0 && std::isfinite(h.sigma_s_m)) ||
-      !(h.sigma_v_mps > 0 && std::isfinite(h.sigma_v_mps)) || !(h.v_mps >= 0 && std::isfinite(h.v_mps)))
-    return Error{"need finite v >= 0 and sigmas > 0"};
+  if (auto bad = hint_value_problem(h)) return Error{std::move(*bad)};
+  if (!(h.s_m <= map_->segment(h.segment).length_m))
+    return Error{"s " + fmt_m(h.s_m) + " m beyond segment " + std::to_string(h.segment) + "'s length " +
+                 fmt_m(map_->segment(h.segment).length_m) + " m"};
   const double t0 = std::isfinite(last_t_s_) ? last_t_s_ : estimate().t_s;
   built_tracker().start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, t0);
   return true;

@@ -422,11 +422,11 @@ int main(int argc, char** argv) {
       client::VehicleClient v(*conn, id);
       std::string w;
       if (v.open(ref_spec, std::chrono::seconds(2), &w)) fail("open with a bad id succeeded");
-      const bool says = w.find(id.empty() ? "empty" : "33 characters") != std::string::npos;
+      const bool says = w.find(id.empty() ? "empty" : "33 bytes") != std::string::npos;
       if (!says) fail("bad-id open error does not name the problem: " + w);
       if (v.publish(ref_readings[0]) || v.last_error().empty()) fail("publish with a bad id was not refused");
       std::printf("%-20s %-58s refused by the client library: %s\n", id.empty() ? "empty_id" : "id_33_chars",
-                  id.empty() ? "vehicle id ''" : "vehicle id of 33 characters", w.c_str());
+                  id.empty() ? "vehicle id ''" : "vehicle id of 33 bytes", w.c_str());
     }
     // A command for a session that does not exist.
     {

@@ -27,6 +27,14 @@ $CTL sessions reset "$id" --segment 0 --s 10 --sigma 3 --json >"$OUT/reset.json"
 jq -e '.ok == true' "$OUT/reset.json" >/dev/null || fail "reset ack"
 $CTL sessions reset "$id" --segment 99999 --s 10 --json >"$OUT/reset_bad.json" && fail "invalid reset accepted"
 jq -e '.ok == false and (.error | length > 0)' "$OUT/reset_bad.json" >/dev/null || fail "invalid reset ack"
+# Unphysical values: the ctl refuses what it can check without the map (exit 2,
+# nothing sent); s beyond the segment's length is refused by the server in its ack.
+$CTL sessions reset "$id" --segment 0 --s 10 --v 1e9 --json >"$OUT/reset_v.json" 2>"$OUT/reset_v.err"
+[ $? -eq 2 ] || fail "reset --v 1e9 not refused by ctl (exit 2)"
+grep -q 'v must be in \[0, 100\] m/s' "$OUT/reset_v.err" || fail "reset --v 1e9: $(cat "$OUT/reset_v.err")"
+$CTL sessions reset "$id" --segment 0 --s 1e9 --json >"$OUT/reset_s.json" && fail "reset --s 1e9 accepted"
+jq -e '.ok == false and (.error | test("beyond segment 0"))' "$OUT/reset_s.json" >/dev/null ||
+  fail "reset --s 1e9 ack: $(cat "$OUT/reset_s.json")"
 $CTL sessions close no-such-vehicle --json >"$OUT/close_unknown.json" && fail "unknown vehicle accepted"
 jq -e '.ok == false and (.error | test("unknown"))' "$OUT/close_unknown.json" >/dev/null || fail "unknown ack"
 $CTL sessions rate "$id" 10 >/dev/null || fail "rate"

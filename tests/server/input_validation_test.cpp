@@ -464,7 +464,7 @@ TEST(BadInputMetrics, RefusedOpensAndRejectionsAreCountedPerReasonAndLogLinesAre
   for (const auto& l : k.notices) {
     nan_lines += l.find("non_finite_pitch") != std::string::npos;
     refused_lines += l.find("unknown_sensor_profile") != std::string::npos;
-    id_lines += l.find("vehicle id of 0 characters") != std::string::npos;
+    id_lines += l.find("vehicle id is empty") != std::string::npos;
   }
   EXPECT_EQ(nan_lines, 1u);
   EXPECT_EQ(refused_lines, 1u);

@@ -294,6 +294,86 @@ struct AckCollector {
   }
 };
 
+// A reset's values reach the tracker: unphysical ones are refused with the
+// reason in the ack (|v| <= 100 m/s, s within the segment, sigmas bounded),
+// the session keeps its state, and another vehicle is not disturbed.
+TEST(SessionCommands, ResetWithUnphysicalValuesIsRefusedWithItsReason) {
+  Collector out;
+  AckCollector acks;
+  ServerMetrics metrics;
+  SessionManager m(test_map(), SensorCatalog::builtin(), SessionManagerOptions{},
+                   [&](const EstimateMsg& e) { out(e); }, &metrics);
+  m.set_ack_sink([&](const CommandAck& a) {
+    std::lock_guard l(acks.mu);
+    acks.all.push_back(a);
+    acks.cv.notify_all();
+  });
+  for (auto& s : drive_samples("rst-1", 5, 50)) m.submit(s);
+  for (auto& s : drive_samples("rst-2", 6, 50)) m.submit(s);
+  const double len0 = test_map().segment(0).length_m;
+  struct Bad {
+    PositionHint hint;
+    const char* says;
+  };
+  const std::vector<Bad> bad = {
+      {{0, 10.0, 3.0, 1e9, 2.0}, "v must be in [0, 100] m/s"},
+      {{0, 10.0, 3.0, -1.0, 2.0}, "v must be in [0, 100] m/s"},
+      {{0, 10.0, 3.0, NAN, 2.0}, "v must be in [0, 100] m/s"},
+      {{0, len0 + 1.0, 3.0, 10.0, 2.0}, "beyond segment 0's length"},
+      {{0, INFINITY, 3.0, 10.0, 2.0}, "s must be finite"},
+      {{0, 10.0, 1e12, 10.0, 2.0}, "sigma of s"},
+      {{0, 10.0, 3.0, 10.0, INFINITY}, "sigma of v"},
+      {{1u << 30, 10.0, 3.0, 10.0, 2.0}, "not in the map"},
+  };
+  std::uint64_t req = 100;
+  for (const Bad& b : bad) {
+    CommandMsg c;
+    c.request_id = ++req;
+    c.vehicle_id = "rst-1";
+    c.kind = CommandKind::kReset;
+    c.hint = b.hint;
+    m.submit(c);
+    auto a = acks.wait(req);
+    ASSERT_TRUE(a) << b.says;
+    EXPECT_FALSE(a->ok) << b.says;
+    EXPECT_NE(a->error.find(b.says), std::string::npos) << a->error;
+    EXPECT_LE(a->error.size(), kMaxErrorLength);
+  }
+  CommandMsg ok;
+  ok.request_id = ++req;
+  ok.vehicle_id = "rst-1";
+  ok.kind = CommandKind::kReset;
+  ok.hint = PositionHint{0, 10.0, 3.0, kMaxHintSpeedMps, 2.0};  // the bound itself is physical
+  m.submit(ok);
+  auto a = acks.wait(req);
+  ASSERT_TRUE(a);
+  EXPECT_TRUE(a->ok) << a->error;
+  for (auto& s : drive_samples("rst-2", 6, 100)) {
+    if (s.seq < 50) continue;
+    m.submit(s);
+  }
+  m.drain_and_stop();
+  EXPECT_EQ(out.of("rst-2", EstimateKind::kAnswer).size(), 100u);
+  EXPECT_EQ(metrics.snapshot().commands_refused[static_cast<std::size_t>(CommandRefusal::kInvalidArgument)],
+            bad.size());
+}
+
+// The same bounds hold for an open's position hint.
+TEST(SessionCommands, OpenHintWithUnphysicalSpeedIsRefused) {
+  Collector out;
+  SessionManager m(test_map(), SensorCatalog::builtin(), SessionManagerOptions{},
+                   [&](const EstimateMsg& e) { out(e); });
+  Drive dr;
+  drive_samples("hint-1", 7, 10, &dr);
+  ControlMsg o = known_open("hint-1", dr);
+  o.hint->v_mps = 1e9;
+  m.submit(o);
+  m.drain_and_stop();
+  const auto refused = out.of("hint-1", EstimateKind::kRefused);
+  ASSERT_EQ(refused.size(), 1u);
+  EXPECT_EQ(refused[0].reason, wire_code(OpenRefusal::kBadPositionHint));
+}
+
 TEST(SessionCommands, UnknownVehicleAndInvalidArgumentsGetErrorsValidOnesSucceed) {
   Collector out;
   AckCollector acks;

@@ -95,11 +95,9 @@ std::string reject_reason_name(std::uint8_t code) { return std::string(service::
 std::string open_refusal_name(std::uint8_t code) { return std::string(service::open_refusal_name(code)); }
 
 bool VehicleClient::valid_id(const std::string& id, std::string* why) {
-  if (!id.empty() && id.size() <= service::kMaxVehicleIdLength) return true;
-  if (why)
-    *why = id.empty() ? std::string("vehicle id is empty (1..32 characters)")
-                      : "vehicle id '" + id.substr(0, 40) + (id.size() > 40 ? "...'" : "'") + " has " +
-                            std::to_string(id.size()) + " characters (1..32 allowed)";
+  const std::optional<std::string> problem = service::vehicle_id_problem(id);
+  if (!problem) return true;
+  if (why) *why = *problem;
   return false;
 }
 

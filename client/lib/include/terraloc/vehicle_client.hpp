@@ -145,7 +145,7 @@ class Connection {
 
 class VehicleClient {
  public:
-  /// `id`: 1..32 characters (longer ids would be dropped unseen by the DDS
+  /// `id`: 1..32 bytes, no control character (longer ids would be dropped unseen by the DDS
   /// reader, so open() and publish() refuse them). The connection must outlive the client.
   VehicleClient(Connection& conn, std::string id);
   /// True if `id` can be used as a vehicle id; otherwise `why` says what is wrong.
