@@ -74,6 +74,20 @@ foreach(v cyclone fastdds)
   math(EXPR port "${port} + 1")
 endforeach()
 
+# Operator HTTP under 64/200 idle connections and beyond its connection limit,
+# both vendors (domains 228/229, ports 18763/18764).
+set(port 18763)
+set(idle_domain 228)
+foreach(v cyclone fastdds)
+  add_test(NAME ops.http_idle_connections.${v}
+    COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/ops_http_idle_check.py $<TARGET_FILE:terraloc-server>
+            ${v} ${idle_domain} ${port} ${CMAKE_CURRENT_BINARY_DIR}/ops-http-idle-${v})
+  set_tests_properties(ops.http_idle_connections.${v} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120
+    LABELS integration)
+  math(EXPR idle_domain "${idle_domain} + 1")
+  math(EXPR port "${port} + 1")
+endforeach()
+
 # terraloc ctl over DDS (session status + commands), both vendors (ports 18771/18772).
 set(port 18771)
 foreach(v cyclone fastdds)
