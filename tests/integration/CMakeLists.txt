@@ -252,8 +252,8 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "cyclone;fastdds" "fastdds;cycl
   math(EXPR bad_port "${bad_port} + 1")
 endforeach()
 
-# Session cap: 10 vehicles against sessions.max_sessions 6 (domains 228-229, ports 19080-19081).
-set(cap_domain 228)
+# Session cap: a second fleet past sessions.max_sessions 6 (domains 230-231, ports 19080-19081).
+set(cap_domain 230)
 set(cap_port 19080)
 foreach(v cyclone fastdds)
   add_test(NAME reliability.session_cap.${v}
