@@ -9,6 +9,7 @@ add_library(terraloc_cli_support STATIC
   cli/sensor_options.cpp
   cli/map_source.cpp
   cli/security_options.cpp
+  cli/flag_checks.cpp
 )
 target_include_directories(terraloc_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_cli_support

@@ -36,6 +36,7 @@ add_library(terraloc_common STATIC
   allan/noise_estimate.cpp
   io/gyro_log.cpp
   io/attitude_log.cpp
+  io/text_file.cpp
 )
 add_library(terraloc::common ALIAS terraloc_common)
 terraloc_embed(terraloc_common terraloc_sensors_json ${CMAKE_CURRENT_SOURCE_DIR}/data/sensors.json)

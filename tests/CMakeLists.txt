@@ -8,6 +8,7 @@ add_executable(terraloc_common_tests
   common/noise_estimate_test.cpp
   common/gyro_log_test.cpp
   common/attitude_log_test.cpp
+  common/text_file_test.cpp
   common/map_lookup_test.cpp
   common/map_store_test.cpp
   common/map_regions_test.cpp
@@ -82,6 +83,10 @@ gtest_discover_tests(terraloc_server_config_tests DISCOVERY_TIMEOUT 60)
 
 # An interrupted study resumes without redoing runs and matches a fresh one.
 add_test(NAME cli.study_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_resume.sh $<TARGET_FILE:terraloc>)
+
+# Hostile offline inputs (issue 21): refused fast, bounded, with named errors.
+add_test(NAME cli.hostile_inputs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:terraloc>)
+set_tests_properties(cli.hostile_inputs PROPERTIES TIMEOUT 300)
 
 # Operator API documents and configuration keys (no socket, no DDS).
 add_executable(terraloc_ops_tests server/ops_json_test.cpp)

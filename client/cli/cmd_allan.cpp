@@ -8,6 +8,7 @@
 
 #include "allan/noise_estimate.hpp"
 #include "cli/commands.hpp"
+#include "cli/flag_checks.hpp"
 #include "cli/allan_report.hpp"
 #include "cli/sensor_options.hpp"
 #include "io/gyro_log.hpp"
@@ -80,15 +81,20 @@ void register_allan(CLI::App& app) {
   auto* cmd = app.add_subcommand("allan", "Allan characterization of a gyro log: N, B, K, Tc (IEEE Std 952)");
   cmd->add_option("FILE", args->file, "Gyro log CSV (t_s,rate_dps[,attitude_deg])")->required();
   cmd->add_option("--column", args->column, "Column to analyse")->capture_default_str();
-  cmd->add_option("--rate", args->rate_hz, "Sample rate [Hz] (default: from t_s)");
+  cmd->add_option("--rate", args->rate_hz, "Sample rate [Hz] (default: from t_s)")->check(finite_in(0.0, 1e6));
   cmd->add_option("--grid", args->grid, "Tau grid: octave or dense")
       ->check(CLI::IsMember({"octave", "dense"}))
       ->capture_default_str();
-  cmd->add_option("--per-decade", args->per_decade, "Points per decade of the dense grid")->capture_default_str();
-  cmd->add_option("--max-tau", args->max_tau_s, "Longest tau [s] (default: log length / 5)");
+  cmd->add_option("--per-decade", args->per_decade, "Points per decade of the dense grid")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--max-tau", args->max_tau_s, "Longest tau [s] (default: log length / 5)")->check(finite_in(0.0, 1e10));
   cmd->add_option("--window", args->window_s, "Low-pass window before the Tc autocorrelation [s]")
-      ->capture_default_str();
-  cmd->add_option("--confidence", args->level, "Two-sided confidence level of the intervals")->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_positive(1e8));
+  cmd->add_option("--confidence", args->level, "Two-sided confidence level of the intervals")
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0, true, true));
   cmd->add_option("--plot", args->plot, "Write a log-log plot (.png or .svg)");
   cmd->add_flag("--json", args->json, "JSON output");
   cmd->callback([args] { run_allan(*args); });

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/flag_checks.hpp"
 #include "cli/sensor_options.hpp"
 #include "allan/noise_estimate.hpp"
 #include "cli/allan_report.hpp"
@@ -31,6 +32,8 @@ void run_simulate(const SimulateArgs& a) {
   if (!(a.rate_hz > 0) || !std::isfinite(a.rate_hz)) fail("--rate must be > 0");
   if (!(a.duration_s > 0) || !std::isfinite(a.duration_s)) fail("--duration must be > 0");
   const double dt = 1.0 / a.rate_hz;
+  if (a.duration_s * a.rate_hz > 3e7)
+    fail(fmt::format("--duration × --rate gives {:.3g} samples, beyond the 3e7 rows of a log `terraloc allan` reads (1 GiB)", a.duration_s * a.rate_hz));
   const auto n = static_cast<std::size_t>(std::llround(a.duration_s * a.rate_hz));
   if (n < 2) fail("--duration * --rate gives fewer than 2 samples");
 
@@ -116,6 +119,9 @@ void run_characterize(const CharacterizeArgs& a) {
   const SensorProfile p = a.sensor.resolve();
   if (!(a.rate_hz > 0) || !(a.duration_s > 0)) fail("--rate and --duration must be > 0");
   const double dt = 1.0 / a.rate_hz;
+  // The samples are held in memory (8 bytes each, plus the analysis' copies).
+  if (a.duration_s * a.rate_hz > 2e8)
+    fail(fmt::format("--duration × --rate gives {:.3g} samples, beyond the 2e8 held in memory", a.duration_s * a.rate_hz));
   const auto n = static_cast<std::size_t>(std::llround(a.duration_s * a.rate_hz));
   const bool tty = isatty(fileno(stderr)) != 0 && !a.json;
   if (tty) std::fprintf(stderr, "simulating %zu samples (%.0f h at %.0f Hz)...\n", n, a.duration_s / 3600, a.rate_hz);
@@ -178,8 +184,8 @@ void register_imu(CLI::App& app) {
   auto sim_args = std::make_shared<SimulateArgs>();
   auto* sim = imu->add_subcommand("simulate", "Write a simulated stationary gyro log (t_s,rate_dps[,attitude_deg])");
   sim_args->sensor.add_to(*sim, false);
-  sim->add_option("--duration", sim_args->duration_s, "Log length [s]")->capture_default_str();
-  sim->add_option("--rate", sim_args->rate_hz, "Sample rate [Hz]")->capture_default_str();
+  sim->add_option("--duration", sim_args->duration_s, "Log length [s]")->capture_default_str()->check(finite_positive(1e7));
+  sim->add_option("--rate", sim_args->rate_hz, "Sample rate [Hz]")->capture_default_str()->check(finite_positive(1e6));
   sim->add_option("--seed", sim_args->seed, "Random seed (same seed, same log)")->capture_default_str();
   sim->add_option("--out", sim_args->out, "Output CSV file")->required();
   sim->add_flag("--with-attitude", sim_args->with_attitude,
@@ -192,8 +198,10 @@ void register_imu(CLI::App& app) {
       "characterize", "Simulate a stationary gyro in memory and recover N, B, Tc by Allan analysis (seed Table 1)");
   ch->sensor.sensor = "Table1";
   ch->sensor.add_to(*chc, true);
-  chc->add_option("--duration", ch->duration_s, "Simulated log length [s] (100 h reads B to ~3 %)")->capture_default_str();
-  chc->add_option("--rate", ch->rate_hz, "Sample rate [Hz]")->capture_default_str();
+  chc->add_option("--duration", ch->duration_s, "Simulated log length [s] (100 h reads B to ~3 %)")
+      ->capture_default_str()
+      ->check(finite_positive(1e7));
+  chc->add_option("--rate", ch->rate_hz, "Sample rate [Hz]")->capture_default_str()->check(finite_positive(1e6));
   chc->add_option("--seed", ch->seed, "Random seed")->capture_default_str();
   chc->add_option("--plot", ch->plot, "Write the Allan deviation plot (.png or .svg)");
   chc->add_flag("--json", ch->json, "JSON output");

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/flag_checks.hpp"
 #include "cli/map_source.hpp"
 #include "cli/sensor_options.hpp"
 #include "map/map_store.hpp"
@@ -258,10 +259,12 @@ void register_map(CLI::App& app) {
   auto sa = std::make_shared<SynthArgs>();
   auto* synth = map->add_subcommand("synth", "Synthesise a road network with ISO 8608 roughness and write a map file");
   synth->add_option("--network", sa->network, "loop | grid | random")->capture_default_str();
-  synth->add_option("--length", sa->length_m, "Loop length, or random network total directed length [m]")->capture_default_str();
-  synth->add_option("--rows", sa->rows, "Grid: blocks north–south")->capture_default_str();
-  synth->add_option("--cols", sa->cols, "Grid: blocks east–west")->capture_default_str();
-  synth->add_option("--block", sa->block_m, "Grid: block size [m]")->capture_default_str();
+  synth->add_option("--length", sa->length_m, "Loop length, or random network total directed length [m]")
+      ->capture_default_str()
+      ->check(finite_positive(1e7));
+  synth->add_option("--rows", sa->rows, "Grid: blocks north–south")->capture_default_str()->check(CLI::Range(1, 1000));
+  synth->add_option("--cols", sa->cols, "Grid: blocks east–west")->capture_default_str()->check(CLI::Range(1, 1000));
+  synth->add_option("--block", sa->block_m, "Grid: block size [m]")->capture_default_str()->check(finite_positive(1e5));
   synth->add_option("--roughness", sa->roughness, "ISO 8608 class A..E")->capture_default_str();
   synth->add_option("--spacing", sa->spacing_m, "Profile sample spacing [m]")->capture_default_str();
   synth->add_option("--seed", sa->seed, "Random seed (same seed, same map)")->capture_default_str();
@@ -286,9 +289,15 @@ void register_map(CLI::App& app) {
   imp->add_flag("--passes", ia->opt.merge_passes,
                 "The files are passes of one road: one segment along the first, the pitch averaged over the passes, "
                 "their per-sample variance and the measured mismatch model stored (docs/SCIENCE.md \"Real roads\")");
-  imp->add_option("--spacing", ia->opt.spacing_m, "Resampling step [m]")->capture_default_str();
-  imp->add_option("--max-gap", ia->opt.max_gap_m, "Longest GPS gap bridged by a straight line [m]")->capture_default_str();
-  imp->add_option("--smooth", ia->opt.elevation_sigma_m, "Elevation smoothing sigma along s [m]")->capture_default_str();
+  imp->add_option("--spacing", ia->opt.spacing_m, "Resampling step [m]")
+      ->capture_default_str()
+      ->check(finite_in(0.05, 50.0));
+  imp->add_option("--max-gap", ia->opt.max_gap_m, "Longest GPS gap bridged by a straight line [m]")
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1e5));
+  imp->add_option("--smooth", ia->opt.elevation_sigma_m, "Elevation smoothing sigma along s [m]")
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1000.0, false, true));
   imp->add_option("--out", ia->out, "Output map file (.db)")->required();
   imp->add_flag("--json", ia->json, "Print a JSON report");
   imp->callback([ia] { run_import(*ia); });

@@ -6,11 +6,11 @@
 
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <memory>
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/flag_checks.hpp"
 #include "cli/security_options.hpp"
 #include "cli/sensor_options.hpp"
 #include "io/attitude_log.hpp"
@@ -31,13 +31,11 @@ struct ReplayArgs {
 
 std::vector<client::AttitudeReading> read_log(const std::string& path, const std::string& quality_column,
                                               bool keep_failed_speed, bool odometer, bool roll) {
-  std::ifstream in(path);
-  if (!in) fail("cannot open '" + path + "'");
   io::AttitudeLogOptions lo;
   lo.quality_column = quality_column;
   lo.keep_failed_speed = keep_failed_speed && odometer;
-  auto log = io::parse_attitude_log(in, lo);
-  if (!log) fail(path + ": " + log.error());
+  auto log = io::read_attitude_log(path, lo);
+  if (!log) fail(log.error());
   std::vector<client::AttitudeReading> out;
   out.reserve(log->rows.size());
   for (io::AttitudeLogRow r : log->rows) {
@@ -60,7 +58,8 @@ void run_replay(const ReplayArgs& a) {
   spec.sensor_profile = a.sensor;
   spec.strapdown = a.strapdown;
   spec.rate_hz = a.rate_hz;
-  spec.t0_s = log.front().t_s - 1.0 / a.rate_hz;
+  // A rate the server refuses (bad_rate) must not turn t0 into ±inf first.
+  spec.t0_s = log.front().t_s - (a.rate_hz > 0 && std::isfinite(a.rate_hz) ? 1.0 / a.rate_hz : 0.0);
   if (!a.start.empty()) {
     client::StartHint h;
     if (std::sscanf(a.start.c_str(), "%u,%lf,%lf", &h.segment, &h.s_m, &h.v_mps) < 2 || !std::isfinite(h.s_m) ||
@@ -109,7 +108,9 @@ void register_replay(CLI::App& app) {
   c->add_option("--vehicle", a->vehicle, "Vehicle id (1..32 characters)")->capture_default_str();
   c->add_option("--sensor", a->sensor, "Sensor profile name")->capture_default_str();
   c->add_flag("--strapdown", a->strapdown, "Attitude from the strapdown model (default direct)");
-  c->add_option("--rate", a->rate_hz, "Nominal sample rate [Hz]")->capture_default_str();
+  c->add_option("--rate", a->rate_hz, "Nominal sample rate [Hz]")
+      ->capture_default_str()
+      ->check(finite_positive(1e4));
   c->add_option("--start", a->start, "Known start SEGMENT,S_M[,V_MPS] (default: unknown start)");
   c->add_option("--col-quality", a->quality_column,
                 "Send attitude only from rows where this column is 1 (e.g. rtk_fixed); see --quality-drops-rows");
@@ -121,9 +122,10 @@ void register_replay(CLI::App& app) {
   c->add_option("--speedup", a->speedup,
                 "Replay speed factor (0: as fast as possible; the server rejects samples beyond "
                 "input.rate_limit_factor, 4 by default, x the declared --rate)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1e6));
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
-  c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
+  c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str()->check(CLI::Range(0u, 232u));
   add_security_options(c, a->security, "vehicle");
   c->callback([a] { run_replay(*a); });
 }

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "cli/commands.hpp"
+#include "cli/flag_checks.hpp"
 #include "cli/fleet_sim.hpp"
 #include "cli/map_source.hpp"
 #include "cli/security_options.hpp"
@@ -315,15 +316,16 @@ void register_sim(CLI::App& app) {
   c->add_option("--vehicles", a->vehicles, "Number of vehicles")->capture_default_str();
   c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated, assigned round-robin")
       ->capture_default_str();
-  c->add_option("--duration", a->duration_s, "Drive length [s]")->capture_default_str();
-  c->add_option("--rate", a->rate_hz, "IMU sample rate [Hz]")->capture_default_str();
+  c->add_option("--duration", a->duration_s, "Drive length [s]")->capture_default_str()->check(finite_positive(1e7));
+  c->add_option("--rate", a->rate_hz, "IMU sample rate [Hz]")->capture_default_str()->check(finite_positive(1e4));
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
-  c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
+  c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str()->check(CLI::Range(0u, 232u));
   add_security_options(c, a->security, "vehicle");
   c->add_option("--seed", a->seed, "Random seed")->capture_default_str();
   c->add_option("--id-prefix", a->id_prefix, "Vehicle ids: PREFIX0, PREFIX1, ...")->capture_default_str();
   c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_positive(86400.0));
   c->add_flag("--unknown-start", a->unknown_start, "No start hint: the server searches the whole map");
   c->add_option("--regions", a->regions,
                 "Sharded servers: their region count (0: unsharded); the JSON report adds hand-overs")

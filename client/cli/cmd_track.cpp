@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/flag_checks.hpp"
 #include "cli/map_source.hpp"
 #include "cli/json_runs.hpp"
 #include "cli/plot.hpp"
@@ -218,6 +219,11 @@ void run_track(const TrackArgs& a) {
 
 }  // namespace
 
+namespace {
+/// Accelerations of a road vehicle stay within 2 g (hard braking is ~1 g).
+constexpr double kMaxAccelMps2 = 20.0;
+}  // namespace
+
 void register_track(CLI::App& app) {
   auto a = std::make_shared<TrackArgs>();
   auto* c = app.add_subcommand(
@@ -227,10 +233,10 @@ void register_track(CLI::App& app) {
   add_map_option(*c, &a->map);
   c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated")->capture_default_str();
   c->add_option("--catalog", a->catalog, "Extra sensor catalog JSON")->check(CLI::ExistingFile);
-  c->add_option("--duration", a->duration_s, "Drive length [s]")->capture_default_str();
+  c->add_option("--duration", a->duration_s, "Drive length [s]")->capture_default_str()->check(finite_positive(1e7));
   c->add_option("--stop-probability", a->stop_probability, "Chance the vehicle stops at each intersection")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(finite_in(0.0, 1.0));
   c->add_option("--seed", a->seed, "Random seed (drive, road realisation, sensor noise)")
       ->capture_default_str();
   c->add_option("--mode", a->mode, "Attitude measurement model: direct|strapdown")->capture_default_str();
@@ -256,29 +262,37 @@ void register_track(CLI::App& app) {
               "constant (the standstill detector's test; on by default, see docs/SCIENCE.md)");
   c->add_option("--guard-stop-fraction", a->guard_stop.fraction,
                 "Share of the guard's particles nearing a segment's end that brake to halt there")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0));
   c->add_option("--guard-stop-decel-min", a->guard_stop.decel_min_mps2,
                 "Stop proposal: least deceleration to halt at the end that starts braking [m/s^2]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.0, kMaxAccelMps2));
   c->add_option("--guard-stop-decel-max", a->guard_stop.decel_max_mps2,
                 "Stop proposal: largest deceleration to halt at the end that starts braking [m/s^2]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.0, kMaxAccelMps2));
   c->add_option("--guard-stop-halt", a->guard_stop.halt_max_m,
                 "Stop proposal: braking particles halt U(0, this) metres before the end")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1000.0));
   c->add_option("--guard-stop-dwell", a->guard_stop.dwell_mean_s,
                 "Stop proposal: mean (exponential) dwell of a halted particle [s]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.0, 3600.0));
   c->add_option("--guard-stop-pull-min", a->guard_stop.pull_min_mps2,
                 "Stop proposal: least pull-away acceleration of a halted particle [m/s^2]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.0, kMaxAccelMps2));
   c->add_option("--guard-stop-pull-max", a->guard_stop.pull_max_mps2,
                 "Stop proposal: largest pull-away acceleration of a halted particle [m/s^2]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.0, kMaxAccelMps2));
   c->add_option("--guard-stop-pull", a->guard_stop.pull_mean_s,
                 "Stop proposal: mean (exponential) time a particle keeps its pull-away acceleration [s]; 0: "
                 "the speed random walk at once")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0.0, 3600.0));
   c->add_flag("--unknown-start", a->unknown_start, "Start with no position: particle-filter initialization");
   c->add_flag("--route-hint", a->route_hint, "Give the tracker the driven route (no branch hypotheses)");
   c->add_flag("--odometer,!--no-odometer", a->odometer,
@@ -297,7 +311,7 @@ void register_track(CLI::App& app) {
                 "--log: known start SEGMENT,S_M[,V_MPS] (default: the truth track's first point and speed)");
   c->add_flag("--roll,!--no-roll", a->roll, "--log: feed the log's roll_deg when the map has roll (default on)");
   c->add_option("--rate", a->rate_hz, "--log: declared sample rate [Hz] (default: 1 / the median interval)")
-      ->check(CLI::Range(0.0, 10000.0));
+      ->check(finite_in(0.0, 10000.0));
   c->add_option("--route", a->route, "Drive these segment ids first (comma-separated, connected)");
   c->add_option("--plot", a->plot, "Write the error-over-time plot (seed Fig. 7), .png or .svg");
   c->add_option("--csv", a->csv, "Write the per-sample error series as CSV");

@@ -1,6 +1,8 @@
 // Resolution of the sensor-choice CLI options against the catalog.
 #include "cli/sensor_options.hpp"
 
+#include "cli/flag_checks.hpp"
+
 #include <sstream>
 #include <stdexcept>
 
@@ -23,11 +25,12 @@ void SensorChoice::add_to(CLI::App& cmd, bool with_default_sensor) {
   if (with_default_sensor) s->capture_default_str();
   cmd.add_option("--catalog", catalog_file, "Extra sensor catalog JSON (adds/overrides profiles)")
       ->check(CLI::ExistingFile);
-  cmd.add_option("--N", N, "Angle random walk N [deg/sqrt(s)] (overrides the profile)");
-  cmd.add_option("--B", B, "Bias instability: Gauss-Markov stationary std B [deg/s]");
-  cmd.add_option("--Tc", Tc, "Gauss-Markov correlation time Tc [s]");
-  cmd.add_option("--K", K, "Rate random walk K [deg/s/sqrt(s)] (default 0)");
-  cmd.add_option("--quantum", quantum, "Angle quantization step [deg] (default 0: off)");
+  // The bounds of GyroNoiseParams::IsValid, checked here to name the flag.
+  cmd.add_option("--N", N, "Angle random walk N [deg/sqrt(s)] (overrides the profile)")->check(finite_in(0.0, 10.0));
+  cmd.add_option("--B", B, "Bias instability: Gauss-Markov stationary std B [deg/s]")->check(finite_in(0.0, 100.0));
+  cmd.add_option("--Tc", Tc, "Gauss-Markov correlation time Tc [s]")->check(finite_positive(1e8));
+  cmd.add_option("--K", K, "Rate random walk K [deg/s/sqrt(s)] (default 0)")->check(finite_in(0.0, 10.0));
+  cmd.add_option("--quantum", quantum, "Angle quantization step [deg] (default 0: off)")->check(finite_in(0.0, 10.0));
 }
 
 SensorCatalog SensorChoice::catalog() const {

@@ -1,6 +1,7 @@
 // Reading and writing the files of a study directory.
 #include "cli/study_io.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
@@ -8,8 +9,13 @@
 #include <sstream>
 
 #include "cli/sensor_options.hpp"
+#include "io/text_file.hpp"
 
 namespace terraloc::cli {
+namespace {
+/// A study.json of a large grid is ~100 kB.
+constexpr std::uintmax_t kMaxStudyJsonBytes = 64 * io::kMiB;
+}  // namespace
 
 void write_study_json(const std::string& dir, const StudyPlan& plan, const std::string& map_name) {
   const auto& o = plan.options;
@@ -32,11 +38,14 @@ void write_study_json(const std::string& dir, const StudyPlan& plan, const std::
 }
 
 StudyPlan read_study_json(const std::string& dir, std::string* map_name) {
-  std::ifstream f(dir + "/study.json");
-  if (!f) fail(dir + ": no study.json (is this a study directory? run `terraloc study run --out " + dir + "`)");
+  std::error_code ec;
+  if (!std::filesystem::exists(dir + "/study.json", ec))
+    fail(dir + ": no study.json (is this a study directory? run `terraloc study run --out " + dir + "`)");
+  auto f = io::open_regular_file(dir + "/study.json", kMaxStudyJsonBytes);
+  if (!f) fail(f.error());
   nlohmann::json j;
   try {
-    f >> j;
+    *f >> j;
   } catch (const std::exception& e) {
     fail(dir + "/study.json: not valid JSON: " + e.what());
   }
@@ -66,6 +75,14 @@ StudyPlan read_study_json(const std::string& dir, std::string* map_name) {
   } catch (const std::exception& e) {
     fail(dir + "/study.json: " + e.what());
   }
+  std::string why;
+  if (!plan.options.IsValid(&why)) fail(dir + "/study.json: options: " + why);
+  for (std::size_t i = 0; i < plan.points.size(); ++i) {
+    const StudyPoint& p = plan.points[i];
+    if (!p.gyro.IsValid(&why)) fail(fmt::format("{}/study.json: points[{}]: {}", dir, i, why));
+    if (!(std::isfinite(p.price_usd) && p.price_usd >= 0 && p.price_usd <= 1e9))
+      fail(fmt::format("{}/study.json: points[{}]: price_usd {} is not in [0, 1e9]", dir, i, p.price_usd));
+  }
   return plan;
 }
 
@@ -85,16 +102,21 @@ std::string runs_csv_row(const StudyPlan& plan, const RunRecord& r) {
 
 std::vector<RunRecord> read_runs_csv(const std::string& dir, const StudyPlan& plan) {
   std::vector<RunRecord> out;
-  std::ifstream f(dir + "/runs.csv");
-  if (!f) return out;
-  std::string line;
+  const std::string path = dir + "/runs.csv";
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return out;
+  auto f = io::open_regular_file(path, io::kGiB);
+  if (!f) fail(f.error());
+  io::LineReader lr(*f);
+  std::string_view text;
   std::size_t row = 0;
-  while (std::getline(f, line)) {
-    ++row;
+  while (lr.next(&text)) {
+    row = lr.line_number();
+    const std::string line(text);
     if (row == 1 || line.empty()) continue;
     // The label is quoted and may hold commas: split around it.
     const auto q1 = line.find('"'), q2 = line.find('"', q1 + 1);
-    if (q1 == std::string::npos || q2 == std::string::npos) {
+    if (q1 == std::string::npos || q2 == std::string::npos || q2 + 2 > line.size()) {
       // A partial last line from an interrupted run: ignore it.
       continue;
     }
@@ -118,13 +140,25 @@ std::vector<RunRecord> read_runs_csv(const std::string& dir, const StudyPlan& pl
       r.tracking_fraction = std::stod(b[8]);
       r.distance_m = std::stod(b[9]);
       r.relocations = std::stoi(b[10]);
-      if (r.point >= plan.points.size())
-        fail(fmt::format("{}/runs.csv row {}: point {} is not in study.json", dir, row, r.point));
+      if (a[0].empty() || a[0].front() == '-' || r.point >= plan.points.size())
+        fail(fmt::format("{}/runs.csv row {}: point {} is not in study.json", dir, row, io::quote_value(a[0])));
+      if (r.repetition < 0 || r.repetition >= plan.options.repetitions)
+        fail(fmt::format("{}/runs.csv row {}: repetition {} is not in [0, {})", dir, row, r.repetition,
+                         plan.options.repetitions));
+      for (double v : {r.mean_abs_error_m, r.rms_error_m, r.error_variance_m2, r.max_abs_error_m,
+                       r.final_abs_error_m, r.pcrb_rms_m, r.distance_m})
+        if (!(v >= 0 && std::isfinite(v))) fail(fmt::format("{}/runs.csv row {}: {} is not a finite number >= 0", dir, row, v));
+      if (!(r.tracking_fraction >= 0 && r.tracking_fraction <= 1))
+        fail(fmt::format("{}/runs.csv row {}: tracking_fraction {} is not in [0, 1]", dir, row, r.tracking_fraction));
+      if (r.relocations < 0) fail(fmt::format("{}/runs.csv row {}: relocations {} < 0", dir, row, r.relocations));
       out.push_back(r);
     } catch (const std::invalid_argument&) {
       fail(fmt::format("{}/runs.csv row {}: not a number", dir, row));
+    } catch (const std::out_of_range&) {
+      fail(fmt::format("{}/runs.csv row {}: a number out of range", dir, row));
     }
   }
+  if (lr.failed()) fail(path + ": " + lr.error());
   return out;
 }
 

@@ -70,13 +70,11 @@ double median_rate_hz(const io::AttitudeLog& log) {
 
 void run_track_log(const TrackLogArgs& a) {
   const AttitudeMap map = resolve_map(a.map);
-  std::ifstream in(a.log);
-  if (!in) fail("cannot open '" + a.log + "'");
   io::AttitudeLogOptions lo;
   lo.quality_column = a.quality_column;
   lo.keep_failed_speed = a.quality_keeps_speed && a.odometer;
-  auto log = io::parse_attitude_log(in, lo);
-  if (!log) fail(a.log + ": " + log.error());
+  auto log = io::read_attitude_log(a.log, lo);
+  if (!log) fail(log.error());
   if (!log->has_truth)
     std::fprintf(stderr, "track: %s has no lat_deg/lon_deg truth track: the estimates are not scored\n",
                  a.log.c_str());

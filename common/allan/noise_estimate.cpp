@@ -1,6 +1,8 @@
 // Reading N, B, K and Tc off an Allan deviation curve (IEEE Std 952 rules).
 #include "allan/noise_estimate.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -179,6 +181,27 @@ Result<NoiseEstimate> extract_parameters(const AllanCurve& curve, const Options&
   return est;
 }
 
+namespace {
+
+/// The first result that is not a finite number, or "": a NaN must not
+/// reach a report as if it were a measurement.
+std::string first_non_finite(const NoiseEstimate& e) {
+  auto bad = [](const Estimate& x) {
+    return x.present && !(std::isfinite(x.value) && std::isfinite(x.lo) && std::isfinite(x.hi) &&
+                          std::isfinite(x.tau_s) && std::isfinite(x.tau_from_s) && std::isfinite(x.tau_to_s));
+  };
+  for (auto [name, x] : {std::pair{"N", &e.N}, std::pair{"B", &e.B}, std::pair{"K", &e.K}, std::pair{"Tc", &e.Tc},
+                         std::pair{"Tc (Allan peak)", &e.Tc_allan_peak}})
+    if (bad(*x)) return name;
+  if (!std::isfinite(e.sigma_flat)) return "sigma_flat";
+  for (const auto& p : e.curve.points)
+    if (!(std::isfinite(p.tau_s) && std::isfinite(p.adev) && std::isfinite(p.lo) && std::isfinite(p.hi)))
+      return fmt::format("the Allan deviation at tau = {:.6g} s", p.tau_s);
+  return "";
+}
+
+}  // namespace
+
 Result<NoiseEstimate> characterize(const std::vector<double>& rate, double dt_s, const Options& opt) {
   std::string why;
   if (!opt.IsValid(&why)) return Error{"characterize options: " + why};
@@ -196,6 +219,9 @@ Result<NoiseEstimate> characterize(const std::vector<double>& rate, double dt_s,
   } else {
     est->Tc_note = tc.error();
   }
+  if (const std::string what = first_non_finite(*est); !what.empty())
+    return Error{"the analysis gave a non-finite " + what +
+                 " (values too large or degenerate for double precision); no estimate"};
   return est;
 }
 

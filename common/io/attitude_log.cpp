@@ -5,22 +5,13 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <string>
+#include <tuple>
 #include <string_view>
+
+#include "io/text_file.hpp"
 
 namespace terraloc::io {
 namespace {
-
-std::vector<std::string_view> split(std::string_view line) {
-  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-  std::vector<std::string_view> out;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    out.push_back(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
-    if (comma == std::string_view::npos) return out;
-    start = comma + 1;
-  }
-}
 
 /// An empty field is NaN; otherwise the whole field must be a number.
 bool to_double(std::string_view s, double* v) {
@@ -37,6 +28,14 @@ bool to_double(std::string_view s, double* v) {
 
 }  // namespace
 
+Result<AttitudeLog> read_attitude_log(const std::string& path, const AttitudeLogOptions& opt) {
+  auto in = open_regular_file(path, kMaxAttitudeLogBytes);
+  if (!in) return Error{in.error()};
+  auto r = parse_attitude_log(*in, opt);
+  if (!r) return Error{path + ": " + r.error()};
+  return r;
+}
+
 Result<std::vector<AttitudeLogRow>> parse_attitude_log(std::istream& in) {
   auto log = parse_attitude_log(in, AttitudeLogOptions{});
   if (!log) return Error{log.error()};
@@ -44,9 +43,13 @@ Result<std::vector<AttitudeLogRow>> parse_attitude_log(std::istream& in) {
 }
 
 Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOptions& opt) {
-  std::string line;
-  if (!std::getline(in, line)) return Error{"empty file"};
-  const std::vector<std::string_view> cols = split(line);
+  LineReader lr(in, TextLimits{.max_total_bytes = kMaxAttitudeLogBytes});
+  std::string_view first;
+  if (!lr.next(&first)) return Error{lr.failed() ? lr.error() : std::string("empty file")};
+  const std::string line(first);  // the header, kept: later lines reuse the reader's buffer
+  std::vector<std::string_view> cols;
+  if (!lr.split(line, &cols)) return Error{lr.error()};
+  const std::string have = shorten(line);
   auto col = [&](std::string_view name) -> int {
     for (std::size_t i = 0; i < cols.size(); ++i)
       if (cols[i] == name) return static_cast<int>(i);
@@ -56,29 +59,39 @@ Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOption
             iv = col("speed_mps");
   const int ilat = col("lat_deg"), ilon = col("lon_deg");
   const int iq = opt.quality_column.empty() ? -1 : col(opt.quality_column);
-  if (it < 0 || ip < 0) return Error{"need columns t_s and pitch_deg (have: " + line + ")"};
+  if (it < 0 || ip < 0) return Error{"need columns t_s and pitch_deg (have: " + have + ")"};
   if (!opt.quality_column.empty() && iq < 0)
-    return Error{"no quality column '" + opt.quality_column + "' (have: " + line + ")"};
-  if ((ilat < 0) != (ilon < 0)) return Error{"a truth track needs both lat_deg and lon_deg (have: " + line + ")"};
+    return Error{"no quality column '" + opt.quality_column + "' (have: " + have + ")"};
+  if ((ilat < 0) != (ilon < 0)) return Error{"a truth track needs both lat_deg and lon_deg (have: " + have + ")"};
   AttitudeLog log;
   log.has_roll = ir >= 0;
   log.has_speed = iv >= 0;
   log.has_truth = ilat >= 0;
   std::vector<AttitudeLogRow>& out = log.rows;
   std::vector<double> v;
-  std::size_t row = 1;
-  while (std::getline(in, line)) {
-    row++;
-    if (line.empty() || line == "\r") continue;
-    const std::vector<std::string_view> f = split(line);
+  std::vector<std::string_view> f;
+  std::string_view text;
+  while (lr.next(&text)) {
+    const std::size_t row = lr.line_number();
+    if (text.empty()) continue;
+    if (!lr.split(text, &f)) return Error{lr.error()};
     if (f.size() != cols.size())
       return Error{fmt::format("line {}: {} fields, header has {}", row, f.size(), cols.size())};
     v.resize(f.size());
     for (std::size_t c = 0; c < f.size(); ++c)
-      if (!to_double(f[c], &v[c])) return Error{fmt::format("line {}: '{}' is not a number", row, f[c])};
+      if (!to_double(f[c], &v[c])) return Error{fmt::format("line {}: {} is not a number", row, quote_value(f[c]))};
     auto at = [&](int c) { return c >= 0 ? v[static_cast<std::size_t>(c)] : NAN; };
     const AttitudeLogRow r{at(it), at(ip), at(ir), at(iy), at(iv), at(ilat), at(ilon)};
-    if (!std::isfinite(r.t_s)) return Error{fmt::format("line {}: t_s must be a finite number", row)};
+    if (!std::isfinite(r.t_s) || std::fabs(r.t_s) > kMaxAbsTimeS)
+      return Error{fmt::format("line {}: t_s must be a finite number within ±1e10 s", row)};
+    // Absent (empty or NaN) is allowed; ±inf or beyond the physical bound is not.
+    for (auto [c, bound, unit] : {std::tuple{ip, kMaxAbsAngleDeg, "°"}, std::tuple{ir, kMaxAbsAngleDeg, "°"},
+                                  std::tuple{iy, kMaxAbsYawDeg, "°"}, std::tuple{iv, kMaxAbsSpeedMps, " m/s"}}) {
+      const double x = at(c);
+      if (c >= 0 && !std::isnan(x) && !(std::fabs(x) <= bound))
+        return Error{fmt::format("line {}, column {}: {} is beyond ±{}{}", row, cols[static_cast<std::size_t>(c)],
+                                 x, bound, unit)};
+    }
     if (!out.empty() && !(r.t_s > out.back().t_s))
       return Error{fmt::format("line {}: t_s {} is not after the previous row's {}", row, r.t_s, out.back().t_s)};
     if (log.has_truth && std::isfinite(r.lat_deg) && !(std::fabs(r.lat_deg) <= 90 && std::fabs(r.lon_deg) <= 180))
@@ -97,6 +110,7 @@ Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOption
     }
     out.push_back(r);
   }
+  if (lr.failed()) return Error{lr.error()};
   if (out.size() == log.odometer_only)
     return Error{log.rows_read == 0 ? std::string("no samples")
                                     : fmt::format("no samples: all {} rows fail the quality column '{}'",

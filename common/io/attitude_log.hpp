@@ -5,11 +5,13 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <istream>
 #include <string>
 #include <vector>
 
 #include "core/status.hpp"
+#include "io/text_file.hpp"
 
 namespace terraloc::io {
 
@@ -21,6 +23,15 @@ struct AttitudeLogRow {
   double roll_deg, yaw_deg, speed_mps;
   double lat_deg = NAN, lon_deg = NAN;  ///< truth track (GNSS), NaN when absent
 };
+
+/// Bounds of the values of a log (docs/FORMATS.md): |pitch|, |roll| ≤ 90°
+/// (beyond is not an attitude), |yaw| ≤ 1e6° (an unwrapped heading may
+/// exceed 360°), |speed| ≤ 100 m/s (360 km/h, beyond any road vehicle), time
+/// within ±1e10 s; the file at most 1 GiB (the reader holds 56 bytes a row).
+inline constexpr double kMaxAbsAngleDeg = 90.0;
+inline constexpr double kMaxAbsYawDeg = 1e6;
+inline constexpr double kMaxAbsSpeedMps = 100.0;
+inline constexpr std::uintmax_t kMaxAttitudeLogBytes = std::uintmax_t{1} << 30;
 
 struct AttitudeLogOptions {
   /// Keep only rows whose value in this column is 1 (e.g. "rtk_fixed");
@@ -44,9 +55,13 @@ struct AttitudeLog {
 
 /// Parses a log from `in`. Errors name the 1-based line: missing t_s or
 /// pitch_deg column, wrong field count, a field that is not a number, a
-/// non-finite time, time not increasing, no data rows.
+/// non-finite time, a value beyond its bound, time not increasing, no data
+/// rows, a line or field beyond the limits of io/text_file.hpp.
 Result<std::vector<AttitudeLogRow>> parse_attitude_log(std::istream& in);
 /// As above, with the quality filter and what the header held.
 Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOptions& opt);
+/// Opens `path` (a regular file of at most kMaxAttitudeLogBytes) and parses
+/// it; errors start with the path.
+Result<AttitudeLog> read_attitude_log(const std::string& path, const AttitudeLogOptions& opt);
 
 }  // namespace terraloc::io

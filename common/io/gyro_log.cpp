@@ -7,6 +7,8 @@
 #include <fstream>
 #include <string_view>
 
+#include "io/text_file.hpp"
+
 namespace terraloc::io {
 
 bool GyroLogOptions::IsValid(std::string* why) const {
@@ -17,6 +19,7 @@ bool GyroLogOptions::IsValid(std::string* why) const {
   if (column.empty()) return fail("column name must not be empty");
   if (!std::isfinite(rate_hz) || rate_hz < 0) return fail("rate must be finite and >= 0 (0 = from t_s)");
   if (!(max_dt_deviation > 0 && max_dt_deviation < 1)) return fail("max_dt_deviation must be in (0, 1)");
+  if (rate_hz > kMaxRateHz) return fail("rate must be <= 1e6 Hz");
   if (min_samples < 2) return fail("min_samples must be >= 2");
   return true;
 }
@@ -29,15 +32,10 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-void split(std::string_view line, std::vector<std::string_view>* out) {
-  out->clear();
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    out->push_back(trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
+bool split(LineReader& lr, std::string_view line, std::vector<std::string_view>* out) {
+  if (!lr.split(line, out)) return false;
+  for (auto& f : *out) f = trim(f);
+  return true;
 }
 
 bool to_double(std::string_view s, double* v) {
@@ -52,24 +50,31 @@ std::string fmtd(double v) {
   return b;
 }
 
+double value_bound(const std::string& column) {
+  const std::string_view c(column);
+  return c.size() >= 4 && c.substr(c.size() - 4) == "_dps" ? kMaxAbsRateDps : kMaxAbsValue;
+}
+
 }  // namespace
 
 Result<GyroLog> parse_gyro_log(std::istream& in, const GyroLogOptions& opt) {
   std::string why;
   if (!opt.IsValid(&why)) return Error{"log options: " + why};
-  std::string line;
+  LineReader lr(in, TextLimits{.max_total_bytes = kMaxGyroLogBytes});
+  std::string_view line;
   std::size_t row = 0;
   std::vector<std::string> header;
   std::vector<std::string_view> f;
   // Header: the first line that is neither blank nor a comment.
-  while (std::getline(in, line)) {
-    ++row;
+  while (lr.next(&line)) {
+    row = lr.line_number();
     const std::string_view t = trim(line);
     if (t.empty() || t.front() == '#') continue;
-    split(t, &f);
+    if (!split(lr, t, &f)) return Error{lr.error()};
     for (auto v : f) header.emplace_back(v);
     break;
   }
+  if (lr.failed()) return Error{lr.error()};
   if (header.empty()) return Error{"no header row (expected e.g. 't_s,rate_dps')"};
   auto find = [&](const std::string& name) -> int {
     for (std::size_t i = 0; i < header.size(); ++i)
@@ -79,6 +84,7 @@ Result<GyroLog> parse_gyro_log(std::istream& in, const GyroLogOptions& opt) {
   std::string names;
   for (const auto& h : header) names += (names.empty() ? "" : ", ") + h;
   const int col = find(opt.column);
+  names = shorten(names);
   if (col < 0) return Error{"missing column '" + opt.column + "' (header at row " + std::to_string(row) + " has: " + names + ")"};
   const bool use_time = opt.rate_hz <= 0;
   const int tcol = find("t_s");
@@ -89,23 +95,30 @@ Result<GyroLog> parse_gyro_log(std::istream& in, const GyroLogOptions& opt) {
   log.column = opt.column;
   std::vector<double> t;
   std::vector<std::size_t> rows;
-  while (std::getline(in, line)) {
-    ++row;
+  const double bound = value_bound(opt.column);
+  while (lr.next(&line)) {
+    row = lr.line_number();
     const std::string_view s = trim(line);
     if (s.empty() || s.front() == '#') continue;
-    split(s, &f);
+    if (!split(lr, s, &f)) return Error{lr.error()};
     if (f.size() != header.size())
       return Error{"row " + std::to_string(row) + ": expected " + std::to_string(header.size()) + " fields, got " +
                    std::to_string(f.size())};
     double v = 0;
     if (!to_double(f[col], &v) || !std::isfinite(v))
-      return Error{"row " + std::to_string(row) + ", column " + opt.column + ": not a finite number: '" +
-                   std::string(f[col]) + "'"};
+      return Error{"row " + std::to_string(row) + ", column " + opt.column + ": not a finite number: " +
+                   quote_value(f[col])};
+    if (std::fabs(v) > bound)
+      return Error{"row " + std::to_string(row) + ", column " + opt.column + ": " + fmtd(v) + " is beyond ±" +
+                   fmtd(bound) + (bound == kMaxAbsRateDps ? " °/s (no gyro measures a rate beyond it)"
+                                                          : " (the bound of any logged value)")};
     log.values.push_back(v);
     if (use_time) {
       double tv = 0;
       if (!to_double(f[tcol], &tv) || !std::isfinite(tv))
-        return Error{"row " + std::to_string(row) + ", column t_s: not a finite number: '" + std::string(f[tcol]) + "'"};
+        return Error{"row " + std::to_string(row) + ", column t_s: not a finite number: " + quote_value(f[tcol])};
+      if (std::fabs(tv) > kMaxAbsTimeS)
+        return Error{"row " + std::to_string(row) + ", column t_s: time " + fmtd(tv) + " s is beyond ±1e10 s"};
       if (!t.empty() && !(tv > t.back()))
         return Error{"row " + std::to_string(row) + ", column t_s: time " + fmtd(tv) +
                      " s is not after the previous row's " + fmtd(t.back()) + " s (time must increase)"};
@@ -113,11 +126,14 @@ Result<GyroLog> parse_gyro_log(std::istream& in, const GyroLogOptions& opt) {
       rows.push_back(row);
     }
   }
+  if (lr.failed()) return Error{lr.error()};
   if (log.values.size() < opt.min_samples)
     return Error{"log too short: " + std::to_string(log.values.size()) + " data rows, need at least " +
                  std::to_string(opt.min_samples)};
   if (use_time) {
     const double dt = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+    if (!(dt >= 1.0 / kMaxRateHz))
+      return Error{"column t_s: mean sample interval " + fmtd(dt) + " s is below 1 µs (rate above 1 MHz)"};
     for (std::size_t i = 1; i < t.size(); ++i) {
       const double d = t[i] - t[i - 1];
       if (std::fabs(d - dt) > opt.max_dt_deviation * dt)
@@ -132,9 +148,9 @@ Result<GyroLog> parse_gyro_log(std::istream& in, const GyroLogOptions& opt) {
 }
 
 Result<GyroLog> read_gyro_log(const std::string& path, const GyroLogOptions& opt) {
-  std::ifstream in(path);
-  if (!in) return Error{path + ": cannot open"};
-  auto r = parse_gyro_log(in, opt);
+  auto in = open_regular_file(path, kMaxGyroLogBytes);
+  if (!in) return Error{in.error()};
+  auto r = parse_gyro_log(*in, opt);
   if (!r) return Error{path + ": " + r.error()};
   return r;
 }

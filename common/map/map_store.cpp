@@ -6,7 +6,9 @@
 #include <sqlite3.h>
 
 #include <bit>
+#include <cmath>
 #include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -14,6 +16,7 @@
 #include <memory>
 #include <vector>
 
+#include "io/text_file.hpp"
 #include "map/crc32.hpp"
 #include "map/map_builder.hpp"
 
@@ -22,6 +25,14 @@ namespace {
 
 static_assert(std::endian::native == std::endian::little,
               "map blobs are little-endian; add byte swapping for big-endian hosts");
+
+/// Bounds of the numbers a map file holds (docs/FORMATS.md): the origin's
+/// ellipsoidal height from the Dead Sea (−430 m) to the highest roads
+/// (5,800 m) with margin; sample spacing from 1 cm to 1 km; local east/north
+/// coordinates within 20,000 km (half the Earth's circumference).
+constexpr double kMinOriginHeightM = -1000.0, kMaxOriginHeightM = 10000.0;
+constexpr double kMinSpacingM = 0.01, kMaxSpacingM = 1000.0;
+constexpr double kMaxLocalCoordM = 2.0e7;
 
 constexpr const char* kSchema = R"sql(
 CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -203,7 +214,9 @@ namespace {
 /// Opens read-only and checks the file is a complete terraloc map of our schema.
 Result<Db> open_checked(const std::string& path, std::vector<std::pair<std::string, std::string>>* meta) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) return Error{fmt::format("map '{}': no such file", path)};
+  if (!std::filesystem::exists(path, ec)) return Error{fmt::format("map '{}': no such file", path)};
+  // Not a directory, FIFO or device (sqlite would block on a FIFO).
+  if (auto reg = io::check_regular_file(path, UINTMAX_MAX); !reg) return Error{fmt::format("map {}", reg.error())};
   const auto file_bytes = std::filesystem::file_size(path, ec);
   sqlite3* raw = nullptr;
   const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr);
@@ -279,6 +292,22 @@ Result<AttitudeMap> load_map(const std::string& path) {
       !num("origin_height_m", &o.height_m) || !num("spacing_m", &spacing) ||
       !num("node_count", &nodes_expected) || !num("segment_count", &segs_expected))
     return bad("meta table lacks origin_*, spacing_m, node_count or segment_count");
+  // Every number of meta within its physical range: a NaN or 500° origin
+  // would turn every estimate's lat/lon into NaN or nonsense.
+  struct Bound {
+    const char* key;
+    double value, lo, hi;
+    bool integer;
+  };
+  for (const Bound& k : {Bound{"origin_lat_deg", o.lat_deg, -90.0, 90.0, false},
+                         Bound{"origin_lon_deg", o.lon_deg, -180.0, 180.0, false},
+                         Bound{"origin_height_m", o.height_m, kMinOriginHeightM, kMaxOriginHeightM, false},
+                         Bound{"spacing_m", spacing, kMinSpacingM, kMaxSpacingM, false},
+                         Bound{"node_count", nodes_expected, 0.0, 1e9, true},
+                         Bound{"segment_count", segs_expected, 1.0, 1e9, true}})
+    if (!(k.value >= k.lo && k.value <= k.hi) || (k.integer && k.value != std::floor(k.value)))
+      return bad(fmt::format("meta.{} = {} is not {} in [{}, {}]", k.key, meta_value(meta, k.key),
+                             k.integer ? "an integer" : "a finite number", k.lo, k.hi));
 
   MapBuilder b(o, spacing);
   if (meta_value(meta, "mismatch_known") == "1") {
@@ -289,6 +318,14 @@ Result<AttitudeMap> load_map(const std::string& path) {
         !num("mismatch_white_std_deg", &mm.white_std_deg) || !num("mismatch_white_length_m", &mm.white_length_m) ||
         !num("survey_passes", &passes) || !(passes >= 0 && passes < 1e6))
       return bad("meta.mismatch_known = 1 but mismatch_* or survey_passes is missing or not a number");
+    for (const Bound& k : {Bound{"mismatch_offset_std_deg", mm.offset_std_deg, 0.0, 10.0, false},
+                           Bound{"mismatch_offset_length_m", mm.offset_length_m, 1e-9, 1e6, false},
+                           Bound{"mismatch_white_std_deg", mm.white_std_deg, 0.0, 10.0, false},
+                           Bound{"mismatch_white_length_m", mm.white_length_m, 1e-9, 1e6, false},
+                           Bound{"survey_passes", passes, 0.0, 1e6, true}})
+      if (!(k.value >= k.lo && k.value <= k.hi) || (k.integer && k.value != std::floor(k.value)))
+        return bad(fmt::format("meta.{} = {} is not {} in [{}, {}]", k.key, meta_value(meta, k.key),
+                               k.integer ? "an integer" : "a finite number", k.lo, k.hi));
     mm.passes = static_cast<std::uint32_t>(passes);
     b.set_mismatch(mm);
   }
@@ -299,7 +336,11 @@ Result<AttitudeMap> load_map(const std::string& path) {
     std::int64_t expect = 0;
     while ((step = sqlite3_step(st->get())) == SQLITE_ROW) {
       if (sqlite3_column_int64(st->get(), 0) != expect++) return bad("node ids are not dense 0..n−1");
-      b.add_node({sqlite3_column_double(st->get(), 1), sqlite3_column_double(st->get(), 2)});
+      const Eigen::Vector2d xy(sqlite3_column_double(st->get(), 1), sqlite3_column_double(st->get(), 2));
+      if (!(xy.cwiseAbs().maxCoeff() <= kMaxLocalCoordM))
+        return bad(fmt::format("node {}: position ({}, {}) m is not finite within ±{} m of the origin", expect - 1,
+                               xy.x(), xy.y(), kMaxLocalCoordM));
+      b.add_node(xy);
     }
     if (step != SQLITE_DONE) return bad(describe(db, step));
     if (static_cast<double>(expect) != nodes_expected)
@@ -351,6 +392,10 @@ Result<AttitudeMap> load_map(const std::string& path) {
     if (auto e = blob(6, 7, -1, sizeof(Eigen::Vector2d), spec.polyline.data(), &count, "polyline"); !e.empty())
       return bad(e);
     spec.polyline.resize(count);
+    for (std::size_t i = 0; i < spec.polyline.size(); ++i)
+      if (!(spec.polyline[i].cwiseAbs().maxCoeff() <= kMaxLocalCoordM))
+        return bad(fmt::format("segment {} polyline point {} is not finite within ±{} m of the origin", expect, i,
+                               kMaxLocalCoordM));
     if (sqlite3_column_type(q, 9) == SQLITE_NULL) return bad(fmt::format("segment {} has no pitch profile", expect));
     spec.pitch_deg.resize(static_cast<std::size_t>(sqlite3_column_bytes(q, 9)) / sizeof(float) + 1);
     if (auto e = blob(9, 10, 8, sizeof(float), spec.pitch_deg.data(), &count, "pitch profile"); !e.empty())

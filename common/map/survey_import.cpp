@@ -6,11 +6,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
-#include <fstream>
 #include <limits>
 #include <numbers>
 #include <sstream>
 
+#include "io/text_file.hpp"
 #include "map/map_builder.hpp"
 
 namespace terraloc {
@@ -23,37 +23,32 @@ struct Fix {
   double t, lat, lon, elev, pitch, roll;
 };
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : line) {
-    if (c == ',') {
-      out.push_back(cur);
-      cur.clear();
-    } else if (c != '\r') {
-      cur += c;
-    }
+/// The fields of a line, each without surrounding blanks and quotes.
+bool split(io::LineReader& lr, std::string_view line, std::vector<std::string_view>* out) {
+  if (!lr.split(line, out)) return false;
+  for (auto& f : *out) {
+    const auto a = f.find_first_not_of(" \t\"\r");
+    const auto b = f.find_last_not_of(" \t\"\r");
+    f = a == std::string_view::npos ? std::string_view() : f.substr(a, b - a + 1);
   }
-  out.push_back(cur);
-  for (auto& s : out) {
-    const auto a = s.find_first_not_of(" \t\"");
-    const auto b = s.find_last_not_of(" \t\"");
-    s = a == std::string::npos ? "" : s.substr(a, b - a + 1);
-  }
-  return out;
+  return true;
 }
 
 Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& cols, bool* has_pitch,
                                   bool* has_roll, std::size_t* dropped_quality, bool keep_position) {
-  std::ifstream in(path);
-  if (!in) return Error{fmt::format("{}: cannot open", path)};
-  std::string line;
+  auto file = io::open_regular_file(path, kMaxSurveyBytes);
+  if (!file) return Error{file.error()};
+  io::LineReader lr(*file, io::TextLimits{.max_total_bytes = kMaxSurveyBytes});
+  std::string_view line;
+  std::vector<std::string_view> f;
   std::vector<std::string> header;
-  while (std::getline(in, line))
+  while (lr.next(&line))
     if (!line.empty() && line[0] != '#') {
-      header = split(line);
+      if (!split(lr, line, &f)) return Error{fmt::format("{}: {}", path, lr.error())};
+      header.assign(f.begin(), f.end());
       break;
     }
+  if (lr.failed()) return Error{fmt::format("{}: {}", path, lr.error())};
   if (header.empty()) return Error{fmt::format("{}: no header line", path)};
   auto find = [&](const std::string& name) -> int {
     const auto it = std::find(header.begin(), header.end(), name);
@@ -61,6 +56,7 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
   };
   std::string names;
   for (const auto& h : header) names += (names.empty() ? "" : ",") + h;
+  names = io::shorten(names);
   int idx[6];
   const std::string* req[4] = {&cols.time, &cols.lat, &cols.lon, &cols.elev};
   for (int i = 0; i < 4; ++i) {
@@ -84,16 +80,16 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
 
   std::vector<Fix> fixes;
   std::size_t row = 0;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#' || line == "\r") continue;
+  while (lr.next(&line)) {
+    if (line.empty() || line[0] == '#') continue;
     ++row;
-    const auto f = split(line);
+    if (!split(lr, line, &f)) return Error{fmt::format("{}: row {}: {}", path, row, lr.error())};
     if (f.size() != header.size())
       return Error{fmt::format("{}: row {}: {} fields, header has {}", path, row, f.size(), header.size())};
     bool quality_ok = true;
     if (iq >= 0 && f[static_cast<std::size_t>(iq)] != "1") {
       char* qend = nullptr;
-      const std::string& qs = f[static_cast<std::size_t>(iq)];
+      const std::string qs(f[static_cast<std::size_t>(iq)]);
       const double q = std::strtod(qs.c_str(), &qend);
       if (qs.empty() || *qend != '\0' || q != 1.0) {
         ++*dropped_quality;
@@ -104,13 +100,23 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
     double v[6] = {kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
     for (int c = 0; c < 6; ++c) {
       if (idx[c] < 0) continue;
-      const std::string& s = f[static_cast<std::size_t>(idx[c])];
+      const std::string s(f[static_cast<std::size_t>(idx[c])]);
       if (s.empty() && c >= 4) continue;  // attitude may be missing on some rows
       char* end = nullptr;
       v[c] = std::strtod(s.c_str(), &end);
       if (s.empty() || end == nullptr || *end != '\0' || !std::isfinite(v[c]))
-        return Error{fmt::format("{}: row {}, column '{}': '{}' is not a finite number", path, row, col_names[c], s)};
+        return Error{fmt::format("{}: row {}, column '{}': {} is not a finite number", path, row, col_names[c],
+                                 io::quote_value(s))};
     }
+    if (std::fabs(v[0]) > io::kMaxAbsTimeS)
+      return Error{fmt::format("{}: row {}, column '{}': time {} s is beyond ±1e10 s", path, row, cols.time, v[0])};
+    if (!(v[3] >= kMinElevationM && v[3] <= kMaxElevationM))
+      return Error{fmt::format("{}: row {}, column '{}': elevation {} m is outside [{}, {}] m", path, row, cols.elev,
+                               v[3], kMinElevationM, kMaxElevationM)};
+    for (int c = 4; c < 6; ++c)
+      if (std::isfinite(v[c]) && !(std::fabs(v[c]) < 90.0))
+        return Error{fmt::format("{}: row {}, column '{}': {}° is not an attitude (|angle| < 90°)", path, row,
+                                 col_names[c], v[c])};
     if (std::fabs(v[1]) > 90.0 || std::fabs(v[2]) > 180.0)
       return Error{fmt::format("{}: row {}, column '{}': latitude/longitude out of range", path, row,
                                std::fabs(v[1]) > 90.0 ? cols.lat : cols.lon)};
@@ -120,6 +126,7 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
     if (!quality_ok) v[4] = v[5] = kNaN;  // its position counts, its attitude does not
     fixes.push_back({row, v[0], v[1], v[2], v[3], v[4], v[5]});
   }
+  if (lr.failed()) return Error{fmt::format("{}: {}", path, lr.error())};
   if (fixes.size() < 2)
     return Error{*dropped_quality > 0 ? fmt::format("{}: fewer than 2 data rows pass the quality column '{}' ({} failed)",
                                                     path, cols.quality, *dropped_quality)
@@ -340,6 +347,14 @@ bool SurveyOptions::IsValid(std::string* why) const {
   if (!(spacing_m >= 0.05 && spacing_m <= 50)) return bad("spacing must be in [0.05, 50] m");
   if (!(min_step_m >= 0 && gap_time_s > 0 && gap_distance_m > 0 && max_gap_m >= 0)) return bad("gap/step thresholds must be ≥ 0");
   if (!(elevation_sigma_m >= 0 && elevation_sigma_m < 1000)) return bad("elevation sigma must be in [0, 1000) m");
+  if (!(std::isfinite(min_step_m) && std::isfinite(gap_time_s) && std::isfinite(gap_distance_m) &&
+        std::isfinite(max_gap_m)))
+    return bad("gap/step thresholds must be finite");
+  if (!(max_speed_mps > 0 && max_speed_mps <= 1000)) return bad("max speed must be in (0, 1000] m/s");
+  if (!(position_jitter_m >= 0 && position_jitter_m <= 1000)) return bad("position jitter must be in [0, 1000] m");
+  if (!(max_length_m > 0 && max_length_m <= 1e7)) return bad("max length must be in (0, 1e7] m");
+  if (!(merge_max_lateral_m > 0 && merge_max_lateral_m <= 1000 && merge_max_hole_m > 0 && merge_max_hole_m <= 1e4))
+    return bad("merge thresholds must be finite and > 0");
   if (columns.time.empty() || columns.lat.empty() || columns.lon.empty() || columns.elev.empty())
     return bad("time/lat/lon/elev column names must not be empty");
   return true;
@@ -384,6 +399,13 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
           continue;
         }
         const double dt = f.t - last->t;
+        // A road vehicle cannot cover more than max_speed·Δt plus the fixes'
+        // own position error: a longer jump is a wrong fix, not a GPS gap.
+        const double reach = opt.max_speed_mps * dt + opt.position_jitter_m;
+        if (d > reach)
+          return Error{fmt::format("{}: row {}: position jumps {:.1f} m in {:.3g} s ({:.0f} m/s; a road vehicle "
+                                   "reaches at most {:.1f} m: {:.0f} m/s plus {:.0f} m of GPS error)",
+                                   path, f.row, d, dt, d / dt, reach, opt.max_speed_mps, opt.position_jitter_m)};
         if (d > opt.gap_distance_m || (dt > opt.gap_time_s && d > 2.0 * opt.min_step_m)) {
           if (d > opt.max_gap_m)
             return Error{fmt::format("{}: row {}: GPS gap of {:.1f} m over {:.1f} s exceeds the {:.0f} m bridging limit",
@@ -406,6 +428,13 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
       return Error{fmt::format("{}: the vehicle never moves ({} fixes kept, {:.2f} m)", path, xy.size(), s.back())};
     const double L = s.back();
     rep.length_m = L;
+    if (L > opt.max_length_m)
+      return Error{fmt::format("{}: the drive is {:.1f} km long, beyond the {:g} km limit of one survey (split it)",
+                               path, L / 1000.0, opt.max_length_m / 1000.0)};
+    if (L / opt.spacing_m > static_cast<double>(kMaxSurveySamples))
+      return Error{fmt::format("{}: {:.1f} km at {} m spacing is {:.0f} samples, beyond the {} sample limit of one "
+                               "segment (a larger --spacing or a shorter drive)",
+                               path, L / 1000.0, opt.spacing_m, L / opt.spacing_m, kMaxSurveySamples)};
     const std::size_t n = static_cast<std::size_t>(std::round(L / opt.spacing_m)) + 1;
     const double h = L / static_cast<double>(n - 1);
     std::vector<double> zg(n);

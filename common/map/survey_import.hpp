@@ -2,6 +2,7 @@
 // one-way segment per drive, with the geodetic origin at the first fix.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,17 @@
 #include "map/attitude_map.hpp"
 
 namespace terraloc {
+
+/// A survey CSV is at most 1 GiB (the importer holds 56 bytes a row, ~20 M
+/// rows: 55 h at 100 Hz), and one drive gives at most 2^23 map samples
+/// (max_length_m fits at the default 0.5 m spacing, 419 km at 0.05 m; the
+/// import holds about 60 bytes a sample).
+inline constexpr std::uintmax_t kMaxSurveyBytes = std::uintmax_t{1} << 30;
+inline constexpr std::size_t kMaxSurveySamples = std::size_t{1} << 23;
+/// Elevation of a fix (ellipsoidal height): the Dead Sea shore is at about
+/// −430 m, the highest roads near 5,800 m; the geoid adds ±110 m.
+inline constexpr double kMinElevationM = -1000.0;
+inline constexpr double kMaxElevationM = 10000.0;
 
 /// CSV column names. pitch/roll: "" = use "pitch_deg"/"roll_deg" if the
 /// header has them; a non-empty name must exist.
@@ -30,6 +42,17 @@ struct SurveyOptions {
   double gap_time_s = 1.0;            ///< a time step above this (while moving) is a GPS gap
   double gap_distance_m = 15.0;       ///< a position jump above this is a GPS gap
   double max_gap_m = 1000.0;          ///< gaps up to this are bridged by a straight line (20 s at highway speed); longer ones fail
+  /// Consecutive kept fixes farther apart than max_speed_mps·Δt +
+  /// position_jitter_m are an error naming the row: 100 m/s (360 km/h) is
+  /// beyond any road vehicle, and 5 m covers the position error of a
+  /// non-RTK fix and the timestamp jitter of 10 Hz logs (the LTI drive2
+  /// has 1.5 m in 10 ms; the I-376 passes at most 5.2 m in 0.1 s). A GPS gap
+  /// is bridged only when the vehicle could have driven it.
+  double max_speed_mps = 100.0;
+  double position_jitter_m = 5.0;
+  /// One drive longer than this is refused: a day's driving at highway
+  /// speed (the I-376 passes are 12–13 km).
+  double max_length_m = 2.0e6;
   double elevation_sigma_m = 8.0;     ///< Gaussian smoothing of elevation along s (GPS noise, 0.1 m steps)
   /// With a quality column: a failing row still gives its position to the
   /// road's geometry and length (a float GNSS solution is decimetres off,
@@ -91,7 +114,11 @@ struct SurveyImport {
 };
 
 /// Imports one or more drive logs `t_s,lat_deg,lon_deg,elev_m[,pitch_deg,roll_deg]`.
-/// Errors name the file, the 1-based data row and the column.
+/// Errors name the file, the 1-based data row and the column: a value that
+/// is not a number or beyond its bound (lat, lon, elevation, |attitude| < 90°,
+/// time), a jump no road vehicle makes, a gap too long to bridge, a drive
+/// beyond max_length_m or kMaxSurveySamples, a file that is not a regular
+/// file or beyond the limits of io/text_file.hpp.
 Result<SurveyImport> import_surveys(const std::vector<std::string>& csv_paths, const SurveyOptions& opt);
 
 }  // namespace terraloc

@@ -10,11 +10,13 @@ bool GyroNoiseParams::IsValid(std::string* why) const {
     if (why != nullptr) *why = msg;
     return false;
   };
-  if (!std::isfinite(N_deg_per_sqrt_s) || N_deg_per_sqrt_s < 0) return fail("N must be finite and >= 0");
-  if (!std::isfinite(B_deg_per_s) || B_deg_per_s < 0) return fail("B must be finite and >= 0");
-  if (!std::isfinite(Tc_s) || Tc_s <= 0) return fail("Tc must be finite and > 0");
-  if (!std::isfinite(K_deg_per_s_sqrt_s) || K_deg_per_s_sqrt_s < 0) return fail("K must be finite and >= 0");
-  if (!std::isfinite(angle_quantum_deg) || angle_quantum_deg < 0) return fail("quantum must be finite and >= 0");
+  // Upper bounds far beyond any gyro (the worst consumer MEMS parts have
+  // N ≈ 0.1 °/√s, B ≈ 0.1 °/s) that keep simulated values finite.
+  if (!(N_deg_per_sqrt_s >= 0 && N_deg_per_sqrt_s <= 10)) return fail("N must be finite and in [0, 10] deg/sqrt(s)");
+  if (!(B_deg_per_s >= 0 && B_deg_per_s <= 100)) return fail("B must be finite and in [0, 100] deg/s");
+  if (!(Tc_s > 0 && Tc_s <= 1e8)) return fail("Tc must be finite and in (0, 1e8] s");
+  if (!(K_deg_per_s_sqrt_s >= 0 && K_deg_per_s_sqrt_s <= 10)) return fail("K must be finite and in [0, 10] deg/s/sqrt(s)");
+  if (!(angle_quantum_deg >= 0 && angle_quantum_deg <= 10)) return fail("quantum must be finite and in [0, 10] deg");
   return true;
 }
 

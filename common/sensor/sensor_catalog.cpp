@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "io/text_file.hpp"
+
 extern const unsigned char terraloc_sensors_json[];
 extern const std::size_t terraloc_sensors_json_size;
 
@@ -64,8 +66,8 @@ Result<SensorCatalog> SensorCatalog::parse(std::string_view text, std::string_vi
     std::string why;
     if (!p.gyro.IsValid(&why)) return Error{where + " (" + p.name + "): " + why};
     if (e.contains("price_usd") && !e["price_usd"].is_null()) {
-      if (!e["price_usd"].is_number() || e["price_usd"].get<double>() <= 0)
-        return Error{where + ": \"price_usd\" must be a positive number or null"};
+      if (!e["price_usd"].is_number() || !(e["price_usd"].get<double>() > 0 && e["price_usd"].get<double>() <= 1e9))
+        return Error{where + ": \"price_usd\" must be a number in (0, 1e9] or null"};
       p.price_usd = e["price_usd"].get<double>();
     }
     if (e.contains("assumed")) {
@@ -89,11 +91,15 @@ void SensorCatalog::merge_one(SensorProfile p) {
 }
 
 Result<SensorCatalog> SensorCatalog::load_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return Error{path + ": cannot open sensor catalog"};
+  auto in = io::open_regular_file(path, kMaxCatalogBytes);
+  if (!in) return Error{in.error() + " (sensor catalog)"};
   std::stringstream ss;
-  ss << in.rdbuf();
-  return parse(ss.str(), path);
+  ss << in->rdbuf();
+  std::string text = std::move(ss).str();
+  if (text.size() > kMaxCatalogBytes)  // grew after the check
+    return Error{path + ": sensor catalog beyond the " + std::to_string(kMaxCatalogBytes) + "-byte limit"};
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // UTF-8 byte-order mark
+  return parse(text, path);
 }
 
 const SensorCatalog& SensorCatalog::builtin() {

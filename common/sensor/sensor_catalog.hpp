@@ -27,7 +27,10 @@ class SensorCatalog {
   static const SensorCatalog& builtin();
   /// Parses a catalog document; errors name the entry and field.
   static Result<SensorCatalog> parse(std::string_view json_text, std::string_view origin);
+  /// Reads a catalog from a regular file of at most kMaxCatalogBytes.
   static Result<SensorCatalog> load_file(const std::string& path);
+  /// A catalog of a thousand sensors is ~300 kB; the JSON tree takes ~10×.
+  static constexpr std::size_t kMaxCatalogBytes = std::size_t{16} << 20;
 
   /// Adds or replaces (by case-insensitive name) every profile of `other`.
   void merge(const SensorCatalog& other);

@@ -95,5 +95,55 @@ TEST(GyroLog, TooShortLog) { expect_error(parse(good_log(5)), "too short", "5 da
 
 TEST(GyroLog, EmptyFileHasNoHeader) { expect_error(parse("# only a comment\n"), "no header"); }
 
+TEST(GyroLog, DevZeroIsRefusedAsNotARegularFile) {
+  // Was: 10 GB of memory in 10 s reading one endless line, then "no header row".
+  auto r = read_gyro_log("/dev/zero", {});
+  expect_error(r, "/dev/zero: not a regular file (a character device)");
+}
+
+TEST(GyroLog, EndlessLineStopsAtTheLineLimit) {
+  expect_error(parse(std::string(3u << 20, '\0')), "line 1: longer than the 1048576-byte line limit");
+}
+
+TEST(GyroLog, HugeRatesAreOutOfBoundNotNaN) {
+  // Was: ±1e200 °/s read fine and the analysis printed N = -nan, exit 0.
+  std::string text = good_log(20);
+  text.replace(text.find("0.05,0.005"), 10, "0.05,-1e200");
+  expect_error(parse(text), "row 8, column rate_dps: -1e+200 is beyond ±10000 °/s");
+  // The bound of a rate column is 1e4 °/s; an angle column may hold more.
+  text = good_log(20);
+  text.replace(text.find("0.05,0.005"), 10, "0.05,9999.5");
+  EXPECT_TRUE(parse(text).ok());
+  GyroLogOptions angle;
+  angle.column = "attitude_deg";
+  text = good_log(20);
+  text.replace(text.find(",-3.5\n"), 6, ",-2e6\n");
+  expect_error(parse(text, angle), "column attitude_deg: -2000000 is beyond ±1000000");
+}
+
+TEST(GyroLog, TimeBeyondItsBoundAndRatesBeyondAMegahertz) {
+  std::string text = good_log(20);
+  text.replace(text.find("0.05,"), 5, "1e300,");
+  expect_error(parse(text), "row 8, column t_s: time 1e+300 s is beyond ±1e10 s");
+  GyroLogOptions fast;
+  fast.rate_hz = 1e7;
+  expect_error(parse(good_log(20), fast), "rate must be <= 1e6 Hz");
+}
+
+TEST(GyroLog, LeadingByteOrderMarkIsDropped) {
+  // Was: "missing column 't_s' (header has: \xEF\xBB\xBFt_s, ...)".
+  auto r = parse("\xEF\xBB\xBF" + good_log(20).substr(good_log(20).find("t_s")));
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->values.size(), 20u);
+}
+
+TEST(GyroLog, LongBadValueIsQuotedShort) {
+  std::string text = good_log(20);
+  text.replace(text.find("0.05,0.005"), 10, "0.05," + std::string(3000, 'x'));
+  auto r = parse(text);
+  expect_error(r, "row 8, column rate_dps: not a finite number: 'xxx", "…' (3000 bytes)");
+  EXPECT_LT(r.error().size(), 200u) << r.error();
+}
+
 }  // namespace
 }  // namespace terraloc::io

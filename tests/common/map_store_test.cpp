@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <fmt/format.h>
 
 #include "map/synth_network.hpp"
 #include "map/synth_profile.hpp"
@@ -199,6 +200,51 @@ TEST_F(MapStore, MissingRowsAreRefused) {
   auto r = load_map(p);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("meta.segment_count"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, MetaNumbersOutOfTheirRangeAreRefusedNamingTheKey) {
+  // Was: an origin of nan or 500° loaded everywhere and every estimate's lat/lon was NaN.
+  struct Case {
+    const char* key;
+    const char* value;
+  };
+  for (const Case& c : {Case{"origin_lat_deg", "nan"}, Case{"origin_lat_deg", "500"}, Case{"origin_lon_deg", "-inf"},
+                        Case{"origin_lon_deg", "180.5"}, Case{"origin_height_m", "1e300"}, Case{"spacing_m", "0"},
+                        Case{"spacing_m", "nan"}, Case{"node_count", "2.5"}, Case{"segment_count", "-1"}}) {
+    const std::string p = saved_default();
+    sql(p, fmt::format("UPDATE meta SET value = '{}' WHERE key = '{}'", c.value, c.key));
+    auto r = load_map(p);
+    ASSERT_FALSE(r.ok()) << c.key << " = " << c.value;
+    EXPECT_NE(r.error().find(fmt::format("meta.{} = {} is not", c.key, c.value)), std::string::npos) << r.error();
+  }
+}
+
+TEST_F(MapStore, MismatchNumbersOutOfRangeAreRefusedNamingTheKey) {
+  const std::string p = saved_default();
+  sql(p, "INSERT OR REPLACE INTO meta(key, value) VALUES('mismatch_known', '1'), ('mismatch_offset_std_deg', 'nan'), "
+         "('mismatch_offset_length_m', '300'), ('mismatch_white_std_deg', '0.25'), ('mismatch_white_length_m', '50'), "
+         "('survey_passes', '1')");
+  auto r = load_map(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("meta.mismatch_offset_std_deg = nan is not a finite number"), std::string::npos)
+      << r.error();
+}
+
+TEST_F(MapStore, NonFiniteNodeIsRefused) {
+  const std::string p = saved_default();
+  sql(p, "UPDATE nodes SET east_m = 1e300 WHERE id = 3");
+  auto r = load_map(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("node 3: position (1e+300"), std::string::npos) << r.error();
+}
+
+TEST_F(MapStore, DirectoryIsNotAMap) {
+  auto r = load_map(dir_.string());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find(": not a regular file (a directory)"), std::string::npos) << r.error();
+  auto z = load_map("/dev/zero");
+  ASSERT_FALSE(z.ok());
+  EXPECT_EQ(z.error(), "map /dev/zero: not a regular file (a character device); give a file of the format");
 }
 
 TEST_F(MapStore, PerturbedMapSavesAndLoads) {

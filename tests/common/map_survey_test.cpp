@@ -148,5 +148,97 @@ TEST_F(BadCsv, QualityColumnThatIsMissingOrNeverOneIsAnError) {
       << r.error();
 }
 
+/// A straight northward drive at `speed` m/s, 10 Hz, `rows` rows.
+std::string straight_survey(int rows, double speed = 10.0) {
+  std::string csv = "t_s,lat_deg,lon_deg,elev_m\n";
+  for (int k = 0; k < rows; ++k)
+    csv += fmt::format("{:.1f},{:.8f},-77.0,300.0\n", 0.1 * k, 40.0 + 0.1 * k * speed / 111030.0);
+  return csv;
+}
+
+TEST_F(BadCsv, JumpsNoRoadVehicleMakesAreAnErrorNamingTheRow) {
+  // Was: points jumping 25–160 m every 0.1 s were bridged as GPS gaps into a
+  // 102,275 km segment and an 835 MB map, exit 0.
+  std::string csv = "t_s,lat_deg,lon_deg,elev_m\n";
+  double lat = 40.0;
+  for (int k = 0; k < 200; ++k) {
+    lat += (25.0 + (k * 37) % 136) / 111030.0;
+    csv += fmt::format("{:.1f},{:.8f},-77.0,300.0\n", 0.1 * k, lat);
+  }
+  auto r = import_surveys({write(csv)}, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("row 2: position jumps "), std::string::npos) << r.error();
+  EXPECT_NE(r.error().find("m/s; a road vehicle reaches at most 15.0 m: 100 m/s plus 5 m of GPS error)"),
+            std::string::npos)
+      << r.error();
+}
+
+TEST_F(BadCsv, GapAVehicleCouldDriveIsStillBridged) {
+  // 20 m/s with a 10 s dropout: 200 m, within reach (100 m/s · 10 s).
+  std::string csv = "t_s,lat_deg,lon_deg,elev_m\n";
+  for (int k = 0; k < 300; ++k) {
+    if (k >= 100 && k < 200) continue;
+    csv += fmt::format("{:.1f},{:.8f},-77.0,300.0\n", 0.1 * k, 40.0 + 2.0 * k / 111030.0);
+  }
+  auto r = import_surveys({write(csv)}, {});
+  ASSERT_TRUE(r.ok()) << r.error();
+  ASSERT_EQ(r->reports[0].gaps.size(), 1u);
+  EXPECT_NEAR(r->reports[0].gaps[0].distance_m, 202.0, 1.0);
+}
+
+TEST_F(BadCsv, DriveBeyondTheLengthLimitIsRefused) {
+  SurveyOptions o;
+  o.max_length_m = 100.0;
+  auto r = import_surveys({write(straight_survey(200))}, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("the drive is 0.2 km long, beyond the 0.1 km limit"), std::string::npos) << r.error();
+  EXPECT_TRUE(import_surveys({write(straight_survey(200))}, {}).ok());
+}
+
+TEST_F(BadCsv, ValuesBeyondTheirPhysicalBoundNameTheRowAndColumn) {
+  std::string csv = straight_survey(20);
+  csv.replace(csv.find(",300.0\n", csv.find("0.5,")), 7, ",1e6\n");
+  auto r = import_surveys({write(csv)}, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("row 6, column 'elev_m': elevation 1000000 m is outside [-1000, 10000] m"),
+            std::string::npos)
+      << r.error();
+  auto t = import_surveys({write("t_s,lat_deg,lon_deg,elev_m,pitch_deg\n0,40,-77,300,1\n1e300,40.0001,-77,300,1\n")}, {});
+  ASSERT_FALSE(t.ok());
+  EXPECT_NE(t.error().find("row 2, column 't_s': time 1e+300 s is beyond"), std::string::npos) << t.error();
+  auto p = import_surveys({write("t_s,lat_deg,lon_deg,elev_m,pitch_deg\n0,40,-77,300,1\n1,40.0001,-77,300,95\n")}, {});
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.error().find("row 2, column 'pitch_deg': 95° is not an attitude"), std::string::npos) << p.error();
+}
+
+TEST_F(BadCsv, LeadingByteOrderMarkIsDropped) {
+  // Was: "header has no column 't_s' (columns: \xEF\xBB\xBFt_s,...)".
+  auto r = import_surveys({write("\xEF\xBB\xBF" + straight_survey(50))}, {});
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_NEAR(r->map.segment(0).length_m, 49.0, 0.5);
+}
+
+TEST_F(BadCsv, LongFieldsAreQuotedShortAndLongLinesRefused) {
+  std::string csv = straight_survey(20);
+  csv.replace(csv.find(",300.0\n", csv.find("0.5,")), 7, "," + std::string(3000, '9') + "x\n");
+  auto r = import_surveys({write(csv)}, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("row 6, column 'elev_m': '9999"), std::string::npos) << r.error();
+  EXPECT_NE(r.error().find("…' (3001 bytes) is not a finite number"), std::string::npos) << r.error();
+  EXPECT_LT(r.error().size(), 300u);
+  std::string huge = straight_survey(20);
+  huge.insert(huge.find("0.5,"), std::string(3u << 20, ' ') + "\n");
+  auto h = import_surveys({write(huge)}, {});
+  ASSERT_FALSE(h.ok());
+  EXPECT_NE(h.error().find(": line 7: longer than the 1048576-byte line limit"), std::string::npos) << h.error();
+  EXPECT_LT(h.error().size(), 300u);
+}
+
+TEST_F(BadCsv, WhatIsNotARegularFileIsRefused) {
+  auto r = import_surveys({"/dev/zero"}, {});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error(), "/dev/zero: not a regular file (a character device); give a file of the format");
+}
+
 }  // namespace
 }  // namespace terraloc

@@ -122,5 +122,14 @@ TEST(NoiseEstimate, InvalidOptionsAreRejected) {
   EXPECT_FALSE(e.ok());
 }
 
+TEST(NoiseEstimate, NonFiniteResultIsAnErrorNotANumber) {
+  // Rates of ±1e200 square to inf in the Allan sums: an error, never N = nan.
+  std::vector<double> rate(20000);
+  for (std::size_t i = 0; i < rate.size(); ++i) rate[i] = (i % 2 ? 1e200 : -1e200) * (1.0 + 1e-3 * (i % 7));
+  auto r = characterize(rate, 0.01, Options{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("non-finite"), std::string::npos) << r.error();
+}
+
 }  // namespace
 }  // namespace terraloc::allan

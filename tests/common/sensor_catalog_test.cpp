@@ -3,7 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 
 namespace terraloc {
 namespace {
@@ -76,6 +80,33 @@ TEST(SensorCatalog, MergeOverridesByName) {
   EXPECT_EQ(cat.profiles().size(), before + 1);
   EXPECT_DOUBLE_EQ(cat.find("HG1700")->gyro.N_deg_per_sqrt_s, 0.002);
   EXPECT_DOUBLE_EQ(cat.find("myimu")->gyro.Tc_s, 50.0);
+}
+
+TEST(SensorCatalog, LoadFileRefusesWhatIsNotARegularFile) {
+  auto z = SensorCatalog::load_file("/dev/zero");
+  ASSERT_FALSE(z.ok());
+  EXPECT_EQ(z.error().find("/dev/zero: not a regular file (a character device)"), 0u) << z.error();
+  auto d = SensorCatalog::load_file("/tmp");
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.error().find("(a directory)"), std::string::npos) << d.error();
+}
+
+TEST(SensorCatalog, LoadFileDropsAByteOrderMark) {
+  const std::string p = std::filesystem::temp_directory_path() / ("terraloc_bom_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(p) << "\xEF\xBB\xBF{\"sensors\": [{\"name\": \"bom-imu\", \"N\": 0.01, \"B\": 0.002}]}";
+  auto c = SensorCatalog::load_file(p);
+  std::filesystem::remove(p);
+  ASSERT_TRUE(c.ok()) << c.error();
+  EXPECT_NE(c->find("bom-imu"), nullptr);
+}
+
+TEST(SensorCatalog, ValuesBeyondPhysicalBoundsAreRefused) {
+  auto n = SensorCatalog::parse(R"({"sensors": [{"name": "x", "N": 1e200, "B": 0.001}]})", "t.json");
+  ASSERT_FALSE(n.ok());
+  EXPECT_NE(n.error().find("N must be finite and in [0, 10]"), std::string::npos) << n.error();
+  auto p = SensorCatalog::parse(R"({"sensors": [{"name": "x", "N": 0.01, "B": 0.001, "price_usd": 1e300}]})", "t.json");
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.error().find("\"price_usd\" must be a number in (0, 1e9]"), std::string::npos) << p.error();
 }
 
 }  // namespace

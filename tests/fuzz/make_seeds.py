@@ -233,7 +233,33 @@ def write_cdr():
         out("fuzz_cdr_cyclone", name + ".cdr", bytes([sel]) + bytes(body.b))
 
 
+# ---- hostile inputs (issue 21): BOM, over-long fields, jumps, huge values ---
+BOM = "\ufeff"
+
+
+def write_hostile():
+    survey = ["t_s,lat_deg,lon_deg,elev_m"] + [
+        f"{0.1 * k:.1f},{40 + k * 1.0 / 111030:.8f},-77.0,300.0" for k in range(40)]
+    out("fuzz_survey_csv", "bom.csv", BOM + "\n".join(survey) + "\n")
+    long_field = list(survey)
+    long_field[5] = long_field[5].rsplit(",", 1)[0] + "," + "9" * 4200
+    out("fuzz_survey_csv", "long-field.csv", "\n".join(long_field) + "\n")
+    lat, jumps = 40.0, ["t_s,lat_deg,lon_deg,elev_m"]
+    for k in range(40):  # 25-160 m every 0.1 s: no road vehicle
+        lat += (25 + (k * 37) % 136) / 111030
+        jumps.append(f"{0.1 * k:.1f},{lat:.8f},-77.0,300.0")
+    out("fuzz_survey_csv", "jumps.csv", "\n".join(jumps) + "\n")
+    gyro = "t_s,rate_dps\n" + "".join(f"{0.01 * k:.2f},{0.001 * (k % 5):.3f}\n" for k in range(40))
+    out("fuzz_gyro_log", "bom.csv", b"\x00" + (BOM + gyro).encode())
+    huge = "t_s,rate_dps\n" + "".join(f"{0.01 * k:.2f},{'-' if k % 2 else ''}1e200\n" for k in range(40))
+    out("fuzz_gyro_log", "huge-rates.csv", b"\x00" + huge.encode())
+    out("fuzz_gyro_log", "long-field.csv", b"\x00" + (gyro + "0.40," + "x" * 4200 + "\n").encode())
+    out("fuzz_attitude_log", "bom-bounds.csv",
+        BOM + "t_s,pitch_deg,roll_deg,speed_mps\r\n1,0.5,,8\r\n1.1,nan,1,8\r\n1.2,91,0,1e200\r\n")
+
+
 if __name__ == "__main__":
+    write_hostile()
     write_maps()
     write_surveys()
     write_gyro_logs()
