@@ -20,6 +20,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (std::size_t i = 0; i < r->size(); ++i) {
     const double t = (*r)[i].t_s;
     if (!std::isfinite(t) || (i > 0 && !(t > (*r)[i - 1].t_s))) std::abort();
+    // Every value is absent (NaN) or within its physical bound.
+    const auto& row = (*r)[i];
+    auto within = [](double v, double bound) { return std::isnan(v) || std::fabs(v) <= bound; };
+    if (!within(row.pitch_deg, terraloc::io::kMaxAbsAngleDeg) || !within(row.roll_deg, terraloc::io::kMaxAbsAngleDeg) ||
+        !within(row.yaw_deg, terraloc::io::kMaxAbsYawDeg) || !within(row.speed_mps, terraloc::io::kMaxAbsSpeedMps))
+      std::abort();
   }
   return 0;
 }

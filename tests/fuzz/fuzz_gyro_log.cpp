@@ -23,7 +23,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   // What the Allan analysis relies on: enough finite values, a positive finite step.
   if (r->values.size() < opt.min_samples || !(r->dt_s > 0) || !std::isfinite(r->dt_s)) std::abort();
+  // ... within the bound of the column (rate ±1e4 °/s, angle ±1e6 °), at most 1 MHz.
+  const double bound = (data[0] & 1) ? terraloc::io::kMaxAbsValue : terraloc::io::kMaxAbsRateDps;
   for (double v : r->values)
-    if (!std::isfinite(v)) std::abort();
+    if (!std::isfinite(v) || std::fabs(v) > bound) std::abort();
+  if (r->dt_s < 1.0 / terraloc::io::kMaxRateHz) std::abort();
   return 0;
 }

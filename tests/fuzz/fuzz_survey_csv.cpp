@@ -13,5 +13,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   auto r = terraloc::import_surveys({path}, terraloc::SurveyOptions{});
   if (!r && r.error().empty()) std::abort();  // every refusal names its reason
   if (r && r->map.segment_count() != 1) std::abort();  // one drive, one segment
+  // A drive no longer than the bound, its samples within the sample limit.
+  if (r && (r->reports[0].length_m > terraloc::SurveyOptions{}.max_length_m ||
+            r->map.pitch_samples(0).size() > terraloc::kMaxSurveySamples + 1))
+    std::abort();
   return 0;
 }
