@@ -61,10 +61,13 @@ void run_replay(const ReplayArgs& a) {
   // A rate the server refuses (bad_rate) must not turn t0 into ±inf first.
   spec.t0_s = log.front().t_s - (a.rate_hz > 0 && std::isfinite(a.rate_hz) ? 1.0 / a.rate_hz : 0.0);
   if (!a.start.empty()) {
+    StartFlag st;
+    std::string bad;
+    if (!parse_start_flag(a.start, &st, &bad)) fail(bad);
     client::StartHint h;
-    if (std::sscanf(a.start.c_str(), "%u,%lf,%lf", &h.segment, &h.s_m, &h.v_mps) < 2 || !std::isfinite(h.s_m) ||
-        h.s_m < 0 || !std::isfinite(h.v_mps) || h.v_mps < 0)
-      fail("--start must be SEGMENT,S_M[,V_MPS] with s, v finite and >= 0");
+    h.segment = st.segment;
+    h.s_m = st.s_m;
+    h.v_mps = st.v_mps;
     spec.start = h;
   }
   std::string why;

@@ -1,7 +1,9 @@
 // Range checks of number flags, with an error that names the range.
 #include "cli/flag_checks.hpp"
 
+#include <charconv>
 #include <cmath>
+#include <string_view>
 #include <fmt/format.h>
 
 #include "io/text_file.hpp"
@@ -19,6 +21,27 @@ CLI::Validator finite_in(double lo, double hi, bool open_lo, bool open_hi) {
         return fmt::format("must be a finite number in {} (got {})", range, io::quote_value(input));
       },
       "NUMBER in " + range);
+}
+
+bool parse_start_flag(const std::string& text, StartFlag* out, std::string* why) {
+  const std::string_view t(text);
+  std::size_t c1 = t.find(','), c2 = c1 == std::string_view::npos ? c1 : t.find(',', c1 + 1);
+  auto number = [](std::string_view f, auto* v) {
+    const auto r = std::from_chars(f.data(), f.data() + f.size(), *v);
+    return !f.empty() && r.ec == std::errc() && r.ptr == f.data() + f.size();
+  };
+  StartFlag st;
+  const bool ok = c1 != std::string_view::npos && number(t.substr(0, c1), &st.segment) &&
+                  number(t.substr(c1 + 1, c2 == std::string_view::npos ? c2 : c2 - c1 - 1), &st.s_m) &&
+                  (c2 == std::string_view::npos || number(t.substr(c2 + 1), &st.v_mps)) &&
+                  st.s_m >= 0 && st.s_m <= 1e7 && st.v_mps >= 0 && st.v_mps <= 100;
+  if (!ok) {
+    *why = "--start must be SEGMENT,S_M[,V_MPS] with s in [0, 1e7] m and v in [0, 100] m/s, not " +
+           io::quote_value(text);
+    return false;
+  }
+  *out = st;
+  return true;
 }
 
 }  // namespace terraloc::cli

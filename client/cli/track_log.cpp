@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/map_source.hpp"
+#include "cli/flag_checks.hpp"
 #include "cli/json_runs.hpp"
 #include "cli/plot.hpp"
 #include "cli/sensor_options.hpp"
@@ -89,10 +90,13 @@ void run_track_log(const TrackLogArgs& a) {
   base.seed = a.seed;
   base.keep_series = !a.csv.empty() || !a.plot.empty();
   if (!a.start.empty()) {
+    StartFlag flag;
+    std::string bad;
+    if (!parse_start_flag(a.start, &flag, &bad)) fail(bad);
     RecordedStart st;
-    const int n = std::sscanf(a.start.c_str(), "%u,%lf,%lf", &st.segment, &st.s_m, &st.v_mps);
-    if (n < 2 || !std::isfinite(st.s_m) || st.s_m < 0 || !std::isfinite(st.v_mps) || st.v_mps < 0)
-      fail("--start must be SEGMENT,S_M[,V_MPS] with s, v finite and >= 0, not '" + a.start + "'");
+    st.segment = flag.segment;
+    st.s_m = flag.s_m;
+    st.v_mps = flag.v_mps;
     if (st.segment >= map.segment_count())
       fail(fmt::format("--start: segment {} is not in the map ({} segments)", st.segment, map.segment_count()));
     base.start = st;

@@ -60,6 +60,8 @@ expect import_spacing_nan "--spacing: must be a finite number in [0.05, 50]" -- 
 { echo "t_s,pitch_deg"; echo "0,0.1"; echo "0.1,0.2"; } > "$work/att.csv"
 expect replay_rate_zero "--rate: must be a finite number in (0, 10000]" -- "$terraloc" replay "$work/att.csv" --rate 0
 expect replay_speedup_negative "--speedup: must be a finite number in [0, 1e+06]" -- "$terraloc" replay "$work/att.csv" --speedup -1
+expect replay_start_nan "--start must be SEGMENT,S_M[,V_MPS] with s in [0, 1e7] m" -- "$terraloc" replay "$work/att.csv" --start 0,nan
+expect replay_start_negative_segment "not '-1,5'" -- "$terraloc" replay "$work/att.csv" --start -1,5
 expect track_duration_inf "--duration: must be a finite number in (0, 1e+07]" -- "$terraloc" track --duration inf
 expect imu_rate_negative "--rate: must be a finite number in (0, 1e+06]" -- "$terraloc" imu simulate --rate -5 --out "$work/x.csv"
 expect sim_rate_nan "--rate: must be a finite number in (0, 10000]" -- "$terraloc" sim --rate nan
