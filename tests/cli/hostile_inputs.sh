@@ -80,4 +80,14 @@ else
   echo "ok   allan_bom: a BOM before the header is dropped"
 fi
 
+# Study files: a number beyond double range in runs.csv (was: an uncaught
+# std::out_of_range, abort) is refused naming the row.
+study=(--grid-N 0.001 --grid-B 0.002 --sensors HG1700 --reps 2 --drive 20 --threads 1)
+if timeout 120 "$terraloc" study run --out "$work/study" "${study[@]}" >/dev/null 2>&1; then
+  sed -i '2s/^\([0-9]*,"[^"]*",[0-9]*,[0-9]*,\)[^,]*/\11e999/' "$work/study/runs.csv"
+  expect study_runs_out_of_range "runs.csv row 2: a number out of range" -- "$terraloc" study run --out "$work/study" "${study[@]}"
+else
+  echo "FAIL study_runs_out_of_range: the small study did not run"; failures=$((failures + 1))
+fi
+
 exit $(( failures > 0 ))
