@@ -313,7 +313,9 @@ void register_sim(CLI::App& app) {
       "sim", "Simulated fleet against a running terraloc-server (DDS), scored against truth");
   c->add_option("--map", a->map, "Terrain map database, or 'builtin' (must match the server's)")
       ->capture_default_str();
-  c->add_option("--vehicles", a->vehicles, "Number of vehicles")->capture_default_str();
+  c->add_option("--vehicles", a->vehicles, "Number of vehicles")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}));
   c->add_option("--sensor", a->sensors, "Sensor profile(s), comma-separated, assigned round-robin")
       ->capture_default_str();
   c->add_option("--duration", a->duration_s, "Drive length [s]")->capture_default_str()->check(finite_positive(1e7));
@@ -329,7 +331,8 @@ void register_sim(CLI::App& app) {
   c->add_flag("--unknown-start", a->unknown_start, "No start hint: the server searches the whole map");
   c->add_option("--regions", a->regions,
                 "Sharded servers: their region count (0: unsharded); the JSON report adds hand-overs")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1024u));
   c->add_flag("--batch", a->batch,
               "Fleet batches: every vehicle's sample of one period in one AttitudeBatch, answers as EstimateBatch "
               "(the servers need --batch / dds.batch: true)");

@@ -65,6 +65,7 @@ expect replay_start_negative_segment "not '-1,5'" -- "$terraloc" replay "$work/a
 expect track_duration_inf "--duration: must be a finite number in (0, 1e+07]" -- "$terraloc" track --duration inf
 expect imu_rate_negative "--rate: must be a finite number in (0, 1e+06]" -- "$terraloc" imu simulate --rate -5 --out "$work/x.csv"
 expect sim_rate_nan "--rate: must be a finite number in (0, 10000]" -- "$terraloc" sim --rate nan
+expect sim_vehicles_negative "--vehicles: Value -1 not in range" -- "$terraloc" sim --vehicles -1
 expect sensor_N_nan "--N: must be a finite number in [0, 10]" -- "$terraloc" imu simulate --N nan --out "$work/x.csv"
 
 # Row 6: a 50 MB field is quoted short (here it is beyond the line limit).
