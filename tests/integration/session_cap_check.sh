@@ -9,12 +9,8 @@ SERVER=$1 CLI=$2 DDS=$3 DOMAIN=$4 PORT=$5 OUT=$6
 mkdir -p "$OUT"
 URL=http://127.0.0.1:$PORT
 printf '{"sessions": {"max_sessions": 6}}\n' >"$OUT/cap.json"
-SIM=
-fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; [ -n "$SIM" ] && kill "$SIM" 2>/dev/null; exit 1; }
-"$SERVER" --dds "$DDS" --domain "$DOMAIN" --http-port "$PORT" --inactivity-timeout 60 --config "$OUT/cap.json" \
-  >"$OUT/server.log" 2>&1 &
-SP=$!
-for i in $(seq 1 100); do curl -sf "$URL/readyz" >/dev/null && break; sleep 0.1; done
+. "$(dirname "$0")/ops_lib.sh"
+start_server --config "$OUT/cap.json"
 grep -q "at most 6 sessions" "$OUT/server.log" || fail "start line lacks the cap: $(cat "$OUT/server.log")"
 # Fleet A fills the cap; fleet B arrives while A drives and is refused.
 timeout 120 "$CLI" sim --vehicles 6 --duration 10 --dds "$DDS" --domain "$DOMAIN" --id-prefix a- --json \

@@ -376,6 +376,11 @@ struct AckCollector {
     });
     return r;
   }
+  void operator()(const CommandAck& a) {
+    std::lock_guard l(mu);
+    all.push_back(a);
+    cv.notify_all();
+  }
 };
 
 // A reset's values reach the tracker: unphysical ones are refused with the
@@ -387,11 +392,7 @@ TEST(SessionCommands, ResetWithUnphysicalValuesIsRefusedWithItsReason) {
   ServerMetrics metrics;
   SessionManager m(test_map(), SensorCatalog::builtin(), SessionManagerOptions{},
                    [&](const EstimateMsg& e) { out(e); }, &metrics);
-  m.set_ack_sink([&](const CommandAck& a) {
-    std::lock_guard l(acks.mu);
-    acks.all.push_back(a);
-    acks.cv.notify_all();
-  });
+  m.set_ack_sink([&](const CommandAck& a) { acks(a); });
   for (auto& s : drive_samples("rst-1", 5, 50)) m.submit(s);
   for (auto& s : drive_samples("rst-2", 6, 50)) m.submit(s);
   const double len0 = test_map().segment(0).length_m;
@@ -464,11 +465,7 @@ TEST(SessionCommands, UnknownVehicleAndInvalidArgumentsGetErrorsValidOnesSucceed
   ServerMetrics metrics;
   SessionManager m(test_map(), SensorCatalog::builtin(), SessionManagerOptions{},
                    [&](const EstimateMsg& e) { out(e); }, &metrics);
-  m.set_ack_sink([&](const CommandAck& a) {
-    std::lock_guard l(acks.mu);
-    acks.all.push_back(a);
-    acks.cv.notify_all();
-  });
+  m.set_ack_sink([&](const CommandAck& a) { acks(a); });
   for (auto& s : drive_samples("cmd-1", 5, 50)) m.submit(s);
 
   CommandMsg unknown;
