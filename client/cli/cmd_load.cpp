@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli/flag_checks.hpp"
 #include "cli/commands.hpp"
 #include "cli/security_options.hpp"
 #include "cli/fleet_sim.hpp"
@@ -73,8 +74,13 @@ std::vector<std::size_t> parse_levels(const std::string& s) {
   std::vector<std::size_t> out;
   std::stringstream ss(s);
   std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty()) out.push_back(static_cast<std::size_t>(std::stoul(item)));
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) continue;
+    // Digits only (stoul takes "-5" as a huge count and "1x" as 1), at most a million vehicles.
+    if (item.size() > 7 || item.find_first_not_of("0123456789") != std::string::npos || std::stoul(item) > 1000000)
+      fail("--levels: '" + item.substr(0, 20) + "' is not a vehicle count in [1, 1000000]");
+    out.push_back(static_cast<std::size_t>(std::stoul(item)));
+  }
   if (out.empty() || !std::is_sorted(out.begin(), out.end()) || out.front() == 0)
     fail("--levels: a rising comma-separated list of vehicle counts, e.g. 50,100,200");
   return out;
@@ -473,34 +479,55 @@ void register_load(CLI::App& app) {
   c->add_option("--map", a->map, "Terrain map database, or 'builtin' (must match the server's)")
       ->capture_default_str();
   c->add_option("--levels", a->levels, "Vehicle counts, rising, comma-separated")->capture_default_str();
-  c->add_option("--seconds-per-level", a->seconds_per_level, "Streaming time per level [s]")->capture_default_str();
-  c->add_option("--rate", a->rate_hz, "Samples per second per vehicle")->capture_default_str();
+  c->add_option("--seconds-per-level", a->seconds_per_level, "Streaming time per level [s]")
+      ->capture_default_str()
+      ->check(finite_positive(3600));
+  c->add_option("--rate", a->rate_hz, "Samples per second per vehicle")
+      ->capture_default_str()
+      ->check(finite_positive(10000));
   c->add_option("--stagger", a->stagger_s,
                 "Before each level is measured, its new vehicles start streaming one after another over this "
                 "long [s] (0: all start in lockstep)")
-      ->capture_default_str();
-  c->add_option("--drives", a->drives, "Pre-generated drives replayed by the vehicles")->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0, 60));
+  c->add_option("--drives", a->drives, "Pre-generated drives replayed by the vehicles")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
   c->add_option("--answer-timeout", a->answer_timeout_s, "Answers later than this after a level are lost [s]")
-      ->capture_default_str();
-  c->add_option("--max-loss", a->max_loss, "Saturation: lost fraction above this")->capture_default_str();
-  c->add_option("--max-p99-ms", a->max_p99_ms, "Saturation: p99 latency above this [ms]")->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_positive(3600));
+  c->add_option("--max-loss", a->max_loss, "Saturation: lost fraction above this")
+      ->capture_default_str()
+      ->check(finite_in(0, 1));
+  c->add_option("--max-p99-ms", a->max_p99_ms, "Saturation: p99 latency above this [ms]")
+      ->capture_default_str()
+      ->check(finite_positive(1e6));
   c->add_option("--dds", a->dds, "DDS implementation: cyclone|fastdds")->capture_default_str();
-  c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str();
+  c->add_option("--domain", a->domain, "DDS domain id")->capture_default_str()->check(CLI::Range(0, 232));
   add_security_options(c, a->security, "vehicle");
   c->add_option("--server-pid", a->server_pid, "terraloc-server's pid, for CPU and RSS from /proc");
   c->add_option("--writer-max-instances", a->writer_max_instances,
                 "Vehicles this client's writers may hold (the server's dds.writer_max_instances must be as large)")
       ->capture_default_str();
-  c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")->capture_default_str();
+  c->add_option("--connect-timeout", a->connect_timeout_s, "Wait this long for the server [s]")
+      ->capture_default_str()
+      ->check(finite_positive(3600));
   c->add_option("--idle-sessions", a->idle_sessions, "Instead of the ramp: open up to N idle sessions")
       ->capture_default_str();
-  c->add_option("--idle-step", a->idle_step, "Idle mode: sessions per RSS reading")->capture_default_str();
-  c->add_option("--open-threads", a->open_threads, "Idle mode: concurrent opens")->capture_default_str();
-  c->add_option("--time-limit", a->time_limit_s, "Idle mode: stop opening after this long [s]")->capture_default_str();
+  c->add_option("--idle-step", a->idle_step, "Idle mode: sessions per RSS reading")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000000));
+  c->add_option("--open-threads", a->open_threads, "Idle mode: concurrent opens")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  c->add_option("--time-limit", a->time_limit_s, "Idle mode: stop opening after this long [s]")
+      ->capture_default_str()
+      ->check(finite_positive(86400));
   c->add_option("--idle-settle", a->idle_settle_s,
                 "Idle mode: after the last open wait this long and read the server's RSS once more (the reported "
                 "growth uses that reading) [s]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(finite_in(0, 3600));
   c->add_flag("--json", a->json, "JSON report on stdout");
   c->add_flag("--batch", a->batch,
               "Fleet batches: each 1/10 of a period's samples of all vehicles in one AttitudeBatch, answers "

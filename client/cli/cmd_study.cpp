@@ -1,5 +1,6 @@
 // `terraloc study`: Monte Carlo sensor-selection study (the seed's
 // experiments) — run/resume on all cores, report, and recommend a sensor.
+#include <cmath>
 #include <unistd.h>
 
 #include <atomic>
@@ -43,11 +44,17 @@ struct StudyArgs {
 std::vector<double> parse_list(const std::string& s, const char* what) {
   std::vector<double> v;
   for (const auto& item : split_list(s)) {
+    // The whole item, a finite number (stod stops at "1abc" and takes "nan").
+    std::size_t used = 0;
+    double x = 0;
     try {
-      v.push_back(std::stod(item));
+      x = std::stod(item, &used);
     } catch (const std::exception&) {
-      fail(fmt::format("{}: '{}' is not a number", what, item));
+      used = 0;
     }
+    if (used != item.size() || !std::isfinite(x) || x < 0)
+      fail(fmt::format("{}: '{}' is not a finite number >= 0", what, item));
+    v.push_back(x);
   }
   return v;
 }

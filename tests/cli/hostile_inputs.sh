@@ -91,4 +91,12 @@ else
   echo "FAIL study_runs_out_of_range: the small study did not run"; failures=$((failures + 1))
 fi
 
+# Number flags and lists of the load and study commands (refused before any connection).
+expect load_rate_nan "--rate: must be a finite number" -- "$terraloc" load --rate nan
+expect load_levels_negative "--levels: '-5' is not a vehicle count" -- "$terraloc" load --levels=-5,10
+expect load_levels_junk "--levels: '1x' is not a vehicle count" -- "$terraloc" load --levels 1x
+expect load_max_loss "--max-loss: must be a finite number" -- "$terraloc" load --max-loss 2
+expect study_grid_nan "--grid-N: 'nan' is not a finite number" -- "$terraloc" study run --out "$work/s2" --grid-N nan
+expect study_grid_junk "--grid-B: '0.1abc' is not a finite number" -- "$terraloc" study run --out "$work/s2" --grid-B 0.1abc
+
 exit $(( failures > 0 ))

@@ -10,7 +10,7 @@ SERVER=$1 CLI=$2 DOMAIN=$3 OUT=$4
 mkdir -p "$OUT"
 export CYCLONEDDS_URI="${CYCLONEDDS_URI:?loopback configuration},<Internal><WriteBatch>true</WriteBatch></Internal>"
 echo '{"status_interval_s":0,"sessions":{"inactivity_timeout_s":0}}' >"$OUT/config.json"
-"$SERVER" --dds cyclone --domain "$DOMAIN" --config "$OUT/config.json" --log-level warn >"$OUT/server.log" 2>&1 &
+"$SERVER" --dds cyclone --domain "$DOMAIN" --no-http --config "$OUT/config.json" --log-level warn >"$OUT/server.log" 2>&1 &
 SP=$!
 fail() { echo "FAIL: $*"; kill -INT "$SP" 2>/dev/null; exit 1; }
 sleep 1

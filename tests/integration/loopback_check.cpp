@@ -55,10 +55,9 @@ pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, c
                    bool batch) {
   std::vector<std::string> args = {bin, "--dds", dds, "--domain", std::to_string(domain), "--workers", "2",
                                    "--inactivity-timeout", "60"};
-  if (batch) {
-    args.push_back("--batch");
-    args.push_back("--no-http");
-  }
+  // No operator endpoint: concurrent checks would contend for its default port.
+  args.push_back("--no-http");
+  if (batch) args.push_back("--batch");
   if (const char* cfg = std::getenv("TL_SERVER_CONFIG")) {  // optional server --config for experiments
     args.push_back("--config");
     args.push_back(cfg);

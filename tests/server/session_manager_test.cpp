@@ -305,6 +305,11 @@ TEST(SessionManager, SessionCapRefusesNewVehiclesOnly) {
   c.vehicle_id = admitted_id;
   c.kind = ControlKind::kClose;
   mgr.submit(c);
+  // The close runs on its vehicle's shard: wait for it before the new open
+  // (on another shard, it could otherwise come first and meet a full server).
+  for (int wait = 0; wait < 3000 && mgr.summary().active_sessions != 4; ++wait)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(mgr.summary().active_sessions, 4u);
   Drive late_drive;
   const auto late = drive_samples("cap-late", 40, 5, &late_drive);
   mgr.submit(known_open("cap-late", late_drive));
