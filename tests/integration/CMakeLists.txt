@@ -1,8 +1,15 @@
 # Multi-process loopback runs: terraloc-server + a fleet through the client
 # library, for every server/client vendor pairing. Each test has its own DDS
 # domain so ctest -j2 can run them side by side; DDS is pinned to 127.0.0.1.
+# The checks' shared harness: child servers, bounded waits, the operator
+# endpoint's JSON, the offline tracker's answers.
+add_library(terraloc_test_harness STATIC harness/harness.cpp)
+target_include_directories(terraloc_test_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terraloc_test_harness PUBLIC terraloc::client terraloc::common nlohmann_json::nlohmann_json
+  PRIVATE PkgConfig::HTTPLIB)
+
 add_executable(terraloc_loopback_check loopback_check.cpp)
-target_link_libraries(terraloc_loopback_check PRIVATE terraloc::client terraloc::common CLI11::CLI11)
+target_link_libraries(terraloc_loopback_check PRIVATE terraloc_test_harness terraloc::client terraloc::common CLI11::CLI11)
 add_dependencies(terraloc_loopback_check terraloc-server)
 
 set(LOOPBACK_ENV
@@ -192,7 +199,7 @@ endforeach()
 # Domains 130-135; HTTP ports 18830-18839 (primary, standby, restarted
 # primary); tests sharing ports hold the same RESOURCE_LOCK.
 add_executable(terraloc_failover_check failover_check.cpp)
-target_link_libraries(terraloc_failover_check PRIVATE terraloc::client terraloc::common CLI11::CLI11
+target_link_libraries(terraloc_failover_check PRIVATE terraloc_test_harness terraloc::client terraloc::common CLI11::CLI11
   nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
 add_dependencies(terraloc_failover_check terraloc-server)
 set(ha_domain 130)
@@ -234,7 +241,7 @@ set_tests_properties(loopback.batch_failover.fastdds_servers.cyclone_clients PRO
 # reference vehicle is compared with the offline tracker; server of each
 # vendor, clients on the same and on the other vendor. Domains 100-103, ports 18800-18803.
 add_executable(terraloc_bad_input_check bad_input_check.cpp)
-target_link_libraries(terraloc_bad_input_check PRIVATE terraloc::client terraloc_dds terraloc::common CLI11::CLI11
+target_link_libraries(terraloc_bad_input_check PRIVATE terraloc_test_harness terraloc::client terraloc_dds terraloc::common CLI11::CLI11
   PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 add_dependencies(terraloc_bad_input_check terraloc-server)
 set(bad_domain 100)
@@ -339,7 +346,7 @@ endforeach()
 # database, the fleet keeps streaming; server/fleet vendor pairings (domains
 # 120-123, ports 18820-18823).
 add_executable(terraloc_restart_check restart_check.cpp)
-target_link_libraries(terraloc_restart_check PRIVATE terraloc::client terraloc::common CLI11::CLI11
+target_link_libraries(terraloc_restart_check PRIVATE terraloc_test_harness terraloc::client terraloc::common CLI11::CLI11
   PkgConfig::HTTPLIB nlohmann_json::nlohmann_json SQLite::SQLite3)
 add_dependencies(terraloc_restart_check terraloc-server)
 set(port 18820)

@@ -25,6 +25,7 @@
 #include <sstream>
 #include <thread>
 
+#include "harness/harness.hpp"
 #include "dds/transport.hpp"
 #include "map/synth_network.hpp"
 #include "sensor/attitude_sensor.hpp"
@@ -42,9 +43,9 @@ namespace {
 using namespace terraloc;
 using namespace terraloc::service;
 using Clock = std::chrono::steady_clock;
+using harness::reap;
+using harness::secs;
 using nlohmann::json;
-
-double secs(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
 pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, int port,
                    const std::string& log) {
@@ -57,35 +58,7 @@ pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, i
                                    std::to_string(port),
                                    "--inactivity-timeout",
                                    "60"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGTERM);  // never outlive a killed check
-    if (getppid() != parent) _exit(127);
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-    }
-    execv(bin.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int reap(pid_t pid, double timeout_s) {
-  const auto t0 = Clock::now();
-  while (secs(t0) < timeout_s) {
-    int st = 0;
-    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return -1;
+  return harness::spawn(args, log, SIGTERM);
 }
 
 /// Everything a transport received, by vehicle id.

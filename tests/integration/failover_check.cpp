@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "harness/harness.hpp"
 #include "map/synth_network.hpp"
 #include "map/synth_profile.hpp"
 #include "sensor/attitude_sensor.hpp"
@@ -40,11 +41,11 @@ namespace {
 
 using namespace terraloc;
 using Clock = std::chrono::steady_clock;
+using harness::close_enough;
+using harness::reap;
+using harness::secs;
+using harness::spawn;
 using nlohmann::json;
-
-double secs(Clock::time_point a, Clock::time_point b = Clock::now()) {
-  return std::chrono::duration<double>(b - a).count();
-}
 
 struct Fix {
   client::PositionFix f;
@@ -60,72 +61,24 @@ struct Vehicle {
   std::vector<Fix> fixes;
 };
 
-bool close_enough(double a, double b) { return a == b || std::abs(a - b) <= 1e-9 * (1.0 + std::abs(b)); }
-
-pid_t spawn(const std::vector<std::string>& args_in, const std::string& log) {
-  std::vector<std::string> args = args_in;
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the check
-    if (getppid() != parent) _exit(127);
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-    }
-    execv(args[0].c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int reap(pid_t pid, double timeout_s) {
-  const auto t0 = Clock::now();
-  while (secs(t0) < timeout_s) {
-    int st = 0;
-    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return -1;
-}
-
 /// GET http://127.0.0.1:port/api/server as JSON (null when unreachable).
-json server_info(int port) {
-  httplib::Client c("127.0.0.1", port);
-  c.set_connection_timeout(1, 0);
-  c.set_read_timeout(2, 0);
-  auto r = c.Get("/api/server");
-  if (!r || r->status != 200) return nullptr;
-  return json::parse(r->body, nullptr, false);
-}
+json server_info(int port) { return harness::get_json(port, "/api/server").value_or(json()); }
 
 /// process_cpu_seconds_total from http://127.0.0.1:port/metrics (-1 when unreachable).
 double cpu_seconds(int port) {
-  httplib::Client c("127.0.0.1", port);
-  c.set_connection_timeout(1, 0);
-  auto r = c.Get("/metrics");
-  if (!r || r->status != 200) return -1;
+  const auto body = harness::get_text(port, "/metrics");
   const std::string key = "\nprocess_cpu_seconds_total ";
-  const auto at = r->body.find(key);
-  return at == std::string::npos ? -1 : std::atof(r->body.c_str() + at + key.size());
+  const auto at = body ? body->find(key) : std::string::npos;
+  return at == std::string::npos ? -1 : std::atof(body->c_str() + at + key.size());
 }
 
 /// Polls until pred(info) holds; false after timeout_s.
 template <typename Pred>
 bool wait_info(int port, double timeout_s, Pred pred) {
-  const auto t0 = Clock::now();
-  while (secs(t0) < timeout_s) {
+  return harness::wait_until(timeout_s, [&] {
     const json j = server_info(port);
-    if (j.is_object() && pred(j)) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return false;
+    return j.is_object() && pred(j);
+  });
 }
 
 double percentile(std::vector<double> v, double p) {
@@ -387,23 +340,10 @@ int main(int argc, char** argv) {
       not_tracking++;  // reported: the sensor grade's business, not failover's
     // The standby's session must be the same filter: every answer, from either server,
     // equals the offline tracker fed the same samples.
-    AttitudeSensorOptions so;
-    so.gyro = v->profile->gyro;
-    TerrainTracker offline(map, tracker_options_for(so, rate, TrackerOptions{}));
-    const auto& h = *v->spec.start;
-    offline.start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, v->spec.t0_s);
-    std::vector<TrackEstimate> expect;
-    for (const auto& r : v->readings) {
-      AttitudeSample z;
-      z.t_s = r.t_s;
-      z.pitch_deg = r.pitch_deg;
-      z.roll_deg = r.roll_deg;
-      offline.step(z);
-      expect.push_back(offline.estimate());
-    }
+    const auto expect = harness::offline_answers(map, *v->profile, rate, v->spec, v->readings);
     for (const Fix& f : v->fixes) {
       if (f.f.seq >= expect.size()) continue;
-      const TrackEstimate& e = expect[f.f.seq];
+      const TrackEstimate& e = expect[f.f.seq].estimate;
       compared++;
       if (f.f.segment != e.segment || f.f.status != static_cast<std::uint8_t>(e.status) ||
           !close_enough(f.f.s_m, e.s_m) || !close_enough(f.f.v_mps, e.v_mps)) {

@@ -30,14 +30,17 @@
 #include "track/drive_sim.hpp"
 #include "track/terrain_tracker.hpp"
 #include "track/tracking_run.hpp"
+#include "harness/harness.hpp"
 
 
 namespace {
 
 using namespace terraloc;
 using Clock = std::chrono::steady_clock;
+using harness::close_enough;
+using harness::reap;
+using harness::secs;
 
-double secs(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
 struct Vehicle {
   std::string id;
@@ -49,7 +52,6 @@ struct Vehicle {
   std::vector<client::PositionFix> fixes;
 };
 
-bool close_enough(double a, double b) { return a == b || std::abs(a - b) <= 1e-9 * (1.0 + std::abs(b)); }
 
 pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, const std::string& log,
                    bool batch) {
@@ -62,38 +64,7 @@ pid_t spawn_server(const std::string& bin, const std::string& dds, int domain, c
     args.push_back("--config");
     args.push_back(cfg);
   }
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    // The server must not outlive a crashed or killed check (it would answer
-    // the next run on the same domain).
-    prctl(PR_SET_PDEATHSIG, SIGTERM);
-    if (getppid() != parent) _exit(127);
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-    }
-    execv(bin.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-/// Waits (bounded) for the child; returns its exit status or -1.
-int reap(pid_t pid, double timeout_s) {
-  const auto t0 = Clock::now();
-  while (secs(t0) < timeout_s) {
-    int st = 0;
-    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return -1;
+  return harness::spawn(args, log, SIGTERM);
 }
 
 }  // namespace
@@ -274,19 +245,10 @@ int main(int argc, char** argv) {
       failures++;
       continue;
     }
-    AttitudeSensorOptions so;
-    so.gyro = v->profile->gyro;
-    TerrainTracker offline(map, tracker_options_for(so, rate, TrackerOptions{}));
-    const auto& h = *v->spec.start;
-    offline.start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, v->spec.t0_s);
+    const auto expect = harness::offline_answers(map, *v->profile, rate, v->spec, v->readings);
     for (std::size_t k = 0; k < v->readings.size(); ++k) {
-      const auto& r = v->readings[k];
-      AttitudeSample z;
-      z.t_s = r.t_s;
-      z.pitch_deg = r.pitch_deg;
-      z.roll_deg = r.roll_deg;
-      const SampleVerdict verdict = offline.step(z);
-      const TrackEstimate e = offline.estimate();
+      const SampleVerdict verdict = expect[k].verdict;
+      const TrackEstimate& e = expect[k].estimate;
       const client::PositionFix& f = v->fixes[k];
       compared++;
       max_diff = std::max({max_diff, std::abs(f.s_m - e.s_m), std::abs(f.v_mps - e.v_mps)});

@@ -24,6 +24,7 @@
 #include <set>
 #include <thread>
 
+#include "harness/harness.hpp"
 #include "map/synth_network.hpp"
 #include "map/synth_profile.hpp"
 #include "sensor/attitude_sensor.hpp"
@@ -40,10 +41,12 @@ namespace {
 
 using namespace terraloc;
 using Clock = std::chrono::steady_clock;
+using harness::get_json;
+using harness::reap;
+using harness::secs;
+using harness::wait_ready;
 
-double secs(Clock::time_point a, Clock::time_point b = Clock::now()) {
-  return std::chrono::duration<double>(b - a).count();
-}
+pid_t spawn_server(const std::vector<std::string>& args, const std::string& log) { return harness::spawn(args, log); }
 
 struct Received {
   client::PositionFix fix;
@@ -59,63 +62,6 @@ struct Vehicle {
   std::vector<Received> fixes;
   std::size_t observed_after = 0, observed_last_seq = 0;  ///< --observer: answers the second reader got
 };
-
-pid_t spawn_server(const std::vector<std::string>& args_in, const std::string& log) {
-  std::vector<std::string> args = args_in;
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    prctl(PR_SET_PDEATHSIG, SIGKILL);  // never outlive the check
-    if (getppid() != parent) _exit(127);
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      dup2(fd, 1);
-      dup2(fd, 2);
-    }
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int reap(pid_t pid, double timeout_s) {
-  const auto t0 = Clock::now();
-  while (secs(t0) < timeout_s) {
-    int st = 0;
-    if (waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  return -1;
-}
-
-std::optional<nlohmann::json> get_json(int port, const char* path) {
-  httplib::Client c("127.0.0.1", port);
-  c.set_connection_timeout(1, 0);
-  c.set_read_timeout(2, 0);
-  auto r = c.Get(path);
-  if (!r || r->status != 200) return std::nullopt;
-  try {
-    return nlohmann::json::parse(r->body);
-  } catch (const std::exception&) {
-    return std::nullopt;
-  }
-}
-
-bool wait_ready(int port, double timeout_s) {
-  const auto t0 = Clock::now();
-  while (secs(t0) < timeout_s) {
-    httplib::Client c("127.0.0.1", port);
-    c.set_connection_timeout(0, 200000);
-    if (auto r = c.Get("/readyz"); r && r->status == 200) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return false;
-}
 
 /// vehicle id -> last_seq of its saved row (read after the kill, before the restart).
 std::map<std::string, long long> saved_seqs(const std::string& path) {
