@@ -24,6 +24,10 @@ add_executable(terraloc_common_tests
   common/window_matcher_test.cpp
   common/guard_filter_test.cpp
   common/recorded_run_test.cpp
+  common/byte_codec_test.cpp
+  common/route_path_test.cpp
+  common/particle_cloud_test.cpp
+  common/particle_localizer_test.cpp
 )
 target_link_libraries(terraloc_common_tests PRIVATE terraloc::common GTest::gtest_main
   SQLite::SQLite3 GeographicLib::GeographicLib)
