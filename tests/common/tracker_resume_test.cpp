@@ -7,8 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -116,72 +114,7 @@ TEST(TrackerResume, FromAPublishedStatusAfterAGapTracksAgain) {
     }
 }
 
-// Measurement, not a check (run with --gtest_also_run_disabled_tests): every
-// vehicle resumed from the status of every 0.5 s of 10–50 s; prints the
-// resumes that end over 10 m RMS or 5 m off.
-TEST(TrackerResume, DISABLED_SweepOfResumeTimes) {
-  std::size_t bad = 0, n = 0;
-  for (std::size_t i = 0; i < 12; ++i)
-    for (double t = 10.0; t <= 50.0; t += 0.5, ++n) {
-      const ResumeResult r = resume_run(i, t, 3.5);
-      if (r.rms_after_m > 10.0 || r.final_abs_m > 5.0) {
-        ++bad;
-        std::printf("vehicle %zu status at %.1f s (segment %u s %.1f v %.2f): rms %.1f m, final %.1f m\n", i,
-                    t, r.hint.segment, r.hint.s_m, r.hint.v_mps, r.rms_after_m, r.final_abs_m);
-      }
-    }
-  std::printf("%zu of %zu resumes over 10 m RMS or 5 m final\n", bad, n);
-}
-
-// Measurement, not a check (run with --gtest_also_run_disabled_tests): the
-// fleet of restart.kill9_resumes (road seed 31, drives 700 + i, HG1700 and
-// Landmark10 alternating, no stops), one tracker continuing across a sample
-// gap of GAP_S (1.1) from GAP_AT_S (11.0), the gap a Cyclone server restart
-// leaves; prints each vehicle's RMS error over 37–42 s with and without it.
-TEST(TrackerResume, DISABLED_GapOfTheRestartFleet) {
-  const double gap = std::getenv("GAP_S") ? std::atof(std::getenv("GAP_S")) : 1.1;
-  const double at = std::getenv("GAP_AT_S") ? std::atof(std::getenv("GAP_AT_S")) : 11.0;
-  const AttitudeMap& map = test_map();
-  auto road = perturbed_map(map, PerturbOptions{}, 31);
-  ASSERT_TRUE(static_cast<bool>(road));
-  const char* sensors[] = {"HG1700", "Landmark10"};
-  for (int i = 0; i < 20; ++i) {
-    const SensorProfile* p = SensorCatalog::builtin().find(sensors[i % 2]);
-    ASSERT_NE(p, nullptr);
-    DriveOptions d;
-    d.duration_s = 46.0;
-    d.stop_probability = 0.0;
-    auto dr = simulate_drive(*road, d, 700 + static_cast<std::uint64_t>(i));
-    ASSERT_TRUE(static_cast<bool>(dr));
-    AttitudeSensorOptions so;
-    so.gyro = p->gyro;
-    AttitudeSensor pitch(so, 0.01, 40 + static_cast<std::uint64_t>(i)),
-        roll(so, 0.01, 4000 + static_cast<std::uint64_t>(i));
-    const TrackerOptions topt = tracker_options_for(so, 100.0, TrackerOptions{});
-    TerrainTracker whole(map, topt), gapped(map, topt);
-    const TruthSample& t0 = dr->samples.front();
-    for (TerrainTracker* t : {&whole, &gapped})
-      t->start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - 0.01);
-    double e2_whole = 0.0, e2_gapped = 0.0;
-    std::size_t n = 0;
-    for (std::size_t k = 0; k < dr->samples.size() && dr->samples[k].t_s <= 42.0; ++k) {
-      const TruthSample& ts = dr->samples[k];
-      AttitudeSample z;
-      z.t_s = ts.t_s;
-      z.pitch_deg = pitch.measure(ts.pitch_deg, ts.pitch_rate_dps);
-      if (std::isfinite(ts.roll_deg)) z.roll_deg = roll.measure(ts.roll_deg, ts.roll_rate_dps);
-      whole.step(z);
-      if (!(ts.t_s > at && ts.t_s <= at + gap)) gapped.step(z);
-      if (ts.t_s <= 37.0) continue;
-      bool wrong = false;
-      const TrackEstimate a = whole.estimate(), b = gapped.estimate();
-      e2_whole += std::pow(along_road_error(map, *dr, k, a.segment, a.s_m, &wrong), 2);
-      e2_gapped += std::pow(along_road_error(map, *dr, k, b.segment, b.s_m, &wrong), 2);
-      ++n;
-    }
-    std::printf("vehicle %d %s: RMS 37-42 s %.2f m without the gap, %.2f m with it\n", i, p->name.c_str(),
-                std::sqrt(e2_whole / static_cast<double>(n)), std::sqrt(e2_gapped / static_cast<double>(n)));
-  }
-}
+// The measurements that sweep the resume time and the restart fleet's gap
+// are bench/resume_bench.cpp (terraloc_bench_resume sweep | gap).
 
 }  // namespace terraloc
