@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <time.h>
+
+#include <cmath>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -75,11 +78,33 @@ TEST(ServerMetrics, ConcurrentIncrementsAreNotLost) {
   EXPECT_EQ(live.snapshot().samples[0], 40000u);
 }
 
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 TEST(ProcessStats, ReportsPositiveResidentMemory) {
   double cpu = -1, rss = -1;
   read_process_stats(cpu, rss);
-  EXPECT_GE(cpu, 0.0);
   EXPECT_GT(rss, 1e5);
+}
+
+// The CPU reading follows the process's CPU clock: after burning 0.3 s of
+// CPU (measured by CLOCK_PROCESS_CPUTIME_ID, so wall time and machine load do
+// not matter) it has grown by that much, to within the 10 ms clock tick of
+// /proc/self/stat and the time of the readings themselves.
+TEST(ProcessStats, CpuSecondsGrowWithTheCpuBurned) {
+  double cpu0 = -1, cpu1 = -1, rss = -1;
+  read_process_stats(cpu0, rss);
+  const double c0 = process_cpu_s();
+  volatile double sink = 0.0;
+  while (process_cpu_s() - c0 < 0.3)
+    for (int i = 0; i < 100000; ++i) sink = sink + std::sqrt(static_cast<double>(i));
+  const double burned = process_cpu_s() - c0;
+  read_process_stats(cpu1, rss);
+  EXPECT_GE(cpu1 - cpu0, burned - 0.05) << "burned " << burned << " s";
+  EXPECT_LE(cpu1 - cpu0, burned + 0.05) << "burned " << burned << " s";
 }
 
 }  // namespace
