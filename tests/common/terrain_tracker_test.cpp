@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "sensor/sensor_catalog.hpp"
 #include "map/synth_network.hpp"
@@ -130,30 +131,39 @@ TEST(StandstillDetector, NeedsALowSpeedEstimate) {
 }
 
 // (b) ADIS16367 (MEMS) on the rough map through stops, window match on (the
-// default): the vehicle is kept (final error below the study's loss
-// threshold) on seeds 1, 6, 7, 9, 10 of 1..10 (10 after a long excursion,
-// mean 80 m), with a few metres of mean error on 1, 7 and 9 (3.1, 3.6, 4.7 m
-// measured). Seed 3, kept without the window match (2.0 m), is lost with it.
-TEST(TerrainTracker, AdisThroughStopsKeepsTheVehicle) {
-  // Without the guard's stop proposal (--no-guard-stops).
-  for (std::uint64_t seed : {1u, 7u, 9u, 10u}) {
-    RunOptions o = run_options("ADIS16367", seed);
-    o.tracker.guard.stops = false;
-    const RunResult r = run(o);
-    EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed;
-    if (seed != 10) {
-      EXPECT_LT(r.mean_abs_error_m, 6.0) << "seed " << seed;
+// default), over 20 seeds drawn from Rng(19) (not hand-picked): few drives
+// lost (final error above the study's loss threshold) and a median mean
+// error of a few metres, with and without the guard's stop proposal.
+// Measured over the first 60 seeds of that generator (150 s drives):
+//   stop proposal (default): 2 of 60 lost, median mean error 2.7 m; of the
+//     first 20: 0 lost, median 2.45 m; every drive used the proposal;
+//   without it (--no-guard-stops): 5 of 60 lost, median 3.0 m; of the
+//     first 20: 3 lost, median 3.0 m.
+// The bounds (3 and 6 lost of 20, median below 5 m) leave that margin.
+// (This replaces pinned seeds 1, 7, 9, 10 with seed 10 exempt from the mean
+// bound: it kept 80 m mean without the proposal, 5.9 m with it.)
+TEST(TerrainTracker, AdisThroughStopsKeepsMostVehiclesOverRandomSeeds) {
+  Rng gen(19);
+  std::vector<std::uint64_t> seeds(20);
+  for (auto& s : seeds) s = gen.next_u64();
+  for (bool stops : {true, false}) {
+    std::vector<double> mean_err;
+    std::size_t lost = 0, proposing = 0;
+    for (std::uint64_t seed : seeds) {
+      RunOptions o = run_options("ADIS16367", seed);
+      ASSERT_TRUE(o.tracker.guard.stops);  // the default
+      o.tracker.guard.stops = stops;
+      const RunResult r = run(o);
+      mean_err.push_back(r.mean_abs_error_m);
+      if (r.final_abs_error_m > kLostFinalErrorM) ++lost;
+      if (r.counters.guard_stop_proposals > 0) ++proposing;
     }
-  }
-  // With the stop proposal (the default, docs/SCIENCE.md) seed 10 is kept at
-  // 5.9 m mean (80 m without) and seed 7 at 6.5 m (3.2 m).
-  for (std::uint64_t seed : {7u, 10u}) {
-    const RunOptions o = run_options("ADIS16367", seed);
-    ASSERT_TRUE(o.tracker.guard.stops);
-    const RunResult r = run(o);
-    EXPECT_GT(r.counters.guard_stop_proposals, 0u) << "seed " << seed;
-    EXPECT_LT(r.final_abs_error_m, kLostFinalErrorM) << "seed " << seed;
-    EXPECT_LT(r.mean_abs_error_m, 8.0) << "seed " << seed;
+    std::sort(mean_err.begin(), mean_err.end());
+    const double median = mean_err[mean_err.size() / 2];
+    const char* which = stops ? "with the stop proposal" : "without the stop proposal";
+    EXPECT_LE(lost, stops ? 3u : 6u) << which;
+    EXPECT_LT(median, 5.0) << which;
+    EXPECT_EQ(proposing, stops ? seeds.size() : 0u) << which;
   }
 }
 
