@@ -28,7 +28,6 @@ add_executable(terraloc
   cli/cmd_replay.cpp
   cli/fleet_sim.cpp
   cli/cmd_load.cpp
-  cli/proc_stats.cpp
   cli/cmd_ctl.cpp
 )
 # ctl speaks the operator topics directly (terraloc_dds; the client library

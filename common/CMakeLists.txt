@@ -1,6 +1,7 @@
 # terraloc_common: the science (sensor models, Allan analysis, terrain map,
 # estimators, tracker, study). Plain C++ and Eigen — never DDS.
 add_library(terraloc_common STATIC
+  core/proc_stats.cpp
   sensor/gyro_noise.cpp
   sensor/attitude_sensor.cpp
   sensor/sensor_catalog.cpp

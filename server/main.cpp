@@ -22,6 +22,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "core/proc_stats.hpp"
 #include "dds/transport.hpp"
 #include "ha/hot_standby.hpp"
 #include "map/map_regions.hpp"
@@ -522,7 +523,10 @@ int run(const Args& a, const sigset_t& signals) {
     }
     for (const SessionInfo& i : manager.sessions())
       if (i.status < m.sessions_by_status.size()) m.sessions_by_status[i.status]++;
-    read_process_stats(m.process_cpu_seconds, m.process_resident_bytes);
+    if (const auto p = read_proc()) {
+      m.process_cpu_seconds = p->cpu_s;
+      m.process_resident_bytes = p->rss_kb * 1024.0;
+    }
     m.uptime_s = uptime();
     std::string text = format_prometheus(m);
     if (failover) {

@@ -22,7 +22,7 @@
 #include "cli/security_options.hpp"
 #include "cli/fleet_sim.hpp"
 #include "cli/map_source.hpp"
-#include "cli/proc_stats.hpp"
+#include "core/proc_stats.hpp"
 #include "cli/sensor_options.hpp"
 
 namespace terraloc::cli {

@@ -88,32 +88,6 @@ MetricsSnapshot ServerMetrics::snapshot() const {
   return m;
 }
 
-void read_process_stats(double& cpu_seconds, double& resident_bytes) {
-  cpu_seconds = 0.0;
-  resident_bytes = 0.0;
-  const double tick = static_cast<double>(sysconf(_SC_CLK_TCK));
-  const double page = static_cast<double>(sysconf(_SC_PAGESIZE));
-  std::ifstream stat("/proc/self/stat");
-  std::string line;
-  if (std::getline(stat, line)) {
-    // Fields after the ")" closing the command name: state is field 3, utime 14, stime 15.
-    const auto close = line.rfind(')');
-    if (close != std::string::npos) {
-      std::istringstream is(line.substr(close + 2));
-      std::string f;
-      unsigned long long ut = 0, st = 0;
-      for (int field = 3; field <= 15 && is >> f; ++field) {
-        if (field == 14) ut = std::stoull(f);
-        if (field == 15) st = std::stoull(f);
-      }
-      if (tick > 0) cpu_seconds = static_cast<double>(ut + st) / tick;
-    }
-  }
-  std::ifstream statm("/proc/self/statm");
-  unsigned long long size = 0, rss = 0;
-  if (statm >> size >> rss) resident_bytes = static_cast<double>(rss) * page;
-}
-
 std::string format_prometheus(const MetricsSnapshot& m) {
   std::ostringstream os;
   header(os, "terraloc_samples_total", "counter", "Attitude samples processed, by verdict.");

@@ -96,9 +96,6 @@ class ServerMetrics {
   std::atomic<std::uint64_t> latency_sum_ns_{0};
 };
 
-/// Process CPU time (user + system) [s] and resident set size [bytes] from /proc/self.
-void read_process_stats(double& cpu_seconds, double& resident_bytes);
-
 /// The Prometheus text exposition format (version 0.0.4) of `m`.
 std::string format_prometheus(const MetricsSnapshot& m);
 

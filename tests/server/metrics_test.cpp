@@ -1,5 +1,6 @@
 // Tests of the server counters and their Prometheus text exposition.
 #include "session/metrics.hpp"
+#include "core/proc_stats.hpp"
 
 #include <gtest/gtest.h>
 
@@ -84,10 +85,26 @@ double process_cpu_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-TEST(ProcessStats, ReportsPositiveResidentMemory) {
-  double cpu = -1, rss = -1;
-  read_process_stats(cpu, rss);
-  EXPECT_GT(rss, 1e5);
+TEST(ProcessStats, ReportsResidentMemoryAndItsPeak) {
+  const auto p = read_proc();
+  ASSERT_TRUE(p.has_value());
+  EXPECT_GT(p->rss_kb, 100.0);
+  EXPECT_GE(p->hwm_kb, p->rss_kb);
+  EXPECT_FALSE(read_proc(999999999).has_value());  // no such process
+}
+
+// The parse on constructed input: a command name with spaces and ')', ticks
+// to seconds, the status lines; malformed lines refused.
+TEST(ProcessStats, ParsesStatAndStatusLines) {
+  const std::string stat = "4242 (a) b (c)) S 1 2 3 4 5 6 7 8 9 10 250 150 0 0 20 0";
+  const auto p = parse_proc(stat, "Name:\tx\nVmHWM:\t  2048 kB\nVmRSS:\t  1024 kB\n", 100.0);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_DOUBLE_EQ(p->cpu_s, 4.0);
+  EXPECT_DOUBLE_EQ(p->rss_kb, 1024.0);
+  EXPECT_DOUBLE_EQ(p->hwm_kb, 2048.0);
+  EXPECT_FALSE(parse_proc("4242 no-parenthesis S 1 2", "", 100.0).has_value());
+  EXPECT_FALSE(parse_proc("4242 (a) S 1 2 3", "", 100.0).has_value());  // ends before utime
+  EXPECT_FALSE(parse_proc("4242 (a) S 1 2 3 4 5 6 7 8 9 10 x 150", "", 100.0).has_value());
 }
 
 // The CPU reading follows the process's CPU clock: after burning 0.3 s of
@@ -95,14 +112,13 @@ TEST(ProcessStats, ReportsPositiveResidentMemory) {
 // not matter) it has grown by that much, to within the 10 ms clock tick of
 // /proc/self/stat and the time of the readings themselves.
 TEST(ProcessStats, CpuSecondsGrowWithTheCpuBurned) {
-  double cpu0 = -1, cpu1 = -1, rss = -1;
-  read_process_stats(cpu0, rss);
+  const double cpu0 = read_proc().value().cpu_s;
   const double c0 = process_cpu_s();
   volatile double sink = 0.0;
   while (process_cpu_s() - c0 < 0.3)
     for (int i = 0; i < 100000; ++i) sink = sink + std::sqrt(static_cast<double>(i));
   const double burned = process_cpu_s() - c0;
-  read_process_stats(cpu1, rss);
+  const double cpu1 = read_proc().value().cpu_s;
   EXPECT_GE(cpu1 - cpu0, burned - 0.05) << "burned " << burned << " s";
   EXPECT_LE(cpu1 - cpu0, burned + 0.05) << "burned " << burned << " s";
 }
