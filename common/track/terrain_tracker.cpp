@@ -263,7 +263,7 @@ void TerrainTracker::project_speed(Hypothesis& h) {
 void TerrainTracker::extend_and_branch(double t) {
   const std::size_t n = hyps_.size();
   for (std::size_t i = 0; i < n; ++i) {
-    for (int guard = 0; guard < 4; ++guard) {
+    for (int extension = 0; extension < 4; ++extension) {
       Hypothesis& h = hyps_[i];
       const double reach = h.ukf.state()(0) + 3.0 * std::sqrt(h.ukf.covariance()(0, 0)) + 10.0;
       if (h.path.end_distance() >= reach || h.path.full()) break;
@@ -564,7 +564,7 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
   if (guard_updated) counters_.guard_stop_proposals += guard_->block_stop_proposals();
   const SampleVerdict verdict = step_bank(z, dt, dt_bank);
   if (guard_updated) {
-    guard_check(z.t_s);
+    arbitrate_guard(z.t_s);
     adapt_guard_count();
   }
   if (guard_pending_ && !pf_ && !hyps_.empty() && estimate().status == TrackStatus::kTracking) {

@@ -310,7 +310,9 @@ class TerrainTracker {
   void rematch(double t);  ///< false: the standstill was too short to be a stop
   SampleVerdict step_bank(const AttitudeSample& z, double dt, double dt_bank);
   void start_guard(SegmentId seg, double s, double sigma_s, double v, double sigma_v);
-  void guard_check(double t);
+  /// Compares the guard particle filter's cluster with the bank: on a lasting
+  /// disagreement the bank is re-started at the guard's estimate.
+  void arbitrate_guard(double t);
   bool guard_confident(const ClusterStats& k) const;
   void adapt_guard_count();
   void redraw_guard_around_best();

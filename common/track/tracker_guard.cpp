@@ -82,7 +82,7 @@ void TerrainTracker::adapt_guard_count() {
   guard_->set_count(calm() ? g.calm_particles() : g.count);
 }
 
-void TerrainTracker::guard_check(double t) {
+void TerrainTracker::arbitrate_guard(double t) {
   // Not during an unknown start's search (the guard starts from its fix).
   if (!guard_ || hyps_.empty() || (pf_ && !lost_)) return;
   const ClusterStats k = guard_->cluster();

@@ -164,8 +164,8 @@ class CycloneTransport final : public Transport {
       if (t_ho_ < 0 || t_shb_ < 0) return fail(why, "dds_create_topic", t_ho_ < 0 ? t_ho_ : t_shb_);
     }
     ws_ = dds_create_waitset(pp_);
-    guard_ = dds_create_guardcondition(pp_);
-    dds_waitset_attach(ws_, guard_, 0);
+    wake_ = dds_create_guardcondition(pp_);
+    dds_waitset_attach(ws_, wake_, 0);
     if (server) {
       if (!sharded) {
         std::lock_guard l(readers_mu_);
@@ -421,7 +421,7 @@ class CycloneTransport final : public Transport {
 
   void stop() override {
     if (running_.exchange(false)) {
-      dds_set_guardcondition(guard_, true);
+      dds_set_guardcondition(wake_, true);
       if (thread_.joinable()) thread_.join();
     }
     if (pp_ > 0) dds_delete(pp_);  // deletes every contained entity
@@ -689,7 +689,7 @@ class CycloneTransport final : public Transport {
   dds_entity_t w_est_ = 0, r_est_ = 0, w_ho_ = 0, r_ho_ = 0, w_shb_ = 0, r_shb_ = 0;
   dds_entity_t t_stat_ = 0, t_cmd_ = 0, t_ack_ = 0, t_hb_ = 0, w_hb_ = 0, r_hb_ = 0;
   dds_entity_t w_stat_ = 0, r_stat_ = 0, w_cmd_ = 0, r_cmd_ = 0, w_ack_ = 0, r_ack_ = 0;
-  dds_entity_t ws_ = 0, guard_ = 0;
+  dds_entity_t ws_ = 0, wake_ = 0;
   // Fleet batches (o_.batch): topics, server reader/writer, client writer/reader.
   dds_entity_t t_attb_ = 0, t_estb_ = 0, w_estb_ = 0, r_estb_ = 0;
   std::vector<dds_entity_t> w_attb_;  ///< client: one per region (unsharded: one)
