@@ -16,79 +16,13 @@
 #include "track/drive_sim.hpp"
 #include "track/sensor_model.hpp"
 #include "track/terrain_tracker.hpp"
+#include "track/resume_run.hpp"
 #include "track/tracking_run.hpp"
 
 namespace {
 
 using namespace terraloc;
 
-struct ResumeResult {
-  double rms_after_m = 0.0;  ///< along-road error after the resume
-  double final_abs_m = 0.0;
-  TrackEstimate hint;  ///< what the first tracker published
-};
-
-// Vehicle `i` of `terraloc sim`'s fleet (seed 1, HG1700, 100 Hz, 60 s): a
-// first tracker runs until `resume_at_s`, a second one starts from its
-// estimate after `gap_s` without samples (start_known from the last status's
-// segment, s, σ_s ≥ 5 m widened by 30 % of the gap's distance, v, σ_v 3 m/s,
-// as server/main.cpp resume_hint) and runs to the end. The same run as
-// tests/common/tracker_resume_test.cpp's resume_run.
-bool resume_run(const AttitudeMap& map, std::size_t i, double resume_at_s, double gap_s, ResumeResult& r) {
-  const SensorProfile* p = SensorCatalog::builtin().find("HG1700");
-  if (p == nullptr) return false;
-  auto road = perturbed_map(map, PerturbOptions{}, Rng::stream(1, 1).next_u64());
-  if (!road) return false;
-  DriveOptions d;
-  d.duration_s = 60.0;
-  const std::uint64_t seed = 1000 + i;
-  auto dr = simulate_drive(*road, d, Rng::stream(seed, 2).next_u64());
-  if (!dr) return false;
-  AttitudeSensorOptions so;
-  so.gyro = p->gyro;
-  const double dt = 1.0 / d.rate_hz;
-  AttitudeSensor pitch(so, dt, Rng::stream(seed, 3).next_u64());
-  AttitudeSensor roll(so, dt, Rng::stream(seed, 4).next_u64());
-  const TrackerOptions topt = tracker_options_for(so, d.rate_hz, TrackerOptions{});
-
-  TerrainTracker first(map, topt);
-  const TruthSample& t0 = dr->samples.front();
-  first.start_known(t0.segment, t0.s_m, 2.0, t0.v_mps, 1.0, t0.t_s - dt);
-  TerrainTracker second(map, topt);
-  bool resumed = false;
-  double sum_e2 = 0.0;
-  std::size_t n = 0;
-  for (std::size_t k = 0; k < dr->samples.size(); ++k) {
-    const TruthSample& ts = dr->samples[k];
-    AttitudeSample z;
-    z.t_s = ts.t_s;
-    z.pitch_deg = pitch.measure(ts.pitch_deg, ts.pitch_rate_dps);
-    if (std::isfinite(ts.roll_deg)) z.roll_deg = roll.measure(ts.roll_deg, ts.roll_rate_dps);
-    if (ts.t_s <= resume_at_s) {
-      first.step(z);
-      r.hint = first.estimate();
-      continue;
-    }
-    if (ts.t_s <= resume_at_s + gap_s) continue;  // lost with the killed server
-    if (!resumed) {
-      const TrackEstimate& h = r.hint;
-      const double sigma_s = std::max(h.sigma_s_m, 5.0) + 0.3 * std::max(h.v_mps, 0.0) * (ts.t_s - h.t_s);
-      second.start_known(h.segment, std::clamp(h.s_m, 0.0, map.segment(h.segment).length_m), sigma_s,
-                         std::max(h.v_mps, 0.0), 3.0, h.t_s);
-      resumed = true;
-    }
-    second.step(z);
-    const TrackEstimate e = second.estimate();
-    if (e.segment == kNoSegment) continue;
-    bool wrong = false;
-    const double err = along_road_error(map, *dr, k, e.segment, e.s_m, &wrong);
-    sum_e2 += err * err;
-    ++n;
-    r.final_abs_m = std::abs(err);
-  }
-  r.rms_after_m = n > 0 ? std::sqrt(sum_e2 / static_cast<double>(n)) : INFINITY;
-  return true;
-}
 
 // Every vehicle resumed from the status of every 0.5 s of 10–50 s after a
 // 3.5 s gap; prints the resumes that end over 10 m RMS or 5 m off.
@@ -96,11 +30,12 @@ int sweep(const AttitudeMap& map, std::size_t vehicles, double gap_s) {
   std::size_t bad = 0, n = 0;
   for (std::size_t i = 0; i < vehicles; ++i)
     for (double t = 10.0; t <= 50.0; t += 0.5, ++n) {
-      ResumeResult r;
-      if (!resume_run(map, i, t, gap_s, r)) {
-        std::fprintf(stderr, "vehicle %zu: cannot build the drive\n", i);
+      auto run = resume_after_gap(map, i, t, gap_s);
+      if (!run) {
+        std::fprintf(stderr, "vehicle %zu: %s\n", i, run.error().c_str());
         return 1;
       }
+      const ResumeResult& r = *run;
       if (r.rms_after_m > 10.0 || r.final_abs_m > 5.0) {
         ++bad;
         std::printf("vehicle %zu status at %.1f s (segment %u s %.1f v %.2f): rms %.1f m, final %.1f m\n", i,

@@ -15,6 +15,7 @@ add_library(terraloc_common STATIC
   map/map_regions.cpp
   track/particle_localizer.cpp
   track/recorded_run.cpp
+  track/resume_run.cpp
   track/road_model.cpp
   track/sensor_model.cpp
   track/global_matcher.cpp
