@@ -256,10 +256,19 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
     get(j, "server_id", c.server_id);
     if (j.contains("http")) {
       const json& h = j["http"];
-      check_keys(h, "http", {"enabled", "address", "port"});
+      check_keys(h, "http",
+                 {"enabled", "address", "port", "max_connections", "threads", "idle_timeout_s", "write_timeout_s",
+                  "keep_alive_max_requests", "max_head_bytes"});
       get(h, "enabled", c.http.enabled);
       get(h, "address", c.http.address);
       get(h, "port", c.http.port);
+      HttpConnectionLimits& l = c.http.limits;
+      get(h, "max_connections", l.max_connections);
+      get(h, "threads", l.threads);
+      get(h, "idle_timeout_s", l.idle_timeout_s);
+      get(h, "write_timeout_s", l.write_timeout_s);
+      get(h, "keep_alive_max_requests", l.keep_alive_max_requests);
+      get(h, "max_head_bytes", l.max_head_bytes);
     }
     get(j, "status_interval_s", c.status_interval_s);
     if (j.contains("ha")) {
@@ -393,7 +402,16 @@ std::string default_config_json() {
               {"takeover_s", c.shard.takeover_s},
               {"hold_s", c.shard.hold_s},
               {"claim_wait_s", c.shard.claim_wait_s}}},
-            {"http", {{"enabled", c.http.enabled}, {"address", c.http.address}, {"port", c.http.port}}},
+            {"http",
+             {{"enabled", c.http.enabled},
+              {"address", c.http.address},
+              {"port", c.http.port},
+              {"max_connections", c.http.limits.max_connections},
+              {"threads", c.http.limits.threads},
+              {"idle_timeout_s", c.http.limits.idle_timeout_s},
+              {"write_timeout_s", c.http.limits.write_timeout_s},
+              {"keep_alive_max_requests", c.http.limits.keep_alive_max_requests},
+              {"max_head_bytes", c.http.limits.max_head_bytes}}},
             {"ha",
              {{"enabled", c.ha.enabled},
               {"role", std::string(to_string(c.ha.role))},

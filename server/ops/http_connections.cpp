@@ -133,7 +133,7 @@ bool HttpConnectionLimits::IsValid(std::string* why) const {
     return fail("http.write_timeout_s must be in [0.05, 3600] s");
   if (keep_alive_max_requests < 1 || keep_alive_max_requests > 100000)
     return fail("http.keep_alive_max_requests must be in [1, 100000]");
-  if (max_head_bytes < 1024 || max_head_bytes > (1u << 20)) return fail("max_head_bytes must be in [1 KiB, 1 MiB]");
+  if (max_head_bytes < 1024 || max_head_bytes > (1u << 20)) return fail("http.max_head_bytes must be in [1 KiB, 1 MiB]");
   return true;
 }
 

@@ -456,6 +456,28 @@ TEST(ServerConfig, EveryNumberIsFiniteAndInRange) {
   }
 }
 
+TEST(ServerConfig, HttpConnectionLimitsAreReadCheckedAndPrinted) {
+  auto c = parse_server_config(
+      "http:\n  max_connections: 64\n  threads: 2\n  idle_timeout_s: 2.5\n  write_timeout_s: 3\n"
+      "  keep_alive_max_requests: 10\n  max_head_bytes: 4096\n",
+      ConfigFormat::kYaml, ServerConfig{}, "t");
+  ASSERT_TRUE(c.ok()) << c.error();
+  const HttpConnectionLimits& l = c->http.limits;
+  EXPECT_EQ(l.max_connections, 64u);
+  EXPECT_EQ(l.threads, 2u);
+  EXPECT_DOUBLE_EQ(l.idle_timeout_s, 2.5);
+  EXPECT_DOUBLE_EQ(l.write_timeout_s, 3.0);
+  EXPECT_EQ(l.keep_alive_max_requests, 10u);
+  EXPECT_EQ(l.max_head_bytes, 4096u);
+  std::string why;
+  EXPECT_TRUE(c->IsValid(&why)) << why;
+  auto bad = parse_server_config("http:\n  idle_timeout_s: 0\n", ConfigFormat::kYaml, ServerConfig{}, "t");
+  ASSERT_TRUE(bad.ok()) << bad.error();
+  EXPECT_FALSE(bad->IsValid(&why));
+  EXPECT_NE(why.find("http.idle_timeout_s"), std::string::npos) << why;
+  EXPECT_NE(default_config_json().find("\"max_head_bytes\": 16384"), std::string::npos);
+}
+
 TEST(ServerConfig, SessionCapIsReadAndPrinted) {
   auto c = parse_server_config("sessions:\n  max_sessions: 250\n", ConfigFormat::kYaml, ServerConfig{}, "t");
   ASSERT_TRUE(c.ok()) << c.error();
