@@ -162,7 +162,8 @@ int run(const Args& a, const sigset_t& signals) {
     std::string state = "off";
     if (!cfg.state.path.empty()) {
       auto st = StateStore::check(cfg.state.path);
-      if (!st && !cfg.state.move_aside_bad_file) {
+      if (!st && (!cfg.state.move_aside_bad_file || st.error().find(kStateNotAFile) != std::string::npos ||
+                  st.error().find(kStateInUse) != std::string::npos)) {
         spdlog::critical("{}", st.error());
         return 2;
       }
@@ -181,7 +182,7 @@ int run(const Args& a, const sigset_t& signals) {
   std::unique_ptr<StateStore> store;
   if (!cfg.state.path.empty()) {
     auto st = StateStore::open(cfg.state.path, cfg.state.synchronous);
-    if (!st && cfg.state.move_aside_bad_file && std::filesystem::exists(cfg.state.path) &&
+    if (!st && cfg.state.move_aside_bad_file && std::filesystem::is_regular_file(cfg.state.path) &&
         st.error().find(kStateInUse) == std::string::npos) {
       spdlog::error("{}", st.error());
       auto moved = move_state_aside(cfg.state.path);
@@ -195,6 +196,8 @@ int run(const Args& a, const sigset_t& signals) {
     if (!st) {
       if (st.error().find(kStateInUse) != std::string::npos)
         spdlog::critical("{}: is another terraloc-server running on it?", st.error());
+      else if (st.error().find(kStateNotAFile) != std::string::npos)
+        spdlog::critical("{}", st.error());
       else
         spdlog::critical("{} (start with --state-move-aside to move it aside and begin a fresh one)", st.error());
       return 2;

@@ -135,7 +135,7 @@ Result<std::string> StateStore::check(const std::string& path) {
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(st)) return std::string("new (created at start)");
-  if (!std::filesystem::is_regular_file(st)) return bad("not a regular file");
+  if (!std::filesystem::is_regular_file(st)) return bad(std::string(kStateNotAFile));
   if (std::filesystem::file_size(path, ec) == 0) return std::string("empty (initialised at start)");
   sqlite3* raw = nullptr;
   const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READONLY, nullptr);
@@ -154,6 +154,8 @@ Result<std::unique_ptr<StateStore>> StateStore::open(const std::string& path,
                                                      const std::string& synchronous) {
   auto bad = [&](const std::string& m) { return Error{fmt::format("state database '{}': {}", path, m)}; };
   std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+    return bad(std::string(kStateNotAFile));
   const bool fresh = !std::filesystem::exists(path, ec) || std::filesystem::file_size(path, ec) == 0;
   sqlite3* raw = nullptr;
   const int rc = sqlite3_open_v2(path.c_str(), &raw, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);

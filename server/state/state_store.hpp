@@ -19,6 +19,8 @@ inline constexpr const char* kStateFormat = "terraloc-state";
 inline constexpr int kStateSchemaVersion = 1;
 /// Part of the open() error when another process holds the file: never move such a file aside.
 inline constexpr const char* kStateInUse = "in use by another process";
+/// The open() error when the path is a directory, a device, a FIFO: never moved aside.
+inline constexpr const char* kStateNotAFile = "not a regular file (give the path of a state database file)";
 
 /// The `state:` configuration section.
 struct StateOptions {

@@ -85,4 +85,10 @@ check flag_log_level "--log-level bogus --map $OUT/none.db" "--log-level"
 check flag_log_level_case "--log-level WARN --map $OUT/none.db" "map '$OUT/none.db': no such file"
 # --check-config opens the state database as the start would (read-only).
 check check_config_state "--check-config --state-db $OUT/state_bad.db" "state database '$OUT/state_bad.db'"
+# A state path that is a FIFO or a directory is refused, and never moved aside.
+rm -f "$OUT/state.fifo"; mkfifo "$OUT/state.fifo"
+check state_fifo "--state-db $OUT/state.fifo --state-move-aside" "state database '$OUT/state.fifo': not a regular file"
+[ -p "$OUT/state.fifo" ] || fail "state_fifo: the FIFO was moved"
+check state_directory "--state-db $OUT --state-move-aside" "not a regular file"
+[ -d "$OUT" ] || fail "state_directory: the directory was moved"
 echo "ok: every bad start refused ($DDS)"

@@ -306,6 +306,13 @@ TEST(StateStore, CheckReportsWhatOpenWouldRefuse) {
   auto dir = StateStore::check("/tmp");
   ASSERT_FALSE(dir.ok());
   EXPECT_NE(dir.error().find("not a regular file"), std::string::npos) << dir.error();
+  // open() refuses what is not a file before SQLite sees it (a device read as an
+  // empty database, a directory as "unable to open"), with the same words.
+  for (const char* p : {"/tmp", "/dev/zero", "/dev/null"}) {
+    auto o = StateStore::open(p, "normal");
+    ASSERT_FALSE(o.ok()) << p;
+    EXPECT_NE(o.error().find(kStateNotAFile), std::string::npos) << o.error();
+  }
   const std::string good = temp_path("check-good.db");
   std::filesystem::remove(good);
   { ASSERT_TRUE(StateStore::open(good, "normal").ok()); }
