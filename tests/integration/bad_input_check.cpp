@@ -401,6 +401,20 @@ int main(int argc, char** argv) {
       std::printf("%-20s %-58s refused by the client library: %s\n", id.empty() ? "empty_id" : "id_33_chars",
                   id.empty() ? "vehicle id ''" : "vehicle id of 33 bytes", w.c_str());
     }
+    // A vehicle id that would forge a log line: the client library refuses
+    // it; sent raw anyway, the server drops its messages (bad_vehicle_id) and
+    // logs the id escaped, on one line (checked in the log below).
+    const std::string forged = "a\n[critical] FORGED";
+    {
+      client::VehicleClient v(*conn, forged);
+      std::string w;
+      if (v.open(ref_spec, std::chrono::seconds(2), &w)) fail("open with a control-byte id succeeded");
+      if (w.find("control character") == std::string::npos) fail("control-byte id error does not name it: " + w);
+      for (int i = 0; i < 3; ++i) raw->publish(open_msg(forged));
+      for (std::size_t k = 0; k < 5; ++k) raw->publish(sample(forged, k));
+      std::printf("%-20s %-58s refused by the client library: %s\n", "forged_id", "vehicle id 'a\\n[critical] FORGED'",
+                  w.c_str());
+    }
     // A command for a session that does not exist.
     {
       CommandMsg cmd;
@@ -547,6 +561,7 @@ int main(int argc, char** argv) {
     metric_is("terraloc_sample_gaps_total{policy=\"bridged\"}", 1, true);
     metric_is("terraloc_sample_gaps_total{policy=\"reinitialized\"}", 1, false);
     metric_is("terraloc_commands_refused_total{reason=\"unknown_vehicle\"}", 1, true);
+    metric_is("terraloc_messages_dropped_total{reason=\"bad_vehicle_id\"}", 1, true);  // forged_id
 
     // The reference vehicle: every sample answered, equal to the offline tracker.
     if (!ref.wait_for_fixes(static_cast<std::size_t>(ref_samples), std::chrono::seconds(20)))
@@ -604,6 +619,10 @@ int main(int argc, char** argv) {
   if (lines_with("bad-nan_pitch", "non_finite_pitch") != 1) fail("nan_pitch: no log line");
   if (lines_with("bad-unknown_profile", "unknown_sensor_profile") != 1) fail("unknown_profile: no log line");
   if (lines_with("bad-gap_2h", "re-initialized") != 1) fail("gap_2h: no log line");
+  // forged_id: no line starts with the forged text; the id appears escaped.
+  if (text.rfind("[critical] FORGED", 0) == 0 || text.find("\n[critical] FORGED") != std::string::npos)
+    fail("forged_id: the server log holds a forged line");
+  if (lines_with("a\\n[critical] FORGED", "") < 1) fail("forged_id: the dropped id is not logged escaped");
   std::printf("%s server <-> %s clients: %d failures, %.1f s -> %s\n", server_dds.c_str(), client_dds.c_str(),
               failures.load(), secs(t_start), failures ? "FAIL" : "PASS");
   return failures ? 1 : 0;
