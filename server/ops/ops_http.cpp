@@ -3,7 +3,7 @@
 #include "ops/ops_http.hpp"
 
 #include <array>
-#include <regex>
+#include <string_view>
 
 #include "ops/http_connections.hpp"
 
@@ -15,6 +15,16 @@ namespace {
 /// /api/sessions/a%2Fb is the session "a/b".
 constexpr std::array<const char*, 8> kRoutes = {"/healthz",     "/readyz",  "/metrics",    "/api/sessions",
                                                 "/api/sessions/(.+)", "/api/map", "/api/server", "/"};
+constexpr std::string_view kSessionPrefix = "/api/sessions/";
+
+/// A path one of kRoutes serves (matched as strings: the session route is the
+/// only pattern, a non-empty remainder after its prefix).
+bool known_route(const std::string& path) {
+  if (path.size() > kSessionPrefix.size() && path.compare(0, kSessionPrefix.size(), kSessionPrefix) == 0) return true;
+  for (const char* r : kRoutes)
+    if (path == r) return true;
+  return false;
+}
 
 std::string counter(const char* name, const char* help, std::uint64_t v) {
   return std::string("# HELP ") + name + " " + help + "\n# TYPE " + name + " counter\n" + name + " " +
@@ -38,7 +48,6 @@ bool OpsHttpOptions::IsValid(std::string* why) const {
 struct OpsHttpServer::Impl {
   HttpRouter http;
   OpsSources src;
-  std::vector<std::regex> routes;
   std::unique_ptr<HttpConnections> connections;
 
   /// Text for /metrics: the service's and this endpoint's own counters.
@@ -62,7 +71,6 @@ struct OpsHttpServer::Impl {
 OpsHttpServer::OpsHttpServer(OpsHttpOptions opts, OpsSources sources)
     : impl_(std::make_unique<Impl>()), o_(std::move(opts)) {
   impl_->src = std::move(sources);
-  for (const char* r : kRoutes) impl_->routes.emplace_back(r);
   auto& h = impl_->http;
   Impl* im = impl_.get();
   h.set_payload_max_length(64 * 1024);  // no route takes a body
@@ -71,9 +79,7 @@ OpsHttpServer::OpsHttpServer(OpsHttpOptions opts, OpsSources sources)
   h.set_pre_routing_handler([im](const httplib::Request& req, httplib::Response& res) {
     if (req.method == "GET" || req.method == "HEAD") return httplib::Server::HandlerResponse::Unhandled;
     HttpConnections::close_after_response();
-    const bool known = std::any_of(im->routes.begin(), im->routes.end(),
-                                   [&](const std::regex& r) { return std::regex_match(req.path, r); });
-    if (known) {
+    if (known_route(req.path)) {
       res.status = 405;
       res.set_header("Allow", "GET, HEAD");
       res.set_content("method " + req.method + " not allowed here (GET, HEAD)\n", "text/plain");
