@@ -8,6 +8,7 @@
 namespace terraloc::allan {
 
 int noise_alpha_from_slope(double adev_slope) {
+  if (!std::isfinite(adev_slope)) return 0;  // no slope (a degenerate curve): white noise's EDF
   const double a = std::round(-2.0 * adev_slope - 1.0);
   return static_cast<int>(std::clamp(a, -2.0, 0.0));
 }

@@ -8,6 +8,11 @@ terraloc=$1
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
+# Every case runs under a 1 GiB address-space limit (memory must stay bounded),
+# except in the sanitizer build: ASan reserves terabytes of shadow address
+# space at start and cannot run under any such limit.
+vlimit=1048576
+if ldd "$terraloc" 2>/dev/null | grep -q libasan; then vlimit=unlimited; fi
 
 # expect NAME EXPECTED_TEXT -- COMMAND...: non-zero exit (not a timeout or a
 # signal) and EXPECTED_TEXT in stderr+stdout, within 10 s and 1 GiB.
@@ -15,7 +20,7 @@ expect() {
   local name=$1 want=$2
   shift 3
   local out rc
-  out=$( (ulimit -v 1048576; timeout 10 "$@") 2>&1)
+  out=$( (ulimit -v "$vlimit"; timeout 10 "$@") 2>&1)
   rc=$?
   if [[ $rc -eq 0 || $rc -eq 124 || $rc -ge 128 ]]; then
     echo "FAIL $name: exit $rc (want a refusal): ${out:0:300}"

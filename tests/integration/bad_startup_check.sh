@@ -62,8 +62,12 @@ check config_unknown_key "--config $OUT/unknown_key.json" "unknown key 'sessions
 check config_wrong_type "--config $OUT/wrong_type.json" "key 'max_gap_s' has the wrong type"
 check config_bad_yaml "--config $OUT/bad_syntax.yaml" "config '$OUT/bad_syntax.yaml': not valid YAML"
 check config_bad_value "--config $OUT/bad_value.json" "input.rate_limit_factor"
-# Under a 2 GB address-space limit: a configuration must not need more.
-check_limited() { (ulimit -v 2000000 && check "$@"); }
+# Under a 2 GB address-space limit: a configuration must not need more (not
+# in the sanitizer build: ASan's shadow memory cannot run under such a limit).
+# The subshell's failure is the script's.
+VLIMIT=2000000
+if ldd "$SERVER" 2>/dev/null | grep -q libasan; then VLIMIT=unlimited; fi
+check_limited() { (ulimit -v "$VLIMIT" && check "$@") || exit 1; }
 check_limited config_alias_cycle "--config $OUT/alias_cycle.yaml" "nested deeper than 32 levels"
 check_limited config_billion_laughs "--config $OUT/laughs.yaml" "more than 10000 nodes"
 check config_negative_timeout "--config $OUT/negative_timeout.yaml" "inactivity_timeout_s must be finite and >= 0"

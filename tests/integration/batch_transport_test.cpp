@@ -185,9 +185,15 @@ TEST_P(BatchTransport, ManyAnswersReachAClientOfTheOtherVendorInBatches) {
   ASSERT_TRUE(client->wait_matched(std::chrono::seconds(10)));
   SampleMsg m;
   m.vehicle_id = "full-0";
-  ASSERT_TRUE(client->publish(m));
-  client->flush();
-  ASSERT_TRUE(seen.wait([&] { return source != kNoBatchSource; }));
+  // Matched is not yet delivered across vendors on a busy machine (seen once
+  // under ASan): re-send the first batch until the server has seen it.
+  bool have_source = false;
+  for (int i = 0; i < 30 && !have_source; ++i) {
+    ASSERT_TRUE(client->publish(m));
+    client->flush();
+    have_source = seen.wait([&] { return source != kNoBatchSource; }, std::chrono::seconds(1));
+  }
+  ASSERT_TRUE(have_source);
   for (std::uint64_t k = 0; k < kMaxBatchSamples + 10; ++k) {
     EstimateMsg e;
     e.vehicle_id = "full-vehicle-" + std::to_string(k % 100);
