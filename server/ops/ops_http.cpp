@@ -76,7 +76,7 @@ OpsHttpServer::OpsHttpServer(OpsHttpOptions opts, OpsSources sources)
   h.set_payload_max_length(64 * 1024);  // no route takes a body
   // Methods other than GET/HEAD: 405 with Allow on a known path, 404 elsewhere;
   // the body is never read, so the connection closes after the answer.
-  h.set_pre_routing_handler([im](const httplib::Request& req, httplib::Response& res) {
+  h.set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
     if (req.method == "GET" || req.method == "HEAD") return httplib::Server::HandlerResponse::Unhandled;
     HttpConnections::close_after_response();
     if (known_route(req.path)) {
