@@ -5,9 +5,7 @@
 // reason in the answer, in the session status topic, in /api/sessions and in
 // /metrics, a log line, and the reference vehicle's answers equal (exactly)
 // to an offline TerrainTracker, i.e. undisturbed. Every wait is bounded.
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 

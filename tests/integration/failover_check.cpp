@@ -8,9 +8,7 @@
 // session lost or reset), the largest gap is under --gap-bound. Optionally
 // restarts the primary and requires it to stay muted (no preemption).
 // Prints one JSON line with the figures (docs/RELIABILITY.md). Every wait is bounded.
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 

@@ -6,10 +6,7 @@
 // --batch: the server also takes fleet batches, and every vehicle drives
 // twice, once per vehicle and once (same samples, another id) through a
 // batching connection; both must be answered in full and identically.
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>

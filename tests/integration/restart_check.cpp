@@ -5,11 +5,8 @@
 // and ids), none re-opened, estimates back within a bound after the restart,
 // counters carried over, and the tracking error against the simulated truth
 // back within a bound. Every wait is bounded.
-#include <fcntl.h>
 #include <signal.h>
 #include <sqlite3.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
