@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/status.hpp"
-#include "map/crc32.hpp"
+#include "core/crc32.hpp"
 
 namespace terraloc {
 

@@ -84,7 +84,8 @@ class Ukf {
   UkfStatus predict(F&& f, const Cov& Q) {
     if (!Q.allFinite()) return UkfStatus::kInvalidInput;
     Sigmas chi;
-    const UkfStatus st = sigma_points(&chi);
+    Cov P0;
+    const UkfStatus st = sigma_points(&chi, &P0);
     if (!accepted(st)) return st;
     for (int i = 0; i < kSigma; ++i) chi.col(i) = f(State(chi.col(i)));
     const State xm = chi * wm_;
@@ -117,7 +118,8 @@ class Ukf {
     using Z = Eigen::Matrix<double, NZ, 1>;
     if (!z.allFinite() || !R.allFinite()) return UkfStatus::kInvalidInput;
     Sigmas chi;
-    const UkfStatus st = sigma_points(&chi);
+    Cov P0;  // P_, or its repaired copy: committed only with a successful step
+    const UkfStatus st = sigma_points(&chi, &P0);
     if (!accepted(st)) return st;
     Eigen::Matrix<double, NZ, kSigma> zs;
     for (int i = 0; i < kSigma; ++i) zs.col(i) = h(State(chi.col(i)));
@@ -139,7 +141,7 @@ class Ukf {
     if (gate > 0.0 && nis > gate) return UkfStatus::kGated;
     const Eigen::Matrix<double, NX, NZ> K = sllt.solve(C.transpose()).transpose();
     const State x = x_ + K * y;
-    const Cov Pu = P_ - K * S * K.transpose();
+    const Cov Pu = P0 - K * S * K.transpose();
     const Cov P = 0.5 * (Pu + Pu.transpose());
     if (!x.allFinite() || !P.allFinite()) return UkfStatus::kNonFinite;
     x_ = x;
@@ -148,8 +150,11 @@ class Ukf {
   }
 
  private:
-  /// χ0 = x, χi = x ± γ·Lᵢ with P = L Lᵀ; repairs P with diagonal jitter.
-  UkfStatus sigma_points(Sigmas* chi) {
+  /// χ0 = x, χi = x ± γ·Lᵢ with P = L Lᵀ. When P is not positive definite a
+  /// copy with diagonal jitter is used (`*P` receives the covariance the
+  /// points were drawn from); P_ itself changes only when the step succeeds.
+  UkfStatus sigma_points(Sigmas* chi, Cov* P) {
+    *P = P_;
     Eigen::LLT<Cov> llt(P_);
     UkfStatus st = UkfStatus::kOk;
     if (llt.info() != Eigen::Success) {
@@ -160,7 +165,7 @@ class Ukf {
         const Cov Pj = P_ + eps * Cov::Identity();
         llt.compute(Pj);
         repaired = llt.info() == Eigen::Success;
-        if (repaired) P_ = Pj;
+        if (repaired) *P = Pj;
       }
       if (!repaired) return UkfStatus::kCholeskyFailed;
       st = UkfStatus::kCovarianceRepaired;

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "io/text_file.hpp"
-#include "map/crc32.hpp"
+#include "core/crc32.hpp"
 #include "map/map_builder.hpp"
 
 namespace terraloc {

@@ -13,7 +13,7 @@ TrackerOptions apply_road_model(TrackerOptions o, const MismatchModel& m) {
   o.map_corr_length_m = m.white_length_m;
   o.max_inflation = 1e4;
   o.adapt_r = true;
-  o.odometer_corr_std_mps = std::max(o.odometer_corr_std_mps, 0.02);
+  o.odometer_corr_std_mps = std::max(o.odometer_corr_std_mps, kSurveyedOdometerCorrStdMps);
   o.odometer_corr_time_s = 30.0;
   o.guard.enabled = false;
   o.window.enabled = false;

@@ -9,6 +9,14 @@
 
 namespace terraloc {
 
+/// The odometer's correlated speed error on a surveyed road [m/s], over
+/// 30 s: what a drive's odometer departs from the map's s (its lane on the
+/// curves, its path against the survey's), measured on the 14 same-direction
+/// pairs of the I-376 passes with bench/odometer_error.py (the median pair's
+/// 30-s-mean error 0.031 m/s RMS, as a 30 s Gauss–Markov std 0.0355 m/s;
+/// range 0.027–0.059). Was 0.02, below every pair.
+inline constexpr double kSurveyedOdometerCorrStdMps = 0.035;
+
 /// `o` with the measurement model of a map whose mismatch model is known:
 /// the long-wave offset into the b state, the rest as correlated noise in R
 /// (inflated by the samples per its correlation length, no cap), adaptive R

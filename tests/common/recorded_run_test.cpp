@@ -289,7 +289,11 @@ TEST(RecordedRun, MapMergedFromThreeRealPassesTracksTheFourth) {
   ASSERT_TRUE(r.ok()) << r.error();
   EXPECT_FALSE(r->lost);
   EXPECT_LT(r->median_abs_error_m, 1.0);
-  EXPECT_LT(r->p95_abs_error_m, 4.0);
+  // 2.7 m with the odometer model of 0.02 m/s that was below every pair's
+  // measured error; 5.2 m with the measured 0.035 m/s (a 5 m excursion over
+  // 40 s at 5.3 km; docs/SCIENCE.md "Real roads").
+  EXPECT_LT(r->p95_abs_error_m, 6.0);
+  EXPECT_LT(r->max_abs_error_m, 10.0);
 }
 
 }  // namespace

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "core/random.hpp"
-#include "map/crc32.hpp"
+#include "core/crc32.hpp"
 #include "map/synth_network.hpp"
 #include "map/synth_profile.hpp"
 #include "sensor/attitude_sensor.hpp"

@@ -134,6 +134,29 @@ TEST(Ukf, IndefiniteCovarianceIsRepairedWithJitterOrReportedAsFailure) {
   EXPECT_EQ(broken.state(), Eigen::Vector2d::Zero());
 }
 
+TEST(Ukf, FailedOrGatedStepLeavesAnUnrepairedCovarianceUntouched) {
+  // The jitter that repairs P is part of a step: a gated update, or a model
+  // producing NaN, leaves both the state and the covariance as they were.
+  Eigen::Matrix2d P;
+  P << 1.0, 1.0, 1.0, 1.0;
+  const Eigen::Matrix2d P_bad = P - 1e-12 * Eigen::Matrix2d::Identity();
+  Ukf<2> ukf;
+  ukf.reset(Eigen::Vector2d::Zero(), P_bad);
+  const Eigen::Matrix2d before = ukf.covariance();
+  const auto h = [](const Eigen::Vector2d& s) { return Eigen::Matrix<double, 1, 1>(s(0)); };
+  EXPECT_EQ(ukf.update<1>(h, Eigen::Matrix<double, 1, 1>(1e6), Eigen::Matrix<double, 1, 1>(1.0), 9.0),
+            UkfStatus::kGated);
+  EXPECT_EQ(ukf.covariance(), before);
+  EXPECT_EQ(ukf.predict([](const Eigen::Vector2d&) { return Eigen::Vector2d(NAN, 0.0); }, Eigen::Matrix2d::Zero()),
+            UkfStatus::kNonFinite);
+  EXPECT_EQ(ukf.covariance(), before);
+  EXPECT_EQ(ukf.state(), Eigen::Vector2d::Zero());
+  // A successful step commits the repaired covariance's update.
+  EXPECT_EQ(ukf.update<1>(h, Eigen::Matrix<double, 1, 1>(0.5), Eigen::Matrix<double, 1, 1>(1.0), 9.0),
+            UkfStatus::kCovarianceRepaired);
+  EXPECT_NE(ukf.covariance(), before);
+}
+
 TEST(UkfOptions, ValidatesFields) {
   std::string why;
   EXPECT_TRUE(UkfOptions{}.IsValid(&why));
