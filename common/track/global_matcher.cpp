@@ -20,10 +20,20 @@ bool GlobalMatchOptions::IsValid(const char** why) const {
   return true;
 }
 
-GlobalMatcher::GlobalMatcher(const AttitudeMap& map, const GlobalMatchOptions& opts, double mismatch_var_deg2,
-                             double mismatch_length_m)
+GlobalMatcher::GlobalMatcher(const AttitudeMap& map, const GlobalMatchOptions& opts, const MismatchModel& mismatch)
     : map_(&map), o_(opts) {
-  block_var_ = std::max(mismatch_var_deg2, 1e-6) * std::max(1.0, mismatch_length_m / o_.block_m);
+  white_block_var_ = std::max(mismatch.white_std_deg * mismatch.white_std_deg, 1e-6) *
+                     std::max(1.0, mismatch.white_length_m / o_.block_m);
+  offset_var_ = mismatch.offset_std_deg * mismatch.offset_std_deg;
+  offset_length_m_ = mismatch.offset_length_m;
+}
+
+double GlobalMatcher::block_variance(double span_m) const {
+  if (!(offset_var_ > 0) || !(offset_length_m_ > 0)) return white_block_var_;
+  const double x = std::max(span_m, o_.block_m) / offset_length_m_;
+  // Share of an exponentially correlated offset's variance about its mean over the window.
+  const double kept = x < 1e-3 ? x / 3.0 : 1.0 - 2.0 / (x * x) * (x - 1.0 + std::exp(-x));
+  return white_block_var_ + offset_var_ * std::max(1.0, offset_length_m_ / o_.block_m) * kept;
 }
 
 void GlobalMatcher::step(double t_s, double dt, double pitch_deg, double speed_mps) {
@@ -66,6 +76,7 @@ void GlobalMatcher::search() {
   std::size_t valid = 0;
   for (double b : blocks_) valid += std::isfinite(b) ? 1 : 0;
   if (valid < 10) return;
+  const double block_var = block_variance(span);
   // All candidates' χ², to find the best and the best far from it.
   struct Cand {
     SegmentId seg;
@@ -86,7 +97,7 @@ void GlobalMatcher::search() {
         sum2 += d * d;
         ++m;
       }
-      const double chi2 = (sum2 - sum * sum / static_cast<double>(m)) / block_var_;
+      const double chi2 = (sum2 - sum * sum / static_cast<double>(m)) / block_var;
       cands.push_back({seg, e, chi2});
       if (chi2 < best.chi2) best = {chi2, seg, e};
     }

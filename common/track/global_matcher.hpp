@@ -34,10 +34,19 @@ struct GlobalMatchOptions {
 
 class GlobalMatcher {
  public:
-  /// mismatch_var_deg2: the map mismatch's variance, correlated over
-  /// mismatch_length_m (its variance counts once per that length).
-  GlobalMatcher(const AttitudeMap& map, const GlobalMatchOptions& opts, double mismatch_var_deg2,
-                double mismatch_length_m);
+  /// `mismatch`: the map's mismatch model. Each part's variance counts once
+  /// per its correlation length; the window's mean removes the long-wave
+  /// offset only where it is constant over the window: of an offset
+  /// correlated over L, a window of W keeps 1 − 2/x²·(x − 1 + e^−x) of its
+  /// variance (x = W/L; the variance of an exponentially correlated process
+  /// about its own mean over W). Without that part a 2 km window on a road
+  /// whose offset decorrelates over 300 m was scored ~4× too confident: wrong
+  /// first fixes kilometres off (docs/SCIENCE.md "Real roads").
+  GlobalMatcher(const AttitudeMap& map, const GlobalMatchOptions& opts, const MismatchModel& mismatch);
+
+  /// The variance of one block's residual in a window of span_m (the
+  /// formula above), for the χ².
+  double block_variance(double span_m) const;
 
   /// Feeds one sample; only samples with a speed move the distance axis
   /// (without an odometer the matcher stays silent).
@@ -52,7 +61,8 @@ class GlobalMatcher {
 
   const AttitudeMap* map_;
   GlobalMatchOptions o_;
-  double block_var_;              // variance of one block's mismatch, inflated for its correlation
+  double white_block_var_;        // the rest's variance per block, inflated for its correlation
+  double offset_var_, offset_length_m_;
   std::deque<double> blocks_;     // block mean pitch, oldest first, each block_m long
   double open_sum_ = 0.0, open_m_ = 0.0;
   std::size_t open_n_ = 0;

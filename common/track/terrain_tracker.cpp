@@ -578,8 +578,7 @@ void TerrainTracker::start_matcher() {
   const MismatchModel& mm = map_->mismatch();
   matcher_.reset();
   if (mm.known && o_.use_map_mismatch)
-    matcher_ = std::make_unique<GlobalMatcher>(*map_, o_.global_match, mm.white_std_deg * mm.white_std_deg,
-                                               mm.white_length_m);
+    matcher_ = std::make_unique<GlobalMatcher>(*map_, o_.global_match, mm);
 }
 
 void TerrainTracker::start_fix(const ParticleFix& f, double t) {

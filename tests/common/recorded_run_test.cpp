@@ -194,9 +194,17 @@ TEST(RecordedRun, UnknownStartWithAnOdometerIsFoundByTheGlobalMatchWithinTwoKilo
   EXPECT_LT(r->median_abs_error_m, 1.0) << "the fix is right and the bank then tracks";
 }
 
+MismatchModel white_mismatch(double std_deg, double length_m) {
+  MismatchModel m;
+  m.known = true;
+  m.white_std_deg = std_deg;
+  m.white_length_m = length_m;
+  return m;
+}
+
 TEST(GlobalMatcher, StaysSilentWithoutAnOdometerAndOnAFeaturelessRoad) {
   const AttitudeMap map = straight_road();
-  GlobalMatcher g(map, GlobalMatchOptions{}, 0.0625, 50.0);
+  GlobalMatcher g(map, GlobalMatchOptions{}, white_mismatch(0.25, 50.0));
   for (double t = 0.1; t < 100.0; t += 0.1) g.step(t, 0.1, map.pitch(0, 20.0 * t).value_deg, NAN);
   EXPECT_FALSE(g.fix().has_value());
   EXPECT_EQ(g.driven_m(), 0.0);
@@ -207,10 +215,27 @@ TEST(GlobalMatcher, StaysSilentWithoutAnOdometerAndOnAFeaturelessRoad) {
   ASSERT_TRUE(b.add_segment(flat).ok());
   auto fm = b.build();
   ASSERT_TRUE(fm.ok());
-  GlobalMatcher h(*fm, GlobalMatchOptions{}, 0.0625, 50.0);
+  GlobalMatcher h(*fm, GlobalMatchOptions{}, white_mismatch(0.25, 50.0));
   for (double t = 0.1; t < 100.0; t += 0.1) h.step(t, 0.1, 1.0, 20.0);
   EXPECT_FALSE(h.fix().has_value());
   EXPECT_GT(h.driven_m(), 1900.0);
+}
+
+TEST(GlobalMatcher, TheOffsetCountsAsFarAsTheWindowOutlastsIt) {
+  const AttitudeMap map = straight_road();
+  MismatchModel m = white_mismatch(0.25, 50.0);
+  const double white = GlobalMatcher(map, GlobalMatchOptions{}, m).block_variance(2000.0);
+  EXPECT_NEAR(white, 0.0625 * 10.0, 1e-12) << "the rest: its variance once per 50 m, 10 blocks";
+  m.offset_std_deg = 0.2;
+  m.offset_length_m = 300.0;
+  const GlobalMatcher g(map, GlobalMatchOptions{}, m);
+  // x = W/L; an exponentially correlated offset keeps 1 - 2/x^2 (x - 1 + e^-x) about its window mean.
+  const auto kept = [](double x) { return 1.0 - 2.0 / (x * x) * (x - 1.0 + std::exp(-x)); };
+  EXPECT_NEAR(g.block_variance(2000.0), white + 0.04 * 60.0 * kept(2000.0 / 300.0), 1e-9);
+  EXPECT_NEAR(kept(2000.0 / 300.0), 0.745, 0.001);
+  EXPECT_LT(g.block_variance(30.0), white + 0.04 * 60.0 * 0.05) << "a short window removes nearly all of it";
+  EXPECT_GT(g.block_variance(2000.0), 3.0 * white) << "a 2 km window keeps most of a 300 m offset";
+  EXPECT_LT(g.block_variance(300.0), g.block_variance(1000.0));
 }
 
 TEST(AttitudeLog, QualityColumnDropsRowsOrKeepsTheirSpeed) {
