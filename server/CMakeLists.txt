@@ -57,6 +57,23 @@ find_package(yaml-cpp REQUIRED)
 target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds terraloc_ops terraloc_ha terraloc_state PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
 # libsystemd: sd_notify readiness/watchdog under the systemd unit (deploy/systemd).
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+# The application's parts (app/, no DDS): session-status diff, peer status
+# cache (resume hints), malloc_trim policy, operator endpoint sources, state
+# database recovery. Each unit-tested alone (tests/server/app/).
+add_library(terraloc_app_parts STATIC
+  app/status_publisher.cpp
+  app/peer_status_cache.cpp
+  app/memory_trim_policy.cpp
+  app/ops_sources.cpp
+  app/state_recovery.cpp
+)
+target_link_libraries(terraloc_app_parts PUBLIC terraloc_session terraloc_ops terraloc_ha terraloc_state
+  PRIVATE spdlog::spdlog fmt::fmt)
+# ServerApp (start/run/stop) composing the parts with one transport, the
+# command line and its overrides over the configuration file.
+add_library(terraloc_app STATIC app/server_app.cpp app/cli_overrides.cpp app/command_line.cpp)
+target_link_libraries(terraloc_app PUBLIC terraloc_app_parts terraloc_server_config
+  PRIVATE CLI11::CLI11 spdlog::spdlog fmt::fmt PkgConfig::SYSTEMD)
 add_executable(terraloc-server main.cpp)
-target_link_libraries(terraloc-server PRIVATE terraloc_server_config CLI11::CLI11 spdlog::spdlog PkgConfig::SYSTEMD)
+target_link_libraries(terraloc-server PRIVATE terraloc_app CLI11::CLI11 spdlog::spdlog)
 install(TARGETS terraloc-server RUNTIME DESTINATION bin)
