@@ -108,3 +108,16 @@ gtest_discover_tests(terraloc_ops_tests DISCOVERY_TIMEOUT 60)
 add_executable(terraloc_fastdds_type_tests server/fastdds_type_support_test.cpp)
 target_link_libraries(terraloc_fastdds_type_tests PRIVATE terraloc_dds terraloc_idl_fastdds GTest::gtest_main)
 gtest_discover_tests(terraloc_fastdds_type_tests DISCOVERY_TIMEOUT 60)
+
+# The server application's parts alone (no DDS): session-status diff, peer
+# status cache and resume hints, malloc_trim policy, operator endpoint
+# sources, state database recovery.
+add_executable(terraloc_app_parts_tests server/app/status_publisher_test.cpp server/app/peer_status_cache_test.cpp
+  server/app/memory_trim_policy_test.cpp server/app/ops_sources_test.cpp server/app/state_recovery_test.cpp)
+target_link_libraries(terraloc_app_parts_tests PRIVATE terraloc_app_parts nlohmann_json::nlohmann_json GTest::gtest_main)
+gtest_discover_tests(terraloc_app_parts_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS unit)
+
+# The command line over the configuration file (the flags as terraloc-server parses them).
+add_executable(terraloc_app_cli_tests server/app/cli_overrides_test.cpp)
+target_link_libraries(terraloc_app_cli_tests PRIVATE terraloc_app CLI11::CLI11 GTest::gtest_main)
+gtest_discover_tests(terraloc_app_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS unit)
