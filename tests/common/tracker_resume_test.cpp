@@ -1,8 +1,9 @@
 // Tests of resuming a tracker from a published status after a gap, the way a
-// sharded server adopts the vehicles of a killed peer (server/main.cpp
-// resume_hint, SessionManager::open_held): start_known from the last status's
-// segment, s, σ_s ≥ 5 m widened by 30 % of the gap's distance, v, σ_v 3 m/s at
-// the last sample's time, then the samples after the gap.
+// sharded server adopts the vehicles of a killed peer
+// (server/app/peer_status_cache.cpp, SessionManager::open_held): start_known
+// from the last status's segment, s, σ_s ≥ 5 m widened by 30 % of the gap's
+// distance, v, σ_v 3 m/s at the last sample's time, then the samples after
+// the gap.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -7,6 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ha/hot_standby.hpp"
+
 namespace terraloc::service {
 namespace {
 
