@@ -24,12 +24,13 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   CommandLine line;
-  CLI::App cli{"terraloc-server — tracks every vehicle that publishes attitude, publishes position estimates"};
+  CLI::App cli{
+      "terraloc-server — tracks every vehicle that publishes attitude, publishes position estimates"};
   add_server_flags(cli, line);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = cli.exit(e);               // prints the help, the version or the error
+    const int rc = cli.exit(e);                 // prints the help, the version or the error
     return rc == 0 ? kExitOk : kExitBadConfig;  // a bad flag exits like a bad configuration
   }
   if (line.print_config) {

@@ -15,7 +15,8 @@ Result<ServerConfig> apply_cli_overrides(const CommandLine& a, ServerConfig cfg)
     cfg.transport.vendor = *v;
   }
   if (a.domain) cfg.transport.domain = *a.domain;
-  if (!a.security_dir.empty()) cfg.transport.security = SecurityFiles::from_directory(a.security_dir, a.identity);
+  if (!a.security_dir.empty())
+    cfg.transport.security = SecurityFiles::from_directory(a.security_dir, a.identity);
   if (a.workers) cfg.sessions.workers = *a.workers;
   if (a.inactivity_timeout_s) cfg.sessions.inactivity_timeout_s = *a.inactivity_timeout_s;
   if (a.http_port) cfg.http.port = *a.http_port;

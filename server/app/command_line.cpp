@@ -12,7 +12,7 @@ const CLI::Validator kFinite(
     [](std::string& s) {
       double v = 0;
       return CLI::detail::lexical_cast(s, v) && std::isfinite(v) ? std::string{}
-                                                                   : "must be a finite number, not '" + s + "'";
+                                                                 : "must be a finite number, not '" + s + "'";
     },
     "FINITE");
 
@@ -26,7 +26,8 @@ void add_server_flags(CLI::App& app, CommandLine& a) {
   app.add_option("--security-dir", a.security_dir,
                  "DDS Security: directory written by scripts/security-init (default: unsecured)");
   app.add_option("--identity", a.identity, "DDS Security: identity in --security-dir")->capture_default_str();
-  app.add_option("--config", a.config, "Configuration file, YAML (.yaml/.yml) or JSON (keys: docs/SERVICE.md)");
+  app.add_option("--config", a.config,
+                 "Configuration file, YAML (.yaml/.yml) or JSON (keys: docs/SERVICE.md)");
   app.add_option("--workers", a.workers, "Tracker worker threads (default 2)")->check(CLI::Range(1, 256));
   app.add_option("--inactivity-timeout", a.inactivity_timeout_s,
                  "Close sessions silent this long [s] (0: never)")
@@ -34,7 +35,8 @@ void add_server_flags(CLI::App& app, CommandLine& a) {
       ->check(CLI::Range(0.0, 1e9));
   app.add_option("--log-level", a.log_level, "trace|debug|info|warn|error|critical|off")
       ->capture_default_str()
-      ->transform(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}, CLI::ignore_case));
+      ->transform(
+          CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}, CLI::ignore_case));
   app.add_option("--http-port", a.http_port, "Operator HTTP port on loopback (default 8642; 0: any free)")
       ->check(CLI::Range(0, 65535));
   app.add_option("--http-address", a.http_address, "Operator HTTP bind address (default 127.0.0.1)");
@@ -43,8 +45,10 @@ void add_server_flags(CLI::App& app, CommandLine& a) {
                "Also accept fleet batches (dds.batch: AttitudeBatch in, EstimateBatch out; docs/SERVICE.md)");
   app.add_option("--ha-role", a.ha_role,
                  "Join a hot-standby group as primary|standby (enables ha; other keys: docs/SERVICE.md)");
-  app.add_option("--server-id", a.server_id, "Server id in the API, status and heartbeats (default <hostname>-<pid>)");
-  app.add_option("--regions", a.regions, "Shard: split the map into this many regions (0: unsharded; docs/OPERATIONS.md)")
+  app.add_option("--server-id", a.server_id,
+                 "Server id in the API, status and heartbeats (default <hostname>-<pid>)");
+  app.add_option("--regions", a.regions,
+                 "Shard: split the map into this many regions (0: unsharded; docs/OPERATIONS.md)")
       ->check(CLI::Range(0, 64));
   app.add_option("--own", a.own, "Shard: regions this server serves from the start (e.g. --own 0 1)");
   app.add_option("--backup", a.backup, "Shard: regions this server adopts when no live server serves them");
@@ -54,8 +58,9 @@ void add_server_flags(CLI::App& app, CommandLine& a) {
                  "Seconds between checkpoints of changed sessions (default 1)")
       ->check(kFinite)
       ->check(CLI::Range(0.05, 3600.0));
-  app.add_flag("--state-move-aside", a.state_move_aside,
-               "If the state database is corrupt or not ours, rename it to <file>.bad-<time> and start fresh");
+  app.add_flag(
+      "--state-move-aside", a.state_move_aside,
+      "If the state database is corrupt or not ours, rename it to <file>.bad-<time> and start fresh");
   app.add_flag("--print-config", a.print_config, "Print a configuration file with every default and exit");
   app.add_flag("--check-config", a.check_config,
                "Validate the configuration and load the map, print a summary and exit (0: ok, 2: error)");

@@ -27,7 +27,8 @@ std::size_t MemoryTrimPolicy::changes_of(const SessionManagerSummary& sum) {
 void return_freed_memory(std::size_t changes) {
   const auto t0 = std::chrono::steady_clock::now();
   malloc_trim(0);
-  spdlog::info("returned freed memory to the system after {} session changes (malloc_trim, {:.1f} ms)", changes,
+  spdlog::info("returned freed memory to the system after {} session changes (malloc_trim, {:.1f} ms)",
+               changes,
                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
 }
 

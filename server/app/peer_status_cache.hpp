@@ -39,7 +39,7 @@ struct PeerStatusOptions {
 /// One resume: the hint for the tracker and where it came from (for the log).
 struct PeerResume {
   ResumeHint hint;
-  std::string from_server;  ///< the peer that published the status
+  std::string from_server;    ///< the peer that published the status
   double reported_s_m = 0.0;  ///< the status's s before clamping to the segment
 };
 

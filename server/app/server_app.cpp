@@ -37,7 +37,9 @@ ServerApp::~ServerApp() {
   if (ha_thread_.joinable()) ha_thread_.join();
 }
 
-double ServerApp::uptime() const { return std::chrono::duration<double>(SteadyClock::now() - started_).count(); }
+double ServerApp::uptime() const {
+  return std::chrono::duration<double>(SteadyClock::now() - started_).count();
+}
 
 bool ServerApp::is_active() const { return !gate_ || gate_->active(); }
 
@@ -48,7 +50,8 @@ int ServerApp::load_map() {
     return kExitBadConfig;
   }
   map_.emplace(std::move(map).value());
-  spdlog::info("map {}: {} segments, {:.1f} km", cfg_.map, map_->segment_count(), map_->total_length_m() / 1000.0);
+  spdlog::info("map {}: {} segments, {:.1f} km", cfg_.map, map_->segment_count(),
+               map_->total_length_m() / 1000.0);
   if (!cfg_.shard.sharded()) return kExitOk;
   auto r = MapRegions::split(*map_, cfg_.shard.regions);
   if (!r) {
@@ -61,8 +64,9 @@ int ServerApp::load_map() {
   cfg_.transport.subscribe_regions.clear();
   std::size_t own_segments = 0;
   for (std::uint32_t x : cfg_.shard.own) own_segments += regions_->segments_in(x);
-  spdlog::info("sharded: {} regions, own [{}] (segments {}), backup for [{}], takeover after {} s", cfg_.shard.regions,
-               fmt::join(cfg_.shard.own, ","), own_segments, fmt::join(cfg_.shard.backup, ","), cfg_.shard.takeover_s);
+  spdlog::info("sharded: {} regions, own [{}] (segments {}), backup for [{}], takeover after {} s",
+               cfg_.shard.regions, fmt::join(cfg_.shard.own, ","), own_segments,
+               fmt::join(cfg_.shard.backup, ","), cfg_.shard.takeover_s);
   return kExitOk;
 }
 
@@ -110,26 +114,32 @@ void ServerApp::build_sessions() {
   if (cfg_.ha.enabled) {
     failover_ = std::make_unique<FailoverController>(cfg_.ha, cfg_.server_id, started_);
     gate_ = std::make_unique<EstimateGate>(
-        cfg_.ha.replay_depth, [this](const EstimateMsg& e) { return write_estimate(e); }, cfg_.ha.replay_margin);
+        cfg_.ha.replay_depth, [this](const EstimateMsg& e) { return write_estimate(e); },
+        cfg_.ha.replay_margin);
   }
-  manager_ = std::make_unique<SessionManager>(*map_, SensorCatalog::builtin(), cfg_.sessions, [this](const EstimateMsg& e) {
-    if (gate_)
-      gate_->submit(e);
-    else
-      write_estimate(e);
-    if (e.kind != EstimateKind::kAnswer && e.kind != EstimateKind::kRefused)  // refusals: notice sink
-      spdlog::info("vehicle {}: session {}", printable(e.vehicle_id),
-                   e.kind == EstimateKind::kOpened     ? "opened"
-                   : e.kind == EstimateKind::kClosed   ? "closed"
-                   : e.kind == EstimateKind::kTimedOut ? "timed out"
-                                                       : "handed over to region " + std::to_string(e.region));
-  }, &metrics_);
+  manager_ = std::make_unique<SessionManager>(
+      *map_, SensorCatalog::builtin(), cfg_.sessions,
+      [this](const EstimateMsg& e) {
+        if (gate_)
+          gate_->submit(e);
+        else
+          write_estimate(e);
+        if (e.kind != EstimateKind::kAnswer && e.kind != EstimateKind::kRefused)  // refusals: notice sink
+          spdlog::info("vehicle {}: session {}", printable(e.vehicle_id),
+                       e.kind == EstimateKind::kOpened   ? "opened"
+                       : e.kind == EstimateKind::kClosed ? "closed"
+                       : e.kind == EstimateKind::kTimedOut
+                           ? "timed out"
+                           : "handed over to region " + std::to_string(e.region));
+      },
+      &metrics_);
   manager_->set_notice_sink([](const std::string& line) { spdlog::warn("{}", line); });
   // Idle and ended sessions: the estimate writer frees its per-vehicle state
   // (Cyclone; Fast DDS frees nothing by an unregister, Transport::release).
   // A muted standby has written nothing for them (asked again later).
   if (cfg_.transport.vendor == DdsVendor::kCyclone)
-    manager_->set_release_sink([this](const std::string& id) { return is_active() && transport_->release(id); });
+    manager_->set_release_sink(
+        [this](const std::string& id) { return is_active() && transport_->release(id); });
   manager_->set_ack_sink([this](const CommandAck& ack) {
     if (!is_active()) return;  // applied here too (same state), acknowledged by the active server
     CommandAck out = ack;
@@ -172,8 +182,9 @@ void ServerApp::build_sessions() {
 }
 
 bool ServerApp::restore_sessions(const std::function<bool(VehicleSession&)>& keep) {
-  auto restored = restore_saved_sessions(*store_, *map_, cfg_.sessions.defaults.input, keep,
-                                         [this](std::unique_ptr<VehicleSession> s) { return manager_->adopt(std::move(s)); });
+  auto restored = restore_saved_sessions(
+      *store_, *map_, cfg_.sessions.defaults.input, keep,
+      [this](std::unique_ptr<VehicleSession> s) { return manager_->adopt(std::move(s)); });
   if (!restored) {
     spdlog::critical("{}", restored.error());
     return false;
@@ -194,17 +205,18 @@ void ServerApp::connect_transport() {
   if (cfg_.transport.batch) {
     // A malformed fleet batch: counted (terraloc_batches_malformed_total), logged at
     // most once a second (the handler runs on the one receive thread).
-    transport_->set_batch_error_handler([last = SteadyClock::time_point{},
-                                         held = std::size_t{0}](const std::string& what) mutable {
-      const auto now = SteadyClock::now();
-      if (now - last < std::chrono::seconds(1)) {
-        held++;
-        return;
-      }
-      spdlog::error("fleet batch: {}{}", what, held ? fmt::format(" ({} more since the last report)", held) : "");
-      last = now;
-      held = 0;
-    });
+    transport_->set_batch_error_handler(
+        [last = SteadyClock::time_point{}, held = std::size_t{0}](const std::string& what) mutable {
+          const auto now = SteadyClock::now();
+          if (now - last < std::chrono::seconds(1)) {
+            held++;
+            return;
+          }
+          spdlog::error("fleet batch: {}{}", what,
+                        held ? fmt::format(" ({} more since the last report)", held) : "");
+          last = now;
+          held = 0;
+        });
   }
   transport_->set_command_handler([this](std::vector<CommandMsg>& batch) {
     if (!accepting_) return;
@@ -227,12 +239,14 @@ void ServerApp::connect_transport() {
     for (const auto& m : batch)
       if (ownership_->heard(m, now)) {
         const std::vector<std::uint32_t> both = ownership_->contested(m);
-        spdlog::info("shard: server {} serves region(s) [{}]", printable(m.server_id), fmt::join(m.owned, ","));
+        spdlog::info("shard: server {} serves region(s) [{}]", printable(m.server_id),
+                     fmt::join(m.owned, ","));
         if (!both.empty())
-          spdlog::error("shard: server {} serves region(s) [{}] as this one does: their vehicles are answered "
-                        "twice (peer heard after the claim: raise shard.claim_wait_s; or a split network); "
-                        "restart one of the two",
-                        printable(m.server_id), fmt::join(both, ","));
+          spdlog::error(
+              "shard: server {} serves region(s) [{}] as this one does: their vehicles are answered "
+              "twice (peer heard after the claim: raise shard.claim_wait_s; or a split network); "
+              "restart one of the two",
+              printable(m.server_id), fmt::join(both, ","));
       }
   });
   transport_->set_status_handler(
@@ -248,9 +262,10 @@ int ServerApp::claim_regions() {
   const std::vector<std::uint32_t> deferred = ownership_->defer_served(SteadyClock::now());
   const std::vector<std::uint32_t> claimed = ownership_->owned();
   if (!deferred.empty())
-    spdlog::warn("shard: region(s) [{}] are served by another server (adopted while this one was down); "
-                 "not claimed, backup for them now",
-                 fmt::join(deferred, ","));
+    spdlog::warn(
+        "shard: region(s) [{}] are served by another server (adopted while this one was down); "
+        "not claimed, backup for them now",
+        fmt::join(deferred, ","));
   auto region_of_session = [this](const VehicleSession& v) {
     const TrackEstimate e = v.estimate();
     if (e.segment < map_->segment_count()) return regions_->region_of(e.segment);
@@ -351,7 +366,8 @@ int ServerApp::start_http() {
     id.ha_priority = cfg_.ha.effective_priority();
   }
   id.state_db = cfg_.state.path;
-  http_ = std::make_unique<OpsHttpServer>(cfg_.http, make_ops_sources(ops_inputs(), std::move(id), map_json(*map_)));
+  http_ = std::make_unique<OpsHttpServer>(cfg_.http,
+                                          make_ops_sources(ops_inputs(), std::move(id), map_json(*map_)));
   std::string why;
   if (!http_->start(&why)) {
     spdlog::critical("cannot start the HTTP endpoint: {}", why);
@@ -384,12 +400,13 @@ int ServerApp::start() {
   ready_ = true;
   start_hot_standby();
   if (const int rc = start_http(); rc != kExitOk) return rc;
-  spdlog::info("terraloc-server up: dds {} domain {}{}, {} workers, inactivity timeout {} s, at most {} sessions{}",
-               to_string(cfg_.transport.vendor), cfg_.transport.domain,
-               cfg_.transport.security.enabled() ? " secured (" + cfg_.transport.security.identity_certificate + ")"
-                                                 : std::string(" unsecured"),
-               cfg_.sessions.workers, cfg_.sessions.inactivity_timeout_s, manager_->max_sessions(),
-               cfg_.sessions.max_sessions == 0 ? " (sized from memory)" : "");
+  spdlog::info(
+      "terraloc-server up: dds {} domain {}{}, {} workers, inactivity timeout {} s, at most {} sessions{}",
+      to_string(cfg_.transport.vendor), cfg_.transport.domain,
+      cfg_.transport.security.enabled() ? " secured (" + cfg_.transport.security.identity_certificate + ")"
+                                        : std::string(" unsecured"),
+      cfg_.sessions.workers, cfg_.sessions.inactivity_timeout_s, manager_->max_sessions(),
+      cfg_.sessions.max_sessions == 0 ? " (sized from memory)" : "");
   // systemd (Type=notify): ready once the map is loaded, DDS is up and the
   // operator endpoint listens; a no-op when not started by systemd.
   sd_notify(0, "READY=1\nSTATUS=tracking, 0 sessions");
@@ -448,7 +465,8 @@ int ServerApp::run(const sigset_t& signals) {
       if (!adopted.empty()) {
         std::string why;
         if (transport_->add_regions(adopted, &why))
-          spdlog::warn("takeover: no live server serves region(s) [{}]; serving them now", fmt::join(adopted, ","));
+          spdlog::warn("takeover: no live server serves region(s) [{}]; serving them now",
+                       fmt::join(adopted, ","));
         else
           spdlog::error("takeover of region(s) [{}] failed: {}", fmt::join(adopted, ","), why);
       }

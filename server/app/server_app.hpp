@@ -38,9 +38,9 @@ struct EstimateMsg;
 
 /// Process exit codes of the server.
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitError = 1;       ///< unexpected exception
-inline constexpr int kExitBadConfig = 2;   ///< configuration, map, state database, bad flag
-inline constexpr int kExitNoService = 3;   ///< DDS or the HTTP endpoint did not start
+inline constexpr int kExitError = 1;      ///< unexpected exception
+inline constexpr int kExitBadConfig = 2;  ///< configuration, map, state database, bad flag
+inline constexpr int kExitNoService = 3;  ///< DDS or the HTTP endpoint did not start
 
 class ServerApp {
  public:

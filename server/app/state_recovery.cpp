@@ -27,7 +27,8 @@ Result<std::string> check_state_store(const StateOptions& o) {
 Result<std::unique_ptr<StateStore>> open_state_store(const StateOptions& o) {
   if (o.path.empty()) return std::unique_ptr<StateStore>();
   auto st = StateStore::open(o.path, o.synchronous);
-  if (!st && o.move_aside_bad_file && std::filesystem::is_regular_file(o.path) && !says(st.error(), kStateInUse)) {
+  if (!st && o.move_aside_bad_file && std::filesystem::is_regular_file(o.path) &&
+      !says(st.error(), kStateInUse)) {
     spdlog::error("{}", st.error());
     auto moved = move_state_aside(o.path);
     if (!moved) return Error{moved.error()};
@@ -35,17 +36,18 @@ Result<std::unique_ptr<StateStore>> open_state_store(const StateOptions& o) {
     st = StateStore::open(o.path, o.synchronous);
   }
   if (!st) {
-    if (says(st.error(), kStateInUse)) return Error{st.error() + ": is another terraloc-server running on it?"};
+    if (says(st.error(), kStateInUse))
+      return Error{st.error() + ": is another terraloc-server running on it?"};
     if (says(st.error(), kStateNotAFile)) return Error{st.error()};
     return Error{st.error() + " (start with --state-move-aside to move it aside and begin a fresh one)"};
   }
   return std::move(st).value();
 }
 
-Result<RestoredSessions> restore_saved_sessions(StateStore& store, const AttitudeMap& map,
-                                                const InputPolicy& policy,
-                                                const std::function<bool(VehicleSession&)>& keep,
-                                                const std::function<bool(std::unique_ptr<VehicleSession>)>& adopt) {
+Result<RestoredSessions> restore_saved_sessions(
+    StateStore& store, const AttitudeMap& map, const InputPolicy& policy,
+    const std::function<bool(VehicleSession&)>& keep,
+    const std::function<bool(std::unique_ptr<VehicleSession>)>& adopt) {
   const auto t_restore = std::chrono::steady_clock::now();
   auto loaded = store.load_sessions();
   if (!loaded) return Error{loaded.error()};
@@ -67,10 +69,11 @@ Result<RestoredSessions> restore_saved_sessions(StateStore& store, const Attitud
     }
     if (adopt(std::move(sess).value())) r.adopted++;
   }
-  spdlog::info("state database {}: restored {} of {} saved sessions in {:.3f} s ({} unreadable rows{})",
-               store.path(), r.adopted, r.saved,
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_restore).count(), r.bad_rows,
-               r.elsewhere ? fmt::format(", {} in regions another server serves", r.elsewhere) : std::string());
+  spdlog::info(
+      "state database {}: restored {} of {} saved sessions in {:.3f} s ({} unreadable rows{})", store.path(),
+      r.adopted, r.saved, std::chrono::duration<double>(std::chrono::steady_clock::now() - t_restore).count(),
+      r.bad_rows,
+      r.elsewhere ? fmt::format(", {} in regions another server serves", r.elsewhere) : std::string());
   return r;
 }
 

@@ -27,10 +27,10 @@ Result<std::unique_ptr<StateStore>> open_state_store(const StateOptions& o);
 
 /// What restore_saved_sessions() did.
 struct RestoredSessions {
-  std::size_t adopted = 0;     ///< handed to the manager and taken
-  std::size_t elsewhere = 0;   ///< restorable, but in regions another server serves
-  std::size_t saved = 0;       ///< rows in the file, readable or not
-  std::size_t bad_rows = 0;    ///< unreadable rows (left in the file)
+  std::size_t adopted = 0;    ///< handed to the manager and taken
+  std::size_t elsewhere = 0;  ///< restorable, but in regions another server serves
+  std::size_t saved = 0;      ///< rows in the file, readable or not
+  std::size_t bad_rows = 0;   ///< unreadable rows (left in the file)
 };
 
 /// Restores every saved session of `store` on `map`: each readable one that
@@ -38,9 +38,9 @@ struct RestoredSessions {
 /// (false: not taken). Logs bad rows, sessions not restored, and one summary
 /// line. Rows that could not be restored are left in the file for
 /// inspection; a session of that vehicle opened later overwrites its row.
-Result<RestoredSessions> restore_saved_sessions(StateStore& store, const AttitudeMap& map,
-                                                const InputPolicy& policy,
-                                                const std::function<bool(VehicleSession&)>& keep,
-                                                const std::function<bool(std::unique_ptr<VehicleSession>)>& adopt);
+Result<RestoredSessions> restore_saved_sessions(
+    StateStore& store, const AttitudeMap& map, const InputPolicy& policy,
+    const std::function<bool(VehicleSession&)>& keep,
+    const std::function<bool(std::unique_ptr<VehicleSession>)>& adopt);
 
 }  // namespace terraloc::service

@@ -13,8 +13,9 @@ std::size_t SessionStatusPublisher::publish(const std::vector<SessionInfo>& sess
   std::size_t refused = 0;
   SessionStatusMsg m;
   for (const SessionInfo& i : sessions) {
-    const Seen seen{i.status, i.segment, i.estimate_rate_hz, i.counters.rejected_total(),
-                    i.counters.gaps_reinitialized, round_};
+    const Seen seen{
+        i.status, i.segment, i.estimate_rate_hz, i.counters.rejected_total(), i.counters.gaps_reinitialized,
+        round_};
     auto [it, added] = seen_.try_emplace(i.vehicle_id, seen);
     const bool changed = added || !(it->second == seen);
     it->second = seen;

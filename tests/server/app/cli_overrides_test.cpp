@@ -29,7 +29,8 @@ CommandLine parse(std::vector<std::string> args) {
 }
 
 std::string write_config(const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() / ("terraloc-cli-test-" + std::to_string(getpid()) + ".json");
+  const auto p =
+      std::filesystem::temp_directory_path() / ("terraloc-cli-test-" + std::to_string(getpid()) + ".json");
   std::ofstream(p) << text;
   return p.string();
 }
@@ -51,9 +52,9 @@ TEST(CliOverrides, NoFlagsLeaveTheConfiguration) {
 TEST(CliOverrides, GivenFlagsWinOverTheFile) {
   const std::string path = write_config(R"({"dds": {"vendor": "fastdds", "domain": 7},
     "sessions": {"workers": 3, "inactivity_timeout_s": 5}, "http": {"port": 9100}, "server_id": "from-file"})");
-  auto c = effective_server_config(parse({"--config", path, "--domain", "12", "--workers", "4", "--dds", "cyclone",
-                                          "--inactivity-timeout", "0", "--server-id", "from-flag", "--http-port",
-                                          "0", "--checkpoint-interval", "2.5"}));
+  auto c = effective_server_config(
+      parse({"--config", path, "--domain", "12", "--workers", "4", "--dds", "cyclone", "--inactivity-timeout",
+             "0", "--server-id", "from-flag", "--http-port", "0", "--checkpoint-interval", "2.5"}));
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c->transport.vendor, DdsVendor::kCyclone);
   EXPECT_EQ(c->transport.domain, 12u);
@@ -67,7 +68,8 @@ TEST(CliOverrides, GivenFlagsWinOverTheFile) {
 }
 
 TEST(CliOverrides, FileValuesStandWhereNoFlagIsGiven) {
-  const std::string path = write_config(R"({"dds": {"vendor": "fastdds", "domain": 7}, "server_id": "from-file"})");
+  const std::string path =
+      write_config(R"({"dds": {"vendor": "fastdds", "domain": 7}, "server_id": "from-file"})");
   auto c = effective_server_config(parse({"--config", path, "--workers", "4"}));
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c->transport.vendor, DdsVendor::kFastDds);
@@ -77,9 +79,9 @@ TEST(CliOverrides, FileValuesStandWhereNoFlagIsGiven) {
 }
 
 TEST(CliOverrides, SwitchesAndListsApply) {
-  auto c = apply_cli_overrides(parse({"--no-http", "--batch", "--ha-role", "standby", "--regions", "4", "--own",
-                                      "0", "1", "--backup", "2", "--state-db", "/tmp/s.db", "--state-move-aside",
-                                      "--map", "m.db", "--http-address", "0.0.0.0"}),
+  auto c = apply_cli_overrides(parse({"--no-http", "--batch", "--ha-role", "standby", "--regions", "4",
+                                      "--own", "0", "1", "--backup", "2", "--state-db", "/tmp/s.db",
+                                      "--state-move-aside", "--map", "m.db", "--http-address", "0.0.0.0"}),
                                ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_FALSE(c->http.enabled);

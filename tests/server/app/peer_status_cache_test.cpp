@@ -33,7 +33,9 @@ SessionStatusMsg status(const std::string& vehicle, const std::string& server, b
   return m;
 }
 
-void feed(PeerStatusCache& c, std::vector<SessionStatusMsg> batch, Clock::time_point now) { c.on_status(batch, now); }
+void feed(PeerStatusCache& c, std::vector<SessionStatusMsg> batch, Clock::time_point now) {
+  c.on_status(batch, now);
+}
 
 TEST(PeerStatusCache, OwnStatusesAreIgnored) {
   PeerStatusCache c("me");

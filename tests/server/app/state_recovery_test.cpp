@@ -115,7 +115,8 @@ TEST(StateRecovery, SavedSessionsGoThroughKeepAndAdopt) {
   ASSERT_TRUE((*st)->write(snaps, blobs, {}).ok());
   std::vector<std::string> adopted;
   auto r = restore_saved_sessions(
-      **st, test_map(), InputPolicy{}, [](VehicleSession& v) { return v.open_message().vehicle_id != "elsewhere"; },
+      **st, test_map(), InputPolicy{},
+      [](VehicleSession& v) { return v.open_message().vehicle_id != "elsewhere"; },
       [&](std::unique_ptr<VehicleSession> v) {
         adopted.push_back(v->open_message().vehicle_id);
         return adopted.size() == 1;  // the second is not taken
