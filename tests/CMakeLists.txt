@@ -117,7 +117,8 @@ add_executable(terraloc_app_parts_tests server/app/status_publisher_test.cpp ser
 target_link_libraries(terraloc_app_parts_tests PRIVATE terraloc_app_parts nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(terraloc_app_parts_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS unit)
 
-# The command line over the configuration file (the flags as terraloc-server parses them).
-add_executable(terraloc_app_cli_tests server/app/cli_overrides_test.cpp)
+# The command line over the configuration file (the flags as terraloc-server
+# parses them), and ServerApp::check_config (no DDS entities).
+add_executable(terraloc_app_cli_tests server/app/cli_overrides_test.cpp server/app/server_app_test.cpp)
 target_link_libraries(terraloc_app_cli_tests PRIVATE terraloc_app CLI11::CLI11 GTest::gtest_main)
 gtest_discover_tests(terraloc_app_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS unit)
