@@ -23,7 +23,7 @@
 #include <unistd.h>
 
 #include "core/proc_stats.hpp"
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 #include "ha/hot_standby.hpp"
 #include "map/map_regions.hpp"
 #include "map/map_store.hpp"
@@ -208,7 +208,7 @@ int run(const Args& a, const sigset_t& signals) {
   if (store) checkpointer = std::make_unique<Checkpointer>(*store);
 
   // Owned here, destroyed in reverse order: transport last-created, first-stopped.
-  std::unique_ptr<Transport> transport = make_transport(cfg.transport);
+  std::unique_ptr<ServerEndpoint> transport = make_server_endpoint(cfg.transport);
   const auto started = std::chrono::steady_clock::now();
   std::atomic<std::size_t> publish_failures{0};
   std::atomic<bool> ready{false};
@@ -245,7 +245,7 @@ int run(const Args& a, const sigset_t& signals) {
   }, &metrics);
   manager.set_notice_sink([](const std::string& line) { spdlog::warn("{}", line); });
   // Idle and ended sessions: the estimate writer frees its per-vehicle state
-  // (Cyclone; Fast DDS frees nothing by an unregister, Transport::release).
+  // (Cyclone; Fast DDS frees nothing by an unregister, ServerEndpoint::release).
   // A muted standby has written nothing for them (asked again later).
   if (cfg.transport.vendor == DdsVendor::kCyclone)
     manager.set_release_sink([&](const std::string& id) { return is_active() && transport->release(id); });
@@ -506,7 +506,7 @@ int run(const Args& a, const sigset_t& signals) {
       m.regions_served = ownership->owned();
     }
     if (cfg.transport.batch) {
-      const Transport::BatchStats b = transport->batch_stats();
+      const ServerEndpoint::BatchStats b = transport->batch_stats();
       m.batch = true;
       m.attitude_batches = b.batches_in;
       m.attitude_batch_samples = b.batch_samples_in;

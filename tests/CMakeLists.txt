@@ -73,7 +73,7 @@ gtest_discover_tests(terraloc_log_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 
 
 # Fleet batches: per-sample checks inside a batch, answer batching, options (no DDS traffic).
 add_executable(terraloc_batching_tests server/batching_test.cpp)
-target_link_libraries(terraloc_batching_tests PRIVATE terraloc_dds terraloc_session GTest::gtest_main)
+target_link_libraries(terraloc_batching_tests PRIVATE terraloc_wire terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_batching_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS server)
 
 # Hot standby: failover rule and estimate gate (no DDS).
@@ -105,6 +105,6 @@ target_link_libraries(terraloc_ops_tests PRIVATE terraloc_server_config terraloc
 gtest_discover_tests(terraloc_ops_tests DISCOVERY_TIMEOUT 60)
 
 # Fast DDS type support that refuses undecodable payloads (no DDS entities).
-add_executable(terraloc_fastdds_type_tests server/fastdds_type_support_test.cpp)
-target_link_libraries(terraloc_fastdds_type_tests PRIVATE terraloc_dds terraloc_idl_fastdds GTest::gtest_main)
+add_executable(terraloc_fastdds_type_tests idl/fastdds_type_support_test.cpp)
+target_link_libraries(terraloc_fastdds_type_tests PRIVATE terraloc_wire terraloc_idl_fastdds GTest::gtest_main)
 gtest_discover_tests(terraloc_fastdds_type_tests DISCOVERY_TIMEOUT 60)
