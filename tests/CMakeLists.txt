@@ -104,6 +104,11 @@ add_executable(terraloc_ops_tests server/ops_json_test.cpp server/ops_http_test.
 target_link_libraries(terraloc_ops_tests PRIVATE terraloc_server_config terraloc_ops PkgConfig::HTTPLIB nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(terraloc_ops_tests DISCOVERY_TIMEOUT 60)
 
+# The wire's topic/QoS plan (no DDS entities).
+add_executable(terraloc_wire_plan_tests idl/topic_plan_test.cpp)
+target_link_libraries(terraloc_wire_plan_tests PRIVATE terraloc_wire GTest::gtest_main)
+gtest_discover_tests(terraloc_wire_plan_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
 # Fast DDS type support that refuses undecodable payloads (no DDS entities).
 add_executable(terraloc_fastdds_type_tests idl/fastdds_type_support_test.cpp)
 target_link_libraries(terraloc_fastdds_type_tests PRIVATE terraloc_wire terraloc_idl_fastdds GTest::gtest_main)

@@ -170,8 +170,8 @@ class CycloneHooks {
 
   bool create_topic(TopicId t, std::string* why) {
     // Every XCDR1 writer of these topics shares its sertype (write_compact, probe_type).
-    const bool xcdr1_topic = t == TopicId::kEstimate || t == TopicId::kStatus || t == TopicId::kAttitudeBatch ||
-                             t == TopicId::kEstimateBatch;
+    const bool xcdr1_topic = t == TopicId::kEstimate || t == TopicId::kStatus ||
+                             t == TopicId::kAttitudeBatch || t == TopicId::kEstimateBatch;
     Qos xcdr1;
     dds_data_representation_id_t rep = DDS_DATA_REPRESENTATION_XCDR1;
     dds_qset_data_representation(xcdr1.q, 1, &rep);
@@ -286,7 +286,8 @@ class CycloneHooks {
     b.samples._release = false;
     return dds_write(w, &b) == DDS_RETCODE_OK;
   }
-  bool write_batch(Writer w, const std::string& source, std::uint64_t seq, const std::vector<EstimateMsg>& v) {
+  bool write_batch(Writer w, const std::string& source, std::uint64_t seq,
+                   const std::vector<EstimateMsg>& v) {
     std::vector<terraloc_PositionEstimate> items(v.size());
     for (std::size_t i = 0; i < v.size(); ++i) cyclone::to_idl(v[i], items[i]);
     terraloc_EstimateBatch b{};
@@ -349,18 +350,30 @@ class CycloneHooks {
 
   static const dds_topic_descriptor_t* descriptor(TopicId t) {
     switch (t) {
-      case TopicId::kAttitude: return &terraloc_AttitudeSample_desc;
-      case TopicId::kEstimate: return &terraloc_PositionEstimate_desc;
-      case TopicId::kSession: return &terraloc_SessionControl_desc;
-      case TopicId::kStatus: return &terraloc_SessionStatus_desc;
-      case TopicId::kCommand: return &terraloc_SessionCommand_desc;
-      case TopicId::kAck: return &terraloc_CommandAck_desc;
-      case TopicId::kHeartbeat: return &terraloc_ServerHeartbeat_desc;
-      case TopicId::kHandOver: return &terraloc_SessionHandOver_desc;
-      case TopicId::kShardHeartbeat: return &terraloc_ShardHeartbeat_desc;
-      case TopicId::kAttitudeBatch: return &terraloc_AttitudeBatch_desc;
-      case TopicId::kEstimateBatch: return &terraloc_EstimateBatch_desc;
-      case TopicId::kCount: break;
+      case TopicId::kAttitude:
+        return &terraloc_AttitudeSample_desc;
+      case TopicId::kEstimate:
+        return &terraloc_PositionEstimate_desc;
+      case TopicId::kSession:
+        return &terraloc_SessionControl_desc;
+      case TopicId::kStatus:
+        return &terraloc_SessionStatus_desc;
+      case TopicId::kCommand:
+        return &terraloc_SessionCommand_desc;
+      case TopicId::kAck:
+        return &terraloc_CommandAck_desc;
+      case TopicId::kHeartbeat:
+        return &terraloc_ServerHeartbeat_desc;
+      case TopicId::kHandOver:
+        return &terraloc_SessionHandOver_desc;
+      case TopicId::kShardHeartbeat:
+        return &terraloc_ShardHeartbeat_desc;
+      case TopicId::kAttitudeBatch:
+        return &terraloc_AttitudeBatch_desc;
+      case TopicId::kEstimateBatch:
+        return &terraloc_EstimateBatch_desc;
+      case TopicId::kCount:
+        break;
     }
     return nullptr;
   }
@@ -422,7 +435,7 @@ class CycloneHooks {
   std::map<std::string, dds_entity_t> publishers_;
   /// Writers that write right-sized serialized copies, with their sertype (owned by the topic).
   std::map<dds_entity_t, const ddsi_sertype*> compact_;
-  bool domain_held_ = false;  ///< a DomainShare reference (lease_duration_s set)
+  bool domain_held_ = false;             ///< a DomainShare reference (lease_duration_s set)
   std::vector<void*> buf_;               ///< take(): loan pointers
   std::vector<dds_sample_info_t> info_;  ///< take(): sample infos
 };

@@ -59,9 +59,12 @@ class EndpointCore {
     for (const PlanRow& row : plan_for(o_)) {
       const auto t = static_cast<std::size_t>(row.topic);
       if (row.dir == Direction::kWrite) {
-        const std::uint32_t n = !row.per_region ? 1 : client ? std::max<std::uint32_t>(o_.regions, 1) : o_.regions;
+        const std::uint32_t n = !row.per_region ? 1
+                                : client        ? std::max<std::uint32_t>(o_.regions, 1)
+                                                : o_.regions;
         for (std::uint32_t r = 0; r < n; ++r) {
-          const std::string partition = row.per_region && o_.regions > 0 ? region_partition(r) : std::string();
+          const std::string partition =
+              row.per_region && o_.regions > 0 ? region_partition(r) : std::string();
           const Writer w = v_.make_writer(row, partition.empty() ? nullptr : &partition, why);
           if (w == Writer{}) return false;
           writers_[t].push_back(w);
@@ -80,8 +83,10 @@ class EndpointCore {
         !add_regions(o_.subscribe_regions, why))
       return false;
     if (o_.batch && o_.role == TransportRole::kServer)
-      estimate_batcher_ = std::make_unique<EstimateBatcher>(
-          [this](std::uint32_t source, const std::vector<EstimateMsg>& v) { return write_estimate_batch(source, v); });
+      estimate_batcher_ =
+          std::make_unique<EstimateBatcher>([this](std::uint32_t source, const std::vector<EstimateMsg>& v) {
+            return write_estimate_batch(source, v);
+          });
     if (o_.batch && client)
       attitude_batcher_ = std::make_unique<AttitudeBatcher>(
           writers_of(TopicId::kAttitudeBatch).size(),
@@ -122,10 +127,14 @@ class EndpointCore {
       return estimate_batcher_->append(m);
     return v_.template write<typename V::PositionEstimate>(w, m, false);
   }
-  bool publish(const SessionStatusMsg& m) { return write_one<typename V::SessionStatus>(TopicId::kStatus, m); }
+  bool publish(const SessionStatusMsg& m) {
+    return write_one<typename V::SessionStatus>(TopicId::kStatus, m);
+  }
   bool publish(const CommandMsg& m) { return write_one<typename V::SessionCommand>(TopicId::kCommand, m); }
   bool publish(const CommandAck& m) { return write_one<typename V::CommandAck>(TopicId::kAck, m); }
-  bool publish(const HeartbeatMsg& m) { return write_one<typename V::ServerHeartbeat>(TopicId::kHeartbeat, m); }
+  bool publish(const HeartbeatMsg& m) {
+    return write_one<typename V::ServerHeartbeat>(TopicId::kHeartbeat, m);
+  }
   bool publish(const HandOverMsg& m) { return write_one<typename V::SessionHandOver>(TopicId::kHandOver, m); }
   bool publish(const ShardHeartbeatMsg& m) {
     return write_one<typename V::ShardHeartbeat>(TopicId::kShardHeartbeat, m);
@@ -200,9 +209,9 @@ class EndpointCore {
   /// first so an open queued with samples is seen before them; a hand-over
   /// before the samples it covers (the receiver buffers either way).
   static constexpr std::array<TopicId, kTopicCount> kDrainOrder = {
-      TopicId::kSession,   TopicId::kHandOver, TopicId::kAttitude,      TopicId::kAttitudeBatch,
+      TopicId::kSession,        TopicId::kHandOver,  TopicId::kAttitude, TopicId::kAttitudeBatch,
       TopicId::kShardHeartbeat, TopicId::kHeartbeat, TopicId::kEstimate, TopicId::kEstimateBatch,
-      TopicId::kCommand,   TopicId::kStatus,   TopicId::kAck};
+      TopicId::kCommand,        TopicId::kStatus,    TopicId::kAck};
 
   const std::vector<Writer>& writers_of(TopicId t) const { return writers_[static_cast<std::size_t>(t)]; }
   Writer writer(TopicId t, std::size_t i = 0) const {
@@ -291,18 +300,30 @@ class EndpointCore {
 
   void drain_topic(TopicId t, const ReaderEntry& e) {
     switch (t) {
-      case TopicId::kAttitude: return drain<typename V::AttitudeSample>(e, h_.samples);
-      case TopicId::kEstimate: return drain<typename V::PositionEstimate>(e, h_.estimates);
-      case TopicId::kSession: return drain<typename V::SessionControl>(e, h_.controls);
-      case TopicId::kStatus: return drain<typename V::SessionStatus>(e, h_.statuses);
-      case TopicId::kCommand: return drain<typename V::SessionCommand>(e, h_.commands);
-      case TopicId::kAck: return drain<typename V::CommandAck>(e, h_.acks);
-      case TopicId::kHeartbeat: return drain<typename V::ServerHeartbeat>(e, h_.heartbeats);
-      case TopicId::kHandOver: return drain<typename V::SessionHandOver>(e, h_.handovers);
-      case TopicId::kShardHeartbeat: return drain<typename V::ShardHeartbeat>(e, h_.shard_heartbeats);
-      case TopicId::kAttitudeBatch: return drain_attitude_batches(e);
-      case TopicId::kEstimateBatch: return drain_estimate_batches(e);
-      case TopicId::kCount: return;
+      case TopicId::kAttitude:
+        return drain<typename V::AttitudeSample>(e, h_.samples);
+      case TopicId::kEstimate:
+        return drain<typename V::PositionEstimate>(e, h_.estimates);
+      case TopicId::kSession:
+        return drain<typename V::SessionControl>(e, h_.controls);
+      case TopicId::kStatus:
+        return drain<typename V::SessionStatus>(e, h_.statuses);
+      case TopicId::kCommand:
+        return drain<typename V::SessionCommand>(e, h_.commands);
+      case TopicId::kAck:
+        return drain<typename V::CommandAck>(e, h_.acks);
+      case TopicId::kHeartbeat:
+        return drain<typename V::ServerHeartbeat>(e, h_.heartbeats);
+      case TopicId::kHandOver:
+        return drain<typename V::SessionHandOver>(e, h_.handovers);
+      case TopicId::kShardHeartbeat:
+        return drain<typename V::ShardHeartbeat>(e, h_.shard_heartbeats);
+      case TopicId::kAttitudeBatch:
+        return drain_attitude_batches(e);
+      case TopicId::kEstimateBatch:
+        return drain_estimate_batches(e);
+      case TopicId::kCount:
+        return;
     }
   }
 
@@ -329,7 +350,9 @@ class EndpointCore {
       if (h_.batch_error)
         h_.batch_error("AttitudeBatch seq " + std::to_string(b.batch_seq) + " from source '" + b.source_id +
                        "' ignored: " +
-                       (b.source_id.empty() ? "empty source_id" : b.count == 0 ? "no samples" : "too many samples"));
+                       (b.source_id.empty() ? "empty source_id"
+                        : b.count == 0      ? "no samples"
+                                            : "too many samples"));
       return false;
     }
     count_batch_in(b.count);

@@ -37,7 +37,8 @@ struct Handlers {
 
 /// Fleet-batch counters since start (all zero without TransportOptions::batch).
 struct BatchStats {
-  std::uint64_t batches_in = 0, batch_samples_in = 0;    ///< AttitudeBatch read (server) / EstimateBatch for us (client)
+  std::uint64_t batches_in = 0,
+                batch_samples_in = 0;  ///< AttitudeBatch read (server) / EstimateBatch for us (client)
   std::uint64_t batches_out = 0, batch_samples_out = 0;  ///< batches written
   std::uint64_t batches_malformed = 0;                   ///< empty source or no samples: ignored
   std::uint64_t batch_write_failures = 0;

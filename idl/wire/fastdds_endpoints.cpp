@@ -10,29 +10,29 @@
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
-#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
-#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <algorithm>
-#include <atomic>
 #include <array>
+#include <atomic>
 #include <condition_variable>
 #include <map>
 #include <mutex>
 #include <thread>
 
+#include "terraloc_fastdds/terralocPubSubTypes.h"
 #include "wire/endpoint_core.hpp"
 #include "wire/fastdds_convert.hpp"
 #include "wire/fastdds_type_support.hpp"
 #include "wire/vendor_endpoints.hpp"
-#include "terraloc_fastdds/terralocPubSubTypes.h"
 
 namespace terraloc::wire {
 namespace {
@@ -174,7 +174,8 @@ class FastDdsHooks {
     q.resource_limits().max_samples_per_instance = -1;
     // Fast DDS 2.9 has no ignore-local: the core skips this participant's own
     // samples of PlanRow::others_only readers (take() tells them apart).
-    fdds::DataReader* r = sub->create_datareader(topic(row.topic), q, &listener_, fdds::StatusMask::data_available());
+    fdds::DataReader* r =
+        sub->create_datareader(topic(row.topic), q, &listener_, fdds::StatusMask::data_available());
     if (!r) return fail(why, rw_failure()), nullptr;
     return r;
   }
@@ -206,7 +207,8 @@ class FastDdsHooks {
     for (std::size_t i = 0; i < v.size(); ++i) fastdds::to_idl(v[i], b.samples()[i]);
     return w->write(&b);
   }
-  bool write_batch(Writer w, const std::string& source, std::uint64_t seq, const std::vector<EstimateMsg>& v) {
+  bool write_batch(Writer w, const std::string& source, std::uint64_t seq,
+                   const std::vector<EstimateMsg>& v) {
     ::terraloc::EstimateBatch b;
     b.source_id(source);
     b.batch_seq(seq);
@@ -275,19 +277,25 @@ class FastDdsHooks {
     return false;
   }
   const char* rw_failure() const {
-    return o_.security.enabled() ? "create reader/writer (not allowed by the permissions?)" : "create reader/writer";
+    return o_.security.enabled() ? "create reader/writer (not allowed by the permissions?)"
+                                 : "create reader/writer";
   }
 
   static fdds::TypeSupport type_support(TopicId t) {
     using fastdds::SafeTypeSupport;
     switch (t) {
-      case TopicId::kAttitude: return fdds::TypeSupport(new SafeTypeSupport<::terraloc::AttitudeSamplePubSubType>());
+      case TopicId::kAttitude:
+        return fdds::TypeSupport(new SafeTypeSupport<::terraloc::AttitudeSamplePubSubType>());
       case TopicId::kEstimate:
         return fdds::TypeSupport(new SafeTypeSupport<::terraloc::PositionEstimatePubSubType>());
-      case TopicId::kSession: return fdds::TypeSupport(new SafeTypeSupport<::terraloc::SessionControlPubSubType>());
-      case TopicId::kStatus: return fdds::TypeSupport(new SafeTypeSupport<::terraloc::SessionStatusPubSubType>());
-      case TopicId::kCommand: return fdds::TypeSupport(new SafeTypeSupport<::terraloc::SessionCommandPubSubType>());
-      case TopicId::kAck: return fdds::TypeSupport(new SafeTypeSupport<::terraloc::CommandAckPubSubType>());
+      case TopicId::kSession:
+        return fdds::TypeSupport(new SafeTypeSupport<::terraloc::SessionControlPubSubType>());
+      case TopicId::kStatus:
+        return fdds::TypeSupport(new SafeTypeSupport<::terraloc::SessionStatusPubSubType>());
+      case TopicId::kCommand:
+        return fdds::TypeSupport(new SafeTypeSupport<::terraloc::SessionCommandPubSubType>());
+      case TopicId::kAck:
+        return fdds::TypeSupport(new SafeTypeSupport<::terraloc::CommandAckPubSubType>());
       case TopicId::kHeartbeat:
         return fdds::TypeSupport(new SafeTypeSupport<::terraloc::ServerHeartbeatPubSubType>());
       case TopicId::kHandOver:
@@ -297,7 +305,8 @@ class FastDdsHooks {
       case TopicId::kAttitudeBatch:
         return fdds::TypeSupport(new SafeTypeSupport<::terraloc::AttitudeBatchPubSubType>());
       case TopicId::kEstimateBatch:
-      case TopicId::kCount: break;
+      case TopicId::kCount:
+        break;
     }
     return fdds::TypeSupport(new SafeTypeSupport<::terraloc::EstimateBatchPubSubType>());
   }

@@ -31,7 +31,7 @@ std::string region_partition(std::uint32_t region);
 
 struct TransportOptions {
   DdsVendor vendor = DdsVendor::kCyclone;
-  TransportRole role = TransportRole::kServer;
+  TransportRole role = TransportRole::kServer;  ///< set by make_server/vehicle/operator_endpoint
   std::uint32_t domain = 0;
   /// Keep-last depth per vehicle for attitude samples (writers and readers)
   /// and for estimate readers: 10 s at 100 Hz.

@@ -31,6 +31,30 @@ struct VehicleClient::State {
   std::vector<HandOverEvent> handovers;
 };
 
+namespace {
+/// The public view of an answer: the wire's EstimateMsg (converted from
+/// either vendor's IDL by the wire layer) without routing fields (kind,
+/// region, source). Named fields, so a field added to either side is not
+/// shifted into another's place.
+PositionFix to_fix(const EstimateMsg& e) {
+  return PositionFix{.t_s = e.t_s,
+                     .seq = e.seq,
+                     .verdict = e.verdict,
+                     .segment = e.segment,
+                     .s_m = e.s_m,
+                     .sigma_s_m = e.sigma_s_m,
+                     .v_mps = e.v_mps,
+                     .sigma_v_mps = e.sigma_v_mps,
+                     .x_m = e.x_m,
+                     .y_m = e.y_m,
+                     .lat_deg = e.lat_deg,
+                     .lon_deg = e.lon_deg,
+                     .status = e.status,
+                     .nis = e.nis,
+                     .reason = e.reason};
+}
+}  // namespace
+
 struct Connection::Impl {
   std::unique_ptr<wire::VehicleEndpoint> transport;
   std::uint32_t regions = 0;
@@ -45,8 +69,7 @@ struct Connection::Impl {
       if (it == vehicles.end()) continue;  // another process's vehicle
       VehicleClient::State& s = *it->second;
       std::function<void(const PositionFix&)> cb;
-      PositionFix f{e.t_s, e.seq, e.verdict, e.segment, e.s_m,    e.sigma_s_m, e.v_mps, e.sigma_v_mps,
-                    e.x_m, e.y_m, e.lat_deg, e.lon_deg, e.status, e.nis,       e.reason};
+      const PositionFix f = to_fix(e);
       {
         std::lock_guard l(s.mu);
         if (e.kind == EstimateKind::kOpened) s.acks++;
