@@ -104,6 +104,10 @@ add_executable(terraloc_ops_tests server/ops_json_test.cpp server/ops_http_test.
 target_link_libraries(terraloc_ops_tests PRIVATE terraloc_server_config terraloc_ops PkgConfig::HTTPLIB nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(terraloc_ops_tests DISCOVERY_TIMEOUT 60)
 
+# The client includes and links no server code (the wire layer is idl/).
+add_test(NAME layout.client_independent_of_server
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layout/client_independent_of_server.sh ${PROJECT_SOURCE_DIR})
+
 # The wire's topic/QoS plan (no DDS entities).
 add_executable(terraloc_wire_plan_tests idl/topic_plan_test.cpp)
 target_link_libraries(terraloc_wire_plan_tests PRIVATE terraloc_wire GTest::gtest_main)
