@@ -10,6 +10,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "wire/messages.hpp"
@@ -174,5 +175,10 @@ class OperatorEndpoint : public Endpoint {
 std::unique_ptr<ServerEndpoint> make_server_endpoint(TransportOptions opts);
 std::unique_ptr<VehicleEndpoint> make_vehicle_endpoint(TransportOptions opts);
 std::unique_ptr<OperatorEndpoint> make_operator_endpoint(TransportOptions opts);
+/// The same by vendor name ("cyclone" | "fastdds", see parse_vendor), which
+/// overrides opts.vendor; null for an unknown name.
+std::unique_ptr<ServerEndpoint> make_server_endpoint(std::string_view vendor, TransportOptions opts);
+std::unique_ptr<VehicleEndpoint> make_vehicle_endpoint(std::string_view vendor, TransportOptions opts);
+std::unique_ptr<OperatorEndpoint> make_operator_endpoint(std::string_view vendor, TransportOptions opts);
 
 }  // namespace terraloc::wire

@@ -3,6 +3,8 @@
 // no stronger than the writer's).
 #include "wire/topic_plan.hpp"
 
+#include "wire/endpoints.hpp"
+
 #include <gtest/gtest.h>
 
 #include <set>
@@ -83,6 +85,15 @@ TEST(TopicPlan, DepthsComeFromTheOptions) {
   EXPECT_EQ(depth_of(Depth::kControl, o), 9);
   EXPECT_EQ(depth_of(Depth::kBatch, o), 33);
   EXPECT_EQ(depth_of(Depth::kOne, o), 1);
+}
+
+TEST(EndpointFactory, ByVendorNameOrNullForAnUnknownOne) {
+  TransportOptions o;
+  EXPECT_NE(make_server_endpoint("fastdds", o), nullptr);  // made, not started: no DDS entity yet
+  EXPECT_NE(make_vehicle_endpoint("cyclone", o), nullptr);
+  EXPECT_NE(make_operator_endpoint("cyclonedds", o), nullptr);
+  EXPECT_EQ(make_server_endpoint("opendds", o), nullptr);
+  EXPECT_EQ(make_vehicle_endpoint("", o), nullptr);
 }
 
 }  // namespace
