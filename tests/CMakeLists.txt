@@ -13,6 +13,7 @@ add_executable(terraloc_common_tests
   common/map_store_test.cpp
   common/map_regions_test.cpp
   common/map_synth_test.cpp
+  common/map_perturb_test.cpp
   common/map_survey_test.cpp
   common/study_stats_test.cpp
   common/study_trend_test.cpp

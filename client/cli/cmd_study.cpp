@@ -36,6 +36,7 @@ struct StudyArgs {
   double stop_probability = 0.0;
   std::uint64_t seed = 1;
   std::string mode = "direct";
+  std::string road = "iso";
   bool bias_state = false;
   unsigned threads = 0;
   bool json = false;
@@ -111,6 +112,9 @@ void run_study(const StudyArgs& a) {
   const auto mode = parse_attitude_mode(a.mode);
   if (!mode) fail("--mode must be direct or strapdown");
   so.mode = *mode;
+  const auto road = parse_road_mismatch(a.road);
+  if (!road) fail("--road must be iso or surveyed, not '" + a.road + "'");
+  so.road = *road;
   auto planr = make_study_plan(so, cat);
   if (!planr) fail(planr.error());
   const StudyPlan& plan = *planr;
@@ -157,6 +161,7 @@ void run_study(const StudyArgs& a) {
     o.drive.duration_s = plan.options.drive_s;
     o.drive.stop_probability = plan.options.stop_probability;
     o.tracker.estimate_bias = plan.options.bias_state;
+    o.road = PerturbOptions::preset(plan.options.road);
     o.seed = plan.run_seed(rep);
     return o;
   };
@@ -280,6 +285,11 @@ void register_study(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0));
   run->add_option("--seed", a->seed, "Study seed")->capture_default_str();
   run->add_option("--mode", a->mode, "Attitude model: direct|strapdown")->capture_default_str();
+  run->add_option("--road", a->road,
+                  "The road as driven against its map: iso (an independent ISO 8608 component, ~0.02 deg RMS "
+                  "pitch) or surveyed (two real passes' mismatch, 0.32 deg RMS in two Gauss-Markov parts; the "
+                  "tracker is told it as a surveyed map tells it). See `terraloc track --help`")
+      ->capture_default_str();
   run->add_flag("--bias-state", a->bias_state, "Tracker variant that estimates the attitude bias");
   run->add_option("--threads", a->threads, "Worker threads (default: all cores)");
   run->add_flag("--json", a->json, "Print the JSON summary on stdout");

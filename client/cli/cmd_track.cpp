@@ -42,6 +42,7 @@ struct TrackArgs {
   bool quality_keeps_speed = true;
   double rate_hz = 0.0;
   std::string route;
+  std::string road = "iso";
   std::string plot;
   std::string csv;
   bool json = false;
@@ -96,6 +97,7 @@ TrackerOptions base_tracker(const TrackArgs& a) {
 
 void run_track(const TrackArgs& a) {
   if (!a.log.empty()) {
+    if (a.road != "iso") fail("--road applies to simulated drives only (a --log drive is its own road)");
     TrackLogArgs l;
     l.map = a.map;
     l.log = a.log;
@@ -118,6 +120,8 @@ void run_track(const TrackArgs& a) {
   }
   if (!a.quality_column.empty() || !a.start.empty() || a.rate_hz != 0.0)
     fail("--col-quality, --start and --rate apply to --log runs only");
+  const auto road = parse_road_mismatch(a.road);
+  if (!road) fail("--road must be iso or surveyed, not '" + a.road + "'");
   const AttitudeMap map = resolve_map(a.map);
   SensorChoice choice;
   choice.catalog_file = a.catalog;
@@ -135,6 +139,7 @@ void run_track(const TrackArgs& a) {
   base.keep_series = !a.plot.empty() || !a.csv.empty();
   base.tracker = base_tracker(a);
   base.sensor.mode = *mode;
+  base.road = PerturbOptions::preset(*road);
   for (const auto& id : split_list(a.route)) {
     try {
       base.drive.route.push_back(static_cast<SegmentId>(std::stoul(id)));
@@ -199,11 +204,12 @@ void run_track(const TrackArgs& a) {
     j["mode"] = a.mode;
     j["bias_state"] = a.bias_state;
     j["unknown_start"] = a.unknown_start;
+    j["road"] = a.road;
     print_json_runs(std::move(j), results, [](const std::string& n, const auto& r) { return to_json(n, r); });
     return;
   }
-  fmt::print("map {} ({:.1f} km of directed road), seed {}, {} attitude{}{}\n", a.map,
-             map.total_length_m() / 1000.0, a.seed, a.mode, a.bias_state ? ", bias state" : "",
+  fmt::print("map {} ({:.1f} km of directed road), {} road, seed {}, {} attitude{}{}\n", a.map,
+             map.total_length_m() / 1000.0, a.road, a.seed, a.mode, a.bias_state ? ", bias state" : "",
              a.unknown_start ? ", unknown start" : "");
   fmt::print("{:<11} {:>7} {:>9} {:>8} {:>9} {:>8} {:>8} {:>9} {:>6} {:>6} {:>7} {:>8}\n", "sensor", "dist_m",
              "mean|e|", "rms", "var_m2", "max|e|", "pcrb", "conv_m", "NEES", "track%", "relocs", "branches");
@@ -312,6 +318,13 @@ void register_track(CLI::App& app) {
   c->add_flag("--roll,!--no-roll", a->roll, "--log: feed the log's roll_deg when the map has roll (default on)");
   c->add_option("--rate", a->rate_hz, "--log: declared sample rate [Hz] (default: 1 / the median interval)")
       ->check(finite_in(0.0, 10000.0));
+  c->add_option("--road", a->road,
+                "Simulated drives: the road as driven against its map. iso: an independent ISO 8608 roughness "
+                "component (~0.02 deg RMS pitch; the tracker's synthetic defaults). surveyed: the mismatch of "
+                "two real passes of one highway, two Gauss-Markov parts in distance (0.28 deg over 30 m + 0.16 "
+                "deg over 500 m, 0.32 deg RMS; bench/mismatch_gm_fit.py), and the tracker is told that model as "
+                "a surveyed map tells it (road_model.hpp: no guard, no windowed re-match)")
+      ->capture_default_str();
   c->add_option("--route", a->route, "Drive these segment ids first (comma-separated, connected)");
   c->add_option("--plot", a->plot, "Write the error-over-time plot (seed Fig. 7), .png or .svg");
   c->add_option("--csv", a->csv, "Write the per-sample error series as CSV");

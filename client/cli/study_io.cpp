@@ -26,7 +26,8 @@ void write_study_json(const std::string& dir, const StudyPlan& plan, const std::
   j["map"] = map_name;
   j["options"] = {{"N_values", o.N_values}, {"B_values", o.B_values}, {"Tc_s", o.Tc_s},
                   {"sensors", o.sensors},   {"repetitions", o.repetitions}, {"drive_s", o.drive_s}, {"stop_probability", o.stop_probability},
-                  {"seed", o.seed},         {"mode", std::string(to_string(o.mode))}, {"bias_state", o.bias_state}};
+                  {"seed", o.seed},         {"mode", std::string(to_string(o.mode))}, {"bias_state", o.bias_state},
+                  {"road", std::string(to_string(o.road))}};
   nlohmann::json pts = nlohmann::json::array();
   for (const auto& p : plan.points)
     pts.push_back({{"kind", p.kind}, {"label", p.label}, {"N", p.gyro.N_deg_per_sqrt_s}, {"B", p.gyro.B_deg_per_s},
@@ -63,6 +64,9 @@ StudyPlan read_study_json(const std::string& dir, std::string* map_name) {
     plan.options.seed = o.at("seed").get<std::uint64_t>();
     plan.options.mode = parse_attitude_mode(o.at("mode").get<std::string>()).value_or(AttitudeMode::kDirect);
     plan.options.bias_state = o.at("bias_state").get<bool>();
+    const auto road = parse_road_mismatch(o.value("road", std::string("iso")));
+    if (!road) fail(dir + "/study.json: unknown road '" + o.value("road", std::string()) + "'");
+    plan.options.road = *road;
     for (const auto& p : j.at("points")) {
       StudyPoint sp;
       sp.kind = p.at("kind").get<std::string>();

@@ -100,6 +100,7 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
   const auto sums = summarize(plan, runs, kConfidence);
   const Grid g = grid_of(plan, sums);
   const int reps = plan.options.repetitions;
+  const bool surveyed = plan.options.road == RoadMismatch::kSurveyedHighway;
 
   // aggregates.csv
   {
@@ -238,7 +239,7 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
   std::ofstream md(dir + "/report.md");
   md << "# Sensor-selection study\n\n";
   md << fmt::format("Map `{}`; {} points × {} repetitions = {} runs of {:.0f} s drives (stop probability {:g} per "
-                    "intersection); {} attitude, tracker {} bias "
+                    "intersection){}; {} attitude, tracker {} bias "
                     "state; seed {}; {:.1f} s wall time. Values are means over repetitions with 95 % confidence "
                     "intervals (Student t); trend tests pair repetitions by seed (common random numbers) and use an "
                     "exact one-sided sign test between the lowest and highest setting, plus Spearman's ρ of the means. A run "
@@ -246,7 +247,7 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
                     "runs that kept it, and every table states the loss rate, so tracking accuracy and robustness are "
                     "read separately.\n\n",
                     map_name, plan.points.size(), reps, runs.size(), plan.options.drive_s,
-                    plan.options.stop_probability, to_string(plan.options.mode), plan.options.bias_state ? "with" : "without", plan.options.seed,
+                    plan.options.stop_probability, surveyed ? "; surveyed road (`--road surveyed`)" : "", to_string(plan.options.mode), plan.options.bias_state ? "with" : "without", plan.options.seed,
                     elapsed_s);
   nlohmann::json findings = nlohmann::json::array();
   if (!along_N.empty()) {
@@ -349,8 +350,12 @@ nlohmann::json write_study_report(const std::string& dir, const StudyPlan& plan,
   md << "## Where this reproduction differs from the seed, and why\n\n"
         "- **Road.** The seed drove a real test track; this study drives the map named above (by default a synthetic "
         "3×3-block street grid with ISO 8608 class B roughness and 2.5 % grades, 14.4 km of directed road), and the "
-        "driven road is a different realisation than the map holds (map mismatch 0.023° RMS), with turns at "
-        "intersections.\n"
+        "driven road is a different realisation than the map holds "
+     << (surveyed ? "(`--road surveyed`: the mismatch of two real passes of one highway, 0.32° RMS pitch in two "
+                    "Gauss–Markov parts in distance, 0.28° over 30 m and 0.16° over 500 m, told to the tracker as a "
+                    "surveyed map tells it)"
+                  : "(map mismatch 0.023° RMS)")
+     << ", with turns at intersections.\n"
         "- **Attitude model.** The seed applies its Eq. 1 noise to the attitude channel; so does the default `direct` "
         "mode here (`strapdown` is available). B is used as the Gauss–Markov stationary std with Tc = 200 s (assumed; "
         "the seed does not give Tc for its sensors).\n"

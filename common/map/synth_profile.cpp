@@ -13,6 +13,20 @@ namespace {
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 constexpr double kG = 9.80665;
 
+/// Adds a stationary first-order Gauss–Markov process in distance to x (grid
+/// step h): x₀ ~ N(0, σ²), x_{k+1} = a x_k + σ √(1 − a²) w_k, a = exp(−h/L),
+/// so E[x(s) x(s+τ)] = σ² exp(−|τ|/L) exactly at the grid lags.
+void add_gauss_markov(double sigma, double length_m, double h, Rng& rng, std::vector<double>& x) {
+  if (!(sigma > 0) || x.empty()) return;
+  const double a = std::exp(-h / length_m);
+  const double q = sigma * std::sqrt(std::max(0.0, 1.0 - a * a));
+  double v = sigma * rng.normal();
+  for (auto& xi : x) {
+    xi += v;
+    v = a * v + q * rng.normal();
+  }
+}
+
 struct Polyline {
   const std::vector<Eigen::Vector2d>& p;
   std::vector<double> cs;
@@ -129,6 +143,43 @@ RoadProfile synth_road_profile(const std::vector<Eigen::Vector2d>& polyline, dou
   return out;
 }
 
+std::string_view to_string(RoadMismatch r) {
+  return r == RoadMismatch::kSurveyedHighway ? "surveyed" : "iso";
+}
+
+std::optional<RoadMismatch> parse_road_mismatch(std::string_view name) {
+  if (name == "iso") return RoadMismatch::kIsoRoughness;
+  if (name == "surveyed") return RoadMismatch::kSurveyedHighway;
+  return std::nullopt;
+}
+
+PerturbOptions PerturbOptions::iso_roughness() { return PerturbOptions{}; }
+
+PerturbOptions PerturbOptions::surveyed_highway() {
+  PerturbOptions o;
+  o.independent_fraction = 0.0;  // the short part holds the short-wave mismatch too
+  o.gm_short_std_deg = 0.28;
+  o.gm_short_length_m = 30.0;
+  o.gm_long_std_deg = 0.16;
+  o.gm_long_length_m = 500.0;
+  return o;
+}
+
+PerturbOptions PerturbOptions::preset(RoadMismatch r) {
+  return r == RoadMismatch::kSurveyedHighway ? surveyed_highway() : iso_roughness();
+}
+
+MismatchModel PerturbOptions::mismatch_model() const {
+  MismatchModel m;
+  m.known = gm_short_std_deg > 0 || gm_long_std_deg > 0;
+  if (!m.known) return m;
+  m.offset_std_deg = gm_long_std_deg;
+  m.offset_length_m = gm_long_length_m;
+  m.white_std_deg = gm_short_std_deg;
+  m.white_length_m = gm_short_length_m;
+  return m;
+}
+
 bool PerturbOptions::IsValid(std::string* why) const {
   auto bad = [&](const char* m) {
     if (why) *why = m;
@@ -139,6 +190,10 @@ bool PerturbOptions::IsValid(std::string* why) const {
   if (components < 1) return bad("components must be ≥ 1");
   if (!(wheelbase_m > 0.1)) return bad("wheelbase must be > 0.1 m");
   if (!(roll_noise_deg >= 0) || !std::isfinite(pitch_bias_deg)) return bad("bad roll noise / pitch bias");
+  if (!(gm_short_std_deg >= 0 && gm_short_std_deg <= 10) || !(gm_long_std_deg >= 0 && gm_long_std_deg <= 10))
+    return bad("Gauss–Markov stds must be in [0, 10] deg");
+  if (!(gm_short_length_m > 0 && gm_short_length_m < 1e7) || !(gm_long_length_m > 0 && gm_long_length_m < 1e7))
+    return bad("Gauss–Markov correlation lengths must be in (0, 1e7) m");
   return true;
 }
 
@@ -153,6 +208,16 @@ RoadProfile perturbed_profile(const AttitudeMap& map, SegmentId id, const Pertur
   const double h = seg.spacing_m;
 
   Rng rng = Rng::stream(seed, canon);
+  // The Gauss–Markov parts draw from a stream of their own, so the ISO
+  // component and the roll noise are those of today's default whatever they are.
+  std::vector<double> gm;  // in the canonical direction's s
+  const bool with_gm = opt.gm_short_std_deg > 0 || opt.gm_long_std_deg > 0;
+  if (with_gm) {
+    gm.assign(n, 0.0);
+    Rng grng = Rng::stream(seed ^ 0x6A09E667F3BCC909ULL, canon);
+    add_gauss_markov(opt.gm_short_std_deg, opt.gm_short_length_m, h, grng, gm);
+    add_gauss_markov(opt.gm_long_std_deg, opt.gm_long_length_m, h, grng, gm);
+  }
   RoughnessOptions ro;
   ro.road_class = opt.road_class;
   ro.gd_scale = opt.independent_fraction * opt.independent_fraction;
@@ -170,7 +235,9 @@ RoadProfile perturbed_profile(const AttitudeMap& map, SegmentId id, const Pertur
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t kc = flipped ? n - 1 - k : k;
     const double t = std::tan(p[k] / kRadToDeg) + sign * dz[kc] / opt.wheelbase_m;
-    out.pitch_deg[k] = static_cast<float>(std::atan(t) * kRadToDeg + sign * opt.pitch_bias_deg);
+    double pitch = std::atan(t) * kRadToDeg + sign * opt.pitch_bias_deg;
+    if (with_gm) pitch += sign * gm[kc];
+    out.pitch_deg[k] = static_cast<float>(pitch);
   }
   if (!r.empty()) {
     std::vector<double> e(n);

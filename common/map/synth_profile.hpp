@@ -5,7 +5,9 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/random.hpp"
@@ -50,7 +52,27 @@ struct RoadProfile {
 RoadProfile synth_road_profile(const std::vector<Eigen::Vector2d>& polyline, double z_start,
                                double z_end, bool closed, const ProfileSynthOptions& opt, Rng& rng);
 
+/// Which synthetic "true road" a drive runs on: how far the road as driven
+/// departs from its map.
+enum class RoadMismatch {
+  kIsoRoughness,     ///< "iso": an independent ISO 8608 component (~0.02° RMS pitch)
+  kSurveyedHighway,  ///< "surveyed": the two-part Gauss–Markov mismatch of real passes (~0.32°)
+};
+std::string_view to_string(RoadMismatch r);
+/// "iso" or "surveyed"; nullopt otherwise.
+std::optional<RoadMismatch> parse_road_mismatch(std::string_view name);
+
 /// The map is never exactly the road: parameters of a "true road" realisation.
+///
+/// Two components, both added in the canonical direction of a segment pair
+/// (a reverse segment gets the same physical perturbation, reversed in s and
+/// negated) and deterministic per (seed, road):
+///  - an independent ISO 8608 roughness realisation seen through the
+///    wheelbase (lane offset and map-building error on a very good map); and
+///  - a calibrated mismatch: two first-order Gauss–Markov processes in
+///    distance, E[x(s) x(s+τ)] = σ² exp(−|τ|/L), added to the pitch. Fitted
+///    on the I-376 passes (bench/mismatch_gm_fit.py): what one pass of a
+///    surveyed highway differs from another by. Off (σ = 0) by default.
 struct PerturbOptions {
   RoughnessClass road_class = RoughnessClass::B;
   /// Std of the independent roughness component relative to the class's
@@ -61,13 +83,32 @@ struct PerturbOptions {
   double wheelbase_m = 2.7;
   double roll_noise_deg = 0.05;       ///< independent white roll error per sample (if roll)
   double pitch_bias_deg = 0.0;        ///< constant map pitch error (e.g. survey bias)
+  double gm_short_std_deg = 0.0;      ///< short Gauss–Markov part of the pitch mismatch [deg]
+  double gm_short_length_m = 33.0;    ///< its correlation length [m]
+  double gm_long_std_deg = 0.0;       ///< long Gauss–Markov part (a slowly varying offset) [deg]
+  double gm_long_length_m = 1250.0;   ///< its correlation length [m]
+
+  /// Today's default: the ISO 8608 component only (== PerturbOptions{}).
+  static PerturbOptions iso_roughness();
+  /// The calibrated real-road mismatch: no ISO component, 0.28° over 30 m +
+  /// 0.16° over 500 m (0.32° RMS): the fit of the 13:15 vs 13:48 eastbound
+  /// I-376 pair, the closest of the passes (the others differ by 0.40–0.55°,
+  /// with the long part's length ill-determined by a 12 km record:
+  /// docs/study/road-dominates.md).
+  static PerturbOptions surveyed_highway();
+  static PerturbOptions preset(RoadMismatch r);
+
+  /// The measurement model a survey of this road would carry: offset = the
+  /// long part, white = the short part; known iff either part is non-zero
+  /// (for apply_road_model() in offline runs on a map with none of its own).
+  MismatchModel mismatch_model() const;
 
   bool IsValid(std::string* why) const;
 };
 
 /// Pitch (and roll) samples of the "true" road under segment `id`: the map's
 /// samples plus an independent roughness realisation seen through the
-/// wheelbase. Deterministic per (seed, road); a segment and its reverse get
+/// wheelbase plus the Gauss–Markov parts (if any). Deterministic per (seed, road); a segment and its reverse get
 /// the same physical perturbation (reversed in s, negated).
 RoadProfile perturbed_profile(const AttitudeMap& map, SegmentId id, const PerturbOptions& opt,
                               std::uint64_t seed);

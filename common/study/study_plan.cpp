@@ -29,6 +29,9 @@ std::uint64_t StudyPlan::run_seed(int repetition) const {
 std::string StudyPlan::fingerprint() const {
   std::string s = fmt::format("v2|{}|{}|{}|{}|{}|{}|{}", options.repetitions, options.drive_s, options.seed,
                               to_string(options.mode), options.bias_state, options.Tc_s, options.stop_probability);
+  // iso, the road of every study before the choice existed, adds nothing:
+  // those studies still resume.
+  if (options.road != RoadMismatch::kIsoRoughness) s += fmt::format("|road={}", to_string(options.road));
   for (const auto& p : points)
     s += fmt::format("|{}:{:.6g}:{:.6g}:{:.6g}", p.label, p.gyro.N_deg_per_sqrt_s, p.gyro.B_deg_per_s, p.gyro.Tc_s);
   // FNV-1a, printed in hex: short enough for a file header.

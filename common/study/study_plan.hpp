@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/status.hpp"
+#include "map/synth_profile.hpp"
 #include "sensor/attitude_sensor.hpp"
 #include "sensor/sensor_catalog.hpp"
 
@@ -29,6 +30,8 @@ struct StudyOptions {
   std::uint64_t seed = 1;
   AttitudeMode mode = AttitudeMode::kDirect;
   bool bias_state = false;             ///< tracker variant: estimate the attitude bias
+  /// The road as driven against its map (PerturbOptions::preset()).
+  RoadMismatch road = RoadMismatch::kIsoRoughness;
 
   bool IsValid(std::string* why) const;
 };

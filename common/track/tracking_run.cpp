@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "core/random.hpp"
+#include "track/road_model.hpp"
 
 namespace terraloc {
 
@@ -65,6 +66,10 @@ Result<RunResult> run_tracking(const AttitudeMap& map, const RunOptions& o) {
   if (!o.road.IsValid(&why)) return Error{"road perturbation: " + why};
   const double dt = 1.0 / o.drive.rate_hz;
   TrackerOptions topt = tracker_options_for(o.sensor, o.drive.rate_hz, o.tracker);
+  // A road perturbed by a known mismatch model tells the tracker that model,
+  // as a surveyed map does (the map's own model, if it has one, wins: the
+  // tracker applies it itself).
+  if (!map.mismatch().known) topt = apply_road_model(topt, o.road.mismatch_model());
   if (!topt.IsValid(&why)) return Error{"tracker: " + why};
 
   std::optional<AttitudeMap> own_road;

@@ -20,7 +20,9 @@ namespace terraloc {
 struct RunOptions {
   AttitudeSensorOptions sensor;     ///< gyro profile and attitude mode
   DriveOptions drive;
-  PerturbOptions road;              ///< how the driven road differs from the map
+  /// How the driven road differs from the map (PerturbOptions::preset()); a
+  /// known mismatch_model() is applied to the tracker when the map has none.
+  PerturbOptions road;
   TrackerOptions tracker;           ///< error models are filled from `sensor` by run_tracking()
   bool unknown_start = false;       ///< particle-filter initialization over the network
   bool route_hint = false;          ///< give the tracker the driven route
