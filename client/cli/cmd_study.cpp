@@ -112,9 +112,9 @@ void run_study(const StudyArgs& a) {
   const auto mode = parse_attitude_mode(a.mode);
   if (!mode) fail("--mode must be direct or strapdown");
   so.mode = *mode;
-  const auto road = parse_road_mismatch(a.road);
-  if (!road) fail("--road must be iso or surveyed, not '" + a.road + "'");
-  so.road = *road;
+  const auto road_choice = parse_road_mismatch(a.road);
+  if (!road_choice) fail("--road must be iso or surveyed, not '" + a.road + "'");
+  so.road = *road_choice;
   auto planr = make_study_plan(so, cat);
   if (!planr) fail(planr.error());
   const StudyPlan& plan = *planr;
