@@ -43,6 +43,7 @@ struct TrackArgs {
   double rate_hz = 0.0;
   std::string route;
   std::string road = "iso";
+  bool road_model = true;
   std::string plot;
   std::string csv;
   bool json = false;
@@ -140,6 +141,7 @@ void run_track(const TrackArgs& a) {
   base.tracker = base_tracker(a);
   base.sensor.mode = *mode;
   base.road = PerturbOptions::preset(*road);
+  if (!a.road_model) base.tracker.use_map_mismatch = false;
   for (const auto& id : split_list(a.route)) {
     try {
       base.drive.route.push_back(static_cast<SegmentId>(std::stoul(id)));
@@ -325,6 +327,9 @@ void register_track(CLI::App& app) {
                 "deg over 500 m, 0.32 deg RMS; bench/mismatch_gm_fit.py), and the tracker is told that model as "
                 "a surveyed map tells it (road_model.hpp: no guard, no windowed re-match)")
       ->capture_default_str();
+  c->add_flag("--road-model,!--no-road-model", a->road_model,
+              "With --road surveyed: tell the tracker the road's mismatch model (default); --no-road-model keeps "
+              "the synthetic defaults (guard, windowed re-match, R of the sensor alone) on the surveyed road");
   c->add_option("--route", a->route, "Drive these segment ids first (comma-separated, connected)");
   c->add_option("--plot", a->plot, "Write the error-over-time plot (seed Fig. 7), .png or .svg");
   c->add_option("--csv", a->csv, "Write the per-sample error series as CSV");

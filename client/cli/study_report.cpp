@@ -74,6 +74,10 @@ void plot_vs(const std::string& path, const StudyPlan& plan, const Grid& g, cons
     plots += fmt::format("{}$l{} using 1:2:3:4 with yerrorlines lw 1 pt 7 ps 0.5 title '{}={:g}'",
                          plots.empty() ? "plot " : ", ", l, over_N ? "B" : "N", ls[l]);
   }
+  // No point kept the vehicle in any run (a road that dominates every
+  // sensor): nothing to draw, and a plot command without a first curve is
+  // not gnuplot.
+  if (plots.empty()) return;
   DataBlock a{"avg", {}}, c{"pcrb", {}};
   for (std::size_t x = 0; x < xs.size(); ++x)
     if (cnt[x] > 0) {
