@@ -54,6 +54,10 @@ add_test(NAME cli.map_import_survey COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/with_sha
          ${TERRALOC_SHARED_DATA}/lti-test-track/drive1.csv ${TERRALOC_SHARED_DATA}/lti-test-track/drive2.csv
          --out ${CMAKE_CURRENT_BINARY_DIR}/cli_lti.db --json)
 set_tests_properties(cli.map_import_survey PROPERTIES SKIP_RETURN_CODE 77)
+# The road as driven: the surveyed preset runs, an unknown name is refused.
+add_test(NAME cli.track_road_surveyed COMMAND terraloc track --road surveyed --sensor HG1700 --duration 20 --json)
+add_test(NAME cli.track_road_rejects_unknown COMMAND terraloc track --road smooth --duration 20)
+set_tests_properties(cli.track_road_rejects_unknown PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.map_rejects_bad_file COMMAND terraloc map info --map ${PROJECT_SOURCE_DIR}/docs/FORMATS.md)
 set_tests_properties(cli.map_rejects_bad_file PROPERTIES WILL_FAIL TRUE)
 

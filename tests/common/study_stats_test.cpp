@@ -84,6 +84,19 @@ TEST(StudyPlan, SharesRunSeedsAcrossPointsAndFingerprintsOptions) {
   EXPECT_NE(bad.error().find("NoSuchIMU"), std::string::npos);
 }
 
+TEST(StudyPlan, RoadChoiceFingerprintsOnlyWhenNotIso) {
+  // The default study's fingerprint is the one docs/study/study.json holds
+  // (studies from before the road choice still resume); the surveyed road's differs.
+  StudyOptions o;
+  auto iso = make_study_plan(o, SensorCatalog::builtin());
+  ASSERT_TRUE(iso.ok()) << iso.error();
+  EXPECT_EQ(iso->fingerprint(), "3aa832182a2e15b3");
+  o.road = RoadMismatch::kSurveyedHighway;
+  auto surveyed = make_study_plan(o, SensorCatalog::builtin());
+  ASSERT_TRUE(surveyed.ok()) << surveyed.error();
+  EXPECT_NE(surveyed->fingerprint(), iso->fingerprint());
+}
+
 TEST(StudyStats, RecommendPicksTheCheapestSensorMeetingTheTarget) {
   StudyPlan plan;
   plan.options.B_values = {0.002};
