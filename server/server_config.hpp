@@ -6,8 +6,7 @@
 #include <string>
 
 #include "core/status.hpp"
-#include "wire/options.hpp"
-#include "wire_names.hpp"
+#include "dds/transport.hpp"
 #include "ha/hot_standby.hpp"
 #include "ops/ops_http.hpp"
 #include "session/region_ownership.hpp"

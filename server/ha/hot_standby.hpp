@@ -17,7 +17,7 @@
 #include <string_view>
 #include <vector>
 
-#include "wire_names.hpp"
+#include "session/messages.hpp"
 
 namespace terraloc::service {
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "wire_names.hpp"
+#include "session/messages.hpp"
 
 namespace terraloc::service {
 

@@ -14,17 +14,9 @@
 #include <unordered_map>
 #include <vector>
 
-#include "wire/messages.hpp"
+#include "session/messages.hpp"
 
-namespace terraloc::wire {
-
-/// What a batch says about itself (source, sequence number, samples), read
-/// by the vendor-neutral drain before it splits the batch.
-struct BatchHeader {
-  std::string source_id;
-  std::uint64_t batch_seq = 0;
-  std::size_t count = 0;
-};
+namespace terraloc::service {
 
 /// Sources (instances) a server's EstimateBatch writer holds.
 inline constexpr std::int32_t kMaxBatchSources = 256;
@@ -93,4 +85,4 @@ class AttitudeBatcher {
   std::vector<Region> regions_;
 };
 
-}  // namespace terraloc::wire
+}  // namespace terraloc::service

@@ -2,13 +2,10 @@
 // messages. Bounds are checked by the caller (fits_bounds) before to_idl().
 #pragma once
 
-#include <vector>
-
-#include "wire/batching.hpp"
-#include "wire/messages.hpp"
+#include "session/messages.hpp"
 #include "terraloc_fastdds/terraloc.h"
 
-namespace terraloc::wire::fastdds {
+namespace terraloc::service::fastdds {
 
 void to_idl(const SampleMsg& m, ::terraloc::AttitudeSample& out);
 void to_idl(const EstimateMsg& m, ::terraloc::PositionEstimate& out);
@@ -32,10 +29,4 @@ ShardHeartbeatMsg from_idl(const ::terraloc::ShardHeartbeat& s);
 void to_idl(const HeartbeatMsg& m, ::terraloc::ServerHeartbeat& out);
 HeartbeatMsg from_idl(const ::terraloc::ServerHeartbeat& s);
 
-/// Fleet batches: the header, and the items appended to `out` as messages.
-BatchHeader header(const ::terraloc::AttitudeBatch& b);
-BatchHeader header(const ::terraloc::EstimateBatch& b);
-void append(const ::terraloc::AttitudeBatch& b, std::vector<SampleMsg>& out);
-void append(const ::terraloc::EstimateBatch& b, std::vector<EstimateMsg>& out);
-
-}  // namespace terraloc::wire::fastdds
+}  // namespace terraloc::service::fastdds
