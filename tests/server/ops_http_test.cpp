@@ -127,7 +127,9 @@ TEST(OpsHttp, SlowRequestHeadsDoNotHoldWorkers) {
 TEST(OpsHttp, ExcessConnectionsClosedAtOnceAndIdleOnesTimeOut) {
   HttpConnectionLimits lim;
   lim.max_connections = 8;
-  lim.idle_timeout_s = 1.0;
+  // Long enough that none of the first 8 times out (freeing a place for a
+  // later one) while the 20 connect on a busy machine.
+  lim.idle_timeout_s = 4.0;
   Endpoint e(lim);
   std::vector<IdleSocket> socks;
   for (int i = 0; i < 20; ++i) socks.emplace_back(e.server.port());
@@ -138,7 +140,7 @@ TEST(OpsHttp, ExcessConnectionsClosedAtOnceAndIdleOnesTimeOut) {
   EXPECT_EQ(e.server.stats().refused, 12u);
   EXPECT_EQ(e.server.stats().open, 8u);
   std::size_t timed_out = 0;
-  for (std::size_t i = 0; i < 8; ++i) timed_out += socks[i].closed_within(std::chrono::milliseconds(8000));
+  for (std::size_t i = 0; i < 8; ++i) timed_out += socks[i].closed_within(std::chrono::milliseconds(15000));
   EXPECT_EQ(timed_out, 8u);
   EXPECT_EQ(e.server.stats().timed_out, 8u);
   EXPECT_LT(healthz_seconds(e), 10.0);
