@@ -10,6 +10,7 @@
 #   bench/real_roads.sh [BUILD_DIR] [OUT_DIR]
 #   DATA=../shared/data/i376-parkway SENSORS=HG1700,ADIS16367
 #   SETTINGS="known:odo known:noodo unknown:odo" EXTRA="--no-guard" (extra track flags)
+#   GUARD=S: the quality column's guard band for maps and drives (--quality-guard; default the tools')
 #   MULTI=1 (default): also each pass against the merged map of all other passes of its direction
 # Bounded: 14 pairs x settings, each call with a 300 s timeout.
 set -euo pipefail
@@ -20,6 +21,8 @@ DATA=${DATA:-$ROOT/../shared/data/i376-parkway}
 SENSORS=${SENSORS:-HG1700,ADIS16367}
 SETTINGS=${SETTINGS:-known:odo known:noodo unknown:odo}
 read -r -a EXTRA_ARGS <<<"${EXTRA:-}"
+Q=(--col-quality rtk_fixed)
+[[ -n ${GUARD:-} ]] && Q+=(--quality-guard "$GUARD")
 if [ ! -d "$DATA" ]; then
   echo "real_roads: no data at $DATA (the shared I-376 passes); nothing to run" >&2
   exit 2
@@ -36,7 +39,7 @@ for f in "$DATA"/*.csv; do
   passes+=("$name")
   dir[$name]=$(awk -F, 'NR==2{x=$3} END{print ($3>x) ? "east" : "west"}' "$f")
   [ -f "$OUT/maps/$name.db" ] ||
-    "$BIN" map import-survey "$f" --col-quality rtk_fixed --out "$OUT/maps/$name.db" >/dev/null
+    "$BIN" map import-survey "$f" "${Q[@]}" --out "$OUT/maps/$name.db" >/dev/null
 done
 # Leave one out (MULTI=1, on by default): each pass driven against the map of
 # every other pass of its direction merged (`map import-survey --passes`).
@@ -45,8 +48,8 @@ if [[ ${MULTI:-1} == 1 ]]; then
     others=()
     for m in "${passes[@]}"; do [[ $m != "$d" && ${dir[$m]} == "${dir[$d]}" ]] && others+=("$DATA/$m.csv"); done
     (( ${#others[@]} >= 2 )) || continue
-    "$BIN" map import-survey --passes "${others[@]}" --col-quality rtk_fixed --out "$OUT/maps/all-but-$d.db" >/dev/null
-    timeout 300 "$BIN" track --map "$OUT/maps/all-but-$d.db" --log "$DATA/$d.csv" --col-quality rtk_fixed \
+    "$BIN" map import-survey --passes "${others[@]}" "${Q[@]}" --out "$OUT/maps/all-but-$d.db" >/dev/null
+    timeout 300 "$BIN" track --map "$OUT/maps/all-but-$d.db" --log "$DATA/$d.csv" "${Q[@]}" \
       --sensor "$SENSORS" "${EXTRA_ARGS[@]}" --json |
       jq -c --arg map "all but $d" --arg drive "$d" --arg dir "${dir[$d]}" \
         '.runs[] | {start: "known", odo: "odo-multi", map: $map, drive: $drive, dir: $dir, sensor,
@@ -62,7 +65,7 @@ for st in $SETTINGS; do
   for m in "${passes[@]}"; do
     for d in "${passes[@]}"; do
       [[ $m == "$d" || ${dir[$m]} != "${dir[$d]}" ]] && continue
-      timeout 300 "$BIN" track --map "$OUT/maps/$m.db" --log "$DATA/$d.csv" --col-quality rtk_fixed \
+      timeout 300 "$BIN" track --map "$OUT/maps/$m.db" --log "$DATA/$d.csv" "${Q[@]}" \
         --sensor "$SENSORS" "${flags[@]}" "${EXTRA_ARGS[@]}" --json |
         jq -c --arg start "$start" --arg odo "$odo" --arg map "$m" --arg drive "$d" --arg dir "${dir[$m]}" \
           '.runs[] | {start: $start, odo: $odo, map: $map, drive: $drive, dir: $dir, sensor,

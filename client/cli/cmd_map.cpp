@@ -87,16 +87,19 @@ void run_import(const ImportArgs& a) {
     for (const auto& g : rep.gaps)
       gaps.push_back({{"row", g.row}, {"t_s", g.t_s}, {"duration_s", g.duration_s}, {"distance_m", g.distance_m}});
     reports.push_back({{"source", rep.source}, {"rows", rep.rows}, {"kept", rep.kept}, {"dropped", rep.dropped},
-                       {"dropped_quality", rep.dropped_quality},
+                       {"dropped_quality", rep.dropped_quality}, {"quality_guarded", rep.quality_guarded},
                        {"length_m", rep.length_m}, {"gap_length_m", rep.gap_length_m}, {"gaps", gaps},
                        {"pitch_measured", rep.pitch_measured}, {"roll_measured", rep.roll_measured},
                        {"elevation_residual_std_m", rep.elevation_residual_std_m}});
   }
   if (!a.json) {
     for (const auto& rep : r->reports) {
-      fmt::print("{}: {} rows, {} kept, {} stationary/duplicate dropped, {} failed the quality column, {:.1f} m, "
+      fmt::print("{}: {} rows, {} kept, {} stationary/duplicate dropped, {} failed the quality column{}, {:.1f} m, "
                  "pitch {}\n",
-                 rep.source, rep.rows, rep.kept, rep.dropped, rep.dropped_quality, rep.length_m,
+                 rep.source, rep.rows, rep.kept, rep.dropped, rep.dropped_quality,
+                 rep.quality_guarded > 0 ? fmt::format(" ({} more next to a failing row kept no attitude)", rep.quality_guarded)
+                                         : std::string(),
+                 rep.length_m,
                  rep.pitch_measured ? "measured" : "derived from smoothed elevation");
       for (const auto& g : rep.gaps)
         fmt::print("  GPS gap bridged at row {} (t = {:.2f} s): {:.2f} s, {:.1f} m\n", g.row, g.t_s, g.duration_s,
@@ -286,6 +289,9 @@ void register_map(CLI::App& app) {
   imp->add_option("--col-roll", ia->opt.columns.roll, "Measured roll column [deg] (default: roll_deg if present)");
   imp->add_option("--col-quality", ia->opt.columns.quality,
                   "Keep only rows where this column is 1 (e.g. rtk_fixed: RTK-fixed attitude and position)");
+  imp->add_option("--quality-guard", ia->opt.quality_guard_s, "With --col-quality: a row passing it within this many seconds of a failing one keeps its position but not its attitude (an RTK receiver flags a lost fix only after its attitude has degraded; 0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 60.0));
   imp->add_flag("--passes", ia->opt.merge_passes,
                 "The files are passes of one road: one segment along the first, the pitch averaged over the passes, "
                 "their per-sample variance and the measured mismatch model stored (docs/SCIENCE.md \"Real roads\")");

@@ -11,6 +11,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/flag_checks.hpp"
+#include "io/quality_guard.hpp"
 #include "cli/security_options.hpp"
 #include "cli/sensor_options.hpp"
 #include "io/attitude_log.hpp"
@@ -22,6 +23,7 @@ namespace {
 struct ReplayArgs {
   std::string file, vehicle = "replay-vehicle", sensor = "HG1700", dds = "cyclone", start, quality_column;
   bool quality_keeps_speed = true, odometer = true, roll = true;
+  double quality_guard_s = io::kDefaultQualityGuardS;
   std::uint32_t domain = 0;
   double speedup = 1.0;
   double rate_hz = 100.0;
@@ -30,9 +32,11 @@ struct ReplayArgs {
 };
 
 std::vector<client::AttitudeReading> read_log(const std::string& path, const std::string& quality_column,
-                                              bool keep_failed_speed, bool odometer, bool roll) {
+                                              double quality_guard_s, bool keep_failed_speed, bool odometer,
+                                              bool roll) {
   io::AttitudeLogOptions lo;
   lo.quality_column = quality_column;
+  lo.quality_guard_s = quality_guard_s;
   lo.keep_failed_speed = keep_failed_speed && odometer;
   auto log = io::read_attitude_log(path, lo);
   if (!log) fail(log.error());
@@ -53,7 +57,7 @@ std::vector<client::AttitudeReading> read_log(const std::string& path, const std
 }
 
 void run_replay(const ReplayArgs& a) {
-  const auto log = read_log(a.file, a.quality_column, a.quality_keeps_speed, a.odometer, a.roll);
+  const auto log = read_log(a.file, a.quality_column, a.quality_guard_s, a.quality_keeps_speed, a.odometer, a.roll);
   client::SessionSpec spec;
   spec.sensor_profile = a.sensor;
   spec.strapdown = a.strapdown;
@@ -117,6 +121,9 @@ void register_replay(CLI::App& app) {
   c->add_option("--start", a->start, "Known start SEGMENT,S_M[,V_MPS] (default: unknown start)");
   c->add_option("--col-quality", a->quality_column,
                 "Send attitude only from rows where this column is 1 (e.g. rtk_fixed); see --quality-drops-rows");
+  c->add_option("--quality-guard", a->quality_guard_s, "With --col-quality: a row passing it within this many seconds of a failing one is treated as failing too (an RTK receiver flags a lost fix only after its attitude has degraded; 0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 60.0));
   c->add_flag("--quality-keeps-speed,!--quality-drops-rows", a->quality_keeps_speed,
               "With --col-quality: a failing row still sends its speed_mps as an odometer-only sample (NaN pitch; "
               "default), or is not sent");

@@ -12,6 +12,7 @@
 #include "cli/json_runs.hpp"
 #include "cli/plot.hpp"
 #include "cli/sensor_options.hpp"
+#include "io/quality_guard.hpp"
 #include "cli/track_log.hpp"
 #include "track/tracking_run.hpp"
 
@@ -40,10 +41,12 @@ struct TrackArgs {
   std::string log, quality_column, start;
   bool roll = true;
   bool quality_keeps_speed = true;
+  double quality_guard_s = io::kDefaultQualityGuardS;
   double rate_hz = 0.0;
   std::string route;
   std::string road = "iso";
   bool road_model = true;
+  double nis_gate = TrackerOptions{}.nis_gate;
   std::string plot;
   std::string csv;
   bool json = false;
@@ -93,6 +96,7 @@ TrackerOptions base_tracker(const TrackArgs& a) {
   t.guard.stop = a.guard_stop;
   t.guard.stopped_override = a.guard_stopped_override;
   t.guard.stopped_needs_constant_pitch = a.guard_stopped_constant;
+  t.nis_gate = a.nis_gate;
   return t;
 }
 
@@ -104,6 +108,7 @@ void run_track(const TrackArgs& a) {
     l.log = a.log;
     l.quality_column = a.quality_column;
     l.quality_keeps_speed = a.quality_keeps_speed;
+    l.quality_guard_s = a.quality_guard_s;
     l.sensors = a.sensors;
     l.catalog = a.catalog;
     l.start = a.start;
@@ -312,6 +317,9 @@ void register_track(CLI::App& app) {
       ->check(CLI::ExistingFile);
   c->add_option("--col-quality", a->quality_column,
                 "--log: keep only rows where this column is 1 (e.g. rtk_fixed)");
+  c->add_option("--quality-guard", a->quality_guard_s, "With --col-quality: a row passing it within this many seconds of a failing one is treated as failing too (an RTK receiver flags a lost fix only after its attitude has degraded; 0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 60.0));
   c->add_flag("--quality-keeps-speed,!--quality-drops-rows", a->quality_keeps_speed,
               "--log with --col-quality: a row failing it still gives its speed_mps as an odometer-only sample "
               "(default; the odometer does not stop when RTK does), or is dropped whole");
@@ -326,6 +334,10 @@ void register_track(CLI::App& app) {
                 "two real passes of one highway, two Gauss-Markov parts in distance (0.28 deg over 30 m + 0.16 "
                 "deg over 500 m, 0.32 deg RMS; bench/mismatch_gm_fit.py), and the tracker is told that model as "
                 "a surveyed map tells it (road_model.hpp: no guard, no windowed re-match)")
+      ->capture_default_str();
+  c->add_option("--nis-gate", a->nis_gate,
+                "A sample whose normalized innovation squared exceeds this is gated (not applied); 0: none")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   c->add_flag("--road-model,!--no-road-model", a->road_model,
               "With --road surveyed: tell the tracker the road's mismatch model (default); --no-road-model keeps "

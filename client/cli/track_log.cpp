@@ -74,6 +74,7 @@ void run_track_log(const TrackLogArgs& a) {
   io::AttitudeLogOptions lo;
   lo.quality_column = a.quality_column;
   lo.keep_failed_speed = a.quality_keeps_speed && a.odometer;
+  lo.quality_guard_s = a.quality_guard_s;
   auto log = io::read_attitude_log(a.log, lo);
   if (!log) fail(log.error());
   if (!log->has_truth)
@@ -166,6 +167,7 @@ void run_track_log(const TrackLogArgs& a) {
     j["rows_read"] = log->rows_read;
     j["dropped_quality"] = log->dropped_quality;
     j["odometer_only_rows"] = log->odometer_only;
+    j["quality_guarded_rows"] = log->guarded;
     j["rate_hz"] = rate;
     j["odometer"] = base.use_odometer;
     j["unknown_start"] = a.unknown_start;
@@ -175,9 +177,11 @@ void run_track_log(const TrackLogArgs& a) {
   fmt::print("map {} ({:.1f} km of directed road), log {}: {} samples{} at {:.1f} Hz, {}{}\n", a.map,
              map.total_length_m() / 1000.0, a.log, log->rows.size(),
              log->dropped_quality + log->odometer_only > 0
-                 ? fmt::format(" ({} rows failed '{}': {} dropped, {} kept for their speed)",
-                               log->dropped_quality + log->odometer_only, a.quality_column, log->dropped_quality,
-                               log->odometer_only)
+                 ? fmt::format(" ({} rows failed '{}'{}: {} dropped, {} kept for their speed)",
+                               log->dropped_quality + log->odometer_only, a.quality_column,
+                               log->guarded > 0 ? fmt::format(" or were within {} s of a failing row", a.quality_guard_s)
+                                                : std::string(),
+                               log->dropped_quality, log->odometer_only)
                  : std::string(),
              rate, base.use_odometer ? "odometer" : "no odometer", a.unknown_start ? ", unknown start" : ", known start");
   fmt::print("{:<11} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>5} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7}\n", "sensor",

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <string>
 
+#include "io/quality_guard.hpp"
 #include "track/terrain_tracker.hpp"
 
 namespace terraloc::cli {
@@ -13,6 +14,7 @@ struct TrackLogArgs {
   std::string log;                 ///< t_s,pitch_deg[,roll_deg][,speed_mps][,lat_deg,lon_deg][,QUALITY]
   std::string quality_column;      ///< keep rows where this column is 1
   bool quality_keeps_speed = true; ///< a failing row still gives its speed (odometer-only sample)
+  double quality_guard_s = io::kDefaultQualityGuardS;  ///< passing rows this near a failing one fail too
   std::string sensors = "HG1700";
   std::string catalog;
   std::string start;               ///< SEG,S[,V]; empty: the truth track's first point

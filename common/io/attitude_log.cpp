@@ -63,11 +63,17 @@ Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOption
   if (!opt.quality_column.empty() && iq < 0)
     return Error{"no quality column '" + opt.quality_column + "' (have: " + have + ")"};
   if ((ilat < 0) != (ilon < 0)) return Error{"a truth track needs both lat_deg and lon_deg (have: " + have + ")"};
+  if (!(opt.quality_guard_s >= 0 && opt.quality_guard_s <= 60))
+    return Error{fmt::format("the quality guard band must be within [0, 60] s, not {}", opt.quality_guard_s)};
   AttitudeLog log;
   log.has_roll = ir >= 0;
   log.has_speed = iv >= 0;
   log.has_truth = ilat >= 0;
   std::vector<AttitudeLogRow>& out = log.rows;
+  // Every row first (the guard band looks both ways in time), then the filter.
+  std::vector<AttitudeLogRow> parsed;
+  std::vector<unsigned char> passed;
+  std::vector<double> failed_t;
   std::vector<double> v;
   std::vector<std::string_view> f;
   std::string_view text;
@@ -92,12 +98,25 @@ Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOption
         return Error{fmt::format("line {}, column {}: {} is beyond ±{}{}", row, cols[static_cast<std::size_t>(c)],
                                  x, bound, unit)};
     }
-    if (!out.empty() && !(r.t_s > out.back().t_s))
-      return Error{fmt::format("line {}: t_s {} is not after the previous row's {}", row, r.t_s, out.back().t_s)};
     if (log.has_truth && std::isfinite(r.lat_deg) && !(std::fabs(r.lat_deg) <= 90 && std::fabs(r.lon_deg) <= 180))
       return Error{fmt::format("line {}: lat_deg/lon_deg out of range ({}, {})", row, r.lat_deg, r.lon_deg)};
+    if (!parsed.empty() && !(r.t_s > parsed.back().t_s))
+      return Error{fmt::format("line {}: t_s {} is not after the previous row's {}", row, r.t_s, parsed.back().t_s)};
     log.rows_read++;
-    if (iq >= 0 && at(iq) != 1.0) {
+    const bool failed = iq >= 0 && at(iq) != 1.0;
+    if (failed) failed_t.push_back(r.t_s);
+    parsed.push_back(r);
+    passed.push_back(failed ? 0 : 1);
+  }
+  if (lr.failed()) return Error{lr.error()};
+  for (std::size_t k = 0; k < parsed.size(); ++k) {
+    const AttitudeLogRow& r = parsed[k];
+    bool failed = passed[k] == 0;
+    if (!failed && near_quality_failure(failed_t, r.t_s, opt.quality_guard_s)) {
+      failed = true;
+      log.guarded++;
+    }
+    if (failed) {
       if (opt.keep_failed_speed && std::isfinite(r.speed_mps)) {
         AttitudeLogRow odo = r;
         odo.pitch_deg = odo.roll_deg = odo.yaw_deg = NAN;
@@ -110,7 +129,6 @@ Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOption
     }
     out.push_back(r);
   }
-  if (lr.failed()) return Error{lr.error()};
   if (out.size() == log.odometer_only)
     return Error{log.rows_read == 0 ? std::string("no samples")
                                     : fmt::format("no samples: all {} rows fail the quality column '{}'",

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/status.hpp"
+#include "io/quality_guard.hpp"
 #include "io/text_file.hpp"
 
 namespace terraloc::io {
@@ -42,6 +43,9 @@ struct AttitudeLogOptions {
   /// odometer does not stop when its RTK attitude does. Rows without a
   /// speed are dropped either way.
   bool keep_failed_speed = false;
+  /// With a quality column: a passing row within this many seconds of a
+  /// failing one is treated as failing too (io/quality_guard.hpp); 0: none.
+  double quality_guard_s = kDefaultQualityGuardS;
 };
 
 /// A parsed log and what the quality filter left out.
@@ -50,6 +54,7 @@ struct AttitudeLog {
   std::size_t rows_read = 0;         ///< data rows in the file
   std::size_t dropped_quality = 0;   ///< rows whose quality column was not 1 (dropped)
   std::size_t odometer_only = 0;     ///< rows failing it kept for their speed (keep_failed_speed)
+  std::size_t guarded = 0;           ///< rows passing it but within quality_guard_s of a failing one (counted as failing above)
   bool has_roll = false, has_speed = false, has_truth = false;
 };
 

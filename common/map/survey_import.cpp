@@ -10,6 +10,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "io/quality_guard.hpp"
 #include "io/text_file.hpp"
 #include "map/map_builder.hpp"
 
@@ -35,7 +36,8 @@ bool split(io::LineReader& lr, std::string_view line, std::vector<std::string_vi
 }
 
 Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& cols, bool* has_pitch,
-                                  bool* has_roll, std::size_t* dropped_quality, bool keep_position) {
+                                  bool* has_roll, std::size_t* dropped_quality, bool keep_position,
+                                  double quality_guard_s, std::size_t* guarded) {
   auto file = io::open_regular_file(path, kMaxSurveyBytes);
   if (!file) return Error{file.error()};
   io::LineReader lr(*file, io::TextLimits{.max_total_bytes = kMaxSurveyBytes});
@@ -79,6 +81,7 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
   const std::string col_names[6] = {cols.time, cols.lat, cols.lon, cols.elev, pitch_name, roll_name};
 
   std::vector<Fix> fixes;
+  std::vector<double> failed_t;  // times of the rows failing the quality column
   std::size_t row = 0;
   while (lr.next(&line)) {
     if (line.empty() || line[0] == '#') continue;
@@ -93,6 +96,11 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
       const double q = std::strtod(qs.c_str(), &qend);
       if (qs.empty() || *qend != '\0' || q != 1.0) {
         ++*dropped_quality;
+        const std::string ts(f[static_cast<std::size_t>(idx[0])]);
+        char* tend = nullptr;
+        const double t = std::strtod(ts.c_str(), &tend);
+        if (!ts.empty() && *tend == '\0' && std::isfinite(t) && (failed_t.empty() || t >= failed_t.back()))
+          failed_t.push_back(t);
         if (!keep_position) continue;
         quality_ok = false;
       }
@@ -127,6 +135,14 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
     fixes.push_back({row, v[0], v[1], v[2], v[3], v[4], v[5]});
   }
   if (lr.failed()) return Error{fmt::format("{}: {}", path, lr.error())};
+  // The guard band (io/quality_guard.hpp): a passing row next to a failing
+  // one keeps its position, not its attitude.
+  for (Fix& x : fixes)
+    if (std::isfinite(x.pitch) || std::isfinite(x.roll))
+      if (io::near_quality_failure(failed_t, x.t, quality_guard_s)) {
+        x.pitch = x.roll = kNaN;
+        ++*guarded;
+      }
   if (fixes.size() < 2)
     return Error{*dropped_quality > 0 ? fmt::format("{}: fewer than 2 data rows pass the quality column '{}' ({} failed)",
                                                     path, cols.quality, *dropped_quality)
@@ -346,6 +362,7 @@ bool SurveyOptions::IsValid(std::string* why) const {
   };
   if (!(spacing_m >= 0.05 && spacing_m <= 50)) return bad("spacing must be in [0.05, 50] m");
   if (!(min_step_m >= 0 && gap_time_s > 0 && gap_distance_m > 0 && max_gap_m >= 0)) return bad("gap/step thresholds must be ≥ 0");
+  if (!(quality_guard_s >= 0 && quality_guard_s <= 60)) return bad("quality_guard_s must be within [0, 60] s");
   if (!(elevation_sigma_m >= 0 && elevation_sigma_m < 1000)) return bad("elevation sigma must be in [0, 1000) m");
   if (!(std::isfinite(min_step_m) && std::isfinite(gap_time_s) && std::isfinite(gap_distance_m) &&
         std::isfinite(max_gap_m)))
@@ -373,7 +390,9 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
     const std::string& path = paths[fi];
     bool has_pitch = false, has_roll = false;
     std::size_t dropped_quality = 0;
-    auto fr = read_csv(path, opt.columns, &has_pitch, &has_roll, &dropped_quality, opt.quality_keeps_position);
+    std::size_t guarded = 0;
+    auto fr = read_csv(path, opt.columns, &has_pitch, &has_roll, &dropped_quality, opt.quality_keeps_position,
+                       opt.columns.quality.empty() ? 0.0 : opt.quality_guard_s, &guarded);
     if (!fr) return Error{fr.error()};
     const std::vector<Fix>& fixes = *fr;
     if (fi == 0) {
@@ -384,6 +403,7 @@ Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const
     rep.source = path;
     rep.rows = fixes.size() + (opt.quality_keeps_position ? 0 : dropped_quality);
     rep.dropped_quality = dropped_quality;
+    rep.quality_guarded = guarded;
     // Keep a fix only once the vehicle has moved min_step_m from the last kept one.
     std::vector<Eigen::Vector2d> xy;
     std::vector<double> s, elev, pitch, roll;

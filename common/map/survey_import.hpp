@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/status.hpp"
+#include "io/quality_guard.hpp"
 #include "map/attitude_map.hpp"
 
 namespace terraloc {
@@ -59,6 +60,10 @@ struct SurveyOptions {
   /// its attitude degrees), only its pitch and roll are dropped. False: the
   /// row is dropped whole and its stretch bridged by a straight line.
   bool quality_keeps_position = true;
+  /// With a quality column: a passing row within this many seconds of a
+  /// failing one keeps its position but not its attitude
+  /// (io/quality_guard.hpp); 0: none.
+  double quality_guard_s = io::kDefaultQualityGuardS;
   /// The mismatch model stored in a map made from one pass (several passes
   /// measure their own): what the I-376 passes showed between passes of the
   /// same road (docs/SCIENCE.md "Real roads"): a long-wave offset of 0.2°
@@ -91,6 +96,7 @@ struct SurveyReport {
   std::size_t kept = 0;
   std::size_t dropped = 0;            ///< stationary or duplicate fixes
   std::size_t dropped_quality = 0;    ///< rows whose quality column was not 1
+  std::size_t quality_guarded = 0;    ///< passing rows within quality_guard_s of a failing one: attitude dropped
   std::vector<SurveyGap> gaps;
   double length_m = 0.0;
   double gap_length_m = 0.0;          ///< total bridged distance

@@ -109,10 +109,12 @@ Result<RecordedRunResult> run_recorded(const AttitudeMap& map, const io::Attitud
   }
 
   // A known start without a given position begins where the truth track
-  // first meets the map (the rows before are off the map and skipped).
+  // first meets the map on a row that is scored (one with attitude: a row
+  // that failed the quality column has a position of that quality, an
+  // RTK float fix metres off); the rows before are skipped.
   std::size_t first = 0;
   if (!o.start && !o.unknown_start)
-    while (first < rows.size() && !truth[first]) ++first;
+    while (first < rows.size() && (!truth[first] || !std::isfinite(rows[first].pitch_deg))) ++first;
   RecordedStart st;
   if (o.start) {
     st = *o.start;
@@ -120,7 +122,7 @@ Result<RecordedRunResult> run_recorded(const AttitudeMap& map, const io::Attitud
       return Error{fmt::format("start segment {} is not in the map ({} segments)", st.segment, map.segment_count())};
   } else if (!o.unknown_start) {
     if (first == rows.size())
-      return Error{fmt::format("no known start given and no position of the log is within {} m of the map",
+      return Error{fmt::format("no known start given and no position of the log with attitude is within {} m of the map",
                                o.max_lateral_m)};
     st.segment = truth[first]->segment;
     double v = rows[first].speed_mps;

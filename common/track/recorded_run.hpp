@@ -77,7 +77,7 @@ struct RecordedSeriesPoint {
 
 struct RecordedRunResult {
   std::size_t samples = 0, scored = 0;
-  std::size_t skipped_before_map = 0;  ///< known start from the truth: rows before it first meets the map
+  std::size_t skipped_before_map = 0;  ///< known start from the truth: rows before it first meets the map on a row with attitude
   double distance_m = 0.0;          ///< along the truth track, first to last scored point
   double median_abs_error_m = NAN, p95_abs_error_m = NAN, mean_abs_error_m = NAN, max_abs_error_m = NAN;
   double rms_error_m = NAN, final_abs_error_m = NAN;

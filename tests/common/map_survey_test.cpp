@@ -133,6 +133,39 @@ TEST_F(BadCsv, QualityColumnKeepsTheGeometryAndDropsTheAttitudeOfFailingRows) {
   EXPECT_EQ(whole->reports[0].gaps.size(), 1u) << "dropped whole: a 3 s, 30 m gap bridged";
 }
 
+// The guard band: the rows next to a failing stretch keep their position but
+// not their attitude (here they read 4°, as the last "fixed" rows before a
+// lost fix may); with the band off their 4° reaches the map.
+TEST_F(BadCsv, QualityGuardBandDropsTheAttitudeNextToAFailingStretch) {
+  std::string csv = "t_s,lat_deg,lon_deg,elev_m,pitch_deg,roll_deg,rtk_fixed\n";
+  for (int k = 0; k <= 200; ++k) {
+    const bool fixed = k < 50 || k >= 80, next = (k >= 45 && k < 50) || (k >= 80 && k < 85);
+    csv += fmt::format("{:.1f},{:.8f},-77.0,300.0,{},0.0,{}\n", 0.1 * k, 40.0 + k * 1.0 / 111030.0,
+                       !fixed ? 9.0 : next ? 4.0 : 1.0, fixed ? 1 : 0);
+  }
+  const std::string path = write(csv);
+  SurveyOptions o;
+  o.columns.quality = "rtk_fixed";
+  o.quality_guard_s = 0.95;  // rows 41-49 and 80-88
+  auto r = import_surveys({path}, o);
+  ASSERT_TRUE(r.ok()) << r.error();
+  EXPECT_EQ(r->reports[0].dropped_quality, 30u);
+  EXPECT_EQ(r->reports[0].quality_guarded, 18u);
+  EXPECT_NEAR(r->map.segment(0).length_m, 200.0, 1.0) << "their positions still count";
+  for (float p : r->map.pitch_samples(0)) EXPECT_NEAR(p, 1.0f, 1e-4f) << "no 4° from the rows next to the failure";
+  o.quality_guard_s = 0.0;
+  auto off = import_surveys({path}, o);
+  ASSERT_TRUE(off.ok()) << off.error();
+  EXPECT_EQ(off->reports[0].quality_guarded, 0u);
+  float top = 0;
+  for (float p : off->map.pitch_samples(0)) top = std::max(top, p);
+  EXPECT_NEAR(top, 4.0f, 0.01f) << "without the band the 4° rows are in the map";
+  o.quality_guard_s = -1.0;
+  auto bad = import_surveys({path}, o);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("quality_guard_s must be within [0, 60] s"), std::string::npos) << bad.error();
+}
+
 TEST_F(BadCsv, QualityColumnThatIsMissingOrNeverOneIsAnError) {
   SurveyOptions o;
   o.columns.quality = "fix_type";

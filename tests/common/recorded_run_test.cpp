@@ -2,8 +2,10 @@
 // real-road model on a synthetic recorded log and on the real I-376 passes.
 #include "track/recorded_run.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -119,6 +121,34 @@ TEST(RecordedRun, OdometerOnlyRowsBridgeAFifteenSecondAttitudeGap) {
   EXPECT_FALSE(r->lost);
   EXPECT_LT(r->p95_abs_error_m, 3.0);
   EXPECT_LT(r->scored, r->samples) << "odometer-only rows are not scored";
+}
+
+// A known start from the truth begins at the first row with attitude: the
+// rows before it (their quality failed: an RTK float position, here 6 m
+// ahead) are skipped, not taken for the start.
+TEST(RecordedRun, KnownStartFromTheTruthSkipsTheRowsWithoutAttitude) {
+  const AttitudeMap map = straight_road();
+  io::AttitudeLog log = recorded_drive(map, 50.0, 20.0, 60.0, 3);
+  std::size_t before = 0;
+  for (auto& row : log.rows)
+    if (row.t_s < 5.0) {
+      row.pitch_deg = NAN;  // odometer-only: its position is a float fix, 6 m off
+      row.lon_deg += 6.0 / (111320.0 * std::cos(40.4 * M_PI / 180.0));
+      ++before;
+    }
+  auto r = run_recorded(map, log, options_for("HG1700"));
+  ASSERT_TRUE(r.ok()) << r.error();
+  // (The first fixed row may go too: its heading, from its neighbours, points
+  // back to the float fix 6 m ahead, and the projector refuses it.)
+  EXPECT_GE(r->skipped_before_map, before);
+  EXPECT_LE(r->skipped_before_map, before + 1);
+  EXPECT_EQ(r->samples, log.rows.size() - r->skipped_before_map);
+  ASSERT_FALSE(r->series.empty());
+  const auto first = std::find_if(r->series.begin(), r->series.end(),
+                                  [](const auto& p) { return std::isfinite(p.error_m); });
+  ASSERT_NE(first, r->series.end());
+  EXPECT_LT(std::abs(first->error_m), 0.5) << "started where the first fixed row is, not 6 m ahead";
+  EXPECT_LT(r->median_abs_error_m, 1.0);
 }
 
 TEST(RecordedRun, AGapWithNoSamplesIsBridgedByTheSpeedModel) {
@@ -245,13 +275,13 @@ TEST(AttitudeLog, QualityColumnDropsRowsOrKeepsTheirSpeed) {
       "0.1,9.0,10,40.4,-79.9,0\n"
       "0.2,1.2,10,40.4,-79.9,1\n";
   std::istringstream a(csv);
-  auto dropped = io::parse_attitude_log(a, io::AttitudeLogOptions{"rtk_fixed", false});
+  auto dropped = io::parse_attitude_log(a, io::AttitudeLogOptions{"rtk_fixed", false, 0.0});
   ASSERT_TRUE(dropped.ok()) << dropped.error();
   EXPECT_EQ(dropped->rows.size(), 2u);
   EXPECT_EQ(dropped->dropped_quality, 1u);
   EXPECT_TRUE(dropped->has_truth);
   std::istringstream b(csv);
-  auto kept = io::parse_attitude_log(b, io::AttitudeLogOptions{"rtk_fixed", true});
+  auto kept = io::parse_attitude_log(b, io::AttitudeLogOptions{"rtk_fixed", true, 0.0});
   ASSERT_TRUE(kept.ok()) << kept.error();
   ASSERT_EQ(kept->rows.size(), 3u);
   EXPECT_TRUE(std::isnan(kept->rows[1].pitch_deg));
@@ -269,9 +299,47 @@ TEST(AttitudeLog, QualityColumnDropsRowsOrKeepsTheirSpeed) {
   EXPECT_FALSE(io::parse_attitude_log(e, io::AttitudeLogOptions{}).ok()) << "lat without lon";
 }
 
+// The guard band: rows passing the quality column within quality_guard_s of
+// a failing one fail too (their attitude is not used; with keep_failed_speed
+// their speed is), the rows farther away are untouched, and 0 turns it off.
+TEST(AttitudeLog, RowsNextToAQualityFailureFailToo) {
+  std::string csv = "t_s,pitch_deg,speed_mps,rtk_fixed\n";
+  for (int k = 0; k <= 40; ++k)  // 10 Hz; rows 20-22 (t 2.0-2.2 s) fail
+    csv += fmt::format("{:.1f},{},10,{}\n", 0.1 * k, k >= 17 && k <= 24 ? 3.0 : 1.0, k >= 20 && k <= 22 ? 0 : 1);
+  std::istringstream a(csv);
+  auto log = io::parse_attitude_log(a, io::AttitudeLogOptions{"rtk_fixed", true, 0.55});
+  ASSERT_TRUE(log.ok()) << log.error();
+  ASSERT_EQ(log->rows.size(), 41u) << "every row keeps its speed";
+  EXPECT_EQ(log->guarded, 10u) << "t 1.5-1.9 s and 2.3-2.7 s";
+  EXPECT_EQ(log->odometer_only, 13u);
+  for (const auto& r : log->rows) {
+    const bool near = r.t_s > 1.45 && r.t_s < 2.75;
+    EXPECT_EQ(std::isnan(r.pitch_deg), near) << "t " << r.t_s;
+    if (!near) {
+      EXPECT_DOUBLE_EQ(r.pitch_deg, 1.0) << "t " << r.t_s;
+    }
+  }
+  std::istringstream b(csv);
+  auto off = io::parse_attitude_log(b, io::AttitudeLogOptions{"rtk_fixed", false, 0.0});
+  ASSERT_TRUE(off.ok()) << off.error();
+  EXPECT_EQ(off->guarded, 0u);
+  EXPECT_EQ(off->rows.size(), 38u);
+  EXPECT_EQ(off->dropped_quality, 3u);
+  std::istringstream c(csv);
+  auto bad = io::parse_attitude_log(c, io::AttitudeLogOptions{"rtk_fixed", false, -1.0});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("quality guard band must be within [0, 60] s"), std::string::npos) << bad.error();
+  std::istringstream d(csv);
+  auto untouched = io::parse_attitude_log(d, io::AttitudeLogOptions{"", false, 5.0});
+  ASSERT_TRUE(untouched.ok()) << untouched.error();
+  EXPECT_EQ(untouched->guarded, 0u) << "no quality column, no guard band";
+  EXPECT_EQ(untouched->rows.size(), 41u);
+}
+
 // The real passes: map from the 13:15 eastbound pass, drive the 13:48 one
-// (rtk_fixed attitude, odometer, known start). Measured with this build
-// (bench/real_roads.sh): HG1700 median 0.82 m, p95 3.0 m, max 4.6 m.
+// (rtk_fixed attitude with its 1 s guard band, odometer, known start).
+// Measured with this build (bench/real_roads.sh): HG1700 median 0.34 m, p95
+// 0.92 m, max 4.7 m (0.47 / 4.99 / 5.75 m without the guard band).
 TEST(RecordedRun, RealI376PassTrackedAgainstTheMapOfAnotherPass) {
   const std::string dir = test_data::shared_data("i376-parkway");
   TERRALOC_REQUIRE_SHARED_DATA(dir, "i376-parkway");
@@ -284,9 +352,9 @@ TEST(RecordedRun, RealI376PassTrackedAgainstTheMapOfAnotherPass) {
   ASSERT_TRUE(r.ok()) << r.error();
   EXPECT_FALSE(r->lost);
   EXPECT_GT(r->scored, 4000u);
-  EXPECT_LT(r->median_abs_error_m, 1.5);
-  EXPECT_LT(r->p95_abs_error_m, 5.0);
-  EXPECT_LT(r->max_abs_error_m, 10.0);
+  EXPECT_LT(r->median_abs_error_m, 1.0);
+  EXPECT_LT(r->p95_abs_error_m, 3.0);
+  EXPECT_LT(r->max_abs_error_m, 8.0);
 }
 
 // Several passes merged into one road: the variance between them stored per
@@ -316,8 +384,10 @@ TEST(RecordedRun, MapMergedFromThreeRealPassesTracksTheFourth) {
   EXPECT_LT(r->median_abs_error_m, 1.0);
   // 2.7 m with the odometer model of 0.02 m/s that was below every pair's
   // measured error; 5.2 m with the measured 0.035 m/s (a 5 m excursion over
-  // 40 s at 5.3 km; docs/SCIENCE.md "Real roads").
-  EXPECT_LT(r->p95_abs_error_m, 6.0);
+  // 40 s at 5.3 km); 2.4 m with the quality column's guard band (the
+  // excursion came from the last "fixed" rows before a lost fix;
+  // docs/SCIENCE.md "Real roads").
+  EXPECT_LT(r->p95_abs_error_m, 4.0);
   EXPECT_LT(r->max_abs_error_m, 10.0);
 }
 
