@@ -38,8 +38,9 @@ for f in "$DATA"/*.csv; do
   name=$(basename "$f" .csv)
   passes+=("$name")
   dir[$name]=$(awk -F, 'NR==2{x=$3} END{print ($3>x) ? "east" : "west"}' "$f")
-  [ -f "$OUT/maps/$name.db" ] ||
-    "$BIN" map import-survey "$f" "${Q[@]}" --out "$OUT/maps/$name.db" >/dev/null
+  # Always rebuilt (a second each): a map kept from an earlier run may have
+  # been made with other import options.
+  "$BIN" map import-survey "$f" "${Q[@]}" --out "$OUT/maps/$name.db" >/dev/null
 done
 # Leave one out (MULTI=1, on by default): each pass driven against the map of
 # every other pass of its direction merged (`map import-survey --passes`).
