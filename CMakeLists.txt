@@ -42,6 +42,9 @@ if(NOT TARGET GeographicLib::GeographicLib)
     INTERFACE_INCLUDE_DIRECTORIES "${GeographicLib_INCLUDE_DIRS}")
 endif()
 find_package(fmt REQUIRED)
+# cpp-httplib: the server's operator endpoint and `terraloc ctl` both use it.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 
 add_subdirectory(common)
 add_subdirectory(idl)

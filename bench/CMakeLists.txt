@@ -13,7 +13,7 @@ add_executable(terraloc_bench_state state_bench.cpp)
 target_link_libraries(terraloc_bench_state PRIVATE terraloc_state CLI11::CLI11)
 # Bare DDS receive+write through the server's transport, no tracker (CPU reference for terraloc-server).
 add_executable(terraloc_bench_dds_echo dds_echo.cpp)
-target_link_libraries(terraloc_bench_dds_echo PRIVATE terraloc_dds CLI11::CLI11)
+target_link_libraries(terraloc_bench_dds_echo PRIVATE terraloc_wire CLI11::CLI11)
 # Trackers resumed or continued across a sample gap (plain program, tables on stdout;
 # docs/SCIENCE.md and docs/RELIABILITY.md): `sweep` and `gap`.
 add_executable(terraloc_bench_resume resume_bench.cpp)

@@ -1,6 +1,6 @@
 // The bare DDS cost of one answered vehicle sample: a stand-in for
 // terraloc-server that takes the same attitude samples and writes the same
-// estimate type through the same transport (terraloc_dds, same QoS), but
+// estimate type through the same transport (terraloc_wire, same QoS), but
 // answers each sample from one writer thread (as the server's worker does)
 // without session or tracker. `terraloc load --server-pid <this pid>` then reports its CPU per
 // level, to set against terraloc-server's at the same rate
@@ -17,7 +17,7 @@
 #include <thread>
 #include <vector>
 
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 
 namespace {
 
@@ -27,7 +27,7 @@ void on_signal(int) { g_stop = true; }
 }  // namespace
 
 int main(int argc, char** argv) {
-  using namespace terraloc::service;
+  using namespace terraloc::wire;
   std::string dds = "cyclone";
   TransportOptions o;
   double seconds = 600.0;
@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
   }
   o.vendor = *vendor;
   o.role = TransportRole::kServer;
-  auto t = make_transport(o);
+  auto t = make_server_endpoint(o);
   std::atomic<std::uint64_t> answered{0}, failed{0};
   std::mutex mu;
   std::condition_variable cv;

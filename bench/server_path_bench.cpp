@@ -1,7 +1,7 @@
 // Benchmark of the server's per-sample path without DDS: SampleMsg →
 // SessionManager (shard queue, worker) → VehicleSession → TerrainTracker →
 // estimate sink, for a fleet of open sessions. The IDL decode step is not
-// included: the generated IDL types are private to terraloc_dds.
+// included: the generated IDL types are private to terraloc_wire.
 #include <benchmark/benchmark.h>
 
 #include <malloc.h>

@@ -30,9 +30,10 @@ add_executable(terraloc
   cli/cmd_load.cpp
   cli/cmd_ctl.cpp
 )
-# ctl speaks the operator topics directly (terraloc_dds; the client library
-# keeps its DDS private) and reads server info over HTTP.
-target_link_libraries(terraloc PRIVATE terraloc_cli_support terraloc::client terraloc_dds PkgConfig::HTTPLIB
+# ctl speaks the operator topics through the wire layer's operator endpoint
+# (terraloc::wire; the client library keeps its DDS private) and reads server
+# info over HTTP.
+target_link_libraries(terraloc PRIVATE terraloc_cli_support terraloc::client terraloc::wire PkgConfig::HTTPLIB
   Threads::Threads)
 
 # terraloc::client — the library vehicles link (shared, DDS kept private),
@@ -46,7 +47,7 @@ target_include_directories(terraloc_client PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/lib/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(terraloc_client PUBLIC cxx_std_17)
-target_link_libraries(terraloc_client PRIVATE terraloc_dds terraloc::options)
+target_link_libraries(terraloc_client PRIVATE terraloc::wire terraloc::options)
 install(TARGETS terraloc_client EXPORT terralocTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

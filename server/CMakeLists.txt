@@ -1,5 +1,5 @@
-# The long-running service: the session manager (no DDS), one transport
-# adapter per DDS vendor, and terraloc-server composing them.
+# The long-running service: the session manager (no DDS) and terraloc-server
+# composing it with the wire layer's server endpoint (idl/, terraloc_wire).
 find_package(Threads REQUIRED)
 
 add_library(terraloc_session STATIC
@@ -12,32 +12,13 @@ add_library(terraloc_session STATIC
   session/log_text.cpp
 )
 target_include_directories(terraloc_session PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(terraloc_session PUBLIC terraloc::common Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
-
-# DDS transports (both vendors behind one interface). Position-independent:
-# the shared client library links it too.
-add_library(terraloc_dds STATIC
-  dds/transport.cpp
-  dds/batching.cpp
-  dds/security.cpp
-  dds/cyclone_convert.cpp
-  dds/cyclone_transport.cpp
-  dds/fastdds_convert.cpp
-  dds/fastdds_transport.cpp
-)
-target_include_directories(terraloc_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(terraloc_dds
-  PUBLIC terraloc::options Threads::Threads
-  PRIVATE terraloc_idl_cyclone terraloc_idl_fastdds)
-set_target_properties(terraloc_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(terraloc_session PUBLIC terraloc::common terraloc_wire_messages Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
 
 # Operator endpoint: JSON documents, the cpp-httplib server, the dashboard
 # page compiled in (no files needed at run time).
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/ops/dashboard.html DASHBOARD_HTML)
 configure_file(ops/dashboard.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/dashboard.cpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ops/dashboard.html)
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 add_library(terraloc_ops STATIC ops/ops_json.cpp ops/ops_http.cpp ops/http_connections.cpp ${CMAKE_CURRENT_BINARY_DIR}/dashboard.cpp)
 target_include_directories(terraloc_ops PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_ops PUBLIC terraloc_session PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
@@ -45,7 +26,7 @@ target_link_libraries(terraloc_ops PUBLIC terraloc_session PRIVATE PkgConfig::HT
 # Hot standby: failover rule and estimate gate (no DDS; heartbeats travel on the transport).
 add_library(terraloc_ha STATIC ha/hot_standby.cpp)
 target_include_directories(terraloc_ha PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(terraloc_ha PUBLIC terraloc::options Threads::Threads)
+target_link_libraries(terraloc_ha PUBLIC terraloc::options terraloc_wire_messages Threads::Threads)
 # State database: checkpoints of every session (SQLite, WAL) and their writer thread.
 add_library(terraloc_state STATIC state/state_store.cpp state/checkpointer.cpp)
 target_include_directories(terraloc_state PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -54,7 +35,7 @@ target_link_libraries(terraloc_state PUBLIC terraloc_session PRIVATE SQLite::SQL
 find_package(spdlog REQUIRED)
 add_library(terraloc_server_config STATIC server_config.cpp)
 find_package(yaml-cpp REQUIRED)
-target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_dds terraloc_ops terraloc_ha terraloc_state PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
+target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_wire terraloc_ops terraloc_ha terraloc_state PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
 # libsystemd: sd_notify readiness/watchdog under the systemd unit (deploy/systemd).
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 # The application's parts (app/, no DDS): session-status diff, peer status

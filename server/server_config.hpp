@@ -6,7 +6,8 @@
 #include <string>
 
 #include "core/status.hpp"
-#include "dds/transport.hpp"
+#include "wire/options.hpp"
+#include "wire_names.hpp"
 #include "ha/hot_standby.hpp"
 #include "ops/ops_http.hpp"
 #include "session/region_ownership.hpp"

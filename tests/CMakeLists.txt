@@ -78,7 +78,7 @@ gtest_discover_tests(terraloc_log_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 
 
 # Fleet batches: per-sample checks inside a batch, answer batching, options (no DDS traffic).
 add_executable(terraloc_batching_tests server/batching_test.cpp)
-target_link_libraries(terraloc_batching_tests PRIVATE terraloc_dds terraloc_session GTest::gtest_main)
+target_link_libraries(terraloc_batching_tests PRIVATE terraloc_wire terraloc_session GTest::gtest_main)
 gtest_discover_tests(terraloc_batching_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60 LABELS server)
 
 # Hot standby: failover rule and estimate gate (no DDS).
@@ -109,9 +109,18 @@ add_executable(terraloc_ops_tests server/ops_json_test.cpp server/ops_http_test.
 target_link_libraries(terraloc_ops_tests PRIVATE terraloc_server_config terraloc_ops PkgConfig::HTTPLIB nlohmann_json::nlohmann_json GTest::gtest_main)
 gtest_discover_tests(terraloc_ops_tests DISCOVERY_TIMEOUT 60)
 
+# The client includes and links no server code (the wire layer is idl/).
+add_test(NAME layout.client_independent_of_server
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layout/client_independent_of_server.sh ${PROJECT_SOURCE_DIR})
+
+# The wire's topic/QoS plan (no DDS entities).
+add_executable(terraloc_wire_plan_tests idl/topic_plan_test.cpp)
+target_link_libraries(terraloc_wire_plan_tests PRIVATE terraloc_wire GTest::gtest_main)
+gtest_discover_tests(terraloc_wire_plan_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
 # Fast DDS type support that refuses undecodable payloads (no DDS entities).
-add_executable(terraloc_fastdds_type_tests server/fastdds_type_support_test.cpp)
-target_link_libraries(terraloc_fastdds_type_tests PRIVATE terraloc_dds terraloc_idl_fastdds GTest::gtest_main)
+add_executable(terraloc_fastdds_type_tests idl/fastdds_type_support_test.cpp)
+target_link_libraries(terraloc_fastdds_type_tests PRIVATE terraloc_wire terraloc_idl_fastdds GTest::gtest_main)
 gtest_discover_tests(terraloc_fastdds_type_tests DISCOVERY_TIMEOUT 60)
 
 # The server application's parts alone (no DDS): session-status diff, peer

@@ -15,12 +15,12 @@
 
 #include "cli/commands.hpp"
 #include "cli/security_options.hpp"
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 
 namespace terraloc::cli {
 namespace {
 
-using namespace terraloc::service;
+using namespace terraloc::wire;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
@@ -41,17 +41,16 @@ struct CtlArgs {
   SecurityArgs security;
 };
 
-std::unique_ptr<Transport> connect(const CtlArgs& a) {
+std::unique_ptr<OperatorEndpoint> connect(const CtlArgs& a) {
   const auto v = parse_vendor(a.dds);
   if (!v) throw std::runtime_error("--dds must be cyclone or fastdds");
   TransportOptions o;
   o.vendor = *v;
   o.domain = static_cast<std::uint32_t>(a.domain);
-  o.role = TransportRole::kOperator;
   const client::SecurityOptions s = security_files(a.security);
   o.security = {s.identity_ca,    s.identity_certificate, s.private_key,
                 s.permissions_ca, s.governance,           s.permissions};
-  return make_transport(o);
+  return make_operator_endpoint(o);
 }
 
 /// Latest status per vehicle from the transient-local topic (open sessions

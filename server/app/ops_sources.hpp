@@ -17,7 +17,7 @@
 
 namespace terraloc::service {
 
-/// Fleet-batch counters of the transport (Transport::BatchStats' figures).
+/// Fleet-batch counters of the transport (ServerEndpoint::BatchStats' figures).
 struct FleetBatchCounters {
   std::uint64_t batches_in = 0, batch_samples_in = 0, batches_out = 0, batch_samples_out = 0;
   std::uint64_t batches_malformed = 0, batch_write_failures = 0;

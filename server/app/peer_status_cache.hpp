@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "map/attitude_map.hpp"
-#include "session/messages.hpp"
+#include "wire_names.hpp"
 #include "session/session_manager.hpp"
 
 namespace terraloc::service {

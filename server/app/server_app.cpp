@@ -15,7 +15,7 @@
 #include "app/peer_status_cache.hpp"
 #include "app/state_recovery.hpp"
 #include "app/status_publisher.hpp"
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 #include "ha/hot_standby.hpp"
 #include "map/map_store.hpp"
 #include "ops/ops_http.hpp"
@@ -135,7 +135,7 @@ void ServerApp::build_sessions() {
       &metrics_);
   manager_->set_notice_sink([](const std::string& line) { spdlog::warn("{}", line); });
   // Idle and ended sessions: the estimate writer frees its per-vehicle state
-  // (Cyclone; Fast DDS frees nothing by an unregister, Transport::release).
+  // (Cyclone; Fast DDS frees nothing by an unregister, ServerEndpoint::release).
   // A muted standby has written nothing for them (asked again later).
   if (cfg_.transport.vendor == DdsVendor::kCyclone)
     manager_->set_release_sink(
@@ -332,7 +332,7 @@ OpsInputs ServerApp::ops_inputs() {
   if (ownership_) in.regions_served = [this] { return ownership_->owned(); };
   if (cfg_.transport.batch)
     in.batches = [this] {
-      const Transport::BatchStats b = transport_->batch_stats();
+      const ServerEndpoint::BatchStats b = transport_->batch_stats();
       return FleetBatchCounters{b.batches_in,        b.batch_samples_in,  b.batches_out,
                                 b.batch_samples_out, b.batches_malformed, b.batch_write_failures};
     };
@@ -384,7 +384,7 @@ int ServerApp::start() {
   if (const int rc = load_map(); rc != kExitOk) return rc;
   if (const int rc = open_state(); rc != kExitOk) return rc;
   // Owned here, destroyed in reverse order: transport last-created, first-stopped.
-  transport_ = make_transport(cfg_.transport);
+  transport_ = make_server_endpoint(cfg_.transport);
   started_ = SteadyClock::now();
   build_sessions();
   // Unsharded: restored before anything listens. Sharded: after the claim.

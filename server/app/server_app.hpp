@@ -1,5 +1,5 @@
 // terraloc-server as an object: composes the map, the state database, the
-// session manager, one DDS transport and the operator endpoint; start() brings
+// session manager, the wire's server endpoint and the operator endpoint; start() brings
 // them up in order, run() serves until a stop signal or stop(), then drains.
 #pragma once
 
@@ -21,6 +21,10 @@
 #include "server_config.hpp"
 #include "session/metrics.hpp"
 
+namespace terraloc::wire {
+class ServerEndpoint;
+}  // namespace terraloc::wire
+
 namespace terraloc::service {
 
 class Checkpointer;
@@ -32,9 +36,7 @@ class RegionOwnership;
 class SessionManager;
 class SessionStatusPublisher;
 class StateStore;
-class Transport;
 class VehicleSession;
-struct EstimateMsg;
 
 /// Process exit codes of the server.
 inline constexpr int kExitOk = 0;
@@ -95,7 +97,7 @@ class ServerApp {
   std::unique_ptr<StateStore> store_;
   std::unique_ptr<Checkpointer> checkpointer_;
   // DDS: the one transport, created after the state database, stopped first.
-  std::unique_ptr<Transport> transport_;
+  std::unique_ptr<ServerEndpoint> transport_;
   std::chrono::steady_clock::time_point started_;
   std::atomic<std::size_t> publish_failures_{0};
   std::atomic<bool> ready_{false}, accepting_{true}, ha_running_{true}, status_all_now_{false};

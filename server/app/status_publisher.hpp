@@ -9,7 +9,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "session/messages.hpp"
+#include "wire_names.hpp"
 #include "session/vehicle_session.hpp"
 
 namespace terraloc::service {

@@ -17,7 +17,7 @@
 #include <string_view>
 #include <vector>
 
-#include "session/messages.hpp"
+#include "wire_names.hpp"
 
 namespace terraloc::service {
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "session/messages.hpp"
+#include "wire_names.hpp"
 
 namespace terraloc::service {
 

@@ -24,7 +24,7 @@
 #include "map/map_regions.hpp"
 #include "sensor/sensor_catalog.hpp"
 #include "session/bounded_queue.hpp"
-#include "session/messages.hpp"
+#include "wire_names.hpp"
 #include "session/metrics.hpp"
 #include "session/region_ownership.hpp"
 #include "session/session_snapshot.hpp"
@@ -115,7 +115,7 @@ class SessionManager {
   /// One warning line about bad input (already rate-limited per session and reason).
   using NoticeSink = std::function<void(const std::string&)>;
   using CheckpointSink = std::function<void(CheckpointBatch&&)>;
-  /// Releases a vehicle's estimate instance (Transport::release); false: not
+  /// Releases a vehicle's estimate instance (ServerEndpoint::release); false: not
   /// released (e.g. a muted standby), asked again later.
   using ReleaseSink = std::function<bool(const std::string& vehicle_id)>;
   using Clock = std::chrono::steady_clock;

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/status.hpp"
-#include "session/messages.hpp"
+#include "wire_names.hpp"
 #include "session/vehicle_session.hpp"
 #include "track/tracker_snapshot.hpp"
 

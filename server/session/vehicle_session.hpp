@@ -19,7 +19,7 @@
 #include "map/attitude_map.hpp"
 #include "sensor/sensor_catalog.hpp"
 #include "session/log_throttle.hpp"
-#include "session/messages.hpp"
+#include "wire_names.hpp"
 #include "track/terrain_tracker.hpp"
 
 namespace terraloc::service {

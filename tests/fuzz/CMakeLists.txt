@@ -16,8 +16,8 @@ terraloc_fuzzer(fuzz_attitude_log terraloc::common)
 terraloc_fuzzer(fuzz_sensor_catalog terraloc::common)
 terraloc_fuzzer(fuzz_server_config terraloc_server_config)
 terraloc_fuzzer(fuzz_session terraloc_session)
-terraloc_fuzzer(fuzz_cdr_fastdds terraloc_dds terraloc_idl_fastdds)
-terraloc_fuzzer(fuzz_cdr_cyclone terraloc_dds terraloc_idl_cyclone)
+terraloc_fuzzer(fuzz_cdr_fastdds terraloc_wire terraloc_idl_fastdds)
+terraloc_fuzzer(fuzz_cdr_cyclone terraloc_wire terraloc_idl_cyclone)
 
 add_custom_target(terraloc_fuzzers DEPENDS ${TERRALOC_FUZZERS})
 

@@ -15,7 +15,7 @@
 #include <cstring>
 #include <vector>
 
-#include "dds/cyclone_convert.hpp"
+#include "wire/cyclone_convert.hpp"
 
 namespace {
 
@@ -44,7 +44,7 @@ void decode(const dds_topic_descriptor_t& desc, bool bswap, const std::uint8_t* 
   dds_istream_init(&is, off, buf.data(), kXcdr1);
   (void)dds_stream_read(&is, reinterpret_cast<char*>(&sample), desc.m_ops);
   dds_istream_fini(&is);
-  (void)terraloc::service::cyclone::from_idl(sample);
+  (void)terraloc::wire::cyclone::from_idl(sample);
 
   const std::vector<unsigned char> first = encode(&sample, desc);
   dds_stream_free_sample(&sample, desc.m_ops);

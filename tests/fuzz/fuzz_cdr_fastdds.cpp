@@ -10,8 +10,8 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "dds/fastdds_convert.hpp"
-#include "dds/fastdds_type_support.hpp"
+#include "wire/fastdds_convert.hpp"
+#include "wire/fastdds_type_support.hpp"
 #include "terraloc_fastdds/terralocPubSubTypes.h"
 
 namespace {
@@ -20,13 +20,13 @@ using eprosima::fastrtps::rtps::SerializedPayload_t;
 
 template <typename PubSubType>
 void decode(const std::uint8_t* data, std::size_t size) {
-  terraloc::service::fastdds::SafeTypeSupport<PubSubType> type;
+  terraloc::wire::fastdds::SafeTypeSupport<PubSubType> type;
   SerializedPayload_t in(static_cast<std::uint32_t>(size));
   if (size > 0) std::memcpy(in.data, data, size);
   in.length = static_cast<std::uint32_t>(size);
   typename PubSubType::type sample;
   if (!type.deserialize(&in, &sample)) return;
-  (void)terraloc::service::fastdds::from_idl(sample);
+  (void)terraloc::wire::fastdds::from_idl(sample);
 
   // Re-encode (fails only for sequences longer than their IDL bound, which
   // the decoder does not enforce), decode, re-encode: the bytes must agree.

@@ -47,7 +47,7 @@ endforeach()
 # Fleet batches through both vendors' server transports in one process
 # (domains 224/225): tagged samples, malformed batches counted and reported.
 add_executable(terraloc_batch_transport_tests batch_transport_test.cpp)
-target_link_libraries(terraloc_batch_transport_tests PRIVATE terraloc_dds terraloc_idl_cyclone GTest::gtest_main)
+target_link_libraries(terraloc_batch_transport_tests PRIVATE terraloc_wire terraloc_idl_cyclone GTest::gtest_main)
 foreach(vendor cyclone fastdds)  # add_test: both environment entries (gtest_discover_tests flattens the list)
   add_test(NAME loopback.batch_transport.${vendor}
     COMMAND terraloc_batch_transport_tests --gtest_filter=*/${vendor})  # both tests of that server vendor
@@ -155,7 +155,7 @@ endforeach()
 # intruders kept out for three vendor pairings; encryption seen on the wire
 # by a raw-socket loopback capture (skipped, exit 77, without CAP_NET_RAW).
 add_executable(terraloc_intruder intruder.cpp)
-target_link_libraries(terraloc_intruder PRIVATE terraloc_dds CLI11::CLI11)
+target_link_libraries(terraloc_intruder PRIVATE terraloc_wire CLI11::CLI11)
 add_executable(terraloc_udp_capture udp_capture.cpp)
 target_link_libraries(terraloc_udp_capture PRIVATE CLI11::CLI11)
 set(SECURITY_INIT ${PROJECT_SOURCE_DIR}/scripts/security-init)
@@ -241,7 +241,7 @@ set_tests_properties(loopback.batch_failover.fastdds_servers.cyclone_clients PRO
 # reference vehicle is compared with the offline tracker; server of each
 # vendor, clients on the same and on the other vendor. Domains 100-103, ports 18800-18803.
 add_executable(terraloc_bad_input_check bad_input_check.cpp)
-target_link_libraries(terraloc_bad_input_check PRIVATE terraloc_test_harness terraloc::client terraloc_dds terraloc::common CLI11::CLI11
+target_link_libraries(terraloc_bad_input_check PRIVATE terraloc_test_harness terraloc::client terraloc_wire terraloc::common CLI11::CLI11
   PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 add_dependencies(terraloc_bad_input_check terraloc-server)
 set(bad_domain 100)

@@ -24,7 +24,7 @@
 #include <thread>
 
 #include "harness/harness.hpp"
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 #include "map/synth_network.hpp"
 #include "sensor/attitude_sensor.hpp"
 #include "sensor/sensor_catalog.hpp"
@@ -39,7 +39,7 @@
 namespace {
 
 using namespace terraloc;
-using namespace terraloc::service;
+using namespace terraloc::wire;
 using Clock = std::chrono::steady_clock;
 using harness::reap;
 using harness::secs;
@@ -176,14 +176,14 @@ int main(int argc, char** argv) {
     to.vendor = *parse_vendor(client_dds);
     to.domain = static_cast<std::uint32_t>(domain);
     to.role = TransportRole::kClient;
-    auto raw = make_transport(to);
+    auto raw = make_vehicle_endpoint(to);
     raw->set_estimate_handler([&](std::vector<EstimateMsg>& b) {
       std::lock_guard l(raw_in.mu);
       for (auto& e : b) raw_in.estimates[e.vehicle_id].push_back(e);
       raw_in.cv.notify_all();
     });
     to.role = TransportRole::kOperator;
-    auto op = make_transport(to);
+    auto op = make_operator_endpoint(to);
     op->set_status_handler([&](std::vector<SessionStatusMsg>& b) {
       std::lock_guard l(op_in.mu);
       for (auto& s : b) op_in.status[s.vehicle_id] = s;

@@ -12,10 +12,10 @@
 #include <thread>
 #include <vector>
 
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 #include "terraloc.h"  // idlc-generated C types (terraloc_idl_cyclone)
 
-namespace terraloc::service {
+namespace terraloc::wire {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -90,7 +90,7 @@ TEST_P(BatchTransport, SplitsBatchesIntoTaggedSamplesAndReportsMalformedOnes) {
   const std::uint32_t domain = GetParam() == DdsVendor::kCyclone ? 224 : 225;
   Seen seen;
   const TransportOptions so = batch_server_options(GetParam(), domain);
-  auto server = make_transport(so);
+  auto server = make_server_endpoint(so);
   server->set_sample_handler([&](std::vector<SampleMsg>& b) {
     std::lock_guard l(seen.mu);
     seen.samples.insert(seen.samples.end(), b.begin(), b.end());
@@ -108,7 +108,7 @@ TEST_P(BatchTransport, SplitsBatchesIntoTaggedSamplesAndReportsMalformedOnes) {
   co.role = TransportRole::kClient;
   co.vendor = DdsVendor::kCyclone;
   co.batch_source = "batch-transport-test";
-  auto client = make_transport(co);
+  auto client = make_vehicle_endpoint(co);
   ASSERT_TRUE(client->start(&why)) << why;
   RawBatchWriter raw(domain);
   ASSERT_TRUE(raw.ok());
@@ -145,7 +145,7 @@ TEST_P(BatchTransport, SplitsBatchesIntoTaggedSamplesAndReportsMalformedOnes) {
   EXPECT_NE(seen.errors[0].find("empty source_id"), std::string::npos) << seen.errors[0];
   EXPECT_NE(seen.errors[1].find("no samples"), std::string::npos) << seen.errors[1];
   EXPECT_NE(seen.errors[1].find("raw-source"), std::string::npos) << seen.errors[1];
-  const Transport::BatchStats st = server->batch_stats();
+  const BatchStats st = server->batch_stats();
   EXPECT_EQ(st.batches_malformed, 2u);
   EXPECT_EQ(st.batches_in, 1u);
   EXPECT_EQ(st.batch_samples_in, 3u);
@@ -162,7 +162,7 @@ TEST_P(BatchTransport, ManyAnswersReachAClientOfTheOtherVendorInBatches) {
   Seen seen;
   std::vector<EstimateMsg> got;
   const TransportOptions so = batch_server_options(GetParam(), domain);
-  auto server = make_transport(so);
+  auto server = make_server_endpoint(so);
   std::uint32_t source = kNoBatchSource;
   server->set_sample_handler([&](std::vector<SampleMsg>& b) {
     std::lock_guard l(seen.mu);
@@ -175,7 +175,7 @@ TEST_P(BatchTransport, ManyAnswersReachAClientOfTheOtherVendorInBatches) {
   co.role = TransportRole::kClient;
   co.vendor = other;
   co.batch_source = "full-batch-test";
-  auto client = make_transport(co);
+  auto client = make_vehicle_endpoint(co);
   client->set_estimate_handler([&](std::vector<EstimateMsg>& b) {
     std::lock_guard l(seen.mu);
     got.insert(got.end(), b.begin(), b.end());
@@ -213,4 +213,4 @@ INSTANTIATE_TEST_SUITE_P(Vendors, BatchTransport, ::testing::Values(DdsVendor::k
                          [](const ::testing::TestParamInfo<DdsVendor>& p) { return std::string(to_string(p.param)); });
 
 }  // namespace
-}  // namespace terraloc::service
+}  // namespace terraloc::wire

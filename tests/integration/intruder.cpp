@@ -10,10 +10,10 @@
 #include <cstdio>
 #include <thread>
 
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 
 int main(int argc, char** argv) {
-  using namespace terraloc::service;
+  using namespace terraloc::wire;
   std::string dds = "cyclone", id = "intruder-vehicle", security_dir, identity = "vehicle";
   std::uint32_t domain = 0;
   double seconds = 6.0, rate_hz = 100.0;
@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
   o.role = TransportRole::kClient;
   o.max_blocking = std::chrono::milliseconds(50);
   if (!security_dir.empty()) o.security = SecurityFiles::from_directory(security_dir, identity);
-  auto t = make_transport(o);
+  auto t = make_vehicle_endpoint(o);
   std::atomic<std::uint64_t> estimates{0};
   t->set_estimate_handler([&](std::vector<EstimateMsg>& b) { estimates += b.size(); });
   std::string why;

@@ -212,7 +212,7 @@ int main(int argc, char** argv) {
 
   // With a pause: a Cyclone server released every vehicle's estimate instance
   // after the open and again during the pause (its final log line counts
-  // them); a Fast DDS server releases none (Transport::release).
+  // them); a Fast DDS server releases none (ServerEndpoint::release).
   if (pause_s > 0 && server_dds == "cyclone") {
     std::ifstream in(log);
     std::string line;

@@ -1,8 +1,8 @@
 // Fleet batches without DDS: a batch's samples are checked one by one (a bad
 // one is rejected alone), answers keep their source, the per-thread answer
 // batches, the client's pending batch, and the option checks.
-#include "dds/batching.hpp"
-#include "dds/transport.hpp"
+#include "wire/batching.hpp"
+#include "wire/endpoints.hpp"
 #include "session/session_manager.hpp"
 
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // SecurityFiles: all-or-none, every file readable, errors name the key and
 // file; the properties use absolute file URIs in each vendor's scheme; the
 // server configuration reads dds.security (directory and explicit files).
-#include "dds/security.hpp"
+#include "wire/security.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <fstream>
 #include <map>
 
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 #include "server_config.hpp"
 
 namespace terraloc::service {

@@ -1,6 +1,5 @@
-// Implementation of the client library over the vendor-neutral Transport:
-// one client-role transport per Connection, estimates demultiplexed to
-// vehicles by id.
+// Implementation of the client library over the wire layer's vehicle
+// endpoint: one per Connection, estimates demultiplexed to vehicles by id.
 #include "terraloc/vehicle_client.hpp"
 
 #include <algorithm>
@@ -10,15 +9,15 @@
 #include <atomic>
 #include <unistd.h>
 
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 
 namespace terraloc::client {
 
-using service::ControlKind;
-using service::ControlMsg;
-using service::EstimateKind;
-using service::EstimateMsg;
-using service::SampleMsg;
+using wire::ControlKind;
+using wire::ControlMsg;
+using wire::EstimateKind;
+using wire::EstimateMsg;
+using wire::SampleMsg;
 
 struct VehicleClient::State {
   std::mutex mu;
@@ -32,8 +31,32 @@ struct VehicleClient::State {
   std::vector<HandOverEvent> handovers;
 };
 
+namespace {
+/// The public view of an answer: the wire's EstimateMsg (converted from
+/// either vendor's IDL by the wire layer) without routing fields (kind,
+/// region, source). Named fields, so a field added to either side is not
+/// shifted into another's place.
+PositionFix to_fix(const EstimateMsg& e) {
+  return PositionFix{.t_s = e.t_s,
+                     .seq = e.seq,
+                     .verdict = e.verdict,
+                     .segment = e.segment,
+                     .s_m = e.s_m,
+                     .sigma_s_m = e.sigma_s_m,
+                     .v_mps = e.v_mps,
+                     .sigma_v_mps = e.sigma_v_mps,
+                     .x_m = e.x_m,
+                     .y_m = e.y_m,
+                     .lat_deg = e.lat_deg,
+                     .lon_deg = e.lon_deg,
+                     .status = e.status,
+                     .nis = e.nis,
+                     .reason = e.reason};
+}
+}  // namespace
+
 struct Connection::Impl {
-  std::unique_ptr<service::Transport> transport;
+  std::unique_ptr<wire::VehicleEndpoint> transport;
   std::uint32_t regions = 0;
   std::string batch_source;
   std::mutex mu;
@@ -46,8 +69,7 @@ struct Connection::Impl {
       if (it == vehicles.end()) continue;  // another process's vehicle
       VehicleClient::State& s = *it->second;
       std::function<void(const PositionFix&)> cb;
-      PositionFix f{e.t_s, e.seq, e.verdict, e.segment, e.s_m,    e.sigma_s_m, e.v_mps, e.sigma_v_mps,
-                    e.x_m, e.y_m, e.lat_deg, e.lon_deg, e.status, e.nis,       e.reason};
+      const PositionFix f = to_fix(e);
       {
         std::lock_guard l(s.mu);
         if (e.kind == EstimateKind::kOpened) s.acks++;
@@ -55,7 +77,7 @@ struct Connection::Impl {
           s.refusals++;
           s.refusal_code = e.reason;
         }
-        if (e.region != service::kNoRegionId && e.region < std::max<std::uint32_t>(regions, 1))
+        if (e.region != wire::kNoRegionId && e.region < std::max<std::uint32_t>(regions, 1))
           s.region = e.region;
         if (e.kind == EstimateKind::kHandedOver)
           s.handovers.push_back({e.seq, e.region, e.segment, e.s_m, std::chrono::steady_clock::now()});
@@ -79,30 +101,30 @@ struct Connection::Impl {
 };
 
 namespace {
-service::SecurityFiles to_files(const SecurityOptions& s) {
+wire::SecurityFiles to_files(const SecurityOptions& s) {
   return {s.identity_ca,    s.identity_certificate, s.private_key,
           s.permissions_ca, s.governance,           s.permissions};
 }
 }  // namespace
 
 SecurityOptions SecurityOptions::from_directory(const std::string& dir, const std::string& identity) {
-  const auto f = service::SecurityFiles::from_directory(dir, identity);
+  const auto f = wire::SecurityFiles::from_directory(dir, identity);
   return {f.identity_ca,    f.identity_certificate, f.private_key,
           f.permissions_ca, f.governance,           f.permissions};
 }
 
-std::string reject_reason_name(std::uint8_t code) { return std::string(service::reject_reason_name(code)); }
-std::string open_refusal_name(std::uint8_t code) { return std::string(service::open_refusal_name(code)); }
+std::string reject_reason_name(std::uint8_t code) { return std::string(wire::reject_reason_name(code)); }
+std::string open_refusal_name(std::uint8_t code) { return std::string(wire::open_refusal_name(code)); }
 
 bool VehicleClient::valid_id(const std::string& id, std::string* why) {
-  const std::optional<std::string> problem = service::vehicle_id_problem(id);
+  const std::optional<std::string> problem = wire::vehicle_id_problem(id);
   if (!problem) return true;
   if (why) *why = *problem;
   return false;
 }
 
 bool ConnectionOptions::IsValid(std::string* why) const {
-  if (!service::parse_vendor(dds)) {
+  if (!wire::parse_vendor(dds)) {
     if (why) *why = "dds must be cyclone or fastdds, not '" + dds + "'";
     return false;
   }
@@ -128,7 +150,7 @@ bool ConnectionOptions::IsValid(std::string* why) const {
       if (why) *why = "batch is not available with DDS Security (the permissions grant attitude per vehicle)";
       return false;
     }
-    if (batch_source.size() > service::kMaxSourceIdLength) {
+    if (batch_source.size() > wire::kMaxSourceIdLength) {
       if (why) *why = "batch_source has " + std::to_string(batch_source.size()) + " characters (1..64 allowed)";
       return false;
     }
@@ -151,10 +173,9 @@ Connection::~Connection() {
 
 std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::string* why) {
   if (!o.IsValid(why)) return nullptr;
-  service::TransportOptions t;
-  t.vendor = *service::parse_vendor(o.dds);
+  wire::TransportOptions t;
+  t.vendor = *wire::parse_vendor(o.dds);
   t.domain = o.domain;
-  t.role = service::TransportRole::kClient;
   t.writer_max_instances = o.writer_max_instances;
   t.security = to_files(o.security);
   t.regions = o.regions;
@@ -172,7 +193,7 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   auto impl = std::make_unique<Connection::Impl>();
   impl->batch_source = t.batch_source;
   impl->regions = o.regions;
-  impl->transport = service::make_transport(t);
+  impl->transport = wire::make_vehicle_endpoint(t);
   Impl* raw = impl.get();
   impl->transport->set_estimate_handler([raw](std::vector<EstimateMsg>& b) { raw->dispatch(b); });
   if (!impl->transport->start(why)) return nullptr;
@@ -229,10 +250,10 @@ bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds time
   m.t0_s = spec.t0_s;
   m.seed = spec.seed;
   if (spec.start)
-    m.hint = service::PositionHint{spec.start->segment, spec.start->s_m, spec.start->sigma_s_m,
+    m.hint = wire::PositionHint{spec.start->segment, spec.start->s_m, spec.start->sigma_s_m,
                                    spec.start->v_mps, spec.start->sigma_v_mps};
   m.route = spec.route;
-  if (!service::fits_bounds(m))
+  if (!wire::fits_bounds(m))
     return failed("profile name (<= 32 characters) or route hint (<= 64) out of bounds");
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   std::unique_lock lock(state_->mu);
@@ -249,7 +270,7 @@ bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds time
     state_->cv.wait_until(lock, step, [&] { return state_->acks > acks0 || state_->refusals > refusals0; });
     if (state_->refusals > refusals0)
       return failed("server refused the session: " + open_refusal_name(state_->refusal_code) +
-                    (state_->refusal_code == service::wire_code(service::OpenRefusal::kAlreadyOpen)
+                    (state_->refusal_code == wire::wire_code(wire::OpenRefusal::kAlreadyOpen)
                          ? " (another open session has this id; close() it first)"
                          : ""));
     if (state_->acks > acks0) {

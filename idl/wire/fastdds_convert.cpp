@@ -1,7 +1,7 @@
 // IDL (Fast DDS C++) <-> service message conversions, field by field.
-#include "dds/fastdds_convert.hpp"
+#include "wire/fastdds_convert.hpp"
 
-namespace terraloc::service::fastdds {
+namespace terraloc::wire::fastdds {
 
 void to_idl(const SampleMsg& m, ::terraloc::AttitudeSample& o) {
   o.vehicle_id(m.vehicle_id);
@@ -258,4 +258,21 @@ ShardHeartbeatMsg from_idl(const ::terraloc::ShardHeartbeat& s) {
   return m;
 }
 
-}  // namespace terraloc::service::fastdds
+}  // namespace terraloc::wire::fastdds
+
+namespace terraloc::wire::fastdds {
+
+BatchHeader header(const ::terraloc::AttitudeBatch& b) {
+  return {b.source_id().to_string(), b.batch_seq(), b.samples().size()};
+}
+BatchHeader header(const ::terraloc::EstimateBatch& b) {
+  return {b.source_id().to_string(), b.batch_seq(), b.estimates().size()};
+}
+void append(const ::terraloc::AttitudeBatch& b, std::vector<SampleMsg>& out) {
+  for (const auto& s : b.samples()) out.push_back(from_idl(s));
+}
+void append(const ::terraloc::EstimateBatch& b, std::vector<EstimateMsg>& out) {
+  for (const auto& e : b.estimates()) out.push_back(from_idl(e));
+}
+
+}  // namespace terraloc::wire::fastdds

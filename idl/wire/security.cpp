@@ -1,14 +1,14 @@
 // Security document checks and the vendors' property names for them
 // (Cyclone: dds/security/dds_security_api_defs.h; Fast DDS 2.9: the
 // dds.sec.*.builtin.* names of its security documentation).
-#include "dds/security.hpp"
+#include "wire/security.hpp"
 
 #include <filesystem>
 #include <fstream>
 
-#include "dds/transport.hpp"
+#include "wire/options.hpp"
 
-namespace terraloc::service {
+namespace terraloc::wire {
 
 bool SecurityFiles::enabled() const {
   return !identity_ca.empty() || !identity_certificate.empty() || !private_key.empty() ||
@@ -83,4 +83,4 @@ std::vector<std::pair<std::string, std::string>> security_properties(DdsVendor v
           {"dds.sec.crypto.library.finalize", "finalize_crypto"}};
 }
 
-}  // namespace terraloc::service
+}  // namespace terraloc::wire

@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-namespace terraloc::service {
+namespace terraloc::wire {
 
 enum class DdsVendor;
 
@@ -37,4 +37,4 @@ struct SecurityFiles {
 std::vector<std::pair<std::string, std::string>> security_properties(DdsVendor vendor,
                                                                      const SecurityFiles& f);
 
-}  // namespace terraloc::service
+}  // namespace terraloc::wire

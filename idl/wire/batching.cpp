@@ -1,7 +1,7 @@
 // Fleet-batch bookkeeping shared by the vendor transports (batching.hpp).
-#include "dds/batching.hpp"
+#include "wire/batching.hpp"
 
-namespace terraloc::service {
+namespace terraloc::wire {
 
 std::uint32_t SourceTable::intern(const std::string& id) {
   std::lock_guard l(mu_);
@@ -79,4 +79,4 @@ bool AttitudeBatcher::flush() {
   return ok;
 }
 
-}  // namespace terraloc::service
+}  // namespace terraloc::wire

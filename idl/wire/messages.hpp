@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-namespace terraloc::service {
+namespace terraloc::wire {
 
 inline constexpr std::size_t kMaxVehicleIdLength = 32;    ///< string<32> in the IDL
 inline constexpr std::size_t kMaxProfileNameLength = 32;  ///< string<32> in the IDL
@@ -312,4 +312,4 @@ inline bool fits_bounds(const ShardHeartbeatMsg& m) {
   return !m.server_id.empty() && m.server_id.size() <= kMaxServerIdLength && m.owned.size() <= kMaxOwnedRegions;
 }
 
-}  // namespace terraloc::service
+}  // namespace terraloc::wire

@@ -1,9 +1,9 @@
 // IDL (Cyclone C) <-> service message conversions, field by field.
-#include "dds/cyclone_convert.hpp"
+#include "wire/cyclone_convert.hpp"
 
 #include <cstring>
 
-namespace terraloc::service::cyclone {
+namespace terraloc::wire::cyclone {
 namespace {
 
 template <std::size_t N>
@@ -295,4 +295,21 @@ ShardHeartbeatMsg from_idl(const terraloc_ShardHeartbeat& s) {
   return m;
 }
 
-}  // namespace terraloc::service::cyclone
+}  // namespace terraloc::wire::cyclone
+
+namespace terraloc::wire::cyclone {
+
+BatchHeader header(const terraloc_AttitudeBatch& b) {
+  return {from_bounded(b.source_id), b.batch_seq, b.samples._length};
+}
+BatchHeader header(const terraloc_EstimateBatch& b) {
+  return {from_bounded(b.source_id), b.batch_seq, b.estimates._length};
+}
+void append(const terraloc_AttitudeBatch& b, std::vector<SampleMsg>& out) {
+  for (uint32_t k = 0; k < b.samples._length; ++k) out.push_back(from_idl(b.samples._buffer[k]));
+}
+void append(const terraloc_EstimateBatch& b, std::vector<EstimateMsg>& out) {
+  for (uint32_t k = 0; k < b.estimates._length; ++k) out.push_back(from_idl(b.estimates._buffer[k]));
+}
+
+}  // namespace terraloc::wire::cyclone

@@ -1,12 +1,12 @@
 // SafeTypeSupport: a payload fastcdr cannot decode is refused, not thrown.
-#include "dds/fastdds_type_support.hpp"
+#include "wire/fastdds_type_support.hpp"
 
 #include <gtest/gtest.h>
 
 
 #include "terraloc_fastdds/terralocPubSubTypes.h"
 
-namespace terraloc::service::fastdds {
+namespace terraloc::wire::fastdds {
 namespace {
 
 using eprosima::fastrtps::rtps::SerializedPayload_t;
@@ -63,4 +63,4 @@ TEST(FastDdsTypeSupport, UnknownEncapsulationIsRefused) {
 }
 
 }  // namespace
-}  // namespace terraloc::service::fastdds
+}  // namespace terraloc::wire::fastdds

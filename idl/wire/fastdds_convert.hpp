@@ -2,10 +2,13 @@
 // messages. Bounds are checked by the caller (fits_bounds) before to_idl().
 #pragma once
 
-#include "session/messages.hpp"
+#include <vector>
+
+#include "wire/batching.hpp"
+#include "wire/messages.hpp"
 #include "terraloc_fastdds/terraloc.h"
 
-namespace terraloc::service::fastdds {
+namespace terraloc::wire::fastdds {
 
 void to_idl(const SampleMsg& m, ::terraloc::AttitudeSample& out);
 void to_idl(const EstimateMsg& m, ::terraloc::PositionEstimate& out);
@@ -29,4 +32,10 @@ ShardHeartbeatMsg from_idl(const ::terraloc::ShardHeartbeat& s);
 void to_idl(const HeartbeatMsg& m, ::terraloc::ServerHeartbeat& out);
 HeartbeatMsg from_idl(const ::terraloc::ServerHeartbeat& s);
 
-}  // namespace terraloc::service::fastdds
+/// Fleet batches: the header, and the items appended to `out` as messages.
+BatchHeader header(const ::terraloc::AttitudeBatch& b);
+BatchHeader header(const ::terraloc::EstimateBatch& b);
+void append(const ::terraloc::AttitudeBatch& b, std::vector<SampleMsg>& out);
+void append(const ::terraloc::EstimateBatch& b, std::vector<EstimateMsg>& out);
+
+}  // namespace terraloc::wire::fastdds

@@ -2,10 +2,13 @@
 // Bounds are checked by the caller (fits_bounds) before to_idl().
 #pragma once
 
-#include "session/messages.hpp"
+#include <vector>
+
+#include "wire/batching.hpp"
+#include "wire/messages.hpp"
 #include "terraloc.h"
 
-namespace terraloc::service::cyclone {
+namespace terraloc::wire::cyclone {
 
 void to_idl(const SampleMsg& m, terraloc_AttitudeSample& out);
 void to_idl(const EstimateMsg& m, terraloc_PositionEstimate& out);
@@ -31,4 +34,10 @@ ShardHeartbeatMsg from_idl(const terraloc_ShardHeartbeat& s);
 void to_idl(const HeartbeatMsg& m, terraloc_ServerHeartbeat& out);
 HeartbeatMsg from_idl(const terraloc_ServerHeartbeat& s);
 
-}  // namespace terraloc::service::cyclone
+/// Fleet batches: the header, and the items appended to `out` as messages.
+BatchHeader header(const terraloc_AttitudeBatch& b);
+BatchHeader header(const terraloc_EstimateBatch& b);
+void append(const terraloc_AttitudeBatch& b, std::vector<SampleMsg>& out);
+void append(const terraloc_EstimateBatch& b, std::vector<EstimateMsg>& out);
+
+}  // namespace terraloc::wire::cyclone

@@ -2,14 +2,14 @@
 // The fastddsgen 2.x PubSubType::deserialize catches only fastcdr's
 // NotEnoughMemoryException; any other fastcdr exception (BadParamException
 // for a bool byte other than 0/1, or an unknown encapsulation) escapes from
-// it (tests/server/fastdds_type_support_test.cpp). Rather than rely on the
+// it (tests/idl/fastdds_type_support_test.cpp). Rather than rely on the
 // Fast DDS reader catching it, the payload is refused here.
 #pragma once
 
 #include <fastcdr/exceptions/Exception.h>
 #include <fastdds/rtps/common/SerializedPayload.h>
 
-namespace terraloc::service::fastdds {
+namespace terraloc::wire::fastdds {
 
 template <typename PubSubType>
 class SafeTypeSupport : public PubSubType {
@@ -24,4 +24,4 @@ class SafeTypeSupport : public PubSubType {
   }
 };
 
-}  // namespace terraloc::service::fastdds
+}  // namespace terraloc::wire::fastdds

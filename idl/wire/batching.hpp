@@ -14,9 +14,17 @@
 #include <unordered_map>
 #include <vector>
 
-#include "session/messages.hpp"
+#include "wire/messages.hpp"
 
-namespace terraloc::service {
+namespace terraloc::wire {
+
+/// What a batch says about itself (source, sequence number, samples), read
+/// by the vendor-neutral drain before it splits the batch.
+struct BatchHeader {
+  std::string source_id;
+  std::uint64_t batch_seq = 0;
+  std::size_t count = 0;
+};
 
 /// Sources (instances) a server's EstimateBatch writer holds.
 inline constexpr std::int32_t kMaxBatchSources = 256;
@@ -85,4 +93,4 @@ class AttitudeBatcher {
   std::vector<Region> regions_;
 };
 
-}  // namespace terraloc::service
+}  // namespace terraloc::wire
