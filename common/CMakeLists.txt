@@ -42,6 +42,10 @@ add_library(terraloc_common STATIC
   io/text_file.cpp
 )
 add_library(terraloc::common ALIAS terraloc_common)
+# The error convention alone (core/status.hpp, header-only), for the layers
+# that do not link the science: the wire and the hot standby.
+add_library(terraloc_status INTERFACE)
+target_include_directories(terraloc_status INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
 terraloc_embed(terraloc_common terraloc_sensors_json ${CMAKE_CURRENT_SOURCE_DIR}/data/sensors.json)
 target_include_directories(terraloc_common PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)

@@ -55,6 +55,6 @@ add_library(terraloc_wire STATIC
 )
 add_library(terraloc::wire ALIAS terraloc_wire)
 target_link_libraries(terraloc_wire
-  PUBLIC terraloc_wire_messages terraloc::options Threads::Threads
+  PUBLIC terraloc_wire_messages terraloc_status terraloc::options Threads::Threads
   PRIVATE terraloc_idl_cyclone terraloc_idl_fastdds)
 set_target_properties(terraloc_wire PROPERTIES POSITION_INDEPENDENT_CODE ON)

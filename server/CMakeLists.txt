@@ -26,7 +26,7 @@ target_link_libraries(terraloc_ops PUBLIC terraloc_session PRIVATE PkgConfig::HT
 # Hot standby: failover rule and estimate gate (no DDS; heartbeats travel on the transport).
 add_library(terraloc_ha STATIC ha/hot_standby.cpp)
 target_include_directories(terraloc_ha PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(terraloc_ha PUBLIC terraloc::options terraloc_wire_messages Threads::Threads)
+target_link_libraries(terraloc_ha PUBLIC terraloc::options terraloc_status terraloc_wire_messages Threads::Threads)
 # State database: checkpoints of every session (SQLite, WAL) and their writer thread.
 add_library(terraloc_state STATIC state/state_store.cpp state/checkpointer.cpp)
 target_include_directories(terraloc_state PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

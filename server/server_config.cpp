@@ -150,45 +150,33 @@ void read_security(const json& s, const std::filesystem::path& base, SecurityFil
 
 }  // namespace
 
-bool ServerConfig::IsValid(std::string* why) const {
+Status ServerConfig::IsValid() const {
   if (map.empty()) {
-    if (why) *why = "map must be 'builtin' or a file";
-    return false;
+    return Error{"map must be 'builtin' or a file"};
   }
-  std::string w;
   if (!(status_interval_s >= 0 && status_interval_s <= 86400)) {
-    if (why) *why = "status_interval_s must be in [0, 86400] (0: no status lines)";
-    return false;
+    return Error{"status_interval_s must be in [0, 86400] (0: no status lines)"};
   }
-  if (!transport.IsValid(&w)) {
-    if (why) *why = "dds: " + w;
-    return false;
+  if (const Status st = transport.IsValid(); !st) {
+    return Error{"dds: " + st.error()};
   }
-  if (!sessions.IsValid(&w)) {
-    if (why) *why = "sessions: " + w;
-    return false;
+  if (const Status st = sessions.IsValid(); !st) {
+    return Error{"sessions: " + st.error()};
   }
-  if (!http.IsValid(&w)) {
-    if (why) *why = "http: " + w;
-    return false;
+  if (const Status st = http.IsValid(); !st) {
+    return Error{"http: " + st.error()};
   }
-  if (!ha.IsValid(&w)) {
-    if (why) *why = "ha: " + w;
-    return false;
+  if (const Status st = ha.IsValid(); !st) {
+    return Error{"ha: " + st.error()};
   }
   if (ha.enabled && server_id.size() > kMaxServerIdLength) {
-    if (why) *why = "server_id must be at most 64 characters with ha.enabled";
-    return false;
+    return Error{"server_id must be at most 64 characters with ha.enabled"};
   }
-  if (!shard.IsValid(&w)) {
-    if (why) *why = w;
-    return false;
+  if (Status st = shard.IsValid(); !st) return st;
+  if (const Status st = state.IsValid(); !st) {
+    return Error{"state: " + st.error()};
   }
-  if (!state.IsValid(&w)) {
-    if (why) *why = "state: " + w;
-    return false;
-  }
-  return true;
+  return Status::Ok();
 }
 
 Result<ServerConfig> load_server_config(const std::string& path, ServerConfig base) {

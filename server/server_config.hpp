@@ -27,7 +27,7 @@ struct ServerConfig {
   HotStandbyOptions ha;             ///< hot-standby group (off by default)
   ShardOptions shard;               ///< regions served (absent: unsharded)
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 enum class ConfigFormat { kJson, kYaml };

@@ -1,6 +1,7 @@
 # GoogleTest suite; files mirror the source tree.
 include(GoogleTest)
 add_executable(terraloc_common_tests
+  common/status_test.cpp
   common/gyro_noise_test.cpp
   common/sensor_catalog_test.cpp
   common/ukf_test.cpp

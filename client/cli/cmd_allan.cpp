@@ -48,8 +48,7 @@ void run_allan(const AllanArgs& a) {
   opt.allan.max_tau_s = a.max_tau_s;
   opt.allan.confidence_level = a.level;
   opt.lowpass_window_s = a.window_s;
-  std::string why;
-  if (!opt.IsValid(&why)) fail(why);
+  if (const Status st = opt.IsValid(); !st) fail(st.error());
   auto est = allan::characterize(log->values, log->dt_s, opt);
   if (!est) fail(a.file + ": " + est.error());
   const auto& e = *est;

@@ -228,7 +228,7 @@ int cmd_server_info(const CtlArgs& a) {
   return 0;
 }
 
-int guarded(const std::function<int()>& f) {
+int exit_code_reporting_errors(const std::function<int()>& f) {
   try {
     return f();
   } catch (const std::exception& e) {
@@ -262,12 +262,12 @@ void register_ctl(CLI::App& app) {
   auto* list = sessions->add_subcommand("list", "Open sessions (aligned table, or --json)");
   list->add_option("--status", a->status_filter, "Only this status: initializing|tracking|uncertain|lost");
   list->add_flag("--json", a->json, "JSON: {count, sessions:[...]}");
-  list->callback([a, exit_with] { exit_with(guarded([&] { return cmd_list(*a); })); });
+  list->callback([a, exit_with] { exit_with(exit_code_reporting_errors([&] { return cmd_list(*a); })); });
 
   auto* show = sessions->add_subcommand("show", "One session");
   show->add_option("ID", a->id, "Vehicle id")->required();
   show->add_flag("--json", a->json, "JSON object");
-  show->callback([a, exit_with] { exit_with(guarded([&] { return cmd_show(*a); })); });
+  show->callback([a, exit_with] { exit_with(exit_code_reporting_errors([&] { return cmd_show(*a); })); });
 
   auto* reset = sessions->add_subcommand("reset", "Restart a session's tracker at a known position");
   reset->add_option("ID", a->id, "Vehicle id")->required();
@@ -287,7 +287,7 @@ void register_ctl(CLI::App& app) {
       fmt::print(stderr, "terraloc ctl: reset not sent: {}\n", *bad);
       exit_with(2);
     }
-    exit_with(guarded([&] { return send_command(*a, c); }));
+    exit_with(exit_code_reporting_errors([&] { return send_command(*a, c); }));
   });
 
   auto* reinit = sessions->add_subcommand("reinit", "Re-initialize a session (network-wide particle search)");
@@ -298,7 +298,7 @@ void register_ctl(CLI::App& app) {
     CommandMsg c;
     c.kind = CommandKind::kReinitialize;
     c.seed = a->seed;
-    exit_with(guarded([&] { return send_command(*a, c); }));
+    exit_with(exit_code_reporting_errors([&] { return send_command(*a, c); }));
   });
 
   auto* close = sessions->add_subcommand("close", "Close a session");
@@ -307,7 +307,7 @@ void register_ctl(CLI::App& app) {
   close->callback([a, exit_with] {
     CommandMsg c;
     c.kind = CommandKind::kClose;
-    exit_with(guarded([&] { return send_command(*a, c); }));
+    exit_with(exit_code_reporting_errors([&] { return send_command(*a, c); }));
   });
 
   auto* rate = sessions->add_subcommand("rate", "Set a session's estimate rate (0: every sample)");
@@ -318,14 +318,14 @@ void register_ctl(CLI::App& app) {
     CommandMsg c;
     c.kind = CommandKind::kSetEstimateRate;
     c.rate_hz = a->rate_hz;
-    exit_with(guarded([&] { return send_command(*a, c); }));
+    exit_with(exit_code_reporting_errors([&] { return send_command(*a, c); }));
   });
 
   auto* server = ctl->add_subcommand("server", "The server itself");
   server->require_subcommand(1);
   auto* info = server->add_subcommand("info", "Map, uptime, session count, DDS vendor, version (HTTP)");
   info->add_flag("--json", a->json, "JSON object");
-  info->callback([a, exit_with] { exit_with(guarded([&] { return cmd_server_info(*a); })); });
+  info->callback([a, exit_with] { exit_with(exit_code_reporting_errors([&] { return cmd_server_info(*a); })); });
 }
 
 }  // namespace terraloc::cli

@@ -61,8 +61,7 @@ SensorProfile SensorChoice::resolve() const {
   if (Tc >= 0) p.gyro.Tc_s = Tc;
   if (K >= 0) p.gyro.K_deg_per_s_sqrt_s = K;
   p.gyro.angle_quantum_deg = quantum;
-  std::string why;
-  if (!p.gyro.IsValid(&why)) fail("invalid sensor parameters: " + why);
+  if (const Status st = p.gyro.IsValid(); !st) fail("invalid sensor parameters: " + st.error());
   return p;
 }
 

@@ -79,11 +79,10 @@ StudyPlan read_study_json(const std::string& dir, std::string* map_name) {
   } catch (const std::exception& e) {
     fail(dir + "/study.json: " + e.what());
   }
-  std::string why;
-  if (!plan.options.IsValid(&why)) fail(dir + "/study.json: options: " + why);
+  if (const Status st = plan.options.IsValid(); !st) fail(dir + "/study.json: options: " + st.error());
   for (std::size_t i = 0; i < plan.points.size(); ++i) {
     const StudyPoint& p = plan.points[i];
-    if (!p.gyro.IsValid(&why)) fail(fmt::format("{}/study.json: points[{}]: {}", dir, i, why));
+    if (const Status st = p.gyro.IsValid(); !st) fail(fmt::format("{}/study.json: points[{}]: {}", dir, i, st.error()));
     if (!(std::isfinite(p.price_usd) && p.price_usd >= 0 && p.price_usd <= 1e9))
       fail(fmt::format("{}/study.json: points[{}]: price_usd {} is not in [0, 1e9]", dir, i, p.price_usd));
   }

@@ -9,17 +9,14 @@
 
 namespace terraloc::allan {
 
-bool AllanOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* msg) {
-    if (why != nullptr) *why = msg;
-    return false;
-  };
+Status AllanOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (grid == TauGrid::kDense && (points_per_decade < 1 || points_per_decade > 100))
     return fail("points_per_decade must be in [1, 100]");
   if (min_clusters < 3) return fail("min_clusters must be >= 3");
   if (!std::isfinite(max_tau_s) || max_tau_s < 0) return fail("max_tau_s must be finite and >= 0");
   if (!(confidence_level > 0.0 && confidence_level < 1.0)) return fail("confidence_level must be in (0, 1)");
-  return true;
+  return Status::Ok();
 }
 
 std::vector<std::size_t> tau_grid(std::size_t n, double dt_s, const AllanOptions& opt) {
@@ -63,8 +60,7 @@ std::string fmt_g(double v) {
 }
 
 Result<bool> check_input(const std::vector<double>& rate, double dt_s, const AllanOptions& opt) {
-  std::string why;
-  if (!opt.IsValid(&why)) return Error{"allan options: " + why};
+  if (const Status st = opt.IsValid(); !st) return Error{"allan options: " + st.error()};
   if (!(dt_s > 0) || !std::isfinite(dt_s)) return Error{"sample interval must be finite and > 0"};
   for (std::size_t i = 0; i < rate.size(); ++i)
     if (!std::isfinite(rate[i])) return Error{"rate sample " + std::to_string(i) + " is not finite"};

@@ -28,7 +28,7 @@ struct AllanOptions {
   double confidence_level = 0.95;   ///< two-sided level of [lo, hi]
 
   /// True when the options can be used; otherwise `why` names the bad field.
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// One point of an Allan deviation curve.

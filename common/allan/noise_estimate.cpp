@@ -11,17 +11,14 @@
 
 namespace terraloc::allan {
 
-bool Options::IsValid(std::string* why) const {
-  auto fail = [&](const char* msg) {
-    if (why != nullptr) *why = msg;
-    return false;
-  };
-  if (!allan.IsValid(why)) return false;
+Status Options::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
+  if (Status st = allan.IsValid(); !st) return st;
   if (!(slope_tolerance > 0 && slope_tolerance < 0.5)) return fail("slope_tolerance must be in (0, 0.5)");
   if (!(hump_margin >= 0 && hump_margin < 1)) return fail("hump_margin must be in [0, 1)");
   if (!(lowpass_window_s > 0) || !std::isfinite(lowpass_window_s)) return fail("lowpass_window_s must be > 0");
   if (tc_segments < 0 || tc_segments > 1000) return fail("tc_segments must be in [0, 1000]");
-  return true;
+  return Status::Ok();
 }
 
 namespace {
@@ -117,8 +114,7 @@ void refine_peak(const AllanCurve& c, std::size_t j, double* tau, double* sigma)
 }  // namespace
 
 Result<NoiseEstimate> extract_parameters(const AllanCurve& curve, const Options& opt) {
-  std::string why;
-  if (!opt.IsValid(&why)) return Error{"characterize options: " + why};
+  if (const Status st = opt.IsValid(); !st) return Error{"characterize options: " + st.error()};
   const auto& pts = curve.points;
   const std::size_t n = pts.size();
   if (n < 3) return Error{"log too short: only " + std::to_string(n) + " tau values (need >= 3)"};
@@ -203,8 +199,7 @@ std::string first_non_finite(const NoiseEstimate& e) {
 }  // namespace
 
 Result<NoiseEstimate> characterize(const std::vector<double>& rate, double dt_s, const Options& opt) {
-  std::string why;
-  if (!opt.IsValid(&why)) return Error{"characterize options: " + why};
+  if (const Status st = opt.IsValid(); !st) return Error{"characterize options: " + st.error()};
   auto curve = overlapping_adev(rate, dt_s, opt.allan);
   if (!curve) return Error{curve.error()};
   auto est = extract_parameters(*curve, opt);

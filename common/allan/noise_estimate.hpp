@@ -25,7 +25,7 @@ struct Options {
   int tc_segments = 8;                ///< segments for the rough Tc interval (0/1 = none)
 
   /// True when usable; otherwise `why` names the bad field.
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// A value with a confidence interval and the τ where it was read.

@@ -1,4 +1,5 @@
-// Result type used across common/: a value or a human-readable reason.
+// The one error convention: Result<T> (a value or a human-readable reason) and
+// Status = Result<void> (success, or the reason an operation without a value failed).
 #pragma once
 
 #include <string>
@@ -33,5 +34,26 @@ class Result {
  private:
   std::variant<T, Error> v_;
 };
+
+/// Result of an operation that produces no value: success, or an Error.
+/// `Status::Ok()` (or `{}`) is success; an `Error{...}` converts to a failure.
+template <>
+class Result<void> {
+ public:
+  Result() = default;
+  Result(Error error) : error_(std::move(error.message)), failed_(true) {}  // NOLINT(google-explicit-constructor)
+  static Result Ok() { return {}; }
+
+  bool ok() const { return !failed_; }
+  explicit operator bool() const { return ok(); }
+  /// The failure's message; empty on success (so `<< s.error()` is safe in a test).
+  const std::string& error() const { return error_; }
+
+ private:
+  std::string error_;
+  bool failed_ = false;
+};
+
+using Status = Result<void>;
 
 }  // namespace terraloc

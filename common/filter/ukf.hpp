@@ -8,6 +8,8 @@
 #include <cmath>
 #include <string>
 
+#include "core/status.hpp"
+
 namespace terraloc {
 
 /// Sigma-point scaling. λ = α²(n+κ) − n; sigma points x ± √(n+λ)·cols(√P).
@@ -19,13 +21,13 @@ struct UkfOptions {
   /// 6 times, ×10 each); the step then reports kCovarianceRepaired.
   double jitter = 1e-9;
 
-  bool IsValid(std::string* why) const {
-    auto fail = [&](const char* m) { if (why) *why = m; return false; };
+  Status IsValid() const {
+    auto fail = [](const std::string& m) { return Status(Error{m}); };
     if (!(alpha > 0.0 && alpha <= 1.0)) return fail("alpha must be in (0, 1]");
     if (!std::isfinite(beta) || beta < 0.0) return fail("beta must be finite and >= 0");
     if (!std::isfinite(kappa)) return fail("kappa must be finite");
     if (!(jitter > 0.0) || !std::isfinite(jitter)) return fail("jitter must be finite and > 0");
-    return true;
+    return Status::Ok();
   }
 };
 

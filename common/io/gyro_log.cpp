@@ -11,17 +11,14 @@
 
 namespace terraloc::io {
 
-bool GyroLogOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* msg) {
-    if (why != nullptr) *why = msg;
-    return false;
-  };
+Status GyroLogOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (column.empty()) return fail("column name must not be empty");
   if (!std::isfinite(rate_hz) || rate_hz < 0) return fail("rate must be finite and >= 0 (0 = from t_s)");
   if (!(max_dt_deviation > 0 && max_dt_deviation < 1)) return fail("max_dt_deviation must be in (0, 1)");
   if (rate_hz > kMaxRateHz) return fail("rate must be <= 1e6 Hz");
   if (min_samples < 2) return fail("min_samples must be >= 2");
-  return true;
+  return Status::Ok();
 }
 
 namespace {
@@ -58,8 +55,7 @@ double value_bound(const std::string& column) {
 }  // namespace
 
 Result<GyroLog> parse_gyro_log(std::istream& in, const GyroLogOptions& opt) {
-  std::string why;
-  if (!opt.IsValid(&why)) return Error{"log options: " + why};
+  if (const Status st = opt.IsValid(); !st) return Error{"log options: " + st.error()};
   LineReader lr(in, TextLimits{.max_total_bytes = kMaxGyroLogBytes});
   std::string_view line;
   std::size_t row = 0;

@@ -31,7 +31,7 @@ struct GyroLogOptions {
   std::size_t min_samples = 10;     ///< fewer data rows is an error
 
   /// True when usable; otherwise `why` names the bad field.
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// A uniformly sampled signal read from a log.

@@ -35,10 +35,9 @@ double iso8608_gd_n0(RoughnessClass c) {
   return 16e-6 * std::pow(4.0, static_cast<int>(c));
 }
 
-bool RoughnessOptions::IsValid(std::string* why) const {
+Status RoughnessOptions::IsValid() const {
   auto bad = [&](const char* m) {
-    if (why) *why = m;
-    return false;
+    return Error{m};
   };
   if (!(n0 > 0) || !std::isfinite(n0)) return bad("n0 must be > 0");
   if (!(waviness > 0) || !std::isfinite(waviness)) return bad("waviness must be > 0");
@@ -46,7 +45,7 @@ bool RoughnessOptions::IsValid(std::string* why) const {
   if (components < 1 || components > 100000) return bad("components must be in [1, 100000]");
   if (!(gd_scale >= 0) || !std::isfinite(gd_scale)) return bad("gd_scale must be ≥ 0");
   if (!(period_m >= 0) || !std::isfinite(period_m)) return bad("period_m must be ≥ 0");
-  return true;
+  return Status::Ok();
 }
 
 double RoughnessProfile::band_variance(const RoughnessOptions& o) {

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/status.hpp"
 #include "core/random.hpp"
 
 namespace terraloc {
@@ -35,7 +36,7 @@ struct RoughnessOptions {
   /// is periodic (a closed loop joins smoothly).
   double period_m = 0.0;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// z(s) = Σ_i A_i cos(2π n_i s + φ_i) with A_i = √(2 Gd(n_i) Δn_i), frequencies

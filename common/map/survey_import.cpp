@@ -339,10 +339,9 @@ Result<SegmentSpec> merge_passes(const std::vector<SegmentSpec>& specs,
 
 }  // namespace
 
-bool SurveyOptions::IsValid(std::string* why) const {
+Status SurveyOptions::IsValid() const {
   auto bad = [&](const char* m) {
-    if (why) *why = m;
-    return false;
+    return Error{m};
   };
   if (!(spacing_m >= 0.05 && spacing_m <= 50)) return bad("spacing must be in [0.05, 50] m");
   if (!(min_step_m >= 0 && gap_time_s > 0 && gap_distance_m > 0 && max_gap_m >= 0)) return bad("gap/step thresholds must be ≥ 0");
@@ -357,12 +356,11 @@ bool SurveyOptions::IsValid(std::string* why) const {
     return bad("merge thresholds must be finite and > 0");
   if (columns.time.empty() || columns.lat.empty() || columns.lon.empty() || columns.elev.empty())
     return bad("time/lat/lon/elev column names must not be empty");
-  return true;
+  return Status::Ok();
 }
 
 Result<SurveyImport> import_surveys(const std::vector<std::string>& paths, const SurveyOptions& opt) {
-  std::string why;
-  if (!opt.IsValid(&why)) return Error{"survey options: " + why};
+  if (const Status st = opt.IsValid(); !st) return Error{"survey options: " + st.error()};
   if (paths.empty()) return Error{"no survey files given"};
   SurveyImport out;
   GeographicLib::LocalCartesian lc;

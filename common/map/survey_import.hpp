@@ -73,7 +73,7 @@ struct SurveyOptions {
   double merge_max_lateral_m = 5.0;   ///< samples of a pass farther from the first pass's centreline are left out
   double merge_max_hole_m = 10.0;     ///< a pass has no pitch where its nearest measured sample is farther than this
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// A bridged GPS gap.

@@ -118,12 +118,11 @@ std::optional<NetworkKind> parse_network_kind(const std::string& s) {
   return std::nullopt;
 }
 
-bool NetworkOptions::IsValid(std::string* why) const {
+Status NetworkOptions::IsValid() const {
   auto bad = [&](const std::string& m) {
-    if (why) *why = m;
-    return false;
+    return Error{m};
   };
-  if (!profile.IsValid(why)) return false;
+  if (Status st = profile.IsValid(); !st) return st;
   if (kind == NetworkKind::Loop && !(loop_length_m >= 50.0 && loop_length_m <= 1e6))
     return bad("loop length must be in [50, 1e6] m");
   if (kind == NetworkKind::Grid && (rows < 1 || cols < 1 || rows > 1000 || cols > 1000))
@@ -137,12 +136,11 @@ bool NetworkOptions::IsValid(std::string* why) const {
   if (!(terrain_wavelength_m > 100.0)) return bad("terrain wavelength must be > 100 m");
   if (!std::isfinite(base_elevation_m) || std::fabs(origin.lat_deg) > 90 || std::fabs(origin.lon_deg) > 180)
     return bad("bad origin or base elevation");
-  return true;
+  return Status::Ok();
 }
 
 Result<AttitudeMap> synth_network(const NetworkOptions& opt) {
-  std::string why;
-  if (!opt.IsValid(&why)) return Error{"network options: " + why};
+  if (const Status st = opt.IsValid(); !st) return Error{"network options: " + st.error()};
   Rng rng(opt.seed);
   const TerrainField terrain(opt.base_elevation_m, opt.terrain_wavelength_m, opt.node_grade_limit, rng);
   MapBuilder b(opt.origin, opt.profile.spacing_m);

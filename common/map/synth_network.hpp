@@ -38,7 +38,7 @@ struct NetworkOptions {
   GeoOrigin origin{40.8631, -77.8350, 330.0};  ///< geodetic origin of the local frame
   std::uint64_t seed = 1;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// Builds the network and synthesises every road's profiles. Deterministic per options.

@@ -47,12 +47,11 @@ double wrap_pi(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
 
 }  // namespace
 
-bool ProfileSynthOptions::IsValid(std::string* why) const {
+Status ProfileSynthOptions::IsValid() const {
   auto bad = [&](const char* m) {
-    if (why) *why = m;
-    return false;
+    return Error{m};
   };
-  if (!roughness.IsValid(why)) return false;
+  if (Status st = roughness.IsValid(); !st) return st;
   if (!(spacing_m >= 0.01 && spacing_m <= 100.0)) return bad("spacing must be in [0.01, 100] m");
   if (!(wheelbase_m > 0.1 && wheelbase_m < 20.0)) return bad("wheelbase must be in (0.1, 20) m");
   if (!(max_grade > 0 && max_grade < 0.5)) return bad("max_grade must be in (0, 0.5)");
@@ -61,7 +60,7 @@ bool ProfileSynthOptions::IsValid(std::string* why) const {
   if (!(std::fabs(crown_cross_slope) < 0.2 && max_superelevation >= 0 && max_superelevation < 0.2))
     return bad("cross slopes must be below 20 %");
   if (!(design_speed_mps >= 0 && roll_noise_deg >= 0)) return bad("speed and roll noise must be ≥ 0");
-  return true;
+  return Status::Ok();
 }
 
 RoadProfile synth_road_profile(const std::vector<Eigen::Vector2d>& polyline, double z_start,
@@ -180,10 +179,9 @@ MismatchModel PerturbOptions::mismatch_model() const {
   return m;
 }
 
-bool PerturbOptions::IsValid(std::string* why) const {
+Status PerturbOptions::IsValid() const {
   auto bad = [&](const char* m) {
-    if (why) *why = m;
-    return false;
+    return Error{m};
   };
   if (!(independent_fraction >= 0 && independent_fraction <= 2)) return bad("independent_fraction must be in [0, 2]");
   if (!(n_min > 0 && n_max > n_min)) return bad("need 0 < n_min < n_max");
@@ -194,7 +192,7 @@ bool PerturbOptions::IsValid(std::string* why) const {
     return bad("Gauss–Markov stds must be in [0, 10] deg");
   if (!(gm_short_length_m > 0 && gm_short_length_m < 1e7) || !(gm_long_length_m > 0 && gm_long_length_m < 1e7))
     return bad("Gauss–Markov correlation lengths must be in (0, 1e7) m");
-  return true;
+  return Status::Ok();
 }
 
 RoadProfile perturbed_profile(const AttitudeMap& map, SegmentId id, const PerturbOptions& opt,
@@ -251,8 +249,7 @@ RoadProfile perturbed_profile(const AttitudeMap& map, SegmentId id, const Pertur
 
 Result<AttitudeMap> perturbed_map(const AttitudeMap& map, const PerturbOptions& opt,
                                   std::uint64_t seed) {
-  std::string why;
-  if (!opt.IsValid(&why)) return Error{"perturbation options: " + why};
+  if (const Status st = opt.IsValid(); !st) return Error{"perturbation options: " + st.error()};
   MapBuilder b(map.origin(), map.nominal_spacing_m());
   for (NodeId i = 0; i < map.node_count(); ++i) b.add_node(map.node_xy(i));
   for (SegmentId i = 0; i < map.segment_count(); ++i) {

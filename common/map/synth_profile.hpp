@@ -32,7 +32,7 @@ struct ProfileSynthOptions {
   double roll_noise_deg = 0.15;      ///< std of the smooth cross-slope irregularity
   bool keep_elevation = false;       ///< also return z at the sample points
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// Profiles of one road in its forward direction, sampled at
@@ -103,7 +103,7 @@ struct PerturbOptions {
   /// (for apply_road_model() in offline runs on a map with none of its own).
   MismatchModel mismatch_model() const;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// Pitch (and roll) samples of the "true" road under segment `id`: the map's

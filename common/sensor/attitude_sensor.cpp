@@ -15,17 +15,15 @@ std::optional<AttitudeMode> parse_attitude_mode(std::string_view s) {
   return std::nullopt;
 }
 
-bool AttitudeSensorOptions::IsValid(std::string* why) const {
-  if (!gyro.IsValid(why)) return false;
+Status AttitudeSensorOptions::IsValid() const {
+  if (Status st = gyro.IsValid(); !st) return st;
   if (!std::isfinite(leveling_tau_s) || leveling_tau_s <= 0) {
-    if (why) *why = "leveling_tau_s must be finite and > 0";
-    return false;
+    return Error{"leveling_tau_s must be finite and > 0"};
   }
   if (!std::isfinite(accel_tilt_noise_deg) || accel_tilt_noise_deg < 0) {
-    if (why) *why = "accel_tilt_noise_deg must be finite and >= 0";
-    return false;
+    return Error{"accel_tilt_noise_deg must be finite and >= 0"};
   }
-  return true;
+  return Status::Ok();
 }
 
 AttitudeSensor::AttitudeSensor(const AttitudeSensorOptions& opts, double dt_s, std::uint64_t seed)

@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 
+#include "core/status.hpp"
 #include "sensor/gyro_noise.hpp"
 
 namespace terraloc {
@@ -35,7 +36,7 @@ struct AttitudeSensorOptions {
   /// tilt reference.
   double accel_tilt_noise_deg = 0.05;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// One attitude axis of an IMU. Call measure() once per sample interval.

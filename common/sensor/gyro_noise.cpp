@@ -5,11 +5,8 @@
 
 namespace terraloc {
 
-bool GyroNoiseParams::IsValid(std::string* why) const {
-  auto fail = [&](const char* msg) {
-    if (why != nullptr) *why = msg;
-    return false;
-  };
+Status GyroNoiseParams::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   // Upper bounds far beyond any gyro (the worst consumer MEMS parts have
   // N ≈ 0.1 °/√s, B ≈ 0.1 °/s) that keep simulated values finite.
   if (!(N_deg_per_sqrt_s >= 0 && N_deg_per_sqrt_s <= 10)) return fail("N must be finite and in [0, 10] deg/sqrt(s)");
@@ -17,7 +14,7 @@ bool GyroNoiseParams::IsValid(std::string* why) const {
   if (!(Tc_s > 0 && Tc_s <= 1e8)) return fail("Tc must be finite and in (0, 1e8] s");
   if (!(K_deg_per_s_sqrt_s >= 0 && K_deg_per_s_sqrt_s <= 10)) return fail("K must be finite and in [0, 10] deg/s/sqrt(s)");
   if (!(angle_quantum_deg >= 0 && angle_quantum_deg <= 10)) return fail("quantum must be finite and in [0, 10] deg");
-  return true;
+  return Status::Ok();
 }
 
 GyroNoise::GyroNoise(const GyroNoiseParams& params, double dt_s, std::uint64_t seed)

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "core/status.hpp"
 #include "core/random.hpp"
 
 namespace terraloc {
@@ -19,7 +20,7 @@ struct GyroNoiseParams {
   double angle_quantum_deg = 0.0;  ///< angle quantization step (0 = off)
 
   /// True when every field is finite and in range; otherwise `why` names it.
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// Discrete-time simulator of one gyro axis at a fixed sample interval.

@@ -63,8 +63,7 @@ Result<SensorCatalog> SensorCatalog::parse(std::string_view text, std::string_vi
     for (auto* r : {&n, &b, &tc, &k})
       if (!*r) return Error{r->error()};
     p.gyro = {*n, *b, *tc, *k, 0.0};
-    std::string why;
-    if (!p.gyro.IsValid(&why)) return Error{where + " (" + p.name + "): " + why};
+    if (const Status st = p.gyro.IsValid(); !st) return Error{where + " (" + p.name + "): " + st.error()};
     if (e.contains("price_usd") && !e["price_usd"].is_null()) {
       if (!e["price_usd"].is_number() || !(e["price_usd"].get<double>() > 0 && e["price_usd"].get<double>() <= 1e9))
         return Error{where + ": \"price_usd\" must be a number in (0, 1e9] or null"};

@@ -8,8 +8,8 @@
 
 namespace terraloc {
 
-bool StudyOptions::IsValid(std::string* why) const {
-  auto fail = [&](const std::string& m) { if (why) *why = m; return false; };
+Status StudyOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   for (double n : N_values)
     if (!(n > 0) || !std::isfinite(n)) return fail("grid N values must be finite and > 0");
   for (double b : B_values)
@@ -19,7 +19,7 @@ bool StudyOptions::IsValid(std::string* why) const {
   if (!(drive_s >= 10)) return fail("drive length must be >= 10 s");
   if (!(stop_probability >= 0 && stop_probability <= 1)) return fail("stop probability must be in [0, 1]");
   if (N_values.empty() && sensors.empty()) return fail("nothing to run: empty grid and no sensors");
-  return true;
+  return Status::Ok();
 }
 
 std::uint64_t StudyPlan::run_seed(int repetition) const {
@@ -41,8 +41,7 @@ std::string StudyPlan::fingerprint() const {
 }
 
 Result<StudyPlan> make_study_plan(const StudyOptions& opts, const SensorCatalog& catalog) {
-  std::string why;
-  if (!opts.IsValid(&why)) return Error{"study options: " + why};
+  if (const Status st = opts.IsValid(); !st) return Error{"study options: " + st.error()};
   StudyPlan plan;
   plan.options = opts;
   for (double b : opts.B_values)

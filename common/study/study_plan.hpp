@@ -33,7 +33,7 @@ struct StudyOptions {
   /// The road as driven against its map (PerturbOptions::preset()).
   RoadMismatch road = RoadMismatch::kIsoRoughness;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 struct StudyPoint {

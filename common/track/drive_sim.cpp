@@ -8,20 +8,19 @@
 
 namespace terraloc {
 
-bool DriveOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+Status DriveOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (!(duration_s > 0) || !std::isfinite(duration_s)) return fail("duration must be > 0");
   if (!(rate_hz > 0) || !std::isfinite(rate_hz)) return fail("rate must be > 0");
   if (!(v_min_mps > 0 && v_max_mps >= v_min_mps && v_max_mps < 70)) return fail("need 0 < v_min <= v_max < 70 m/s");
   if (!(accel_mps2 > 0) || !(brake_mps2 > 0)) return fail("accel and brake must be > 0");
   if (!(stop_probability >= 0 && stop_probability <= 1)) return fail("stop_probability must be in [0, 1]");
   if (!(stop_min_s >= 0 && stop_max_s >= stop_min_s)) return fail("need 0 <= stop_min_s <= stop_max_s");
-  return true;
+  return Status::Ok();
 }
 
 Result<Drive> simulate_drive(const AttitudeMap& road, const DriveOptions& o, std::uint64_t seed) {
-  std::string why;
-  if (!o.IsValid(&why)) return Error{"drive options: " + why};
+  if (const Status st = o.IsValid(); !st) return Error{"drive options: " + st.error()};
   if (road.segment_count() == 0) return Error{"drive: the map has no segments"};
   for (std::size_t i = 0; i < o.route.size(); ++i) {
     if (o.route[i] >= road.segment_count())

@@ -26,7 +26,7 @@ struct DriveOptions {
   double start_s_m = -1.0;         ///< < 0: random in the first half of the segment
   double start_speed_mps = -1.0;   ///< < 0: the first cruise speed
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 struct TruthSample {

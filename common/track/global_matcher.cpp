@@ -7,17 +7,14 @@
 
 namespace terraloc {
 
-bool GlobalMatchOptions::IsValid(const char** why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
+Status GlobalMatchOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (!(block_m > 0 && window_m >= block_m && min_window_m > 0 && min_window_m <= window_m))
     return fail("global match: need 0 < block_m <= window_m and 0 < min_window_m <= window_m");
   if (!(step_m > 0 && period_s > 0 && exclusion_m > 0 && min_delta_chi2 > 0 && max_chi2_per_block > 0 &&
         fix_sigma_m > 0))
     return fail("global match: step_m, period_s, exclusion_m, min_delta_chi2, max_chi2_per_block must be > 0");
-  return true;
+  return Status::Ok();
 }
 
 GlobalMatcher::GlobalMatcher(const AttitudeMap& map, const GlobalMatchOptions& opts, const MismatchModel& mismatch)

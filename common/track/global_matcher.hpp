@@ -8,6 +8,7 @@
 #include <deque>
 #include <optional>
 
+#include "core/status.hpp"
 #include "map/attitude_map.hpp"
 #include "track/particle_localizer.hpp"
 
@@ -29,7 +30,7 @@ struct GlobalMatchOptions {
   double max_chi2_per_block = 4.0;
   double fix_sigma_m = 10.0;
 
-  bool IsValid(const char** why) const;
+  Status IsValid() const;
 };
 
 class GlobalMatcher {

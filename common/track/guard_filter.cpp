@@ -6,8 +6,8 @@
 
 namespace terraloc {
 
-bool GuardOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+Status GuardOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (count < 16 || count > 100000) return fail("guard.count must be in [16, 100000]");
   if (calm_count != 0 && (calm_count < 16 || calm_count > 100000))
     return fail("guard.calm_count must be 0 (off) or in [16, 100000]");
@@ -35,7 +35,7 @@ bool GuardOptions::IsValid(std::string* why) const {
       !(sp.pull_mean_s >= 0 && sp.pull_mean_s <= 600))
     return fail("guard.stop: need 0 < pull_min_mps2 <= pull_max_mps2 <= 10 and pull_mean_s in [0, 600]");
   if (!(stopped_speed_mps > 0 && stopped_speed_mps <= 5)) return fail("guard.stopped_speed_mps must be in (0, 5]");
-  return true;
+  return Status::Ok();
 }
 
 GuardFilter::GuardFilter(const AttitudeMap& map, const GuardOptions& opts, const AttitudeErrorModel& pitch_error,

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/status.hpp"
 #include "core/random.hpp"
 #include "map/attitude_map.hpp"
 #include "sensor/attitude_sensor.hpp"
@@ -79,7 +80,7 @@ struct GuardOptions {
   /// tracker's standstill detector finds the measured pitch constant.
   bool stopped_needs_constant_pitch = true;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
   /// The particle count while calm: calm_count capped at count, 0 → count.
   std::size_t calm_particles() const { return calm_count == 0 ? count : std::min(calm_count, count); }
 };

@@ -9,8 +9,8 @@
 
 namespace terraloc {
 
-bool ParticleOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+Status ParticleOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (count > 1000000) return fail("particle count must be <= 1000000 (0: automatic)");
   if (!(v_min_mps >= 0 && v_max_mps > v_min_mps)) return fail("need 0 <= v_min < v_max");
   if (!(window_s > 0)) return fail("window_s must be > 0");
@@ -19,7 +19,7 @@ bool ParticleOptions::IsValid(std::string* why) const {
   if (!(map_corr_length_m >= 0 && map_corr_length_m < 1e6)) return fail("map_corr_length_m must be in [0, 1e6)");
   if (!(converge_sigma_m > 0) || !(converge_sigma_v_mps > 0)) return fail("convergence sigmas must be > 0");
   if (!(converge_weight > 0 && converge_weight <= 1)) return fail("converge_weight must be in (0, 1]");
-  return true;
+  return Status::Ok();
 }
 
 std::vector<SearchRegion> whole_network(const AttitudeMap& map) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/status.hpp"
 #include "core/random.hpp"
 #include "map/attitude_map.hpp"
 #include "sensor/attitude_sensor.hpp"
@@ -43,7 +44,7 @@ struct ParticleOptions {
   /// (weighted mean speed × time): standing still carries no position news.
   double converge_min_distance_m = 40.0;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// A stretch of one segment where the vehicle may be.

@@ -86,8 +86,7 @@ AttitudeSample to_sample(const io::AttitudeLogRow& r, bool use_roll, bool use_od
 
 Result<RecordedRunResult> run_recorded(const AttitudeMap& map, const io::AttitudeLog& log,
                                        const RecordedRunOptions& o) {
-  std::string why;
-  if (!o.tracker.IsValid(&why)) return Error{"tracker: " + why};
+  if (const Status st = o.tracker.IsValid(); !st) return Error{"tracker: " + st.error()};
   if (!(o.rate_hz > 0) || !std::isfinite(o.rate_hz)) return Error{"rate_hz must be finite and > 0"};
   if (log.rows.empty()) return Error{"the log has no samples"};
   if (map.segment_count() == 0) return Error{"the map has no segments"};

@@ -19,7 +19,7 @@ namespace terraloc {
 ///         moving vehicle) and the caller's speed estimate is low;
 ///  leave: the mean of the last `exit_window` samples departs from the mean
 ///         of the stop's earlier samples by k·√(σ²/n_exit + σ²/n_ref).
-/// σ² is the per-sample white variance; `floor_deg` guards the test against a
+/// σ² is the per-sample white variance; `floor_deg` protects the test against a
 /// perfect sensor. Keeps a fixed ring buffer: no allocation after construction
 /// with a window (a default-constructed detector allocates it on its first push).
 class StandstillDetector {

@@ -35,8 +35,8 @@ std::string_view to_string(SampleVerdict v) {
   return "?";
 }
 
-bool TrackerOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+Status TrackerOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   // Every number finite: an infinite noise or radius passes a plain "> 0".
   auto pos = [](double x) { return x > 0 && std::isfinite(x); };
   auto nonneg = [](double x) { return x >= 0 && std::isfinite(x); };
@@ -76,11 +76,11 @@ bool TrackerOptions::IsValid(std::string* why) const {
       !(standstill_exit_window_s <= standstill_window_s) || !pos(standstill_sigmas) ||
       !pos(pullaway_accel_mps2))
     return fail("standstill model: need speed >= 0, 0 < exit window <= window, sigmas > 0, pull-away accel > 0");
-  const char* wwhy = nullptr;
-  if (!window.IsValid(&wwhy)) return fail(wwhy);
-  if (!global_match.IsValid(&wwhy)) return fail(wwhy);
-  if (!guard.IsValid(why)) return false;
-  return particles.IsValid(why) && ukf.IsValid(why);
+  if (Status st = window.IsValid(); !st) return st;
+  if (Status st = global_match.IsValid(); !st) return st;
+  if (Status st = guard.IsValid(); !st) return st;
+  if (Status st = particles.IsValid(); !st) return st;
+  return ukf.IsValid();
 }
 
 TerrainTracker::TerrainTracker(const AttitudeMap& map, const TrackerOptions& opts)

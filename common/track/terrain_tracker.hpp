@@ -176,7 +176,7 @@ struct TrackerOptions {
   ParticleOptions particles;
   UkfOptions ukf;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// One IMU attitude sample as the tracker consumes it.

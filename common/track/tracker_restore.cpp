@@ -80,7 +80,7 @@ TrackerSnapshot TerrainTracker::snapshot(bool with_guard) const {
 
 Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMap& map, const TrackerSnapshot& s) {
   std::string why;
-  if (!s.options.IsValid(&why)) return Error{"tracker snapshot: options: " + why};
+  if (const Status st = s.options.IsValid(); !st) return Error{"tracker snapshot: options: " + st.error()};
   auto t = std::make_unique<TerrainTracker>(map, s.options);
   if (s.map_segments != map.segment_count() || s.pitch_change_per_m != t->pitch_change_per_m_ ||
       s.detail_var != t->detail_var_)

@@ -61,16 +61,15 @@ Result<AttitudeMap> realise_road(const AttitudeMap& map, const RunOptions& o) {
 }
 
 Result<RunResult> run_tracking(const AttitudeMap& map, const RunOptions& o) {
-  std::string why;
-  if (!o.sensor.IsValid(&why)) return Error{"sensor: " + why};
-  if (!o.road.IsValid(&why)) return Error{"road perturbation: " + why};
+  if (const Status st = o.sensor.IsValid(); !st) return Error{"sensor: " + st.error()};
+  if (const Status st = o.road.IsValid(); !st) return Error{"road perturbation: " + st.error()};
   const double dt = 1.0 / o.drive.rate_hz;
   TrackerOptions topt = tracker_options_for(o.sensor, o.drive.rate_hz, o.tracker);
   // A road perturbed by a known mismatch model tells the tracker that model,
   // as a surveyed map does (the map's own model, if it has one, wins: the
   // tracker applies it itself).
   if (!map.mismatch().known) topt = apply_road_model(topt, o.road.mismatch_model());
-  if (!topt.IsValid(&why)) return Error{"tracker: " + why};
+  if (const Status st = topt.IsValid(); !st) return Error{"tracker: " + st.error()};
 
   std::optional<AttitudeMap> own_road;
   if (o.true_road == nullptr) {

@@ -8,12 +8,9 @@
 
 namespace terraloc {
 
-bool WindowMatchOptions::IsValid(const char** why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
-  if (!enabled) return true;
+Status WindowMatchOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
+  if (!enabled) return Status::Ok();
   if (!(block_s > 0) || !(window_s >= 4 * block_s) || window_s > 60)
     return fail("window match: need block_s > 0 and 4·block_s <= window_s <= 60 s");
   if (!(period_s > 0) || !(calm_period_s >= period_s))
@@ -24,7 +21,7 @@ bool WindowMatchOptions::IsValid(const char** why) const {
     return fail("window match: need min_gain > 0, evidence_share >= 0");
   if (!(reseed_sigma_s_m > 0) || !(reseed_sigma_v_mps > 0))
     return fail("window match: re-seed σ must be > 0");
-  return true;
+  return Status::Ok();
 }
 
 AttitudeHistory::AttitudeHistory(std::size_t capacity, std::size_t block_samples)

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "core/status.hpp"
 #include "track/route_path.hpp"
 
 namespace terraloc {
@@ -29,7 +30,7 @@ struct WindowMatchOptions {
   double reseed_sigma_s_m = 1.0;
   double reseed_sigma_v_mps = 0.7;
 
-  bool IsValid(const char** why) const;
+  Status IsValid() const;
 };
 
 /// Ring of block means of measured pitch with the tracker's travelled distance.

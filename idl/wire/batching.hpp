@@ -69,7 +69,7 @@ class EstimateBatcher {
   Write write_;
   std::uint64_t uid_;  ///< tells this batcher's thread-local cache entry from another's
   std::mutex mu_;
-  std::unordered_map<std::thread::id, std::unique_ptr<Pending>> pending_;  // guarded by mu_
+  std::unordered_map<std::thread::id, std::unique_ptr<Pending>> pending_;  // protected by mu_
 };
 
 /// A client's pending samples, one AttitudeBatch per region (unsharded: one).

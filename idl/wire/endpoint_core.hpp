@@ -49,7 +49,10 @@ class EndpointCore {
   EndpointCore& operator=(const EndpointCore&) = delete;
 
   bool start(std::string* why) {
-    if (!o_.IsValid(why)) return false;
+    if (const Status st = o_.IsValid(); !st) {
+      if (why) *why = st.error();
+      return false;
+    }
     if (!v_.open(why)) return false;
     // Only the role's topics: with DDS Security a participant may create a
     // topic only if its permissions grant it.
@@ -380,7 +383,7 @@ class EndpointCore {
   std::vector<Writer> high_rate_, match_writers_;
   std::vector<Reader> match_readers_;
   std::mutex readers_mu_;
-  std::array<std::vector<ReaderEntry>, kTopicCount> readers_;  ///< guarded by readers_mu_
+  std::array<std::vector<ReaderEntry>, kTopicCount> readers_;  ///< protected by readers_mu_
   SourceTable sources_;                                        ///< server: AttitudeBatch sources
   std::unique_ptr<EstimateBatcher> estimate_batcher_;          ///< server with batch
   std::unique_ptr<AttitudeBatcher> attitude_batcher_;          ///< client with batch

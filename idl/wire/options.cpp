@@ -16,11 +16,8 @@ std::string region_partition(std::uint32_t region) { return "terraloc.region." +
 
 std::string_view to_string(DdsVendor v) { return v == DdsVendor::kCyclone ? "cyclone" : "fastdds"; }
 
-bool TransportOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
+Status TransportOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (domain > 232) return fail("DDS domain id must be in [0, 232]");
   if (history_depth < 1 || control_depth < 1) return fail("history_depth and control_depth must be >= 1");
   if (estimate_depth < 0) return fail("estimate_depth must be >= 1, or 0 for the vendor default");
@@ -30,7 +27,7 @@ bool TransportOptions::IsValid(std::string* why) const {
   if (take_batch < 1 || take_batch > 65536) return fail("take_batch must be in [1, 65536]");
   if (receive_coalesce.count() < 0 || receive_coalesce > std::chrono::milliseconds(50))
     return fail("receive_coalesce_us must be in [0, 50000]");
-  if (!security.IsValid(why)) return false;
+  if (Status st = security.IsValid(); !st) return st;
   if (!(lease_duration_s == 0.0 || (lease_duration_s >= 1.0 && lease_duration_s <= 3600.0)))
     return fail("lease_duration_s must be 0 (vendor default) or in [1, 3600]");
   if (regions > kMaxOwnedRegions) return fail("regions must be in [0, 64]");
@@ -44,7 +41,7 @@ bool TransportOptions::IsValid(std::string* why) const {
     if (role == TransportRole::kClient && (batch_source.empty() || batch_source.size() > kMaxSourceIdLength))
       return fail("batch_source must have 1..64 characters");
   }
-  return true;
+  return Status::Ok();
 }
 
 }  // namespace terraloc::wire

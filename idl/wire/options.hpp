@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/status.hpp"
 #include "wire/security.hpp"
 #include "wire/messages.hpp"
 
@@ -88,7 +89,7 @@ struct TransportOptions {
   /// sessions. Measured: docs/PERFORMANCE.md, "Memory per idle session".
   std::int32_t estimate_writer_depth() const { return estimate_depth > 0 ? estimate_depth : history_depth; }
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 }  // namespace terraloc::wire

@@ -15,8 +15,8 @@ bool SecurityFiles::enabled() const {
          !permissions_ca.empty() || !governance.empty() || !permissions.empty();
 }
 
-bool SecurityFiles::IsValid(std::string* why) const {
-  if (!enabled()) return true;
+Status SecurityFiles::IsValid() const {
+  if (!enabled()) return Status::Ok();
   const std::pair<const char*, const std::string*> files[] = {
       {"identity_ca", &identity_ca}, {"identity_certificate", &identity_certificate},
       {"private_key", &private_key}, {"permissions_ca", &permissions_ca},
@@ -25,8 +25,7 @@ bool SecurityFiles::IsValid(std::string* why) const {
     const char* key = entry.first;  // not a structured binding: clang 14 cannot capture those
     const std::string* path = entry.second;
     auto fail = [&](const std::string& m) {
-      if (why) *why = "security " + std::string(key) + ": " + m;
-      return false;
+      return Error{"security " + std::string(key) + ": " + m};
     };
     if (path->empty()) return fail("not set (all six security files are needed, or none)");
     std::error_code ec;
@@ -35,7 +34,7 @@ bool SecurityFiles::IsValid(std::string* why) const {
     if (!in || in.peek() == std::ifstream::traits_type::eof())
       return fail("'" + *path + "' cannot be read or is empty");
   }
-  return true;
+  return Status::Ok();
 }
 
 SecurityFiles SecurityFiles::from_directory(const std::string& dir, const std::string& identity) {

@@ -7,6 +7,8 @@
 #include <utility>
 #include <vector>
 
+#include "core/status.hpp"
+
 namespace terraloc::wire {
 
 enum class DdsVendor;
@@ -24,7 +26,7 @@ struct SecurityFiles {
   bool enabled() const;
   /// Unsecured (all empty), or all six set and each a readable regular file;
   /// the reason names the missing key or the file.
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 
   /// The layout of scripts/security-init: DIR/identity_ca.pem,
   /// DIR/permissions_ca.pem, DIR/governance.p7s and

@@ -68,8 +68,7 @@ Result<ServerConfig> effective_server_config(const CommandLine& line) {
   if (!merged) return merged;
   ServerConfig out = std::move(merged).value();
   complete_server_config(out, out.server_id.empty() ? host_server_id() : std::string());
-  std::string why;
-  if (!out.IsValid(&why)) return Error{"invalid configuration: " + why};
+  if (const Status st = out.IsValid(); !st) return Error{"invalid configuration: " + st.error()};
   return out;
 }
 

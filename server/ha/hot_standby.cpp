@@ -15,11 +15,8 @@ std::optional<HaRole> parse_ha_role(std::string_view s) {
 
 std::string_view to_string(HaRole r) { return r == HaRole::kPrimary ? "primary" : "standby"; }
 
-bool HotStandbyOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
+Status HotStandbyOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (!(heartbeat_interval_s >= 0.01 && heartbeat_interval_s <= 10.0))
     return fail("heartbeat_interval_s must be in [0.01, 10]");
   if (!(takeover_after_s >= 2.0 * heartbeat_interval_s && takeover_after_s <= 60.0))
@@ -28,7 +25,7 @@ bool HotStandbyOptions::IsValid(std::string* why) const {
   if (!(startup_grace_s >= 0.0 && startup_grace_s <= 60.0)) return fail("startup_grace_s must be in [0, 60]");
   if (replay_depth > 100000) return fail("replay_depth must be <= 100000");
   if (replay_margin > replay_depth) return fail("replay_margin must be <= replay_depth");
-  return true;
+  return Status::Ok();
 }
 
 // ---------------------------------------------------------------- controller

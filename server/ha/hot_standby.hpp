@@ -17,6 +17,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/status.hpp"
 #include "wire_names.hpp"
 
 namespace terraloc::service {
@@ -44,7 +45,7 @@ struct HotStandbyOptions {
   std::int32_t effective_priority() const {
     return priority >= 0 ? priority : role == HaRole::kPrimary ? 0 : 1;
   }
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// What tick() decided.

@@ -120,11 +120,8 @@ class ConnStream final : public httplib::Stream {
 
 }  // namespace
 
-bool HttpConnectionLimits::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
+Status HttpConnectionLimits::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (max_connections < 1 || max_connections > 4096) return fail("http.max_connections must be in [1, 4096]");
   if (threads < 1 || threads > 64) return fail("http.threads must be in [1, 64]");
   if (!(idle_timeout_s >= 0.05 && idle_timeout_s <= 3600))
@@ -134,7 +131,7 @@ bool HttpConnectionLimits::IsValid(std::string* why) const {
   if (keep_alive_max_requests < 1 || keep_alive_max_requests > 100000)
     return fail("http.keep_alive_max_requests must be in [1, 100000]");
   if (max_head_bytes < 1024 || max_head_bytes > (1u << 20)) return fail("http.max_head_bytes must be in [1 KiB, 1 MiB]");
-  return true;
+  return Status::Ok();
 }
 
 struct HttpConnections::Impl {

@@ -33,16 +33,14 @@ std::string counter(const char* name, const char* help, std::uint64_t v) {
 
 }  // namespace
 
-bool OpsHttpOptions::IsValid(std::string* why) const {
+Status OpsHttpOptions::IsValid() const {
   if (port < 0 || port > 65535) {
-    if (why) *why = "http port must be in [0, 65535]";
-    return false;
+    return Error{"http port must be in [0, 65535]"};
   }
   if (enabled && address.empty()) {
-    if (why) *why = "http address must not be empty";
-    return false;
+    return Error{"http address must not be empty"};
   }
-  return limits.IsValid(why);
+  return limits.IsValid();
 }
 
 struct OpsHttpServer::Impl {

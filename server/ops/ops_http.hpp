@@ -11,6 +11,8 @@
 #include <optional>
 #include <string>
 
+#include "core/status.hpp"
+
 namespace terraloc::service {
 
 /// Limits of the operator HTTP connections, so that idle, slow or numerous
@@ -23,7 +25,7 @@ struct HttpConnectionLimits {
   std::size_t keep_alive_max_requests = 100;  ///< requests on one connection before it is closed
   std::size_t max_head_bytes = 16384;  ///< request line + headers; beyond: 431 and close
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// Counters since start (all monotonic except `open`).
@@ -42,7 +44,7 @@ struct OpsHttpOptions {
   int port = 8642;                    ///< 0: any free port (see OpsHttpServer::port)
   HttpConnectionLimits limits;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// What the endpoints serve; every function is called on an HTTP worker thread.

@@ -6,12 +6,9 @@
 
 namespace terraloc::service {
 
-bool ShardOptions::IsValid(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    if (why) *why = m;
-    return false;
-  };
-  if (regions == 0) return true;
+Status ShardOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
+  if (regions == 0) return Status::Ok();
   if (regions > kMaxOwnedRegions) return fail("shard.regions must be in [0, 64]");
   if (own.empty() && backup.empty()) return fail("shard.own and shard.backup are both empty");
   for (const auto* list : {&own, &backup})
@@ -26,7 +23,7 @@ bool ShardOptions::IsValid(std::string* why) const {
   if (!(hold_s >= 0) || !std::isfinite(hold_s)) return fail("shard.hold_s must be finite and >= 0");
   if (!(claim_wait_s >= 0) || !(claim_wait_s <= 60))
     return fail("shard.claim_wait_s must be in [0, 60]");
-  return true;
+  return Status::Ok();
 }
 
 RegionOwnership::RegionOwnership(ShardOptions o, std::string self, Clock::time_point start)

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/status.hpp"
 #include "wire_names.hpp"
 
 namespace terraloc::service {
@@ -25,7 +26,7 @@ struct ShardOptions {
   double claim_wait_s = 3.0;          ///< at start, listen this long for peers before claiming `own`
 
   bool sharded() const { return regions > 0; }
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 class RegionOwnership {
@@ -67,10 +68,10 @@ class RegionOwnership {
   std::string self_;
   Clock::time_point start_;
   mutable std::mutex mu_;
-  std::set<std::uint32_t> owned_;            // guarded by mu_
-  std::set<std::uint32_t> backup_;           // guarded by mu_: o_.backup plus deferred own regions
-  bool claimed_ = false;                     // guarded by mu_: defer_served() ran
-  std::map<std::string, Peer> peers_;        // guarded by mu_
+  std::set<std::uint32_t> owned_;            // protected by mu_
+  std::set<std::uint32_t> backup_;           // protected by mu_: o_.backup plus deferred own regions
+  bool claimed_ = false;                     // protected by mu_: defer_served() ran
+  std::map<std::string, Peer> peers_;        // protected by mu_
   std::set<std::uint32_t> ever_served_;      // regions some peer was heard serving
 };
 

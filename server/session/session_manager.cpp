@@ -54,11 +54,8 @@ std::size_t default_max_sessions() {
   return static_cast<std::size_t>(std::clamp(std::isfinite(n) ? n : 0.0, 1000.0, 1e6));
 }
 
-bool SessionManagerOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
+Status SessionManagerOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (workers < 1 || workers > 256) return fail("workers must be in [1, 256]");
   if (queue_capacity < 1) return fail("queue_capacity must be >= 1");
   if (!(inactivity_timeout_s >= 0) || !std::isfinite(inactivity_timeout_s))
@@ -68,7 +65,7 @@ bool SessionManagerOptions::IsValid(std::string* why) const {
     return fail("estimate_release_s must be finite and >= 0 (0: never release)");
   if (!(checkpoint_interval_s > 0) || !std::isfinite(checkpoint_interval_s))
     return fail("checkpoint_interval_s must be finite and > 0");
-  return defaults.IsValid(why);
+  return defaults.IsValid();
 }
 
 std::string SessionManagerSummary::BriefReport() const {

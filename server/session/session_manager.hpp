@@ -20,6 +20,7 @@
 #include <variant>
 #include <vector>
 
+#include "core/status.hpp"
 #include "map/attitude_map.hpp"
 #include "map/map_regions.hpp"
 #include "sensor/sensor_catalog.hpp"
@@ -51,7 +52,7 @@ struct SessionManagerOptions {
   std::size_t max_sessions = 0;
   SessionDefaults defaults;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// Bytes one tracking session is budgeted (its tracker, queues and DDS
@@ -209,9 +210,9 @@ class SessionManager {
     std::map<std::string, Moved> moved;                                // worker thread only
     std::map<std::string, Resequence> reseq;                           // worker thread only
     mutable std::mutex stats_mu;
-    SessionManagerSummary stats;  // guarded by stats_mu
+    SessionManagerSummary stats;  // protected by stats_mu
     mutable std::mutex snap_mu;
-    std::vector<SessionInfo> snap;  // guarded by snap_mu, refreshed by the worker
+    std::vector<SessionInfo> snap;  // protected by snap_mu, refreshed by the worker
     std::unordered_set<std::string> dirty;  // changed since the last checkpoint (worker only)
     std::vector<std::string> ended;         // ended since the last checkpoint (worker only)
     std::thread worker;
@@ -262,7 +263,7 @@ class SessionManager {
   NoticeSink notice_sink_;
   ReleaseSink release_sink_;
   std::mutex bad_id_mu_;
-  LogThrottle bad_id_log_;  // guarded by bad_id_mu_
+  LogThrottle bad_id_log_;  // protected by bad_id_mu_
   std::optional<ShardContext> shard_;
   CheckpointSink checkpoint_sink_;
   std::atomic<bool> checkpointing_{false};

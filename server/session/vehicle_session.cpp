@@ -13,11 +13,8 @@
 
 namespace terraloc::service {
 
-bool InputPolicy::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
+Status InputPolicy::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (!(max_abs_pitch_deg > 0 && max_abs_pitch_deg <= 90))
     return fail("input.max_abs_pitch_deg must be in (0, 90]");
   if (!(max_abs_roll_deg > 0 && max_abs_roll_deg <= 180))
@@ -29,39 +26,34 @@ bool InputPolicy::IsValid(std::string* why) const {
     return fail("input.rate_burst_s must be finite and > 0");
   if (!(log_interval_s >= 0) || !std::isfinite(log_interval_s))
     return fail("input.log_interval_s must be finite and >= 0");
-  return true;
+  return Status::Ok();
 }
 
 std::size_t SessionCounters::rejected_total() const {
   return std::accumulate(rejected.begin(), rejected.end(), std::size_t{0});
 }
 
-bool SessionDefaults::IsValid(std::string* why) const {
+Status SessionDefaults::IsValid() const {
   if (sensor_profile.empty() || SensorCatalog::builtin().find(sensor_profile) == nullptr) {
-    if (why) *why = "default sensor profile '" + sensor_profile + "' is not in the catalog";
-    return false;
+    return Error{"default sensor profile '" + sensor_profile + "' is not in the catalog"};
   }
   if (!(rate_hz > 0) || !std::isfinite(rate_hz)) {
-    if (why) *why = "default rate_hz must be finite and > 0";
-    return false;
+    return Error{"default rate_hz must be finite and > 0"};
   }
   // Each open derives the tracker's options from its own sensor; the
   // defaults' derivation is checked here, so a bad tracker key stops the
   // server at start rather than refusing every vehicle.
-  std::string w;
-  if (!tracker.guard.IsValid(&w)) {
-    if (why) *why = "tracker.guard_particles / guard_calm_particles: " + w;
-    return false;
+  if (const Status st = tracker.guard.IsValid(); !st) {
+    return Error{"tracker.guard_particles / guard_calm_particles: " + st.error()};
   }
   ControlMsg probe;
   probe.sensor_profile = sensor_profile;
   probe.attitude_mode = attitude_mode == AttitudeMode::kStrapdown ? 1 : 0;
   probe.rate_hz = rate_hz;
   if (auto t = tracker_options_for_open(probe, SensorCatalog::builtin(), *this); !t) {
-    if (why) *why = "with the default sensor: " + t.error();
-    return false;
+    return Error{"with the default sensor: " + t.error()};
   }
-  return input.IsValid(why);
+  return input.IsValid();
 }
 
 bool same_session_parameters(const ControlMsg& a, const ControlMsg& b) {
@@ -91,11 +83,10 @@ Result<TrackerOptions> tracker_options_for_open(const ControlMsg& open, const Se
     sensor.gyro.B_deg_per_s = open.gyro_b;
     sensor.gyro.Tc_s = open.gyro_tc;
   }
-  std::string why;
-  if (!sensor.IsValid(&why)) return Error{"sensor: " + why};
+  if (const Status st = sensor.IsValid(); !st) return Error{"sensor: " + st.error()};
   if (!(open.rate_hz > 0) || !std::isfinite(open.rate_hz)) return Error{"rate_hz must be finite and > 0"};
   TrackerOptions t = tracker_options_for(sensor, open.rate_hz, defaults.tracker);
-  if (!t.IsValid(&why)) return Error{"tracker: " + why};
+  if (const Status st = t.IsValid(); !st) return Error{"tracker: " + st.error()};
   return t;
 }
 

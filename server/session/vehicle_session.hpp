@@ -39,7 +39,7 @@ struct InputPolicy {
   double rate_burst_s = 2.0;     ///< bucket depth, in seconds at the limit rate
   double log_interval_s = 10.0;  ///< at most one log line per session and reason this often
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 struct SessionCounters {
@@ -59,7 +59,7 @@ struct SessionDefaults {
   TrackerOptions tracker;  ///< error models are replaced from the sensor profile
   InputPolicy input;       ///< validation bounds, gap policy, rate limit
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// The tracker options a session uses for an open message (shared with tests

@@ -46,9 +46,9 @@ class Checkpointer {
   StateStore* store_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
-  std::vector<CheckpointBatch> pending_;  // guarded by mu_
-  bool stopping_ = false;                 // guarded by mu_
-  CheckpointStats stats_;                 // guarded by mu_
+  std::vector<CheckpointBatch> pending_;  // protected by mu_
+  bool stopping_ = false;                 // protected by mu_
+  CheckpointStats stats_;                 // protected by mu_
   std::thread thread_;
 };
 

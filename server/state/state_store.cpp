@@ -77,15 +77,12 @@ double unix_now() {
 
 }  // namespace
 
-bool StateOptions::IsValid(std::string* why) const {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
+Status StateOptions::IsValid() const {
+  auto fail = [](const std::string& m) { return Status(Error{m}); };
   if (!(checkpoint_interval_s >= 0.05 && checkpoint_interval_s <= 3600))
     return fail("checkpoint_interval_s must be in [0.05, 3600]");
   if (synchronous != "normal" && synchronous != "full") return fail("synchronous must be 'normal' or 'full'");
-  return true;
+  return Status::Ok();
 }
 
 std::string open_message_json(const ControlMsg& m) {

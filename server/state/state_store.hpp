@@ -33,7 +33,7 @@ struct StateOptions {
   /// fresh one started, instead of refusing to start.
   bool move_aside_bad_file = false;
 
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 };
 
 /// What load_sessions() found: the decodable rows and a message per bad row.

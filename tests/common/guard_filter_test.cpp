@@ -26,12 +26,14 @@ const AttitudeMap& test_map() {
 
 TEST(GuardOptions, ValidatesFields) {
   std::string why;
-  EXPECT_TRUE(GuardOptions{}.IsValid(&why)) << why;
+  why = GuardOptions{}.IsValid().error();
+  EXPECT_TRUE(why.empty()) << why;
   auto bad = [&](auto edit, const char* word) {
     GuardOptions o;
     edit(o);
     why.clear();
-    EXPECT_FALSE(o.IsValid(&why)) << word;
+    why = o.IsValid().error();
+    EXPECT_FALSE(why.empty()) << word;
     EXPECT_NE(why.find(word), std::string::npos) << why;
   };
   bad([](GuardOptions& o) { o.count = 4; }, "count");
@@ -49,14 +51,15 @@ TEST(GuardOptions, ValidatesFields) {
   bad([](GuardOptions& o) { o.stopped_speed_mps = -1; }, "stopped_speed_mps");
   GuardOptions small;
   small.count = 32;  // a calm count above the count is capped: always the count
-  EXPECT_TRUE(small.IsValid(&why)) << why;
+  EXPECT_EQ(small.IsValid().error(), "");
   EXPECT_EQ(small.calm_particles(), 32u);
   small.calm_count = 0;
   EXPECT_EQ(small.calm_particles(), 32u);
   TrackerOptions t;
   t.pitch_error.white_var_deg2 = 1e-4;
   t.guard.count = 1;
-  EXPECT_FALSE(t.IsValid(&why));
+  why = t.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("guard.count"), std::string::npos) << why;
 }
 

@@ -70,13 +70,16 @@ TEST(GyroNoise, QuantizedOutputIsWholeAngleQuantaPerInterval) {
 
 TEST(GyroNoise, RejectsInvalidParameters) {
   std::string why;
-  EXPECT_FALSE((GyroNoiseParams{-1.0, 0.0, 1.0, 0.0, 0.0}).IsValid(&why));
+  why = (GyroNoiseParams{-1.0, 0.0, 1.0, 0.0, 0.0}).IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("N"), std::string::npos);
-  EXPECT_FALSE((GyroNoiseParams{0.0, NAN, 1.0, 0.0, 0.0}).IsValid(&why));
+  why = (GyroNoiseParams{0.0, NAN, 1.0, 0.0, 0.0}).IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("B"), std::string::npos);
-  EXPECT_FALSE((GyroNoiseParams{0.0, 0.0, 0.0, 0.0, 0.0}).IsValid(&why));
+  why = (GyroNoiseParams{0.0, 0.0, 0.0, 0.0, 0.0}).IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("Tc"), std::string::npos);
-  EXPECT_TRUE((GyroNoiseParams{0.001, 0.0001, 200.0, 0.0, 0.0}).IsValid(&why));
+  EXPECT_TRUE((GyroNoiseParams{0.001, 0.0001, 200.0, 0.0, 0.0}).IsValid());
 }
 
 TEST(AttitudeSensor, DirectModeErrorVarianceMatchesModel) {

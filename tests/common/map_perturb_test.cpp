@@ -159,15 +159,13 @@ TEST(PerturbedIso, PresetIsTheDefaultAndBitIdenticalToThePerturbationBeforePrese
 }
 
 TEST(PerturbedOptions, IsValidRejectsBadGaussMarkovFields) {
-  std::string why;
-  EXPECT_TRUE(PerturbOptions::surveyed_highway().IsValid(&why)) << why;
-  EXPECT_TRUE(PerturbOptions::iso_roughness().IsValid(&why)) << why;
+  EXPECT_EQ(PerturbOptions::surveyed_highway().IsValid().error(), "");
+  EXPECT_EQ(PerturbOptions::iso_roughness().IsValid().error(), "");
   auto bad = [](auto edit) {
     PerturbOptions o = PerturbOptions::surveyed_highway();
     edit(o);
-    std::string w;
-    const bool ok = o.IsValid(&w);
-    return !ok && !w.empty();
+    const Status s = o.IsValid();
+    return !s && !s.error().empty();
   };
   EXPECT_TRUE(bad([](PerturbOptions& o) { o.gm_short_std_deg = -0.1; }));
   EXPECT_TRUE(bad([](PerturbOptions& o) { o.gm_long_std_deg = NAN; }));

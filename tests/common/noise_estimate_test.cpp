@@ -116,7 +116,8 @@ TEST(NoiseEstimate, InvalidOptionsAreRejected) {
   Options o;
   o.slope_tolerance = 0.0;
   std::string why;
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("slope_tolerance"), std::string::npos);
   auto e = characterize(std::vector<double>(1000, 0.0), 0.01, o);
   EXPECT_FALSE(e.ok());

@@ -89,9 +89,10 @@ FixResult localize(const MeasuredDrive& m, const std::vector<SearchRegion>& regi
 
 TEST(ParticleOptions, DefaultsAreValid) {
   std::string why = "unset";
-  EXPECT_TRUE(ParticleOptions{}.IsValid(&why));
+  why = ParticleOptions{}.IsValid().error();
+  EXPECT_TRUE(why.empty()) << why;
   EXPECT_EQ(why, "unset");
-  EXPECT_TRUE(ParticleOptions{}.IsValid(nullptr));
+  EXPECT_TRUE(ParticleOptions{}.IsValid());
 }
 
 TEST(ParticleOptions, EachBadFieldIsRefusedWithAReason) {
@@ -121,9 +122,10 @@ TEST(ParticleOptions, EachBadFieldIsRefusedWithAReason) {
     ParticleOptions o;
     k.spoil(o);
     std::string why;
-    EXPECT_FALSE(o.IsValid(&why)) << k.name;
+    why = o.IsValid().error();
+    EXPECT_FALSE(why.empty()) << k.name;
     EXPECT_NE(why.find(k.reason), std::string::npos) << k.name << ": " << why;
-    EXPECT_FALSE(o.IsValid(nullptr)) << k.name;
+    EXPECT_FALSE(o.IsValid()) << k.name;
   }
 }
 

@@ -264,8 +264,7 @@ TEST(TerrainTracker, RejectsBadInputAndLeavesTheEstimate) {
   AttitudeSensorOptions so;
   so.gyro = cat.find("tactical")->gyro;
   TrackerOptions topt = tracker_options_for(so, 100.0, TrackerOptions{});
-  std::string why;
-  ASSERT_TRUE(topt.IsValid(&why)) << why;
+  ASSERT_EQ(topt.IsValid().error(), "");
   const AttitudeMap map = default_map();
   TerrainTracker t(map, topt);
   t.start_known(0, 50.0, 1.0, 10.0, 0.5, 0.0);

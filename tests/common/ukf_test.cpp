@@ -159,11 +159,12 @@ TEST(Ukf, FailedOrGatedStepLeavesAnUnrepairedCovarianceUntouched) {
 
 TEST(UkfOptions, ValidatesFields) {
   std::string why;
-  EXPECT_TRUE(UkfOptions{}.IsValid(&why));
-  EXPECT_FALSE((UkfOptions{0.0, 2.0, 0.0, 1e-9}).IsValid(&why));
+  EXPECT_TRUE(UkfOptions{}.IsValid());
+  why = (UkfOptions{0.0, 2.0, 0.0, 1e-9}).IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("alpha"), std::string::npos);
-  EXPECT_FALSE((UkfOptions{1.0, -1.0, 0.0, 1e-9}).IsValid(&why));
-  EXPECT_FALSE((UkfOptions{1.0, 2.0, NAN, 1e-9}).IsValid(&why));
+  EXPECT_FALSE((UkfOptions{1.0, -1.0, 0.0, 1e-9}).IsValid());
+  EXPECT_FALSE((UkfOptions{1.0, 2.0, NAN, 1e-9}).IsValid());
 }
 
 }  // namespace

@@ -108,11 +108,11 @@ TEST(WindowMatch, NeedsMostOfTheWindowAndValidOptions) {
   EXPECT_FALSE(match(p, 102.0, 14.0, h).valid) << "3 s of an 8 s window";
   WindowMatchOptions o;
   o.enabled = true;
-  const char* why = nullptr;
-  EXPECT_TRUE(o.IsValid(&why));
+  EXPECT_TRUE(o.IsValid());
   o.block_s = 0.0;
-  EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_NE(std::string(why).find("block_s"), std::string::npos);
+  const Status s = o.IsValid();
+  EXPECT_FALSE(s);
+  EXPECT_NE(s.error().find("block_s"), std::string::npos);
 }
 
 // After a re-seed the history is re-placed along the matched trajectory

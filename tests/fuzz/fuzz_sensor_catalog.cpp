@@ -17,8 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   terraloc::SensorCatalog cat = terraloc::SensorCatalog::builtin();
   cat.merge(*r);
   for (const auto& p : r->profiles()) {
-    std::string why;
-    if (cat.find(p.name) == nullptr || !p.gyro.IsValid(&why)) std::abort();
+    if (cat.find(p.name) == nullptr || !p.gyro.IsValid()) std::abort();
   }
   (void)cat.names();
   return 0;

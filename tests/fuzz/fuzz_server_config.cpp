@@ -17,7 +17,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (c.error().empty()) std::abort();
     return 0;
   }
-  std::string why;
-  if (!c->IsValid(&why) && why.empty()) std::abort();
+  if (const terraloc::Status st = c->IsValid(); !st && st.error().empty()) std::abort();
   return 0;
 }

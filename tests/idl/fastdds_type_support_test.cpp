@@ -34,7 +34,7 @@ TEST(FastDdsTypeSupport, BadBooleanByteIsRefusedNotThrown) {
   encode_with_has_roll_byte(2, &p);
   ::terraloc::AttitudeSample out;
   ::terraloc::AttitudeSamplePubSubType generated;
-  EXPECT_ANY_THROW(generated.deserialize(&p, &out));  // the library behaviour being guarded against
+  EXPECT_ANY_THROW(generated.deserialize(&p, &out));  // the library behaviour this test protects against
   SafeTypeSupport<::terraloc::AttitudeSamplePubSubType> safe;
   bool ok = true;
   EXPECT_NO_THROW(ok = safe.deserialize(&p, &out));

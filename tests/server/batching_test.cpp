@@ -216,22 +216,23 @@ TEST(FleetBatch, TransportOptionsRefuseBatchWithSecurityOrWithoutSource) {
   o.batch = true;
   o.role = TransportRole::kClient;
   std::string why;
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("batch_source"), std::string::npos) << why;
   o.batch_source = std::string(65, 's');
-  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_FALSE(o.IsValid());
   o.batch_source = "fleet-gateway";
-  EXPECT_TRUE(o.IsValid(&why)) << why;
+  EXPECT_EQ(o.IsValid().error(), "");
   TransportOptions server = o;
   server.role = TransportRole::kServer;
   server.batch_source.clear();
-  EXPECT_TRUE(server.IsValid(&why)) << why;
+  EXPECT_EQ(server.IsValid().error(), "");
   TransportOptions sharded = server;
   sharded.regions = 2;
-  EXPECT_TRUE(sharded.IsValid(&why)) << why;  // batch readers per region partition
+  EXPECT_EQ(sharded.IsValid().error(), "");  // batch readers per region partition
   TransportOptions standby = server;
   standby.hot_standby = true;
-  EXPECT_TRUE(standby.IsValid(&why)) << why;  // the standby reads the active server's EstimateBatches
+  EXPECT_EQ(standby.IsValid().error(), "");  // the standby reads the active server's EstimateBatches
   // Six readable files: valid unsecured-or-secured, but not with batch.
   const std::string dir = ::testing::TempDir();
   TransportOptions secured = server;
@@ -243,14 +244,16 @@ TEST(FleetBatch, TransportOptionsRefuseBatchWithSecurityOrWithoutSource) {
     *f = dir + "/batching-test-file-" + std::to_string(i++);
     std::ofstream(*f) << "x";
   }
-  EXPECT_FALSE(secured.IsValid(&why));
+  why = secured.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("not available with DDS Security"), std::string::npos) << why;
   secured.batch = false;
-  EXPECT_TRUE(secured.IsValid(&why)) << why;
+  EXPECT_EQ(secured.IsValid().error(), "");
   for (std::string* f : files) std::remove(f->c_str());
   TransportOptions depth = server;
   depth.batch_depth = 0;
-  EXPECT_FALSE(depth.IsValid(&why));
+  why = depth.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("batch_depth"), std::string::npos) << why;
 }
 

@@ -204,12 +204,13 @@ TEST(EstimateRelease, NegativeOrNonFiniteDelayIsRefusedByName) {
   std::string why;
   SessionManagerOptions o;
   o.estimate_release_s = -1;
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("estimate_release_s"), std::string::npos);
   o.estimate_release_s = NAN;
-  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_FALSE(o.IsValid());
   o.estimate_release_s = 0;
-  EXPECT_TRUE(o.IsValid(&why)) << why;
+  EXPECT_EQ(o.IsValid().error(), "");
 }
 
 }  // namespace

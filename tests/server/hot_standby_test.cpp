@@ -213,13 +213,15 @@ TEST(EstimateGate, EveryAnswerOnceInOrderWhenActivatedWhileWorkersWrite) {
 TEST(HotStandbyOptions, RejectsTakeoverShorterThanTwoHeartbeats) {
   HotStandbyOptions o;
   std::string why;
-  EXPECT_TRUE(o.IsValid(&why)) << why;
+  EXPECT_EQ(o.IsValid().error(), "");
   o.takeover_after_s = 0.15;
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("takeover_after_s"), std::string::npos);
   o = HotStandbyOptions{};
   o.heartbeat_interval_s = 0;
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("heartbeat_interval_s"), std::string::npos);
 }
 

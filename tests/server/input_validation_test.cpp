@@ -174,13 +174,15 @@ TEST(InputPolicy, AngleBoundsAreConfigurable) {
 TEST(InputPolicy, RejectsInvalidBounds) {
   std::string why;
   InputPolicy p;
-  EXPECT_TRUE(p.IsValid(&why));
+  EXPECT_TRUE(p.IsValid());
   p.max_gap_s = 0;
-  EXPECT_FALSE(p.IsValid(&why));
+  why = p.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("max_gap_s"), std::string::npos);
   p = InputPolicy{};
   p.rate_limit_factor = 0.5;
-  EXPECT_FALSE(p.IsValid(&why));
+  why = p.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("rate_limit_factor"), std::string::npos);
 }
 

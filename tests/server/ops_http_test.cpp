@@ -210,11 +210,13 @@ TEST(OpsHttp, LimitsAreValidated) {
   OpsHttpOptions o;
   std::string why;
   o.limits.max_connections = 0;
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("http.max_connections"), std::string::npos);
   o.limits = {};
   o.limits.idle_timeout_s = NAN;
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("http.idle_timeout_s"), std::string::npos);
 }
 

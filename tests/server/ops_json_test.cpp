@@ -95,7 +95,7 @@ TEST(ServerConfigHttp, ReadsHttpKeysAndRejectsUnknownOnes) {
   EXPECT_NE(bad.error().find("http.prot"), std::string::npos);
   ServerConfig out_of_range;
   out_of_range.http.port = 70000;
-  EXPECT_FALSE(out_of_range.IsValid(nullptr));
+  EXPECT_FALSE(out_of_range.IsValid());
   std::remove(path.c_str());
 }
 

@@ -32,8 +32,7 @@ fs::path make_layout(const std::string& name) {
 TEST(SecurityFiles, EmptyIsUnsecuredAndValid) {
   SecurityFiles f;
   EXPECT_FALSE(f.enabled());
-  std::string why;
-  EXPECT_TRUE(f.IsValid(&why)) << why;
+  EXPECT_EQ(f.IsValid().error(), "");
   EXPECT_TRUE(security_properties(DdsVendor::kCyclone, f).empty());
   EXPECT_TRUE(security_properties(DdsVendor::kFastDds, f).empty());
 }
@@ -43,8 +42,7 @@ TEST(SecurityFiles, DirectoryLayoutIsValid) {
   const auto f = SecurityFiles::from_directory(d.string(), "vehicle");
   EXPECT_EQ(f.identity_certificate, (d / "vehicle" / "identity.pem").string());
   EXPECT_EQ(f.governance, (d / "governance.p7s").string());
-  std::string why;
-  EXPECT_TRUE(f.IsValid(&why)) << why;
+  EXPECT_EQ(f.IsValid().error(), "");
   fs::remove_all(d);
 }
 
@@ -52,11 +50,13 @@ TEST(SecurityFiles, MissingFileIsNamed) {
   const fs::path d = make_layout("missing");
   fs::remove(d / "vehicle" / "permissions.p7s");
   std::string why;
-  EXPECT_FALSE(SecurityFiles::from_directory(d.string(), "vehicle").IsValid(&why));
+  why = SecurityFiles::from_directory(d.string(), "vehicle").IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("permissions"), std::string::npos) << why;
   EXPECT_NE(why.find((d / "vehicle" / "permissions.p7s").string()), std::string::npos) << why;
   // An identity that does not exist in the directory.
-  EXPECT_FALSE(SecurityFiles::from_directory(d.string(), "nobody").IsValid(&why));
+  why = SecurityFiles::from_directory(d.string(), "nobody").IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("nobody"), std::string::npos) << why;
   fs::remove_all(d);
 }
@@ -65,7 +65,8 @@ TEST(SecurityFiles, PartialSetIsAnError) {
   SecurityFiles f;
   f.identity_ca = "/etc/hostname";
   std::string why;
-  EXPECT_FALSE(f.IsValid(&why));
+  why = f.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("identity_certificate"), std::string::npos) << why;
 }
 
@@ -73,7 +74,8 @@ TEST(SecurityFiles, TransportRefusesBadFilesBeforeDds) {
   TransportOptions o;
   o.security.identity_ca = "/nonexistent/ca.pem";
   std::string why;
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("/nonexistent/ca.pem"), std::string::npos) << why;
 }
 
@@ -114,7 +116,8 @@ TEST(SecurityConfig, DirectoryRelativeToTheConfigFileAndExplicitOverride) {
             (d / "vehicle" / "identity.pem").lexically_normal());
   EXPECT_EQ(c->transport.security.governance, "/elsewhere/governance.p7s");
   std::string why;
-  EXPECT_FALSE(c->IsValid(&why));  // /elsewhere does not exist
+  why = c->IsValid().error();
+  EXPECT_FALSE(why.empty());  // /elsewhere does not exist
   EXPECT_NE(why.find("/elsewhere/governance.p7s"), std::string::npos) << why;
   fs::remove_all(d);
 }

@@ -62,8 +62,7 @@ TEST(ServerConfig, FileOverridesDefaults) {
   EXPECT_EQ(c->transport.domain, 7u);
   EXPECT_EQ(c->sessions.workers, 3u);
   EXPECT_EQ(c->sessions.defaults.sensor_profile, "ADIS16367");
-  std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   std::remove(path.c_str());
 }
 
@@ -74,9 +73,10 @@ TEST(ServerConfig, EstimateDepthIsReadAndChecked) {
   EXPECT_EQ(c->transport.estimate_depth, 32);
   EXPECT_EQ(c->transport.history_depth, 500);
   std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   c->transport.estimate_depth = -1;
-  EXPECT_FALSE(c->IsValid(&why));
+  why = c->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("estimate_depth"), std::string::npos) << why;
   c->transport.estimate_depth = 0;  // default: the history depth, on both vendors
   EXPECT_EQ(c->transport.estimate_writer_depth(), 500);
@@ -85,7 +85,8 @@ TEST(ServerConfig, EstimateDepthIsReadAndChecked) {
   // writer_max_instances x depth is the writer's sample limit (a 32-bit count).
   c->transport.estimate_depth = 100;
   c->transport.writer_max_instances = 5000000;  // x 500 > 2^31
-  EXPECT_FALSE(c->IsValid(&why));
+  why = c->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("writer_max_instances"), std::string::npos) << why;
   EXPECT_FALSE(parse_server_config(R"({"dds": {"estimate_depth": 1.5}})", ConfigFormat::kJson, ServerConfig{}).ok());
 }
@@ -109,13 +110,15 @@ TEST(ServerConfig, TrackerGuardAndWindowMatchAreReadCheckedAndPrinted) {
   EXPECT_FALSE(c->sessions.defaults.tracker.guard.stops);
   EXPECT_FALSE(parse_server_config("tracker:\n  guard_stops: 3\n", ConfigFormat::kYaml, ServerConfig{}).ok());
   std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   c->sessions.defaults.tracker.guard.calm_count = 8;
-  EXPECT_FALSE(c->IsValid(&why));
+  why = c->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("guard_particles"), std::string::npos) << why;
   c->sessions.defaults.tracker.guard.calm_count = 0;
   c->sessions.defaults.tracker.guard.count = 4;
-  EXPECT_FALSE(c->IsValid(&why));
+  why = c->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("guard_particles"), std::string::npos) << why;
   const std::string printed = default_config_json();
   EXPECT_NE(printed.find("\"guard_particles\": 1024"), std::string::npos) << printed;
@@ -129,9 +132,10 @@ TEST(ServerConfig, EstimateReleaseIsReadCheckedAndPrinted) {
   EXPECT_DOUBLE_EQ(c->sessions.estimate_release_s, 7.5);
   EXPECT_DOUBLE_EQ(ServerConfig{}.sessions.estimate_release_s, 2.0);  // the documented default
   std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   c->sessions.estimate_release_s = -1;
-  EXPECT_FALSE(c->IsValid(&why));
+  why = c->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("estimate_release_s"), std::string::npos) << why;
   auto bad = parse_server_config(R"({"sessions": {"estimate_release_s": "soon"}})", ConfigFormat::kJson,
                                  ServerConfig{});
@@ -160,7 +164,8 @@ TEST(ServerConfig, RejectsBadVendorAndInvalidValues) {
   ServerConfig c;
   c.sessions.workers = 0;
   std::string why;
-  EXPECT_FALSE(c.IsValid(&why));
+  why = c.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("workers"), std::string::npos);
   EXPECT_FALSE(load_server_config("/nonexistent/terraloc.json", ServerConfig{}).ok());
 }
@@ -171,11 +176,12 @@ TEST(ServerConfig, ReceiveCoalesceIsReadAndBounded) {
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c->transport.receive_coalesce.count(), 500);
   std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   const auto big = write_temp(R"({"dds": {"receive_coalesce_us": 60000}})");
   auto d = load_server_config(big, ServerConfig{});
   ASSERT_TRUE(d.ok()) << d.error();
-  EXPECT_FALSE(d->IsValid(&why));
+  why = d->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("receive_coalesce_us"), std::string::npos) << why;
   const auto wrong = write_temp(R"({"dds": {"receive_coalesce_us": "fast"}})");
   auto e = load_server_config(wrong, ServerConfig{});
@@ -204,7 +210,8 @@ TEST(ServerConfig, InputPolicyKeysAreReadAndChecked) {
   auto b = load_server_config(bad, ServerConfig{});
   ASSERT_TRUE(b.ok());
   std::string why;
-  EXPECT_FALSE(b->IsValid(&why));
+  why = b->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("input.max_gap_s"), std::string::npos) << why;
   for (const auto& p : {ok, unknown, wrong, bad}) std::remove(p.c_str());
 }
@@ -222,20 +229,22 @@ TEST(ServerConfig, ShardSectionIsReadAndValidated) {
   EXPECT_DOUBLE_EQ(c->shard.hold_s, 0.25);
   EXPECT_DOUBLE_EQ(c->shard.claim_wait_s, 0.5);
   std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   std::remove(path.c_str());
 
   const auto slow = write_temp("shard:\n  regions: 3\n  own: [1]\n  claim_wait_s: 120\n", ".yaml");
   auto w = load_server_config(slow, ServerConfig{});
   ASSERT_TRUE(w.ok()) << w.error();
-  EXPECT_FALSE(w->IsValid(&why));
+  why = w->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("shard.claim_wait_s"), std::string::npos) << why;
   std::remove(slow.c_str());
 
   const auto bad = write_temp("shard:\n  regions: 3\n  own: [4]\n", ".yaml");
   auto b = load_server_config(bad, ServerConfig{});
   ASSERT_TRUE(b.ok()) << b.error();
-  EXPECT_FALSE(b->IsValid(&why));
+  why = b->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("region 4"), std::string::npos) << why;
   std::remove(bad.c_str());
 
@@ -265,7 +274,8 @@ TEST(ServerConfig, StateSectionIsReadAndChecked) {
   ServerConfig v;
   v.state.synchronous = "sometimes";
   std::string why;
-  EXPECT_FALSE(v.IsValid(&why));
+  why = v.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("state: synchronous"), std::string::npos) << why;
 }
 
@@ -301,8 +311,7 @@ TEST(ServerConfig, DefaultDocumentRoundTrips) {
   const auto path = write_temp(default_config_json());
   auto c = load_server_config(path, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
-  std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   std::remove(path.c_str());
 }
 
@@ -319,8 +328,7 @@ TEST(ServerConfig, HotStandbyKeys) {
   EXPECT_DOUBLE_EQ(c->ha.heartbeat_interval_s, 0.05);
   EXPECT_DOUBLE_EQ(c->ha.takeover_after_s, 0.3);
   EXPECT_EQ(c->ha.replay_depth, 200u);
-  std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   std::remove(path.c_str());
 }
 
@@ -337,12 +345,14 @@ TEST(ServerConfig, HotStandbyErrorsNameTheKey) {
   auto c = load_server_config(range, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
   std::string why;
-  EXPECT_FALSE(c->IsValid(&why));
+  why = c->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("ha: takeover_after_s"), std::string::npos) << why;
   const auto lease = write_temp(R"({"dds": {"lease_duration_s": 0.5}})");
   auto d = load_server_config(lease, ServerConfig{});
   ASSERT_TRUE(d.ok()) << d.error();
-  EXPECT_FALSE(d->IsValid(&why));
+  why = d->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("lease_duration_s"), std::string::npos) << why;
   for (const auto& p : {role, unknown, range, lease}) std::remove(p.c_str());
 }
@@ -354,20 +364,20 @@ TEST(ServerConfig, BatchKeysAreReadAndValidated) {
   EXPECT_TRUE(c->transport.batch);
   EXPECT_EQ(c->transport.batch_depth, 500);
   std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   EXPECT_FALSE(ServerConfig{}.transport.batch);  // off by default
 
   ServerConfig ha = *c;
   ha.ha.enabled = true;
-  EXPECT_TRUE(ha.IsValid(&why)) << why;  // hot standby works with batches
+  EXPECT_EQ(ha.IsValid().error(), "");  // hot standby works with batches
   ServerConfig shard = *c;
   shard.shard.regions = 2;
   shard.shard.own = {0};
   shard.shard.backup = {1};
-  EXPECT_TRUE(shard.IsValid(&why)) << why;  // sharding works with batches
+  EXPECT_EQ(shard.IsValid().error(), "");  // sharding works with batches
   ServerConfig secured = *c;
   secured.transport.security.identity_ca = "/nonexistent/ca.pem";
-  EXPECT_FALSE(secured.IsValid(&why));
+  EXPECT_FALSE(secured.IsValid());
 
   const auto wrong = write_temp(R"({"dds": {"batch": "yes"}})");
   auto d = load_server_config(wrong, ServerConfig{});
@@ -376,7 +386,8 @@ TEST(ServerConfig, BatchKeysAreReadAndValidated) {
   const auto depth = write_temp(R"({"dds": {"batch": true, "batch_depth": 0}})");
   auto e = load_server_config(depth, ServerConfig{});
   ASSERT_TRUE(e.ok()) << e.error();
-  EXPECT_FALSE(e->IsValid(&why));
+  why = e->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("batch_depth"), std::string::npos) << why;
   for (const auto& p : {ok, wrong, depth}) std::remove(p.c_str());
 }
@@ -448,10 +459,11 @@ TEST(ServerConfig, EveryNumberIsFiniteAndInRange) {
     ASSERT_TRUE(c.ok()) << c.error();  // parsed: the range is the configuration's check
     std::string why;
     if (std::string(k.want).empty()) {
-      EXPECT_TRUE(c->IsValid(&why)) << k.doc << why;  // large but finite: allowed
+      EXPECT_EQ(c->IsValid().error(), "") << k.doc;  // large but finite: allowed
       continue;
     }
-    EXPECT_FALSE(c->IsValid(&why)) << k.doc;
+    why = c->IsValid().error();
+    EXPECT_FALSE(why.empty()) << k.doc;
     EXPECT_NE(why.find(k.want), std::string::npos) << why;
   }
 }
@@ -470,10 +482,11 @@ TEST(ServerConfig, HttpConnectionLimitsAreReadCheckedAndPrinted) {
   EXPECT_EQ(l.keep_alive_max_requests, 10u);
   EXPECT_EQ(l.max_head_bytes, 4096u);
   std::string why;
-  EXPECT_TRUE(c->IsValid(&why)) << why;
+  EXPECT_EQ(c->IsValid().error(), "");
   auto bad = parse_server_config("http:\n  idle_timeout_s: 0\n", ConfigFormat::kYaml, ServerConfig{}, "t");
   ASSERT_TRUE(bad.ok()) << bad.error();
-  EXPECT_FALSE(bad->IsValid(&why));
+  why = bad->IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("http.idle_timeout_s"), std::string::npos) << why;
   EXPECT_NE(default_config_json().find("\"max_head_bytes\": 16384"), std::string::npos);
 }

@@ -48,16 +48,18 @@ ShardHeartbeatMsg beat(const std::string& id, std::vector<std::uint32_t> owned) 
 
 TEST(ShardOptions, RejectsBadRegionLists) {
   std::string why;
-  EXPECT_TRUE(shard({0}, {2}).IsValid(&why)) << why;
-  EXPECT_FALSE(shard({3}, {}).IsValid(&why));
+  EXPECT_EQ(shard({0}, {2}).IsValid().error(), "");
+  why = shard({3}, {}).IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("region 3"), std::string::npos) << why;
-  EXPECT_FALSE(shard({1}, {1}).IsValid(&why));
+  why = shard({1}, {1}).IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("both"), std::string::npos) << why;
-  EXPECT_FALSE(shard({}, {}).IsValid(&why));
+  EXPECT_FALSE(shard({}, {}).IsValid());
   ShardOptions t = shard({0}, {});
   t.takeover_s = 0;
-  EXPECT_FALSE(t.IsValid(&why));
-  EXPECT_TRUE(ShardOptions{}.IsValid(&why));  // unsharded
+  EXPECT_FALSE(t.IsValid());
+  EXPECT_TRUE(ShardOptions{}.IsValid());  // unsharded
 }
 
 TEST(RegionOwnership, AdoptsABackupRegionOnlyAfterItsOwnerFallsSilent) {

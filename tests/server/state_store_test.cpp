@@ -355,13 +355,15 @@ TEST(StateStore, BadRowIsReportedAndTheOthersLoad) {
 TEST(StateOptions, Validation) {
   StateOptions o;
   std::string why;
-  EXPECT_TRUE(o.IsValid(&why));
+  EXPECT_TRUE(o.IsValid());
   o.checkpoint_interval_s = 0;
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("checkpoint_interval_s"), std::string::npos);
   o = StateOptions{};
   o.synchronous = "off";
-  EXPECT_FALSE(o.IsValid(&why));
+  why = o.IsValid().error();
+  EXPECT_FALSE(why.empty());
   EXPECT_NE(why.find("synchronous"), std::string::npos);
 }
 

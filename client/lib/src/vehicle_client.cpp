@@ -144,7 +144,10 @@ bool ConnectionOptions::IsValid(std::string* why) const {
     if (why) *why = "lease_duration_s must be 0 (vendor default) or in [1, 3600]";
     return false;
   }
-  if (!to_files(security).IsValid(why)) return false;
+  if (const Status st = to_files(security).IsValid(); !st) {
+    if (why) *why = st.error();
+    return false;
+  }
   if (batch) {
     if (to_files(security).enabled()) {
       if (why) *why = "batch is not available with DDS Security (the permissions grant attitude per vehicle)";
