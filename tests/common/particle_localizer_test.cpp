@@ -88,10 +88,7 @@ FixResult localize(const MeasuredDrive& m, const std::vector<SearchRegion>& regi
 }
 
 TEST(ParticleOptions, DefaultsAreValid) {
-  std::string why = "unset";
-  why = ParticleOptions{}.IsValid().error();
-  EXPECT_TRUE(why.empty()) << why;
-  EXPECT_EQ(why, "unset");
+  EXPECT_EQ(ParticleOptions{}.IsValid().error(), "");
   EXPECT_TRUE(ParticleOptions{}.IsValid());
 }
 
