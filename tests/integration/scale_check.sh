@@ -37,6 +37,12 @@ for port in "$PORT" $((PORT + 1)) $((PORT + 2)); do
   for i in $(seq 1 200); do curl -sf "http://127.0.0.1:$port/readyz" >/dev/null && break; sleep 0.1; done
   curl -sf "http://127.0.0.1:$port/readyz" >/dev/null || fail "server on port $port not ready after 20 s"
 done
+# A ready answer may come from another run's server on the same port: ours
+# have each logged that they are up (after binding their HTTP port).
+for n in 0 1 2; do
+  for i in $(seq 1 20); do grep -q "terraloc-server up" "$OUT/srv-r$n.log" && break; sleep 0.1; done
+  grep -q "terraloc-server up" "$OUT/srv-r$n.log" || fail "srv-r$n not up: $(tail -1 "$OUT/srv-r$n.log")"
+done
 if [ "$MODE" = handover ]; then
   # An unsharded client against sharded servers fails at connect, saying why.
   "$CLI" sim --vehicles 1 --duration 1 --dds "$CDDS" --domain "$DOMAIN" --connect-timeout 3 --json \
