@@ -15,12 +15,12 @@
 
 #include "cli/commands.hpp"
 #include "cli/security_options.hpp"
-#include "dds/transport.hpp"
+#include "wire/endpoints.hpp"
 
 namespace terraloc::cli {
 namespace {
 
-using namespace terraloc::service;
+using namespace terraloc::wire;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
@@ -41,17 +41,16 @@ struct CtlArgs {
   SecurityArgs security;
 };
 
-std::unique_ptr<Transport> connect(const CtlArgs& a) {
+std::unique_ptr<OperatorEndpoint> connect(const CtlArgs& a) {
   const auto v = parse_vendor(a.dds);
   if (!v) throw std::runtime_error("--dds must be cyclone or fastdds");
   TransportOptions o;
   o.vendor = *v;
   o.domain = static_cast<std::uint32_t>(a.domain);
-  o.role = TransportRole::kOperator;
   const client::SecurityOptions s = security_files(a.security);
   o.security = {s.identity_ca,    s.identity_certificate, s.private_key,
                 s.permissions_ca, s.governance,           s.permissions};
-  return make_transport(o);
+  return make_operator_endpoint(o);
 }
 
 /// Latest status per vehicle from the transient-local topic (open sessions
@@ -229,7 +228,7 @@ int cmd_server_info(const CtlArgs& a) {
   return 0;
 }
 
-int guarded(const std::function<int()>& f) {
+int exit_code_reporting_errors(const std::function<int()>& f) {
   try {
     return f();
   } catch (const std::exception& e) {
@@ -263,12 +262,12 @@ void register_ctl(CLI::App& app) {
   auto* list = sessions->add_subcommand("list", "Open sessions (aligned table, or --json)");
   list->add_option("--status", a->status_filter, "Only this status: initializing|tracking|uncertain|lost");
   list->add_flag("--json", a->json, "JSON: {count, sessions:[...]}");
-  list->callback([a, exit_with] { exit_with(guarded([&] { return cmd_list(*a); })); });
+  list->callback([a, exit_with] { exit_with(exit_code_reporting_errors([&] { return cmd_list(*a); })); });
 
   auto* show = sessions->add_subcommand("show", "One session");
   show->add_option("ID", a->id, "Vehicle id")->required();
   show->add_flag("--json", a->json, "JSON object");
-  show->callback([a, exit_with] { exit_with(guarded([&] { return cmd_show(*a); })); });
+  show->callback([a, exit_with] { exit_with(exit_code_reporting_errors([&] { return cmd_show(*a); })); });
 
   auto* reset = sessions->add_subcommand("reset", "Restart a session's tracker at a known position");
   reset->add_option("ID", a->id, "Vehicle id")->required();
@@ -288,7 +287,7 @@ void register_ctl(CLI::App& app) {
       fmt::print(stderr, "terraloc ctl: reset not sent: {}\n", *bad);
       exit_with(2);
     }
-    exit_with(guarded([&] { return send_command(*a, c); }));
+    exit_with(exit_code_reporting_errors([&] { return send_command(*a, c); }));
   });
 
   auto* reinit = sessions->add_subcommand("reinit", "Re-initialize a session (network-wide particle search)");
@@ -299,7 +298,7 @@ void register_ctl(CLI::App& app) {
     CommandMsg c;
     c.kind = CommandKind::kReinitialize;
     c.seed = a->seed;
-    exit_with(guarded([&] { return send_command(*a, c); }));
+    exit_with(exit_code_reporting_errors([&] { return send_command(*a, c); }));
   });
 
   auto* close = sessions->add_subcommand("close", "Close a session");
@@ -308,7 +307,7 @@ void register_ctl(CLI::App& app) {
   close->callback([a, exit_with] {
     CommandMsg c;
     c.kind = CommandKind::kClose;
-    exit_with(guarded([&] { return send_command(*a, c); }));
+    exit_with(exit_code_reporting_errors([&] { return send_command(*a, c); }));
   });
 
   auto* rate = sessions->add_subcommand("rate", "Set a session's estimate rate (0: every sample)");
@@ -319,14 +318,14 @@ void register_ctl(CLI::App& app) {
     CommandMsg c;
     c.kind = CommandKind::kSetEstimateRate;
     c.rate_hz = a->rate_hz;
-    exit_with(guarded([&] { return send_command(*a, c); }));
+    exit_with(exit_code_reporting_errors([&] { return send_command(*a, c); }));
   });
 
   auto* server = ctl->add_subcommand("server", "The server itself");
   server->require_subcommand(1);
   auto* info = server->add_subcommand("info", "Map, uptime, session count, DDS vendor, version (HTTP)");
   info->add_flag("--json", a->json, "JSON object");
-  info->callback([a, exit_with] { exit_with(guarded([&] { return cmd_server_info(*a); })); });
+  info->callback([a, exit_with] { exit_with(exit_code_reporting_errors([&] { return cmd_server_info(*a); })); });
 }
 
 }  // namespace terraloc::cli

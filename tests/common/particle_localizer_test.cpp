@@ -88,10 +88,8 @@ FixResult localize(const MeasuredDrive& m, const std::vector<SearchRegion>& regi
 }
 
 TEST(ParticleOptions, DefaultsAreValid) {
-  std::string why = "unset";
-  EXPECT_TRUE(ParticleOptions{}.IsValid(&why));
-  EXPECT_EQ(why, "unset");
-  EXPECT_TRUE(ParticleOptions{}.IsValid(nullptr));
+  EXPECT_EQ(ParticleOptions{}.IsValid().error(), "");
+  EXPECT_TRUE(ParticleOptions{}.IsValid());
 }
 
 TEST(ParticleOptions, EachBadFieldIsRefusedWithAReason) {
@@ -121,9 +119,10 @@ TEST(ParticleOptions, EachBadFieldIsRefusedWithAReason) {
     ParticleOptions o;
     k.spoil(o);
     std::string why;
-    EXPECT_FALSE(o.IsValid(&why)) << k.name;
+    why = o.IsValid().error();
+    EXPECT_FALSE(why.empty()) << k.name;
     EXPECT_NE(why.find(k.reason), std::string::npos) << k.name << ": " << why;
-    EXPECT_FALSE(o.IsValid(nullptr)) << k.name;
+    EXPECT_FALSE(o.IsValid()) << k.name;
   }
 }
 

@@ -7,7 +7,9 @@
 #include <utility>
 #include <vector>
 
-namespace terraloc::service {
+#include "core/status.hpp"
+
+namespace terraloc::wire {
 
 enum class DdsVendor;
 
@@ -24,7 +26,7 @@ struct SecurityFiles {
   bool enabled() const;
   /// Unsecured (all empty), or all six set and each a readable regular file;
   /// the reason names the missing key or the file.
-  bool IsValid(std::string* why) const;
+  Status IsValid() const;
 
   /// The layout of scripts/security-init: DIR/identity_ca.pem,
   /// DIR/permissions_ca.pem, DIR/governance.p7s and
@@ -37,4 +39,4 @@ struct SecurityFiles {
 std::vector<std::pair<std::string, std::string>> security_properties(DdsVendor vendor,
                                                                      const SecurityFiles& f);
 
-}  // namespace terraloc::service
+}  // namespace terraloc::wire

@@ -1,12 +1,12 @@
 // SafeTypeSupport: a payload fastcdr cannot decode is refused, not thrown.
-#include "dds/fastdds_type_support.hpp"
+#include "wire/fastdds_type_support.hpp"
 
 #include <gtest/gtest.h>
 
 
 #include "terraloc_fastdds/terralocPubSubTypes.h"
 
-namespace terraloc::service::fastdds {
+namespace terraloc::wire::fastdds {
 namespace {
 
 using eprosima::fastrtps::rtps::SerializedPayload_t;
@@ -34,7 +34,7 @@ TEST(FastDdsTypeSupport, BadBooleanByteIsRefusedNotThrown) {
   encode_with_has_roll_byte(2, &p);
   ::terraloc::AttitudeSample out;
   ::terraloc::AttitudeSamplePubSubType generated;
-  EXPECT_ANY_THROW(generated.deserialize(&p, &out));  // the library behaviour being guarded against
+  EXPECT_ANY_THROW(generated.deserialize(&p, &out));  // the library behaviour this test protects against
   SafeTypeSupport<::terraloc::AttitudeSamplePubSubType> safe;
   bool ok = true;
   EXPECT_NO_THROW(ok = safe.deserialize(&p, &out));
@@ -63,4 +63,4 @@ TEST(FastDdsTypeSupport, UnknownEncapsulationIsRefused) {
 }
 
 }  // namespace
-}  // namespace terraloc::service::fastdds
+}  // namespace terraloc::wire::fastdds
