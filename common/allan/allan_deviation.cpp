@@ -59,7 +59,7 @@ std::string fmt_g(double v) {
   return b;
 }
 
-Result<bool> check_input(const std::vector<double>& rate, double dt_s, const AllanOptions& opt) {
+Status check_input(const std::vector<double>& rate, double dt_s, const AllanOptions& opt) {
   if (const Status st = opt.IsValid(); !st) return Error{"allan options: " + st.error()};
   if (!(dt_s > 0) || !std::isfinite(dt_s)) return Error{"sample interval must be finite and > 0"};
   for (std::size_t i = 0; i < rate.size(); ++i)
@@ -73,7 +73,7 @@ Result<bool> check_input(const std::vector<double>& rate, double dt_s, const All
                  std::to_string(static_cast<long long>(std::ceil(opt.max_tau_s / dt_s)) *
                                 static_cast<long long>(opt.min_clusters)) +
                  " samples, have " + std::to_string(rate.size())};
-  return true;
+  return Status::Ok();
 }
 
 // Σ_k (θ[k+2m] − 2θ[k+m] + θ[k])² for k = 0..terms−1, with four independent
@@ -127,7 +127,7 @@ namespace {
 template <typename Fill>
 Result<AllanCurve> allan_curve(const std::vector<double>& rate, double dt_s, const AllanOptions& opt,
                                bool overlapping, Fill&& fill) {
-  if (auto ok = check_input(rate, dt_s, opt); !ok) return Error{ok.error()};
+  if (const Status st = check_input(rate, dt_s, opt); !st) return Error{st.error()};
   const std::vector<double> theta = cumulative_angle(rate, dt_s);
   const std::size_t L = rate.size();
   AllanCurve c;

@@ -120,8 +120,8 @@ GuardFilter::State GuardFilter::state() const {
   return s;
 }
 
-bool GuardFilter::set_state(const State& s, const char** why) {
-  auto fail = [&](const char* m) { if (why) *why = m; return false; };
+Status GuardFilter::set_state(const State& s) {
+  auto fail = [](const char* m) { return Error{m}; };
   const ParticleCloud& c = s.cloud;
   const bool calm_size = c.size() == o_.calm_particles();
   if ((c.size() != o_.count && !calm_size) || c.s.size() != c.size() || c.v.size() != c.size() ||
@@ -150,7 +150,7 @@ bool GuardFilter::set_state(const State& s, const char** why) {
   block_ = PitchBlock{s.win_t, s.win_sum, s.win_speed, s.win_n, s.win_speed_n};
   mean_v_ = s.mean_v;
   updates_ = s.updates;
-  return true;
+  return Status::Ok();
 }
 
 }  // namespace terraloc

@@ -123,8 +123,8 @@ class GuardFilter {
     std::uint64_t win_n = 0, win_speed_n = 0, updates = 0;
   };
   State state() const;
-  /// False with *why when the state does not fit the map or the options.
-  bool set_state(const State& s, const char** why);
+  /// Restores `s`; an error (and no change) when it does not fit the map or the options.
+  Status set_state(const State& s);
 
  private:
   void update_block(const std::vector<SegmentId>* route);

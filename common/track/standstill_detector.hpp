@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "core/status.hpp"
+
 namespace terraloc {
 
 /// Two-state (moving / stopped) switch on the measured pitch.
@@ -103,12 +105,9 @@ class StandstillDetector {
     return {window_, exit_window_, var_, k_, floor2_, ring_.empty() ? std::vector<double>(2 * window_, 0.0) : ring_,
             head_, count_, samples_stopped_, stopped_, just_left_, ref_sum_, ref_n_};
   }
-  /// The detector holding `s`; false (with `why`) when `s` is inconsistent.
-  static bool from_state(const State& s, StandstillDetector* out, std::string* why) {
-    auto fail = [&](const char* m) {
-      if (why) *why = m;
-      return false;
-    };
+  /// The detector holding `s`, or the reason `s` is inconsistent.
+  static Result<StandstillDetector> from_state(const State& s) {
+    auto fail = [](const char* m) { return Error{m}; };
     if (s.window < 2 || s.exit_window < 1 || s.exit_window > s.window) return fail("standstill windows out of range");
     if (s.ring.size() != 2 * s.window) return fail("standstill ring size is not twice the window");
     if (s.head >= s.ring.size() || s.count > s.ring.size()) return fail("standstill ring position out of range");
@@ -131,8 +130,7 @@ class StandstillDetector {
     d.just_left_ = s.just_left;
     d.ref_sum_ = s.ref_sum;
     d.ref_n_ = s.ref_n;
-    *out = std::move(d);
-    return true;
+    return d;
   }
 
  private:

@@ -79,7 +79,6 @@ TrackerSnapshot TerrainTracker::snapshot(bool with_guard) const {
 }
 
 Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMap& map, const TrackerSnapshot& s) {
-  std::string why;
   if (const Status st = s.options.IsValid(); !st) return Error{"tracker snapshot: options: " + st.error()};
   auto t = std::make_unique<TerrainTracker>(map, s.options);
   if (s.map_segments != map.segment_count() || s.pitch_change_per_m != t->pitch_change_per_m_ ||
@@ -133,16 +132,17 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
       !std::isfinite(s.scale_m) || !std::isfinite(s.last_nis) || !std::isfinite(s.nis_ema) ||
       !std::isfinite(s.pullaway_since_s))
     return Error{"tracker snapshot: times or divergence monitor not finite"};
-  if (!StandstillDetector::from_state(s.standstill, &t->standstill_, &why))
-    return Error{"tracker snapshot: " + why};
+  auto standstill = StandstillDetector::from_state(s.standstill);
+  if (!standstill) return Error{"tracker snapshot: " + standstill.error()};
+  t->standstill_ = std::move(standstill).value();
   // The re-match clocks start at −∞ (never); NaN or +∞ is damage.
   if (!std::isfinite(s.travelled_m) || std::isnan(s.last_match_t_s) || s.last_match_t_s == INFINITY ||
       std::isnan(s.last_slow_t_s) || s.last_slow_t_s == INFINITY)
     return Error{"tracker snapshot: window match clocks not finite"};
   if (s.history_ready) {
-    const char* hwhy = nullptr;
-    if (!AttitudeHistory::from_state(s.history, &t->history_, &hwhy))
-      return Error{std::string("tracker snapshot: ") + hwhy};
+    auto history = AttitudeHistory::from_state(s.history);
+    if (!history) return Error{"tracker snapshot: " + history.error()};
+    t->history_ = std::move(history).value();
   }
   t->history_ready_ = s.history_ready;
   t->travelled_m_ = s.travelled_m;
@@ -187,8 +187,7 @@ Result<std::unique_ptr<TerrainTracker>> TerrainTracker::restore(const AttitudeMa
     if (!s.options.guard.enabled) return Error{"tracker snapshot: guard particles with the guard off"};
     t->guard_ = std::make_unique<GuardFilter>(map, s.options.guard, s.options.pitch_error,
                                               s.options.map_error_std_deg, s.options.map_corr_length_m, 0);
-    const char* gwhy = nullptr;
-    if (!t->guard_->set_state(s.guard, &gwhy)) return Error{std::string("tracker snapshot: ") + gwhy};
+    if (const Status st = t->guard_->set_state(s.guard); !st) return Error{"tracker snapshot: " + st.error()};
     t->guard_disagree_since_ = s.guard_disagree_since_s;
     t->guard_corrected_t_ = s.guard_corrected_t_s;
     t->guard_confident_t_ = s.guard_confident_t_s;

@@ -81,11 +81,8 @@ AttitudeHistory::State AttitudeHistory::state() const {
   return s;
 }
 
-bool AttitudeHistory::from_state(const State& s, AttitudeHistory* out, const char** why) {
-  auto fail = [&](const char* m) {
-    if (why) *why = m;
-    return false;
-  };
+Result<AttitudeHistory> AttitudeHistory::from_state(const State& s) {
+  auto fail = [](const char* m) { return Error{m}; };
   if (s.capacity < 1 || s.capacity > 100000 || s.block_samples < 1 || s.block_samples > 100000)
     return fail("attitude history: capacity or block size out of range");
   if (s.blocks.size() > s.capacity || s.open_n >= s.block_samples)
@@ -106,8 +103,7 @@ bool AttitudeHistory::from_state(const State& s, AttitudeHistory* out, const cha
   h.open_ = s.open;
   h.open_n_ = s.open_n;
   h.open_sum_ = s.open_sum;
-  *out = std::move(h);
-  return true;
+  return h;
 }
 
 WindowMatch match_window(const RoutePath& path, double s_end, double v_now, double t_now, double d_now,

@@ -70,7 +70,8 @@ class AttitudeHistory {
     double open_sum = 0.0;
   };
   State state() const;
-  static bool from_state(const State& s, AttitudeHistory* out, const char** why);
+  /// The history holding `s`, or the reason `s` is inconsistent.
+  static Result<AttitudeHistory> from_state(const State& s);
 
  private:
   std::vector<Block> ring_;

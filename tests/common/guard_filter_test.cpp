@@ -118,8 +118,8 @@ TEST(GuardFilter, StateContinuesExactlyAndDamageIsRefused) {
   for (std::size_t k = 1; k < g.truth.size(); ++k) {
     const double dt = g.truth[k].t_s - g.truth[k - 1].t_s;
     if (k == 1234) {
-      const char* why = nullptr;
-      ASSERT_TRUE(b.set_state(a.state(), &why)) << why;
+      const Status st = b.set_state(a.state());
+      ASSERT_TRUE(st) << st.error();
     }
     const bool ua = a.step(dt, g.pitch[k], NAN, nullptr);
     if (k < 1234) continue;
@@ -129,29 +129,33 @@ TEST(GuardFilter, StateContinuesExactlyAndDamageIsRefused) {
     ASSERT_EQ(std::memcmp(&ca.s_m, &cb.s_m, sizeof(double)), 0) << k;
   }
   GuardFilter::State s = a.state();
-  const char* why = nullptr;
   s.cloud.v[3] = -1.0;
-  EXPECT_FALSE(b.set_state(s, &why));
-  EXPECT_NE(std::string(why).find("guard particle"), std::string::npos);
+  Status st = b.set_state(s);
+  EXPECT_FALSE(st);
+  EXPECT_NE(st.error().find("guard particle"), std::string::npos);
   s = a.state();
   for (auto& w : s.rng.s) w = 0;
-  EXPECT_FALSE(b.set_state(s, &why));
-  EXPECT_NE(std::string(why).find("random"), std::string::npos);
+  st = b.set_state(s);
+  EXPECT_FALSE(st);
+  EXPECT_NE(st.error().find("random"), std::string::npos);
   s = a.state();
   s.cloud.resize(10);
-  EXPECT_FALSE(b.set_state(s, &why));
-  EXPECT_NE(std::string(why).find("count"), std::string::npos);
+  st = b.set_state(s);
+  EXPECT_FALSE(st);
+  EXPECT_NE(st.error().find("count"), std::string::npos);
   // The stop proposal's phases: present with guard.stops, each in range.
   s = a.state();
   ASSERT_TRUE(s.cloud.has_phases());
   s.cloud.phase[5] = static_cast<StopPhase>(7);
-  EXPECT_FALSE(b.set_state(s, &why));
-  EXPECT_NE(std::string(why).find("stop phase"), std::string::npos) << why;
+  st = b.set_state(s);
+  EXPECT_FALSE(st);
+  EXPECT_NE(st.error().find("stop phase"), std::string::npos) << st.error();
   s = a.state();
   s.cloud.phase.clear();
   s.cloud.decel.clear();
-  EXPECT_FALSE(b.set_state(s, &why));
-  EXPECT_NE(std::string(why).find("guard.stops"), std::string::npos) << why;
+  st = b.set_state(s);
+  EXPECT_FALSE(st);
+  EXPECT_NE(st.error().find("guard.stops"), std::string::npos) << st.error();
 }
 
 // The stop proposal: on drives that stop at every junction, the guard alone
@@ -208,8 +212,8 @@ TEST(GuardFilter, CountChangesAndItsStateRestores) {
     const double dt = g.truth[k].t_s - g.truth[k - 1].t_s;
     if (k == k0) {
       ASSERT_EQ(a.size(), o.calm_count);
-      const char* why = nullptr;
-      ASSERT_TRUE(b.set_state(a.state(), &why)) << why;
+      const Status st = b.set_state(a.state());
+      ASSERT_TRUE(st) << st.error();
     }
     if (a.step(dt, g.pitch[k], NAN, nullptr)) {
       a.set_count(want(k));
@@ -228,9 +232,9 @@ TEST(GuardFilter, CountChangesAndItsStateRestores) {
   EXPECT_GT(sizes_seen[1], 100u);
   GuardFilter::State s = a.state();
   s.cloud.resize(64);
-  const char* why = nullptr;
-  EXPECT_FALSE(b.set_state(s, &why));
-  EXPECT_NE(std::string(why).find("calm_count"), std::string::npos) << why;
+  const Status st = b.set_state(s);
+  EXPECT_FALSE(st);
+  EXPECT_NE(st.error().find("calm_count"), std::string::npos) << st.error();
 }
 
 // The safety net: ADIS16367 seed 3 with stops (tuning set) loses the vehicle

@@ -16,19 +16,24 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> lines(const std::string& text, TextLimits lim, std::string* error) {
+/// The lines read before the reader stopped, and its error ("" at the end of the text).
+struct ReadLines {
+  std::vector<std::string> lines;
+  std::string error;
+};
+
+ReadLines lines(const std::string& text, TextLimits lim) {
   std::istringstream in(text);
   LineReader lr(in, lim);
-  std::vector<std::string> out;
+  ReadLines out;
   std::string_view l;
-  while (lr.next(&l)) out.emplace_back(l);
-  *error = lr.error();
+  while (lr.next(&l)) out.lines.emplace_back(l);
+  out.error = lr.error();
   return out;
 }
 
 TEST(TextFile, LinesWithoutCrAndTheBomOfTheFirstLineOnly) {
-  std::string err;
-  const auto v = lines("\xEF\xBB\xBFt_s,rate\r\n1,2\n\n\xEF\xBB\xBFx\nlast", {}, &err);
+  const auto [v, err] = lines("\xEF\xBB\xBFt_s,rate\r\n1,2\n\n\xEF\xBB\xBFx\nlast", {});
   EXPECT_EQ(err, "");
   ASSERT_EQ(v.size(), 5u);
   EXPECT_EQ(v[0], "t_s,rate");
@@ -41,25 +46,23 @@ TEST(TextFile, LinesWithoutCrAndTheBomOfTheFirstLineOnly) {
 TEST(TextFile, LineBeyondTheLimitIsAnErrorNamingTheLine) {
   TextLimits lim;
   lim.max_line_bytes = 100;
-  std::string err;
   // Longer than one read chunk, so the limit holds across chunks.
-  const auto v = lines("ok\n" + std::string(200000, '7') + "\nnot reached\n", lim, &err);
-  EXPECT_EQ(v.size(), 1u);
-  EXPECT_EQ(err, "line 2: longer than the 100-byte line limit");
+  const ReadLines v = lines("ok\n" + std::string(200000, '7') + "\nnot reached\n", lim);
+  EXPECT_EQ(v.lines.size(), 1u);
+  EXPECT_EQ(v.error, "line 2: longer than the 100-byte line limit");
   // Exactly at the limit is fine (a CRLF line's '\r' counts).
-  const auto w = lines(std::string(100, 'a') + "\n" + std::string(99, 'b') + "\r\n", lim, &err);
-  EXPECT_EQ(err, "");
-  ASSERT_EQ(w.size(), 2u);
-  EXPECT_EQ(w[1], std::string(99, 'b'));
+  const ReadLines w = lines(std::string(100, 'a') + "\n" + std::string(99, 'b') + "\r\n", lim);
+  EXPECT_EQ(w.error, "");
+  ASSERT_EQ(w.lines.size(), 2u);
+  EXPECT_EQ(w.lines[1], std::string(99, 'b'));
 }
 
 TEST(TextFile, InputBeyondTheTotalLimitStops) {
   TextLimits lim;
   lim.max_total_bytes = 1000;
-  std::string err;
   std::string text;
   for (int i = 0; i < 100000; ++i) text += "1,2\n";
-  lines(text, lim, &err);
+  const std::string err = lines(text, lim).error;
   EXPECT_NE(err.find("exceeds the 1000-byte size limit"), std::string::npos) << err;
 }
 

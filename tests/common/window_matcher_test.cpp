@@ -151,13 +151,14 @@ TEST(AttitudeHistory, KeepsTheNewestBlocksAndRoundTripsItsState) {
   EXPECT_DOUBLE_EQ(h.at(3).t1_s, 18.0);
   EXPECT_DOUBLE_EQ(h.at(3).t0_s, 15.0);  // the previous block's end
   EXPECT_DOUBLE_EQ(h.at(0).pitch_deg, 8.0);
-  AttitudeHistory r;
-  const char* why = nullptr;
-  ASSERT_TRUE(AttitudeHistory::from_state(h.state(), &r, &why)) << why;
-  for (std::size_t i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(r.at(i).pitch_deg, h.at(i).pitch_deg);
+  const Result<AttitudeHistory> r = AttitudeHistory::from_state(h.state());
+  ASSERT_TRUE(r) << r.error();
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(r->at(i).pitch_deg, h.at(i).pitch_deg);
   AttitudeHistory::State bad = h.state();
   bad.blocks[1].pitch_deg = NAN;
-  EXPECT_FALSE(AttitudeHistory::from_state(bad, &r, &why));
+  const Result<AttitudeHistory> rb = AttitudeHistory::from_state(bad);
+  EXPECT_FALSE(rb);
+  EXPECT_EQ(rb.error(), "attitude history: block not finite or empty");
 }
 
 }  // namespace
