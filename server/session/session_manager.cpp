@@ -236,7 +236,7 @@ void SessionManager::handle(Shard& s, CommandMsg& m) {
   } else {
     switch (m.kind) {
       case CommandKind::kReset: {
-        auto r = it->second->reset_known(m.hint);
+        const Status r = it->second->reset_known(m.hint);
         ack.ok = r.ok();
         if (!r) ack.error = r.error();
         break;
@@ -250,7 +250,7 @@ void SessionManager::handle(Shard& s, CommandMsg& m) {
         ack.ok = true;
         break;
       case CommandKind::kSetEstimateRate: {
-        auto r = it->second->set_estimate_rate(m.rate_hz);
+        const Status r = it->second->set_estimate_rate(m.rate_hz);
         ack.ok = r.ok();
         if (!r) ack.error = r.error();
         break;

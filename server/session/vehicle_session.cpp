@@ -344,7 +344,7 @@ bool VehicleSession::take_token(Clock::time_point now) {
   return true;
 }
 
-Result<bool> VehicleSession::reset_known(const PositionHint& h) {
+Status VehicleSession::reset_known(const PositionHint& h) {
   if (h.segment >= map_->segment_count())
     return Error{"segment " + std::to_string(h.segment) + " is not in the map"};
   if (auto bad = hint_value_problem(h)) return Error{std::move(*bad)};
@@ -353,7 +353,7 @@ Result<bool> VehicleSession::reset_known(const PositionHint& h) {
                  fmt_m(map_->segment(h.segment).length_m) + " m"};
   const double t0 = std::isfinite(last_t_s_) ? last_t_s_ : estimate().t_s;
   built_tracker().start_known(h.segment, h.s_m, h.sigma_s_m, h.v_mps, h.sigma_v_mps, t0);
-  return true;
+  return Status::Ok();
 }
 
 void VehicleSession::reinitialize(std::uint64_t seed) {
@@ -361,10 +361,10 @@ void VehicleSession::reinitialize(std::uint64_t seed) {
   built_tracker().start_unknown(t0, seed);
 }
 
-Result<bool> VehicleSession::set_estimate_rate(double hz) {
+Status VehicleSession::set_estimate_rate(double hz) {
   if (!(hz >= 0) || !std::isfinite(hz)) return Error{"estimate rate must be finite and >= 0"};
   estimate_rate_hz_ = hz;
-  return true;
+  return Status::Ok();
 }
 
 bool VehicleSession::should_publish(double t_s) {

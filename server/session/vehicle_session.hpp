@@ -148,11 +148,11 @@ class VehicleSession {
   bool has_tracker() const { return tracker_ != nullptr; }
 
   /// Restarts the tracker at a known position, at the last sample's time.
-  Result<bool> reset_known(const PositionHint& hint);
+  Status reset_known(const PositionHint& hint);
   /// Restarts the tracker with the network-wide particle search (unknown start).
   void reinitialize(std::uint64_t seed);
   /// Answer at most this often (0: every sample). Session events are always sent.
-  Result<bool> set_estimate_rate(double hz);
+  Status set_estimate_rate(double hz);
   /// True if the answer to the sample just processed should be published.
   bool should_publish(double t_s);
 

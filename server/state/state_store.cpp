@@ -217,9 +217,9 @@ Result<LoadedState> StateStore::load_sessions() {
   return out;
 }
 
-Result<bool> StateStore::write(const std::vector<SessionSnapshot>& changed,
-                               const std::vector<std::vector<std::uint8_t>>& blobs,
-                               const std::vector<std::string>& ended) {
+Status StateStore::write(const std::vector<SessionSnapshot>& changed,
+                         const std::vector<std::vector<std::uint8_t>>& blobs,
+                         const std::vector<std::string>& ended) {
   auto bad = [&](const std::string& m) {
     exec(db_, "ROLLBACK");
     return Error{fmt::format("state database '{}': {}", path_, m)};
@@ -267,7 +267,7 @@ Result<bool> StateStore::write(const std::vector<SessionSnapshot>& changed,
     }
   }
   if (auto e = exec(db_, "COMMIT"); !e.empty()) return bad(e);
-  return true;
+  return Status::Ok();
 }
 
 std::size_t StateStore::row_count() {

@@ -60,9 +60,8 @@ class StateStore {
   Result<LoadedState> load_sessions();
   /// One transaction: upserts `changed` (already encoded in `blobs`, same
   /// order) and deletes `ended`. `changed` is only read for the plain columns.
-  Result<bool> write(const std::vector<SessionSnapshot>& changed,
-                     const std::vector<std::vector<std::uint8_t>>& blobs,
-                     const std::vector<std::string>& ended);
+  Status write(const std::vector<SessionSnapshot>& changed,
+               const std::vector<std::vector<std::uint8_t>>& blobs, const std::vector<std::string>& ended);
   std::size_t row_count();
   const std::string& path() const { return path_; }
 
