@@ -368,9 +368,8 @@ int ServerApp::start_http() {
   id.state_db = cfg_.state.path;
   http_ = std::make_unique<OpsHttpServer>(cfg_.http,
                                           make_ops_sources(ops_inputs(), std::move(id), map_json(*map_)));
-  std::string why;
-  if (!http_->start(&why)) {
-    spdlog::critical("cannot start the HTTP endpoint: {}", why);
+  if (const Status st = http_->start(); !st) {
+    spdlog::critical("cannot start the HTTP endpoint: {}", st.error());
     ha_running_ = false;
     if (ha_thread_.joinable()) ha_thread_.join();
     transport_->stop();

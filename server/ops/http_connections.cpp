@@ -313,12 +313,11 @@ void HttpConnections::close_after_response() {
   if (t_current != nullptr) t_current->close_after = true;
 }
 
-int HttpConnections::start(const std::string& address, int port, std::string* why) {
+Result<int> HttpConnections::start(const std::string& address, int port) {
   auto fail = [&](const std::string& m) {
-    if (why) *why = m;
     if (impl_->listen_fd >= 0) ::close(impl_->listen_fd);
     impl_->listen_fd = -1;
-    return -1;
+    return Error{m};
   };
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;

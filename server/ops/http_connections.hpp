@@ -13,6 +13,7 @@
 
 #include <httplib.h>
 
+#include "core/status.hpp"
 #include "ops/ops_http.hpp"
 
 namespace terraloc::service {
@@ -38,8 +39,8 @@ class HttpConnections {
   HttpConnections& operator=(const HttpConnections&) = delete;
 
   /// Binds address:port (0: any free port) and starts the poll thread and
-  /// the workers; the bound port, or -1 with a reason.
-  int start(const std::string& address, int port, std::string* why);
+  /// the workers; the bound port, or the reason it could not.
+  Result<int> start(const std::string& address, int port);
   /// Closes the listening socket and every connection; joins the threads.
   void stop();
   HttpConnectionStats stats() const;

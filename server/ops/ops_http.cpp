@@ -122,14 +122,16 @@ OpsHttpServer::OpsHttpServer(OpsHttpOptions opts, OpsSources sources)
 
 OpsHttpServer::~OpsHttpServer() { stop(); }
 
-bool OpsHttpServer::start(std::string* why) {
+Status OpsHttpServer::start() {
   impl_->connections = std::make_unique<HttpConnections>(impl_->http, o_.limits);
-  port_ = impl_->connections->start(o_.address, o_.port, why);
-  if (port_ <= 0) {
+  Result<int> bound = impl_->connections->start(o_.address, o_.port);
+  if (!bound) {
+    port_ = -1;
     impl_->connections.reset();
-    return false;
+    return Error{bound.error()};
   }
-  return true;
+  port_ = *bound;
+  return Status::Ok();
 }
 
 void OpsHttpServer::stop() {

@@ -64,8 +64,8 @@ class OpsHttpServer {
   OpsHttpServer(const OpsHttpServer&) = delete;
   OpsHttpServer& operator=(const OpsHttpServer&) = delete;
 
-  /// Binds and starts serving; false with a reason if the address is taken.
-  bool start(std::string* why);
+  /// Binds and starts serving; the reason if it cannot (the address is taken).
+  Status start();
   void stop();
   int port() const { return port_; }
   HttpConnectionStats stats() const;

@@ -37,8 +37,8 @@ OpsSources sources() {
 struct Endpoint {
   OpsHttpServer server;
   explicit Endpoint(HttpConnectionLimits lim = {}) : server(options(lim), sources()) {
-    std::string why;
-    EXPECT_TRUE(server.start(&why)) << why;
+    const Status st = server.start();
+    EXPECT_TRUE(st) << st.error();
   }
   static OpsHttpOptions options(HttpConnectionLimits lim) {
     OpsHttpOptions o;
