@@ -95,9 +95,8 @@ int main(int argc, char** argv) {
     cv.notify_one();
     writer.join();
   };
-  std::string why;
-  if (!t->start(&why)) {
-    std::fprintf(stderr, "dds_echo: %s\n", why.c_str());
+  if (const terraloc::Status st = t->start(); !st) {
+    std::fprintf(stderr, "dds_echo: %s\n", st.error().c_str());
     stop_writer();
     return 1;
   }

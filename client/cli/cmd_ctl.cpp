@@ -66,8 +66,7 @@ std::vector<SessionStatusMsg> read_sessions(const CtlArgs& a) {
     for (auto& m : batch) latest[{m.vehicle_id, m.server_id}] = m;
     last_rx = Clock::now();
   });
-  std::string why;
-  if (!t->start(&why)) throw std::runtime_error(why);
+  if (const Status st = t->start(); !st) throw std::runtime_error(st.error());
   const auto timeout = std::chrono::milliseconds(static_cast<long>(a.timeout_s * 1000));
   if (!t->wait_matched(timeout)) throw std::runtime_error("no terraloc-server found on this domain");
   // Late-joiner delivery follows the match; stop once it has been quiet 500 ms.
@@ -180,8 +179,7 @@ int send_command(const CtlArgs& a, CommandMsg cmd) {
       if (m.request_id == cmd.request_id) ack = m;
     cv.notify_all();
   });
-  std::string why;
-  if (!t->start(&why)) throw std::runtime_error(why);
+  if (const Status st = t->start(); !st) throw std::runtime_error(st.error());
   const auto timeout = std::chrono::milliseconds(static_cast<long>(a.timeout_s * 1000));
   if (!t->wait_matched(timeout)) throw std::runtime_error("no terraloc-server found on this domain");
   if (!t->publish(cmd)) throw std::runtime_error("command write failed (vehicle id too long?)");

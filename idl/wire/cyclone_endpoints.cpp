@@ -137,7 +137,7 @@ class CycloneHooks {
     cyclone::append(b, out);
   }
 
-  bool open(std::string* why) {
+  Status open() {
     if (o_.lease_duration_s > 0) {
       // The lease is domain configuration in Cyclone: the environment's file(s) plus a fragment.
       const char* env = std::getenv("CYCLONEDDS_URI");
@@ -146,7 +146,7 @@ class CycloneHooks {
              std::to_string(static_cast<long long>(o_.lease_duration_s * 1000)) +
              "ms</LeaseDuration></Discovery></Domain></CycloneDDS>";
       const dds_return_t rc = DomainShare::acquire(o_.domain, cfg);
-      if (rc < 0) return fail(why, "dds_create_domain (lease_duration_s)", rc);
+      if (rc < 0) return fail("dds_create_domain (lease_duration_s)", rc);
       domain_held_ = true;
     }
     Qos pq;
@@ -156,8 +156,7 @@ class CycloneHooks {
     if (pp_ < 0) {
       const dds_return_t rc = pp_;
       pp_ = 0;
-      return fail(why,
-                  o_.security.enabled()
+      return fail(o_.security.enabled()
                       ? "dds_create_participant (secured: see the DDS log above for the rejected document)"
                       : "dds_create_participant",
                   rc);
@@ -165,10 +164,10 @@ class CycloneHooks {
     ws_ = dds_create_waitset(pp_);
     wake_ = dds_create_guardcondition(pp_);
     dds_waitset_attach(ws_, wake_, 0);
-    return true;
+    return Status::Ok();
   }
 
-  bool create_topic(TopicId t, std::string* why) {
+  Status create_topic(TopicId t) {
     // Every XCDR1 writer of these topics shares its sertype (write_compact, probe_type).
     const bool xcdr1_topic = t == TopicId::kEstimate || t == TopicId::kStatus ||
                              t == TopicId::kAttitudeBatch || t == TopicId::kEstimateBatch;
@@ -177,16 +176,16 @@ class CycloneHooks {
     dds_qset_data_representation(xcdr1.q, 1, &rep);
     const dds_entity_t topic =
         dds_create_topic(pp_, descriptor(t), topic_info(t).name, xcdr1_topic ? xcdr1.q : nullptr, nullptr);
-    if (topic < 0) return fail(why, "dds_create_topic", topic);
+    if (topic < 0) return fail("dds_create_topic", topic);
     topics_[static_cast<std::size_t>(t)] = topic;
-    return true;
+    return Status::Ok();
   }
 
-  Writer make_writer(const PlanRow& row, const std::string* partition, std::string* why) {
+  Result<Writer> make_writer(const PlanRow& row, const std::string* partition) {
     dds_entity_t parent = pp_;
     if (partition != nullptr) {
       parent = publisher(*partition);
-      if (parent < 0) return fail(why, "dds_create_publisher (partition)", parent), 0;
+      if (parent < 0) return fail("dds_create_publisher (partition)", parent);
     }
     const int32_t depth = depth_of(row.qos.depth, o_);
     const int32_t max_instances = row.qos.max_instances > 0 ? row.qos.max_instances : o_.writer_max_instances;
@@ -208,7 +207,7 @@ class CycloneHooks {
     // hot-standby takeover; docs/PERFORMANCE.md).
     dds_qset_resource_limits(q.q, max_instances * depth, max_instances, depth);
     const dds_entity_t w = dds_create_writer(parent, topic(row.topic), q.q, nullptr);
-    if (w < 0) return fail(why, "create writer", w), 0;
+    if (w < 0) return fail("create writer", w);
     // Right-sized status and estimate samples (write_compact): the writers'
     // sertype, found by a probe (not with DDS Security: the permissions
     // grant no probe partition).
@@ -224,7 +223,7 @@ class CycloneHooks {
     return w;
   }
 
-  Reader make_reader(const PlanRow& row, const std::vector<std::string>* partitions, std::string* why) {
+  Result<Reader> make_reader(const PlanRow& row, const std::vector<std::string>* partitions) {
     dds_entity_t parent = pp_;
     if (partitions != nullptr) {
       std::vector<const char*> ps;
@@ -232,7 +231,7 @@ class CycloneHooks {
       Qos sq;
       dds_qset_partition(sq.q, static_cast<uint32_t>(ps.size()), ps.data());
       parent = dds_create_subscriber(pp_, sq.q, nullptr);
-      if (parent < 0) return fail(why, "dds_create_subscriber", parent), 0;
+      if (parent < 0) return fail("dds_create_subscriber", parent);
     }
     Qos q;
     common_qos(q.q, o_, depth_of(row.qos.depth, o_));
@@ -240,7 +239,7 @@ class CycloneHooks {
     if (row.qos.others_only) dds_qset_ignorelocal(q.q, DDS_IGNORELOCAL_PARTICIPANT);
     dds_qset_resource_limits(q.q, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
     const dds_entity_t r = dds_create_reader(parent, topic(row.topic), q.q, nullptr);
-    if (r < 0) return fail(why, "create reader", r), 0;
+    if (r < 0) return fail("create reader", r);
     dds_waitset_attach(ws_, dds_create_readcondition(r, DDS_ANY_STATE), r);
     return r;
   }
@@ -340,12 +339,10 @@ class CycloneHooks {
   }
 
  private:
-  static bool fail(std::string* why, const char* what, dds_return_t rc) {
-    if (why)
-      *why = std::string("Cyclone DDS: ") + what + " failed: " +
-             (rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY ? "not allowed by the DDS Security permissions"
-                                                        : dds_strretcode(rc));
-    return false;
+  static Error fail(const char* what, dds_return_t rc) {
+    return Error{std::string("Cyclone DDS: ") + what + " failed: " +
+                 (rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY ? "not allowed by the DDS Security permissions"
+                                                            : dds_strretcode(rc))};
   }
 
   static const dds_topic_descriptor_t* descriptor(TopicId t) {

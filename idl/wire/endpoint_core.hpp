@@ -6,9 +6,9 @@
 //   Reader, Writer (value types; a default-constructed one is "none"),
 //   IDL type aliases (AttitudeSample, PositionEstimate, ..., EstimateBatch),
 //   explicit V(const TransportOptions&),
-//   bool open(std::string* why), bool create_topic(TopicId, std::string* why),
-//   Writer make_writer(const PlanRow&, const std::string* partition, std::string* why),
-//   Reader make_reader(const PlanRow&, const std::vector<std::string>* partitions, std::string* why),
+//   Status open(), Status create_topic(TopicId),
+//   Result<Writer> make_writer(const PlanRow&, const std::string* partition),
+//   Result<Reader> make_reader(const PlanRow&, const std::vector<std::string>* partitions),
 //   template <class Idl, class F> std::size_t take(Reader, std::size_t max, F&& visit)
 //     (visit(const Idl&, bool written_by_this_participant) per valid sample; returns samples taken),
 //   template <class Idl, class Msg> bool write(Writer, const Msg&, bool send_now),
@@ -31,6 +31,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/status.hpp"
 #include "wire/batching.hpp"
 #include "wire/endpoints.hpp"
 #include "wire/topic_plan.hpp"
@@ -48,16 +49,13 @@ class EndpointCore {
   EndpointCore(const EndpointCore&) = delete;
   EndpointCore& operator=(const EndpointCore&) = delete;
 
-  bool start(std::string* why) {
-    if (const Status st = o_.IsValid(); !st) {
-      if (why) *why = st.error();
-      return false;
-    }
-    if (!v_.open(why)) return false;
+  Status start() {
+    if (Status st = o_.IsValid(); !st) return st;
+    if (Status st = v_.open(); !st) return st;
     // Only the role's topics: with DDS Security a participant may create a
     // topic only if its permissions grant it.
     for (TopicId t : topics_for(o_))
-      if (!v_.create_topic(t, why)) return false;
+      if (Status st = v_.create_topic(t); !st) return st;
     const bool client = o_.role == TransportRole::kClient;
     for (const PlanRow& row : plan_for(o_)) {
       const auto t = static_cast<std::size_t>(row.topic);
@@ -68,23 +66,24 @@ class EndpointCore {
         for (std::uint32_t r = 0; r < n; ++r) {
           const std::string partition =
               row.per_region && o_.regions > 0 ? region_partition(r) : std::string();
-          const Writer w = v_.make_writer(row, partition.empty() ? nullptr : &partition, why);
-          if (w == Writer{}) return false;
+          const Result<Writer> made = v_.make_writer(row, partition.empty() ? nullptr : &partition);
+          if (!made) return Error{made.error()};
+          const Writer w = *made;
           writers_[t].push_back(w);
           if (row.high_rate) high_rate_.push_back(w);
           if (row.must_match) match_writers_.push_back(w);
         }
       } else if (!row.per_region) {
-        const Reader r = v_.make_reader(row, nullptr, why);
-        if (r == Reader{}) return false;
+        const Result<Reader> made = v_.make_reader(row, nullptr);
+        if (!made) return Error{made.error()};
+        const Reader r = *made;
         std::lock_guard l(readers_mu_);
         readers_[t].push_back({r, row.qos.others_only});
         if (row.must_match) match_readers_.push_back(r);
       }
     }
-    if (o_.regions > 0 && o_.role == TransportRole::kServer && !o_.subscribe_regions.empty() &&
-        !add_regions(o_.subscribe_regions, why))
-      return false;
+    if (o_.regions > 0 && o_.role == TransportRole::kServer && !o_.subscribe_regions.empty())
+      if (Status st = add_regions(o_.subscribe_regions); !st) return st;
     if (o_.batch && o_.role == TransportRole::kServer)
       estimate_batcher_ =
           std::make_unique<EstimateBatcher>([this](std::uint32_t source, const std::vector<EstimateMsg>& v) {
@@ -96,31 +95,26 @@ class EndpointCore {
           [this](std::uint32_t r, const std::vector<SampleMsg>& v) { return write_attitude_batch(r, v); });
     running_ = true;
     thread_ = std::thread([this] { receive_loop(); });
-    return true;
+    return Status::Ok();
   }
 
   /// Sharded server: readers of the plan's per-region rows in these regions' partitions.
-  bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) {
-    if (o_.role != TransportRole::kServer || o_.regions == 0 || regions.empty()) {
-      if (why) *why = "add_regions needs a sharded server transport and at least one region";
-      return false;
-    }
+  Status add_regions(const std::vector<std::uint32_t>& regions) {
+    if (o_.role != TransportRole::kServer || o_.regions == 0 || regions.empty())
+      return Error{"add_regions needs a sharded server transport and at least one region"};
     std::vector<std::string> partitions;
     for (std::uint32_t r : regions) {
-      if (r >= o_.regions) {
-        if (why) *why = "region " + std::to_string(r) + " is not below the region count";
-        return false;
-      }
+      if (r >= o_.regions) return Error{"region " + std::to_string(r) + " is not below the region count"};
       partitions.push_back(region_partition(r));
     }
     for (const PlanRow& row : plan_for(o_)) {
       if (row.dir != Direction::kRead || !row.per_region) continue;
-      const Reader r = v_.make_reader(row, &partitions, why);
-      if (r == Reader{}) return false;
+      const Result<Reader> made = v_.make_reader(row, &partitions);
+      if (!made) return Error{made.error()};
       std::lock_guard l(readers_mu_);
-      readers_[static_cast<std::size_t>(row.topic)].push_back({r, row.qos.others_only});
+      readers_[static_cast<std::size_t>(row.topic)].push_back({*made, row.qos.others_only});
     }
-    return true;
+    return Status::Ok();
   }
 
   bool publish(const EstimateMsg& m) {
@@ -401,7 +395,7 @@ template <typename V>
 class ServerEndpointOf final : public ServerEndpoint {
  public:
   explicit ServerEndpointOf(const TransportOptions& o) : core_(o, handlers_) {}
-  bool start(std::string* why) override { return core_.start(why); }
+  Status start() override { return core_.start(); }
   bool all_matched() const override { return core_.all_matched(); }
   void stop() override { core_.stop(); }
   bool publish(const EstimateMsg& m) override { return core_.publish(m); }
@@ -413,8 +407,8 @@ class ServerEndpointOf final : public ServerEndpoint {
   bool publish_to(std::uint32_t region, const SampleMsg& m) override { return core_.publish_to(region, m); }
   bool release(const std::string& vehicle_id) override { return core_.release(vehicle_id); }
   void flush() override { core_.flush(); }
-  bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) override {
-    return core_.add_regions(regions, why);
+  Status add_regions(const std::vector<std::uint32_t>& regions) override {
+    return core_.add_regions(regions);
   }
   BatchStats batch_stats() const override { return core_.batch_stats(); }
 
@@ -426,7 +420,7 @@ template <typename V>
 class VehicleEndpointOf final : public VehicleEndpoint {
  public:
   explicit VehicleEndpointOf(const TransportOptions& o) : core_(o, handlers_) {}
-  bool start(std::string* why) override { return core_.start(why); }
+  Status start() override { return core_.start(); }
   bool all_matched() const override { return core_.all_matched(); }
   void stop() override { core_.stop(); }
   bool publish_to(std::uint32_t region, const SampleMsg& m) override { return core_.publish_to(region, m); }
@@ -442,7 +436,7 @@ template <typename V>
 class OperatorEndpointOf final : public OperatorEndpoint {
  public:
   explicit OperatorEndpointOf(const TransportOptions& o) : core_(o, handlers_) {}
-  bool start(std::string* why) override { return core_.start(why); }
+  Status start() override { return core_.start(); }
   bool all_matched() const override { return core_.all_matched(); }
   void stop() override { core_.stop(); }
   bool publish(const CommandMsg& m) override { return core_.publish(m); }

@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/status.hpp"
 #include "wire/messages.hpp"
 #include "wire/options.hpp"
 #include "wire/security.hpp"
@@ -52,8 +53,8 @@ class Endpoint {
 
   /// Creates the participant, the role's topics, readers and writers
   /// (wire/topic_plan.hpp), and the receive thread. Handlers are set before.
-  /// False with a reason on failure.
-  virtual bool start(std::string* why) = 0;
+  /// The reason on failure.
+  virtual Status start() = 0;
   /// True once every writer of the role that must match has a matched
   /// reader, and every such reader a matched writer.
   virtual bool all_matched() const = 0;
@@ -126,8 +127,8 @@ class ServerEndpoint : public Endpoint {
   virtual void flush() = 0;
 
   /// Sharded: also listen to these regions' partitions from now on (new
-  /// readers; call from one thread, not from a handler).
-  virtual bool add_regions(const std::vector<std::uint32_t>& regions, std::string* why) = 0;
+  /// readers; call from one thread, not from a handler). The reason on failure.
+  virtual Status add_regions(const std::vector<std::uint32_t>& regions) = 0;
 
   virtual BatchStats batch_stats() const = 0;
 };

@@ -95,7 +95,7 @@ class FastDdsHooks {
     fastdds::append(b, out);
   }
 
-  bool open(std::string* why) {
+  Status open() {
     auto* f = fdds::DomainParticipantFactory::get_instance();
     f->load_profiles();  // the XML default profile (FASTRTPS_DEFAULT_PROFILES_FILE) under the properties
     fdds::DomainParticipantQos pq;
@@ -109,28 +109,28 @@ class FastDdsHooks {
     }
     pp_ = f->create_participant(o_.domain, pq);
     if (pp_ == nullptr)
-      return fail(why, o_.security.enabled()
-                           ? "create_participant (secured: see the DDS log above for the rejected document)"
-                           : "create_participant");
+      return fail(o_.security.enabled()
+                      ? "create_participant (secured: see the DDS log above for the rejected document)"
+                      : "create_participant");
     own_ = pp_->guid().guidPrefix;
     pub_ = pp_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     sub_ = pp_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    if (!pub_ || !sub_) return fail(why, "create_publisher/subscriber");
-    return true;
+    if (!pub_ || !sub_) return fail("create_publisher/subscriber");
+    return Status::Ok();
   }
 
-  bool create_topic(TopicId t, std::string* why) {
+  Status create_topic(TopicId t) {
     fdds::TypeSupport ts = type_support(t);
-    if (ts.register_type(pp_) != ReturnOk()) return fail(why, "register_type");
+    if (ts.register_type(pp_) != ReturnOk()) return fail("register_type");
     fdds::Topic* topic = pp_->create_topic(topic_info(t).name, ts.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    if (!topic) return fail(why, "create_topic");
+    if (!topic) return fail("create_topic");
     topics_[static_cast<std::size_t>(t)] = topic;
-    return true;
+    return Status::Ok();
   }
 
-  Writer make_writer(const PlanRow& row, const std::string* partition, std::string* why) {
+  Result<Writer> make_writer(const PlanRow& row, const std::string* partition) {
     fdds::Publisher* pub = partition ? publisher(*partition) : pub_;
-    if (!pub) return fail(why, "create_publisher"), nullptr;
+    if (!pub) return fail("create_publisher");
     const int32_t depth = depth_of(row.qos.depth, o_);
     fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
     common_qos(q, o_, depth);
@@ -150,18 +150,18 @@ class FastDdsHooks {
     // would hold 300 unacknowledged samples per vehicle. 100 ms as Cyclone.
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000u);
     fdds::DataWriter* w = pub->create_datawriter(topic(row.topic), q, nullptr);
-    if (!w) return fail(why, rw_failure()), nullptr;
+    if (!w) return fail(rw_failure());
     writers_.push_back(w);
     return w;
   }
 
-  Reader make_reader(const PlanRow& row, const std::vector<std::string>* partitions, std::string* why) {
+  Result<Reader> make_reader(const PlanRow& row, const std::vector<std::string>* partitions) {
     fdds::Subscriber* sub = sub_;
     if (partitions != nullptr) {
       fdds::SubscriberQos sq = fdds::SUBSCRIBER_QOS_DEFAULT;
       for (const auto& p : *partitions) sq.partition().push_back(p.c_str());
       sub = pp_->create_subscriber(sq);
-      if (!sub) return fail(why, "create_subscriber (partitions)"), nullptr;
+      if (!sub) return fail("create_subscriber (partitions)");
     }
     fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
     common_qos(q, o_, depth_of(row.qos.depth, o_));
@@ -176,7 +176,7 @@ class FastDdsHooks {
     // samples of PlanRow::others_only readers (take() tells them apart).
     fdds::DataReader* r =
         sub->create_datareader(topic(row.topic), q, &listener_, fdds::StatusMask::data_available());
-    if (!r) return fail(why, rw_failure()), nullptr;
+    if (!r) return fail(rw_failure());
     return r;
   }
 
@@ -272,10 +272,7 @@ class FastDdsHooks {
   static eprosima::fastrtps::types::ReturnCode_t ReturnOk() {
     return eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
-  static bool fail(std::string* why, const char* what) {
-    if (why) *why = std::string("Fast DDS: ") + what + " failed";
-    return false;
-  }
+  static Error fail(const char* what) { return Error{std::string("Fast DDS: ") + what + " failed"}; }
   const char* rw_failure() const {
     return o_.security.enabled() ? "create reader/writer (not allowed by the permissions?)"
                                  : "create reader/writer";

@@ -281,11 +281,11 @@ int ServerApp::claim_regions() {
         return true;
       }))
     return kExitBadConfig;
-  std::string why;
-  if (!claimed.empty() && !transport_->add_regions(claimed, &why)) {
-    spdlog::critical("cannot subscribe to region(s) [{}]: {}", fmt::join(claimed, ","), why);
-    return kExitNoService;
-  }
+  if (!claimed.empty())
+    if (const Status st = transport_->add_regions(claimed); !st) {
+      spdlog::critical("cannot subscribe to region(s) [{}]: {}", fmt::join(claimed, ","), st.error());
+      return kExitNoService;
+    }
   spdlog::info("shard: serving region(s) [{}]", fmt::join(claimed, ","));
   return kExitOk;
 }
@@ -389,9 +389,8 @@ int ServerApp::start() {
   // Unsharded: restored before anything listens. Sharded: after the claim.
   if (store_ && !ownership_ && !restore_sessions([](VehicleSession&) { return true; })) return kExitBadConfig;
   connect_transport();
-  std::string why;
-  if (!transport_->start(&why)) {
-    spdlog::critical("cannot start DDS transport: {}", why);
+  if (const Status st = transport_->start(); !st) {
+    spdlog::critical("cannot start DDS transport: {}", st.error());
     return kExitNoService;
   }
   if (ownership_)
@@ -462,12 +461,11 @@ int ServerApp::run(const sigset_t& signals) {
     if (ownership_) {
       const std::vector<std::uint32_t> adopted = ownership_->take_over(SteadyClock::now());
       if (!adopted.empty()) {
-        std::string why;
-        if (transport_->add_regions(adopted, &why))
+        if (const Status st = transport_->add_regions(adopted); st)
           spdlog::warn("takeover: no live server serves region(s) [{}]; serving them now",
                        fmt::join(adopted, ","));
         else
-          spdlog::error("takeover of region(s) [{}] failed: {}", fmt::join(adopted, ","), why);
+          spdlog::error("takeover of region(s) [{}] failed: {}", fmt::join(adopted, ","), st.error());
       }
       if (!transport_->publish(ownership_->heartbeat(beat_++))) metrics_.count_write_failure();
     }

@@ -194,7 +194,9 @@ int main(int argc, char** argv) {
       for (auto& a : b) op_in.acks.push_back(a);
       op_in.cv.notify_all();
     });
-    if (!raw->start(&why) || !op->start(&why)) return std::fprintf(stderr, "transport: %s\n", why.c_str()), 1;
+    Status started = raw->start();
+    if (started) started = op->start();
+    if (!started) return std::fprintf(stderr, "transport: %s\n", started.error().c_str()), 1;
     if (!raw->wait_matched(std::chrono::seconds(20)) || !op->wait_matched(std::chrono::seconds(20)))
       fail("raw or operator transport did not match the server");
 

@@ -101,15 +101,16 @@ TEST_P(BatchTransport, SplitsBatchesIntoTaggedSamplesAndReportsMalformedOnes) {
     seen.errors.push_back(what);
     seen.cv.notify_all();
   });
-  std::string why;
-  ASSERT_TRUE(server->start(&why)) << why;
+  const Status server_started = server->start();
+  ASSERT_TRUE(server_started) << server_started.error();
 
   TransportOptions co = so;
   co.role = TransportRole::kClient;
   co.vendor = DdsVendor::kCyclone;
   co.batch_source = "batch-transport-test";
   auto client = make_vehicle_endpoint(co);
-  ASSERT_TRUE(client->start(&why)) << why;
+  const Status client_started = client->start();
+  ASSERT_TRUE(client_started) << client_started.error();
   RawBatchWriter raw(domain);
   ASSERT_TRUE(raw.ok());
   // Both writers matched to the server's reader before writing (volatile).
@@ -169,8 +170,8 @@ TEST_P(BatchTransport, ManyAnswersReachAClientOfTheOtherVendorInBatches) {
     source = b.front().source;
     seen.cv.notify_all();
   });
-  std::string why;
-  ASSERT_TRUE(server->start(&why)) << why;
+  const Status server_started = server->start();
+  ASSERT_TRUE(server_started) << server_started.error();
   TransportOptions co = so;
   co.role = TransportRole::kClient;
   co.vendor = other;
@@ -181,7 +182,8 @@ TEST_P(BatchTransport, ManyAnswersReachAClientOfTheOtherVendorInBatches) {
     got.insert(got.end(), b.begin(), b.end());
     seen.cv.notify_all();
   });
-  ASSERT_TRUE(client->start(&why)) << why;
+  const Status client_started = client->start();
+  ASSERT_TRUE(client_started) << client_started.error();
   ASSERT_TRUE(client->wait_matched(std::chrono::seconds(10)));
   SampleMsg m;
   m.vehicle_id = "full-0";

@@ -38,10 +38,9 @@ int main(int argc, char** argv) {
   auto t = make_vehicle_endpoint(o);
   std::atomic<std::uint64_t> estimates{0};
   t->set_estimate_handler([&](std::vector<EstimateMsg>& b) { estimates += b.size(); });
-  std::string why;
-  if (!t->start(&why)) {
+  if (const terraloc::Status st = t->start(); !st) {
     // A participant the domain rejects at creation is also an intruder kept out.
-    std::printf("matched 0 estimates 0 published 0 (start failed: %s)\n", why.c_str());
+    std::printf("matched 0 estimates 0 published 0 (start failed: %s)\n", st.error().c_str());
     return 0;
   }
   ControlMsg open;

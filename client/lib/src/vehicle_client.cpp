@@ -199,7 +199,10 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   impl->transport = wire::make_vehicle_endpoint(t);
   Impl* raw = impl.get();
   impl->transport->set_estimate_handler([raw](std::vector<EstimateMsg>& b) { raw->dispatch(b); });
-  if (!impl->transport->start(why)) return nullptr;
+  if (const Status st = impl->transport->start(); !st) {
+    if (why) *why = st.error();
+    return nullptr;
+  }
   if (!impl->transport->wait_matched(o.match_timeout)) {
     if (why) {
       *why = std::string("no terraloc-server") + (o.batch ? " with fleet batches" : "") + " matched on " + o.dds +
