@@ -47,12 +47,16 @@ target_include_directories(terraloc_client PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/lib/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(terraloc_client PUBLIC cxx_std_17)
-target_link_libraries(terraloc_client PRIVATE terraloc::wire terraloc::options)
+# The public header uses Result/Status (core/status.hpp): in the tree from
+# terraloc_status, installed as terraloc/core/status.hpp beside the header.
+target_link_libraries(terraloc_client PUBLIC $<BUILD_INTERFACE:terraloc_status>
+  PRIVATE terraloc::wire terraloc::options)
 install(TARGETS terraloc_client EXPORT terralocTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY lib/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/common/core/status.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/terraloc/core)
 install(EXPORT terralocTargets NAMESPACE terraloc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/terraloc)
 configure_package_config_file(lib/terralocConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/terralocConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/terraloc)

@@ -142,10 +142,9 @@ std::unique_ptr<client::Connection> connect(const LoadArgs& a) {
   co.writer_max_instances = a.writer_max_instances;
   co.security = security_files(a.security);
   co.batch = a.batch;
-  std::string why;
-  auto conn = client::Connection::create(co, &why);
-  if (!conn) fail(why);
-  return conn;
+  auto conn = client::Connection::create(co);
+  if (!conn) fail(conn.error());
+  return std::move(conn).value();
 }
 
 nlohmann::json to_json(const LevelResult& r) {
@@ -223,7 +222,6 @@ void run_ramp(const LoadArgs& a) {
     r.vehicles = n;
     const auto t_open = Clock::now();
     const std::size_t prev_n = fleet.size();
-    std::string why;
     while (fleet.size() < n) {
       auto v = std::make_unique<LoadVehicle>();
       v->drive = fleet.size() % drives.size();
@@ -248,8 +246,8 @@ void run_ramp(const LoadArgs& a) {
       });
       client::SessionSpec spec = drives[v->drive].spec;
       spec.seed = 1000 + fleet.size();
-      if (!v->client->open(spec, std::chrono::seconds(10), &why))
-        fail(fmt::format("open vehicle {}: {}", fleet.size(), why));
+      if (const Status st = v->client->open(spec, std::chrono::seconds(10)); !st)
+        fail(fmt::format("open vehicle {}: {}", fleet.size(), st.error()));
       fleet.push_back(std::move(v));
     }
     r.open_s = std::chrono::duration<double>(Clock::now() - t_open).count();
@@ -393,14 +391,13 @@ void run_idle(const LoadArgs& a) {
     std::vector<std::thread> pool;
     for (std::size_t t = 0; t < a.open_threads; ++t)
       pool.emplace_back([&] {
-        std::string why;
         for (std::size_t i; (i = next.fetch_add(1)) < count;) {
           if (Clock::now() >= stop_at) {  // the time limit fell inside this step
             not_tried++;
             continue;
           }
           batch[i] = std::make_unique<client::VehicleClient>(*conn, fmt::format("idle-{:07d}", first + i));
-          if (!batch[i]->open(spec, std::chrono::seconds(5), &why)) failures++;
+          if (!batch[i]->open(spec, std::chrono::seconds(5))) failures++;
         }
       });
     for (auto& t : pool) t.join();

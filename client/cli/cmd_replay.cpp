@@ -61,22 +61,22 @@ void run_replay(const ReplayArgs& a) {
   // A rate the server refuses (bad_rate) must not turn t0 into ±inf first.
   spec.t0_s = log.front().t_s - (a.rate_hz > 0 && std::isfinite(a.rate_hz) ? 1.0 / a.rate_hz : 0.0);
   if (!a.start.empty()) {
-    StartFlag st;
-    std::string bad;
-    if (!parse_start_flag(a.start, &st, &bad)) fail(bad);
+    const Result<StartFlag> parsed = parse_start_flag(a.start);
+    if (!parsed) fail(parsed.error());
+    const StartFlag& st = *parsed;
     client::StartHint h;
     h.segment = st.segment;
     h.s_m = st.s_m;
     h.v_mps = st.v_mps;
     spec.start = h;
   }
-  std::string why;
   client::ConnectionOptions co{a.dds, a.domain, std::chrono::seconds(15)};
   co.security = security_files(a.security);
-  auto conn = client::Connection::create(co, &why);
-  if (!conn) fail(why);
+  auto created = client::Connection::create(co);
+  if (!created) fail(created.error());
+  const std::unique_ptr<client::Connection> conn = std::move(created).value();
   client::VehicleClient vc(*conn, a.vehicle);
-  if (!vc.open(spec, std::chrono::seconds(10), &why)) fail("open: " + why);
+  if (const Status st = vc.open(spec, std::chrono::seconds(10)); !st) fail("open: " + st.error());
   std::puts("t_s,seq,verdict,segment,s_m,sigma_s_m,v_mps,x_m,y_m,lat_deg,lon_deg,status,nis,reason");
   auto print = [](const std::vector<client::PositionFix>& fixes) {
     for (const auto& f : fixes)

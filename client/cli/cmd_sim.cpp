@@ -110,7 +110,6 @@ void run_sim(const SimArgs& a) {
          " characters (vehicle ids are at most 32)");
   const std::vector<SimVehicle> fleet = make_fleet(map, SensorCatalog::builtin(), fo);
 
-  std::string why;
   client::ConnectionOptions co{a.dds, a.domain,
                                std::chrono::milliseconds(static_cast<long>(a.connect_timeout_s * 1000))};
   co.security = security_files(a.security);
@@ -122,8 +121,9 @@ void run_sim(const SimArgs& a) {
     if (!r) fail(r.error());
     regions = std::move(r).value();
   }
-  auto conn = client::Connection::create(co, &why);
-  if (!conn) fail(why);
+  auto created = client::Connection::create(co);
+  if (!created) fail(created.error());
+  std::unique_ptr<client::Connection> conn = std::move(created).value();
   std::vector<std::unique_ptr<Inbox>> inbox;
   std::vector<std::unique_ptr<client::VehicleClient>> clients;
   for (const SimVehicle& v : fleet) {
@@ -135,7 +135,8 @@ void run_sim(const SimArgs& a) {
       box->fixes.push_back(f);
       box->arrived.push_back(Clock::now());
     });
-    if (!c->open(v.spec, std::chrono::seconds(10), &why)) fail("open " + v.id + ": " + why);
+    if (const Status st = c->open(v.spec, std::chrono::seconds(10)); !st)
+      fail("open " + v.id + ": " + st.error());
     clients.push_back(std::move(c));
   }
 

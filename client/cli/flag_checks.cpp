@@ -23,7 +23,7 @@ CLI::Validator finite_in(double lo, double hi, bool open_lo, bool open_hi) {
       "NUMBER in " + range);
 }
 
-bool parse_start_flag(const std::string& text, StartFlag* out, std::string* why) {
+Result<StartFlag> parse_start_flag(const std::string& text) {
   const std::string_view t(text);
   std::size_t c1 = t.find(','), c2 = c1 == std::string_view::npos ? c1 : t.find(',', c1 + 1);
   auto number = [](std::string_view f, auto* v) {
@@ -35,13 +35,10 @@ bool parse_start_flag(const std::string& text, StartFlag* out, std::string* why)
                   number(t.substr(c1 + 1, c2 == std::string_view::npos ? c2 : c2 - c1 - 1), &st.s_m) &&
                   (c2 == std::string_view::npos || number(t.substr(c2 + 1), &st.v_mps)) &&
                   st.s_m >= 0 && st.s_m <= 1e7 && st.v_mps >= 0 && st.v_mps <= 100;
-  if (!ok) {
-    *why = "--start must be SEGMENT,S_M[,V_MPS] with s in [0, 1e7] m and v in [0, 100] m/s, not " +
-           io::quote_value(text);
-    return false;
-  }
-  *out = st;
-  return true;
+  if (!ok)
+    return Error{"--start must be SEGMENT,S_M[,V_MPS] with s in [0, 1e7] m and v in [0, 100] m/s, not " +
+                 io::quote_value(text)};
+  return st;
 }
 
 }  // namespace terraloc::cli

@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include "core/status.hpp"
+
 namespace terraloc::cli {
 
 /// The flag's value is a finite number in [lo, hi]; `open_lo` / `open_hi`
@@ -27,6 +29,6 @@ struct StartFlag {
 /// Parses `--start`: a segment id, s in [0, 1e7] m, v in [0, 100] m/s (as
 /// the attitude log's speed), nothing else. The error names the flag and
 /// quotes the value short.
-bool parse_start_flag(const std::string& text, StartFlag* out, std::string* why);
+Result<StartFlag> parse_start_flag(const std::string& text);
 
 }  // namespace terraloc::cli

@@ -90,9 +90,9 @@ void run_track_log(const TrackLogArgs& a) {
   base.seed = a.seed;
   base.keep_series = !a.csv.empty() || !a.plot.empty();
   if (!a.start.empty()) {
-    StartFlag flag;
-    std::string bad;
-    if (!parse_start_flag(a.start, &flag, &bad)) fail(bad);
+    const Result<StartFlag> parsed = parse_start_flag(a.start);
+    if (!parsed) fail(parsed.error());
+    const StartFlag& flag = *parsed;
     RecordedStart st;
     st.segment = flag.segment;
     st.s_m = flag.s_m;

@@ -161,15 +161,15 @@ int main(int argc, char** argv) {
   http.set_connection_timeout(2);
   http.set_read_timeout(5);
   {
-    std::string why;
-    auto conn = client::Connection::create(
-        {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
-    if (!conn) {
-      std::fprintf(stderr, "connect: %s\n", why.c_str());
+    auto created = client::Connection::create(
+        {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)});
+    if (!created) {
+      std::fprintf(stderr, "connect: %s\n", created.error().c_str());
       kill(server, SIGTERM);
       reap(server, 10);
       return 1;
     }
+    const std::unique_ptr<client::Connection> conn = std::move(created).value();
     // The bad vehicles' raw transport and the operator's, on the client vendor.
     Inbox raw_in, op_in;
     TransportOptions to;
@@ -208,7 +208,8 @@ int main(int argc, char** argv) {
       std::lock_guard l(ref_mu);
       ref_fixes.push_back(f);
     });
-    if (!ref.open(ref_spec, std::chrono::seconds(10), &why)) fail("reference open: " + why);
+    if (const Status st = ref.open(ref_spec, std::chrono::seconds(10)); !st)
+      fail("reference open: " + st.error());
     std::thread ref_thread([&] {
       const auto t0 = Clock::now();
       for (int k = 0; k < ref_samples; ++k) {
@@ -393,8 +394,9 @@ int main(int argc, char** argv) {
     // Ids the DDS reader would drop unseen: the client library refuses them.
     for (const std::string& id : {std::string(33, 'L'), std::string()}) {
       client::VehicleClient v(*conn, id);
-      std::string w;
-      if (v.open(ref_spec, std::chrono::seconds(2), &w)) fail("open with a bad id succeeded");
+      const Status attempt = v.open(ref_spec, std::chrono::seconds(2));
+      if (attempt) fail("open with a bad id succeeded");
+      const std::string& w = attempt.error();
       const bool says = w.find(id.empty() ? "empty" : "33 bytes") != std::string::npos;
       if (!says) fail("bad-id open error does not name the problem: " + w);
       if (v.publish(ref_readings[0]) || v.last_error().empty()) fail("publish with a bad id was not refused");
@@ -407,8 +409,9 @@ int main(int argc, char** argv) {
     const std::string forged = "a\n[critical] FORGED";
     {
       client::VehicleClient v(*conn, forged);
-      std::string w;
-      if (v.open(ref_spec, std::chrono::seconds(2), &w)) fail("open with a control-byte id succeeded");
+      const Status attempt = v.open(ref_spec, std::chrono::seconds(2));
+      if (attempt) fail("open with a control-byte id succeeded");
+      const std::string& w = attempt.error();
       if (w.find("control character") == std::string::npos) fail("control-byte id error does not name it: " + w);
       for (int i = 0; i < 3; ++i) raw->publish(open_msg(forged));
       for (std::size_t k = 0; k < 5; ++k) raw->publish(sample(forged, k));

@@ -195,14 +195,14 @@ int main(int argc, char** argv) {
   Clock::time_point t_stop = Clock::now();
   json report;
   {
-    std::string why;
     client::ConnectionOptions co{client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)};
     co.batch = batch;
-    auto conn = client::Connection::create(co, &why);
-    if (!conn) {
+    auto created = client::Connection::create(co);
+    if (!created) {
       cleanup();
-      return std::fprintf(stderr, "FAIL: connect: %s\n", why.c_str()), 1;
+      return std::fprintf(stderr, "FAIL: connect: %s\n", created.error().c_str()), 1;
     }
+    const std::unique_ptr<client::Connection> conn = std::move(created).value();
     std::vector<std::unique_ptr<client::VehicleClient>> clients;
     for (auto& v : fleet) {
       auto c = std::make_unique<client::VehicleClient>(*conn, v->id);
@@ -220,8 +220,8 @@ int main(int argc, char** argv) {
     bool standby_has_all = false;
     for (int attempt = 0; attempt < 3 && !standby_has_all; ++attempt) {
       for (std::size_t i = 0; i < clients.size(); ++i)
-        if (!clients[i]->open(fleet[i]->spec, std::chrono::seconds(10), &why))
-          fail("open " + fleet[i]->id + ": " + why);
+        if (const Status st = clients[i]->open(fleet[i]->spec, std::chrono::seconds(10)); !st)
+          fail("open " + fleet[i]->id + ": " + st.error());
       standby_has_all = wait_info(port + 1, 3, [&](const json& j) { return j["sessions"] == vehicles; });
     }
     if (!standby_has_all) fail("standby does not hold all " + std::to_string(vehicles) + " sessions");

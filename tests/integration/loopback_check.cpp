@@ -141,16 +141,23 @@ int main(int argc, char** argv) {
   if (server <= 0) return std::fprintf(stderr, "cannot start %s\n", server_bin.c_str()), 1;
   int failures = 0;
   {
-    std::string why;
     const auto t_match = Clock::now();
-    auto conn = client::Connection::create(
-        {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
-    std::unique_ptr<client::Connection> bconn;
+    std::string why;
+    std::unique_ptr<client::Connection> conn, bconn;
+    if (auto created = client::Connection::create(
+            {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}))
+      conn = std::move(created).value();
+    else
+      why = created.error();
     if (conn && batch) {
       client::ConnectionOptions bo{client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)};
       bo.batch = true;
-      bconn = client::Connection::create(bo, &why);
-      if (!bconn) conn.reset();
+      if (auto created = client::Connection::create(bo)) {
+        bconn = std::move(created).value();
+      } else {
+        why = created.error();
+        conn.reset();
+      }
     }
     if (!conn) {
       std::fprintf(stderr, "connect: %s\n", why.c_str());
@@ -168,8 +175,8 @@ int main(int argc, char** argv) {
         std::lock_guard l(raw->mu);
         raw->fixes.push_back(f);
       });
-      if (!c->open(v->spec, std::chrono::seconds(10), &why)) {
-        std::fprintf(stderr, "open %s: %s\n", v->id.c_str(), why.c_str());
+      if (const Status st = c->open(v->spec, std::chrono::seconds(10)); !st) {
+        std::fprintf(stderr, "open %s: %s\n", v->id.c_str(), st.error().c_str());
         failures++;
       }
       clients.push_back(std::move(c));

@@ -208,27 +208,28 @@ int main(int argc, char** argv) {
   Clock::time_point t_restart{};
   std::map<std::string, long long> saved;
   {
-    std::string why;
-    auto conn = client::Connection::create(
-        {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
-    if (!conn) {
-      std::fprintf(stderr, "connect: %s\n", why.c_str());
+    auto created = client::Connection::create(
+        {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)});
+    if (!created) {
+      std::fprintf(stderr, "connect: %s\n", created.error().c_str());
       kill(server, SIGKILL);
       reap(server, 5);
       return 1;
     }
+    const std::unique_ptr<client::Connection> conn = std::move(created).value();
     std::unique_ptr<client::Connection> obs_conn;
     std::vector<std::unique_ptr<client::VehicleClient>> observers;
     std::atomic<bool> restarted{false};
     if (observer) {
-      obs_conn = client::Connection::create(
-          {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)}, &why);
-      if (!obs_conn) {
-        std::fprintf(stderr, "observer connect: %s\n", why.c_str());
+      auto obs_created = client::Connection::create(
+          {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)});
+      if (!obs_created) {
+        std::fprintf(stderr, "observer connect: %s\n", obs_created.error().c_str());
         kill(server, SIGKILL);
         reap(server, 5);
         return 1;
       }
+      obs_conn = std::move(obs_created).value();
       for (auto& v : fleet) {
         auto c = std::make_unique<client::VehicleClient>(*obs_conn, v->id);
         Vehicle* raw = v.get();
@@ -249,7 +250,8 @@ int main(int argc, char** argv) {
         std::lock_guard l(raw->mu);
         raw->fixes.push_back({f, Clock::now()});
       });
-      check(c->open(v->spec, std::chrono::seconds(10), &why), "open " + v->id + ": " + why);
+      const Status opened = c->open(v->spec, std::chrono::seconds(10));
+      check(opened.ok(), "open " + v->id + ": " + opened.error());
       clients.push_back(std::move(c));
     }
 

@@ -116,52 +116,29 @@ SecurityOptions SecurityOptions::from_directory(const std::string& dir, const st
 std::string reject_reason_name(std::uint8_t code) { return std::string(wire::reject_reason_name(code)); }
 std::string open_refusal_name(std::uint8_t code) { return std::string(wire::open_refusal_name(code)); }
 
-bool VehicleClient::valid_id(const std::string& id, std::string* why) {
-  const std::optional<std::string> problem = wire::vehicle_id_problem(id);
-  if (!problem) return true;
-  if (why) *why = *problem;
-  return false;
+Status VehicleClient::valid_id(const std::string& id) {
+  std::optional<std::string> problem = wire::vehicle_id_problem(id);
+  if (!problem) return Status::Ok();
+  return Error{std::move(*problem)};
 }
 
-bool ConnectionOptions::IsValid(std::string* why) const {
-  if (!wire::parse_vendor(dds)) {
-    if (why) *why = "dds must be cyclone or fastdds, not '" + dds + "'";
-    return false;
-  }
-  if (writer_max_instances < 1) {
-    if (why) *why = "writer_max_instances must be >= 1";
-    return false;
-  }
-  if (domain > 232) {
-    if (why) *why = "domain must be in [0, 232]";
-    return false;
-  }
-  if (regions > 64) {
-    if (why) *why = "regions must be in [0, 64]";
-    return false;
-  }
-  if (!(lease_duration_s == 0.0 || (lease_duration_s >= 1.0 && lease_duration_s <= 3600.0))) {
-    if (why) *why = "lease_duration_s must be 0 (vendor default) or in [1, 3600]";
-    return false;
-  }
-  if (const Status st = to_files(security).IsValid(); !st) {
-    if (why) *why = st.error();
-    return false;
-  }
+Status ConnectionOptions::IsValid() const {
+  if (!wire::parse_vendor(dds)) return Error{"dds must be cyclone or fastdds, not '" + dds + "'"};
+  if (writer_max_instances < 1) return Error{"writer_max_instances must be >= 1"};
+  if (domain > 232) return Error{"domain must be in [0, 232]"};
+  if (regions > 64) return Error{"regions must be in [0, 64]"};
+  if (!(lease_duration_s == 0.0 || (lease_duration_s >= 1.0 && lease_duration_s <= 3600.0)))
+    return Error{"lease_duration_s must be 0 (vendor default) or in [1, 3600]"};
+  if (Status st = to_files(security).IsValid(); !st) return st;
   if (batch) {
-    if (to_files(security).enabled()) {
-      if (why) *why = "batch is not available with DDS Security (the permissions grant attitude per vehicle)";
-      return false;
-    }
-    if (batch_source.size() > wire::kMaxSourceIdLength) {
-      if (why) *why = "batch_source has " + std::to_string(batch_source.size()) + " characters (1..64 allowed)";
-      return false;
-    }
+    if (to_files(security).enabled())
+      return Error{"batch is not available with DDS Security (the permissions grant attitude per vehicle)"};
+    if (batch_source.size() > wire::kMaxSourceIdLength)
+      return Error{"batch_source has " + std::to_string(batch_source.size()) + " characters (1..64 allowed)"};
   } else if (!batch_source.empty()) {
-    if (why) *why = "batch_source is set but batch is off";
-    return false;
+    return Error{"batch_source is set but batch is off"};
   }
-  return true;
+  return Status::Ok();
 }
 
 Connection::Connection(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -174,8 +151,8 @@ Connection::~Connection() {
   }
 }
 
-std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::string* why) {
-  if (!o.IsValid(why)) return nullptr;
+Result<std::unique_ptr<Connection>> Connection::create(const ConnectionOptions& o) {
+  if (Status st = o.IsValid(); !st) return Error{st.error()};
   wire::TransportOptions t;
   t.vendor = *wire::parse_vendor(o.dds);
   t.domain = o.domain;
@@ -199,25 +176,21 @@ std::unique_ptr<Connection> Connection::create(const ConnectionOptions& o, std::
   impl->transport = wire::make_vehicle_endpoint(t);
   Impl* raw = impl.get();
   impl->transport->set_estimate_handler([raw](std::vector<EstimateMsg>& b) { raw->dispatch(b); });
-  if (const Status st = impl->transport->start(); !st) {
-    if (why) *why = st.error();
-    return nullptr;
-  }
+  if (Status st = impl->transport->start(); !st) return Error{st.error()};
   if (!impl->transport->wait_matched(o.match_timeout)) {
-    if (why) {
-      *why = std::string("no terraloc-server") + (o.batch ? " with fleet batches" : "") + " matched on " + o.dds +
-             " domain " + std::to_string(o.domain) +
-             (o.regions > 0 ? " in every one of the " + std::to_string(o.regions) +
-                                  " region partitions (are the servers sharded over as many regions?)"
-                            : " (sharded servers need the client's region count)") +
-             (o.batch ? "; batching clients need servers started with --batch (dds.batch: true)" : "");
-      if (t.security.enabled())
-        *why +=
-            " (secured: the server must trust the same CAs; between vendors the Cyclone side needs "
-            "the lower GUID prefix, see deploy/security/README.md)";
-    }
+    std::string why =
+        std::string("no terraloc-server") + (o.batch ? " with fleet batches" : "") + " matched on " + o.dds +
+        " domain " + std::to_string(o.domain) +
+        (o.regions > 0 ? " in every one of the " + std::to_string(o.regions) +
+                             " region partitions (are the servers sharded over as many regions?)"
+                       : " (sharded servers need the client's region count)") +
+        (o.batch ? "; batching clients need servers started with --batch (dds.batch: true)" : "");
+    if (t.security.enabled())
+      why +=
+          " (secured: the server must trust the same CAs; between vendors the Cyclone side needs "
+          "the lower GUID prefix, see deploy/security/README.md)";
     impl->transport->stop();
-    return nullptr;
+    return Error{std::move(why)};
   }
   return std::unique_ptr<Connection>(new Connection(std::move(impl)));
 }
@@ -234,14 +207,12 @@ VehicleClient::~VehicleClient() {
   conn_->impl_->vehicles.erase(id_);
 }
 
-bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds timeout, std::string* why) {
+Status VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds timeout) {
   auto failed = [&](std::string w) {
     last_error_ = std::move(w);
-    if (why) *why = last_error_;
-    return false;
+    return Error{last_error_};
   };
-  std::string bad;
-  if (!valid_id(id_, &bad)) return failed(bad);
+  if (const Status id_ok = valid_id(id_); !id_ok) return failed(id_ok.error());
   if (open_) close();  // restart: the server refuses other parameters while a session is open
   last_error_.clear();
   ControlMsg m;
@@ -282,15 +253,15 @@ bool VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds time
     if (state_->acks > acks0) {
       open_ = true;
       next_seq_ = 0;
-      return true;
+      return Status::Ok();
     }
   }
   return failed("no acknowledgement from the server");
 }
 
 bool VehicleClient::publish(const AttitudeReading& r) {
-  if (std::string bad; !valid_id(id_, &bad)) {
-    last_error_ = bad;
+  if (const Status id_ok = valid_id(id_); !id_ok) {
+    last_error_ = id_ok.error();
     return false;
   }
   SampleMsg m;

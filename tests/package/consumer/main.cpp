@@ -5,8 +5,7 @@
 #include <cstdio>
 
 int main() {
-  std::string why;
-  auto conn = terraloc::client::Connection::create({"cyclone", 231, std::chrono::milliseconds(300)}, &why);
-  std::printf("connection: %s (%s)\n", conn ? "up" : "none", why.c_str());
+  const auto conn = terraloc::client::Connection::create({"cyclone", 231, std::chrono::milliseconds(300)});
+  std::printf("connection: %s (%s)\n", conn ? "up" : "none", conn ? "" : conn.error().c_str());
   return conn ? 1 : 0;
 }

@@ -13,6 +13,10 @@
 #include <string>
 #include <vector>
 
+// Result<T> and Status, the project's error convention (installed beside this
+// header as terraloc/core/status.hpp; in the source tree common/core/status.hpp).
+#include "core/status.hpp"
+
 namespace terraloc::client {
 
 /// DDS Security documents of the connection's participant (PKI-DH
@@ -58,8 +62,9 @@ struct ConnectionOptions {
   /// domain); empty: "<hostname>-<pid>-<n>".
   std::string batch_source{};
 
-  /// Also checks that the security files (if any) are all set and readable.
-  bool IsValid(std::string* why) const;
+  /// The first problem found, if any; also checks that the security files
+  /// (if any) are all set and readable.
+  Status IsValid() const;
 };
 
 /// One IMU sample; NaN marks an absent optional field.
@@ -121,8 +126,9 @@ class VehicleClient;
 
 class Connection {
  public:
-  /// Starts the participant and waits for the server; nullptr with `why`.
-  static std::unique_ptr<Connection> create(const ConnectionOptions& opts, std::string* why);
+  /// Starts the participant and waits for the server; the reason if the
+  /// options are invalid, DDS cannot start or no server matched in time.
+  static Result<std::unique_ptr<Connection>> create(const ConnectionOptions& opts);
   ~Connection();
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
@@ -148,8 +154,8 @@ class VehicleClient {
   /// `id`: 1..32 bytes, no control character (longer ids would be dropped unseen by the DDS
   /// reader, so open() and publish() refuse them). The connection must outlive the client.
   VehicleClient(Connection& conn, std::string id);
-  /// True if `id` can be used as a vehicle id; otherwise `why` says what is wrong.
-  static bool valid_id(const std::string& id, std::string* why);
+  /// Ok if `id` can be used as a vehicle id; otherwise the error says what is wrong.
+  static Status valid_id(const std::string& id);
   ~VehicleClient();  ///< closes the session if open() succeeded
   VehicleClient(const VehicleClient&) = delete;
   VehicleClient& operator=(const VehicleClient&) = delete;
@@ -158,8 +164,9 @@ class VehicleClient {
   /// the request every 500 ms until `timeout`. If this client had opened
   /// before, the old session is closed first (restart). The server refuses an
   /// open with other parameters while another open session has this id
-  /// ("already_open"): close() first. `why` names the server's refusal code.
-  bool open(const SessionSpec& spec, std::chrono::milliseconds timeout, std::string* why);
+  /// ("already_open"): close() first. A refusal's error names the server's
+  /// refusal code; last_error() keeps the same message.
+  Status open(const SessionSpec& spec, std::chrono::milliseconds timeout);
   /// Publishes one sample (sequence numbers are assigned 0, 1, 2...). False if
   /// the id is invalid or the write failed (last_error() says which).
   bool publish(const AttitudeReading& r);
