@@ -281,11 +281,11 @@ int ServerApp::claim_regions() {
         return true;
       }))
     return kExitBadConfig;
-  std::string why;
-  if (!claimed.empty() && !transport_->add_regions(claimed, &why)) {
-    spdlog::critical("cannot subscribe to region(s) [{}]: {}", fmt::join(claimed, ","), why);
-    return kExitNoService;
-  }
+  if (!claimed.empty())
+    if (const Status st = transport_->add_regions(claimed); !st) {
+      spdlog::critical("cannot subscribe to region(s) [{}]: {}", fmt::join(claimed, ","), st.error());
+      return kExitNoService;
+    }
   spdlog::info("shard: serving region(s) [{}]", fmt::join(claimed, ","));
   return kExitOk;
 }
@@ -368,9 +368,8 @@ int ServerApp::start_http() {
   id.state_db = cfg_.state.path;
   http_ = std::make_unique<OpsHttpServer>(cfg_.http,
                                           make_ops_sources(ops_inputs(), std::move(id), map_json(*map_)));
-  std::string why;
-  if (!http_->start(&why)) {
-    spdlog::critical("cannot start the HTTP endpoint: {}", why);
+  if (const Status st = http_->start(); !st) {
+    spdlog::critical("cannot start the HTTP endpoint: {}", st.error());
     ha_running_ = false;
     if (ha_thread_.joinable()) ha_thread_.join();
     transport_->stop();
@@ -390,9 +389,8 @@ int ServerApp::start() {
   // Unsharded: restored before anything listens. Sharded: after the claim.
   if (store_ && !ownership_ && !restore_sessions([](VehicleSession&) { return true; })) return kExitBadConfig;
   connect_transport();
-  std::string why;
-  if (!transport_->start(&why)) {
-    spdlog::critical("cannot start DDS transport: {}", why);
+  if (const Status st = transport_->start(); !st) {
+    spdlog::critical("cannot start DDS transport: {}", st.error());
     return kExitNoService;
   }
   if (ownership_)
@@ -463,12 +461,11 @@ int ServerApp::run(const sigset_t& signals) {
     if (ownership_) {
       const std::vector<std::uint32_t> adopted = ownership_->take_over(SteadyClock::now());
       if (!adopted.empty()) {
-        std::string why;
-        if (transport_->add_regions(adopted, &why))
+        if (const Status st = transport_->add_regions(adopted); st)
           spdlog::warn("takeover: no live server serves region(s) [{}]; serving them now",
                        fmt::join(adopted, ","));
         else
-          spdlog::error("takeover of region(s) [{}] failed: {}", fmt::join(adopted, ","), why);
+          spdlog::error("takeover of region(s) [{}] failed: {}", fmt::join(adopted, ","), st.error());
       }
       if (!transport_->publish(ownership_->heartbeat(beat_++))) metrics_.count_write_failure();
     }
