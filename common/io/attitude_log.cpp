@@ -70,8 +70,8 @@ Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOption
   log.has_speed = iv >= 0;
   log.has_truth = ilat >= 0;
   std::vector<AttitudeLogRow>& out = log.rows;
-  // Every row first (the guard band looks both ways in time), then the filter.
-  std::vector<AttitudeLogRow> parsed;
+  // Every row first (the guard band looks both ways in time), then the
+  // filter compacts `out` in place.
   std::vector<unsigned char> passed;
   std::vector<double> failed_t;
   std::vector<double> v;
@@ -100,35 +100,34 @@ Result<AttitudeLog> parse_attitude_log(std::istream& in, const AttitudeLogOption
     }
     if (log.has_truth && std::isfinite(r.lat_deg) && !(std::fabs(r.lat_deg) <= 90 && std::fabs(r.lon_deg) <= 180))
       return Error{fmt::format("line {}: lat_deg/lon_deg out of range ({}, {})", row, r.lat_deg, r.lon_deg)};
-    if (!parsed.empty() && !(r.t_s > parsed.back().t_s))
-      return Error{fmt::format("line {}: t_s {} is not after the previous row's {}", row, r.t_s, parsed.back().t_s)};
+    if (!out.empty() && !(r.t_s > out.back().t_s))
+      return Error{fmt::format("line {}: t_s {} is not after the previous row's {}", row, r.t_s, out.back().t_s)};
     log.rows_read++;
     const bool failed = iq >= 0 && at(iq) != 1.0;
     if (failed) failed_t.push_back(r.t_s);
-    parsed.push_back(r);
+    out.push_back(r);
     passed.push_back(failed ? 0 : 1);
   }
   if (lr.failed()) return Error{lr.error()};
-  for (std::size_t k = 0; k < parsed.size(); ++k) {
-    const AttitudeLogRow& r = parsed[k];
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    AttitudeLogRow r = out[k];
     bool failed = passed[k] == 0;
     if (!failed && near_quality_failure(failed_t, r.t_s, opt.quality_guard_s)) {
       failed = true;
       log.guarded++;
     }
     if (failed) {
-      if (opt.keep_failed_speed && std::isfinite(r.speed_mps)) {
-        AttitudeLogRow odo = r;
-        odo.pitch_deg = odo.roll_deg = odo.yaw_deg = NAN;
-        out.push_back(odo);
-        log.odometer_only++;
-      } else {
+      if (!(opt.keep_failed_speed && std::isfinite(r.speed_mps))) {
         log.dropped_quality++;
+        continue;
       }
-      continue;
+      r.pitch_deg = r.roll_deg = r.yaw_deg = NAN;
+      log.odometer_only++;
     }
-    out.push_back(r);
+    out[kept++] = r;
   }
+  out.resize(kept);
   if (out.size() == log.odometer_only)
     return Error{log.rows_read == 0 ? std::string("no samples")
                                     : fmt::format("no samples: all {} rows fail the quality column '{}'",

@@ -96,12 +96,14 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
       const double q = std::strtod(qs.c_str(), &qend);
       if (qs.empty() || *qend != '\0' || q != 1.0) {
         ++*dropped_quality;
-        const std::string ts(f[static_cast<std::size_t>(idx[0])]);
-        char* tend = nullptr;
-        const double t = std::strtod(ts.c_str(), &tend);
-        if (!ts.empty() && *tend == '\0' && std::isfinite(t) && (failed_t.empty() || t >= failed_t.back()))
-          failed_t.push_back(t);
-        if (!keep_position) continue;
+        if (!keep_position) {  // dropped unparsed: only its time is read, for the guard band
+          const std::string ts(f[static_cast<std::size_t>(idx[0])]);
+          char* tend = nullptr;
+          const double t = std::strtod(ts.c_str(), &tend);
+          if (!ts.empty() && *tend == '\0' && std::isfinite(t) && (failed_t.empty() || t >= failed_t.back()))
+            failed_t.push_back(t);
+          continue;
+        }
         quality_ok = false;
       }
     }
@@ -131,7 +133,10 @@ Result<std::vector<Fix>> read_csv(const std::string& path, const SurveyColumns& 
     if (!fixes.empty() && v[0] < fixes.back().t)
       return Error{fmt::format("{}: row {}, column '{}': time goes backwards ({} after {})", path, row, cols.time,
                                v[0], fixes.back().t)};
-    if (!quality_ok) v[4] = v[5] = kNaN;  // its position counts, its attitude does not
+    if (!quality_ok) {  // its position counts, its attitude does not
+      v[4] = v[5] = kNaN;
+      failed_t.push_back(v[0]);
+    }
     fixes.push_back({row, v[0], v[1], v[2], v[3], v[4], v[5]});
   }
   if (lr.failed()) return Error{fmt::format("{}: {}", path, lr.error())};
