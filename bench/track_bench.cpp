@@ -7,6 +7,8 @@
 
 #include "filter/ukf.hpp"
 #include "map/synth_network.hpp"
+#include "map/map_builder.hpp"
+#include "track/global_matcher.hpp"
 #include "track/particle_localizer.hpp"
 #include "track/route_path.hpp"
 #include "track/terrain_tracker.hpp"
@@ -140,6 +142,36 @@ void BM_ParticleWindow(benchmark::State& state) {
   state.SetLabel("items = particle updates");
 }
 BENCHMARK(BM_ParticleWindow)->Arg(1000)->Arg(10000)->Arg(30000)->Arg(100000)->Unit(benchmark::kMicrosecond);
+
+/// One unknown-start search of the global matcher: a 2 km window (400
+/// blocks) against every 2 m of a 12.9 km surveyed road (a highway's
+/// length), over 2·Arg+1 odometer scales (Arg 0: the scale not searched).
+void BM_GlobalMatchSearch(benchmark::State& state) {
+  constexpr double kLen = 12900.0;
+  MapBuilder b(GeoOrigin{}, 0.5);
+  const NodeId a = b.add_node({0, 0}), e = b.add_node({kLen, 0});
+  SegmentSpec spec{a, e, {{0, 0}, {kLen, 0}}, {}, {}, "road", 0.0, {}};
+  for (double s = 0; s <= kLen + 1e-9; s += 0.5)
+    spec.pitch_deg.push_back(static_cast<float>(1.5 * std::sin(s / 110.0) + 0.8 * std::sin(s / 23.0) + 2.0 * std::sin(s / 700.0)));
+  (void)b.add_segment(spec);
+  const AttitudeMap map = std::move(b.build()).value();
+  GlobalMatchOptions o;
+  o.scale_steps = static_cast<int>(state.range(0));
+  o.period_s = 0.05;         // a search on every step below
+  o.min_delta_chi2 = 1e12;   // never a fix: the steady cost
+  o.min_window_m = o.window_m;  // no search while the window fills
+  MismatchModel mm{true, 0.2, 300.0, 0.25, 50.0, 1};
+  GlobalMatcher g(map, o, mm);
+  double t = 0.0;
+  for (int k = 0; k < 790; ++k, t += 0.1) g.step(t, 0.1, std::sin(t / 4.0), 25.0);  // 1975 m: the window nearly full
+  for (auto _ : state) {
+    t += 0.1;
+    g.step(t, 0.1, std::sin(t / 4.0), 25.0);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel("items = searches");
+}
+BENCHMARK(BM_GlobalMatchSearch)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
 
 /// A whole offline run (150 s drive, ~2 km) of the study's inner loop.
 void BM_TrackingRun150s(benchmark::State& state) {

@@ -14,23 +14,20 @@ Status GlobalMatchOptions::IsValid() const {
   if (!(step_m > 0 && period_s > 0 && exclusion_m > 0 && min_delta_chi2 > 0 && max_chi2_per_block > 0 &&
         fix_sigma_m > 0))
     return fail("global match: step_m, period_s, exclusion_m, min_delta_chi2, max_chi2_per_block must be > 0");
+  if (!(mode_halfwidth_m > 0 && block_noise_deg > 0 && scale_steps >= 0 && scale_steps <= 10 && scale_step >= 0 &&
+        scale_step * scale_steps < 0.2))
+    return fail("global match: need mode_halfwidth_m > 0, block_noise_deg > 0, 0 <= scale_steps <= 10, "
+                "0 <= scale_step and scale_step * scale_steps < 0.2");
   return Status::Ok();
 }
 
 GlobalMatcher::GlobalMatcher(const AttitudeMap& map, const GlobalMatchOptions& opts, const MismatchModel& mismatch)
     : map_(&map), o_(opts) {
-  white_block_var_ = std::max(mismatch.white_std_deg * mismatch.white_std_deg, 1e-6) *
-                     std::max(1.0, mismatch.white_length_m / o_.block_m);
-  offset_var_ = mismatch.offset_std_deg * mismatch.offset_std_deg;
-  offset_length_m_ = mismatch.offset_length_m;
-}
-
-double GlobalMatcher::block_variance(double span_m) const {
-  if (!(offset_var_ > 0) || !(offset_length_m_ > 0)) return white_block_var_;
-  const double x = std::max(span_m, o_.block_m) / offset_length_m_;
-  // Share of an exponentially correlated offset's variance about its mean over the window.
-  const double kept = x < 1e-3 ? x / 3.0 : 1.0 - 2.0 / (x * x) * (x - 1.0 + std::exp(-x));
-  return white_block_var_ + offset_var_ * std::max(1.0, offset_length_m_ / o_.block_m) * kept;
+  white_var_ = std::max(mismatch.white_std_deg * mismatch.white_std_deg, 1e-6);
+  white_length_m_ = mismatch.white_length_m > 0 ? mismatch.white_length_m : o_.block_m;
+  offset_var_ = std::max(mismatch.offset_std_deg * mismatch.offset_std_deg, 1e-6);
+  offset_length_m_ = mismatch.offset_length_m > 0 ? mismatch.offset_length_m : o_.block_m;
+  noise_var_ = o_.block_noise_deg * o_.block_noise_deg;
 }
 
 void GlobalMatcher::step(double t_s, double dt, double pitch_deg, double speed_mps) {
@@ -58,54 +55,129 @@ void GlobalMatcher::step(double t_s, double dt, double pitch_deg, double speed_m
   }
 }
 
-void GlobalMatcher::search() {
-  // Block k (k = 0 the newest) covers [e − (k + 1)·block − open, e − k·block − open]
-  // before a candidate end position e. The window's mean residual is removed
-  // (the map's long-wave offset), so each candidate is scored on shape.
+std::size_t GlobalMatcher::valid_blocks() const {
+  std::size_t v = 0;
+  for (double b : blocks_) v += std::isfinite(b) ? 1 : 0;
+  return v;
+}
+
+GlobalMatcher::Gains GlobalMatcher::gains() const {
+  // The filter's gains depend only on which blocks have a measurement, the
+  // same for every candidate: computed once per search.
+  Gains g;
+  const std::size_t n = blocks_.size();
+  g.fo = std::exp(-o_.block_m / offset_length_m_);
+  g.fw = std::exp(-o_.block_m / white_length_m_);
+  const double qo = offset_var_ * (1 - g.fo * g.fo), qw = white_var_ * (1 - g.fw * g.fw);
+  g.k.resize(n);
+  double p00 = offset_var_, p01 = 0.0, p11 = white_var_;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k > 0) {
+      p00 = g.fo * g.fo * p00 + qo;
+      p01 = g.fo * g.fw * p01;
+      p11 = g.fw * g.fw * p11 + qw;
+    }
+    if (!std::isfinite(blocks_[k])) {
+      g.k[k] = {0, 0, 0};
+      continue;
+    }
+    g.valid++;
+    const double S = p00 + 2 * p01 + p11 + noise_var_;
+    const double h0 = p00 + p01, h1 = p01 + p11;
+    g.k[k] = {h0 / S, h1 / S, S};
+    p00 -= h0 * h0 / S;
+    p01 -= h0 * h1 / S;
+    p11 -= h1 * h1 / S;
+  }
+  return g;
+}
+
+double GlobalMatcher::score(const Gains& g, SegmentId seg, double e, std::vector<double>& d) const {
   const std::size_t n = blocks_.size();
   const double span = static_cast<double>(n) * o_.block_m + open_m_;
-  struct Best {
-    double chi2 = INFINITY;
-    SegmentId seg = kNoSegment;
-    double s = 0.0;
-  };
-  Best best;
-  std::size_t valid = 0;
-  for (double b : blocks_) valid += std::isfinite(b) ? 1 : 0;
-  if (valid < 10) return;
-  const double block_var = block_variance(span);
-  // All candidates' χ², to find the best and the best far from it.
+  d.resize(n);
+  double best = INFINITY;
+  for (int si = -o_.scale_steps; si <= o_.scale_steps; ++si) {
+    const double sc = 1.0 + si * o_.scale_step;
+    if (e - span * sc < 0) continue;  // the window would begin before the segment
+    double sum = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (g.k[k].s == 0) continue;
+      const double c = e - (span - (static_cast<double>(k) + 0.5) * o_.block_m) * sc;
+      d[k] = blocks_[k] - map_->pitch_box_mean(seg, c, o_.block_m * sc);
+      sum += d[k];
+    }
+    const double mean = sum / static_cast<double>(g.valid);
+    double x0 = 0.0, x1 = 0.0, chi2 = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      x0 *= g.fo;
+      x1 *= g.fw;
+      if (g.k[k].s == 0) continue;
+      const double nu = d[k] - mean - x0 - x1;
+      chi2 += nu * nu / g.k[k].s;
+      x0 += g.k[k].k0 * nu;
+      x1 += g.k[k].k1 * nu;
+    }
+    best = std::min(best, chi2);
+  }
+  return best;
+}
+
+double GlobalMatcher::score(SegmentId seg, double end_s) const {
+  const Gains g = gains();
+  if (g.valid == 0) return NAN;
+  std::vector<double> d;
+  return score(g, seg, end_s, d);
+}
+
+void GlobalMatcher::search() {
+  const Gains g = gains();
+  if (g.valid < 10) return;
+  const double span = static_cast<double>(blocks_.size()) * o_.block_m + open_m_;
   struct Cand {
     SegmentId seg;
     double s, chi2;
   };
   std::vector<Cand> cands;
+  std::vector<double> d;
+  Cand best{kNoSegment, 0.0, INFINITY};
   for (SegmentId seg = 0; seg < map_->segment_count(); ++seg) {
     const double len = map_->segment(seg).length_m;
-    for (double e = span; e <= len; e += o_.step_m) {
-      double sum = 0.0, sum2 = 0.0;
-      std::size_t m = 0;
-      for (std::size_t k = 0; k < n; ++k) {
-        const double z = blocks_[n - 1 - k];
-        if (!std::isfinite(z)) continue;
-        const double c = e - open_m_ - (static_cast<double>(k) + 0.5) * o_.block_m;
-        const double d = z - map_->pitch_box_mean(seg, c, o_.block_m);
-        sum += d;
-        sum2 += d * d;
-        ++m;
-      }
-      const double chi2 = (sum2 - sum * sum / static_cast<double>(m)) / block_var;
+    for (double e = span * (1.0 - o_.scale_steps * o_.scale_step); e <= len; e += o_.step_m) {
+      const double chi2 = score(g, seg, e, d);
+      if (!std::isfinite(chi2)) continue;
       cands.push_back({seg, e, chi2});
-      if (chi2 < best.chi2) best = {chi2, seg, e};
+      if (chi2 < best.chi2) best = {seg, e, chi2};
     }
   }
   if (best.seg == kNoSegment) return;
+  // The rival: the best other mode (a local minimum of χ² along its segment
+  // over ±mode_halfwidth_m) farther than exclusion_m — not the flank of the
+  // best's own bowl, which on a smooth road rises only slowly.
   double rival = INFINITY;
+  const auto nb = static_cast<std::ptrdiff_t>(std::ceil(o_.mode_halfwidth_m / o_.step_m));
+  const auto nc = static_cast<std::ptrdiff_t>(cands.size());
+  for (std::ptrdiff_t i = 0; i < nc; ++i) {
+    const Cand& c = cands[static_cast<std::size_t>(i)];
+    if (c.seg == best.seg && std::abs(c.s - best.s) <= o_.exclusion_m) continue;
+    bool mode = true;
+    for (std::ptrdiff_t q = std::max<std::ptrdiff_t>(0, i - nb); q <= std::min(nc - 1, i + nb) && mode; ++q)
+      if (q != i && cands[static_cast<std::size_t>(q)].seg == c.seg && cands[static_cast<std::size_t>(q)].chi2 < c.chi2)
+        mode = false;
+    if (mode) rival = std::min(rival, c.chi2);
+  }
+  // χ² per block well above 1 says the mismatch is larger than the map's
+  // model: the margin is judged on the likelihood scaled by it.
+  const double per_block = best.chi2 / static_cast<double>(g.valid);
+  const double scale = std::max(1.0, per_block);
+  if (!((rival - best.chi2) / scale >= o_.min_delta_chi2 && per_block <= o_.max_chi2_per_block)) return;
+  // The fix's width: where χ² stays within 4 (scaled) of its minimum is ±2σ;
+  // never narrower than fix_sigma_m.
+  double lo = best.s, hi = best.s;
   for (const Cand& c : cands)
-    if (c.seg != best.seg || std::abs(c.s - best.s) > o_.exclusion_m) rival = std::min(rival, c.chi2);
-  const double per_block = best.chi2 / static_cast<double>(valid);
-  if (rival - best.chi2 >= o_.min_delta_chi2 && per_block <= o_.max_chi2_per_block)
-    fix_ = ParticleFix{best.seg, best.s, o_.fix_sigma_m, last_speed_, 1.0};
+    if (c.seg == best.seg && std::abs(c.s - best.s) <= o_.exclusion_m && c.chi2 <= best.chi2 + 4.0 * scale)
+      lo = std::min(lo, c.s), hi = std::max(hi, c.s);
+  fix_ = ParticleFix{best.seg, best.s, std::max(o_.fix_sigma_m, (hi - lo) / 4.0), last_speed_, 1.0};
 }
 
 }  // namespace terraloc

@@ -1,12 +1,13 @@
 // Unknown start on a surveyed road with an odometer: the last stretch of
-// measured pitch, on the odometer's distance axis, matched against every
-// position of the map by least squares — a deterministic search that weighs
-// the correlated map mismatch honestly, where a particle cloud fed short
+// measured pitch, on the odometer's distance axis, scored against every
+// position of the map by its exact Gaussian likelihood under the map's
+// mismatch model — a deterministic search, where a particle cloud fed short
 // blocks collapses early onto a wrong stretch (docs/SCIENCE.md "Real roads").
 #pragma once
 
 #include <deque>
 #include <optional>
+#include <vector>
 
 #include "core/status.hpp"
 #include "map/attitude_map.hpp"
@@ -20,34 +21,41 @@ struct GlobalMatchOptions {
   double min_window_m = 300.0;   ///< no fix before this much has been driven
   double step_m = 2.0;           ///< candidate end positions along each segment
   double period_s = 2.0;         ///< a search at most this often
-  /// A fix needs the best candidate's χ² to beat every candidate farther
-  /// than exclusion_m from it by min_delta_chi2 (a likelihood ratio of e^25):
-  /// on a smooth highway the cost rises only slowly within tens of metres.
-  /// The fix is drawn σ_s = fix_sigma_m wide: the bank's split start refines it.
+  /// A fix needs the best candidate's χ² (−2 log likelihood) to beat every
+  /// other mode — a local minimum over ±mode_halfwidth_m — farther than
+  /// exclusion_m by min_delta_chi2 (a likelihood ratio of e^50), the margin
+  /// divided by the χ² per block where that exceeds 1 (a mismatch larger
+  /// than the model).
   double exclusion_m = 100.0;
+  double mode_halfwidth_m = 50.0;
   double min_delta_chi2 = 100.0;
   /// ... and its χ² per block at most this (the match must be plausible).
   double max_chi2_per_block = 4.0;
-  double fix_sigma_m = 10.0;
+  /// The fix is drawn where χ² stays within 4 of its minimum (±2σ), at least
+  /// fix_sigma_m wide.
+  double fix_sigma_m = 5.0;
+  /// Per block, noise beside the mismatch model (sensor noise over a block).
+  double block_noise_deg = 0.05;
+  /// The odometer's scale is searched over 1 ± k·scale_step, k ≤ scale_steps
+  /// (a 0.5 % scale error shifts the far end of a 2 km window by 10 m).
+  int scale_steps = 2;
+  double scale_step = 0.005;
 
   Status IsValid() const;
 };
 
 class GlobalMatcher {
  public:
-  /// `mismatch`: the map's mismatch model. Each part's variance counts once
-  /// per its correlation length; the window's mean removes the long-wave
-  /// offset only where it is constant over the window: of an offset
-  /// correlated over L, a window of W keeps 1 − 2/x²·(x − 1 + e^−x) of its
-  /// variance (x = W/L; the variance of an exponentially correlated process
-  /// about its own mean over W). Without that part a 2 km window on a road
-  /// whose offset decorrelates over 300 m was scored ~4× too confident: wrong
-  /// first fixes kilometres off (docs/SCIENCE.md "Real roads").
+  /// `mismatch`: the map's mismatch model. The window's residual against a
+  /// candidate, its mean removed (a constant offset: the map's datum, an
+  /// IMU's mounting), is the long-wave offset plus the rest, each a
+  /// Gauss–Markov process in distance with its std and correlation length; a
+  /// two-state Kalman filter run along the blocks gives its exact χ².
+  /// (Weighing each block alone with its variance inflated per correlation
+  /// length, the earlier statistic, was honest but ~25× less decisive: the
+  /// first fixes came after 2.9–9.3 km on I-376, docs/SCIENCE.md.)
   GlobalMatcher(const AttitudeMap& map, const GlobalMatchOptions& opts, const MismatchModel& mismatch);
 
-  /// The variance of one block's residual in a window of span_m (the
-  /// formula above), for the χ².
-  double block_variance(double span_m) const;
 
   /// Feeds one sample; only samples with a speed move the distance axis
   /// (without an odometer the matcher stays silent).
@@ -56,14 +64,28 @@ class GlobalMatcher {
   const std::optional<ParticleFix>& fix() const { return fix_; }
   /// Distance driven since the start [m].
   double driven_m() const { return driven_m_; }
+  /// The χ² of the current window ending at (seg, end_s), the best over the
+  /// odometer scales; NaN before any block has a pitch.
+  double score(SegmentId seg, double end_s) const;
+  /// Blocks in the window that have a pitch.
+  std::size_t valid_blocks() const;
 
  private:
+  struct Gain {
+    double k0, k1, s;  // Kalman gains and innovation variance (s = 0: block without pitch)
+  };
+  struct Gains {
+    double fo = 0, fw = 0;
+    std::vector<Gain> k;
+    std::size_t valid = 0;
+  };
+  Gains gains() const;
+  double score(const Gains& g, SegmentId seg, double e, std::vector<double>& d) const;
   void search();
 
   const AttitudeMap* map_;
   GlobalMatchOptions o_;
-  double white_block_var_;        // the rest's variance per block, inflated for its correlation
-  double offset_var_, offset_length_m_;
+  double white_var_, white_length_m_, offset_var_, offset_length_m_, noise_var_;
   std::deque<double> blocks_;     // block mean pitch, oldest first, each block_m long
   double open_sum_ = 0.0, open_m_ = 0.0;
   std::size_t open_n_ = 0;

@@ -251,21 +251,82 @@ TEST(GlobalMatcher, StaysSilentWithoutAnOdometerAndOnAFeaturelessRoad) {
   EXPECT_GT(h.driven_m(), 1900.0);
 }
 
-TEST(GlobalMatcher, TheOffsetCountsAsFarAsTheWindowOutlastsIt) {
+TEST(GlobalMatcher, ItsChiSquareIsCalibratedOnTheMismatchItsModelDescribes) {
+  // The drive = map + a Gauss-Markov offset (0.2° over 300 m) + a correlated
+  // rest (0.25° over 50 m), both in distance: at the true end position the
+  // exact likelihood's χ² is about one per block (the earlier statistic,
+  // each block weighed alone with its variance inflated per correlation
+  // length, read ~0.04 per block there: ~25× less decisive); 40 m off it is
+  // far larger.
   const AttitudeMap map = straight_road();
   MismatchModel m = white_mismatch(0.25, 50.0);
-  const double white = GlobalMatcher(map, GlobalMatchOptions{}, m).block_variance(2000.0);
-  EXPECT_NEAR(white, 0.0625 * 10.0, 1e-12) << "the rest: its variance once per 50 m, 10 blocks";
   m.offset_std_deg = 0.2;
   m.offset_length_m = 300.0;
-  const GlobalMatcher g(map, GlobalMatchOptions{}, m);
-  // x = W/L; an exponentially correlated offset keeps 1 - 2/x^2 (x - 1 + e^-x) about its window mean.
-  const auto kept = [](double x) { return 1.0 - 2.0 / (x * x) * (x - 1.0 + std::exp(-x)); };
-  EXPECT_NEAR(g.block_variance(2000.0), white + 0.04 * 60.0 * kept(2000.0 / 300.0), 1e-9);
-  EXPECT_NEAR(kept(2000.0 / 300.0), 0.745, 0.001);
-  EXPECT_LT(g.block_variance(30.0), white + 0.04 * 60.0 * 0.05) << "a short window removes nearly all of it";
-  EXPECT_GT(g.block_variance(2000.0), 3.0 * white) << "a 2 km window keeps most of a 300 m offset";
-  EXPECT_LT(g.block_variance(300.0), g.block_variance(1000.0));
+  GlobalMatchOptions o;
+  o.period_s = 1e9;  // no search: only the score is looked at
+  double per_block_sum = 0.0, off_sum = 0.0;
+  const int runs = 20;
+  for (int seed = 0; seed < runs; ++seed) {
+    GlobalMatcher g(map, o, m);
+    Rng rng(900 + static_cast<std::uint64_t>(seed));
+    const double v = 25.0, dt = 0.1, ds = v * dt;
+    const double fo = std::exp(-ds / 300.0), fw = std::exp(-ds / 50.0);
+    double off = 0.2 * rng.normal(), rest = 0.25 * rng.normal();
+    const double s0 = 100.0;
+    double s = s0;
+    for (double t = dt; s < s0 + 2000.0; t += dt) {
+      s += ds;
+      off = fo * off + 0.2 * std::sqrt(1 - fo * fo) * rng.normal();
+      rest = fw * rest + 0.25 * std::sqrt(1 - fw * fw) * rng.normal();
+      g.step(t, dt, map.pitch(0, s).value_deg + 0.7 + off + rest, v);
+    }
+    const double truth = g.score(0, s);
+    ASSERT_TRUE(std::isfinite(truth));
+    per_block_sum += truth / static_cast<double>(g.valid_blocks());
+    off_sum += g.score(0, s + 40.0) / static_cast<double>(g.valid_blocks());
+  }
+  EXPECT_GT(per_block_sum / runs, 0.5);
+  EXPECT_LT(per_block_sum / runs, 1.5) << "about one per block where the model is the truth";
+  EXPECT_GT(off_sum / runs, 4.0 * per_block_sum / runs) << "40 m off the shape no longer fits";
+}
+
+TEST(GlobalMatcher, AnOdometerReadingLongIsMatchedOverItsScale) {
+  // The odometer reads 0.8 % long: without the scale search the far end of a
+  // 2 km window sits 16 m off the map; with it the right place scores as
+  // well as an exact odometer does.
+  const AttitudeMap map = straight_road();
+  const MismatchModel m = white_mismatch(0.1, 20.0);
+  auto final_score = [&](int scale_steps, double odometer_scale) {
+    GlobalMatchOptions o;
+    o.period_s = 1e9;
+    o.scale_steps = scale_steps;
+    GlobalMatcher g(map, o, m);
+    Rng rng(31);
+    double s = 300.0;
+    for (double t = 0.1; s < 2400.0; t += 0.1) {
+      s += 2.5;
+      g.step(t, 0.1, map.pitch(0, s).value_deg + 0.05 * rng.normal(), 25.0 * odometer_scale);
+    }
+    return g.score(0, s) / static_cast<double>(g.valid_blocks());
+  };
+  const double exact = final_score(2, 1.0), long_searched = final_score(2, 1.008),
+               long_unsearched = final_score(0, 1.008);
+  EXPECT_LT(long_searched, 2.0 * exact + 0.5) << "exact " << exact << ", 0.8 % long " << long_searched;
+  EXPECT_GT(long_unsearched, 5.0 * long_searched) << "without the search the stretched window does not fit";
+}
+
+TEST(GlobalMatcher, ItsOptionsAreChecked) {
+  GlobalMatchOptions o;
+  EXPECT_TRUE(o.IsValid().ok());
+  o.scale_steps = -1;
+  EXPECT_FALSE(o.IsValid().ok());
+  o = {};
+  o.scale_step = 0.05;
+  o.scale_steps = 5;
+  EXPECT_NE(o.IsValid().error().find("scale_step"), std::string::npos) << o.IsValid().error();
+  o = {};
+  o.mode_halfwidth_m = 0;
+  EXPECT_FALSE(o.IsValid().ok());
 }
 
 TEST(AttitudeLog, QualityColumnDropsRowsOrKeepsTheirSpeed) {
