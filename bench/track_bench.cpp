@@ -145,7 +145,8 @@ BENCHMARK(BM_ParticleWindow)->Arg(1000)->Arg(10000)->Arg(30000)->Arg(100000)->Un
 
 /// One unknown-start search of the global matcher: a 2 km window (400
 /// blocks) against every 2 m of a 12.9 km surveyed road (a highway's
-/// length), over 2·Arg+1 odometer scales (Arg 0: the scale not searched).
+/// length), over 2·Arg+1 odometer scales (Arg 0: the scale not searched),
+/// the drive taken from the road itself.
 void BM_GlobalMatchSearch(benchmark::State& state) {
   constexpr double kLen = 12900.0;
   MapBuilder b(GeoOrigin{}, 0.5);
@@ -157,16 +158,27 @@ void BM_GlobalMatchSearch(benchmark::State& state) {
   const AttitudeMap map = std::move(b.build()).value();
   GlobalMatchOptions o;
   o.scale_steps = static_cast<int>(state.range(0));
-  o.period_s = 0.05;         // a search on every step below
-  o.min_delta_chi2 = 1e12;   // never a fix: the steady cost
-  o.min_window_m = o.window_m;  // no search while the window fills
-  MismatchModel mm{true, 0.2, 300.0, 0.25, 50.0, 1};
-  GlobalMatcher g(map, o, mm);
-  double t = 0.0;
-  for (int k = 0; k < 790; ++k, t += 0.1) g.step(t, 0.1, std::sin(t / 4.0), 25.0);  // 1975 m: the window nearly full
+  o.min_window_m = o.window_m;  // the first search comes once the window is full
+  const MismatchModel mm{true, 0.2, 300.0, 0.25, 50.0, 1};
   for (auto _ : state) {
-    t += 0.1;
-    g.step(t, 0.1, std::sin(t / 4.0), 25.0);
+    // Untimed: a fresh matcher fed the map's own pitch from s = 3000 m
+    // (±0.17° of noise) up to 2.5 m short of a full window, so the timed
+    // step is one search with one clear best, as on a real road.
+    state.PauseTiming();
+    GlobalMatcher g(map, o, mm);
+    std::uint64_t st = 7;
+    double t = 0.0, s = 3000.0;
+    auto step = [&] {
+      st = st * 6364136223846793005ULL + 1442695040888963407ULL;
+      const double noise = (static_cast<double>(st >> 11) / 9007199254740992.0 - 0.5) * 0.35;
+      t += 0.1;
+      s += 2.5;
+      g.step(t, 0.1, map.pitch(0, s).value_deg + noise, 25.0);
+    };
+    for (int k = 0; k < 799; ++k) step();
+    state.ResumeTiming();
+    step();
+    benchmark::DoNotOptimize(g.fix());
   }
   state.SetItemsProcessed(state.iterations());
   state.SetLabel("items = searches");

@@ -71,6 +71,7 @@ GlobalMatcher::Gains GlobalMatcher::gains() const {
   const double qo = offset_var_ * (1 - g.fo * g.fo), qw = white_var_ * (1 - g.fw * g.fw);
   g.k.resize(n);
   double p00 = offset_var_, p01 = 0.0, p11 = white_var_;
+  double z_sum = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     if (k > 0) {
       p00 = g.fo * g.fo * p00 + qo;
@@ -82,6 +83,7 @@ GlobalMatcher::Gains GlobalMatcher::gains() const {
       continue;
     }
     g.valid++;
+    z_sum += blocks_[k];
     const double S = p00 + 2 * p01 + p11 + noise_var_;
     const double h0 = p00 + p01, h1 = p01 + p11;
     g.k[k] = {h0 / S, h1 / S, S};
@@ -89,31 +91,34 @@ GlobalMatcher::Gains GlobalMatcher::gains() const {
     p01 -= h0 * h1 / S;
     p11 -= h1 * h1 / S;
   }
+  g.z_sum = z_sum;
   return g;
 }
 
-double GlobalMatcher::score(const Gains& g, SegmentId seg, double e, std::vector<double>& d) const {
+double GlobalMatcher::score(const Gains& g, SegmentId seg, double e, double bound) const {
   const std::size_t n = blocks_.size();
   const double span = static_cast<double>(n) * o_.block_m + open_m_;
-  d.resize(n);
   double best = INFINITY;
   for (int si = -o_.scale_steps; si <= o_.scale_steps; ++si) {
     const double sc = 1.0 + si * o_.scale_step;
     if (e - span * sc < 0) continue;  // the window would begin before the segment
-    double sum = 0.0;
-    for (std::size_t k = 0; k < n; ++k) {
-      if (g.k[k].s == 0) continue;
-      const double c = e - (span - (static_cast<double>(k) + 0.5) * o_.block_m) * sc;
-      d[k] = blocks_[k] - map_->pitch_box_mean(seg, c, o_.block_m * sc);
-      sum += d[k];
-    }
-    const double mean = sum / static_cast<double>(g.valid);
+    const double w = o_.block_m * sc;
+    auto centre = [&](std::size_t k) { return e - (span - (static_cast<double>(k) + 0.5) * o_.block_m) * sc; };
+    // The mean residual over the blocks with a pitch: the map's part is the
+    // mean over the whole run of blocks (one integral) less the blocks without.
+    const double run_m = static_cast<double>(n) * w;
+    double map_sum = map_->pitch_box_mean(seg, e - open_m_ * sc - 0.5 * run_m, run_m) * static_cast<double>(n);
+    for (std::size_t k = 0; k < n; ++k)
+      if (g.k[k].s == 0) map_sum -= map_->pitch_box_mean(seg, centre(k), w);
+    const double mean = (g.z_sum - map_sum) / static_cast<double>(g.valid);
+    // The filter along the blocks; a candidate past the bound is no longer
+    // a contender (χ² only grows), so its score stops there.
     double x0 = 0.0, x1 = 0.0, chi2 = 0.0;
-    for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t k = 0; k < n && chi2 <= bound; ++k) {
       x0 *= g.fo;
       x1 *= g.fw;
       if (g.k[k].s == 0) continue;
-      const double nu = d[k] - mean - x0 - x1;
+      const double nu = blocks_[k] - map_->pitch_box_mean(seg, centre(k), w) - mean - x0 - x1;
       chi2 += nu * nu / g.k[k].s;
       x0 += g.k[k].k0 * nu;
       x1 += g.k[k].k1 * nu;
@@ -126,8 +131,7 @@ double GlobalMatcher::score(const Gains& g, SegmentId seg, double e, std::vector
 double GlobalMatcher::score(SegmentId seg, double end_s) const {
   const Gains g = gains();
   if (g.valid == 0) return NAN;
-  std::vector<double> d;
-  return score(g, seg, end_s, d);
+  return score(g, seg, end_s, INFINITY);
 }
 
 void GlobalMatcher::search() {
@@ -139,12 +143,15 @@ void GlobalMatcher::search() {
     double s, chi2;
   };
   std::vector<Cand> cands;
-  std::vector<double> d;
   Cand best{kNoSegment, 0.0, INFINITY};
+  // Past best + this a candidate can be neither the best, nor a rival that
+  // blocks a fix (the margin is at most max_chi2_per_block times
+  // min_delta_chi2), nor inside the fix's bowl: its score may stop there.
+  const double reach = o_.min_delta_chi2 * o_.max_chi2_per_block + 1.0;
   for (SegmentId seg = 0; seg < map_->segment_count(); ++seg) {
     const double len = map_->segment(seg).length_m;
     for (double e = span * (1.0 - o_.scale_steps * o_.scale_step); e <= len; e += o_.step_m) {
-      const double chi2 = score(g, seg, e, d);
+      const double chi2 = score(g, seg, e, best.chi2 + reach);
       if (!std::isfinite(chi2)) continue;
       cands.push_back({seg, e, chi2});
       if (chi2 < best.chi2) best = {seg, e, chi2};

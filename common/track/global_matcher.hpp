@@ -78,9 +78,12 @@ class GlobalMatcher {
     double fo = 0, fw = 0;
     std::vector<Gain> k;
     std::size_t valid = 0;
+    double z_sum = 0.0;  // the measured block means' sum
   };
   Gains gains() const;
-  double score(const Gains& g, SegmentId seg, double e, std::vector<double>& d) const;
+  /// χ² of the window ending at e; once the running sum passes `bound` it
+  /// stops and returns that partial sum (already more than bound).
+  double score(const Gains& g, SegmentId seg, double e, double bound) const;
   void search();
 
   const AttitudeMap* map_;
