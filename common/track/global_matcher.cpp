@@ -71,7 +71,6 @@ GlobalMatcher::Gains GlobalMatcher::gains() const {
   const double qo = offset_var_ * (1 - g.fo * g.fo), qw = white_var_ * (1 - g.fw * g.fw);
   g.k.resize(n);
   double p00 = offset_var_, p01 = 0.0, p11 = white_var_;
-  double z_sum = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     if (k > 0) {
       p00 = g.fo * g.fo * p00 + qo;
@@ -83,7 +82,7 @@ GlobalMatcher::Gains GlobalMatcher::gains() const {
       continue;
     }
     g.valid++;
-    z_sum += blocks_[k];
+    g.z_sum += blocks_[k];
     const double S = p00 + 2 * p01 + p11 + noise_var_;
     const double h0 = p00 + p01, h1 = p01 + p11;
     g.k[k] = {h0 / S, h1 / S, S};
@@ -91,7 +90,6 @@ GlobalMatcher::Gains GlobalMatcher::gains() const {
     p01 -= h0 * h1 / S;
     p11 -= h1 * h1 / S;
   }
-  g.z_sum = z_sum;
   return g;
 }
 

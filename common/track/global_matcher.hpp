@@ -56,7 +56,6 @@ class GlobalMatcher {
   /// first fixes came after 2.9–9.3 km on I-376, docs/SCIENCE.md.)
   GlobalMatcher(const AttitudeMap& map, const GlobalMatchOptions& opts, const MismatchModel& mismatch);
 
-
   /// Feeds one sample; only samples with a speed move the distance axis
   /// (without an odometer the matcher stays silent).
   void step(double t_s, double dt, double pitch_deg, double speed_mps);

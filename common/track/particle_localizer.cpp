@@ -127,7 +127,8 @@ void ParticleLocalizer::check_convergence() {
   if (travelled_m_ < o_.converge_min_distance_m) return;
   if (k.weight >= o_.converge_weight && k.sigma_s_m <= o_.converge_sigma_m &&
       k.sigma_v_mps <= o_.converge_sigma_v_mps)
-    fix_ = ParticleFix{k.segment, k.s_m, std::max(k.sigma_s_m, 0.1), k.v_mps, std::max(k.sigma_v_mps, 0.05)};
+    // The cluster's spread understates the fix's error: the fix is drawn twice as wide.
+    fix_ = ParticleFix{k.segment, k.s_m, 2.0 * std::max(k.sigma_s_m, 0.1), k.v_mps, 2.0 * std::max(k.sigma_v_mps, 0.05)};
 }
 
 }  // namespace terraloc

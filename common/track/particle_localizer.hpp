@@ -58,6 +58,7 @@ std::vector<SearchRegion> whole_network(const AttitudeMap& map);
 /// Segments within `radius_m` of (seg, s) along the graph, both directions.
 std::vector<SearchRegion> neighbourhood(const AttitudeMap& map, SegmentId seg, double s, double radius_m);
 
+/// A first fix, its σ what the tracker starts from.
 struct ParticleFix {
   SegmentId segment;
   double s_m, sigma_s_m, v_mps, sigma_v_mps;

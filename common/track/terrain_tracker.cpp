@@ -538,7 +538,7 @@ SampleVerdict TerrainTracker::step(const AttitudeSample& z) {
     }
     if (pf_ && matcher_) {
       matcher_->step(z.t_s, dto, NAN, z.speed_mps);
-      if (matcher_->fix()) start_fix(*matcher_->fix(), z.t_s, 1.0);
+      if (matcher_->fix()) start_fix(*matcher_->fix(), z.t_s);
     }
     return SampleVerdict::kAccepted;
   }
@@ -581,11 +581,11 @@ void TerrainTracker::start_matcher() {
     matcher_ = std::make_unique<GlobalMatcher>(*map_, o_.global_match, mm);
 }
 
-void TerrainTracker::start_fix(const ParticleFix& f, double t, double widen) {
+void TerrainTracker::start_fix(const ParticleFix& f, double t) {
   if (lost_) counters_.relocations++;
   if (!std::isfinite(converged_at_)) converged_at_ = t;
-  init_hypothesis(f.segment, f.s_m, widen * f.sigma_s_m, f.v_mps, widen * f.sigma_v_mps);
-  start_guard(f.segment, f.s_m, widen * f.sigma_s_m, f.v_mps, widen * f.sigma_v_mps);
+  init_hypothesis(f.segment, f.s_m, f.sigma_s_m, f.v_mps, f.sigma_v_mps);
+  start_guard(f.segment, f.s_m, f.sigma_s_m, f.v_mps, f.sigma_v_mps);
   pf_.reset();
   matcher_.reset();
   lost_ = false;
@@ -601,8 +601,8 @@ SampleVerdict TerrainTracker::step_bank(const AttitudeSample& z, double dt, doub
     if (!hyps_.empty() && dt_bank > 0) predict(dt_bank, z.speed_mps);
     // With an odometer on a surveyed map the matcher decides: the particle
     // cloud's early collapse onto a wrong stretch is what it replaces.
-    if (matcher_ && matcher_->fix()) start_fix(*matcher_->fix(), z.t_s, 1.0);
-    else if (pf_->fix() && !(matcher_ && std::isfinite(z.speed_mps))) start_fix(*pf_->fix(), z.t_s, 2.0);
+    if (matcher_ && matcher_->fix()) start_fix(*matcher_->fix(), z.t_s);
+    else if (pf_->fix() && !(matcher_ && std::isfinite(z.speed_mps))) start_fix(*pf_->fix(), z.t_s);
     return SampleVerdict::kAccepted;
   }
   if (hyps_.empty()) return SampleVerdict::kAccepted;

@@ -328,9 +328,7 @@ class TerrainTracker {
   std::unique_ptr<ParticleLocalizer> pf_;
   std::unique_ptr<GuardFilter> guard_;
   std::unique_ptr<GlobalMatcher> matcher_;  // unknown start on a surveyed map (restarts on restore, like pf_)
-  /// `widen`: the fix's σ is multiplied by this (a particle cloud's spread
-  /// understates its error; the matcher's bowl does not).
-  void start_fix(const ParticleFix& f, double t, double widen);
+  void start_fix(const ParticleFix& f, double t);
   void start_matcher();
   double guard_disagree_since_ = NAN;  // start of the current guard/bank disagreement
   double guard_corrected_t_ = -INFINITY;  // time of the last correction
