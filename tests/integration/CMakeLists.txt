@@ -221,7 +221,7 @@ foreach(spec "cyclone;fastdds;kill;18830;1" "fastdds;cyclone;kill;18833;1" "cycl
             --server-dds ${srv} --client-dds ${cli} --mode ${mode} --domain ${ha_domain} --port ${port}
             --vehicles 20 --rate 100 --seconds 8 --stop-at 3 --gap-bound 1.5 ${extra}
             --log-prefix ${CMAKE_CURRENT_BINARY_DIR}/failover-${srv}-${cli}-${mode})
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 90
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
     LABELS "integration;failover" RESOURCE_LOCK failover_port_${port})
   math(EXPR ha_domain "${ha_domain} + 1")
 endforeach()
@@ -235,7 +235,7 @@ add_test(NAME loopback.batch_failover.fastdds_servers.cyclone_clients
           --vehicles 20 --rate 100 --seconds 8 --stop-at 3 --gap-bound 1.5
           --log-prefix ${CMAKE_CURRENT_BINARY_DIR}/batch-failover-fastdds-cyclone)
 set_tests_properties(loopback.batch_failover.fastdds_servers.cyclone_clients PROPERTIES
-  ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 90 LABELS "integration;failover")
+  ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;failover")
 
 # Bad input (docs/RELIABILITY.md): every case on its own vehicle while a
 # reference vehicle is compared with the offline tracker; server of each

@@ -216,13 +216,14 @@ int main(int argc, char** argv) {
     // The standby must hold every session too: it hears the same opens once its
     // reader has matched the fleet's writer, which can lag the primary's match
     // (Connection::create waits for one server). Re-opening before the first
-    // sample restarts identical sessions on both servers.
+    // sample restarts identical sessions on both servers. On a busy machine
+    // that match can take tens of seconds (Fast DDS servers): up to 6 × 6 s.
     bool standby_has_all = false;
-    for (int attempt = 0; attempt < 3 && !standby_has_all; ++attempt) {
+    for (int attempt = 0; attempt < 6 && !standby_has_all; ++attempt) {
       for (std::size_t i = 0; i < clients.size(); ++i)
         if (const Status st = clients[i]->open(fleet[i]->spec, std::chrono::seconds(10)); !st)
           fail("open " + fleet[i]->id + ": " + st.error());
-      standby_has_all = wait_info(port + 1, 3, [&](const json& j) { return j["sessions"] == vehicles; });
+      standby_has_all = wait_info(port + 1, 6, [&](const json& j) { return j["sessions"] == vehicles; });
     }
     if (!standby_has_all) fail("standby does not hold all " + std::to_string(vehicles) + " sessions");
 

@@ -8,15 +8,20 @@ mkdir -p "$OUT"
 CTL="$CLI ctl --dds $CTL_DDS --domain $DOMAIN --url http://127.0.0.1:$PORT --timeout 8"
 . "$(dirname "$0")/ops_lib.sh"
 start_server
-"$CLI" sim --vehicles 3 --duration 20 --dds "$DDS" --domain "$DOMAIN" --json >"$OUT/sim.json" 2>"$OUT/sim.err" &
+"$CLI" sim --vehicles 3 --duration 40 --dds "$DDS" --domain "$DOMAIN" --json >"$OUT/sim.json" 2>"$OUT/sim.err" &
 SIM=$!
 for i in $(seq 1 100); do
   n=$(curl -sf "http://127.0.0.1:$PORT/api/sessions" | jq '.count'); [ "${n:-0}" -ge 3 ] && break; sleep 0.1
 done
-sleep 1.5  # one status period
-$CTL sessions list --json >"$OUT/list.json" || fail "list --json"
-jq -e '.count == 3 and (.sessions | all(.vehicle_id and .sensor_profile and .status and (.samples > 0) and (.rejected == 0)))' \
-  "$OUT/list.json" >/dev/null || fail "list content: $(cat "$OUT/list.json")"
+# Each session shows its samples from its first status (every 1 s): on a busy
+# machine that can come later than the HTTP count, so look again (bounded).
+LIST_OK='.count == 3 and (.sessions | all(.vehicle_id and .sensor_profile and .status and (.samples > 0) and (.rejected == 0)))'
+for i in $(seq 1 30); do
+  $CTL sessions list --json >"$OUT/list.json" || fail "list --json"
+  jq -e "$LIST_OK" "$OUT/list.json" >/dev/null && break
+  sleep 0.5
+done
+jq -e "$LIST_OK" "$OUT/list.json" >/dev/null || fail "list content: $(cat "$OUT/list.json")"
 $CTL sessions list >"$OUT/list.txt" || fail "list"
 head -1 "$OUT/list.txt" | grep -q '^VEHICLE ' || fail "table header"
 [ "$(wc -l <"$OUT/list.txt")" -eq 4 ] || fail "table rows"

@@ -122,31 +122,61 @@ TEST(OpsHttp, SlowRequestHeadsDoNotHoldWorkers) {
   EXPECT_LT(healthz_seconds(e), 10.0);
 }
 
-// Beyond max_connections: closed at accept and counted; an idle connection
-// is closed after idle_timeout_s and counted; both free their slot.
-TEST(OpsHttp, ExcessConnectionsClosedAtOnceAndIdleOnesTimeOut) {
+// Beyond max_connections: closed at accept and counted. Which 8 of the 20
+// are kept depends on accept order, not on the index: count closed sockets
+// over all 20, and give the kept ones an idle timeout no scheduling delay
+// reaches (one that fired while the 20 connect would free a place early).
+TEST(OpsHttp, ExcessConnectionsAreClosedAtAccept) {
   HttpConnectionLimits lim;
   lim.max_connections = 8;
-  // Long enough that none of the first 8 times out (freeing a place for a
-  // later one) while the 20 connect on a busy machine.
-  lim.idle_timeout_s = 4.0;
+  lim.idle_timeout_s = 600.0;
   Endpoint e(lim);
   std::vector<IdleSocket> socks;
   for (int i = 0; i < 20; ++i) socks.emplace_back(e.server.port());
-  std::size_t closed_at_once = 0;
-  for (std::size_t i = 8; i < socks.size(); ++i)
-    closed_at_once += socks[i].closed_within(std::chrono::milliseconds(3000));
-  EXPECT_EQ(closed_at_once, 12u);
+  std::vector<bool> closed(socks.size(), false);
+  std::size_t n_closed = 0;
+  for (const auto deadline = Clock::now() + std::chrono::seconds(60); n_closed < 12 && Clock::now() < deadline;)
+    for (std::size_t i = 0; i < socks.size(); ++i)
+      if (!closed[i] && socks[i].closed_within(std::chrono::milliseconds(50))) closed[i] = true, ++n_closed;
+  EXPECT_EQ(n_closed, 12u);
+  // The kept 8 stay open (a short look: they would only close by a bug).
+  for (std::size_t i = 0; i < socks.size(); ++i)
+    if (!closed[i]) {
+      EXPECT_FALSE(socks[i].closed_within(std::chrono::milliseconds(20))) << "socket " << i;
+    }
   EXPECT_EQ(e.server.stats().refused, 12u);
   EXPECT_EQ(e.server.stats().open, 8u);
+  EXPECT_EQ(e.server.stats().timed_out, 0u);
+  auto m = e.client().Get("/metrics");
+  // The 8 places are taken: /metrics is refused too until one frees.
+  EXPECT_FALSE(m);
+  socks.clear();  // the server sees EOF on all
+  std::size_t open = 8;
+  for (const auto deadline = Clock::now() + std::chrono::seconds(60); open > 0 && Clock::now() < deadline;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    open = e.server.stats().open;
+  }
+  EXPECT_EQ(open, 0u);
+  m = e.client().Get("/metrics");
+  ASSERT_TRUE(m);
+  EXPECT_NE(m->body.find("terraloc_http_connections_refused_total 13\n"), std::string::npos) << m->body;
+}
+
+// An idle connection is closed after idle_timeout_s and counted, and frees
+// its place: with all 8 places idle, /healthz answers once they time out.
+TEST(OpsHttp, IdleConnectionsTimeOutAndFreeTheirPlace) {
+  HttpConnectionLimits lim;
+  lim.max_connections = 8;
+  lim.idle_timeout_s = 1.0;
+  Endpoint e(lim);
+  std::vector<IdleSocket> socks;
+  for (int i = 0; i < 8; ++i) socks.emplace_back(e.server.port());
   std::size_t timed_out = 0;
-  for (std::size_t i = 0; i < 8; ++i) timed_out += socks[i].closed_within(std::chrono::milliseconds(15000));
+  for (auto& s : socks) timed_out += s.closed_within(std::chrono::milliseconds(60000));
   EXPECT_EQ(timed_out, 8u);
   EXPECT_EQ(e.server.stats().timed_out, 8u);
+  EXPECT_EQ(e.server.stats().refused, 0u);
   EXPECT_LT(healthz_seconds(e), 10.0);
-  auto m = e.client().Get("/metrics");
-  ASSERT_TRUE(m);
-  EXPECT_NE(m->body.find("terraloc_http_connections_refused_total 12\n"), std::string::npos) << m->body;
 }
 
 TEST(OpsHttp, OversizedRequestHeadGets431) {
