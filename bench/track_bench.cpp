@@ -3,7 +3,11 @@
 // complete offline tracking run.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <thread>
+#include <vector>
 
 #include "filter/ukf.hpp"
 #include "map/synth_network.hpp"
@@ -143,47 +147,110 @@ void BM_ParticleWindow(benchmark::State& state) {
 }
 BENCHMARK(BM_ParticleWindow)->Arg(1000)->Arg(10000)->Arg(30000)->Arg(100000)->Unit(benchmark::kMicrosecond);
 
+/// A 12.9 km surveyed road (a highway's length) with pitch at several
+/// wavelengths, and a drive along it: its own pitch (±0.17° of noise) at
+/// 25 m/s, 10 Hz, from s = 3000 m.
+struct MatchRoad {
+  static constexpr double kLen = 12900.0;
+  AttitudeMap map;
+  MismatchModel mm{true, 0.2, 300.0, 0.25, 50.0, 1};
+  /// periodic: the same pitch every 770 m, so every 770 m fits as well as
+  /// the truth and the match never decides, while most candidates still
+  /// fit badly (the search's pruning works as on a real road).
+  explicit MatchRoad(bool periodic = false) {
+    MapBuilder b(GeoOrigin{}, 0.5);
+    const NodeId a = b.add_node({0, 0}), e = b.add_node({kLen, 0});
+    SegmentSpec spec{a, e, {{0, 0}, {kLen, 0}}, {}, {}, "road", 0.0, {}};
+    const double k = periodic ? 2.0 * std::acos(-1.0) : 1.0;
+    for (double s = 0; s <= kLen + 1e-9; s += 0.5)
+      spec.pitch_deg.push_back(
+          static_cast<float>(1.5 * std::sin(k * s / 110.0) + 0.8 * std::sin(k * s / 22.0) + 2.0 * std::sin(k * s / 770.0)));
+    (void)b.add_segment(spec);
+    map = std::move(b.build()).value();
+  }
+  struct Drive {
+    const AttitudeMap* map;
+    std::uint64_t st = 7;
+    double noise_span_deg = 0.35;  // uniform noise over this span
+    double t = 0.0, s = 3000.0;
+    void step(GlobalMatcher& g) {
+      st = st * 6364136223846793005ULL + 1442695040888963407ULL;
+      const double noise = (static_cast<double>(st >> 11) / 9007199254740992.0 - 0.5) * noise_span_deg;
+      t += 0.1;
+      s += 2.5;
+      g.step(t, 0.1, map->pitch(0, s).value_deg + noise, 25.0);
+    }
+  };
+};
+
 /// One unknown-start search of the global matcher: a 2 km window (400
-/// blocks) against every 2 m of a 12.9 km surveyed road (a highway's
-/// length), over 2·Arg+1 odometer scales (Arg 0: the scale not searched),
-/// the drive taken from the road itself.
+/// blocks) against every 2 m of the road, over 2·Arg+1 odometer scales
+/// (Arg 0: the scale not searched), on the caller's thread.
 void BM_GlobalMatchSearch(benchmark::State& state) {
-  constexpr double kLen = 12900.0;
-  MapBuilder b(GeoOrigin{}, 0.5);
-  const NodeId a = b.add_node({0, 0}), e = b.add_node({kLen, 0});
-  SegmentSpec spec{a, e, {{0, 0}, {kLen, 0}}, {}, {}, "road", 0.0, {}};
-  for (double s = 0; s <= kLen + 1e-9; s += 0.5)
-    spec.pitch_deg.push_back(static_cast<float>(1.5 * std::sin(s / 110.0) + 0.8 * std::sin(s / 23.0) + 2.0 * std::sin(s / 700.0)));
-  (void)b.add_segment(spec);
-  const AttitudeMap map = std::move(b.build()).value();
+  static const MatchRoad road;
   GlobalMatchOptions o;
   o.scale_steps = static_cast<int>(state.range(0));
   o.min_window_m = o.window_m;  // the first search comes once the window is full
-  const MismatchModel mm{true, 0.2, 300.0, 0.25, 50.0, 1};
+  o.background = false;
+  const auto verdict_steps = static_cast<int>(std::ceil(o.verdict_delay_s / 0.1)) + 3;
   for (auto _ : state) {
-    // Untimed: a fresh matcher fed the map's own pitch from s = 3000 m
-    // (±0.17° of noise) up to 2.5 m short of a full window, so the timed
-    // step is one search with one clear best, as on a real road.
+    // Untimed: a fresh matcher fed up to 2.5 m short of a full window; timed:
+    // the step that starts the search through the one that takes its verdict
+    // (one search with one clear best, as on a real road).
     state.PauseTiming();
-    GlobalMatcher g(map, o, mm);
-    std::uint64_t st = 7;
-    double t = 0.0, s = 3000.0;
-    auto step = [&] {
-      st = st * 6364136223846793005ULL + 1442695040888963407ULL;
-      const double noise = (static_cast<double>(st >> 11) / 9007199254740992.0 - 0.5) * 0.35;
-      t += 0.1;
-      s += 2.5;
-      g.step(t, 0.1, map.pitch(0, s).value_deg + noise, 25.0);
-    };
-    for (int k = 0; k < 799; ++k) step();
+    GlobalMatcher g(road.map, o, road.mm);
+    MatchRoad::Drive d{&road.map};
+    for (int k = 0; k < 799; ++k) d.step(g);
     state.ResumeTiming();
-    step();
+    const std::size_t before = g.searches();
+    for (int k = 0; k < verdict_steps && g.searches() == before; ++k) d.step(g);
+    if (g.searches() != before + 1) {
+      state.SkipWithError("no search's verdict within the timed steps");
+      break;
+    }
     benchmark::DoNotOptimize(g.fix());
   }
   state.SetItemsProcessed(state.iterations());
   state.SetLabel("items = searches");
 }
 BENCHMARK(BM_GlobalMatchSearch)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
+
+/// The sample path of a vehicle still searching (on the periodic road: never
+/// decisive, each search costing what a real one does), 30 s of samples paced at 10 Hz in real time after a full
+/// window, the search on the caller's thread (Arg 0) or off it (Arg 1):
+/// the longest step() is what every other vehicle of a server's session
+/// worker waits behind.
+void BM_GlobalMatchSamplePath(benchmark::State& state) {
+  static const MatchRoad road(true);
+  GlobalMatchOptions o;
+  o.background = state.range(0) != 0;
+  std::vector<double> step_s;
+  bool g_fixed = false;
+  for (auto _ : state) {
+    state.PauseTiming();
+    GlobalMatcher g(road.map, o, road.mm);
+    MatchRoad::Drive d{&road.map};
+    for (int k = 0; k < 800; ++k) d.step(g);
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 1; k <= 300; ++k) {
+      std::this_thread::sleep_until(t0 + std::chrono::milliseconds(100 * k));
+      const auto a = std::chrono::steady_clock::now();
+      d.step(g);
+      step_s.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
+    }
+    g_fixed = g_fixed || g.fix().has_value();
+  }
+  std::sort(step_s.begin(), step_s.end());
+  double sum = 0.0;
+  for (double x : step_s) sum += x;
+  state.counters["max_step_ms"] = 1e3 * step_s.back();
+  state.counters["p99_step_ms"] = 1e3 * step_s[step_s.size() * 99 / 100];
+  state.counters["mean_step_us"] = 1e6 * sum / static_cast<double>(step_s.size());
+  if (g_fixed) state.SkipWithError("the match decided: not a vehicle still searching");
+  state.SetLabel(o.background ? "search off the sample path" : "search on the sample path");
+}
+BENCHMARK(BM_GlobalMatchSamplePath)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kSecond);
 
 /// A whole offline run (150 s drive, ~2 km) of the study's inner loop.
 void BM_TrackingRun150s(benchmark::State& state) {

@@ -14,6 +14,8 @@ Status GlobalMatchOptions::IsValid() const {
   if (!(step_m > 0 && period_s > 0 && exclusion_m > 0 && min_delta_chi2 > 0 && max_chi2_per_block > 0 &&
         fix_sigma_m > 0))
     return fail("global match: step_m, period_s, exclusion_m, min_delta_chi2, max_chi2_per_block must be > 0");
+  if (!(verdict_delay_s >= 0 && verdict_delay_s < period_s))
+    return fail("global match: verdict_delay_s must be in [0, period_s)");
   if (!(mode_halfwidth_m > 0 && block_noise_deg > 0 && scale_steps >= 0 && scale_steps <= 10 && scale_step >= 0 &&
         scale_step * scale_steps < 0.2))
     return fail("global match: need mode_halfwidth_m > 0, block_noise_deg > 0, 0 <= scale_steps <= 10, "
@@ -49,10 +51,33 @@ void GlobalMatcher::step(double t_s, double dt, double pitch_deg, double speed_m
     const auto keep = static_cast<std::size_t>(o_.window_m / o_.block_m);
     while (blocks_.size() > keep) blocks_.pop_front();
   }
-  if (t_s - last_search_t_ >= o_.period_s && static_cast<double>(blocks_.size()) * o_.block_m >= o_.min_window_m) {
-    last_search_t_ = t_s;
-    search();
+  if (pending_ && t_s >= pending_->due_t) {
+    take_pending();
+    if (fix_) return;
   }
+  if (!pending_ && t_s - last_search_t_ >= o_.period_s &&
+      static_cast<double>(blocks_.size()) * o_.block_m >= o_.min_window_m) {
+    last_search_t_ = t_s;
+    auto run = [this, w = window()] { return search(w); };
+    pending_ = Pending{t_s + o_.verdict_delay_s, driven_m_,
+                       std::async(o_.background ? std::launch::async : std::launch::deferred, std::move(run))};
+  }
+}
+
+void GlobalMatcher::take_pending() {
+  const std::optional<Found> f = pending_->found.get();
+  const double moved = driven_m_ - pending_->driven_m;
+  pending_.reset();
+  searches_++;
+  if (!f) return;
+  // The vehicle drove on while the search ran: the fix moves with it (to
+  // the segment's end at most; the bank takes it from there).
+  const double len = map_->segment(f->seg).length_m;
+  fix_ = ParticleFix{f->seg, std::min(f->s_m + moved, len), f->sigma_m, last_speed_, 1.0};
+}
+
+GlobalMatcher::Window GlobalMatcher::window() const {
+  return Window{std::vector<double>(blocks_.begin(), blocks_.end()), open_m_};
 }
 
 std::size_t GlobalMatcher::valid_blocks() const {
@@ -61,11 +86,12 @@ std::size_t GlobalMatcher::valid_blocks() const {
   return v;
 }
 
-GlobalMatcher::Gains GlobalMatcher::gains() const {
+GlobalMatcher::Gains GlobalMatcher::gains(const Window& win) const {
   // The filter's gains depend only on which blocks have a measurement, the
   // same for every candidate: computed once per search.
+  const std::vector<double>& blocks = win.blocks;
   Gains g;
-  const std::size_t n = blocks_.size();
+  const std::size_t n = blocks.size();
   g.fo = std::exp(-o_.block_m / offset_length_m_);
   g.fw = std::exp(-o_.block_m / white_length_m_);
   const double qo = offset_var_ * (1 - g.fo * g.fo), qw = white_var_ * (1 - g.fw * g.fw);
@@ -77,12 +103,12 @@ GlobalMatcher::Gains GlobalMatcher::gains() const {
       p01 = g.fo * g.fw * p01;
       p11 = g.fw * g.fw * p11 + qw;
     }
-    if (!std::isfinite(blocks_[k])) {
+    if (!std::isfinite(blocks[k])) {
       g.k[k] = {0, 0, 0};
       continue;
     }
     g.valid++;
-    g.z_sum += blocks_[k];
+    g.z_sum += blocks[k];
     const double S = p00 + 2 * p01 + p11 + noise_var_;
     const double h0 = p00 + p01, h1 = p01 + p11;
     g.k[k] = {h0 / S, h1 / S, S};
@@ -93,9 +119,11 @@ GlobalMatcher::Gains GlobalMatcher::gains() const {
   return g;
 }
 
-double GlobalMatcher::score(const Gains& g, SegmentId seg, double e, double bound) const {
-  const std::size_t n = blocks_.size();
-  const double span = static_cast<double>(n) * o_.block_m + open_m_;
+double GlobalMatcher::score(const Window& win, const Gains& g, SegmentId seg, double e, double bound) const {
+  const std::vector<double>& blocks = win.blocks;
+  const double open_m = win.open_m;
+  const std::size_t n = blocks.size();
+  const double span = static_cast<double>(n) * o_.block_m + open_m;
   double best = INFINITY;
   for (int si = -o_.scale_steps; si <= o_.scale_steps; ++si) {
     const double sc = 1.0 + si * o_.scale_step;
@@ -105,7 +133,7 @@ double GlobalMatcher::score(const Gains& g, SegmentId seg, double e, double boun
     // The mean residual over the blocks with a pitch: the map's part is the
     // mean over the whole run of blocks (one integral) less the blocks without.
     const double run_m = static_cast<double>(n) * w;
-    double map_sum = map_->pitch_box_mean(seg, e - open_m_ * sc - 0.5 * run_m, run_m) * static_cast<double>(n);
+    double map_sum = map_->pitch_box_mean(seg, e - open_m * sc - 0.5 * run_m, run_m) * static_cast<double>(n);
     for (std::size_t k = 0; k < n; ++k)
       if (g.k[k].s == 0) map_sum -= map_->pitch_box_mean(seg, centre(k), w);
     const double mean = (g.z_sum - map_sum) / static_cast<double>(g.valid);
@@ -116,7 +144,7 @@ double GlobalMatcher::score(const Gains& g, SegmentId seg, double e, double boun
       x0 *= g.fo;
       x1 *= g.fw;
       if (g.k[k].s == 0) continue;
-      const double nu = blocks_[k] - map_->pitch_box_mean(seg, centre(k), w) - mean - x0 - x1;
+      const double nu = blocks[k] - map_->pitch_box_mean(seg, centre(k), w) - mean - x0 - x1;
       chi2 += nu * nu / g.k[k].s;
       x0 += g.k[k].k0 * nu;
       x1 += g.k[k].k1 * nu;
@@ -127,15 +155,16 @@ double GlobalMatcher::score(const Gains& g, SegmentId seg, double e, double boun
 }
 
 double GlobalMatcher::score(SegmentId seg, double end_s) const {
-  const Gains g = gains();
+  const Window w = window();
+  const Gains g = gains(w);
   if (g.valid == 0) return NAN;
-  return score(g, seg, end_s, INFINITY);
+  return score(w, g, seg, end_s, INFINITY);
 }
 
-void GlobalMatcher::search() {
-  const Gains g = gains();
-  if (g.valid < 10) return;
-  const double span = static_cast<double>(blocks_.size()) * o_.block_m + open_m_;
+std::optional<GlobalMatcher::Found> GlobalMatcher::search(const Window& w) const {
+  const Gains g = gains(w);
+  if (g.valid < 10) return std::nullopt;
+  const double span = static_cast<double>(w.blocks.size()) * o_.block_m + w.open_m;
   struct Cand {
     SegmentId seg;
     double s, chi2;
@@ -149,13 +178,13 @@ void GlobalMatcher::search() {
   for (SegmentId seg = 0; seg < map_->segment_count(); ++seg) {
     const double len = map_->segment(seg).length_m;
     for (double e = span * (1.0 - o_.scale_steps * o_.scale_step); e <= len; e += o_.step_m) {
-      const double chi2 = score(g, seg, e, best.chi2 + reach);
+      const double chi2 = score(w, g, seg, e, best.chi2 + reach);
       if (!std::isfinite(chi2)) continue;
       cands.push_back({seg, e, chi2});
       if (chi2 < best.chi2) best = {seg, e, chi2};
     }
   }
-  if (best.seg == kNoSegment) return;
+  if (best.seg == kNoSegment) return std::nullopt;
   // The rival: the best other mode (a local minimum of χ² along its segment
   // over ±mode_halfwidth_m) farther than exclusion_m — not the flank of the
   // best's own bowl, which on a smooth road rises only slowly.
@@ -175,14 +204,14 @@ void GlobalMatcher::search() {
   // model: the margin is judged on the likelihood scaled by it.
   const double per_block = best.chi2 / static_cast<double>(g.valid);
   const double scale = std::max(1.0, per_block);
-  if (!((rival - best.chi2) / scale >= o_.min_delta_chi2 && per_block <= o_.max_chi2_per_block)) return;
+  if (!((rival - best.chi2) / scale >= o_.min_delta_chi2 && per_block <= o_.max_chi2_per_block)) return std::nullopt;
   // The fix's width: where χ² stays within 4 (scaled) of its minimum is ±2σ;
   // never narrower than fix_sigma_m.
   double lo = best.s, hi = best.s;
   for (const Cand& c : cands)
     if (c.seg == best.seg && std::abs(c.s - best.s) <= o_.exclusion_m && c.chi2 <= best.chi2 + 4.0 * scale)
       lo = std::min(lo, c.s), hi = std::max(hi, c.s);
-  fix_ = ParticleFix{best.seg, best.s, std::max(o_.fix_sigma_m, (hi - lo) / 4.0), last_speed_, 1.0};
+  return Found{best.seg, best.s, std::max(o_.fix_sigma_m, (hi - lo) / 4.0)};
 }
 
 }  // namespace terraloc

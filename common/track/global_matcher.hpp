@@ -6,6 +6,7 @@
 #pragma once
 
 #include <deque>
+#include <future>
 #include <optional>
 #include <vector>
 
@@ -40,6 +41,15 @@ struct GlobalMatchOptions {
   /// (a 0.5 % scale error shifts the far end of a 2 km window by 10 m).
   int scale_steps = 2;
   double scale_step = 0.005;
+  /// Each search runs off the caller's thread on a copy of the window, and
+  /// its verdict is taken at the first sample verdict_delay_s later,
+  /// whatever the machine's load (waiting there if it is still running):
+  /// the same fix at the same sample either way (false: computed on the
+  /// caller's thread then). One search is ~20-100 ms (docs/PERFORMANCE.md):
+  /// inline, on a server's session worker, it holds every other vehicle of
+  /// that worker. The delay costs the fix ~12 m of driving at 25 m/s.
+  bool background = true;
+  double verdict_delay_s = 0.5;
 
   Status IsValid() const;
 };
@@ -59,7 +69,9 @@ class GlobalMatcher {
   /// Feeds one sample; only samples with a speed move the distance axis
   /// (without an odometer the matcher stays silent).
   void step(double t_s, double dt, double pitch_deg, double speed_mps);
-  /// The fix, once the evidence is decisive (it stays set).
+  /// The fix, once the evidence is decisive (it stays set): taken
+  /// verdict_delay_s after the search that found it, moved on by the
+  /// distance driven since.
   const std::optional<ParticleFix>& fix() const { return fix_; }
   /// Distance driven since the start [m].
   double driven_m() const { return driven_m_; }
@@ -68,6 +80,8 @@ class GlobalMatcher {
   double score(SegmentId seg, double end_s) const;
   /// Blocks in the window that have a pitch.
   std::size_t valid_blocks() const;
+  /// Searches whose verdict has been taken.
+  std::size_t searches() const { return searches_; }
 
  private:
   struct Gain {
@@ -79,11 +93,23 @@ class GlobalMatcher {
     std::size_t valid = 0;
     double z_sum = 0.0;  // the measured block means' sum
   };
-  Gains gains() const;
+  /// What a search reads: the blocks (oldest first) and the open block's length.
+  struct Window {
+    std::vector<double> blocks;
+    double open_m = 0.0;
+  };
+  struct Found {
+    SegmentId seg;
+    double s_m, sigma_m;
+  };
+  Window window() const;
+  Gains gains(const Window& w) const;
   /// χ² of the window ending at e; once the running sum passes `bound` it
   /// stops and returns that partial sum (already more than bound).
-  double score(const Gains& g, SegmentId seg, double e, double bound) const;
-  void search();
+  double score(const Window& w, const Gains& g, SegmentId seg, double e, double bound) const;
+  /// Reads only `w` and what the constructor set: safe off the caller's thread.
+  std::optional<Found> search(const Window& w) const;
+  void take_pending();
 
   const AttitudeMap* map_;
   GlobalMatchOptions o_;
@@ -93,6 +119,14 @@ class GlobalMatcher {
   std::size_t open_n_ = 0;
   double driven_m_ = 0.0, last_speed_ = 0.0, last_search_t_ = -INFINITY;
   std::optional<ParticleFix> fix_;
+  std::size_t searches_ = 0;
+  struct Pending {
+    double due_t, driven_m;
+    std::future<std::optional<Found>> found;
+  };
+  // Last: destroyed first, so a search still running finishes while the
+  // members it reads exist.
+  std::optional<Pending> pending_;
 };
 
 }  // namespace terraloc

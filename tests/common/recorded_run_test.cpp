@@ -315,6 +315,47 @@ TEST(GlobalMatcher, AnOdometerReadingLongIsMatchedOverItsScale) {
   EXPECT_GT(long_unsearched, 5.0 * long_searched) << "without the search the stretched window does not fit";
 }
 
+TEST(GlobalMatcher, ASearchOffTheCallersThreadGivesTheSameFixAtTheSameSample) {
+  // The search runs in the background and its verdict is taken
+  // verdict_delay_s later; computed on the caller's thread instead, the fix is the same, at
+  // the same sample, and it sits where the vehicle is then (moved on by the
+  // distance driven while the search ran), not where it was.
+  const AttitudeMap map = straight_road();
+  const MismatchModel m = white_mismatch(0.1, 20.0);
+  struct Seen {
+    int sample = -1;
+    double truth = NAN;
+    std::optional<ParticleFix> fix;
+  };
+  auto drive = [&](bool background) {
+    GlobalMatchOptions o;
+    o.background = background;
+    GlobalMatcher g(map, o, m);
+    Rng rng(77);
+    Seen seen;
+    double s = 150.0;
+    int i = 0;
+    for (double t = 0.1; s < 4000.0 && !seen.fix; t += 0.1, ++i) {
+      s += 2.5;
+      g.step(t, 0.1, map.pitch(0, s).value_deg + 0.05 * rng.normal(), 25.0);
+      if (g.fix()) seen = {i, s, g.fix()};
+    }
+    return seen;
+  };
+  const Seen bg = drive(true), inl = drive(false);
+  ASSERT_TRUE(bg.fix.has_value());
+  ASSERT_TRUE(inl.fix.has_value());
+  EXPECT_EQ(bg.sample, inl.sample);
+  EXPECT_EQ(bg.fix->segment, inl.fix->segment);
+  EXPECT_EQ(bg.fix->s_m, inl.fix->s_m);
+  EXPECT_EQ(bg.fix->sigma_s_m, inl.fix->sigma_s_m);
+  const double lag_m = GlobalMatchOptions{}.verdict_delay_s * 25.0;  // what the vehicle drove meanwhile
+  ASSERT_GT(lag_m, 10.0);
+  EXPECT_LT(std::abs(bg.fix->s_m - bg.truth), 0.25 * lag_m)
+      << "fix " << bg.fix->s_m << ", vehicle at " << bg.truth << " (a fix left at the search's time would be "
+      << lag_m << " m behind)";
+}
+
 TEST(GlobalMatcher, ItsOptionsAreChecked) {
   GlobalMatchOptions o;
   EXPECT_TRUE(o.IsValid().ok());
@@ -327,6 +368,9 @@ TEST(GlobalMatcher, ItsOptionsAreChecked) {
   o = {};
   o.mode_halfwidth_m = 0;
   EXPECT_FALSE(o.IsValid().ok());
+  o = {};
+  o.verdict_delay_s = o.period_s;  // the next search would start before this one's verdict
+  EXPECT_NE(o.IsValid().error().find("verdict_delay_s"), std::string::npos);
 }
 
 TEST(AttitudeLog, QualityColumnDropsRowsOrKeepsTheirSpeed) {
