@@ -216,10 +216,10 @@ void BM_GlobalMatchSearch(benchmark::State& state) {
 BENCHMARK(BM_GlobalMatchSearch)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
 
 /// The sample path of a vehicle still searching (on the periodic road: never
-/// decisive, each search costing what a real one does), 30 s of samples paced at 10 Hz in real time after a full
-/// window, the search on the caller's thread (Arg 0) or off it (Arg 1):
-/// the longest step() is what every other vehicle of a server's session
-/// worker waits behind.
+/// decisive, each search costing what a real one does): 30 s of samples
+/// paced at 10 Hz in real time after a full window, the search on the
+/// caller's thread (Arg 0) or off it (Arg 1). The longest step() is what
+/// every other vehicle of a server's session worker waits behind.
 void BM_GlobalMatchSamplePath(benchmark::State& state) {
   static const MatchRoad road(true);
   GlobalMatchOptions o;

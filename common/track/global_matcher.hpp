@@ -65,6 +65,9 @@ class GlobalMatcher {
   /// length, the earlier statistic, was honest but ~25× less decisive: the
   /// first fixes came after 2.9–9.3 km on I-376, docs/SCIENCE.md.)
   GlobalMatcher(const AttitudeMap& map, const GlobalMatchOptions& opts, const MismatchModel& mismatch);
+  // A running search reads this object: it stays where it was made.
+  GlobalMatcher(const GlobalMatcher&) = delete;
+  GlobalMatcher& operator=(const GlobalMatcher&) = delete;
 
   /// Feeds one sample; only samples with a speed move the distance axis
   /// (without an odometer the matcher stays silent).

@@ -122,17 +122,26 @@ TEST(OpsHttp, SlowRequestHeadsDoNotHoldWorkers) {
   EXPECT_LT(healthz_seconds(e), 10.0);
 }
 
+HttpConnectionLimits eight_places(double idle_timeout_s) {
+  HttpConnectionLimits lim;
+  lim.max_connections = 8;
+  lim.idle_timeout_s = idle_timeout_s;
+  return lim;
+}
+
+std::vector<IdleSocket> idle_sockets(const Endpoint& e, int n) {
+  std::vector<IdleSocket> socks;
+  for (int i = 0; i < n; ++i) socks.emplace_back(e.server.port());
+  return socks;
+}
+
 // Beyond max_connections: closed at accept and counted. Which 8 of the 20
 // are kept depends on accept order, not on the index: count closed sockets
 // over all 20, and give the kept ones an idle timeout no scheduling delay
 // reaches (one that fired while the 20 connect would free a place early).
 TEST(OpsHttp, ExcessConnectionsAreClosedAtAccept) {
-  HttpConnectionLimits lim;
-  lim.max_connections = 8;
-  lim.idle_timeout_s = 600.0;
-  Endpoint e(lim);
-  std::vector<IdleSocket> socks;
-  for (int i = 0; i < 20; ++i) socks.emplace_back(e.server.port());
+  Endpoint e(eight_places(600.0));
+  std::vector<IdleSocket> socks = idle_sockets(e, 20);
   std::vector<bool> closed(socks.size(), false);
   std::size_t n_closed = 0;
   for (const auto deadline = Clock::now() + std::chrono::seconds(60); n_closed < 12 && Clock::now() < deadline;)
@@ -165,12 +174,8 @@ TEST(OpsHttp, ExcessConnectionsAreClosedAtAccept) {
 // An idle connection is closed after idle_timeout_s and counted, and frees
 // its place: with all 8 places idle, /healthz answers once they time out.
 TEST(OpsHttp, IdleConnectionsTimeOutAndFreeTheirPlace) {
-  HttpConnectionLimits lim;
-  lim.max_connections = 8;
-  lim.idle_timeout_s = 1.0;
-  Endpoint e(lim);
-  std::vector<IdleSocket> socks;
-  for (int i = 0; i < 8; ++i) socks.emplace_back(e.server.port());
+  Endpoint e(eight_places(1.0));
+  std::vector<IdleSocket> socks = idle_sockets(e, 8);
   std::size_t timed_out = 0;
   for (auto& s : socks) timed_out += s.closed_within(std::chrono::milliseconds(60000));
   EXPECT_EQ(timed_out, 8u);
