@@ -12,7 +12,9 @@ failures=0
 # except in the sanitizer build: ASan reserves terabytes of shadow address
 # space at start and cannot run under any such limit.
 vlimit=1048576
-if ldd "$terraloc" 2>/dev/null | grep -q libasan; then vlimit=unlimited; fi
+# (Not `ldd | grep -q`: under pipefail, grep leaving at the first match can
+# kill ldd with SIGPIPE and make the test read "no ASan".)
+if [[ $(ldd "$terraloc" 2>/dev/null) == *libasan* ]]; then vlimit=unlimited; fi
 
 # expect NAME EXPECTED_TEXT -- COMMAND...: non-zero exit (not a timeout or a
 # signal) and EXPECTED_TEXT in stderr+stdout, within 10 s and 1 GiB.
