@@ -61,16 +61,12 @@ void GlobalMatcher::step(double t_s, double dt, double pitch_deg, double speed_m
     last_search_t_ = t_s;
     auto run = [this, w = window()] { return search(w); };
     std::future<std::optional<Found>> found;
-    if (o_.background) {
+    try {
+      found = std::async(o_.background ? std::launch::async : std::launch::deferred, run);
+    } catch (const std::system_error&) {
       // No thread to be had (a process at its limit): the same search on the
       // caller's thread at the verdict, the same answer, never an exception
       // out of one vehicle's sample.
-      try {
-        found = std::async(std::launch::async, run);
-      } catch (const std::system_error&) {
-        found = std::async(std::launch::deferred, std::move(run));
-      }
-    } else {
       found = std::async(std::launch::deferred, std::move(run));
     }
     pending_ = Pending{t_s + o_.verdict_delay_s, driven_m_, std::move(found)};

@@ -16,12 +16,13 @@ done
 # Each session shows its samples from its first status (every 1 s): on a busy
 # machine that can come later than the HTTP count, so look again (bounded).
 LIST_OK='.count == 3 and (.sessions | all(.vehicle_id and .sensor_profile and .status and (.samples > 0) and (.rejected == 0)))'
+listed=0
 for i in $(seq 1 30); do
   $CTL sessions list --json >"$OUT/list.json" || fail "list --json"
-  jq -e "$LIST_OK" "$OUT/list.json" >/dev/null && break
+  jq -e "$LIST_OK" "$OUT/list.json" >/dev/null && { listed=1; break; }
   sleep 0.5
 done
-jq -e "$LIST_OK" "$OUT/list.json" >/dev/null || fail "list content: $(cat "$OUT/list.json")"
+[ $listed = 1 ] || fail "list content: $(cat "$OUT/list.json")"
 $CTL sessions list >"$OUT/list.txt" || fail "list"
 head -1 "$OUT/list.txt" | grep -q '^VEHICLE ' || fail "table header"
 [ "$(wc -l <"$OUT/list.txt")" -eq 4 ] || fail "table rows"
