@@ -33,6 +33,12 @@ target_include_directories(terraloc_state PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terraloc_state PUBLIC terraloc_session PRIVATE SQLite::SQLite3 fmt::fmt nlohmann_json::nlohmann_json)
 
 find_package(spdlog REQUIRED)
+# The region registry (sharded mode): etcd v3 through its JSON gateway, and
+# the lease/compare-and-swap loop deciding the regions held (no DDS).
+add_library(terraloc_coord STATIC coord/etcd_client.cpp coord/region_coordinator.cpp)
+target_include_directories(terraloc_coord PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terraloc_coord PUBLIC terraloc_session
+  PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt Threads::Threads)
 add_library(terraloc_server_config STATIC server_config.cpp)
 find_package(yaml-cpp REQUIRED)
 target_link_libraries(terraloc_server_config PUBLIC terraloc_session terraloc_wire terraloc_ops terraloc_ha terraloc_state PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
@@ -53,7 +59,7 @@ target_link_libraries(terraloc_app_parts PUBLIC terraloc_session terraloc_ops te
 # ServerApp (start/run/stop) composing the parts with one transport, the
 # command line and its overrides over the configuration file.
 add_library(terraloc_app STATIC app/server_app.cpp app/cli_overrides.cpp app/command_line.cpp)
-target_link_libraries(terraloc_app PUBLIC terraloc_app_parts terraloc_server_config
+target_link_libraries(terraloc_app PUBLIC terraloc_app_parts terraloc_server_config terraloc_coord
   PRIVATE CLI11::CLI11 spdlog::spdlog fmt::fmt PkgConfig::SYSTEMD)
 add_executable(terraloc-server main.cpp)
 target_link_libraries(terraloc-server PRIVATE terraloc_app CLI11::CLI11 spdlog::spdlog)

@@ -232,11 +232,21 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
                 "shard", "state"});
     if (j.contains("shard")) {
       const json& h = j["shard"];
-      check_keys(h, "shard", {"regions", "own", "backup", "takeover_s", "hold_s", "claim_wait_s"});
+      if (h.is_object() && h.contains("takeover_s"))
+        throw std::runtime_error(
+            "shard.takeover_s: region ownership follows etcd leases now; set shard.lease_ttl_s (and "
+            "shard.coordinator) instead");
+      check_keys(h, "shard",
+                 {"regions", "own", "backup", "coordinator", "prefix", "lease_ttl_s", "poll_s", "request_timeout_s",
+                  "hold_s", "claim_wait_s"});
       get(h, "regions", c.shard.regions);
       get(h, "own", c.shard.own);
       get(h, "backup", c.shard.backup);
-      get(h, "takeover_s", c.shard.takeover_s);
+      get(h, "coordinator", c.shard.coordinator);
+      get(h, "prefix", c.shard.prefix);
+      get(h, "lease_ttl_s", c.shard.lease_ttl_s);
+      get(h, "poll_s", c.shard.poll_s);
+      get(h, "request_timeout_s", c.shard.request_timeout_s);
       get(h, "hold_s", c.shard.hold_s);
       get(h, "claim_wait_s", c.shard.claim_wait_s);
     }
@@ -387,7 +397,11 @@ std::string default_config_json() {
              {{"regions", c.shard.regions},
               {"own", c.shard.own},
               {"backup", c.shard.backup},
-              {"takeover_s", c.shard.takeover_s},
+              {"coordinator", c.shard.coordinator},
+              {"prefix", c.shard.prefix},
+              {"lease_ttl_s", c.shard.lease_ttl_s},
+              {"poll_s", c.shard.poll_s},
+              {"request_timeout_s", c.shard.request_timeout_s},
               {"hold_s", c.shard.hold_s},
               {"claim_wait_s", c.shard.claim_wait_s}}},
             {"http",

@@ -29,6 +29,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "core/status.hpp"
@@ -102,17 +103,19 @@ class EndpointCore {
   Status add_regions(const std::vector<std::uint32_t>& regions) {
     if (o_.role != TransportRole::kServer || o_.regions == 0 || regions.empty())
       return Error{"add_regions needs a sharded server transport and at least one region"};
-    std::vector<std::string> partitions;
-    for (std::uint32_t r : regions) {
+    for (std::uint32_t r : regions)
       if (r >= o_.regions) return Error{"region " + std::to_string(r) + " is not below the region count"};
-      partitions.push_back(region_partition(r));
-    }
-    for (const PlanRow& row : plan_for(o_)) {
-      if (row.dir != Direction::kRead || !row.per_region) continue;
-      const Result<Reader> made = v_.make_reader(row, &partitions);
-      if (!made) return Error{made.error()};
-      std::lock_guard l(readers_mu_);
-      readers_[static_cast<std::size_t>(row.topic)].push_back({*made, row.qos.others_only});
+    // One reader per region, so every sample says which partition it came in
+    // (SampleMsg::region): a server drops the samples of regions it no longer serves.
+    for (std::uint32_t r : regions) {
+      const std::vector<std::string> partitions{region_partition(r)};
+      for (const PlanRow& row : plan_for(o_)) {
+        if (row.dir != Direction::kRead || !row.per_region) continue;
+        const Result<Reader> made = v_.make_reader(row, &partitions);
+        if (!made) return Error{made.error()};
+        std::lock_guard l(readers_mu_);
+        readers_[static_cast<std::size_t>(row.topic)].push_back({*made, row.qos.others_only, r});
+      }
     }
     return Status::Ok();
   }
@@ -200,6 +203,7 @@ class EndpointCore {
   struct ReaderEntry {
     Reader reader;
     bool skip_own;  ///< PlanRow::others_only where the vendor cannot ignore local samples itself
+    std::uint32_t region = kNoRegionId;  ///< the region partition it reads (sharded server)
   };
 
   /// The order readers are drained in after a wake-up: session control
@@ -250,6 +254,8 @@ class EndpointCore {
       const std::size_t n = v_.template take<Idl>(e.reader, o_.take_batch, [&](const Idl& s, bool own) {
         if (!(e.skip_own && own)) batch.push_back(V::convert(s));
       });
+      if constexpr (std::is_same_v<Msg, SampleMsg>)
+        for (SampleMsg& m : batch) m.region = e.region;
       if (!batch.empty() && handler) handler(batch);
       if (n < o_.take_batch) break;
     }
@@ -268,7 +274,10 @@ class EndpointCore {
             const std::uint32_t source = sources_.intern(head.source_id);
             const std::size_t first = samples.size();
             V::append(b, samples);
-            for (std::size_t k = first; k < samples.size(); ++k) samples[k].source = source;
+            for (std::size_t k = first; k < samples.size(); ++k) {
+              samples[k].source = source;
+              samples[k].region = e.region;
+            }
           });
       if (!samples.empty() && h_.samples) h_.samples(samples);
       if (n < o_.take_batch) break;

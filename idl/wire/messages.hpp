@@ -95,6 +95,9 @@ inline std::string_view open_refusal_name(std::uint8_t code) {
   return code == 0 ? std::string_view{} : to_string(static_cast<OpenRefusal>(code - 1));
 }
 
+/// No region (unsharded, or not known).
+inline constexpr std::uint32_t kNoRegionId = 0xFFFFFFFFu;
+
 /// One attitude sample of one vehicle (topic terraloc/attitude).
 struct SampleMsg {
   std::string vehicle_id;
@@ -113,6 +116,8 @@ struct SampleMsg {
   /// transport's index of AttitudeBatch.source_id), kNoBatchSource for the
   /// per-vehicle topic. Copied into its answer, which goes back the same way.
   std::uint32_t source = kNoBatchSource;
+  /// Not on the wire: the region partition it came in (sharded server; kNoRegionId otherwise).
+  std::uint32_t region = kNoRegionId;
 };
 
 /// Other values arrive from the wire as they are and are refused (OpenRefusal::kBadKind).
@@ -184,7 +189,6 @@ enum class EstimateKind : std::uint8_t {
   kHandedOver = 5  ///< sharded: `region` now takes this vehicle's samples
 };
 
-inline constexpr std::uint32_t kNoRegionId = 0xFFFFFFFFu;
 
 /// The server's answer (topic terraloc/estimate).
 struct EstimateMsg {

@@ -33,6 +33,7 @@ Result<ServerConfig> apply_cli_overrides(const CommandLine& a, ServerConfig cfg)
   if (a.regions) cfg.shard.regions = *a.regions;
   if (!a.own.empty()) cfg.shard.own = a.own;
   if (!a.backup.empty()) cfg.shard.backup = a.backup;
+  if (!a.coordinator.empty()) cfg.shard.coordinator = a.coordinator;
   if (!a.state_db.empty()) cfg.state.path = a.state_db;
   if (a.checkpoint_interval_s) cfg.state.checkpoint_interval_s = *a.checkpoint_interval_s;
   if (a.state_move_aside) cfg.state.move_aside_bad_file = true;

@@ -50,8 +50,13 @@ void add_server_flags(CLI::App& app, CommandLine& a) {
   app.add_option("--regions", a.regions,
                  "Shard: split the map into this many regions (0: unsharded; docs/OPERATIONS.md)")
       ->check(CLI::Range(0, 64));
-  app.add_option("--own", a.own, "Shard: regions this server serves from the start (e.g. --own 0 1)");
-  app.add_option("--backup", a.backup, "Shard: regions this server adopts when no live server serves them");
+  app.add_option("--own", a.own, "Shard: regions this server is the configured owner of (e.g. --own 0 1): taken when free, asked back when a backup holds them");
+  app.add_option("--backup", a.backup,
+                 "Shard: regions this server takes when their key in the registry is free (their owner's "
+                 "lease expired)");
+  app.add_option("--coordinator", a.coordinator,
+                 "Shard: the region registry, etcd's client URL (e.g. http://127.0.0.1:2379); required with "
+                 "--regions");
   app.add_option("--state-db", a.state_db,
                  "State database (SQLite): sessions are checkpointed to it and resumed from it at start");
   app.add_option("--checkpoint-interval", a.checkpoint_interval_s,

@@ -20,6 +20,7 @@ struct CommandLine {
   std::string security_dir, identity = "server";
   std::optional<std::uint32_t> regions, domain, workers;
   std::vector<std::uint32_t> own, backup;
+  std::string coordinator;
   std::optional<double> inactivity_timeout_s, checkpoint_interval_s;
   std::optional<int> http_port;
   bool no_http = false;

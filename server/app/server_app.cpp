@@ -15,6 +15,8 @@
 #include "app/peer_status_cache.hpp"
 #include "app/state_recovery.hpp"
 #include "app/status_publisher.hpp"
+#include "coord/etcd_client.hpp"
+#include "coord/region_coordinator.hpp"
 #include "wire/endpoints.hpp"
 #include "ha/hot_standby.hpp"
 #include "map/map_store.hpp"
@@ -33,6 +35,7 @@ using SteadyClock = std::chrono::steady_clock;
 ServerApp::ServerApp(ServerConfig cfg) : cfg_(std::move(cfg)) {}
 
 ServerApp::~ServerApp() {
+  if (coordinator_) coordinator_->stop(false);
   ha_running_ = false;
   if (ha_thread_.joinable()) ha_thread_.join();
 }
@@ -64,9 +67,9 @@ int ServerApp::load_map() {
   cfg_.transport.subscribe_regions.clear();
   std::size_t own_segments = 0;
   for (std::uint32_t x : cfg_.shard.own) own_segments += regions_->segments_in(x);
-  spdlog::info("sharded: {} regions, own [{}] (segments {}), backup for [{}], takeover after {} s",
+  spdlog::info("sharded: {} regions, own [{}] (segments {}), backup for [{}], registry {} (lease {} s)",
                cfg_.shard.regions, fmt::join(cfg_.shard.own, ","), own_segments,
-               fmt::join(cfg_.shard.backup, ","), cfg_.shard.takeover_s);
+               fmt::join(cfg_.shard.backup, ","), cfg_.shard.coordinator, cfg_.shard.lease_ttl_s);
   return kExitOk;
 }
 
@@ -98,7 +101,17 @@ int ServerApp::open_state() {
   return kExitOk;
 }
 
+bool ServerApp::fenced(const EstimateMsg& e) {
+  if (!ownership_) return false;
+  // Sharded: an answer only for a region held, an event only while the lease is.
+  const bool ok = e.kind == EstimateKind::kAnswer && e.region != kNoRegionId ? ownership_->owns(e.region)
+                                                                                 : ownership_->serving();
+  if (!ok) metrics_.count_fenced();
+  return !ok;
+}
+
 bool ServerApp::write_estimate(const EstimateMsg& e) {
+  if (fenced(e)) return false;
   if (transport_->publish(e)) {
     metrics_.count_published();
     return true;
@@ -141,7 +154,7 @@ void ServerApp::build_sessions() {
     manager_->set_release_sink(
         [this](const std::string& id) { return is_active() && transport_->release(id); });
   manager_->set_ack_sink([this](const CommandAck& ack) {
-    if (!is_active()) return;  // applied here too (same state), acknowledged by the active server
+    if (!is_active() || (ownership_ && !ownership_->serving())) return;  // applied here too (same state), acknowledged by the active server
     CommandAck out = ack;
     if (out.error.size() > kMaxErrorLength) out.error.resize(kMaxErrorLength);
     if (!transport_->publish(out)) metrics_.count_write_failure();
@@ -155,8 +168,8 @@ void ServerApp::build_sessions() {
     return false;
   });
   if (!regions_) return;
-  // Sharding: ownership from heartbeats, hand-overs, forwarding, takeover hints.
-  ownership_ = std::make_unique<RegionOwnership>(cfg_.shard, cfg_.server_id, started_);
+  // Sharding: ownership from the region registry, hand-overs, forwarding, takeover hints.
+  ownership_ = std::make_unique<RegionOwnership>(cfg_.server_id);
   peers_ = std::make_unique<PeerStatusCache>(cfg_.server_id);
   ShardContext ctx;
   ctx.regions = &*regions_;
@@ -234,38 +247,31 @@ void ServerApp::connect_transport() {
     if (!accepting_) return;
     for (auto& m : batch) manager_->submit(std::move(m));
   });
-  transport_->set_shard_heartbeat_handler([this](std::vector<ShardHeartbeatMsg>& batch) {
-    const auto now = SteadyClock::now();
-    for (const auto& m : batch)
-      if (ownership_->heard(m, now)) {
-        const std::vector<std::uint32_t> both = ownership_->contested(m);
-        spdlog::info("shard: server {} serves region(s) [{}]", printable(m.server_id),
-                     fmt::join(m.owned, ","));
-        if (!both.empty())
-          spdlog::error(
-              "shard: server {} serves region(s) [{}] as this one does: their vehicles are answered "
-              "twice (peer heard after the claim: raise shard.claim_wait_s; or a split network); "
-              "restart one of the two",
-              printable(m.server_id), fmt::join(both, ","));
-      }
-  });
   transport_->set_status_handler(
       [this](std::vector<SessionStatusMsg>& batch) { peers_->on_status(batch, SteadyClock::now()); });
 }
 
 int ServerApp::claim_regions() {
-  // Claim: listen for peers first. An own region a live peer serves was
-  // adopted while this server was down; taking it back would have both
-  // answer its vehicles, so it stays with the peer (this server is its
-  // backup from now on) and its saved sessions are not restored here.
-  std::this_thread::sleep_for(std::chrono::duration<double>(cfg_.shard.claim_wait_s));
-  const std::vector<std::uint32_t> deferred = ownership_->defer_served(SteadyClock::now());
+  // The region registry: a lease, then this server's own regions (and free
+  // backup ones) by compare-and-swap; an own region a backup holds is asked
+  // back and handed over while serving (RegionCoordinator).
+  auto etcd = EtcdClient::create(cfg_.shard.coordinator,
+                                 std::chrono::milliseconds(static_cast<int>(cfg_.shard.request_timeout_s * 1000)));
+  if (!etcd) {
+    spdlog::critical("shard.coordinator: {}", etcd.error());
+    return kExitBadConfig;
+  }
+  coordinator_ = std::make_unique<RegionCoordinator>(
+      cfg_.shard, cfg_.server_id, *ownership_, std::move(etcd).value(),
+      [this](const std::vector<std::uint32_t>& regions) {
+        if (const Status st = transport_->add_regions(regions); !st)
+          spdlog::error("cannot subscribe to region(s) [{}]: {}", fmt::join(regions, ","), st.error());
+      });
+  if (const Status st = coordinator_->claim(); !st) {
+    spdlog::critical("shard: {} (start etcd, or check shard.coordinator / --coordinator)", st.error());
+    return kExitNoService;
+  }
   const std::vector<std::uint32_t> claimed = ownership_->owned();
-  if (!deferred.empty())
-    spdlog::warn(
-        "shard: region(s) [{}] are served by another server (adopted while this one was down); "
-        "not claimed, backup for them now",
-        fmt::join(deferred, ","));
   auto region_of_session = [this](const VehicleSession& v) {
     const TrackEstimate e = v.estimate();
     if (e.segment < map_->segment_count()) return regions_->region_of(e.segment);
@@ -273,6 +279,7 @@ int ServerApp::claim_regions() {
     if (hint && hint->segment < map_->segment_count()) return regions_->region_of(hint->segment);
     return kNoRegionId;
   };
+  // Saved sessions of the regions held now; the others are served elsewhere.
   if (store_ && !restore_sessions([&](VehicleSession& v) {
         const std::uint32_t r = region_of_session(v);
         if (r == kNoRegionId) return true;  // no position yet: stays here
@@ -281,12 +288,9 @@ int ServerApp::claim_regions() {
         return true;
       }))
     return kExitBadConfig;
-  if (!claimed.empty())
-    if (const Status st = transport_->add_regions(claimed); !st) {
-      spdlog::critical("cannot subscribe to region(s) [{}]: {}", fmt::join(claimed, ","), st.error());
-      return kExitNoService;
-    }
-  spdlog::info("shard: serving region(s) [{}]", fmt::join(claimed, ","));
+  spdlog::info("shard: serving region(s) [{}] (registry {}{})", fmt::join(claimed, ","), cfg_.shard.coordinator,
+               cfg_.shard.prefix);
+  coordinator_->start();
   return kExitOk;
 }
 
@@ -323,7 +327,7 @@ void ServerApp::start_hot_standby() {
 
 OpsInputs ServerApp::ops_inputs() {
   OpsInputs in;
-  in.ready = [this] { return ready_.load(); };
+  in.ready = [this] { return ready_.load() && (!ownership_ || ownership_->serving()); };
   in.counters = [this] { return metrics_.snapshot(); };
   in.summary = [this] { return manager_->summary(); };
   in.sessions = [this] { return manager_->sessions(); };
@@ -413,7 +417,7 @@ int ServerApp::start() {
 }
 
 void ServerApp::publish_status(bool all) {
-  if (!is_active()) {  // muted: the active server publishes; all of ours after a takeover
+  if (!is_active() || (ownership_ && !ownership_->serving())) {  // muted or fenced: the active holder publishes
     status_->reset();
     return;
   }
@@ -449,7 +453,8 @@ int ServerApp::run(const sigset_t& signals) {
   next_log_ = cfg_.status_interval_s > 0 ? cfg_.status_interval_s : 1e300;
   next_full_ = full_period_;
   next_status_ = 1.0;
-  if (ownership_ && !transport_->publish(ownership_->heartbeat(beat_++))) metrics_.count_write_failure();
+  if (ownership_ && !transport_->publish(ownership_->heartbeat(beat_++, cfg_.shard.regions)))
+    metrics_.count_write_failure();
   while (!stop_requested_) {
     const int sig = sigtimedwait(&signals, nullptr, &tick_period);
     if (sig == SIGINT || sig == SIGTERM) {
@@ -458,17 +463,8 @@ int ServerApp::run(const sigset_t& signals) {
     }
     const double t = uptime();
     if (status_all_now_.exchange(false)) next_full_ = t;
-    if (ownership_) {
-      const std::vector<std::uint32_t> adopted = ownership_->take_over(SteadyClock::now());
-      if (!adopted.empty()) {
-        if (const Status st = transport_->add_regions(adopted); st)
-          spdlog::warn("takeover: no live server serves region(s) [{}]; serving them now",
-                       fmt::join(adopted, ","));
-        else
-          spdlog::error("takeover of region(s) [{}] failed: {}", fmt::join(adopted, ","), st.error());
-      }
-      if (!transport_->publish(ownership_->heartbeat(beat_++))) metrics_.count_write_failure();
-    }
+    if (ownership_ && !transport_->publish(ownership_->heartbeat(beat_++, cfg_.shard.regions)))
+      metrics_.count_write_failure();
     if (t < next_status_) continue;
     next_status_ = t + 1.0;
     tick(t);
@@ -483,6 +479,8 @@ void ServerApp::shutdown() {
   ready_ = false;
   if (http_) http_->stop();
   manager_->drain_and_stop();
+  // Answers stop, then the region keys go: the backups take them on their next poll.
+  if (coordinator_) coordinator_->stop(/*release=*/true);
   if (failover_) {
     // Graceful stop: tell the group, so a standby takes over without waiting.
     ha_running_ = false;

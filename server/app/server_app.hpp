@@ -32,6 +32,7 @@ class EstimateGate;
 class FailoverController;
 class OpsHttpServer;
 class PeerStatusCache;
+class RegionCoordinator;
 class RegionOwnership;
 class SessionManager;
 class SessionStatusPublisher;
@@ -86,6 +87,9 @@ class ServerApp {
   void shutdown();
 
   bool is_active() const;
+  /// Sharded: true (counted) if `e` must not go out: its region is not held,
+  /// or the lease may have expired (fencing).
+  bool fenced(const EstimateMsg& e);
   bool write_estimate(const EstimateMsg& e);
   double uptime() const;
   /// Restores the saved sessions `keep` accepts; false (logged) if the file could not be read.
@@ -106,6 +110,7 @@ class ServerApp {
   std::unique_ptr<FailoverController> failover_;
   std::unique_ptr<EstimateGate> gate_;
   std::unique_ptr<RegionOwnership> ownership_;
+  std::unique_ptr<RegionCoordinator> coordinator_;
   std::unique_ptr<PeerStatusCache> peers_;
   std::unique_ptr<SessionManager> manager_;
   std::unique_ptr<SessionStatusPublisher> status_;

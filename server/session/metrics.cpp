@@ -83,6 +83,7 @@ MetricsSnapshot ServerMetrics::snapshot() const {
   for (std::size_t i = 0; i < gaps_.size(); ++i) m.gaps[i] = gaps_[i].load(kRelaxed);
   m.estimates_published = published_.load(kRelaxed);
   m.dds_write_failures = write_failures_.load(kRelaxed);
+  m.fenced_estimates = fenced_.load(kRelaxed);
   for (std::size_t i = 0; i < buckets_.size(); ++i) m.latency_buckets[i] = buckets_[i].load(kRelaxed);
   m.latency_sum_s = static_cast<double>(latency_sum_ns_.load(kRelaxed)) * 1e-9;
   return m;
@@ -122,6 +123,9 @@ std::string format_prometheus(const MetricsSnapshot& m) {
   os << "terraloc_estimates_published_total " << m.estimates_published << '\n';
   header(os, "terraloc_dds_write_failures_total", "counter", "DDS writes that failed.");
   os << "terraloc_dds_write_failures_total " << m.dds_write_failures << '\n';
+  header(os, "terraloc_estimates_fenced_total", "counter",
+         "Sharded: estimates not written because their region was not held or the lease was unsure.");
+  os << "terraloc_estimates_fenced_total " << m.fenced_estimates << '\n';
   header(os, "terraloc_samples_dropped_queue_full_total", "counter",
          "Samples dropped because a worker queue stayed full.");
   os << "terraloc_samples_dropped_queue_full_total " << m.dropped_queue_full << '\n';

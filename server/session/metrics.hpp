@@ -37,6 +37,7 @@ struct MetricsSnapshot {
   std::array<std::uint64_t, static_cast<std::size_t>(RejectReason::kCount)> rejected{};
   std::uint64_t estimates_published = 0;
   std::uint64_t dds_write_failures = 0;
+  std::uint64_t fenced_estimates = 0;  ///< sharded: not written, region not held or lease unsure
   std::uint64_t dropped_queue_full = 0;
   std::uint64_t dropped_bad_id = 0, dropped_no_session = 0;  ///< filled by the caller
   std::array<std::uint64_t, static_cast<std::size_t>(OpenRefusal::kCount)> opens_refused{};
@@ -77,6 +78,7 @@ class ServerMetrics {
   void count_gap(GapPolicy g) { gaps_[static_cast<std::size_t>(g)].fetch_add(1, kRelaxed); }
   void count_published() { published_.fetch_add(1, kRelaxed); }
   void count_write_failure() { write_failures_.fetch_add(1, kRelaxed); }
+  void count_fenced() { fenced_.fetch_add(1, kRelaxed); }
   /// Processing time of one sample [s] (validation, tracker step, answer write).
   void observe_latency(double seconds);
 
@@ -91,7 +93,7 @@ class ServerMetrics {
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(CommandRefusal::kCount)>
       commands_refused_{};
   std::array<std::atomic<std::uint64_t>, static_cast<std::size_t>(GapPolicy::kCount)> gaps_{};
-  std::atomic<std::uint64_t> published_{0}, write_failures_{0};
+  std::atomic<std::uint64_t> published_{0}, write_failures_{0}, fenced_{0};
   std::array<std::atomic<std::uint64_t>, kLatencyBucketsS.size() + 1> buckets_{};
   std::atomic<std::uint64_t> latency_sum_ns_{0};
 };

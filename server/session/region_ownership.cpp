@@ -1,10 +1,12 @@
-// Implementation of region ownership and takeover decisions.
+// Region ownership: options checks and the thread-safe view of the registry.
 #include "session/region_ownership.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 namespace terraloc::service {
+
+double ShardOptions::fence_margin_s() const { return std::max(0.5, 0.25 * lease_ttl_s); }
 
 Status ShardOptions::IsValid() const {
   auto fail = [](const std::string& m) { return Status(Error{m}); };
@@ -19,101 +21,107 @@ Status ShardOptions::IsValid() const {
   for (std::uint32_t r : backup)
     if (std::find(own.begin(), own.end(), r) != own.end())
       return fail("shard region " + std::to_string(r) + " is both in own and backup");
-  if (!(takeover_s > 0) || !std::isfinite(takeover_s)) return fail("shard.takeover_s must be finite and > 0");
+  if (coordinator.empty())
+    return fail("sharded mode needs the region registry: shard.coordinator (--coordinator http://HOST:2379, etcd)");
+  if (prefix.empty() || prefix.front() != '/' || prefix.back() == '/')
+    return fail("shard.prefix must start with '/' and not end with it (e.g. /terraloc)");
+  if (!(lease_ttl_s >= 2 && lease_ttl_s <= 60))
+    return fail("shard.lease_ttl_s must be in [2, 60] (etcd grants at least 2 s)");
+  if (!(poll_s >= 0.05) || !(poll_s <= lease_ttl_s / 4))
+    return fail("shard.poll_s must be in [0.05, lease_ttl_s / 4]");
+  if (!(request_timeout_s >= 0.1) || !(request_timeout_s <= lease_ttl_s - fence_margin_s()))
+    return fail("shard.request_timeout_s must be in [0.1, lease_ttl_s - fence margin]");
   if (!(hold_s >= 0) || !std::isfinite(hold_s)) return fail("shard.hold_s must be finite and >= 0");
   if (!(claim_wait_s >= 0) || !(claim_wait_s <= 60))
     return fail("shard.claim_wait_s must be in [0, 60]");
   return Status::Ok();
 }
 
-RegionOwnership::RegionOwnership(ShardOptions o, std::string self, Clock::time_point start)
-    : o_(std::move(o)),
-      self_(std::move(self)),
-      start_(start),
-      owned_(o_.own.begin(), o_.own.end()),
-      backup_(o_.backup.begin(), o_.backup.end()) {}
+RegionOwnership::RegionOwnership(std::string self) : self_(std::move(self)) {}
+
+bool RegionOwnership::owns_locked(std::uint32_t region, Clock::time_point now) const {
+  return now < v_.fence && v_.held.count(region) > 0;
+}
 
 bool RegionOwnership::owns(std::uint32_t region) const {
+  const auto now = Clock::now();
   std::lock_guard l(mu_);
-  return owned_.count(region) > 0;
+  return owns_locked(region, now);
 }
 
 std::vector<std::uint32_t> RegionOwnership::owned() const {
+  const auto now = Clock::now();
   std::lock_guard l(mu_);
-  return {owned_.begin(), owned_.end()};
-}
-
-bool RegionOwnership::heard(const ShardHeartbeatMsg& hb, Clock::time_point now) {
-  if (hb.server_id == self_) return false;
-  std::lock_guard l(mu_);
-  auto it = peers_.find(hb.server_id);
-  const bool news = it == peers_.end() || it->second.owned != hb.owned ||
-                    now - it->second.last > std::chrono::duration<double>(o_.takeover_s);
-  peers_[hb.server_id] = Peer{hb.owned, now};
-  ever_served_.insert(hb.owned.begin(), hb.owned.end());
-  return news;
-}
-
-bool RegionOwnership::live_owner_locked(std::uint32_t region, Clock::time_point now) const {
-  if (owned_.count(region)) return true;
-  const auto limit = std::chrono::duration<double>(o_.takeover_s);
-  for (const auto& [id, p] : peers_)
-    if (now - p.last <= limit && std::find(p.owned.begin(), p.owned.end(), region) != p.owned.end())
-      return true;
-  return false;
+  if (now >= v_.fence) return {};
+  return {v_.held.begin(), v_.held.end()};
 }
 
 bool RegionOwnership::has_live_owner(std::uint32_t region, Clock::time_point now) const {
   std::lock_guard l(mu_);
-  return live_owner_locked(region, now);
+  if (owns_locked(region, now)) return true;
+  auto it = v_.holders.find(region);
+  return it != v_.holders.end() && it->second != self_;
 }
 
-std::vector<std::uint32_t> RegionOwnership::defer_served(Clock::time_point now) {
+bool RegionOwnership::accepts(std::uint32_t region) const {
+  const auto now = Clock::now();
   std::lock_guard l(mu_);
-  claimed_ = true;
-  std::vector<std::uint32_t> deferred;
-  const auto limit = std::chrono::duration<double>(o_.takeover_s);
-  for (std::uint32_t r : o_.own) {
-    bool served = false;
-    for (const auto& [id, p] : peers_)
-      served = served || (now - p.last <= limit && std::find(p.owned.begin(), p.owned.end(), r) != p.owned.end());
-    if (!served) continue;
-    owned_.erase(r);
-    backup_.insert(r);
-    deferred.push_back(r);
+  return owns_locked(region, now) || (now < v_.fence && v_.wanted.count(region) > 0);
+}
+
+bool RegionOwnership::claiming() const {
+  std::lock_guard l(mu_);
+  return !v_.wanted.empty();
+}
+
+bool RegionOwnership::serving() const {
+  const auto now = Clock::now();
+  std::lock_guard l(mu_);
+  return now < v_.fence;
+}
+
+bool RegionOwnership::accept_handover(std::uint32_t region, const std::string& from_server) {
+  const auto now = Clock::now();
+  std::lock_guard l(mu_);
+  if (owns_locked(region, now)) return true;
+  if (now >= v_.fence || !v_.wanted.count(region)) return false;
+  auto it = v_.holders.find(region);
+  if (it == v_.holders.end() || it->second != from_server) return false;  // not the holder: not proof
+  v_.wanted.erase(region);
+  v_.held.insert(region);
+  v_.holders[region] = self_;
+  handed_.insert(region);
+  return true;
+}
+
+void RegionOwnership::update(View v) {
+  std::lock_guard l(mu_);
+  // A registry read from before a hand-back that was already seen arriving
+  // keeps the region held; a read that shows it held or not asked back settles it.
+  for (auto it = handed_.begin(); it != handed_.end();) {
+    const std::uint32_t r = *it;
+    if (v.wanted.count(r)) {
+      v.wanted.erase(r);
+      v.held.insert(r);
+      v.holders[r] = self_;
+      ++it;
+    } else {
+      it = handed_.erase(it);
+    }
   }
-  return deferred;
+  v_ = std::move(v);
 }
 
-std::vector<std::uint32_t> RegionOwnership::contested(const ShardHeartbeatMsg& hb) const {
-  std::vector<std::uint32_t> both;
-  if (hb.server_id == self_) return both;
+RegionOwnership::View RegionOwnership::view() const {
   std::lock_guard l(mu_);
-  if (!claimed_) return both;  // still listening: defer_served() settles it
-  for (std::uint32_t r : hb.owned)
-    if (owned_.count(r)) both.push_back(r);
-  return both;
+  return v_;
 }
 
-std::vector<std::uint32_t> RegionOwnership::take_over(Clock::time_point now) {
-  std::lock_guard l(mu_);
-  std::vector<std::uint32_t> adopted;
-  const bool grace_over = now - start_ >= std::chrono::duration<double>(3 * o_.takeover_s);
-  for (std::uint32_t r : backup_) {
-    if (owned_.count(r) || live_owner_locked(r, now)) continue;
-    if (!ever_served_.count(r) && !grace_over) continue;
-    owned_.insert(r);
-    adopted.push_back(r);
-  }
-  return adopted;
-}
-
-ShardHeartbeatMsg RegionOwnership::heartbeat(std::uint64_t beat) const {
-  std::lock_guard l(mu_);
+ShardHeartbeatMsg RegionOwnership::heartbeat(std::uint64_t beat, std::uint32_t regions) const {
   ShardHeartbeatMsg m;
   m.server_id = self_.substr(0, kMaxServerIdLength);
-  m.regions = o_.regions;
-  m.owned.assign(owned_.begin(), owned_.end());
+  m.regions = regions;
+  m.owned = owned();
   m.beat = beat;
   return m;
 }

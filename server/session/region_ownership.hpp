@@ -1,6 +1,8 @@
-// Which regions of a sharded deployment this server serves, who serves the
-// others (from their heartbeats), and when to adopt a silent peer's regions.
-// Thread-safe; knows nothing of DDS.
+// Which regions of a sharded deployment this server serves, which it is
+// claiming back, and who holds the others: the session manager's view of the
+// region registry (etcd, kept by RegionCoordinator). A held region counts as
+// served only until the fence: the moment the lease it is held under could
+// have expired. Thread-safe; knows nothing of DDS or etcd.
 #pragma once
 
 #include <chrono>
@@ -19,13 +21,19 @@ namespace terraloc::service {
 /// The `shard:` section of the server configuration.
 struct ShardOptions {
   std::uint32_t regions = 0;          ///< K of the map split; 0: unsharded (every other field ignored)
-  std::vector<std::uint32_t> own;     ///< regions served from the start
-  std::vector<std::uint32_t> backup;  ///< regions adopted when no live server claims them
-  double takeover_s = 3.0;            ///< a peer silent this long is presumed dead
+  std::vector<std::uint32_t> own;     ///< regions this server is the configured owner of
+  std::vector<std::uint32_t> backup;  ///< regions it takes when their key in the registry is free
+  std::string coordinator;            ///< etcd client URL (http://HOST:PORT); required when sharded
+  std::string prefix = "/terraloc";   ///< key prefix in etcd (one per deployment)
+  double lease_ttl_s = 3.0;           ///< the lease every held region key is under
+  double poll_s = 0.25;               ///< keep-alive and registry read period
+  double request_timeout_s = 1.0;     ///< one etcd call at most this long
   double hold_s = 0.5;                ///< an unknown vehicle's samples wait this long for a hand-over
-  double claim_wait_s = 3.0;          ///< at start, listen this long for peers before claiming `own`
+  double claim_wait_s = 3.0;          ///< a backup region never seen held is taken after it stayed free this long
 
   bool sharded() const { return regions > 0; }
+  /// How long before its lease can expire a server stops serving (fencing margin).
+  double fence_margin_s() const;
   Status IsValid() const;
 };
 
@@ -33,46 +41,47 @@ class RegionOwnership {
  public:
   using Clock = std::chrono::steady_clock;
 
-  RegionOwnership(ShardOptions o, std::string self, Clock::time_point start);
+  /// What the coordinator last established.
+  struct View {
+    std::set<std::uint32_t> held;                 ///< region keys this server holds under its lease
+    std::set<std::uint32_t> wanted;               ///< own regions another server holds, asked back
+    std::map<std::uint32_t, std::string> holders; ///< every held region key: the server holding it
+    Clock::time_point fence{};                    ///< held regions count as served until then
+  };
 
+  explicit RegionOwnership(std::string self);
+
+  /// Held and before the fence.
   bool owns(std::uint32_t region) const;
+  /// The regions owns() is true for, ascending.
   std::vector<std::uint32_t> owned() const;
-  /// Records a peer's heartbeat (its own are ignored). True if the peer is
-  /// new, was silent past takeover_s, or serves other regions than before.
-  bool heard(const ShardHeartbeatMsg& hb, Clock::time_point now);
-  /// True if this server or a peer heard within takeover_s serves `region`.
+  /// True if this server owns `region` or the registry names another holder of it.
   bool has_live_owner(std::uint32_t region, Clock::time_point now) const;
-  /// Called once, after listening claim_wait_s at start: `own` regions a live
-  /// peer already serves (it adopted them while this server was down) are not
-  /// claimed — they become backup regions, adopted again if that peer falls
-  /// silent. Returns them; owned() is what is left.
-  std::vector<std::uint32_t> defer_served(Clock::time_point now);
-  /// Regions both this server and the peer of `hb` serve (a peer heard only
-  /// after the claim, or a split network): their vehicles are answered twice.
-  std::vector<std::uint32_t> contested(const ShardHeartbeatMsg& hb) const;
-  /// Backup regions nobody live serves — after their owner fell silent, or
-  /// when no owner was ever heard within 3·takeover_s of start. Marks them
-  /// owned and returns them (the caller subscribes to their partitions).
-  std::vector<std::uint32_t> take_over(Clock::time_point now);
-  ShardHeartbeatMsg heartbeat(std::uint64_t beat) const;
-  const ShardOptions& options() const { return o_; }
+  /// A hand-over into `region` is taken here: owned, or asked back (its holder
+  /// hands the key and then the sessions over; they may arrive first).
+  bool accepts(std::uint32_t region) const;
+  /// A hand-over from `from_server` into `region`: true if taken here. From
+  /// the holder of a region asked back it proves the key was handed over, so
+  /// the region counts as owned from now on (the next registry read agrees).
+  bool accept_handover(std::uint32_t region, const std::string& from_server);
+  /// An own region is being asked back: unknown vehicles' samples wait for
+  /// their hand-over (no hold timeout) until it is owned.
+  bool claiming() const;
+  /// Before the fence (the lease is surely held); false before the first claim.
+  bool serving() const;
+
+  void update(View v);
+  View view() const;
+  ShardHeartbeatMsg heartbeat(std::uint64_t beat, std::uint32_t regions) const;
+  const std::string& self() const { return self_; }
 
  private:
-  struct Peer {
-    std::vector<std::uint32_t> owned;
-    Clock::time_point last;
-  };
-  bool live_owner_locked(std::uint32_t region, Clock::time_point now) const;
+  bool owns_locked(std::uint32_t region, Clock::time_point now) const;
 
-  ShardOptions o_;
   std::string self_;
-  Clock::time_point start_;
   mutable std::mutex mu_;
-  std::set<std::uint32_t> owned_;            // protected by mu_
-  std::set<std::uint32_t> backup_;           // protected by mu_: o_.backup plus deferred own regions
-  bool claimed_ = false;                     // protected by mu_: defer_served() ran
-  std::map<std::string, Peer> peers_;        // protected by mu_
-  std::set<std::uint32_t> ever_served_;      // regions some peer was heard serving
+  View v_;                          // protected by mu_
+  std::set<std::uint32_t> handed_;  // protected by mu_: asked back, hand-over seen, not yet read as held
 };
 
 }  // namespace terraloc::service

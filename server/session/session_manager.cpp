@@ -364,6 +364,12 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
       return;
     }
     if (!s.sessions.count(m.vehicle_id)) {
+      if (m.region != kNoRegionId && !shard_->ownership->accepts(m.region)) {
+        // A region this server no longer serves (handed back; its partition is still read).
+        std::lock_guard lock(s.stats_mu);
+        s.stats.dropped_no_session++;
+        return;
+      }
       Held& h = s.held[m.vehicle_id];
       if (h.samples.empty()) h.since = Clock::now();
       h.samples.push_back(std::move(m));
@@ -389,6 +395,19 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
 }
 
 bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m) {
+  if (shard_ && sess.region() != kNoRegionId && !shard_->ownership->owns(sess.region()) &&
+      shard_->ownership->has_live_owner(sess.region(), Clock::now())) {
+    // Its region was handed back to its configured owner: the session goes
+    // there before this sample, which follows it.
+    const std::uint32_t to = sess.region();
+    const std::string id = sess.vehicle_id();
+    if (hand_over(s, sess, to, m.seq - 1, nullptr)) {
+      shard_->forward_sink(to, m);
+      std::lock_guard lock(s.stats_mu);
+      s.stats.forwarded++;
+      return false;
+    }
+  }
   const auto t0 = Clock::now();
   const SessionCounters before = sess.counters();
   const EstimateMsg answer = sess.on_sample(m, t0);
@@ -438,32 +457,37 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
   const RegionId r = shard_->regions->region_of(e.segment);
   const auto now = Clock::now();
   if (r == kNoRegion || shard_->ownership->owns(r) || !shard_->ownership->has_live_owner(r, now)) return true;
+  return !hand_over(s, sess, r, m.seq, &answer);
+}
+
+bool SessionManager::hand_over(Shard& s, VehicleSession& sess, std::uint32_t to, std::uint64_t last_seq,
+                               const EstimateMsg* answer) {
   HandOverMsg h;
   h.vehicle_id = sess.vehicle_id();
   h.from_region = sess.region();
-  h.to_region = r;
+  h.to_region = to;
   h.from_server = shard_->server_id.substr(0, kMaxServerIdLength);
-  h.last_seq = m.seq;
+  h.last_seq = last_seq;
   h.state = sess.export_state();
   if (!fits_bounds(h) || !shard_->handover_sink(h)) {
     std::lock_guard lock(s.stats_mu);
     s.stats.handover_failures++;
-    return true;
+    return false;
   }
-  EstimateMsg ev = answer;
+  EstimateMsg ev = answer ? *answer : event(sess.vehicle_id(), EstimateKind::kHandedOver);
   ev.kind = EstimateKind::kHandedOver;
-  ev.region = r;
+  ev.region = to;
   ev.source = kNoBatchSource;  // session events travel per vehicle
   sink_(ev);
   const std::string id = sess.vehicle_id();
   release_now(s, id);  // the new owner answers from here on
-  s.moved[id] = Moved{r, m.seq, now};
+  s.moved[id] = Moved{to, last_seq, Clock::now()};
   s.reseq.erase(id);
   s.sessions.erase(id);  // `sess` is gone from here on
   std::lock_guard lock(s.stats_mu);
   s.stats.handovers_out++;
   s.stats.active_sessions = s.sessions.size();
-  return false;
+  return true;
 }
 
 void SessionManager::refuse_open(Shard& s, const ControlMsg& m, OpenRefusal r, const std::string& why) {

@@ -209,6 +209,7 @@ class SessionManager {
     std::map<std::string, Held> held;                                  // worker thread only
     std::map<std::string, Moved> moved;                                // worker thread only
     std::map<std::string, Resequence> reseq;                           // worker thread only
+    bool claiming = false;  // worker thread only: an own region was being asked back at the last flush
     mutable std::mutex stats_mu;
     SessionManagerSummary stats;  // protected by stats_mu
     mutable std::mutex snap_mu;
@@ -228,6 +229,11 @@ class SessionManager {
   void handle(Shard& s, HandOverMsg& m);
   /// Tracks one sample of an existing session; false if the session was handed over.
   bool process(Shard& s, VehicleSession& sess, const SampleMsg& m);
+  /// Moves `sess` to the server serving region `to` (its state, the samples
+  /// after `last_seq` follow it); false (kept here) if it could not be sent.
+  /// `answer`: the answer the hand-over follows (nullptr: a region handed back).
+  bool hand_over(Shard& s, VehicleSession& sess, std::uint32_t to, std::uint64_t last_seq,
+                 const EstimateMsg* answer);
   void resequence(Shard& s, const SampleMsg& m);
   void flush_sharded(Shard& s, Clock::time_point now);
   void open_held(Shard& s, const std::string& id);

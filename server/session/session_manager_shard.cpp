@@ -64,6 +64,13 @@ void SessionManager::flush_sharded(Shard& s, Clock::time_point now) {
       }
     }
   }
+  // An own region asked back: its vehicles' samples wait for their sessions,
+  // however long the hand-back takes; the hold starts again once it is over.
+  const bool claiming = shard_->ownership->claiming();
+  if (claiming || s.claiming)
+    for (auto& [id, h] : s.held) h.since = now;
+  s.claiming = claiming;
+  if (claiming) return;
   // Vehicles whose samples waited long enough for a hand-over that did not come.
   const auto hold = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(shard_->hold_s));
   std::vector<std::string> due;
@@ -77,6 +84,15 @@ void SessionManager::open_held(Shard& s, const std::string& id) {
   if (hit == s.held.end()) return;
   std::vector<SampleMsg> samples = std::move(hit->second.samples);
   s.held.erase(hit);
+  // Samples of a region no longer served here (lost or handed back meanwhile): its holder answers.
+  const auto not_here = [&](const SampleMsg& m) {
+    return m.region != kNoRegionId && !shard_->ownership->accepts(m.region);
+  };
+  if (const auto n = std::count_if(samples.begin(), samples.end(), not_here); n > 0) {
+    samples.erase(std::remove_if(samples.begin(), samples.end(), not_here), samples.end());
+    std::lock_guard lock(s.stats_mu);
+    s.stats.dropped_no_session += static_cast<std::size_t>(n);
+  }
   if (samples.empty()) return;
   std::sort(samples.begin(), samples.end(), [](const SampleMsg& a, const SampleMsg& b) { return a.seq < b.seq; });
   if (!s.sessions.count(id)) {
@@ -125,7 +141,17 @@ std::uint32_t SessionManager::region_for(const std::optional<PositionHint>& hint
 }
 
 void SessionManager::handle(Shard& s, HandOverMsg& m) {
-  if (!shard_ || !shard_->ownership->owns(m.to_region)) return;  // for another server
+  if (!shard_ || !shard_->ownership->accept_handover(m.to_region, m.from_server)) return;  // for another server
+  if (auto have = s.sessions.find(m.vehicle_id); have != s.sessions.end()) {
+    // Already tracked here, from later samples (resumed after a takeover while
+    // the sender was stalled): its state is newer than the one handed over.
+    const auto last = have->second->last_seq();
+    if (last && *last >= m.last_seq) {
+      std::lock_guard lock(s.stats_mu);
+      s.stats.handover_failures++;
+      return;
+    }
+  }
   auto sess = VehicleSession::import_state(*map_, *catalog_, o_.defaults, m.vehicle_id, m.state);
   if (!sess) {
     std::lock_guard lock(s.stats_mu);
