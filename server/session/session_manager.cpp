@@ -357,10 +357,16 @@ void SessionManager::run_shard(Shard& s) {
 void SessionManager::handle(Shard& s, SampleMsg& m) {
   if (shard_) {
     if (auto mv = s.moved.find(m.vehicle_id); mv != s.moved.end()) {
+      // Late samples follow the session, unless they came in the partition it
+      // went to (a region handed back): its new holder reads them there too.
+      // Each seq is forwarded once (last_seq moves on): two servers that both
+      // believe the other holds the session cannot pass a sample back and forth.
       const bool late = m.seq > mv->second.last_seq;
-      if (late) shard_->forward_sink(mv->second.to, m);
+      const bool forward = late && m.region != mv->second.to;
+      if (late) mv->second.last_seq = m.seq;
+      if (forward) shard_->forward_sink(mv->second.to, m);
       std::lock_guard lock(s.stats_mu);
-      (late ? s.stats.forwarded : s.stats.dropped_duplicate)++;
+      (forward ? s.stats.forwarded : late ? s.stats.dropped_no_session : s.stats.dropped_duplicate)++;
       return;
     }
     if (!s.sessions.count(m.vehicle_id)) {
@@ -402,9 +408,7 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
     const std::uint32_t to = sess.region();
     const std::string id = sess.vehicle_id();
     if (hand_over(s, sess, to, m.seq - 1, nullptr)) {
-      shard_->forward_sink(to, m);
-      std::lock_guard lock(s.stats_mu);
-      s.stats.forwarded++;
+      if (m.region != to) shard_->forward_sink(to, m);  // else its new holder read it too
       return false;
     }
   }

@@ -185,7 +185,7 @@ class SessionManager {
   /// A vehicle handed away: its late samples go on to `to`.
   struct Moved {
     std::uint32_t to = 0;
-    std::uint64_t last_seq = 0;
+    std::uint64_t last_seq = 0;  ///< samples up to it were answered here; later ones follow, each once
     Clock::time_point at;
   };
   /// After a hand-over: answer in seq order from `next`, briefly waiting for gaps.

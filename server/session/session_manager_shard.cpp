@@ -36,7 +36,8 @@ void SessionManager::resequence(Shard& s, const SampleMsg& m) {
     if (again == s.sessions.end() || !process(s, *again->second, next)) {
       // Handed on meanwhile: the rest follows it.
       if (auto mv = s.moved.find(id); mv != s.moved.end())
-        for (auto& [seq, w] : r.waiting) shard_->forward_sink(mv->second.to, w);
+        for (auto& [seq, w] : r.waiting)
+          if (w.region != mv->second.to) shard_->forward_sink(mv->second.to, w);
       return;
     }
     r.next = next.seq + 1;
@@ -59,7 +60,7 @@ void SessionManager::flush_sharded(Shard& s, Clock::time_point now) {
       auto sit = s.sessions.find(id);
       if (sit != s.sessions.end()) {
         process(s, *sit->second, w);
-      } else if (auto mv = s.moved.find(id); mv != s.moved.end()) {
+      } else if (auto mv = s.moved.find(id); mv != s.moved.end() && w.region != mv->second.to) {
         shard_->forward_sink(mv->second.to, w);
       }
     }

@@ -282,11 +282,13 @@ foreach(v cyclone fastdds)
     LABELS "integration;reliability")
 endforeach()
 
-# Scale-out: three sharded servers (2 Cyclone + 1 Fast DDS), 12 vehicles
-# crossing region borders; hand-overs (Cyclone clients) and takeover after
-# kill -9 of the Cyclone region-1 server (Fast DDS clients) or of the Fast DDS
-# region-2 server (Cyclone clients). Domains 170-172, ports 18870-18872,
-# 18880-18882, 18885-18887.
+# Scale-out: three sharded servers (2 Cyclone + 1 Fast DDS), region keys in a
+# throwaway etcd per test (ports PORT+5000, PORT+5100), 12 vehicles crossing
+# region borders; hand-overs (Cyclone clients) and takeover after kill -9 of
+# the Cyclone region-1 server (Fast DDS clients) or of the Fast DDS region-2
+# server (Cyclone clients); the killed one restarted gets its region handed
+# back (rejoin). Domains 170-173, ports 18870-18872, 18880-18882,
+# 18885-18887, 18890-18892.
 add_test(NAME scale.handover
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
           cyclone 170 18870 handover ${CMAKE_CURRENT_BINARY_DIR}/scale-handover)
@@ -299,7 +301,17 @@ add_test(NAME scale.takeover_fastdds_server
 add_test(NAME scale.rejoin
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
           fastdds 173 18890 rejoin-r1 ${CMAKE_CURRENT_BINARY_DIR}/scale-rejoin)
-set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server scale.rejoin PROPERTIES
+# Fencing: srv-r2 (Fast DDS) stopped for twice the lease and continued (Fast DDS
+# clients, domain 174, ports 18895-18897); the registry killed for longer than
+# the lease and restarted (Cyclone clients, domain 175, ports 18900-18902).
+add_test(NAME scale.stall
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          fastdds 174 18895 stall-r2 ${CMAKE_CURRENT_BINARY_DIR}/scale-stall)
+add_test(NAME scale.etcd_stop
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+          cyclone 175 18900 etcd-stop ${CMAKE_CURRENT_BINARY_DIR}/scale-etcd-stop)
+set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server scale.rejoin scale.stall
+  scale.etcd_stop PROPERTIES
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
 # The same hand-over run with fleet batches (servers --batch, sim --batch;
 # domain 227, ports 19053-19055): every sample answered once across the shards.

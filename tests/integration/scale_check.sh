@@ -1,38 +1,49 @@
 #!/bin/sh
 # Scale-out over loopback: three sharded servers (two Cyclone, one Fast DDS)
-# over the builtin map split in 3 regions, a 12-vehicle fleet driving 60 s
-# across region borders. MODE handover: every sample answered exactly once,
-# hand-overs at borders, tracking error bounded after each, each server
-# received only its share. MODE takeover-r1 / takeover-r2: that region's
-# server (r1: Cyclone, adopted by the Fast DDS server r2; r2: Fast DDS,
-# adopted by the Cyclone server r0) is killed -9 mid-run; its vehicles get
-# estimates again from the backup server within a bound, no session is lost,
-# nothing is answered twice. MODE rejoin-r1: as takeover-r1, then the killed
-# server is restarted while its region is adopted: it must not claim the
-# region back (both would answer), so still nothing is answered twice.
+# over the builtin map split in 3 regions, region ownership in a throwaway
+# etcd (the registry), a 12-vehicle fleet driving 60 s across region
+# borders. Every mode counts duplicates per vehicle: none, ever.
+#  handover     every sample answered exactly once, hand-overs at borders,
+#               tracking error bounded after each, each server received only
+#               its share.
+#  takeover-r1 / takeover-r2  that region's server (r1: Cyclone, taken by the
+#               Fast DDS server r2; r2: Fast DDS, taken by the Cyclone server
+#               r0) is killed -9 mid-run; its lease expires, the backup takes
+#               the region key and resumes the sessions within a bound.
+#  rejoin-r1    as takeover-r1, then the killed server is restarted: it asks
+#               region 1 back, the backup hands the key and then each session
+#               over; the returned owner answers again, nothing twice.
+#  stall-r1 / stall-r2  that server is stopped (SIGSTOP) for twice the lease,
+#               then continued: it must not answer for the region it lost (its
+#               backlog is fenced), and it gets its region back.
+#  etcd-stop    the registry is killed for longer than the lease, then
+#               restarted on its data: the servers stop answering before their
+#               leases could expire, and resume on the same leases.
 # Timing bounds are loose (shared 2-core machine).
 # Usage: scale_check.sh SERVER_BIN CLI_BIN CLIENT_DDS DOMAIN PORT_BASE MODE OUTDIR
-# BATCH=1: fleet batches (servers --batch, sim --batch).
+# BATCH=1: fleet batches (servers --batch, sim --batch). etcd: ports PORT_BASE+5000, +5100.
 set -u
 SERVER=$1 CLI=$2 CDDS=$3 DOMAIN=$4 PORT=$5 MODE=$6 OUT=$7
 mkdir -p "$OUT"
+. "$(dirname "$0")/etcd_lib.sh"
 BATCH_ARG=
 [ "${BATCH:-0}" = 1 ] && BATCH_ARG=--batch
-P0= P1= P2= SIM=
+P0= P1= P2= SIM= ETCD_PID=
 fail() {
   echo "FAIL: $*"
-  for p in $P0 $P1 $P2 $SIM; do kill -9 "$p" 2>/dev/null; done
+  for p in $P0 $P1 $P2 $SIM $ETCD_PID; do kill -CONT "$p" 2>/dev/null; kill -9 "$p" 2>/dev/null; done
   exit 1
 }
+start_etcd "$OUT" $((PORT + 5000)) $((PORT + 5100))
 # server NAME DDS OWN BACKUP PORT -> pid in $!
 server() {
   "$SERVER" --dds "$2" --domain "$DOMAIN" --http-port "$5" --server-id "$1" --regions 3 --own "$3" --backup "$4" \
-    --inactivity-timeout 60 $BATCH_ARG >"$OUT/$1.log" 2>&1 &
+    --coordinator "$ETCD_URL" --inactivity-timeout 60 $BATCH_ARG >"$OUT/$1.log" 2>&1 &
 }
 server srv-r0 cyclone 0 2 "$PORT"; P0=$!
 server srv-r1 cyclone 1 0 $((PORT + 1)); P1=$!
-server srv-r2 fastdds 2 1 $((PORT + 2)); P2=$!
-# Ready after the claim (shard.claim_wait_s, 3 s).
+server srv-r2 "${SRV2_DDS:-fastdds}" 2 1 $((PORT + 2)); P2=$!
+# Ready once each holds its region key.
 for port in "$PORT" $((PORT + 1)) $((PORT + 2)); do
   for i in $(seq 1 200); do curl -sf "http://127.0.0.1:$port/readyz" >/dev/null && break; sleep 0.1; done
   curl -sf "http://127.0.0.1:$port/readyz" >/dev/null || fail "server on port $port not ready after 20 s"
@@ -53,9 +64,9 @@ fi
   >"$OUT/sim.json" 2>"$OUT/sim.err" &
 SIM=$!
 case "$MODE" in
-  takeover-r1 | rejoin-r1) VICTIM=srv-r1 ADOPTER=srv-r2 REGION=1 ;;
-  takeover-r2) VICTIM=srv-r2 ADOPTER=srv-r0 REGION=2 ;;
-  handover) ;;
+  takeover-r1 | rejoin-r1 | stall-r1) VICTIM=srv-r1 ADOPTER=srv-r2 REGION=1 ;;
+  takeover-r2 | stall-r2) VICTIM=srv-r2 ADOPTER=srv-r0 REGION=2 ;;
+  handover | etcd-stop) ;;
   *) fail "unknown mode $MODE" ;;
 esac
 if [ "$MODE" = handover ]; then
@@ -68,29 +79,49 @@ if [ "$MODE" = handover ]; then
          (.sessions | all(.server_id | test("^srv-r[012]$")))' "$OUT/ctl.json" >/dev/null ||
     fail "ctl list across servers: $(jq -c '[.sessions[] | {vehicle_id, server_id}]' "$OUT/ctl.json")"
 fi
-if [ "$MODE" != handover ]; then
-  sleep 25
-  if [ "$VICTIM" = srv-r1 ]; then kill -9 "$P1"; P1=; else kill -9 "$P2"; P2=; fi
-  echo "killed $VICTIM at $(date +%T.%N)"
-fi
+case "$MODE" in
+  takeover-r* | rejoin-r1)
+    sleep 25
+    if [ "$VICTIM" = srv-r1 ]; then kill -9 "$P1"; P1=; else kill -9 "$P2"; P2=; fi
+    echo "killed $VICTIM at $(date +%T.%N)" ;;
+  stall-r*)
+    sleep 25
+    if [ "$VICTIM" = srv-r1 ]; then VPID=$P1; else VPID=$P2; fi
+    kill -STOP "$VPID"
+    echo "stopped $VICTIM at $(date +%T.%N)"
+    sleep 6  # twice the lease: the adopter takes the region meanwhile
+    kill -CONT "$VPID"
+    echo "continued $VICTIM at $(date +%T.%N)" ;;
+  etcd-stop)
+    sleep 20
+    kill -9 "$ETCD_PID"; wait "$ETCD_PID" 2>/dev/null
+    echo "killed etcd at $(date +%T.%N)"
+    sleep 5
+    start_etcd "$OUT" $((PORT + 5000)) $((PORT + 5100)) keep
+    echo "restarted etcd at $(date +%T.%N)" ;;
+esac
 if [ "$MODE" = rejoin-r1 ]; then
-  sleep 10  # the takeover is done by now (takeover_s 3 + hold 0.5)
-  grep -q "takeover: no live server serves region(s) \[1\]" "$OUT/$ADOPTER.log" || fail "no takeover before the rejoin"
+  sleep 10  # the takeover is done by now (lease 3 s + poll)
+  grep -q "coordinator: region 1 was left by its holder" "$OUT/$ADOPTER.log" || fail "no takeover before the rejoin"
   mv "$OUT/srv-r1.log" "$OUT/srv-r1-killed.log"
   server srv-r1 cyclone 1 0 $((PORT + 1)); P1=$!
   echo "restarted srv-r1 at $(date +%T.%N)"
 fi
 wait $SIM || fail "sim exit status: $(tail -3 "$OUT/sim.err")"
-if [ "$MODE" != handover ]; then
-  # The adopter's /metrics lists the region it took over.
+case "$MODE" in takeover-r* | rejoin-r1 | stall-r*)
+  # The adopter took the region and resumed sessions.
   case "$ADOPTER" in srv-r0) aport=$PORT ;; srv-r2) aport=$((PORT + 2)) ;; esac
   curl -sf "http://127.0.0.1:$aport/metrics" >"$OUT/adopter-metrics.txt" || fail "adopter /metrics"
-  grep -q "^terraloc_region_served{region=\"$REGION\"} 1" "$OUT/adopter-metrics.txt" || fail "adopter metrics lack region $REGION"
   grep -q '^terraloc_sessions_resumed_total [1-9]' "$OUT/adopter-metrics.txt" || fail "adopter metrics: no resumed sessions"
-fi
+  case "$MODE" in takeover-r*)
+    grep -q "^terraloc_region_served{region=\"$REGION\"} 1" "$OUT/adopter-metrics.txt" || fail "adopter metrics lack region $REGION" ;;
+  esac ;;
+esac
 SIM=
 for p in $P0 $P1 $P2; do kill -INT "$p"; done
 for p in $P0 $P1 $P2; do wait "$p" || fail "server exit status"; done
+P0= P1= P2=
+kill "$ETCD_PID" 2>/dev/null; wait "$ETCD_PID" 2>/dev/null; ETCD_PID=
 J="$OUT/sim.json"
 jq -e '.vehicles | length == 12' "$J" >/dev/null || fail "fleet size"
 jq -e '[.vehicles[].duplicates] | add == 0' "$J" >/dev/null || fail "duplicate answers: $(jq -c '[.vehicles[] | {id, duplicates}]' "$J")"
@@ -98,8 +129,10 @@ jq -e '[.vehicles[].duplicates] | add == 0' "$J" >/dev/null || fail "duplicate a
 # border, at most 100 m past it, the next answer within 1 s, the error over
 # the next 5 s within 15 m.
 jq -e '[.vehicles[].handovers[]] | length >= 3' "$J" >/dev/null || fail "fewer than 3 hand-overs: $(jq -c '[.vehicles[] | {id, true_region_changes, n: (.handovers | length)}]' "$J")"
-jq -e '[.vehicles[].handovers[] | select((.to_region != .segment_region) or (.segment_starts_at_border | not) or (.s_m > 100))] | length == 0' \
-  "$J" >/dev/null || fail "hand-over not at a border: $(jq -c '[.vehicles[].handovers[]]' "$J")"
+# (Not the vehicles a kill or stall hit: a resumed session hands over once it
+# is sure where it is, which may be well past the border.)
+jq -e '[.vehicles[] | select(.missing == 0) | .handovers[] | select((.to_region != .segment_region) or (.segment_starts_at_border | not) or (.s_m > 100))] | length == 0' \
+  "$J" >/dev/null || fail "hand-over not at a border: $(jq -c '[.vehicles[] | {id, missing, h: [.handovers[] | {to_region, segment_region, s_m}]}]' "$J")"
 # (Takeover runs: only vehicles the kill did not touch — a hand-over into the
 # server at the moment it is killed waits for the takeover; a resumed
 # session's gap and error are the takeover's, bounded separately below. In
@@ -120,8 +153,21 @@ if [ "$MODE" = handover ]; then
   [ $((a0 + a1 + a2)) -eq "$published" ] || fail "servers answered $a0+$a1+$a2, fleet published $published"
   [ "$a0" -gt 0 ] && [ "$a1" -gt 0 ] && [ "$a2" -gt 0 ] || fail "a server answered nothing: $a0 $a1 $a2"
   echo "ok: $published samples answered once ($a0 + $a1 + $a2), $(jq '[.vehicles[].handovers[]] | length' "$J") hand-overs"
+elif [ "$MODE" = etcd-stop ]; then
+  # Every server stopped answering (fenced) while the registry was away, and
+  # served again on the same lease after it came back.
+  for n in 0 1 2; do
+    grep -q "coordinator: .*serving until the fence" "$OUT/srv-r$n.log" || fail "srv-r$n did not notice the registry was away"
+    grep -q "coordinator: .* reachable again" "$OUT/srv-r$n.log" || fail "srv-r$n did not see the registry back"
+    grep -q "lease .* expired" "$OUT/srv-r$n.log" && fail "srv-r$n lost its lease (a restart of etcd keeps leases)"
+  done
+  jq -e '[.vehicles[] | select(.answered == 0)] | length == 0' "$J" >/dev/null || fail "a vehicle got nothing"
+  # Answered again after the restart: each vehicle's last answer is near the end.
+  jq -e '[.vehicles[] | select(.missing > 0)] | length > 0' "$J" >/dev/null || fail "nothing was fenced while etcd was away"
+  jq -e '[.vehicles[] | select(.max_gap_s > 20)] | length == 0' "$J" >/dev/null || fail "gap > 20 s: $(jq -c '[.vehicles[].max_gap_s]' "$J")"
+  echo "ok: $MODE; $(jq '[.vehicles[].missing] | add' "$J") answers missing while the registry was away, none twice"
 else
-  grep -q "takeover: no live server serves region(s) \[$REGION\]" "$OUT/$ADOPTER.log" || fail "$ADOPTER did not take over region $REGION"
+  grep -q "coordinator: region $REGION was left by its holder" "$OUT/$ADOPTER.log" || fail "$ADOPTER did not take over region $REGION"
   # No session lost: every vehicle's last sample was answered; the gap of the
   # killed server's vehicles stays under 15 s.
   jq -e '[.vehicles[] | select(.answered == 0)] | length == 0' "$J" >/dev/null || fail "a vehicle got nothing"
@@ -133,10 +179,13 @@ else
   hit=$(jq '[.vehicles[] | select(.missing > 0)] | length' "$J")
   [ "$hit" -gt 0 ] || fail "no vehicle was on the killed server"
   grep -q "resuming from $VICTIM's last status" "$OUT/$ADOPTER.log" || fail "no session resumed from $VICTIM's status"
-  if [ "$MODE" = rejoin-r1 ]; then
-    grep -q "region(s) \[1\] are served by another server" "$OUT/srv-r1.log" || fail "rejoined srv-r1 did not defer region 1"
-    r1=$(answers srv-r1)
-    [ "$r1" = 0 ] || fail "rejoined srv-r1 answered $r1 samples"
-  fi
+  case "$MODE" in rejoin-r1 | stall-r*)
+    grep -q "coordinator: region $REGION handed back to $VICTIM" "$OUT/$ADOPTER.log" || fail "region $REGION not handed back to $VICTIM"
+    v=$(answers "$VICTIM")
+    [ -n "$v" ] && [ "$v" -gt 0 ] || fail "$VICTIM answered nothing after it got region $REGION back" ;;
+  esac
+  case "$MODE" in stall-r*)
+    grep -q "lease .* expired" "$OUT/$VICTIM.log" || fail "stalled $VICTIM did not see its lease expire" ;;
+  esac
   echo "ok: $MODE; $hit vehicles had a gap, max $(jq '[.vehicles[].max_gap_s] | max' "$J") s"
 fi

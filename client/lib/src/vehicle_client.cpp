@@ -77,9 +77,12 @@ struct Connection::Impl {
           s.refusals++;
           s.refusal_code = e.reason;
         }
+        // A hand-over into the region it already publishes to is a region
+        // handed back between servers, not a border crossing: not listed.
+        const bool moves = e.region != s.region;
         if (e.region != wire::kNoRegionId && e.region < std::max<std::uint32_t>(regions, 1))
           s.region = e.region;
-        if (e.kind == EstimateKind::kHandedOver)
+        if (e.kind == EstimateKind::kHandedOver && moves)
           s.handovers.push_back({e.seq, e.region, e.segment, e.s_m, std::chrono::steady_clock::now()});
         if (e.kind == EstimateKind::kAnswer) {
           if (s.callback)
