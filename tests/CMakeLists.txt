@@ -71,6 +71,11 @@ target_compile_definitions(terraloc_session_tests PRIVATE TERRALOC_SOURCE_DIR="$
 target_include_directories(terraloc_session_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 gtest_discover_tests(terraloc_session_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The region registry against a throwaway etcd per test (free loopback ports).
+add_executable(terraloc_coord_tests server/coord/region_coordinator_test.cpp)
+target_link_libraries(terraloc_coord_tests PRIVATE terraloc_coord GTest::gtest_main)
+gtest_discover_tests(terraloc_coord_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS server)
+
 # Outside text in log lines: escaping, the one-line formatter, a forged id (no DDS).
 find_package(spdlog REQUIRED)
 add_executable(terraloc_log_tests server/log_text_test.cpp)

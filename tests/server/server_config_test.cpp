@@ -218,21 +218,26 @@ TEST(ServerConfig, InputPolicyKeysAreReadAndChecked) {
 
 TEST(ServerConfig, ShardSectionIsReadAndValidated) {
   const auto path = write_temp(
-      "shard:\n  regions: 3\n  own: [1]\n  backup: [0]\n  takeover_s: 2.5\n  hold_s: 0.25\n  claim_wait_s: 0.5\n",
+      "shard:\n  regions: 3\n  own: [1]\n  backup: [0]\n  coordinator: http://127.0.0.1:2379\n"
+      "  prefix: /fleet-a\n  lease_ttl_s: 4\n  poll_s: 0.2\n  hold_s: 0.25\n  claim_wait_s: 0.5\n",
       ".yaml");
   auto c = load_server_config(path, ServerConfig{});
   ASSERT_TRUE(c.ok()) << c.error();
   EXPECT_EQ(c->shard.regions, 3u);
   EXPECT_EQ(c->shard.own, std::vector<std::uint32_t>{1});
   EXPECT_EQ(c->shard.backup, std::vector<std::uint32_t>{0});
-  EXPECT_DOUBLE_EQ(c->shard.takeover_s, 2.5);
+  EXPECT_EQ(c->shard.coordinator, "http://127.0.0.1:2379");
+  EXPECT_EQ(c->shard.prefix, "/fleet-a");
+  EXPECT_DOUBLE_EQ(c->shard.lease_ttl_s, 4.0);
+  EXPECT_DOUBLE_EQ(c->shard.poll_s, 0.2);
   EXPECT_DOUBLE_EQ(c->shard.hold_s, 0.25);
   EXPECT_DOUBLE_EQ(c->shard.claim_wait_s, 0.5);
   std::string why;
   EXPECT_EQ(c->IsValid().error(), "");
   std::remove(path.c_str());
 
-  const auto slow = write_temp("shard:\n  regions: 3\n  own: [1]\n  claim_wait_s: 120\n", ".yaml");
+  const auto slow = write_temp(
+      "shard:\n  regions: 3\n  own: [1]\n  coordinator: http://127.0.0.1:2379\n  claim_wait_s: 120\n", ".yaml");
   auto w = load_server_config(slow, ServerConfig{});
   ASSERT_TRUE(w.ok()) << w.error();
   why = w->IsValid().error();
@@ -240,7 +245,7 @@ TEST(ServerConfig, ShardSectionIsReadAndValidated) {
   EXPECT_NE(why.find("shard.claim_wait_s"), std::string::npos) << why;
   std::remove(slow.c_str());
 
-  const auto bad = write_temp("shard:\n  regions: 3\n  own: [4]\n", ".yaml");
+  const auto bad = write_temp("shard:\n  regions: 3\n  own: [4]\n  coordinator: http://127.0.0.1:2379\n", ".yaml");
   auto b = load_server_config(bad, ServerConfig{});
   ASSERT_TRUE(b.ok()) << b.error();
   why = b->IsValid().error();
@@ -253,6 +258,21 @@ TEST(ServerConfig, ShardSectionIsReadAndValidated) {
   ASSERT_FALSE(u.ok());
   EXPECT_NE(u.error().find("shard.regoins"), std::string::npos) << u.error();
   std::remove(unknown.c_str());
+
+  // Sharded without the registry: refused, saying what to set.
+  const auto bare = write_temp("shard:\n  regions: 3\n  own: [1]\n", ".yaml");
+  auto n = load_server_config(bare, ServerConfig{});
+  ASSERT_TRUE(n.ok()) << n.error();
+  why = n->IsValid().error();
+  EXPECT_NE(why.find("shard.coordinator"), std::string::npos) << why;
+  std::remove(bare.c_str());
+
+  // The heartbeat protocol's key is gone, with a pointer to what replaced it.
+  const auto old = write_temp("shard:\n  regions: 3\n  own: [1]\n  takeover_s: 3\n", ".yaml");
+  auto o = load_server_config(old, ServerConfig{});
+  ASSERT_FALSE(o.ok());
+  EXPECT_NE(o.error().find("shard.lease_ttl_s"), std::string::npos) << o.error();
+  std::remove(old.c_str());
 }
 
 TEST(ServerConfig, StateSectionIsReadAndChecked) {

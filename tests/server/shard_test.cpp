@@ -1,12 +1,15 @@
-// Sharded servers without DDS: region ownership and takeover decisions, the
-// session state transfer, and a hand-over between two session managers where
-// every sample is answered exactly once.
+// Sharded servers without DDS: the region ownership view (fence, hand-back
+// proof), the session state transfer, and hand-overs between two session
+// managers — across a border and of a whole region handed back — where every
+// sample is answered exactly once.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
+#include <map>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -34,19 +37,23 @@ ShardOptions shard(std::vector<std::uint32_t> own, std::vector<std::uint32_t> ba
   o.regions = 3;
   o.own = std::move(own);
   o.backup = std::move(backup);
-  o.takeover_s = 1.0;
+  o.coordinator = "http://127.0.0.1:2379";
   return o;
 }
 
-ShardHeartbeatMsg beat(const std::string& id, std::vector<std::uint32_t> owned) {
-  ShardHeartbeatMsg h;
-  h.server_id = id;
-  h.regions = 3;
-  h.owned = std::move(owned);
-  return h;
+/// A registry view: `held` here, `wanted` asked back, `holders` elsewhere, fence in an hour.
+RegionOwnership::View view(std::set<std::uint32_t> held, std::set<std::uint32_t> wanted,
+                           std::map<std::uint32_t, std::string> holders,
+                           Clock::duration fence_in = std::chrono::hours(1)) {
+  RegionOwnership::View v;
+  v.held = std::move(held);
+  v.wanted = std::move(wanted);
+  v.holders = std::move(holders);
+  v.fence = Clock::now() + fence_in;
+  return v;
 }
 
-TEST(ShardOptions, RejectsBadRegionLists) {
+TEST(ShardOptions, RejectsBadRegionListsAndRegistrySettings) {
   std::string why;
   EXPECT_EQ(shard({0}, {2}).IsValid().error(), "");
   why = shard({3}, {}).IsValid().error();
@@ -57,74 +64,64 @@ TEST(ShardOptions, RejectsBadRegionLists) {
   EXPECT_NE(why.find("both"), std::string::npos) << why;
   EXPECT_FALSE(shard({}, {}).IsValid());
   ShardOptions t = shard({0}, {});
-  t.takeover_s = 0;
-  EXPECT_FALSE(t.IsValid());
-  EXPECT_TRUE(ShardOptions{}.IsValid());  // unsharded
+  t.coordinator.clear();
+  why = t.IsValid().error();
+  EXPECT_NE(why.find("shard.coordinator"), std::string::npos) << why;
+  t = shard({0}, {});
+  t.lease_ttl_s = 1;  // etcd grants at least 2 s
+  EXPECT_NE(t.IsValid().error().find("lease_ttl_s"), std::string::npos);
+  t = shard({0}, {});
+  t.poll_s = 1.0;  // more than a quarter of the lease: the fence could pass between polls
+  EXPECT_NE(t.IsValid().error().find("poll_s"), std::string::npos);
+  t = shard({0}, {});
+  t.prefix = "terraloc/";
+  EXPECT_NE(t.IsValid().error().find("prefix"), std::string::npos);
+  EXPECT_TRUE(ShardOptions{}.IsValid());  // unsharded: no registry needed
 }
 
-TEST(RegionOwnership, AdoptsABackupRegionOnlyAfterItsOwnerFallsSilent) {
-  const auto t0 = Clock::now();
-  RegionOwnership o(shard({0}, {1}), "a", t0);
+TEST(RegionOwnership, ServesHeldRegionsOnlyBeforeTheFence) {
+  RegionOwnership o("a");
+  EXPECT_FALSE(o.serving());  // nothing claimed yet
+  EXPECT_FALSE(o.owns(0));
+  o.update(view({0, 2}, {}, {{1, "b"}}, milliseconds(300)));
+  EXPECT_TRUE(o.serving());
   EXPECT_TRUE(o.owns(0));
   EXPECT_FALSE(o.owns(1));
-  o.heard(beat("b", {1}), t0);
-  EXPECT_TRUE(o.has_live_owner(1, t0 + milliseconds(900)));
-  EXPECT_TRUE(o.take_over(t0 + milliseconds(900)).empty());
-  EXPECT_FALSE(o.has_live_owner(1, t0 + milliseconds(1100)));
-  const auto adopted = o.take_over(t0 + milliseconds(1100));
-  ASSERT_EQ(adopted, std::vector<std::uint32_t>{1});
-  EXPECT_TRUE(o.owns(1));
-  EXPECT_TRUE(o.take_over(t0 + milliseconds(1200)).empty());  // once
-  const ShardHeartbeatMsg h = o.heartbeat(7);
-  EXPECT_EQ(h.server_id, "a");
-  EXPECT_EQ(h.owned, (std::vector<std::uint32_t>{0, 1}));
-  EXPECT_EQ(h.beat, 7u);
-}
-
-TEST(RegionOwnership, NeverServedRegionWaitsForTheStartGrace) {
-  const auto t0 = Clock::now();
-  RegionOwnership o(shard({0}, {2}), "a", t0);
-  EXPECT_TRUE(o.take_over(t0 + milliseconds(2900)).empty());  // peers may still be starting
-  EXPECT_EQ(o.take_over(t0 + milliseconds(3100)), std::vector<std::uint32_t>{2});
-}
-
-TEST(RegionOwnership, RestartedServerLeavesAnAdoptedRegionToItsAdopter) {
-  // "a" owns 0 and backs up 1; while it was down, "b" adopted region 0.
-  const auto t0 = Clock::now();
-  RegionOwnership o(shard({0}, {1}), "a", t0);
-  o.heard(beat("b", {0, 1}), t0 + milliseconds(200));
-  EXPECT_EQ(o.defer_served(t0 + milliseconds(1000)), std::vector<std::uint32_t>{0});
+  EXPECT_EQ(o.owned(), (std::vector<std::uint32_t>{0, 2}));
+  EXPECT_TRUE(o.has_live_owner(1, Clock::now()));
+  EXPECT_EQ(o.heartbeat(4, 3).owned, (std::vector<std::uint32_t>{0, 2}));
+  std::this_thread::sleep_for(milliseconds(350));
+  // The lease may have expired: nothing counts as served any more.
+  EXPECT_FALSE(o.serving());
   EXPECT_FALSE(o.owns(0));
   EXPECT_TRUE(o.owned().empty());
-  EXPECT_TRUE(o.heartbeat(1).owned.empty());  // "a" announces nothing: no double answers
-  EXPECT_TRUE(o.take_over(t0 + milliseconds(1100)).empty());  // "b" is alive
-  // "b" falls silent: "a" adopts both, its deferred own region included.
-  EXPECT_EQ(o.take_over(t0 + milliseconds(2300)), (std::vector<std::uint32_t>{0, 1}));
-  EXPECT_TRUE(o.owns(0));
+  EXPECT_FALSE(o.has_live_owner(0, Clock::now()));
+  EXPECT_TRUE(o.has_live_owner(1, Clock::now()));  // another server's key
 }
 
-TEST(RegionOwnership, ClaimsItsOwnRegionsWhenNoPeerServesThem) {
-  const auto t0 = Clock::now();
-  RegionOwnership o(shard({0, 2}, {1}), "a", t0);
-  o.heard(beat("b", {1}), t0);                        // a peer serving another region
-  o.heard(beat("c", {0}), t0 - milliseconds(5000));   // long silent: does not count
-  EXPECT_TRUE(o.contested(beat("d", {2})).empty());    // before the claim: nothing contested yet
-  EXPECT_TRUE(o.defer_served(t0 + milliseconds(500)).empty());
-  EXPECT_EQ(o.owned(), (std::vector<std::uint32_t>{0, 2}));
-  // A peer heard only after the claim, serving region 2 too: reported.
-  EXPECT_EQ(o.contested(beat("d", {1, 2})), std::vector<std::uint32_t>{2});
-  EXPECT_TRUE(o.contested(beat("b", {1})).empty());
-  EXPECT_TRUE(o.contested(beat("a", {0, 2})).empty());  // its own heartbeat
+TEST(RegionOwnership, AHandBackIsProvedOnlyByTheHolderOfARegionAskedBack) {
+  RegionOwnership o("a");
+  o.update(view({0}, {1}, {{1, "b"}, {2, "c"}}));
+  EXPECT_TRUE(o.claiming());
+  EXPECT_TRUE(o.accepts(1));  // its samples wait here for their sessions
+  EXPECT_FALSE(o.owns(1));
+  EXPECT_FALSE(o.accepts(2));
+  EXPECT_FALSE(o.accept_handover(1, "c"));  // not the holder: no proof the key moved
+  EXPECT_FALSE(o.accept_handover(2, "c"));  // not asked back
+  EXPECT_TRUE(o.accept_handover(0, "c"));   // held: any hand-over into it
+  EXPECT_TRUE(o.accept_handover(1, "b"));
+  EXPECT_TRUE(o.owns(1));
+  EXPECT_FALSE(o.claiming());
+  // A registry read from before the hand-back does not take it away again...
+  o.update(view({0}, {1}, {{1, "b"}, {2, "c"}}));
+  EXPECT_TRUE(o.owns(1));
+  // ...one that shows it held settles it; a later one without it is believed.
+  o.update(view({0, 1}, {}, {{2, "c"}}));
+  EXPECT_TRUE(o.owns(1));
+  o.update(view({0}, {}, {{1, "d"}, {2, "c"}}));
+  EXPECT_FALSE(o.owns(1));
 }
 
-TEST(RegionOwnership, IgnoresItsOwnHeartbeat) {
-  const auto t0 = Clock::now();
-  RegionOwnership o(shard({0}, {1}), "a", t0);
-  o.heard(beat("a", {1}), t0);
-  EXPECT_FALSE(o.has_live_owner(1, t0));
-  EXPECT_FALSE(o.has_live_owner(2, t0));
-  EXPECT_TRUE(o.has_live_owner(0, t0));
-}
 
 std::vector<SampleMsg> samples_of(const std::string& id, const Drive& dr, std::uint64_t seed) {
   Rng rng(seed);
@@ -247,6 +244,38 @@ struct Node {
   std::unique_ptr<SessionManager> mgr;
 };
 
+/// Starts `n`'s sharded manager; hand-overs and forwarded samples go to `peer`
+/// (the test plays DDS). `route`: the client's partition, from the answers.
+void wire(Node& n, Node& peer, const MapRegions& regions, std::atomic<std::uint32_t>& route, const std::string& id) {
+  SessionManagerOptions o;
+  o.workers = 2;
+  o.inactivity_timeout_s = 0;
+  o.defaults.input.rate_limit_factor = 0;  // samples are submitted as fast as the test runs
+  n.mgr = std::make_unique<SessionManager>(test_map(), SensorCatalog::builtin(), o, [&n, &route](const EstimateMsg& e) {
+    if (e.region != kNoRegionId) route = e.region;
+    std::lock_guard l(n.mu);
+    n.out.push_back(e);
+    n.cv.notify_all();
+  });
+  ShardContext c;
+  c.regions = &regions;
+  c.ownership = n.own.get();
+  c.server_id = id;
+  c.handover_sink = [&peer](const HandOverMsg& h) { return peer.mgr->submit(HandOverMsg(h)); };
+  c.forward_sink = [&peer](std::uint32_t r, const SampleMsg& m) {
+    SampleMsg copy = m;
+    copy.region = r;  // arrives in that region's partition
+    peer.mgr->submit(std::move(copy));
+  };
+  n.mgr->enable_sharding(std::move(c));
+}
+
+std::size_t answers(Node& n) {
+  std::lock_guard l(n.mu);
+  return static_cast<std::size_t>(
+      std::count_if(n.out.begin(), n.out.end(), [](const EstimateMsg& e) { return e.kind == EstimateKind::kAnswer; }));
+}
+
 /// Runs one vehicle across a region border between two managers. `follow`:
 /// the "client" switches to the new owner on the hand-over notice; otherwise
 /// it keeps writing to the old one, which must forward every later sample.
@@ -269,32 +298,15 @@ void run_handover(bool follow) {
   for (std::uint32_t r = 0; r < 3; ++r)
     if (r != home) others.push_back(r);
 
-  const auto t0 = Clock::now();
   Node a, b;
-  a.own = std::make_unique<RegionOwnership>(shard({home}, {}), "a", t0);
-  b.own = std::make_unique<RegionOwnership>(shard(others, {}), "b", t0);
-  a.own->heard(beat("b", others), t0 + std::chrono::hours(1));  // alive for the whole test
-  b.own->heard(beat("a", {home}), t0 + std::chrono::hours(1));
+  a.own = std::make_unique<RegionOwnership>("a");
+  b.own = std::make_unique<RegionOwnership>("b");
+  std::map<std::uint32_t, std::string> b_holds;
+  for (std::uint32_t r : others) b_holds[r] = "b";
+  a.own->update(view({home}, {}, b_holds));
+  b.own->update(view({others.begin(), others.end()}, {}, {{home, "a"}}));
   std::atomic<std::uint32_t> route{kNoRegionId};  // the client's partition
-  auto make = [&](Node& n, Node& peer) {
-    SessionManagerOptions o;
-    o.workers = 2;
-    o.inactivity_timeout_s = 0;
-    o.defaults.input.rate_limit_factor = 0;  // samples are submitted as fast as the test runs
-    n.mgr = std::make_unique<SessionManager>(test_map(), SensorCatalog::builtin(), o, [&n, &route](const EstimateMsg& e) {
-      if (e.region != kNoRegionId) route = e.region;
-      std::lock_guard l(n.mu);
-      n.out.push_back(e);
-      n.cv.notify_all();
-    });
-    ShardContext c;
-    c.regions = &*regions;
-    c.ownership = n.own.get();
-    c.server_id = &n == &a ? "a" : "b";
-    c.handover_sink = [&peer](const HandOverMsg& h) { return peer.mgr->submit(HandOverMsg(h)); };
-    c.forward_sink = [&peer](std::uint32_t, const SampleMsg& m) { peer.mgr->submit(SampleMsg(m)); };
-    n.mgr->enable_sharding(std::move(c));
-  };
+  auto make = [&](Node& n, Node& peer) { wire(n, peer, *regions, route, &n == &a ? "a" : "b"); };
   make(a, b);
   make(b, a);
   auto owner = [&](std::uint32_t r) -> SessionManager& { return r == home ? *a.mgr : *b.mgr; };
@@ -305,14 +317,11 @@ void run_handover(bool follow) {
   ASSERT_EQ(route.load(), home);
   const auto samples = samples_of("v-7", dr, seed + 7);
   for (const SampleMsg& m : samples) {
-    owner(follow ? route.load() : home).submit(SampleMsg(m));
+    SampleMsg copy = m;
+    copy.region = follow ? route.load() : home;  // the partition it is published in
+    owner(copy.region).submit(std::move(copy));
     if (m.seq % 100 == 0) std::this_thread::sleep_for(milliseconds(2));  // let the router see hand-overs
   }
-  auto answers = [](Node& n) {
-    std::lock_guard l(n.mu);
-    return static_cast<std::size_t>(std::count_if(n.out.begin(), n.out.end(),
-                                                  [](const EstimateMsg& e) { return e.kind == EstimateKind::kAnswer; }));
-  };
   for (int i = 0; i < 500 && answers(a) + answers(b) < samples.size(); ++i) std::this_thread::sleep_for(milliseconds(10));
   a.mgr->drain_and_stop();
   b.mgr->drain_and_stop();
@@ -339,6 +348,62 @@ void run_handover(bool follow) {
 TEST(ShardedSessions, HandOverAnswersEverySampleExactlyOnce) { run_handover(true); }
 
 TEST(ShardedSessions, OldOwnerForwardsLateSamplesAndTheyAreAnsweredOnce) { run_handover(false); }
+
+TEST(ShardedSessions, ARegionHandedBackMovesItsSessionAndAnswersEverySampleOnce) {
+  // "a", a backup, holds region `home`; "b", its configured owner, has asked it
+  // back. Both read `home`'s partition, where the client publishes all along.
+  // A third of the way in the key moves to "b" (the views change as the
+  // coordinators would make them: "a" first, "b" only at its next registry
+  // read, a while later); the session must follow it, each sample answered once.
+  auto regions = MapRegions::split(test_map(), 3);
+  ASSERT_TRUE(regions.ok());
+  const Drive dr = drive(3, 30.0);
+  const std::uint32_t home = regions->region_of(dr.samples[0].segment);
+  Node a, b;
+  a.own = std::make_unique<RegionOwnership>("a");
+  b.own = std::make_unique<RegionOwnership>("b");
+  a.own->update(view({home}, {}, {}));
+  b.own->update(view({}, {home}, {{home, "a"}}));
+  std::atomic<std::uint32_t> route{kNoRegionId};
+  wire(a, b, *regions, route, "a");
+  wire(b, a, *regions, route, "b");
+  a.mgr->submit(known_open("v-9", dr));
+  for (int i = 0; i < 200 && route == kNoRegionId; ++i) std::this_thread::sleep_for(milliseconds(10));
+  ASSERT_EQ(route.load(), home);
+  const auto samples = samples_of("v-9", dr, 11);
+  const std::size_t transfer = samples.size() / 3, read_back = transfer + 300;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    if (k == transfer) a.own->update(view({}, {}, {{home, "b"}}));
+    if (k == read_back) b.own->update(view({home}, {}, {}));
+    for (Node* n : {&a, &b}) {
+      SampleMsg copy = samples[k];
+      copy.region = home;
+      n->mgr->submit(std::move(copy));
+    }
+    if (k % 100 == 0) std::this_thread::sleep_for(milliseconds(2));
+  }
+  for (int i = 0; i < 500 && answers(a) + answers(b) < samples.size(); ++i) std::this_thread::sleep_for(milliseconds(10));
+  a.mgr->drain_and_stop();
+  b.mgr->drain_and_stop();
+  std::vector<int> times(samples.size(), 0);
+  std::uint64_t first_b = samples.size(), last_a = 0;
+  for (Node* n : {&a, &b})
+    for (const EstimateMsg& e : n->out)
+      if (e.kind == EstimateKind::kAnswer && e.seq < times.size()) {
+        times[e.seq]++;
+        if (n == &b) first_b = std::min<std::uint64_t>(first_b, e.seq);
+        if (n == &a) last_a = std::max<std::uint64_t>(last_a, e.seq);
+      }
+  for (std::size_t k = 0; k < times.size(); ++k) ASSERT_EQ(times[k], 1) << "seq " << k;
+  EXPECT_EQ(a.mgr->summary().handovers_out, 1u);
+  EXPECT_EQ(b.mgr->summary().handovers_in, 1u);
+  // "a" answered up to the hand-back (wherever its queue was when the key
+  // moved), "b" from the next sample on.
+  EXPECT_GT(last_a, 0u);
+  EXPECT_EQ(first_b, last_a + 1);
+  EXPECT_EQ(a.mgr->summary().forwarded, 0u);           // "b" reads the partition itself
+  EXPECT_GT(a.mgr->summary().dropped_no_session, 0u);  // the samples after the hand-back, "b"'s
+}
 
 }  // namespace
 }  // namespace terraloc::service
