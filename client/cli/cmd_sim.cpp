@@ -226,12 +226,20 @@ void run_sim(const SimArgs& a) {
           max_gap = std::max(max_gap,
                              std::chrono::duration<double>(inbox[i]->arrived[k] - inbox[i]->arrived[k - 1]).count());
       }
-      std::size_t missing = 0, duplicates = 0;
-      for (std::uint32_t n : times) {
+      std::size_t missing = 0, duplicates = 0, missing_after_first = 0;
+      std::size_t first = times.size();
+      for (std::size_t k = 0; k < times.size(); ++k) {
+        const std::uint32_t n = times[k];
+        if (n > 0 && first == times.size()) first = k;
         missing += n == 0;
+        missing_after_first += n == 0 && first < k;
         duplicates += n > 1 ? n - 1 : 0;
       }
       jv["missing"] = missing;
+      // Samples after the first one answered that were never answered (a
+      // fleet streaming before its servers are up: what counts once served).
+      jv["first_answered_seq"] = first < times.size() ? nlohmann::json(first) : nlohmann::json(nullptr);
+      jv["missing_after_first_answer"] = missing_after_first;
       jv["duplicates"] = duplicates;
       jv["max_gap_s"] = max_gap;
       if (regions) {

@@ -33,9 +33,11 @@ spec:
       containers:
         - name: server
           image: terraloc:latest
-          # Pod terraloc-N serves map region N of REGIONS and backs up region
-          # N+1 (a ring): when a server dies its successor's predecessor adopts
-          # its region (docs/OPERATIONS.md). REGIONS must equal `replicas`.
+          # Pod terraloc-N owns map region N of REGIONS and backs up region
+          # N+1 (a ring): region keys live in etcd under each pod's lease
+          # (COORDINATOR, k8s/etcd.yaml); when a pod dies its lease expires
+          # and the pod backing up its region takes it; when it returns it
+          # gets it handed back (docs/OPERATIONS.md). REGIONS must equal `replicas`.
           command: ["/bin/sh", "-c"]
           args:
             - >-
@@ -44,6 +46,7 @@ spec:
               --config /etc/terraloc-config/terraloc-server.yaml
               --server-id "$POD_NAME" --regions "$REGIONS"
               --own "$i" --backup "$(( (i + 1) % REGIONS ))"
+              --coordinator "$COORDINATOR"
           env:
             - name: POD_NAME
               valueFrom:
@@ -51,6 +54,8 @@ spec:
                   fieldPath: metadata.name
             - name: REGIONS
               value: "3"
+            - name: COORDINATOR
+              value: http://terraloc-etcd:2379
             # Unicast DDS discovery between the servers of the headless
             # Service (pod networks rarely carry multicast).
             - name: TERRALOC_DDS_PEER_1

@@ -247,6 +247,16 @@ void ServerApp::connect_transport() {
     if (!accepting_) return;
     for (auto& m : batch) manager_->submit(std::move(m));
   });
+  transport_->set_shard_heartbeat_handler([this](std::vector<ShardHeartbeatMsg>& batch) {
+    const auto now = SteadyClock::now();
+    std::lock_guard l(heard_mu_);
+    for (const ShardHeartbeatMsg& m : batch) {
+      if (m.server_id == cfg_.server_id) continue;
+      auto [it, fresh] = heard_.try_emplace(m.server_id, PeerHeard{now, now});
+      if (!fresh && now - it->second.last > std::chrono::seconds(2)) it->second.first = now;  // silent meanwhile
+      it->second.last = now;
+    }
+  });
   transport_->set_status_handler(
       [this](std::vector<SessionStatusMsg>& batch) { peers_->on_status(batch, SteadyClock::now()); });
 }
@@ -267,6 +277,13 @@ int ServerApp::claim_regions() {
         if (const Status st = transport_->add_regions(regions); !st)
           spdlog::error("cannot subscribe to region(s) [{}]: {}", fmt::join(regions, ","), st.error());
       });
+  coordinator_->set_peer_check([this](const std::string& holder) {
+    const auto now = SteadyClock::now();
+    std::lock_guard l(heard_mu_);
+    auto it = heard_.find(holder);
+    return it != heard_.end() && now - it->second.last <= std::chrono::seconds(2) &&
+           now - it->second.first >= std::chrono::seconds(1);
+  });
   if (const Status st = coordinator_->claim(); !st) {
     spdlog::critical("shard: {} (start etcd, or check shard.coordinator / --coordinator)", st.error());
     return kExitNoService;

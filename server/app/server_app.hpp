@@ -9,7 +9,9 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -111,6 +113,13 @@ class ServerApp {
   std::unique_ptr<EstimateGate> gate_;
   std::unique_ptr<RegionOwnership> ownership_;
   std::unique_ptr<RegionCoordinator> coordinator_;
+  /// Sharded: when each peer's ShardHeartbeat was first and last heard (the
+  /// coordinator asks a region back from its holder once it has been heard 1 s).
+  struct PeerHeard {
+    std::chrono::steady_clock::time_point first, last;
+  };
+  std::mutex heard_mu_;
+  std::map<std::string, PeerHeard> heard_;  // protected by heard_mu_
   std::unique_ptr<PeerStatusCache> peers_;
   std::unique_ptr<SessionManager> manager_;
   std::unique_ptr<SessionStatusPublisher> status_;

@@ -152,6 +152,13 @@ void RegionCoordinator::poll_once() {
     } else if (!owners.count(r)) {
       if (report(etcd_->create_if_absent(owner_key(r), self_, lease_))) held.insert(r);
     } else {
+      const std::string& holder = owners[r].server;
+      if (!mine(wants, r) && heard_ && !heard_(holder)) {
+        if (!waiting_.count(r)) spdlog::info("coordinator: region {} is held by {}; asking it back once {} is heard", r, holder, holder);
+        waiting_.insert(r);
+        continue;
+      }
+      waiting_.erase(r);
       if (!mine(wants, r) && !report(etcd_->create_if_absent(want_key(r), self_, lease_))) continue;
       if (!wanted_.count(r))
         spdlog::info("coordinator: region {} is held by {}; asked it back", r, owners[r].server);

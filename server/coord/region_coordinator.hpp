@@ -71,6 +71,12 @@ class RegionCoordinator {
   /// the backups take the regions on their next poll instead of after the TTL.
   void stop(bool release);
 
+  /// Asks an own region back from `holder` only once this returns true for it
+  /// (the server has heard the holder long enough for DDS to have matched
+  /// their hand-over endpoints: a hand-over written before is lost). Unset:
+  /// at once. Set before claim().
+  void set_peer_check(std::function<bool(const std::string& holder)> heard) { heard_ = std::move(heard); }
+
   CoordinatorStats stats() const;
   std::string owner_key(std::uint32_t region) const;
   std::string want_key(std::uint32_t region) const;
@@ -89,11 +95,12 @@ class RegionCoordinator {
   RegionOwnership& own_;
   std::unique_ptr<EtcdClient> etcd_;
   Listen listen_;
+  std::function<bool(const std::string&)> heard_;
 
   // Polling thread only (or the caller of claim()/poll_once() before start()).
   std::int64_t lease_ = 0;
   Clock::time_point fence_{};
-  std::set<std::uint32_t> held_, wanted_, listening_, ever_held_;
+  std::set<std::uint32_t> held_, wanted_, listening_, ever_held_, waiting_;
   std::map<std::uint32_t, Holder> holders_;
   std::map<std::uint32_t, Clock::time_point> free_since_;
   bool failing_ = false;

@@ -69,9 +69,9 @@ bool RegionOwnership::accepts(std::uint32_t region) const {
   return owns_locked(region, now) || (now < v_.fence && v_.wanted.count(region) > 0);
 }
 
-bool RegionOwnership::claiming() const {
+bool RegionOwnership::asked_back(std::uint32_t region) const {
   std::lock_guard l(mu_);
-  return !v_.wanted.empty();
+  return v_.wanted.count(region) > 0;
 }
 
 bool RegionOwnership::serving() const {

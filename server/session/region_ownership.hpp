@@ -64,9 +64,9 @@ class RegionOwnership {
   /// the holder of a region asked back it proves the key was handed over, so
   /// the region counts as owned from now on (the next registry read agrees).
   bool accept_handover(std::uint32_t region, const std::string& from_server);
-  /// An own region is being asked back: unknown vehicles' samples wait for
-  /// their hand-over (no hold timeout) until it is owned.
-  bool claiming() const;
+  /// `region` is being asked back: its unknown vehicles' samples wait for
+  /// their hand-overs (no hold timeout) until it is owned.
+  bool asked_back(std::uint32_t region) const;
   /// Before the fence (the lease is surely held); false before the first claim.
   bool serving() const;
 

@@ -485,7 +485,7 @@ bool SessionManager::hand_over(Shard& s, VehicleSession& sess, std::uint32_t to,
   sink_(ev);
   const std::string id = sess.vehicle_id();
   release_now(s, id);  // the new owner answers from here on
-  s.moved[id] = Moved{to, last_seq, Clock::now()};
+  s.moved[id] = Moved{to, last_seq, Clock::now(), std::move(h)};
   s.reseq.erase(id);
   s.sessions.erase(id);  // `sess` is gone from here on
   std::lock_guard lock(s.stats_mu);

@@ -178,6 +178,8 @@ class SessionManager {
   std::size_t active_total() const;  // sessions held, over all shards
   std::mutex admit_mu_;              // a new session's cap check and insertion
   /// Samples of a vehicle with no session yet, waiting for its hand-over.
+  /// Most samples kept per vehicle of a region asked back, waiting for its session (10 s at 100 Hz).
+  static constexpr std::size_t kMaxHeldAskedBack = 1000;
   struct Held {
     std::vector<SampleMsg> samples;
     Clock::time_point since;
@@ -187,7 +189,11 @@ class SessionManager {
     std::uint32_t to = 0;
     std::uint64_t last_seq = 0;  ///< samples up to it were answered here; later ones follow, each once
     Clock::time_point at;
+    /// Written once more kHandOverResend after the first (a receiver whose DDS
+    /// reader had not matched yet lost the first; a second copy is ignored).
+    std::optional<HandOverMsg> resend;
   };
+  static constexpr std::chrono::milliseconds kHandOverResend{300};
   /// After a hand-over: answer in seq order from `next`, briefly waiting for gaps.
   struct Resequence {
     std::uint64_t next = 0;
@@ -209,7 +215,6 @@ class SessionManager {
     std::map<std::string, Held> held;                                  // worker thread only
     std::map<std::string, Moved> moved;                                // worker thread only
     std::map<std::string, Resequence> reseq;                           // worker thread only
-    bool claiming = false;  // worker thread only: an own region was being asked back at the last flush
     mutable std::mutex stats_mu;
     SessionManagerSummary stats;  // protected by stats_mu
     mutable std::mutex snap_mu;

@@ -46,6 +46,11 @@ void SessionManager::resequence(Shard& s, const SampleMsg& m) {
 }
 
 void SessionManager::flush_sharded(Shard& s, Clock::time_point now) {
+  for (auto& [id, mv] : s.moved)
+    if (mv.resend && now - mv.at >= kHandOverResend) {
+      shard_->handover_sink(*mv.resend);
+      mv.resend.reset();
+    }
   // Gaps after a hand-over that did not fill in time: answer what is there, in order.
   std::vector<std::string> stalled;
   for (auto& [id, r] : s.reseq)
@@ -65,18 +70,25 @@ void SessionManager::flush_sharded(Shard& s, Clock::time_point now) {
       }
     }
   }
-  // An own region asked back: its vehicles' samples wait for their sessions,
-  // however long the hand-back takes; the hold starts again once it is over.
-  const bool claiming = shard_->ownership->claiming();
-  if (claiming || s.claiming)
-    for (auto& [id, h] : s.held) h.since = now;
-  s.claiming = claiming;
-  if (claiming) return;
-  // Vehicles whose samples waited long enough for a hand-over that did not come.
+  // Vehicles whose samples waited long enough for a hand-over that did not
+  // come. In a region asked back they wait for their sessions however long
+  // the hand-back takes (the hold starts once it is over), keeping the last
+  // kMaxHeldAskedBack samples.
   const auto hold = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(shard_->hold_s));
   std::vector<std::string> due;
-  for (const auto& [id, h] : s.held)
+  for (auto& [id, h] : s.held) {
+    if (!h.samples.empty() && shard_->ownership->asked_back(h.samples.back().region)) {
+      h.since = now;
+      if (h.samples.size() > kMaxHeldAskedBack) {
+        const std::size_t drop = h.samples.size() - kMaxHeldAskedBack;
+        h.samples.erase(h.samples.begin(), h.samples.begin() + static_cast<std::ptrdiff_t>(drop));
+        std::lock_guard lock(s.stats_mu);
+        s.stats.dropped_no_session += drop;
+      }
+      continue;
+    }
     if (now - h.since >= hold) due.push_back(id);
+  }
   for (const std::string& id : due) open_held(s, id);
 }
 
@@ -143,15 +155,16 @@ std::uint32_t SessionManager::region_for(const std::optional<PositionHint>& hint
 
 void SessionManager::handle(Shard& s, HandOverMsg& m) {
   if (!shard_ || !shard_->ownership->accept_handover(m.to_region, m.from_server)) return;  // for another server
-  if (auto have = s.sessions.find(m.vehicle_id); have != s.sessions.end()) {
-    // Already tracked here, from later samples (resumed after a takeover while
-    // the sender was stalled): its state is newer than the one handed over.
-    const auto last = have->second->last_seq();
-    if (last && *last >= m.last_seq) {
-      std::lock_guard lock(s.stats_mu);
-      s.stats.handover_failures++;
-      return;
-    }
+  // Already tracked here from later samples — the copy of a hand-over taken
+  // already, or a session resumed after a takeover while the sender was
+  // stalled — or handed on from here since: the state handed over is older.
+  const auto have = s.sessions.find(m.vehicle_id);
+  const auto last = have != s.sessions.end() ? have->second->last_seq() : std::nullopt;
+  const auto gone = s.moved.find(m.vehicle_id);
+  if ((last && *last >= m.last_seq) || (gone != s.moved.end() && gone->second.last_seq >= m.last_seq)) {
+    std::lock_guard lock(s.stats_mu);
+    s.stats.dropped_duplicate++;
+    return;
   }
   auto sess = VehicleSession::import_state(*map_, *catalog_, o_.defaults, m.vehicle_id, m.state);
   if (!sess) {

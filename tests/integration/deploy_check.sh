@@ -60,7 +60,8 @@ sts = yaml.safe_load(open(f"{src}/deploy/k8s/statefulset.yaml"))
 svc = yaml.safe_load(open(f"{src}/deploy/k8s/service.yaml"))
 gen = kus["configMapGenerator"][0]
 assert gen["files"] == ["config/terraloc-server.yaml"], gen
-assert sorted(kus["resources"]) == ["k8s/service.yaml", "k8s/statefulset.yaml"], kus["resources"]
+assert sorted(kus["resources"]) == ["k8s/etcd.yaml", "k8s/service.yaml", "k8s/statefulset.yaml"], kus["resources"]
+etcd = {d["kind"]: d for d in yaml.safe_load_all(open(f"{src}/deploy/k8s/etcd.yaml"))}
 spec = sts["spec"]["template"]["spec"]
 c = spec["containers"][0]
 port = {p["name"]: p["containerPort"] for p in c["ports"]}["http"]
@@ -77,6 +78,11 @@ cfg_arg = words[words.index("--config") + 1]
 assert cfg_arg == mount + "/terraloc-server.yaml", (cfg_arg, mount)
 env = {e["name"]: e.get("value") for e in c["env"]}
 assert env["REGIONS"] == str(sts["spec"]["replicas"]), (env["REGIONS"], sts["spec"]["replicas"])
+# The servers' registry is the etcd Service of k8s/etcd.yaml, on its client port.
+assert words[words.index("--coordinator") + 1] == '"$COORDINATOR"', script
+esvc = etcd["Service"]
+assert env["COORDINATOR"] == f"http://{esvc['metadata']['name']}:{esvc['spec']['ports'][0]['port']}", env["COORDINATOR"]
+assert etcd["StatefulSet"]["spec"]["serviceName"] == esvc["metadata"]["name"]
 open(sys.argv[2], "w").write(script + "\n")
 vol = {v["name"]: v for v in spec["volumes"]}["config"]
 assert vol["configMap"]["name"] == gen["name"]
@@ -92,9 +98,10 @@ PY
 for n in 0 2; do
   sed "s|exec /usr/bin/terraloc-server|exec \"$SERVER\" --check-config --log-level warn|; s|/etc/terraloc-config/terraloc-server.yaml|$CONFIG|" \
     "$OUT/pod-start.sh" >"$OUT/pod-start-$n.sh"
-  POD_NAME=terraloc-$n REGIONS=3 sh -x "$OUT/pod-start-$n.sh" >"$OUT/pod-$n.txt" 2>&1 || { cat "$OUT/pod-$n.txt"; fail "pod $n start script"; }
+  POD_NAME=terraloc-$n REGIONS=3 COORDINATOR=http://terraloc-etcd:2379 sh -x "$OUT/pod-start-$n.sh" >"$OUT/pod-$n.txt" 2>&1 || { cat "$OUT/pod-$n.txt"; fail "pod $n start script"; }
   want_backup=$(( (n + 1) % 3 ))
-  grep -q -- "--own $n --backup $want_backup" "$OUT/pod-$n.txt" || { cat "$OUT/pod-$n.txt"; fail "pod $n: not --own $n --backup $want_backup"; }
+  grep -q -- "--own $n --backup $want_backup --coordinator http://terraloc-etcd:2379" "$OUT/pod-$n.txt" ||
+    { cat "$OUT/pod-$n.txt"; fail "pod $n: not --own $n --backup $want_backup --coordinator ..."; }
   grep -q '^configuration ok' "$OUT/pod-$n.txt" || { cat "$OUT/pod-$n.txt"; fail "pod $n: server refused its arguments"; }
 done
 echo "pod start script: ok (terraloc-0 owns 0 backs up 1, terraloc-2 owns 2 backs up 0)"

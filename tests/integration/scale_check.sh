@@ -130,9 +130,13 @@ jq -e '[.vehicles[].duplicates] | add == 0' "$J" >/dev/null || fail "duplicate a
 # the next 5 s within 15 m.
 jq -e '[.vehicles[].handovers[]] | length >= 3' "$J" >/dev/null || fail "fewer than 3 hand-overs: $(jq -c '[.vehicles[] | {id, true_region_changes, n: (.handovers | length)}]' "$J")"
 # (Not the vehicles a kill or stall hit: a resumed session hands over once it
-# is sure where it is, which may be well past the border.)
-jq -e '[.vehicles[] | select(.missing == 0) | .handovers[] | select((.to_region != .segment_region) or (.segment_starts_at_border | not) or (.s_m > 100))] | length == 0' \
-  "$J" >/dev/null || fail "hand-over not at a border: $(jq -c '[.vehicles[] | {id, missing, h: [.handovers[] | {to_region, segment_region, s_m}]}]' "$J")"
+# is sure where it is, which may be well past the border. With a hand-back,
+# not at all: a vehicle that crossed between two regions while one server
+# held both is handed over when one of them is handed back, wherever it is.)
+case "$MODE" in rejoin-r1 | stall-r*) ;; *)
+  jq -e '[.vehicles[] | select(.missing == 0) | .handovers[] | select((.to_region != .segment_region) or (.segment_starts_at_border | not) or (.s_m > 100))] | length == 0' \
+    "$J" >/dev/null || fail "hand-over not at a border: $(jq -c '[.vehicles[] | {id, missing, h: [.handovers[] | {to_region, segment_region, s_m}]}]' "$J")" ;;
+esac
 # (Takeover runs: only vehicles the kill did not touch — a hand-over into the
 # server at the moment it is killed waits for the takeover; a resumed
 # session's gap and error are the takeover's, bounded separately below. In

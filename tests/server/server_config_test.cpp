@@ -394,6 +394,7 @@ TEST(ServerConfig, BatchKeysAreReadAndValidated) {
   shard.shard.regions = 2;
   shard.shard.own = {0};
   shard.shard.backup = {1};
+  shard.shard.coordinator = "http://127.0.0.1:2379";
   EXPECT_EQ(shard.IsValid().error(), "");  // sharding works with batches
   ServerConfig secured = *c;
   secured.transport.security.identity_ca = "/nonexistent/ca.pem";

@@ -102,7 +102,8 @@ TEST(RegionOwnership, ServesHeldRegionsOnlyBeforeTheFence) {
 TEST(RegionOwnership, AHandBackIsProvedOnlyByTheHolderOfARegionAskedBack) {
   RegionOwnership o("a");
   o.update(view({0}, {1}, {{1, "b"}, {2, "c"}}));
-  EXPECT_TRUE(o.claiming());
+  EXPECT_TRUE(o.asked_back(1));
+  EXPECT_FALSE(o.asked_back(0));
   EXPECT_TRUE(o.accepts(1));  // its samples wait here for their sessions
   EXPECT_FALSE(o.owns(1));
   EXPECT_FALSE(o.accepts(2));
@@ -111,7 +112,7 @@ TEST(RegionOwnership, AHandBackIsProvedOnlyByTheHolderOfARegionAskedBack) {
   EXPECT_TRUE(o.accept_handover(0, "c"));   // held: any hand-over into it
   EXPECT_TRUE(o.accept_handover(1, "b"));
   EXPECT_TRUE(o.owns(1));
-  EXPECT_FALSE(o.claiming());
+  EXPECT_FALSE(o.asked_back(1));
   // A registry read from before the hand-back does not take it away again...
   o.update(view({0}, {1}, {{1, "b"}, {2, "c"}}));
   EXPECT_TRUE(o.owns(1));

@@ -216,7 +216,7 @@ TEST_F(Registry, OwnersClaimBackupsTakeOverAndTheOwnerGetsItsRegionBack) {
   RegionCoordinator b2(shard({1}, {0}), "b", ob2, client(), nullptr);
   ASSERT_TRUE(b2.claim().ok());
   EXPECT_TRUE(ob2.owned().empty());
-  EXPECT_TRUE(ob2.claiming());
+  EXPECT_TRUE(ob2.asked_back(1));
   EXPECT_TRUE(ob2.accepts(1));
   a.poll_once();
   EXPECT_EQ(oa.owned(), std::vector<std::uint32_t>{0});
@@ -224,7 +224,7 @@ TEST_F(Registry, OwnersClaimBackupsTakeOverAndTheOwnerGetsItsRegionBack) {
   EXPECT_TRUE(oa.has_live_owner(1, RegionOwnership::Clock::now()));
   b2.poll_once();
   EXPECT_EQ(ob2.owned(), std::vector<std::uint32_t>{1});
-  EXPECT_FALSE(ob2.claiming());
+  EXPECT_FALSE(ob2.asked_back(1));
   // The want key went with the claim.
   auto kvs = client()->range_prefix("/test/regions/1/");
   ASSERT_TRUE(kvs.ok());
