@@ -2,7 +2,7 @@
 # Region ownership through etcd under load: RUNS runs per MODE of three
 # sharded servers on the builtin map (srv-r0, srv-r1 Cyclone, srv-r2 Fast
 # DDS; server r owns region r and backs up region r+1 mod 3 — srv-r0 backs up
-# 2, srv-r1 0, srv-r2 1), one throwaway etcd, a 12-vehicle
+# 1, srv-r1 2, srv-r2 0), one throwaway etcd, a 12-vehicle
 # `terraloc sim --regions 3` fleet (Cyclone clients, 100 Hz).
 #   start  servers started in a random order, 0-1.5 s apart; the fleet starts
 #          with the first one (streaming while the others come up)
@@ -12,7 +12,8 @@
 # Per run: duplicates and missing answers over all vehicles, missing after
 # each vehicle's first answer, the largest gap, and for kill/stall the time
 # from the fault to the backup holding the region and to its first resumed
-# session. Every process is bounded (timeout); writes OUT/runs.jsonl and
+# session. Every process is bounded (etcd, hogs, fleet by timeout; servers
+# stopped after the fleet, SIGKILL after 10 s); writes OUT/runs.jsonl and
 # OUT/table.md.
 #
 #   bench/coordinator_runs.sh [BUILD_DIR] [OUT_DIR]
@@ -34,6 +35,7 @@ command -v etcd >/dev/null || { echo "etcd is not installed (scripts/setup insta
 mkdir -p "$OUT"
 export CYCLONEDDS_URI=file://$ROOT/deploy/dds/cyclone-loopback.xml
 export FASTRTPS_DEFAULT_PROFILES_FILE=$ROOT/deploy/dds/fastdds-loopback.xml
+. "$ROOT/bench/lib.sh"
 RUNS_FILE=$OUT/runs.jsonl
 : >"$RUNS_FILE"
 epoch_of_log_line() {  # "[2026-12-25 03:35:33.466] ..." -> seconds since the epoch
@@ -55,7 +57,7 @@ one_run() {  # MODE RUN -> one JSON line on stdout
   local vendor=(cyclone cyclone fastdds) first=1 sim
   declare -A pid_of
   for r in $order; do
-    timeout $((DURATION + 50)) "$SERVER" --dds "${vendor[$r]}" --domain "$DOMAIN" --http-port $((PORT + r)) \
+    "$SERVER" --dds "${vendor[$r]}" --domain "$DOMAIN" --http-port $((PORT + r)) \
       --server-id "srv-r$r" --regions 3 --own "$r" --backup $(((r + 1) % 3)) \
       --coordinator "http://127.0.0.1:$((PORT + 10))" --inactivity-timeout 60 >"$dir/srv-r$r.log" 2>&1 &
     pid_of[$r]=$!
@@ -72,6 +74,7 @@ one_run() {  # MODE RUN -> one JSON line on stdout
     # The fleet's clock starts when it connects: wait for srv-r1's first answers, then KILL_AT s.
     sleep "$KILL_AT"
     t_fault=$(date +%s.%N)
+    echo "$t_fault" >"$dir/fault_time"
     if [[ $mode == kill ]]; then
       kill -9 "${pid_of[1]}"
     else
@@ -82,15 +85,15 @@ one_run() {  # MODE RUN -> one JSON line on stdout
   fi
   wait "$sim"
   local sim_rc=$?
-  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null; done
+  for p in "${pids[@]}"; do kill -CONT "$p" 2>/dev/null; stop_pid "$p" 100; done
   for p in "${hogs[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
   kill "$etcd" 2>/dev/null; wait "$etcd" 2>/dev/null
   local takeover=null resume=null line
   if [[ -n $t_fault ]]; then
-    line=$(grep -m1 "coordinator: region 1 was left by its holder" "$dir/srv-r2.log" || true)
+    # srv-r0 backs up region 1.
+    line=$(grep -m1 "coordinator: region 1 was left by its holder" "$dir/srv-r0.log" || true)
     [[ -n $line ]] && takeover=$(awk -v a="$(epoch_of_log_line "$line")" -v b="$t_fault" 'BEGIN { printf "%.3f", a - b }')
-    line=$(grep -m1 "resuming from srv-r1's last status" "$dir/srv-r2.log" || true)
+    line=$(grep -m1 "resuming from srv-r1's last status" "$dir/srv-r0.log" || true)
     [[ -n $line ]] && resume=$(awk -v a="$(epoch_of_log_line "$line")" -v b="$t_fault" 'BEGIN { printf "%.3f", a - b }')
   fi
   if [[ $sim_rc != 0 ]] || ! jq -e '.vehicles | length == 12' "$dir/sim.json" >/dev/null 2>&1; then

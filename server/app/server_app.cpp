@@ -177,11 +177,13 @@ void ServerApp::build_sessions() {
   ctx.server_id = cfg_.server_id;
   ctx.hold_s = cfg_.shard.hold_s;
   ctx.handover_sink = [this](const HandOverMsg& h) {
+    if (!ownership_->serving()) return false;  // fenced: a stale state must not reach another server
     const bool ok = transport_->publish(h);
     if (!ok) metrics_.count_write_failure();
     return ok;
   };
   ctx.forward_sink = [this](std::uint32_t region, const SampleMsg& m) {
+    if (!ownership_->serving()) return;  // fenced
     if (!transport_->publish_to(region, m)) metrics_.count_write_failure();
   };
   ctx.resume_hint = [this](const std::string& id) -> std::optional<ResumeHint> {

@@ -72,6 +72,7 @@ bool RegionCoordinator::keep_lease(Clock::time_point sent) {
       stats_.lease_held = false;
     }
     lease_ = 0;
+    forfeited_.insert(held_.begin(), held_.end());
     held_.clear();
     wanted_.clear();
     fence_ = {};
@@ -97,6 +98,8 @@ void RegionCoordinator::publish_view() {
   for (const auto& [r, h] : holders_) v.holders[r] = h.server;
   for (std::uint32_t r : held_) v.holders[r] = self_;
   v.fence = fence_;
+  for (std::uint32_t r : forfeited_)
+    if (!held_.count(r)) v.forfeited.insert(r);
   own_.update(std::move(v));
 }
 
@@ -153,6 +156,12 @@ void RegionCoordinator::poll_once() {
       if (report(etcd_->create_if_absent(owner_key(r), self_, lease_))) held.insert(r);
     } else {
       const std::string& holder = owners[r].server;
+      if (holder == self_ && !twin_) {
+        spdlog::error("coordinator: region {} is held under another lease by a server with this id ({}): two "
+                      "processes run with one server id; this one waits until the other's lease expires",
+                      r, self_);
+        twin_ = true;
+      }
       if (!mine(wants, r) && heard_ && !heard_(holder)) {
         if (!waiting_.count(r)) spdlog::info("coordinator: region {} is held by {}; asking it back once {} is heard", r, holder, holder);
         waiting_.insert(r);
@@ -201,6 +210,7 @@ void RegionCoordinator::poll_once() {
   for (std::uint32_t r : held) holders_.erase(r);
   held_ = std::move(held);
   wanted_ = std::move(wanted);
+  for (std::uint32_t r : held_) forfeited_.erase(r);
   {
     std::lock_guard l(stats_mu_);
     for (std::uint32_t r : held_) stats_.acquired += before.count(r) ? 0 : 1;

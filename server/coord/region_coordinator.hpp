@@ -100,10 +100,11 @@ class RegionCoordinator {
   // Polling thread only (or the caller of claim()/poll_once() before start()).
   std::int64_t lease_ = 0;
   Clock::time_point fence_{};
-  std::set<std::uint32_t> held_, wanted_, listening_, ever_held_, waiting_;
+  std::set<std::uint32_t> held_, wanted_, listening_, ever_held_, waiting_, forfeited_;
   std::map<std::uint32_t, Holder> holders_;
   std::map<std::uint32_t, Clock::time_point> free_since_;
   bool failing_ = false;
+  bool twin_ = false;  // another process holds a key under this server id (logged once)
 
   mutable std::mutex stats_mu_;
   CoordinatorStats stats_;  // protected by stats_mu_

@@ -74,6 +74,11 @@ bool RegionOwnership::asked_back(std::uint32_t region) const {
   return v_.wanted.count(region) > 0;
 }
 
+bool RegionOwnership::forfeited(std::uint32_t region) const {
+  std::lock_guard l(mu_);
+  return v_.forfeited.count(region) > 0;
+}
+
 bool RegionOwnership::serving() const {
   const auto now = Clock::now();
   std::lock_guard l(mu_);
@@ -89,6 +94,7 @@ bool RegionOwnership::accept_handover(std::uint32_t region, const std::string& f
   if (it == v_.holders.end() || it->second != from_server) return false;  // not the holder: not proof
   v_.wanted.erase(region);
   v_.held.insert(region);
+  v_.forfeited.erase(region);
   v_.holders[region] = self_;
   handed_.insert(region);
   return true;
@@ -103,6 +109,7 @@ void RegionOwnership::update(View v) {
     if (v.wanted.count(r)) {
       v.wanted.erase(r);
       v.held.insert(r);
+      v.forfeited.erase(r);
       v.holders[r] = self_;
       ++it;
     } else {

@@ -47,6 +47,7 @@ class RegionOwnership {
     std::set<std::uint32_t> wanted;               ///< own regions another server holds, asked back
     std::map<std::uint32_t, std::string> holders; ///< every held region key: the server holding it
     Clock::time_point fence{};                    ///< held regions count as served until then
+    std::set<std::uint32_t> forfeited;            ///< held under a lease that expired, not held since
   };
 
   explicit RegionOwnership(std::string self);
@@ -67,6 +68,9 @@ class RegionOwnership {
   /// `region` is being asked back: its unknown vehicles' samples wait for
   /// their hand-overs (no hold timeout) until it is owned.
   bool asked_back(std::uint32_t region) const;
+  /// Lost with an expired lease and not held since: sessions of it here are
+  /// stale (its new holder resumed them) and are dropped.
+  bool forfeited(std::uint32_t region) const;
   /// Before the fence (the lease is surely held); false before the first claim.
   bool serving() const;
 

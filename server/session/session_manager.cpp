@@ -77,8 +77,9 @@ std::string SessionManagerSummary::BriefReport() const {
      << samples.rejected_total() << "); dropped: bad id " << dropped_bad_id << ", no session "
      << dropped_no_session << ", queue full " << dropped_queue_full;
   if (estimates_released > 0) os << "; estimate instances released " << estimates_released;
-  if (handovers_out + handovers_in + forwarded + resumed + handover_failures + dropped_duplicate > 0)
+  if (handovers_out + handovers_in + forwarded + resumed + handover_failures + dropped_duplicate + forfeited > 0)
     os << "; hand-overs out " << handovers_out << ", in " << handovers_in << ", failed " << handover_failures
+       << (forfeited ? ", sessions forfeited " + std::to_string(forfeited) : std::string())
        << ", forwarded " << forwarded << ", duplicates dropped " << dropped_duplicate << ", resumed " << resumed;
   return os.str();
 }
@@ -362,7 +363,7 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
       // Each seq is forwarded once (last_seq moves on): two servers that both
       // believe the other holds the session cannot pass a sample back and forth.
       const bool late = m.seq > mv->second.last_seq;
-      const bool forward = late && m.region != mv->second.to;
+      const bool forward = late && m.region != mv->second.to && mv->second.forward;
       if (late) mv->second.last_seq = m.seq;
       if (forward) shard_->forward_sink(mv->second.to, m);
       std::lock_guard lock(s.stats_mu);
@@ -401,8 +402,24 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
 }
 
 bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m) {
-  if (shard_ && sess.region() != kNoRegionId && !shard_->ownership->owns(sess.region()) &&
-      shard_->ownership->has_live_owner(sess.region(), Clock::now())) {
+  if (shard_ && sess.region() != kNoRegionId && shard_->ownership->forfeited(sess.region())) {
+    // Its region was lost with the lease (this server stalled or lost etcd):
+    // the region's new holder resumed the vehicle meanwhile, so this state is
+    // stale — it is neither answered nor handed anywhere.
+    const std::string id = sess.vehicle_id();
+    notice("vehicle " + id + ": session dropped (region " + std::to_string(sess.region()) +
+           " was lost with this server's lease; its new holder serves it)");
+    release_now(s, id);
+    s.reseq.erase(id);
+    s.sessions.erase(id);  // `sess` is gone from here on
+    std::lock_guard lock(s.stats_mu);
+    s.stats.forfeited++;
+    s.stats.dropped_no_session++;
+    s.stats.active_sessions = s.sessions.size();
+    return false;
+  }
+  if (shard_ && sess.region() != kNoRegionId && shard_->ownership->serving() &&
+      !shard_->ownership->owns(sess.region()) && shard_->ownership->has_live_owner(sess.region(), Clock::now())) {
     // Its region was handed back to its configured owner: the session goes
     // there before this sample, which follows it.
     const std::uint32_t to = sess.region();
@@ -460,7 +477,9 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
   if (e.status != TrackStatus::kTracking || e.hypotheses != 1) return true;
   const RegionId r = shard_->regions->region_of(e.segment);
   const auto now = Clock::now();
-  if (r == kNoRegion || shard_->ownership->owns(r) || !shard_->ownership->has_live_owner(r, now)) return true;
+  if (r == kNoRegion || shard_->ownership->owns(r) || !shard_->ownership->has_live_owner(r, now) ||
+      !shard_->ownership->serving())  // fenced: no authority to move it
+    return true;
   return !hand_over(s, sess, r, m.seq, &answer);
 }
 
@@ -680,6 +699,7 @@ SessionManagerSummary SessionManager::summary() const {
     total.handovers_out += x.handovers_out;
     total.handovers_in += x.handovers_in;
     total.handover_failures += x.handover_failures;
+    total.forfeited += x.forfeited;
     total.forwarded += x.forwarded;
     total.dropped_duplicate += x.dropped_duplicate;
     total.resumed += x.resumed;

@@ -85,6 +85,7 @@ struct SessionManagerSummary {
   std::size_t forwarded = 0;          ///< samples of handed-over vehicles sent on to the new owner
   std::size_t dropped_duplicate = 0;  ///< seq already answered (at or before a hand-over's last seq)
   std::size_t resumed = 0;            ///< sessions opened from held samples (takeover or no open)
+  std::size_t forfeited = 0;          ///< sessions dropped: their region was lost with the lease
   std::size_t estimates_released = 0;  ///< estimate instances released (idle or ended sessions)
   SessionCounters samples;  ///< summed over sessions
   std::string BriefReport() const;
@@ -192,6 +193,7 @@ class SessionManager {
     /// Written once more kHandOverResend after the first (a receiver whose DDS
     /// reader had not matched yet lost the first; a second copy is ignored).
     std::optional<HandOverMsg> resend;
+    bool forward = true;  ///< false: seen handed on by another server, whose own copy forwards
   };
   static constexpr std::chrono::milliseconds kHandOverResend{300};
   /// After a hand-over: answer in seq order from `next`, briefly waiting for gaps.

@@ -154,7 +154,24 @@ std::uint32_t SessionManager::region_for(const std::optional<PositionHint>& hint
 }
 
 void SessionManager::handle(Shard& s, HandOverMsg& m) {
-  if (!shard_ || !shard_->ownership->accept_handover(m.to_region, m.from_server)) return;  // for another server
+  if (!shard_) return;
+  if (!shard_->ownership->accept_handover(m.to_region, m.from_server)) {
+    // For another server. If this one reads the partition the vehicle leaves
+    // (it holds that region or is asking it back), the vehicle's samples held
+    // or still arriving here are its new holder's: the sender forwards them.
+    if (m.from_server != shard_->server_id && shard_->ownership->accepts(m.from_region) &&
+        !s.sessions.count(m.vehicle_id) && !s.moved.count(m.vehicle_id)) {
+      if (auto h = s.held.find(m.vehicle_id); h != s.held.end()) {
+        std::lock_guard lock(s.stats_mu);
+        s.stats.dropped_no_session += h->second.samples.size();
+        s.held.erase(h);
+      }
+      Moved gone{m.to_region, m.last_seq, Clock::now()};
+      gone.forward = false;
+      s.moved[m.vehicle_id] = std::move(gone);
+    }
+    return;
+  }
   // Already tracked here from later samples — the copy of a hand-over taken
   // already, or a session resumed after a takeover while the sender was
   // stalled — or handed on from here since: the state handed over is older.

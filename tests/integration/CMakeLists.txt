@@ -289,30 +289,28 @@ endforeach()
 # server (Cyclone clients); the killed one restarted gets its region handed
 # back (rejoin). Domains 170-173, ports 18870-18872, 18880-18882,
 # 18885-18887, 18890-18892.
-add_test(NAME scale.handover
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
-          cyclone 170 18870 handover ${CMAKE_CURRENT_BINARY_DIR}/scale-handover)
-add_test(NAME scale.takeover
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
-          fastdds 171 18880 takeover-r1 ${CMAKE_CURRENT_BINARY_DIR}/scale-takeover)
-add_test(NAME scale.takeover_fastdds_server
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
-          cyclone 172 18885 takeover-r2 ${CMAKE_CURRENT_BINARY_DIR}/scale-takeover-fastdds)
-add_test(NAME scale.rejoin
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
-          fastdds 173 18890 rejoin-r1 ${CMAKE_CURRENT_BINARY_DIR}/scale-rejoin)
-# Fencing: srv-r2 (Fast DDS) stopped for twice the lease and continued (Fast DDS
-# clients, domain 174, ports 18895-18897); the registry killed for longer than
-# the lease and restarted (Cyclone clients, domain 175, ports 18900-18902).
-add_test(NAME scale.stall
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
-          fastdds 174 18895 stall-r2 ${CMAKE_CURRENT_BINARY_DIR}/scale-stall)
-add_test(NAME scale.etcd_stop
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
-          cyclone 175 18900 etcd-stop ${CMAKE_CURRENT_BINARY_DIR}/scale-etcd-stop)
-set_tests_properties(scale.handover scale.takeover scale.takeover_fastdds_server scale.rejoin scale.stall
-  scale.etcd_stop PROPERTIES
-  ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
+# Fencing: srv-r2 (Fast DDS) stopped for twice the lease and continued (Fast
+# DDS clients, domain 174, ports 18895-18897); the registry killed for longer
+# than the lease and restarted (Cyclone clients, domain 175, ports 18900-18902).
+# Each row: test name, client vendor, domain, port base, mode, output directory.
+foreach(row
+    "handover;cyclone;170;18870;handover;scale-handover"
+    "takeover;fastdds;171;18880;takeover-r1;scale-takeover"
+    "takeover_fastdds_server;cyclone;172;18885;takeover-r2;scale-takeover-fastdds"
+    "rejoin;fastdds;173;18890;rejoin-r1;scale-rejoin"
+    "stall;fastdds;174;18895;stall-r2;scale-stall"
+    "etcd_stop;cyclone;175;18900;etcd-stop;scale-etcd-stop")
+  list(GET row 0 name)
+  list(GET row 1 cdds)
+  list(GET row 2 dom)
+  list(GET row 3 port)
+  list(GET row 4 mode)
+  list(GET row 5 dir)
+  add_test(NAME scale.${name}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/scale_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
+            ${cdds} ${dom} ${port} ${mode} ${CMAKE_CURRENT_BINARY_DIR}/${dir})
+  set_tests_properties(scale.${name} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;scale")
+endforeach()
 # The same hand-over run with fleet batches (servers --batch, sim --batch;
 # domain 227, ports 19053-19055): every sample answered once across the shards.
 add_test(NAME loopback.batch_scale.handover

@@ -277,6 +277,27 @@ TEST_F(Registry, ALostLeaseGivesUpEveryRegionAndTheServerClaimsAgainOnANewOne) {
   EXPECT_TRUE(o.owns(0));
 }
 
+TEST_F(Registry, ARegionLostWithTheLeaseIsForfeitedUntilItIsHandedBack) {
+  RegionOwnership oa("a"), ob("b");
+  RegionCoordinator a(shard({0}, {}), "a", oa, client(), nullptr);
+  RegionCoordinator b(shard({1}, {0}), "b", ob, client(), nullptr);
+  ASSERT_TRUE(a.claim().ok());
+  ASSERT_TRUE(b.claim().ok());
+  ASSERT_TRUE(oa.owns(0));
+  std::this_thread::sleep_for(milliseconds(3500));  // "a" stalls past its lease; "b" keeps its own alive
+  b.poll_once();
+  EXPECT_EQ(ob.owned(), (std::vector<std::uint32_t>{0, 1}));  // taken: "a"'s key expired
+  a.poll_once();  // "a" continues: lease gone, region 0 held by "b": asked back
+  EXPECT_TRUE(oa.forfeited(0));  // its sessions of region 0 are stale: dropped, not handed on
+  EXPECT_TRUE(oa.asked_back(0));
+  EXPECT_FALSE(oa.owns(0));
+  b.poll_once();  // hands region 0 back
+  a.poll_once();
+  EXPECT_TRUE(oa.owns(0));
+  EXPECT_FALSE(oa.forfeited(0));
+  EXPECT_EQ(ob.owned(), std::vector<std::uint32_t>{1});
+}
+
 TEST_F(Registry, AnUnreachableRegistryFailsTheClaimSayingWhere) {
   RegionOwnership o("a");
   ShardOptions s = shard({0}, {});
