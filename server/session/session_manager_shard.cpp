@@ -166,7 +166,7 @@ void SessionManager::handle(Shard& s, HandOverMsg& m) {
         s.stats.dropped_no_session += h->second.samples.size();
         s.held.erase(h);
       }
-      Moved gone{m.to_region, m.last_seq, Clock::now()};
+      Moved gone{m.to_region, m.last_seq, Clock::now(), std::nullopt};
       gone.forward = false;
       s.moved[m.vehicle_id] = std::move(gone);
     }
