@@ -72,6 +72,10 @@ bool RegionCoordinator::keep_lease(Clock::time_point sent) {
       stats_.lease_held = false;
     }
     lease_ = 0;
+    // This process stalled (or lost etcd) for longer than the TTL: its DDS
+    // traffic is a backlog and its peers may be re-matching it. A region
+    // asked back now could have its hand-overs lost; it waits a while.
+    settle_until_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(Seconds(std::max(2.0, o_.lease_ttl_s)));
     forfeited_.insert(held_.begin(), held_.end());
     held_.clear();
     wanted_.clear();
@@ -161,6 +165,13 @@ void RegionCoordinator::poll_once() {
                       "processes run with one server id; this one waits until the other's lease expires",
                       r, self_);
         twin_ = true;
+      }
+      if (!mine(wants, r) && Clock::now() < settle_until_) {
+        if (!waiting_.count(r))
+          spdlog::info("coordinator: region {} is held by {}; asking it back in {:.1f} s (after the lease was lost)", r,
+                       holder, Seconds(settle_until_ - Clock::now()).count());
+        waiting_.insert(r);
+        continue;
       }
       if (!mine(wants, r) && heard_ && !heard_(holder)) {
         if (!waiting_.count(r)) spdlog::info("coordinator: region {} is held by {}; asking it back once {} is heard", r, holder, holder);

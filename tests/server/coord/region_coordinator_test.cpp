@@ -287,12 +287,20 @@ TEST_F(Registry, ARegionLostWithTheLeaseIsForfeitedUntilItIsHandedBack) {
   std::this_thread::sleep_for(milliseconds(3500));  // "a" stalls past its lease; "b" keeps its own alive
   b.poll_once();
   EXPECT_EQ(ob.owned(), (std::vector<std::uint32_t>{0, 1}));  // taken: "a"'s key expired
-  a.poll_once();  // "a" continues: lease gone, region 0 held by "b": asked back
+  a.poll_once();  // "a" continues: lease gone, region 0 held by "b"
   EXPECT_TRUE(oa.forfeited(0));  // its sessions of region 0 are stale: dropped, not handed on
-  EXPECT_TRUE(oa.asked_back(0));
   EXPECT_FALSE(oa.owns(0));
-  b.poll_once();  // hands region 0 back
-  a.poll_once();
+  // Not asked back at once (its DDS traffic is a backlog, its peers may be
+  // re-matching it): only after max(2 s, TTL) of both keeping their leases.
+  const auto lost = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point asked{};
+  for (int i = 0; i < 60 && !oa.owns(0); ++i) {
+    std::this_thread::sleep_for(milliseconds(100));
+    b.poll_once();  // hands region 0 back once asked
+    a.poll_once();
+    if (oa.asked_back(0) && asked == std::chrono::steady_clock::time_point{}) asked = std::chrono::steady_clock::now();
+  }
+  EXPECT_GE(asked - lost, std::chrono::milliseconds(1900));
   EXPECT_TRUE(oa.owns(0));
   EXPECT_FALSE(oa.forfeited(0));
   EXPECT_EQ(ob.owned(), std::vector<std::uint32_t>{1});
