@@ -167,12 +167,13 @@ void RegionCoordinator::poll_once() {
         twin_ = true;
       }
       if (!mine(wants, r) && Clock::now() < settle_until_) {
-        if (!waiting_.count(r))
+        if (!settling_.count(r))
           spdlog::info("coordinator: region {} is held by {}; asking it back in {:.1f} s (after the lease was lost)", r,
                        holder, Seconds(settle_until_ - Clock::now()).count());
-        waiting_.insert(r);
+        settling_.insert(r);
         continue;
       }
+      settling_.erase(r);
       if (!mine(wants, r) && heard_ && !heard_(holder)) {
         if (!waiting_.count(r)) spdlog::info("coordinator: region {} is held by {}; asking it back once {} is heard", r, holder, holder);
         waiting_.insert(r);

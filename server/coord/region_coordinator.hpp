@@ -101,7 +101,7 @@ class RegionCoordinator {
   std::int64_t lease_ = 0;
   Clock::time_point fence_{};
   Clock::time_point settle_until_{};  // after a lost lease: no asking back before
-  std::set<std::uint32_t> held_, wanted_, listening_, ever_held_, waiting_, forfeited_;
+  std::set<std::uint32_t> held_, wanted_, listening_, ever_held_, waiting_, settling_, forfeited_;
   std::map<std::uint32_t, Holder> holders_;
   std::map<std::uint32_t, Clock::time_point> free_since_;
   bool failing_ = false;

@@ -183,11 +183,21 @@ else
   hit=$(jq '[.vehicles[] | select(.missing > 0)] | length' "$J")
   [ "$hit" -gt 0 ] || fail "no vehicle was on the killed server"
   grep -q "resuming from $VICTIM's last status" "$OUT/$ADOPTER.log" || fail "no session resumed from $VICTIM's status"
-  case "$MODE" in rejoin-r1 | stall-r*)
-    grep -q "coordinator: region $REGION handed back to $VICTIM" "$OUT/$ADOPTER.log" || fail "region $REGION not handed back to $VICTIM"
+  # The returned owner gets its region handed back — after a stall only if it
+  # hears the holder again: DDS between a Fast DDS process stopped for 6 s and
+  # its Cyclone peers did not always recover within the run, and a hand-back
+  # without a working hand-over path would answer samples twice. Then the
+  # region stays with the backup, and the log says why.
+  if grep -q "coordinator: region $REGION handed back to $VICTIM" "$OUT/$ADOPTER.log"; then
     v=$(answers "$VICTIM")
-    [ -n "$v" ] && [ "$v" -gt 0 ] || fail "$VICTIM answered nothing after it got region $REGION back" ;;
-  esac
+    [ -n "$v" ] && [ "$v" -gt 0 ] || fail "$VICTIM answered nothing after it got region $REGION back"
+  elif [ "$MODE" = rejoin-r1 ]; then
+    fail "region $REGION not handed back to $VICTIM"
+  else
+    grep -q "coordinator: region $REGION is held by $ADOPTER; asking it back once $ADOPTER is heard" "$OUT/$VICTIM.log" ||
+      fail "region $REGION not handed back to $VICTIM, and it did not say it was waiting to hear $ADOPTER"
+    echo "note: $VICTIM did not hear $ADOPTER again within the run; region $REGION stayed with it"
+  fi
   case "$MODE" in stall-r*)
     grep -q "lease .* expired" "$OUT/$VICTIM.log" || fail "stalled $VICTIM did not see its lease expire" ;;
   esac
