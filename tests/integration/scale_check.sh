@@ -188,16 +188,18 @@ else
   # its Cyclone peers did not always recover within the run, and a hand-back
   # without a working hand-over path would answer samples twice. Then the
   # region stays with the backup, and the log says why.
-  if grep -q "coordinator: region $REGION handed back to $VICTIM" "$OUT/$ADOPTER.log"; then
-    v=$(answers "$VICTIM")
-    [ -n "$v" ] && [ "$v" -gt 0 ] || fail "$VICTIM answered nothing after it got region $REGION back"
-  elif [ "$MODE" = rejoin-r1 ]; then
-    fail "region $REGION not handed back to $VICTIM"
-  else
-    grep -q "coordinator: region $REGION is held by $ADOPTER; asking it back once $ADOPTER is heard" "$OUT/$VICTIM.log" ||
-      fail "region $REGION not handed back to $VICTIM, and it did not say it was waiting to hear $ADOPTER"
-    echo "note: $VICTIM did not hear $ADOPTER again within the run; region $REGION stayed with it"
-  fi
+  case "$MODE" in rejoin-r1 | stall-r*)
+    if grep -q "coordinator: region $REGION handed back to $VICTIM" "$OUT/$ADOPTER.log"; then
+      v=$(answers "$VICTIM")
+      [ -n "$v" ] && [ "$v" -gt 0 ] || fail "$VICTIM answered nothing after it got region $REGION back"
+    elif [ "$MODE" = rejoin-r1 ]; then
+      fail "region $REGION not handed back to $VICTIM"
+    else
+      grep -q "coordinator: region $REGION is held by $ADOPTER; asking it back once $ADOPTER is heard" "$OUT/$VICTIM.log" ||
+        fail "region $REGION not handed back to $VICTIM, and it did not say it was waiting to hear $ADOPTER"
+      echo "note: $VICTIM did not hear $ADOPTER again within the run; region $REGION stayed with it"
+    fi
+  ;; esac
   case "$MODE" in stall-r*)
     grep -q "lease .* expired" "$OUT/$VICTIM.log" || fail "stalled $VICTIM did not see its lease expire" ;;
   esac
