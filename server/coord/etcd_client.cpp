@@ -116,7 +116,7 @@ EtcdClient::~EtcdClient() = default;
 
 Result<std::string> EtcdClient::post(const std::string& path, const std::string& body) {
   const httplib::Result r = http_->Post(path, body, "application/json");
-  if (!r) return Error{"etcd " + url_ + path + ": " + httplib::to_string(r.error())};
+  if (!r) return Error{"etcd " + url_ + path + ": " + httplib::to_string(r.error()) + " failed"};
   if (r->status != 200) {
     std::string why = r->body.substr(0, 200);
     try {
