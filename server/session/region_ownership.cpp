@@ -79,6 +79,16 @@ bool RegionOwnership::forfeited(std::uint32_t region) const {
   return v_.forfeited.count(region) > 0;
 }
 
+RegionStanding RegionOwnership::standing(std::uint32_t region) const {
+  const auto now = Clock::now();
+  std::lock_guard l(mu_);
+  if (owns_locked(region, now)) return RegionStanding::kServed;
+  if (v_.forfeited.count(region)) return RegionStanding::kForfeited;
+  auto it = v_.holders.find(region);
+  if (now < v_.fence && it != v_.holders.end() && it->second != self_) return RegionStanding::kHeldElsewhere;
+  return RegionStanding::kUnsure;
+}
+
 bool RegionOwnership::serving() const {
   const auto now = Clock::now();
   std::lock_guard l(mu_);

@@ -37,6 +37,14 @@ struct ShardOptions {
   Status IsValid() const;
 };
 
+/// What a session of a region may do now (RegionOwnership::standing()).
+enum class RegionStanding {
+  kServed,         ///< held here, before the fence: answer
+  kForfeited,      ///< lost with an expired lease: the session is stale, drop it
+  kHeldElsewhere,  ///< another server holds it and this one serves: hand the session over
+  kUnsure,         ///< fenced, or nobody holds it: keep the session (answers are fenced at the write)
+};
+
 class RegionOwnership {
  public:
   using Clock = std::chrono::steady_clock;
@@ -71,6 +79,8 @@ class RegionOwnership {
   /// Lost with an expired lease and not held since: sessions of it here are
   /// stale (its new holder resumed them) and are dropped.
   bool forfeited(std::uint32_t region) const;
+  /// The four cases above for a session of `region`, under one lock (per sample).
+  RegionStanding standing(std::uint32_t region) const;
   /// Before the fence (the lease is surely held); false before the first claim.
   bool serving() const;
 

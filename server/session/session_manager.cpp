@@ -363,15 +363,14 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
       // Each seq is forwarded once (last_seq moves on): two servers that both
       // believe the other holds the session cannot pass a sample back and forth.
       const bool late = m.seq > mv->second.last_seq;
-      const bool forward = late && m.region != mv->second.to && mv->second.forward;
+      const bool forwarded = late && mv->second.forward && forward(mv->second.to, m);
       if (late) mv->second.last_seq = m.seq;
-      if (forward) shard_->forward_sink(mv->second.to, m);
       std::lock_guard lock(s.stats_mu);
-      (forward ? s.stats.forwarded : late ? s.stats.dropped_no_session : s.stats.dropped_duplicate)++;
+      (forwarded ? s.stats.forwarded : late ? s.stats.dropped_no_session : s.stats.dropped_duplicate)++;
       return;
     }
     if (!s.sessions.count(m.vehicle_id)) {
-      if (m.region != kNoRegionId && !shard_->ownership->accepts(m.region)) {
+      if (!taken_here(m)) {
         // A region this server no longer serves (handed back; its partition is still read).
         std::lock_guard lock(s.stats_mu);
         s.stats.dropped_no_session++;
@@ -402,7 +401,9 @@ void SessionManager::handle(Shard& s, SampleMsg& m) {
 }
 
 bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m) {
-  if (shard_ && sess.region() != kNoRegionId && shard_->ownership->forfeited(sess.region())) {
+  const RegionStanding standing = shard_ && sess.region() != kNoRegionId ? shard_->ownership->standing(sess.region())
+                                                                          : RegionStanding::kServed;
+  if (standing == RegionStanding::kForfeited) {
     // Its region was lost with the lease (this server stalled or lost etcd):
     // the region's new holder resumed the vehicle meanwhile, so this state is
     // stale — it is neither answered nor handed anywhere.
@@ -418,14 +419,12 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
     s.stats.active_sessions = s.sessions.size();
     return false;
   }
-  if (shard_ && sess.region() != kNoRegionId && shard_->ownership->serving() &&
-      !shard_->ownership->owns(sess.region()) && shard_->ownership->has_live_owner(sess.region(), Clock::now())) {
+  if (standing == RegionStanding::kHeldElsewhere) {
     // Its region was handed back to its configured owner: the session goes
     // there before this sample, which follows it.
     const std::uint32_t to = sess.region();
-    const std::string id = sess.vehicle_id();
     if (hand_over(s, sess, to, m.seq - 1, nullptr)) {
-      if (m.region != to) shard_->forward_sink(to, m);  // else its new holder read it too
+      forward(to, m);
       return false;
     }
   }
@@ -481,6 +480,16 @@ bool SessionManager::process(Shard& s, VehicleSession& sess, const SampleMsg& m)
       !shard_->ownership->serving())  // fenced: no authority to move it
     return true;
   return !hand_over(s, sess, r, m.seq, &answer);
+}
+
+bool SessionManager::forward(std::uint32_t to, const SampleMsg& m) {
+  if (m.region == to) return false;  // came in that partition: its holder read it too
+  shard_->forward_sink(to, m);
+  return true;
+}
+
+bool SessionManager::taken_here(const SampleMsg& m) const {
+  return m.region == kNoRegionId || shard_->ownership->accepts(m.region);
 }
 
 bool SessionManager::hand_over(Shard& s, VehicleSession& sess, std::uint32_t to, std::uint64_t last_seq,

@@ -241,6 +241,11 @@ class SessionManager {
   /// `answer`: the answer the hand-over follows (nullptr: a region handed back).
   bool hand_over(Shard& s, VehicleSession& sess, std::uint32_t to, std::uint64_t last_seq,
                  const EstimateMsg* answer);
+  /// Forwards `m` into region `to`'s partition unless it came in it (then its
+  /// holder read it too); true if forwarded.
+  bool forward(std::uint32_t to, const SampleMsg& m);
+  /// `m` came in a partition this server holds or is asking back (or unsharded).
+  bool taken_here(const SampleMsg& m) const;
   void resequence(Shard& s, const SampleMsg& m);
   void flush_sharded(Shard& s, Clock::time_point now);
   void open_held(Shard& s, const std::string& id);

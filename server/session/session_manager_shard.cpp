@@ -36,8 +36,7 @@ void SessionManager::resequence(Shard& s, const SampleMsg& m) {
     if (again == s.sessions.end() || !process(s, *again->second, next)) {
       // Handed on meanwhile: the rest follows it.
       if (auto mv = s.moved.find(id); mv != s.moved.end())
-        for (auto& [seq, w] : r.waiting)
-          if (w.region != mv->second.to) shard_->forward_sink(mv->second.to, w);
+        for (auto& [seq, w] : r.waiting) forward(mv->second.to, w);
       return;
     }
     r.next = next.seq + 1;
@@ -65,8 +64,8 @@ void SessionManager::flush_sharded(Shard& s, Clock::time_point now) {
       auto sit = s.sessions.find(id);
       if (sit != s.sessions.end()) {
         process(s, *sit->second, w);
-      } else if (auto mv = s.moved.find(id); mv != s.moved.end() && w.region != mv->second.to) {
-        shard_->forward_sink(mv->second.to, w);
+      } else if (auto mv = s.moved.find(id); mv != s.moved.end()) {
+        forward(mv->second.to, w);
       }
     }
   }
@@ -98,9 +97,7 @@ void SessionManager::open_held(Shard& s, const std::string& id) {
   std::vector<SampleMsg> samples = std::move(hit->second.samples);
   s.held.erase(hit);
   // Samples of a region no longer served here (lost or handed back meanwhile): its holder answers.
-  const auto not_here = [&](const SampleMsg& m) {
-    return m.region != kNoRegionId && !shard_->ownership->accepts(m.region);
-  };
+  const auto not_here = [&](const SampleMsg& m) { return !taken_here(m); };
   if (const auto n = std::count_if(samples.begin(), samples.end(), not_here); n > 0) {
     samples.erase(std::remove_if(samples.begin(), samples.end(), not_here), samples.end());
     std::lock_guard lock(s.stats_mu);
