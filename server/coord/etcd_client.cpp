@@ -6,13 +6,46 @@
 #include <httplib.h>
 
 #include <nlohmann/json.hpp>
-#include <regex>
+#include <optional>
+#include <string_view>
+#include <utility>
 
 namespace terraloc::service {
 
 using nlohmann::json;
 
 namespace {
+
+/// http://HOST:PORT[/] with HOST a name or dotted address ([A-Za-z0-9.-]+) or
+/// a bracketed IPv6 literal; the port 1 to 5 digits. (No std::regex: GCC 12's
+/// <regex> trips -Wmaybe-uninitialized under the sanitizer build.)
+std::optional<std::pair<std::string, int>> parse_http_url(std::string_view url) {
+  constexpr std::string_view kScheme = "http://";
+  if (url.substr(0, kScheme.size()) != kScheme) return std::nullopt;
+  url.remove_prefix(kScheme.size());
+  if (!url.empty() && url.back() == '/') url.remove_suffix(1);
+  const auto colon = url.rfind(':');
+  if (colon == std::string_view::npos) return std::nullopt;
+  const std::string_view host = url.substr(0, colon), digits = url.substr(colon + 1);
+  if (host.empty() || digits.empty() || digits.size() > 5) return std::nullopt;
+  for (char c : digits)
+    if (c < '0' || c > '9') return std::nullopt;
+  const auto ok_name = [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' || c == '-';
+  };
+  const auto ok_v6 = [](char c) {
+    return (c >= 'A' && c <= 'F') || (c >= 'a' && c <= 'f') || (c >= '0' && c <= '9') || c == ':';
+  };
+  if (host.front() == '[') {
+    if (host.size() < 3 || host.back() != ']') return std::nullopt;
+    for (char c : host.substr(1, host.size() - 2))
+      if (!ok_v6(c)) return std::nullopt;
+  } else {
+    for (char c : host)
+      if (!ok_name(c)) return std::nullopt;
+  }
+  return std::pair{std::string(host), std::stoi(std::string(digits))};
+}
 
 std::int64_t int64_of(const json& j, const char* key) {
   if (!j.is_object() || !j.contains(key)) return 0;
@@ -92,13 +125,13 @@ std::optional<std::string> EtcdClient::unbase64(const std::string& text) {
 }
 
 Result<std::unique_ptr<EtcdClient>> EtcdClient::create(const std::string& url, std::chrono::milliseconds timeout) {
-  static const std::regex kUrl(R"(^http://([A-Za-z0-9.\-]+|\[[0-9A-Fa-f:]+\]):([0-9]{1,5})/?$)");
-  std::smatch m;
-  if (!std::regex_match(url, m, kUrl))
-    return Error{"coordinator URL '" + url + "' is not http://HOST:PORT (etcd's client URL, e.g. http://127.0.0.1:2379)"};
-  const int port = std::stoi(m[2].str());
+  const std::string bad = "coordinator URL '" + url +
+                          "' is not http://HOST:PORT (etcd's client URL, e.g. http://127.0.0.1:2379)";
+  const auto parsed = parse_http_url(url);
+  if (!parsed) return Error{bad};
+  const auto& [host, port] = *parsed;
   if (port < 1 || port > 65535) return Error{"coordinator URL '" + url + "': port out of range"};
-  auto http = std::make_unique<httplib::Client>(m[1].str(), port);
+  auto http = std::make_unique<httplib::Client>(host, port);
   const auto us = std::chrono::duration_cast<std::chrono::microseconds>(timeout).count();
   http->set_connection_timeout(us / 1000000, us % 1000000);
   http->set_read_timeout(us / 1000000, us % 1000000);

@@ -150,6 +150,14 @@ TEST(EtcdClient, ABadOrUnreachableUrlIsNamedInTheError) {
   auto bad = EtcdClient::create("127.0.0.1:2379", milliseconds(200));
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().find("127.0.0.1:2379"), std::string::npos) << bad.error();
+  for (const char* u : {"http://", "http://:2379", "http://host", "http://host:", "http://host:12a",
+                        "http://host:123456", "http://ho st:2379", "https://host:2379", "http://[::1:2379",
+                        "http://[g::1]:2379", "http://host:2379/v3"})
+    EXPECT_FALSE(EtcdClient::create(u, milliseconds(200)).ok()) << u;
+  EXPECT_FALSE(EtcdClient::create("http://host:0", milliseconds(200)).ok());
+  EXPECT_FALSE(EtcdClient::create("http://host:65536", milliseconds(200)).ok());
+  for (const char* u : {"http://etcd-0.terraloc-etcd:2379", "http://127.0.0.1:2379/", "http://[::1]:2379"})
+    EXPECT_TRUE(EtcdClient::create(u, milliseconds(200)).ok()) << u;
   auto c = EtcdClient::create("http://127.0.0.1:" + std::to_string(free_port()), milliseconds(200));
   ASSERT_TRUE(c.ok()) << c.error();
   auto g = (*c)->grant(2);
