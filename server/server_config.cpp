@@ -273,7 +273,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       const json& h = j["ha"];
       check_keys(h, "ha",
                  {"enabled", "role", "priority", "heartbeat_interval_s", "takeover_after_s",
-                  "startup_grace_s", "replay_depth", "replay_margin"});
+                  "startup_grace_s", "replay_depth", "replay_margin", "replay_window_s"});
       get(h, "enabled", c.ha.enabled);
       if (h.contains("role")) {
         std::string r;
@@ -288,6 +288,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       get(h, "startup_grace_s", c.ha.startup_grace_s);
       get(h, "replay_depth", c.ha.replay_depth);
       get(h, "replay_margin", c.ha.replay_margin);
+      get(h, "replay_window_s", c.ha.replay_window_s);
     }
     if (j.contains("state")) {
       const json& st = j["state"];
@@ -422,7 +423,8 @@ std::string default_config_json() {
               {"takeover_after_s", c.ha.takeover_after_s},
               {"startup_grace_s", c.ha.startup_grace_s},
               {"replay_depth", c.ha.replay_depth},
-              {"replay_margin", c.ha.replay_margin}}},
+              {"replay_margin", c.ha.replay_margin},
+              {"replay_window_s", c.ha.replay_window_s}}},
             {"state",
              {{"path", c.state.path},
               {"checkpoint_interval_s", c.state.checkpoint_interval_s},

@@ -27,6 +27,7 @@ add_executable(terraloc_common_tests
   common/guard_filter_test.cpp
   common/recorded_run_test.cpp
   common/byte_codec_test.cpp
+  common/seq_window_test.cpp
   common/route_path_test.cpp
   common/particle_cloud_test.cpp
   common/particle_localizer_test.cpp

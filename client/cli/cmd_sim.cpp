@@ -235,6 +235,9 @@ void run_sim(const SimArgs& a) {
         missing_after_first += n == 0 && first < k;
         duplicates += n > 1 ? n - 1 : 0;
       }
+      // Received on the wire: the ones the client library dropped as already
+      // delivered count too (two servers answering the same vehicle).
+      duplicates += clients[i]->duplicates_dropped();
       jv["missing"] = missing;
       // Samples after the first one answered that were never answered (a
       // fleet streaming before its servers are up: what counts once served).

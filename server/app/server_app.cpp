@@ -128,7 +128,9 @@ void ServerApp::build_sessions() {
     failover_ = std::make_unique<FailoverController>(cfg_.ha, cfg_.server_id, started_);
     gate_ = std::make_unique<EstimateGate>(
         cfg_.ha.replay_depth, [this](const EstimateMsg& e) { return write_estimate(e); },
-        cfg_.ha.replay_margin);
+        cfg_.ha.replay_margin,
+        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(cfg_.ha.replay_window_s)));
   }
   manager_ = std::make_unique<SessionManager>(
       *map_, SensorCatalog::builtin(), cfg_.sessions,

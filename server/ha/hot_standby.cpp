@@ -25,6 +25,7 @@ Status HotStandbyOptions::IsValid() const {
   if (!(startup_grace_s >= 0.0 && startup_grace_s <= 60.0)) return fail("startup_grace_s must be in [0, 60]");
   if (replay_depth > 100000) return fail("replay_depth must be <= 100000");
   if (replay_margin > replay_depth) return fail("replay_margin must be <= replay_depth");
+  if (!(replay_window_s >= 0.0 && replay_window_s <= 10.0)) return fail("replay_window_s must be in [0, 10]");
   return Status::Ok();
 }
 
@@ -109,20 +110,32 @@ std::vector<HaPeer> FailoverController::peers(Clock::time_point now) const {
 
 // ---------------------------------------------------------------- gate
 
-EstimateGate::EstimateGate(std::size_t replay_depth, Writer write, std::size_t margin)
-    : depth_(replay_depth), write_(std::move(write)), margin_(margin) {}
+EstimateGate::EstimateGate(std::size_t replay_depth, Writer write, std::size_t margin,
+                           std::chrono::steady_clock::duration window, Clock clock)
+    : depth_(replay_depth),
+      write_(std::move(write)),
+      margin_(margin),
+      window_(window),
+      clock_(clock ? std::move(clock) : Clock([] { return std::chrono::steady_clock::now(); })) {}
 
-void EstimateGate::keep(Vehicle& v, const EstimateMsg& e) {
+void EstimateGate::age(Vehicle& v, TimePoint now) const {
+  while (!v.seen.empty() && now - v.seen.front().second >= window_) {
+    v.forgettable = v.seen.front().first;
+    v.seen.pop_front();
+  }
+}
+
+void EstimateGate::keep(Vehicle& v, const EstimateMsg& e, TimePoint now) {
   switch (e.kind) {
     case EstimateKind::kAnswer:
-      if (superseded(v, e.seq)) return;  // the active server was faster
+      age(v, now);
+      if (superseded(v, e.seq)) return;  // the active server was faster, long enough ago
       if (depth_ == 0) return;
       if (v.kept.size() >= depth_) v.kept.pop_front();
       v.kept.push_back(e);
       return;
     case EstimateKind::kOpened:  // a new session restarts seq at 0
-      v.kept.clear();
-      v.delivered_seq.reset();
+      v = Vehicle{};
       return;
     default:
       return;
@@ -140,7 +153,7 @@ void EstimateGate::submit(const EstimateMsg& e) {
       if (e.kind == EstimateKind::kClosed || e.kind == EstimateKind::kTimedOut)
         vehicles_.erase(e.vehicle_id);
       else
-        keep(vehicles_[e.vehicle_id], e);
+        keep(vehicles_[e.vehicle_id], e, clock_());
       return;
     }
   }
@@ -148,6 +161,7 @@ void EstimateGate::submit(const EstimateMsg& e) {
 }
 
 void EstimateGate::delivered(const std::vector<EstimateMsg>& batch) {
+  const TimePoint now = clock_();
   std::lock_guard l(mu_);
   for (const EstimateMsg& e : batch) {
     if (e.kind == EstimateKind::kClosed || e.kind == EstimateKind::kTimedOut) {
@@ -157,18 +171,26 @@ void EstimateGate::delivered(const std::vector<EstimateMsg>& batch) {
     Vehicle& v = vehicles_[e.vehicle_id];
     if (e.kind == EstimateKind::kOpened) {
       v.delivered_seq.reset();
+      v.seen.clear();
+      v.forgettable.reset();
       continue;
     }
     if (e.kind != EstimateKind::kAnswer) continue;
-    if (!v.delivered_seq || e.seq > *v.delivered_seq) v.delivered_seq = e.seq;
+    if (!v.delivered_seq || e.seq > *v.delivered_seq) {
+      v.delivered_seq = e.seq;
+      v.seen.emplace_back(e.seq, now);
+    }
+    age(v, now);
     while (!v.kept.empty() && superseded(v, v.kept.front().seq)) v.kept.pop_front();
   }
 }
 
 std::size_t EstimateGate::activate() {
+  const TimePoint now = clock_();
   std::lock_guard l(mu_);
   std::size_t n = 0;
   for (auto& [id, v] : vehicles_) {
+    age(v, now);
     for (const EstimateMsg& e : v.kept)
       if (!superseded(v, e.seq)) {
         write_(e);

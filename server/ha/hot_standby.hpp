@@ -41,6 +41,11 @@ struct HotStandbyOptions {
   /// standby saw delivered (in flight to a slower client when the primary
   /// died): 0 = no duplicates, possibly a few missing; n = up to n duplicates.
   std::size_t replay_margin = 0;
+  /// Answers the standby saw delivered within this long before the takeover
+  /// are re-sent too: the dead server may have sent them to the standby but
+  /// not yet (or not completely) to a client. Clients drop the seqs they
+  /// already have (VehicleClient::duplicates_dropped). 0: only undelivered ones.
+  double replay_window_s = 1.0;
 
   std::int32_t effective_priority() const {
     return priority >= 0 ? priority : role == HaRole::kPrimary ? 0 : 1;
@@ -101,13 +106,16 @@ class FailoverController {
 
 /// Between the session workers and the estimate writer. Active: every
 /// estimate is written. Muted: answers are kept per vehicle (at most
-/// replay_depth, oldest dropped) and forgotten once the active server's
-/// answer `margin` seqs later is seen on the topic; activate() writes what is
-/// left, in seq order, before any live answer.
+/// replay_depth, oldest dropped) and forgotten `window` after the active
+/// server's answer `margin` seqs later was seen on the topic; activate()
+/// writes what is left, in seq order, before any live answer.
 class EstimateGate {
  public:
   using Writer = std::function<bool(const EstimateMsg&)>;
-  EstimateGate(std::size_t replay_depth, Writer write, std::size_t margin = 0);
+  using Clock = std::function<std::chrono::steady_clock::time_point()>;
+  /// `clock` (tests): steady_clock::now when empty.
+  EstimateGate(std::size_t replay_depth, Writer write, std::size_t margin = 0,
+               std::chrono::steady_clock::duration window = {}, Clock clock = {});
 
   /// From a session worker (per vehicle in order).
   void submit(const EstimateMsg& e);
@@ -122,19 +130,25 @@ class EstimateGate {
   std::size_t kept() const;
 
  private:
+  using TimePoint = std::chrono::steady_clock::time_point;
   struct Vehicle {
     std::deque<EstimateMsg> kept;
     std::optional<std::uint64_t> delivered_seq;  ///< highest answer seq seen from the active server
+    std::deque<std::pair<std::uint64_t, TimePoint>> seen;  ///< delivered_seq steps within the window
+    std::optional<std::uint64_t> forgettable;  ///< highest seq seen delivered longer than the window ago
   };
-  void keep(Vehicle& v, const EstimateMsg& e);
+  void keep(Vehicle& v, const EstimateMsg& e, TimePoint now);
+  void age(Vehicle& v, TimePoint now) const;
 
   bool superseded(const Vehicle& v, std::uint64_t seq) const {
-    return v.delivered_seq && seq + margin_ <= *v.delivered_seq;
+    return v.forgettable && seq + margin_ <= *v.forgettable;
   }
 
   std::size_t depth_;
   Writer write_;
   std::size_t margin_;
+  std::chrono::steady_clock::duration window_;
+  Clock clock_;
   std::atomic<bool> active_{false};
   std::atomic<std::uint64_t> replayed_{0};
   mutable std::mutex mu_;

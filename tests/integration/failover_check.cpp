@@ -271,7 +271,7 @@ int main(int argc, char** argv) {
     if (mode == "term" && rc_primary != 0) fail("primary exit status " + std::to_string(rc_primary));
     // A takeover before the kill (a heartbeat thread starved past takeover_after_s
     // on a loaded machine) is resolved by the rank rule; it shows as takeovers > 1
-    // and duplicates, which are reported, not failed.
+    // and as duplicates_dropped at the clients (reported, not failed).
     const json si = server_info(port + 1);
     if (!(si.is_object() && si["ha"]["active"] == true && si["ha"]["takeovers"] >= 1))
       fail("standby not active after the primary stopped: " + si.dump());
@@ -289,6 +289,9 @@ int main(int argc, char** argv) {
         fail("restarted primary is not muted (split brain): " + p2.dump());
       report["restarted_primary_active"] = p2.is_object() ? p2["ha"]["active"] : json(nullptr);
     }
+    std::size_t dropped = 0;  // re-sent at takeover, delivered once by the client library
+    for (auto& c : clients) dropped += c->duplicates_dropped();
+    report["duplicates_dropped"] = dropped;
     for (auto& c : clients) c->close();
     clients.clear();
     report["t_stop_s"] = t_kill_rel;
@@ -353,6 +356,8 @@ int main(int argc, char** argv) {
     }
   }
   if (mismatched) fail(std::to_string(mismatched) + " answers differ from the offline tracker");
+  if (dup_total > 0)
+    fail(std::to_string(dup_total) + " answers delivered twice (the client library delivers each seq once)");
   if (max_missing >= 0 && missing_total > static_cast<std::size_t>(max_missing))
     fail(std::to_string(missing_total) + " answers missing (--max-missing " + std::to_string(max_missing) + ")");
   report["server_dds"] = server_dds;

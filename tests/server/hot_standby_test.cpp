@@ -162,6 +162,49 @@ TEST(EstimateGate, MarginReplaysThatManyAlreadyDeliveredAnswers) {
   EXPECT_EQ(written, (std::vector<std::uint64_t>{4, 5, 6, 7, 8, 9}));
 }
 
+TEST(EstimateGate, AnswersSeenDeliveredWithinTheWindowAreReplayedToo) {
+  // The active server's answers 0..6 were seen; 0..3 more than the window
+  // (1 s) before the takeover, 4..6 within it: a client may still miss those.
+  auto now = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
+  std::vector<std::uint64_t> written;
+  EstimateGate g(
+      100,
+      [&](const EstimateMsg& e) {
+        written.push_back(e.seq);
+        return true;
+      },
+      0, std::chrono::seconds(1), [&] { return now; });
+  for (std::uint64_t k = 0; k < 10; ++k) g.submit(answer("v", k));
+  g.delivered({answer("v", 0), answer("v", 1), answer("v", 2), answer("v", 3)});
+  now += std::chrono::milliseconds(1200);
+  g.delivered({answer("v", 4), answer("v", 5), answer("v", 6)});
+  EXPECT_EQ(g.kept(), 6u);  // 0..3 forgotten; 4..9 kept
+  now += std::chrono::milliseconds(500);
+  EXPECT_EQ(g.activate(), 6u);
+  EXPECT_EQ(written, (std::vector<std::uint64_t>{4, 5, 6, 7, 8, 9}));
+}
+
+TEST(EstimateGate, AnAnswerSeenDeliveredLongerThanTheWindowAgoIsForgottenAtTakeover) {
+  auto now = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
+  std::vector<std::uint64_t> written;
+  EstimateGate g(
+      100,
+      [&](const EstimateMsg& e) {
+        written.push_back(e.seq);
+        return true;
+      },
+      0, std::chrono::seconds(1), [&] { return now; });
+  for (std::uint64_t k = 0; k < 5; ++k) g.submit(answer("v", k));
+  g.delivered({answer("v", 4)});
+  now += std::chrono::seconds(2);  // the active server fell silent, 2 s ago it had delivered all
+  EXPECT_EQ(g.activate(), 0u);
+  EXPECT_TRUE(written.empty());
+  // A late answer of the muted side older than what was seen is not kept either.
+  g.deactivate();
+  g.submit(answer("v", 3));
+  EXPECT_EQ(g.kept(), 0u);
+}
+
 TEST(EstimateGate, KeepsAtMostTheReplayDepthPerVehicle) {
   EstimateGate g(5, [](const EstimateMsg&) { return true; });
   for (std::uint64_t k = 0; k < 20; ++k) g.submit(answer("v", k));

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <unistd.h>
 
+#include "core/seq_window.hpp"
 #include "wire/endpoints.hpp"
 
 namespace terraloc::client {
@@ -29,6 +30,8 @@ struct VehicleClient::State {
   std::uint8_t refusal_code = 0;  ///< of the last refusal
   std::uint32_t region = 0;  ///< sharded: partition of this vehicle's samples
   std::vector<HandOverEvent> handovers;
+  SeqWindow seen;              ///< answer seqs of this session delivered so far
+  std::size_t duplicates = 0;  ///< answers dropped: their seq was delivered already
 };
 
 namespace {
@@ -84,6 +87,10 @@ struct Connection::Impl {
           s.region = e.region;
         if (e.kind == EstimateKind::kHandedOver && moves)
           s.handovers.push_back({e.seq, e.region, e.segment, e.s_m, std::chrono::steady_clock::now()});
+        if (e.kind == EstimateKind::kAnswer && !s.seen.insert(e.seq)) {
+          s.duplicates++;  // re-sent by a server taking over: delivered once
+          continue;
+        }
         if (e.kind == EstimateKind::kAnswer) {
           if (s.callback)
             cb = s.callback;
@@ -237,6 +244,7 @@ Status VehicleClient::open(const SessionSpec& spec, std::chrono::milliseconds ti
     return failed("profile name (<= 32 characters) or route hint (<= 64) out of bounds");
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   std::unique_lock lock(state_->mu);
+  state_->seen.reset();  // the new session numbers its samples from 0 again
   const int acks0 = state_->acks, refusals0 = state_->refusals;
   while (std::chrono::steady_clock::now() < deadline) {
     lock.unlock();
@@ -332,6 +340,11 @@ std::size_t VehicleClient::fixes_received() const {
 }  // namespace terraloc::client
 
 namespace terraloc::client {
+
+std::size_t VehicleClient::duplicates_dropped() const {
+  std::lock_guard l(state_->mu);
+  return state_->duplicates;
+}
 
 std::uint32_t VehicleClient::region() const {
   std::lock_guard l(state_->mu);

@@ -185,6 +185,11 @@ class VehicleClient {
   const std::string& id() const { return id_; }
   std::uint64_t published() const { return next_seq_; }
   std::size_t fixes_received() const;
+  /// Answers received again for a seq already delivered, and dropped: a
+  /// hot-standby server taking over re-sends its last `ha.replay_window_s` of
+  /// answers so none in flight is lost (docs/RELIABILITY.md, "Hot standby").
+  /// Every seq of a session is delivered once.
+  std::size_t duplicates_dropped() const;
   /// Sharded: the region whose partition takes this vehicle's samples now.
   std::uint32_t region() const;
   /// Sharded: every hand-over so far, oldest first.
