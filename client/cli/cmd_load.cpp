@@ -1,15 +1,28 @@
 // `terraloc load`: a load generator against a running terraloc-server. It
 // ramps a fleet of cheap simulated vehicles (a few pre-generated drives
-// replayed at 100 Hz each, one client Connection for all) through levels and
-// reports per level the offered and achieved sample rates, lost samples, the
-// publish→estimate latency and the server's CPU and RSS; or (--idle-sessions)
-// opens sessions without streaming to measure memory per session.
+// replayed at 100 Hz each) through levels and reports per level the offered
+// and achieved sample rates, lost samples, the publish→estimate latency and
+// the server's CPU and RSS; or (--idle-sessions) opens sessions without
+// streaming to measure memory per session. By default every vehicle shares
+// one client Connection (one DDS participant, as a gateway would); with
+// --participants P the vehicles are spread over P worker processes of one
+// participant each (the shape of a fleet: a participant per vehicle), which
+// the parent starts in lockstep level by level and whose reports it merges.
 #include <fmt/format.h>
 
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
 #include <chrono>
 #include <memory>
 #include <mutex>
@@ -58,6 +71,8 @@ struct LoadArgs {
   bool batch = false;       ///< fleet batches (ConnectionOptions::batch)
   bool clean_exit = false;  ///< close every session and delete the participant before exiting
   SecurityArgs security;
+  std::size_t participants = 1;  ///< > 1: one worker process (one participant) each
+  std::string worker;            ///< "I/P": this process is worker I of P (started by the parent)
 };
 
 /// Without --clean-exit the report is flushed and the process ends without the
@@ -123,6 +138,11 @@ struct LevelResult {
   double publisher_lag_s = 0;  ///< how far the publishing loop finished behind schedule
   double open_s = 0;           ///< time to open this level's new sessions
   double server_cpu_pct = -1, server_rss_mb = -1, client_cpu_pct = -1;
+  double server_cpu_us_per_answer = -1;  ///< server CPU time over the level / answers
+  std::size_t participants = 1;
+  /// Estimate-topic samples the participants' readers delivered per vehicle
+  /// per second, all of them and those for other participants' vehicles.
+  double estimates_per_vehicle_s = 0, others_estimates_per_vehicle_s = 0;
   bool saturated = false;
   std::string why_saturated;
 };
@@ -133,6 +153,75 @@ double percentile(std::vector<float>& v, double q) {
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
   return v[k];
 }
+
+/// Latencies mergeable across processes: buckets 1 % wide from 1 µs (bucket k
+/// holds [1e-3 · 1.01^k, 1e-3 · 1.01^(k+1)) ms); a percentile is read at its
+/// bucket's geometric middle, so within 0.5 % of the exact value.
+struct LatencyHistogram {
+  static constexpr double kLoMs = 1e-3, kRatio = 1.01;
+  static constexpr std::size_t kBuckets = 2200;  // up to ~3e6 ms
+  std::vector<std::uint64_t> n = std::vector<std::uint64_t>(kBuckets, 0);
+  std::uint64_t total = 0;
+  double max_ms = 0;
+
+  void add(double ms) {
+    const double k = ms <= kLoMs ? 0.0 : std::floor(std::log(ms / kLoMs) / std::log(kRatio));
+    n[std::min(static_cast<std::size_t>(k), kBuckets - 1)]++;
+    total++;
+    max_ms = std::max(max_ms, ms);
+  }
+  void merge(const LatencyHistogram& o) {
+    for (std::size_t k = 0; k < kBuckets; ++k) n[k] += o.n[k];
+    total += o.total;
+    max_ms = std::max(max_ms, o.max_ms);
+  }
+  double percentile(double q) const {
+    if (total == 0) return 0.0;
+    const auto want = static_cast<std::uint64_t>(q * static_cast<double>(total - 1));
+    std::uint64_t seen = 0;
+    for (std::size_t k = 0; k < kBuckets; ++k) {
+      seen += n[k];
+      if (seen > want) return std::min(max_ms, kLoMs * std::pow(kRatio, static_cast<double>(k) + 0.5));
+    }
+    return max_ms;
+  }
+  nlohmann::json to_json() const {
+    nlohmann::json b = nlohmann::json::array();
+    for (std::size_t k = 0; k < kBuckets; ++k)
+      if (n[k]) b.push_back({k, n[k]});
+    return {{"buckets", b}, {"max_ms", max_ms}};
+  }
+  static LatencyHistogram from_json(const nlohmann::json& j) {
+    LatencyHistogram h;
+    for (const auto& kv : j.at("buckets")) {
+      const auto k = kv.at(0).get<std::size_t>();
+      const auto c = kv.at(1).get<std::uint64_t>();
+      if (k >= kBuckets) throw std::runtime_error("histogram bucket out of range");
+      h.n[k] += c;
+      h.total += c;
+    }
+    h.max_ms = j.at("max_ms").get<double>();
+    return h;
+  }
+};
+
+/// A worker's line to its parent: JSON lines on stdout, the parent's word
+/// ("go" or "stop") on stdin before each measured level.
+struct WorkerLink {
+  std::size_t index = 0, count = 1;
+  /// This worker's share of a level of n vehicles (vehicle j goes to worker j mod P).
+  std::size_t share(std::size_t n) const { return n / count + (index < n % count ? 1 : 0); }
+  void send(const nlohmann::json& j) const {
+    std::puts(j.dump().c_str());
+    std::fflush(stdout);
+  }
+  /// False when the parent said stop (or is gone).
+  bool wait_go() const {
+    char buf[16] = {};
+    if (!std::fgets(buf, sizeof buf, stdin)) return false;
+    return std::string_view(buf).substr(0, 2) == "go";
+  }
+};
 
 std::unique_ptr<client::Connection> connect(const LoadArgs& a) {
   client::ConnectionOptions co;
@@ -163,7 +252,11 @@ nlohmann::json to_json(const LevelResult& r) {
           {"open_s", r.open_s},
           {"server_cpu_pct", r.server_cpu_pct},
           {"server_rss_mb", r.server_rss_mb},
+          {"server_cpu_us_per_answer", r.server_cpu_us_per_answer},
           {"client_cpu_pct", r.client_cpu_pct},
+          {"participants", r.participants},
+          {"estimates_received_per_vehicle_per_s", r.estimates_per_vehicle_s},
+          {"estimates_for_other_vehicles_per_vehicle_per_s", r.others_estimates_per_vehicle_s},
           {"saturated", r.saturated},
           {"why_saturated", r.why_saturated}};
 }
@@ -194,7 +287,53 @@ void stagger_start(const LoadArgs& a, client::Connection& conn, std::vector<std:
   }
 }
 
-void run_ramp(const LoadArgs& a) {
+/// The ramp's report, JSON (--json) or a table, for either mode.
+void print_report(const LoadArgs& a, const std::vector<LevelResult>& results, const nlohmann::json& jlevels,
+                  std::size_t participants, double wall_s) {
+  if (a.json) {
+    nlohmann::json j = {{"dds", a.dds},
+                        {"batch", a.batch},
+                        {"participants", participants},
+                        {"domain", a.domain},
+                        {"rate_hz", a.rate_hz},
+                        {"seconds_per_level", a.seconds_per_level},
+                        {"answer_timeout_s", a.answer_timeout_s},
+                        {"stagger_s", a.stagger_s},
+                        {"drives", a.drives},
+                        {"server_pid", a.server_pid},
+                        {"wall_s", wall_s},
+                        {"levels", jlevels}};
+    std::puts(j.dump(2).c_str());
+    return;
+  }
+  fmt::print("terraloc load over {} domain {} ({:.0f} Hz per vehicle, {:.1f} s per level, {})\n", a.dds, a.domain,
+             a.rate_hz, a.seconds_per_level,
+             participants == 1 ? std::string("one participant") : fmt::format("{} participants", participants));
+  fmt::print("{:>8} {:>10} {:>10} {:>10} {:>7} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8} {:>8} {:>10}\n", "vehicles",
+             "offered/s", "sent/s", "answered/s", "lost", "p50 ms", "p99 ms", "max ms", "srv CPU%", "µs/answer",
+             "srv MB", "cli CPU%", "est/veh/s");
+  for (const LevelResult& r : results)
+    fmt::print(
+        "{:>8} {:>10.0f} {:>10.0f} {:>10.0f} {:>7} {:>8.2f} {:>8.2f} {:>8.1f} {:>8.0f} {:>9.1f} {:>8.1f} {:>8.0f} "
+        "{:>10.1f}{}\n",
+        r.vehicles, r.offered_hz, r.sent_hz, r.achieved_hz, r.lost, r.p50_ms, r.p99_ms, r.max_ms, r.server_cpu_pct,
+        r.server_cpu_us_per_answer, r.server_rss_mb, r.client_cpu_pct, r.estimates_per_vehicle_s,
+        r.saturated ? "  saturated: " + r.why_saturated : "");
+}
+
+/// Saturation verdict of a measured level.
+void judge(const LoadArgs& a, LevelResult& r) {
+  const double loss = r.sent ? double(r.lost) / double(r.sent) : 1.0;
+  if (loss > a.max_loss) r.why_saturated = fmt::format("loss {:.2f} % > {:.2f} %", 100 * loss, 100 * a.max_loss);
+  if (r.p99_ms > a.max_p99_ms) r.why_saturated = fmt::format("p99 {:.1f} ms > {:.1f} ms", r.p99_ms, a.max_p99_ms);
+  if (r.publish_failures > 0 && r.why_saturated.empty())
+    r.why_saturated = fmt::format("{} publish failures", r.publish_failures);
+  r.saturated = !r.why_saturated.empty();
+}
+
+/// The ramp in this process; `link`: as worker link->index of link->count,
+/// holding its share of each level, measured when the parent says go.
+void run_ramp(const LoadArgs& a, const WorkerLink* link = nullptr) {
   const std::vector<std::size_t> levels = parse_levels(a.levels);
   if (!(a.seconds_per_level > 0) || !(a.rate_hz > 0) || a.drives < 1) fail("need seconds, rate, drives > 0");
   if (!(a.stagger_s >= 0) || a.stagger_s > 60) fail("--stagger must be in [0, 60] s");
@@ -217,15 +356,18 @@ void run_ramp(const LoadArgs& a) {
   const std::size_t per_level = static_cast<std::size_t>(a.seconds_per_level * a.rate_hz);
   constexpr std::size_t kSlots = 10;  // each period is split so vehicles do not all publish at once
 
-  for (std::size_t n : levels) {
+  for (std::size_t level_n : levels) {
+    const std::size_t n = link ? link->share(level_n) : level_n;  // vehicles of this process
     LevelResult r;
     r.vehicles = n;
     const auto t_open = Clock::now();
     const std::size_t prev_n = fleet.size();
     while (fleet.size() < n) {
       auto v = std::make_unique<LoadVehicle>();
-      v->drive = fleet.size() % drives.size();
-      v->client = std::make_unique<client::VehicleClient>(*conn, fmt::format("load-{:06d}", fleet.size()));
+      // Fleet-wide index: worker I holds vehicles I, I + P, I + 2P...
+      const std::size_t j = link ? fleet.size() * link->count + link->index : fleet.size();
+      v->drive = j % drives.size();
+      v->client = std::make_unique<client::VehicleClient>(*conn, fmt::format("load-{:06d}", j));
       LoadVehicle* raw = v.get();
       v->client->on_fix([raw, &current](const client::PositionFix& f) {
         LevelCollector* c = current.load(std::memory_order_acquire);
@@ -245,13 +387,17 @@ void run_ramp(const LoadArgs& a) {
         c->latency_ms.push_back(static_cast<float>(ms));
       });
       client::SessionSpec spec = drives[v->drive].spec;
-      spec.seed = 1000 + fleet.size();
+      spec.seed = 1000 + j;
       if (const Status st = v->client->open(spec, std::chrono::seconds(10)); !st)
-        fail(fmt::format("open vehicle {}: {}", fleet.size(), st.error()));
+        fail(fmt::format("open vehicle {}: {}", j, st.error()));
       fleet.push_back(std::move(v));
     }
     r.open_s = std::chrono::duration<double>(Clock::now() - t_open).count();
     stagger_start(a, *conn, fleet, prev_n, drives);
+    if (link) {
+      link->send({{"ready", level_n}});
+      if (!link->wait_go()) quick_exit_after_report();
+    }
 
     LevelCollector col;
     col.latency_ms.reserve(n * per_level);
@@ -259,6 +405,7 @@ void run_ramp(const LoadArgs& a) {
     current.store(&col, std::memory_order_release);
     const auto srv0 = read_proc(a.server_pid);
     const auto self0 = read_proc(0);
+    const std::uint64_t est0 = conn->estimates_received(), others0 = conn->estimates_for_others();
     const auto t0 = Clock::now();
     const std::int64_t t0_ns = now_ns();
     const auto hard_stop = t0 + std::chrono::duration<double>(3.0 * a.seconds_per_level + 5.0);
@@ -299,6 +446,8 @@ void run_ramp(const LoadArgs& a) {
     const auto self1 = read_proc(0);
     r.answered = col.answered.load();
     r.late_or_stale = col.stale.load();
+    const double est = static_cast<double>(conn->estimates_received() - est0);
+    const double others = static_cast<double>(conn->estimates_for_others() - others0);
     r.lost = r.sent > r.answered ? r.sent - r.answered : 0;
     r.offered_hz = static_cast<double>(n) * a.rate_hz;
     const double send_s = std::chrono::duration<double>(t_sent - t0).count();
@@ -312,14 +461,31 @@ void run_ramp(const LoadArgs& a) {
     if (a.server_pid > 0 && srv0 && srv1) {
       r.server_cpu_pct = 100.0 * (srv1->cpu_s - srv0->cpu_s) / wall;
       r.server_rss_mb = srv1->rss_kb / 1024.0;
+      if (r.answered) r.server_cpu_us_per_answer = 1e6 * (srv1->cpu_s - srv0->cpu_s) / double(r.answered);
     }
     if (self0 && self1) r.client_cpu_pct = 100.0 * (self1->cpu_s - self0->cpu_s) / wall;
-    const double loss = r.sent ? double(r.lost) / double(r.sent) : 1.0;
-    if (loss > a.max_loss) r.why_saturated = fmt::format("loss {:.2f} % > {:.2f} %", 100 * loss, 100 * a.max_loss);
-    if (r.p99_ms > a.max_p99_ms) r.why_saturated = fmt::format("p99 {:.1f} ms > {:.1f} ms", r.p99_ms, a.max_p99_ms);
-    if (r.publish_failures > 0 && r.why_saturated.empty())
-      r.why_saturated = fmt::format("{} publish failures", r.publish_failures);
-    r.saturated = !r.why_saturated.empty();
+    if (n > 0) {
+      r.estimates_per_vehicle_s = est / double(n) / wall;
+      r.others_estimates_per_vehicle_s = others / double(n) / wall;
+    }
+    if (link) {  // the parent merges and judges the level
+      LatencyHistogram h;
+      for (float ms : col.latency_ms) h.add(ms);
+      link->send({{"level", level_n},
+                  {"sent", r.sent},
+                  {"answered", r.answered},
+                  {"publish_failures", r.publish_failures},
+                  {"late_or_stale", r.late_or_stale},
+                  {"send_s", send_s},
+                  {"answer_span_s", answer_span_s},
+                  {"publisher_lag_s", r.publisher_lag_s},
+                  {"open_s", r.open_s},
+                  {"estimates_received", est},
+                  {"estimates_for_others", others},
+                  {"latency", h.to_json()}});
+      continue;
+    }
+    judge(a, r);
     if (!a.json)
       fmt::print(stderr, "level {:>5} vehicles: sent {:.0f}/s answered {:.0f}/s lost {} p50 {:.2f} p99 {:.2f} ms{}\n",
                  n, r.sent_hz, r.achieved_hz, r.lost, r.p50_ms, r.p99_ms,
@@ -328,38 +494,242 @@ void run_ramp(const LoadArgs& a) {
     jlevels.push_back(to_json(r));
     if (r.saturated) break;
   }
+  if (link) quick_exit_after_report();  // the parent has every report
   if (a.clean_exit) {
     for (auto& v : fleet) v->client->close();
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     fleet.clear();
   }
 
-  if (a.json) {
-    nlohmann::json j = {{"dds", a.dds},
-                      {"batch", a.batch},
-                        {"batch", a.batch},
-                        {"domain", a.domain},
-                        {"rate_hz", a.rate_hz},
-                        {"seconds_per_level", a.seconds_per_level},
-                        {"answer_timeout_s", a.answer_timeout_s},
-                        {"stagger_s", a.stagger_s},
-                        {"drives", a.drives},
-                        {"server_pid", a.server_pid},
-                        {"wall_s", std::chrono::duration<double>(Clock::now() - t_start).count()},
-                        {"levels", jlevels}};
-    std::puts(j.dump(2).c_str());
-    if (!a.clean_exit) quick_exit_after_report();
-    return;
-  }
-  fmt::print("terraloc load over {} domain {} ({:.0f} Hz per vehicle, {:.1f} s per level)\n", a.dds, a.domain,
-             a.rate_hz, a.seconds_per_level);
-  fmt::print("{:>8} {:>10} {:>10} {:>10} {:>7} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8}\n", "vehicles", "offered/s",
-             "sent/s", "answered/s", "lost", "p50 ms", "p99 ms", "max ms", "srv CPU%", "srv MB", "cli CPU%");
-  for (const LevelResult& r : results)
-    fmt::print("{:>8} {:>10.0f} {:>10.0f} {:>10.0f} {:>7} {:>8.2f} {:>8.2f} {:>8.1f} {:>8.0f} {:>8.1f} {:>8.0f}{}\n",
-               r.vehicles, r.offered_hz, r.sent_hz, r.achieved_hz, r.lost, r.p50_ms, r.p99_ms, r.max_ms,
-               r.server_cpu_pct, r.server_rss_mb, r.client_cpu_pct, r.saturated ? "  saturated: " + r.why_saturated : "");
+  print_report(a, results, jlevels, 1, std::chrono::duration<double>(Clock::now() - t_start).count());
   if (!a.clean_exit) quick_exit_after_report();
+}
+
+/// One worker process of --participants: its pid and the pipes to it.
+struct Worker {
+  pid_t pid = -1;
+  int to = -1;    ///< its stdin
+  int from = -1;  ///< its stdout
+  std::string buf;
+  bool eof = false;
+};
+
+/// The worker command line: the parent's ramp options, each worker one participant.
+std::vector<std::string> worker_args(const LoadArgs& a, std::size_t i) {
+  const client::SecurityOptions sec = security_files(a.security);
+  std::vector<std::string> v = {"terraloc", "load", "--worker", fmt::format("{}/{}", i, a.participants),
+                                "--map", a.map, "--levels", a.levels,
+                                "--seconds-per-level", fmt::format("{}", a.seconds_per_level),
+                                "--rate", fmt::format("{}", a.rate_hz), "--stagger", fmt::format("{}", a.stagger_s),
+                                "--drives", std::to_string(a.drives),
+                                "--answer-timeout", fmt::format("{}", a.answer_timeout_s),
+                                "--dds", a.dds, "--domain", std::to_string(a.domain),
+                                "--writer-max-instances", std::to_string(a.writer_max_instances),
+                                "--connect-timeout", fmt::format("{}", a.connect_timeout_s)};
+  if (a.batch) v.push_back("--batch");
+  const std::pair<const char*, const std::string*> files[] = {
+      {"--security-identity-ca", &sec.identity_ca},       {"--security-cert", &sec.identity_certificate},
+      {"--security-key", &sec.private_key},               {"--security-permissions-ca", &sec.permissions_ca},
+      {"--security-governance", &sec.governance},         {"--security-permissions", &sec.permissions}};
+  for (const auto& [flag, value] : files)
+    if (!value->empty()) {
+      v.push_back(flag);
+      v.push_back(*value);
+    }
+  return v;
+}
+
+/// --participants P: P worker processes (one DDS participant each) run the
+/// ramp in lockstep; per level the parent waits until every worker has opened
+/// and started its share, says go, and merges the reports.
+void run_fleet(const LoadArgs& a) {
+  const std::vector<std::size_t> levels = parse_levels(a.levels);
+  const std::size_t P = a.participants;
+  if (levels.front() < P)
+    fail(fmt::format("--levels: every level needs at least --participants ({}) vehicles, the first has {}", P,
+                     levels.front()));
+  std::signal(SIGPIPE, SIG_IGN);
+  std::vector<Worker> workers(P);
+  auto kill_all = [&] {
+    for (Worker& w : workers)
+      if (w.pid > 0) kill(w.pid, SIGKILL);
+    for (Worker& w : workers)
+      if (w.pid > 0) waitpid(w.pid, nullptr, 0);
+  };
+  auto die = [&](const std::string& why) {
+    kill_all();
+    fail(why);
+  };
+  for (std::size_t i = 0; i < P; ++i) {
+    int in[2], out[2];
+    if (pipe(in) != 0 || pipe(out) != 0) die(fmt::format("pipe for participant {}: {}", i, std::strerror(errno)));
+    const std::vector<std::string> args = worker_args(a, i);
+    const pid_t pid = fork();
+    if (pid < 0) die(fmt::format("fork participant {}: {}", i, std::strerror(errno)));
+    if (pid == 0) {
+      dup2(in[0], 0);
+      dup2(out[1], 1);
+      for (int fd : {in[0], in[1], out[0], out[1]}) close(fd);
+      for (const Worker& w : workers) {
+        if (w.to >= 0) close(w.to);
+        if (w.from >= 0) close(w.from);
+      }
+      std::vector<char*> argv;
+      for (const std::string& s : args) argv.push_back(const_cast<char*>(s.c_str()));
+      argv.push_back(nullptr);
+      execv("/proc/self/exe", argv.data());
+      std::_Exit(127);
+    }
+    close(in[0]);
+    close(out[1]);
+    workers[i] = Worker{pid, in[1], out[0], {}, false};
+  }
+
+  // The next JSON line of every worker, within `limit`; dies naming the first worker that failed.
+  auto collect = [&](const char* what, std::size_t level, std::chrono::duration<double> limit) {
+    std::vector<nlohmann::json> lines(P);
+    std::vector<bool> have(P, false);
+    std::size_t got = 0;
+    const auto deadline = Clock::now() + limit;
+    auto last_note = Clock::now();
+    while (got < P) {
+      if (Clock::now() > deadline)
+        die(fmt::format("level {}: {} of {} participants did not report '{}' within {:.0f} s", level, P - got, P,
+                        what, limit.count()));
+      std::vector<pollfd> fds;
+      std::vector<std::size_t> idx;
+      for (std::size_t i = 0; i < P; ++i)
+        if (!have[i]) {
+          fds.push_back({workers[i].from, POLLIN, 0});
+          idx.push_back(i);
+        }
+      if (poll(fds.data(), fds.size(), 200) < 0 && errno != EINTR) die(std::string("poll: ") + std::strerror(errno));
+      for (std::size_t k = 0; k < fds.size(); ++k) {
+        if (!(fds[k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        Worker& w = workers[idx[k]];
+        char chunk[65536];
+        const ssize_t r = read(w.from, chunk, sizeof chunk);
+        if (r <= 0)
+          die(fmt::format("participant {} (pid {}) ended before reporting '{}' of level {} (its error above)",
+                          idx[k], w.pid, what, level));
+        w.buf.append(chunk, static_cast<std::size_t>(r));
+        const auto nl = w.buf.find('\n');
+        if (nl == std::string::npos) continue;
+        try {
+          lines[idx[k]] = nlohmann::json::parse(w.buf.substr(0, nl));
+        } catch (const std::exception& e) {
+          die(fmt::format("participant {}: unreadable report: {}", idx[k], e.what()));
+        }
+        w.buf.erase(0, nl + 1);
+        have[idx[k]] = true;
+        got++;
+      }
+      if (!a.json && Clock::now() - last_note > std::chrono::seconds(5)) {
+        fmt::print(stderr, "level {}: {} of {} participants {}\n", level, got, P, what);
+        last_note = Clock::now();
+      }
+    }
+    return lines;
+  };
+  auto say = [&](const char* word) {
+    for (Worker& w : workers) {
+      const std::string line = std::string(word) + "\n";
+      if (write(w.to, line.data(), line.size()) != static_cast<ssize_t>(line.size()))
+        die(fmt::format("participant pid {} is gone (write: {})", w.pid, std::strerror(errno)));
+    }
+  };
+  auto cpu_of_workers = [&] {
+    double s = 0;
+    for (const Worker& w : workers)
+      if (const auto p = read_proc(w.pid)) s += p->cpu_s;
+    return s;
+  };
+
+  const auto t_start = Clock::now();
+  std::vector<LevelResult> results;
+  nlohmann::json jlevels = nlohmann::json::array();
+  std::size_t prev = 0;
+  for (std::size_t n : levels) {
+    // Opening: each worker opens its new sessions one by one (up to 10 s each
+    // on a refusal) and staggers them; generous, bounded.
+    const double open_limit = a.connect_timeout_s + 3.0 * a.stagger_s + 30.0 + 0.05 * double(n - prev) / double(P);
+    collect("ready", n, std::chrono::duration<double>(open_limit));
+    prev = n;
+    const auto srv0 = read_proc(a.server_pid);
+    const double cli0 = cpu_of_workers();
+    const auto t0 = Clock::now();
+    say("go");
+    const auto reports =
+        collect("done", n, std::chrono::duration<double>(3.0 * a.seconds_per_level + a.answer_timeout_s + 30.0));
+    const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+    const auto srv1 = read_proc(a.server_pid);
+    const double cli1 = cpu_of_workers();
+
+    LevelResult r;
+    r.vehicles = n;
+    r.participants = P;
+    LatencyHistogram h;
+    double est = 0, others = 0, send_s = 0, span_s = 0;
+    for (const nlohmann::json& w : reports) {
+      r.sent += w.at("sent").get<std::size_t>();
+      r.answered += w.at("answered").get<std::size_t>();
+      r.publish_failures += w.at("publish_failures").get<std::size_t>();
+      r.late_or_stale += w.at("late_or_stale").get<std::size_t>();
+      r.publisher_lag_s = std::max(r.publisher_lag_s, w.at("publisher_lag_s").get<double>());
+      r.open_s = std::max(r.open_s, w.at("open_s").get<double>());
+      send_s = std::max(send_s, w.at("send_s").get<double>());
+      span_s = std::max(span_s, w.at("answer_span_s").get<double>());
+      est += w.at("estimates_received").get<double>();
+      others += w.at("estimates_for_others").get<double>();
+      h.merge(LatencyHistogram::from_json(w.at("latency")));
+    }
+    r.lost = r.sent > r.answered ? r.sent - r.answered : 0;
+    r.offered_hz = static_cast<double>(n) * a.rate_hz;
+    r.sent_hz = send_s > 0 ? static_cast<double>(r.sent) / send_s : 0.0;
+    r.achieved_hz = span_s > 0 ? static_cast<double>(r.answered) / span_s : 0.0;
+    r.p50_ms = h.percentile(0.50);
+    r.p90_ms = h.percentile(0.90);
+    r.p99_ms = h.percentile(0.99);
+    r.max_ms = h.max_ms;
+    if (a.server_pid > 0 && srv0 && srv1) {
+      r.server_cpu_pct = 100.0 * (srv1->cpu_s - srv0->cpu_s) / wall;
+      r.server_rss_mb = srv1->rss_kb / 1024.0;
+      if (r.answered) r.server_cpu_us_per_answer = 1e6 * (srv1->cpu_s - srv0->cpu_s) / double(r.answered);
+    }
+    r.client_cpu_pct = 100.0 * (cli1 - cli0) / wall;  // all workers together
+    r.estimates_per_vehicle_s = est / double(n) / send_s;
+    r.others_estimates_per_vehicle_s = others / double(n) / send_s;
+    judge(a, r);
+    if (!a.json)
+      fmt::print(stderr,
+                 "level {:>5} vehicles on {} participants: sent {:.0f}/s answered {:.0f}/s lost {} p50 {:.2f} p99 "
+                 "{:.2f} ms{}\n",
+                 n, P, r.sent_hz, r.achieved_hz, r.lost, r.p50_ms, r.p99_ms,
+                 r.saturated ? " — saturated: " + r.why_saturated : "");
+    results.push_back(r);
+    jlevels.push_back(to_json(r));
+    if (r.saturated) break;
+  }
+  // Workers still waiting for a level end on "stop"; the others after their last report.
+  for (Worker& w : workers) {
+    (void)!write(w.to, "stop\n", 5);
+    close(w.to);
+  }
+  const auto reap_deadline = Clock::now() + std::chrono::seconds(10);
+  for (Worker& w : workers) {
+    while (waitpid(w.pid, nullptr, WNOHANG) == 0) {
+      if (Clock::now() > reap_deadline) {
+        kill(w.pid, SIGKILL);
+        waitpid(w.pid, nullptr, 0);
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    close(w.from);
+    w.pid = -1;
+  }
+  print_report(a, results, jlevels, P, std::chrono::duration<double>(Clock::now() - t_start).count());
+  quick_exit_after_report();
 }
 
 /// Opens up to --idle-sessions sessions (no samples) in steps, reading the
@@ -531,11 +901,33 @@ void register_load(CLI::App& app) {
               "as EstimateBatch (the server needs --batch / dds.batch: true)");
   c->add_flag("--clean-exit", a->clean_exit,
               "Close every session and delete the DDS participant before exiting (slow after saturation)");
+  c->add_option("--participants", a->participants,
+                "Spread the vehicles over this many DDS participants, one worker process each (the shape of a "
+                "fleet: a participant per vehicle); 1: every vehicle in one participant, as a gateway")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  c->add_option("--worker", a->worker, "(internal) run as worker I/P of --participants P")->group("");
   c->callback([a] {
-    if (a->idle_sessions > 0)
+    if (!a->worker.empty()) {
+      WorkerLink link;
+      const auto slash = a->worker.find('/');
+      try {
+        link.index = std::stoul(a->worker.substr(0, slash));
+        link.count = std::stoul(a->worker.substr(slash + 1));
+      } catch (const std::exception&) {
+        fail("--worker: I/P expected, not '" + a->worker + "'");
+      }
+      if (slash == std::string::npos || link.count < 1 || link.index >= link.count)
+        fail("--worker: I/P with I < P expected, not '" + a->worker + "'");
+      run_ramp(*a, &link);
+    } else if (a->idle_sessions > 0) {
+      if (a->participants > 1) fail("--idle-sessions runs in one participant (drop --participants)");
       run_idle(*a);
-    else
+    } else if (a->participants > 1) {
+      run_fleet(*a);
+    } else {
       run_ramp(*a);
+    }
   });
 }
 

@@ -64,12 +64,17 @@ struct Connection::Impl {
   std::string batch_source;
   std::mutex mu;
   std::unordered_map<std::string, std::shared_ptr<VehicleClient::State>> vehicles;  ///< looked up per estimate
+  std::atomic<std::uint64_t> received{0}, for_others{0};
 
   void dispatch(std::vector<EstimateMsg>& batch) {
     std::lock_guard lock(mu);
+    received.fetch_add(batch.size(), std::memory_order_relaxed);
     for (const EstimateMsg& e : batch) {
       auto it = vehicles.find(e.vehicle_id);
-      if (it == vehicles.end()) continue;  // another process's vehicle
+      if (it == vehicles.end()) {  // another participant's vehicle
+        for_others.fetch_add(1, std::memory_order_relaxed);
+        continue;
+      }
       VehicleClient::State& s = *it->second;
       std::function<void(const PositionFix&)> cb;
       const PositionFix f = to_fix(e);
@@ -154,6 +159,10 @@ Status ConnectionOptions::IsValid() const {
 Connection::Connection(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 void Connection::flush() { impl_->transport->flush(); }
 const std::string& Connection::batch_source() const { return impl_->batch_source; }
+std::uint64_t Connection::estimates_received() const { return impl_->received.load(std::memory_order_relaxed); }
+std::uint64_t Connection::estimates_for_others() const {
+  return impl_->for_others.load(std::memory_order_relaxed);
+}
 Connection::~Connection() {
   if (impl_ && impl_->transport) {
     impl_->transport->flush();  // queued batch samples

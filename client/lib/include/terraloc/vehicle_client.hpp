@@ -140,6 +140,12 @@ class Connection {
   void flush();
   /// This connection's fleet-batch source id ("" without batch).
   const std::string& batch_source() const;
+  /// Estimate-topic samples this participant's readers delivered (answers and
+  /// session events, each vehicle's of a fleet batch counted), and how many of
+  /// them were for vehicles this connection does not hold (another
+  /// participant's: the cost of answers not routed to their vehicle).
+  std::uint64_t estimates_received() const;
+  std::uint64_t estimates_for_others() const;
 
   struct Impl;
 
