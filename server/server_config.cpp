@@ -302,7 +302,8 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       const json& d = j["dds"];
       check_keys(d, "dds",
                  {"vendor", "domain", "history_depth", "estimate_depth", "control_depth", "writer_max_instances",
-                  "take_batch", "receive_coalesce_us", "security", "lease_duration_s", "batch", "batch_depth"});
+                  "take_batch", "receive_coalesce_us", "security", "lease_duration_s", "batch", "batch_depth",
+                  "route_answers"});
       if (d.contains("vendor")) {
         std::string name;
         get(d, "vendor", name);
@@ -325,6 +326,7 @@ Result<ServerConfig> parse_server_config(const std::string& text, ConfigFormat f
       get(d, "lease_duration_s", c.transport.lease_duration_s);
       get(d, "batch", c.transport.batch);
       get(d, "batch_depth", c.transport.batch_depth);
+      get(d, "route_answers", c.transport.route_answers);
     }
     if (j.contains("sessions")) {
       const json& s = j["sessions"];
@@ -442,7 +444,8 @@ std::string default_config_json() {
               {"security", {{"dir", ""}, {"identity", "server"}}},
               {"lease_duration_s", c.transport.lease_duration_s},
               {"batch", c.transport.batch},
-              {"batch_depth", c.transport.batch_depth}}},
+              {"batch_depth", c.transport.batch_depth},
+              {"route_answers", c.transport.route_answers}}},
             {"sessions",
              {{"workers", c.sessions.workers},
               {"queue_capacity", c.sessions.queue_capacity},

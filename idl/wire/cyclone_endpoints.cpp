@@ -12,7 +12,9 @@
 #include <cstdlib>
 #include <map>
 #include <mutex>
+#include <shared_mutex>
 #include <string>
+#include <unordered_map>
 #include <thread>
 
 #include "wire/cyclone_convert.hpp"
@@ -209,16 +211,22 @@ class CycloneHooks {
     const dds_entity_t w = dds_create_writer(parent, topic(row.topic), q.q, nullptr);
     if (w < 0) return fail("create writer", w);
     // Right-sized status and estimate samples (write_compact): the writers'
-    // sertype, found by a probe (not with DDS Security: the permissions
-    // grant no probe partition).
-    if (!o_.security.enabled() && o_.role == TransportRole::kServer) {
-      if (row.topic == TopicId::kStatus) {
-        const terraloc_SessionStatus status{};  // bounded strings are char arrays: empty
-        compact_[w] = probe_type(topic(row.topic), &status, true);
-      } else if (row.topic == TopicId::kEstimate) {
-        const terraloc_PositionEstimate estimate{};
-        compact_[w] = probe_type(topic(row.topic), &estimate, false);
+    // sertype, found by a probe once per topic (not with DDS Security: the
+    // permissions grant no probe partition).
+    if (!o_.security.enabled() && o_.role == TransportRole::kServer &&
+        (row.topic == TopicId::kStatus || row.topic == TopicId::kEstimate)) {
+      const ddsi_sertype*& type = probed_[static_cast<std::size_t>(row.topic)];
+      if (type == nullptr) {
+        if (row.topic == TopicId::kStatus) {
+          const terraloc_SessionStatus status{};  // bounded strings are char arrays: empty
+          type = probe_type(topic(row.topic), &status, true);
+        } else {
+          const terraloc_PositionEstimate estimate{};
+          type = probe_type(topic(row.topic), &estimate, false);
+        }
       }
+      std::unique_lock l(compact_mu_);
+      compact_[w] = type;
     }
     return w;
   }
@@ -244,18 +252,45 @@ class CycloneHooks {
     return r;
   }
 
-  /// Takes up to `max` loaned samples (receive thread only).
+  /// Takes up to `max` loaned samples (receive thread only): visit(sample,
+  /// false, the writing participant's GUID prefix — looked up only with
+  /// `want_writer`, zero otherwise).
   template <typename Idl, typename F>
-  std::size_t take(Reader reader, std::size_t max, F&& visit) {
+  std::size_t take(Reader reader, std::size_t max, bool want_writer, F&& visit) {
     buf_.assign(max, nullptr);  // null: request a loan
     info_.resize(max);
     const dds_return_t n = dds_take(reader, buf_.data(), info_.data(), max, static_cast<uint32_t>(max));
     if (n <= 0) return 0;
     // Ignore-local readers (PlanRow::others_only) never see their own samples.
+    static const GuidPrefix kNone{};
     for (dds_return_t i = 0; i < n; ++i)
-      if (info_[i].valid_data) visit(*static_cast<const Idl*>(buf_[i]), false);
+      if (info_[i].valid_data)
+        visit(*static_cast<const Idl*>(buf_[i]), false,
+              want_writer ? writer_of(reader, info_[i].publication_handle) : kNone);
     dds_return_loan(reader, buf_.data(), n);
     return static_cast<std::size_t>(n);
+  }
+
+  GuidPrefix own_prefix() const {
+    dds_guid_t g;
+    GuidPrefix p{};
+    if (dds_get_guid(pp_, &g) == DDS_RETCODE_OK) std::copy(g.v, g.v + 12, p.begin());
+    return p;
+  }
+
+  /// True once `w` has matched a reader of participant `p` (its matched
+  /// subscriptions' participant keys).
+  bool writer_reaches(Writer w, const GuidPrefix& p) const {
+    dds_instance_handle_t handles[64];
+    const dds_return_t n = dds_get_matched_subscriptions(w, handles, 64);
+    for (dds_return_t i = 0; i < std::min<dds_return_t>(n, 64); ++i) {
+      dds_builtintopic_endpoint_t* ep = dds_get_matched_subscription_data(w, handles[i]);
+      if (ep == nullptr) continue;
+      const bool same = std::equal(p.begin(), p.end(), ep->participant_key.v);
+      dds_builtintopic_free_endpoint(ep);
+      if (same) return true;
+    }
+    return false;
   }
 
   /// Low-rate writers (`now`: session control, status, commands, heartbeats,
@@ -266,8 +301,12 @@ class CycloneHooks {
   bool write(Writer w, const Msg& m, bool now) {
     Idl s;
     cyclone::to_idl(m, s);
-    const auto it = compact_.find(w);
-    const ddsi_sertype* type = it != compact_.end() ? it->second : nullptr;
+    const ddsi_sertype* type = nullptr;
+    {
+      std::shared_lock l(compact_mu_);  // answer-partition writers are added at run time
+      const auto it = compact_.find(w);
+      if (it != compact_.end()) type = it->second;
+    }
     // Right-sized (~170 B instead of a 4 KiB buffer per answer held until acknowledged).
     const dds_return_t rc = type != nullptr ? write_compact(w, type, &s) : dds_write(w, &s);
     if (now) dds_write_flush(w);
@@ -333,7 +372,12 @@ class CycloneHooks {
     pp_ = ws_ = wake_ = 0;
     topics_.fill(0);
     publishers_.clear();
-    compact_.clear();
+    {
+      std::unique_lock l(compact_mu_);
+      compact_.clear();
+    }
+    probed_.fill(nullptr);
+    writers_of_.clear();
     if (domain_held_) DomainShare::release(o_.domain);
     domain_held_ = false;
   }
@@ -432,6 +476,23 @@ class CycloneHooks {
   std::map<std::string, dds_entity_t> publishers_;
   /// Writers that write right-sized serialized copies, with their sertype (owned by the topic).
   std::map<dds_entity_t, const ddsi_sertype*> compact_;
+  mutable std::shared_mutex compact_mu_;
+  std::array<const ddsi_sertype*, kTopicCount> probed_{};  ///< per topic, found once
+  /// take(): the participant of each matched writer (receive thread only).
+  std::unordered_map<dds_instance_handle_t, GuidPrefix> writers_of_;
+
+  const GuidPrefix& writer_of(dds_entity_t reader, dds_instance_handle_t h) {
+    auto it = writers_of_.find(h);
+    if (it != writers_of_.end()) return it->second;
+    static const GuidPrefix kUnknown{};  // unmatched meanwhile: not cached
+    dds_builtintopic_endpoint_t* ep = dds_get_matched_publication_data(reader, h);
+    if (ep == nullptr) return kUnknown;
+    GuidPrefix p{};
+    std::copy(ep->participant_key.v, ep->participant_key.v + 12, p.begin());
+    dds_builtintopic_free_endpoint(ep);
+    if (writers_of_.size() >= 65536) writers_of_.clear();  // bounded under participant churn
+    return writers_of_.emplace(h, p).first->second;
+  }
   bool domain_held_ = false;             ///< a DomainShare reference (lease_duration_s set)
   std::vector<void*> buf_;               ///< take(): loan pointers
   std::vector<dds_sample_info_t> info_;  ///< take(): sample infos

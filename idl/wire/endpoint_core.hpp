@@ -9,8 +9,11 @@
 //   Status open(), Status create_topic(TopicId),
 //   Result<Writer> make_writer(const PlanRow&, const std::string* partition),
 //   Result<Reader> make_reader(const PlanRow&, const std::vector<std::string>* partitions),
-//   template <class Idl, class F> std::size_t take(Reader, std::size_t max, F&& visit)
-//     (visit(const Idl&, bool written_by_this_participant) per valid sample; returns samples taken),
+//   template <class Idl, class F> std::size_t take(Reader, std::size_t max, bool want_writer, F&& visit)
+//     (visit(const Idl&, bool written_by_this_participant, const GuidPrefix& writer) per valid
+//     sample, the writer's participant looked up if want_writer (zero if not known); returns
+//     samples taken),
+//   GuidPrefix own_prefix(), bool writer_reaches(Writer, const GuidPrefix&) (answer routing),
 //   template <class Idl, class Msg> bool write(Writer, const Msg&, bool send_now),
 //   bool write_batch(Writer, const std::string& source, std::uint64_t seq, const std::vector<SampleMsg>&)
 //     and the same for EstimateMsg,
@@ -26,8 +29,12 @@
 #include <array>
 #include <atomic>
 #include <memory>
+#include <map>
 #include <mutex>
+#include <set>
+#include <shared_mutex>
 #include <string>
+#include <unordered_map>
 #include <thread>
 #include <type_traits>
 #include <vector>
@@ -45,7 +52,9 @@ class EndpointCore {
   using Reader = typename V::Reader;
   using Writer = typename V::Writer;
 
-  EndpointCore(const TransportOptions& o, Handlers& h) : o_(o), h_(h), v_(o_) {}
+  EndpointCore(const TransportOptions& o, Handlers& h) : o_(o), h_(h), v_(o_) {
+    routing_ = o_.route_answers && !o_.security.enabled() && o_.role != TransportRole::kOperator;
+  }
   ~EndpointCore() { stop(); }
   EndpointCore(const EndpointCore&) = delete;
   EndpointCore& operator=(const EndpointCore&) = delete;
@@ -75,7 +84,11 @@ class EndpointCore {
           if (row.must_match) match_writers_.push_back(w);
         }
       } else if (!row.per_region) {
-        const Result<Reader> made = v_.make_reader(row, nullptr);
+        // Answer routing: a client reads its own answer partition and the default one.
+        const bool routed_in = routing_ && client &&
+                               (row.topic == TopicId::kEstimate || row.topic == TopicId::kEstimateBatch);
+        const std::vector<std::string> own{std::string(), answer_partition(v_.own_prefix())};
+        const Result<Reader> made = v_.make_reader(row, routed_in ? &own : nullptr);
         if (!made) return Error{made.error()};
         const Reader r = *made;
         std::lock_guard l(readers_mu_);
@@ -125,7 +138,15 @@ class EndpointCore {
     if (w == Writer{} || !fits_bounds(m)) return false;
     if (estimate_batcher_ && m.source != kNoBatchSource && m.kind == EstimateKind::kAnswer)
       return estimate_batcher_->append(m);
-    return v_.template write<typename V::PositionEstimate>(w, m, false);
+    Route* r = routed(m.vehicle_id);
+    if (r == nullptr) return v_.template write<typename V::PositionEstimate>(w, m, false);
+    const bool ok = v_.template write<typename V::PositionEstimate>(r->estimate, m, false);
+    // After the write: a flush() between marking and writing would leave it queued.
+    if (!r->dirty.exchange(true, std::memory_order_acq_rel)) {
+      std::lock_guard l(dirty_mu_);
+      dirty_.push_back(r);
+    }
+    return ok;
   }
   bool publish(const SessionStatusMsg& m) {
     return write_one<typename V::SessionStatus>(TopicId::kStatus, m);
@@ -155,6 +176,12 @@ class EndpointCore {
   bool release(const std::string& vehicle_id) {
     const Writer w = writer(TopicId::kEstimate);
     if (w == Writer{} || vehicle_id.empty() || vehicle_id.size() > kMaxVehicleIdLength) return false;
+    if (routing_) {  // the vehicle's answer-partition writer holds its instance too
+      std::shared_lock l(route_mu_);
+      const auto it = vehicle_route_.find(vehicle_id);
+      if (it != vehicle_route_.end() && it->second->estimate_ready.load(std::memory_order_acquire))
+        v_.unregister(it->second->estimate, vehicle_id);
+    }
     return v_.unregister(w, vehicle_id);
   }
 
@@ -162,6 +189,26 @@ class EndpointCore {
     if (estimate_batcher_) estimate_batcher_->flush();
     if (attitude_batcher_) attitude_batcher_->flush();
     for (const Writer w : high_rate_) v_.flush(w);
+    if (routing_) {
+      std::vector<Route*> dirty;
+      {
+        std::lock_guard l(dirty_mu_);
+        dirty.swap(dirty_);
+      }
+      for (Route* r : dirty) {
+        r->dirty.store(false, std::memory_order_release);  // a write after this marks it again
+        v_.flush(r->estimate);
+      }
+    }
+  }
+
+  AnswerRouteStats route_stats() const {
+    AnswerRouteStats st;
+    std::shared_lock l(route_mu_);
+    st.participants = routes_.size();
+    for (const auto& [p, r] : routes_) st.routed += r->estimate_ready.load(std::memory_order_relaxed) ? 1 : 0;
+    st.vehicles = vehicle_route_.size();
+    return st;
   }
 
   bool all_matched() const {
@@ -195,6 +242,18 @@ class EndpointCore {
     high_rate_.clear();
     match_writers_.clear();
     match_readers_.clear();
+    {
+      std::unique_lock l(route_mu_);
+      vehicle_route_.clear();
+      source_route_.clear();
+      routes_.clear();
+      servers_.clear();
+    }
+    {
+      std::lock_guard l(dirty_mu_);
+      dirty_.clear();
+    }
+    pending_readers_.clear();
     std::lock_guard l(readers_mu_);
     for (auto& r : readers_) r.clear();
   }
@@ -230,7 +289,7 @@ class EndpointCore {
   /// Server: one EstimateBatch of `v` (answers of batch source `source`).
   bool write_estimate_batch(std::uint32_t source, const std::vector<EstimateMsg>& v) {
     const std::string id = sources_.name(source);
-    const Writer w = writer(TopicId::kEstimateBatch);
+    const Writer w = routed_batch(source, writer(TopicId::kEstimateBatch));
     if (id.empty() || v.empty() || w == Writer{}) return false;
     const std::uint64_t seq = estimate_batch_seq_.fetch_add(1, std::memory_order_relaxed);
     return count_batch_write(v_.write_batch(w, id, seq, v), v.size());
@@ -248,12 +307,24 @@ class EndpointCore {
   template <typename Idl, typename Handler>
   void drain(const ReaderEntry& e, Handler& handler) {
     using Msg = decltype(V::convert(std::declval<const Idl&>()));
+    // Answer routing (server): a vehicle's samples and session control say
+    // which participant it answers to; the servers' own topics say which
+    // participants are servers (their forwarded samples do not move a route).
+    constexpr bool kVehicleTopic = std::is_same_v<Msg, SampleMsg> || std::is_same_v<Msg, ControlMsg>;
+    constexpr bool kServerTopic = std::is_same_v<Msg, HandOverMsg> || std::is_same_v<Msg, ShardHeartbeatMsg> ||
+                                  std::is_same_v<Msg, HeartbeatMsg> || std::is_same_v<Msg, EstimateMsg>;
+    const bool want = routing_ && o_.role == TransportRole::kServer && (kVehicleTopic || kServerTopic);
     std::vector<Msg> batch;
     for (;;) {
       batch.clear();
-      const std::size_t n = v_.template take<Idl>(e.reader, o_.take_batch, [&](const Idl& s, bool own) {
-        if (!(e.skip_own && own)) batch.push_back(V::convert(s));
-      });
+      const std::size_t n =
+          v_.template take<Idl>(e.reader, o_.take_batch, want, [&](const Idl& s, bool own, const GuidPrefix& from) {
+            if (e.skip_own && own) return;
+            batch.push_back(V::convert(s));
+            if (!want) return;
+            if constexpr (kVehicleTopic) note_route(batch.back().vehicle_id, from);
+            if constexpr (kServerTopic) note_server(from);
+          });
       if constexpr (std::is_same_v<Msg, SampleMsg>)
         for (SampleMsg& m : batch) m.region = e.region;
       if (!batch.empty() && handler) handler(batch);
@@ -268,10 +339,12 @@ class EndpointCore {
     for (;;) {
       samples.clear();
       const std::size_t n =
-          v_.template take<typename V::AttitudeBatch>(e.reader, o_.take_batch, [&](const auto& b, bool) {
+          v_.template take<typename V::AttitudeBatch>(
+              e.reader, o_.take_batch, routing_, [&](const auto& b, bool, const GuidPrefix& from) {
             const BatchHeader head = V::header(b);
             if (!accept_batch(head)) return;
             const std::uint32_t source = sources_.intern(head.source_id);
+            if (routing_) note_source_route(source, from);
             const std::size_t first = samples.size();
             V::append(b, samples);
             for (std::size_t k = first; k < samples.size(); ++k) {
@@ -292,7 +365,8 @@ class EndpointCore {
     for (;;) {
       estimates.clear();
       const std::size_t n =
-          v_.template take<typename V::EstimateBatch>(e.reader, o_.take_batch, [&](const auto& b, bool own) {
+          v_.template take<typename V::EstimateBatch>(
+              e.reader, o_.take_batch, false, [&](const auto& b, bool own, const GuidPrefix&) {
             if (e.skip_own && own) return;  // our own answers
             const BatchHeader head = V::header(b);
             if (client && head.source_id != o_.batch_source) return;  // another connection's answers
@@ -345,6 +419,7 @@ class EndpointCore {
       }
       for (TopicId t : kDrainOrder)
         for (const ReaderEntry& e : readers[static_cast<std::size_t>(t)]) drain_topic(t, e);
+      add_route_readers();
     }
   }
 
@@ -378,6 +453,151 @@ class EndpointCore {
     c_.batch_samples_out.fetch_add(samples, std::memory_order_relaxed);
     return true;
   }
+
+  // ------------------------------------------------------------ answer routing
+  /// One participant that sends vehicles' samples: its answer partition and,
+  /// made on its first answer, the writers into it. Until the writer has
+  /// matched that participant's reader its answers go through the default one.
+  struct Route {
+    GuidPrefix participant{};
+    std::string partition;
+    Writer estimate{}, batch{};  ///< written once under create_mu_, before *_ready
+    std::atomic<bool> estimate_ready{false}, batch_ready{false};
+    std::atomic<std::int64_t> next_check_ns{0};
+    bool failed = false;  ///< a writer could not be made: stays on the default writer (create_mu_)
+    std::atomic<bool> dirty{false};  ///< written since the last flush()
+  };
+
+  /// Receive thread: `vehicle`'s samples or control come from participant `from`.
+  void note_route(const std::string& vehicle, const GuidPrefix& from) {
+    if (from == GuidPrefix{}) return;
+    {
+      std::shared_lock l(route_mu_);
+      if (servers_.count(from)) return;  // a server forwarding a late sample
+      const auto it = vehicle_route_.find(vehicle);
+      if (it != vehicle_route_.end() && it->second->participant == from) return;
+    }
+    std::unique_lock l(route_mu_);
+    vehicle_route_[vehicle] = route_for(from);
+  }
+  void note_source_route(std::uint32_t source, const GuidPrefix& from) {
+    if (from == GuidPrefix{}) return;
+    {
+      std::shared_lock l(route_mu_);
+      const auto it = source_route_.find(source);
+      if (it != source_route_.end() && it->second->participant == from) return;
+    }
+    std::unique_lock l(route_mu_);
+    source_route_[source] = route_for(from);
+  }
+  void note_server(const GuidPrefix& from) {
+    if (from == GuidPrefix{}) return;
+    {
+      std::shared_lock l(route_mu_);
+      if (servers_.count(from)) return;
+    }
+    std::unique_lock l(route_mu_);
+    servers_.insert(from);
+  }
+  /// route_mu_ held exclusively.
+  Route* route_for(const GuidPrefix& p) {
+    std::unique_ptr<Route>& r = routes_[p];
+    if (!r) {
+      r = std::make_unique<Route>();
+      r->participant = p;
+      r->partition = answer_partition(p);
+      if (o_.hot_standby) pending_readers_.push_back(r.get());  // receive thread only
+    }
+    return r.get();
+  }
+
+  /// The route of `vehicle`'s answers once its participant's writer has
+  /// matched; null until then (the default writer).
+  Route* routed(const std::string& vehicle) {
+    if (!routing_ || o_.role != TransportRole::kServer) return nullptr;
+    Route* r = nullptr;
+    {
+      std::shared_lock l(route_mu_);
+      const auto it = vehicle_route_.find(vehicle);
+      if (it == vehicle_route_.end()) return nullptr;
+      r = it->second;
+    }
+    if (!r->estimate_ready.load(std::memory_order_acquire) && !prepare(*r, false)) return nullptr;
+    return r;
+  }
+  Writer routed_batch(std::uint32_t source, Writer def) {
+    if (!routing_ || def == Writer{}) return def;
+    Route* r = nullptr;
+    {
+      std::shared_lock l(route_mu_);
+      const auto it = source_route_.find(source);
+      if (it == source_route_.end()) return def;
+      r = it->second;
+    }
+    if (!r->batch_ready.load(std::memory_order_acquire) && !prepare(*r, true)) return def;
+    return r->batch;
+  }
+  /// Makes the route's writer on first use and checks (at most every 10 ms)
+  /// whether the participant's reader has matched it; true once it has.
+  bool prepare(Route& r, bool batch) {
+    const std::int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                 std::chrono::steady_clock::now().time_since_epoch())
+                                 .count();
+    std::int64_t next = r.next_check_ns.load(std::memory_order_relaxed);
+    if (now < next || !r.next_check_ns.compare_exchange_strong(next, now + 10'000'000)) return false;
+    std::lock_guard l(create_mu_);
+    Writer& w = batch ? r.batch : r.estimate;
+    if (w == Writer{}) {
+      if (r.failed) return false;
+      const TopicId t = batch ? TopicId::kEstimateBatch : TopicId::kEstimate;
+      for (const PlanRow& row : plan_for(o_))
+        if (row.topic == t && row.dir == Direction::kWrite) {
+          const Result<Writer> made = v_.make_writer(row, &r.partition);
+          if (!made) {
+            r.failed = true;
+            return false;
+          }
+          w = *made;
+        }
+      if (w == Writer{}) return false;
+    }
+    if (!v_.writer_reaches(w, r.participant)) return false;
+    (batch ? r.batch_ready : r.estimate_ready).store(true, std::memory_order_release);
+    return true;
+  }
+  /// Receive thread, hot standby: read what the active server delivers in
+  /// every participant's answer partition too.
+  void add_route_readers() {
+    if (pending_readers_.empty()) return;
+    std::vector<Route*> todo;
+    {
+      std::unique_lock l(route_mu_);
+      todo.swap(pending_readers_);
+    }
+    for (Route* r : todo) {
+      const std::vector<std::string> partitions{r->partition};
+      for (const PlanRow& row : plan_for(o_)) {
+        if (row.dir != Direction::kRead || row.per_region ||
+            (row.topic != TopicId::kEstimate && row.topic != TopicId::kEstimateBatch))
+          continue;
+        const Result<Reader> made = v_.make_reader(row, &partitions);
+        if (!made) continue;  // the default partition still shows what was delivered before routing
+        std::lock_guard l(readers_mu_);
+        readers_[static_cast<std::size_t>(row.topic)].push_back({*made, row.qos.others_only});
+      }
+    }
+  }
+
+  bool routing_ = false;  ///< route_answers, unsecured, server or client
+  mutable std::shared_mutex route_mu_;
+  std::map<GuidPrefix, std::unique_ptr<Route>> routes_;     ///< route_mu_
+  std::unordered_map<std::string, Route*> vehicle_route_;  ///< route_mu_
+  std::unordered_map<std::uint32_t, Route*> source_route_; ///< batch source → route; route_mu_
+  std::set<GuidPrefix> servers_;                            ///< route_mu_
+  std::vector<Route*> pending_readers_;                     ///< route_mu_ (hot standby)
+  std::mutex create_mu_;
+  std::mutex dirty_mu_;
+  std::vector<Route*> dirty_;  ///< dirty_mu_
 
   const TransportOptions o_;
   Handlers& h_;
@@ -420,6 +640,7 @@ class ServerEndpointOf final : public ServerEndpoint {
     return core_.add_regions(regions);
   }
   BatchStats batch_stats() const override { return core_.batch_stats(); }
+  AnswerRouteStats route_stats() const override { return core_.route_stats(); }
 
  private:
   EndpointCore<V> core_;

@@ -46,6 +46,13 @@ struct BatchStats {
   std::uint64_t batch_write_failures = 0;
 };
 
+/// Answer routing (server, TransportOptions::route_answers): participants
+/// sending vehicles' samples, those answered through their own partition's
+/// writer (the others still in the default partition), vehicles routed.
+struct AnswerRouteStats {
+  std::size_t participants = 0, routed = 0, vehicles = 0;
+};
+
 /// What every role's endpoint does: start, match, stop.
 class Endpoint {
  public:
@@ -131,6 +138,7 @@ class ServerEndpoint : public Endpoint {
   virtual Status add_regions(const std::vector<std::uint32_t>& regions) = 0;
 
   virtual BatchStats batch_stats() const = 0;
+  virtual AnswerRouteStats route_stats() const = 0;
 };
 
 /// A vehicle, or a fleet gateway for many: writes samples and session

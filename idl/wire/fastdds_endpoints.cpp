@@ -9,6 +9,8 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/rtps/common/InstanceHandle.h>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/publisher/qos/PublisherQos.hpp>
@@ -26,6 +28,7 @@
 #include <condition_variable>
 #include <map>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "terraloc_fastdds/terralocPubSubTypes.h"
@@ -47,6 +50,31 @@ class WakeListener final : public fdds::DataReaderListener {
 
  private:
   std::function<void()> wake_;
+};
+
+/// Which participants' readers each answer-partition writer has matched
+/// (Fast DDS 2.9's get_matched_subscriptions is unsupported): bookkeeping only.
+class MatchListener final : public fdds::DataWriterListener {
+ public:
+  void on_publication_matched(fdds::DataWriter* w, const fdds::PublicationMatchedStatus& st) override {
+    const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(st.last_subscription_handle);
+    GuidPrefix p;
+    std::copy(std::begin(guid.guidPrefix.value), std::end(guid.guidPrefix.value), p.begin());
+    std::lock_guard l(mu_);
+    if (st.current_count_change > 0)
+      matched_[w].insert(p);
+    else if (st.current_count_change < 0)
+      matched_[w].erase(p);
+  }
+  bool reaches(fdds::DataWriter* w, const GuidPrefix& p) const {
+    std::lock_guard l(mu_);
+    const auto it = matched_.find(w);
+    return it != matched_.end() && it->second.count(p) > 0;
+  }
+
+ private:
+  mutable std::mutex mu_;
+  std::map<fdds::DataWriter*, std::set<GuidPrefix>> matched_;
 };
 
 template <typename QosT>
@@ -149,8 +177,13 @@ class FastDdsHooks {
     // Fast's default heartbeat period is 3 s: at 100 Hz a keep-last writer
     // would hold 300 unacknowledged samples per vehicle. 100 ms as Cyclone.
     q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000u);
-    fdds::DataWriter* w = pub->create_datawriter(topic(row.topic), q, nullptr);
+    // Answer-partition writers tell which participants they reach (writer_reaches).
+    const bool routed = partition != nullptr && partition->rfind("terraloc.answers.", 0) == 0;
+    fdds::DataWriter* w = routed ? pub->create_datawriter(topic(row.topic), q, &matches_,
+                                                          fdds::StatusMask::publication_matched())
+                                 : pub->create_datawriter(topic(row.topic), q, nullptr);
     if (!w) return fail(rw_failure());
+    std::lock_guard l(writers_mu_);
     writers_.push_back(w);
     return w;
   }
@@ -180,17 +213,31 @@ class FastDdsHooks {
     return r;
   }
 
+  /// visit(sample, written by this participant, the writing participant's GUID prefix).
   template <typename Idl, typename F>
-  std::size_t take(Reader reader, std::size_t max, F&& visit) {
+  std::size_t take(Reader reader, std::size_t max, bool /*want_writer: always at hand*/, F&& visit) {
     fdds::LoanableSequence<Idl> data;
     fdds::SampleInfoSeq infos;
     if (reader->take(data, infos, static_cast<int32_t>(max)) != ReturnOk()) return 0;
     const auto n = data.length();
-    for (decltype(data.length()) i = 0; i < n; ++i)
-      if (infos[i].valid_data) visit(data[i], infos[i].sample_identity.writer_guid().guidPrefix == own_);
+    GuidPrefix from;
+    for (decltype(data.length()) i = 0; i < n; ++i) {
+      if (!infos[i].valid_data) continue;
+      const auto& prefix = infos[i].sample_identity.writer_guid().guidPrefix;
+      std::copy(std::begin(prefix.value), std::end(prefix.value), from.begin());
+      visit(data[i], prefix == own_, from);
+    }
     reader->return_loan(data, infos);
     return static_cast<std::size_t>(n);
   }
+
+  GuidPrefix own_prefix() const {
+    GuidPrefix p;
+    std::copy(std::begin(own_.value), std::end(own_.value), p.begin());
+    return p;
+  }
+  /// True once `w` (an answer-partition writer) has matched a reader of participant `p`.
+  bool writer_reaches(Writer w, const GuidPrefix& p) const { return matches_.reaches(w, p); }
 
   template <typename Idl, typename Msg>
   bool write(Writer w, const Msg& m, bool) {
@@ -253,6 +300,7 @@ class FastDdsHooks {
       // a reliable writer whose history still holds unacknowledged samples
       // (a killed reader, e.g. a primary server after kill -9) while its
       // heartbeat event runs (eProsima/Fast-DDS#4076, fixed after 2.9).
+      std::lock_guard l(writers_mu_);
       for (fdds::DataWriter* w : writers_) {
         std::size_t removed = 0;
         w->clear_history(&removed);
@@ -265,6 +313,7 @@ class FastDdsHooks {
     sub_ = nullptr;
     topics_.fill(nullptr);
     publishers_.clear();
+    std::lock_guard l(writers_mu_);
     writers_.clear();
   }
 
@@ -329,6 +378,8 @@ class FastDdsHooks {
   fdds::Subscriber* sub_ = nullptr;
   std::array<fdds::Topic*, kTopicCount> topics_{};
   std::map<std::string, fdds::Publisher*> publishers_;
+  MatchListener matches_;                   ///< answer-partition writers' matched participants
+  std::mutex writers_mu_;                   ///< writers are also made at run time (answer routing)
   std::vector<fdds::DataWriter*> writers_;  ///< every writer (close() empties their histories)
   std::mutex mu_;
   std::condition_variable cv_;

@@ -14,6 +14,16 @@ std::optional<DdsVendor> parse_vendor(std::string_view s) {
 
 std::string region_partition(std::uint32_t region) { return "terraloc.region." + std::to_string(region); }
 
+std::string answer_partition(const GuidPrefix& p) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string s = "terraloc.answers.";
+  for (std::uint8_t b : p) {
+    s.push_back(kHex[b >> 4]);
+    s.push_back(kHex[b & 15]);
+  }
+  return s;
+}
+
 std::string_view to_string(DdsVendor v) { return v == DdsVendor::kCyclone ? "cyclone" : "fastdds"; }
 
 Status TransportOptions::IsValid() const {

@@ -3,6 +3,7 @@
 // once (IsValid) before any DDS entity exists.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <optional>
@@ -29,6 +30,12 @@ enum class TransportRole { kServer, kClient, kOperator };
 
 /// DDS partition of region r's attitude and session-control traffic.
 std::string region_partition(std::uint32_t region);
+
+/// A DDS participant's GUID prefix (RTPS: the same on both vendors).
+using GuidPrefix = std::array<std::uint8_t, 12>;
+/// DDS partition of the answers to one participant's vehicles:
+/// "terraloc.answers." + the prefix in hex (docs/SERVICE.md, "Answer routing").
+std::string answer_partition(const GuidPrefix& participant);
 
 struct TransportOptions {
   DdsVendor vendor = DdsVendor::kCyclone;
@@ -78,6 +85,14 @@ struct TransportOptions {
   std::string batch_source;
   /// Keep-last depth per source of the batch writers and readers.
   std::int32_t batch_depth = 2000;
+  /// Answer routing (docs/SERVICE.md): the server writes the estimates of a
+  /// vehicle into answer_partition() of the participant that sends its
+  /// samples, through one estimate writer per participant, once that
+  /// participant's reader has matched it (until then, and for peers that do
+  /// not route, in the default partition); a client reads the default
+  /// partition and its own. So a participant receives its own vehicles'
+  /// answers only. Off with DDS Security (the permissions grant no partitions).
+  bool route_answers = true;
 
   /// The estimate writer's depth: estimate_depth, or for 0 history_depth
   /// (1000). A keep-last writer drops a vehicle's oldest unacknowledged answer

@@ -61,6 +61,16 @@ std::string metrics_text(const OpsInputs& in) {
     const HaCounters h = in.ha();
     text += format_ha_prometheus(h.active, h.takeovers, h.stand_downs, h.replayed, h.live_peers);
   }
+  if (in.routes) {
+    const AnswerRouteCounters r = in.routes();
+    text += "# HELP terraloc_answer_routes Participants sending vehicles' samples to this server (answer routing).\n"
+            "# TYPE terraloc_answer_routes gauge\nterraloc_answer_routes " +
+            std::to_string(r.participants) +
+            "\n# HELP terraloc_answer_routes_matched Of those, answered in their own answer partition (the others "
+            "in the default partition, read by every participant).\n"
+            "# TYPE terraloc_answer_routes_matched gauge\nterraloc_answer_routes_matched " +
+            std::to_string(r.routed) + "\n";
+  }
   return text;
 }
 

@@ -23,6 +23,11 @@ struct FleetBatchCounters {
   std::uint64_t batches_malformed = 0, batch_write_failures = 0;
 };
 
+/// Answer routing figures of the transport (wire::AnswerRouteStats).
+struct AnswerRouteCounters {
+  std::size_t participants = 0, routed = 0, vehicles = 0;
+};
+
 /// Hot-standby figures (failover controller and estimate gate).
 struct HaCounters {
   bool active = true;
@@ -55,6 +60,7 @@ struct OpsInputs {
   std::function<FleetBatchCounters()> batches;                 ///< dds.batch only
   std::function<CheckpointStats()> checkpoints;                ///< with a state database only
   std::function<HaCounters()> ha;                              ///< hot standby only
+  std::function<AnswerRouteCounters()> routes;                 ///< dds.route_answers only
   std::function<std::optional<ProcSample>()> process = [] { return read_proc(); };
 };
 

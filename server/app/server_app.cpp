@@ -362,6 +362,11 @@ OpsInputs ServerApp::ops_inputs() {
                                 b.batch_samples_out, b.batches_malformed, b.batch_write_failures};
     };
   if (checkpointer_) in.checkpoints = [this] { return checkpointer_->stats(); };
+  if (cfg_.transport.route_answers && !cfg_.transport.security.enabled())
+    in.routes = [this] {
+      const wire::AnswerRouteStats r = transport_->route_stats();
+      return AnswerRouteCounters{r.participants, r.routed, r.vehicles};
+    };
   if (failover_)
     in.ha = [this] {
       HaCounters h;

@@ -379,3 +379,28 @@ foreach(pair "cyclone;cyclone" "fastdds;fastdds" "fastdds;cyclone" "cyclone;fast
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS integration)
   math(EXPR port "${port} + 1")
 endforeach()
+
+# Answer routing (docs/SERVICE.md): 4 participants, each receives only its own
+# vehicles' answers, on every vendor pairing and with Cyclone write batching;
+# the same ramp unrouted as the contrast (domains 200-204, ports 19200-19204).
+set(route_domain 200)
+set(route_port 19200)
+foreach(pair "cyclone;cyclone" "cyclone;fastdds" "fastdds;cyclone" "fastdds;fastdds" "cyclone;cyclone;writebatch")
+  list(GET pair 0 srv)
+  list(GET pair 1 cli)
+  list(LENGTH pair n)
+  set(variant "")
+  set(suffix "")
+  if(n GREATER 2)
+    set(variant writebatch)
+    set(suffix .writebatch)
+  endif()
+  set(name loopback.answer_routing.${srv}_servers.${cli}_clients${suffix})
+  add_test(NAME ${name}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/answer_routing_check.sh $<TARGET_FILE:terraloc-server>
+            $<TARGET_FILE:terraloc> ${srv} ${cli} ${route_domain} ${route_port}
+            ${CMAKE_CURRENT_BINARY_DIR}/answer-routing-${srv}-${cli}${suffix} ${variant})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 300 LABELS integration)
+  math(EXPR route_domain "${route_domain} + 1")
+  math(EXPR route_port "${route_port} + 1")
+endforeach()

@@ -180,6 +180,7 @@ Result<std::unique_ptr<Connection>> Connection::create(const ConnectionOptions& 
   t.regions = o.regions;
   t.lease_duration_s = o.lease_duration_s;
   t.batch = o.batch;
+  t.route_answers = o.route_answers;
   if (o.batch) {
     t.batch_source = o.batch_source;
     if (t.batch_source.empty()) {

@@ -61,6 +61,10 @@ struct ConnectionOptions {
   /// With batch: this connection's source id (1..64 characters, unique in the
   /// domain); empty: "<hostname>-<pid>-<n>".
   std::string batch_source{};
+  /// Read the answers in this participant's own answer partition too, where
+  /// a routing server writes them (docs/SERVICE.md, "Answer routing"); off:
+  /// the default partition only (every vehicle's answers, filtered by id).
+  bool route_answers = true;
 
   /// The first problem found, if any; also checks that the security files
   /// (if any) are all set and readable.
