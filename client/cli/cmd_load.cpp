@@ -25,6 +25,7 @@
 #include <cstring>
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -205,6 +206,20 @@ struct LatencyHistogram {
   }
 };
 
+/// Bytes and packets received on the loopback interface so far (/proc/net/dev).
+std::optional<std::pair<std::uint64_t, std::uint64_t>> loopback_bytes() {
+  std::FILE* f = std::fopen("/proc/net/dev", "r");
+  if (!f) return std::nullopt;
+  char line[512];
+  std::optional<std::pair<std::uint64_t, std::uint64_t>> out;
+  while (std::fgets(line, sizeof line, f)) {
+    unsigned long long bytes = 0, packets = 0;
+    if (std::sscanf(line, " lo: %llu %llu", &bytes, &packets) == 2) out = std::pair{bytes, packets};
+  }
+  std::fclose(f);
+  return out;
+}
+
 /// A worker's line to its parent: JSON lines on stdout, the parent's word
 /// ("go" or "stop") on stdin before each measured level.
 struct WorkerLink {
@@ -289,7 +304,7 @@ void stagger_start(const LoadArgs& a, client::Connection& conn, std::vector<std:
 
 /// The ramp's report, JSON (--json) or a table, for either mode.
 void print_report(const LoadArgs& a, const std::vector<LevelResult>& results, const nlohmann::json& jlevels,
-                  std::size_t participants, double wall_s) {
+                  std::size_t participants, double wall_s, const nlohmann::json* discovery = nullptr) {
   if (a.json) {
     nlohmann::json j = {{"dds", a.dds},
                         {"batch", a.batch},
@@ -303,6 +318,7 @@ void print_report(const LoadArgs& a, const std::vector<LevelResult>& results, co
                         {"server_pid", a.server_pid},
                         {"wall_s", wall_s},
                         {"levels", jlevels}};
+    if (discovery) j["discovery"] = *discovery;
     std::puts(j.dump(2).c_str());
     return;
   }
@@ -347,7 +363,9 @@ void run_ramp(const LoadArgs& a, const WorkerLink* link = nullptr) {
   fo.id_prefix = "load-drive-";
   const std::vector<SimVehicle> drives = make_fleet(map, SensorCatalog::builtin(), fo);
 
+  const auto t_connect = Clock::now();
   auto conn = connect(a);
+  if (link) link->send({{"connected", std::chrono::duration<double>(Clock::now() - t_connect).count()}});
   std::vector<std::unique_ptr<LoadVehicle>> fleet;
   std::atomic<LevelCollector*> current{nullptr};
   const auto t_start = Clock::now();
@@ -560,6 +578,8 @@ void run_fleet(const LoadArgs& a) {
     kill_all();
     fail(why);
   };
+  const auto t_start = Clock::now();  // discovery is timed from the first worker's start
+  const auto lo0 = loopback_bytes();
   for (std::size_t i = 0; i < P; ++i) {
     int in[2], out[2];
     if (pipe(in) != 0 || pipe(out) != 0) die(fmt::format("pipe for participant {}: {}", i, std::strerror(errno)));
@@ -645,7 +665,22 @@ void run_fleet(const LoadArgs& a) {
     return s;
   };
 
-  const auto t_start = Clock::now();
+  // Discovery: until every worker's participant has matched the server, with
+  // the bytes the loopback interface carried meanwhile (what else runs on the
+  // host counts too: measure on a quiet one).
+  const auto connected = collect("connected", 0, std::chrono::duration<double>(a.connect_timeout_s + 30.0));
+  const double discovery_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  const auto lo1 = loopback_bytes();
+  double connect_max_s = 0;
+  for (const auto& c : connected) connect_max_s = std::max(connect_max_s, c.at("connected").get<double>());
+  nlohmann::json discovery = {{"all_connected_s", discovery_s}, {"slowest_participant_s", connect_max_s}};
+  if (lo0 && lo1) {
+    discovery["loopback_bytes"] = lo1->first - lo0->first;
+    discovery["loopback_packets"] = lo1->second - lo0->second;
+  }
+  if (!a.json)
+    fmt::print(stderr, "{} participants matched the server in {:.2f} s{}\n", P, discovery_s,
+               lo0 && lo1 ? fmt::format(" ({:.1f} kB on loopback)", double(lo1->first - lo0->first) / 1e3) : "");
   std::vector<LevelResult> results;
   nlohmann::json jlevels = nlohmann::json::array();
   std::size_t prev = 0;
@@ -728,7 +763,7 @@ void run_fleet(const LoadArgs& a) {
     close(w.from);
     w.pid = -1;
   }
-  print_report(a, results, jlevels, P, std::chrono::duration<double>(Clock::now() - t_start).count());
+  print_report(a, results, jlevels, P, std::chrono::duration<double>(Clock::now() - t_start).count(), &discovery);
   quick_exit_after_report();
 }
 

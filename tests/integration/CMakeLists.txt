@@ -141,7 +141,7 @@ add_test(NAME deploy.sd_notify
 set_tests_properties(deploy.sd_notify PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 60 LABELS "deploy;integration")
 set(domain 161)
 set(port 18861)
-foreach(mode cyclone-unicast fastdds-unicast mixed-unicast discovery-server)
+foreach(mode cyclone-unicast fastdds-unicast mixed-unicast discovery-server loopback-vehicle)
   add_test(NAME deploy.dds.${mode}
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/deploy_dds_check.sh ${mode} ${PROJECT_SOURCE_DIR}
             $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc> ${domain} ${port}

@@ -5,6 +5,9 @@
 #   cyclone-unicast   Cyclone server + Cyclone fleet, cyclone-unicast.xml (peers, no multicast)
 #   fastdds-unicast   Fast DDS server + Fast DDS fleet, fastdds-unicast.xml
 #   mixed-unicast     Cyclone server (cyclone-unicast.xml) + Fast DDS fleet (fastdds-unicast.xml), and the reverse
+#   loopback-vehicle  Cyclone fleet with cyclone-loopback-vehicle.xml (servers-only
+#                     discovery) against a Cyclone server (cyclone-loopback.xml) and a
+#                     Fast DDS server (fastdds-loopback.xml)
 #   discovery-server  Fast DDS server + fleet as clients of fast-discovery-server
 #                     (fastdds-discovery-client.xml); first without the discovery
 #                     server running, where the fleet must fail to find the server.
@@ -22,10 +25,13 @@ export TERRALOC_DDS_AUTODETERMINE=false TERRALOC_DDS_INTERFACE=lo
 unset CYCLONEDDS_URI FASTRTPS_DEFAULT_PROFILES_FILE
 
 env_for() {  # vendor -> the environment assignment for its file in this mode
-  case "$MODE:$1" in
-    discovery-server:fastdds) echo "FASTRTPS_DEFAULT_PROFILES_FILE=$DDS_DIR/fastdds-discovery-client.xml" ;;
-    *:cyclone) echo "CYCLONEDDS_URI=file://$DDS_DIR/cyclone-unicast.xml" ;;
-    *:fastdds) echo "FASTRTPS_DEFAULT_PROFILES_FILE=$DDS_DIR/fastdds-unicast.xml" ;;
+  case "$MODE:${2:-server}:$1" in
+    loopback-vehicle:server:cyclone) echo "CYCLONEDDS_URI=file://$DDS_DIR/cyclone-loopback.xml" ;;
+    loopback-vehicle:server:fastdds) echo "FASTRTPS_DEFAULT_PROFILES_FILE=$DDS_DIR/fastdds-loopback.xml" ;;
+    loopback-vehicle:fleet:cyclone) echo "CYCLONEDDS_URI=file://$DDS_DIR/cyclone-loopback-vehicle.xml" ;;
+    discovery-server:*:fastdds) echo "FASTRTPS_DEFAULT_PROFILES_FILE=$DDS_DIR/fastdds-discovery-client.xml" ;;
+    *:*:cyclone) echo "CYCLONEDDS_URI=file://$DDS_DIR/cyclone-unicast.xml" ;;
+    *:*:fastdds) echo "FASTRTPS_DEFAULT_PROFILES_FILE=$DDS_DIR/fastdds-unicast.xml" ;;
   esac
 }
 
@@ -39,7 +45,7 @@ start_server() {  # vendor
 stop_server() { kill -INT "$SP"; wait "$SP" || fail "server exit status"; SP=; }
 
 run_fleet() {  # server-vendor client-vendor
-  env "$(env_for "$2")" "$CLI" sim --dds "$2" --domain "$DOMAIN" --vehicles 3 --duration 4 \
+  env "$(env_for "$2" fleet)" "$CLI" sim --dds "$2" --domain "$DOMAIN" --vehicles 3 --duration 4 \
       --connect-timeout 20 --json >"$OUT/sim-$1-$2.json" 2>"$OUT/sim-$1-$2.err" || { cat "$OUT/sim-$1-$2.err"; fail "fleet ($2 -> $1 server)"; }
   jq -e '.vehicles | length == 3 and all(.published == 400 and .answered == 400 and .mean_abs_error_m < 5)' \
      "$OUT/sim-$1-$2.json" >/dev/null || { cat "$OUT/sim-$1-$2.json"; fail "not every sample answered ($2 fleet, $1 server)"; }
@@ -52,11 +58,14 @@ case $MODE in
   mixed-unicast)
     start_server cyclone; run_fleet cyclone fastdds; stop_server
     start_server fastdds; run_fleet fastdds cyclone; stop_server ;;
+  loopback-vehicle)
+    start_server cyclone; run_fleet cyclone cyclone; stop_server
+    start_server fastdds; run_fleet fastdds cyclone; stop_server ;;
   discovery-server)
     command -v fast-discovery-server >/dev/null || fail "fast-discovery-server not installed (fastdds-tools)"
     start_server fastdds
     # Control: without the discovery server nobody discovers anybody.
-    if env "$(env_for fastdds)" "$CLI" sim --dds fastdds --domain "$DOMAIN" --vehicles 1 --duration 1 \
+    if env "$(env_for fastdds fleet)" "$CLI" sim --dds fastdds --domain "$DOMAIN" --vehicles 1 --duration 1 \
          --connect-timeout 4 --json >"$OUT/sim-no-ds.json" 2>"$OUT/sim-no-ds.err"; then
       fail "the fleet found the server without a discovery server: the client profile is not in effect"
     fi
