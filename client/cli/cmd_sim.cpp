@@ -176,8 +176,11 @@ void run_sim(const SimArgs& a) {
     }
     scores.push_back(score_vehicle(map, fleet[i], fixes, clients[i]->published()));
   }
-  std::vector<std::size_t> clients_published;
-  for (auto& c : clients) clients_published.push_back(c->published());
+  std::vector<std::size_t> clients_published, clients_dropped;
+  for (auto& c : clients) {
+    clients_published.push_back(c->published());
+    clients_dropped.push_back(c->duplicates_dropped());
+  }
   clients.clear();
 
   // Per-sensor aggregation (sample-weighted).
@@ -237,7 +240,7 @@ void run_sim(const SimArgs& a) {
       }
       // Received on the wire: the ones the client library dropped as already
       // delivered count too (two servers answering the same vehicle).
-      duplicates += clients[i]->duplicates_dropped();
+      duplicates += clients_dropped[i];
       jv["missing"] = missing;
       // Samples after the first one answered that were never answered (a
       // fleet streaming before its servers are up: what counts once served).
