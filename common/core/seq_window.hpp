@@ -1,10 +1,14 @@
-// Which sequence numbers of one stream have been seen: the highest one and a
-// bitmap of the kWidth below it. An answer re-sent after a failover (the new
-// server replays the last second's answers) is recognised and dropped, so the
-// receiver gets every seq once. Seqs more than kWidth below the highest are
-// reported new (nothing older is ever replayed: the replay depth is 1000).
+// Which answers of one stream have been delivered: per sequence number in a
+// window of the kWidth below the highest, whether one was and a digest of its
+// content. An answer re-sent after a failover (the new server replays the
+// last second's answers, the same as the first by construction) is recognised
+// and dropped, so the receiver gets it once; an answer for a seq already
+// delivered but with other content (a server restarted from its checkpoint
+// answers again what it tracked anew) is delivered. Seqs more than kWidth
+// below the highest are reported new.
 #pragma once
 
+#include <array>
 #include <bitset>
 #include <cstddef>
 #include <cstdint>
@@ -14,35 +18,37 @@ namespace terraloc {
 
 class SeqWindow {
  public:
-  static constexpr std::size_t kWidth = 4096;
+  static constexpr std::size_t kWidth = 1024;  ///< 1 s at up to 1 kHz: the replay window
 
-  /// True the first time `seq` is offered (within the window), false for a repeat.
-  bool insert(std::uint64_t seq) {
+  /// True unless `seq` was offered before (within the window) with the same `digest`.
+  bool insert(std::uint64_t seq, std::uint32_t digest) {
     if (!top_ || seq > *top_) {
       const std::uint64_t shift = top_ ? seq - *top_ : kWidth;
       if (shift >= kWidth) {
-        bits_.reset();
+        seen_.reset();
       } else {
-        for (std::uint64_t s = *top_ + 1; s <= seq; ++s) bits_.reset(slot(s));
+        for (std::uint64_t s = *top_ + 1; s <= seq; ++s) seen_.reset(slot(s));
       }
       top_ = seq;
-      bits_.set(slot(seq));
-      return true;
+    } else if (*top_ - seq >= kWidth) {
+      return true;  // older than the window: cannot tell
+    } else if (seen_.test(slot(seq)) && digest_[slot(seq)] == digest) {
+      return false;
     }
-    if (*top_ - seq >= kWidth) return true;  // older than the window: cannot tell
-    if (bits_.test(slot(seq))) return false;
-    bits_.set(slot(seq));
+    seen_.set(slot(seq));
+    digest_[slot(seq)] = digest;
     return true;
   }
   void reset() {
     top_.reset();
-    bits_.reset();
+    seen_.reset();
   }
 
  private:
   static std::size_t slot(std::uint64_t seq) { return static_cast<std::size_t>(seq % kWidth); }
   std::optional<std::uint64_t> top_;
-  std::bitset<kWidth> bits_;
+  std::bitset<kWidth> seen_;
+  std::array<std::uint32_t, kWidth> digest_{};
 };
 
 }  // namespace terraloc

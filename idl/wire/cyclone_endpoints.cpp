@@ -271,6 +271,30 @@ class CycloneHooks {
     return static_cast<std::size_t>(n);
   }
 
+  /// An answer-partition writer or reader no longer needed (and its own
+  /// subscriber: make_reader made one per partition list).
+  void delete_writer(Writer w) {
+    {
+      std::unique_lock l(compact_mu_);
+      compact_.erase(w);
+    }
+    const dds_entity_t pub = dds_get_parent(w);
+    dds_delete(w);
+    if (pub > 0 && pub != pp_ && dds_get_children(pub, nullptr, 0) == 0) {  // its partition's publisher, now empty
+      for (auto it = publishers_.begin(); it != publishers_.end(); ++it)
+        if (it->second == pub) {
+          publishers_.erase(it);
+          break;
+        }
+      dds_delete(pub);
+    }
+  }
+  void delete_reader(Reader r) {
+    const dds_entity_t sub = dds_get_parent(r);
+    dds_delete(r);
+    if (sub > 0 && sub != pp_) dds_delete(sub);
+  }
+
   GuidPrefix own_prefix() const {
     dds_guid_t g;
     GuidPrefix p{};

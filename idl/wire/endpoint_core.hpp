@@ -27,6 +27,8 @@
 
 #include <algorithm>
 #include <array>
+#include <deque>
+#include <functional>
 #include <atomic>
 #include <memory>
 #include <map>
@@ -138,15 +140,11 @@ class EndpointCore {
     if (w == Writer{} || !fits_bounds(m)) return false;
     if (estimate_batcher_ && m.source != kNoBatchSource && m.kind == EstimateKind::kAnswer)
       return estimate_batcher_->append(m);
-    Route* r = routed(m.vehicle_id);
+    const RoutePtr r = route_of_vehicle(m.vehicle_id);
     if (r == nullptr) return v_.template write<typename V::PositionEstimate>(w, m, false);
-    const bool ok = v_.template write<typename V::PositionEstimate>(r->estimate, m, false);
-    // After the write: a flush() between marking and writing would leave it queued.
-    if (!r->dirty.exchange(true, std::memory_order_acq_rel)) {
-      std::lock_guard l(dirty_mu_);
-      dirty_.push_back(r);
-    }
-    return ok;
+    return through(r, false, w, [this, m](Writer to) {
+      return v_.template write<typename V::PositionEstimate>(to, m, false);
+    });
   }
   bool publish(const SessionStatusMsg& m) {
     return write_one<typename V::SessionStatus>(TopicId::kStatus, m);
@@ -177,10 +175,19 @@ class EndpointCore {
     const Writer w = writer(TopicId::kEstimate);
     if (w == Writer{} || vehicle_id.empty() || vehicle_id.size() > kMaxVehicleIdLength) return false;
     if (routing_) {  // the vehicle's answer-partition writer holds its instance too
-      std::shared_lock l(route_mu_);
-      const auto it = vehicle_route_.find(vehicle_id);
-      if (it != vehicle_route_.end() && it->second->estimate_ready.load(std::memory_order_acquire))
-        v_.unregister(it->second->estimate, vehicle_id);
+      RoutePtr r;
+      {
+        std::unique_lock l(route_mu_);
+        const auto it = vehicle_route_.find(vehicle_id);
+        if (it != vehicle_route_.end()) {
+          r = std::move(it->second);
+          vehicle_route_.erase(it);  // its next sample routes it again; a route nobody uses is swept
+        }
+      }
+      if (r) {
+        std::lock_guard l(r->mu);
+        if (r->est.state == Lane::kRouted) v_.unregister(r->est.w, vehicle_id);
+      }
     }
     return v_.unregister(w, vehicle_id);
   }
@@ -190,14 +197,14 @@ class EndpointCore {
     if (attitude_batcher_) attitude_batcher_->flush();
     for (const Writer w : high_rate_) v_.flush(w);
     if (routing_) {
-      std::vector<Route*> dirty;
+      std::vector<RoutePtr> dirty;
       {
         std::lock_guard l(dirty_mu_);
         dirty.swap(dirty_);
       }
-      for (Route* r : dirty) {
+      for (const RoutePtr& r : dirty) {
         r->dirty.store(false, std::memory_order_release);  // a write after this marks it again
-        v_.flush(r->estimate);
+        v_.flush(r->est.w);
       }
     }
   }
@@ -206,8 +213,12 @@ class EndpointCore {
     AnswerRouteStats st;
     std::shared_lock l(route_mu_);
     st.participants = routes_.size();
-    for (const auto& [p, r] : routes_) st.routed += r->estimate_ready.load(std::memory_order_relaxed) ? 1 : 0;
+    for (const auto& [p, r] : routes_) {
+      std::lock_guard rl(r->mu);
+      st.routed += r->est.state == Lane::kRouted ? 1 : 0;
+    }
     st.vehicles = vehicle_route_.size();
+    st.swept = swept_.load(std::memory_order_relaxed);
     return st;
   }
 
@@ -243,17 +254,22 @@ class EndpointCore {
     match_writers_.clear();
     match_readers_.clear();
     {
+      // The participant is gone with every writer and reader: the routes
+      // only forget their handles.
       std::unique_lock l(route_mu_);
+      for (auto& [p, r] : routes_) r->forget();
       vehicle_route_.clear();
       source_route_.clear();
       routes_.clear();
       servers_.clear();
+      pending_readers_.clear();
+      pending_writers_.clear();
     }
+    waiting_routes_.clear();
     {
       std::lock_guard l(dirty_mu_);
       dirty_.clear();
     }
-    pending_readers_.clear();
     std::lock_guard l(readers_mu_);
     for (auto& r : readers_) r.clear();
   }
@@ -289,10 +305,14 @@ class EndpointCore {
   /// Server: one EstimateBatch of `v` (answers of batch source `source`).
   bool write_estimate_batch(std::uint32_t source, const std::vector<EstimateMsg>& v) {
     const std::string id = sources_.name(source);
-    const Writer w = routed_batch(source, writer(TopicId::kEstimateBatch));
+    const Writer w = writer(TopicId::kEstimateBatch);
     if (id.empty() || v.empty() || w == Writer{}) return false;
     const std::uint64_t seq = estimate_batch_seq_.fetch_add(1, std::memory_order_relaxed);
-    return count_batch_write(v_.write_batch(w, id, seq, v), v.size());
+    const RoutePtr r = route_of_source(source);
+    if (r == nullptr) return count_batch_write(v_.write_batch(w, id, seq, v), v.size());
+    return through(r, true, w, [this, id, seq, v](Writer to) {
+      return count_batch_write(v_.write_batch(to, id, seq, v), v.size());
+    });
   }
 
   /// Client: one AttitudeBatch of `v` under this connection's source id.
@@ -322,7 +342,8 @@ class EndpointCore {
             if (e.skip_own && own) return;
             batch.push_back(V::convert(s));
             if (!want) return;
-            if constexpr (kVehicleTopic) note_route(batch.back().vehicle_id, from);
+            if constexpr (kVehicleTopic)
+              note_route(batch.back().vehicle_id, from, std::is_same_v<Msg, ControlMsg>);
             if constexpr (kServerTopic) note_server(from);
           });
       if constexpr (std::is_same_v<Msg, SampleMsg>)
@@ -419,7 +440,12 @@ class EndpointCore {
       }
       for (TopicId t : kDrainOrder)
         for (const ReaderEntry& e : readers[static_cast<std::size_t>(t)]) drain_topic(t, e);
-      add_route_readers();
+      if (routing_ && o_.role == TransportRole::kServer) {
+        make_route_writers();
+        add_route_readers();
+        pump_routes();
+        sweep_routes();
+      }
     }
   }
 
@@ -458,26 +484,70 @@ class EndpointCore {
   /// One participant that sends vehicles' samples: its answer partition and,
   /// made on its first answer, the writers into it. Until the writer has
   /// matched that participant's reader its answers go through the default one.
+  /// One writer of a route and the order of what goes through it: while
+  /// kWaiting (the writer not made yet, or not matched by the participant's
+  /// reader) writes are queued; then they go out in order through the route's
+  /// writer (kRouted) or, when it has not matched within kRouteWait (a client
+  /// that does not route), through the default writer for good (kDefault).
+  /// So a vehicle's answers never pass through two writers: none overtakes another.
+  struct Lane {
+    enum State { kWaiting, kRouted, kDefault } state = kWaiting;
+    Writer w{};
+    std::deque<std::function<bool(Writer)>> queue;
+    std::chrono::steady_clock::time_point next_check{};
+  };
+  static constexpr std::chrono::seconds kRouteWait{5};
+  static constexpr std::size_t kMaxRouteQueue = 20000;  ///< beyond: the default writer at once
   struct Route {
     GuidPrefix participant{};
     std::string partition;
-    Writer estimate{}, batch{};  ///< written once under create_mu_, before *_ready
-    std::atomic<bool> estimate_ready{false}, batch_ready{false};
-    std::atomic<std::int64_t> next_check_ns{0};
-    bool failed = false;  ///< a writer could not be made: stays on the default writer (create_mu_)
+    std::chrono::steady_clock::time_point created = std::chrono::steady_clock::now();
+    std::mutex mu;  ///< the lanes
+    Lane est, bat;  ///< estimates; fleet batches
     std::atomic<bool> dirty{false};  ///< written since the last flush()
+    std::vector<Reader> readers;     ///< hot standby: its readers in the partition (receive thread)
+    int unreached_sweeps = 0;        ///< sweeps in a row that found the participant's reader gone
+    EndpointCore* core = nullptr;
+    /// The last holder (a publish, flush() or the sweep) deletes the writers.
+    ~Route() {
+      if (core == nullptr) return;
+      std::lock_guard l(core->create_mu_);
+      if (est.w != Writer{}) core->v_.delete_writer(est.w);
+      if (bat.w != Writer{}) core->v_.delete_writer(bat.w);
+    }
+    void forget() { core = nullptr; }
   };
+  using RoutePtr = std::shared_ptr<Route>;
 
-  /// Receive thread: `vehicle`'s samples or control come from participant `from`.
-  void note_route(const std::string& vehicle, const GuidPrefix& from) {
+  /// Receive thread: `vehicle`'s session control (`control`) or a sample
+  /// came from participant `from`. A vehicle's answers go to the participant
+  /// that routed it first while that one is alive: a sample routes a vehicle
+  /// only while it has no route (a session opened by its first sample, a
+  /// restored session, a route swept after its participant left); session
+  /// control from another participant moves the route only when the current
+  /// one's reader is gone (a vehicle reconnecting as a new participant). So
+  /// a second participant writing under the same id does not take the
+  /// answers away.
+  void note_route(const std::string& vehicle, const GuidPrefix& from, bool control) {
     if (from == GuidPrefix{}) return;
+    RoutePtr current;
     {
       std::shared_lock l(route_mu_);
       if (servers_.count(from)) return;  // a server forwarding a late sample
       const auto it = vehicle_route_.find(vehicle);
-      if (it != vehicle_route_.end() && it->second->participant == from) return;
+      if (it != vehicle_route_.end()) {
+        if (!control || it->second->participant == from) return;
+        current = it->second;
+      }
+    }
+    if (current) {
+      std::lock_guard l(current->mu);
+      if (current->est.state == Lane::kRouted && v_.writer_reaches(current->est.w, current->participant))
+        return;  // still there
     }
     std::unique_lock l(route_mu_);
+    const auto it = vehicle_route_.find(vehicle);
+    if (it != vehicle_route_.end() && it->second != current) return;  // moved meanwhile
     vehicle_route_[vehicle] = route_for(from);
   }
   void note_source_route(std::uint32_t source, const GuidPrefix& from) {
@@ -500,81 +570,146 @@ class EndpointCore {
     servers_.insert(from);
   }
   /// route_mu_ held exclusively.
-  Route* route_for(const GuidPrefix& p) {
-    std::unique_ptr<Route>& r = routes_[p];
+  RoutePtr route_for(const GuidPrefix& p) {
+    RoutePtr& r = routes_[p];
     if (!r) {
-      r = std::make_unique<Route>();
+      r = std::make_shared<Route>();
       r->participant = p;
       r->partition = answer_partition(p);
-      if (o_.hot_standby) pending_readers_.push_back(r.get());  // receive thread only
+      r->core = this;
+      pending_writers_.push_back(r);                       // made by the receive loop
+      if (o_.hot_standby) pending_readers_.push_back(r);  // receive thread only
     }
-    return r.get();
-  }
-
-  /// The route of `vehicle`'s answers once its participant's writer has
-  /// matched; null until then (the default writer).
-  Route* routed(const std::string& vehicle) {
-    if (!routing_ || o_.role != TransportRole::kServer) return nullptr;
-    Route* r = nullptr;
-    {
-      std::shared_lock l(route_mu_);
-      const auto it = vehicle_route_.find(vehicle);
-      if (it == vehicle_route_.end()) return nullptr;
-      r = it->second;
-    }
-    if (!r->estimate_ready.load(std::memory_order_acquire) && !prepare(*r, false)) return nullptr;
     return r;
   }
-  Writer routed_batch(std::uint32_t source, Writer def) {
-    if (!routing_ || def == Writer{}) return def;
-    Route* r = nullptr;
+
+  RoutePtr route_of_vehicle(const std::string& vehicle) const {
+    if (!routing_ || o_.role != TransportRole::kServer) return nullptr;
+    std::shared_lock l(route_mu_);
+    const auto it = vehicle_route_.find(vehicle);
+    return it == vehicle_route_.end() ? nullptr : it->second;
+  }
+  RoutePtr route_of_source(std::uint32_t source) const {
+    if (!routing_) return nullptr;
+    std::shared_lock l(route_mu_);
+    const auto it = source_route_.find(source);
+    return it == source_route_.end() ? nullptr : it->second;
+  }
+
+  /// Writes through the route's lane (estimates or batches): at once once
+  /// routed, queued while waiting, through `def` after falling back.
+  bool through(const RoutePtr& r, bool batch, Writer def, std::function<bool(Writer)> write) {
+    std::unique_lock l(r->mu);
+    Lane& ln = batch ? r->bat : r->est;
+    if (ln.state == Lane::kWaiting) advance(*r, ln, def, std::chrono::steady_clock::now());
+    switch (ln.state) {
+      case Lane::kRouted: {
+        const Writer w = ln.w;
+        l.unlock();
+        const bool ok = write(w);
+        if (!batch) mark_dirty(r);  // after the write: a flush() in between would leave it queued
+        return ok;
+      }
+      case Lane::kDefault:
+        l.unlock();
+        return write(def);
+      case Lane::kWaiting:
+        break;
+    }
+    if (ln.queue.size() < kMaxRouteQueue) {
+      ln.queue.push_back(std::move(write));
+      if (ln.queue.size() == 1) waiting_.fetch_add(1, std::memory_order_relaxed);
+      return true;
+    }
+    fall_back(ln, def);
+    l.unlock();
+    return write(def);
+  }
+  /// r.mu held: a waiting lane whose writer now reaches the participant sends
+  /// its queue through it; one waiting past kRouteWait, through `def`.
+  void advance(Route& r, Lane& ln, Writer def, std::chrono::steady_clock::time_point now) {
+    if (ln.w != Writer{} && now >= ln.next_check) {
+      ln.next_check = now + std::chrono::milliseconds(10);
+      if (v_.writer_reaches(ln.w, r.participant)) {
+        drain_lane(ln, ln.w);
+        ln.state = Lane::kRouted;
+        if (&ln == &r.est) v_.flush(ln.w);
+        return;
+      }
+    }
+    if (now - r.created > kRouteWait) fall_back(ln, def);
+  }
+  void fall_back(Lane& ln, Writer def) {
+    drain_lane(ln, def);
+    ln.state = Lane::kDefault;
+    v_.flush(def);
+  }
+  void drain_lane(Lane& ln, Writer to) {
+    if (ln.queue.empty()) return;
+    for (auto& write : ln.queue) write(to);
+    ln.queue.clear();
+    waiting_.fetch_sub(1, std::memory_order_relaxed);
+  }
+  void mark_dirty(const RoutePtr& r) {
+    if (!r->dirty.exchange(true, std::memory_order_acq_rel)) {
+      std::lock_guard l(dirty_mu_);
+      dirty_.push_back(r);
+    }
+  }
+
+  /// Receive thread: the writers of new routes (made here, never inside a
+  /// take), and the lanes still waiting moved on (at most every 10 ms).
+  void make_route_writers() {
+    std::vector<RoutePtr> todo;
     {
-      std::shared_lock l(route_mu_);
-      const auto it = source_route_.find(source);
-      if (it == source_route_.end()) return def;
-      r = it->second;
+      std::unique_lock l(route_mu_);
+      todo.swap(pending_writers_);
     }
-    if (!r->batch_ready.load(std::memory_order_acquire) && !prepare(*r, true)) return def;
-    return r->batch;
-  }
-  /// Makes the route's writer on first use and checks (at most every 10 ms)
-  /// whether the participant's reader has matched it; true once it has.
-  bool prepare(Route& r, bool batch) {
-    const std::int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                 std::chrono::steady_clock::now().time_since_epoch())
-                                 .count();
-    std::int64_t next = r.next_check_ns.load(std::memory_order_relaxed);
-    if (now < next || !r.next_check_ns.compare_exchange_strong(next, now + 10'000'000)) return false;
-    std::lock_guard l(create_mu_);
-    Writer& w = batch ? r.batch : r.estimate;
-    if (w == Writer{}) {
-      if (r.failed) return false;
-      const TopicId t = batch ? TopicId::kEstimateBatch : TopicId::kEstimate;
-      for (const PlanRow& row : plan_for(o_))
-        if (row.topic == t && row.dir == Direction::kWrite) {
-          const Result<Writer> made = v_.make_writer(row, &r.partition);
-          if (!made) {
-            r.failed = true;
-            return false;
-          }
-          w = *made;
+    for (const RoutePtr& r : todo) {
+      waiting_routes_.push_back(r);
+      for (const PlanRow& row : plan_for(o_)) {
+        if (row.dir != Direction::kWrite || (row.topic != TopicId::kEstimate && row.topic != TopicId::kEstimateBatch))
+          continue;
+        Result<Writer> made = Error{""};
+        {
+          std::lock_guard l(create_mu_);
+          made = v_.make_writer(row, &r->partition);
         }
-      if (w == Writer{}) return false;
+        std::lock_guard l(r->mu);
+        Lane& ln = row.topic == TopicId::kEstimate ? r->est : r->bat;
+        if (made)
+          ln.w = *made;
+        else
+          fall_back(ln, writer(row.topic));  // no writer: the default partition for good
+      }
     }
-    if (!v_.writer_reaches(w, r.participant)) return false;
-    (batch ? r.batch_ready : r.estimate_ready).store(true, std::memory_order_release);
-    return true;
   }
+  void pump_routes() {
+    const auto now = std::chrono::steady_clock::now();
+    if (waiting_routes_.empty() || now < next_pump_) return;
+    next_pump_ = now + std::chrono::milliseconds(10);
+    for (auto it = waiting_routes_.begin(); it != waiting_routes_.end();) {
+      Route& r = **it;
+      bool settled = false;
+      {
+        std::lock_guard l(r.mu);
+        if (r.est.state == Lane::kWaiting) advance(r, r.est, writer(TopicId::kEstimate), now);
+        if (o_.batch && r.bat.state == Lane::kWaiting) advance(r, r.bat, writer(TopicId::kEstimateBatch), now);
+        settled = r.est.state != Lane::kWaiting && (!o_.batch || r.bat.state != Lane::kWaiting);
+      }
+      it = settled ? waiting_routes_.erase(it) : std::next(it);
+    }
+  }
+
   /// Receive thread, hot standby: read what the active server delivers in
   /// every participant's answer partition too.
   void add_route_readers() {
-    if (pending_readers_.empty()) return;
-    std::vector<Route*> todo;
+    std::vector<RoutePtr> todo;
     {
       std::unique_lock l(route_mu_);
       todo.swap(pending_readers_);
     }
-    for (Route* r : todo) {
+    for (const RoutePtr& r : todo) {
       const std::vector<std::string> partitions{r->partition};
       for (const PlanRow& row : plan_for(o_)) {
         if (row.dir != Direction::kRead || row.per_region ||
@@ -582,22 +717,99 @@ class EndpointCore {
           continue;
         const Result<Reader> made = v_.make_reader(row, &partitions);
         if (!made) continue;  // the default partition still shows what was delivered before routing
+        r->readers.push_back(*made);
         std::lock_guard l(readers_mu_);
         readers_[static_cast<std::size_t>(row.topic)].push_back({*made, row.qos.others_only});
       }
     }
   }
 
+  /// Receive thread, every 10 s: routes no vehicle and no batch source uses
+  /// any more (their sessions ended or went idle: release(), Cyclone) or whose
+  /// participant has gone (Fast DDS and Cyclone) are deleted with their
+  /// writers and readers, so participants that come and go leave nothing.
+  void sweep_routes() {
+    const auto now = std::chrono::steady_clock::now();
+    if (now < next_sweep_) return;
+    next_sweep_ = now + std::chrono::seconds(10);
+    // A matched route whose participant's reader is gone (the vehicle process
+    // ended: lease expired) at two sweeps in a row is dropped with its vehicles.
+    std::vector<RoutePtr> ready;
+    {
+      std::shared_lock l(route_mu_);
+      for (const auto& [p, r] : routes_) ready.push_back(r);
+    }
+    std::set<const Route*> departed;
+    for (const RoutePtr& r : ready) {
+      bool reaches = false;
+      {
+        std::lock_guard l(r->mu);
+        if (r->est.state != Lane::kRouted) continue;
+        reaches = v_.writer_reaches(r->est.w, r->participant);
+      }
+      if (reaches) {
+        r->unreached_sweeps = 0;
+      } else if (++r->unreached_sweeps >= 2) {
+        departed.insert(r.get());
+      }
+    }
+    std::vector<RoutePtr> gone;
+    {
+      std::unique_lock l(route_mu_);
+      if (!departed.empty()) {
+        for (auto it = vehicle_route_.begin(); it != vehicle_route_.end();)
+          it = departed.count(it->second.get()) ? vehicle_route_.erase(it) : std::next(it);
+        for (auto it = source_route_.begin(); it != source_route_.end();)
+          it = departed.count(it->second.get()) ? source_route_.erase(it) : std::next(it);
+      }
+      std::set<const Route*> used;
+      for (const auto& [v, r] : vehicle_route_) used.insert(r.get());
+      for (const auto& [s, r] : source_route_) used.insert(r.get());
+      for (auto it = routes_.begin(); it != routes_.end();) {
+        if (used.count(it->second.get()) ||
+            std::find(pending_readers_.begin(), pending_readers_.end(), it->second) != pending_readers_.end() ||
+            std::find(pending_writers_.begin(), pending_writers_.end(), it->second) != pending_writers_.end()) {
+          ++it;
+          continue;
+        }
+        gone.push_back(std::move(it->second));
+        it = routes_.erase(it);
+      }
+    }
+    for (const RoutePtr& r : gone) {
+      if (r->readers.empty()) continue;
+      {
+        std::lock_guard l(readers_mu_);
+        for (auto& list : readers_)
+          list.erase(std::remove_if(list.begin(), list.end(),
+                                    [&](const ReaderEntry& e) {
+                                      return std::find(r->readers.begin(), r->readers.end(), e.reader) !=
+                                             r->readers.end();
+                                    }),
+                     list.end());
+      }
+      for (const Reader rd : r->readers) v_.delete_reader(rd);
+      r->readers.clear();
+    }
+    swept_.fetch_add(gone.size(), std::memory_order_relaxed);
+  }  // the writers go with the last holder of each route (a publish may hold one)
+
   bool routing_ = false;  ///< route_answers, unsecured, server or client
   mutable std::shared_mutex route_mu_;
-  std::map<GuidPrefix, std::unique_ptr<Route>> routes_;     ///< route_mu_
-  std::unordered_map<std::string, Route*> vehicle_route_;  ///< route_mu_
-  std::unordered_map<std::uint32_t, Route*> source_route_; ///< batch source → route; route_mu_
-  std::set<GuidPrefix> servers_;                            ///< route_mu_
-  std::vector<Route*> pending_readers_;                     ///< route_mu_ (hot standby)
+  std::map<GuidPrefix, RoutePtr> routes_;                     ///< route_mu_
+  std::unordered_map<std::string, RoutePtr> vehicle_route_;  ///< route_mu_
+  std::unordered_map<std::uint32_t, RoutePtr> source_route_; ///< batch source → route; route_mu_
+  std::set<GuidPrefix> servers_;                              ///< route_mu_
+  std::vector<RoutePtr> pending_readers_;                     ///< route_mu_ (hot standby)
+  std::vector<RoutePtr> pending_writers_;                     ///< route_mu_
+  std::atomic<int> waiting_{0};  ///< lanes with a queue
+  std::chrono::steady_clock::time_point next_pump_{};  ///< receive thread
+  std::vector<RoutePtr> waiting_routes_;               ///< receive thread: lanes not settled yet
   std::mutex create_mu_;
   std::mutex dirty_mu_;
-  std::vector<Route*> dirty_;  ///< dirty_mu_
+  std::vector<RoutePtr> dirty_;  ///< dirty_mu_
+  std::chrono::steady_clock::time_point next_sweep_{};  ///< receive thread
+  std::atomic<std::uint64_t> swept_{0};
 
   const TransportOptions o_;
   Handlers& h_;

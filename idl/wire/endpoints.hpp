@@ -51,6 +51,7 @@ struct BatchStats {
 /// writer (the others still in the default partition), vehicles routed.
 struct AnswerRouteStats {
   std::size_t participants = 0, routed = 0, vehicles = 0;
+  std::uint64_t swept = 0;  ///< routes deleted since start (no vehicle used them any more)
 };
 
 /// What every role's endpoint does: start, match, stop.

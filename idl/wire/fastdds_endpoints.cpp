@@ -66,6 +66,10 @@ class MatchListener final : public fdds::DataWriterListener {
     else if (st.current_count_change < 0)
       matched_[w].erase(p);
   }
+  void forget(fdds::DataWriter* w) {
+    std::lock_guard l(mu_);
+    matches_erase(w);
+  }
   bool reaches(fdds::DataWriter* w, const GuidPrefix& p) const {
     std::lock_guard l(mu_);
     const auto it = matched_.find(w);
@@ -73,6 +77,7 @@ class MatchListener final : public fdds::DataWriterListener {
   }
 
  private:
+  void matches_erase(fdds::DataWriter* w) { matched_.erase(w); }
   mutable std::mutex mu_;
   std::map<fdds::DataWriter*, std::set<GuidPrefix>> matched_;
 };
@@ -229,6 +234,33 @@ class FastDdsHooks {
     }
     reader->return_loan(data, infos);
     return static_cast<std::size_t>(n);
+  }
+
+  /// An answer-partition writer or reader no longer needed (a reader's own
+  /// subscriber with it: make_reader made one per partition list).
+  void delete_writer(Writer w) {
+    {
+      std::lock_guard l(writers_mu_);
+      writers_.erase(std::remove(writers_.begin(), writers_.end(), w), writers_.end());
+    }
+    std::size_t removed = 0;
+    w->clear_history(&removed);  // see close(): no deletion with unacknowledged samples queued
+    matches_.forget(w);
+    auto* pub = const_cast<fdds::Publisher*>(w->get_publisher());
+    pub->delete_datawriter(w);
+    if (pub != pub_ && !pub->has_datawriters()) {  // its partition's publisher, now empty
+      for (auto it = publishers_.begin(); it != publishers_.end(); ++it)
+        if (it->second == pub) {
+          publishers_.erase(it);
+          break;
+        }
+      pp_->delete_publisher(pub);
+    }
+  }
+  void delete_reader(Reader r) {
+    fdds::Subscriber* sub = const_cast<fdds::Subscriber*>(r->get_subscriber());
+    sub->delete_datareader(r);
+    if (sub != sub_) pp_->delete_subscriber(sub);
   }
 
   GuidPrefix own_prefix() const {

@@ -69,7 +69,11 @@ std::string metrics_text(const OpsInputs& in) {
             "\n# HELP terraloc_answer_routes_matched Of those, answered in their own answer partition (the others "
             "in the default partition, read by every participant).\n"
             "# TYPE terraloc_answer_routes_matched gauge\nterraloc_answer_routes_matched " +
-            std::to_string(r.routed) + "\n";
+            std::to_string(r.routed) +
+            "\n# HELP terraloc_answer_routes_swept_total Routes deleted with their writers after their vehicles' "
+            "sessions ended or went idle.\n"
+            "# TYPE terraloc_answer_routes_swept_total counter\nterraloc_answer_routes_swept_total " +
+            std::to_string(r.swept) + "\n";
   }
   return text;
 }

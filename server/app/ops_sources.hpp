@@ -26,6 +26,7 @@ struct FleetBatchCounters {
 /// Answer routing figures of the transport (wire::AnswerRouteStats).
 struct AnswerRouteCounters {
   std::size_t participants = 0, routed = 0, vehicles = 0;
+  std::uint64_t swept = 0;
 };
 
 /// Hot-standby figures (failover controller and estimate gate).

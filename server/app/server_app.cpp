@@ -365,7 +365,7 @@ OpsInputs ServerApp::ops_inputs() {
   if (cfg_.transport.route_answers && !cfg_.transport.security.enabled())
     in.routes = [this] {
       const wire::AnswerRouteStats r = transport_->route_stats();
-      return AnswerRouteCounters{r.participants, r.routed, r.vehicles};
+      return AnswerRouteCounters{r.participants, r.routed, r.vehicles, r.swept};
     };
   if (failover_)
     in.ha = [this] {

@@ -9,45 +9,50 @@
 namespace terraloc {
 namespace {
 
+// The same content for a seq (digest = seq): a repeat.
+struct Window : SeqWindow {
+  bool insert_seq(std::uint64_t seq) { return insert(seq, static_cast<std::uint32_t>(seq * 2654435761u)); }
+};
+
 TEST(SeqWindow, EverySeqIsNewOnceWhateverTheOrder) {
-  SeqWindow w;
-  EXPECT_TRUE(w.insert(5));
-  EXPECT_FALSE(w.insert(5));
-  EXPECT_TRUE(w.insert(3));   // late, not seen before
-  EXPECT_FALSE(w.insert(3));
-  EXPECT_TRUE(w.insert(4));
-  EXPECT_TRUE(w.insert(6));
-  EXPECT_FALSE(w.insert(4));
-  EXPECT_TRUE(w.insert(0));
+  Window w;
+  EXPECT_TRUE(w.insert_seq(5));
+  EXPECT_FALSE(w.insert_seq(5));
+  EXPECT_TRUE(w.insert_seq(3));   // late, not seen before
+  EXPECT_FALSE(w.insert_seq(3));
+  EXPECT_TRUE(w.insert_seq(4));
+  EXPECT_TRUE(w.insert_seq(6));
+  EXPECT_FALSE(w.insert_seq(4));
+  EXPECT_TRUE(w.insert_seq(0));
 }
 
 TEST(SeqWindow, AReplayOfTheLastSecondIsDroppedAndOnlyTheGapIsDelivered) {
   // 100 Hz: answers 0..499 arrive, 500..549 are lost, then a new server replays
   // 400..549 and goes on live from 550.
-  SeqWindow w;
-  for (std::uint64_t s = 0; s < 500; ++s) ASSERT_TRUE(w.insert(s));
+  Window w;
+  for (std::uint64_t s = 0; s < 500; ++s) ASSERT_TRUE(w.insert_seq(s));
   std::vector<std::uint64_t> delivered;
   for (std::uint64_t s = 400; s < 600; ++s)
-    if (w.insert(s)) delivered.push_back(s);
+    if (w.insert_seq(s)) delivered.push_back(s);
   ASSERT_EQ(delivered.size(), 100u);
   EXPECT_EQ(delivered.front(), 500u);
   EXPECT_EQ(delivered.back(), 599u);
 }
 
 TEST(SeqWindow, AJumpBeyondTheWindowForgetsTheOldBits) {
-  SeqWindow w;
-  EXPECT_TRUE(w.insert(10));
-  EXPECT_TRUE(w.insert(10 + SeqWindow::kWidth + 5));
-  EXPECT_TRUE(w.insert(10));  // fell out of the window: reported new
-  EXPECT_FALSE(w.insert(10 + SeqWindow::kWidth + 5));
+  Window w;
+  EXPECT_TRUE(w.insert_seq(10));
+  EXPECT_TRUE(w.insert_seq(10 + SeqWindow::kWidth + 5));
+  EXPECT_TRUE(w.insert_seq(10));  // fell out of the window: reported new
+  EXPECT_FALSE(w.insert_seq(10 + SeqWindow::kWidth + 5));
   // A slot reused after the top moved on is clear again.
-  EXPECT_TRUE(w.insert(10 + SeqWindow::kWidth + 5 + SeqWindow::kWidth - 1));
-  EXPECT_TRUE(w.insert(10 + 2 * SeqWindow::kWidth));
+  EXPECT_TRUE(w.insert_seq(10 + SeqWindow::kWidth + 5 + SeqWindow::kWidth - 1));
+  EXPECT_TRUE(w.insert_seq(10 + 2 * SeqWindow::kWidth));
 }
 
 TEST(SeqWindow, MatchesASetOnRandomRepeatsWithinTheWindow) {
   std::mt19937_64 rng(7);
-  SeqWindow w;
+  Window w;
   std::set<std::uint64_t> seen;
   std::uint64_t top = 0;
   for (int i = 0; i < 200000; ++i) {
@@ -57,15 +62,23 @@ TEST(SeqWindow, MatchesASetOnRandomRepeatsWithinTheWindow) {
     const std::uint64_t hi = seen.empty() ? s : std::max(s, *seen.rbegin());
     // Only seqs within the window of the highest so far are exact.
     if (hi - s >= SeqWindow::kWidth) continue;
-    ASSERT_EQ(w.insert(s), seen.insert(s).second) << "seq " << s << " at step " << i;
+    ASSERT_EQ(w.insert_seq(s), seen.insert(s).second) << "seq " << s << " at step " << i;
   }
 }
 
-TEST(SeqWindow, ResetStartsANewStream) {
+TEST(SeqWindow, ASeqAgainWithOtherContentIsDelivered) {
   SeqWindow w;
-  EXPECT_TRUE(w.insert(0));
+  EXPECT_TRUE(w.insert(7, 111));
+  EXPECT_FALSE(w.insert(7, 111));  // the same answer re-sent
+  EXPECT_TRUE(w.insert(7, 222));   // answered anew (a restarted server)
+  EXPECT_FALSE(w.insert(7, 222));
+}
+
+TEST(SeqWindow, ResetStartsANewStream) {
+  Window w;
+  EXPECT_TRUE(w.insert_seq(0));
   w.reset();
-  EXPECT_TRUE(w.insert(0));
+  EXPECT_TRUE(w.insert_seq(0));
 }
 
 }  // namespace

@@ -6,7 +6,8 @@
 # participant's vehicle arrives, every sample is answered, and the server's
 # /metrics count the 4 participants as routed. The same ramp against a server
 # with dds.route_answers off shows the check can fail: there every participant
-# receives every vehicle's answers.
+# receives every vehicle's answers. After the routed ramp the sessions time
+# out (2 s idle) and the server deletes the 4 routes with their writers.
 # Usage: answer_routing_check.sh SERVER_BIN TERRALOC_BIN SERVER_DDS CLIENT_DDS DOMAIN PORT OUTDIR [writebatch]
 set -u
 SERVER=$1 CLI=$2 SDDS=$3 CDDS=$4 DOMAIN=$5 PORT=$6 OUT=$7 WB=${8:-}
@@ -15,8 +16,10 @@ mkdir -p "$OUT"
 SP=
 fail() { echo "FAIL: $*"; [ -n "$SP" ] && kill -INT "$SP" 2>/dev/null; exit 1; }
 
+metric() { curl -sf -m 5 "http://127.0.0.1:$PORT/metrics" | awk -v k="$1" '$1 == k {print $2}'; }
+
 run() {  # run NAME ROUTE(true|false)
-  printf '{"status_interval_s":0,"sessions":{"inactivity_timeout_s":0},"dds":{"route_answers":%s}}\n' "$2" >"$OUT/$1.json"
+  printf '{"status_interval_s":0,"sessions":{"inactivity_timeout_s":2},"dds":{"route_answers":%s}}\n' "$2" >"$OUT/$1.json"
   "$SERVER" --dds "$SDDS" --domain "$DOMAIN" --http-port "$PORT" --config "$OUT/$1.json" --log-level warn \
     >"$OUT/$1-server.log" 2>&1 &
   SP=$!
@@ -26,6 +29,12 @@ run() {  # run NAME ROUTE(true|false)
     --stagger 1 --server-pid "$SP" --max-p99-ms 100000 --max-loss 1 --connect-timeout 60 --json \
     >"$OUT/$1-load.json" 2>"$OUT/$1-load.err" || fail "$1: terraloc load did not finish (exit $?; $OUT/$1-load.err)"
   curl -sf -m 5 "http://127.0.0.1:$PORT/metrics" >"$OUT/$1-metrics.txt" || fail "$1: no /metrics"
+  if [ "$2" = true ]; then  # the sessions time out; the sweep (every 10 s) deletes the routes
+    for _ in $(seq 1 60); do [ "$(metric terraloc_answer_routes)" = 0 ] && break; sleep 0.5; done
+    [ "$(metric terraloc_answer_routes)" = 0 ] || fail "$1: routes not swept after the sessions ended: $(metric terraloc_answer_routes) left"
+    echo "$1: routes swept: $(metric terraloc_answer_routes_swept_total)"
+    [ "$(metric terraloc_answer_routes_swept_total)" -ge 4 ] || fail "$1: fewer than 4 routes swept"
+  fi
   kill -INT "$SP"
   wait "$SP" || fail "$1: server exit status $? ($OUT/$1-server.log)"
   SP=

@@ -208,8 +208,12 @@ int main(int argc, char** argv) {
   Clock::time_point t_restart{};
   std::map<std::string, long long> saved;
   {
-    auto created = client::Connection::create(
-        {client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)});
+    // The raw answer stream: the restarted server answers again, identically,
+    // what it had answered after its last checkpoint, and the replica below
+    // steps exactly the samples it answered.
+    client::ConnectionOptions co{client_dds, static_cast<std::uint32_t>(domain), std::chrono::seconds(20)};
+    co.deliver_repeats = true;
+    auto created = client::Connection::create(co);
     if (!created) {
       std::fprintf(stderr, "connect: %s\n", created.error().c_str());
       kill(server, SIGKILL);

@@ -56,12 +56,27 @@ PositionFix to_fix(const EstimateMsg& e) {
                      .nis = e.nis,
                      .reason = e.reason};
 }
+/// FNV-1a over an answer's fields: tells a re-sent answer (the same) from an
+/// answer given anew for the same seq (a restarted server's).
+std::uint32_t digest(const PositionFix& f) {
+  std::uint32_t h = 2166136261u;
+  auto mix = [&h](const void* p, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 16777619u;
+  };
+  for (double d : {f.t_s, f.s_m, f.sigma_s_m, f.v_mps, f.sigma_v_mps, f.x_m, f.y_m, f.lat_deg, f.lon_deg, f.nis})
+    mix(&d, sizeof d);
+  mix(&f.segment, sizeof f.segment);
+  for (std::uint8_t b : {f.verdict, f.status, f.reason}) mix(&b, 1);
+  return h;
+}
 }  // namespace
 
 struct Connection::Impl {
   std::unique_ptr<wire::VehicleEndpoint> transport;
   std::uint32_t regions = 0;
   std::string batch_source;
+  bool deliver_repeats = false;
   std::mutex mu;
   std::unordered_map<std::string, std::shared_ptr<VehicleClient::State>> vehicles;  ///< looked up per estimate
   std::atomic<std::uint64_t> received{0}, for_others{0};
@@ -92,7 +107,7 @@ struct Connection::Impl {
           s.region = e.region;
         if (e.kind == EstimateKind::kHandedOver && moves)
           s.handovers.push_back({e.seq, e.region, e.segment, e.s_m, std::chrono::steady_clock::now()});
-        if (e.kind == EstimateKind::kAnswer && !s.seen.insert(e.seq)) {
+        if (e.kind == EstimateKind::kAnswer && !s.seen.insert(e.seq, digest(f)) && !deliver_repeats) {
           s.duplicates++;  // re-sent by a server taking over: delivered once
           continue;
         }
@@ -192,6 +207,7 @@ Result<std::unique_ptr<Connection>> Connection::create(const ConnectionOptions& 
   }
   auto impl = std::make_unique<Connection::Impl>();
   impl->batch_source = t.batch_source;
+  impl->deliver_repeats = o.deliver_repeats;
   impl->regions = o.regions;
   impl->transport = wire::make_vehicle_endpoint(t);
   Impl* raw = impl.get();

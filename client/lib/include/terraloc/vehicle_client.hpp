@@ -65,6 +65,12 @@ struct ConnectionOptions {
   /// a routing server writes them (docs/SERVICE.md, "Answer routing"); off:
   /// the default partition only (every vehicle's answers, filtered by id).
   bool route_answers = true;
+  /// Deliver every answer received, also one the same as an answer already
+  /// delivered (diagnostics and tests that inspect the raw stream: a
+  /// restarted server answers again, identically, what it had answered
+  /// after its last checkpoint). Default: each such repeat is dropped and
+  /// counted (VehicleClient::duplicates_dropped).
+  bool deliver_repeats = false;
 
   /// The first problem found, if any; also checks that the security files
   /// (if any) are all set and readable.
@@ -195,10 +201,11 @@ class VehicleClient {
   const std::string& id() const { return id_; }
   std::uint64_t published() const { return next_seq_; }
   std::size_t fixes_received() const;
-  /// Answers received again for a seq already delivered, and dropped: a
-  /// hot-standby server taking over re-sends its last `ha.replay_window_s` of
-  /// answers so none in flight is lost (docs/RELIABILITY.md, "Hot standby").
-  /// Every seq of a session is delivered once.
+  /// Answers received again, the same as one already delivered, and dropped:
+  /// a hot-standby server taking over re-sends its last `ha.replay_window_s`
+  /// of answers so none in flight is lost (docs/RELIABILITY.md, "Hot
+  /// standby"). An answer for a delivered seq with other content (a server
+  /// restarted from its checkpoint answers anew) is delivered.
   std::size_t duplicates_dropped() const;
   /// Sharded: the region whose partition takes this vehicle's samples now.
   std::uint32_t region() const;
