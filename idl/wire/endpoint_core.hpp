@@ -142,9 +142,13 @@ class EndpointCore {
       return estimate_batcher_->append(m);
     const RoutePtr r = route_of_vehicle(m.vehicle_id);
     if (r == nullptr) return v_.template write<typename V::PositionEstimate>(w, m, false);
+    // Session events (opened, refused, closed...) are not held back while the
+    // route waits: an open's acknowledgement must not wait for the match
+    // (the client re-sends the open meanwhile); the session's answers follow
+    // the acknowledgement, so none can overtake it.
     return through(r, false, w, [this, m](Writer to) {
       return v_.template write<typename V::PositionEstimate>(to, m, false);
-    });
+    }, /*hold=*/m.kind == EstimateKind::kAnswer);
   }
   bool publish(const SessionStatusMsg& m) {
     return write_one<typename V::SessionStatus>(TopicId::kStatus, m);
@@ -495,7 +499,13 @@ class EndpointCore {
     Writer w{};
     std::deque<std::function<bool(Writer)>> queue;
     std::chrono::steady_clock::time_point next_check{};
+    std::chrono::steady_clock::time_point reached_since{};  ///< first seen matched (zero: not now)
   };
+  /// A writer counts as matched once it has reached the participant's reader
+  /// for this long: the writer can learn of the reader before the reader has
+  /// learnt of the writer, and a reader drops what an unknown writer sent
+  /// (seen: one 256-answer batch lost across vendors).
+  static constexpr std::chrono::milliseconds kMatchSettle{250};
   static constexpr std::chrono::seconds kRouteWait{5};
   static constexpr std::size_t kMaxRouteQueue = 20000;  ///< beyond: the default writer at once
   struct Route {
@@ -598,10 +608,14 @@ class EndpointCore {
 
   /// Writes through the route's lane (estimates or batches): at once once
   /// routed, queued while waiting, through `def` after falling back.
-  bool through(const RoutePtr& r, bool batch, Writer def, std::function<bool(Writer)> write) {
+  bool through(const RoutePtr& r, bool batch, Writer def, std::function<bool(Writer)> write, bool hold = true) {
     std::unique_lock l(r->mu);
     Lane& ln = batch ? r->bat : r->est;
     if (ln.state == Lane::kWaiting) advance(*r, ln, def, std::chrono::steady_clock::now());
+    if (ln.state == Lane::kWaiting && !hold) {
+      l.unlock();
+      return write(def);
+    }
     switch (ln.state) {
       case Lane::kRouted: {
         const Writer w = ln.w;
@@ -630,7 +644,11 @@ class EndpointCore {
   void advance(Route& r, Lane& ln, Writer def, std::chrono::steady_clock::time_point now) {
     if (ln.w != Writer{} && now >= ln.next_check) {
       ln.next_check = now + std::chrono::milliseconds(10);
-      if (v_.writer_reaches(ln.w, r.participant)) {
+      if (!v_.writer_reaches(ln.w, r.participant)) {
+        ln.reached_since = {};
+      } else if (ln.reached_since == std::chrono::steady_clock::time_point{}) {
+        ln.reached_since = now;
+      } else if (now - ln.reached_since >= kMatchSettle) {
         drain_lane(ln, ln.w);
         ln.state = Lane::kRouted;
         if (&ln == &r.est) v_.flush(ln.w);
