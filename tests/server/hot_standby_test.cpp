@@ -162,18 +162,23 @@ TEST(EstimateGate, MarginReplaysThatManyAlreadyDeliveredAnswers) {
   EXPECT_EQ(written, (std::vector<std::uint64_t>{4, 5, 6, 7, 8, 9}));
 }
 
+/// A gate with a 1 s replay window on a clock the test moves, recording the seqs it writes.
+struct WindowGate {
+  std::chrono::steady_clock::time_point now = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
+  std::vector<std::uint64_t> written;
+  EstimateGate g{100,
+                 [this](const EstimateMsg& e) {
+                   written.push_back(e.seq);
+                   return true;
+                 },
+                 0, std::chrono::seconds(1), [this] { return now; }};
+};
+
 TEST(EstimateGate, AnswersSeenDeliveredWithinTheWindowAreReplayedToo) {
   // The active server's answers 0..6 were seen; 0..3 more than the window
   // (1 s) before the takeover, 4..6 within it: a client may still miss those.
-  auto now = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
-  std::vector<std::uint64_t> written;
-  EstimateGate g(
-      100,
-      [&](const EstimateMsg& e) {
-        written.push_back(e.seq);
-        return true;
-      },
-      0, std::chrono::seconds(1), [&] { return now; });
+  WindowGate w;
+  auto& [now, written, g] = w;
   for (std::uint64_t k = 0; k < 10; ++k) g.submit(answer("v", k));
   g.delivered({answer("v", 0), answer("v", 1), answer("v", 2), answer("v", 3)});
   now += std::chrono::milliseconds(1200);
@@ -185,15 +190,8 @@ TEST(EstimateGate, AnswersSeenDeliveredWithinTheWindowAreReplayedToo) {
 }
 
 TEST(EstimateGate, AnAnswerSeenDeliveredLongerThanTheWindowAgoIsForgottenAtTakeover) {
-  auto now = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
-  std::vector<std::uint64_t> written;
-  EstimateGate g(
-      100,
-      [&](const EstimateMsg& e) {
-        written.push_back(e.seq);
-        return true;
-      },
-      0, std::chrono::seconds(1), [&] { return now; });
+  WindowGate w;
+  auto& [now, written, g] = w;
   for (std::uint64_t k = 0; k < 5; ++k) g.submit(answer("v", k));
   g.delivered({answer("v", 4)});
   now += std::chrono::seconds(2);  // the active server fell silent, 2 s ago it had delivered all
