@@ -146,6 +146,12 @@ class EndpointCore {
     // route waits: an open's acknowledgement must not wait for the match
     // (the client re-sends the open meanwhile); the session's answers follow
     // the acknowledgement, so none can overtake it.
+    // Settled lanes (every answer after the first ~0.3 s): no lock, no queued closure.
+    if (const auto st = r->est.state.load(std::memory_order_acquire); st != Lane::kWaiting) {
+      const bool ok = v_.template write<typename V::PositionEstimate>(st == Lane::kRouted ? r->est.w : w, m, false);
+      if (st == Lane::kRouted) mark_dirty(r);
+      return ok;
+    }
     return through(r, false, w, [this, m](Writer to) {
       return v_.template write<typename V::PositionEstimate>(to, m, false);
     }, /*hold=*/m.kind == EstimateKind::kAnswer);
@@ -495,7 +501,8 @@ class EndpointCore {
   /// that does not route), through the default writer for good (kDefault).
   /// So a vehicle's answers never pass through two writers: none overtakes another.
   struct Lane {
-    enum State { kWaiting, kRouted, kDefault } state = kWaiting;
+    enum State { kWaiting, kRouted, kDefault };
+    std::atomic<State> state{kWaiting};  ///< changed under Route::mu; read without it on the answer path
     Writer w{};
     std::deque<std::function<bool(Writer)>> queue;
     std::chrono::steady_clock::time_point next_check{};
