@@ -36,14 +36,15 @@ CoordinatorStats RegionCoordinator::stats() const {
   return stats_;
 }
 
-void RegionCoordinator::fail(const std::string& what) {
+void RegionCoordinator::fail(const std::string& what, bool keep_alive) {
   {
     std::lock_guard l(stats_mu_);
     stats_.poll_failures++;
     stats_.last_error = what;
   }
-  if (!failing_) spdlog::error("coordinator: {}", what);  // once per outage
+  if (!failing_ || (keep_alive && !keep_alive_failing_)) spdlog::error("coordinator: {}", what);
   failing_ = true;
+  keep_alive_failing_ = keep_alive_failing_ || keep_alive;
 }
 
 bool RegionCoordinator::keep_lease(Clock::time_point sent) {
@@ -55,7 +56,8 @@ bool RegionCoordinator::keep_lease(Clock::time_point sent) {
     auto k = etcd_->keep_alive(lease_);
     if (!k) {
       fail(k.error() + fmt::format("; serving until the fence ({:.1f} s after the last keep-alive)",
-                                   static_cast<double>(ttl) - o_.fence_margin_s()));
+                                   static_cast<double>(ttl) - o_.fence_margin_s()),
+           true);
       return false;
     }
     if (k->ttl_s > 0) {
@@ -125,6 +127,7 @@ void RegionCoordinator::poll_once() {
   }
   if (failing_) spdlog::info("coordinator: {} reachable again", etcd_->url());
   failing_ = false;
+  keep_alive_failing_ = false;
   // The registry as read.
   std::map<std::uint32_t, Holder> owners, wants;
   for (const EtcdKv& kv : *kvs) {

@@ -87,7 +87,9 @@ class RegionCoordinator {
     std::int64_t lease = 0;
   };
   bool keep_lease(Clock::time_point sent);
-  void fail(const std::string& what);
+  // Logs once per outage, and a keep-alive failure once more (the fence it
+  // starts matters to operators even after a failed read was logged).
+  void fail(const std::string& what, bool keep_alive = false);
   void publish_view();
 
   ShardOptions o_;
@@ -105,6 +107,7 @@ class RegionCoordinator {
   std::map<std::uint32_t, Holder> holders_;
   std::map<std::uint32_t, Clock::time_point> free_since_;
   bool failing_ = false;
+  bool keep_alive_failing_ = false;
   bool twin_ = false;  // another process holds a key under this server id (logged once)
 
   mutable std::mutex stats_mu_;
