@@ -406,7 +406,10 @@ void run_ramp(const LoadArgs& a, const WorkerLink* link = nullptr) {
       });
       client::SessionSpec spec = drives[v->drive].spec;
       spec.seed = 1000 + j;
-      if (const Status st = v->client->open(spec, std::chrono::seconds(10)); !st)
+      // Up to --connect-timeout (at least 10 s): many participants discovered
+      // at once may delay the server's first acknowledgements.
+      const auto open_timeout = std::chrono::milliseconds(static_cast<long>(std::max(10.0, a.connect_timeout_s) * 1000));
+      if (const Status st = v->client->open(spec, open_timeout); !st)
         fail(fmt::format("open vehicle {}: {}", j, st.error()));
       fleet.push_back(std::move(v));
     }
@@ -612,6 +615,22 @@ void run_fleet(const LoadArgs& a) {
     std::size_t got = 0;
     const auto deadline = Clock::now() + limit;
     auto last_note = Clock::now();
+    // A line already read with an earlier one (a fast worker's "connected"
+    // and "ready" in one read) is taken from its buffer, not waited for.
+    auto take_line = [&](std::size_t i) {
+      Worker& w = workers[i];
+      const auto nl = w.buf.find('\n');
+      if (have[i] || nl == std::string::npos) return;
+      try {
+        lines[i] = nlohmann::json::parse(w.buf.substr(0, nl));
+      } catch (const std::exception& e) {
+        die(fmt::format("participant {}: unreadable report: {}", i, e.what()));
+      }
+      w.buf.erase(0, nl + 1);
+      have[i] = true;
+      got++;
+    };
+    for (std::size_t i = 0; i < P; ++i) take_line(i);
     while (got < P) {
       if (Clock::now() > deadline)
         die(fmt::format("level {}: {} of {} participants did not report '{}' within {:.0f} s", level, P - got, P,
@@ -633,16 +652,7 @@ void run_fleet(const LoadArgs& a) {
           die(fmt::format("participant {} (pid {}) ended before reporting '{}' of level {} (its error above)",
                           idx[k], w.pid, what, level));
         w.buf.append(chunk, static_cast<std::size_t>(r));
-        const auto nl = w.buf.find('\n');
-        if (nl == std::string::npos) continue;
-        try {
-          lines[idx[k]] = nlohmann::json::parse(w.buf.substr(0, nl));
-        } catch (const std::exception& e) {
-          die(fmt::format("participant {}: unreadable report: {}", idx[k], e.what()));
-        }
-        w.buf.erase(0, nl + 1);
-        have[idx[k]] = true;
-        got++;
+        take_line(idx[k]);
       }
       if (!a.json && Clock::now() - last_note > std::chrono::seconds(5)) {
         fmt::print(stderr, "level {}: {} of {} participants {}\n", level, got, P, what);
@@ -685,9 +695,9 @@ void run_fleet(const LoadArgs& a) {
   nlohmann::json jlevels = nlohmann::json::array();
   std::size_t prev = 0;
   for (std::size_t n : levels) {
-    // Opening: each worker opens its new sessions one by one (up to 10 s each
-    // on a refusal) and staggers them; generous, bounded.
-    const double open_limit = a.connect_timeout_s + 3.0 * a.stagger_s + 30.0 + 0.05 * double(n - prev) / double(P);
+    // Opening: each worker opens its new sessions one by one (up to
+    // --connect-timeout each unacknowledged) and staggers them; generous, bounded.
+    const double open_limit = 2.0 * a.connect_timeout_s + 3.0 * a.stagger_s + 30.0 + 0.05 * double(n - prev) / double(P);
     collect("ready", n, std::chrono::duration<double>(open_limit));
     prev = n;
     const auto srv0 = read_proc(a.server_pid);

@@ -187,11 +187,14 @@ class EndpointCore {
     if (routing_) {  // the vehicle's answer-partition writer holds its instance too
       RoutePtr r;
       {
-        std::unique_lock l(route_mu_);
+        // The vehicle keeps its route while idle (an open acknowledged
+        // before its first sample is released at once): a sweep forgets it
+        // after kReleasedKeep without a sample, and its route when unused.
+        std::shared_lock l(route_mu_);
         const auto it = vehicle_route_.find(vehicle_id);
         if (it != vehicle_route_.end()) {
-          r = std::move(it->second);
-          vehicle_route_.erase(it);  // its next sample routes it again; a route nobody uses is swept
+          r = it->second.route;
+          it->second.released_ns.store(steady_ns(), std::memory_order_relaxed);
         }
       }
       if (r) {
@@ -553,8 +556,12 @@ class EndpointCore {
       if (servers_.count(from)) return;  // a server forwarding a late sample
       const auto it = vehicle_route_.find(vehicle);
       if (it != vehicle_route_.end()) {
-        if (!control || it->second->participant == from) return;
-        current = it->second;
+        if (!control || it->second.route->participant == from) {
+          if (it->second.released_ns.load(std::memory_order_relaxed) != 0)
+            it->second.released_ns.store(0, std::memory_order_relaxed);  // in use again
+          return;
+        }
+        current = it->second.route;
       }
     }
     if (current) {
@@ -564,8 +571,10 @@ class EndpointCore {
     }
     std::unique_lock l(route_mu_);
     const auto it = vehicle_route_.find(vehicle);
-    if (it != vehicle_route_.end() && it->second != current) return;  // moved meanwhile
-    vehicle_route_[vehicle] = route_for(from);
+    if (it != vehicle_route_.end() && it->second.route != current) return;  // moved meanwhile
+    VehicleRoute& vr = vehicle_route_[vehicle];
+    vr.route = route_for(from);
+    vr.released_ns.store(0, std::memory_order_relaxed);
   }
   void note_source_route(std::uint32_t source, const GuidPrefix& from) {
     if (from == GuidPrefix{}) return;
@@ -604,7 +613,7 @@ class EndpointCore {
     if (!routing_ || o_.role != TransportRole::kServer) return nullptr;
     std::shared_lock l(route_mu_);
     const auto it = vehicle_route_.find(vehicle);
-    return it == vehicle_route_.end() ? nullptr : it->second;
+    return it == vehicle_route_.end() ? nullptr : it->second.route;
   }
   RoutePtr route_of_source(std::uint32_t source) const {
     if (!routing_) return nullptr;
@@ -781,14 +790,19 @@ class EndpointCore {
     std::vector<RoutePtr> gone;
     {
       std::unique_lock l(route_mu_);
+      const std::int64_t forget_before =
+          steady_ns() - std::chrono::duration_cast<std::chrono::nanoseconds>(kReleasedKeep).count();
+      for (auto it = vehicle_route_.begin(); it != vehicle_route_.end();) {
+        const std::int64_t released = it->second.released_ns.load(std::memory_order_relaxed);
+        const bool forget = departed.count(it->second.route.get()) || (released != 0 && released < forget_before);
+        it = forget ? vehicle_route_.erase(it) : std::next(it);
+      }
       if (!departed.empty()) {
-        for (auto it = vehicle_route_.begin(); it != vehicle_route_.end();)
-          it = departed.count(it->second.get()) ? vehicle_route_.erase(it) : std::next(it);
         for (auto it = source_route_.begin(); it != source_route_.end();)
           it = departed.count(it->second.get()) ? source_route_.erase(it) : std::next(it);
       }
       std::set<const Route*> used;
-      for (const auto& [v, r] : vehicle_route_) used.insert(r.get());
+      for (const auto& [v, r] : vehicle_route_) used.insert(r.route.get());
       for (const auto& [s, r] : source_route_) used.insert(r.get());
       for (auto it = routes_.begin(); it != routes_.end();) {
         if (used.count(it->second.get()) ||
@@ -822,7 +836,21 @@ class EndpointCore {
   bool routing_ = false;  ///< route_answers, unsecured, server or client
   mutable std::shared_mutex route_mu_;
   std::map<GuidPrefix, RoutePtr> routes_;                     ///< route_mu_
-  std::unordered_map<std::string, RoutePtr> vehicle_route_;  ///< route_mu_
+  /// A vehicle's route; released_ns: when its estimate instance was
+  /// released (idle or ended; steady clock), 0 while in use.
+  struct VehicleRoute {
+    RoutePtr route;
+    std::atomic<std::int64_t> released_ns{0};
+  };
+  /// A released vehicle keeps its route this long without a sample (sweeps
+  /// every 10 s): a vehicle waiting between its open and its first sample,
+  /// or stopped for a while, does not have its route made anew.
+  static constexpr std::chrono::seconds kReleasedKeep{30};
+  static std::int64_t steady_ns() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  }
+  std::unordered_map<std::string, VehicleRoute> vehicle_route_;  ///< route_mu_
   std::unordered_map<std::uint32_t, RoutePtr> source_route_; ///< batch source → route; route_mu_
   std::set<GuidPrefix> servers_;                              ///< route_mu_
   std::vector<RoutePtr> pending_readers_;                     ///< route_mu_ (hot standby)

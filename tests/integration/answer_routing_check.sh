@@ -30,7 +30,7 @@ run() {  # run NAME ROUTE(true|false)
     >"$OUT/$1-load.json" 2>"$OUT/$1-load.err" || fail "$1: terraloc load did not finish (exit $?; $OUT/$1-load.err)"
   curl -sf -m 5 "http://127.0.0.1:$PORT/metrics" >"$OUT/$1-metrics.txt" || fail "$1: no /metrics"
   if [ "$2" = true ]; then  # the sessions time out; the sweep (every 10 s) deletes the routes
-    for _ in $(seq 1 120); do [ "$(metric terraloc_answer_routes)" = 0 ] && break; sleep 0.5; done
+    for _ in $(seq 1 180); do [ "$(metric terraloc_answer_routes)" = 0 ] && break; sleep 0.5; done
     [ "$(metric terraloc_answer_routes)" = 0 ] || fail "$1: routes not swept after the sessions ended: $(metric terraloc_answer_routes) left"
     echo "$1: routes swept: $(metric terraloc_answer_routes_swept_total)"
     [ "$(metric terraloc_answer_routes_swept_total)" -ge 4 ] || fail "$1: fewer than 4 routes swept"
