@@ -5,12 +5,15 @@
 # server's dds.route_answers). Per run: server CPU per answered sample, lost
 # answers, latency, estimate samples each vehicle's participant received per
 # second (all / for other participants' vehicles), the load generators' own
-# CPU. Compare as ratios within one run of this script.
+# CPU. Compare as ratios within one run of this script. The load generators
+# run at nice NICE (10): 200 participant processes on 2 cores otherwise take
+# the server's CPU time (CFS shares it per thread), which measures the host,
+# not the server.
 # Bounded: each ramp has a 300 s timeout; default 2 vendors x 4 P x 2 modes.
 #
 #   bench/participants_table.sh [BUILD_DIR] [OUT_DIR]
 #   PS="1 20 100 200" VEHICLES=200 RATE=100 SECONDS=10 STAGGER=4 VENDORS="cyclone fastdds" ROUTES="true false"
-#   DOMAIN=150 PORT=18990
+#   DOMAIN=150 PORT=18990 NICE=10
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 source "$ROOT/bench/lib.sh"
@@ -25,14 +28,18 @@ VENDORS=${VENDORS:-cyclone fastdds}
 ROUTES=${ROUTES:-true false}
 DOMAIN=${DOMAIN:-150}
 PORT=${PORT:-18990}
+NICE=${NICE:-10}
 mkdir -p "$OUT"
 # Servers: the loopback files. Cyclone vehicles: cyclone-loopback-vehicle.xml
 # (no participant index, discovery of the servers only; the loopback file
-# allows 101 participants per domain). Fast DDS vehicles: fastdds-loopback.xml
-# (initial peers probe participant ids 0..3: the server, started first).
+# allows 101 participants per domain). Fast DDS vehicles:
+# fastdds-loopback-vehicle.xml (announcements to participant id 0 only: the
+# server, started first; participant ids past 100; ids past 119 use the
+# ports of domain DOMAIN+1).
 SERVER_CYCLONE=file://$ROOT/deploy/dds/cyclone-loopback.xml
 VEHICLE_CYCLONE=${VEHICLE_CYCLONE:-file://$ROOT/deploy/dds/cyclone-loopback-vehicle.xml}
-export FASTRTPS_DEFAULT_PROFILES_FILE=$ROOT/deploy/dds/fastdds-loopback.xml
+SERVER_FASTDDS=$ROOT/deploy/dds/fastdds-loopback.xml
+VEHICLE_FASTDDS=${VEHICLE_FASTDDS:-$ROOT/deploy/dds/fastdds-loopback-vehicle.xml}
 SRV_PID=
 cleanup() { [[ -n $SRV_PID ]] && stop_pid "$SRV_PID"; SRV_PID=; }
 trap cleanup EXIT
@@ -44,13 +51,13 @@ for vendor in $VENDORS; do
       tag=$vendor-route_$route-p$p
       printf '{"status_interval_s":0,"sessions":{"inactivity_timeout_s":0},"dds":{"route_answers":%s,"writer_max_instances":5000}}\n' \
         "$route" >"$OUT/$tag.config.json"
-      CYCLONEDDS_URI=$SERVER_CYCLONE "$BUILD/bin/terraloc-server" --dds "$vendor" --domain "$DOMAIN" --http-port "$PORT" \
+      CYCLONEDDS_URI=$SERVER_CYCLONE FASTRTPS_DEFAULT_PROFILES_FILE=$SERVER_FASTDDS "$BUILD/bin/terraloc-server" --dds "$vendor" --domain "$DOMAIN" --http-port "$PORT" \
         --config "$OUT/$tag.config.json" --log-level warn >"$OUT/$tag.server.log" 2>&1 &
       SRV_PID=$!
       sleep 1
       extra=()
       ((p > 1)) && extra=(--participants "$p")
-      if CYCLONEDDS_URI=$VEHICLE_CYCLONE timeout 300 "$BUILD/bin/terraloc" load --dds "$vendor" --domain "$DOMAIN" --levels "$VEHICLES" \
+      if CYCLONEDDS_URI=$VEHICLE_CYCLONE FASTRTPS_DEFAULT_PROFILES_FILE=$VEHICLE_FASTDDS timeout 300 nice -n "$NICE" "$BUILD/bin/terraloc" load --dds "$vendor" --domain "$DOMAIN" --levels "$VEHICLES" \
         --rate "$RATE" --seconds-per-level "$SECONDS_PER_LEVEL" --stagger "$STAGGER" --server-pid "$SRV_PID" \
         --connect-timeout 120 --max-p99-ms 100000 --max-loss 1 "${extra[@]}" --json \
         >"$OUT/$tag.load.json" 2>"$OUT/$tag.load.err"; then

@@ -7,6 +7,11 @@
       <transport_id>udp_loopback</transport_id>
       <type>UDPv4</type>
       <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+      <!-- 4 MiB (the kernel caps it at net.core.rmem_max / wmem_max): with
+           the system default (208 KiB) a server's discovery socket drops
+           tens of thousands of datagrams while 100 participants join. -->
+      <sendBufferSize>4194304</sendBufferSize>
+      <receiveBufferSize>4194304</receiveBufferSize>
     </transport_descriptor>
   </transport_descriptors>
   <participant profile_name="terraloc_loopback" is_default_profile="true">
