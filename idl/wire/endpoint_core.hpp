@@ -516,7 +516,14 @@ class EndpointCore {
   /// learnt of the writer, and a reader drops what an unknown writer sent
   /// (seen: one 256-answer batch lost across vendors).
   static constexpr std::chrono::milliseconds kMatchSettle{250};
-  static constexpr std::chrono::seconds kRouteWait{5};
+  /// How long a route writer may take to match before the participant is
+  /// taken for one that does not route. Discovery decides it: with 200
+  /// participants joining at once on 2 cores the route writers took longer
+  /// than 5 s (the first limit) to match, the fleet's answers fell back to
+  /// the default partition, every participant received every answer and 90 %
+  /// were lost. A client that does not read its answer partition waits this
+  /// long for its first answers (its session events come at once).
+  static constexpr std::chrono::seconds kRouteWait{15};
   static constexpr std::size_t kMaxRouteQueue = 20000;  ///< beyond: the default writer at once
   struct Route {
     GuidPrefix participant{};

@@ -5,9 +5,10 @@
 #   cyclone-unicast   Cyclone server + Cyclone fleet, cyclone-unicast.xml (peers, no multicast)
 #   fastdds-unicast   Fast DDS server + Fast DDS fleet, fastdds-unicast.xml
 #   mixed-unicast     Cyclone server (cyclone-unicast.xml) + Fast DDS fleet (fastdds-unicast.xml), and the reverse
-#   loopback-vehicle  Cyclone fleet with cyclone-loopback-vehicle.xml (servers-only
-#                     discovery) against a Cyclone server (cyclone-loopback.xml) and a
-#                     Fast DDS server (fastdds-loopback.xml)
+#   loopback-vehicle  Cyclone fleet with cyclone-loopback-vehicle.xml and Fast DDS
+#                     fleet with fastdds-loopback-vehicle.xml (servers-only discovery)
+#                     against a Cyclone server (cyclone-loopback.xml) and a Fast DDS
+#                     server (fastdds-loopback.xml)
 #   discovery-server  Fast DDS server + fleet as clients of fast-discovery-server
 #                     (fastdds-discovery-client.xml); first without the discovery
 #                     server running, where the fleet must fail to find the server.
@@ -29,6 +30,7 @@ env_for() {  # vendor -> the environment assignment for its file in this mode
     loopback-vehicle:server:cyclone) echo "CYCLONEDDS_URI=file://$DDS_DIR/cyclone-loopback.xml" ;;
     loopback-vehicle:server:fastdds) echo "FASTRTPS_DEFAULT_PROFILES_FILE=$DDS_DIR/fastdds-loopback.xml" ;;
     loopback-vehicle:fleet:cyclone) echo "CYCLONEDDS_URI=file://$DDS_DIR/cyclone-loopback-vehicle.xml" ;;
+    loopback-vehicle:fleet:fastdds) echo "FASTRTPS_DEFAULT_PROFILES_FILE=$DDS_DIR/fastdds-loopback-vehicle.xml" ;;
     discovery-server:*:fastdds) echo "FASTRTPS_DEFAULT_PROFILES_FILE=$DDS_DIR/fastdds-discovery-client.xml" ;;
     *:*:cyclone) echo "CYCLONEDDS_URI=file://$DDS_DIR/cyclone-unicast.xml" ;;
     *:*:fastdds) echo "FASTRTPS_DEFAULT_PROFILES_FILE=$DDS_DIR/fastdds-unicast.xml" ;;
@@ -59,8 +61,8 @@ case $MODE in
     start_server cyclone; run_fleet cyclone fastdds; stop_server
     start_server fastdds; run_fleet fastdds cyclone; stop_server ;;
   loopback-vehicle)
-    start_server cyclone; run_fleet cyclone cyclone; stop_server
-    start_server fastdds; run_fleet fastdds cyclone; stop_server ;;
+    start_server cyclone; run_fleet cyclone cyclone; run_fleet cyclone fastdds; stop_server
+    start_server fastdds; run_fleet fastdds cyclone; run_fleet fastdds fastdds; stop_server ;;
   discovery-server)
     command -v fast-discovery-server >/dev/null || fail "fast-discovery-server not installed (fastdds-tools)"
     start_server fastdds
