@@ -36,7 +36,9 @@ mkdir -p "$OUT"
 # fastdds-loopback-vehicle.xml (announcements to participant id 0 only: the
 # server, started first; participant ids past 100; ids past 119 use the
 # ports of domain DOMAIN+1).
-SERVER_CYCLONE=file://$ROOT/deploy/dds/cyclone-loopback.xml
+# SERVER_CYCLONE_EXTRA: Cyclone XML appended to the server's configuration,
+# e.g. '<Internal><HeartbeatInterval>1s</HeartbeatInterval></Internal>'.
+SERVER_CYCLONE=file://$ROOT/deploy/dds/cyclone-loopback.xml${SERVER_CYCLONE_EXTRA:+,$SERVER_CYCLONE_EXTRA}
 VEHICLE_CYCLONE=${VEHICLE_CYCLONE:-file://$ROOT/deploy/dds/cyclone-loopback-vehicle.xml}
 SERVER_FASTDDS=$ROOT/deploy/dds/fastdds-loopback.xml
 VEHICLE_FASTDDS=${VEHICLE_FASTDDS:-$ROOT/deploy/dds/fastdds-loopback-vehicle.xml}

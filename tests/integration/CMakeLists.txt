@@ -203,6 +203,14 @@ target_link_libraries(terraloc_failover_check PRIVATE terraloc_test_harness terr
   nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
 add_dependencies(terraloc_failover_check terraloc-server)
 set(ha_domain 130)
+# The takeover gap is ~1.1 s (heartbeats missed for takeover_after_s, then the
+# replay); the sanitized build runs ~3x slower and its gaps reached 1.6-1.7 s
+# with a 1.5 s bound (the p50 stayed ~1.1 s): the bound is 2.5 s there.
+if(TERRALOC_SANITIZE)
+  set(ha_gap_bound 2.5)
+else()
+  set(ha_gap_bound 1.5)
+endif()
 # server vendor; client vendor; mode; HTTP port; restart the primary at 5 s
 foreach(spec "cyclone;fastdds;kill;18830;1" "fastdds;cyclone;kill;18833;1" "cyclone;cyclone;kill;18836;0"
              "fastdds;fastdds;kill;18838;0" "cyclone;cyclone;term;18836;0" "fastdds;fastdds;term;18838;0")
@@ -219,7 +227,7 @@ foreach(spec "cyclone;fastdds;kill;18830;1" "fastdds;cyclone;kill;18833;1" "cycl
   add_test(NAME ${name}
     COMMAND terraloc_failover_check --server-bin $<TARGET_FILE:terraloc-server>
             --server-dds ${srv} --client-dds ${cli} --mode ${mode} --domain ${ha_domain} --port ${port}
-            --vehicles 20 --rate 100 --seconds 8 --stop-at 3 --gap-bound 1.5 ${extra}
+            --vehicles 20 --rate 100 --seconds 8 --stop-at 3 --gap-bound ${ha_gap_bound} ${extra}
             --log-prefix ${CMAKE_CURRENT_BINARY_DIR}/failover-${srv}-${cli}-${mode})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150
     LABELS "integration;failover" RESOURCE_LOCK failover_port_${port})
@@ -232,7 +240,7 @@ endforeach()
 add_test(NAME loopback.batch_failover.fastdds_servers.cyclone_clients
   COMMAND terraloc_failover_check --server-bin $<TARGET_FILE:terraloc-server> --batch --max-missing 0
           --server-dds fastdds --client-dds cyclone --mode kill --domain 226 --port 19050
-          --vehicles 20 --rate 100 --seconds 8 --stop-at 3 --gap-bound 1.5
+          --vehicles 20 --rate 100 --seconds 8 --stop-at 3 --gap-bound ${ha_gap_bound}
           --log-prefix ${CMAKE_CURRENT_BINARY_DIR}/batch-failover-fastdds-cyclone)
 set_tests_properties(loopback.batch_failover.fastdds_servers.cyclone_clients PROPERTIES
   ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 150 LABELS "integration;failover")

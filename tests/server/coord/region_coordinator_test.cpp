@@ -243,21 +243,27 @@ TEST_F(Registry, OwnersClaimBackupsTakeOverAndTheOwnerGetsItsRegionBack) {
 
 TEST_F(Registry, AServerStopsServingBeforeItsLeaseCanExpireWhenEtcdStopsAnswering) {
   RegionOwnership o("a");
-  RegionCoordinator a(shard({0}, {}), "a", o, client(300), nullptr);
+  // TTL 8 s, fence margin 2 s: etcd is resumed within a poll (<= 0.6 s) of
+  // the fence, 1.4 s before the lease could expire at etcd (a paused etcd
+  // still expires leases by the clock when it resumes; with a 2 s TTL a
+  // slow sanitized poll let that happen).
+  ShardOptions opts = shard({0}, {});
+  opts.lease_ttl_s = 8;
+  RegionCoordinator a(opts, "a", o, client(300), nullptr);
   ASSERT_TRUE(a.claim().ok());
   ASSERT_TRUE(o.owns(0));
   etcd_->pause();
   const auto paused = std::chrono::steady_clock::now();
-  // Keep-alives time out; the fence (TTL 2 s - margin 0.5 s after the last one) stops it.
-  while (o.owns(0) && std::chrono::steady_clock::now() - paused < std::chrono::seconds(5)) {
+  // Keep-alives time out; the fence (TTL 8 s - margin 2 s after the last one) stops it.
+  while (o.owns(0) && std::chrono::steady_clock::now() - paused < std::chrono::seconds(10)) {
     a.poll_once();
     std::this_thread::sleep_for(milliseconds(50));
   }
   EXPECT_FALSE(o.owns(0));
   EXPECT_FALSE(o.serving());
   // The fence lies before the lease could expire at etcd (last keep-alive,
-  // before the pause, plus the 2 s TTL), whatever the polls cost.
-  EXPECT_LT(o.view().fence, paused + std::chrono::seconds(2));
+  // before the pause, plus the TTL), whatever the polls cost.
+  EXPECT_LT(o.view().fence, paused + std::chrono::seconds(8));
   EXPECT_GT(a.stats().poll_failures, 0u);
   EXPECT_NE(a.stats().last_error.find(etcd_->url()), std::string::npos) << a.stats().last_error;
   etcd_->resume();
