@@ -12,9 +12,11 @@
 #include <cstdlib>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <shared_mutex>
 #include <string>
 #include <unordered_map>
+#include <vector>
 #include <thread>
 
 #include "wire/cyclone_convert.hpp"
@@ -315,6 +317,38 @@ class CycloneHooks {
       if (same) return true;
     }
     return false;
+  }
+
+  /// Through `w` (a default-partition writer): empty when no reader of
+  /// participant `p` is matched; else whether one reads p's answer partition.
+  std::optional<bool> reads_own_partition(Writer w, const GuidPrefix& p) const {
+    std::vector<dds_instance_handle_t> handles(256);
+    dds_return_t n = dds_get_matched_subscriptions(w, handles.data(), handles.size());
+    if (n > static_cast<dds_return_t>(handles.size())) {
+      handles.resize(static_cast<std::size_t>(n) + 64);
+      n = dds_get_matched_subscriptions(w, handles.data(), handles.size());
+    }
+    const std::string own = answer_partition(p);
+    std::optional<bool> r;
+    for (dds_return_t i = 0; i < std::min<dds_return_t>(n, static_cast<dds_return_t>(handles.size())); ++i) {
+      dds_builtintopic_endpoint_t* ep = dds_get_matched_subscription_data(w, handles[i]);
+      if (ep == nullptr) continue;
+      if (std::equal(p.begin(), p.end(), ep->participant_key.v)) {
+        bool reads = false;
+        uint32_t np = 0;
+        char** ps = nullptr;
+        if (ep->qos != nullptr && dds_qget_partition(ep->qos, &np, &ps)) {
+          for (uint32_t k = 0; k < np; ++k) {
+            reads = reads || own == ps[k];
+            dds_free(ps[k]);
+          }
+          dds_free(ps);
+        }
+        r = r.value_or(false) || reads;
+      }
+      dds_builtintopic_free_endpoint(ep);
+    }
+    return r;
   }
 
   /// Low-rate writers (`now`: session control, status, commands, heartbeats,

@@ -13,7 +13,9 @@
 //     (visit(const Idl&, bool written_by_this_participant, const GuidPrefix& writer) per valid
 //     sample, the writer's participant looked up if want_writer (zero if not known); returns
 //     samples taken),
-//   GuidPrefix own_prefix(), bool writer_reaches(Writer, const GuidPrefix&) (answer routing),
+//   GuidPrefix own_prefix(), bool writer_reaches(Writer, const GuidPrefix&),
+//   std::optional<bool> reads_own_partition(Writer default_writer, const GuidPrefix&) (answer routing:
+//     whether a reader of that participant reads its answer partition; empty: none known),
 //   template <class Idl, class Msg> bool write(Writer, const Msg&, bool send_now),
 //   bool write_batch(Writer, const std::string& source, std::uint64_t seq, const std::vector<SampleMsg>&)
 //     and the same for EstimateMsg,
@@ -33,6 +35,7 @@
 #include <memory>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <shared_mutex>
 #include <string>
@@ -510,20 +513,23 @@ class EndpointCore {
     std::deque<std::function<bool(Writer)>> queue;
     std::chrono::steady_clock::time_point next_check{};
     std::chrono::steady_clock::time_point reached_since{};  ///< first seen matched (zero: not now)
+    std::chrono::steady_clock::time_point next_reader_check{};  ///< after kRouteWait: readers' partitions
   };
   /// A writer counts as matched once it has reached the participant's reader
   /// for this long: the writer can learn of the reader before the reader has
   /// learnt of the writer, and a reader drops what an unknown writer sent
   /// (seen: one 256-answer batch lost across vendors).
   static constexpr std::chrono::milliseconds kMatchSettle{250};
-  /// How long a route writer may take to match before the participant is
-  /// taken for one that does not route. Discovery decides it: with 200
-  /// participants joining at once on 2 cores the route writers took longer
-  /// than 5 s (the first limit) to match, the fleet's answers fell back to
-  /// the default partition, every participant received every answer and 90 %
-  /// were lost. A client that does not read its answer partition waits this
-  /// long for its first answers (its session events come at once).
-  static constexpr std::chrono::seconds kRouteWait{15};
+  /// After kRouteWait unmatched, the participant's readers as discovered
+  /// decide (checked once a second): none reading its answer partition (a
+  /// client that does not route) → the default writer; one reading it, or
+  /// none known yet (its discovery is late) → keep waiting, up to
+  /// kRouteWaitMax. A timer alone was wrong both ways: with 200 participants
+  /// joining at once on 2 cores route writers took longer than 5 s, even
+  /// 15 s, to match, the fleet fell back to the default partition, every
+  /// participant received every answer and most were lost.
+  static constexpr std::chrono::seconds kRouteWait{5};
+  static constexpr std::chrono::seconds kRouteWaitMax{60};
   static constexpr std::size_t kMaxRouteQueue = 20000;  ///< beyond: the default writer at once
   struct Route {
     GuidPrefix participant{};
@@ -678,7 +684,10 @@ class EndpointCore {
         return;
       }
     }
-    if (now - r.created > kRouteWait) fall_back(ln, def);
+    if (now - r.created <= kRouteWait || now < ln.next_reader_check) return;
+    ln.next_reader_check = now + std::chrono::seconds(1);
+    const std::optional<bool> reads = v_.reads_own_partition(writer(TopicId::kEstimate), r.participant);
+    if ((reads.has_value() && !*reads) || now - r.created > kRouteWaitMax) fall_back(ln, def);
   }
   void fall_back(Lane& ln, Writer def) {
     drain_lane(ln, def);

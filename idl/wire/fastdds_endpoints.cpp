@@ -7,6 +7,8 @@
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/rtps/builtin/data/ReaderProxyData.h>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -27,6 +29,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -80,6 +83,41 @@ class MatchListener final : public fdds::DataWriterListener {
   void matches_erase(fdds::DataWriter* w) { matched_.erase(w); }
   mutable std::mutex mu_;
   std::map<fdds::DataWriter*, std::set<GuidPrefix>> matched_;
+};
+
+/// Which remote participants have a reader in their own answer partition
+/// (from discovery: Fast DDS 2.9 cannot list a writer's matched readers):
+/// a participant whose readers are known and none reads it does not route.
+class ReaderPartitions final : public fdds::DomainParticipantListener {
+ public:
+  void on_subscriber_discovery(fdds::DomainParticipant*, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERY_STATUS;
+    GuidPrefix p;
+    const auto& g = info.info.guid().guidPrefix.value;
+    std::copy(std::begin(g), std::end(g), p.begin());
+    const std::string own = answer_partition(p);
+    bool reads = false;
+    for (const std::string& n : info.info.m_qos.m_partition.names()) reads = reads || n == own;
+    const auto key = info.info.guid();
+    std::lock_guard l(mu_);
+    if (info.status == Status::REMOVED_READER) {
+      readers_.erase(key);
+    } else {
+      readers_[key] = {p, reads};
+    }
+  }
+  /// Empty: no reader of `p` known; else whether one reads its answer partition.
+  std::optional<bool> reads_own(const GuidPrefix& p) const {
+    std::lock_guard l(mu_);
+    std::optional<bool> r;
+    for (const auto& [g, e] : readers_)
+      if (e.first == p) r = r.value_or(false) || e.second;
+    return r;
+  }
+
+ private:
+  mutable std::mutex mu_;
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::pair<GuidPrefix, bool>> readers_;
 };
 
 template <typename QosT>
@@ -140,7 +178,8 @@ class FastDdsHooks {
       d.leaseDuration = eprosima::fastrtps::Duration_t(o_.lease_duration_s);
       d.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(o_.lease_duration_s / 4);
     }
-    pp_ = f->create_participant(o_.domain, pq);
+    // The listener only for discovery (no entity status reaches it).
+    pp_ = f->create_participant(o_.domain, pq, &partitions_, fdds::StatusMask::none());
     if (pp_ == nullptr)
       return fail(o_.security.enabled()
                       ? "create_participant (secured: see the DDS log above for the rejected document)"
@@ -270,6 +309,7 @@ class FastDdsHooks {
   }
   /// True once `w` (an answer-partition writer) has matched a reader of participant `p`.
   bool writer_reaches(Writer w, const GuidPrefix& p) const { return matches_.reaches(w, p); }
+  std::optional<bool> reads_own_partition(Writer, const GuidPrefix& p) const { return partitions_.reads_own(p); }
 
   template <typename Idl, typename Msg>
   bool write(Writer w, const Msg& m, bool) {
@@ -411,6 +451,7 @@ class FastDdsHooks {
   std::array<fdds::Topic*, kTopicCount> topics_{};
   std::map<std::string, fdds::Publisher*> publishers_;
   MatchListener matches_;                   ///< answer-partition writers' matched participants
+  ReaderPartitions partitions_;             ///< remote readers' answer partitions (discovery)
   std::mutex writers_mu_;                   ///< writers are also made at run time (answer routing)
   std::vector<fdds::DataWriter*> writers_;  ///< every writer (close() empties their histories)
   std::mutex mu_;
