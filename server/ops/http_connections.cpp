@@ -176,8 +176,8 @@ struct HttpConnections::Impl {
       const int fd = ::accept4(listen_fd, nullptr, nullptr, SOCK_CLOEXEC | SOCK_NONBLOCK);
       if (fd < 0) return;  // EAGAIN, or out of descriptors: poll again
       if (open.load() >= lim.max_connections) {
+        refused++;  // before the close: who has seen the close sees it counted
         ::close(fd);
-        refused++;
         continue;
       }
       accepted++;
@@ -208,8 +208,8 @@ struct HttpConnections::Impl {
     if (head > 0 || c->buf.size() - c->pos > lim.max_head_bytes) {
       static const char k431[] =
           "HTTP/1.1 431 Request Header Fields Too Large\r\nContent-Length: 0\r\nConnection: close\r\n\r\n";
+      oversized++;  // before the answer: who has read the 431 sees it counted
       [[maybe_unused]] const ssize_t w = ::send(c->fd, k431, sizeof k431 - 1, MSG_NOSIGNAL);
-      oversized++;
       close_conn(*c);
       return true;
     }
