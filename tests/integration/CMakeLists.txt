@@ -55,6 +55,16 @@ foreach(vendor cyclone fastdds)  # add_test: both environment entries (gtest_dis
     ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 60 LABELS integration)
 endforeach()
 
+# Answer routing's fallback for a client that does not route (domains 212, 213).
+add_executable(terraloc_route_fallback_tests route_fallback_test.cpp)
+target_link_libraries(terraloc_route_fallback_tests PRIVATE terraloc_wire GTest::gtest_main)
+foreach(vendor cyclone fastdds)
+  add_test(NAME loopback.route_fallback.${vendor}
+    COMMAND terraloc_route_fallback_tests --gtest_filter=*/${vendor})
+  set_tests_properties(loopback.route_fallback.${vendor} PROPERTIES
+    ENVIRONMENT "${LOOPBACK_ENV}" TIMEOUT 120 LABELS integration)
+endforeach()
+
 # Cyclone write batching on server and clients (domain 59).
 add_test(NAME loopback.cyclone_write_batch
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/batch_check.sh $<TARGET_FILE:terraloc-server> $<TARGET_FILE:terraloc>
