@@ -307,48 +307,53 @@ class CycloneHooks {
   /// True once `w` has matched a reader of participant `p` (its matched
   /// subscriptions' participant keys).
   bool writer_reaches(Writer w, const GuidPrefix& p) const {
-    dds_instance_handle_t handles[64];
-    const dds_return_t n = dds_get_matched_subscriptions(w, handles, 64);
-    for (dds_return_t i = 0; i < std::min<dds_return_t>(n, 64); ++i) {
-      dds_builtintopic_endpoint_t* ep = dds_get_matched_subscription_data(w, handles[i]);
-      if (ep == nullptr) continue;
-      const bool same = std::equal(p.begin(), p.end(), ep->participant_key.v);
-      dds_builtintopic_free_endpoint(ep);
-      if (same) return true;
-    }
-    return false;
+    bool found = false;
+    visit_matched_readers(w, p, [&](const dds_builtintopic_endpoint_t&) {
+      found = true;
+      return false;  // one is enough
+    });
+    return found;
   }
 
   /// Through `w` (a default-partition writer): empty when no reader of
   /// participant `p` is matched; else whether one reads p's answer partition.
   std::optional<bool> reads_own_partition(Writer w, const GuidPrefix& p) const {
+    const std::string own = answer_partition(p);
+    std::optional<bool> r;
+    visit_matched_readers(w, p, [&](const dds_builtintopic_endpoint_t& ep) {
+      bool reads = false;
+      uint32_t np = 0;
+      char** ps = nullptr;
+      if (ep.qos != nullptr && dds_qget_partition(ep.qos, &np, &ps)) {
+        for (uint32_t k = 0; k < np; ++k) {
+          reads = reads || own == ps[k];
+          dds_free(ps[k]);
+        }
+        dds_free(ps);
+      }
+      r = r.value_or(false) || reads;
+      return true;
+    });
+    return r;
+  }
+
+  /// visit(endpoint) for each reader of participant `p` that `w` has matched,
+  /// until visit returns false.
+  template <typename F>
+  void visit_matched_readers(Writer w, const GuidPrefix& p, F&& visit) const {
     std::vector<dds_instance_handle_t> handles(256);
     dds_return_t n = dds_get_matched_subscriptions(w, handles.data(), handles.size());
     if (n > static_cast<dds_return_t>(handles.size())) {
       handles.resize(static_cast<std::size_t>(n) + 64);
       n = dds_get_matched_subscriptions(w, handles.data(), handles.size());
     }
-    const std::string own = answer_partition(p);
-    std::optional<bool> r;
     for (dds_return_t i = 0; i < std::min<dds_return_t>(n, static_cast<dds_return_t>(handles.size())); ++i) {
       dds_builtintopic_endpoint_t* ep = dds_get_matched_subscription_data(w, handles[i]);
       if (ep == nullptr) continue;
-      if (std::equal(p.begin(), p.end(), ep->participant_key.v)) {
-        bool reads = false;
-        uint32_t np = 0;
-        char** ps = nullptr;
-        if (ep->qos != nullptr && dds_qget_partition(ep->qos, &np, &ps)) {
-          for (uint32_t k = 0; k < np; ++k) {
-            reads = reads || own == ps[k];
-            dds_free(ps[k]);
-          }
-          dds_free(ps);
-        }
-        r = r.value_or(false) || reads;
-      }
+      const bool more = !std::equal(p.begin(), p.end(), ep->participant_key.v) || visit(*ep);
       dds_builtintopic_free_endpoint(ep);
+      if (!more) return;
     }
-    return r;
   }
 
   /// Low-rate writers (`now`: session control, status, commands, heartbeats,
