@@ -12,6 +12,8 @@
 #   SETTINGS="known:odo known:noodo unknown:odo" EXTRA="--no-guard" (extra track flags)
 #   GUARD=S: the quality column's guard band for maps and drives (--quality-guard; default the tools')
 #   MULTI=1 (default): also each pass against the merged map of all other passes of its direction
+#   ODO_SCALE=F: the drives' speed_mps times F (a wheel odometer's scale error; the maps are
+#   built from the passes as they are), copies written to OUT/odo-scaled/
 # Bounded: 14 pairs x settings, each call with a 300 s timeout.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -29,12 +31,23 @@ if [ ! -d "$DATA" ]; then
 fi
 BIN=$BUILD/bin/terraloc
 mkdir -p "$OUT/maps"
+if [[ -n ${ODO_SCALE:-} ]]; then
+  # Drives read from copies whose speed_mps is scaled; maps from the originals.
+  MAPDATA=$DATA
+  mkdir -p "$OUT/odo-scaled"
+  for f in "$MAPDATA"/*.csv; do
+    awk -F, -v OFS=, -v k="$ODO_SCALE" 'NR==1{for(i=1;i<=NF;i++) if($i=="speed_mps") c=i; print; next}
+      {if(c) $c=sprintf("%.3f", $c*k); print}' "$f" >"$OUT/odo-scaled/$(basename "$f")"
+  done
+  DATA=$OUT/odo-scaled
+fi
+MAPDATA=${MAPDATA:-$DATA}
 RUNS=$OUT/runs.jsonl
 : >"$RUNS"
 # Direction of a pass: eastbound if its last fix is east of its first.
 declare -A dir
 passes=()
-for f in "$DATA"/*.csv; do
+for f in "$MAPDATA"/*.csv; do
   name=$(basename "$f" .csv)
   passes+=("$name")
   dir[$name]=$(awk -F, 'NR==2{x=$3} END{print ($3>x) ? "east" : "west"}' "$f")
@@ -47,7 +60,7 @@ done
 if [[ ${MULTI:-1} == 1 ]]; then
   for d in "${passes[@]}"; do
     others=()
-    for m in "${passes[@]}"; do [[ $m != "$d" && ${dir[$m]} == "${dir[$d]}" ]] && others+=("$DATA/$m.csv"); done
+    for m in "${passes[@]}"; do [[ $m != "$d" && ${dir[$m]} == "${dir[$d]}" ]] && others+=("$MAPDATA/$m.csv"); done
     (( ${#others[@]} >= 2 )) || continue
     "$BIN" map import-survey --passes "${others[@]}" "${Q[@]}" --out "$OUT/maps/all-but-$d.db" >/dev/null
     timeout 300 "$BIN" track --map "$OUT/maps/all-but-$d.db" --log "$DATA/$d.csv" "${Q[@]}" \
