@@ -14,6 +14,7 @@
 #   bench/participants_table.sh [BUILD_DIR] [OUT_DIR]
 #   PS="1 20 100 200" VEHICLES=200 RATE=100 SECONDS=10 STAGGER=4 VENDORS="cyclone fastdds" ROUTES="true false"
 #   DOMAIN=150 PORT=18990 NICE=10 PIN=0
+# VEHICLES=P: one vehicle per participant (P vehicles at each P): capacity in a fleet's shape.
 # PIN=1: the server on CPU 0, the load generators on the other CPUs
 # (taskset), so the server's core is not shared with P generator processes.
 # COALESCE_US: the server's dds.receive_coalesce_us (0).
@@ -61,6 +62,8 @@ for vendor in $VENDORS; do
   for route in $ROUTES; do
     for p in $PS; do
       tag=$vendor-route_$route-p$p
+      vehicles=$VEHICLES
+      [[ $VEHICLES == P ]] && vehicles=$p
       printf '{"status_interval_s":0,"sessions":{"inactivity_timeout_s":0},"dds":{"route_answers":%s,"writer_max_instances":5000,"receive_coalesce_us":%s}}\n' \
         "$route" "$COALESCE_US" >"$OUT/$tag.config.json"
       CYCLONEDDS_URI=$SERVER_CYCLONE FASTRTPS_DEFAULT_PROFILES_FILE=$SERVER_FASTDDS "${SRV_CPUS[@]}" "$BUILD/bin/terraloc-server" --dds "$vendor" --domain "$DOMAIN" --http-port "$PORT" \
@@ -69,7 +72,7 @@ for vendor in $VENDORS; do
       sleep 1
       extra=()
       ((p > 1)) && extra=(--participants "$p")
-      if CYCLONEDDS_URI=$VEHICLE_CYCLONE FASTRTPS_DEFAULT_PROFILES_FILE=$VEHICLE_FASTDDS timeout 300 "${GEN_CPUS[@]}" nice -n "$NICE" "$BUILD/bin/terraloc" load --dds "$vendor" --domain "$DOMAIN" --levels "$VEHICLES" \
+      if CYCLONEDDS_URI=$VEHICLE_CYCLONE FASTRTPS_DEFAULT_PROFILES_FILE=$VEHICLE_FASTDDS timeout 300 "${GEN_CPUS[@]}" nice -n "$NICE" "$BUILD/bin/terraloc" load --dds "$vendor" --domain "$DOMAIN" --levels "$vehicles" \
         --rate "$RATE" --seconds-per-level "$SECONDS_PER_LEVEL" --stagger "$STAGGER" --server-pid "$SRV_PID" \
         --connect-timeout 120 --max-p99-ms 100000 --max-loss 1 "${extra[@]}" --json \
         >"$OUT/$tag.load.json" 2>"$OUT/$tag.load.err"; then
