@@ -206,7 +206,13 @@ TEST_P(BatchTransport, ManyAnswersReachAClientOfTheOtherVendorInBatches) {
   server->flush();
   EXPECT_TRUE(seen.wait([&] { return got.size() >= kMaxBatchSamples + 10; }))
       << got.size() << " of " << kMaxBatchSamples + 10 << " answers arrived";
-  EXPECT_EQ(server->batch_stats().batches_out, (kMaxBatchSamples + 10 + kBatchWriteSamples - 1) / kBatchWriteSamples);
+  // A batch queued for its route is written and then counted on the
+  // transport's thread: its answers can arrive before the count moves.
+  const std::uint64_t want_batches = (kMaxBatchSamples + 10 + kBatchWriteSamples - 1) / kBatchWriteSamples;
+  const auto counted_by = Clock::now() + std::chrono::seconds(10);
+  while (server->batch_stats().batches_out < want_batches && Clock::now() < counted_by)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(server->batch_stats().batches_out, want_batches);
   client->stop();
   server->stop();
 }
