@@ -31,9 +31,9 @@ if [ ! -d "$DATA" ]; then
 fi
 BIN=$BUILD/bin/terraloc
 mkdir -p "$OUT/maps"
+MAPDATA=$DATA  # the passes maps are built from
 if [[ -n ${ODO_SCALE:-} ]]; then
   # Drives read from copies whose speed_mps is scaled; maps from the originals.
-  MAPDATA=$DATA
   mkdir -p "$OUT/odo-scaled"
   for f in "$MAPDATA"/*.csv; do
     awk -F, -v OFS=, -v k="$ODO_SCALE" 'NR==1{for(i=1;i<=NF;i++) if($i=="speed_mps") c=i; print; next}
@@ -41,7 +41,6 @@ if [[ -n ${ODO_SCALE:-} ]]; then
   done
   DATA=$OUT/odo-scaled
 fi
-MAPDATA=${MAPDATA:-$DATA}
 RUNS=$OUT/runs.jsonl
 : >"$RUNS"
 # Direction of a pass: eastbound if its last fix is east of its first.
